@@ -1,0 +1,90 @@
+# swkdd — top-level build. `make run` and `make test` are the two commands of the README.
+#
+# Layout: core/ -> libswkdd.a (the descriptor library), cli/ + server/ -> the one binary
+# `swkdd`, tests/test_*.c -> one test program each, fuzz/fuzz_*.c -> libFuzzer targets,
+# bench/*.c -> benchmark programs. B selects the build directory so that the sanitizer
+# build (build-san) lives beside the normal one.
+
+B        ?= build
+SAN      ?= 0
+CC       ?= cc
+OPT      ?= -O2
+CPPFLAGS += -Icore -Icli -Iserver -I/usr/include/suitesparse -D_GNU_SOURCE
+CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
+LDLIBS_CORE = -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
+LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz
+LDLIBS   = $(LDLIBS_APP) $(LDLIBS_CORE)
+
+ifeq ($(SAN),1)
+CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+LDFLAGS += -fsanitize=address,undefined
+endif
+
+CORE_SRC   := $(wildcard core/*.c)
+APP_SRC    := $(filter-out cli/main.c,$(wildcard cli/*.c server/*.c))
+TEST_SRC   := $(wildcard tests/test_*.c)
+BENCH_SRC  := $(wildcard bench/*.c)
+FUZZ_SRC   := $(wildcard fuzz/fuzz_*.c)
+
+CORE_OBJ   := $(CORE_SRC:%.c=$(B)/%.o)
+APP_OBJ    := $(APP_SRC:%.c=$(B)/%.o)
+TEST_BIN   := $(TEST_SRC:tests/%.c=$(B)/tests/%)
+BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
+
+.PHONY: all deps run test test-run test-sanitize bench bench-accuracy fuzz clean
+
+all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
+
+deps:
+	@scripts/deps.sh
+
+$(B)/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(B)/libswkdd.a: $(CORE_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(B)/libswkdd_app.a: $(APP_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(B)/swkdd: $(B)/cli/main.o $(B)/libswkdd_app.a $(B)/libswkdd.a
+	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+
+$(B)/tests/%: tests/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $^ $(LDLIBS) -lcurl -o $@
+
+$(B)/bench/%: bench/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $^ $(LDLIBS) -lcurl -o $@
+
+run: deps $(B)/swkdd
+	scripts/run.sh $(B)/swkdd
+
+# Every test, then the whole suite again under ASan + UBSan.
+test: deps
+	$(MAKE) test-run
+	$(MAKE) test-sanitize
+
+test-run: all
+	tests/run.sh $(B)
+
+test-sanitize:
+	$(MAKE) B=build-san SAN=1 OPT=-O1 test-run
+
+bench: deps all
+	$(B)/bench/bench_speed data/skulls
+
+bench-accuracy: deps all
+	$(B)/bench/bench_accuracy data/skulls
+
+fuzz: deps
+	scripts/fuzz.sh $(FUZZ_SECONDS)
+
+clean:
+	rm -rf build build-san build-fuzz
+
+-include $(shell find $(B) -name '*.d' 2>/dev/null)

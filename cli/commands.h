@@ -1,0 +1,20 @@
+/*
+ * commands.h — the subcommands of the one `swkdd` binary.
+ *
+ * Each takes the arguments after its name (argv[0] is the subcommand name) and returns
+ * the process exit code: 0 success, 1 other failure, 2 usage error, 3 bad input (with a
+ * message on stderr that starts "swkdd: FILE:").
+ */
+#ifndef SWKDD_COMMANDS_H
+#define SWKDD_COMMANDS_H
+
+enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2, EXIT_BADINPUT = 3 };
+
+int cmd_describe(int argc, char **argv); /* cli/cmd_describe.c */
+int cmd_compare(int argc, char **argv);  /* cli/cmd_compare.c */
+int cmd_matrix(int argc, char **argv);   /* cli/cmd_matrix.c */
+int cmd_serve(int argc, char **argv);    /* server/cmd_serve.c */
+int cmd_enroll(int argc, char **argv);   /* server/cmd_enroll.c */
+int cmd_search(int argc, char **argv);   /* server/cmd_search.c */
+
+#endif

@@ -1,0 +1,29 @@
+/*
+ * descriptor_json.h — the JSON form of a descriptor, as `swkdd describe --json` writes it.
+ *
+ * Shared by the command line and the daemon: the daemon accepts exactly this object on
+ * POST /v1/skulls and returns it inside skull records.
+ *
+ *   { "file", "format", "mesh": {...stats...}, "params": {k, energies, wks_variance,
+ *     samples, bins, laplacian, version}, "eigenvalues": [k], "swkdd": [I],
+ *     "wkdd_cdf": [I], "wkdd_svd": [I], "timings_ms": {read, laplacian, eigs,
+ *     descriptor, total} }
+ */
+#ifndef SWKDD_DESCRIPTOR_JSON_H
+#define SWKDD_DESCRIPTOR_JSON_H
+
+#include <jansson.h>
+
+#include "swkdd.h"
+
+/* file and format may be NULL (then omitted). read_ms is the caller's file read time,
+ * added to the parse/clean/simplify time in timings_ms.read. New reference. */
+json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const char *format,
+                           double read_ms);
+/* Only the stats as the "mesh" object. New reference. */
+json_t *mesh_stats_to_json(const swkdd_mesh_stats *s);
+/* Parses the object back; checks version, parameters and vector lengths, and rejects
+ * non-finite numbers. Unknown fields are ignored. NULL with the error filled. */
+swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *error);
+
+#endif

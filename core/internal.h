@@ -1,0 +1,86 @@
+/*
+ * internal.h — what the files of core/ share with each other and nobody else.
+ *
+ * It defines the mesh object, the sparse matrix handed from the Laplacian to the
+ * eigensolver, and the error helpers. Nothing here is part of the public API, so it may
+ * change freely; tests include it to reach the stages one by one.
+ */
+#ifndef SWKDD_INTERNAL_H
+#define SWKDD_INTERNAL_H
+
+#include "swkdd.h"
+
+#include <stdarg.h>
+
+struct swkdd_mesh {
+    size_t nv, nf;
+    double *xyz;          /* 3 * nv */
+    uint32_t *tri;        /* 3 * nf */
+    swkdd_format format;  /* source format, UNKNOWN for swkdd_mesh_new */
+    size_t vertices_read; /* vertex records in the file before welding */
+};
+
+/* Takes ownership of xyz and tri (malloc'ed); returns NULL (and frees them) on OOM. */
+swkdd_mesh *swkdd_mesh_adopt(double *xyz, size_t nv, uint32_t *tri, size_t nf);
+
+/* Welds vertices with bit-identical coordinates (+0.0 and -0.0 are one), renumbering the
+ * faces; the vertex order is first appearance. Returns 0 or -1 on OOM. */
+int swkdd_mesh_weld(swkdd_mesh *mesh, swkdd_error *error);
+
+/* Total surface area and per-face areas (area may be NULL). */
+double swkdd_mesh_area(const swkdd_mesh *mesh, double *face_area);
+
+/* Symmetric sparse matrix in compressed sparse column form, upper triangle with the
+ * diagonal (CHOLMOD stype = 1), row indices sorted within each column. */
+typedef struct {
+    int n;
+    int *colptr; /* n + 1 */
+    int *rowind; /* colptr[n] */
+    double *val; /* colptr[n] */
+} swkdd_csc;
+
+void swkdd_csc_free(swkdd_csc *a);
+/* y = A x for the symmetric matrix stored as its upper triangle. */
+void swkdd_csc_symv(const swkdd_csc *a, const double *x, double *y);
+
+/* The Laplace–Beltrami pair of a cleaned mesh: stiffness L (positive semidefinite,
+ * L = sum of cotangent weights, so L 1 = 0) and lumped mass M (diagonal, `mass`, n
+ * entries). Units: with the mesh scaled to area 1, L is dimensionless and sum(mass) = 1.
+ * The mesh is read as is; the caller scales it. */
+int swkdd_laplacian_build(const swkdd_mesh *mesh, swkdd_laplacian kind, swkdd_csc *L,
+                          double *mass, swkdd_error *error);
+
+/* Solver diagnostics. */
+typedef struct {
+    int solves;          /* linear solves with the factorisation */
+    int iterations;      /* outer iterations/restarts */
+    double max_residual; /* max_i ||L phi_i - lambda_i M phi_i|| / max(1, |lambda_i|) */
+    const char *method;  /* "arpack-shift-invert", "dense-dsygvd", ... */
+} swkdd_eigs_info;
+
+/* The k smallest eigenpairs of L phi = lambda M phi, ascending, eigenvectors
+ * M-orthonormal, stored column-major (vector i at evecs + i*n), sign fixed so that the
+ * entry of largest magnitude is positive (determinism). info may be NULL. */
+int swkdd_eigs_sparse(const swkdd_csc *L, const double *mass, int k, double *evals,
+                      double *evecs, swkdd_eigs_info *info, swkdd_error *error);
+int swkdd_eigs_dense(const swkdd_csc *L, const double *mass, int k, double *evals,
+                     double *evecs, swkdd_eigs_info *info, swkdd_error *error);
+/* Chooses dense for small n, sparse otherwise. */
+int swkdd_eigs(const swkdd_csc *L, const double *mass, int k, double *evals, double *evecs,
+               swkdd_eigs_info *info, swkdd_error *error);
+
+/* Error helpers: all accept a NULL error. Return -1 so callers can `return set(...)`. */
+int swkdd_error_set(swkdd_error *error, swkdd_error_code code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+int swkdd_error_at(swkdd_error *error, swkdd_error_code code, long line, long long offset,
+                   const char *fmt, ...) __attribute__((format(printf, 5, 6)));
+void swkdd_error_clear(swkdd_error *error);
+
+/* Monotonic clock in milliseconds. */
+double swkdd_now_ms(void);
+
+/* Overflow-checked allocation: NULL if n*size overflows or malloc fails. */
+void *swkdd_alloc_array(size_t n, size_t size);
+void *swkdd_calloc_array(size_t n, size_t size);
+
+#endif

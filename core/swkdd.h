@@ -1,0 +1,254 @@
+/*
+ * swkdd.h — the one public header of libswkdd.
+ *
+ * libswkdd turns a triangle mesh of a skull into its SWKDD descriptor (synthetic wave
+ * kernel distance distribution, see docs/method.md and SPEC) and compares descriptors.
+ * It owns: mesh reading (OBJ, PLY, STL, OFF from memory), cleaning, simplification, the
+ * Laplace–Beltrami operator, the eigensolver, the descriptor and the similarity.
+ *
+ * Rules of the API, in the style of jansson:
+ *   - every name starts with swkdd_ / SWKDD_; objects are opaque and freed by their
+ *     own *_free function (NULL is accepted and ignored);
+ *   - functions that can fail take a swkdd_error * (may be NULL) and return NULL or a
+ *     negative number on failure, filling the error with a code, a text that names the
+ *     problem and, for parse errors, the line and byte offset;
+ *   - no I/O: the library reads only the bytes it is handed, keeps no global state and
+ *     may be called from several threads at once on different objects.
+ */
+#ifndef SWKDD_H
+#define SWKDD_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Bumped whenever a change alters descriptor values: descriptors of different versions
+ * are never compared. */
+#define SWKDD_FORMAT_VERSION 1
+
+/* ---------------------------------------------------------------------------------
+ * Errors
+ * ------------------------------------------------------------------------------- */
+typedef enum {
+    SWKDD_OK = 0,
+    SWKDD_ERR_USAGE,    /* invalid argument or parameter from the caller */
+    SWKDD_ERR_FORMAT,   /* the bytes are not a mesh format we know */
+    SWKDD_ERR_PARSE,    /* a known format, but malformed (line/offset say where) */
+    SWKDD_ERR_MESH,     /* parsed, but unusable: too few vertices, NaN coordinates, ... */
+    SWKDD_ERR_LIMIT,    /* exceeds a configured limit (vertex count, size) */
+    SWKDD_ERR_NOMEM,    /* allocation failed */
+    SWKDD_ERR_NUMERIC,  /* factorisation or eigensolver failed */
+    SWKDD_ERR_MISMATCH  /* descriptors with different parameters or versions */
+} swkdd_error_code;
+
+#define SWKDD_ERROR_TEXT_LENGTH 240
+
+typedef struct {
+    swkdd_error_code code;
+    long line;        /* 1-based text line of a parse error, 0 when not applicable */
+    long long offset; /* byte offset into the input, -1 when not applicable */
+    char text[SWKDD_ERROR_TEXT_LENGTH];
+} swkdd_error;
+
+/* A stable lower-case name for an error code ("parse", "limit", ...). */
+const char *swkdd_error_code_name(swkdd_error_code code);
+
+/* ---------------------------------------------------------------------------------
+ * Meshes
+ * ------------------------------------------------------------------------------- */
+typedef enum {
+    SWKDD_FORMAT_UNKNOWN = 0,
+    SWKDD_FORMAT_OBJ,
+    SWKDD_FORMAT_PLY,
+    SWKDD_FORMAT_STL,
+    SWKDD_FORMAT_OFF
+} swkdd_format;
+
+/* Byte encodings for writing; readers accept all of them. */
+typedef enum {
+    SWKDD_ENCODING_ASCII = 0,
+    SWKDD_ENCODING_BINARY_LE, /* PLY binary_little_endian, binary STL */
+    SWKDD_ENCODING_BINARY_BE  /* PLY binary_big_endian */
+} swkdd_encoding;
+
+/* Guards on what a reader will accept. A header count that the body cannot back is an
+ * error whatever these say: no allocation is driven by an unchecked count. */
+typedef struct {
+    size_t max_vertices; /* vertex records in the file; default 20,000,000 */
+    size_t max_faces;    /* triangles after fan triangulation; default 40,000,000 */
+} swkdd_read_limits;
+
+void swkdd_read_limits_init(swkdd_read_limits *limits);
+
+typedef struct swkdd_mesh swkdd_mesh;
+
+/* Detects the format from the content (magic words, binary STL size rule). */
+swkdd_format swkdd_detect_format(const void *data, size_t size);
+const char *swkdd_format_name(swkdd_format format);        /* "obj", "ply", ... */
+swkdd_format swkdd_format_from_name(const char *name);     /* "ply", ".PLY", "x.ply" */
+
+/* Parses a mesh from memory. The format is detected from the content; `hint` is used
+ * only when the content is ambiguous (SWKDD_FORMAT_UNKNOWN for none). Polygons are
+ * fan-triangulated and vertices with bit-identical coordinates are welded. `limits` may
+ * be NULL for the defaults. */
+swkdd_mesh *swkdd_mesh_read(const void *data, size_t size, swkdd_format hint,
+                            const swkdd_read_limits *limits, swkdd_error *error);
+
+/* Builds a mesh from arrays (copied): xyz has 3*nv doubles, tri 3*nf vertex indices. */
+swkdd_mesh *swkdd_mesh_new(const double *xyz, size_t nv, const uint32_t *tri, size_t nf,
+                           swkdd_error *error);
+swkdd_mesh *swkdd_mesh_copy(const swkdd_mesh *mesh);
+void swkdd_mesh_free(swkdd_mesh *mesh);
+
+size_t swkdd_mesh_vertex_count(const swkdd_mesh *mesh);
+size_t swkdd_mesh_face_count(const swkdd_mesh *mesh);
+const double *swkdd_mesh_vertices(const swkdd_mesh *mesh); /* 3 per vertex */
+const uint32_t *swkdd_mesh_faces(const swkdd_mesh *mesh);  /* 3 per triangle */
+swkdd_format swkdd_mesh_source_format(const swkdd_mesh *mesh);
+/* Vertex records in the source file before welding (0 for swkdd_mesh_new). */
+size_t swkdd_mesh_vertices_read(const swkdd_mesh *mesh);
+
+/* x' = A x + t with A the row-major 3x3 in affine[0..8] and t in affine[9..11]. */
+void swkdd_mesh_transform(swkdd_mesh *mesh, const double affine[12]);
+
+/* Serialises a mesh; *out is malloc'ed and owned by the caller. STL and OBJ ignore
+ * the byte order of BINARY_BE (STL is little-endian only; OBJ and OFF are text). */
+int swkdd_mesh_write(const swkdd_mesh *mesh, swkdd_format format, swkdd_encoding encoding,
+                     char **out, size_t *out_size, swkdd_error *error);
+
+/* ---------------------------------------------------------------------------------
+ * Cleaning and simplification (SPEC §2)
+ * ------------------------------------------------------------------------------- */
+typedef enum {
+    SWKDD_COMPONENTS_LARGEST = 0, /* keep the component with the largest area */
+    SWKDD_COMPONENTS_ALL = 1
+} swkdd_components;
+
+typedef struct {
+    size_t vertices_read;        /* vertex records in the file */
+    size_t vertices_in;          /* distinct vertices after welding */
+    size_t faces_in;             /* triangles as read */
+    size_t faces_degenerate;     /* dropped: repeated vertex or (near-)zero area */
+    size_t faces_duplicate;      /* dropped: same vertex set as an earlier face */
+    size_t vertices_unreferenced;/* dropped: used by no face */
+    size_t components;           /* connected components after cleaning */
+    size_t components_kept;
+    size_t boundary_loops;       /* of the kept surface */
+    size_t nonmanifold_edges;    /* edges with more than two faces (kept surface) */
+    size_t nonmanifold_vertices; /* vertices whose faces do not form one fan */
+    double kept_area_fraction;   /* kept area / cleaned area, in [0, 1] */
+    double area;                 /* kept surface area in input units squared */
+    double bbox_min[3], bbox_max[3]; /* of the kept surface, input units */
+    size_t vertices;             /* vertices the spectral step used */
+    size_t faces;                /* faces the spectral step used */
+    int simplified;              /* 1 if the vertex budget forced simplification */
+    size_t vertices_before_simplify;
+} swkdd_mesh_stats;
+
+/* Cleans in place as SPEC §2 says and fills the stats fields it owns (all but
+ * vertices_read when the mesh did not come from a reader, and the simplify fields).
+ * Fails with SWKDD_ERR_MESH if a referenced vertex is not finite or nothing is left. */
+int swkdd_mesh_clean(swkdd_mesh *mesh, swkdd_components mode, swkdd_mesh_stats *stats,
+                     swkdd_error *error);
+
+/* Quadric edge-collapse simplification (Garland–Heckbert) in place, to at most
+ * target_faces triangles. Keeps boundaries and does not flip triangles. */
+int swkdd_mesh_simplify(swkdd_mesh *mesh, size_t target_faces, swkdd_error *error);
+
+/* ---------------------------------------------------------------------------------
+ * Descriptor parameters
+ * ------------------------------------------------------------------------------- */
+typedef enum {
+    SWKDD_LAPLACIAN_COTAN = 0,     /* cotangent weights on the mesh as given */
+    SWKDD_LAPLACIAN_INTRINSIC = 1  /* intrinsic Delaunay on the tufted cover */
+} swkdd_laplacian;
+
+typedef struct {
+    int k;                 /* eigenpairs, default 100 */
+    int energies;          /* WKS energies E, default 100 */
+    double wks_variance;   /* v in sigma = v (e_max - e_min) / E, default 6 */
+    int samples;           /* sample points m, default 1000 */
+    int bins;              /* descriptor length I, default 64 */
+    swkdd_laplacian laplacian;
+    swkdd_components components;
+    size_t max_vertices;   /* vertex budget before simplification; 0 = no budget */
+} swkdd_params;
+
+void swkdd_params_init(swkdd_params *params);
+int swkdd_params_check(const swkdd_params *params, swkdd_error *error);
+const char *swkdd_laplacian_name(swkdd_laplacian laplacian); /* "cotan", "intrinsic" */
+int swkdd_laplacian_from_name(const char *name, swkdd_laplacian *out);
+
+/* ---------------------------------------------------------------------------------
+ * Descriptors
+ * ------------------------------------------------------------------------------- */
+typedef enum {
+    SWKDD_VARIANT_SWKDD = 0,
+    SWKDD_VARIANT_CDF = 1,  /* wkdd_cdf */
+    SWKDD_VARIANT_SVD = 2   /* wkdd_svd */
+} swkdd_variant;
+#define SWKDD_VARIANT_COUNT 3
+const char *swkdd_variant_name(swkdd_variant v); /* "swkdd", "wkdd_cdf", "wkdd_svd" */
+int swkdd_variant_from_name(const char *name, swkdd_variant *out);
+
+/* Wall time of each stage in milliseconds. */
+typedef struct {
+    double parse_ms, clean_ms, simplify_ms, laplacian_ms, eigs_ms, descriptor_ms, total_ms;
+} swkdd_timings;
+
+typedef struct swkdd_descriptor swkdd_descriptor;
+
+/* The whole pipeline on a mesh (not modified): clean, simplify to the vertex budget,
+ * normalise area, Laplacian, eigenpairs, descriptor. */
+swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *params,
+                                 swkdd_error *error);
+/* The same from file bytes; parse time is included in the timings. */
+swkdd_descriptor *swkdd_describe_bytes(const void *data, size_t size, swkdd_format hint,
+                                       const swkdd_read_limits *limits,
+                                       const swkdd_params *params, swkdd_error *error);
+
+/* Rebuilds a descriptor from stored parts (e.g. JSON or a database row); the arrays are
+ * copied. `version` must equal SWKDD_FORMAT_VERSION. stats may be NULL. */
+swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int version,
+                                              const double *eigenvalues, int k,
+                                              const double *swkdd, const double *wkdd_cdf,
+                                              const double *wkdd_svd, int bins,
+                                              const swkdd_mesh_stats *stats,
+                                              swkdd_error *error);
+void swkdd_descriptor_free(swkdd_descriptor *d);
+
+const swkdd_params *swkdd_descriptor_params(const swkdd_descriptor *d);
+int swkdd_descriptor_version(const swkdd_descriptor *d);
+const swkdd_mesh_stats *swkdd_descriptor_stats(const swkdd_descriptor *d);
+const swkdd_timings *swkdd_descriptor_timings(const swkdd_descriptor *d);
+/* The raw vector of a variant (length = bins): SWKDD, wkdd_cdf or wkdd_svd. */
+const double *swkdd_descriptor_vector(const swkdd_descriptor *d, swkdd_variant v);
+int swkdd_descriptor_bins(const swkdd_descriptor *d);
+const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count);
+
+/* The vector that distances are taken on: the variant's vector z-scored (SPEC §8).
+ * `out` has room for bins doubles. */
+void swkdd_descriptor_comparable(const swkdd_descriptor *d, swkdd_variant v, double *out);
+
+/* ---------------------------------------------------------------------------------
+ * Similarity (SPEC §8)
+ * ------------------------------------------------------------------------------- */
+/* 0 if a and b were computed with the same parameters and version; otherwise
+ * SWKDD_ERR_MISMATCH naming the first difference. */
+int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
+                           swkdd_error *error);
+/* Distance d = mean |a_j - b_j| over comparable vectors and similarity exp(-d). */
+int swkdd_compare(const swkdd_descriptor *a, const swkdd_descriptor *b, swkdd_variant v,
+                  double *distance, double *similarity, swkdd_error *error);
+/* The same on raw comparable vectors of length n: mean absolute difference. */
+double swkdd_vector_distance(const double *a, const double *b, int n);
+/* In-place z-score with the population standard deviation (constant vector -> zeros). */
+void swkdd_zscore(double *v, int n);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,17 @@
+#!/bin/sh
+# deps.sh — installs the Debian packages swkdd needs, only those that are missing.
+# Called by `make run`, `make test` and friends; a no-op when everything is present.
+set -eu
+PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev liblapacke-dev
+libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
+libcurl4-openssl-dev curl clang libclang-rt-14-dev"
+missing=""
+for p in $PKGS; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+[ -z "$missing" ] && exit 0
+echo "deps: installing$missing"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends $missing
