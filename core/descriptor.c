@@ -1,0 +1,120 @@
+/*
+ * descriptor.c — the descriptor object: allocation, accessors, rebuilding from stored
+ * parts, and the comparable (z-scored) form of each variant.
+ */
+#include "descriptor_stages.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+swkdd_descriptor *swkdd_descriptor_alloc(const swkdd_params *params, int k, int bins)
+{
+    swkdd_descriptor *d = calloc(1, sizeof *d);
+    if (!d)
+        return NULL;
+    d->params = *params;
+    d->version = SWKDD_FORMAT_VERSION;
+    d->k = k;
+    d->bins = bins;
+    d->eigenvalues = calloc((size_t)(k > 0 ? k : 1), sizeof(double));
+    int ok = d->eigenvalues != NULL;
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        d->vec[v] = calloc((size_t)bins, sizeof(double));
+        ok = ok && d->vec[v];
+    }
+    if (!ok) {
+        swkdd_descriptor_free(d);
+        return NULL;
+    }
+    return d;
+}
+
+void swkdd_descriptor_free(swkdd_descriptor *d)
+{
+    if (!d)
+        return;
+    free(d->eigenvalues);
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        free(d->vec[v]);
+    free(d);
+}
+
+static int all_finite(const double *x, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(x[i]))
+            return 0;
+    return 1;
+}
+
+swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int version,
+                                              const double *eigenvalues, int k,
+                                              const double *swkdd, const double *wkdd_cdf,
+                                              const double *wkdd_svd, int bins,
+                                              const swkdd_mesh_stats *stats, swkdd_error *e)
+{
+    if (version != SWKDD_FORMAT_VERSION) {
+        swkdd_error_set(e, SWKDD_ERR_MISMATCH,
+                        "descriptor format version %d; this build reads version %d", version,
+                        SWKDD_FORMAT_VERSION);
+        return NULL;
+    }
+    if (swkdd_params_check(params, e) < 0)
+        return NULL;
+    if (k != params->k || bins != params->bins) {
+        swkdd_error_set(e, SWKDD_ERR_USAGE,
+                        "%d eigenvalues and %d bins given, parameters say k = %d, bins = %d", k,
+                        bins, params->k, params->bins);
+        return NULL;
+    }
+    const double *src[SWKDD_VARIANT_COUNT] = {swkdd, wkdd_cdf, wkdd_svd};
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        if (!src[v] || !all_finite(src[v], bins)) {
+            swkdd_error_set(e, SWKDD_ERR_USAGE, "%s is missing or not finite",
+                            swkdd_variant_name((swkdd_variant)v));
+            return NULL;
+        }
+    }
+    if (!eigenvalues || !all_finite(eigenvalues, k)) {
+        swkdd_error_set(e, SWKDD_ERR_USAGE, "eigenvalues are missing or not finite");
+        return NULL;
+    }
+    swkdd_descriptor *d = swkdd_descriptor_alloc(params, k, bins);
+    if (!d) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    memcpy(d->eigenvalues, eigenvalues, (size_t)k * sizeof(double));
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        memcpy(d->vec[v], src[v], (size_t)bins * sizeof(double));
+    if (stats)
+        d->stats = *stats;
+    return d;
+}
+
+const swkdd_params *swkdd_descriptor_params(const swkdd_descriptor *d) { return &d->params; }
+int swkdd_descriptor_version(const swkdd_descriptor *d) { return d->version; }
+const swkdd_mesh_stats *swkdd_descriptor_stats(const swkdd_descriptor *d) { return &d->stats; }
+const swkdd_timings *swkdd_descriptor_timings(const swkdd_descriptor *d) { return &d->timings; }
+int swkdd_descriptor_bins(const swkdd_descriptor *d) { return d->bins; }
+
+const double *swkdd_descriptor_vector(const swkdd_descriptor *d, swkdd_variant v)
+{
+    return (unsigned)v < SWKDD_VARIANT_COUNT ? d->vec[v] : NULL;
+}
+
+const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count)
+{
+    if (count)
+        *count = d->k;
+    return d->eigenvalues;
+}
+
+void swkdd_descriptor_comparable(const swkdd_descriptor *d, swkdd_variant v, double *out)
+{
+    memcpy(out, d->vec[v], (size_t)d->bins * sizeof *out);
+    /* SWKDD is z-scored by definition (eq. 14); the other two are z-scored here (SPEC §8). */
+    if (v != SWKDD_VARIANT_SWKDD)
+        swkdd_zscore(out, d->bins);
+}

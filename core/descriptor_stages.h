@@ -1,0 +1,43 @@
+/*
+ * descriptor_stages.h — the stages between eigenpairs and the SWKDD vector (SPEC §5–7),
+ * shared by pipeline.c and the tests that check each stage on its own.
+ */
+#ifndef SWKDD_DESCRIPTOR_STAGES_H
+#define SWKDD_DESCRIPTOR_STAGES_H
+
+#include "internal.h"
+
+struct swkdd_descriptor {
+    swkdd_params params;
+    int version;
+    swkdd_mesh_stats stats;
+    swkdd_timings timings;
+    int k;
+    double *eigenvalues;              /* k, ascending, including the zero mode(s) */
+    int bins;
+    double *vec[SWKDD_VARIANT_COUNT]; /* bins each */
+};
+
+/* Allocates an empty descriptor with room for k eigenvalues and bins-long vectors. */
+swkdd_descriptor *swkdd_descriptor_alloc(const swkdd_params *params, int k, int bins);
+
+/* Index of the first non-zero eigenvalue: eigenvalues below ZERO_MODE_RATIO * lambda_max
+ * (in absolute value) are the constant modes of the components. */
+#define SWKDD_ZERO_MODE_RATIO 1e-7
+int swkdd_first_nonzero_mode(const double *evals, int k);
+
+/* SPEC §5: w_i for the kept eigenvalues evals[0..kept-1] (all > 0), written to w. */
+int swkdd_wks_weights(const double *evals, int kept, int energies, double variance,
+                      double *w, swkdd_error *error);
+
+/* SPEC §6: farthest-point samples. xyz (3n), mass (n). Writes m indices to samples and
+ * the normalised cell measure to mu (m). m = min(requested, n) is returned. */
+int swkdd_sample_farthest(const double *xyz, const double *mass, int n, int requested,
+                          int *samples, double *mu, swkdd_error *error);
+
+/* SPEC §7: from the m x K embedding psi (row-major, row a = psi(x_a)) and measure mu,
+ * the three vectors of length bins. */
+int swkdd_wkdd_vectors(const double *psi, int m, int kdim, const double *mu, int bins,
+                       double *swkdd, double *cdf, double *svd, swkdd_error *error);
+
+#endif

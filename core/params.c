@@ -1,0 +1,91 @@
+/*
+ * params.c — descriptor parameters: defaults, validation and the names of enums.
+ *
+ * The defaults are SPEC §4–7's. The laplacian and max_vertices defaults were chosen by
+ * `make bench-accuracy` and `make bench`; README.md records the figures behind them.
+ */
+#include "internal.h"
+
+#include <math.h>
+#include <string.h>
+#include <strings.h>
+
+/* Chosen from measurement, see README "Choosing the defaults". */
+#define DEFAULT_MAX_VERTICES 30000
+
+void swkdd_params_init(swkdd_params *p)
+{
+    p->k = 100;
+    p->energies = 100;
+    p->wks_variance = 6.0;
+    p->samples = 1000;
+    p->bins = 64;
+    p->laplacian = SWKDD_LAPLACIAN_COTAN;
+    p->components = SWKDD_COMPONENTS_LARGEST;
+    p->max_vertices = DEFAULT_MAX_VERTICES;
+}
+
+int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
+{
+    if (!p)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "no parameters");
+    if (p->k < 3 || p->k > 2000)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "k = %d: must be in [3, 2000]", p->k);
+    if (p->energies < 2 || p->energies > 100000)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "energies = %d: must be in [2, 100000]",
+                               p->energies);
+    if (!(p->wks_variance > 0.0) || !(p->wks_variance <= 1000.0))
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "wks_variance = %g: must be in (0, 1000]",
+                               p->wks_variance);
+    if (p->bins < 2 || p->bins > 4096)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "bins = %d: must be in [2, 4096]", p->bins);
+    if (p->samples < p->bins || p->samples > 20000)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE,
+                               "samples = %d: must be in [bins = %d, 20000]", p->samples,
+                               p->bins);
+    if (p->laplacian != SWKDD_LAPLACIAN_COTAN && p->laplacian != SWKDD_LAPLACIAN_INTRINSIC)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown laplacian %d", (int)p->laplacian);
+    if (p->components != SWKDD_COMPONENTS_LARGEST && p->components != SWKDD_COMPONENTS_ALL)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown components mode %d",
+                               (int)p->components);
+    if (p->max_vertices && p->max_vertices < (size_t)p->k + 2)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE,
+                               "max_vertices = %zu: must be 0 (no budget) or at least k + 2",
+                               p->max_vertices);
+    return 0;
+}
+
+const char *swkdd_laplacian_name(swkdd_laplacian l)
+{
+    return l == SWKDD_LAPLACIAN_INTRINSIC ? "intrinsic" : "cotan";
+}
+
+int swkdd_laplacian_from_name(const char *name, swkdd_laplacian *out)
+{
+    if (name && !strcasecmp(name, "cotan"))
+        *out = SWKDD_LAPLACIAN_COTAN;
+    else if (name && !strcasecmp(name, "intrinsic"))
+        *out = SWKDD_LAPLACIAN_INTRINSIC;
+    else
+        return -1;
+    return 0;
+}
+
+static const char *const variant_names[SWKDD_VARIANT_COUNT] = {"swkdd", "wkdd_cdf",
+                                                               "wkdd_svd"};
+
+const char *swkdd_variant_name(swkdd_variant v)
+{
+    return (unsigned)v < SWKDD_VARIANT_COUNT ? variant_names[v] : "unknown";
+}
+
+int swkdd_variant_from_name(const char *name, swkdd_variant *out)
+{
+    for (int i = 0; name && i < SWKDD_VARIANT_COUNT; i++) {
+        if (!strcasecmp(name, variant_names[i])) {
+            *out = (swkdd_variant)i;
+            return 0;
+        }
+    }
+    return -1;
+}

@@ -1,0 +1,161 @@
+/*
+ * pipeline.c — swkdd_describe: mesh in, descriptor out, each stage timed.
+ *
+ * clean -> simplify to the vertex budget -> scale to area 1 -> Laplacian -> eigenpairs
+ * -> WKS weights -> samples and measure -> wkdd vectors. The caller's mesh is never
+ * modified; all work happens on a copy.
+ */
+#include "descriptor_stages.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Cleaning and the vertex budget; fills the stats and the two timings. */
+static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *st,
+                        swkdd_timings *t, swkdd_error *e)
+{
+    double t0 = swkdd_now_ms();
+    if (swkdd_mesh_clean(m, p->components, st, e) < 0)
+        return -1;
+    double t1 = swkdd_now_ms();
+    t->clean_ms = t1 - t0;
+    st->vertices_before_simplify = m->nv;
+    if (p->max_vertices && m->nv > p->max_vertices) {
+        /* faces scale with vertices (F ~ 2V on a closed surface): keep the ratio */
+        size_t target = (size_t)((double)m->nf * (double)p->max_vertices / (double)m->nv);
+        if (swkdd_mesh_simplify(m, target, e) < 0)
+            return -1;
+        swkdd_mesh_stats after;
+        if (swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &after, e) < 0)
+            return -1;
+        st->simplified = 1;
+    }
+    t->simplify_ms = swkdd_now_ms() - t1;
+    st->vertices = m->nv;
+    st->faces = m->nf;
+    return 0;
+}
+
+static void scale_to_unit_area(swkdd_mesh *m)
+{
+    double area = swkdd_mesh_area(m, NULL);
+    double s = area > 0.0 ? 1.0 / sqrt(area) : 1.0;
+    for (size_t i = 0; i < 3 * m->nv; i++)
+        m->xyz[i] *= s;
+}
+
+/* Eigenpairs through the descriptor vectors, on a cleaned area-1 mesh. */
+static int spectral_descriptor(const swkdd_mesh *m, swkdd_descriptor *d, swkdd_error *e)
+{
+    const swkdd_params *p = &d->params;
+    int n = (int)m->nv, k = p->k;
+    if (m->nv < (size_t)k + 2)
+        return swkdd_error_set(e, SWKDD_ERR_MESH,
+                               "%zu usable vertices: k = %d eigenpairs need at least %d", m->nv,
+                               k, k + 2);
+    int rc = -1;
+    swkdd_csc L = {0};
+    double *mass = swkdd_alloc_array((size_t)n, sizeof *mass);
+    double *evecs = swkdd_alloc_array((size_t)n * k, sizeof *evecs);
+    double *w = swkdd_alloc_array((size_t)k, sizeof *w);
+    int *samples = swkdd_alloc_array((size_t)p->samples, sizeof *samples);
+    double *mu = swkdd_alloc_array((size_t)p->samples, sizeof *mu);
+    double *psi = swkdd_alloc_array((size_t)p->samples * k, sizeof *psi);
+    if (!mass || !evecs || !w || !samples || !mu || !psi) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for %d vertices", n);
+        goto done;
+    }
+    double t0 = swkdd_now_ms();
+    if (swkdd_laplacian_build(m, p->laplacian, &L, mass, e) < 0)
+        goto done;
+    double t1 = swkdd_now_ms();
+    if (swkdd_eigs(&L, mass, k, d->eigenvalues, evecs, NULL, e) < 0)
+        goto done;
+    double t2 = swkdd_now_ms();
+    int first = swkdd_first_nonzero_mode(d->eigenvalues, k), kept = k - first;
+    if (swkdd_wks_weights(d->eigenvalues + first, kept, p->energies, p->wks_variance, w, e) < 0)
+        goto done;
+    int ms = swkdd_sample_farthest(m->xyz, mass, n, p->samples, samples, mu, e);
+    if (ms < 0)
+        goto done;
+    if (ms < p->bins) {
+        swkdd_error_set(e, SWKDD_ERR_MESH, "%d sample points: bins = %d needs as many", ms,
+                        p->bins);
+        goto done;
+    }
+    for (int a = 0; a < ms; a++)
+        for (int i = 0; i < kept; i++)
+            psi[(size_t)a * kept + i] =
+                sqrt(w[i]) * evecs[(size_t)(first + i) * n + samples[a]];
+    if (swkdd_wkdd_vectors(psi, ms, kept, mu, p->bins, d->vec[SWKDD_VARIANT_SWKDD],
+                           d->vec[SWKDD_VARIANT_CDF], d->vec[SWKDD_VARIANT_SVD], e) < 0)
+        goto done;
+    d->timings.laplacian_ms = t1 - t0;
+    d->timings.eigs_ms = t2 - t1;
+    d->timings.descriptor_ms = swkdd_now_ms() - t2;
+    rc = 0;
+done:
+    swkdd_csc_free(&L);
+    free(mass);
+    free(evecs);
+    free(w);
+    free(samples);
+    free(mu);
+    free(psi);
+    return rc;
+}
+
+swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *params,
+                                 swkdd_error *e)
+{
+    double start = swkdd_now_ms();
+    swkdd_error_clear(e);
+    if (!mesh) {
+        swkdd_error_set(e, SWKDD_ERR_USAGE, "no mesh");
+        return NULL;
+    }
+    swkdd_params defaults;
+    if (!params) {
+        swkdd_params_init(&defaults);
+        params = &defaults;
+    }
+    if (swkdd_params_check(params, e) < 0)
+        return NULL;
+    swkdd_descriptor *d = swkdd_descriptor_alloc(params, params->k, params->bins);
+    swkdd_mesh *m = swkdd_mesh_copy(mesh);
+    if (!d || !m) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        goto fail;
+    }
+    if (prepare_mesh(m, params, &d->stats, &d->timings, e) < 0)
+        goto fail;
+    scale_to_unit_area(m);
+    if (spectral_descriptor(m, d, e) < 0)
+        goto fail;
+    swkdd_mesh_free(m);
+    d->timings.total_ms = swkdd_now_ms() - start;
+    return d;
+fail:
+    swkdd_mesh_free(m);
+    swkdd_descriptor_free(d);
+    return NULL;
+}
+
+swkdd_descriptor *swkdd_describe_bytes(const void *data, size_t size, swkdd_format hint,
+                                       const swkdd_read_limits *limits,
+                                       const swkdd_params *params, swkdd_error *e)
+{
+    double start = swkdd_now_ms();
+    swkdd_mesh *m = swkdd_mesh_read(data, size, hint, limits, e);
+    if (!m)
+        return NULL;
+    double parsed = swkdd_now_ms();
+    swkdd_descriptor *d = swkdd_describe(m, params, e);
+    swkdd_mesh_free(m);
+    if (d) {
+        d->timings.parse_ms = parsed - start;
+        d->timings.total_ms += parsed - start;
+    }
+    return d;
+}
