@@ -1,0 +1,83 @@
+/*
+ * cmd_compare.c — `swkdd compare A B`: the similarity of two skulls, each given as a
+ * mesh or as a descriptor JSON file.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "commands.h"
+#include "descriptor_json.h"
+#include "load.h"
+#include "options.h"
+
+static const char usage[] =
+    "usage: swkdd compare A B [options]\n"
+    "Similarity exp(-d) of two skulls; A and B are meshes or 'describe --json' files.\n"
+    "  --json             print similarity, distance and all three variants as JSON\n"
+    "  --variant NAME     swkdd (default), wkdd_cdf or wkdd_svd\n"
+    CLI_PARAM_USAGE;
+
+int cmd_compare(int argc, char **argv)
+{
+    int json = 0, npos = 0;
+    const char *variant_name = "swkdd";
+    cli_param_options po;
+    cli_option opts[16] = {{"json", OPT_FLAG, &json, 0, 0},
+                           {"variant", OPT_STRING, &variant_name, 0, 0}};
+    int n = 2;
+    cli_param_options_add(&po, opts, &n);
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int rc = pos ? cli_parse(argc, argv, opts, pos, &npos, usage) : EXIT_FAIL;
+    swkdd_variant variant = SWKDD_VARIANT_SWKDD;
+    if (rc == 0 && npos != 2) {
+        fprintf(stderr, "swkdd: compare takes two files\n%s", usage);
+        rc = EXIT_USAGE;
+    }
+    if (rc == 0 && swkdd_variant_from_name(variant_name, &variant) < 0) {
+        fprintf(stderr, "swkdd: --variant: '%s' is not swkdd, wkdd_cdf or wkdd_svd\n",
+                variant_name);
+        rc = EXIT_USAGE;
+    }
+    if (rc == 0)
+        rc = cli_param_options_finish(&po);
+    if (rc) {
+        free(pos);
+        return rc < 0 ? EXIT_OK : rc;
+    }
+    swkdd_descriptor *d[2] = {NULL, NULL};
+    swkdd_error err;
+    for (int i = 0; i < 2 && rc == 0; i++) {
+        d[i] = cli_load_descriptor(pos[i], &po.params, NULL, NULL, &err);
+        if (!d[i]) {
+            cli_print_error(pos[i], &err);
+            rc = cli_exit_code(&err);
+        }
+    }
+    double dist[SWKDD_VARIANT_COUNT], sim[SWKDD_VARIANT_COUNT];
+    for (int v = 0; v < SWKDD_VARIANT_COUNT && rc == 0; v++) {
+        if (swkdd_compare(d[0], d[1], (swkdd_variant)v, &dist[v], &sim[v], &err) < 0) {
+            fprintf(stderr, "swkdd: %s vs %s: %s\n", pos[0], pos[1], err.text);
+            rc = cli_exit_code(&err);
+        }
+    }
+    if (rc == 0 && json) {
+        json_t *variants = json_object();
+        for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+            json_object_set_new(variants, swkdd_variant_name((swkdd_variant)v),
+                                json_pack("{s:f, s:f}", "similarity", sim[v], "distance",
+                                          dist[v]));
+        json_t *o = json_pack("{s:s, s:s, s:s, s:f, s:f, s:o}", "a", pos[0], "b", pos[1],
+                              "variant", swkdd_variant_name(variant), "similarity",
+                              sim[variant], "distance", dist[variant], "variants", variants);
+        char *text = json_dumps(o, JSON_REAL_PRECISION(17));
+        printf("%s\n", text);
+        free(text);
+        json_decref(o);
+    } else if (rc == 0) {
+        printf("%.6f\n", sim[variant]);
+    }
+    swkdd_descriptor_free(d[0]);
+    swkdd_descriptor_free(d[1]);
+    free(pos);
+    return rc;
+}

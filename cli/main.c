@@ -1,0 +1,53 @@
+/*
+ * main.c — the `swkdd` binary: dispatches to a subcommand.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "swkdd.h"
+
+typedef struct {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} command;
+
+static const command commands[] = {
+    {"describe", cmd_describe, "the SWKDD descriptor of a mesh"},
+    {"compare", cmd_compare, "the similarity of two skulls"},
+    {"matrix", cmd_matrix, "the similarity matrix of many skulls (table, TSV, JSON, PNG)"},
+    {"serve", cmd_serve, "run the similarity search daemon"},
+    {"enroll", cmd_enroll, "enrol meshes into a daemon or a database"},
+    {"search", cmd_search, "rank the enrolled skulls by similarity to a mesh"},
+};
+
+static void print_usage(FILE *out)
+{
+    fprintf(out, "usage: swkdd COMMAND [options]   (swkdd COMMAND --help for details)\n\n");
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
+    fprintf(out, "\nExit codes: 0 success, 1 failure, 2 usage error, 3 bad input.\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        print_usage(stderr);
+        return EXIT_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        print_usage(stdout);
+        return EXIT_OK;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("swkdd descriptor format %d\n", SWKDD_FORMAT_VERSION);
+        return EXIT_OK;
+    }
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (!strcmp(argv[1], commands[i].name))
+            return commands[i].run(argc - 1, argv + 1);
+    fprintf(stderr, "swkdd: unknown command '%s'\n", argv[1]);
+    print_usage(stderr);
+    return EXIT_USAGE;
+}
