@@ -1,0 +1,324 @@
+/*
+ * test_descriptor.c — the stages after the eigensolver, each against an independent
+ * reference: WKS weights (they sum to 1 by construction, SPEC §5), farthest-point
+ * sampling and its measure (SPEC §6), and the wkdd vectors against a brute-force
+ * computation (naive distances, LAPACK dsyev instead of dsyevd, direct CDF counting;
+ * tolerance 1e-10 absolute on values of order 1). Also the similarity rules (SPEC §8) and
+ * the JSON codec's round trip and strictness.
+ */
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "descriptor_json.h"
+#include "descriptor_stages.h"
+
+static unsigned long long rng_state = 88172645463325252ULL;
+static double uniform(void)
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (double)(rng_state >> 11) / 9007199254740992.0;
+}
+
+static void test_wks_weights(void)
+{
+    double ev[99], w[99];
+    for (int i = 0; i < 99; i++)
+        ev[i] = 12.0 * (i + 1) * (1.0 + 0.01 * uniform());
+    CHECK(swkdd_wks_weights(ev, 99, 100, 6.0, w, NULL) == 0, "weights computed");
+    double sum = 0.0;
+    int positive = 1;
+    for (int i = 0; i < 99; i++) {
+        sum += w[i];
+        positive &= w[i] > 0.0;
+    }
+    CHECK(fabs(sum - 1.0) < 1e-12, "weights sum to 1 (got %.15f)", sum);
+    CHECK(positive, "every weight positive");
+    swkdd_error err;
+    CHECK(swkdd_wks_weights(ev, 1, 100, 6.0, w, &err) < 0 && err.code == SWKDD_ERR_MESH,
+          "one eigenvalue is an error");
+    double flat[3] = {5, 5, 5};
+    CHECK(swkdd_wks_weights(flat, 3, 100, 6.0, w, &err) < 0, "no energy band is an error");
+    double zero_modes[5] = {-1e-12, 3e-13, 10.0, 20.0, 30.0};
+    CHECK(swkdd_first_nonzero_mode(zero_modes, 5) == 2, "two zero modes detected");
+}
+
+static void test_sampling(void)
+{
+    enum { N = 500 };
+    double xyz[3 * N], mass[N], mu[N];
+    int samples[N];
+    for (int i = 0; i < N; i++) {
+        for (int d = 0; d < 3; d++)
+            xyz[3 * i + d] = uniform();
+        mass[i] = 0.5 + uniform();
+    }
+    int m = swkdd_sample_farthest(xyz, mass, N, 100, samples, mu, NULL);
+    CHECK(m == 100, "100 samples (got %d)", m);
+    double total = 0.0;
+    int distinct = 1;
+    for (int a = 0; a < m; a++) {
+        total += mu[a];
+        for (int b = 0; b < a; b++)
+            distinct &= samples[a] != samples[b];
+    }
+    CHECK(fabs(total - 1.0) < 1e-12, "measure sums to 1 (%.15f)", total);
+    CHECK(distinct, "samples are distinct");
+    /* the first sample is the vertex farthest from the mass-weighted centroid */
+    double c[3] = {0, 0, 0}, mt = 0.0;
+    for (int i = 0; i < N; i++) {
+        for (int d = 0; d < 3; d++)
+            c[d] += mass[i] * xyz[3 * i + d];
+        mt += mass[i];
+    }
+    int far = 0;
+    double far_d = -1;
+    for (int i = 0; i < N; i++) {
+        double dd = 0;
+        for (int d = 0; d < 3; d++)
+            dd += pow(xyz[3 * i + d] - c[d] / mt, 2);
+        if (dd > far_d) {
+            far_d = dd;
+            far = i;
+        }
+    }
+    CHECK(samples[0] == far, "first sample %d is the farthest from the centroid (%d)",
+          samples[0], far);
+    /* the second is the vertex farthest from the first */
+    int second = 0;
+    double sd = -1;
+    for (int i = 0; i < N; i++) {
+        double dd = 0;
+        for (int d = 0; d < 3; d++)
+            dd += pow(xyz[3 * i + d] - xyz[3 * far + d], 2);
+        if (dd > sd) {
+            sd = dd;
+            second = i;
+        }
+    }
+    CHECK(samples[1] == second, "second sample is the farthest from the first");
+    /* fewer vertices than requested: every vertex, measure = normalised mass */
+    int all = swkdd_sample_farthest(xyz, mass, 50, 100, samples, mu, NULL);
+    CHECK(all == 50, "all 50 vertices sampled");
+    double m50 = 0.0;
+    for (int i = 0; i < 50; i++)
+        m50 += mass[i];
+    int ok = 1;
+    for (int a = 0; a < all; a++)
+        ok &= fabs(mu[a] - mass[samples[a]] / m50) < 1e-15;
+    CHECK(ok, "measure of single-vertex cells is the normalised mass");
+}
+
+/* Brute force SPEC §7 on a small embedding. */
+static void reference_wkdd(const double *psi, int m, int kd, const double *mu, int bins,
+                           double *sw, double *cdf, double *svd)
+{
+    double *D = calloc((size_t)m * m, sizeof *D);
+    for (int a = 0; a < m; a++)
+        for (int b = 0; b < m; b++) {
+            double s = 0;
+            for (int i = 0; i < kd; i++)
+                s += pow(psi[a * kd + i] - psi[b * kd + i], 2);
+            D[a * m + b] = sqrt(s);
+        }
+    double mean = 0, var = 0;
+    for (int a = 0; a < m; a++)
+        for (int b = 0; b < m; b++)
+            mean += mu[a] * mu[b] * D[a * m + b];
+    for (int a = 0; a < m; a++)
+        for (int b = 0; b < m; b++)
+            var += mu[a] * mu[b] * pow(D[a * m + b] - mean, 2);
+    for (int i = 0; i < m * m; i++)
+        D[i] = (D[i] - mean) / sqrt(var);
+    double lo = INFINITY, hi = -INFINITY, pairs = 0;
+    for (int a = 0; a < m; a++)
+        for (int b = 0; b < m; b++)
+            if (a != b) {
+                lo = fmin(lo, D[a * m + b]);
+                hi = fmax(hi, D[a * m + b]);
+                pairs += mu[a] * mu[b];
+            }
+    for (int j = 0; j < bins; j++) {
+        double t = lo + (j + 1) * (hi - lo) / bins, below = 0;
+        for (int a = 0; a < m; a++)
+            for (int b = 0; b < m; b++)
+                if (a != b && D[a * m + b] <= t)
+                    below += mu[a] * mu[b];
+        cdf[j] = below / pairs;
+    }
+    double *K = calloc((size_t)m * m, sizeof *K), *ev = calloc((size_t)m, sizeof *ev);
+    for (int a = 0; a < m; a++)
+        for (int b = 0; b < m; b++)
+            K[a * m + b] = sqrt(mu[a]) * D[a * m + b] * sqrt(mu[b]);
+    LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'N', 'L', m, K, m, ev);
+    for (int j = 0; j < bins; j++) { /* the j-th largest magnitude, by selection */
+        int best = -1;
+        for (int i = 0; i < m; i++)
+            if (!isnan(ev[i]) && (best < 0 || fabs(ev[i]) > fabs(ev[best])))
+                best = i;
+        svd[j] = exp(fabs(ev[best]));
+        ev[best] = NAN;
+    }
+    for (int j = 0; j < bins; j++)
+        sw[j] = svd[j] * cdf[j];
+    swkdd_zscore(sw, bins);
+    free(D);
+    free(K);
+    free(ev);
+}
+
+static void test_wkdd_against_reference(void)
+{
+    enum { M = 120, KD = 7, BINS = 16 };
+    double psi[M * KD], mu[M], total = 0;
+    for (int i = 0; i < M * KD; i++)
+        psi[i] = uniform() - 0.5;
+    for (int a = 0; a < M; a++)
+        total += (mu[a] = 0.2 + uniform());
+    for (int a = 0; a < M; a++)
+        mu[a] /= total;
+    double sw[BINS], cdf[BINS], svd[BINS], rsw[BINS], rcdf[BINS], rsvd[BINS];
+    CHECK(swkdd_wkdd_vectors(psi, M, KD, mu, BINS, sw, cdf, svd, NULL) == 0, "wkdd computed");
+    reference_wkdd(psi, M, KD, mu, BINS, rsw, rcdf, rsvd);
+    double e_sw = 0, e_cdf = 0, e_svd = 0, sq = 0;
+    for (int j = 0; j < BINS; j++) {
+        e_sw = fmax(e_sw, fabs(sw[j] - rsw[j]));
+        e_cdf = fmax(e_cdf, fabs(cdf[j] - rcdf[j]));
+        e_svd = fmax(e_svd, fabs(svd[j] - rsvd[j]));
+        sq += log(svd[j]) * log(svd[j]);
+    }
+    CHECK(e_cdf < 1e-10, "cdf matches brute force (max err %g)", e_cdf);
+    CHECK(e_svd < 1e-10, "svd matches dsyev (max err %g)", e_svd);
+    CHECK(e_sw < 1e-9, "swkdd matches (max err %g)", e_sw);
+    CHECK(cdf[BINS - 1] == 1.0, "cdf ends at 1");
+    CHECK(sq <= 1.0 + 1e-12, "sum of squared singular values <= 1 (%g)", sq);
+    int monotone = 1;
+    for (int j = 1; j < BINS; j++)
+        monotone &= cdf[j] >= cdf[j - 1] && svd[j] <= svd[j - 1];
+    CHECK(monotone, "cdf non-decreasing, svd non-increasing");
+}
+
+static swkdd_descriptor *fake_descriptor(const swkdd_params *p, double shift)
+{
+    double ev[100], sw[64], cdf[64], svd[64];
+    for (int i = 0; i < p->k; i++)
+        ev[i] = i ? 10.0 * i : 0.0;
+    for (int j = 0; j < p->bins; j++) {
+        cdf[j] = (j + 1.0) / p->bins;
+        svd[j] = exp(0.9 * exp(-0.1 * j - shift));
+        sw[j] = svd[j] * cdf[j];
+    }
+    swkdd_zscore(sw, p->bins);
+    return swkdd_descriptor_from_parts(p, SWKDD_FORMAT_VERSION, ev, p->k, sw, cdf, svd,
+                                       p->bins, NULL, NULL);
+}
+
+static void test_similarity_rules(void)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_descriptor *a = fake_descriptor(&p, 0.0), *b = fake_descriptor(&p, 0.3);
+    CHECK(a && b, "descriptors built from parts");
+    double d, s, d2, s2;
+    CHECK(swkdd_compare(a, a, SWKDD_VARIANT_SWKDD, &d, &s, NULL) == 0 && d == 0 && s == 1,
+          "self-similarity is exactly 1");
+    CHECK(swkdd_compare(a, b, SWKDD_VARIANT_CDF, &d, &s, NULL) == 0 && d < 1e-12,
+          "equal CDFs give distance 0 on the cdf variant");
+    CHECK(swkdd_compare(a, b, SWKDD_VARIANT_SVD, &d, &s, NULL) == 0 && d > 0 && s < 1,
+          "different SVDs give a distance");
+    swkdd_compare(b, a, SWKDD_VARIANT_SVD, &d2, &s2, NULL);
+    CHECK(d == d2, "distance is symmetric");
+    CHECK(fabs(s - exp(-d)) < 1e-15, "similarity is exp(-d)");
+    swkdd_params q = p;
+    q.samples = 500;
+    swkdd_descriptor *c = fake_descriptor(&q, 0.0);
+    swkdd_error err;
+    CHECK(swkdd_compare(a, c, SWKDD_VARIANT_SWKDD, &d, &s, &err) < 0 &&
+              err.code == SWKDD_ERR_MISMATCH && strstr(err.text, "samples"),
+          "different parameters refuse to compare: %s", err.text);
+    CHECK(swkdd_descriptor_from_parts(&p, SWKDD_FORMAT_VERSION + 1, NULL, p.k, NULL, NULL, NULL,
+                                      p.bins, NULL, &err) == NULL &&
+              err.code == SWKDD_ERR_MISMATCH,
+          "another format version is refused");
+    swkdd_descriptor_free(a);
+    swkdd_descriptor_free(b);
+    swkdd_descriptor_free(c);
+}
+
+/* Re-parses JSON text after replacing the first `from` with `to`; 1 if accepted. */
+static int accepts_edited(const char *text, const char *from, const char *to)
+{
+    const char *at = strstr(text, from);
+    if (!at)
+        return -1;
+    size_t n = strlen(text) + strlen(to) + 1;
+    char *edited = malloc(n);
+    snprintf(edited, n, "%.*s%s%s", (int)(at - text), text, to, at + strlen(from));
+    json_t *o = json_loads(edited, 0, NULL);
+    swkdd_descriptor *d = o ? descriptor_from_json(o, NULL) : NULL;
+    int ok = d != NULL;
+    swkdd_descriptor_free(d);
+    json_decref(o);
+    free(edited);
+    return ok;
+}
+
+static void test_json_codec(void)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_descriptor *a = fake_descriptor(&p, 0.1);
+    json_t *o = descriptor_to_json(a, "x.obj", "obj", 1.0);
+    char *text = json_dumps(o, JSON_REAL_PRECISION(17));
+    swkdd_error err;
+    swkdd_descriptor *b = descriptor_from_json(o, &err);
+    CHECK(b != NULL, "round trip parses");
+    int same = b != NULL;
+    for (int v = 0; b && v < SWKDD_VARIANT_COUNT; v++)
+        same &= !memcmp(swkdd_descriptor_vector(a, v), swkdd_descriptor_vector(b, v),
+                        64 * sizeof(double));
+    CHECK(same, "round trip is bit-identical");
+    json_t *again = json_loads(text, 0, NULL);
+    swkdd_descriptor *c = descriptor_from_json(again, NULL);
+    CHECK(c && !memcmp(swkdd_descriptor_vector(a, 0), swkdd_descriptor_vector(c, 0),
+                       64 * sizeof(double)),
+          "17-digit text round trip is bit-identical");
+    CHECK(accepts_edited(text, "\"version\": 1", "\"version\": 2") == 0, "version 2 rejected");
+    CHECK(accepts_edited(text, "\"bins\": 64", "\"bins\": 63") == 0, "length mismatch rejected");
+    CHECK(accepts_edited(text, "\"laplacian\": \"cotan\"", "\"laplacian\": \"x\"") == 0,
+          "unknown laplacian rejected");
+    CHECK(accepts_edited(text, "\"wkdd_cdf\": [", "\"wkdd_cdf\": [\"a\", ") == 0,
+          "non-number rejected");
+    CHECK(accepts_edited(text, "\"wkdd_cdf\": [", "\"wkdd_cdf\": [2.0, ") == 0 ||
+              accepts_edited(text, "\"wkdd_cdf\": [", "\"wkdd_cdf\": [2.0, ") == -1,
+          "cdf above 1 rejected");
+    CHECK(accepts_edited(text, "\"swkdd\": [", "\"swkdd\": [5.0, ") == 0,
+          "swkdd that is not z-scored (or the wrong length) rejected");
+    CHECK(accepts_edited(text, "\"file\"", "\"unknown_extra\": 1, \"file\"") == 1,
+          "unknown fields are ignored");
+    json_t *no_params = json_deep_copy(o);
+    json_object_del(no_params, "params");
+    CHECK(descriptor_from_json(no_params, &err) == NULL && strstr(err.text, "params"),
+          "missing params named: %s", err.text);
+    json_decref(no_params);
+    swkdd_descriptor_free(a);
+    swkdd_descriptor_free(b);
+    swkdd_descriptor_free(c);
+    json_decref(o);
+    json_decref(again);
+    free(text);
+}
+
+int main(void)
+{
+    test_wks_weights();
+    test_sampling();
+    test_wkdd_against_reference();
+    test_similarity_rules();
+    test_json_codec();
+    return check_report("test_descriptor");
+}
