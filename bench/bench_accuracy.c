@@ -1,0 +1,246 @@
+/*
+ * bench_accuracy.c — `make bench-accuracy`: the identification benchmark.
+ *
+ * Every skull in the data directory is enrolled as-is (the gallery). Each is then
+ * perturbed — quadric decimation to 50/25/12.5/6.5 % of its faces, rigid motion with
+ * scale, Gaussian vertex noise of 0.1 mean edge length (RMS), five small holes, and
+ * re-encoding in every format — and each perturbed copy is searched against the
+ * gallery. Reported per perturbation: similarity to its source (mean, min) and how often
+ * the source ranks first. openforge_skull_c and _d are one identity (near-duplicates).
+ * Usage: bench_accuracy DATA_DIR [--laplacian L] [--max-vertices N] [--variant V]
+ *        [--samples M] [--k K] [--verbose]
+ */
+#include <dirent.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "load.h"
+#include "perturb.h"
+#include "swkdd.h"
+
+enum { MAX_SKULLS = 64, PERTURBATIONS = 14 };
+
+typedef struct {
+    const char *name;
+    swkdd_format format;
+    swkdd_encoding encoding;
+    double decimate; /* fraction of faces kept, 0 = no decimation */
+} perturbation;
+
+static const perturbation perturbations[PERTURBATIONS] = {
+    {"decimate 50%", 0, 0, 0.5},
+    {"decimate 25%", 0, 0, 0.25},
+    {"decimate 12.5%", 0, 0, 0.125},
+    {"decimate 6.5%", 0, 0, 0.065},
+    {"rigid+scale", 0, 0, 0},
+    {"noise 0.1 edge", 0, 0, 0},
+    {"5 small holes", 0, 0, 0},
+    {"as obj", SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, 0},
+    {"as ply ascii", SWKDD_FORMAT_PLY, SWKDD_ENCODING_ASCII, 0},
+    {"as ply binary le", SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE, 0},
+    {"as ply binary be", SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_BE, 0},
+    {"as stl ascii", SWKDD_FORMAT_STL, SWKDD_ENCODING_ASCII, 0},
+    {"as stl binary", SWKDD_FORMAT_STL, SWKDD_ENCODING_BINARY_LE, 0},
+    {"as off", SWKDD_FORMAT_OFF, SWKDD_ENCODING_ASCII, 0},
+};
+
+typedef struct {
+    char *name;
+    swkdd_mesh *mesh;
+    swkdd_descriptor *desc;
+    int identity;
+} skull;
+
+/* c and d are one identity; every other file its own. */
+static int identity_of(const char *name, int index)
+{
+    if (strstr(name, "openforge_skull_c") || strstr(name, "openforge_skull_d"))
+        return 1000;
+    return index;
+}
+
+static swkdd_mesh *make_perturbed(const swkdd_mesh *src, int p, int seed)
+{
+    const perturbation *pt = &perturbations[p];
+    if (pt->decimate > 0) {
+        swkdd_mesh *m = swkdd_mesh_copy(src);
+        swkdd_mesh_stats st;
+        if (!m || swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &st, NULL) < 0 ||
+            swkdd_mesh_simplify(m, (size_t)(pt->decimate * swkdd_mesh_face_count(m)), NULL) < 0) {
+            swkdd_mesh_free(m);
+            return NULL;
+        }
+        return m;
+    }
+    if (p == 4) {
+        swkdd_mesh *m = swkdd_mesh_copy(src);
+        perturb_rigid(m, 1.7, (uint64_t)seed);
+        return m;
+    }
+    if (p == 5)
+        return perturb_noise(src, 0.1, (uint64_t)seed);
+    if (p == 6) {
+        int per = (int)(swkdd_mesh_face_count(src) / 1000);
+        return perturb_holes(src, 5, per < 10 ? 10 : per, (uint64_t)seed);
+    }
+    char *buf = NULL;
+    size_t size = 0;
+    swkdd_mesh *m = NULL;
+    if (swkdd_mesh_write(src, pt->format, pt->encoding, &buf, &size, NULL) == 0)
+        m = swkdd_mesh_read(buf, size, SWKDD_FORMAT_UNKNOWN, NULL, NULL);
+    free(buf);
+    return m;
+}
+
+/* Rank-1 identity of a query: the gallery skull with the highest similarity. */
+static int best_match(const swkdd_descriptor *q, skull *g, int n, swkdd_variant v)
+{
+    int best = -1;
+    double best_s = -1.0;
+    for (int i = 0; i < n; i++) {
+        double s = 0.0;
+        if (swkdd_compare(q, g[i].desc, v, NULL, &s, NULL) == 0 && s > best_s) {
+            best_s = s;
+            best = i;
+        }
+    }
+    return best;
+}
+
+static int compare_names(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static int load_gallery(const char *dirpath, const swkdd_params *p, skull *g)
+{
+    DIR *dir = opendir(dirpath);
+    char *names[MAX_SKULLS];
+    int n = 0;
+    for (struct dirent *e; dir && (e = readdir(dir)) && n < MAX_SKULLS;)
+        if (swkdd_format_from_name(e->d_name) != SWKDD_FORMAT_UNKNOWN)
+            names[n++] = strdup(e->d_name);
+    if (dir)
+        closedir(dir);
+    qsort(names, (size_t)n, sizeof *names, compare_names);
+    int kept = 0;
+    for (int i = 0; i < n; i++) {
+        char path[4096], *data = NULL;
+        size_t size = 0;
+        swkdd_error err;
+        snprintf(path, sizeof path, "%s/%s", dirpath, names[i]);
+        swkdd_mesh *m = NULL;
+        if (cli_read_file(path, &data, &size, &err) == 0)
+            m = swkdd_mesh_read(data, size, swkdd_format_from_name(names[i]), NULL, &err);
+        free(data);
+        swkdd_descriptor *d = m ? swkdd_describe(m, p, &err) : NULL;
+        if (!d) {
+            fprintf(stderr, "bench_accuracy: %s: %s\n", names[i], err.text);
+            swkdd_mesh_free(m);
+            free(names[i]);
+            continue;
+        }
+        g[kept] = (skull){names[i], m, d, identity_of(names[i], i)};
+        kept++;
+    }
+    return kept;
+}
+
+static void print_gallery_spread(skull *g, int n, swkdd_variant v)
+{
+    double lo = 1, hi = 0, sum = 0;
+    int pairs = 0;
+    for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++) {
+            if (g[i].identity == g[j].identity)
+                continue;
+            double s = 0;
+            swkdd_compare(g[i].desc, g[j].desc, v, NULL, &s, NULL);
+            lo = s < lo ? s : lo;
+            hi = s > hi ? s : hi;
+            sum += s;
+            pairs++;
+        }
+    printf("different skulls: %d pairs, similarity mean %.3f, min %.3f, max %.3f\n\n", pairs,
+           pairs ? sum / pairs : 0, lo, hi);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        fprintf(stderr, "usage: bench_accuracy DATA_DIR [--laplacian L] [--max-vertices N] "
+                        "[--variant V] [--samples M] [--k K] [--verbose]\n");
+        return 2;
+    }
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_variant v = SWKDD_VARIANT_SWKDD;
+    int verbose = 0;
+    for (int i = 2; i < argc; i++) {
+        if (!strcmp(argv[i], "--laplacian") && i + 1 < argc)
+            swkdd_laplacian_from_name(argv[++i], &p.laplacian);
+        else if (!strcmp(argv[i], "--max-vertices") && i + 1 < argc)
+            p.max_vertices = (size_t)atol(argv[++i]);
+        else if (!strcmp(argv[i], "--samples") && i + 1 < argc)
+            p.samples = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--k") && i + 1 < argc)
+            p.k = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--variant") && i + 1 < argc)
+            swkdd_variant_from_name(argv[++i], &v);
+        else if (!strcmp(argv[i], "--verbose"))
+            verbose = 1;
+    }
+    printf("params: k=%d samples=%d bins=%d laplacian=%s max_vertices=%zu variant=%s\n", p.k,
+           p.samples, p.bins, swkdd_laplacian_name(p.laplacian), p.max_vertices,
+           swkdd_variant_name(v));
+    skull g[MAX_SKULLS];
+    int n = load_gallery(argv[1], &p, g);
+    printf("gallery: %d skulls\n", n);
+    print_gallery_spread(g, n, v);
+    printf("%-18s %8s %8s %8s\n", "perturbation", "sim_mean", "sim_min", "top1");
+    int total_top1 = 0, total = 0, decimation_ok = 1;
+    for (int pi = 0; pi < PERTURBATIONS; pi++) {
+        double sum = 0, lo = 1;
+        int top1 = 0, count = 0;
+        for (int i = 0; i < n; i++) {
+            swkdd_error err;
+            swkdd_mesh *m = make_perturbed(g[i].mesh, pi, i + 1);
+            swkdd_descriptor *d = m ? swkdd_describe(m, &p, &err) : NULL;
+            double s = 0;
+            int hit = 0;
+            if (d) {
+                swkdd_compare(d, g[i].desc, v, NULL, &s, NULL);
+                int b = best_match(d, g, n, v);
+                hit = b >= 0 && g[b].identity == g[i].identity;
+            }
+            if (verbose)
+                printf("    %-26s %-18s %.4f %s%s\n", g[i].name, perturbations[pi].name, s,
+                       hit ? "rank 1" : "MISSED", d ? "" : " (describe failed)");
+            sum += s;
+            lo = s < lo ? s : lo;
+            top1 += hit;
+            count++;
+            swkdd_descriptor_free(d);
+            swkdd_mesh_free(m);
+        }
+        printf("%-18s %8.4f %8.4f %5d/%d\n", perturbations[pi].name, count ? sum / count : 0,
+               lo, top1, count);
+        fflush(stdout);
+        if (perturbations[pi].decimate > 0 && count && sum / count < 0.95)
+            decimation_ok = 0;
+        total_top1 += top1;
+        total += count;
+    }
+    double rate = total ? 100.0 * total_top1 / total : 0;
+    printf("\noverall top-1: %d/%d = %.1f%% (target >= 95%%): %s\n", total_top1, total, rate,
+           rate >= 95.0 ? "met" : "MISSED");
+    printf("mean similarity >= 0.95 at every decimation level: %s\n",
+           decimation_ok ? "met" : "MISSED");
+    for (int i = 0; i < n; i++) {
+        swkdd_descriptor_free(g[i].desc);
+        swkdd_mesh_free(g[i].mesh);
+        free(g[i].name);
+    }
+    return 0;
+}

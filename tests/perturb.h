@@ -1,0 +1,198 @@
+/*
+ * perturb.h — the perturbations that the accuracy benchmark and the pipeline tests apply
+ * to real skulls: rigid motion with uniform scale, vertex noise, small border holes, and
+ * a geodesic sphere of any resolution. Header-only so tests and benches share one copy.
+ * All randomness comes from a seeded xorshift generator: runs are repeatable.
+ */
+#ifndef SWKDD_PERTURB_H
+#define SWKDD_PERTURB_H
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "swkdd.h"
+
+typedef struct {
+    uint64_t s;
+} perturb_rng;
+
+static inline double perturb_uniform(perturb_rng *r)
+{
+    r->s ^= r->s << 13;
+    r->s ^= r->s >> 7;
+    r->s ^= r->s << 17;
+    return (double)(r->s >> 11) / 9007199254740992.0;
+}
+
+static inline double perturb_gauss(perturb_rng *r)
+{
+    double u = perturb_uniform(r), v = perturb_uniform(r);
+    return sqrt(-2.0 * log(u > 1e-300 ? u : 1e-300)) * cos(2.0 * M_PI * v);
+}
+
+/* Rotation about a random axis by a random angle, scale `scale`, a translation. */
+static inline void perturb_rigid(swkdd_mesh *m, double scale, uint64_t seed)
+{
+    perturb_rng r = {seed * 2654435761u + 1};
+    double ax[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
+    double len = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+    for (int i = 0; i < 3; i++)
+        ax[i] /= len;
+    double th = 0.3 + 2.5 * perturb_uniform(&r), c = cos(th), s = sin(th), t = 1 - c;
+    double x = ax[0], y = ax[1], z = ax[2];
+    double a[12] = {
+        scale * (t * x * x + c),     scale * (t * x * y - s * z), scale * (t * x * z + s * y),
+        scale * (t * x * y + s * z), scale * (t * y * y + c),     scale * (t * y * z - s * x),
+        scale * (t * x * z - s * y), scale * (t * y * z + s * x), scale * (t * z * z + c),
+        100.0 * perturb_gauss(&r),   -50.0 * perturb_gauss(&r),   25.0 * perturb_gauss(&r)};
+    swkdd_mesh_transform(m, a);
+}
+
+static inline double perturb_mean_edge(const swkdd_mesh *m)
+{
+    const double *x = swkdd_mesh_vertices(m);
+    const uint32_t *f = swkdd_mesh_faces(m);
+    size_t nf = swkdd_mesh_face_count(m);
+    double sum = 0.0;
+    for (size_t i = 0; i < nf; i++)
+        for (int e = 0; e < 3; e++) {
+            const double *p = x + 3 * (size_t)f[3 * i + e], *q = x + 3 * (size_t)f[3 * i + (e + 1) % 3];
+            sum += sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                        (p[2] - q[2]) * (p[2] - q[2]));
+        }
+    return nf ? sum / (3.0 * nf) : 0.0;
+}
+
+/* Gaussian noise with RMS displacement `fraction` x the mean edge length. */
+static inline swkdd_mesh *perturb_noise(const swkdd_mesh *m, double fraction, uint64_t seed)
+{
+    perturb_rng r = {seed * 40503u + 7};
+    size_t nv = swkdd_mesh_vertex_count(m);
+    double sigma = fraction * perturb_mean_edge(m) / sqrt(3.0);
+    double *x = malloc(3 * nv * sizeof *x);
+    memcpy(x, swkdd_mesh_vertices(m), 3 * nv * sizeof *x);
+    for (size_t i = 0; i < 3 * nv; i++)
+        x[i] += sigma * perturb_gauss(&r);
+    swkdd_mesh *out = swkdd_mesh_new(x, nv, swkdd_mesh_faces(m), swkdd_mesh_face_count(m), NULL);
+    free(x);
+    return out;
+}
+
+/* Removes `holes` patches of about `faces_per_hole` faces each: the faces nearest (by
+ * centroid) to randomly chosen face centroids. Leaves open borders, as on a damaged skull. */
+static inline swkdd_mesh *perturb_holes(const swkdd_mesh *m, int holes, int faces_per_hole,
+                                        uint64_t seed)
+{
+    perturb_rng r = {seed * 69069u + 3};
+    size_t nf = swkdd_mesh_face_count(m);
+    const double *x = swkdd_mesh_vertices(m);
+    const uint32_t *f = swkdd_mesh_faces(m);
+    double *cent = malloc(3 * nf * sizeof *cent), *dist = malloc(nf * sizeof *dist);
+    char *gone = calloc(nf, 1);
+    for (size_t i = 0; i < nf; i++)
+        for (int d = 0; d < 3; d++)
+            cent[3 * i + d] = (x[3 * (size_t)f[3 * i] + d] + x[3 * (size_t)f[3 * i + 1] + d] +
+                               x[3 * (size_t)f[3 * i + 2] + d]) / 3.0;
+    for (int h = 0; h < holes; h++) {
+        size_t c = (size_t)(perturb_uniform(&r) * nf) % nf;
+        for (size_t i = 0; i < nf; i++) {
+            double d2 = 0;
+            for (int d = 0; d < 3; d++)
+                d2 += (cent[3 * i + d] - cent[3 * c + d]) * (cent[3 * i + d] - cent[3 * c + d]);
+            dist[i] = d2;
+        }
+        for (int k = 0; k < faces_per_hole; k++) { /* selection of the nearest faces */
+            size_t best = (size_t)-1;
+            for (size_t i = 0; i < nf; i++)
+                if (!gone[i] && (best == (size_t)-1 || dist[i] < dist[best]))
+                    best = i;
+            if (best == (size_t)-1)
+                break;
+            gone[best] = 1;
+        }
+    }
+    uint32_t *kept = malloc(3 * nf * sizeof *kept);
+    size_t nk = 0;
+    for (size_t i = 0; i < nf; i++)
+        if (!gone[i]) {
+            memcpy(kept + 3 * nk, f + 3 * i, 3 * sizeof *kept);
+            nk++;
+        }
+    swkdd_mesh *out = swkdd_mesh_new(x, swkdd_mesh_vertex_count(m), kept, nk, NULL);
+    free(cent);
+    free(dist);
+    free(gone);
+    free(kept);
+    return out;
+}
+
+/* Geodesic sphere of frequency n: each icosahedron face split into n^2 triangles and
+ * projected to the unit sphere; 10 n^2 + 2 vertices (n = 71 gives 50,412). */
+static inline swkdd_mesh *perturb_geodesic_sphere(int n)
+{
+    static const double ico[12][3] = {{-1, 1.618033988749895, 0}, {1, 1.618033988749895, 0},
+        {-1, -1.618033988749895, 0}, {1, -1.618033988749895, 0}, {0, -1, 1.618033988749895},
+        {0, 1, 1.618033988749895}, {0, -1, -1.618033988749895}, {0, 1, -1.618033988749895},
+        {1.618033988749895, 0, -1}, {1.618033988749895, 0, 1}, {-1.618033988749895, 0, -1},
+        {-1.618033988749895, 0, 1}};
+    static const int faces[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11},
+        {1, 5, 9}, {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2},
+        {3, 2, 6}, {3, 6, 8}, {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7},
+        {9, 8, 1}};
+    size_t per = (size_t)(n + 1) * (n + 2) / 2;
+    double *x = malloc(20 * per * 3 * sizeof *x);
+    uint32_t *t = malloc(20 * (size_t)n * n * 3 * sizeof *t);
+    size_t nt = 0;
+    for (int fi = 0; fi < 20; fi++) {
+        size_t base = (size_t)fi * per;
+        for (int i = 0; i <= n; i++)
+            for (int j = 0; j <= n - i; j++) {
+                /* corners summed in index order: a point on an edge shared by two faces
+                 * gets bit-identical coordinates from both, so the weld joins them */
+                int id[3] = {faces[fi][0], faces[fi][1], faces[fi][2]};
+                double w[3] = {n - i - j, i, j};
+                for (int a = 0; a < 3; a++)
+                    for (int b = a + 1; b < 3; b++)
+                        if (id[b] < id[a]) {
+                            int ti = id[a]; id[a] = id[b]; id[b] = ti;
+                            double tw = w[a]; w[a] = w[b]; w[b] = tw;
+                        }
+                double p[3], len = 0;
+                for (int d = 0; d < 3; d++) {
+                    p[d] = (w[0] * ico[id[0]][d] + w[1] * ico[id[1]][d] + w[2] * ico[id[2]][d]) / n;
+                    len += p[d] * p[d];
+                }
+                size_t v = base + (size_t)i * (2 * n + 3 - i) / 2 + j;
+                for (int d = 0; d < 3; d++)
+                    x[3 * v + d] = p[d] / sqrt(len);
+            }
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n - i; j++) {
+                uint32_t a = (uint32_t)(base + (size_t)i * (2 * n + 3 - i) / 2 + j);
+                uint32_t b = (uint32_t)(base + (size_t)(i + 1) * (2 * n + 2 - i) / 2 + j);
+                uint32_t c = a + 1;
+                t[3 * nt] = a, t[3 * nt + 1] = b, t[3 * nt + 2] = c, nt++;
+                if (j < n - i - 1) {
+                    uint32_t d = b + 1;
+                    t[3 * nt] = c, t[3 * nt + 1] = b, t[3 * nt + 2] = d, nt++;
+                }
+            }
+    }
+    /* weld the faces' shared edge points through a binary PLY round trip */
+    swkdd_mesh *raw = swkdd_mesh_new(x, 20 * per, t, nt, NULL);
+    free(x);
+    free(t);
+    char *buf = NULL;
+    size_t size = 0;
+    swkdd_mesh *out = NULL;
+    if (raw && swkdd_mesh_write(raw, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE, &buf, &size,
+                                NULL) == 0)
+        out = swkdd_mesh_read(buf, size, SWKDD_FORMAT_PLY, NULL, NULL);
+    free(buf);
+    swkdd_mesh_free(raw);
+    return out;
+}
+
+#endif
