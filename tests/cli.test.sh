@@ -1,0 +1,91 @@
+#!/bin/sh
+# cli.test.sh — the command line as a contract: exit codes (0 ok, 2 usage, 3 bad input),
+# error messages that start "swkdd: FILE:", describe --json on every sample skull with the
+# documented keys, byte-identical output for the same input, compare and matrix outputs.
+# Runs from the repo root; SWKDD_BIN names the binary (tests/run.sh sets it).
+BIN=${SWKDD_BIN:-build/swkdd}
+DATA=${SWKDD_DATA:-data/skulls}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+pass=0; fail=0
+ok()   { pass=$((pass + 1)); }
+bad()  { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+expect_exit() { # CODE DESCRIPTION CMD...
+    want=$1; what=$2; shift 2
+    "$@" >"$T/out" 2>"$T/err"; got=$?
+    if [ "$got" -eq "$want" ]; then ok; else bad "$what: exit $got, want $want: $(head -c 300 "$T/err")"; fi
+}
+expect_grep() { # PATTERN FILE DESCRIPTION
+    if grep -q -- "$1" "$2"; then ok; else bad "$3: '$1' not in $(head -c 300 "$2")"; fi
+}
+
+expect_exit 0 "top-level --help" "$BIN" --help
+expect_exit 2 "no command" "$BIN"
+expect_exit 2 "unknown command" "$BIN" frobnicate
+for c in describe compare matrix serve enroll search; do
+    expect_exit 0 "$c --help" "$BIN" "$c" --help
+    expect_grep "usage: swkdd $c" "$T/out" "$c --help prints its usage"
+done
+expect_exit 2 "describe without a file" "$BIN" describe
+expect_exit 2 "describe with an unknown option" "$BIN" describe --bogus "$DATA/openforge_skull_b.stl"
+expect_exit 2 "describe --k not a number" "$BIN" describe --k ten "$DATA/openforge_skull_b.stl"
+expect_exit 2 "describe --k out of range" "$BIN" describe --k 1 "$DATA/openforge_skull_b.stl"
+expect_exit 2 "describe --components wrong" "$BIN" describe --components some "$DATA/openforge_skull_b.stl"
+expect_exit 3 "describe a missing file" "$BIN" describe "$T/missing.obj"
+expect_grep "^swkdd: $T/missing.obj:" "$T/err" "missing file message names the file"
+printf 'v 0 0 0\nv 1 0 0\nf 1 2 9\n' >"$T/bad.obj"
+expect_exit 3 "describe a broken OBJ" "$BIN" describe "$T/bad.obj"
+expect_grep "^swkdd: $T/bad.obj:.*line 3" "$T/err" "broken OBJ message names file and line"
+head -c 3000 /dev/urandom >"$T/noise.bin"
+expect_exit 3 "describe binary garbage" "$BIN" describe "$T/noise.bin"
+expect_grep "^swkdd: $T/noise.bin:" "$T/err" "garbage message names the file"
+
+for f in "$DATA"/*.obj "$DATA"/*.stl; do
+    b=$(basename "$f")
+    expect_exit 0 "describe --json $b" "$BIN" describe --json "$f"
+    cp "$T/out" "$T/$b.json"
+    for key in '"file"' '"format"' '"vertices_in"' '"vertices"' '"faces"' '"components"' \
+               '"boundary_loops"' '"nonmanifold_edges"' '"kept_area_fraction"' '"simplified"' \
+               '"k": 100' '"energies": 100' '"wks_variance"' '"samples": 1000' '"bins": 64' \
+               '"version": 1' '"eigenvalues"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"' \
+               '"timings_ms"' '"read"' '"laplacian"' '"eigs"' '"descriptor"' '"total"'; do
+        expect_grep "$key" "$T/$b.json" "$b JSON has $key"
+    done
+done
+
+f="$DATA/openforge_skull_e.stl"
+"$BIN" describe --json --no-timings "$f" >"$T/run1.json"
+"$BIN" describe --json --no-timings "$f" >"$T/run2.json"
+if cmp -s "$T/run1.json" "$T/run2.json" && [ -s "$T/run1.json" ]; then ok; else bad "describe twice is not byte-identical"; fi
+if grep -q timings_ms "$T/run1.json"; then bad "--no-timings still prints timings"; else ok; fi
+expect_exit 0 "describe summary" "$BIN" describe "$f"
+expect_grep "^swkdd " "$T/out" "summary prints the vector"
+
+expect_exit 0 "compare mesh with its own JSON" "$BIN" compare "$f" "$T/openforge_skull_e.stl.json"
+expect_grep "^1.000000$" "$T/out" "a mesh and its own descriptor have similarity 1"
+expect_exit 0 "compare --json" "$BIN" compare --json "$T/openforge_skull_c.stl.json" "$T/openforge_skull_d.stl.json"
+for key in '"similarity"' '"distance"' '"variants"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"'; do
+    expect_grep "$key" "$T/out" "compare --json has $key"
+done
+expect_exit 2 "compare with one file" "$BIN" compare "$f"
+expect_exit 2 "compare --variant wrong" "$BIN" compare --variant nope "$f" "$f"
+"$BIN" describe --json --k 50 "$DATA/openforge_skull_b.stl" >"$T/k50.json"
+expect_exit 3 "compare descriptors with different k" "$BIN" compare "$T/k50.json" "$T/openforge_skull_b.stl.json"
+expect_grep "k differs" "$T/err" "the mismatch is named"
+sed 's/"version": 1/"version": 7/' "$T/openforge_skull_b.stl.json" >"$T/v7.json"
+expect_exit 3 "compare a descriptor of another version" "$BIN" compare "$T/v7.json" "$T/openforge_skull_b.stl.json"
+expect_grep "version 7" "$T/err" "the version is named"
+printf '{"params": ' >"$T/trunc.json"
+expect_exit 3 "compare truncated JSON" "$BIN" compare "$T/trunc.json" "$f"
+expect_grep "^swkdd: $T/trunc.json:" "$T/err" "truncated JSON message names the file"
+
+J="$T/openforge_skull_c.stl.json $T/openforge_skull_d.stl.json $T/openforge_skull_b.stl.json"
+expect_exit 0 "matrix --tsv" "$BIN" matrix --tsv $J
+if [ "$(wc -l <"$T/out")" -eq 4 ]; then ok; else bad "matrix --tsv prints a header and 3 rows"; fi
+expect_exit 0 "matrix --json" "$BIN" matrix --json $J
+expect_grep '"similarity": \[\[1' "$T/out" "matrix JSON starts with self-similarity 1"
+expect_exit 0 "matrix --png" "$BIN" matrix --png "$T/m.png" $J
+if [ "$(head -c 4 "$T/m.png" | od -An -c | tr -d ' ')" = "211PNG" ]; then ok; else bad "matrix --png writes a PNG"; fi
+expect_exit 2 "matrix --json --tsv" "$BIN" matrix --json --tsv $J
+
+echo "cli: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

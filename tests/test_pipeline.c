@@ -1,0 +1,234 @@
+/*
+ * test_pipeline.c — the whole descriptor on the repo's real skulls (SPEC §9):
+ * invariance to rigid motion and scale (similarity >= 0.999), resolution independence
+ * (the same skull at 50k and 5k vertices is closer than any other skull), the vertex-
+ * budget path (>= 0.95 to the unsimplified descriptor), small border holes (>= 0.98),
+ * determinism (bit-identical), thread safety (two threads give the sequential result),
+ * and the refusal of meshes too small for k eigenpairs.
+ */
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "load.h"
+#include "meshgen.h"
+#include "perturb.h"
+#include "swkdd.h"
+
+static swkdd_mesh *load(const char *name)
+{
+    char path[1024], *data = NULL;
+    size_t size = 0;
+    swkdd_error err;
+    snprintf(path, sizeof path, "%s/%s", check_data_dir(), name);
+    if (cli_read_file(path, &data, &size, &err) < 0) {
+        fprintf(stderr, "%s: %s\n", path, err.text);
+        return NULL;
+    }
+    swkdd_mesh *m = swkdd_mesh_read(data, size, swkdd_format_from_name(name), NULL, &err);
+    if (!m)
+        fprintf(stderr, "%s: %s\n", path, err.text);
+    free(data);
+    return m;
+}
+
+static swkdd_descriptor *describe(const swkdd_mesh *m, size_t max_vertices)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.max_vertices = max_vertices;
+    swkdd_error err;
+    swkdd_descriptor *d = swkdd_describe(m, &p, &err);
+    if (!d)
+        fprintf(stderr, "describe: %s\n", err.text);
+    return d;
+}
+
+static double similarity(const swkdd_descriptor *a, const swkdd_descriptor *b)
+{
+    double s = -1;
+    if (!a || !b || swkdd_compare(a, b, SWKDD_VARIANT_SWKDD, NULL, &s, NULL) < 0)
+        return -1;
+    return s;
+}
+
+static void test_rigid_motion_and_scale(void)
+{
+    static const char *names[] = {"odedstein_skull_low.obj", "openforge_skull_b.stl",
+                                  "openforge_skull_e.stl"};
+    for (int i = 0; i < 3; i++) {
+        swkdd_mesh *m = load(names[i]);
+        if (!m) {
+            CHECK(0, "%s loads", names[i]);
+            continue;
+        }
+        swkdd_mesh *moved = swkdd_mesh_copy(m);
+        perturb_rigid(moved, 3.5, (uint64_t)i + 11);
+        swkdd_descriptor *a = describe(m, 0), *b = describe(moved, 0);
+        double s = similarity(a, b);
+        CHECK(s >= 0.999, "%s: rigid motion + scale 3.5 similarity %.6f >= 0.999", names[i], s);
+        swkdd_descriptor_free(a);
+        swkdd_descriptor_free(b);
+        swkdd_mesh_free(m);
+        swkdd_mesh_free(moved);
+    }
+}
+
+static const char *all_skulls[] = {
+    "odedstein_skull.obj",   "odedstein_skull_low.obj", "openforge_skull_a.stl",
+    "openforge_skull_b.stl", "openforge_skull_c.stl",   "openforge_skull_d.stl",
+    "openforge_skull_e.stl", "openforge_skull_f.stl",   "openforge_skull_g.stl"};
+enum { SKULLS = 9 };
+
+static void test_resolution_pair_and_gallery(void)
+{
+    swkdd_descriptor *d[SKULLS] = {0};
+    for (int i = 0; i < SKULLS; i++) {
+        swkdd_mesh *m = load(all_skulls[i]);
+        d[i] = m ? describe(m, SIZE_MAX / 2) : NULL; /* the default budget is tested below */
+        CHECK(d[i] != NULL, "%s describes", all_skulls[i]);
+        swkdd_mesh_free(m);
+    }
+    double pair = similarity(d[0], d[1]);
+    CHECK(pair >= 0.9, "odedstein 50k vs 5k similarity %.4f >= 0.9", pair);
+    for (int j = 2; j < SKULLS; j++) {
+        double s0 = similarity(d[0], d[j]), s1 = similarity(d[1], d[j]);
+        CHECK(pair > s0 && pair > s1,
+              "odedstein pair (%.4f) closer than odedstein vs %s (%.4f, %.4f)", pair,
+              all_skulls[j], s0, s1);
+    }
+    double cd = similarity(d[4], d[5]);
+    for (int j = 0; j < SKULLS; j++) {
+        if (j == 4 || j == 5)
+            continue;
+        double sc = similarity(d[4], d[j]);
+        CHECK(cd > sc, "near-duplicates c~d (%.4f) closer than c vs %s (%.4f)", cd,
+              all_skulls[j], sc);
+    }
+    for (int i = 0; i < SKULLS; i++)
+        swkdd_descriptor_free(d[i]);
+}
+
+static void test_vertex_budget(void)
+{
+    swkdd_mesh *m = load("odedstein_skull.obj");
+    if (!m) {
+        CHECK(0, "odedstein_skull.obj loads");
+        return;
+    }
+    swkdd_descriptor *full = describe(m, 0), *budget = describe(m, 10000);
+    CHECK(full && !swkdd_descriptor_stats(full)->simplified, "no budget: not simplified");
+    CHECK(budget && swkdd_descriptor_stats(budget)->simplified &&
+              swkdd_descriptor_stats(budget)->vertices <= 10000 &&
+              swkdd_descriptor_stats(budget)->vertices >= 9000,
+          "budget 10000: simplified to %zu vertices",
+          budget ? swkdd_descriptor_stats(budget)->vertices : 0);
+    double s = similarity(full, budget);
+    CHECK(s >= 0.95, "simplified to 10k vertices: similarity %.4f >= 0.95", s);
+    swkdd_descriptor *dflt = describe(m, 30000);
+    double s2 = similarity(full, dflt);
+    CHECK(s2 >= 0.97, "simplified to 30k vertices: similarity %.4f >= 0.97", s2);
+    swkdd_descriptor_free(full);
+    swkdd_descriptor_free(budget);
+    swkdd_descriptor_free(dflt);
+    swkdd_mesh_free(m);
+}
+
+static void test_small_holes(void)
+{
+    swkdd_mesh *m = load("openforge_skull_c.stl");
+    swkdd_mesh *holed = m ? perturb_holes(m, 5, 15, 5) : NULL;
+    swkdd_descriptor *a = m ? describe(m, 0) : NULL, *b = holed ? describe(holed, 0) : NULL;
+    CHECK(b && swkdd_descriptor_stats(b)->boundary_loops >= 3,
+          "holes opened (%zu boundary loops)", b ? swkdd_descriptor_stats(b)->boundary_loops : 0);
+    double s = similarity(a, b);
+    CHECK(s >= 0.98, "five small border holes: similarity %.4f >= 0.98", s);
+    swkdd_descriptor_free(a);
+    swkdd_descriptor_free(b);
+    swkdd_mesh_free(m);
+    swkdd_mesh_free(holed);
+}
+
+typedef struct {
+    const swkdd_mesh *mesh;
+    swkdd_descriptor *out;
+} job;
+
+static void *describe_thread(void *arg)
+{
+    job *j = arg;
+    j->out = describe(j->mesh, 0);
+    return NULL;
+}
+
+static int same_descriptor(const swkdd_descriptor *a, const swkdd_descriptor *b)
+{
+    if (!a || !b)
+        return 0;
+    int k = 0;
+    const double *ea = swkdd_descriptor_eigenvalues(a, &k), *eb = swkdd_descriptor_eigenvalues(b, NULL);
+    int same = !memcmp(ea, eb, (size_t)k * sizeof *ea);
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        same &= !memcmp(swkdd_descriptor_vector(a, v), swkdd_descriptor_vector(b, v),
+                        (size_t)swkdd_descriptor_bins(a) * sizeof(double));
+    return same;
+}
+
+static void test_determinism_and_threads(void)
+{
+    swkdd_mesh *m = load("openforge_skull_c.stl"), *n = load("openforge_skull_e.stl");
+    if (!m || !n) {
+        CHECK(0, "skulls load");
+        return;
+    }
+    swkdd_descriptor *a1 = describe(m, 0), *a2 = describe(m, 0), *b1 = describe(n, 0);
+    CHECK(same_descriptor(a1, a2), "the same mesh twice gives bit-identical descriptors");
+    job jobs[2] = {{m, NULL}, {n, NULL}};
+    pthread_t t[2];
+    for (int i = 0; i < 2; i++)
+        pthread_create(&t[i], NULL, describe_thread, &jobs[i]);
+    for (int i = 0; i < 2; i++)
+        pthread_join(t[i], NULL);
+    CHECK(same_descriptor(a1, jobs[0].out) && same_descriptor(b1, jobs[1].out),
+          "two threads at once give the sequential results");
+    swkdd_descriptor_free(a1);
+    swkdd_descriptor_free(a2);
+    swkdd_descriptor_free(b1);
+    swkdd_descriptor_free(jobs[0].out);
+    swkdd_descriptor_free(jobs[1].out);
+    swkdd_mesh_free(m);
+    swkdd_mesh_free(n);
+}
+
+static void test_too_small(void)
+{
+    swkdd_mesh *m = meshgen_icosphere(1); /* 42 vertices < k + 2 = 102 */
+    swkdd_error err;
+    swkdd_descriptor *d = swkdd_describe(m, NULL, &err);
+    CHECK(d == NULL && err.code == SWKDD_ERR_MESH && strstr(err.text, "k = 100"),
+          "42-vertex mesh refused: %s", d ? "(accepted)" : err.text);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.k = 20;
+    p.samples = 42;
+    p.bins = 16;
+    d = swkdd_describe(m, &p, &err);
+    CHECK(d != NULL, "the same mesh with k = 20 works: %s", d ? "ok" : err.text);
+    swkdd_descriptor_free(d);
+    swkdd_params_init(&p);
+    p.k = 1;
+    CHECK(swkdd_describe(m, &p, &err) == NULL && err.code == SWKDD_ERR_USAGE, "k = 1 refused");
+    swkdd_mesh_free(m);
+}
+
+int main(void)
+{
+    test_too_small();
+    test_rigid_motion_and_scale();
+    test_determinism_and_threads();
+    test_small_holes();
+    test_vertex_budget();
+    test_resolution_pair_and_gallery();
+    return check_report("test_pipeline");
+}
