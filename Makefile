@@ -42,6 +42,9 @@ $(B)/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
+# server/migrations.c embeds schema/*.sql with .incbin: rebuild it when one changes.
+$(B)/server/migrations.o: $(wildcard schema/*.sql)
+
 $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@
 	ar rcs $@ $^

@@ -1,0 +1,110 @@
+/*
+ * store.h — the SQLite database of skull records, descriptors, originals and jobs.
+ *
+ * One database file in WAL mode with foreign keys on. A store owns one writer
+ * connection (callers serialise writes with store_writer_lock, which the registry holds
+ * across a transaction and the matching index update) and a pool of reader connections
+ * for concurrent reads. Every multi-row change runs inside store_begin/store_commit.
+ * Functions return 0 (or a count / 1 for "found") on success and -1 with the error set.
+ */
+#ifndef SWKDD_STORE_H
+#define SWKDD_STORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "record.h"
+#include "swkdd.h"
+
+typedef struct store store;
+typedef struct store_conn store_conn;
+
+enum { STORE_CREATE = 1, STORE_READONLY = 2 };
+
+/* Opens (creating it with STORE_CREATE) and migrates the database to the schema this
+ * binary embeds. Refuses a database whose schema is newer than the binary. */
+store *store_open(const char *path, int flags, swkdd_error *e);
+/* Checkpoints the WAL into the database file and closes every connection. */
+void store_close(store *s);
+int store_checkpoint(store *s, swkdd_error *e);
+int store_schema_version(store *s);
+const char *store_path(const store *s);
+
+/* A reader connection from the pool (blocks while all are busy); give it back. */
+store_conn *store_reader(store *s, swkdd_error *e);
+void store_release(store *s, store_conn *c);
+/* The writer connection, exclusively until unlock. */
+store_conn *store_writer_lock(store *s);
+void store_writer_unlock(store *s);
+
+int store_begin(store_conn *c, swkdd_error *e); /* BEGIN IMMEDIATE */
+int store_commit(store_conn *c, swkdd_error *e);
+void store_rollback(store_conn *c);
+/* Runs SQL text without results (tests, maintenance). */
+int store_exec(store_conn *c, const char *sql, swkdd_error *e);
+/* PRAGMA integrity_check; *ok = 1 when the answer is "ok". */
+int store_integrity_check(store_conn *c, int *ok, swkdd_error *e);
+
+/* Database-wide settings; get returns 1 found (value malloc'ed), 0 absent. */
+int store_meta_get(store_conn *c, const char *key, char **value, swkdd_error *e);
+int store_meta_set(store_conn *c, const char *key, const char *value, swkdd_error *e);
+
+/* ---- skulls (store_skulls.c) ------------------------------------------------------ */
+
+/* Inserts the record, its vectors and (if any) its original bytes; inside a transaction.
+ * A mesh SHA-256 already present fails with APP_ERR_CONFLICT and its id in existing. */
+int store_skull_insert(store_conn *c, const skull_new *r, char existing[SKULL_ID_SIZE],
+                       swkdd_error *e);
+/* 1 and the id when a record has this mesh SHA-256 / descriptor hash, 0 when none. */
+int store_skull_by_mesh_sha(store_conn *c, const char *sha, char id[SKULL_ID_SIZE],
+                            swkdd_error *e);
+int store_skull_by_descriptor_sha(store_conn *c, const char *sha, char id[SKULL_ID_SIZE],
+                                  swkdd_error *e);
+
+enum { STORE_WITH_DESCRIPTOR = 1 };
+/* 1 found (out filled; free with record_free), 0 no such id. */
+int store_skull_get(store_conn *c, const char *id, unsigned flags, skull_record *out,
+                    swkdd_error *e);
+/* The original bytes (malloc'ed): 1 found, 0 no such id; *size = 0 and *bytes NULL when
+ * the record has no original. */
+int store_skull_mesh(store_conn *c, const char *id, void **bytes, size_t *size,
+                     swkdd_error *e);
+
+typedef struct {
+    const char *sex;          /* exact, NULL = any */
+    const char *tag;          /* records carrying this tag */
+    const char *label_prefix; /* label starts with (case-sensitive) */
+    const char *population;
+    const char *case_number;
+} skull_filter;
+
+/* Records after pk `after` (0 = from the start) in enrolment order, at most limit;
+ * *next is the pk to continue from, 0 at the end. out is malloc'ed (free each with
+ * record_free, then free()). */
+int store_skull_list(store_conn *c, const skull_filter *f, int64_t after, int limit,
+                     skull_record **out, int *count, int64_t *next, swkdd_error *e);
+int store_skull_count(store_conn *c, const skull_filter *f, int64_t *count, swkdd_error *e);
+
+/* Applies the fields set in patch; 1 updated (out, if not NULL, gets the new record),
+ * 0 no such id. Inside a transaction. */
+int store_skull_patch(store_conn *c, const char *id, const skull_meta *patch,
+                      skull_record *out, swkdd_error *e);
+/* 1 deleted (with vectors and original), 0 no such id. Inside a transaction. */
+int store_skull_delete(store_conn *c, const char *id, swkdd_error *e);
+
+/* Every record's index data in pk order: the three raw vectors (bins each) and the
+ * metadata the search filters use. Returns the number of rows or -1; a non-zero return
+ * of fn stops the scan with that error. */
+typedef int (*store_scan_fn)(void *ctx, int64_t pk, const char *id, const skull_meta *meta,
+                             const double *vectors[SWKDD_VARIANT_COUNT], int bins,
+                             swkdd_error *e);
+int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error *e);
+
+/* ---- internals shared by the store_*.c files ------------------------------------- */
+typedef struct sqlite3_stmt sqlite3_stmt;
+/* A cached prepared statement of the connection (reset, bindings cleared). */
+sqlite3_stmt *store_stmt(store_conn *c, int slot, const char *sql, swkdd_error *e);
+int store_sqlite_error(store_conn *c, const char *what, swkdd_error *e);
+enum { STORE_STMT_SLOTS = 48 };
+
+#endif

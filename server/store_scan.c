@@ -1,0 +1,106 @@
+/*
+ * store_scan.c — the start-up read of every record's vectors and filter metadata.
+ *
+ * The daemon's start-up time with a million records is this function, so it reads the
+ * two tables in pk order side by side (two sequential b-tree walks, no per-row lookups)
+ * inside one read transaction (a consistent snapshot), and hands out pointers into
+ * SQLite's row buffers instead of copies.
+ */
+#include "store.h"
+
+#include <sqlite3.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "apperr.h"
+#include "internal.h"
+
+enum { SLOT_SCAN_VEC = 30, SLOT_SCAN_META = 31 };
+
+/* Tags are "[]" for most records; only parse the others. */
+static json_t *tags_of(sqlite3_stmt *st, int col)
+{
+    const char *t = (const char *)sqlite3_column_text(st, col);
+    return t && strcmp(t, "[]") ? json_loads(t, 0, NULL) : NULL;
+}
+
+static int emit(sqlite3_stmt *meta, sqlite3_stmt *vec, store_scan_fn fn, void *ctx,
+                double *buf, swkdd_error *e)
+{
+    int bins = sqlite3_column_int(vec, 1);
+    const double *v[SWKDD_VARIANT_COUNT];
+    for (int i = 0; i < SWKDD_VARIANT_COUNT; i++) {
+        const void *blob = sqlite3_column_blob(vec, 2 + i);
+        if (sqlite3_column_bytes(vec, 2 + i) != 8 * bins)
+            return swkdd_error_set(e, APP_ERR_STORAGE, "record pk %lld: vector length",
+                                   (long long)sqlite3_column_int64(vec, 0));
+        doubles_from_le(blob, (size_t)bins, buf + (size_t)i * (size_t)bins);
+        v[i] = buf + (size_t)i * (size_t)bins;
+    }
+    skull_meta m;
+    meta_init(&m);
+    m.set = META_ALL;
+    m.label = (char *)sqlite3_column_text(meta, 2);
+    m.case_number = (char *)sqlite3_column_text(meta, 3);
+    m.sex = (char *)sqlite3_column_text(meta, 4);
+    m.has_age = sqlite3_column_type(meta, 5) != SQLITE_NULL;
+    m.age = sqlite3_column_double(meta, 5);
+    m.population = (char *)sqlite3_column_text(meta, 6);
+    m.tags = tags_of(meta, 7);
+    int rc = fn(ctx, sqlite3_column_int64(meta, 0), (const char *)sqlite3_column_text(meta, 1),
+                &m, v, bins, e);
+    json_decref(m.tags);
+    return rc ? -1 : 0;
+}
+
+int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error *e)
+{
+    sqlite3_stmt *meta = store_stmt(c, SLOT_SCAN_META,
+                                    "SELECT pk, id, label, case_number, sex, age, population, "
+                                    "tags FROM skulls ORDER BY pk", e);
+    if (!meta)
+        return -1;
+    sqlite3_stmt *vec = store_stmt(c, SLOT_SCAN_VEC,
+                                   "SELECT skull, bins, swkdd, wkdd_cdf, wkdd_svd "
+                                   "FROM skull_vectors ORDER BY skull", e);
+    if (!vec || store_exec(c, "BEGIN", e) < 0)
+        return -1;
+    int64_t rows = 0;
+    double *buf = NULL;
+    int cap = 0, rm = sqlite3_step(meta), rv = sqlite3_step(vec);
+    while (rm == SQLITE_ROW && rv == SQLITE_ROW) {
+        int64_t pm = sqlite3_column_int64(meta, 0), pv = sqlite3_column_int64(vec, 0);
+        if (pm != pv) { /* cannot happen with the foreign keys and transactions; skip */
+            if (pm < pv)
+                rm = sqlite3_step(meta);
+            else
+                rv = sqlite3_step(vec);
+            continue;
+        }
+        int bins = sqlite3_column_int(vec, 1);
+        if (bins > cap) {
+            free(buf);
+            cap = bins;
+            if (!(buf = malloc(3 * (size_t)cap * sizeof *buf))) {
+                swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+                rows = -1;
+                break;
+            }
+        }
+        if (emit(meta, vec, fn, ctx, buf, e) < 0) {
+            rows = -1;
+            break;
+        }
+        rows++;
+        rm = sqlite3_step(meta);
+        rv = sqlite3_step(vec);
+    }
+    if (rows >= 0 && ((rm != SQLITE_ROW && rm != SQLITE_DONE) ||
+                      (rv != SQLITE_ROW && rv != SQLITE_DONE)))
+        rows = store_sqlite_error(c, "scan", e);
+    free(buf);
+    sqlite3_reset(meta);
+    sqlite3_reset(vec);
+    store_exec(c, "COMMIT", NULL);
+    return rows;
+}

@@ -1,0 +1,148 @@
+/*
+ * util.c — ids, clocks, the stored form of parameters and vectors (see record.h).
+ *
+ * Small pieces with one rule each: ids are random (no information leaks from them, no
+ * coordination needed between processes), times are UTC ISO 8601, stored vectors are
+ * little-endian IEEE doubles whatever the host.
+ */
+#include "record.h"
+
+#include <stdio.h>
+#include <string.h>
+#include <sys/random.h>
+#include <time.h>
+
+#include "apperr.h"
+#include "internal.h"
+#include "sha256.h"
+
+void make_id(const char *prefix, char *out, size_t size)
+{
+    static const char digits[] = "0123456789abcdefghjkmnpqrstvwxyz"; /* Crockford */
+    unsigned char rnd[20];
+    size_t got = 0;
+    while (got < sizeof rnd) {
+        ssize_t n = getrandom(rnd + got, sizeof rnd - got, 0);
+        if (n > 0)
+            got += (size_t)n;
+    }
+    size_t p = (size_t)snprintf(out, size, "%s", prefix);
+    for (size_t i = 0; i < sizeof rnd && p + 1 < size; i++)
+        out[p++] = digits[rnd[i] & 31];
+    out[p < size ? p : size - 1] = 0;
+}
+
+void now_iso8601(char out[TIME_SIZE])
+{
+    struct timespec ts;
+    struct tm tm;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    gmtime_r(&ts.tv_sec, &tm);
+    char date[24];
+    strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%S", &tm);
+    snprintf(out, TIME_SIZE, "%.20s.%03dZ", date, (int)(ts.tv_nsec / 1000000) % 1000);
+}
+
+double wall_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+json_t *params_to_json_obj(const swkdd_params *p, int version)
+{
+    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:I}", "version", version,
+                     "k", p->k, "energies", p->energies, "wks_variance", p->wks_variance,
+                     "samples", p->samples, "bins", p->bins,
+                     "laplacian", swkdd_laplacian_name(p->laplacian),
+                     "components", p->components == SWKDD_COMPONENTS_ALL ? "all" : "largest",
+                     "max_vertices", (json_int_t)p->max_vertices);
+}
+
+int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e)
+{
+    json_int_t k, energies, samples, bins, max_vertices, v;
+    double variance;
+    const char *lap, *comp;
+    json_error_t je;
+    swkdd_params_init(p);
+    if (json_unpack_ex((json_t *)o, &je, 0, "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s:s, s:I}",
+                       "version", &v, "k", &k, "energies", &energies, "wks_variance",
+                       &variance, "samples", &samples, "bins", &bins, "laplacian", &lap,
+                       "components", &comp, "max_vertices", &max_vertices) < 0)
+        return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: %s", je.text);
+    p->k = (int)k;
+    p->energies = (int)energies;
+    p->wks_variance = variance;
+    p->samples = (int)samples;
+    p->bins = (int)bins;
+    p->components = strcmp(comp, "all") ? SWKDD_COMPONENTS_LARGEST : SWKDD_COMPONENTS_ALL;
+    p->max_vertices = (size_t)max_vertices;
+    *version = (int)v;
+    if (swkdd_laplacian_from_name(lap, &p->laplacian) < 0)
+        return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: laplacian \"%s\"", lap);
+    return swkdd_params_check(p, e);
+}
+
+int params_equal(const swkdd_params *a, const swkdd_params *b, swkdd_error *e)
+{
+    const char *what = a->k != b->k                         ? "k"
+                       : a->energies != b->energies         ? "energies"
+                       : a->wks_variance != b->wks_variance ? "wks_variance"
+                       : a->samples != b->samples           ? "samples"
+                       : a->bins != b->bins                 ? "bins"
+                       : a->laplacian != b->laplacian       ? "laplacian"
+                                                            : NULL;
+    if (what)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH,
+                               "descriptor parameter %s differs from this database's", what);
+    return 0;
+}
+
+void doubles_to_le(const double *x, size_t n, unsigned char *out)
+{
+    for (size_t i = 0; i < n; i++) {
+        uint64_t u;
+        memcpy(&u, &x[i], 8);
+        for (int b = 0; b < 8; b++)
+            out[8 * i + (size_t)b] = (unsigned char)(u >> (8 * b));
+    }
+}
+
+void doubles_from_le(const unsigned char *in, size_t n, double *x)
+{
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    memcpy(x, in, n * 8);
+#else
+    for (size_t i = 0; i < n; i++) {
+        uint64_t u = 0;
+        for (int b = 0; b < 8; b++)
+            u |= (uint64_t)in[8 * i + (size_t)b] << (8 * b);
+        memcpy(&x[i], &u, 8);
+    }
+#endif
+}
+
+void descriptor_sha256(const swkdd_descriptor *d, char hex[65])
+{
+    static const char digits[] = "0123456789abcdef";
+    int bins = swkdd_descriptor_bins(d);
+    unsigned char buf[8 * 64], digest[32];
+    sha256_ctx c;
+    sha256_init(&c);
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        const double *x = swkdd_descriptor_vector(d, (swkdd_variant)v);
+        for (int j = 0; j < bins; j += 64) {
+            size_t n = (size_t)(bins - j < 64 ? bins - j : 64);
+            doubles_to_le(x + j, n, buf);
+            sha256_update(&c, buf, 8 * n);
+        }
+    }
+    sha256_final(&c, digest);
+    for (int i = 0; i < 32; i++) {
+        hex[2 * i] = digits[digest[i] >> 4];
+        hex[2 * i + 1] = digits[digest[i] & 15];
+    }
+    hex[64] = 0;
+}

@@ -1,0 +1,72 @@
+/*
+ * synth_descriptor.h — plausible synthetic descriptors for storage/index tests and the
+ * search benchmark, without running the pipeline.
+ *
+ * The vectors have the shape of real ones (SPEC §7): wkdd_cdf a smooth non-decreasing
+ * CDF in [0, 1], wkdd_svd a decreasing exp(singular value) in [1, e], swkdd the z-scored
+ * product; a handful of random shape parameters per descriptor (like real skulls, whose
+ * descriptors are smooth curves, not white noise), plus a little jitter.
+ */
+#ifndef SWKDD_SYNTH_DESCRIPTOR_H
+#define SWKDD_SYNTH_DESCRIPTOR_H
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+#include "swkdd.h"
+
+/* xorshift64*: reproducible across platforms, unlike rand(). */
+static inline double synth_uniform(uint64_t *s)
+{
+    *s ^= *s >> 12;
+    *s ^= *s << 25;
+    *s ^= *s >> 27;
+    return (double)((*s * 2685821657736338717ULL) >> 11) / 9007199254740992.0;
+}
+
+/* Fills ev[k], sw[bins], cdf[bins], svd[bins]. */
+static inline void synth_vectors(uint64_t *seed, int k, int bins, double *ev, double *sw,
+                                 double *cdf, double *svd)
+{
+    double centre = 0.25 + 0.5 * synth_uniform(seed), width = 0.05 + 0.15 * synth_uniform(seed);
+    double amp = 0.3 + 0.7 * synth_uniform(seed), tau = 0.03 + 0.2 * synth_uniform(seed);
+    double acc = 0.0, mean = 0.0, var = 0.0;
+    for (int j = 0; j < bins; j++) {
+        double t = (j + 1.0) / bins;
+        double inc = 1.0 / (1.0 + exp(-(t - centre) / width));
+        acc = acc > inc ? acc : inc;
+        cdf[j] = acc * (0.995 + 0.005 * synth_uniform(seed));
+        if (j && cdf[j] < cdf[j - 1])
+            cdf[j] = cdf[j - 1];
+        if (j == bins - 1)
+            cdf[j] = 1.0;
+        double s = amp * exp(-t / tau) * (0.98 + 0.02 * synth_uniform(seed));
+        svd[j] = exp(s > 1 ? 1 : s);
+        if (j && svd[j] > svd[j - 1])
+            svd[j] = svd[j - 1];
+        sw[j] = svd[j] * cdf[j];
+        mean += sw[j];
+    }
+    mean /= bins;
+    for (int j = 0; j < bins; j++)
+        var += (sw[j] - mean) * (sw[j] - mean);
+    double sd = sqrt(var / bins);
+    for (int j = 0; j < bins; j++)
+        sw[j] = sd > 0 ? (sw[j] - mean) / sd : 0.0;
+    for (int i = 0; i < k; i++)
+        ev[i] = i == 0 ? 1e-12 : i * (10.0 + synth_uniform(seed));
+}
+
+/* A descriptor with the default parameters. */
+static inline swkdd_descriptor *synth_descriptor(uint64_t *seed)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    double ev[2048], sw[4096], cdf[4096], svd[4096];
+    synth_vectors(seed, p.k, p.bins, ev, sw, cdf, svd);
+    return swkdd_descriptor_from_parts(&p, SWKDD_FORMAT_VERSION, ev, p.k, sw, cdf, svd, p.bins,
+                                       NULL, NULL);
+}
+
+#endif

@@ -1,0 +1,281 @@
+/*
+ * test_storage.c — the SQLite store on a real database file in a temporary directory.
+ *
+ * Covers: migrations (fresh, idempotent reopen, refusing a newer schema), WAL and foreign
+ * keys, insert/get/list/patch/delete of records with their vectors and original bytes,
+ * duplicate detection, rollback leaving nothing, the start-up scan, SHA-256 against the
+ * FIPS 180-4 vectors and metadata validation.
+ */
+#include <sqlite3.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "apperr.h"
+#include "check.h"
+#include "descriptor_json.h"
+#include "record.h"
+#include "sha256.h"
+#include "store.h"
+#include "synth_descriptor.h"
+
+static char dir[] = "/tmp/swkdd-test-storage-XXXXXX";
+static char path[256];
+
+static long long sql_count(const char *sql)
+{
+    sqlite3 *db;
+    sqlite3_stmt *st;
+    long long n = -1;
+    if (sqlite3_open(path, &db) == SQLITE_OK &&
+        sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK) {
+        if (sqlite3_step(st) == SQLITE_ROW)
+            n = sqlite3_column_int64(st, 0);
+        sqlite3_finalize(st);
+    }
+    sqlite3_close(db);
+    return n;
+}
+
+static void test_sha256(void)
+{
+    char hex[65];
+    sha256_hex("abc", 3, hex);
+    CHECK(!strcmp(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"), "%s", hex);
+    sha256_hex("", 0, hex);
+    CHECK(!strcmp(hex, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"), "%s", hex);
+    const char *m = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
+    sha256_hex(m, strlen(m), hex);
+    CHECK(!strcmp(hex, "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1"), "%s", hex);
+    char *a = malloc(1000000);
+    memset(a, 'a', 1000000);
+    sha256_ctx c;
+    unsigned char d[32];
+    sha256_init(&c);
+    for (int i = 0; i < 1000000; i += 999) /* odd chunks exercise the buffer */
+        sha256_update(&c, a + i, i + 999 > 1000000 ? (size_t)(1000000 - i) : 999);
+    sha256_final(&c, d);
+    CHECK(d[0] == 0xcd && d[1] == 0xc7 && d[31] == 0xd0, "million a: %02x%02x..%02x", d[0], d[1], d[31]);
+    free(a);
+}
+
+static void test_meta(void)
+{
+    swkdd_error e = {0};
+    skull_meta m;
+    json_t *j = json_loads("{\"label\":\"A 1\",\"sex\":\"F\",\"age\":34.5,\"tags\":[\"x\",\"y\",\"x\"]}", 0, NULL);
+    CHECK(meta_from_json(j, &m, &e) == 0, "%s", e.text);
+    CHECK(m.sex && !strcmp(m.sex, "female"), "sex normalised");
+    CHECK(m.has_age && m.age == 34.5, "age");
+    CHECK(json_array_size(m.tags) == 2, "tags de-duplicated: %zu", json_array_size(m.tags));
+    meta_free(&m);
+    json_decref(j);
+    j = json_loads("{\"lable\":\"typo\"}", 0, NULL);
+    CHECK(meta_from_json(j, &m, &e) < 0 && e.code == APP_ERR_BAD_REQUEST, "unknown field rejected");
+    CHECK(strstr(e.text, "lable") != NULL, "names the field: %s", e.text);
+    json_decref(j);
+    j = json_loads("{\"age\":200}", 0, NULL);
+    CHECK(meta_from_json(j, &m, &e) < 0, "age out of range");
+    json_decref(j);
+    j = json_loads("{\"sex\":\"yes\"}", 0, NULL);
+    CHECK(meta_from_json(j, &m, &e) < 0, "bad sex");
+    json_decref(j);
+    meta_init(&m);
+    CHECK(meta_set_text(&m, "tags", "a, b;c", &e) == 1 && json_array_size(m.tags) == 3, "tag list");
+    CHECK(meta_set_text(&m, "age", "12x", &e) < 0, "age text");
+    CHECK(meta_set_text(&m, "label", "\xff\xfe", &e) < 0, "invalid UTF-8 rejected");
+    CHECK(meta_set_text(&m, "colour", "red", &e) == 0, "unknown key reported as 0");
+    meta_free(&m);
+}
+
+static void fill_new(skull_new *r, swkdd_descriptor *d, const char *bytes, const char *label,
+                     const char *sex, const char *tags)
+{
+    memset(r, 0, sizeof *r);
+    make_id("sk_", r->id, sizeof r->id);
+    r->source = "upload";
+    meta_init(&r->meta);
+    swkdd_error e;
+    if (label) meta_set_text(&r->meta, "label", label, &e);
+    if (sex) meta_set_text(&r->meta, "sex", sex, &e);
+    if (tags) meta_set_text(&r->meta, "tags", tags, &e);
+    r->mesh_bytes = bytes;
+    r->mesh_size = bytes ? strlen(bytes) : 0;
+    if (bytes)
+        sha256_hex(bytes, r->mesh_size, r->mesh_sha256);
+    r->mesh_format = bytes ? "obj" : NULL;
+    r->mesh_name = bytes ? "x.obj" : NULL;
+    r->stats = json_pack("{s:i}", "vertices", 42);
+    r->descriptor = d;
+    now_iso8601(r->created_at);
+}
+
+static int insert(store *s, skull_new *r, char existing[SKULL_ID_SIZE], swkdd_error *e)
+{
+    store_conn *w = store_writer_lock(s);
+    int rc = store_begin(w, e);
+    if (rc == 0 && (rc = store_skull_insert(w, r, existing, e)) == 0)
+        rc = store_commit(w, e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(s);
+    return rc;
+}
+
+static int scan_count(void *ctx, int64_t pk, const char *id, const skull_meta *m,
+                      const double *v[3], int bins, swkdd_error *e)
+{
+    (void)pk; (void)id; (void)m; (void)e;
+    int *n = ctx;
+    if (bins == 64 && v[0] && v[2])
+        (*n)++;
+    return 0;
+}
+
+static void test_store(void)
+{
+    swkdd_error e = {0};
+    store *s = store_open(path, STORE_CREATE, &e);
+    CHECK(s != NULL, "open: %s", e.text);
+    if (!s)
+        return;
+    CHECK(store_schema_version(s) == 1, "version %d", store_schema_version(s));
+    CHECK(sql_count("SELECT count(*) FROM pragma_journal_mode WHERE journal_mode = 'wal'") == 1, "WAL");
+    store_conn *w = store_writer_lock(s);
+    CHECK(store_meta_set(w, "params", "{\"a\":1}", &e) == 0, "meta set");
+    char *v = NULL;
+    CHECK(store_meta_get(w, "params", &v, &e) == 1 && v && !strcmp(v, "{\"a\":1}"), "meta get");
+    free(v);
+    CHECK(store_meta_get(w, "nope", &v, &e) == 0, "meta absent");
+    store_writer_unlock(s);
+
+    uint64_t seed = 7;
+    swkdd_descriptor *d1 = synth_descriptor(&seed), *d2 = synth_descriptor(&seed);
+    swkdd_descriptor *d3 = synth_descriptor(&seed);
+    CHECK(d1 && d2 && d3, "synthetic descriptors");
+    skull_new a, b, c, dup;
+    char existing[SKULL_ID_SIZE] = "";
+    fill_new(&a, d1, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "case-A skull", "male", "adult,museum");
+    fill_new(&b, d2, "solid x\nendsolid x\n", "case-B skull", "female", "museum");
+    fill_new(&c, d3, NULL, "field laptop", NULL, NULL);
+    c.source = "descriptor";
+    CHECK(insert(s, &a, existing, &e) == 0, "insert a: %s", e.text);
+    CHECK(insert(s, &b, existing, &e) == 0, "insert b: %s", e.text);
+    CHECK(insert(s, &c, existing, &e) == 0, "insert c (no original): %s", e.text);
+    fill_new(&dup, d2, a.mesh_bytes, "again", NULL, NULL);
+    CHECK(insert(s, &dup, existing, &e) < 0 && e.code == APP_ERR_CONFLICT, "duplicate refused");
+    CHECK(!strcmp(existing, a.id), "duplicate names the existing id %s", existing);
+    CHECK(sql_count("SELECT count(*) FROM skulls") == 3, "three records after the duplicate");
+
+    store_conn *r = store_reader(s, &e);
+    skull_record got;
+    CHECK(store_skull_get(r, a.id, STORE_WITH_DESCRIPTOR, &got, &e) == 1, "get a: %s", e.text);
+    CHECK(got.meta.label && !strcmp(got.meta.label, "case-A skull"), "label");
+    CHECK(got.has_original == 1 && got.mesh_size == (int64_t)a.mesh_size, "original flagged");
+    CHECK(got.mesh_sha256 && !strcmp(got.mesh_sha256, a.mesh_sha256), "sha stored");
+    CHECK(got.descriptor != NULL, "descriptor rebuilt");
+    if (got.descriptor)
+        for (int vv = 0; vv < 3; vv++)
+            CHECK(!memcmp(swkdd_descriptor_vector(got.descriptor, vv), swkdd_descriptor_vector(d1, vv),
+                          64 * sizeof(double)), "variant %d bit-identical", vv);
+    json_t *js = record_to_json(&got, 1);
+    CHECK(json_is_object(json_object_get(js, "descriptor")), "record JSON has descriptor");
+    swkdd_descriptor *back = descriptor_from_json(json_object_get(js, "descriptor"), &e);
+    CHECK(back != NULL, "record's descriptor parses as describe --json: %s", e.text);
+    swkdd_descriptor_free(back);
+    json_decref(js);
+    record_free(&got);
+    void *bytes;
+    size_t size;
+    CHECK(store_skull_mesh(r, a.id, &bytes, &size, &e) == 1 && size == a.mesh_size &&
+          !memcmp(bytes, a.mesh_bytes, size), "original bytes back");
+    free(bytes);
+    CHECK(store_skull_mesh(r, c.id, &bytes, &size, &e) == 1 && !bytes && !size, "no original");
+    CHECK(store_skull_get(r, "sk_missing", 0, &got, &e) == 0, "missing id");
+
+    skull_record *rows;
+    int n;
+    int64_t next;
+    skull_filter f = {0};
+    CHECK(store_skull_list(r, &f, 0, 2, &rows, &n, &next, &e) == 0 && n == 2 && next, "page 1");
+    for (int i = 0; i < n; i++) record_free(&rows[i]);
+    free(rows);
+    CHECK(store_skull_list(r, &f, next, 2, &rows, &n, &next, &e) == 0 && n == 1 && !next, "page 2");
+    for (int i = 0; i < n; i++) record_free(&rows[i]);
+    free(rows);
+    f.tag = "museum";
+    int64_t cnt;
+    CHECK(store_skull_count(r, &f, &cnt, &e) == 0 && cnt == 2, "tag filter: %lld", (long long)cnt);
+    f.sex = "female";
+    CHECK(store_skull_count(r, &f, &cnt, &e) == 0 && cnt == 1, "tag+sex filter");
+    skull_filter lp = {.label_prefix = "case-"};
+    CHECK(store_skull_count(r, &lp, &cnt, &e) == 0 && cnt == 2, "label prefix");
+    skull_filter lp2 = {.label_prefix = "%"};
+    CHECK(store_skull_count(r, &lp2, &cnt, &e) == 0 && cnt == 0, "prefix is literal, not LIKE");
+    int scanned = 0;
+    CHECK(store_skull_scan(r, scan_count, &scanned, &e) == 3 && scanned == 3, "scan");
+    store_release(s, r);
+
+    /* patch, rollback, delete */
+    skull_meta patch;
+    meta_init(&patch);
+    meta_set_text(&patch, "age", "41", &e);
+    meta_set_text(&patch, "label", "", &e);
+    skull_record after;
+    w = store_writer_lock(s);
+    store_begin(w, &e);
+    CHECK(store_skull_patch(w, a.id, &patch, &after, &e) == 1, "patch: %s", e.text);
+    store_commit(w, &e);
+    CHECK(after.meta.has_age && after.meta.age == 41 && !after.meta.label && after.meta.sex,
+          "patched fields changed, others kept");
+    record_free(&after);
+    store_begin(w, &e);
+    CHECK(store_skull_delete(w, b.id, &e) == 1, "delete in txn");
+    store_rollback(w);
+    CHECK(sql_count("SELECT count(*) FROM skulls") == 3, "rollback restores");
+    store_begin(w, &e);
+    CHECK(store_skull_delete(w, b.id, &e) == 1, "delete");
+    CHECK(store_skull_delete(w, b.id, &e) == 0, "delete again: not found");
+    store_commit(w, &e);
+    int ok = 0;
+    CHECK(store_integrity_check(w, &ok, &e) == 0 && ok, "integrity");
+    store_writer_unlock(s);
+    meta_free(&patch);
+    CHECK(sql_count("SELECT count(*) FROM skull_vectors") == 2, "vectors cascade");
+    CHECK(sql_count("SELECT count(*) FROM skull_meshes") == 1, "mesh cascade");
+    store_close(s);
+    CHECK(access(path, F_OK) == 0, "db file exists");
+
+    s = store_open(path, 0, &e);
+    CHECK(s && store_schema_version(s) == 1, "reopen without create: %s", e.text);
+    store_close(s);
+    sqlite3 *db;
+    sqlite3_open(path, &db);
+    sqlite3_exec(db, "PRAGMA user_version = 99", NULL, NULL, NULL);
+    sqlite3_close(db);
+    s = store_open(path, 0, &e);
+    CHECK(!s && strstr(e.text, "newer"), "newer schema refused: %s", e.text);
+    store_close(s);
+    char missing[300];
+    snprintf(missing, sizeof missing, "%s/none.db", dir);
+    CHECK(!store_open(missing, 0, &e), "missing db without create fails");
+    meta_free(&a.meta); meta_free(&b.meta); meta_free(&c.meta); meta_free(&dup.meta);
+    json_decref(a.stats); json_decref(b.stats); json_decref(c.stats); json_decref(dup.stats);
+    swkdd_descriptor_free(d1); swkdd_descriptor_free(d2); swkdd_descriptor_free(d3);
+}
+
+int main(void)
+{
+    if (!mkdtemp(dir))
+        return 1;
+    snprintf(path, sizeof path, "%s/swkdd.db", dir);
+    test_sha256();
+    test_meta();
+    test_store();
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+    return check_report("test_storage");
+}
