@@ -1,0 +1,287 @@
+/*
+ * index.c — rows of the search index: adding, replacing, removing, metadata (index.h).
+ *
+ * Rows are dense: removing a row moves the last row into its place, so the scan never
+ * meets holes and the matrices stay contiguous. The id hash maps ids to rows; it uses
+ * linear probing with backward-shift deletion (no tombstones to accumulate).
+ */
+#include "index_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+
+static uint64_t hash_id(const char *s)
+{
+    uint64_t h = 1469598103934665603ULL; /* FNV-1a */
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * 1099511628211ULL;
+    return h;
+}
+
+/* The slot holding id, or the empty slot where it would go. */
+static size_t find_slot(const skull_index *ix, const char *id)
+{
+    size_t mask = ix->nslots - 1, i = (size_t)hash_id(id) & mask;
+    while (ix->slots[i] && strcmp(ix->ids[ix->slots[i] - 1], id))
+        i = (i + 1) & mask;
+    return i;
+}
+
+static int rehash(skull_index *ix, size_t nslots, swkdd_error *e)
+{
+    uint32_t *old = ix->slots;
+    size_t oldn = ix->nslots;
+    if (!(ix->slots = calloc(nslots, sizeof *ix->slots))) {
+        ix->slots = old;
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (index hash)");
+    }
+    ix->nslots = nslots;
+    for (size_t r = 0; r < ix->rows; r++)
+        ix->slots[find_slot(ix, ix->ids[r])] = (uint32_t)(r + 1);
+    (void)oldn;
+    free(old);
+    return 0;
+}
+
+static void slot_delete(skull_index *ix, size_t i)
+{
+    size_t mask = ix->nslots - 1;
+    ix->slots[i] = 0;
+    for (size_t j = (i + 1) & mask; ix->slots[j]; j = (j + 1) & mask) {
+        size_t home = (size_t)hash_id(ix->ids[ix->slots[j] - 1]) & mask;
+        /* move j back to i if its home is not in (i, j] (cyclically) */
+        if ((j > i && (home <= i || home > j)) || (j < i && (home <= i && home > j))) {
+            ix->slots[i] = ix->slots[j];
+            ix->slots[j] = 0;
+            i = j;
+        }
+    }
+}
+
+skull_index *skull_index_new(int bins, swkdd_error *e)
+{
+    skull_index *ix = calloc(1, sizeof *ix);
+    if (!ix || bins < 1 || bins > INDEX_MAX_BINS) {
+        free(ix);
+        swkdd_error_set(e, ix ? SWKDD_ERR_USAGE : SWKDD_ERR_NOMEM, "index: %d bins", bins);
+        return NULL;
+    }
+    pthread_rwlockattr_t attr;
+    pthread_rwlockattr_init(&attr);
+    pthread_rwlockattr_setkind_np(&attr, PTHREAD_RWLOCK_PREFER_WRITER_NONRECURSIVE_NP);
+    pthread_rwlock_init(&ix->lock, &attr);
+    pthread_rwlockattr_destroy(&attr);
+    ix->bins = bins;
+    ix->blocks = (bins + INDEX_BLOCK - 1) / INDEX_BLOCK;
+    if (rehash(ix, 1024, e) < 0) {
+        skull_index_free(ix);
+        return NULL;
+    }
+    return ix;
+}
+
+void skull_index_free(skull_index *ix)
+{
+    if (!ix)
+        return;
+    for (size_t r = 0; r < ix->rows; r++)
+        meta_free(&ix->meta[r]);
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        free(ix->vec[v]);
+        free(ix->blk[v]);
+    }
+    free(ix->pk);
+    free(ix->ids);
+    free(ix->meta);
+    free(ix->slots);
+    pthread_rwlock_destroy(&ix->lock);
+    free(ix);
+}
+
+int skull_index_bins(const skull_index *ix) { return ix->bins; }
+
+size_t skull_index_count(skull_index *ix)
+{
+    pthread_rwlock_rdlock(&ix->lock);
+    size_t n = ix->rows;
+    pthread_rwlock_unlock(&ix->lock);
+    return n;
+}
+
+static int grow(skull_index *ix, size_t cap, swkdd_error *e)
+{
+    if (cap <= ix->cap)
+        return 0;
+    cap = (cap + INDEX_TILE - 1) / INDEX_TILE * INDEX_TILE; /* whole tiles */
+    if (cap > UINT32_MAX - 1)
+        return swkdd_error_set(e, SWKDD_ERR_LIMIT, "index: more than 2^32 rows");
+#define REGROW(ptr, width)                                                              \
+    do {                                                                                \
+        void *p = realloc(ptr, cap * (width) * sizeof *(ptr));                          \
+        if (!p)                                                                         \
+            return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (index, %zu rows)", cap); \
+        ptr = p;                                                                        \
+    } while (0)
+    REGROW(ix->pk, 1);
+    REGROW(ix->ids, 1);
+    REGROW(ix->meta, 1);
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        REGROW(ix->vec[v], (size_t)ix->bins);
+        REGROW(ix->blk[v], (size_t)ix->blocks);
+        /* the bound kernel reads whole tiles: keep the unused tail defined */
+        memset(ix->blk[v] + ix->cap * (size_t)ix->blocks, 0,
+               (cap - ix->cap) * (size_t)ix->blocks * sizeof(float));
+    }
+#undef REGROW
+    ix->cap = cap;
+    size_t want = 1024;
+    while (want < 2 * cap)
+        want *= 2;
+    return want > ix->nslots ? rehash(ix, want, e) : 0;
+}
+
+int skull_index_reserve(skull_index *ix, size_t n, swkdd_error *e)
+{
+    pthread_rwlock_wrlock(&ix->lock);
+    int rc = grow(ix, n, e);
+    pthread_rwlock_unlock(&ix->lock);
+    return rc;
+}
+
+void index_comparable(swkdd_variant v, const double *raw, int bins, double *out)
+{
+    memcpy(out, raw, (size_t)bins * sizeof *out);
+    if (v != SWKDD_VARIANT_SWKDD) /* as swkdd_descriptor_comparable */
+        swkdd_zscore(out, bins);
+}
+
+static void fill_row(skull_index *ix, size_t r, const double *raw[SWKDD_VARIANT_COUNT])
+{
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        double *x = ix->vec[v] + r * (size_t)ix->bins, total = 0.0;
+        index_comparable((swkdd_variant)v, raw[v], ix->bins, x);
+        for (int k = 0; k < ix->blocks; k++) {
+            double s = 0.0;
+            for (int j = k * INDEX_BLOCK; j < ix->bins && j < (k + 1) * INDEX_BLOCK; j++)
+                s += x[j];
+            ix->blk[v][index_blk_at(r, ix->blocks, k)] = (float)s;
+            total += fabs(s);
+        }
+        if (total > ix->blk_abs_max[v] || isnan(total))
+            ix->blk_abs_max[v] = isnan(total) ? INFINITY : total;
+    }
+}
+
+int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_meta *meta,
+                    const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
+{
+    skull_meta copy;
+    if (strlen(id) >= SKULL_ID_SIZE)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "index: id too long");
+    if (meta_copy(&copy, meta, e) < 0)
+        return -1;
+    pthread_rwlock_wrlock(&ix->lock);
+    size_t slot = find_slot(ix, id), r;
+    if (ix->slots[slot]) {
+        r = ix->slots[slot] - 1;
+        meta_free(&ix->meta[r]);
+    } else {
+        if (ix->rows == ix->cap && grow(ix, ix->cap ? 2 * ix->cap : 256, e) < 0) {
+            pthread_rwlock_unlock(&ix->lock);
+            meta_free(&copy);
+            return -1;
+        }
+        r = ix->rows++;
+        snprintf(ix->ids[r], SKULL_ID_SIZE, "%s", id);
+        ix->slots[find_slot(ix, id)] = (uint32_t)(r + 1); /* the table may have grown */
+    }
+    ix->pk[r] = pk;
+    ix->meta[r] = copy;
+    fill_row(ix, r, raw);
+    pthread_rwlock_unlock(&ix->lock);
+    return 0;
+}
+
+int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
+                               const skull_meta *meta, const swkdd_descriptor *d,
+                               swkdd_error *e)
+{
+    if (swkdd_descriptor_bins(d) != ix->bins)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "descriptor has %d bins, the index %d",
+                               swkdd_descriptor_bins(d), ix->bins);
+    const double *raw[SWKDD_VARIANT_COUNT];
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        raw[v] = swkdd_descriptor_vector(d, (swkdd_variant)v);
+    return skull_index_put(ix, pk, id, meta, raw, e);
+}
+
+int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta,
+                         swkdd_error *e)
+{
+    skull_meta copy;
+    if (meta_copy(&copy, meta, e) < 0)
+        return -1;
+    pthread_rwlock_wrlock(&ix->lock);
+    size_t slot = find_slot(ix, id);
+    int found = ix->slots[slot] != 0;
+    if (found) {
+        size_t r = ix->slots[slot] - 1;
+        meta_free(&ix->meta[r]);
+        ix->meta[r] = copy;
+    }
+    pthread_rwlock_unlock(&ix->lock);
+    if (!found)
+        meta_free(&copy);
+    return found;
+}
+
+int skull_index_remove(skull_index *ix, const char *id)
+{
+    pthread_rwlock_wrlock(&ix->lock);
+    size_t slot = find_slot(ix, id);
+    if (!ix->slots[slot]) {
+        pthread_rwlock_unlock(&ix->lock);
+        return 0;
+    }
+    size_t r = ix->slots[slot] - 1, last = ix->rows - 1;
+    slot_delete(ix, slot);
+    meta_free(&ix->meta[r]);
+    if (r != last) { /* move the last row into the hole */
+        ix->pk[r] = ix->pk[last];
+        memcpy(ix->ids[r], ix->ids[last], SKULL_ID_SIZE);
+        ix->meta[r] = ix->meta[last];
+        for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+            memcpy(ix->vec[v] + r * (size_t)ix->bins, ix->vec[v] + last * (size_t)ix->bins,
+                   (size_t)ix->bins * sizeof(double));
+            for (int k = 0; k < ix->blocks; k++)
+                ix->blk[v][index_blk_at(r, ix->blocks, k)] =
+                    ix->blk[v][index_blk_at(last, ix->blocks, k)];
+        }
+        ix->slots[find_slot(ix, ix->ids[r])] = (uint32_t)(r + 1);
+    }
+    ix->rows--;
+    pthread_rwlock_unlock(&ix->lock);
+    return 1;
+}
+
+int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out)
+{
+    pthread_rwlock_rdlock(&ix->lock);
+    size_t slot = find_slot(ix, id);
+    int found = ix->slots[slot] != 0;
+    if (found)
+        memcpy(out, ix->vec[v] + (size_t)(ix->slots[slot] - 1) * (size_t)ix->bins,
+               (size_t)ix->bins * sizeof *out);
+    pthread_rwlock_unlock(&ix->lock);
+    return found;
+}
+
+void index_filter_init(index_filter *f)
+{
+    memset(f, 0, sizeof *f);
+    f->age_min = NAN;
+    f->age_max = NAN;
+}

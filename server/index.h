@@ -1,0 +1,78 @@
+/*
+ * index.h — the in-memory search index: every enrolled skull's comparable vectors.
+ *
+ * One contiguous row-major matrix per variant (rows x bins doubles, z-scored as
+ * swkdd_descriptor_comparable does), the ids, and the metadata the filters look at.
+ * Loaded from the store at start-up and kept in step with every write (the registry
+ * updates it inside its write lock). Readers (searches) share a read lock; writers
+ * prefer over readers so a stream of searches cannot starve an enrolment.
+ *
+ * Search is exact: every row is considered. To stay fast it first scans a small
+ * matrix of block sums (8 bins per block, as floats): by the triangle inequality the L1
+ * distance of the block sums is a lower bound of the full distance, so a row whose bound
+ * exceeds the current k-th best (by more than the float rounding) cannot be in the
+ * result and its full vector is never read.
+ */
+#ifndef SWKDD_INDEX_H
+#define SWKDD_INDEX_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "record.h"
+#include "swkdd.h"
+
+typedef struct skull_index skull_index;
+
+skull_index *skull_index_new(int bins, swkdd_error *e);
+void skull_index_free(skull_index *ix);
+int skull_index_bins(const skull_index *ix);
+size_t skull_index_count(skull_index *ix);
+/* Room for n rows, so that loading a large database does not reallocate. */
+int skull_index_reserve(skull_index *ix, size_t n, swkdd_error *e);
+
+/* Adds or replaces a row from the raw descriptor vectors (bins each). */
+int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_meta *meta,
+                    const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e);
+int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
+                               const skull_meta *meta, const swkdd_descriptor *d,
+                               swkdd_error *e);
+/* 1 updated / removed, 0 no such id. */
+int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta,
+                         swkdd_error *e);
+int skull_index_remove(skull_index *ix, const char *id);
+/* Copies the row's comparable vector of variant v: 1 found, 0 no such id. */
+int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out);
+
+/* What a result must match; NULL / NaN fields match everything. */
+typedef struct {
+    const char *sex, *tag, *label_prefix, *population, *case_number;
+    double age_min, age_max;
+    const char *exclude_id; /* e.g. the query record itself */
+} index_filter;
+void index_filter_init(index_filter *f);
+
+typedef struct {
+    char id[SKULL_ID_SIZE];
+    double distance;   /* mean |a - b| over the comparable vectors */
+    double similarity; /* exp(-distance) */
+    skull_meta meta;   /* a copy; free with index_hits_free */
+} index_hit;
+
+typedef struct {
+    size_t rows;      /* rows in the index */
+    size_t evaluated; /* rows whose full distance was computed */
+} index_search_stats;
+
+/* The k nearest rows to the comparable query vector, best first, ties by id; only rows
+ * with distance <= max_distance (INFINITY for all). hits has room for k. */
+int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, int k,
+                       double max_distance, const index_filter *f, index_hit *hits,
+                       int *count, index_search_stats *stats, swkdd_error *e);
+void index_hits_free(index_hit *hits, int count);
+
+/* The comparable form of a raw vector, exactly as swkdd_descriptor_comparable makes
+ * it (SWKDD as is, the other variants z-scored). */
+void index_comparable(swkdd_variant v, const double *raw, int bins, double *out);
+
+#endif

@@ -1,0 +1,41 @@
+/*
+ * index_internal.h — the layout of the search index, shared by index.c (rows, ids,
+ * updates) and index_search.c (the scan). Nothing else looks inside.
+ */
+#ifndef SWKDD_INDEX_INTERNAL_H
+#define SWKDD_INDEX_INTERNAL_H
+
+#include <pthread.h>
+
+#include "index.h"
+
+#define INDEX_BLOCK 8 /* bins per block of the lower-bound matrix */
+#define INDEX_TILE 256 /* rows per tile of the lower-bound matrix */
+#define INDEX_MAX_BINS 4096
+
+/* The block sums are floats in tiles of INDEX_TILE rows, block-major inside a tile, so
+ * that the bound of a whole tile is a few vector instructions per block and the matrix
+ * (32 bytes a row for 64 bins) stays in the L2 cache for 100,000 rows. Growing appends
+ * tiles; nothing moves. */
+static inline size_t index_blk_at(size_t row, int blocks, int block)
+{
+    return (row / INDEX_TILE) * INDEX_TILE * (size_t)blocks + (size_t)block * INDEX_TILE +
+           row % INDEX_TILE;
+}
+
+struct skull_index {
+    pthread_rwlock_t lock;
+    int bins, blocks;     /* bins per vector, ceil(bins / INDEX_BLOCK) */
+    size_t rows, cap;
+    int64_t *pk;
+    char (*ids)[SKULL_ID_SIZE];
+    skull_meta *meta;
+    double *vec[SWKDD_VARIANT_COUNT]; /* rows x bins, comparable */
+    float *blk[SWKDD_VARIANT_COUNT];  /* block sums of vec, tiled (index_blk_at) */
+    double blk_abs_max[SWKDD_VARIANT_COUNT]; /* max over rows of sum |block sum| */
+    /* id -> row + 1 (0 = empty), open addressing with linear probing */
+    uint32_t *slots;
+    size_t nslots;
+};
+
+#endif

@@ -1,0 +1,186 @@
+/*
+ * test_index.c — the in-memory search index against a brute-force reference.
+ *
+ * Random plausible descriptors (tests/synth_descriptor.h), some exactly duplicated so
+ * that ties occur; for every variant, several k and filters, the index's answer must be
+ * the brute-force ranking (swkdd_vector_distance over comparable vectors, ties by id).
+ * Also: replace, remove (the moved last row stays findable), metadata updates.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "index.h"
+#include "record.h"
+#include "synth_descriptor.h"
+
+#define N 3000
+#define BINS 64
+
+typedef struct {
+    char id[SKULL_ID_SIZE];
+    double raw[3][BINS];
+    int alive;
+    const char *sex;
+    int tagged;
+} row;
+
+static row rows[N];
+
+typedef struct {
+    double d;
+    const char *id;
+} ref;
+
+static int cmp_ref(const void *a, const void *b)
+{
+    const ref *x = a, *y = b;
+    if (x->d != y->d)
+        return x->d < y->d ? -1 : 1;
+    return strcmp(x->id, y->id);
+}
+
+/* Brute force: every live row passing the filter, sorted. */
+static int brute(int v, const double *q, const char *sex, int tag_only, double maxd, ref *out)
+{
+    int n = 0;
+    double c[BINS];
+    for (int i = 0; i < N; i++) {
+        if (!rows[i].alive || (sex && strcmp(rows[i].sex, sex)) || (tag_only && !rows[i].tagged))
+            continue;
+        index_comparable(v, rows[i].raw[v], BINS, c);
+        double d = swkdd_vector_distance(c, q, BINS);
+        if (d <= maxd)
+            out[n++] = (ref){d, rows[i].id};
+    }
+    qsort(out, (size_t)n, sizeof *out, cmp_ref);
+    return n;
+}
+
+static void compare(skull_index *ix, int v, int qi, int k, const char *sex, int tag_only,
+                    double maxd, const char *what)
+{
+    static ref want[N];
+    double q[BINS];
+    index_comparable(v, rows[qi].raw[v], BINS, q);
+    int nw = brute(v, q, sex, tag_only, maxd, want);
+    index_hit *hits = calloc((size_t)k, sizeof *hits);
+    int n = 0;
+    index_filter f;
+    index_filter_init(&f);
+    f.sex = sex;
+    f.tag = tag_only ? "museum" : NULL;
+    index_search_stats st;
+    swkdd_error e = {0};
+    int rc = skull_index_search(ix, v, q, k, maxd, &f, hits, &n, &st, &e);
+    int expect = nw < k ? nw : k, same = rc == 0 && n == expect;
+    for (int i = 0; same && i < n; i++)
+        same = !strcmp(hits[i].id, want[i].id) && fabs(hits[i].distance - want[i].d) < 1e-12 &&
+               fabs(hits[i].similarity - exp(-want[i].d)) < 1e-12;
+    CHECK(same, "%s: variant %d query %d k %d: %d hits, want %d (%s)", what, v, qi, k, n,
+          expect, e.text);
+    index_hits_free(hits, n);
+    free(hits);
+}
+
+static void put(skull_index *ix, int i)
+{
+    skull_meta m;
+    meta_init(&m);
+    swkdd_error e;
+    meta_set_text(&m, "sex", rows[i].sex, &e);
+    if (rows[i].tagged)
+        meta_set_text(&m, "tags", "museum,x", &e);
+    const double *raw[3] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]};
+    CHECK(skull_index_put(ix, i + 1, rows[i].id, &m, raw, &e) == 0, "put: %s", e.text);
+    meta_free(&m);
+}
+
+int main(void)
+{
+    uint64_t seed = 12345;
+    double ev[100];
+    for (int i = 0; i < N; i++) {
+        snprintf(rows[i].id, SKULL_ID_SIZE, "sk_%06d", (i * 7919) % N);
+        if (i % 10 == 9) /* exact duplicates of the previous row: ties */
+            memcpy(rows[i].raw, rows[i - 1].raw, sizeof rows[i].raw);
+        else
+            synth_vectors(&seed, 100, BINS, ev, rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]);
+        rows[i].alive = 1;
+        rows[i].sex = i % 3 == 0 ? "female" : i % 3 == 1 ? "male" : "unknown";
+        rows[i].tagged = i % 4 == 0;
+    }
+    swkdd_error e = {0};
+    skull_index *ix = skull_index_new(BINS, &e);
+    CHECK(ix != NULL, "new: %s", e.text);
+    if (!ix)
+        return check_report("test_index");
+    for (int i = 0; i < N; i++)
+        put(ix, i);
+    CHECK(skull_index_count(ix) == N, "count %zu", skull_index_count(ix));
+    for (int v = 0; v < 3; v++)
+        for (int qi = 0; qi < 40; qi += 3) {
+            compare(ix, v, qi * 71 % N, 10, NULL, 0, INFINITY, "plain");
+            compare(ix, v, qi * 71 % N, 1, NULL, 0, INFINITY, "k=1");
+        }
+    compare(ix, 0, 19, 25, NULL, 0, INFINITY, "ties in the top 25");
+    compare(ix, 0, 5, 50, "female", 0, INFINITY, "sex filter");
+    compare(ix, 1, 8, 20, NULL, 1, INFINITY, "tag filter");
+    compare(ix, 2, 8, 20, "male", 1, INFINITY, "sex+tag filter");
+    compare(ix, 0, 3, 100, NULL, 0, 0.05, "max distance");
+    compare(ix, 0, 3, N + 10, NULL, 0, INFINITY, "k larger than the index");
+
+    /* remove a third, replace some, query again */
+    for (int i = 0; i < N; i += 3) {
+        CHECK(skull_index_remove(ix, rows[i].id) == 1, "remove %s", rows[i].id);
+        rows[i].alive = 0;
+    }
+    CHECK(skull_index_remove(ix, rows[0].id) == 0, "second remove finds nothing");
+    for (int i = 1; i < N; i += 50) {
+        if (!rows[i].alive)
+            continue;
+        synth_vectors(&seed, 100, BINS, ev, rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]);
+        put(ix, i);
+    }
+    CHECK(skull_index_count(ix) == N - (N + 2) / 3, "count after removals %zu", skull_index_count(ix));
+    int findable = 1;
+    double tmp[BINS];
+    for (int i = 0; i < N; i++)
+        findable &= skull_index_vector(ix, rows[i].id, 0, tmp) == rows[i].alive;
+    CHECK(findable, "every live id findable, every removed id gone");
+    for (int v = 0; v < 3; v++)
+        for (int qi = 1; qi < 200; qi += 37)
+            compare(ix, v, qi, 10, NULL, 0, INFINITY, "after updates");
+    /* re-add removed rows (hash slots reused after backward-shift deletion) */
+    for (int i = 0; i < N; i += 3) {
+        rows[i].alive = 1;
+        put(ix, i);
+    }
+    compare(ix, 0, 0, 30, NULL, 0, INFINITY, "after re-adding");
+    skull_meta m;
+    meta_init(&m);
+    meta_set_text(&m, "sex", "female", &e);
+    CHECK(skull_index_set_meta(ix, rows[1].id, &m, &e) == 1, "set meta");
+    rows[1].sex = "female";
+    CHECK(skull_index_set_meta(ix, "sk_none", &m, &e) == 0, "set meta on a missing id");
+    meta_free(&m);
+    compare(ix, 0, 1, 40, "female", 0, INFINITY, "after a metadata change");
+    index_filter f;
+    index_filter_init(&f);
+    f.exclude_id = rows[4].id;
+    index_hit hits[3];
+    int n;
+    double q[BINS];
+    index_comparable(0, rows[4].raw[0], BINS, q);
+    CHECK(skull_index_search(ix, 0, q, 3, INFINITY, &f, hits, &n, NULL, &e) == 0 && n == 3 &&
+          strcmp(hits[0].id, rows[4].id), "exclude_id");
+    index_hits_free(hits, n);
+    index_filter_init(&f);
+    CHECK(skull_index_search(ix, 0, q, 3, INFINITY, &f, hits, &n, NULL, &e) == 0 && n == 3 &&
+          !strcmp(hits[0].id, rows[4].id) && hits[0].distance == 0, "self at rank 1, distance 0");
+    index_hits_free(hits, n);
+    skull_index_free(ix);
+    return check_report("test_index");
+}
