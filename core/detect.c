@@ -84,7 +84,7 @@ static int is_obj(const char *data, size_t size)
     if (!rd_looks_like_text((const unsigned char *)data, size, 4096))
         return 0;
     rd_text t;
-    rd_text_init(&t, data, size < 65536 ? size : 65536);
+    rd_text_init(&t, data, size); /* comment lines are skipped with memchr: cheap */
     t.p = skip_bom(t.p, t.end);
     rd_skip_space(&t, '#');
     size_t n = rd_token_length(&t);

@@ -5,9 +5,10 @@
  * vertex lines, nf face lines "k i1 ... ik [colour]". '#' starts a comment anywhere.
  * Vertex and face lines are read one per line, so the extra columns of COFF (colour),
  * NOFF (normal) and STOFF (texture) and a face's trailing colour are skipped without
- * having to know how many there are. Indices are 0-based. The counts are checked
- * against the smallest text that could hold them ("0 0 0\n" per vertex, "3 0 0 0\n"
- * per face) before anything is allocated. 4OFF, nOFF and binary OFF are refused.
+ * having to know how many there are. Indices are 0-based. Before anything is
+ * allocated, the counts are checked against the body (see check_counts) and the
+ * reservation is capped by the smallest well-formed records ("0 0 0\n" per vertex,
+ * "3 0 0 0\n" per face). 4OFF, nOFF and binary OFF are refused.
  */
 #include "read_internal.h"
 
@@ -46,7 +47,7 @@ static int read_keyword(rd_text *t, swkdd_error *error)
                         rd_token_preview(t, shown, sizeof shown));
     t->p += n;
     rd_skip_blank(t);
-    if (rd_token_is(t, "BINARY"))
+    if (rd_token_is(t, "binary"))
         return rd_error(error, t, "binary OFF is not supported");
     return 0;
 }
@@ -68,18 +69,38 @@ static int read_count(rd_text *t, const char *what, long long *out, swkdd_error 
     return 0;
 }
 
-static int check_counts(rd_text *t, long long nv, long long nf, swkdd_error *error)
+/* A count the body cannot back even at two bytes per record ("0\n") is refused outright;
+ * below that, the readers report precisely where the data runs out. */
+static int check_counts(const rd_text *counts, const rd_text *t, long long nv, long long nf,
+                        swkdd_error *error)
 {
     size_t body = (size_t)(t->end - t->p);
-    if ((unsigned long long)nv > body / MIN_VERTEX_BYTES)
-        return rd_error(error, t, "OFF header: vertex count %lld but the body has %zu bytes",
-                        nv, body);
-    body -= (size_t)nv * MIN_VERTEX_BYTES;
-    if ((unsigned long long)nf > body / MIN_FACE_BYTES)
-        return rd_error(error, t,
-                        "OFF header: face count %lld but the body after %lld vertices has "
-                        "at most %zu bytes", nf, nv, body);
+    if ((unsigned long long)nv > body / 2)
+        return rd_error(error, counts, "OFF header: vertex count %lld but the body has %zu "
+                        "bytes", nv, body);
+    if ((unsigned long long)nf > (body - (size_t)nv * 2) / 2)
+        return rd_error(error, counts, "OFF header: face count %lld but the body after %lld "
+                        "vertices has at most %zu bytes", nf, nv, body - (size_t)nv * 2);
     return 0;
+}
+
+/* Room for the records the body can hold at their smallest well-formed size, so that
+ * a count backed only by junk bytes reserves no more than a few times the file size. */
+static int reserve(rd_mesh *m, const rd_text *t, long long nv, long long nf, swkdd_error *error)
+{
+    if ((size_t)nv > m->max_vertices)
+        return swkdd_error_set(error, SWKDD_ERR_LIMIT, "OFF header: %lld vertices, more than "
+                               "the read limit of %zu", nv, m->max_vertices);
+    if ((size_t)nf > m->max_faces)
+        return swkdd_error_set(error, SWKDD_ERR_LIMIT, "OFF header: %lld faces, more than "
+                               "the read limit of %zu triangles", nf, m->max_faces);
+    size_t body = (size_t)(t->end - t->p);
+    size_t vertices = (size_t)nv < body / MIN_VERTEX_BYTES ? (size_t)nv : body / MIN_VERTEX_BYTES;
+    size_t faces = (size_t)nf < body / MIN_FACE_BYTES ? (size_t)nf : body / MIN_FACE_BYTES;
+    return rd_mesh_reserve_vertices(m, vertices, error) < 0 ||
+                   rd_mesh_reserve_faces(m, faces, error) < 0
+               ? -1
+               : 0;
 }
 
 static int read_vertex(rd_text *t, rd_mesh *m, long long index, long long nv,
@@ -149,13 +170,14 @@ static int read_face(rd_text *t, rd_mesh *m, long long index, long long nf, long
 static int read_body(rd_text *t, rd_mesh *m, swkdd_error *error)
 {
     long long nv, nf;
-    if (read_keyword(t, error) < 0 || read_count(t, "vertex", &nv, error) < 0 ||
-        read_count(t, "face", &nf, error) < 0)
+    if (read_keyword(t, error) < 0)
+        return -1;
+    rd_skip_space(t, '#');
+    rd_text counts = *t;
+    if (read_count(t, "vertex", &nv, error) < 0 || read_count(t, "face", &nf, error) < 0)
         return -1;
     rd_next_line(t); /* the edge count is not used */
-    if (check_counts(t, nv, nf, error) < 0 ||
-        rd_mesh_reserve_vertices(m, (size_t)nv, error) < 0 ||
-        rd_mesh_reserve_faces(m, (size_t)nf, error) < 0)
+    if (check_counts(&counts, t, nv, nf, error) < 0 || reserve(m, t, nv, nf, error) < 0)
         return -1;
     for (long long i = 0; i < nv; i++)
         if (read_vertex(t, m, i, nv, error) < 0)
