@@ -44,6 +44,7 @@ $(B)/%.o: %.c
 
 # server/migrations.c embeds schema/*.sql with .incbin: rebuild it when one changes.
 $(B)/server/migrations.o: $(wildcard schema/*.sql)
+$(B)/server/routes_meta.o: docs/openapi.json
 
 $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@

@@ -1,3 +1,284 @@
-/* cmd_serve.c — placeholder until the daemon lands. */
+/*
+ * cmd_serve.c — `swkdd serve`: the similarity search daemon's start-up and shutdown.
+ *
+ * Order matters. Signals are blocked before any thread exists, so only the main thread
+ * (in sigwait) ever sees SIGTERM/SIGINT. HTTP starts before the index is loaded so that
+ * /healthz answers and /readyz says "loading" during a long start; the /v1 routes answer
+ * 503 until the index is in. Shutdown: stop accepting, let the bulk-job runner finish the
+ * entries in flight, wait for every request in progress, stop HTTP, stop the pool,
+ * checkpoint the WAL and close.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "apperr.h"
 #include "commands.h"
-int cmd_serve(int argc, char **argv) { (void)argc; (void)argv; return EXIT_FAIL; }
+#include "dblock.h"
+#include "internal.h"
+#include "jobs.h"
+#include "options.h"
+#include "server.h"
+
+#define DRAIN_SECONDS 60
+
+static const char USAGE[] =
+    "usage: swkdd serve [options]\n"
+    "  --listen HOST:PORT      address to listen on (default 127.0.0.1:8080; port 0 = any)\n"
+    "  --db PATH               SQLite database (default ./var/swkdd.db, created if missing)\n"
+    "  --workers N             descriptor worker threads (default: CPU count)\n"
+    "  --queue N               requests waiting for a worker before 503 (default 4 x workers)\n"
+    "  --http-threads N        HTTP threads (default: CPU count, at least 2)\n"
+    "  --max-upload-mb N       largest request body (default 256)\n"
+    "  --max-vertices-read N   largest mesh accepted, vertex records (default 20000000)\n"
+    "  --max-faces-read N      largest mesh accepted, triangles (default 40000000)\n"
+    "  --archive-max-entries N bulk job archive entries (default 10000)\n"
+    "  --archive-max-mb N      bulk job archive, uncompressed total (default 4096)\n"
+    "  --connection-limit N    simultaneous connections (default 256)\n"
+    "  --connection-timeout S  idle connection timeout in seconds (default 60)\n"
+    "  --max-k N               largest k a search may ask for (default 1000)\n"
+    "  --port-file PATH        write the bound port there once listening\n"
+    "  --log-level L           debug, info, warn, error (default info)\n"
+    "  --quiet                 no per-request log lines\n";
+
+void server_config_init(server_config *c)
+{
+    memset(c, 0, sizeof *c);
+    snprintf(c->host, sizeof c->host, "127.0.0.1");
+    c->port = 8080;
+    snprintf(c->db, sizeof c->db, "./var/swkdd.db");
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    c->workers = n > 0 ? (int)n : 2;
+    c->queue = 4 * c->workers;
+    c->http_threads = c->workers < 2 ? 2 : c->workers;
+    c->max_upload = (size_t)256 << 20;
+    c->connection_limit = 256;
+    c->connection_timeout_s = 60;
+    c->max_k = 1000;
+    c->log_requests = 1;
+    c->level = LOG_INFO;
+    c->archive_max_entries = 10000;
+    c->archive_max_bytes = (size_t)4096 << 20;
+    swkdd_read_limits_init(&c->limits);
+}
+
+/* "host:port", "[v6]:port" or ":port". */
+static int parse_listen(const char *s, server_config *c)
+{
+    const char *colon = strrchr(s, ':');
+    if (!colon)
+        return -1;
+    char *end;
+    long port = strtol(colon + 1, &end, 10);
+    if (end == colon + 1 || *end || port < 0 || port > 65535)
+        return -1;
+    size_t n = (size_t)(colon - s);
+    if (n >= 2 && s[0] == '[' && s[n - 1] == ']') {
+        s++;
+        n -= 2;
+    }
+    if (n >= sizeof c->host)
+        return -1;
+    if (n)
+        snprintf(c->host, sizeof c->host, "%.*s", (int)n, s);
+    c->port = (int)port;
+    return 0;
+}
+
+static int parse_args(int argc, char **argv, server_config *c)
+{
+    const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
+    int quiet = 0, queue = 0, threads = 0;
+    size_t upload_mb = 256, archive_mb = 4096;
+    cli_option opts[] = {
+        {"listen", OPT_STRING, &listen, 0, 0},
+        {"db", OPT_STRING, &db, 0, 0},
+        {"workers", OPT_INT, &c->workers, 1, 256},
+        {"queue", OPT_INT, &queue, 1, 100000},
+        {"http-threads", OPT_INT, &threads, 1, 256},
+        {"max-upload-mb", OPT_SIZE, &upload_mb, 1, 4096},
+        {"max-vertices-read", OPT_SIZE, &c->limits.max_vertices, 3, 1e9},
+        {"max-faces-read", OPT_SIZE, &c->limits.max_faces, 1, 2e9},
+        {"archive-max-entries", OPT_SIZE, &c->archive_max_entries, 1, 1e7},
+        {"archive-max-mb", OPT_SIZE, &archive_mb, 1, 1e6},
+        {"connection-limit", OPT_INT, &c->connection_limit, 1, 100000},
+        {"connection-timeout", OPT_INT, &c->connection_timeout_s, 1, 86400},
+        {"max-k", OPT_INT, &c->max_k, 1, 1000000},
+        {"port-file", OPT_STRING, &port_file, 0, 0},
+        {"log-level", OPT_STRING, &level, 0, 0},
+        {"quiet", OPT_FLAG, &quiet, 0, 1},
+        {0},
+    };
+    char *pos[64];
+    int npos = 0;
+    if (argc > 64) {
+        fprintf(stderr, "swkdd serve: too many arguments\n%s", USAGE);
+        return EXIT_USAGE;
+    }
+    int rc = cli_parse(argc, argv, opts, pos, &npos, USAGE);
+    if (rc)
+        return rc;
+    if (npos) {
+        fprintf(stderr, "swkdd serve: unexpected argument '%s'\n%s", pos[0], USAGE);
+        return EXIT_USAGE;
+    }
+    if (listen && parse_listen(listen, c) < 0) {
+        fprintf(stderr, "swkdd serve: --listen '%s' is not HOST:PORT\n%s", listen, USAGE);
+        return EXIT_USAGE;
+    }
+    if (level && log_level_from_name(level, &c->level) < 0) {
+        fprintf(stderr, "swkdd serve: --log-level '%s': debug, info, warn or error\n%s", level, USAGE);
+        return EXIT_USAGE;
+    }
+    if (db)
+        snprintf(c->db, sizeof c->db, "%s", db);
+    if (port_file)
+        snprintf(c->port_file, sizeof c->port_file, "%s", port_file);
+    c->queue = queue ? queue : 4 * c->workers;
+    if (threads)
+        c->http_threads = threads;
+    c->max_upload = upload_mb << 20;
+    c->archive_max_bytes = archive_mb << 20;
+    c->log_requests = !quiet;
+    return 0;
+}
+
+static int is_ready(void *ctx)
+{
+    server *s = ctx;
+    return atomic_load(&s->ready) && !atomic_load(&s->stopping);
+}
+
+static int write_port_file(const char *path, int port)
+{
+    char tmp[PATH_MAX + 8];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (!f)
+        return -1;
+    fprintf(f, "%d\n", port);
+    if (fclose(f) != 0)
+        return -1;
+    return rename(tmp, path); /* readers never see a half-written file */
+}
+
+static void fatal(server *s, const char *what, const swkdd_error *e)
+{
+    log_event(s->log, LOG_ERROR, what, json_pack("{s:s, s:s}", "error",
+                                                 app_error_code_name(e->code), "detail", e->text));
+    fprintf(stderr, "swkdd serve: %s: %s\n", what, e->text);
+}
+
+static int start(server *s, swkdd_error *e)
+{
+    int nroutes;
+    const http_route *routes = server_routes(&nroutes);
+    if (!(s->metrics = metrics_new(nroutes + 1)) ||
+        !(s->pool = pool_new(s->cfg.workers, s->cfg.queue, e)))
+        return e->code ? -1 : swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+    http_options o = {s->cfg.host, s->cfg.port, s->cfg.http_threads, s->cfg.max_upload,
+                      s->cfg.connection_limit, s->cfg.connection_timeout_s, routes, nroutes,
+                      s, is_ready, s->metrics, s->log};
+    if (!(s->http = http_start(&o, e)))
+        return -1;
+    if (s->cfg.port_file[0] && write_port_file(s->cfg.port_file, http_port(s->http)) < 0)
+        return swkdd_error_set(e, APP_ERR_STORAGE, "cannot write %s: %s", s->cfg.port_file,
+                               strerror(errno));
+    log_event(s->log, LOG_INFO, "listening",
+              json_pack("{s:s, s:i, s:s, s:i, s:i}", "host", s->cfg.host, "port",
+                        http_port(s->http), "db", s->cfg.db, "workers", s->cfg.workers,
+                        "http_threads", s->cfg.http_threads));
+    double t0 = wall_ms();
+    int64_t n = registry_load(s->reg, e);
+    if (n < 0)
+        return -1;
+    atomic_store(&s->ready, 1);
+    log_event(s->log, LOG_INFO, "ready",
+              json_pack("{s:I, s:f, s:f}", "enrolled", (json_int_t)n, "load_ms", wall_ms() - t0,
+                        "startup_ms", wall_ms() - s->started_ms));
+    return (s->jobs = jobs_start(s, e)) || !e->code ? 0 : -1;
+}
+
+/* Waits for requests in progress; 0 when all finished in time. */
+static int drain(server *s)
+{
+    for (int i = 0; i < DRAIN_SECONDS * 20 && http_inflight(s->http) > 0; i++)
+        nanosleep(&(struct timespec){0, 50000000}, NULL);
+    return http_inflight(s->http) > 0 ? -1 : 0;
+}
+
+static int stop(server *s, int sig)
+{
+    atomic_store(&s->stopping, 1);
+    log_event(s->log, LOG_INFO, "stopping", json_pack("{s:s}", "signal", strsignal(sig)));
+    http_quiesce(s->http);
+    jobs_stop(s->jobs);
+    s->jobs = NULL;
+    if (drain(s) < 0) {
+        log_event(s->log, LOG_ERROR, "requests still running after the drain timeout; exiting "
+                  "without a checkpoint (the WAL is replayed at the next start)", NULL);
+        return EXIT_FAIL;
+    }
+    http_stop(s->http);
+    s->http = NULL;
+    pool_free(s->pool);
+    s->pool = NULL;
+    return EXIT_OK;
+}
+
+int cmd_serve(int argc, char **argv)
+{
+    server s;
+    memset(&s, 0, sizeof s);
+    server_config_init(&s.cfg);
+    int rc = parse_args(argc, argv, &s.cfg);
+    if (rc)
+        return rc < 0 ? EXIT_OK : rc;
+    sigset_t sigs;
+    sigemptyset(&sigs);
+    sigaddset(&sigs, SIGTERM);
+    sigaddset(&sigs, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &sigs, NULL); /* before any thread exists */
+    signal(SIGPIPE, SIG_IGN);
+    s.started_ms = wall_ms();
+    s.log = logger_new(s.cfg.level, s.cfg.log_requests);
+    swkdd_error e = {0};
+    int lock = dblock_acquire(s.cfg.db, &e);
+    if (lock < 0) {
+        fatal(&s, "cannot start", &e);
+        logger_free(s.log);
+        return EXIT_FAIL;
+    }
+    rc = EXIT_FAIL;
+    if (!(s.reg = registry_open(s.cfg.db, STORE_CREATE, NULL, &e)) || start(&s, &e) < 0) {
+        fatal(&s, "cannot start", &e);
+        atomic_store(&s.stopping, 1);
+        jobs_stop(s.jobs);
+        if (s.http) {
+            http_quiesce(s.http);
+            drain(&s);
+        }
+        http_stop(s.http);
+        pool_free(s.pool);
+    } else {
+        int sig = 0;
+        while (sigwait(&sigs, &sig) != 0)
+            ;
+        rc = stop(&s, sig);
+        if (rc != EXIT_OK) {
+            dblock_release(lock);
+            _exit(rc);
+        }
+    }
+    registry_close(s.reg); /* checkpoints the WAL */
+    log_event(s.log, LOG_INFO, "stopped", NULL);
+    metrics_free(s.metrics);
+    logger_free(s.log);
+    dblock_release(lock);
+    return rc;
+}

@@ -22,6 +22,8 @@
 #include "record.h"
 #include "swkdd.h"
 
+#define INDEX_MAX_BINS 4096 /* longest vector an index holds (descriptor_json's limit) */
+
 typedef struct skull_index skull_index;
 
 skull_index *skull_index_new(int bins, swkdd_error *e);

@@ -11,7 +11,6 @@
 
 #define INDEX_BLOCK 8 /* bins per block of the lower-bound matrix */
 #define INDEX_TILE 256 /* rows per tile of the lower-bound matrix */
-#define INDEX_MAX_BINS 4096
 
 /* The block sums are floats in tiles of INDEX_TILE rows, block-major inside a tile, so
  * that the bound of a whole tile is a few vector instructions per block and the matrix

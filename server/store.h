@@ -52,9 +52,10 @@ int store_meta_set(store_conn *c, const char *key, const char *value, swkdd_erro
 /* ---- skulls (store_skulls.c) ------------------------------------------------------ */
 
 /* Inserts the record, its vectors and (if any) its original bytes; inside a transaction.
- * A mesh SHA-256 already present fails with APP_ERR_CONFLICT and its id in existing. */
-int store_skull_insert(store_conn *c, const skull_new *r, char existing[SKULL_ID_SIZE],
-                       swkdd_error *e);
+ * *pk receives the new row's key. A mesh SHA-256 already present fails with
+ * APP_ERR_CONFLICT and its id in existing. */
+int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk,
+                       char existing[SKULL_ID_SIZE], swkdd_error *e);
 /* 1 and the id when a record has this mesh SHA-256 / descriptor hash, 0 when none. */
 int store_skull_by_mesh_sha(store_conn *c, const char *sha, char id[SKULL_ID_SIZE],
                             swkdd_error *e);
@@ -84,6 +85,8 @@ typedef struct {
 int store_skull_list(store_conn *c, const skull_filter *f, int64_t after, int limit,
                      skull_record **out, int *count, int64_t *next, swkdd_error *e);
 int store_skull_count(store_conn *c, const skull_filter *f, int64_t *count, swkdd_error *e);
+/* The largest pk (0 when empty): an upper bound of the record count, in O(log n). */
+int store_skull_max_pk(store_conn *c, int64_t *pk, swkdd_error *e);
 
 /* Applies the fields set in patch; 1 updated (out, if not NULL, gets the new record),
  * 0 no such id. Inside a transaction. */

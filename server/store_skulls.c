@@ -17,7 +17,7 @@
 
 enum {
     SLOT_INSERT = 8, SLOT_INSERT_VEC, SLOT_INSERT_MESH, SLOT_BY_SHA, SLOT_BY_DSHA, SLOT_GET,
-    SLOT_GET_VEC, SLOT_MESH, SLOT_LIST, SLOT_COUNT, SLOT_UPDATE, SLOT_DELETE
+    SLOT_GET_VEC, SLOT_MESH, SLOT_LIST, SLOT_COUNT, SLOT_UPDATE, SLOT_DELETE, SLOT_MAX_PK
 };
 
 #define RECORD_COLUMNS                                                                  \
@@ -87,8 +87,8 @@ static int insert_mesh(store_conn *c, int64_t pk, const void *bytes, size_t size
     return rc;
 }
 
-int store_skull_insert(store_conn *c, const skull_new *r, char existing[SKULL_ID_SIZE],
-                       swkdd_error *e)
+int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
+                       char existing[SKULL_ID_SIZE], swkdd_error *e)
 {
     sqlite3_stmt *st = store_stmt(
         c, SLOT_INSERT,
@@ -153,6 +153,8 @@ int store_skull_insert(store_conn *c, const skull_new *r, char existing[SKULL_ID
         return -1;
     if (has_original && insert_mesh(c, pk, r->mesh_bytes, r->mesh_size, e) < 0)
         return -1;
+    if (pk_out)
+        *pk_out = pk;
     return 0;
 }
 
@@ -371,6 +373,17 @@ int store_skull_count(store_conn *c, const skull_filter *f, int64_t *count, swkd
     *count = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
     sqlite3_reset(st);
     return rc == SQLITE_ROW ? 0 : store_sqlite_error(c, "count skulls", e);
+}
+
+int store_skull_max_pk(store_conn *c, int64_t *pk, swkdd_error *e)
+{
+    sqlite3_stmt *st = store_stmt(c, SLOT_MAX_PK, "SELECT coalesce(max(pk), 0) FROM skulls", e);
+    if (!st)
+        return -1;
+    int rc = sqlite3_step(st);
+    *pk = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_reset(st);
+    return rc == SQLITE_ROW ? 0 : store_sqlite_error(c, "max pk", e);
 }
 
 int store_skull_patch(store_conn *c, const char *id, const skull_meta *patch,

@@ -115,7 +115,7 @@ static int insert(store *s, skull_new *r, char existing[SKULL_ID_SIZE], swkdd_er
 {
     store_conn *w = store_writer_lock(s);
     int rc = store_begin(w, e);
-    if (rc == 0 && (rc = store_skull_insert(w, r, existing, e)) == 0)
+    if (rc == 0 && (rc = store_skull_insert(w, r, NULL, existing, e)) == 0)
         rc = store_commit(w, e);
     if (rc < 0)
         store_rollback(w);

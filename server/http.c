@@ -1,0 +1,544 @@
+/*
+ * http.c — libmicrohttpd glue: one request object per HTTP request (see http.h).
+ *
+ * The access handler is called (1) once the headers are in: route, early refusals
+ * (404/405, 413 by Content-Length, 503 while loading) that skip reading the body;
+ * (2) for each chunk of body: appended up to the limit; (3) when the body is complete:
+ * the route's handler runs. A deferred handler's connection is suspended until its task
+ * calls http_complete; a per-request mutex orders "suspend" before "resume", which
+ * libmicrohttpd requires. The completion callback logs the request, records metrics
+ * and frees it.
+ */
+#include "http.h"
+
+#include <arpa/inet.h>
+#include <microhttpd.h>
+#include <netdb.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+
+#include "apperr.h"
+#include "internal.h"
+#include "record.h"
+
+#define QUERY_MAX 64
+#define HEADERS_OUT_MAX 8
+
+struct http_server {
+    struct MHD_Daemon *d;
+    http_options opt;
+    atomic_int inflight;
+    atomic_ullong seq;
+    int port;
+};
+
+struct http_request {
+    http_server *hs;
+    struct MHD_Connection *conn;
+    int route; /* index into opt.routes, opt.nroutes when unmatched */
+    char method[16];
+    char *path;
+    char param[SKULL_ID_SIZE * 2];
+    int has_param;
+    const char *qk[QUERY_MAX], *qv[QUERY_MAX];
+    int nquery, query_overflow;
+    char *body;
+    size_t len, cap;
+    int too_large;
+    /* response */
+    int status;
+    char *resp;
+    size_t resp_len;
+    int resp_static;
+    const char *ctype;
+    char *hname[HEADERS_OUT_MAX], *hvalue[HEADERS_OUT_MAX];
+    int nheaders;
+    json_t *log_fields;
+    /* deferral */
+    pthread_mutex_t mu;
+    int deferred, done, suspended;
+    double t0;
+    char id[24], client[64];
+};
+
+/* ---- request accessors ---- */
+const char *http_method(const http_request *r) { return r->method; }
+const char *http_path(const http_request *r) { return r->path; }
+const char *http_param(const http_request *r) { return r->has_param ? r->param : NULL; }
+const char *http_client(const http_request *r) { return r->client; }
+const char *http_request_id(const http_request *r) { return r->id; }
+double http_elapsed_ms(const http_request *r) { return wall_ms() - r->t0; }
+int http_query_count(const http_request *r) { return r->nquery; }
+const char *http_query_key(const http_request *r, int i) { return r->qk[i]; }
+const char *http_query_value(const http_request *r, int i) { return r->qv[i]; }
+
+const char *http_header(const http_request *r, const char *name)
+{
+    return MHD_lookup_connection_value(r->conn, MHD_HEADER_KIND, name);
+}
+
+const char *http_query(const http_request *r, const char *key)
+{
+    for (int i = 0; i < r->nquery; i++)
+        if (!strcmp(r->qk[i], key))
+            return r->qv[i];
+    return NULL;
+}
+
+const char *http_body(const http_request *r, size_t *size)
+{
+    *size = r->len;
+    return r->body ? r->body : "";
+}
+
+void http_log_field(http_request *r, const char *key, json_t *value)
+{
+    if (!r->log_fields)
+        r->log_fields = json_object();
+    json_object_set_new(r->log_fields, key, value);
+}
+
+/* ---- responses ---- */
+static void clear_response(http_request *r)
+{
+    if (!r->resp_static)
+        free(r->resp);
+    r->resp = NULL;
+    r->resp_len = 0;
+}
+
+void http_json(http_request *r, int status, json_t *body)
+{
+    clear_response(r);
+    r->status = status;
+    r->ctype = "application/json";
+    r->resp_static = 0;
+    r->resp = body ? json_dumps(body, JSON_COMPACT) : NULL;
+    json_decref(body);
+    if (!r->resp) { /* out of memory while answering: a fixed body */
+        r->status = 503;
+        r->resp = (char *)"{\"error\":{\"code\":\"out_of_memory\",\"message\":\"out of memory\",\"detail\":null}}";
+        r->resp_static = 1;
+    }
+    r->resp_len = strlen(r->resp);
+}
+
+void http_bytes(http_request *r, int status, const char *content_type, void *bytes, size_t size)
+{
+    clear_response(r);
+    r->status = status;
+    r->ctype = content_type;
+    r->resp = bytes;
+    r->resp_len = size;
+    r->resp_static = 0;
+}
+
+void http_text(http_request *r, int status, const char *content_type, const char *text,
+               size_t size)
+{
+    clear_response(r);
+    r->status = status;
+    r->ctype = content_type;
+    r->resp = (char *)text;
+    r->resp_len = size;
+    r->resp_static = 1;
+}
+
+void http_add_header(http_request *r, const char *name, const char *value)
+{
+    if (r->nheaders == HEADERS_OUT_MAX)
+        return;
+    r->hname[r->nheaders] = strdup(name);
+    r->hvalue[r->nheaders] = strdup(value);
+    r->nheaders++;
+}
+
+void http_fail(http_request *r, int status, const char *code, const char *message,
+               json_t *detail)
+{
+    http_json(r, status,
+              json_pack("{s:{s:s, s:s, s:o}}", "error", "code", code, "message", message,
+                        "detail", detail ? detail : json_null()));
+    http_log_field(r, "error", json_string(code));
+}
+
+void http_error(http_request *r, const swkdd_error *e, json_t *detail)
+{
+    if (!detail && (e->line > 0 || e->offset >= 0))
+        detail = json_pack("{s:I, s:I}", "line", (json_int_t)e->line, "offset",
+                           (json_int_t)e->offset);
+    http_fail(r, app_error_http_status(e->code), app_error_code_name(e->code),
+              e->text[0] ? e->text : "failed", detail);
+}
+
+void http_complete(http_request *r)
+{
+    pthread_mutex_lock(&r->mu);
+    r->done = 1;
+    if (r->suspended)
+        MHD_resume_connection(r->conn);
+    pthread_mutex_unlock(&r->mu);
+}
+
+static enum MHD_Result send_response(http_request *r)
+{
+    if (!r->status)
+        http_fail(r, 500, "internal", "the handler set no response", NULL);
+    struct MHD_Response *resp;
+    if (r->resp_static)
+        resp = MHD_create_response_from_buffer(r->resp_len, r->resp, MHD_RESPMEM_PERSISTENT);
+    else {
+        resp = MHD_create_response_from_buffer(r->resp_len, r->resp, MHD_RESPMEM_MUST_FREE);
+        if (resp)
+            r->resp = NULL; /* MHD owns it now */
+    }
+    if (!resp)
+        return MHD_NO;
+    if (r->ctype)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, r->ctype);
+    MHD_add_response_header(resp, "X-Request-Id", r->id);
+    for (int i = 0; i < r->nheaders; i++)
+        if (r->hname[i] && r->hvalue[i])
+            MHD_add_response_header(resp, r->hname[i], r->hvalue[i]);
+    enum MHD_Result ok = MHD_queue_response(r->conn, (unsigned)r->status, resp);
+    MHD_destroy_response(resp);
+    return ok;
+}
+
+/* ---- routing ---- */
+
+/* Matches path against pattern; a {id} segment captures into r->param. */
+static int match(const char *pattern, const char *path, http_request *r)
+{
+    const char *p = pattern, *s = path;
+    while (*p && *s) {
+        if (*p == '{') {
+            const char *close = strchr(p, '}');
+            size_t n = strcspn(s, "/");
+            if (!close || n == 0 || n >= sizeof r->param)
+                return 0;
+            memcpy(r->param, s, n);
+            r->param[n] = 0;
+            r->has_param = 1;
+            p = close + 1;
+            s += n;
+        } else if (*p++ != *s++) {
+            return 0;
+        }
+    }
+    return !*p && !*s;
+}
+
+/* The route index, nroutes when none; *path_known when another method would match. */
+static int route_of(http_server *hs, http_request *r, int *path_known)
+{
+    *path_known = 0;
+    for (int i = 0; i < hs->opt.nroutes; i++) {
+        r->has_param = 0;
+        if (!match(hs->opt.routes[i].pattern, r->path, r))
+            continue;
+        if (!strcmp(hs->opt.routes[i].method, r->method))
+            return i;
+        *path_known = 1;
+    }
+    r->has_param = 0;
+    return hs->opt.nroutes;
+}
+
+static void allow_header(http_server *hs, http_request *r)
+{
+    char allow[64] = "";
+    http_request probe = *r;
+    for (int i = 0; i < hs->opt.nroutes; i++)
+        if (match(hs->opt.routes[i].pattern, r->path, &probe) &&
+            strlen(allow) + strlen(hs->opt.routes[i].method) + 3 < sizeof allow) {
+            if (*allow)
+                strcat(allow, ", ");
+            strcat(allow, hs->opt.routes[i].method);
+        }
+    http_add_header(r, "Allow", allow);
+}
+
+static enum MHD_Result collect_query(void *cls, enum MHD_ValueKind kind, const char *key,
+                                     const char *value)
+{
+    (void)kind;
+    http_request *r = cls;
+    if (r->nquery == QUERY_MAX) {
+        r->query_overflow = 1;
+        return MHD_YES;
+    }
+    r->qk[r->nquery] = key;
+    r->qv[r->nquery] = value ? value : "";
+    r->nquery++;
+    return MHD_YES;
+}
+
+static void client_address(http_request *r)
+{
+    const union MHD_ConnectionInfo *ci =
+        MHD_get_connection_info(r->conn, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+    snprintf(r->client, sizeof r->client, "?");
+    if (!ci || !ci->client_addr)
+        return;
+    const struct sockaddr *sa = ci->client_addr;
+    if (sa->sa_family == AF_INET)
+        inet_ntop(AF_INET, &((const struct sockaddr_in *)(const void *)sa)->sin_addr, r->client,
+                  sizeof r->client);
+    else if (sa->sa_family == AF_INET6)
+        inet_ntop(AF_INET6, &((const struct sockaddr_in6 *)(const void *)sa)->sin6_addr,
+                  r->client, sizeof r->client);
+}
+
+static http_request *request_new(http_server *hs, struct MHD_Connection *c, const char *url,
+                                 const char *method)
+{
+    http_request *r = calloc(1, sizeof *r);
+    if (!r || !(r->path = strdup(url))) {
+        free(r);
+        return NULL;
+    }
+    r->hs = hs;
+    r->conn = c;
+    r->t0 = wall_ms();
+    snprintf(r->method, sizeof r->method, "%s", method);
+    snprintf(r->id, sizeof r->id, "rq%llx", (unsigned long long)atomic_fetch_add(&hs->seq, 1));
+    pthread_mutex_init(&r->mu, NULL);
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_query, r);
+    client_address(r);
+    atomic_fetch_add(&hs->inflight, 1);
+    return r;
+}
+
+static void request_free(http_request *r)
+{
+    clear_response(r);
+    for (int i = 0; i < r->nheaders; i++) {
+        free(r->hname[i]);
+        free(r->hvalue[i]);
+    }
+    json_decref(r->log_fields);
+    pthread_mutex_destroy(&r->mu);
+    free(r->body);
+    free(r->path);
+    free(r);
+}
+
+/* First call: decide what can be decided from the headers alone. 1 = answered. */
+static int early_checks(http_server *hs, http_request *r)
+{
+    int known;
+    r->route = route_of(hs, r, &known);
+    if (r->route == hs->opt.nroutes) {
+        if (known) {
+            allow_header(hs, r);
+            http_fail(r, 405, "method_not_allowed", "this path does not accept this method", NULL);
+        } else {
+            http_fail(r, 404, "not_found", "no such route", NULL);
+        }
+        return 1;
+    }
+    if (r->query_overflow) {
+        http_fail(r, 400, "bad_request", "too many query parameters", NULL);
+        return 1;
+    }
+    const char *cl = http_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    if (cl && strtoull(cl, NULL, 10) > hs->opt.max_body) {
+        r->too_large = 1;
+        return 1;
+    }
+    if (hs->opt.routes[r->route].needs_ready && hs->opt.is_ready &&
+        !hs->opt.is_ready(hs->opt.ctx)) {
+        http_add_header(r, "Retry-After", "1");
+        http_fail(r, 503, "unavailable", "the server is starting or stopping", NULL);
+        return 1;
+    }
+    return 0;
+}
+
+static void too_large(http_server *hs, http_request *r)
+{
+    char msg[96];
+    snprintf(msg, sizeof msg, "the request body exceeds the limit of %zu bytes", hs->opt.max_body);
+    http_fail(r, 413, "too_large", msg,
+              json_pack("{s:I}", "max_bytes", (json_int_t)hs->opt.max_body));
+}
+
+static int append_body(http_server *hs, http_request *r, const char *data, size_t n)
+{
+    if (r->too_large || r->len + n > hs->opt.max_body) {
+        r->too_large = 1; /* keep reading (and dropping) so the client gets its 413 */
+        return 0;
+    }
+    if (r->len + n > r->cap) {
+        size_t cap = r->cap ? r->cap : 65536;
+        while (cap < r->len + n)
+            cap *= 2;
+        if (cap > hs->opt.max_body)
+            cap = hs->opt.max_body;
+        char *p = realloc(r->body, cap);
+        if (!p)
+            return -1;
+        r->body = p;
+        r->cap = cap;
+    }
+    memcpy(r->body + r->len, data, n);
+    r->len += n;
+    return 0;
+}
+
+static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
+                                  const char *method, const char *version,
+                                  const char *upload_data, size_t *upload_size, void **con_cls)
+{
+    (void)version;
+    http_server *hs = cls;
+    http_request *r = *con_cls;
+    if (!r) {
+        if (!(r = request_new(hs, c, url, method)))
+            return MHD_NO;
+        *con_cls = r;
+        if (!early_checks(hs, r))
+            return MHD_YES;
+        if (r->too_large)
+            too_large(hs, r);
+        return send_response(r);
+    }
+    if (*upload_size) {
+        if (append_body(hs, r, upload_data, *upload_size) < 0)
+            return MHD_NO;
+        *upload_size = 0;
+        return MHD_YES;
+    }
+    if (r->deferred) /* resumed: the task has set the response */
+        return send_response(r);
+    if (r->too_large) {
+        too_large(hs, r);
+        return send_response(r);
+    }
+    const http_route *route = &hs->opt.routes[r->route];
+    if (route->fn(hs->opt.ctx, r) == HTTP_DONE)
+        return send_response(r);
+    pthread_mutex_lock(&r->mu);
+    r->deferred = 1;
+    int done = r->done;
+    if (!done) {
+        r->suspended = 1;
+        MHD_suspend_connection(c);
+    }
+    pthread_mutex_unlock(&r->mu);
+    return done ? send_response(r) : MHD_YES;
+}
+
+static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
+                         enum MHD_RequestTerminationCode toe)
+{
+    (void)c;
+    http_server *hs = cls;
+    http_request *r = *con_cls;
+    if (!r)
+        return;
+    double ms = wall_ms() - r->t0;
+    int status = toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? r->status : 0;
+    const char *name = r->route < hs->opt.nroutes ? hs->opt.routes[r->route].name : "unmatched";
+    metrics_request(hs->opt.metrics, r->route, status, ms / 1000.0);
+    if (logger_requests(hs->opt.log) || status >= 500 || status == 0) {
+        json_t *f = json_pack("{s:s, s:s, s:s, s:s, s:i, s:f, s:I, s:I, s:s}", "request_id", r->id,
+                              "method", r->method, "path", r->path, "route", name, "status",
+                              status, "ms", ms, "bytes_in", (json_int_t)r->len, "bytes_out",
+                              (json_int_t)r->resp_len, "client", r->client);
+        if (f && r->log_fields)
+            json_object_update(f, r->log_fields);
+        if (status == 0)
+            json_object_set_new(f, "aborted", json_true());
+        log_event(hs->opt.log, status >= 500 || status == 0 ? LOG_WARN : LOG_INFO, "request", f);
+    }
+    atomic_fetch_sub(&hs->inflight, 1);
+    request_free(r);
+    *con_cls = NULL;
+}
+
+static void mhd_log(void *cls, const char *fmt, va_list ap)
+{
+    http_server *hs = cls;
+    char msg[512];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    size_t n = strlen(msg);
+    while (n && (msg[n - 1] == '\n' || msg[n - 1] == '\r'))
+        msg[--n] = 0;
+    log_event(hs->opt.log, LOG_WARN, "libmicrohttpd", json_pack("{s:s}", "detail", msg));
+}
+
+static int resolve(const char *host, int port, struct sockaddr_storage *ss, int *v6,
+                   swkdd_error *e)
+{
+    struct addrinfo hints = {0}, *res = NULL;
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_STREAM;
+    hints.ai_flags = AI_PASSIVE;
+    char service[16];
+    snprintf(service, sizeof service, "%d", port);
+    int rc = getaddrinfo(host, service, &hints, &res);
+    if (rc || !res)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "listen address %s: %s", host, gai_strerror(rc));
+    memcpy(ss, res->ai_addr, res->ai_addrlen);
+    *v6 = res->ai_family == AF_INET6;
+    freeaddrinfo(res);
+    return 0;
+}
+
+http_server *http_start(const http_options *opt, swkdd_error *e)
+{
+    http_server *hs = calloc(1, sizeof *hs);
+    if (!hs) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    hs->opt = *opt;
+    struct sockaddr_storage ss;
+    int v6 = 0;
+    if (resolve(opt->host, opt->port, &ss, &v6, e) < 0) {
+        free(hs);
+        return NULL;
+    }
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
+                     MHD_USE_ERROR_LOG | (v6 ? MHD_USE_IPv6 : 0);
+    hs->d = MHD_start_daemon(
+        flags, 0, NULL, NULL, on_request, hs, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
+        MHD_OPTION_THREAD_POOL_SIZE, (unsigned)(opt->threads > 0 ? opt->threads : 2),
+        MHD_OPTION_CONNECTION_LIMIT, opt->connection_limit ? opt->connection_limit : 256u,
+        MHD_OPTION_CONNECTION_TIMEOUT, opt->connection_timeout_s ? opt->connection_timeout_s : 60u,
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, hs,
+        MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u, MHD_OPTION_END);
+    if (!hs->d) {
+        swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
+                        "address of this machine?)", opt->host, opt->port);
+        free(hs);
+        return NULL;
+    }
+    const union MHD_DaemonInfo *di = MHD_get_daemon_info(hs->d, MHD_DAEMON_INFO_BIND_PORT);
+    hs->port = di ? di->port : opt->port;
+    return hs;
+}
+
+int http_port(const http_server *hs) { return hs->port; }
+void http_quiesce(http_server *hs)
+{
+    MHD_socket fd = MHD_quiesce_daemon(hs->d); /* we own the listen socket now */
+    if (fd != MHD_INVALID_SOCKET)
+        close(fd);
+}
+int http_inflight(http_server *hs) { return atomic_load(&hs->inflight); }
+
+void http_stop(http_server *hs)
+{
+    if (!hs)
+        return;
+    MHD_stop_daemon(hs->d);
+    free(hs);
+}

@@ -1,0 +1,89 @@
+/*
+ * http.h — the HTTP layer over libmicrohttpd: routing, bodies, JSON responses, errors,
+ * request logs and metrics, deferred responses, graceful stop.
+ *
+ * Threading: libmicrohttpd's internal epoll threads (a pool of them) run the handlers.
+ * A handler either answers at once (HTTP_DONE) or hands the work to the compute pool and
+ * returns HTTP_DEFERRED; the connection is then suspended (it costs no thread while the
+ * descriptor is computed) and the task resumes it with http_complete once the response
+ * is set. Every error is the JSON body {"error": {"code", "message", "detail"}}.
+ */
+#ifndef SWKDD_HTTP_H
+#define SWKDD_HTTP_H
+
+#include <jansson.h>
+#include <stddef.h>
+
+#include "log.h"
+#include "metrics.h"
+#include "swkdd.h"
+
+typedef struct http_request http_request;
+typedef struct http_server http_server;
+
+typedef enum { HTTP_DONE = 0, HTTP_DEFERRED = 1 } http_result;
+typedef http_result (*http_handler)(void *ctx, http_request *req);
+
+typedef struct {
+    const char *method;
+    const char *pattern; /* "/v1/skulls/{id}/mesh": {id} matches one path segment */
+    const char *name;    /* metrics / log label */
+    http_handler fn;
+    int needs_ready;     /* 503 while the index is loading or the server is stopping */
+} http_route;
+
+typedef struct {
+    const char *host; /* numeric address or name; "127.0.0.1" */
+    int port;         /* 0 = any free port (see http_port) */
+    int threads;      /* libmicrohttpd polling threads */
+    size_t max_body;  /* bytes; larger bodies get 413 */
+    unsigned connection_limit;
+    unsigned connection_timeout_s;
+    const http_route *routes;
+    int nroutes;
+    void *ctx;                   /* handed to handlers */
+    int (*is_ready)(void *ctx);  /* for needs_ready routes */
+    metrics *metrics;            /* route i = routes[i]; nroutes = "unmatched" */
+    logger *log;
+} http_options;
+
+http_server *http_start(const http_options *opt, swkdd_error *e);
+int http_port(const http_server *hs);
+/* Stops accepting connections; requests in progress continue. */
+void http_quiesce(http_server *hs);
+/* Requests received but not yet completed (including deferred ones). */
+int http_inflight(http_server *hs);
+void http_stop(http_server *hs);
+
+/* ---- the request ---- */
+const char *http_method(const http_request *r);
+const char *http_path(const http_request *r);
+const char *http_param(const http_request *r); /* the {id} segment, or NULL */
+const char *http_header(const http_request *r, const char *name);
+const char *http_query(const http_request *r, const char *key); /* NULL if absent */
+int http_query_count(const http_request *r);
+const char *http_query_key(const http_request *r, int i);
+const char *http_query_value(const http_request *r, int i); /* "" for "?flag" */
+const char *http_body(const http_request *r, size_t *size);
+const char *http_client(const http_request *r);
+const char *http_request_id(const http_request *r);
+double http_elapsed_ms(const http_request *r);
+/* Extra fields for this request's log line (value stolen). */
+void http_log_field(http_request *r, const char *key, json_t *value);
+
+/* ---- the response (set exactly once) ---- */
+void http_json(http_request *r, int status, json_t *body);
+void http_bytes(http_request *r, int status, const char *content_type, void *bytes, size_t size);
+void http_text(http_request *r, int status, const char *content_type, const char *text,
+               size_t size); /* static text, not copied */
+void http_add_header(http_request *r, const char *name, const char *value);
+void http_fail(http_request *r, int status, const char *code, const char *message,
+               json_t *detail);
+/* From an error code: status by app_error_http_status; detail stolen (NULL = null or
+ * the parse position when the error has one). */
+void http_error(http_request *r, const swkdd_error *e, json_t *detail);
+/* A deferred handler's task calls this once the response is set; it must not touch the
+ * request afterwards. */
+void http_complete(http_request *r);
+
+#endif

@@ -1,0 +1,209 @@
+/*
+ * registry.c — writes that keep the store and the index in step (see registry.h).
+ *
+ * The index is updated after COMMIT and before the writer lock is released: a search
+ * may briefly miss a record that was just committed, but never sees one that was rolled
+ * back, and two writes to the same id reach the index in the order they were committed.
+ */
+#include "registry.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "apperr.h"
+#include "internal.h"
+
+struct registry {
+    store *st;
+    skull_index *ix;
+    swkdd_params params;
+    int version;
+};
+
+static int establish_params(registry *g, const swkdd_params *want, swkdd_error *e)
+{
+    store_conn *w = store_writer_lock(g->st);
+    char *text = NULL;
+    int rc = store_meta_get(w, "params", &text, e);
+    if (rc == 1) {
+        json_t *j = json_loads(text, 0, NULL);
+        rc = j ? params_from_json_obj(j, &g->params, &g->version, e)
+               : swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters are not JSON");
+        json_decref(j);
+        if (rc == 0 && g->version != SWKDD_FORMAT_VERSION)
+            rc = swkdd_error_set(e, SWKDD_ERR_MISMATCH,
+                                 "the database holds descriptor format version %d, this build "
+                                 "computes version %d", g->version, SWKDD_FORMAT_VERSION);
+    } else if (rc == 0) {
+        if (want)
+            g->params = *want;
+        else
+            swkdd_params_init(&g->params);
+        g->version = SWKDD_FORMAT_VERSION;
+        json_t *j = params_to_json_obj(&g->params, g->version);
+        text = json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS);
+        json_decref(j);
+        rc = swkdd_params_check(&g->params, e);
+        if (rc == 0)
+            rc = store_meta_set(w, "params", text, e);
+    }
+    free(text);
+    store_writer_unlock(g->st);
+    return rc < 0 ? -1 : 0;
+}
+
+registry *registry_open(const char *path, int flags, const swkdd_params *params,
+                        swkdd_error *e)
+{
+    registry *g = calloc(1, sizeof *g);
+    if (!g) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    if (!(g->st = store_open(path, flags, e)) || establish_params(g, params, e) < 0 ||
+        !(g->ix = skull_index_new(g->params.bins, e))) {
+        registry_close(g);
+        return NULL;
+    }
+    return g;
+}
+
+void registry_close(registry *g)
+{
+    if (!g)
+        return;
+    skull_index_free(g->ix);
+    store_close(g->st);
+    free(g);
+}
+
+store *registry_store(registry *g) { return g->st; }
+skull_index *registry_index(registry *g) { return g->ix; }
+const swkdd_params *registry_params(const registry *g) { return &g->params; }
+
+static int load_row(void *ctx, int64_t pk, const char *id, const skull_meta *meta,
+                    const double *v[SWKDD_VARIANT_COUNT], int bins, swkdd_error *e)
+{
+    registry *g = ctx;
+    if (bins != g->params.bins)
+        return swkdd_error_set(e, APP_ERR_STORAGE, "record %s has %d bins, the database %d", id,
+                               bins, g->params.bins);
+    return skull_index_put(g->ix, pk, id, meta, v, e);
+}
+
+int64_t registry_load(registry *g, swkdd_error *e)
+{
+    store_conn *r = store_reader(g->st, e);
+    if (!r)
+        return -1;
+    int64_t top = 0, n = -1;
+    if (store_skull_max_pk(r, &top, e) == 0 && skull_index_reserve(g->ix, (size_t)top, e) == 0)
+        n = store_skull_scan(r, load_row, g, e);
+    store_release(g->st, r);
+    return n;
+}
+
+int registry_read(registry *g, int (*fn)(store_conn *c, void *ctx, swkdd_error *e), void *ctx,
+                  swkdd_error *e)
+{
+    store_conn *r = store_reader(g->st, e);
+    if (!r)
+        return -1;
+    int rc = fn(r, ctx, e);
+    store_release(g->st, r);
+    return rc;
+}
+
+int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *hook_ctx,
+                   char existing[SKULL_ID_SIZE], swkdd_error *e)
+{
+    const swkdd_descriptor *d = r->descriptor;
+    if (swkdd_descriptor_version(d) != g->version)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH,
+                               "descriptor format version %d, the database holds version %d",
+                               swkdd_descriptor_version(d), g->version);
+    if (params_equal(swkdd_descriptor_params(d), &g->params, e) < 0)
+        return -1;
+    store_conn *w = store_writer_lock(g->st);
+    int64_t pk = 0;
+    int rc = store_begin(w, e);
+    if (rc == 0)
+        rc = store_skull_insert(w, r, &pk, existing, e);
+    if (rc == 0 && hook)
+        rc = hook(w, hook_ctx, r->id, e);
+    if (rc == 0)
+        rc = store_commit(w, e);
+    if (rc < 0)
+        store_rollback(w);
+    else if (skull_index_put_descriptor(g->ix, pk, r->id, &r->meta, d, e) < 0)
+        rc = -1; /* committed but not searchable until restart: only on out of memory */
+    store_writer_unlock(g->st);
+    return rc;
+}
+
+int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_record *out,
+                   swkdd_error *e)
+{
+    skull_record rec;
+    memset(&rec, 0, sizeof rec);
+    store_conn *w = store_writer_lock(g->st);
+    int rc = store_begin(w, e);
+    if (rc == 0)
+        rc = store_skull_patch(w, id, patch, &rec, e);
+    if (rc == 1 && store_commit(w, e) < 0)
+        rc = -1;
+    if (rc != 1)
+        store_rollback(w);
+    if (rc == 1 && skull_index_set_meta(g->ix, id, &rec.meta, e) < 0)
+        rc = -1;
+    store_writer_unlock(g->st);
+    if (rc == 1 && out)
+        *out = rec;
+    else
+        record_free(&rec);
+    return rc;
+}
+
+int registry_delete(registry *g, const char *id, swkdd_error *e)
+{
+    store_conn *w = store_writer_lock(g->st);
+    int rc = store_begin(w, e);
+    if (rc == 0)
+        rc = store_skull_delete(w, id, e);
+    if (rc == 1 && store_commit(w, e) < 0)
+        rc = -1;
+    if (rc != 1)
+        store_rollback(w);
+    else
+        skull_index_remove(g->ix, id);
+    store_writer_unlock(g->st);
+    return rc;
+}
+
+typedef struct {
+    const char *sha;
+    char *id;
+    int by_descriptor;
+} find_ctx;
+
+static int find(store_conn *c, void *ctx, swkdd_error *e)
+{
+    find_ctx *f = ctx;
+    return f->by_descriptor ? store_skull_by_descriptor_sha(c, f->sha, f->id, e)
+                            : store_skull_by_mesh_sha(c, f->sha, f->id, e);
+}
+
+int registry_find_mesh(registry *g, const char *sha, char id[SKULL_ID_SIZE], swkdd_error *e)
+{
+    find_ctx f = {sha, id, 0};
+    return registry_read(g, find, &f, e);
+}
+
+int registry_find_descriptor(registry *g, const swkdd_descriptor *d, char id[SKULL_ID_SIZE],
+                             swkdd_error *e)
+{
+    char sha[65];
+    descriptor_sha256(d, sha);
+    find_ctx f = {sha, id, 1};
+    return registry_read(g, find, &f, e);
+}

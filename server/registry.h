@@ -1,0 +1,50 @@
+/*
+ * registry.h — the skull records as one consistent whole: store + search index.
+ *
+ * Every write goes through here: under the store's writer lock it runs the transaction
+ * and then updates the index, so the index always reflects committed rows in commit
+ * order. The registry also owns the database's descriptor parameters (kept in the meta
+ * table on first use), so every record of a database is comparable with every other.
+ * Used by the daemon and by `swkdd enroll/search --db`.
+ */
+#ifndef SWKDD_REGISTRY_H
+#define SWKDD_REGISTRY_H
+
+#include "index.h"
+#include "record.h"
+#include "store.h"
+
+typedef struct registry registry;
+
+/* Opens the database. params: the parameters for a new database (NULL = defaults); an
+ * existing database keeps its own. The index is empty until registry_load. */
+registry *registry_open(const char *path, int store_flags, const swkdd_params *params,
+                        swkdd_error *e);
+void registry_close(registry *g);
+/* Loads every record into the index; returns the count. */
+int64_t registry_load(registry *g, swkdd_error *e);
+
+store *registry_store(registry *g);
+skull_index *registry_index(registry *g);
+const swkdd_params *registry_params(const registry *g);
+
+/* Called inside the enrolment transaction (e.g. to mark a bulk-job entry done). */
+typedef int (*registry_hook)(store_conn *c, void *ctx, const char *id, swkdd_error *e);
+
+/* Stores a new record (descriptor checked against the database's parameters) and adds it
+ * to the index. A duplicate mesh fails with APP_ERR_CONFLICT and its id in existing. */
+int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *hook_ctx,
+                   char existing[SKULL_ID_SIZE], swkdd_error *e);
+/* 1 done, 0 no such id. */
+int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_record *out,
+                   swkdd_error *e);
+int registry_delete(registry *g, const char *id, swkdd_error *e);
+/* A mesh-SHA-256 or descriptor-hash lookup (1 found). */
+int registry_find_mesh(registry *g, const char *sha, char id[SKULL_ID_SIZE], swkdd_error *e);
+int registry_find_descriptor(registry *g, const swkdd_descriptor *d, char id[SKULL_ID_SIZE],
+                             swkdd_error *e);
+/* Runs a function with a reader connection. */
+int registry_read(registry *g, int (*fn)(store_conn *c, void *ctx, swkdd_error *e), void *ctx,
+                  swkdd_error *e);
+
+#endif

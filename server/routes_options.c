@@ -1,0 +1,149 @@
+/*
+ * routes_options.c — search options (k, variant, min_similarity, metadata filters) from
+ * query parameters or JSON fields, and the search response (see routes.h).
+ */
+#include "routes.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "apperr.h"
+#include "internal.h"
+
+const char *const SEARCH_QUERY_KEYS[] = {"k", "variant", "min_similarity", "sex", "tag",
+                                         "label_prefix", "population", "case_number",
+                                         "age_min", "age_max", NULL};
+
+void search_options_init(search_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->k = 10;
+    o->variant = SWKDD_VARIANT_SWKDD;
+    index_filter_init(&o->filter);
+}
+
+static int set_text(char *dst, size_t size, const char **slot, const char *key, const char *v,
+                    swkdd_error *e)
+{
+    if (strlen(v) >= size)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: longer than %zu bytes", key, size - 1);
+    snprintf(dst, size, "%s", v);
+    *slot = *v ? dst : NULL;
+    return 1;
+}
+
+static int number(const char *key, const char *v, double lo, double hi, double *out,
+                  swkdd_error *e)
+{
+    char *end;
+    double x = strtod(v, &end);
+    if (end == v || *end || !isfinite(x) || x < lo || x > hi)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not a number in [%g, %g]", key,
+                               v, lo, hi);
+    *out = x;
+    return 1;
+}
+
+int search_option_text(search_options *o, const char *key, const char *v, int max_k,
+                       swkdd_error *e)
+{
+    double x;
+    if (!strcmp(key, "k")) {
+        if (number(key, v, 1, max_k, &x, e) < 0 || x != floor(x))
+            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "k=%.40s: not an integer in [1, %d]",
+                                   v, max_k);
+        o->k = (int)x;
+        return 1;
+    }
+    if (!strcmp(key, "variant")) {
+        if (swkdd_variant_from_name(v, &o->variant) < 0)
+            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
+                                   "variant=%.40s: not one of swkdd, wkdd_cdf, wkdd_svd", v);
+        return 1;
+    }
+    if (!strcmp(key, "min_similarity"))
+        return number(key, v, 0, 1, &o->min_similarity, e);
+    if (!strcmp(key, "age_min"))
+        return number(key, v, 0, 150, &o->filter.age_min, e);
+    if (!strcmp(key, "age_max"))
+        return number(key, v, 0, 150, &o->filter.age_max, e);
+    if (!strcmp(key, "sex")) {
+        skull_meta m;
+        meta_init(&m);
+        int rc = meta_set_text(&m, "sex", v, e);
+        if (rc > 0)
+            rc = set_text(o->sex, sizeof o->sex, &o->filter.sex, key, m.sex ? m.sex : "", e);
+        meta_free(&m);
+        return rc;
+    }
+    if (!strcmp(key, "tag"))
+        return set_text(o->tag, sizeof o->tag, &o->filter.tag, key, v, e);
+    if (!strcmp(key, "label_prefix"))
+        return set_text(o->label_prefix, sizeof o->label_prefix, &o->filter.label_prefix, key, v, e);
+    if (!strcmp(key, "population"))
+        return set_text(o->population, sizeof o->population, &o->filter.population, key, v, e);
+    if (!strcmp(key, "case_number"))
+        return set_text(o->case_number, sizeof o->case_number, &o->filter.case_number, key, v, e);
+    return 0;
+}
+
+int search_option_json(search_options *o, const char *key, const json_t *v, int max_k,
+                       swkdd_error *e)
+{
+    int known = 0;
+    for (const char *const *k = SEARCH_QUERY_KEYS; *k && !known; k++)
+        known = !strcmp(*k, key);
+    if (!known)
+        return 0;
+    char text[300];
+    if (json_is_string(v))
+        snprintf(text, sizeof text, "%s", json_string_value(v));
+    else if (json_is_integer(v))
+        snprintf(text, sizeof text, "%lld", (long long)json_integer_value(v));
+    else if (json_is_real(v))
+        snprintf(text, sizeof text, "%.17g", json_real_value(v));
+    else
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: must be a string or a number", key);
+    if (json_is_string(v) && strlen(json_string_value(v)) >= sizeof text)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: too long", key);
+    return search_option_text(o, key, text, max_k, e);
+}
+
+static json_t *hit_json(const index_hit *h, int rank)
+{
+    json_t *o = json_pack("{s:i, s:s, s:f, s:f}", "rank", rank, "id", h->id, "similarity",
+                          h->similarity, "distance", h->distance);
+    if (o)
+        meta_to_json(&h->meta, o, 1);
+    json_object_del(o, "notes"); /* free text stays out of result lists */
+    return o;
+}
+
+json_t *search_run(server *s, const search_options *o, const double *query, swkdd_error *e)
+{
+    index_hit *hits = calloc((size_t)o->k, sizeof *hits);
+    if (!hits) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    int n = 0;
+    index_search_stats st;
+    double maxd = o->min_similarity > 0 ? -log(o->min_similarity) : NAN;
+    double t0 = wall_ms();
+    if (skull_index_search(registry_index(s->reg), o->variant, query, o->k, maxd, &o->filter,
+                           hits, &n, &st, e) < 0) {
+        free(hits);
+        return NULL;
+    }
+    double scan_ms = wall_ms() - t0;
+    json_t *results = json_array();
+    for (int i = 0; i < n; i++)
+        json_array_append_new(results, hit_json(&hits[i], i + 1));
+    index_hits_free(hits, n);
+    free(hits);
+    return json_pack("{s:o, s:s, s:i, s:I, s:I, s:f}", "results", results, "variant",
+                     swkdd_variant_name(o->variant), "k", o->k, "enrolled", (json_int_t)st.rows,
+                     "evaluated", (json_int_t)st.evaluated, "scan_ms", scan_ms);
+}

@@ -1,0 +1,170 @@
+/*
+ * routes_search.c — POST /v1/search and POST /v1/compare.
+ *
+ * The query skull is a mesh (raw or the "mesh" form part; its descriptor is computed on
+ * the pool, so the request is deferred), an enrolled id, or a descriptor object; the
+ * ranking itself is the index's exact scan. Options come from query parameters and, for
+ * JSON bodies, from fields of the body (the body wins).
+ */
+#include "routes.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "apperr.h"
+#include "descriptor_json.h"
+#include "internal.h"
+#include "sha256.h"
+
+typedef struct {
+    server *srv;
+    http_request *req;
+    upload u;
+    search_options opt;
+    double queued_ms;
+} search_task;
+
+static http_result fail(http_request *r, const swkdd_error *e)
+{
+    http_error(r, e, NULL);
+    return HTTP_DONE;
+}
+
+static void finish(http_request *r, json_t *res, json_t *query, const swkdd_error *e)
+{
+    if (!res) {
+        json_decref(query);
+        http_error(r, e, NULL);
+        return;
+    }
+    json_object_set_new(res, "query", query);
+    json_object_set_new(res, "took_ms", json_real(http_elapsed_ms(r)));
+    http_json(r, 200, res);
+}
+
+/* A descriptor of this database's parameters, or the error. */
+static int check_descriptor(server *s, const swkdd_descriptor *d, swkdd_error *e)
+{
+    if (swkdd_descriptor_version(d) != SWKDD_FORMAT_VERSION)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "descriptor format version %d, expected %d",
+                               swkdd_descriptor_version(d), SWKDD_FORMAT_VERSION);
+    return params_equal(swkdd_descriptor_params(d), registry_params(s->reg), e);
+}
+
+static void search_mesh_run(void *arg)
+{
+    search_task *t = arg;
+    server *s = t->srv;
+    swkdd_error e = {0};
+    double start = wall_ms();
+    swkdd_descriptor *d = swkdd_describe_bytes(t->u.data, t->u.size, t->u.hint, &s->cfg.limits,
+                                               registry_params(s->reg), &e);
+    metrics_compute(s->metrics, 0, (wall_ms() - start) / 1000.0, d != NULL);
+    if (!d) {
+        http_error(t->req, &e, NULL);
+    } else {
+        double q[INDEX_MAX_BINS];
+        char sha[65];
+        swkdd_descriptor_comparable(d, t->opt.variant, q);
+        sha256_hex(t->u.data, t->u.size, sha);
+        json_t *query = json_pack("{s:s, s:o, s:o, s:f}", "sha256", sha, "mesh",
+                                  mesh_stats_to_json(swkdd_descriptor_stats(d)), "timings_ms",
+                                  timings_json(swkdd_descriptor_timings(d)), "queue_ms",
+                                  start - t->queued_ms);
+        finish(t->req, search_run(s, &t->opt, q, &e), query, &e);
+        swkdd_descriptor_free(d);
+    }
+    http_request *r = t->req;
+    upload_free(&t->u);
+    free(t);
+    http_complete(r);
+}
+
+/* {"id": ...} or {"descriptor": {...}} with options as fields. */
+static http_result search_json(server *s, http_request *r, search_task *t)
+{
+    swkdd_error e = {0};
+    const char *key;
+    json_t *v, *o = t->u.json;
+    json_object_foreach(o, key, v) {
+        if (!strcmp(key, "id") || !strcmp(key, "descriptor"))
+            continue;
+        int rc = search_option_json(&t->opt, key, v, s->cfg.max_k, &e);
+        if (rc < 0)
+            return fail(r, &e);
+        if (rc == 0) {
+            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key);
+            return fail(r, &e);
+        }
+    }
+    const json_t *id = json_object_get(o, "id"), *desc = json_object_get(o, "descriptor");
+    if (!!id == !!desc) {
+        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "give exactly one of \"id\" and \"descriptor\"");
+        return fail(r, &e);
+    }
+    double q[INDEX_MAX_BINS];
+    json_t *query;
+    if (id) {
+        const char *sid = json_string_value(id);
+        if (!sid) {
+            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "\"id\" must be a string");
+            return fail(r, &e);
+        }
+        if (!id_valid(sid) || !skull_index_vector(registry_index(s->reg), sid, t->opt.variant, q)) {
+            http_fail(r, 404, "not_found", "no skull with this id", NULL);
+            return HTTP_DONE;
+        }
+        t->opt.filter.exclude_id = sid; /* the record itself is not a result */
+        query = json_pack("{s:s}", "id", sid);
+    } else {
+        swkdd_descriptor *d = descriptor_from_json(desc, &e);
+        if (!d || check_descriptor(s, d, &e) < 0) {
+            swkdd_descriptor_free(d);
+            return fail(r, &e);
+        }
+        swkdd_descriptor_comparable(d, t->opt.variant, q);
+        swkdd_descriptor_free(d);
+        query = json_pack("{s:b}", "descriptor", 1);
+    }
+    finish(r, search_run(s, &t->opt, q, &e), query, &e);
+    return HTTP_DONE;
+}
+
+http_result route_search(void *ctx, http_request *r)
+{
+    server *s = ctx;
+    swkdd_error e = {0};
+    search_task *t = calloc(1, sizeof *t);
+    if (!t) {
+        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        return fail(r, &e);
+    }
+    t->srv = s;
+    t->req = r;
+    t->queued_ms = wall_ms();
+    search_options_init(&t->opt);
+    http_result res = HTTP_DONE;
+    int bad = 0;
+    for (int i = 0; i < http_query_count(r) && !bad; i++) {
+        const char *k = http_query_key(r, i);
+        if (!strcmp(k, "format") || !strcmp(k, "name"))
+            continue;
+        int rc = search_option_text(&t->opt, k, http_query_value(r, i), s->cfg.max_k, &e);
+        if (rc == 0)
+            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown query parameter \"%.60s\"", k);
+        bad = rc <= 0;
+    }
+    if (bad || upload_read(r, ACCEPT_MESH | ACCEPT_MULTIPART | ACCEPT_JSON, "mesh", &t->u, &e) < 0)
+        http_error(r, &e, NULL);
+    else if (t->u.kind == UPLOAD_JSON)
+        res = search_json(s, r, t);
+    else if (t->u.kind == UPLOAD_MULTIPART && t->u.nparts != 1)
+        http_fail(r, 400, "bad_request", "the search form takes one part, \"mesh\"", NULL);
+    else if (defer_compute(s, r, search_mesh_run, t) == 0)
+        return HTTP_DEFERRED;
+    upload_free(&t->u);
+    free(t);
+    return res;
+}

@@ -1,0 +1,315 @@
+/*
+ * routes_skulls.c — POST/GET /v1/skulls, GET/PATCH/DELETE /v1/skulls/{id},
+ * GET /v1/skulls/{id}/mesh.
+ *
+ * Enrolment takes a mesh (raw body or the "mesh" part of a form, metadata from query
+ * parameters and/or a "metadata" JSON part) or a descriptor computed elsewhere (the
+ * `swkdd describe --json` object). Identical bytes are detected by SHA-256 before any
+ * computation and again, race-free, by the UNIQUE constraint when the record is stored.
+ */
+#include "routes.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "apperr.h"
+#include "descriptor_json.h"
+#include "internal.h"
+#include "sha256.h"
+
+typedef struct {
+    server *srv;
+    http_request *req;
+    upload u;
+    skull_meta meta;
+    char sha[65];
+    double queued_ms;
+} enrol_task;
+
+static void task_free(enrol_task *t)
+{
+    upload_free(&t->u);
+    meta_free(&t->meta);
+    free(t);
+}
+
+static http_result fail(http_request *r, const swkdd_error *e, json_t *detail)
+{
+    http_error(r, e, detail);
+    return HTTP_DONE;
+}
+
+static void conflict(http_request *r, const char *existing)
+{
+    char msg[96];
+    snprintf(msg, sizeof msg, "already enrolled as %s", existing);
+    http_fail(r, 409, "duplicate", msg, json_pack("{s:s}", "id", existing));
+    http_log_field(r, "skull", json_string(existing));
+}
+
+typedef struct {
+    const char *id;
+    skull_record rec;
+    unsigned flags;
+} get_ctx;
+
+static int get_record(store_conn *c, void *ctx, swkdd_error *e)
+{
+    get_ctx *g = ctx;
+    return store_skull_get(c, g->id, g->flags, &g->rec, e);
+}
+
+/* Answers 201 with the stored record plus how long things took. */
+static void created(server *s, http_request *r, const char *id, json_t *timings, double queue_ms)
+{
+    swkdd_error e = {0};
+    get_ctx g = {id, {0}, 0};
+    if (registry_read(s->reg, get_record, &g, &e) != 1) {
+        json_decref(timings);
+        http_error(r, &e, NULL);
+        return;
+    }
+    json_t *o = record_to_json(&g.rec, 0);
+    record_free(&g.rec);
+    if (timings)
+        json_object_set_new(o, "timings_ms", timings);
+    json_object_set_new(o, "queue_ms", json_real(queue_ms));
+    json_object_set_new(o, "took_ms", json_real(http_elapsed_ms(r)));
+    char location[96];
+    snprintf(location, sizeof location, "/v1/skulls/%s", id);
+    http_add_header(r, "Location", location);
+    http_log_field(r, "skull", json_string(id));
+    http_json(r, 201, o);
+}
+
+static void enrol_run(void *arg)
+{
+    enrol_task *t = arg;
+    server *s = t->srv;
+    swkdd_error e = {0};
+    double start = wall_ms();
+    swkdd_descriptor *d = swkdd_describe_bytes(t->u.data, t->u.size, t->u.hint, &s->cfg.limits,
+                                               registry_params(s->reg), &e);
+    metrics_compute(s->metrics, 0, (wall_ms() - start) / 1000.0, d != NULL);
+    if (!d) {
+        http_error(t->req, &e, NULL);
+    } else {
+        skull_new n;
+        memset(&n, 0, sizeof n);
+        make_id("sk_", n.id, sizeof n.id);
+        n.source = "upload";
+        n.meta = t->meta;
+        n.mesh_bytes = t->u.data;
+        n.mesh_size = t->u.size;
+        memcpy(n.mesh_sha256, t->sha, sizeof n.mesh_sha256);
+        n.mesh_name = t->u.name[0] ? t->u.name : NULL;
+        swkdd_format f = swkdd_detect_format(t->u.data, t->u.size);
+        n.mesh_format = swkdd_format_name(f != SWKDD_FORMAT_UNKNOWN ? f : t->u.hint);
+        n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
+        n.timings = timings_json(swkdd_descriptor_timings(d));
+        n.descriptor = d;
+        now_iso8601(n.created_at);
+        char existing[SKULL_ID_SIZE] = "";
+        if (registry_enrol(s->reg, &n, NULL, NULL, existing, &e) == 0)
+            created(s, t->req, n.id, json_incref(n.timings), start - t->queued_ms);
+        else if (e.code == APP_ERR_CONFLICT)
+            conflict(t->req, existing);
+        else
+            http_error(t->req, &e, NULL);
+        json_decref(n.stats);
+        json_decref(n.timings);
+        swkdd_descriptor_free(d);
+    }
+    http_request *r = t->req;
+    task_free(t);
+    http_complete(r); /* last: the request may be freed right after */
+}
+
+static const char *const DESCRIPTOR_KEYS[] = {"file", "format", "mesh", "params", "eigenvalues",
+                                              "swkdd", "wkdd_cdf", "wkdd_svd", "timings_ms",
+                                              "metadata", NULL};
+
+static int known_key(const char *const *keys, const char *k)
+{
+    for (; *keys; keys++)
+        if (!strcmp(*keys, k))
+            return 1;
+    return 0;
+}
+
+/* POST /v1/skulls with the describe --json object: no computation, no original. */
+static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
+{
+    swkdd_error e = {0};
+    json_t *o = t->u.json, *v;
+    const char *key;
+    json_object_foreach(o, key, v)
+        if (!known_key(DESCRIPTOR_KEYS, key)) {
+            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\" in a descriptor", key);
+            return fail(r, &e, NULL);
+        }
+    skull_meta m;
+    if (json_object_get(o, "metadata")) {
+        if (meta_from_json(json_object_get(o, "metadata"), &m, &e) < 0 ||
+            meta_apply(&t->meta, &m, &e) < 0) {
+            meta_free(&m);
+            return fail(r, &e, NULL);
+        }
+        meta_free(&m);
+    }
+    swkdd_descriptor *d = descriptor_from_json(o, &e);
+    if (!d)
+        return fail(r, &e, NULL);
+    char existing[SKULL_ID_SIZE];
+    int found = registry_find_descriptor(s->reg, d, existing, &e);
+    if (found) {
+        swkdd_descriptor_free(d);
+        if (found < 0)
+            return fail(r, &e, NULL);
+        conflict(r, existing);
+        return HTTP_DONE;
+    }
+    skull_new n;
+    memset(&n, 0, sizeof n);
+    make_id("sk_", n.id, sizeof n.id);
+    n.source = "descriptor";
+    n.meta = t->meta;
+    n.mesh_name = json_string_value(json_object_get(o, "file"));
+    n.mesh_format = json_string_value(json_object_get(o, "format"));
+    n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
+    n.descriptor = d;
+    now_iso8601(n.created_at);
+    if (registry_enrol(s->reg, &n, NULL, NULL, existing, &e) == 0)
+        created(s, r, n.id, NULL, 0);
+    else
+        http_error(r, &e, NULL);
+    json_decref(n.stats);
+    swkdd_descriptor_free(d);
+    return HTTP_DONE;
+}
+
+/* The form's "metadata" part (JSON) over the query's metadata; no other parts. */
+static int form_metadata(enrol_task *t, swkdd_error *e)
+{
+    for (int i = 0; i < t->u.nparts; i++) {
+        const multipart_part *p = &t->u.parts[i];
+        if (!strcmp(p->name, "mesh"))
+            continue;
+        if (strcmp(p->name, "metadata"))
+            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "unknown form part \"%.60s\"", p->name);
+        json_error_t je;
+        json_t *j = json_loadb(p->data, p->size, JSON_REJECT_DUPLICATES, &je);
+        if (!j)
+            return swkdd_error_at(e, APP_ERR_BAD_REQUEST, je.line, je.position,
+                                  "the metadata part is not JSON: %s", je.text);
+        skull_meta m;
+        int rc = meta_from_json(j, &m, e);
+        json_decref(j);
+        if (rc == 0)
+            rc = meta_apply(&t->meta, &m, e);
+        meta_free(&m);
+        if (rc < 0)
+            return -1;
+    }
+    return 0;
+}
+
+http_result route_skulls_create(void *ctx, http_request *r)
+{
+    server *s = ctx;
+    swkdd_error e = {0};
+    enrol_task *t = calloc(1, sizeof *t);
+    if (!t) {
+        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        return fail(r, &e, NULL);
+    }
+    t->srv = s;
+    t->req = r;
+    t->queued_ms = wall_ms();
+    static const char *const allowed[] = {"format", "name", NULL};
+    http_result res = HTTP_DONE;
+    if (query_check(r, allowed, &t->meta, &e) < 0 ||
+        upload_read(r, ACCEPT_MESH | ACCEPT_MULTIPART | ACCEPT_JSON, "mesh", &t->u, &e) < 0 ||
+        (t->u.kind == UPLOAD_MULTIPART && form_metadata(t, &e) < 0)) {
+        http_error(r, &e, NULL);
+    } else if (t->u.kind == UPLOAD_JSON) {
+        res = enrol_descriptor(s, r, t);
+    } else {
+        char existing[SKULL_ID_SIZE];
+        sha256_hex(t->u.data, t->u.size, t->sha);
+        int found = registry_find_mesh(s->reg, t->sha, existing, &e);
+        if (found > 0)
+            conflict(r, existing);
+        else if (found < 0)
+            http_error(r, &e, NULL);
+        else if (defer_compute(s, r, enrol_run, t) == 0)
+            return HTTP_DEFERRED; /* the task owns t now */
+    }
+    task_free(t);
+    return res;
+}
+
+http_result route_skulls_get(void *ctx, http_request *r)
+{
+    server *s = ctx;
+    swkdd_error e = {0};
+    if (query_check(r, NULL, NULL, &e) < 0)
+        return fail(r, &e, NULL);
+    get_ctx g = {http_param(r), {0}, STORE_WITH_DESCRIPTOR};
+    int found = id_valid(g.id) ? registry_read(s->reg, get_record, &g, &e) : 0;
+    if (found < 0)
+        return fail(r, &e, NULL);
+    if (!found) {
+        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        return HTTP_DONE;
+    }
+    http_json(r, 200, record_to_json(&g.rec, 1));
+    record_free(&g.rec);
+    return HTTP_DONE;
+}
+
+http_result route_skulls_patch(void *ctx, http_request *r)
+{
+    server *s = ctx;
+    swkdd_error e = {0};
+    upload u;
+    skull_meta patch;
+    skull_record rec;
+    if (query_check(r, NULL, NULL, &e) < 0 || upload_read(r, ACCEPT_JSON, NULL, &u, &e) < 0)
+        return fail(r, &e, NULL);
+    int rc = meta_from_json(u.json, &patch, &e);
+    upload_free(&u);
+    if (rc < 0)
+        return fail(r, &e, NULL);
+    rc = id_valid(http_param(r)) ? registry_patch(s->reg, http_param(r), &patch, &rec, &e) : 0;
+    meta_free(&patch);
+    if (rc < 0)
+        return fail(r, &e, NULL);
+    if (!rc) {
+        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        return HTTP_DONE;
+    }
+    http_log_field(r, "skull", json_string(rec.id));
+    http_json(r, 200, record_to_json(&rec, 0));
+    record_free(&rec);
+    return HTTP_DONE;
+}
+
+http_result route_skulls_delete(void *ctx, http_request *r)
+{
+    server *s = ctx;
+    swkdd_error e = {0};
+    if (query_check(r, NULL, NULL, &e) < 0)
+        return fail(r, &e, NULL);
+    int rc = id_valid(http_param(r)) ? registry_delete(s->reg, http_param(r), &e) : 0;
+    if (rc < 0)
+        return fail(r, &e, NULL);
+    if (!rc) {
+        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        return HTTP_DONE;
+    }
+    http_log_field(r, "skull", json_string(http_param(r)));
+    http_text(r, 204, NULL, "", 0);
+    return HTTP_DONE;
+}

@@ -1,0 +1,76 @@
+/*
+ * server.h — the daemon's parts and configuration, shared by cmd_serve.c and the routes.
+ *
+ * One `server` per process, created by cmd_serve and handed to every route handler as
+ * its context (no globals): the configuration, the registry (store + index), the
+ * compute pool, the bulk-job runner, metrics and the logger.
+ */
+#ifndef SWKDD_SERVER_H
+#define SWKDD_SERVER_H
+
+#include <limits.h>
+#include <stdatomic.h>
+#include <stddef.h>
+
+#include "http.h"
+#include "log.h"
+#include "metrics.h"
+#include "pool.h"
+#include "registry.h"
+
+typedef struct job_runner job_runner;
+
+typedef struct {
+    char host[256];
+    int port;
+    char db[PATH_MAX];
+    char port_file[PATH_MAX]; /* written with the bound port once listening ("" = none) */
+    int workers;              /* descriptor threads */
+    int queue;                /* interactive compute queue length before 503 */
+    int http_threads;
+    size_t max_upload;        /* bytes */
+    unsigned connection_limit, connection_timeout_s;
+    int max_k;
+    int log_requests;
+    log_level level;
+    size_t archive_max_entries;
+    size_t archive_max_bytes; /* uncompressed, whole archive */
+    swkdd_read_limits limits;
+} server_config;
+
+void server_config_init(server_config *c);
+
+typedef struct server {
+    server_config cfg;
+    registry *reg;
+    compute_pool *pool;
+    job_runner *jobs;
+    metrics *metrics;
+    logger *log;
+    http_server *http;
+    atomic_int ready;    /* index loaded */
+    atomic_int stopping; /* SIGTERM received */
+    double started_ms;
+} server;
+
+/* The routing table (routes.c) and the route handlers (routes_*.c). */
+const http_route *server_routes(int *count);
+
+http_result route_healthz(void *srv, http_request *r);
+http_result route_readyz(void *srv, http_request *r);
+http_result route_metrics(void *srv, http_request *r);
+http_result route_openapi(void *srv, http_request *r);
+http_result route_skulls_create(void *srv, http_request *r);
+http_result route_skulls_list(void *srv, http_request *r);
+http_result route_skulls_get(void *srv, http_request *r);
+http_result route_skulls_patch(void *srv, http_request *r);
+http_result route_skulls_delete(void *srv, http_request *r);
+http_result route_skulls_mesh(void *srv, http_request *r);
+http_result route_search(void *srv, http_request *r);
+http_result route_compare(void *srv, http_request *r);
+http_result route_jobs_create(void *srv, http_request *r);
+http_result route_jobs_list(void *srv, http_request *r);
+http_result route_jobs_get(void *srv, http_request *r);
+http_result route_jobs_delete(void *srv, http_request *r);
+
+#endif
