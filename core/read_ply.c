@@ -172,9 +172,11 @@ static int assign_roles(rd_text *t, ply_header *h, swkdd_error *error)
     return 0;
 }
 
-/* Record sizes, then every count against the body bytes that could back it. */
+/* Record sizes, then every count against the body bytes that could back it; the error
+ * names the element's header line. */
 static int check_counts(rd_text *t, ply_header *h, size_t body, swkdd_error *error)
 {
+    size_t left = body + (h->encoding == PLY_ASCII); /* no separator after the last value */
     for (int i = 0; i < h->nelements; i++) {
         ply_element *e = &h->elements[i];
         size_t fixed = 0, min_bytes = 0;
@@ -188,11 +190,13 @@ static int check_counts(rd_text *t, ply_header *h, size_t body, swkdd_error *err
         }
         e->fixed_size = has_list ? 0 : fixed;
         e->min_bytes = min_bytes;
-        if (min_bytes && e->count > body / min_bytes)
-            return rd_error(error, t, "PLY header: %.*s element count %llu but the body has "
-                            "%zu bytes", (int)(e->name_length < 40 ? e->name_length : 40),
-                            e->name, e->count, body);
-        body -= (size_t)e->count * min_bytes;
+        if (min_bytes && e->count > left / min_bytes)
+            return swkdd_error_at(error, SWKDD_ERR_PARSE, e->line, rd_offset(t),
+                                  "line %ld: PLY header: %.*s element count %llu but the body "
+                                  "has %zu bytes", e->line,
+                                  (int)(e->name_length < 40 ? e->name_length : 40), e->name,
+                                  e->count, body);
+        left -= (size_t)e->count * min_bytes;
     }
     return 0;
 }

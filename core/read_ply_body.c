@@ -191,14 +191,16 @@ static int ascii_next(rd_text *t, const ply_element *e, unsigned long long r, sw
     return 0;
 }
 
+/* An integer token; one beyond 64 bits is an error naming `what` as out of range. */
 static int ascii_int(rd_text *t, const char *what, long long *out, swkdd_error *error)
 {
     char shown[40];
     rd_text at = *t;
     int rc = rd_parse_int(t, out);
     if (rc == -2)
-        *out = LLONG_MAX; /* out of every range */
-    else if (rc < 0 || (t->p < t->end && !rd_is_space(*t->p)))
+        return rd_error(error, &at, "%s %s out of range", what,
+                        rd_token_preview(&at, shown, sizeof shown));
+    if (rc < 0 || (t->p < t->end && !rd_is_space(*t->p)))
         return rd_error(error, &at, "bad %s \"%s\"", what,
                         rd_token_preview(&at, shown, sizeof shown));
     return 0;

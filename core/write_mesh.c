@@ -50,7 +50,7 @@ static int wb_reserve(wbuf *b, size_t extra)
 
 static void wb_put(wbuf *b, const void *bytes, size_t n)
 {
-    if (wb_reserve(b, n) == 0) {
+    if (n && wb_reserve(b, n) == 0) {
         memcpy(b->data + b->size, bytes, n);
         b->size += n;
     }
@@ -184,18 +184,44 @@ static void face_normal(const swkdd_mesh *m, size_t f, double n[3])
         n[i] = len > 0 && isfinite(len) ? n[i] / len : 0.0;
 }
 
+/* Each vertex's "x y z" text, formatted once: a vertex is a corner of ~6 facets, and
+ * formatting is most of the cost of ASCII STL. Returns 0, or -1 if out of memory. */
+static int format_vertices(const swkdd_mesh *m, wbuf *text, size_t *start)
+{
+    for (size_t i = 0; i < m->nv; i++) {
+        start[i] = text->size;
+        wb_point(text, "", m->xyz + 3 * i, "");
+    }
+    start[m->nv] = text->size;
+    return text->failed ? -1 : 0;
+}
+
 static void write_stl_ascii(const swkdd_mesh *m, wbuf *b)
 {
+    wbuf text = {NULL, 0, 0, 0};
+    size_t *start = swkdd_alloc_array(m->nv + 1, sizeof *start);
+    if (!start || format_vertices(m, &text, start) < 0) {
+        free(start);
+        free(text.data);
+        b->failed = 1;
+        return;
+    }
     wb_printf(b, "solid swkdd\n");
     for (size_t f = 0; f < m->nf; f++) {
         double n[3];
         face_normal(m, f, n);
         wb_printf(b, "  facet normal %.9g %.9g %.9g\n    outer loop\n", n[0], n[1], n[2]);
-        for (int k = 0; k < 3; k++)
-            wb_point(b, "      vertex ", m->xyz + 3 * (size_t)m->tri[3 * f + k], "\n");
-        wb_printf(b, "    endloop\n  endfacet\n");
+        for (int k = 0; k < 3; k++) {
+            uint32_t v = m->tri[3 * f + k];
+            wb_put(b, "      vertex ", 13);
+            wb_put(b, text.data + start[v], start[v + 1] - start[v]);
+            wb_put(b, "\n", 1);
+        }
+        wb_put(b, "    endloop\n  endfacet\n", 23);
     }
     wb_printf(b, "endsolid swkdd\n");
+    free(start);
+    free(text.data);
 }
 
 static void write_stl_binary(const swkdd_mesh *m, wbuf *b)

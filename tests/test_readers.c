@@ -256,6 +256,15 @@ static void test_ply_types(void)
     CHECK(failures == 0, "%d PLY type combinations failed", failures);
 }
 
+static void test_ply_no_final_newline(void)
+{
+    /* 5 body bytes for 3 values: below "2 bytes a value" but valid, so the count check
+     * must not refuse it; the read fails later, and only for having no faces. */
+    EXPECT_TEXT_ERROR("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                      "property float y\nproperty float z\nend_header\n0 0 0", 0,
+                      SWKDD_ERR_MESH, "no faces", 0);
+}
+
 static void test_ply_face_first(void)
 {
     const char *text = "ply\nformat ascii 1.0\nelement face 1\n"
@@ -613,6 +622,7 @@ int main(void)
     test_ply_odd_layouts();
     test_ply_types();
     test_ply_face_first();
+    test_ply_no_final_newline();
     test_stl_ascii();
     test_stl_binary();
     test_off_variants();

@@ -73,7 +73,7 @@ static void test_obj_errors(void)
 static void test_ply_errors(void)
 {
     EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "4294967295", "1") "0 0 0\n", 0, SWKDD_ERR_PARSE,
-                      "PLY header: vertex element count 4294967295 but the body has 6 bytes", 0);
+                      "line 3: PLY header: vertex element count 4294967295 but the body has 6 bytes", 3);
     EXPECT_TEXT_ERROR(PLY_HEAD("binary_little_endian", "4000000000", "0") "\1\2\3\4", 0,
                       SWKDD_ERR_PARSE, "vertex element count 4000000000", 0);
     EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "3", "4000000000") "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", 0,
@@ -103,6 +103,12 @@ static void test_ply_errors(void)
     EXPECT_TEXT_ERROR("ply\nend_header\n", 0, SWKDD_ERR_PARSE, "no format line", 0);
     EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "3", "1") "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", 0,
                       SWKDD_ERR_PARSE, "face index 3 out of range (file has 3 vertices)", 13);
+    EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "3", "1") "0 0 0\n1 0 0\n0 1 0\n3 0 1 5000000000\n", 0,
+                      SWKDD_ERR_PARSE, "face index 5000000000 out of range", 13);
+    EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "3", "1") "0 0 0\n1 0 0\n0 1 0\n"
+                      "3 0 1 99999999999999999999999\n", 0, SWKDD_ERR_PARSE, "out of range", 13);
+    EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "3", "1") "0 0 0\n1 0 0\n0 1 0\n3 0 1 2.5\n", 0,
+                      SWKDD_ERR_PARSE, "bad face index \"2.5\"", 13);
     EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "3", "1") "0 0 0\n1 0 0\n0 1 0\n2 0 1    \n", 0,
                       SWKDD_ERR_PARSE, "face 1 has 2 vertices", 13);
     EXPECT_TEXT_ERROR(PLY_HEAD("ascii", "3", "1") "0 0 0\n1 0 0\n0 1 0\n3 0 1\n\n\n\n", 0,
@@ -185,6 +191,8 @@ static void test_off_errors(void)
     EXPECT_TEXT_ERROR("OFF\nx 2 0\n", 0, SWKDD_ERR_PARSE, "bad vertex count \"x\"", 2);
     EXPECT_TEXT_ERROR(OFF4 "3 0 1 4\n", 0, SWKDD_ERR_PARSE,
                       "face index 4 out of range (file has 4 vertices)", 7);
+    EXPECT_TEXT_ERROR(OFF4 "3 0 1 5000000000\n", 0, SWKDD_ERR_PARSE,
+                      "face index 5000000000 out of range", 7);
     EXPECT_TEXT_ERROR(OFF4 "3 0 -1 2\n", 0, SWKDD_ERR_PARSE, "face index -1 out of range", 7);
     EXPECT_TEXT_ERROR(OFF4 "2 0 1\n", 0, SWKDD_ERR_PARSE, "face 0 has 2 vertices", 7);
     EXPECT_TEXT_ERROR(OFF4 "4 0 1 2\n", 0, SWKDD_ERR_PARSE, "face 0 has 3 of its 4 indices", 7);

@@ -1,0 +1,70 @@
+#!/bin/sh
+# fuzz.sh [SECONDS] — builds every fuzz/fuzz_*.c libFuzzer target with ASan + UBSan
+# against the core sources into build-fuzz/, runs each for SECONDS (default 30) on a
+# seed corpus (fuzz/seeds/<format>/, the saved regressions in tests/corpus/regress/ and
+# the first kilobytes of the sample skulls), and fails if any target crashes, leaks,
+# hangs or trips a sanitizer. Crashing inputs are left in build-fuzz/artifacts/; copy
+# them to tests/corpus/regress/ so that test_readers keeps checking them.
+set -eu
+SECONDS_EACH=${1:-30}
+[ -n "$SECONDS_EACH" ] || SECONDS_EACH=30
+B=build-fuzz
+CC=${FUZZ_CC:-clang}
+CFLAGS="-std=c11 -g -O1 -fno-omit-frame-pointer -D_GNU_SOURCE -Icore -I/usr/include/suitesparse"
+SAN="-fsanitize=address,undefined -fno-sanitize-recover=undefined"
+LIBS="-lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread"
+
+command -v "$CC" >/dev/null 2>&1 || { echo "fuzz: $CC not found (scripts/deps.sh installs clang)"; exit 1; }
+mkdir -p "$B/core" "$B/artifacts" "$B/corpus"
+
+# The library once, instrumented for coverage but without libFuzzer's main; as an
+# archive, so that a target links only the objects it uses (the readers need no BLAS).
+objs=""
+for src in core/*.c; do
+    obj="$B/core/$(basename "$src" .c).o"
+    if [ ! -e "$obj" ] || [ "$src" -nt "$obj" ] || [ -n "$(find core -name '*.h' -newer "$obj")" ]; then
+        $CC $CFLAGS $SAN -fsanitize=fuzzer-no-link -c "$src" -o "$obj"
+    fi
+    objs="$objs $obj"
+done
+rm -f "$B/libswkdd_fuzz.a"
+ar rcs "$B/libswkdd_fuzz.a" $objs
+
+seed_dir() { # seed_dir FORMAT -> a fresh working corpus with every seed for FORMAT
+    dir="$B/corpus/$1"
+    mkdir -p "$dir"
+    [ -d "fuzz/seeds/$1" ] && cp -f fuzz/seeds/"$1"/* "$dir"/ 2>/dev/null || true
+    if [ -d tests/corpus/regress ]; then
+        for f in tests/corpus/regress/*; do [ -f "$f" ] && cp -f "$f" "$dir"/; done
+    fi
+    for f in data/skulls/*."$1"; do
+        [ -f "$f" ] && head -c 4096 "$f" >"$dir/head-$(basename "$f")"
+    done
+    echo "$dir"
+}
+
+failed=""
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+for target in fuzz/fuzz_*.c; do
+    name=$(basename "$target" .c)
+    format=${name#fuzz_read_}
+    bin="$B/$name"
+    $CC $CFLAGS $SAN -fsanitize=fuzzer "$target" "$B/libswkdd_fuzz.a" $LIBS -o "$bin"
+    corpus=$(seed_dir "$format")
+    echo "== $name: ${SECONDS_EACH}s on $(ls "$corpus" | wc -l) seeds"
+    if ! "$bin" -max_total_time="$SECONDS_EACH" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+            -print_final_stats=1 -artifact_prefix="$B/artifacts/$name-" "$corpus" \
+            >"$B/$name.log" 2>&1; then
+        failed="$failed $name"
+        tail -n 40 "$B/$name.log"
+    else
+        grep -E '^(stat::number_of_executed_units|stat::peak_rss_mb|#[0-9]+ +DONE)' "$B/$name.log" || true
+    fi
+done
+
+if [ -n "$failed" ]; then
+    echo "fuzz: FAILED:$failed (inputs in $B/artifacts/)"
+    exit 1
+fi
+echo "fuzz: all targets ran ${SECONDS_EACH}s without a crash"
