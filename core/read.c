@@ -43,6 +43,21 @@ static void unknown_format_error(const unsigned char *data, size_t size, swkdd_f
                    hint ? " hint does not fit the content)" : "", shown);
 }
 
+/* Geometric growth can leave up to half of an array unused; give it back. */
+static void shrink_to_fit(rd_mesh *m)
+{
+    if (m->cap_v > m->nv && m->nv) {
+        double *p = realloc(m->xyz, 3 * m->nv * sizeof *p);
+        if (p)
+            m->xyz = p, m->cap_v = m->nv;
+    }
+    if (m->cap_f > m->nf) {
+        uint32_t *p = realloc(m->tri, 3 * m->nf * sizeof *p);
+        if (p)
+            m->tri = p, m->cap_f = m->nf;
+    }
+}
+
 swkdd_mesh *swkdd_mesh_read(const void *data, size_t size, swkdd_format hint,
                             const swkdd_read_limits *limits, swkdd_error *error)
 {
@@ -74,6 +89,7 @@ swkdd_mesh *swkdd_mesh_read(const void *data, size_t size, swkdd_format hint,
         rd_mesh_free(&m);
         return NULL;
     }
+    shrink_to_fit(&m);
     size_t records = m.nv;
     swkdd_mesh *mesh = swkdd_mesh_adopt(m.xyz, m.nv, m.tri, m.nf);
     if (!mesh) {
