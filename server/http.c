@@ -509,12 +509,12 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
                      MHD_USE_ERROR_LOG | (v6 ? MHD_USE_IPv6 : 0);
     hs->d = MHD_start_daemon(
-        flags, 0, NULL, NULL, on_request, hs, MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
+        flags, 0, NULL, NULL, on_request, hs, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, hs,
+        MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)(opt->threads > 0 ? opt->threads : 2),
         MHD_OPTION_CONNECTION_LIMIT, opt->connection_limit ? opt->connection_limit : 256u,
         MHD_OPTION_CONNECTION_TIMEOUT, opt->connection_timeout_s ? opt->connection_timeout_s : 60u,
-        MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, hs,
-        MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u, MHD_OPTION_END);
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u, MHD_OPTION_END);
     if (!hs->d) {
         swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
                         "address of this machine?)", opt->host, opt->port);

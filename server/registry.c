@@ -114,15 +114,23 @@ int registry_read(registry *g, int (*fn)(store_conn *c, void *ctx, swkdd_error *
     return rc;
 }
 
-int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *hook_ctx,
-                   char existing[SKULL_ID_SIZE], swkdd_error *e)
+int registry_check_descriptor(const registry *g, const swkdd_descriptor *d, swkdd_error *e)
 {
-    const swkdd_descriptor *d = r->descriptor;
     if (swkdd_descriptor_version(d) != g->version)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH,
                                "descriptor format version %d, the database holds version %d",
                                swkdd_descriptor_version(d), g->version);
-    if (params_equal(swkdd_descriptor_params(d), &g->params, e) < 0)
+    if (swkdd_descriptor_bins(d) != g->params.bins)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "descriptor has %d bins, the database %d",
+                               swkdd_descriptor_bins(d), g->params.bins);
+    return params_equal(swkdd_descriptor_params(d), &g->params, e);
+}
+
+int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *hook_ctx,
+                   char existing[SKULL_ID_SIZE], swkdd_error *e)
+{
+    const swkdd_descriptor *d = r->descriptor;
+    if (registry_check_descriptor(g, d, e) < 0)
         return -1;
     store_conn *w = store_writer_lock(g->st);
     int64_t pk = 0;

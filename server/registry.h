@@ -28,6 +28,9 @@ store *registry_store(registry *g);
 skull_index *registry_index(registry *g);
 const swkdd_params *registry_params(const registry *g);
 
+/* Whether a descriptor can join this database (format version and parameters). */
+int registry_check_descriptor(const registry *g, const swkdd_descriptor *d, swkdd_error *e);
+
 /* Called inside the enrolment transaction (e.g. to mark a bulk-job entry done). */
 typedef int (*registry_hook)(store_conn *c, void *ctx, const char *id, swkdd_error *e);
 

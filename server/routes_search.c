@@ -44,15 +44,6 @@ static void finish(http_request *r, json_t *res, json_t *query, const swkdd_erro
     http_json(r, 200, res);
 }
 
-/* A descriptor of this database's parameters, or the error. */
-static int check_descriptor(server *s, const swkdd_descriptor *d, swkdd_error *e)
-{
-    if (swkdd_descriptor_version(d) != SWKDD_FORMAT_VERSION)
-        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "descriptor format version %d, expected %d",
-                               swkdd_descriptor_version(d), SWKDD_FORMAT_VERSION);
-    return params_equal(swkdd_descriptor_params(d), registry_params(s->reg), e);
-}
-
 static void search_mesh_run(void *arg)
 {
     search_task *t = arg;
@@ -120,7 +111,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         query = json_pack("{s:s}", "id", sid);
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);
-        if (!d || check_descriptor(s, d, &e) < 0) {
+        if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {
             swkdd_descriptor_free(d);
             return fail(r, &e);
         }

@@ -159,8 +159,10 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
         meta_free(&m);
     }
     swkdd_descriptor *d = descriptor_from_json(o, &e);
-    if (!d)
+    if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {
+        swkdd_descriptor_free(d);
         return fail(r, &e, NULL);
+    }
     char existing[SKULL_ID_SIZE];
     int found = registry_find_descriptor(s->reg, d, existing, &e);
     if (found) {
