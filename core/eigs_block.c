@@ -1,0 +1,463 @@
+/*
+ * eigs_block.c — the fast sparse eigensolver: block shift-invert Lanczos with full
+ * reorthogonalisation and thick restarts, on multi-right-hand-side Cholesky solves.
+ *
+ * Why not only ARPACK: single-vector Lanczos spends its time in memory-bound single
+ * solves and BLAS-2 reorthogonalisation (ARPACK: ~4 ms per solve and n ncv^2 flops of
+ * dgemv on a 50k-vertex skull, several seconds in all). A block of b right-hand sides
+ * reads the factor once (cholesky.c) and every dense step becomes a dgemm. ARPACK stays as
+ * the reference path (eigs_sparse.c); tests check the two agree.
+ *
+ * The problem L phi = lambda M phi is made standard with C = M^(1/2) (M is diagonal):
+ * T = C (L - sigma M)^-1 C is symmetric positive definite with eigenvalues
+ * theta = 1 / (lambda - sigma), the largest theta being the smallest lambda, and
+ * eigenvectors x = C phi, so orthonormal x are M-orthonormal phi.
+ *
+ * Krylov decomposition kept throughout: T Q_m = Q_m H + Q_next E, with Q_m the m columns
+ * T has been applied to, H = Q_m' T Q_m (taken from the orthogonalisation coefficients),
+ * Q_next the next block and E its b x m coupling. A Ritz pair (theta, Q_m y) has residual
+ * norm ||E y||; it has converged when ||E y|| <= tol theta.
+ *
+ * The constant vector is an exact eigenvector (L 1 = 0 by construction), so for one
+ * connected component it is deflated: every block is kept orthogonal to it and it is
+ * prepended as the first eigenpair. Its theta = 1 / |sigma| would otherwise dominate the
+ * spectrum of T. Extra zero modes (several components) are found like any others.
+ *
+ * Deterministic: fixed pseudo-random start block, fixed block sizes and thread split.
+ */
+#include "spectral.h"
+
+#include <cblas.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Basis memory is capped (n x max_basis doubles); beyond it the solver restarts. */
+#define BASIS_BYTES_MAX ((size_t)768 << 20)
+
+void swkdd_eigs_block_defaults(swkdd_eigs_block_opts *o, int n, int k)
+{
+    o->block = 16; /* fewest solves per converged pair that still fills two threads */
+    o->max_basis = 4 * k + 64;
+    size_t cap = BASIS_BYTES_MAX / sizeof(double) / (size_t)(n > 0 ? n : 1);
+    if ((size_t)o->max_basis > cap)
+        o->max_basis = (int)cap;
+    o->keep = 0; /* 0: halfway between the wanted pairs and max_basis */
+    o->tol = SWKDD_BLOCK_TOL;
+    o->max_restarts = 50;
+    o->stats = NULL;
+}
+
+typedef struct {
+    int n, b, mmax, ldh;
+    const swkdd_chol *chol;
+    const double *c;   /* sqrt(mass) */
+    double *q;         /* n x (mmax + b) basis, column-major */
+    double *h;         /* ldh x ldh projected matrix, ldh = mmax + b */
+    double *e;         /* b x ldh coupling of the next block */
+    double *coef;      /* ldh x b orthogonalisation coefficients */
+    double *scratch;   /* ldh x b */
+    double *work;      /* block solve workspace */
+    double *one;       /* the deflated unit vector C 1 / |C 1| */
+    int local_start;   /* first column the next block couples to (see krylov_extend) */
+    int solves;
+    swkdd_eigs_block_stats st;
+} krylov;
+
+/* Deterministic xorshift64* in [-1, 1). */
+static double rand_sym(uint64_t *s)
+{
+    uint64_t x = *s;
+    x ^= x >> 12;
+    x ^= x << 25;
+    x ^= x >> 27;
+    *s = x;
+    return (double)((x * 0x2545F4914F6CDD1Dull) >> 11) / 4503599627370496.0 - 1.0;
+}
+
+/* w (n x nb) -= V (V' w) for the m columns V, adding V' w to coef (ld ldc) if given. */
+static void project(const krylov *kr, const double *v, int m, double *w, int nb, double *coef,
+                    int ldc)
+{
+    int n = kr->n;
+    double *c = kr->scratch;
+    if (m == 0)
+        return;
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, n, 1.0, v, n, w, n, 0.0, c, m);
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, nb, m, -1.0, v, n, c, m, 1.0, w,
+                n);
+    if (coef)
+        for (int j = 0; j < nb; j++)
+            for (int i = 0; i < m; i++)
+                coef[i + (size_t)j * ldc] += c[i + (size_t)j * m];
+}
+
+static void column_norms(const krylov *kr, const double *w, int nb, double *norms)
+{
+    for (int j = 0; j < nb; j++)
+        norms[j] = cblas_dnrm2(kr->n, w + (size_t)j * kr->n, 1);
+}
+
+/* Makes w (n x nb) orthogonal to the constant mode and the first m basis columns; the
+ * coefficients q_i' w go to coef (ld m). Columns [local, m) hold the large coefficients
+ * (in Lanczos, T q_j only couples to q_(j-1) and q_j): two passes there, then one pass
+ * over all m, repeated only if it cancelled much (Kahan-Parlett "twice is enough"). */
+static void orthogonalise(const krylov *kr, int m, int local, double *w, int nb, double *coef)
+{
+    double before[nb], after[nb];
+    for (int pass = 0; pass < 2; pass++) {
+        project(kr, kr->one, 1, w, nb, NULL, 0);
+        project(kr, kr->q + (size_t)local * kr->n, m - local, w, nb, coef ? coef + local : NULL, m);
+    }
+    if (local == 0)
+        return;
+    for (int pass = 0; pass < 2; pass++) {
+        column_norms(kr, w, nb, before);
+        project(kr, kr->q, m, w, nb, coef, m);
+        column_norms(kr, w, nb, after);
+        int cancelled = 0;
+        for (int j = 0; j < nb; j++)
+            cancelled |= !(after[j] > 0.7 * before[j]);
+        if (!cancelled)
+            break;
+    }
+}
+
+/* Orthonormalises block w against the first m basis columns and within itself
+ * (Householder QR, R into r, b x b). Columns that vanish (an invariant subspace was
+ * found) are replaced by fresh pseudo-random directions with zero coupling. */
+static int orthonormalise(krylov *kr, int m, int local, double *w, double *coef, double *r,
+                          uint64_t *seed)
+{
+    int n = kr->n, b = kr->b;
+    double norms[b], tau[b];
+    int replaced[b];
+    column_norms(kr, w, b, norms);
+    if (coef)
+        memset(coef, 0, (size_t)m * b * sizeof *coef);
+    orthogonalise(kr, m, local, w, b, coef);
+    for (int j = 0; j < b; j++) {
+        double *wj = w + (size_t)j * n;
+        replaced[j] = !(cblas_dnrm2(n, wj, 1) > 1e-10 * norms[j]);
+        if (replaced[j]) {
+            for (int i = 0; i < n; i++)
+                wj[i] = rand_sym(seed);
+            orthogonalise(kr, m, 0, wj, 1, NULL);
+        }
+    }
+    if (LAPACKE_dgeqrf(LAPACK_COL_MAJOR, n, b, w, n, tau) != 0)
+        return -1;
+    for (int j = 0; j < b; j++)
+        for (int i = 0; i < b; i++)
+            r[i + (size_t)j * b] = i <= j && !replaced[j] ? w[i + (size_t)j * n] : 0.0;
+    return LAPACKE_dorgqr(LAPACK_COL_MAJOR, n, b, b, w, n, tau) != 0 ? -1 : 0;
+}
+
+/* Applies T to the next block (columns m..m+b) and orthonormalises the result into
+ * columns m+b..m+2b: H gains row and column block m, E becomes the new coupling. */
+static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
+{
+    int n = kr->n, b = kr->b, ldh = kr->ldh, ldc = m + b;
+    double *next = kr->q + (size_t)m * n, *w = next + (size_t)b * n, r[b * b];
+    memcpy(w, next, (size_t)n * b * sizeof *w);
+    double t0 = swkdd_now_ms();
+    if (swkdd_chol_solve_block(kr->chol, b, w, n, kr->c, kr->work, error) < 0)
+        return -1;
+    kr->solves += b;
+    double t1 = swkdd_now_ms();
+    if (orthonormalise(kr, m + b, kr->local_start, w, kr->coef, r, seed) < 0)
+        return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver");
+    kr->st.solve_ms += t1 - t0;
+    kr->st.orth_ms += swkdd_now_ms() - t1;
+    kr->local_start = m; /* the next block couples to this one and itself */
+    const double *cf = kr->coef; /* cf(i, j) = q_i' T q_(m+j), i < m + b */
+    for (int j = 0; j < b; j++) {
+        for (int i = 0; i < m; i++) {
+            double v = cf[i + (size_t)j * ldc];
+            kr->h[i + (size_t)(m + j) * ldh] = v;
+            kr->h[(m + j) + (size_t)i * ldh] = v;
+        }
+        for (int i = 0; i < b; i++) /* the diagonal block, symmetrised */
+            kr->h[(m + i) + (size_t)(m + j) * ldh] =
+                0.5 * (cf[(m + i) + (size_t)j * ldc] + cf[(m + j) + (size_t)i * ldc]);
+    }
+    memset(kr->e, 0, (size_t)b * ldh * sizeof *kr->e);
+    for (int j = 0; j < b; j++)
+        memcpy(kr->e + (size_t)(m + j) * b, r + (size_t)j * b, (size_t)b * sizeof *r);
+    return 0;
+}
+
+/* Rayleigh-Ritz on the m applied columns: theta descending in theta[0..m), vectors in
+ * y (m x m, column i for theta[i]), residual estimates ||E y_i|| in res. */
+static int rayleigh_ritz(const krylov *kr, int m, double *theta, double *y, double *res)
+{
+    int b = kr->b;
+    double *a = malloc((size_t)m * m * sizeof *a), *w = malloc((size_t)m * sizeof *w);
+    double *ey = malloc((size_t)b * m * sizeof *ey);
+    int rc = -1;
+    if (!a || !w || !ey)
+        goto done;
+    for (int j = 0; j < m; j++)
+        memcpy(a + (size_t)j * m, kr->h + (size_t)j * kr->ldh, (size_t)m * sizeof *a);
+    if (LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', m, a, m, w) != 0)
+        goto done;
+    for (int i = 0; i < m; i++) { /* ascending -> descending */
+        theta[i] = w[m - 1 - i];
+        memcpy(y + (size_t)i * m, a + (size_t)(m - 1 - i) * m, (size_t)m * sizeof *y);
+    }
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, b, m, m, 1.0, kr->e, b, y, m, 0.0,
+                ey, b);
+    for (int i = 0; i < m; i++)
+        res[i] = cblas_dnrm2(b, ey + (size_t)i * b, 1);
+    rc = 0;
+done:
+    free(a);
+    free(w);
+    free(ey);
+    return rc;
+}
+
+/* Thick restart: the first p Ritz vectors become the basis, the next block follows
+ * them, H becomes diag(theta_1..p) and E its coupling E y_1..p (full: the next block
+ * couples to all of them, hence local_start = 0). */
+static void thick_restart(krylov *kr, int m, int p, const double *theta, const double *y,
+                          double *tmp)
+{
+    int n = kr->n, b = kr->b, ldh = kr->ldh;
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, p, m, 1.0, kr->q, n, y, m, 0.0,
+                tmp, n);
+    memcpy(kr->q, tmp, (size_t)n * p * sizeof *tmp);
+    memmove(kr->q + (size_t)p * n, kr->q + (size_t)m * n, (size_t)n * b * sizeof *kr->q);
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, b, p, m, 1.0, kr->e, b, y, m, 0.0,
+                tmp, b);
+    memset(kr->e, 0, (size_t)b * ldh * sizeof *kr->e);
+    memcpy(kr->e, tmp, (size_t)b * p * sizeof *tmp);
+    memset(kr->h, 0, (size_t)ldh * ldh * sizeof *kr->h);
+    for (int i = 0; i < p; i++)
+        kr->h[i + (size_t)i * ldh] = theta[i];
+    kr->local_start = 0;
+}
+
+/* Largest relative residual estimate over the wanted Ritz pairs. */
+static double worst_residual(const double *theta, const double *res, int want)
+{
+    double worst = 0.0;
+    for (int i = 0; i < want; i++) {
+        double r = res[i] / theta[i];
+        if (!(r <= worst))
+            worst = r;
+    }
+    return worst;
+}
+
+/* Columns to add before the next Rayleigh-Ritz step: the residual falls geometrically
+ * with the basis size, so extrapolate from the last two steps and aim a little short. */
+static int next_check(double worst, double prev_worst, int grown, double tol, int b)
+{
+    if (!(prev_worst > worst) || !(worst > tol) || grown <= 0)
+        return b;
+    double per_column = log(prev_worst / worst) / grown;
+    double columns = 0.7 * log(worst / tol) / per_column;
+    int blocks = columns > 64.0 * b ? 64 : (int)(columns / b);
+    return (blocks > 1 ? blocks : 1) * b;
+}
+
+static void krylov_free(krylov *kr)
+{
+    free(kr->q);
+    free(kr->h);
+    free(kr->e);
+    free(kr->coef);
+    free(kr->scratch);
+    free(kr->work);
+    free(kr->one);
+}
+
+static int krylov_alloc(krylov *kr)
+{
+    size_t n = (size_t)kr->n, cols = (size_t)kr->ldh;
+    kr->q = swkdd_alloc_array(n * cols, sizeof *kr->q);
+    kr->h = swkdd_calloc_array(cols * cols, sizeof *kr->h);
+    kr->e = swkdd_calloc_array((size_t)kr->b * cols, sizeof *kr->e);
+    kr->coef = swkdd_alloc_array(cols * kr->b, sizeof *kr->coef);
+    kr->scratch = swkdd_alloc_array(cols * kr->b, sizeof *kr->scratch);
+    kr->work = swkdd_chol_work_alloc(kr->n, kr->b);
+    kr->one = swkdd_alloc_array(n, sizeof *kr->one);
+    return kr->q && kr->h && kr->e && kr->coef && kr->scratch && kr->work && kr->one ? 0 : -1;
+}
+
+/* The start: the deflated unit vector, then a pseudo-random orthonormal block. */
+static int krylov_start(krylov *kr, uint64_t *seed)
+{
+    int n = kr->n;
+    double norm = 0.0, r[kr->b * kr->b];
+    for (int i = 0; i < n; i++)
+        norm += kr->c[i] * kr->c[i];
+    norm = sqrt(norm);
+    for (int i = 0; i < n; i++)
+        kr->one[i] = kr->c[i] / norm;
+    for (size_t i = 0; i < (size_t)n * kr->b; i++)
+        kr->q[i] = rand_sym(seed);
+    kr->local_start = 0;
+    return orthonormalise(kr, 0, 0, kr->q, NULL, r, seed);
+}
+
+/* Eigenpair j (ascending lambda) from Ritz pair j-1, behind the constant mode. */
+static void write_pairs(const krylov *kr, int m, int k, double sigma, const double *theta,
+                        const double *y, double *evals, double *evecs)
+{
+    int n = kr->n;
+    double total = 0.0;
+    for (int i = 0; i < n; i++)
+        total += kr->c[i] * kr->c[i];
+    evals[0] = 0.0;
+    for (int i = 0; i < n; i++)
+        evecs[i] = 1.0 / sqrt(total);
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, k - 1, m, 1.0, kr->q, n, y, m,
+                0.0, evecs + n, n);
+    for (int j = 1; j < k; j++) {
+        evals[j] = sigma + 1.0 / theta[j - 1];
+        double *v = evecs + (size_t)j * n;
+        for (int i = 0; i < n; i++)
+            v[i] /= kr->c[i];
+    }
+}
+
+/* Block size, basis and restart sizes that fit n; -1 if n is too small for k. */
+static int plan(krylov *kr, const swkdd_eigs_block_opts *o, int n, int want, int *keep)
+{
+    int b = o->block > 0 ? o->block : 16;
+    int mmax = o->max_basis;
+    while (b > 1 && (mmax > n - 1 - b || mmax < want + 2 * b)) {
+        if (mmax > n - 1 - b)
+            mmax = n - 1 - b;
+        if (mmax < want + 2 * b)
+            b /= 2;
+    }
+    if (mmax > n - 1 - b)
+        mmax = n - 1 - b;
+    if (b < 1 || mmax < want + b)
+        return -1;
+    *keep = o->keep > 0 ? o->keep : (want + mmax) / 2;
+    if (*keep < want)
+        *keep = want;
+    if (*keep > mmax - b)
+        *keep = mmax - b;
+    kr->b = b;
+    kr->mmax = mmax;
+    kr->ldh = mmax + b;
+    return *keep >= want ? 0 : -1;
+}
+
+/* Grows the basis, checking convergence on a schedule, restarting when it is full.
+ * Returns the basis size m with the converged Ritz pairs in theta/y, or -1. */
+static int iterate(krylov *kr, int want, int keep, const swkdd_eigs_block_opts *o,
+                   double *theta, double *y, double *res, double *tmp, int *restarts,
+                   swkdd_error *error)
+{
+    uint64_t seed = 0x9E3779B97F4A7C15ull;
+    if (krylov_start(kr, &seed) < 0)
+        return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver");
+    int m = 0, check_at = want + kr->b, last_m = 0;
+    double last_worst = 0.0;
+    for (;;) {
+        if (m + kr->b > kr->mmax) {
+            if (*restarts == o->max_restarts)
+                return swkdd_error_set(error, SWKDD_ERR_NUMERIC,
+                                       "eigensolver did not converge in %d restarts", *restarts);
+            double t = swkdd_now_ms();
+            thick_restart(kr, m, keep, theta, y, tmp);
+            kr->st.restart_ms += swkdd_now_ms() - t;
+            m = keep;
+            (*restarts)++;
+            check_at = m + kr->b;
+            last_worst = 0.0;
+        }
+        if (krylov_extend(kr, m, &seed, error) < 0)
+            return -1;
+        m += kr->b;
+        if (m < check_at && m + kr->b <= kr->mmax)
+            continue;
+        double t = swkdd_now_ms();
+        if (rayleigh_ritz(kr, m, theta, y, res) < 0)
+            return swkdd_error_set(error, SWKDD_ERR_NUMERIC, "Rayleigh-Ritz step failed");
+        kr->st.rr_ms += swkdd_now_ms() - t;
+        double worst = worst_residual(theta, res, want);
+        if (worst <= o->tol)
+            return m;
+        check_at = m + next_check(worst, last_worst, m - last_m, o->tol, kr->b);
+        last_worst = worst;
+        last_m = m;
+    }
+}
+
+int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
+                         const swkdd_eigs_block_opts *opts, double *evals, double *evecs,
+                         swkdd_eigs_info *info, swkdd_error *error)
+{
+    int n = L->n, want = k - 1, keep = 0;
+    if (k < 1 || n < k + 2)
+        return swkdd_error_set(error, SWKDD_ERR_MESH,
+                               "%d vertices: k = %d eigenpairs need at least %d", n, k, k + 2);
+    krylov kr = {0};
+    kr.n = n;
+    if (plan(&kr, opts, n, want, &keep) < 0)
+        return swkdd_error_set(error, SWKDD_ERR_USAGE,
+                               "block eigensolver: %d vertices are too few for k = %d (use "
+                               "the dense solver)",
+                               n, k);
+    double sigma = swkdd_eigs_shift(mass, n);
+    double *c = swkdd_alloc_array((size_t)n, sizeof *c);
+    double *theta = swkdd_alloc_array((size_t)kr.ldh, sizeof *theta);
+    double *res = swkdd_alloc_array((size_t)kr.ldh, sizeof *res);
+    double *y = swkdd_alloc_array((size_t)kr.ldh * kr.ldh, sizeof *y);
+    double *tmp = swkdd_alloc_array((size_t)n * keep, sizeof *tmp);
+    int rc = -1, restarts = 0;
+    if (!c || !theta || !res || !y || !tmp || krylov_alloc(&kr) < 0) {
+        swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver (n = %d)", n);
+        goto done;
+    }
+    for (int i = 0; i < n; i++)
+        c[i] = sqrt(mass[i]);
+    kr.c = c;
+    double t0 = swkdd_now_ms();
+    kr.chol = swkdd_chol_factor(L, mass, sigma, error);
+    if (!kr.chol)
+        goto done;
+    kr.st.factor_ms = swkdd_now_ms() - t0;
+    int m = iterate(&kr, want, keep, opts, theta, y, res, tmp, &restarts, error);
+    if (m < 0)
+        goto done;
+    double t1 = swkdd_now_ms();
+    write_pairs(&kr, m, k, sigma, theta, y, evals, evecs);
+    swkdd_eigs_fix_signs(n, k, evecs);
+    kr.st.vectors_ms = swkdd_now_ms() - t1;
+    kr.st.basis = m;
+    if (opts->stats)
+        *opts->stats = kr.st;
+    if (info) {
+        info->solves = kr.solves;
+        info->iterations = restarts;
+        info->method = "block-lanczos";
+        info->max_residual = swkdd_eigs_residual(L, mass, k, evals, evecs);
+    }
+    rc = 0;
+done:
+    swkdd_chol_free((swkdd_chol *)kr.chol);
+    krylov_free(&kr);
+    free(c);
+    free(theta);
+    free(res);
+    free(y);
+    free(tmp);
+    return rc;
+}
+
+int swkdd_eigs_block(const swkdd_csc *L, const double *mass, int k, double *evals,
+                     double *evecs, swkdd_eigs_info *info, swkdd_error *error)
+{
+    swkdd_eigs_block_opts opts;
+    swkdd_eigs_block_defaults(&opts, L->n, k);
+    return swkdd_eigs_block_run(L, mass, k, &opts, evals, evecs, info, error);
+}

@@ -1,0 +1,428 @@
+/*
+ * test_eigs.c — the eigensolvers (SPEC §4): block Lanczos (default), ARPACK (reference)
+ * and dense LAPACK (oracle).
+ *
+ * References and tolerances are stated at each check: the analytic spectra of the unit
+ * sphere (lambda * area = 4 pi l (l + 1), multiplicity 2l + 1) and of the unit square with
+ * Neumann boundary (pi^2 (a^2 + b^2)), with errors that must shrink under refinement, and
+ * dense dsygvd as the oracle for the sparse solvers.
+ */
+#include "check.h"
+#include "internal.h"
+#include "meshgen.h"
+#include "spectral.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct {
+    int n, k;
+    swkdd_csc L;
+    double *mass, *evals, *evecs;
+    swkdd_eigs_info info;
+} problem;
+
+typedef int solver(const swkdd_csc *, const double *, int, double *, double *,
+                   swkdd_eigs_info *, swkdd_error *);
+
+static void scale_to_unit_area(swkdd_mesh *m)
+{
+    double s = 1.0 / sqrt(swkdd_mesh_area(m, NULL));
+    double a[12] = {s, 0, 0, 0, s, 0, 0, 0, s, 0, 0, 0};
+    swkdd_mesh_transform(m, a);
+}
+
+/* Builds the operator of m (scaled to area 1) and solves with f; returns 0 or -1. */
+static int setup(problem *p, swkdd_mesh *m, swkdd_laplacian kind, int k, solver *f)
+{
+    swkdd_error e;
+    scale_to_unit_area(m);
+    memset(p, 0, sizeof *p);
+    p->n = (int)swkdd_mesh_vertex_count(m);
+    p->k = k;
+    p->mass = malloc((size_t)p->n * sizeof *p->mass);
+    p->evals = malloc((size_t)k * sizeof *p->evals);
+    p->evecs = malloc((size_t)p->n * k * sizeof *p->evecs);
+    if (swkdd_laplacian_build(m, kind, &p->L, p->mass, &e) < 0) {
+        CHECK(0, "laplacian: %s", e.text);
+        return -1;
+    }
+    if (f(&p->L, p->mass, k, p->evals, p->evecs, &p->info, &e) < 0) {
+        CHECK(0, "eigensolver: %s", e.text);
+        return -1;
+    }
+    return 0;
+}
+
+static void release(problem *p)
+{
+    swkdd_csc_free(&p->L);
+    free(p->mass);
+    free(p->evals);
+    free(p->evecs);
+}
+
+static double m_dot(const problem *p, const double *a, const double *b)
+{
+    double s = 0;
+    for (int i = 0; i < p->n; i++)
+        s += a[i] * p->mass[i] * b[i];
+    return s;
+}
+
+/* max |Phi' M Phi - I|. */
+static double orthonormality(const problem *p)
+{
+    double worst = 0;
+    for (int i = 0; i < p->k; i++)
+        for (int j = 0; j <= i; j++) {
+            double d = m_dot(p, p->evecs + (size_t)i * p->n, p->evecs + (size_t)j * p->n);
+            worst = fmax(worst, fabs(d - (i == j)));
+        }
+    return worst;
+}
+
+/* Generic checks every solver's output must pass. */
+static void check_contract(const problem *p, const char *what)
+{
+    int ascending = 1, signs = 1;
+    for (int i = 1; i < p->k; i++)
+        ascending &= p->evals[i] >= p->evals[i - 1];
+    for (int i = 0; i < p->k; i++) {
+        const double *v = p->evecs + (size_t)i * p->n;
+        int at = 0;
+        for (int j = 1; j < p->n; j++)
+            if (fabs(v[j]) > fabs(v[at]))
+                at = j;
+        signs &= v[at] > 0;
+    }
+    CHECK(ascending, "%s: eigenvalues ascending", what);
+    CHECK(signs, "%s: largest |entry| of every vector is positive", what);
+    CHECK(fabs(p->evals[0]) < 1e-8, "%s: lambda_1 = %.3g ~ 0 (constant mode)", what, p->evals[0]);
+    double orth = orthonormality(p);
+    CHECK(orth < 1e-8, "%s: max |Phi'M Phi - I| = %.3g (tol 1e-8)", what, orth);
+    /* Residual in the M^-1 norm relative to max(1, lambda); 1e-3 allows the block
+     * solver's default tolerance on fine meshes, garbage would be ~1. */
+    CHECK(p->info.max_residual < 1e-3, "%s (%s): max residual %.3g (tol 1e-3)", what,
+          p->info.method, p->info.max_residual);
+}
+
+/* Sphere: eigenvalue cluster l (indices l^2 .. l^2 + 2l) against 4 pi l (l + 1); returns
+ * the worst relative error of the cluster means for l = 1..lmax, checks multiplicities. */
+static double sphere_error(const problem *p, int lmax, double spread, const char *what)
+{
+    double worst = 0;
+    for (int l = 1; l <= lmax; l++) {
+        double exact = 4 * M_PI * l * (l + 1), lo = INFINITY, hi = -INFINITY, mean = 0;
+        for (int i = l * l; i < (l + 1) * (l + 1); i++) {
+            lo = fmin(lo, p->evals[i]);
+            hi = fmax(hi, p->evals[i]);
+            mean += p->evals[i] / (2 * l + 1);
+        }
+        worst = fmax(worst, fabs(mean - exact) / exact);
+        /* Multiplicity 2l+1: the cluster is tight and well apart from its neighbours. */
+        double next = (l + 1) * (l + 1) < p->k ? p->evals[(l + 1) * (l + 1)] : INFINITY;
+        double prev = p->evals[l * l - 1];
+        CHECK((hi - lo) / exact < spread && next > 1.2 * hi && prev < 0.8 * lo,
+              "%s: l = %d cluster of %d [%.5g, %.5g], neighbours %.5g / %.5g", what, l, 2 * l + 1,
+              lo, hi, prev, next);
+    }
+    return worst;
+}
+
+static void test_sphere_spectrum(void)
+{
+    /* Refinement 3 (642 vertices, dense path) and 4 (2562, block path) with k = 25 =
+     * l 0..4. Stated tolerances: cluster means within 5% / 1.5%, and the error must fall
+     * by at least 3x per refinement (P1 elements converge O(h^2): ~4x). */
+    problem p3, p4;
+    swkdd_mesh *m3 = meshgen_icosphere(3), *m4 = meshgen_icosphere(4);
+    if (setup(&p3, m3, SWKDD_LAPLACIAN_COTAN, 25, swkdd_eigs) == 0 &&
+        setup(&p4, m4, SWKDD_LAPLACIAN_COTAN, 25, swkdd_eigs) == 0) {
+        check_contract(&p3, "sphere r3");
+        check_contract(&p4, "sphere r4");
+        /* Icosahedral symmetry splits the l = 3, 4 clusters slightly: spread < 1%. */
+        double e3 = sphere_error(&p3, 4, 0.01, "sphere r3");
+        double e4 = sphere_error(&p4, 4, 0.01, "sphere r4");
+        CHECK(e3 < 0.05, "sphere r3 (%s): worst relative error %.4f (tol 0.05)", p3.info.method, e3);
+        CHECK(e4 < 0.015, "sphere r4 (%s): worst relative error %.4f (tol 0.015)", p4.info.method, e4);
+        CHECK(e4 < e3 / 3, "sphere error shrinks with refinement: %.4g -> %.4g", e3, e4);
+    }
+    release(&p3);
+    release(&p4);
+    swkdd_mesh_free(m3);
+    swkdd_mesh_free(m4);
+}
+
+/* Neumann square: sorted pi^2 (a^2 + b^2), a, b >= 0. */
+static void square_exact(double *out, int k)
+{
+    int count = 0;
+    for (int s = 0; count < k; s++)
+        for (int a = 0; a * a <= s && count < k; a++) {
+            int b2 = s - a * a, b = (int)lround(sqrt((double)b2));
+            if (b * b == b2)
+                out[count++] = M_PI * M_PI * s;
+        }
+}
+
+static double square_error(const problem *p, const double *exact, int k)
+{
+    double worst = 0;
+    for (int i = 1; i < k; i++)
+        worst = fmax(worst, fabs(p->evals[i] - exact[i]) / exact[i]);
+    return worst;
+}
+
+static void test_square_spectrum(void)
+{
+    /* 20 x 20 cells (dense) and 40 x 40 (block), first 15 eigenvalues (up to
+     * a^2 + b^2 = 13, multiplicities 1, 2, 1, 2, 2, 1, 2, 2, 2 included). Tolerances:
+     * 2.5% and 0.7%, error shrinking at least 3x. */
+    int k = 15;
+    double exact[15];
+    square_exact(exact, k);
+    CHECK(fabs(exact[1] - M_PI * M_PI) < 1e-12 && fabs(exact[2] - M_PI * M_PI) < 1e-12 &&
+              fabs(exact[3] - 2 * M_PI * M_PI) < 1e-12,
+          "analytic square spectrum table");
+    problem a, b;
+    swkdd_mesh *ma = meshgen_grid(20, 20), *mb = meshgen_grid(40, 40);
+    if (setup(&a, ma, SWKDD_LAPLACIAN_COTAN, k, swkdd_eigs) == 0 &&
+        setup(&b, mb, SWKDD_LAPLACIAN_COTAN, k, swkdd_eigs) == 0) {
+        check_contract(&a, "square 20");
+        check_contract(&b, "square 40");
+        double ea = square_error(&a, exact, k), eb = square_error(&b, exact, k);
+        CHECK(ea < 0.025, "square 20 (%s): worst relative error %.4f (tol 0.025)", a.info.method, ea);
+        CHECK(eb < 0.007, "square 40 (%s): worst relative error %.4f (tol 0.007)", b.info.method, eb);
+        CHECK(eb < ea / 3, "square error shrinks with refinement: %.4g -> %.4g", ea, eb);
+    }
+    release(&a);
+    release(&b);
+    swkdd_mesh_free(ma);
+    swkdd_mesh_free(mb);
+}
+
+/* Eigenvalues agree to rel_tol (absolute for lambda ~ 0) and every vector of a lies in
+ * the span of b's vectors of (nearly) the same eigenvalue: sum of squared M-cosines
+ * >= 1 - vec_tol. */
+static void check_agree(const problem *a, const problem *b, double rel_tol, double vec_tol,
+                        const char *what)
+{
+    double worst_val = 0, worst_vec = 0;
+    for (int i = 0; i < a->k; i++) {
+        double scale = fmax(fabs(b->evals[i]), 1.0);
+        worst_val = fmax(worst_val, fabs(a->evals[i] - b->evals[i]) / scale);
+        double captured = 0;
+        for (int j = 0; j < b->k; j++)
+            if (fabs(b->evals[j] - a->evals[i]) <= 1e-6 * scale + 1e-9) {
+                double c = m_dot(a, a->evecs + (size_t)i * a->n, b->evecs + (size_t)j * b->n);
+                captured += c * c;
+            }
+        worst_vec = fmax(worst_vec, 1 - captured);
+    }
+    CHECK(worst_val <= rel_tol, "%s: eigenvalues differ by %.3g relative (tol %.1g)", what,
+          worst_val, rel_tol);
+    CHECK(worst_vec <= vec_tol, "%s: eigenvector subspaces differ by %.3g (tol %.1g)", what,
+          worst_vec, vec_tol);
+}
+
+static int block_tight(const swkdd_csc *L, const double *mass, int k, double *evals,
+                       double *evecs, swkdd_eigs_info *info, swkdd_error *error)
+{
+    swkdd_eigs_block_opts o;
+    swkdd_eigs_block_defaults(&o, L->n, k);
+    o.tol = 1e-10;
+    return swkdd_eigs_block_run(L, mass, k, &o, evals, evecs, info, error);
+}
+
+static swkdd_mesh *jittered_sphere(int subdivisions)
+{
+    swkdd_mesh *m = meshgen_icosphere(subdivisions);
+    meshgen_jitter(m, 0.02, 11); /* breaks the icosahedral symmetry: distinct eigenvalues */
+    return m;
+}
+
+static void test_solvers_agree(void)
+{
+    /* 642-vertex jittered sphere, k = 25 (l 0..4: a clear gap after the last one).
+     * Reference: dense dsygvd. ARPACK (tol 1e-12) and the block solver at tol 1e-10 must
+     * match it to 1e-8 in eigenvalues and 1e-8 in subspaces; at its default tolerance the
+     * block solver must still give eigenvalues to 1e-8. */
+    problem d, s, bt, bd;
+    swkdd_mesh *m[4];
+    for (int i = 0; i < 4; i++)
+        m[i] = jittered_sphere(3);
+    if (setup(&d, m[0], SWKDD_LAPLACIAN_COTAN, 25, swkdd_eigs_dense) == 0 &&
+        setup(&s, m[1], SWKDD_LAPLACIAN_COTAN, 25, swkdd_eigs_sparse) == 0 &&
+        setup(&bt, m[2], SWKDD_LAPLACIAN_COTAN, 25, block_tight) == 0 &&
+        setup(&bd, m[3], SWKDD_LAPLACIAN_COTAN, 25, swkdd_eigs_block) == 0) {
+        check_contract(&d, "dense");
+        check_contract(&s, "arpack");
+        check_contract(&bt, "block tol 1e-10");
+        check_contract(&bd, "block default");
+        check_agree(&s, &d, 1e-8, 1e-8, "arpack vs dense");
+        check_agree(&bt, &d, 1e-8, 1e-8, "block(1e-10) vs dense");
+        check_agree(&bd, &d, 1e-8, 1e-4, "block(default) vs dense");
+    }
+    release(&d);
+    release(&s);
+    release(&bt);
+    release(&bd);
+    for (int i = 0; i < 4; i++)
+        swkdd_mesh_free(m[i]);
+}
+
+static void test_block_vs_arpack_k100(void)
+{
+    /* The production case: k = 100 on a 2562-vertex jittered sphere; block (default
+     * tolerance) against ARPACK (tol 1e-12). Eigenvalues to 1e-8; the default tolerance
+     * leaves individual vectors of close pairs less sharp, so subspaces to 1e-3. */
+    problem s, b;
+    swkdd_mesh *m1 = jittered_sphere(4), *m2 = jittered_sphere(4);
+    if (setup(&s, m1, SWKDD_LAPLACIAN_COTAN, 100, swkdd_eigs_sparse) == 0 &&
+        setup(&b, m2, SWKDD_LAPLACIAN_COTAN, 100, swkdd_eigs_block) == 0) {
+        check_contract(&s, "arpack k100");
+        check_contract(&b, "block k100");
+        check_agree(&b, &s, 1e-8, 1e-3, "block vs arpack, k = 100");
+    }
+    release(&s);
+    release(&b);
+    swkdd_mesh_free(m1);
+    swkdd_mesh_free(m2);
+}
+
+static void test_determinism(void)
+{
+    /* Same input, same bits: block and ARPACK, twice each. */
+    solver *f[2] = {swkdd_eigs_block, swkdd_eigs_sparse};
+    for (int s = 0; s < 2; s++) {
+        problem a, b;
+        swkdd_mesh *m1 = jittered_sphere(3), *m2 = jittered_sphere(3);
+        if (setup(&a, m1, SWKDD_LAPLACIAN_INTRINSIC, 30, f[s]) == 0 &&
+            setup(&b, m2, SWKDD_LAPLACIAN_INTRINSIC, 30, f[s]) == 0)
+            CHECK(!memcmp(a.evals, b.evals, 30 * sizeof *a.evals) &&
+                      !memcmp(a.evecs, b.evecs, (size_t)a.n * 30 * sizeof *a.evecs),
+                  "%s: two runs bit-identical", a.info.method);
+        release(&a);
+        release(&b);
+        swkdd_mesh_free(m1);
+        swkdd_mesh_free(m2);
+    }
+}
+
+static void test_too_few_vertices(void)
+{
+    /* 12 vertices: k = 11 needs 13. Every solver refuses with SWKDD_ERR_MESH. */
+    solver *f[4] = {swkdd_eigs, swkdd_eigs_dense, swkdd_eigs_sparse, swkdd_eigs_block};
+    swkdd_mesh *m = meshgen_icosphere(0);
+    swkdd_csc L;
+    double mass[12], evals[11], evecs[12 * 11];
+    swkdd_error e;
+    CHECK(swkdd_laplacian_build(m, SWKDD_LAPLACIAN_COTAN, &L, mass, &e) == 0, "icosahedron");
+    for (int s = 0; s < 4; s++) {
+        e.code = SWKDD_OK;
+        int rc = f[s](&L, mass, 11, evals, evecs, NULL, &e);
+        CHECK(rc < 0 && e.code == SWKDD_ERR_MESH, "solver %d: n = 12 < k + 2 = 13 refused (%s)",
+              s, e.text);
+    }
+    /* k = 10 fits: the dense path answers, l = 0..2 clusters (1 + 3 + 5) visible. */
+    CHECK(swkdd_eigs(&L, mass, 10, evals, evecs, NULL, &e) == 0, "k = 10 on 12 vertices");
+    swkdd_csc_free(&L);
+    swkdd_mesh_free(m);
+}
+
+static void test_two_components(void)
+{
+    /* Two disjoint spheres: two zero modes. The block solver deflates the constant and
+     * must find the second; dense is the reference (1e-8, absolute for the zeros). */
+    problem d, b;
+    swkdd_mesh *m1 = meshgen_disjoint_spheres(3, 1.0, 0.7), *m2 = meshgen_disjoint_spheres(3, 1.0, 0.7);
+    meshgen_jitter(m1, 0.01, 5);
+    meshgen_jitter(m2, 0.01, 5);
+    if (setup(&d, m1, SWKDD_LAPLACIAN_COTAN, 20, swkdd_eigs_dense) == 0 &&
+        setup(&b, m2, SWKDD_LAPLACIAN_COTAN, 20, block_tight) == 0) {
+        CHECK(fabs(b.evals[1]) < 1e-8 && b.evals[2] > 1.0, "second zero mode found: %.3g, %.3g",
+              b.evals[1], b.evals[2]);
+        check_agree(&b, &d, 1e-8, 1e-6, "two components: block vs dense");
+    }
+    release(&d);
+    release(&b);
+    swkdd_mesh_free(m1);
+    swkdd_mesh_free(m2);
+}
+
+typedef struct {
+    solver *f;
+    problem p;
+    swkdd_mesh *m;
+    int rc;
+} job;
+
+static void *run_job(void *arg)
+{
+    job *j = arg;
+    j->rc = setup(&j->p, j->m, SWKDD_LAPLACIAN_COTAN, 25, j->f);
+    return NULL;
+}
+
+static void test_threads(void)
+{
+    /* Two threads at once in ARPACK (serialised by its mutex) and in the block solver:
+     * results bit-identical to a serial run. Without the mutex ARPACK's SAVE'd state
+     * makes this fail about one round in three, hence four rounds. */
+    solver *f[2] = {swkdd_eigs_sparse, swkdd_eigs_block};
+    for (int round = 0; round < 8; round++) {
+        int s = round % 2;
+        job jobs[3];
+        pthread_t t[2];
+        for (int i = 0; i < 3; i++) {
+            jobs[i].f = f[s];
+            jobs[i].m = jittered_sphere(3);
+        }
+        run_job(&jobs[2]);
+        for (int i = 0; i < 2; i++)
+            pthread_create(&t[i], NULL, run_job, &jobs[i]);
+        for (int i = 0; i < 2; i++)
+            pthread_join(t[i], NULL);
+        for (int i = 0; i < 2; i++)
+            CHECK(jobs[i].rc == 0 && jobs[2].rc == 0 &&
+                      !memcmp(jobs[i].p.evals, jobs[2].p.evals, 25 * sizeof(double)) &&
+                      !memcmp(jobs[i].p.evecs, jobs[2].p.evecs, 642 * 25 * sizeof(double)),
+                  "solver %d, thread %d: same result as serial", s, i);
+        for (int i = 0; i < 3; i++) {
+            release(&jobs[i].p);
+            swkdd_mesh_free(jobs[i].m);
+        }
+    }
+}
+
+static void test_intrinsic_sphere(void)
+{
+    /* The intrinsic operator through the default solver: the contract holds and the sphere
+     * spectrum is as good as cotan's (jitter makes some faces non-Delaunay). */
+    problem p;
+    swkdd_mesh *m = jittered_sphere(3);
+    if (setup(&p, m, SWKDD_LAPLACIAN_INTRINSIC, 25, swkdd_eigs) == 0) {
+        check_contract(&p, "intrinsic sphere");
+        double e = sphere_error(&p, 4, 0.03, "intrinsic sphere"); /* jitter splits: 3% */
+        CHECK(e < 0.05, "intrinsic jittered sphere: worst relative error %.4f (tol 0.05)", e);
+    }
+    release(&p);
+    swkdd_mesh_free(m);
+}
+
+int main(void)
+{
+    test_sphere_spectrum();
+    test_square_spectrum();
+    test_solvers_agree();
+    test_block_vs_arpack_k100();
+    test_determinism();
+    test_too_few_vertices();
+    test_two_components();
+    test_threads();
+    test_intrinsic_sphere();
+    return check_report("test_eigs");
+}
