@@ -44,6 +44,23 @@ static int side_cmp(const void *pa, const void *pb)
     return a->face < b->face ? -1 : a->face > b->face;
 }
 
+static void sort_bucket(side *s, size_t len)
+{
+    if (len > 16) {
+        qsort(s, len, sizeof *s, side_cmp);
+        return;
+    }
+    for (size_t a = 1; a < len; a++) { /* buckets are a vertex's edges: usually ~6 */
+        side x = s[a];
+        size_t b = a;
+        while (b > 0 && side_cmp(&s[b - 1], &x) > 0) {
+            s[b] = s[b - 1];
+            b--;
+        }
+        s[b] = x;
+    }
+}
+
 /* Sorts the sides by (lo, hi, face): a counting sort on lo, then each vertex's short
  * bucket by (hi, face). Deterministic, O(sides) for bounded valence. */
 static side *sort_sides(const side *in, size_t count, size_t nv)
@@ -63,7 +80,7 @@ static side *sort_sides(const side *in, size_t count, size_t nv)
         out[start[in[s].lo]++] = in[s];
     size_t begin = 0;
     for (size_t v = 0; v < nv; v++) { /* start[v] is now the end of bucket v */
-        qsort(out + begin, start[v] - begin, sizeof *out, side_cmp);
+        sort_bucket(out + begin, start[v] - begin);
         begin = start[v];
     }
     free(start);
@@ -76,11 +93,12 @@ static double distance3(const double *p, const double *q)
     return sqrt(d0 * d0 + d1 * d1 + d2 * d2);
 }
 
-static int cover_alloc(swkdd_cover *c, int used)
+static int cover_alloc(swkdd_cover *c, int used, int sheets)
 {
     memset(c, 0, sizeof *c);
-    c->faces = 2 * used;
-    c->edges = 3 * used;
+    c->sheets = sheets;
+    c->faces = sheets * used;
+    c->edges = 3 * used * sheets / 2;
     size_t slots = 3 * (size_t)c->faces;
     c->vert = swkdd_alloc_array(slots, sizeof *c->vert);
     c->twin = swkdd_alloc_array(slots, sizeof *c->twin);
@@ -99,20 +117,89 @@ static void glue(swkdd_cover *c, int s, int t, int e, double len)
     c->len[e] = len;
 }
 
-/* Glues the j sides of one mesh edge, sides[0..j), as a cycle. Used face u is cover
- * faces 2u (as given) and 2u+1 (reversed: v0, v2, v1); the reverse of + slot c is
- * - slot 2 - c. */
+/* Slot of used face u's side at corner k running from v_k to v_k+1 (+ sheet) or back
+ * (- sheet, which exists only with two sheets: faces 2u as given, 2u+1 reversed as
+ * v0 v2 v1, where the reverse of + slot k is slot 2 - k). */
+static int plus_slot(const swkdd_cover *c, const side *s)
+{
+    return c->sheets == 1 ? 3 * s->face + s->corner : 6 * s->face + s->corner;
+}
+
+static int minus_slot(const side *s) { return 6 * s->face + 3 + (2 - s->corner); }
+
+/* Glues the j sides of one mesh edge, sides[0..j), as a cycle: the lo -> hi side of face
+ * a to the hi -> lo side of face a+1. With one sheet (closed oriented manifold) the two
+ * + sides are glued directly. */
 static void glue_edge(swkdd_cover *c, const side *sides, int j, int *next_edge,
                       const double *xyz)
 {
     double len = distance3(xyz + 3 * (size_t)sides[0].lo, xyz + 3 * (size_t)sides[0].hi);
+    if (c->sheets == 1) {
+        glue(c, plus_slot(c, &sides[0]), plus_slot(c, &sides[1]), (*next_edge)++, len);
+        return;
+    }
     for (int a = 0; a < j; a++) {
         const side *p = &sides[a], *q = &sides[(a + 1) % j];
-        int p_plus = 6 * p->face + p->corner, p_minus = 6 * p->face + 3 + (2 - p->corner);
-        int q_plus = 6 * q->face + q->corner, q_minus = 6 * q->face + 3 + (2 - q->corner);
-        int p_up = c->vert[p_plus] == p->lo ? p_plus : p_minus;   /* runs lo -> hi */
-        int q_down = c->vert[q_plus] == q->lo ? q_minus : q_plus; /* runs hi -> lo */
+        int p_plus = plus_slot(c, p), q_plus = plus_slot(c, q);
+        int p_up = c->vert[p_plus] == p->lo ? p_plus : minus_slot(p);   /* runs lo -> hi */
+        int q_down = c->vert[q_plus] == q->lo ? minus_slot(q) : q_plus; /* runs hi -> lo */
         glue(c, p_up, q_down, (*next_edge)++, len);
+    }
+}
+
+/* 1 if every edge has exactly two faces that cross it in opposite directions: then the
+ * cover is two disjoint mirror copies that flip identically, and one sheet suffices. */
+static int closed_oriented_manifold(const side *sides, size_t count, const uint32_t *tri,
+                                    const int *face_of)
+{
+    if (count % 2)
+        return 0;
+    for (size_t s = 0; s < count; s += 2) {
+        const side *p = &sides[s], *q = &sides[s + 1];
+        if (q->lo != p->lo || q->hi != p->hi ||
+            (s + 2 < count && sides[s + 2].lo == p->lo && sides[s + 2].hi == p->hi))
+            return 0;
+        int p_up = tri[3 * (size_t)face_of[p->face] + p->corner] == p->lo;
+        int q_up = tri[3 * (size_t)face_of[q->face] + q->corner] == q->lo;
+        if (p_up == q_up)
+            return 0;
+    }
+    return 1;
+}
+
+/* The sides of the used faces (no repeated vertex); face_of maps used -> mesh face. */
+static side *collect_sides(const swkdd_mesh *mesh, size_t used, int *face_of)
+{
+    side *raw = swkdd_alloc_array(3 * used, sizeof *raw);
+    if (!raw)
+        return NULL;
+    int u = 0;
+    for (size_t f = 0; f < mesh->nf; f++) {
+        const uint32_t *t = mesh->tri + 3 * f;
+        if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0])
+            continue;
+        face_of[u] = (int)f;
+        for (int k = 0; k < 3; k++) {
+            uint32_t a = t[k], b = t[(k + 1) % 3];
+            raw[3 * (size_t)u + k] = (side){a < b ? a : b, a < b ? b : a, u, k};
+        }
+        u++;
+    }
+    side *sorted = sort_sides(raw, 3 * used, mesh->nv);
+    free(raw);
+    return sorted;
+}
+
+static void fill_vertices(swkdd_cover *c, const swkdd_mesh *mesh, const int *face_of, int used)
+{
+    for (int u = 0; u < used; u++) {
+        const uint32_t *t = mesh->tri + 3 * (size_t)face_of[u];
+        uint32_t *plus = c->vert + 3 * (size_t)c->sheets * u;
+        plus[0] = t[0], plus[1] = t[1], plus[2] = t[2];
+        if (c->sheets == 2) {
+            uint32_t *minus = plus + 3;
+            minus[0] = t[0], minus[1] = t[2], minus[2] = t[1];
+        }
     }
 }
 
@@ -129,32 +216,16 @@ int swkdd_cover_build(const swkdd_mesh *mesh, swkdd_cover *c, size_t *faces_skip
         *faces_skipped = mesh->nf - used;
     if (used == 0)
         return swkdd_error_set(error, SWKDD_ERR_MESH, "no triangle has three distinct vertices");
-    side *raw = swkdd_alloc_array(3 * used, sizeof *raw);
-    if (!raw || cover_alloc(c, (int)used) < 0) {
-        free(raw);
+    int *face_of = swkdd_alloc_array(used, sizeof *face_of);
+    side *sides = face_of ? collect_sides(mesh, used, face_of) : NULL;
+    int sheets = sides && closed_oriented_manifold(sides, 3 * used, mesh->tri, face_of) ? 1 : 2;
+    if (!sides || cover_alloc(c, (int)used, sheets) < 0) {
+        free(face_of);
+        free(sides);
         swkdd_cover_free(c);
         return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory for the tufted cover");
     }
-    int u = 0;
-    for (size_t f = 0; f < mesh->nf; f++) {
-        const uint32_t *t = mesh->tri + 3 * f;
-        if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0])
-            continue;
-        uint32_t *plus = c->vert + 6 * (size_t)u, *minus = plus + 3;
-        plus[0] = t[0], plus[1] = t[1], plus[2] = t[2];
-        minus[0] = t[0], minus[1] = t[2], minus[2] = t[1];
-        for (int k = 0; k < 3; k++) {
-            uint32_t a = t[k], b = t[(k + 1) % 3];
-            raw[3 * (size_t)u + k] = (side){a < b ? a : b, a < b ? b : a, u, k};
-        }
-        u++;
-    }
-    side *sides = sort_sides(raw, 3 * used, mesh->nv);
-    free(raw);
-    if (!sides) {
-        swkdd_cover_free(c);
-        return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory for the tufted cover");
-    }
+    fill_vertices(c, mesh, face_of, (int)used);
     int next_edge = 0;
     for (size_t s = 0; s < 3 * used;) {
         size_t e = s + 1;
@@ -163,6 +234,7 @@ int swkdd_cover_build(const swkdd_mesh *mesh, swkdd_cover *c, size_t *faces_skip
         glue_edge(c, sides + s, (int)(e - s), &next_edge, mesh->xyz);
         s = e;
     }
+    free(face_of);
     free(sides);
     return 0;
 }

@@ -2,7 +2,8 @@
  * laplacian_intrinsic.c — the robust operator of SPEC §3: cotan Laplacian and lumped mass
  * of the intrinsic Delaunay triangulation of the mesh's tufted cover (Sharp & Crane 2020).
  *
- * The cover (intrinsic_mesh.c) doubles every face, so its operator is halved here. On a
+ * The cover (intrinsic_mesh.c) doubles every face (unless one sheet suffices), so its
+ * operator is divided by the number of sheets here. On a
  * manifold mesh that is already Delaunay no edge flips and the result equals the cotan
  * operator to rounding; elsewhere every weight is >= -SWKDD_FLIP_TOL (a maximum principle
  * holds) and needles stop producing huge, negative entries. Cotangents come from lengths
@@ -19,12 +20,13 @@
 
 #define SWKDD_FLIP_CAP_PER_EDGE 50
 
-/* Off-diagonal triplets (-cot / 4 per corner: 1/2 from the formula, 1/2 for the cover)
- * and masses (area / 6 per corner) of every cover face. Edges that became loops (both
- * ends the same vertex) carry no energy and are skipped. */
+/* Off-diagonal triplets (-cot / 2 per corner, divided by the number of sheets) and
+ * masses (area / 3 per corner, likewise) of every cover face. Edges that became loops
+ * (both ends the same vertex) carry no energy and are skipped. */
 static size_t assemble(const swkdd_cover *c, int *row, int *col, double *val, double *mass)
 {
     size_t count = 0;
+    double wscale = 0.5 / c->sheets, mscale = 1.0 / (3.0 * c->sheets);
     for (int f = 0; f < c->faces; f++) {
         const uint32_t *v = c->vert + 3 * (size_t)f;
         const int *e = c->edge + 3 * (size_t)f;
@@ -33,12 +35,12 @@ static size_t assemble(const swkdd_cover *c, int *row, int *col, double *val, do
         double area = swkdd_triangle_cots(c->len[e[1]], c->len[e[2]], c->len[e[0]], cot);
         for (int k = 0; k < 3; k++) {
             uint32_t i = v[(k + 1) % 3], j = v[(k + 2) % 3];
-            mass[v[k]] += area / 6.0;
+            mass[v[k]] += area * mscale;
             if (i == j)
                 continue;
             row[count] = (int)(i < j ? i : j);
             col[count] = (int)(i < j ? j : i);
-            val[count] = -0.25 * cot[k];
+            val[count] = -wscale * cot[k];
             count++;
         }
     }

@@ -45,8 +45,9 @@ double swkdd_triangle_cots(double a, double b, double c, double cot[3]);
  * vert[next(s)]. Vertices are the mesh's own indices: the cover never needs vertex
  * rings, only edges, so non-manifold vertices are no obstacle. */
 typedef struct {
-    int faces;         /* 2 x the faces used */
-    int edges;         /* 3 x the faces used */
+    int sheets;        /* 2, or 1 for a closed oriented manifold (see swkdd_cover_build) */
+    int faces;         /* sheets x the faces used */
+    int edges;         /* 3/2 x faces */
     uint32_t *vert;    /* 3 * faces */
     int *twin;         /* 3 * faces */
     int *edge;         /* 3 * faces: edge id of the slot */
@@ -57,7 +58,10 @@ typedef struct {
 /* Face f (without a repeated vertex) becomes two cover faces, f+ as given and f- reversed;
  * around each mesh edge with faces f_1..f_j (ascending index) the side of f_a running
  * lo -> hi is glued to the side of f_(a+1 mod j) running hi -> lo. A boundary edge glues a
- * face to its own copy, a manifold edge gives two sheets, a j-face edge a 2j-sided cycle. */
+ * face to its own copy, a manifold edge gives two sheets, a j-face edge a 2j-sided cycle.
+ * When every edge is manifold and consistently oriented the two sheets are disjoint
+ * mirror images that flip identically, so only the + sheet is built (sheets = 1): same
+ * operator, half the work. */
 int swkdd_cover_build(const swkdd_mesh *mesh, swkdd_cover *cover, size_t *faces_skipped,
                       swkdd_error *error);
 void swkdd_cover_free(swkdd_cover *cover);

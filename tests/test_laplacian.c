@@ -355,6 +355,55 @@ static void test_cover_structure(void)
     }
 }
 
+static void test_one_sheet_equals_two(void)
+{
+    /* A closed oriented manifold gets a one-sheet cover; adding a far-away lone triangle
+     * (boundary edges) forces the two-sheet cover. The operator on the sphere's vertices
+     * must not change (tolerance 1e-10: cocircular ties may flip either way). Strong
+     * jitter so that many edges flip. */
+    swkdd_mesh *m = meshgen_icosphere(3);
+    meshgen_jitter(m, 0.12, 21);
+    meshgen_buf b;
+    memset(&b, 0, sizeof b);
+    meshgen_append(&b, m);
+    uint32_t a0 = meshgen_vertex(&b, 5, 0, 0), a1 = meshgen_vertex(&b, 6, 0, 0),
+             a2 = meshgen_vertex(&b, 5, 1, 0);
+    meshgen_face(&b, a0, a1, a2);
+    swkdd_mesh *m2 = meshgen_finish(&b);
+    swkdd_cover c1, c2;
+    swkdd_error e;
+    CHECK(swkdd_cover_build(m, &c1, NULL, &e) == 0 && c1.sheets == 1, "closed sphere: one sheet");
+    CHECK(swkdd_cover_build(m2, &c2, NULL, &e) == 0 && c2.sheets == 2, "with boundary: two sheets");
+    swkdd_cover_free(&c1);
+    swkdd_cover_free(&c2);
+    swkdd_csc A, B;
+    double *ma = malloc(swkdd_mesh_vertex_count(m) * sizeof *ma);
+    double *mb = malloc(swkdd_mesh_vertex_count(m2) * sizeof *mb);
+    swkdd_intrinsic_info ia, ib;
+    CHECK(swkdd_laplacian_intrinsic(m, &A, ma, &ia, &e) == 0, "one sheet");
+    CHECK(swkdd_laplacian_intrinsic(m2, &B, mb, &ib, &e) == 0, "two sheets");
+    CHECK(ia.flips > 20 && ib.flips >= 2 * ia.flips - 4, "flips: %zu one sheet, %zu two sheets",
+          ia.flips, ib.flips);
+    int n = A.n, n2 = B.n;
+    double *da = dense(&A), *db = dense(&B), d = 0, sc = 0;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            d = fmax(d, fabs(da[i + (size_t)j * n] - db[i + (size_t)j * n2]));
+            sc = fmax(sc, fabs(da[i + (size_t)j * n]));
+        }
+    for (int i = 0; i < n; i++)
+        d = fmax(d, fabs(ma[i] - mb[i]) / ma[i] * sc);
+    CHECK(d <= 1e-10 * sc, "one-sheet vs two-sheet operator: %.3g relative", d / sc);
+    free(da);
+    free(db);
+    free(ma);
+    free(mb);
+    swkdd_csc_free(&A);
+    swkdd_csc_free(&B);
+    swkdd_mesh_free(m);
+    swkdd_mesh_free(m2);
+}
+
 static void test_triplets_and_errors(void)
 {
     /* Duplicates are summed; diagonal = -row sum. */
@@ -399,6 +448,7 @@ int main(void)
     test_needles_and_fins();
     test_three_faces_on_edge();
     test_cover_structure();
+    test_one_sheet_equals_two();
     test_triplets_and_errors();
     return check_report("test_laplacian");
 }
