@@ -155,8 +155,14 @@ int swkdd_mesh_clean(swkdd_mesh *mesh, swkdd_components mode, swkdd_mesh_stats *
                      swkdd_error *error);
 
 /* Quadric edge-collapse simplification (Garland–Heckbert) in place, to at most
- * target_faces triangles. Keeps boundaries and does not flip triangles. */
+ * target_faces triangles. Keeps boundaries and does not flip triangles. Stops early
+ * (more faces than asked) when no collapse is left that keeps the surface valid;
+ * non-manifold edges and vertices are left as they are. Expects a cleaned mesh. */
 int swkdd_mesh_simplify(swkdd_mesh *mesh, size_t target_faces, swkdd_error *error);
+/* The same with a vertex budget: collapses until at most max_vertices vertices remain
+ * (on a closed surface F ~ 2V, so this is about target_faces = 2 * max_vertices). */
+int swkdd_mesh_simplify_to_vertices(swkdd_mesh *mesh, size_t max_vertices,
+                                    swkdd_error *error);
 
 /* ---------------------------------------------------------------------------------
  * Descriptor parameters

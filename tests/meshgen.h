@@ -263,6 +263,29 @@ static inline swkdd_mesh *meshgen_with_holes(int subdivisions, int holes)
     return meshgen_finish(&b);
 }
 
+/* Torus around the z axis: tube radius r at distance R, nu x nv quads split in two:
+ * nu*nv vertices, 2*nu*nv faces, Euler characteristic 0, outward normals. */
+static inline swkdd_mesh *meshgen_torus(int nu, int nv, double R, double r)
+{
+    meshgen_buf b;
+    memset(&b, 0, sizeof b);
+    for (int i = 0; i < nu; i++)
+        for (int j = 0; j < nv; j++) {
+            double u = 2 * M_PI * i / nu, v = 2 * M_PI * j / nv;
+            meshgen_vertex(&b, (R + r * cos(v)) * cos(u), (R + r * cos(v)) * sin(u),
+                           r * sin(v));
+        }
+    for (int i = 0; i < nu; i++)
+        for (int j = 0; j < nv; j++) {
+            uint32_t a = (uint32_t)(i * nv + j), c = (uint32_t)(((i + 1) % nu) * nv + j);
+            uint32_t a1 = (uint32_t)(i * nv + (j + 1) % nv);
+            uint32_t c1 = (uint32_t)(((i + 1) % nu) * nv + (j + 1) % nv);
+            meshgen_face(&b, a, c, c1);
+            meshgen_face(&b, a, c1, a1);
+        }
+    return meshgen_finish(&b);
+}
+
 /* Non-manifold "book": three triangles sharing the edge (0,1), five vertices. */
 static inline swkdd_mesh *meshgen_three_on_edge(void)
 {

@@ -1,0 +1,72 @@
+/*
+ * simplify_internal.h — the state of one simplification, shared by core/simplify.c (the
+ * collapse loop) and core/simplify_check.c (whether a collapse keeps the surface valid).
+ *
+ * Every vertex keeps a singly linked list of its corners (corner 3 f + i), so merging
+ * two vertices is a splice; faces are marked dead rather than removed, and lists drop
+ * dead corners when they are next pruned.
+ */
+#ifndef SWKDD_SIMPLIFY_INTERNAL_H
+#define SWKDD_SIMPLIFY_INTERNAL_H
+
+#include "collapse_heap.h"
+#include "internal.h"
+#include "quadric.h"
+
+#define SIMPLIFY_NONE UINT32_MAX
+
+enum { SIMPLIFY_ALIVE = 1, SIMPLIFY_BOUNDARY = 2, SIMPLIFY_FROZEN = 4 };
+
+typedef struct {
+    uint32_t *v;
+    size_t cap;
+} simplify_ring;
+
+typedef struct {
+    swkdd_mesh *m;
+    swkdd_quadric *q;
+    uint32_t *head, *next;      /* corner lists: head[v], next[corner] */
+    uint32_t *version, *mark;   /* mark: scratch stamps for neighbour sets */
+    uint32_t stamp;
+    unsigned char *flag, *dead; /* per vertex, per face */
+    swkdd_collapse *best;       /* per vertex: its cheapest edge (a = NONE: none) */
+    simplify_ring ring, around; /* scratch: the neighbours of one vertex */
+    swkdd_collapse_heap heap;
+    double cost_scale;          /* brings typical costs near 1, well inside float range */
+    size_t faces_alive, vertices_alive;
+} swkdd_simplifier;
+
+#define FOR_CORNERS(s, v, c) \
+    for (uint32_t c = (s)->head[v]; c != SIMPLIFY_NONE; c = (s)->next[c])
+
+static inline const double *simplify_pos(const swkdd_simplifier *s, uint32_t v)
+{
+    return s->m->xyz + 3 * (size_t)v;
+}
+
+static inline int simplify_face_has(const swkdd_simplifier *s, uint32_t f, uint32_t v)
+{
+    const uint32_t *t = s->m->tri + 3 * (size_t)f;
+    return t[0] == v || t[1] == v || t[2] == v;
+}
+
+/* The corner's two other vertices, in the face's order. */
+static inline void simplify_others(const swkdd_simplifier *s, uint32_t c, uint32_t *x,
+                                   uint32_t *y)
+{
+    const uint32_t *t = s->m->tri + (c - c % 3);
+    *x = t[(c % 3 + 1) % 3];
+    *y = t[(c % 3 + 2) % 3];
+}
+
+/* Live faces around a that contain `with`; up to two opposite vertices go to opp. */
+int swkdd_simplify_shared_faces(const swkdd_simplifier *s, uint32_t a, uint32_t with,
+                                uint32_t opp[2]);
+
+/* Whether collapsing edge (c->a, c->b) to position p keeps the surface a valid one:
+ * link condition, no normal turned by ~90 degrees or more, no degenerate or much worse
+ * triangle. */
+int swkdd_simplify_collapse_allowed(swkdd_simplifier *s, const swkdd_collapse *c,
+                                    const double p[3]);
+
+#endif
