@@ -55,15 +55,15 @@ $(B)/libswkdd_app.a: $(APP_OBJ)
 	ar rcs $@ $^
 
 $(B)/swkdd: $(B)/cli/main.o $(B)/libswkdd_app.a $(B)/libswkdd.a
-	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
 
 $(B)/tests/%: tests/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $^ $(LDLIBS) -lcurl -o $@
+	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -lcurl -o $@
 
 $(B)/bench/%: bench/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $^ $(LDLIBS) -lcurl -o $@
+	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -lcurl -o $@
 
 run: deps $(B)/swkdd
 	scripts/run.sh $(B)/swkdd
