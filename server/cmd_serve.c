@@ -4,9 +4,9 @@
  * Order matters. Signals are blocked before any thread exists, so only the main thread
  * (in sigwait) ever sees SIGTERM/SIGINT. HTTP starts before the index is loaded so that
  * /healthz answers and /readyz says "loading" during a long start; the /v1 routes answer
- * 503 until the index is in. Shutdown: stop accepting, let the bulk-job runner finish the
- * entries in flight, wait for every request in progress, stop HTTP, stop the pool,
- * checkpoint the WAL and close.
+ * 503 until the index is in. Shutdown: stop accepting (new requests on open connections
+ * get 503), wait for every request in progress, let the bulk-job runner finish the
+ * entries in flight, stop HTTP, stop the pool, checkpoint the WAL and close.
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -217,9 +217,10 @@ static int stop(server *s, int sig)
     atomic_store(&s->stopping, 1);
     log_event(s->log, LOG_INFO, "stopping", json_pack("{s:s}", "signal", strsignal(sig)));
     http_quiesce(s->http);
+    int drained = drain(s); /* before the runner goes: a job upload in flight uses it */
     jobs_stop(s->jobs);
     s->jobs = NULL;
-    if (drain(s) < 0) {
+    if (drained < 0) {
         log_event(s->log, LOG_ERROR, "requests still running after the drain timeout; exiting "
                   "without a checkpoint (the WAL is replayed at the next start)", NULL);
         return EXIT_FAIL;
@@ -258,11 +259,11 @@ int cmd_serve(int argc, char **argv)
     if (!(s.reg = registry_open(s.cfg.db, STORE_CREATE, NULL, &e)) || start(&s, &e) < 0) {
         fatal(&s, "cannot start", &e);
         atomic_store(&s.stopping, 1);
-        jobs_stop(s.jobs);
         if (s.http) {
             http_quiesce(s.http);
             drain(&s);
         }
+        jobs_stop(s.jobs);
         http_stop(s.http);
         pool_free(s.pool);
     } else {

@@ -153,16 +153,16 @@ int pool_submit(compute_pool *p, pool_fn fn, void *arg, swkdd_error *e)
     return rc;
 }
 
-int pool_submit_background(compute_pool *p, pool_fn fn, void *arg, const volatile int *cancel)
+int pool_submit_background(compute_pool *p, pool_fn fn, void *arg, const atomic_int *cancel)
 {
     task *t = malloc(sizeof *t);
     if (!t)
         return -1;
     *t = (task){fn, arg, 1, NULL};
     pthread_mutex_lock(&p->lock);
-    while (!p->stopping && !(cancel && *cancel) && p->bg_inflight >= p->workers)
+    while (!p->stopping && !(cancel && atomic_load(cancel)) && p->bg_inflight >= p->workers)
         pthread_cond_wait(&p->room, &p->lock);
-    int ok = !p->stopping && !(cancel && *cancel);
+    int ok = !p->stopping && !(cancel && atomic_load(cancel));
     if (ok) {
         p->bg_inflight++;
         push(&p->bg, t);
@@ -172,6 +172,13 @@ int pool_submit_background(compute_pool *p, pool_fn fn, void *arg, const volatil
     if (!ok)
         free(t);
     return ok ? 0 : -1;
+}
+
+void pool_wake_background(compute_pool *p)
+{
+    pthread_mutex_lock(&p->lock);
+    pthread_cond_broadcast(&p->room);
+    pthread_mutex_unlock(&p->lock);
 }
 
 void pool_drain_background(compute_pool *p)

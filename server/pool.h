@@ -10,6 +10,8 @@
 #ifndef SWKDD_POOL_H
 #define SWKDD_POOL_H
 
+#include <stdatomic.h>
+
 #include "swkdd.h"
 
 typedef void (*pool_fn)(void *arg);
@@ -24,7 +26,9 @@ void pool_free(compute_pool *p);
 int pool_submit(compute_pool *p, pool_fn fn, void *arg, swkdd_error *e);
 /* Queues a background task, waiting while `workers` of them are queued or running.
  * -1 (task not queued) when the pool is stopping or *cancel becomes non-zero. */
-int pool_submit_background(compute_pool *p, pool_fn fn, void *arg, const volatile int *cancel);
+int pool_submit_background(compute_pool *p, pool_fn fn, void *arg, const atomic_int *cancel);
+/* Wakes background submitters so they re-check their cancel flag. */
+void pool_wake_background(compute_pool *p);
 /* Waits until no background task is queued or running. */
 void pool_drain_background(compute_pool *p);
 

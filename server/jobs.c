@@ -1,0 +1,403 @@
+/*
+ * jobs.c — the bulk-job runner (see jobs.h).
+ *
+ * One thread walks the current job's archive and hands each pending mesh entry to the
+ * compute pool's background lane (which lets at most one entry per worker be in flight,
+ * so interactive requests are never stuck behind an archive). A task computes the
+ * descriptor and enrols the skull with its entry marked done in the same transaction;
+ * duplicates and failures are recorded with their reason. Cancel and shutdown both
+ * stop the submission loop; the entries already in flight finish and are recorded.
+ */
+#include "jobs.h"
+
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "apperr.h"
+#include "descriptor_json.h"
+#include "internal.h"
+#include "jobarchive.h"
+#include "routes.h"
+#include "sha256.h"
+#include "store_jobs.h"
+
+struct job_runner {
+    server *srv;
+    pthread_t thread;
+    int started;
+    pthread_mutex_t lock;
+    pthread_cond_t wake, done;
+    int stopping, wakeups, inflight;
+    atomic_int halt; /* stop submitting: shutdown or cancel of the current job */
+    atomic_int active;
+    int64_t current;
+    int processed; /* entries finished in this run of the current job */
+    double run_started_ms;
+};
+
+typedef struct {
+    job_runner *j;
+    int64_t pk;
+    int seq;
+    char *name, *bytes;
+    size_t size;
+    skull_meta meta;
+} entry_task;
+
+/* Records an entry's outcome in its own transaction. */
+static void finish_entry(server *s, int64_t pk, int seq, const char *status, const char *id,
+                         const swkdd_error *err, double ms)
+{
+    swkdd_error e = {0};
+    store *st = registry_store(s->reg);
+    store_conn *w = store_writer_lock(st);
+    int rc = store_begin(w, &e);
+    if (rc == 0)
+        rc = store_job_entry_finish(w, pk, seq, status, id, err ? app_error_code_name(err->code) : NULL,
+                                    err ? err->text : NULL, ms, &e);
+    if (rc == 0)
+        rc = store_commit(w, &e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(st);
+    if (rc < 0)
+        log_event(s->log, LOG_ERROR, "job entry not recorded",
+                  json_pack("{s:I, s:i, s:s}", "job", (json_int_t)pk, "seq", seq, "detail", e.text));
+}
+
+typedef struct {
+    int64_t pk;
+    int seq;
+    double ms;
+} done_hook_ctx;
+
+static int done_hook(store_conn *c, void *ctx, const char *id, swkdd_error *e)
+{
+    done_hook_ctx *h = ctx;
+    return store_job_entry_finish(c, h->pk, h->seq, "done", id, NULL, NULL, h->ms, e);
+}
+
+static void enrol_entry(entry_task *t)
+{
+    server *s = t->j->srv;
+    swkdd_error e = {0};
+    char sha[65], existing[SKULL_ID_SIZE] = "";
+    sha256_hex(t->bytes, t->size, sha);
+    if (registry_find_mesh(s->reg, sha, existing, &e) == 1) {
+        finish_entry(s, t->pk, t->seq, "duplicate", existing, NULL, -1);
+        return;
+    }
+    double start = wall_ms();
+    swkdd_descriptor *d = swkdd_describe_bytes(t->bytes, t->size, format_hint(t->name, NULL),
+                                               &s->cfg.limits, registry_params(s->reg), &e);
+    double ms = wall_ms() - start;
+    metrics_compute(s->metrics, 1, ms / 1000.0, d != NULL);
+    if (!d) {
+        finish_entry(s, t->pk, t->seq, "failed", NULL, &e, ms);
+        return;
+    }
+    skull_new n;
+    memset(&n, 0, sizeof n);
+    make_id("sk_", n.id, sizeof n.id);
+    n.source = "job";
+    n.meta = t->meta;
+    n.mesh_bytes = t->bytes;
+    n.mesh_size = t->size;
+    memcpy(n.mesh_sha256, sha, sizeof sha);
+    n.mesh_name = t->name;
+    swkdd_format f = swkdd_detect_format(t->bytes, t->size);
+    n.mesh_format = swkdd_format_name(f != SWKDD_FORMAT_UNKNOWN ? f : format_hint(t->name, NULL));
+    n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
+    n.timings = timings_json(swkdd_descriptor_timings(d));
+    n.descriptor = d;
+    now_iso8601(n.created_at);
+    done_hook_ctx h = {t->pk, t->seq, ms};
+    if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) < 0) {
+        if (e.code == APP_ERR_CONFLICT)
+            finish_entry(s, t->pk, t->seq, "duplicate", existing, NULL, ms);
+        else
+            finish_entry(s, t->pk, t->seq, "failed", NULL, &e, ms);
+    }
+    json_decref(n.stats);
+    json_decref(n.timings);
+    swkdd_descriptor_free(d);
+}
+
+static void entry_run(void *arg)
+{
+    entry_task *t = arg;
+    job_runner *j = t->j;
+    enrol_entry(t);
+    free(t->name);
+    free(t->bytes);
+    meta_free(&t->meta);
+    free(t);
+    pthread_mutex_lock(&j->lock);
+    j->inflight--;
+    j->processed++;
+    pthread_cond_broadcast(&j->done);
+    pthread_mutex_unlock(&j->lock);
+}
+
+typedef struct {
+    job_runner *j;
+    int64_t pk;
+    job_entry_row *rows;
+    int nrows;
+} walk_ctx;
+
+static int submit_entry(void *ctx, archive_item *it, swkdd_error *e)
+{
+    walk_ctx *w = ctx;
+    if (atomic_load(&w->j->halt))
+        return 1;
+    if (it->kind != ITEM_MESH || it->seq >= w->nrows || strcmp(w->rows[it->seq].status, "pending"))
+        return 0;
+    entry_task *t = calloc(1, sizeof *t);
+    if (!t)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+    *t = (entry_task){w->j, w->pk, it->seq, strdup(it->name), NULL, 0, {0}};
+    swkdd_error re = {0};
+    meta_init(&t->meta);
+    if (w->rows[it->seq].metadata)
+        meta_from_json(w->rows[it->seq].metadata, &t->meta, &re);
+    if (archive_item_read(it, &t->bytes, &t->size, &re) < 0) {
+        finish_entry(w->j->srv, w->pk, it->seq, "failed", NULL, &re, -1);
+        free(t->name);
+        meta_free(&t->meta);
+        free(t);
+        return re.code == APP_ERR_TOO_LARGE ? -1 : 0;
+    }
+    pthread_mutex_lock(&w->j->lock);
+    w->j->inflight++;
+    pthread_mutex_unlock(&w->j->lock);
+    if (pool_submit_background(w->j->srv->pool, entry_run, t, &w->j->halt) < 0) {
+        pthread_mutex_lock(&w->j->lock);
+        w->j->inflight--;
+        pthread_mutex_unlock(&w->j->lock);
+        free(t->name);
+        free(t->bytes);
+        meta_free(&t->meta);
+        free(t);
+        return 1;
+    }
+    return 0;
+}
+
+typedef struct {
+    int64_t pk;
+    job_row *job;
+    job_entry_row **rows;
+    int *nrows;
+    void **archive;
+    size_t *size;
+} load_ctx;
+
+static int load_job(store_conn *c, void *ctx, swkdd_error *e)
+{
+    load_ctx *l = ctx;
+    int found = store_job_get(c, NULL, l->pk, l->job, e);
+    if (found <= 0)
+        return found;
+    if (store_job_entries(c, l->pk, l->rows, l->nrows, e) < 0 ||
+        store_job_archive(c, l->pk, l->archive, l->size, e) < 0) {
+        job_row_free(l->job);
+        return -1;
+    }
+    return 1;
+}
+
+static int set_status(server *s, int64_t pk, const char *status, const char *error, int drop)
+{
+    swkdd_error e = {0};
+    store *st = registry_store(s->reg);
+    store_conn *w = store_writer_lock(st);
+    int rc = store_begin(w, &e);
+    if (rc == 0 && error)
+        rc = store_job_cancel_pending(w, pk, &e) < 0 ? -1 : 0;
+    if (rc == 0)
+        rc = store_job_set_status(w, pk, status, error, &e);
+    if (rc == 0 && drop) /* the archive is only needed to resume */
+        rc = store_job_drop_archive(w, pk, &e);
+    if (rc == 0)
+        rc = store_commit(w, &e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(st);
+    return rc;
+}
+
+static void wait_inflight(job_runner *j)
+{
+    pthread_mutex_lock(&j->lock);
+    while (j->inflight > 0)
+        pthread_cond_wait(&j->done, &j->lock);
+    pthread_mutex_unlock(&j->lock);
+}
+
+/* Runs one job to its end (or until shutdown). */
+static void run_job(job_runner *j, int64_t pk)
+{
+    server *s = j->srv;
+    swkdd_error e = {0};
+    job_row job;
+    job_entry_row *rows = NULL;
+    int nrows = 0;
+    void *archive = NULL;
+    size_t size = 0;
+    load_ctx l = {pk, &job, &rows, &nrows, &archive, &size};
+    int found = registry_read(s->reg, load_job, &l, &e);
+    if (found <= 0 || (strcmp(job.status, "queued") && strcmp(job.status, "running"))) {
+        if (found > 0)
+            job_row_free(&job);
+        job_entries_free(rows, nrows);
+        free(archive);
+        return;
+    }
+    set_status(s, pk, "running", NULL, 0);
+    log_event(s->log, LOG_INFO, "job running", json_pack("{s:s, s:i}", "job", job.id, "total", job.total));
+    pthread_mutex_lock(&j->lock);
+    j->current = pk;
+    j->processed = 0;
+    j->run_started_ms = wall_ms();
+    pthread_mutex_unlock(&j->lock);
+    archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
+    walk_ctx w = {j, pk, rows, nrows};
+    int rc = archive ? archive_walk(archive, size, &lim, submit_entry, &w, NULL, &e)
+                     : swkdd_error_set(&e, APP_ERR_STORAGE, "the job's archive is missing");
+    wait_inflight(j);
+    pthread_mutex_lock(&j->lock);
+    int stopping = j->stopping;
+    j->current = 0;
+    pthread_mutex_unlock(&j->lock);
+    if (!stopping) { /* a cancel already wrote "cancelled"; keep it */
+        job_row now;
+        int cancelled = 0;
+        store_conn *r = store_reader(registry_store(s->reg), NULL);
+        if (r && store_job_get(r, NULL, pk, &now, NULL) == 1) {
+            cancelled = !strcmp(now.status, "cancelled");
+            job_row_free(&now);
+        }
+        store_release(registry_store(s->reg), r);
+        const char *status = cancelled ? "cancelled" : rc < 0 ? "failed" : "done";
+        set_status(s, pk, status, rc < 0 && !cancelled ? e.text : NULL, 1);
+        log_event(s->log, LOG_INFO, "job finished", json_pack("{s:s, s:s}", "job", job.id, "status", status));
+    }
+    atomic_store(&j->halt, 0);
+    job_row_free(&job);
+    job_entries_free(rows, nrows);
+    free(archive);
+}
+
+static int active_jobs(store_conn *c, void *ctx, swkdd_error *e)
+{
+    void **p = ctx;
+    return store_job_active(c, (int64_t **)p[0], (int *)p[1], e);
+}
+
+static void *runner(void *arg)
+{
+    job_runner *j = arg;
+    for (;;) {
+        int64_t *pks = NULL;
+        int n = 0;
+        void *ctx[2] = {&pks, &n};
+        swkdd_error e = {0};
+        if (registry_read(j->srv->reg, active_jobs, ctx, &e) < 0)
+            log_event(j->srv->log, LOG_ERROR, "jobs: cannot list", json_pack("{s:s}", "detail", e.text));
+        atomic_store(&j->active, n);
+        for (int i = 0; i < n; i++) {
+            pthread_mutex_lock(&j->lock);
+            int stop = j->stopping;
+            pthread_mutex_unlock(&j->lock);
+            if (stop)
+                break;
+            run_job(j, pks[i]);
+            atomic_store(&j->active, n - i - 1);
+        }
+        free(pks);
+        pthread_mutex_lock(&j->lock);
+        while (!j->stopping && !j->wakeups)
+            pthread_cond_wait(&j->wake, &j->lock);
+        j->wakeups = 0;
+        int stop = j->stopping;
+        pthread_mutex_unlock(&j->lock);
+        if (stop)
+            return NULL;
+    }
+}
+
+job_runner *jobs_start(server *s, swkdd_error *e)
+{
+    job_runner *j = calloc(1, sizeof *j);
+    if (!j) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    j->srv = s;
+    pthread_mutex_init(&j->lock, NULL);
+    pthread_cond_init(&j->wake, NULL);
+    pthread_cond_init(&j->done, NULL);
+    if (pthread_create(&j->thread, NULL, runner, j)) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "cannot start the job runner");
+        jobs_stop(j);
+        return NULL;
+    }
+    j->started = 1;
+    return j;
+}
+
+void jobs_stop(job_runner *j)
+{
+    if (!j)
+        return;
+    pthread_mutex_lock(&j->lock);
+    j->stopping = 1;
+    atomic_store(&j->halt, 1);
+    pthread_cond_broadcast(&j->wake);
+    pthread_mutex_unlock(&j->lock);
+    pool_wake_background(j->srv->pool);
+    if (j->started)
+        pthread_join(j->thread, NULL);
+    pthread_mutex_destroy(&j->lock);
+    pthread_cond_destroy(&j->wake);
+    pthread_cond_destroy(&j->done);
+    free(j);
+}
+
+int jobs_active(job_runner *j) { return j ? atomic_load(&j->active) : 0; }
+
+void jobs_wake(job_runner *j)
+{
+    pthread_mutex_lock(&j->lock);
+    j->wakeups++;
+    atomic_fetch_add(&j->active, 1);
+    pthread_cond_broadcast(&j->wake);
+    pthread_mutex_unlock(&j->lock);
+}
+
+int jobs_progress(job_runner *j, int64_t pk, double *rate)
+{
+    pthread_mutex_lock(&j->lock);
+    int current = j->current == pk;
+    double secs = (wall_ms() - j->run_started_ms) / 1000.0;
+    *rate = current && j->processed > 0 && secs > 0 ? j->processed / secs : 0;
+    pthread_mutex_unlock(&j->lock);
+    return current;
+}
+
+server *jobs_server(job_runner *j) { return j->srv; }
+
+void jobs_halt_current(job_runner *j, int64_t pk)
+{
+    pthread_mutex_lock(&j->lock);
+    if (j->current == pk) {
+        atomic_store(&j->halt, 1);
+        pthread_mutex_unlock(&j->lock);
+        pool_wake_background(j->srv->pool);
+        return;
+    }
+    pthread_mutex_unlock(&j->lock);
+}

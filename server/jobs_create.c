@@ -1,0 +1,295 @@
+/*
+ * jobs_create.c — creating, reporting and cancelling bulk jobs (see jobs.h).
+ *
+ * Creation checks the whole archive before anything is stored: that it is an archive,
+ * that no entry name is unsafe, that the entry count and the uncompressed size stay
+ * within the limits (read, not trusted from headers), that the manifest parses and names
+ * only files that exist. A rejected archive leaves nothing behind.
+ */
+#include "jobs.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "apperr.h"
+#include "internal.h"
+#include "jobarchive.h"
+#include "manifest.h"
+#include "sha256.h"
+#include "store_jobs.h"
+
+typedef struct {
+    job_entry_new *entries;
+    char **names;
+    int n, cap;
+    char *manifest_text;
+    size_t manifest_size;
+    archive_item_kind manifest_kind;
+} scan_ctx;
+
+static void scan_free(scan_ctx *c)
+{
+    for (int i = 0; i < c->n; i++) {
+        free(c->names[i]);
+        json_decref(c->entries[i].metadata);
+    }
+    free(c->names);
+    free(c->entries);
+    free(c->manifest_text);
+}
+
+static int scan_entry(void *ctx, archive_item *it, swkdd_error *e)
+{
+    scan_ctx *c = ctx;
+    char *bytes = NULL;
+    size_t size = 0;
+    if (it->kind == ITEM_IGNORED)
+        return 0;
+    if (it->kind != ITEM_MESH) {
+        if (c->manifest_text)
+            return swkdd_error_set(e, SWKDD_ERR_PARSE, "the archive has two manifests");
+        if (archive_item_read(it, &c->manifest_text, &c->manifest_size, e) < 0)
+            return -1;
+        c->manifest_kind = it->kind;
+        return 0;
+    }
+    if (c->n == c->cap) {
+        int cap = c->cap ? 2 * c->cap : 64;
+        job_entry_new *en = realloc(c->entries, (size_t)cap * sizeof *en);
+        char **nm = en ? realloc(c->names, (size_t)cap * sizeof *nm) : NULL;
+        if (en)
+            c->entries = en;
+        if (nm)
+            c->names = nm;
+        if (!en || !nm)
+            return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        c->cap = cap;
+    }
+    job_entry_new *en = &c->entries[c->n];
+    memset(en, 0, sizeof *en);
+    if (!(c->names[c->n] = strdup(it->name)))
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+    en->seq = it->seq;
+    en->name = c->names[c->n];
+    en->status = "pending";
+    c->n++;
+    /* read it all: the uncompressed size is measured, not believed */
+    if (archive_item_read(it, &bytes, &size, e) < 0) {
+        if (e->code != SWKDD_ERR_LIMIT)
+            return -1;
+        en->status = "failed";
+        en->error_code = "mesh_too_large";
+        en->error_message = "the file is larger than the upload limit";
+        size = it->size > 0 ? (size_t)it->size : 0;
+    }
+    en->size = (long long)size;
+    free(bytes);
+    return 0;
+}
+
+/* Each entry's metadata: defaults, then its manifest row, label defaulting to the
+ * file's base name. */
+static int entry_metadata(scan_ctx *c, manifest *m, const skull_meta *defaults, swkdd_error *e)
+{
+    for (int i = 0; i < c->n; i++) {
+        skull_meta meta;
+        if (meta_copy(&meta, defaults, e) < 0)
+            return -1;
+        manifest_row *row = m ? manifest_find(m, c->entries[i].name) : NULL;
+        if (row) {
+            row->used = 1;
+            if (meta_apply(&meta, &row->meta, e) < 0) {
+                meta_free(&meta);
+                return -1;
+            }
+        }
+        if (!(meta.set & META_LABEL)) {
+            const char *base = strrchr(c->entries[i].name, '/');
+            char label[256];
+            snprintf(label, sizeof label, "%s", base ? base + 1 : c->entries[i].name);
+            char *dot = strrchr(label, '.');
+            if (dot && dot != label)
+                *dot = 0;
+            meta_set_text(&meta, "label", label, e);
+        }
+        c->entries[i].metadata = json_object();
+        meta_to_json(&meta, c->entries[i].metadata, 0);
+        meta_free(&meta);
+    }
+    for (int i = 0; m && i < m->count; i++)
+        if (!m->rows[i].used)
+            return swkdd_error_set(e, SWKDD_ERR_PARSE,
+                                   "the manifest names \"%.100s\", which is not a mesh in the archive",
+                                   m->rows[i].file);
+    return 0;
+}
+
+static int insert_job(server *s, job_row *job, scan_ctx *c, const void *archive, size_t size,
+                      swkdd_error *e)
+{
+    store *st = registry_store(s->reg);
+    store_conn *w = store_writer_lock(st);
+    int rc = store_begin(w, e);
+    if (rc == 0)
+        rc = store_job_insert(w, job, c->entries, c->n, archive, size, e);
+    if (rc == 0)
+        rc = store_commit(w, e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(st);
+    return rc;
+}
+
+int jobs_create(job_runner *j, const void *archive, size_t size, const char *name,
+                const skull_meta *defaults, char id[SKULL_ID_SIZE], swkdd_error *e)
+{
+    server *s = jobs_server(j);
+    scan_ctx c;
+    memset(&c, 0, sizeof c);
+    job_row job;
+    memset(&job, 0, sizeof job);
+    archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
+    manifest m = {0};
+    int have_manifest = 0, rc = archive_walk(archive, size, &lim, scan_entry, &c, job.archive_format, e);
+    if (rc == 0 && c.manifest_text) {
+        rc = c.manifest_kind == ITEM_MANIFEST_CSV
+                 ? manifest_parse_csv(c.manifest_text, c.manifest_size, &m, e)
+                 : manifest_parse_json(c.manifest_text, c.manifest_size, &m, e);
+        have_manifest = rc == 0;
+    }
+    if (rc == 0 && c.n == 0)
+        rc = swkdd_error_set(e, SWKDD_ERR_PARSE, "the archive holds no meshes (.obj, .ply, .stl, .off)");
+    if (rc == 0)
+        rc = entry_metadata(&c, have_manifest ? &m : NULL, defaults, e);
+    if (rc == 0) {
+        make_id("job_", job.id, sizeof job.id);
+        snprintf(job.status, sizeof job.status, "queued");
+        job.archive_name = (char *)name;
+        job.archive_size = (int64_t)size;
+        sha256_hex(archive, size, job.archive_sha256);
+        job.manifest = have_manifest ? (char *)(c.manifest_kind == ITEM_MANIFEST_CSV ? "manifest.csv"
+                                                                                   : "manifest.json")
+                                     : NULL;
+        job.total = c.n;
+        now_iso8601(job.created_at);
+        rc = insert_job(s, &job, &c, archive, size, e);
+    }
+    if (rc == 0) {
+        snprintf(id, SKULL_ID_SIZE, "%s", job.id);
+        log_event(s->log, LOG_INFO, "job created",
+                  json_pack("{s:s, s:i, s:s}", "job", job.id, "total", job.total, "format",
+                            job.archive_format));
+        jobs_wake(j);
+    }
+    if (have_manifest)
+        manifest_free(&m);
+    scan_free(&c);
+    return rc;
+}
+
+typedef struct {
+    const char *id;
+    int all;
+    job_row job;
+    int counts[JOB_NSTATES];
+    json_t *entries;
+} status_ctx;
+
+static int read_status(store_conn *c, void *ctx, swkdd_error *e)
+{
+    status_ctx *s = ctx;
+    int found = store_job_get(c, s->id, 0, &s->job, e);
+    if (found <= 0)
+        return found;
+    if (store_job_counts(c, s->job.pk, s->counts, e) < 0 ||
+        !(s->entries = store_job_entries_json(c, s->job.pk, !s->all, s->all ? 1000000 : 100, e))) {
+        job_row_free(&s->job);
+        return -1;
+    }
+    return 1;
+}
+
+static json_t *opt_text(const char *s)
+{
+    return s && *s ? json_string(s) : json_null();
+}
+
+json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
+{
+    status_ctx s = {id, all, {0}, {0}, NULL};
+    int found = registry_read(jobs_server(j)->reg, read_status, &s, e);
+    if (found <= 0) {
+        if (!found)
+            swkdd_error_set(e, APP_ERR_NOT_FOUND, "no job with this id");
+        return NULL;
+    }
+    double rate = 0;
+    int running = jobs_progress(j, s.job.pk, &rate);
+    int pending = s.counts[JOB_PENDING];
+    json_t *o = json_pack("{s:s, s:s, s:i, s:i, s:i, s:i, s:i, s:i, s:i}", "id", s.job.id, "status",
+                          s.job.status, "total", s.job.total, "done", s.counts[JOB_DONE],
+                          "duplicates", s.counts[JOB_DUPLICATE], "failed", s.counts[JOB_FAILED],
+                          "cancelled", s.counts[JOB_CANCELLED], "pending", pending, "processed",
+                          s.job.total - pending - s.counts[JOB_CANCELLED]);
+    json_object_set_new(o, "rate_per_s", running && rate > 0 ? json_real(rate) : json_null());
+    json_object_set_new(o, "eta_s", running && rate > 0 ? json_real(pending / rate) : json_null());
+    json_object_set_new(o, "created_at", json_string(s.job.created_at));
+    json_object_set_new(o, "started_at", opt_text(s.job.started_at));
+    json_object_set_new(o, "finished_at", opt_text(s.job.finished_at));
+    json_object_set_new(o, "archive", json_pack("{s:o, s:s, s:I, s:s}", "name", opt_text(s.job.archive_name),
+                                                "format", s.job.archive_format, "size",
+                                                (json_int_t)s.job.archive_size, "sha256",
+                                                s.job.archive_sha256));
+    json_object_set_new(o, "manifest", opt_text(s.job.manifest));
+    json_object_set_new(o, "error", opt_text(s.job.error));
+    json_object_set_new(o, all ? "entries" : "errors", s.entries);
+    job_row_free(&s.job);
+    return o;
+}
+
+typedef struct {
+    int limit;
+    json_t *list;
+} list_ctx;
+
+static int read_list(store_conn *c, void *ctx, swkdd_error *e)
+{
+    list_ctx *l = ctx;
+    return (l->list = store_job_list_json(c, l->limit, e)) ? 0 : -1;
+}
+
+json_t *jobs_list(job_runner *j, int limit, swkdd_error *e)
+{
+    list_ctx l = {limit, NULL};
+    return registry_read(jobs_server(j)->reg, read_list, &l, e) < 0 ? NULL : l.list;
+}
+
+int jobs_cancel(job_runner *j, const char *id, swkdd_error *e)
+{
+    store *st = registry_store(jobs_server(j)->reg);
+    store_conn *w = store_writer_lock(st);
+    job_row job;
+    int rc = store_begin(w, e);
+    int found = rc == 0 ? store_job_get(w, id, 0, &job, e) : -1;
+    if (found == 0)
+        rc = swkdd_error_set(e, APP_ERR_NOT_FOUND, "no job with this id");
+    else if (found < 0)
+        rc = -1;
+    if (found == 1) {
+        if (!strcmp(job.status, "queued") || !strcmp(job.status, "running")) {
+            if (store_job_cancel_pending(w, job.pk, e) < 0 ||
+                store_job_set_status(w, job.pk, "cancelled", NULL, e) < 0)
+                rc = -1;
+            else
+                jobs_halt_current(j, job.pk);
+        }
+        job_row_free(&job);
+    }
+    if (rc == 0)
+        rc = store_commit(w, e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(st);
+    return rc;
+}
