@@ -10,6 +10,7 @@
 #include "meshgen.h"
 #include "topology.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -339,6 +340,125 @@ static void test_determinism(void)
     swkdd_mesh_free(base);
 }
 
+static swkdd_mesh *read_file(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    rewind(f);
+    char *buf = malloc((size_t)n + 1);
+    size_t got = buf ? fread(buf, 1, (size_t)n, f) : 0;
+    fclose(f);
+    swkdd_error err;
+    memset(&err, 0, sizeof err);
+    swkdd_mesh *m = got == (size_t)n
+                        ? swkdd_mesh_read(buf, got, SWKDD_FORMAT_UNKNOWN, NULL, &err)
+                        : NULL;
+    if (!m)
+        fprintf(stderr, "%s: %s\n", path, err.text);
+    free(buf);
+    return m;
+}
+
+/* What data/skulls/ATTRIBUTION.md says about each file. */
+static void check_documented(const char *name, const swkdd_mesh_stats *s)
+{
+    if (strcmp(name, "odedstein_skull.obj") == 0 || strcmp(name, "odedstein_skull_low.obj") == 0 ||
+        strcmp(name, "openforge_skull_c.stl") == 0 || strcmp(name, "openforge_skull_d.stl") == 0 ||
+        strcmp(name, "openforge_skull_f.stl") == 0)
+        CHECK(s->boundary_loops == 0 && s->components == 1 && s->nonmanifold_edges == 0,
+              "%s is closed and one piece: loops %zu components %zu", name, s->boundary_loops,
+              s->components);
+    if (strcmp(name, "odedstein_skull.obj") == 0)
+        CHECK(s->vertices == 49999, "%s: %zu vertices", name, s->vertices);
+    if (strcmp(name, "openforge_skull_a.stl") == 0)
+        CHECK(s->components == 3 && s->nonmanifold_edges > 0, "%s: components %zu nm %zu",
+              name, s->components, s->nonmanifold_edges);
+    if (strcmp(name, "openforge_skull_b.stl") == 0)
+        CHECK(s->components == 11 && s->vertices == 1075, "%s: components %zu kept %zu",
+              name, s->components, s->vertices);
+    if (strcmp(name, "openforge_skull_e.stl") == 0)
+        CHECK(s->components == 9 && s->boundary_loops > 0, "%s: components %zu loops %zu",
+              name, s->components, s->boundary_loops);
+}
+
+/* The counts must add up and agree with the mesh that comes out. */
+static void check_sane(const char *name, swkdd_mesh *m, const swkdd_mesh_stats *s,
+                       swkdd_components mode)
+{
+    CHECK(s->vertices_read >= s->vertices_in && s->vertices_in >= s->vertices &&
+              s->faces_in >= s->faces && s->vertices > 3 && s->faces > 3,
+          "%s: counts %zu %zu %zu / %zu %zu", name, s->vertices_read, s->vertices_in,
+          s->vertices, s->faces_in, s->faces);
+    CHECK(s->vertices == swkdd_mesh_vertex_count(m) && s->faces == swkdd_mesh_face_count(m),
+          "%s: stats match the mesh", name);
+    size_t left = s->faces_in - s->faces_degenerate - s->faces_duplicate;
+    CHECK(mode == SWKDD_COMPONENTS_ALL ? s->faces == left : s->faces <= left,
+          "%s: faces %zu of %zu left", name, s->faces, left);
+    CHECK(s->components >= 1 && s->components_kept == (mode == SWKDD_COMPONENTS_ALL ? s->components : 1),
+          "%s: components %zu kept %zu", name, s->components, s->components_kept);
+    CHECK(s->kept_area_fraction > 0.5 && s->kept_area_fraction <= 1.0 &&
+              (s->components > 1 || s->kept_area_fraction == 1.0),
+          "%s: kept fraction %g", name, s->kept_area_fraction);
+    double area = swkdd_mesh_area(m, NULL);
+    CHECK(s->area > 0 && fabs(s->area - area) <= 1e-9 * area, "%s: area %g vs %g", name,
+          s->area, area);
+    const double *x = swkdd_mesh_vertices(m);
+    size_t outside = 0;
+    for (size_t i = 0; i < swkdd_mesh_vertex_count(m); i++)
+        for (int k = 0; k < 3; k++)
+            outside += x[3 * i + k] < s->bbox_min[k] || x[3 * i + k] > s->bbox_max[k];
+    CHECK(outside == 0 && s->bbox_min[0] < s->bbox_max[0] && s->bbox_min[1] < s->bbox_max[1] &&
+              s->bbox_min[2] < s->bbox_max[2],
+          "%s: bounding box", name);
+    swkdd_topology t;
+    CHECK(swkdd_topology_compute(m, &t, NULL) == 0 && t.vertices == s->vertices &&
+              t.boundary_loops == s->boundary_loops && t.boundary_loops <= t.boundary_edges &&
+              (t.boundary_edges == 0) == (t.boundary_loops == 0),
+          "%s: topology agrees", name);
+    swkdd_mesh_stats again;
+    CHECK(clean(m, SWKDD_COMPONENTS_ALL, &again) == 0 && again.faces == s->faces &&
+              again.faces_degenerate + again.faces_duplicate + again.vertices_unreferenced == 0,
+          "%s: cleaning again changes nothing", name);
+}
+
+/* Every sample skull: read, clean both ways, the statistics hold together. */
+static void test_sample_skulls(void)
+{
+    DIR *dir = opendir(check_data_dir());
+    if (!dir) {
+        fprintf(stderr, "note: %s missing, sample skulls skipped\n", check_data_dir());
+        return;
+    }
+    int files = 0;
+    struct dirent *de;
+    while ((de = readdir(dir)) != NULL) {
+        const char *dot = strrchr(de->d_name, '.');
+        if (!dot || swkdd_format_from_name(dot) == SWKDD_FORMAT_UNKNOWN)
+            continue;
+        char path[1024];
+        snprintf(path, sizeof path, "%s/%s", check_data_dir(), de->d_name);
+        swkdd_mesh *m = read_file(path);
+        CHECK(m != NULL, "read %s", path);
+        if (!m)
+            continue;
+        files++;
+        swkdd_mesh *all = swkdd_mesh_copy(m);
+        swkdd_mesh_stats s;
+        CHECK(clean(m, SWKDD_COMPONENTS_LARGEST, &s) == 0, "clean %s", path);
+        check_sane(de->d_name, m, &s, SWKDD_COMPONENTS_LARGEST);
+        check_documented(de->d_name, &s);
+        CHECK(clean(all, SWKDD_COMPONENTS_ALL, &s) == 0, "clean all %s", path);
+        check_sane(de->d_name, all, &s, SWKDD_COMPONENTS_ALL);
+        swkdd_mesh_free(m);
+        swkdd_mesh_free(all);
+    }
+    closedir(dir);
+    CHECK(files >= 9, "%d sample meshes found", files);
+}
+
 int main(void)
 {
     test_clean_sphere_untouched();
@@ -352,5 +472,6 @@ int main(void)
     test_pinched_boundary();
     test_nonmanifold_edges();
     test_determinism();
+    test_sample_skulls();
     return check_report("test_clean");
 }
