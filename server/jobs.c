@@ -217,8 +217,9 @@ static int set_status(server *s, int64_t pk, const char *status, const char *err
     int rc = store_begin(w, &e);
     if (rc == 0 && error)
         rc = store_job_cancel_pending(w, pk, &e) < 0 ? -1 : 0;
+    int changed = 0;
     if (rc == 0)
-        rc = store_job_set_status(w, pk, status, error, &e);
+        rc = (changed = store_job_set_status(w, pk, status, error, &e)) < 0 ? -1 : 0;
     if (rc == 0 && drop) /* the archive is only needed to resume */
         rc = store_job_drop_archive(w, pk, &e);
     if (rc == 0)
@@ -226,7 +227,18 @@ static int set_status(server *s, int64_t pk, const char *status, const char *err
     if (rc < 0)
         store_rollback(w);
     store_writer_unlock(st);
-    return rc;
+    return rc < 0 ? -1 : changed;
+}
+
+static void set_current(job_runner *j, int64_t pk)
+{
+    pthread_mutex_lock(&j->lock);
+    j->current = pk;
+    j->processed = 0;
+    j->run_started_ms = wall_ms();
+    if (!pk)
+        atomic_store(&j->halt, j->stopping);
+    pthread_mutex_unlock(&j->lock);
 }
 
 static void wait_inflight(job_runner *j)
@@ -248,21 +260,17 @@ static void run_job(job_runner *j, int64_t pk)
     void *archive = NULL;
     size_t size = 0;
     load_ctx l = {pk, &job, &rows, &nrows, &archive, &size};
+    set_current(j, pk); /* from here on a cancel halts this run */
     int found = registry_read(s->reg, load_job, &l, &e);
-    if (found <= 0 || (strcmp(job.status, "queued") && strcmp(job.status, "running"))) {
+    if (found <= 0 || set_status(s, pk, "running", NULL, 0) != 1) { /* finished or cancelled */
         if (found > 0)
             job_row_free(&job);
         job_entries_free(rows, nrows);
         free(archive);
+        set_current(j, 0);
         return;
     }
-    set_status(s, pk, "running", NULL, 0);
     log_event(s->log, LOG_INFO, "job running", json_pack("{s:s, s:i}", "job", job.id, "total", job.total));
-    pthread_mutex_lock(&j->lock);
-    j->current = pk;
-    j->processed = 0;
-    j->run_started_ms = wall_ms();
-    pthread_mutex_unlock(&j->lock);
     archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
     walk_ctx w = {j, pk, rows, nrows};
     int rc = archive ? archive_walk(archive, size, &lim, submit_entry, &w, NULL, &e)
@@ -270,22 +278,14 @@ static void run_job(job_runner *j, int64_t pk)
     wait_inflight(j);
     pthread_mutex_lock(&j->lock);
     int stopping = j->stopping;
-    j->current = 0;
     pthread_mutex_unlock(&j->lock);
-    if (!stopping) { /* a cancel already wrote "cancelled"; keep it */
-        job_row now;
-        int cancelled = 0;
-        store_conn *r = store_reader(registry_store(s->reg), NULL);
-        if (r && store_job_get(r, NULL, pk, &now, NULL) == 1) {
-            cancelled = !strcmp(now.status, "cancelled");
-            job_row_free(&now);
-        }
-        store_release(registry_store(s->reg), r);
-        const char *status = cancelled ? "cancelled" : rc < 0 ? "failed" : "done";
-        set_status(s, pk, status, rc < 0 && !cancelled ? e.text : NULL, 1);
+    if (!stopping) {
+        const char *status = rc < 0 ? "failed" : "done";
+        if (set_status(s, pk, status, rc < 0 ? e.text : NULL, 1) == 0) /* cancelled meanwhile */
+            set_status(s, pk, status = "cancelled", NULL, 1);
         log_event(s->log, LOG_INFO, "job finished", json_pack("{s:s, s:s}", "job", job.id, "status", status));
     }
-    atomic_store(&j->halt, 0);
+    set_current(j, 0);
     job_row_free(&job);
     job_entries_free(rows, nrows);
     free(archive);

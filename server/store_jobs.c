@@ -240,7 +240,8 @@ int store_job_set_status(store_conn *c, int64_t pk, const char *status, const ch
         "UPDATE jobs SET status = ?2, error = coalesce(?3, error), "
         "started_at = CASE WHEN ?2 = 'running' THEN coalesce(started_at, ?4) ELSE started_at END, "
         "finished_at = CASE WHEN ?2 IN ('done', 'cancelled', 'failed') THEN ?4 ELSE NULL END "
-        "WHERE pk = ?1", e);
+        "WHERE pk = ?1 AND (status IN ('queued', 'running') OR (?2 = 'cancelled' AND status = 'cancelled'))",
+        e);
     if (!st)
         return -1;
     char now[TIME_SIZE];
@@ -249,7 +250,9 @@ int store_job_set_status(store_conn *c, int64_t pk, const char *status, const ch
     sqlite3_bind_text(st, 2, status, -1, SQLITE_STATIC);
     bind_opt(st, 3, error);
     sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
-    return step_done(c, st, "job status", e);
+    if (step_done(c, st, "job status", e) < 0)
+        return -1;
+    return sqlite3_changes(sqlite3_db_handle(st));
 }
 
 int store_job_entry_finish(store_conn *c, int64_t pk, int seq, const char *status,

@@ -48,7 +48,9 @@ json_t *store_job_entries_json(store_conn *c, int64_t pk, int only_failed, int l
 /* Jobs newest first, as summaries. */
 json_t *store_job_list_json(store_conn *c, int limit, swkdd_error *e);
 
-/* Status changes (set started_at / finished_at as they apply). */
+/* Status changes (set started_at / finished_at as they apply); returns 1 when the row
+ * changed. Only a queued or running job changes (a job cancelled meanwhile stays
+ * cancelled; setting "cancelled" again only stamps finished_at). */
 int store_job_set_status(store_conn *c, int64_t pk, const char *status, const char *error,
                          swkdd_error *e);
 int store_job_entry_finish(store_conn *c, int64_t pk, int seq, const char *status,
