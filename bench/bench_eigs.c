@@ -33,7 +33,7 @@ typedef struct {
 typedef struct {
     double lap_cotan, lap_intr, factor, solve, orth, rr, restart, vectors, residual, eigs;
     double arpack;
-    int solves, basis, restarts, arpack_solves;
+    int solves, basis, restarts, arpack_solves, skipped;
     size_t flips;
     double max_residual;
 } timing;
@@ -103,6 +103,7 @@ static int run_once(const swkdd_mesh *m, const options *o, timing *t, int first,
         keep_min(&t->vectors, st.vectors_ms, first);
         t->solves = ei.solves;
         t->basis = st.basis;
+        t->skipped = st.global_skipped;
         t->restarts = ei.iterations;
     }
     if (rc == 0 && o->arpack && first) {
@@ -220,10 +221,10 @@ static void bench_mesh(const char *name, const swkdd_mesh *m, const options *o)
             return;
         }
     printf("%-24s %7d %6.1f %6.1f %6zu | %6.1f %6.1f %6.1f %5.1f %5.1f %6.1f | %7.1f %6.1f | "
-           "%4d %4d %2d %8.1e",
+           "%4d %4d %2d %8.1e skip %d",
            name, n, t.lap_cotan, t.lap_intr, t.flips, t.factor, t.solve, t.orth, t.rr,
            t.restart, t.vectors, t.eigs, t.residual, t.solves, t.basis, t.restarts,
-           t.max_residual);
+           t.max_residual, t.skipped);
     if (o->arpack)
         printf(" | arpack %7.1f ms, %d solves", t.arpack, t.arpack_solves);
     printf("\n");

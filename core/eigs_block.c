@@ -28,10 +28,14 @@
 #include "spectral.h"
 
 #include <cblas.h>
+#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define GLOBAL_EVERY 2     /* at least every second block gets the global pass */
+#define SKIP_LOSS_MAX 1e-12 /* estimated orthogonality loss below which it may be skipped */
 
 /* Basis memory is capped (n x max_basis doubles); beyond it the solver restarts. */
 #define BASIS_BYTES_MAX ((size_t)768 << 20)
@@ -58,9 +62,13 @@ typedef struct {
     double *e;         /* b x ldh coupling of the next block */
     double *coef;      /* ldh x b orthogonalisation coefficients */
     double *scratch;   /* ldh x b */
+    float *qf;         /* single-precision copy of q (see project_global) */
+    float *wf, *cf;    /* n x b and ldh x b scratch for it */
     double *work;      /* block solve workspace */
     double *one;       /* the deflated unit vector C 1 / |C 1| */
     int local_start;   /* first column the next block couples to (see krylov_extend) */
+    int since_global;  /* blocks since the last global orthogonalisation pass */
+    double theta_max;  /* largest theta seen (||T q|| and Ritz values) */
     int solves;
     swkdd_eigs_block_stats st;
 } krylov;
@@ -93,17 +101,64 @@ static void project(const krylov *kr, const double *v, int m, double *w, int nb,
                 coef[i + (size_t)j * ldc] += c[i + (size_t)j * m];
 }
 
+/* Column 2-norms (plain sums of squares: the columns are O(1), no overflow to guard). */
 static void column_norms(const krylov *kr, const double *w, int nb, double *norms)
 {
-    for (int j = 0; j < nb; j++)
-        norms[j] = cblas_dnrm2(kr->n, w + (size_t)j * kr->n, 1);
+    for (int j = 0; j < nb; j++) {
+        const double *v = w + (size_t)j * kr->n;
+        double s0 = 0.0, s1 = 0.0;
+        int i = 0;
+        for (; i + 1 < kr->n; i += 2) {
+            s0 += v[i] * v[i];
+            s1 += v[i + 1] * v[i + 1];
+        }
+        if (i < kr->n)
+            s0 += v[i] * v[i];
+        norms[j] = sqrt(s0 + s1);
+    }
+}
+
+/* The global pass: w -= Q (Q' w), coefficients added to coef. The coefficients are taken
+ * in double precision, but the update uses the float copy of the basis: by now (after the
+ * local passes) the coefficients are tiny, so its rounding (~1e-7 of them) is far below
+ * double precision, and reading 4-byte entries for half of the pass cuts the memory
+ * traffic that bounds this step by a quarter. (Taking the coefficients from the float
+ * copy is not accurate enough: its rounding, ~1e-7 / sqrt(n) per coefficient, would then
+ * be subtracted as if it were signal.) */
+static void project_global(const krylov *kr, int m, double *w, int nb, double *coef)
+{
+    size_t n = (size_t)kr->n;
+    double *c = kr->scratch;
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, (int)n, 1.0, kr->q, (int)n, w,
+                (int)n, 0.0, c, m);
+    for (size_t i = 0; i < (size_t)m * nb; i++)
+        kr->cf[i] = (float)c[i];
+    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, nb, m, 1.0f, kr->qf, (int)n,
+                kr->cf, m, 0.0f, kr->wf, (int)n);
+    for (size_t i = 0; i < n * nb; i++)
+        w[i] -= kr->wf[i];
+    if (coef)
+        for (int j = 0; j < nb; j++)
+            for (int i = 0; i < m; i++)
+                coef[i + (size_t)j * m] += c[i + (size_t)j * m];
+}
+
+/* Refreshes the float copy of basis columns [from, to). */
+static void sync_single(krylov *kr, int from, int to)
+{
+    size_t n = (size_t)kr->n;
+    for (size_t i = n * from; i < n * to; i++)
+        kr->qf[i] = (float)kr->q[i];
 }
 
 /* Makes w (n x nb) orthogonal to the constant mode and the first m basis columns; the
  * coefficients q_i' w go to coef (ld m). Columns [local, m) hold the large coefficients
- * (in Lanczos, T q_j only couples to q_(j-1) and q_j): two passes there, then one pass
- * over all m, repeated only if it cancelled much (Kahan-Parlett "twice is enough"). */
-static void orthogonalise(const krylov *kr, int m, int local, double *w, int nb, double *coef)
+ * (in Lanczos, T q_j only couples to q_(j-1) and q_j): two double passes there, then one
+ * single-precision pass over all m, and double passes after it only if that pass still
+ * cancelled much (Kahan-Parlett "twice is enough"). */
+/* Returns 1 if the global pass ran, 0 if it was skipped. */
+static int orthogonalise(const krylov *kr, int m, int local, int may_skip, double *w, int nb,
+                         double *coef)
 {
     double before[nb], after[nb];
     for (int pass = 0; pass < 2; pass++) {
@@ -111,10 +166,24 @@ static void orthogonalise(const krylov *kr, int m, int local, double *w, int nb,
         project(kr, kr->q + (size_t)local * kr->n, m - local, w, nb, coef ? coef + local : NULL, m);
     }
     if (local == 0)
-        return;
-    for (int pass = 0; pass < 2; pass++) {
+        return 1;
+    if (may_skip) {
+        /* Rounding in T q_j and in the local passes leaves components ~eps theta_max
+         * along the old basis; normalising by the new block's norm (~beta) scales them
+         * to eps theta_max / beta. Skip the global pass only if that stays tiny. */
+        column_norms(kr, w, nb, after);
+        double beta = INFINITY;
+        for (int j = 0; j < nb; j++)
+            beta = fmin(beta, after[j]);
+        if (DBL_EPSILON * kr->theta_max / beta < SKIP_LOSS_MAX)
+            return 0;
+    }
+    for (int pass = 0; pass < 3; pass++) {
         column_norms(kr, w, nb, before);
-        project(kr, kr->q, m, w, nb, coef, m);
+        if (pass == 0)
+            project_global(kr, m, w, nb, coef);
+        else
+            project(kr, kr->q, m, w, nb, coef, m);
         column_norms(kr, w, nb, after);
         int cancelled = 0;
         for (int j = 0; j < nb; j++)
@@ -122,36 +191,90 @@ static void orthogonalise(const krylov *kr, int m, int local, double *w, int nb,
         if (!cancelled)
             break;
     }
+    return 1;
 }
 
-/* Orthonormalises block w against the first m basis columns and within itself
- * (Householder QR, R into r, b x b). Columns that vanish (an invariant subspace was
- * found) are replaced by fresh pseudo-random directions with zero coupling. */
-static int orthonormalise(krylov *kr, int m, int local, double *w, double *coef, double *r,
-                          uint64_t *seed)
+/* Householder QR of w (n x b) in place: Q into w, R into r. The robust fallback. */
+static int householder_qr(int n, int b, double *w, double *r)
 {
-    int n = kr->n, b = kr->b;
-    double norms[b], tau[b];
-    int replaced[b];
-    column_norms(kr, w, b, norms);
-    if (coef)
-        memset(coef, 0, (size_t)m * b * sizeof *coef);
-    orthogonalise(kr, m, local, w, b, coef);
-    for (int j = 0; j < b; j++) {
-        double *wj = w + (size_t)j * n;
-        replaced[j] = !(cblas_dnrm2(n, wj, 1) > 1e-10 * norms[j]);
-        if (replaced[j]) {
-            for (int i = 0; i < n; i++)
-                wj[i] = rand_sym(seed);
-            orthogonalise(kr, m, 0, wj, 1, NULL);
-        }
-    }
+    double tau[b];
     if (LAPACKE_dgeqrf(LAPACK_COL_MAJOR, n, b, w, n, tau) != 0)
         return -1;
     for (int j = 0; j < b; j++)
         for (int i = 0; i < b; i++)
-            r[i + (size_t)j * b] = i <= j && !replaced[j] ? w[i + (size_t)j * n] : 0.0;
+            r[i + (size_t)j * b] = i <= j ? w[i + (size_t)j * n] : 0.0;
     return LAPACKE_dorgqr(LAPACK_COL_MAJOR, n, b, b, w, n, tau) != 0 ? -1 : 0;
+}
+
+/* QR of w by Cholesky QR applied twice (two BLAS-3 sweeps over w instead of LAPACK's
+ * BLAS-2 dgeqr2, which dominated for thin blocks). It is accurate while cond(w) stays
+ * well below 1/sqrt(eps); beyond 1e6 (judged from the first factor) or if the Gram
+ * matrix is not numerically positive definite, Householder QR takes over. */
+static int block_qr(int n, int b, double *w, double *r)
+{
+    double g[b * b], acc[b * b];
+    for (int i = 0; i < b * b; i++)
+        acc[i] = (i % (b + 1)) == 0; /* identity */
+    for (int pass = 0; pass < 2; pass++) {
+        cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, b, n, 1.0, w, n, 0.0, g, b);
+        if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', b, g, b) != 0)
+            return householder_qr(n, b, w, r);
+        double lo = INFINITY, hi = 0.0;
+        for (int i = 0; i < b; i++) {
+            lo = fmin(lo, fabs(g[i + (size_t)i * b]));
+            hi = fmax(hi, fabs(g[i + (size_t)i * b]));
+        }
+        if (pass == 0 && !(lo > 1e-6 * hi)) {
+            /* w is untouched so far: start over the robust way */
+            return householder_qr(n, b, w, r);
+        }
+        for (int j = 0; j < b; j++) /* the strict lower part holds the Gram matrix */
+            for (int i = j + 1; i < b; i++)
+                g[i + (size_t)j * b] = 0.0;
+        cblas_dtrsm(CblasColMajor, CblasRight, CblasUpper, CblasNoTrans, CblasNonUnit, n, b, 1.0,
+                    g, b, w, n);
+        cblas_dtrmm(CblasColMajor, CblasLeft, CblasUpper, CblasNoTrans, CblasNonUnit, b, b, 1.0,
+                    g, b, acc, b); /* acc = R_pass acc */
+    }
+    memcpy(r, acc, sizeof acc);
+    return 0;
+}
+
+/* Orthonormalises block w against the first m basis columns and within itself (R into
+ * r, b x b). Columns that vanish (an invariant subspace was found) are replaced by fresh
+ * pseudo-random directions with zero coupling. */
+static int orthonormalise(krylov *kr, int m, int local, int may_skip, double *w, double *coef,
+                          double *r, uint64_t *seed)
+{
+    int n = kr->n, b = kr->b;
+    double norms[b], after[b];
+    int replaced[b];
+    column_norms(kr, w, b, norms);
+    if (coef)
+        memset(coef, 0, (size_t)m * b * sizeof *coef);
+    if (coef) /* w = T q (not the start block): ||T q|| <= theta_max */
+        for (int j = 0; j < b; j++)
+            kr->theta_max = fmax(kr->theta_max, norms[j]);
+    int full = orthogonalise(kr, m, local, may_skip, w, b, coef);
+    kr->since_global = full ? 0 : kr->since_global + 1;
+    kr->st.global_skipped += !full;
+    column_norms(kr, w, b, after);
+    for (int j = 0; j < b; j++) {
+        double *wj = w + (size_t)j * n;
+        replaced[j] = !(after[j] > 1e-10 * norms[j]);
+        if (replaced[j]) {
+            for (int i = 0; i < n; i++)
+                wj[i] = rand_sym(seed);
+            orthogonalise(kr, m, 0, 1, wj, 1, NULL);
+        }
+    }
+    if (block_qr(n, b, w, r) < 0)
+        return -1;
+    for (int j = 0; j < b; j++)
+        if (replaced[j])
+            for (int i = 0; i < b; i++)
+                r[i + (size_t)j * b] = 0.0;
+    return 0;
 }
 
 /* Applies T to the next block (columns m..m+b) and orthonormalises the result into
@@ -166,11 +289,18 @@ static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
         return -1;
     kr->solves += b;
     double t1 = swkdd_now_ms();
-    if (orthonormalise(kr, m + b, kr->local_start, w, kr->coef, r, seed) < 0)
+    /* The global pass may be skipped on every other block (see orthogonalise): the loss
+     * of orthogonality it leaves is estimated below SKIP_LOSS_MAX, far below the sqrt(eps)
+     * that Lanczos needs, the next block restores full orthogonality, and skipping
+     * halves the memory traffic that dominates. Skipped blocks keep their tiny
+     * components, which perturb Ritz values by as little. */
+    int may_skip = kr->since_global + 1 < GLOBAL_EVERY;
+    if (orthonormalise(kr, m + b, kr->local_start, may_skip, w, kr->coef, r, seed) < 0)
         return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver");
     kr->st.solve_ms += t1 - t0;
     kr->st.orth_ms += swkdd_now_ms() - t1;
     kr->local_start = m; /* the next block couples to this one and itself */
+    sync_single(kr, m + b, m + 2 * b);
     const double *cf = kr->coef; /* cf(i, j) = q_i' T q_(m+j), i < m + b */
     for (int j = 0; j < b; j++) {
         for (int i = 0; i < m; i++) {
@@ -200,7 +330,7 @@ static int rayleigh_ritz(const krylov *kr, int m, double *theta, double *y, doub
         goto done;
     for (int j = 0; j < m; j++)
         memcpy(a + (size_t)j * m, kr->h + (size_t)j * kr->ldh, (size_t)m * sizeof *a);
-    if (LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', m, a, m, w) != 0)
+    if (LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', m, a, m, w) != 0) /* one per check */
         goto done;
     for (int i = 0; i < m; i++) { /* ascending -> descending */
         theta[i] = w[m - 1 - i];
@@ -237,6 +367,7 @@ static void thick_restart(krylov *kr, int m, int p, const double *theta, const d
     for (int i = 0; i < p; i++)
         kr->h[i + (size_t)i * ldh] = theta[i];
     kr->local_start = 0;
+    sync_single(kr, 0, p + b);
 }
 
 /* Largest relative residual estimate over the wanted Ritz pairs. */
@@ -270,6 +401,9 @@ static void krylov_free(krylov *kr)
     free(kr->e);
     free(kr->coef);
     free(kr->scratch);
+    free(kr->qf);
+    free(kr->wf);
+    free(kr->cf);
     free(kr->work);
     free(kr->one);
 }
@@ -282,9 +416,15 @@ static int krylov_alloc(krylov *kr)
     kr->e = swkdd_calloc_array((size_t)kr->b * cols, sizeof *kr->e);
     kr->coef = swkdd_alloc_array(cols * kr->b, sizeof *kr->coef);
     kr->scratch = swkdd_alloc_array(cols * kr->b, sizeof *kr->scratch);
+    kr->qf = swkdd_alloc_array(n * cols, sizeof *kr->qf);
+    kr->wf = swkdd_alloc_array(n * kr->b, sizeof *kr->wf);
+    kr->cf = swkdd_alloc_array(cols * kr->b, sizeof *kr->cf);
     kr->work = swkdd_chol_work_alloc(kr->n, kr->b);
     kr->one = swkdd_alloc_array(n, sizeof *kr->one);
-    return kr->q && kr->h && kr->e && kr->coef && kr->scratch && kr->work && kr->one ? 0 : -1;
+    return kr->q && kr->h && kr->e && kr->coef && kr->scratch && kr->qf && kr->wf && kr->cf &&
+                   kr->work && kr->one
+               ? 0
+               : -1;
 }
 
 /* The start: the deflated unit vector, then a pseudo-random orthonormal block. */
@@ -300,7 +440,10 @@ static int krylov_start(krylov *kr, uint64_t *seed)
     for (size_t i = 0; i < (size_t)n * kr->b; i++)
         kr->q[i] = rand_sym(seed);
     kr->local_start = 0;
-    return orthonormalise(kr, 0, 0, kr->q, NULL, r, seed);
+    if (orthonormalise(kr, 0, 0, 1, kr->q, NULL, r, seed) < 0)
+        return -1;
+    sync_single(kr, 0, kr->b);
+    return 0;
 }
 
 /* Eigenpair j (ascending lambda) from Ritz pair j-1, behind the constant mode. */
@@ -383,6 +526,7 @@ static int iterate(krylov *kr, int want, int keep, const swkdd_eigs_block_opts *
         if (rayleigh_ritz(kr, m, theta, y, res) < 0)
             return swkdd_error_set(error, SWKDD_ERR_NUMERIC, "Rayleigh-Ritz step failed");
         kr->st.rr_ms += swkdd_now_ms() - t;
+        kr->theta_max = fmax(kr->theta_max, theta[0]);
         double worst = worst_residual(theta, res, want);
         if (worst <= o->tol)
             return m;

@@ -139,7 +139,8 @@ typedef struct {
 } swkdd_eigs_block_opts;
 typedef struct swkdd_eigs_block_stats {
     double factor_ms, solve_ms, orth_ms, rr_ms, restart_ms, vectors_ms;
-    int basis; /* basis columns at convergence */
+    int basis;           /* basis columns at convergence */
+    int global_skipped;  /* blocks whose global orthogonalisation pass was skipped */
 } swkdd_eigs_block_stats;
 void swkdd_eigs_block_defaults(swkdd_eigs_block_opts *opts, int n, int k);
 int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
