@@ -12,7 +12,7 @@ OPT      ?= -O2
 CPPFLAGS += -Icore -Icli -Iserver -I/usr/include/suitesparse -D_GNU_SOURCE
 CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
 LDLIBS_CORE = -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
-LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz
+LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl
 LDLIBS   = $(LDLIBS_APP) $(LDLIBS_CORE)
 
 ifeq ($(SAN),1)
