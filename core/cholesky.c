@@ -139,7 +139,13 @@ int swkdd_chol_solve_one(swkdd_chol *c, const double *b, double *x, swkdd_error 
  * load time), so the library still runs on any x86-64. */
 typedef double v8d __attribute__((vector_size(8 * sizeof(double))));
 
-#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__)
+/* Not under sanitizers: their runtime starts after ifunc resolvers run. */
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer)
+#define SWKDD_NO_CLONES
+#endif
+#endif
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && !defined(SWKDD_NO_CLONES)
 #define SWKDD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define SWKDD_CLONES

@@ -11,6 +11,7 @@
 #include "spectral.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -38,26 +39,92 @@ void swkdd_eigs_fix_signs(int n, int k, double *evecs)
     }
 }
 
-double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
-                           const double *evals, const double *evecs)
+#define RESIDUAL_CHUNK 8 /* eigenvectors per pass over L: more thrash the cache */
+
+/* r = L phi - lambda M phi for RESIDUAL_CHUNK vectors at once, row-major (one vertex's
+ * values contiguous), so each matrix entry drives a short vectorisable loop: one pass over
+ * L per chunk instead of one per vector. Returns the worst relative residual. */
+static double residual_chunk(const swkdd_csc *L, const double *mass, int nq,
+                             const double *evals, const double *evecs,
+                             double *restrict x, double *restrict r)
 {
     int n = L->n;
-    double *r = malloc((size_t)n * sizeof *r), worst = 0.0;
-    if (!r)
-        return NAN;
-    for (int j = 0; j < k; j++) {
-        const double *v = evecs + (size_t)j * n;
-        swkdd_csc_symv(L, v, r);
-        double sum = 0.0;
-        for (int i = 0; i < n; i++) {
-            double ri = r[i] - evals[j] * mass[i] * v[i];
-            sum += ri * ri / mass[i];
+    for (int i = 0; i < n; i++)
+        for (int q = 0; q < nq; q++) {
+            x[(size_t)i * RESIDUAL_CHUNK + q] = evecs[(size_t)q * n + i];
+            r[(size_t)i * RESIDUAL_CHUNK + q] = -evals[q] * mass[i] * evecs[(size_t)q * n + i];
         }
-        double rel = sqrt(sum) / fmax(1.0, fabs(evals[j]));
+    for (int j = 0; j < n; j++) {
+        const double *restrict xj = x + (size_t)j * RESIDUAL_CHUNK;
+        double *restrict rj = r + (size_t)j * RESIDUAL_CHUNK;
+        int last = L->colptr[j + 1] - 1; /* the diagonal: last in its column */
+        for (int p = L->colptr[j]; p < last; p++) {
+            int i = L->rowind[p]; /* i < j */
+            double v = L->val[p];
+            const double *restrict xi = x + (size_t)i * RESIDUAL_CHUNK;
+            double *restrict ri = r + (size_t)i * RESIDUAL_CHUNK;
+            for (int q = 0; q < RESIDUAL_CHUNK; q++) {
+                ri[q] += v * xj[q];
+                rj[q] += v * xi[q];
+            }
+        }
+        for (int q = 0; q < RESIDUAL_CHUNK; q++)
+            rj[q] += L->val[last] * xj[q];
+    }
+    double sum[RESIDUAL_CHUNK] = {0}, worst = 0.0;
+    for (int i = 0; i < n; i++)
+        for (int q = 0; q < nq; q++) {
+            double ri = r[(size_t)i * RESIDUAL_CHUNK + q];
+            sum[q] += ri * ri / mass[i];
+        }
+    for (int q = 0; q < nq; q++) {
+        double rel = sqrt(sum[q]) / fmax(1.0, fabs(evals[q]));
         if (!(rel <= worst)) /* NaN propagates */
             worst = rel;
     }
+    return worst;
+}
+
+typedef struct {
+    const swkdd_csc *L;
+    const double *mass, *evals, *evecs;
+    int k, first, step; /* chunks first, first + step, ... */
+    double worst;
+} residual_job;
+
+static void *residual_run(void *arg)
+{
+    residual_job *j = arg;
+    int n = j->L->n;
+    double *x = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *x);
+    double *r = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *r);
+    j->worst = x && r ? 0.0 : NAN;
+    for (int q0 = j->first * RESIDUAL_CHUNK; x && r && q0 < j->k; q0 += j->step * RESIDUAL_CHUNK) {
+        int nq = j->k - q0 < RESIDUAL_CHUNK ? j->k - q0 : RESIDUAL_CHUNK;
+        double w = residual_chunk(j->L, j->mass, nq, j->evals + q0, j->evecs + (size_t)q0 * n, x, r);
+        if (!(w <= j->worst))
+            j->worst = w;
+    }
+    free(x);
     free(r);
+    return NULL;
+}
+
+/* Memory-latency bound (scattered rows), so two threads nearly halve it. */
+double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
+                           const double *evals, const double *evecs)
+{
+    residual_job jobs[2] = {{L, mass, evals, evecs, k, 0, 2, 0.0}, {L, mass, evals, evecs, k, 1, 2, 0.0}};
+    pthread_t helper;
+    int threaded = (size_t)L->n * k >= 200000 && pthread_create(&helper, NULL, residual_run, &jobs[1]) == 0;
+    if (!threaded)
+        jobs[0].step = 1;
+    residual_run(&jobs[0]);
+    if (threaded)
+        pthread_join(helper, NULL);
+    double worst = jobs[0].worst;
+    if (threaded && !(jobs[1].worst <= worst))
+        worst = jobs[1].worst;
     return worst;
 }
 
