@@ -318,33 +318,41 @@ static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
     return 0;
 }
 
-/* Rayleigh-Ritz on the m applied columns: theta descending in theta[0..m), vectors in
- * y (m x m, column i for theta[i]), residual estimates ||E y_i|| in res. */
-static int rayleigh_ritz(const krylov *kr, int m, double *theta, double *y, double *res)
+/* Rayleigh-Ritz on the m applied columns, for the nvec largest Ritz values only (MRRR,
+ * dsyevr: the tridiagonal reduction is the only m^3 part): theta descending in
+ * theta[0..nvec), vectors in y (m x nvec, column i for theta[i]), residual estimates
+ * ||E y_i|| in res. */
+static int rayleigh_ritz(const krylov *kr, int m, int nvec, double *theta, double *y,
+                         double *res)
 {
-    int b = kr->b;
+    int b = kr->b, found = 0;
     double *a = malloc((size_t)m * m * sizeof *a), *w = malloc((size_t)m * sizeof *w);
-    double *ey = malloc((size_t)b * m * sizeof *ey);
+    double *z = malloc((size_t)m * nvec * sizeof *z), *ey = malloc((size_t)b * nvec * sizeof *ey);
+    lapack_int *support = malloc(2 * (size_t)nvec * sizeof *support);
     int rc = -1;
-    if (!a || !w || !ey)
+    if (!a || !w || !z || !ey || !support)
         goto done;
     for (int j = 0; j < m; j++)
         memcpy(a + (size_t)j * m, kr->h + (size_t)j * kr->ldh, (size_t)m * sizeof *a);
-    if (LAPACKE_dsyevd(LAPACK_COL_MAJOR, 'V', 'U', m, a, m, w) != 0) /* one per check */
+    if (LAPACKE_dsyevr(LAPACK_COL_MAJOR, 'V', 'I', 'U', m, a, m, 0.0, 0.0, m - nvec + 1, m, 0.0,
+                       &found, w, z, m, support) != 0 ||
+        found != nvec)
         goto done;
-    for (int i = 0; i < m; i++) { /* ascending -> descending */
-        theta[i] = w[m - 1 - i];
-        memcpy(y + (size_t)i * m, a + (size_t)(m - 1 - i) * m, (size_t)m * sizeof *y);
+    for (int i = 0; i < nvec; i++) { /* ascending -> descending */
+        theta[i] = w[nvec - 1 - i];
+        memcpy(y + (size_t)i * m, z + (size_t)(nvec - 1 - i) * m, (size_t)m * sizeof *y);
     }
-    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, b, m, m, 1.0, kr->e, b, y, m, 0.0,
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, b, nvec, m, 1.0, kr->e, b, y, m, 0.0,
                 ey, b);
-    for (int i = 0; i < m; i++)
+    for (int i = 0; i < nvec; i++)
         res[i] = cblas_dnrm2(b, ey + (size_t)i * b, 1);
     rc = 0;
 done:
     free(a);
     free(w);
+    free(z);
     free(ey);
+    free(support);
     return rc;
 }
 
@@ -382,16 +390,17 @@ static double worst_residual(const double *theta, const double *res, int want)
     return worst;
 }
 
-/* Columns to add before the next Rayleigh-Ritz step: the residual falls geometrically
- * with the basis size, so extrapolate from the last two steps and aim a little short. */
+/* Columns to add before the next Rayleigh-Ritz step. The residual falls faster and faster
+ * as the basis grows (superlinear convergence), so extrapolating the last rate
+ * overestimates the distance: jump to two blocks short of the estimate, then check every
+ * block. A check costs a fraction of a block; overshooting costs whole blocks. */
 static int next_check(double worst, double prev_worst, int grown, double tol, int b)
 {
     if (!(prev_worst > worst) || !(worst > tol) || grown <= 0)
         return b;
     double per_column = log(prev_worst / worst) / grown;
-    double columns = 0.7 * log(worst / tol) / per_column;
-    int blocks = columns > 64.0 * b ? 64 : (int)(columns / b);
-    return (blocks > 1 ? blocks : 1) * b;
+    double blocks = log(worst / tol) / per_column / b - 2.0;
+    return blocks >= 2.0 ? (blocks > 64.0 ? 64 : (int)blocks) * b : b;
 }
 
 static void krylov_free(krylov *kr)
@@ -523,7 +532,8 @@ static int iterate(krylov *kr, int want, int keep, const swkdd_eigs_block_opts *
         if (m < check_at && m + kr->b <= kr->mmax)
             continue;
         double t = swkdd_now_ms();
-        if (rayleigh_ritz(kr, m, theta, y, res) < 0)
+        int nvec = m + kr->b > kr->mmax ? keep : want; /* a restart comes next: keep */
+        if (rayleigh_ritz(kr, m, nvec, theta, y, res) < 0)
             return swkdd_error_set(error, SWKDD_ERR_NUMERIC, "Rayleigh-Ritz step failed");
         kr->st.rr_ms += swkdd_now_ms() - t;
         kr->theta_max = fmax(kr->theta_max, theta[0]);
