@@ -2,22 +2,21 @@
  * simplify.c — swkdd_mesh_simplify: quadric error edge collapse (Garland & Heckbert 1997).
  *
  * CT skulls arrive with 0.5–2 million vertices; the spectral step wants tens of
- * thousands, and the accuracy benchmark wants decimations that keep the shape. Edges are
- * collapsed cheapest first. The error of an edge is that of the summed quadrics of its
- * ends at the best position (the 3x3 solve, or the best point of the edge when that is
- * ill-conditioned). Face planes are weighted by area; boundary edges add a heavy plane
- * through the edge perpendicular to its face, so open holes keep their shape, as the
- * paper asks. Non-manifold edges and vertices are left alone (their vertices are frozen).
- * simplify_check.c refuses collapses that would break the surface.
+ * thousands, and the accuracy benchmark wants decimations that keep the shape. The error
+ * of collapsing an edge is that of the summed quadrics of its ends at the best position
+ * (the 3x3 solve, or the best point of the edge when that is ill-conditioned). Face
+ * planes are weighted by area; boundary edges add a heavy plane through the edge
+ * perpendicular to its face, so open holes keep their shape, as the paper asks.
+ * Non-manifold edges and vertices are left alone (their vertices are frozen).
  *
- * The queue: a heap holding, for each vertex, its cheapest edge, with the version
- * counters of both ends (lazy invalidation: an entry whose vertex changed is skipped).
- * Holding one entry per vertex rather than per edge makes the heap a third as large and
- * most collapses push only a few entries; the order is still cheapest edge first,
- * because the cheapest edge is the cheapest of its endpoints. When a vertex's cheapest
- * edge is refused, its next one (in the same order) takes its place; a vertex with none
- * left waits until a neighbour's collapse changes its surroundings.
- * All ties go by vertex index: the result is deterministic.
+ * This file owns the set-up (connectivity, quadrics), the collapse itself and the final
+ * compaction. Which edge goes next is decided by simplify_greedy.c (cheapest first, a
+ * heap with version counters) and, on large meshes far above the target, first by
+ * simplify_mc.c (multiple choice, no queue). simplify_check.c refuses collapses that
+ * would break the surface. Every choice is deterministic.
+ *
+ * Every vertex keeps a singly linked list of its corners, so merging two vertices is a
+ * splice; faces are only marked dead until the end.
  */
 #include "simplify_internal.h"
 #include "topology.h"
@@ -27,6 +26,10 @@
 #include <string.h>
 
 #define NONE SIMPLIFY_NONE
+/* Above MC_MIN_FACES faces and MC_FACTOR times the target, collapses are chosen by
+ * multiple choice (simplify_mc.c) instead of the exact greedy order. */
+#define MC_MIN_FACES 250000
+#define MC_FACTOR 4
 /* Weight of the boundary planes, times the edge length squared (so it scales with the
  * area weights of the face planes). */
 #define BOUNDARY_WEIGHT 1000.0
@@ -97,9 +100,8 @@ static void init_quadrics(swkdd_simplifier *s, const swkdd_edges *e)
     }
 }
 
-/* Cost of collapsing edge (a, b) and (into p) where the merged vertex goes. */
-static void evaluate(const swkdd_simplifier *s, uint32_t a, uint32_t b, swkdd_collapse *c,
-                     double p[3])
+void swkdd_simplify_evaluate(const swkdd_simplifier *s, uint32_t a, uint32_t b,
+                             swkdd_collapse *c, double p[3])
 {
     if (a > b) { /* the same edge must give bit-identical costs from either end */
         uint32_t t = a;
@@ -126,100 +128,6 @@ static void evaluate(const swkdd_simplifier *s, uint32_t a, uint32_t b, swkdd_co
     c->cost = cost > 0.0 ? (float)cost : 0.0f; /* < 0 is rounding; NaN needs NaN input */
 }
 
-static int is_current(const swkdd_simplifier *s, const swkdd_collapse *c)
-{
-    return (s->flag[c->a] & SIMPLIFY_ALIVE) && (s->flag[c->b] & SIMPLIFY_ALIVE) &&
-           (uint16_t)s->version[c->a] == c->va && (uint16_t)s->version[c->b] == c->vb;
-}
-
-/* Collects the distinct collapsible neighbours of v into the growable list r; returns
- * how many, or (size_t)-1 on OOM. */
-static size_t ring_of(swkdd_simplifier *s, uint32_t v, simplify_ring *r)
-{
-    uint32_t stamp = ++s->stamp;
-    size_t n = 0;
-    FOR_CORNERS(s, v, c) {
-        if (s->dead[c / 3])
-            continue;
-        uint32_t xy[2];
-        simplify_others(s, c, &xy[0], &xy[1]);
-        for (int j = 0; j < 2; j++) {
-            uint32_t w = xy[j];
-            if (s->mark[w] == stamp || (s->flag[w] & SIMPLIFY_FROZEN))
-                continue;
-            s->mark[w] = stamp;
-            if (n == r->cap) {
-                size_t cap = 2 * r->cap + 16;
-                uint32_t *grown = swkdd_alloc_array(cap, sizeof *grown);
-                if (!grown)
-                    return (size_t)-1;
-                if (n)
-                    memcpy(grown, r->v, n * sizeof *grown);
-                free(r->v);
-                r->v = grown;
-                r->cap = cap;
-            }
-            r->v[n++] = w;
-        }
-    }
-    return n;
-}
-
-/* Sets best[v] to v's cheapest edge ordered after `after` (NULL: any) and queues it;
- * best[v].a = NONE when there is none. */
-static int refresh_best(swkdd_simplifier *s, uint32_t v, const swkdd_collapse *after)
-{
-    swkdd_collapse *best = &s->best[v];
-    best->a = NONE;
-    size_t n = ring_of(s, v, &s->ring);
-    if (n == (size_t)-1)
-        return -1;
-    for (size_t k = 0; k < n; k++) {
-        swkdd_collapse c;
-        double p[3];
-        evaluate(s, v, s->ring.v[k], &c, p);
-        if (after && !collapse_less(after, &c))
-            continue;
-        if (best->a == NONE || collapse_less(&c, best))
-            *best = c;
-    }
-    return best->a == NONE ? 0 : collapse_heap_push(&s->heap, best);
-}
-
-static uint32_t best_partner(const swkdd_simplifier *s, uint32_t v)
-{
-    const swkdd_collapse *b = &s->best[v];
-    return b->a == NONE ? NONE : b->a == v ? b->b : b->a;
-}
-
-/* After a and b merged into a: a's best edge is new, and so is that of every neighbour
- * whose best edge went to a or b; the others only need to hear about their edge to a. */
-static int update_around(swkdd_simplifier *s, uint32_t a, uint32_t b)
-{
-    size_t n = ring_of(s, a, &s->around);
-    if (n == (size_t)-1)
-        return -1;
-    swkdd_collapse *best_a = &s->best[a];
-    best_a->a = NONE;
-    for (size_t k = 0; k < n; k++) {
-        uint32_t w = s->around.v[k], partner = best_partner(s, w);
-        swkdd_collapse c;
-        double p[3];
-        evaluate(s, a, w, &c, p);
-        if (best_a->a == NONE || collapse_less(&c, best_a))
-            *best_a = c;
-        if (partner == NONE || partner == a || partner == b) {
-            if (refresh_best(s, w, NULL) < 0)
-                return -1;
-        } else if (collapse_less(&c, &s->best[w])) {
-            s->best[w] = c;
-            if (collapse_heap_push(&s->heap, &c) < 0)
-                return -1;
-        }
-    }
-    return best_a->a == NONE ? 0 : collapse_heap_push(&s->heap, best_a);
-}
-
 /* Unlinks the corners of dead faces from v's list. */
 static void prune(swkdd_simplifier *s, uint32_t v)
 {
@@ -232,8 +140,7 @@ static void prune(swkdd_simplifier *s, uint32_t v)
     }
 }
 
-/* Merges b into a at p: faces on the edge die, b's corners join a's list. */
-static void merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3])
+void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3])
 {
     uint32_t opp[2] = {NONE, NONE}, tail = NONE;
     swkdd_simplify_shared_faces(s, a, b, opp);
@@ -268,19 +175,6 @@ static void merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3]
     s->vertices_alive--;
 }
 
-/* A refused collapse: the ends whose best edge it was move on to their next one. */
-static int refused(swkdd_simplifier *s, const swkdd_collapse *c)
-{
-    uint32_t ends[2] = {c->a, c->b};
-    for (int j = 0; j < 2; j++) {
-        const swkdd_collapse *b = &s->best[ends[j]];
-        if (b->a == c->a && b->b == c->b && b->va == c->va && b->vb == c->vb &&
-            refresh_best(s, ends[j], c) < 0)
-            return -1;
-    }
-    return 0;
-}
-
 static void simplifier_free(swkdd_simplifier *s)
 {
     free(s->q);
@@ -293,6 +187,7 @@ static void simplifier_free(swkdd_simplifier *s)
     free(s->best);
     free(s->ring.v);
     free(s->around.v);
+    free(s->pool);
     collapse_heap_free(&s->heap);
 }
 
@@ -341,8 +236,7 @@ static int simplifier_init(swkdd_simplifier *s, swkdd_mesh *m, swkdd_error *erro
     s->best = swkdd_alloc_array(nv, sizeof *s->best);
     uint32_t *fans = s->mark; /* borrowed until the queue is built */
     if (!s->q || !s->head || !s->next || !s->version || !s->mark || !s->flag || !s->dead ||
-        !s->best || collapse_heap_reserve(&s->heap, nv) < 0 ||
-        swkdd_vertex_fans(m, &e, fans, error) < 0) {
+        !s->best || swkdd_vertex_fans(m, &e, fans, error) < 0) {
         swkdd_edges_free(&e);
         simplifier_free(s);
         return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory for simplification");
@@ -353,12 +247,6 @@ static int simplifier_init(swkdd_simplifier *s, swkdd_mesh *m, swkdd_error *erro
     s->cost_scale = mean_area > 0.0 ? 1.0 / (mean_area * mean_area) : 1.0;
     init_quadrics(s, &e);
     swkdd_edges_free(&e);
-    for (uint32_t v = 0; v < m->nv; v++)
-        if ((s->flag[v] & SIMPLIFY_ALIVE) && !(s->flag[v] & SIMPLIFY_FROZEN) &&
-            refresh_best(s, v, NULL) < 0) {
-            simplifier_free(s);
-            return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory for simplification");
-        }
     return 0;
 }
 
@@ -423,21 +311,16 @@ static int simplify(swkdd_mesh *m, size_t target_faces, size_t target_vertices,
     swkdd_simplifier s;
     if (simplifier_init(&s, m, error) < 0)
         return -1;
-    int rc = 0;
-    while (rc == 0 && s.faces_alive > target_faces && s.vertices_alive > target_vertices &&
-           s.heap.n > 0) {
-        swkdd_collapse c = collapse_heap_pop(&s.heap);
-        if (!is_current(&s, &c))
-            continue;
-        double p[3];
-        evaluate(&s, c.a, c.b, &c, p); /* same vertices, same versions: same answer */
-        if (!swkdd_simplify_collapse_allowed(&s, &c, p)) {
-            rc = refused(&s, &c);
-        } else {
-            merge(&s, c.a, c.b, p);
-            rc = update_around(&s, c.a, c.b);
-        }
-    }
+    /* Large meshes first go most of the way by multiple choice, cheaply; the exact
+     * greedy order takes over for the last steps, where the shape is decided. */
+    size_t mc_faces = MC_FACTOR * target_faces, mc_vertices = MC_FACTOR * target_vertices;
+    if (mc_faces < MC_MIN_FACES)
+        mc_faces = MC_MIN_FACES;
+    if (mc_vertices < MC_MIN_FACES / 2)
+        mc_vertices = MC_MIN_FACES / 2;
+    int rc = swkdd_simplify_multiple_choice(&s, mc_faces, mc_vertices);
+    if (rc == 0)
+        rc = swkdd_simplify_greedy(&s, target_faces, target_vertices);
     if (rc < 0)
         swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory for simplification");
     /* Even after a failure the mesh is valid: every applied collapse was complete. */

@@ -31,6 +31,9 @@ typedef struct {
     unsigned char *flag, *dead; /* per vertex, per face */
     swkdd_collapse *best;       /* per vertex: its cheapest edge (a = NONE: none) */
     simplify_ring ring, around; /* scratch: the neighbours of one vertex */
+    uint32_t *pool;             /* multiple choice: faces to draw from */
+    size_t pool_n;
+    uint64_t random;            /* multiple choice: generator state */
     swkdd_collapse_heap heap;
     double cost_scale;          /* brings typical costs near 1, well inside float range */
     size_t faces_alive, vertices_alive;
@@ -58,6 +61,24 @@ static inline void simplify_others(const swkdd_simplifier *s, uint32_t c, uint32
     *x = t[(c % 3 + 1) % 3];
     *y = t[(c % 3 + 2) % 3];
 }
+
+/* Cost of collapsing edge (a, b) and (into p) where the merged vertex goes: the summed
+ * quadrics at their minimiser if well conditioned and near the edge, else at the best
+ * point of the edge. The same from either end, bit for bit. */
+void swkdd_simplify_evaluate(const swkdd_simplifier *s, uint32_t a, uint32_t b,
+                             swkdd_collapse *c, double p[3]);
+
+/* Merges b into a at p: faces on the edge die, b's corners join a's list, quadrics add. */
+void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3]);
+
+/* Greedy collapses (simplify_greedy.c) until at most target_faces faces or
+ * target_vertices vertices are left, or none is allowed. -1 on OOM. */
+int swkdd_simplify_greedy(swkdd_simplifier *s, size_t target_faces, size_t target_vertices);
+
+/* Multiple-choice collapses (simplify_mc.c) down to stop_faces faces or stop_vertices
+ * vertices; does nothing on meshes already that small. -1 on OOM. */
+int swkdd_simplify_multiple_choice(swkdd_simplifier *s, size_t stop_faces,
+                                   size_t stop_vertices);
 
 /* Live faces around a that contain `with`; up to two opposite vertices go to opp. */
 int swkdd_simplify_shared_faces(const swkdd_simplifier *s, uint32_t a, uint32_t with,

@@ -346,6 +346,35 @@ static void test_determinism_and_errors(void)
     CHECK(swkdd_mesh_simplify(NULL, 10, &err) < 0 && err.code == SWKDD_ERR_USAGE, "NULL mesh");
 }
 
+/* Above 250,000 faces the first collapses are chosen by multiple choice: the result must
+ * be as good and as deterministic as the greedy one. */
+static void test_large_mesh_path(void)
+{
+    swkdd_mesh *a = meshgen_icosphere(7); /* 327,680 faces */
+    meshgen_jitter(a, 0.0005, 11);
+    swkdd_mesh *b = swkdd_mesh_copy(a);
+    double area0 = swkdd_mesh_area(a, NULL);
+    CHECK(simplify(a, 20000) == 0 && simplify(b, 20000) == 0, "simplify twice");
+    CHECK(swkdd_mesh_face_count(a) <= 20000 && swkdd_mesh_face_count(a) >= 19998, "faces %zu",
+          swkdd_mesh_face_count(a));
+    shape s = shape_of(a);
+    CHECK(s.rmin > 0.998 && s.rmax < 1.002, "radius in [%g, %g]", s.rmin, s.rmax);
+    CHECK(fabs(swkdd_mesh_area(a, NULL) / area0 - 1) < 0.01, "area");
+    CHECK(s.inward == 0 && s.degenerate == 0 && s.qmin > 0.1, "flipped %zu quality %g",
+          s.inward, s.qmin);
+    swkdd_topology t = topology_of(a);
+    CHECK(t.euler == 2 && t.nonmanifold_edges == 0 && t.nonmanifold_vertices == 0, "euler %ld",
+          t.euler);
+    CHECK(swkdd_mesh_vertex_count(a) == swkdd_mesh_vertex_count(b) &&
+              memcmp(swkdd_mesh_vertices(a), swkdd_mesh_vertices(b),
+                     3 * swkdd_mesh_vertex_count(a) * sizeof(double)) == 0 &&
+              memcmp(swkdd_mesh_faces(a), swkdd_mesh_faces(b),
+                     3 * swkdd_mesh_face_count(a) * sizeof(uint32_t)) == 0,
+          "bit-identical results");
+    swkdd_mesh_free(a);
+    swkdd_mesh_free(b);
+}
+
 /* Reads a file of the sample data; NULL (and a note) if it is not there. */
 static swkdd_mesh *read_sample(const char *name)
 {
@@ -406,6 +435,7 @@ int main(void)
     test_vertex_budget();
     test_nonmanifold_left_alone();
     test_determinism_and_errors();
+    test_large_mesh_path();
     test_skull_quarter();
     return check_report("test_simplify");
 }

@@ -1,0 +1,112 @@
+/*
+ * simplify_mc.c — multiple-choice edge collapse (Wu & Kobbelt 2002) for large meshes.
+ *
+ * The exact greedy order costs some twenty cost evaluations and a handful of heap
+ * operations per collapse, which for a 2-million-vertex CT skull brought to a 30,000
+ * vertex budget is most of a minute. Multiple choice draws a few random edges, collapses
+ * the cheapest one that is allowed, and keeps no queue at all; Wu & Kobbelt show that
+ * with eight candidates the error is close to that of the greedy order. simplify.c runs
+ * it only while the mesh is several times larger than the target, so the last steps,
+ * which shape the result, are still taken in the exact order. The generator has a fixed
+ * seed: the same mesh gives the same result.
+ */
+#include "simplify_internal.h"
+
+#include <stdlib.h>
+
+#define NONE SIMPLIFY_NONE
+/* Candidates per step (Wu & Kobbelt use 6–8). */
+#define CHOICES 8
+/* Consecutive steps without an allowed collapse after which the phase gives up (the
+ * greedy phase then carries on). */
+#define GIVE_UP 64
+#define SEED 0x9E3779B97F4A7C15ull
+
+static uint64_t next_random(uint64_t *state) /* xorshift64* */
+{
+    uint64_t x = *state;
+    x ^= x >> 12;
+    x ^= x << 25;
+    x ^= x >> 27;
+    *state = x;
+    return x * 0x2545F4914F6CDD1Dull;
+}
+
+/* The live face at pool position i, or NONE; a dead one is replaced by the pool's last
+ * face (so position i is looked at again). */
+static uint32_t live_at(swkdd_simplifier *s, size_t i)
+{
+    while (i < s->pool_n) {
+        uint32_t f = s->pool[i];
+        if (!s->dead[f])
+            return f;
+        s->pool[i] = s->pool[--s->pool_n];
+    }
+    return NONE;
+}
+typedef struct {
+    swkdd_collapse c;
+    double p[3];
+} choice;
+
+/* Draws up to CHOICES collapsible edges, sorted cheapest first; returns how many. The
+ * candidates are the edges of consecutive pool faces from a random start: in the face
+ * order of real meshes those are neighbours, so a step touches one region of memory
+ * rather than eight (random draws all over a large mesh are cache misses). */
+static int draw_choices(swkdd_simplifier *s, choice *out)
+{
+    int n = 0;
+    if (s->pool_n == 0)
+        return 0;
+    size_t i = (size_t)((next_random(&s->random) >> 16) % s->pool_n);
+    for (int k = 0; k < CHOICES; k++, i++) {
+        uint32_t f = live_at(s, i % (s->pool_n ? s->pool_n : 1));
+        if (f == NONE)
+            break;
+        int j = (int)((next_random(&s->random) >> 16) % 3);
+        uint32_t a = s->m->tri[3 * f + (uint32_t)j];
+        uint32_t b = s->m->tri[3 * f + (uint32_t)(j + 1) % 3];
+        if ((s->flag[a] | s->flag[b]) & SIMPLIFY_FROZEN)
+            continue;
+        choice x;
+        swkdd_simplify_evaluate(s, a, b, &x.c, x.p);
+        int m = n++;
+        for (; m > 0 && collapse_less(&x.c, &out[m - 1].c); m--)
+            out[m] = out[m - 1];
+        out[m] = x;
+    }
+    return n;
+}
+
+int swkdd_simplify_multiple_choice(swkdd_simplifier *s, size_t stop_faces,
+                                   size_t stop_vertices)
+{
+    if (s->faces_alive <= stop_faces || s->vertices_alive <= stop_vertices)
+        return 0;
+    s->pool = swkdd_alloc_array(s->m->nf + 1, sizeof *s->pool);
+    if (!s->pool)
+        return -1;
+    s->pool_n = 0;
+    for (uint32_t f = 0; f < s->m->nf; f++)
+        if (!s->dead[f])
+            s->pool[s->pool_n++] = f;
+    s->random = SEED;
+    int idle = 0;
+    while (s->faces_alive > stop_faces && s->vertices_alive > stop_vertices && idle < GIVE_UP &&
+           s->pool_n > 0) {
+        choice c[CHOICES];
+        int n = draw_choices(s, c), done = 0;
+        for (int i = 0; i < n && !done; i++) {
+            if (i > 0 && c[i].c.a == c[i - 1].c.a && c[i].c.b == c[i - 1].c.b)
+                continue; /* the same edge drawn twice */
+            if (swkdd_simplify_collapse_allowed(s, &c[i].c, c[i].p)) {
+                swkdd_simplify_merge(s, c[i].c.a, c[i].c.b, c[i].p);
+                done = 1;
+            }
+        }
+        idle = done ? 0 : idle + 1;
+    }
+    free(s->pool);
+    s->pool = NULL;
+    return 0;
+}
