@@ -371,7 +371,8 @@ double *swkdd_chol_work_alloc(int n, int b)
 }
 
 int swkdd_chol_solve_block(const swkdd_chol *c, int b, double *x, int ldx,
-                           const double *scale, double *work, swkdd_error *error)
+                           const double *scale_in, const double *scale_out, double *work,
+                           swkdd_error *error)
 {
     if (b <= 0 || ldx < c->n || ((uintptr_t)work % sizeof(v8d)) != 0)
         return swkdd_error_set(error, SWKDD_ERR_USAGE, "bad block solve arguments");
@@ -380,7 +381,7 @@ int swkdd_chol_solve_block(const swkdd_chol *c, int b, double *x, int ldx,
      * supernode's rows close together. Walk the vertices in order, so every column of x
      * streams and every row of work is written whole. */
     for (int r = 0; r < n; r++) {
-        double s = scale ? scale[r] : 1.0, *w = work + (size_t)c->iperm[r] * ld;
+        double s = scale_in ? scale_in[r] : 1.0, *w = work + (size_t)c->iperm[r] * ld;
         for (int q = 0; q < b; q++)
             w[q] = s * x[r + (size_t)q * ldx];
         for (int q = b; q < ld; q++)
@@ -389,7 +390,7 @@ int swkdd_chol_solve_block(const swkdd_chol *c, int b, double *x, int ldx,
     if (solve_rows(c, (v8d *)work, ld8) < 0)
         return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the solve");
     for (int r = 0; r < n; r++) {
-        double s = scale ? scale[r] : 1.0;
+        double s = scale_out ? scale_out[r] : 1.0;
         const double *w = work + (size_t)c->iperm[r] * ld;
         for (int q = 0; q < b; q++)
             x[r + (size_t)q * ldx] = s * w[q];

@@ -44,8 +44,8 @@ void swkdd_eigs_fix_signs(int n, int k, double *evecs)
 /* r = L phi - lambda M phi for RESIDUAL_CHUNK vectors at once, row-major (one vertex's
  * values contiguous), so each matrix entry drives a short vectorisable loop: one pass over
  * L per chunk instead of one per vector. Returns the worst relative residual. */
-static double residual_chunk(const swkdd_csc *L, const double *mass, int nq,
-                             const double *evals, const double *evecs,
+static double residual_chunk(const swkdd_csc *L, const double *mass, double mass_floor,
+                             int nq, const double *evals, const double *evecs,
                              double *restrict x, double *restrict r)
 {
     int n = L->n;
@@ -75,7 +75,7 @@ static double residual_chunk(const swkdd_csc *L, const double *mass, int nq,
     for (int i = 0; i < n; i++)
         for (int q = 0; q < nq; q++) {
             double ri = r[(size_t)i * RESIDUAL_CHUNK + q];
-            sum[q] += ri * ri / mass[i];
+            sum[q] += ri * ri / fmax(mass[i], mass_floor);
         }
     for (int q = 0; q < nq; q++) {
         double rel = sqrt(sum[q]) / fmax(1.0, fabs(evals[q]));
@@ -88,6 +88,7 @@ static double residual_chunk(const swkdd_csc *L, const double *mass, int nq,
 typedef struct {
     const swkdd_csc *L;
     const double *mass, *evals, *evecs;
+    double mass_floor;
     int k, first, step; /* chunks first, first + step, ... */
     double worst;
 } residual_job;
@@ -101,7 +102,8 @@ static void *residual_run(void *arg)
     j->worst = x && r ? 0.0 : NAN;
     for (int q0 = j->first * RESIDUAL_CHUNK; x && r && q0 < j->k; q0 += j->step * RESIDUAL_CHUNK) {
         int nq = j->k - q0 < RESIDUAL_CHUNK ? j->k - q0 : RESIDUAL_CHUNK;
-        double w = residual_chunk(j->L, j->mass, nq, j->evals + q0, j->evecs + (size_t)q0 * n, x, r);
+        double w = residual_chunk(j->L, j->mass, j->mass_floor, nq, j->evals + q0,
+                                  j->evecs + (size_t)q0 * n, x, r);
         if (!(w <= j->worst))
             j->worst = w;
     }
@@ -114,7 +116,12 @@ static void *residual_run(void *arg)
 double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
                            const double *evals, const double *evecs)
 {
-    residual_job jobs[2] = {{L, mass, evals, evecs, k, 0, 2, 0.0}, {L, mass, evals, evecs, k, 1, 2, 0.0}};
+    double total = 0.0;
+    for (int i = 0; i < L->n; i++)
+        total += mass[i];
+    double floor = SWKDD_RESIDUAL_MASS_FLOOR * total / L->n;
+    residual_job jobs[2] = {{L, mass, evals, evecs, floor, k, 0, 2, 0.0},
+                            {L, mass, evals, evecs, floor, k, 1, 2, 0.0}};
     pthread_t helper;
     int threaded = (size_t)L->n * k >= 200000 && pthread_create(&helper, NULL, residual_run, &jobs[1]) == 0;
     if (!threaded)

@@ -8,15 +8,18 @@
  * reads the factor once (cholesky.c) and every dense step becomes a dgemm. ARPACK stays as
  * the reference path (eigs_sparse.c); tests check the two agree.
  *
- * The problem L phi = lambda M phi is made standard with C = M^(1/2) (M is diagonal):
- * T = C (L - sigma M)^-1 C is symmetric positive definite with eigenvalues
- * theta = 1 / (lambda - sigma), the largest theta being the smallest lambda, and
- * eigenvectors x = C phi, so orthonormal x are M-orthonormal phi.
+ * The operator is T = (L - sigma M)^-1 M, self-adjoint in the M inner product <u, v> =
+ * u' M v, with eigenvalues theta = 1 / (lambda - sigma) (the largest theta is the
+ * smallest lambda) and the eigenvectors phi themselves. The basis is M-orthonormal, so
+ * Ritz vectors come out M-orthonormal with no change of variables: working with
+ * x = M^(1/2) phi instead would need phi = x / sqrt(m_i) at the end, which blows up the
+ * rounding at vertices of near-zero mass (needle-only vertices of real skulls) into
+ * residuals of 1e5 and more.
  *
  * Krylov decomposition kept throughout: T Q_m = Q_m H + Q_next E, with Q_m the m columns
- * T has been applied to, H = Q_m' T Q_m (taken from the orthogonalisation coefficients),
- * Q_next the next block and E its b x m coupling. A Ritz pair (theta, Q_m y) has residual
- * norm ||E y||; it has converged when ||E y|| <= tol theta.
+ * T has been applied to, H = <Q_m, T Q_m> (taken from the orthogonalisation
+ * coefficients), Q_next the next block and E its b x m coupling. A Ritz pair
+ * (theta, Q_m y) has residual M-norm ||E y||; it has converged when ||E y|| <= tol theta.
  *
  * The constant vector is an exact eigenvector (L 1 = 0 by construction), so for one
  * connected component it is deflated: every block is kept orthogonal to it and it is
@@ -56,7 +59,8 @@ void swkdd_eigs_block_defaults(swkdd_eigs_block_opts *o, int n, int k)
 typedef struct {
     int n, b, mmax, ldh;
     const swkdd_chol *chol;
-    const double *c;   /* sqrt(mass) */
+    const double *mass;
+    double *mw;        /* n x b: M w, the left factor of every inner product */
     double *q;         /* n x (mmax + b) basis, column-major */
     double *h;         /* ldh x ldh projected matrix, ldh = mmax + b */
     double *e;         /* b x ldh coupling of the next block */
@@ -65,7 +69,7 @@ typedef struct {
     float *qf;         /* single-precision copy of q (see project_global) */
     float *wf, *cf;    /* n x b and ldh x b scratch for it */
     double *work;      /* block solve workspace */
-    double *one;       /* the deflated unit vector C 1 / |C 1| */
+    double *one;       /* the deflated constant mode, M-normalised */
     int local_start;   /* first column the next block couples to (see krylov_extend) */
     int since_global;  /* blocks since the last global orthogonalisation pass */
     double theta_max;  /* largest theta seen (||T q|| and Ritz values) */
@@ -84,7 +88,17 @@ static double rand_sym(uint64_t *s)
     return (double)((x * 0x2545F4914F6CDD1Dull) >> 11) / 4503599627370496.0 - 1.0;
 }
 
-/* w (n x nb) -= V (V' w) for the m columns V, adding V' w to coef (ld ldc) if given. */
+/* mw = M w for nb columns. */
+static double *mass_times(const krylov *kr, const double *w, int nb)
+{
+    size_t n = (size_t)kr->n;
+    for (int j = 0; j < nb; j++)
+        for (size_t i = 0; i < n; i++)
+            kr->mw[i + j * n] = kr->mass[i] * w[i + j * n];
+    return kr->mw;
+}
+
+/* w (n x nb) -= V <V, w> for the m columns V, adding <V, w> to coef (ld ldc) if given. */
 static void project(const krylov *kr, const double *v, int m, double *w, int nb, double *coef,
                     int ldc)
 {
@@ -92,7 +106,8 @@ static void project(const krylov *kr, const double *v, int m, double *w, int nb,
     double *c = kr->scratch;
     if (m == 0)
         return;
-    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, n, 1.0, v, n, w, n, 0.0, c, m);
+    const double *mw = mass_times(kr, w, nb);
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, n, 1.0, v, n, mw, n, 0.0, c, m);
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, nb, m, -1.0, v, n, c, m, 1.0, w,
                 n);
     if (coef)
@@ -101,24 +116,25 @@ static void project(const krylov *kr, const double *v, int m, double *w, int nb,
                 coef[i + (size_t)j * ldc] += c[i + (size_t)j * m];
 }
 
-/* Column 2-norms (plain sums of squares: the columns are O(1), no overflow to guard). */
+/* Column M-norms (plain sums: the columns are O(1), no overflow to guard). */
 static void column_norms(const krylov *kr, const double *w, int nb, double *norms)
 {
+    const double *m = kr->mass;
     for (int j = 0; j < nb; j++) {
         const double *v = w + (size_t)j * kr->n;
         double s0 = 0.0, s1 = 0.0;
         int i = 0;
         for (; i + 1 < kr->n; i += 2) {
-            s0 += v[i] * v[i];
-            s1 += v[i + 1] * v[i + 1];
+            s0 += m[i] * v[i] * v[i];
+            s1 += m[i + 1] * v[i + 1] * v[i + 1];
         }
         if (i < kr->n)
-            s0 += v[i] * v[i];
+            s0 += m[i] * v[i] * v[i];
         norms[j] = sqrt(s0 + s1);
     }
 }
 
-/* The global pass: w -= Q (Q' w), coefficients added to coef. The coefficients are taken
+/* The global pass: w -= Q <Q, w>, coefficients added to coef. The coefficients are taken
  * in double precision, but the update uses the float copy of the basis: by now (after the
  * local passes) the coefficients are tiny, so its rounding (~1e-7 of them) is far below
  * double precision, and reading 4-byte entries for half of the pass cuts the memory
@@ -129,7 +145,8 @@ static void project_global(const krylov *kr, int m, double *w, int nb, double *c
 {
     size_t n = (size_t)kr->n;
     double *c = kr->scratch;
-    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, (int)n, 1.0, kr->q, (int)n, w,
+    const double *mw = mass_times(kr, w, nb);
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, (int)n, 1.0, kr->q, (int)n, mw,
                 (int)n, 0.0, c, m);
     for (size_t i = 0; i < (size_t)m * nb; i++)
         kr->cf[i] = (float)c[i];
@@ -194,39 +211,47 @@ static int orthogonalise(const krylov *kr, int m, int local, int may_skip, doubl
     return 1;
 }
 
-/* Householder QR of w (n x b) in place: Q into w, R into r. The robust fallback. */
-static int householder_qr(int n, int b, double *w, double *r)
+/* M-orthonormalisation of w by Gram-Schmidt, column after column, each twice: the
+ * robust fallback of block_qr (R into r). */
+static void gram_schmidt_qr(const krylov *kr, double *w, double *r)
 {
-    double tau[b];
-    if (LAPACKE_dgeqrf(LAPACK_COL_MAJOR, n, b, w, n, tau) != 0)
-        return -1;
-    for (int j = 0; j < b; j++)
-        for (int i = 0; i < b; i++)
-            r[i + (size_t)j * b] = i <= j ? w[i + (size_t)j * n] : 0.0;
-    return LAPACKE_dorgqr(LAPACK_COL_MAJOR, n, b, b, w, n, tau) != 0 ? -1 : 0;
+    int n = kr->n, b = kr->b;
+    memset(r, 0, (size_t)b * b * sizeof *r);
+    for (int j = 0; j < b; j++) {
+        double *wj = w + (size_t)j * n, norm;
+        for (int pass = 0; pass < 2; pass++)
+            project(kr, w, j, wj, 1, r + (size_t)j * b, b);
+        column_norms(kr, wj, 1, &norm);
+        r[j + (size_t)j * b] = norm;
+        cblas_dscal(n, norm > 0.0 ? 1.0 / norm : 0.0, wj, 1);
+    }
 }
 
-/* QR of w by Cholesky QR applied twice (two BLAS-3 sweeps over w instead of LAPACK's
- * BLAS-2 dgeqr2, which dominated for thin blocks). It is accurate while cond(w) stays
- * well below 1/sqrt(eps); beyond 1e6 (judged from the first factor) or if the Gram
- * matrix is not numerically positive definite, Householder QR takes over. */
-static int block_qr(int n, int b, double *w, double *r)
+/* QR of w in the M inner product (w = Q R, Q' M Q = I) by Cholesky QR applied twice: two
+ * BLAS-3 sweeps over w (LAPACK's Householder QR of thin blocks is BLAS-2 and dominated).
+ * It is accurate while cond(w) stays well below 1/sqrt(eps); beyond 1e6 (judged from the
+ * first factor) or if the Gram matrix is not numerically positive definite, Gram-Schmidt
+ * takes over. */
+static int block_qr(const krylov *kr, double *w, double *r)
 {
+    int n = kr->n, b = kr->b;
     double g[b * b], acc[b * b];
     for (int i = 0; i < b * b; i++)
         acc[i] = (i % (b + 1)) == 0; /* identity */
     for (int pass = 0; pass < 2; pass++) {
-        cblas_dsyrk(CblasColMajor, CblasUpper, CblasTrans, b, n, 1.0, w, n, 0.0, g, b);
-        if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', b, g, b) != 0)
-            return householder_qr(n, b, w, r);
+        const double *mw = mass_times(kr, w, b);
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, b, b, n, 1.0, w, n, mw, n, 0.0, g, b);
+        int bad = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', b, g, b) != 0;
         double lo = INFINITY, hi = 0.0;
-        for (int i = 0; i < b; i++) {
+        for (int i = 0; !bad && i < b; i++) {
             lo = fmin(lo, fabs(g[i + (size_t)i * b]));
             hi = fmax(hi, fabs(g[i + (size_t)i * b]));
         }
-        if (pass == 0 && !(lo > 1e-6 * hi)) {
-            /* w is untouched so far: start over the robust way */
-            return householder_qr(n, b, w, r);
+        if (bad || (pass == 0 && !(lo > 1e-6 * hi))) {
+            if (pass == 1)
+                return -1; /* cannot happen after a good first pass */
+            gram_schmidt_qr(kr, w, r); /* w is untouched so far */
+            return 0;
         }
         for (int j = 0; j < b; j++) /* the strict lower part holds the Gram matrix */
             for (int i = j + 1; i < b; i++)
@@ -268,7 +293,7 @@ static int orthonormalise(krylov *kr, int m, int local, int may_skip, double *w,
             orthogonalise(kr, m, 0, 1, wj, 1, NULL);
         }
     }
-    if (block_qr(n, b, w, r) < 0)
+    if (block_qr(kr, w, r) < 0)
         return -1;
     for (int j = 0; j < b; j++)
         if (replaced[j])
@@ -285,7 +310,7 @@ static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
     double *next = kr->q + (size_t)m * n, *w = next + (size_t)b * n, r[b * b];
     memcpy(w, next, (size_t)n * b * sizeof *w);
     double t0 = swkdd_now_ms();
-    if (swkdd_chol_solve_block(kr->chol, b, w, n, kr->c, kr->work, error) < 0)
+    if (swkdd_chol_solve_block(kr->chol, b, w, n, kr->mass, NULL, kr->work, error) < 0)
         return -1;
     kr->solves += b;
     double t1 = swkdd_now_ms();
@@ -415,6 +440,7 @@ static void krylov_free(krylov *kr)
     free(kr->cf);
     free(kr->work);
     free(kr->one);
+    free(kr->mw);
 }
 
 static int krylov_alloc(krylov *kr)
@@ -430,8 +456,9 @@ static int krylov_alloc(krylov *kr)
     kr->cf = swkdd_alloc_array(cols * kr->b, sizeof *kr->cf);
     kr->work = swkdd_chol_work_alloc(kr->n, kr->b);
     kr->one = swkdd_alloc_array(n, sizeof *kr->one);
+    kr->mw = swkdd_alloc_array(n * kr->b, sizeof *kr->mw);
     return kr->q && kr->h && kr->e && kr->coef && kr->scratch && kr->qf && kr->wf && kr->cf &&
-                   kr->work && kr->one
+                   kr->work && kr->one && kr->mw
                ? 0
                : -1;
 }
@@ -440,12 +467,11 @@ static int krylov_alloc(krylov *kr)
 static int krylov_start(krylov *kr, uint64_t *seed)
 {
     int n = kr->n;
-    double norm = 0.0, r[kr->b * kr->b];
+    double total = 0.0, r[kr->b * kr->b];
     for (int i = 0; i < n; i++)
-        norm += kr->c[i] * kr->c[i];
-    norm = sqrt(norm);
+        total += kr->mass[i];
     for (int i = 0; i < n; i++)
-        kr->one[i] = kr->c[i] / norm;
+        kr->one[i] = 1.0 / sqrt(total);
     for (size_t i = 0; i < (size_t)n * kr->b; i++)
         kr->q[i] = rand_sym(seed);
     kr->local_start = 0;
@@ -460,20 +486,12 @@ static void write_pairs(const krylov *kr, int m, int k, double sigma, const doub
                         const double *y, double *evals, double *evecs)
 {
     int n = kr->n;
-    double total = 0.0;
-    for (int i = 0; i < n; i++)
-        total += kr->c[i] * kr->c[i];
     evals[0] = 0.0;
-    for (int i = 0; i < n; i++)
-        evecs[i] = 1.0 / sqrt(total);
+    memcpy(evecs, kr->one, (size_t)n * sizeof *evecs);
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, k - 1, m, 1.0, kr->q, n, y, m,
                 0.0, evecs + n, n);
-    for (int j = 1; j < k; j++) {
+    for (int j = 1; j < k; j++)
         evals[j] = sigma + 1.0 / theta[j - 1];
-        double *v = evecs + (size_t)j * n;
-        for (int i = 0; i < n; i++)
-            v[i] /= kr->c[i];
-    }
 }
 
 /* Block size, basis and restart sizes that fit n; -1 if n is too small for k. */
@@ -562,19 +580,16 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
                                "the dense solver)",
                                n, k);
     double sigma = swkdd_eigs_shift(mass, n);
-    double *c = swkdd_alloc_array((size_t)n, sizeof *c);
     double *theta = swkdd_alloc_array((size_t)kr.ldh, sizeof *theta);
     double *res = swkdd_alloc_array((size_t)kr.ldh, sizeof *res);
     double *y = swkdd_alloc_array((size_t)kr.ldh * kr.ldh, sizeof *y);
     double *tmp = swkdd_alloc_array((size_t)n * keep, sizeof *tmp);
     int rc = -1, restarts = 0;
-    if (!c || !theta || !res || !y || !tmp || krylov_alloc(&kr) < 0) {
+    if (!theta || !res || !y || !tmp || krylov_alloc(&kr) < 0) {
         swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver (n = %d)", n);
         goto done;
     }
-    for (int i = 0; i < n; i++)
-        c[i] = sqrt(mass[i]);
-    kr.c = c;
+    kr.mass = mass;
     double t0 = swkdd_now_ms();
     kr.chol = swkdd_chol_factor(L, mass, sigma, error);
     if (!kr.chol)
@@ -600,7 +615,6 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
 done:
     swkdd_chol_free((swkdd_chol *)kr.chol);
     krylov_free(&kr);
-    free(c);
     free(theta);
     free(res);
     free(y);

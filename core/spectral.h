@@ -104,12 +104,13 @@ double swkdd_chol_factor_entries(const swkdd_chol *c);
 /* x = K^-1 b for one right-hand side, through cholmod_solve2 (workspace kept in c). */
 int swkdd_chol_solve_one(swkdd_chol *c, const double *b, double *x, swkdd_error *error);
 
-/* X = S K^-1 S X for b column-major right-hand sides (leading dimension ldx >= n), with
+/* X = S_out K^-1 S_in X for b column-major right-hand sides (leading dimension ldx >= n),
  * S = diag(scale) (NULL: identity). work comes from swkdd_chol_work_alloc(n, >= b) (free
  * it with free). Reads the factor only: concurrent calls on one factor are safe with
  * separate work. */
 int swkdd_chol_solve_block(const swkdd_chol *c, int b, double *x, int ldx,
-                           const double *scale, double *work, swkdd_error *error);
+                           const double *scale_in, const double *scale_out, double *work,
+                           swkdd_error *error);
 double *swkdd_chol_work_alloc(int n, int b);
 
 /* ---- Eigensolvers ------------------------------------------------------------------ */
@@ -156,7 +157,7 @@ int swkdd_eigs_block(const swkdd_csc *L, const double *mass, int k, double *eval
 /* swkdd_eigs fails with SWKDD_ERR_NUMERIC above this max_residual. A wrong solve gives
  * ~1; a correct one ~1e-5 on small meshes and ~1e-3 on 50k-vertex skulls at the default
  * block tolerance (the M^-1 norm weighs the high-frequency error the tolerance leaves). */
-#define SWKDD_RESIDUAL_MAX 5e-2
+#define SWKDD_RESIDUAL_MAX 2e-2
 
 /* Shared post-processing (eigs.c): flips each vector so that its entry of largest
  * magnitude (lowest index on ties) is positive. */
@@ -164,7 +165,11 @@ void swkdd_eigs_fix_signs(int n, int k, double *evecs);
 
 /* max_i ||L phi_i - lambda_i M phi_i|| / max(1, |lambda_i|) for M-normalised phi_i, in
  * the M^-1 norm (sqrt(sum r_j^2 / m_j): the dual of the M-norm, i.e. the 2-norm of the
- * residual of the equivalent standard problem), so it does not shrink with n. */
+ * residual of the equivalent standard problem), so it does not shrink with n. Masses in
+ * the norm are floored at SWKDD_RESIDUAL_MASS_FLOOR of the mean: a vertex touching only
+ * needles (mass 1e-14 of the mean on real skulls) would otherwise weigh its rounding
+ * 1e7 times, though its mass makes it irrelevant to everything downstream. */
+#define SWKDD_RESIDUAL_MASS_FLOOR 1e-3
 double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
                            const double *evals, const double *evecs);
 
