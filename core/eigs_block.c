@@ -343,25 +343,44 @@ static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
     return 0;
 }
 
-/* Rayleigh-Ritz on the m applied columns, for the nvec largest Ritz values only (MRRR,
- * dsyevr: the tridiagonal reduction is the only m^3 part): theta descending in
- * theta[0..nvec), vectors in y (m x nvec, column i for theta[i]), residual estimates
- * ||E y_i|| in res. */
+/* The nvec largest eigenpairs of the symmetric m x m matrix a (destroyed): tridiagonal
+ * reduction, MRRR on the wanted index range (dstemr), back-transformation of those
+ * vectors only. (dsyevr takes the slow bisection + inverse iteration path for index
+ * ranges.) Eigenvalues ascending in w[0..nvec), vectors in z (m x nvec). */
+static int top_eigenpairs(int m, int nvec, double *a, double *w, double *z)
+{
+    double *d = malloc((size_t)m * sizeof *d), *e = malloc((size_t)m * sizeof *e);
+    double *tau = malloc((size_t)m * sizeof *tau);
+    lapack_int *support = malloc(2 * (size_t)m * sizeof *support), found = 0, tryrac = 1;
+    int rc = -1;
+    if (d && e && tau && support && LAPACKE_dsytrd(LAPACK_COL_MAJOR, 'U', m, a, m, d, e, tau) == 0 &&
+        LAPACKE_dstemr(LAPACK_COL_MAJOR, 'V', 'I', m, d, e, 0.0, 0.0, m - nvec + 1, m, &found, w,
+                       z, m, nvec, support, &tryrac) == 0 &&
+        found == nvec &&
+        LAPACKE_dormtr(LAPACK_COL_MAJOR, 'L', 'U', 'N', m, nvec, a, m, tau, z, m) == 0)
+        rc = 0;
+    free(d);
+    free(e);
+    free(tau);
+    free(support);
+    return rc;
+}
+
+/* Rayleigh-Ritz on the m applied columns, for the nvec largest Ritz values only: theta
+ * descending in theta[0..nvec), vectors in y (m x nvec, column i for theta[i]), residual
+ * estimates ||E y_i|| in res. */
 static int rayleigh_ritz(const krylov *kr, int m, int nvec, double *theta, double *y,
                          double *res)
 {
-    int b = kr->b, found = 0;
+    int b = kr->b;
     double *a = malloc((size_t)m * m * sizeof *a), *w = malloc((size_t)m * sizeof *w);
     double *z = malloc((size_t)m * nvec * sizeof *z), *ey = malloc((size_t)b * nvec * sizeof *ey);
-    lapack_int *support = malloc(2 * (size_t)nvec * sizeof *support);
     int rc = -1;
-    if (!a || !w || !z || !ey || !support)
+    if (!a || !w || !z || !ey)
         goto done;
     for (int j = 0; j < m; j++)
         memcpy(a + (size_t)j * m, kr->h + (size_t)j * kr->ldh, (size_t)m * sizeof *a);
-    if (LAPACKE_dsyevr(LAPACK_COL_MAJOR, 'V', 'I', 'U', m, a, m, 0.0, 0.0, m - nvec + 1, m, 0.0,
-                       &found, w, z, m, support) != 0 ||
-        found != nvec)
+    if (top_eigenpairs(m, nvec, a, w, z) < 0)
         goto done;
     for (int i = 0; i < nvec; i++) { /* ascending -> descending */
         theta[i] = w[nvec - 1 - i];
@@ -377,7 +396,6 @@ done:
     free(w);
     free(z);
     free(ey);
-    free(support);
     return rc;
 }
 
@@ -416,16 +434,19 @@ static double worst_residual(const double *theta, const double *res, int want)
 }
 
 /* Columns to add before the next Rayleigh-Ritz step. The residual falls faster and faster
- * as the basis grows (superlinear convergence), so extrapolating the last rate
- * overestimates the distance: jump to two blocks short of the estimate, then check every
- * block. A check costs a fraction of a block; overshooting costs whole blocks. */
+ * as the basis grows (superlinear convergence), so the rate seen so far overestimates the
+ * distance, early on by far: aim one block short of the estimate and never jump more than
+ * MAX_JUMP blocks. A check costs a few ms (top_eigenpairs); overshooting costs whole
+ * blocks. */
+#define MAX_JUMP 4
+#define FIRST_CHECK 3 /* x the wanted pairs: basis size of the first check */
 static int next_check(double worst, double prev_worst, int grown, double tol, int b)
 {
     if (!(prev_worst > worst) || !(worst > tol) || grown <= 0)
         return b;
     double per_column = log(prev_worst / worst) / grown;
-    double blocks = log(worst / tol) / per_column / b - 2.0;
-    return blocks >= 2.0 ? (blocks > 64.0 ? 64 : (int)blocks) * b : b;
+    double blocks = log(worst / tol) / per_column / b - 1.0;
+    return (blocks >= MAX_JUMP ? MAX_JUMP : blocks >= 1.0 ? (int)blocks : 1) * b;
 }
 
 static void krylov_free(krylov *kr)
@@ -529,7 +550,10 @@ static int iterate(krylov *kr, int want, int keep, const swkdd_eigs_block_opts *
     uint64_t seed = 0x9E3779B97F4A7C15ull;
     if (krylov_start(kr, &seed) < 0)
         return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver");
-    int m = 0, check_at = want + kr->b, last_m = 0;
+    /* No wanted set converges before the basis is ~3x its size (4x with the default
+     * tolerance on every skull tried), so the first Rayleigh-Ritz waits for that. */
+    int m = 0, check_at = FIRST_CHECK * want > want + kr->b ? FIRST_CHECK * want : want + kr->b;
+    int last_m = 0;
     double last_worst = 0.0;
     for (;;) {
         if (m + kr->b > kr->mmax) {
