@@ -46,13 +46,20 @@ CREATE INDEX skulls_descriptor_sha256 ON skulls (descriptor_sha256);
 CREATE INDEX skulls_label ON skulls (label);
 CREATE INDEX skulls_sex ON skulls (sex);
 
--- The three descriptor vectors and the eigenvalues as little-endian IEEE doubles.
+-- The three descriptor vectors as little-endian IEEE doubles: exactly what the
+-- start-up scan reads, nothing more (a million of them must load in seconds).
 CREATE TABLE skull_vectors (
     skull       INTEGER PRIMARY KEY REFERENCES skulls (pk) ON DELETE CASCADE,
     bins        INTEGER NOT NULL CHECK (bins > 0),
     swkdd       BLOB NOT NULL CHECK (length(swkdd) = 8 * bins),
     wkdd_cdf    BLOB NOT NULL CHECK (length(wkdd_cdf) = 8 * bins),
-    wkdd_svd    BLOB NOT NULL CHECK (length(wkdd_svd) = 8 * bins),
+    wkdd_svd    BLOB NOT NULL CHECK (length(wkdd_svd) = 8 * bins)
+);
+
+-- The eigenvalues (little-endian doubles), part of the stored descriptor but not of the
+-- search.
+CREATE TABLE skull_spectra (
+    skull       INTEGER PRIMARY KEY REFERENCES skulls (pk) ON DELETE CASCADE,
     eigenvalues BLOB NOT NULL CHECK (length(eigenvalues) % 8 = 0)
 );
 

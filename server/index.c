@@ -21,27 +21,44 @@ static uint64_t hash_id(const char *s)
     return h;
 }
 
+/* A slot is 0 (empty) or (low 32 bits of the id's hash) << 32 | (row + 1): the stored
+ * hash bits give the home slot (the table never exceeds 2^32 slots) and rule out most
+ * string comparisons without touching the id. */
+static uint64_t slot_make(size_t row, uint64_t h) { return (h & 0xffffffffu) << 32 | (row + 1); }
+static size_t slot_row(uint64_t s) { return (size_t)(uint32_t)s - 1; }
+static size_t slot_home(uint64_t s, size_t mask) { return (size_t)(s >> 32) & mask; }
+
 /* The slot holding id, or the empty slot where it would go. */
 static size_t find_slot(const skull_index *ix, const char *id)
 {
-    size_t mask = ix->nslots - 1, i = (size_t)hash_id(id) & mask;
-    while (ix->slots[i] && strcmp(ix->ids[ix->slots[i] - 1], id))
+    uint64_t h = hash_id(id);
+    size_t mask = ix->nslots - 1, i = (size_t)h & mask;
+    uint32_t fp = (uint32_t)h;
+    while (ix->slots[i] && ((uint32_t)(ix->slots[i] >> 32) != fp ||
+                            strcmp(ix->ids[slot_row(ix->slots[i])], id)))
         i = (i + 1) & mask;
     return i;
 }
 
+/* Places an entry known to be absent. */
+static void slot_put_new(uint64_t *slots, size_t mask, uint64_t s)
+{
+    size_t i = slot_home(s, mask);
+    while (slots[i])
+        i = (i + 1) & mask;
+    slots[i] = s;
+}
+
 static int rehash(skull_index *ix, size_t nslots, swkdd_error *e)
 {
-    uint32_t *old = ix->slots;
-    size_t oldn = ix->nslots;
-    if (!(ix->slots = calloc(nslots, sizeof *ix->slots))) {
-        ix->slots = old;
+    uint64_t *old = ix->slots, *fresh = calloc(nslots, sizeof *fresh);
+    if (!fresh)
         return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (index hash)");
-    }
+    for (size_t i = 0; old && i < ix->nslots; i++)
+        if (old[i])
+            slot_put_new(fresh, nslots - 1, old[i]);
+    ix->slots = fresh;
     ix->nslots = nslots;
-    for (size_t r = 0; r < ix->rows; r++)
-        ix->slots[find_slot(ix, ix->ids[r])] = (uint32_t)(r + 1);
-    (void)oldn;
     free(old);
     return 0;
 }
@@ -51,7 +68,7 @@ static void slot_delete(skull_index *ix, size_t i)
     size_t mask = ix->nslots - 1;
     ix->slots[i] = 0;
     for (size_t j = (i + 1) & mask; ix->slots[j]; j = (j + 1) & mask) {
-        size_t home = (size_t)hash_id(ix->ids[ix->slots[j] - 1]) & mask;
+        size_t home = slot_home(ix->slots[j], mask);
         /* move j back to i if its home is not in (i, j] (cyclically) */
         if ((j > i && (home <= i || home > j)) || (j < i && (home <= i && home > j))) {
             ix->slots[i] = ix->slots[j];
@@ -111,7 +128,7 @@ size_t skull_index_count(skull_index *ix)
     return n;
 }
 
-static int grow(skull_index *ix, size_t cap, swkdd_error *e)
+int index_grow(skull_index *ix, size_t cap, swkdd_error *e)
 {
     if (cap <= ix->cap)
         return 0;
@@ -146,16 +163,68 @@ static int grow(skull_index *ix, size_t cap, swkdd_error *e)
 int skull_index_reserve(skull_index *ix, size_t n, swkdd_error *e)
 {
     pthread_rwlock_wrlock(&ix->lock);
-    int rc = grow(ix, n, e);
+    int rc = index_grow(ix, n, e);
     pthread_rwlock_unlock(&ix->lock);
     return rc;
+}
+
+void index_hash_insert(skull_index *ix, size_t r)
+{
+    slot_put_new(ix->slots, ix->nslots - 1, slot_make(r, hash_id(ix->ids[r])));
+}
+
+__attribute__((target_clones("avx2", "default")))
+void index_zscore(double *x, int n)
+{
+    if (n <= 0)
+        return;
+    double mean = 0.0;
+    for (int i = 0; i < n; i++)
+        mean += x[i];
+    mean /= n;
+    double var = 0.0;
+    for (int i = 0; i < n; i++)
+        var += (x[i] - mean) * (x[i] - mean);
+    double sd = sqrt(var / n);
+    if (sd > 0.0)
+        for (int i = 0; i < n; i++)
+            x[i] = (x[i] - mean) / sd;
+    else
+        for (int i = 0; i < n; i++)
+            x[i] = 0.0;
+}
+
+/* Two vectors at once: the same operations in the same order for each, interleaved so
+ * that the two sequential sums overlap in the pipeline (a sum is latency-bound). */
+__attribute__((target_clones("avx2", "default")))
+void index_zscore2(double *x, double *y, int n)
+{
+    if (n <= 0)
+        return;
+    double mx = 0.0, my = 0.0;
+    for (int i = 0; i < n; i++) {
+        mx += x[i];
+        my += y[i];
+    }
+    mx /= n;
+    my /= n;
+    double vx = 0.0, vy = 0.0;
+    for (int i = 0; i < n; i++) {
+        vx += (x[i] - mx) * (x[i] - mx);
+        vy += (y[i] - my) * (y[i] - my);
+    }
+    double sx = sqrt(vx / n), sy = sqrt(vy / n);
+    for (int i = 0; i < n; i++) {
+        x[i] = sx > 0.0 ? (x[i] - mx) / sx : 0.0;
+        y[i] = sy > 0.0 ? (y[i] - my) / sy : 0.0;
+    }
 }
 
 void index_comparable(swkdd_variant v, const double *raw, int bins, double *out)
 {
     memcpy(out, raw, (size_t)bins * sizeof *out);
     if (v != SWKDD_VARIANT_SWKDD) /* as swkdd_descriptor_comparable */
-        swkdd_zscore(out, bins);
+        index_zscore(out, bins);
 }
 
 static void fill_row(skull_index *ix, size_t r, const double *raw[SWKDD_VARIANT_COUNT])
@@ -186,17 +255,17 @@ int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_met
     pthread_rwlock_wrlock(&ix->lock);
     size_t slot = find_slot(ix, id), r;
     if (ix->slots[slot]) {
-        r = ix->slots[slot] - 1;
+        r = slot_row(ix->slots[slot]);
         meta_free(&ix->meta[r]);
     } else {
-        if (ix->rows == ix->cap && grow(ix, ix->cap ? 2 * ix->cap : 256, e) < 0) {
+        if (ix->rows == ix->cap && index_grow(ix, ix->cap ? 2 * ix->cap : 256, e) < 0) {
             pthread_rwlock_unlock(&ix->lock);
             meta_free(&copy);
             return -1;
         }
         r = ix->rows++;
         snprintf(ix->ids[r], SKULL_ID_SIZE, "%s", id);
-        ix->slots[find_slot(ix, id)] = (uint32_t)(r + 1); /* the table may have grown */
+        ix->slots[find_slot(ix, id)] = slot_make(r, hash_id(id)); /* the table may have grown */
     }
     ix->pk[r] = pk;
     ix->meta[r] = copy;
@@ -228,7 +297,7 @@ int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta
     size_t slot = find_slot(ix, id);
     int found = ix->slots[slot] != 0;
     if (found) {
-        size_t r = ix->slots[slot] - 1;
+        size_t r = slot_row(ix->slots[slot]);
         meta_free(&ix->meta[r]);
         ix->meta[r] = copy;
     }
@@ -246,7 +315,7 @@ int skull_index_remove(skull_index *ix, const char *id)
         pthread_rwlock_unlock(&ix->lock);
         return 0;
     }
-    size_t r = ix->slots[slot] - 1, last = ix->rows - 1;
+    size_t r = slot_row(ix->slots[slot]), last = ix->rows - 1;
     slot_delete(ix, slot);
     meta_free(&ix->meta[r]);
     if (r != last) { /* move the last row into the hole */
@@ -260,7 +329,7 @@ int skull_index_remove(skull_index *ix, const char *id)
                 ix->blk[v][index_blk_at(r, ix->blocks, k)] =
                     ix->blk[v][index_blk_at(last, ix->blocks, k)];
         }
-        ix->slots[find_slot(ix, ix->ids[r])] = (uint32_t)(r + 1);
+        ix->slots[find_slot(ix, ix->ids[r])] = slot_make(r, hash_id(ix->ids[r]));
     }
     ix->rows--;
     pthread_rwlock_unlock(&ix->lock);
@@ -273,7 +342,7 @@ int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double 
     size_t slot = find_slot(ix, id);
     int found = ix->slots[slot] != 0;
     if (found)
-        memcpy(out, ix->vec[v] + (size_t)(ix->slots[slot] - 1) * (size_t)ix->bins,
+        memcpy(out, ix->vec[v] + slot_row(ix->slots[slot]) * (size_t)ix->bins,
                (size_t)ix->bins * sizeof *out);
     pthread_rwlock_unlock(&ix->lock);
     return found;

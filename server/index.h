@@ -39,6 +39,21 @@ int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_met
 int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
                                const skull_meta *meta, const swkdd_descriptor *d,
                                swkdd_error *e);
+/* Bulk loading: rows are prepared (z-scored, block sums) without the lock, by as many
+ * threads as there are batches, and appended under the lock in one go. The ids must
+ * not be in the index yet. */
+typedef struct index_batch index_batch;
+index_batch *index_batch_new(skull_index *ix, int capacity, swkdd_error *e);
+int index_batch_add(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
+                    const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e);
+/* The same from little-endian bytes (the store's scan). */
+int index_batch_add_le(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
+                       const void *le[SWKDD_VARIANT_COUNT], swkdd_error *e);
+/* Appends the prepared rows (and empties the batch). */
+int index_batch_commit(index_batch *b, swkdd_error *e);
+int index_batch_full(const index_batch *b);
+void index_batch_free(index_batch *b);
+
 /* 1 updated / removed, 0 no such id. */
 int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta,
                          swkdd_error *e);
@@ -74,7 +89,11 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
 void index_hits_free(index_hit *hits, int count);
 
 /* The comparable form of a raw vector, exactly as swkdd_descriptor_comparable makes
- * it (SWKDD as is, the other variants z-scored). */
+ * it (SWKDD as is, the other variants z-scored), bit for bit. */
 void index_comparable(swkdd_variant v, const double *raw, int bins, double *out);
+/* swkdd_zscore's arithmetic, operation for operation (so bit-identical; -std=c11 keeps
+ * GCC from contracting into FMAs), with the division loop vectorised. */
+void index_zscore(double *x, int n);
+void index_zscore2(double *x, double *y, int n); /* both, bit-identical, faster */
 
 #endif

@@ -32,9 +32,14 @@ struct skull_index {
     double *vec[SWKDD_VARIANT_COUNT]; /* rows x bins, comparable */
     float *blk[SWKDD_VARIANT_COUNT];  /* block sums of vec, tiled (index_blk_at) */
     double blk_abs_max[SWKDD_VARIANT_COUNT]; /* max over rows of sum |block sum| */
-    /* id -> row + 1 (0 = empty), open addressing with linear probing */
-    uint32_t *slots;
+    /* id -> row, open addressing with linear probing (see index.c) */
+    uint64_t *slots;
     size_t nslots;
 };
+
+/* For index_batch.c, with the write lock held: room for cap rows; the id of row r into
+ * the hash (the id must be new). */
+int index_grow(skull_index *ix, size_t cap, swkdd_error *e);
+void index_hash_insert(skull_index *ix, size_t r);
 
 #endif

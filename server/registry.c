@@ -7,8 +7,11 @@
  */
 #include "registry.h"
 
+#include <pthread.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "apperr.h"
 #include "internal.h"
@@ -81,26 +84,78 @@ store *registry_store(registry *g) { return g->st; }
 skull_index *registry_index(registry *g) { return g->ix; }
 const swkdd_params *registry_params(const registry *g) { return &g->params; }
 
+/* One loader thread: a pk range into batches of the index. */
+typedef struct {
+    registry *g;
+    int64_t lo, hi, rows;
+    index_batch *batch;
+    swkdd_error e;
+} loader;
+
 static int load_row(void *ctx, int64_t pk, const char *id, const skull_meta *meta,
-                    const double *v[SWKDD_VARIANT_COUNT], int bins, swkdd_error *e)
+                    const void *v[SWKDD_VARIANT_COUNT], int bins, swkdd_error *e)
 {
-    registry *g = ctx;
-    if (bins != g->params.bins)
+    loader *l = ctx;
+    if (bins != l->g->params.bins)
         return swkdd_error_set(e, APP_ERR_STORAGE, "record %s has %d bins, the database %d", id,
-                               bins, g->params.bins);
-    return skull_index_put(g->ix, pk, id, meta, v, e);
+                               bins, l->g->params.bins);
+    return index_batch_add_le(l->batch, pk, id, meta, v, e);
+}
+
+static void *load_range(void *arg)
+{
+    loader *l = arg;
+    store_conn *r = store_reader(l->g->st, &l->e);
+    l->rows = -1;
+    if (r && (l->batch = index_batch_new(l->g->ix, 4096, &l->e))) {
+        l->rows = store_skull_scan_range(r, l->lo, l->hi, load_row, l, &l->e);
+        if (l->rows >= 0 && index_batch_commit(l->batch, &l->e) < 0)
+            l->rows = -1;
+    }
+    index_batch_free(l->batch);
+    store_release(l->g->st, r);
+    return NULL;
 }
 
 int64_t registry_load(registry *g, swkdd_error *e)
 {
+    enum { MAX_LOADERS = 8 };
     store_conn *r = store_reader(g->st, e);
     if (!r)
         return -1;
-    int64_t top = 0, n = -1;
-    if (store_skull_max_pk(r, &top, e) == 0 && skull_index_reserve(g->ix, (size_t)top, e) == 0)
-        n = store_skull_scan(r, load_row, g, e);
+    int64_t top = 0;
+    int rc = store_skull_max_pk(r, &top, e) == 0 && skull_index_reserve(g->ix, (size_t)top, e) == 0;
     store_release(g->st, r);
-    return n;
+    if (!rc)
+        return -1;
+    /* one loader per core for large databases; ranges of pk, which is dense */
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    int n = top < 20000 ? 1 : (int)(ncpu < 1 ? 1 : ncpu > MAX_LOADERS ? MAX_LOADERS : ncpu);
+    loader l[MAX_LOADERS];
+    pthread_t t[MAX_LOADERS];
+    int started[MAX_LOADERS] = {0};
+    for (int i = 0; i < n; i++) {
+        memset(&l[i], 0, sizeof l[i]);
+        l[i].g = g;
+        l[i].lo = i == 0 ? INT64_MIN : top * i / n + 1;
+        l[i].hi = i == n - 1 ? INT64_MAX : top * (i + 1) / n + 1;
+        started[i] = n > 1 && pthread_create(&t[i], NULL, load_range, &l[i]) == 0;
+        if (!started[i])
+            load_range(&l[i]);
+    }
+    int64_t total = 0;
+    for (int i = 0; i < n; i++) {
+        if (started[i])
+            pthread_join(t[i], NULL);
+        if (l[i].rows < 0 && total >= 0) {
+            if (e)
+                *e = l[i].e;
+            total = -1;
+        } else if (total >= 0) {
+            total += l[i].rows;
+        }
+    }
+    return total;
 }
 
 int registry_read(registry *g, int (*fn)(store_conn *c, void *ctx, swkdd_error *e), void *ctx,

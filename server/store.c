@@ -100,9 +100,10 @@ static store_conn *conn_open(const char *path, int flags, int writer, swkdd_erro
     }
     sqlite3_busy_timeout(c->db, BUSY_TIMEOUT_MS);
     /* FULL: an acknowledged enrolment survives power loss too, and costs one fsync per
-     * record, nothing next to the descriptor computation. */
+     * record, nothing next to the descriptor computation. 8 KB pages (only settable on a
+     * new file) hold five vector rows where 4 KB pages hold one. */
     const char *pragmas = writer && !(flags & STORE_READONLY)
-                              ? "PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL;"
+                              ? "PRAGMA page_size=8192; PRAGMA journal_mode=WAL; PRAGMA synchronous=FULL;"
                                 "PRAGMA foreign_keys=ON; PRAGMA temp_store=MEMORY;"
                               : "PRAGMA foreign_keys=ON; PRAGMA temp_store=MEMORY;"
                                 "PRAGMA mmap_size=268435456;";

@@ -4,11 +4,13 @@
  * The daemon's start-up time with a million records is this function, so it reads the
  * two tables in pk order side by side (two sequential b-tree walks, no per-row lookups)
  * inside one read transaction (a consistent snapshot), and hands out pointers into
- * SQLite's row buffers instead of copies.
+ * SQLite's row buffers instead of copies (the consumer copies once, to where the
+ * vectors finally live).
  */
 #include "store.h"
 
 #include <sqlite3.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -25,17 +27,15 @@ static json_t *tags_of(sqlite3_stmt *st, int col)
 }
 
 static int emit(sqlite3_stmt *meta, sqlite3_stmt *vec, store_scan_fn fn, void *ctx,
-                double *buf, swkdd_error *e)
+                swkdd_error *e)
 {
     int bins = sqlite3_column_int(vec, 1);
-    const double *v[SWKDD_VARIANT_COUNT];
+    const void *v[SWKDD_VARIANT_COUNT];
     for (int i = 0; i < SWKDD_VARIANT_COUNT; i++) {
-        const void *blob = sqlite3_column_blob(vec, 2 + i);
-        if (sqlite3_column_bytes(vec, 2 + i) != 8 * bins)
+        v[i] = sqlite3_column_blob(vec, 2 + i);
+        if (bins < 1 || sqlite3_column_bytes(vec, 2 + i) != 8 * bins)
             return swkdd_error_set(e, APP_ERR_STORAGE, "record pk %lld: vector length",
                                    (long long)sqlite3_column_int64(vec, 0));
-        doubles_from_le(blob, (size_t)bins, buf + (size_t)i * (size_t)bins);
-        v[i] = buf + (size_t)i * (size_t)bins;
     }
     skull_meta m;
     meta_init(&m);
@@ -55,19 +55,28 @@ static int emit(sqlite3_stmt *meta, sqlite3_stmt *vec, store_scan_fn fn, void *c
 
 int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error *e)
 {
+    return store_skull_scan_range(c, INT64_MIN, INT64_MAX, fn, ctx, e);
+}
+
+int64_t store_skull_scan_range(store_conn *c, int64_t lo, int64_t hi, store_scan_fn fn,
+                               void *ctx, swkdd_error *e)
+{
     sqlite3_stmt *meta = store_stmt(c, SLOT_SCAN_META,
                                     "SELECT pk, id, label, case_number, sex, age, population, "
-                                    "tags FROM skulls ORDER BY pk", e);
+                                    "tags FROM skulls WHERE pk >= ?1 AND pk < ?2 ORDER BY pk", e);
     if (!meta)
         return -1;
     sqlite3_stmt *vec = store_stmt(c, SLOT_SCAN_VEC,
-                                   "SELECT skull, bins, swkdd, wkdd_cdf, wkdd_svd "
-                                   "FROM skull_vectors ORDER BY skull", e);
+                                   "SELECT skull, bins, swkdd, wkdd_cdf, wkdd_svd FROM skull_vectors "
+                                   "WHERE skull >= ?1 AND skull < ?2 ORDER BY skull", e);
     if (!vec || store_exec(c, "BEGIN", e) < 0)
         return -1;
+    sqlite3_bind_int64(meta, 1, lo);
+    sqlite3_bind_int64(meta, 2, hi);
+    sqlite3_bind_int64(vec, 1, lo);
+    sqlite3_bind_int64(vec, 2, hi);
     int64_t rows = 0;
-    double *buf = NULL;
-    int cap = 0, rm = sqlite3_step(meta), rv = sqlite3_step(vec);
+    int rm = sqlite3_step(meta), rv = sqlite3_step(vec);
     while (rm == SQLITE_ROW && rv == SQLITE_ROW) {
         int64_t pm = sqlite3_column_int64(meta, 0), pv = sqlite3_column_int64(vec, 0);
         if (pm != pv) { /* cannot happen with the foreign keys and transactions; skip */
@@ -77,17 +86,7 @@ int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error
                 rv = sqlite3_step(vec);
             continue;
         }
-        int bins = sqlite3_column_int(vec, 1);
-        if (bins > cap) {
-            free(buf);
-            cap = bins;
-            if (!(buf = malloc(3 * (size_t)cap * sizeof *buf))) {
-                swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
-                rows = -1;
-                break;
-            }
-        }
-        if (emit(meta, vec, fn, ctx, buf, e) < 0) {
+        if (emit(meta, vec, fn, ctx, e) < 0) {
             rows = -1;
             break;
         }
@@ -98,7 +97,6 @@ int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error
     if (rows >= 0 && ((rm != SQLITE_ROW && rm != SQLITE_DONE) ||
                       (rv != SQLITE_ROW && rv != SQLITE_DONE)))
         rows = store_sqlite_error(c, "scan", e);
-    free(buf);
     sqlite3_reset(meta);
     sqlite3_reset(vec);
     store_exec(c, "COMMIT", NULL);

@@ -17,7 +17,8 @@
 
 enum {
     SLOT_INSERT = 8, SLOT_INSERT_VEC, SLOT_INSERT_MESH, SLOT_BY_SHA, SLOT_BY_DSHA, SLOT_GET,
-    SLOT_GET_VEC, SLOT_MESH, SLOT_LIST, SLOT_COUNT, SLOT_UPDATE, SLOT_DELETE, SLOT_MAX_PK
+    SLOT_GET_VEC, SLOT_MESH, SLOT_LIST, SLOT_COUNT, SLOT_UPDATE, SLOT_DELETE, SLOT_MAX_PK,
+    SLOT_INSERT_SPECTRUM
 };
 
 #define RECORD_COLUMNS                                                                  \
@@ -53,7 +54,7 @@ static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, 
         return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     sqlite3_stmt *st = store_stmt(c, SLOT_INSERT_VEC,
                                   "INSERT INTO skull_vectors (skull, bins, swkdd, wkdd_cdf, "
-                                  "wkdd_svd, eigenvalues) VALUES (?, ?, ?, ?, ?, ?)", e);
+                                  "wkdd_svd) VALUES (?, ?, ?, ?, ?)", e);
     int rc = -1;
     if (st) {
         sqlite3_bind_int64(st, 1, pk);
@@ -63,11 +64,21 @@ static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, 
             doubles_to_le(swkdd_descriptor_vector(d, (swkdd_variant)v), (size_t)bins, p);
             sqlite3_bind_blob(st, 3 + v, p, 8 * bins, SQLITE_STATIC);
         }
-        unsigned char *p = buf + 24 * (size_t)bins;
-        doubles_to_le(ev, (size_t)k, p);
-        sqlite3_bind_blob(st, 6, p, 8 * k, SQLITE_STATIC);
         rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, "insert vectors", e);
         sqlite3_reset(st);
+    }
+    st = rc == 0 ? store_stmt(c, SLOT_INSERT_SPECTRUM,
+                              "INSERT INTO skull_spectra (skull, eigenvalues) VALUES (?, ?)", e)
+                 : NULL;
+    if (st) {
+        unsigned char *p = buf + 24 * (size_t)bins;
+        doubles_to_le(ev, (size_t)k, p);
+        sqlite3_bind_int64(st, 1, pk);
+        sqlite3_bind_blob(st, 2, p, 8 * k, SQLITE_STATIC);
+        rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, "insert eigenvalues", e);
+        sqlite3_reset(st);
+    } else {
+        rc = -1;
     }
     free(buf);
     return rc;
@@ -239,8 +250,9 @@ static int load_descriptor(store_conn *c, skull_record *r, swkdd_error *e)
     if (params_from_json_obj(r->params, &p, &version, e) < 0)
         return -1;
     sqlite3_stmt *st = store_stmt(c, SLOT_GET_VEC,
-                                  "SELECT bins, swkdd, wkdd_cdf, wkdd_svd, eigenvalues "
-                                  "FROM skull_vectors WHERE skull = ?", e);
+                                  "SELECT v.bins, v.swkdd, v.wkdd_cdf, v.wkdd_svd, s.eigenvalues "
+                                  "FROM skull_vectors v JOIN skull_spectra s ON s.skull = v.skull "
+                                  "WHERE v.skull = ?", e);
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, r->pk);

@@ -98,8 +98,37 @@ static void put(skull_index *ix, int i)
     meta_free(&m);
 }
 
+/* index_zscore must be swkdd_zscore bit for bit: stored rows and mesh queries (z-scored
+ * by the core) meet in the same distance. */
+static void test_zscore_identity(void)
+{
+    uint64_t seed = 99;
+    int same = 1;
+    for (int t = 0; t < 2000 && same; t++) {
+        int n = 1 + t % 97;
+        double a[97], b[97];
+        for (int i = 0; i < n; i++)
+            a[i] = b[i] = t % 13 == 0 ? 0.25 : (synth_uniform(&seed) - 0.5) * pow(10, t % 7 - 3);
+        double c[97], d[97];
+        for (int i = 0; i < n; i++)
+            c[i] = d[i] = t % 17 == 0 ? -1.5 : synth_uniform(&seed) * 3;
+        double a2[97], c2[97];
+        memcpy(a2, a, sizeof a2);
+        memcpy(c2, c, sizeof c2);
+        swkdd_zscore(a, n);
+        index_zscore(b, n);
+        swkdd_zscore(c, n);
+        index_zscore2(a2, c2, n);
+        same = !memcmp(a, b, (size_t)n * sizeof *a) && !memcmp(a, a2, (size_t)n * sizeof *a) &&
+               !memcmp(c, c2, (size_t)n * sizeof *c);
+        (void)d;
+    }
+    CHECK(same, "index_zscore is bit-identical to swkdd_zscore");
+}
+
 int main(void)
 {
+    test_zscore_identity();
     uint64_t seed = 12345;
     double ev[100];
     for (int i = 0; i < N; i++) {
@@ -181,6 +210,39 @@ int main(void)
     CHECK(skull_index_search(ix, 0, q, 3, INFINITY, &f, hits, &n, NULL, &e) == 0 && n == 3 &&
           !strcmp(hits[0].id, rows[4].id) && hits[0].distance == 0, "self at rank 1, distance 0");
     index_hits_free(hits, n);
+    /* bulk loading through batches (several commits) gives the same answers */
+    skull_index *bx = skull_index_new(BINS, &e);
+    index_batch *b = bx ? index_batch_new(bx, 100, &e) : NULL;
+    for (int i = 0; b && i < N; i++) {
+        skull_meta m;
+        meta_init(&m);
+        meta_set_text(&m, "sex", rows[i].sex, &e);
+        if (rows[i].tagged)
+            meta_set_text(&m, "tags", "museum,x", &e);
+        const double *raw[3] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]};
+        CHECK(index_batch_add(b, i + 1, rows[i].id, &m, raw, &e) == 0, "batch add: %s", e.text);
+        meta_free(&m);
+    }
+    CHECK(b && index_batch_commit(b, &e) == 0 && skull_index_count(bx) == N, "batch load of %d rows", N);
+    index_batch_free(b);
+    for (int v = 0; bx && v < 3; v++)
+        for (int qi = 0; qi < 300; qi += 29) {
+            index_hit h1[10], h2[10];
+            int n1 = 0, n2 = 0;
+            index_filter f2;
+            index_filter_init(&f2);
+            index_comparable(v, rows[qi].raw[v], BINS, q);
+            skull_index_search(ix, v, q, 10, INFINITY, &f2, h1, &n1, NULL, &e);
+            skull_index_search(bx, v, q, 10, INFINITY, &f2, h2, &n2, NULL, &e);
+            int same = n1 == n2 && n1 == 10;
+            for (int i = 0; same && i < n1; i++)
+                same = !strcmp(h1[i].id, h2[i].id) && h1[i].distance == h2[i].distance &&
+                       !strcmp(h1[i].meta.sex ? h1[i].meta.sex : "", h2[i].meta.sex ? h2[i].meta.sex : "");
+            CHECK(same, "batch-loaded index answers like the incrementally built one (v %d q %d)", v, qi);
+            index_hits_free(h1, n1);
+            index_hits_free(h2, n2);
+        }
+    skull_index_free(bx);
     skull_index_free(ix);
     return check_report("test_index");
 }

@@ -71,6 +71,8 @@ static void check_db(int round, char acked[][64], int nacked)
     CHECK(scalar(db, "PRAGMA foreign_key_check") == -1, "round %d: foreign keys consistent", round);
     CHECK(scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_vectors v ON v.skull = s.pk "
                      "WHERE v.skull IS NULL") == 0, "round %d: no record lacks its descriptor", round);
+    CHECK(scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_spectra v ON v.skull = s.pk "
+                     "WHERE v.skull IS NULL") == 0, "round %d: no record lacks its eigenvalues", round);
     CHECK(scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_meshes m ON m.skull = s.pk "
                      "WHERE s.has_original = 1 AND m.skull IS NULL") == 0,
           "round %d: no record lacks its original", round);

@@ -124,7 +124,7 @@ static int insert(store *s, skull_new *r, char existing[SKULL_ID_SIZE], swkdd_er
 }
 
 static int scan_count(void *ctx, int64_t pk, const char *id, const skull_meta *m,
-                      const double *v[3], int bins, swkdd_error *e)
+                      const void *v[3], int bins, swkdd_error *e)
 {
     (void)pk; (void)id; (void)m; (void)e;
     int *n = ctx;
@@ -243,6 +243,7 @@ static void test_store(void)
     store_writer_unlock(s);
     meta_free(&patch);
     CHECK(sql_count("SELECT count(*) FROM skull_vectors") == 2, "vectors cascade");
+    CHECK(sql_count("SELECT count(*) FROM skull_spectra") == 2, "eigenvalues cascade");
     CHECK(sql_count("SELECT count(*) FROM skull_meshes") == 1, "mesh cascade");
     store_close(s);
     CHECK(access(path, F_OK) == 0, "db file exists");
