@@ -68,7 +68,45 @@ void swkdd_chol_free(swkdd_chol *c)
     free(c);
 }
 
-swkdd_chol *swkdd_chol_factor(const swkdd_csc *L, const double *mass, double sigma,
+static void factor_error(const swkdd_chol *c, int status, double sigma, swkdd_error *error)
+{
+    if (status == CHOLMOD_OUT_OF_MEMORY || status == CHOLMOD_TOO_LARGE)
+        swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the Cholesky factorisation");
+    else if (status == CHOLMOD_NOT_POSDEF)
+        swkdd_error_set(error, SWKDD_ERR_NUMERIC,
+                        "L - sigma M is not positive definite even at sigma = %.3g (column %d): "
+                        "the Laplacian is broken",
+                        sigma, c->factor ? (int)c->factor->minor : -1);
+    else
+        swkdd_error_set(error, SWKDD_ERR_NUMERIC, "Cholesky factorisation failed (%d)", status);
+}
+
+/* Numeric factorisation of L - sigma M on the existing analysis. L is positive
+ * semidefinite, so K is positive definite for any sigma < 0 in exact arithmetic; a mesh
+ * full of clamped needles can leave rounding-level negative directions larger than
+ * |sigma| m_i, and then a 100x larger shift is tried (twice at most). Any sigma < 0 gives
+ * the same eigenpairs; a larger |sigma| only slows convergence a little. */
+static int factorize_shifted(swkdd_chol *c, const swkdd_csc *L, const double *mass,
+                             double *sigma)
+{
+    for (int attempt = 0; attempt < 3; attempt++, *sigma *= 100.0) {
+        cholmod_sparse *A = shifted_matrix(L, mass, *sigma, &c->common);
+        if (!A)
+            return c->common.status;
+        if (!c->factor)
+            c->factor = cholmod_analyze(A, &c->common);
+        if (c->factor)
+            cholmod_factorize(A, c->factor, &c->common);
+        int status = c->factor ? c->common.status : CHOLMOD_OUT_OF_MEMORY;
+        cholmod_free_sparse(&A, &c->common);
+        if (status != CHOLMOD_NOT_POSDEF)
+            return status;
+    }
+    *sigma /= 100.0; /* the last one tried */
+    return CHOLMOD_NOT_POSDEF;
+}
+
+swkdd_chol *swkdd_chol_factor(const swkdd_csc *L, const double *mass, double *sigma,
                               swkdd_error *error)
 {
     swkdd_chol *c = calloc(1, sizeof *c);
@@ -81,24 +119,9 @@ swkdd_chol *swkdd_chol_factor(const swkdd_csc *L, const double *mass, double sig
     c->common.error_handler = NULL;
     c->common.supernodal = CHOLMOD_SUPERNODAL; /* the row-major solve needs supernodes */
     c->n = L->n;
-    cholmod_sparse *A = shifted_matrix(L, mass, sigma, &c->common);
-    if (A)
-        c->factor = cholmod_analyze(A, &c->common);
-    if (c->factor)
-        cholmod_factorize(A, c->factor, &c->common);
-    int status = c->common.status;
-    cholmod_free_sparse(&A, &c->common);
-    if (!c->factor || status != CHOLMOD_OK || !c->factor->is_super || !c->factor->is_ll) {
-        if (status == CHOLMOD_OUT_OF_MEMORY || status == CHOLMOD_TOO_LARGE)
-            swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the Cholesky factorisation");
-        else if (status == CHOLMOD_NOT_POSDEF)
-            swkdd_error_set(error, SWKDD_ERR_NUMERIC,
-                            "L - sigma M is not positive definite (column %d): the Laplacian "
-                            "is broken",
-                            c->factor ? (int)c->factor->minor : -1);
-        else
-            swkdd_error_set(error, SWKDD_ERR_NUMERIC, "Cholesky factorisation failed (%d)",
-                            status);
+    int status = factorize_shifted(c, L, mass, sigma);
+    if (status != CHOLMOD_OK || !c->factor->is_super || !c->factor->is_ll) {
+        factor_error(c, status, *sigma, error);
         swkdd_chol_free(c);
         return NULL;
     }

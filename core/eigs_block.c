@@ -3,10 +3,10 @@
  * reorthogonalisation and thick restarts, on multi-right-hand-side Cholesky solves.
  *
  * Why not only ARPACK: single-vector Lanczos spends its time in memory-bound single
- * solves and BLAS-2 reorthogonalisation (ARPACK: ~4 ms per solve and n ncv^2 flops of
- * dgemv on a 50k-vertex skull, several seconds in all). A block of b right-hand sides
- * reads the factor once (cholesky.c) and every dense step becomes a dgemm. ARPACK stays as
- * the reference path (eigs_sparse.c); tests check the two agree.
+ * solves (~4 ms each on a 50k-vertex skull) and BLAS-2 reorthogonalisation; a block of b
+ * right-hand sides reads the factor once (cholesky.c) and every dense step is BLAS-3.
+ * ARPACK stays as the reference path (eigs_sparse.c); tests check the two agree, and
+ * bench/bench_eigs --arpack compares their speed.
  *
  * The operator is T = (L - sigma M)^-1 M, self-adjoint in the M inner product <u, v> =
  * u' M v, with eigenvalues theta = 1 / (lambda - sigma) (the largest theta is the
@@ -21,10 +21,10 @@
  * coefficients), Q_next the next block and E its b x m coupling. A Ritz pair
  * (theta, Q_m y) has residual M-norm ||E y||; it has converged when ||E y|| <= tol theta.
  *
- * The constant vector is an exact eigenvector (L 1 = 0 by construction), so for one
- * connected component it is deflated: every block is kept orthogonal to it and it is
- * prepended as the first eigenpair. Its theta = 1 / |sigma| would otherwise dominate the
- * spectrum of T. Extra zero modes (several components) are found like any others.
+ * The constant vector is an exact eigenvector (L 1 = 0 by construction), so it is
+ * deflated: every block is kept M-orthogonal to it and it is prepended as the first
+ * eigenpair. Its theta = 1 / |sigma| would otherwise dominate the spectrum of T. Further
+ * zero modes (several components) are found like any others.
  *
  * Deterministic: fixed pseudo-random start block, fixed block sizes and thread split.
  */
@@ -615,7 +615,7 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
     }
     kr.mass = mass;
     double t0 = swkdd_now_ms();
-    kr.chol = swkdd_chol_factor(L, mass, sigma, error);
+    kr.chol = swkdd_chol_factor(L, mass, &sigma, error);
     if (!kr.chol)
         goto done;
     kr.st.factor_ms = swkdd_now_ms() - t0;

@@ -179,7 +179,7 @@ int swkdd_eigs_sparse(const swkdd_csc *L, const double *mass, int k, double *eva
         arpack_free(&w);
         return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory for ARPACK (n = %d)", n);
     }
-    swkdd_chol *chol = swkdd_chol_factor(L, mass, sigma, error);
+    swkdd_chol *chol = swkdd_chol_factor(L, mass, &sigma, error);
     int rc = -1, solves = 0;
     if (chol) {
         pthread_mutex_lock(&arpack_lock);

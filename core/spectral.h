@@ -94,9 +94,10 @@ int swkdd_laplacian_intrinsic(const swkdd_mesh *mesh, swkdd_csc *L, double *mass
 
 typedef struct swkdd_chol swkdd_chol;
 
-/* Analyses and factors K = L - sigma M (supernodal LL'); NUMERIC error if K is not
- * positive definite. */
-swkdd_chol *swkdd_chol_factor(const swkdd_csc *L, const double *mass, double sigma,
+/* Analyses and factors K = L - sigma M (supernodal LL'). If rounding makes K indefinite
+ * the shift is enlarged (*sigma is updated: use it for the eigenvalues); NUMERIC error
+ * if that does not help either. */
+swkdd_chol *swkdd_chol_factor(const swkdd_csc *L, const double *mass, double *sigma,
                               swkdd_error *error);
 void swkdd_chol_free(swkdd_chol *c);
 double swkdd_chol_factor_entries(const swkdd_chol *c);

@@ -413,6 +413,37 @@ static void test_intrinsic_sphere(void)
     swkdd_mesh_free(m);
 }
 
+static void test_factor_shift_retry(void)
+{
+    /* A path-graph Laplacian made slightly indefinite at one vertex (like rounding in a
+     * needle-ridden mesh): the first shift fails, a 100x larger one succeeds and is
+     * reported; a clearly indefinite matrix is a NUMERIC error. */
+    enum { N = 50 };
+    int row[N - 1], col[N - 1];
+    double val[N - 1], mass[N];
+    for (int i = 0; i + 1 < N; i++) {
+        row[i] = i;
+        col[i] = i + 1;
+        val[i] = -1.0;
+    }
+    for (int i = 0; i < N; i++)
+        mass[i] = 1.0 / N;
+    swkdd_csc L;
+    swkdd_error e;
+    CHECK(swkdd_csc_from_offdiag(N, N - 1, row, col, val, &L, &e) == 0, "path Laplacian");
+    double sigma0 = swkdd_eigs_shift(mass, N), sigma = sigma0;
+    L.val[L.colptr[1] - 1] += 2.0 * sigma0; /* vertex 0 lowered by 2 |sigma|: 1'K1 < 0 */
+    swkdd_chol *c = swkdd_chol_factor(&L, mass, &sigma, &e);
+    CHECK(c && fabs(sigma - 100 * sigma0) < 1e-15, "retry with sigma %.3g (first %.3g)", sigma,
+          sigma0);
+    swkdd_chol_free(c);
+    L.val[L.colptr[1] - 1] -= 10.0; /* hopeless */
+    sigma = sigma0;
+    c = swkdd_chol_factor(&L, mass, &sigma, &e);
+    CHECK(!c && e.code == SWKDD_ERR_NUMERIC, "indefinite matrix refused: %s", e.text);
+    swkdd_csc_free(&L);
+}
+
 int main(void)
 {
     test_sphere_spectrum();
@@ -424,5 +455,6 @@ int main(void)
     test_two_components();
     test_threads();
     test_intrinsic_sphere();
+    test_factor_shift_retry();
     return check_report("test_eigs");
 }
