@@ -250,11 +250,10 @@ static int simplifier_init(swkdd_simplifier *s, swkdd_mesh *m, swkdd_error *erro
     return 0;
 }
 
-/* Removes dead faces and unused vertices in place, keeping the order of both. */
-static void compact_mesh(swkdd_simplifier *s)
+void swkdd_simplify_compact(swkdd_simplifier *s)
 {
     swkdd_mesh *m = s->m;
-    uint32_t *remap = s->mark; /* no longer needed for stamps */
+    uint32_t *remap = s->mark; /* free between collapses */
     for (size_t v = 0; v < m->nv; v++)
         remap[v] = NONE;
     size_t nf = 0;
@@ -268,18 +267,41 @@ static void compact_mesh(swkdd_simplifier *s)
     }
     size_t nv = 0;
     for (size_t v = 0; v < m->nv; v++)
-        if (remap[v] != NONE) {
+        if (remap[v] != NONE) { /* nv <= v: moving down in order is safe */
             remap[v] = (uint32_t)nv;
             memmove(m->xyz + 3 * nv, m->xyz + 3 * v, 3 * sizeof *m->xyz);
+            s->q[nv] = s->q[v];
+            s->flag[nv] = s->flag[v];
             nv++;
         }
     for (size_t i = 0; i < 3 * nf; i++)
         m->tri[i] = remap[m->tri[i]];
     m->nv = nv;
     m->nf = nf;
-    /* Shrinking: if realloc fails the old, larger blocks are still valid. */
-    double *x = realloc(m->xyz, (3 * nv + 1) * sizeof *x);
-    uint32_t *t = realloc(m->tri, (3 * nf + 1) * sizeof *t);
+    for (size_t v = 0; v < nv; v++) {
+        s->head[v] = NONE;
+        s->version[v] = 0;
+        s->mark[v] = 0;
+        s->best[v].a = NONE;
+    }
+    for (size_t c = 3 * nf; c-- > 0;) {
+        s->next[c] = s->head[m->tri[c]];
+        s->head[m->tri[c]] = (uint32_t)c;
+    }
+    memset(s->dead, 0, nf);
+    s->stamp = 0;
+    s->faces_alive = nf;
+    s->vertices_alive = nv;
+}
+
+/* The final compaction, then the arrays shrink to fit (if realloc fails, the old
+ * larger blocks are still valid). */
+static void compact_mesh(swkdd_simplifier *s)
+{
+    swkdd_simplify_compact(s);
+    swkdd_mesh *m = s->m;
+    double *x = realloc(m->xyz, (3 * m->nv + 1) * sizeof *x);
+    uint32_t *t = realloc(m->tri, (3 * m->nf + 1) * sizeof *t);
     if (x)
         m->xyz = x;
     if (t)
@@ -318,7 +340,10 @@ static int simplify(swkdd_mesh *m, size_t target_faces, size_t target_vertices,
         mc_faces = MC_MIN_FACES;
     if (mc_vertices < MC_MIN_FACES / 2)
         mc_vertices = MC_MIN_FACES / 2;
+    size_t before = s.faces_alive;
     int rc = swkdd_simplify_multiple_choice(&s, mc_faces, mc_vertices);
+    if (rc == 0 && s.faces_alive < before)
+        swkdd_simplify_compact(&s); /* dense arrays again for the greedy phase */
     if (rc == 0)
         rc = swkdd_simplify_greedy(&s, target_faces, target_vertices);
     if (rc < 0)

@@ -71,6 +71,11 @@ void swkdd_simplify_evaluate(const swkdd_simplifier *s, uint32_t a, uint32_t b,
 /* Merges b into a at p: faces on the edge die, b's corners join a's list, quadrics add. */
 void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3]);
 
+/* Renumbers the live vertices and faces densely, in their order, carrying quadrics and
+ * flags along and rebuilding the corner lists, so that the arrays a phase walks stay
+ * dense (cache). Resets versions and best edges: no queue may be pending. */
+void swkdd_simplify_compact(swkdd_simplifier *s);
+
 /* Greedy collapses (simplify_greedy.c) until at most target_faces faces or
  * target_vertices vertices are left, or none is allowed. -1 on OOM. */
 int swkdd_simplify_greedy(swkdd_simplifier *s, size_t target_faces, size_t target_vertices);

@@ -32,17 +32,16 @@ static uint64_t next_random(uint64_t *state) /* xorshift64* */
     return x * 0x2545F4914F6CDD1Dull;
 }
 
-/* The live face at pool position i, or NONE; a dead one is replaced by the pool's last
- * face (so position i is looked at again). */
-static uint32_t live_at(swkdd_simplifier *s, size_t i)
+/* Once half the faces in the pool are dead, the mesh is compacted (so that the live
+ * vertices and faces stay dense in memory) and the pool is all faces again. */
+static void refresh_pool(swkdd_simplifier *s)
 {
-    while (i < s->pool_n) {
-        uint32_t f = s->pool[i];
-        if (!s->dead[f])
-            return f;
-        s->pool[i] = s->pool[--s->pool_n];
-    }
-    return NONE;
+    if (s->pool_n <= 2 * s->faces_alive)
+        return;
+    swkdd_simplify_compact(s);
+    for (uint32_t f = 0; f < s->m->nf; f++)
+        s->pool[f] = f;
+    s->pool_n = s->m->nf;
 }
 typedef struct {
     swkdd_collapse c;
@@ -50,19 +49,26 @@ typedef struct {
 } choice;
 
 /* Draws up to CHOICES collapsible edges, sorted cheapest first; returns how many. The
- * candidates are the edges of consecutive pool faces from a random start: in the face
- * order of real meshes those are neighbours, so a step touches one region of memory
- * rather than eight (random draws all over a large mesh are cache misses). */
+ * candidates are the edges of the live faces that follow a random pool position: the
+ * pool keeps the face order, and in real meshes consecutive faces are neighbours, so a
+ * step touches one region of memory rather than eight (random draws all over a large
+ * mesh are cache misses). */
 static int draw_choices(swkdd_simplifier *s, choice *out)
 {
     int n = 0;
     if (s->pool_n == 0)
         return 0;
-    size_t i = (size_t)((next_random(&s->random) >> 16) % s->pool_n);
-    for (int k = 0; k < CHOICES; k++, i++) {
-        uint32_t f = live_at(s, i % (s->pool_n ? s->pool_n : 1));
-        if (f == NONE)
+    size_t i = (size_t)((next_random(&s->random) >> 16) % s->pool_n), seen = 0;
+    for (int k = 0; k < CHOICES && seen < s->pool_n; k++) {
+        while (seen < s->pool_n && s->dead[s->pool[i]]) {
+            i = i + 1 < s->pool_n ? i + 1 : 0;
+            seen++;
+        }
+        if (seen == s->pool_n)
             break;
+        uint32_t f = s->pool[i];
+        i = i + 1 < s->pool_n ? i + 1 : 0;
+        seen++;
         int j = (int)((next_random(&s->random) >> 16) % 3);
         uint32_t a = s->m->tri[3 * f + (uint32_t)j];
         uint32_t b = s->m->tri[3 * f + (uint32_t)(j + 1) % 3];
@@ -92,8 +98,7 @@ int swkdd_simplify_multiple_choice(swkdd_simplifier *s, size_t stop_faces,
             s->pool[s->pool_n++] = f;
     s->random = SEED;
     int idle = 0;
-    while (s->faces_alive > stop_faces && s->vertices_alive > stop_vertices && idle < GIVE_UP &&
-           s->pool_n > 0) {
+    while (s->faces_alive > stop_faces && s->vertices_alive > stop_vertices && idle < GIVE_UP) {
         choice c[CHOICES];
         int n = draw_choices(s, c), done = 0;
         for (int i = 0; i < n && !done; i++) {
@@ -105,6 +110,7 @@ int swkdd_simplify_multiple_choice(swkdd_simplifier *s, size_t stop_faces,
             }
         }
         idle = done ? 0 : idle + 1;
+        refresh_pool(s);
     }
     free(s->pool);
     s->pool = NULL;
