@@ -2,8 +2,8 @@
  * eigs.c — choosing the eigensolver, and what every solver's output goes through: the
  * shift, the deterministic sign convention and the residual check.
  *
- * swkdd_eigs uses the dense oracle for small meshes (below SWKDD_DENSE_MAX_N vertices
- * LAPACK on the full matrices is both simplest and fast) and the block shift-invert
+ * swkdd_eigs uses the dense oracle for small meshes (up to SWKDD_DENSE_MAX_N vertices, or
+ * 3k, LAPACK on the full matrices is both simplest and faster) and the block shift-invert
  * Lanczos otherwise (eigs_block.c; ARPACK in eigs_sparse.c is the slower, serialised
  * reference). It then refuses results whose residual shows the solve went wrong, so a bad
  * factorisation becomes an error rather than a plausible-looking descriptor.
@@ -147,9 +147,15 @@ int swkdd_eigs(const swkdd_csc *L, const double *mass, int k, double *evals, dou
     if (!info)
         info = &local;
     memset(info, 0, sizeof *info);
-    int rc = n <= SWKDD_DENSE_MAX_N
-                 ? swkdd_eigs_dense(L, mass, k, evals, evecs, info, error)
-                 : swkdd_eigs_block(L, mass, k, evals, evecs, info, error);
+    int dense_max = SWKDD_DENSE_MAX_N > 3 * k ? SWKDD_DENSE_MAX_N : 3 * k;
+    int rc;
+    if (n <= dense_max && n <= SWKDD_DENSE_LIMIT_N) {
+        rc = swkdd_eigs_dense(L, mass, k, evals, evecs, info, error);
+    } else {
+        rc = swkdd_eigs_block(L, mass, k, evals, evecs, info, error);
+        if (rc < 0 && error && error->code == SWKDD_ERR_USAGE && n <= SWKDD_DENSE_LIMIT_N)
+            rc = swkdd_eigs_dense(L, mass, k, evals, evecs, info, error); /* basis won't fit */
+    }
     if (rc < 0)
         return rc;
     if (!(info->max_residual <= SWKDD_RESIDUAL_MAX))

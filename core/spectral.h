@@ -151,9 +151,10 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
 int swkdd_eigs_block(const swkdd_csc *L, const double *mass, int k, double *evals,
                      double *evecs, swkdd_eigs_info *info, swkdd_error *error);
 
-/* Dense path limits: swkdd_eigs goes dense up to SWKDD_DENSE_MAX_N vertices; the dense
- * solver refuses more than SWKDD_DENSE_LIMIT_N (2 n^2 doubles of memory). */
-#define SWKDD_DENSE_MAX_N 1000
+/* Dense path limits: swkdd_eigs goes dense up to SWKDD_DENSE_MAX_N vertices (or 3k; the
+ * crossover with the block solver measured at k = 100 is ~600); the dense solver refuses
+ * more than SWKDD_DENSE_LIMIT_N (2 n^2 doubles of memory). */
+#define SWKDD_DENSE_MAX_N 600
 #define SWKDD_DENSE_LIMIT_N 8000
 /* swkdd_eigs fails with SWKDD_ERR_NUMERIC above this max_residual. A wrong solve gives
  * ~1; a correct one ~1e-5 on small meshes and ~1e-3 on 50k-vertex skulls at the default

@@ -134,7 +134,7 @@ static double sphere_error(const problem *p, int lmax, double spread, const char
 
 static void test_sphere_spectrum(void)
 {
-    /* Refinement 3 (642 vertices, dense path) and 4 (2562, block path) with k = 25 =
+    /* Refinement 3 (642 vertices) and 4 (2562), through swkdd_eigs (block path), k = 25 =
      * l 0..4. Stated tolerances: cluster means within 5% / 1.5%, and the error must fall
      * by at least 3x per refinement (P1 elements converge O(h^2): ~4x). */
     problem p3, p4;
