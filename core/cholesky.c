@@ -387,10 +387,9 @@ static int solve_rows(const swkdd_chol *c, v8d *y, int ld8)
 double *swkdd_chol_work_alloc(int n, int b)
 {
     size_t ld = (size_t)(b + CHUNK - 1) / CHUNK * CHUNK;
-    size_t bytes = (size_t)n * ld * sizeof(double);
-    if ((size_t)n && bytes / (size_t)n / sizeof(double) != ld)
+    if (n < 0 || (size_t)n > (size_t)-1 / ld)
         return NULL;
-    return aligned_alloc(sizeof(v8d), bytes ? bytes : sizeof(v8d));
+    return swkdd_alloc_big((size_t)n * ld, sizeof(double)); /* 64-byte aligned rows */
 }
 
 int swkdd_chol_solve_block(const swkdd_chol *c, int b, double *x, int ldx,

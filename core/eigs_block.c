@@ -467,12 +467,12 @@ static void krylov_free(krylov *kr)
 static int krylov_alloc(krylov *kr)
 {
     size_t n = (size_t)kr->n, cols = (size_t)kr->ldh;
-    kr->q = swkdd_alloc_array(n * cols, sizeof *kr->q);
+    kr->q = swkdd_alloc_big(n * cols, sizeof *kr->q);
     kr->h = swkdd_calloc_array(cols * cols, sizeof *kr->h);
     kr->e = swkdd_calloc_array((size_t)kr->b * cols, sizeof *kr->e);
     kr->coef = swkdd_alloc_array(cols * kr->b, sizeof *kr->coef);
     kr->scratch = swkdd_alloc_array(cols * kr->b, sizeof *kr->scratch);
-    kr->qf = swkdd_alloc_array(n * cols, sizeof *kr->qf);
+    kr->qf = swkdd_alloc_big(n * cols, sizeof *kr->qf);
     kr->wf = swkdd_alloc_array(n * kr->b, sizeof *kr->wf);
     kr->cf = swkdd_alloc_array(cols * kr->b, sizeof *kr->cf);
     kr->work = swkdd_chol_work_alloc(kr->n, kr->b);
@@ -607,7 +607,7 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
     double *theta = swkdd_alloc_array((size_t)kr.ldh, sizeof *theta);
     double *res = swkdd_alloc_array((size_t)kr.ldh, sizeof *res);
     double *y = swkdd_alloc_array((size_t)kr.ldh * kr.ldh, sizeof *y);
-    double *tmp = swkdd_alloc_array((size_t)n * keep, sizeof *tmp);
+    double *tmp = swkdd_alloc_big((size_t)n * keep, sizeof *tmp);
     int rc = -1, restarts = 0;
     if (!theta || !res || !y || !tmp || krylov_alloc(&kr) < 0) {
         swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver (n = %d)", n);

@@ -90,6 +90,12 @@ typedef struct {
 int swkdd_laplacian_intrinsic(const swkdd_mesh *mesh, swkdd_csc *L, double *mass,
                               swkdd_intrinsic_info *info, swkdd_error *error);
 
+/* ---- Large working arrays (spectral_alloc.c) --------------------------------------- */
+
+/* n * size bytes, 64-byte aligned, and from 4 MB on 2 MB-aligned with transparent huge
+ * pages requested; NULL on overflow or OOM. Free with free(). */
+void *swkdd_alloc_big(size_t n, size_t size);
+
 /* ---- Cholesky of L - sigma M (cholesky.c) ------------------------------------------ */
 
 typedef struct swkdd_chol swkdd_chol;
