@@ -96,7 +96,7 @@ static int link_condition_holds(swkdd_simplifier *s, uint32_t a, uint32_t b, int
     int b_bnd = (s->flag[b] & SIMPLIFY_BOUNDARY) != 0;
     if (a_bnd && b_bnd && nshared == 2)
         return 0; /* an inner edge between two boundary points: would pinch */
-    uint32_t first = ++s->stamp, second = ++s->stamp;
+    uint32_t first = simplify_stamp(s), second = ++s->stamp;
     mark_neighbours(s, a, first);
     int common = 0;
     FOR_CORNERS(s, b, c) {

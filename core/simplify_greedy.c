@@ -27,7 +27,7 @@ static int is_current(const swkdd_simplifier *s, const swkdd_collapse *c)
  * how many, or (size_t)-1 on OOM. */
 static size_t ring_of(swkdd_simplifier *s, uint32_t v, simplify_ring *r)
 {
-    uint32_t stamp = ++s->stamp;
+    uint32_t stamp = simplify_stamp(s);
     size_t n = 0;
     FOR_CORNERS(s, v, c) {
         if (s->dead[c / 3])

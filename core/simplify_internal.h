@@ -42,6 +42,18 @@ typedef struct {
 #define FOR_CORNERS(s, v, c) \
     for (uint32_t c = (s)->head[v]; c != SIMPLIFY_NONE; c = (s)->next[c])
 
+/* A fresh stamp for s->mark; before the counter could wrap, the marks are cleared so no
+ * old mark can pass for a new one. At least one more ++s->stamp is safe after it. */
+static inline uint32_t simplify_stamp(swkdd_simplifier *s)
+{
+    if (s->stamp >= UINT32_MAX - 4) {
+        for (size_t v = 0; v < s->m->nv; v++)
+            s->mark[v] = 0;
+        s->stamp = 0;
+    }
+    return ++s->stamp;
+}
+
 static inline const double *simplify_pos(const swkdd_simplifier *s, uint32_t v)
 {
     return s->m->xyz + 3 * (size_t)v;
