@@ -128,16 +128,20 @@ void swkdd_simplify_evaluate(const swkdd_simplifier *s, uint32_t a, uint32_t b,
     c->cost = cost > 0.0 ? (float)cost : 0.0f; /* < 0 is rounding; NaN needs NaN input */
 }
 
-/* Unlinks the corners of dead faces from v's list. */
-static void prune(swkdd_simplifier *s, uint32_t v)
+/* Unlinks the corners of dead faces from v's list; returns how many faces are left. */
+static size_t prune(swkdd_simplifier *s, uint32_t v)
 {
     uint32_t *link = &s->head[v];
+    size_t n = 0;
     while (*link != NONE) {
-        if (s->dead[*link / 3])
+        if (s->dead[*link / 3]) {
             *link = s->next[*link];
-        else
+        } else {
             link = &s->next[*link];
+            n++;
+        }
     }
+    return n;
 }
 
 void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3])
@@ -161,9 +165,10 @@ void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const dou
         s->head[a] = s->head[b];
         s->head[b] = NONE;
     }
-    prune(s, a);
-    for (int k = 0; k < 2; k++)
-        if (opp[k] != NONE)
+    if (prune(s, a) > SIMPLIFY_MAX_VALENCE)
+        s->flag[a] |= SIMPLIFY_FROZEN;
+    for (int k = 0; k < 2; k++) /* frozen lists are never walked: a hub's stays as is */
+        if (opp[k] != NONE && !(s->flag[opp[k]] & SIMPLIFY_FROZEN))
             prune(s, opp[k]);
     quadric_accumulate(&s->q[a], &s->q[b]);
     memcpy(s->m->xyz + 3 * (size_t)a, p, 3 * sizeof *p);
@@ -205,7 +210,10 @@ static void init_connectivity(swkdd_simplifier *s, const swkdd_edges *e, const u
     for (size_t c = 3 * m->nf; c-- > 0;) {
         s->next[c] = s->head[m->tri[c]];
         s->head[m->tri[c]] = (uint32_t)c;
+        if (++s->version[m->tri[c]] > SIMPLIFY_MAX_VALENCE) /* versions count faces here */
+            s->flag[m->tri[c]] |= SIMPLIFY_FROZEN;
     }
+    memset(s->version, 0, m->nv * sizeof *s->version);
     for (size_t f = 0; f < m->nf; f++) { /* a repeated vertex: the face is not a triangle */
         const uint32_t *t = m->tri + 3 * f;
         s->dead[f] = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];

@@ -19,7 +19,8 @@
 
 static int is_current(const swkdd_simplifier *s, const swkdd_collapse *c)
 {
-    return (s->flag[c->a] & SIMPLIFY_ALIVE) && (s->flag[c->b] & SIMPLIFY_ALIVE) &&
+    unsigned char fa = s->flag[c->a], fb = s->flag[c->b];
+    return (fa & SIMPLIFY_ALIVE) && (fb & SIMPLIFY_ALIVE) && !((fa | fb) & SIMPLIFY_FROZEN) &&
            (uint16_t)s->version[c->a] == c->va && (uint16_t)s->version[c->b] == c->vb;
 }
 
@@ -62,6 +63,8 @@ static int refresh_best(swkdd_simplifier *s, uint32_t v, const swkdd_collapse *a
 {
     swkdd_collapse *best = &s->best[v];
     best->a = NONE;
+    if (s->flag[v] & SIMPLIFY_FROZEN) /* frozen by a merge that made it a hub */
+        return 0;
     size_t n = ring_of(s, v, &s->ring);
     if (n == (size_t)-1)
         return -1;
@@ -90,19 +93,22 @@ static int update_around(swkdd_simplifier *s, uint32_t a, uint32_t b)
     size_t n = ring_of(s, a, &s->around);
     if (n == (size_t)-1)
         return -1;
+    int hub = (s->flag[a] & SIMPLIFY_FROZEN) != 0; /* the merge made a a hub: no edges */
     swkdd_collapse *best_a = &s->best[a];
     best_a->a = NONE;
     for (size_t k = 0; k < n; k++) {
         uint32_t w = s->around.v[k], partner = best_partner(s, w);
         swkdd_collapse c;
         double p[3];
-        swkdd_simplify_evaluate(s, a, w, &c, p);
-        if (best_a->a == NONE || collapse_less(&c, best_a))
-            *best_a = c;
+        if (!hub) {
+            swkdd_simplify_evaluate(s, a, w, &c, p);
+            if (best_a->a == NONE || collapse_less(&c, best_a))
+                *best_a = c;
+        }
         if (partner == NONE || partner == a || partner == b) {
             if (refresh_best(s, w, NULL) < 0)
                 return -1;
-        } else if (collapse_less(&c, &s->best[w])) {
+        } else if (!hub && collapse_less(&c, &s->best[w])) {
             s->best[w] = c;
             if (collapse_heap_push(&s->heap, &c) < 0)
                 return -1;

@@ -14,6 +14,10 @@
 #include "quadric.h"
 
 #define SIMPLIFY_NONE UINT32_MAX
+/* Vertices with more faces than this are frozen: every collapse next to such a hub would
+ * cost a walk of all its faces, and a hostile fan of a million triangles would take
+ * hours. Real meshes have valences near 6. */
+#define SIMPLIFY_MAX_VALENCE 256
 
 enum { SIMPLIFY_ALIVE = 1, SIMPLIFY_BOUNDARY = 2, SIMPLIFY_FROZEN = 4 };
 

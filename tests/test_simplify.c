@@ -346,6 +346,33 @@ static void test_determinism_and_errors(void)
     CHECK(swkdd_mesh_simplify(NULL, 10, &err) < 0 && err.code == SWKDD_ERR_USAGE, "NULL mesh");
 }
 
+/* A double cone of 20,000 triangles around each of two apices: hubs of that valence are
+ * frozen, the rim still simplifies, and (the point) it finishes in moments rather than
+ * walking 20,000 faces at every collapse next to an apex. */
+static void test_hub_vertices(void)
+{
+    const int n = 20000;
+    meshgen_buf b;
+    memset(&b, 0, sizeof b);
+    for (int i = 0; i < n; i++)
+        meshgen_vertex(&b, cos(2 * M_PI * i / n), sin(2 * M_PI * i / n), 0);
+    uint32_t top = meshgen_vertex(&b, 0, 0, 1), bottom = meshgen_vertex(&b, 0, 0, -1);
+    for (uint32_t i = 0; i < (uint32_t)n; i++) {
+        uint32_t j = (i + 1) % (uint32_t)n;
+        meshgen_face(&b, top, i, j);
+        meshgen_face(&b, bottom, j, i);
+    }
+    swkdd_mesh *m = meshgen_finish(&b);
+    CHECK(simplify(m, 1000) == 0, "simplify");
+    swkdd_topology t = topology_of(m);
+    CHECK(t.euler == 2 && t.boundary_edges == 0 && t.nonmanifold_edges == 0, "euler %ld",
+          t.euler);
+    CHECK(swkdd_mesh_face_count(m) < 2 * (size_t)n, "the rim simplified: %zu faces",
+          swkdd_mesh_face_count(m));
+    CHECK(shape_of(m).inward == 0, "no inside-out faces");
+    swkdd_mesh_free(m);
+}
+
 /* Above 250,000 faces the first collapses are chosen by multiple choice: the result must
  * be as good and as deterministic as the greedy one. */
 static void test_large_mesh_path(void)
@@ -436,6 +463,7 @@ int main(void)
     test_nonmanifold_left_alone();
     test_determinism_and_errors();
     test_large_mesh_path();
+    test_hub_vertices();
     test_skull_quarter();
     return check_report("test_simplify");
 }
