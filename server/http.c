@@ -178,11 +178,16 @@ void http_error(http_request *r, const swkdd_error *e, json_t *detail)
 
 void http_complete(http_request *r)
 {
+    /* Once resumed, the connection may be answered and the request freed at once on an
+     * HTTP thread, so nothing of r is touched after the resume (not even its mutex). A
+     * suspended connection cannot complete, so resuming after the unlock is safe. */
     pthread_mutex_lock(&r->mu);
     r->done = 1;
-    if (r->suspended)
-        MHD_resume_connection(r->conn);
+    int suspended = r->suspended;
+    struct MHD_Connection *conn = r->conn;
     pthread_mutex_unlock(&r->mu);
+    if (suspended)
+        MHD_resume_connection(conn);
 }
 
 static enum MHD_Result send_response(http_request *r)
@@ -349,8 +354,13 @@ static int early_checks(http_server *hs, http_request *r)
     }
     const char *cl = http_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
     if (cl && strtoull(cl, NULL, 10) > hs->opt.max_body) {
+        /* A client waiting for "100 Continue" gets the 413 before sending anything. One
+         * that sends the body anyway would see a reset if we closed now with its data
+         * unread, so a moderately oversized body is read (and dropped) first. */
+        const char *expect = http_header(r, MHD_HTTP_HEADER_EXPECT);
         r->too_large = 1;
-        return 1;
+        return (expect && strcasestr(expect, "100-continue")) ||
+               strtoull(cl, NULL, 10) > hs->opt.max_body + ((size_t)64 << 20);
     }
     if (hs->opt.routes[r->route].needs_ready && hs->opt.is_ready &&
         !hs->opt.is_ready(hs->opt.ctx)) {

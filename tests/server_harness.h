@@ -114,6 +114,10 @@ static inline int daemon_stop(daemon_t *d)
     int status = 0;
     waitpid(d->pid, &status, 0);
     d->pid = 0;
+    if (!WIFEXITED(status))
+        fprintf(stderr, "harness: the daemon was killed by signal %d\n", WTERMSIG(status));
+    else if (WEXITSTATUS(status))
+        fprintf(stderr, "harness: the daemon exited with status %d\n", WEXITSTATUS(status));
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
