@@ -41,44 +41,58 @@ void swkdd_eigs_fix_signs(int n, int k, double *evecs)
 
 #define RESIDUAL_CHUNK 8 /* eigenvectors per pass over L: more thrash the cache */
 
-/* r = L phi - lambda M phi for RESIDUAL_CHUNK vectors at once, row-major (one vertex's
- * values contiguous), so each matrix entry drives a short vectorisable loop: one pass over
- * L per chunk instead of one per vector. Returns the worst relative residual. */
+/* For RESIDUAL_CHUNK vectors at once: r = L phi - lambda M phi and the magnitude of the
+ * terms that make it, s = |L| |phi| + |lambda| M |phi|, row-major (one vertex's values
+ * contiguous), so each matrix entry drives short vectorisable loops: one pass over L per
+ * chunk instead of one per vector. Returns the worst ||r|| / ||s|| (see
+ * swkdd_eigs_residual). */
 static double residual_chunk(const swkdd_csc *L, const double *mass, double mass_floor,
                              int nq, const double *evals, const double *evecs,
-                             double *restrict x, double *restrict r)
+                             double *restrict x, double *restrict r, double *restrict s)
 {
     int n = L->n;
     for (int i = 0; i < n; i++)
         for (int q = 0; q < nq; q++) {
-            x[(size_t)i * RESIDUAL_CHUNK + q] = evecs[(size_t)q * n + i];
-            r[(size_t)i * RESIDUAL_CHUNK + q] = -evals[q] * mass[i] * evecs[(size_t)q * n + i];
+            double v = evecs[(size_t)q * n + i], mv = evals[q] * mass[i] * v;
+            x[(size_t)i * RESIDUAL_CHUNK + q] = v;
+            r[(size_t)i * RESIDUAL_CHUNK + q] = -mv;
+            s[(size_t)i * RESIDUAL_CHUNK + q] = fabs(mv);
         }
     for (int j = 0; j < n; j++) {
         const double *restrict xj = x + (size_t)j * RESIDUAL_CHUNK;
         double *restrict rj = r + (size_t)j * RESIDUAL_CHUNK;
+        double *restrict sj = s + (size_t)j * RESIDUAL_CHUNK;
         int last = L->colptr[j + 1] - 1; /* the diagonal: last in its column */
         for (int p = L->colptr[j]; p < last; p++) {
             int i = L->rowind[p]; /* i < j */
-            double v = L->val[p];
+            double v = L->val[p], av = fabs(v);
             const double *restrict xi = x + (size_t)i * RESIDUAL_CHUNK;
             double *restrict ri = r + (size_t)i * RESIDUAL_CHUNK;
+            double *restrict si = s + (size_t)i * RESIDUAL_CHUNK;
             for (int q = 0; q < RESIDUAL_CHUNK; q++) {
                 ri[q] += v * xj[q];
                 rj[q] += v * xi[q];
+                si[q] += av * fabs(xj[q]);
+                sj[q] += av * fabs(xi[q]);
             }
         }
-        for (int q = 0; q < RESIDUAL_CHUNK; q++)
-            rj[q] += L->val[last] * xj[q];
-    }
-    double sum[RESIDUAL_CHUNK] = {0}, worst = 0.0;
-    for (int i = 0; i < n; i++)
-        for (int q = 0; q < nq; q++) {
-            double ri = r[(size_t)i * RESIDUAL_CHUNK + q];
-            sum[q] += ri * ri / fmax(mass[i], mass_floor);
+        double d = L->val[last];
+        for (int q = 0; q < RESIDUAL_CHUNK; q++) {
+            rj[q] += d * xj[q];
+            sj[q] += fabs(d * xj[q]);
         }
+    }
+    double rsum[RESIDUAL_CHUNK] = {0}, ssum[RESIDUAL_CHUNK] = {0}, worst = 0.0;
+    for (int i = 0; i < n; i++) {
+        double w = 1.0 / fmax(mass[i], mass_floor);
+        for (int q = 0; q < nq; q++) {
+            double ri = r[(size_t)i * RESIDUAL_CHUNK + q], si = s[(size_t)i * RESIDUAL_CHUNK + q];
+            rsum[q] += ri * ri * w;
+            ssum[q] += si * si * w;
+        }
+    }
     for (int q = 0; q < nq; q++) {
-        double rel = sqrt(sum[q]) / fmax(1.0, fabs(evals[q]));
+        double rel = ssum[q] > 0.0 ? sqrt(rsum[q] / ssum[q]) : (rsum[q] > 0.0 ? INFINITY : 0.0);
         if (!(rel <= worst)) /* NaN propagates */
             worst = rel;
     }
@@ -99,16 +113,19 @@ static void *residual_run(void *arg)
     int n = j->L->n;
     double *x = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *x);
     double *r = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *r);
-    j->worst = x && r ? 0.0 : NAN;
-    for (int q0 = j->first * RESIDUAL_CHUNK; x && r && q0 < j->k; q0 += j->step * RESIDUAL_CHUNK) {
+    double *s = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *s);
+    j->worst = x && r && s ? 0.0 : NAN;
+    for (int q0 = j->first * RESIDUAL_CHUNK; x && r && s && q0 < j->k;
+         q0 += j->step * RESIDUAL_CHUNK) {
         int nq = j->k - q0 < RESIDUAL_CHUNK ? j->k - q0 : RESIDUAL_CHUNK;
         double w = residual_chunk(j->L, j->mass, j->mass_floor, nq, j->evals + q0,
-                                  j->evecs + (size_t)q0 * n, x, r);
+                                  j->evecs + (size_t)q0 * n, x, r, s);
         if (!(w <= j->worst))
             j->worst = w;
     }
     free(x);
     free(r);
+    free(s);
     return NULL;
 }
 

@@ -54,7 +54,8 @@ int swkdd_laplacian_build(const swkdd_mesh *mesh, swkdd_laplacian kind, swkdd_cs
 typedef struct {
     int solves;          /* linear solves with the factorisation */
     int iterations;      /* outer iterations/restarts */
-    double max_residual; /* max_i ||L phi_i - lambda_i M phi_i|| / max(1, |lambda_i|) */
+    double max_residual; /* max_i ||L phi_i - lambda_i M phi_i|| relative to the terms'
+                          * size (swkdd_eigs_residual in spectral.h) */
     const char *method;  /* "arpack-shift-invert", "dense-dsygvd", ... */
 } swkdd_eigs_info;
 

@@ -162,21 +162,21 @@ int swkdd_eigs_block(const swkdd_csc *L, const double *mass, int k, double *eval
  * more than SWKDD_DENSE_LIMIT_N (2 n^2 doubles of memory). */
 #define SWKDD_DENSE_MAX_N 600
 #define SWKDD_DENSE_LIMIT_N 8000
-/* swkdd_eigs fails with SWKDD_ERR_NUMERIC above this max_residual. A wrong solve gives
- * ~1; a correct one ~1e-5 on small meshes and ~1e-3 on 50k-vertex skulls at the default
- * block tolerance (the M^-1 norm weighs the high-frequency error the tolerance leaves). */
-#define SWKDD_RESIDUAL_MAX 2e-2
+/* swkdd_eigs fails with SWKDD_ERR_NUMERIC above this max_residual (see
+ * swkdd_eigs_residual): a wrong solve gives ~1. */
+#define SWKDD_RESIDUAL_MAX 1e-3
 
 /* Shared post-processing (eigs.c): flips each vector so that its entry of largest
  * magnitude (lowest index on ties) is positive. */
 void swkdd_eigs_fix_signs(int n, int k, double *evecs);
 
-/* max_i ||L phi_i - lambda_i M phi_i|| / max(1, |lambda_i|) for M-normalised phi_i, in
- * the M^-1 norm (sqrt(sum r_j^2 / m_j): the dual of the M-norm, i.e. the 2-norm of the
- * residual of the equivalent standard problem), so it does not shrink with n. Masses in
- * the norm are floored at SWKDD_RESIDUAL_MASS_FLOOR of the mean: a vertex touching only
- * needles (mass 1e-14 of the mean on real skulls) would otherwise weigh its rounding
- * 1e7 times, though its mass makes it irrelevant to everything downstream. */
+/* max_i ||L phi_i - lambda_i M phi_i|| / || |L| |phi_i| + |lambda_i| M |phi_i| ||: the
+ * residual relative to the size of the terms that cancel in it (a normwise form of the
+ * Oettli-Prager backward error), in the M^-1 norm (sqrt(sum r_j^2 / m_j), the dual of
+ * the M-norm) with masses floored at SWKDD_RESIDUAL_MASS_FLOOR of the mean. Plain
+ * ||r|| / |lambda| is no good on real skulls: cotangents of needles reach 1e5, so an
+ * eigenvector correct to 1e-8 in the M-norm (what the descriptor uses) still leaves
+ * residuals of ~10 there. A correct pair scores ~1e-9..1e-6, garbage ~1. */
 #define SWKDD_RESIDUAL_MASS_FLOOR 1e-3
 double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
                            const double *evals, const double *evecs);

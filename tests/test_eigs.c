@@ -413,6 +413,31 @@ static void test_intrinsic_sphere(void)
     swkdd_mesh_free(m);
 }
 
+static void test_residual_detects_garbage(void)
+{
+    /* The residual check (swkdd_eigs_residual) on the dense oracle's pairs is tiny; with
+     * the eigenvalues shifted by 1%, or a vector replaced by a mix of two, it is large.
+     * Stated: exact < 1e-10, garbage > 1e-3 (= SWKDD_RESIDUAL_MAX, swkdd_eigs's limit). */
+    problem d;
+    swkdd_mesh *m = jittered_sphere(2);
+    if (setup(&d, m, SWKDD_LAPLACIAN_COTAN, 20, swkdd_eigs_dense) == 0) {
+        double exact = swkdd_eigs_residual(&d.L, d.mass, 20, d.evals, d.evecs);
+        CHECK(exact < 1e-10, "exact pairs: residual %.3g", exact);
+        double ev[20];
+        for (int i = 0; i < 20; i++)
+            ev[i] = d.evals[i] * 1.01;
+        double shifted = swkdd_eigs_residual(&d.L, d.mass, 20, ev, d.evecs);
+        CHECK(shifted > SWKDD_RESIDUAL_MAX, "eigenvalues off by 1%%: residual %.3g", shifted);
+        double *v = d.evecs + 5 * (size_t)d.n, *w = d.evecs + 12 * (size_t)d.n;
+        for (int i = 0; i < d.n; i++)
+            v[i] = (v[i] + w[i]) / sqrt(2.0);
+        double mixed = swkdd_eigs_residual(&d.L, d.mass, 20, d.evals, d.evecs);
+        CHECK(mixed > SWKDD_RESIDUAL_MAX, "mixed vector: residual %.3g", mixed);
+    }
+    release(&d);
+    swkdd_mesh_free(m);
+}
+
 static void test_factor_shift_retry(void)
 {
     /* A path-graph Laplacian made slightly indefinite at one vertex (like rounding in a
@@ -456,5 +481,6 @@ int main(void)
     test_threads();
     test_intrinsic_sphere();
     test_factor_shift_retry();
+    test_residual_detects_garbage();
     return check_report("test_eigs");
 }
