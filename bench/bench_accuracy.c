@@ -6,9 +6,12 @@
  * scale, Gaussian vertex noise of 0.1 mean edge length (RMS), five small holes, and
  * re-encoding in every format — and each perturbed copy is searched against the
  * gallery. Reported per perturbation: similarity to its source (mean, min) and how often
- * the source ranks first. openforge_skull_c and _d are one identity (near-duplicates).
+ * the source ranks first. openforge_skull_c and _d are one identity (near-duplicates), and
+ * so are odedstein_skull and odedstein_skull_low (one skull at two resolutions).
  * Usage: bench_accuracy DATA_DIR [--laplacian L] [--max-vertices N] [--variant V]
- *        [--samples M] [--k K] [--verbose]
+ *        [--samples M] [--k K] [--verbose] [--quick]
+ * --quick leaves out the re-encodings (the slowest part, and the least informative once
+ * the readers are known to be exact).
  */
 #include <dirent.h>
 #include <stdio.h>
@@ -19,7 +22,7 @@
 #include "perturb.h"
 #include "swkdd.h"
 
-enum { MAX_SKULLS = 64, PERTURBATIONS = 14 };
+enum { MAX_SKULLS = 64, PERTURBATIONS = 14, FIRST_ENCODING = 7 };
 
 typedef struct {
     const char *name;
@@ -52,11 +55,15 @@ typedef struct {
     int identity;
 } skull;
 
-/* c and d are one identity; every other file its own. */
+/* One physical skull, one identity: openforge c and d are near-duplicates (the issue
+ * says to treat them as one), and odedstein_skull and _low are the same skull at 50k and
+ * 5k vertices (data/skulls/ATTRIBUTION.md). Every other file is its own. */
 static int identity_of(const char *name, int index)
 {
     if (strstr(name, "openforge_skull_c") || strstr(name, "openforge_skull_d"))
         return 1000;
+    if (strstr(name, "odedstein_skull"))
+        return 1001;
     return index;
 }
 
@@ -94,7 +101,8 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, int p, int seed)
 }
 
 /* Rank-1 identity of a query: the gallery skull with the highest similarity. */
-static int best_match(const swkdd_descriptor *q, skull *g, int n, swkdd_variant v)
+static int best_match(const swkdd_descriptor *q, skull *g, int n, swkdd_variant v,
+                      double *best_similarity)
 {
     int best = -1;
     double best_s = -1.0;
@@ -105,6 +113,7 @@ static int best_match(const swkdd_descriptor *q, skull *g, int n, swkdd_variant 
             best = i;
         }
     }
+    *best_similarity = best_s;
     return best;
 }
 
@@ -176,7 +185,7 @@ int main(int argc, char **argv)
     swkdd_params p;
     swkdd_params_init(&p);
     swkdd_variant v = SWKDD_VARIANT_SWKDD;
-    int verbose = 0;
+    int verbose = 0, quick = 0;
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--laplacian") && i + 1 < argc)
             swkdd_laplacian_from_name(argv[++i], &p.laplacian);
@@ -190,6 +199,8 @@ int main(int argc, char **argv)
             swkdd_variant_from_name(argv[++i], &v);
         else if (!strcmp(argv[i], "--verbose"))
             verbose = 1;
+        else if (!strcmp(argv[i], "--quick"))
+            quick = 1;
     }
     printf("params: k=%d samples=%d bins=%d laplacian=%s max_vertices=%zu variant=%s\n", p.k,
            p.samples, p.bins, swkdd_laplacian_name(p.laplacian), p.max_vertices,
@@ -200,23 +211,26 @@ int main(int argc, char **argv)
     print_gallery_spread(g, n, v);
     printf("%-18s %8s %8s %8s\n", "perturbation", "sim_mean", "sim_min", "top1");
     int total_top1 = 0, total = 0, decimation_ok = 1;
-    for (int pi = 0; pi < PERTURBATIONS; pi++) {
+    for (int pi = 0; pi < (quick ? FIRST_ENCODING : PERTURBATIONS); pi++) {
         double sum = 0, lo = 1;
         int top1 = 0, count = 0;
         for (int i = 0; i < n; i++) {
             swkdd_error err;
             swkdd_mesh *m = make_perturbed(g[i].mesh, pi, i + 1);
             swkdd_descriptor *d = m ? swkdd_describe(m, &p, &err) : NULL;
-            double s = 0;
-            int hit = 0;
+            double s = 0, best_s = 0;
+            int hit = 0, b = -1;
             if (d) {
                 swkdd_compare(d, g[i].desc, v, NULL, &s, NULL);
-                int b = best_match(d, g, n, v);
+                b = best_match(d, g, n, v, &best_s);
                 hit = b >= 0 && g[b].identity == g[i].identity;
             }
-            if (verbose)
-                printf("    %-26s %-18s %.4f %s%s\n", g[i].name, perturbations[pi].name, s,
-                       hit ? "rank 1" : "MISSED", d ? "" : " (describe failed)");
+            if (verbose && hit)
+                printf("    %-26s %-18s %.4f rank 1\n", g[i].name, perturbations[pi].name, s);
+            else if (verbose)
+                printf("    %-26s %-18s %.4f MISSED: %s %.4f%s\n", g[i].name,
+                       perturbations[pi].name, s, b >= 0 ? g[b].name : "-", best_s,
+                       d ? "" : " (describe failed)");
             sum += s;
             lo = s < lo ? s : lo;
             top1 += hit;
