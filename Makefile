@@ -81,6 +81,7 @@ test-sanitize:
 
 bench: deps all
 	$(B)/bench/bench_speed data/skulls
+	$(B)/bench/bench_search $(B)/swkdd
 
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls

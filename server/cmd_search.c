@@ -93,7 +93,7 @@ static int via_db(const char *db, const char *file, const char *bytes, size_t si
                   swkdd_variant v, json_t **out)
 {
     swkdd_error e = {0};
-    registry *g = registry_open(db, 0, NULL, &e);
+    registry *g = registry_open(db, STORE_READONLY, NULL, &e); /* never writes, never checkpoints */
     if (!g || registry_load(g, &e) < 0) {
         fprintf(stderr, "swkdd: %s\n", e.text);
         registry_close(g);
