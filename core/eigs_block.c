@@ -74,6 +74,10 @@ typedef struct {
     int since_global;  /* blocks since the last global orthogonalisation pass */
     double theta_max;  /* largest theta seen (||T q|| and Ritz values) */
     int solves;
+    /* Rayleigh-Ritz workspace (ldh-sized): the reduced H, its reflectors, T's vectors */
+    double *rr_a, *rr_z, *rr_tau, *rr_w, *rr_d, *rr_e, *rr_eq, *rr_ey;
+    lapack_int *rr_support;
+    int rr_m, rr_nvec;
     swkdd_eigs_block_stats st;
 } krylov;
 
@@ -343,60 +347,52 @@ static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
     return 0;
 }
 
-/* The nvec largest eigenpairs of the symmetric m x m matrix a (destroyed): tridiagonal
- * reduction, MRRR on the wanted index range (dstemr), back-transformation of those
- * vectors only. (dsyevr takes the slow bisection + inverse iteration path for index
- * ranges.) Eigenvalues ascending in w[0..nvec), vectors in z (m x nvec). */
-static int top_eigenpairs(int m, int nvec, double *a, double *w, double *z)
-{
-    double *d = malloc((size_t)m * sizeof *d), *e = malloc((size_t)m * sizeof *e);
-    double *tau = malloc((size_t)m * sizeof *tau);
-    lapack_int *support = malloc(2 * (size_t)m * sizeof *support), found = 0, tryrac = 1;
-    int rc = -1;
-    if (d && e && tau && support && LAPACKE_dsytrd(LAPACK_COL_MAJOR, 'U', m, a, m, d, e, tau) == 0 &&
-        LAPACKE_dstemr(LAPACK_COL_MAJOR, 'V', 'I', m, d, e, 0.0, 0.0, m - nvec + 1, m, &found, w,
-                       z, m, nvec, support, &tryrac) == 0 &&
-        found == nvec &&
-        LAPACKE_dormtr(LAPACK_COL_MAJOR, 'L', 'U', 'N', m, nvec, a, m, tau, z, m) == 0)
-        rc = 0;
-    free(d);
-    free(e);
-    free(tau);
-    free(support);
-    return rc;
-}
-
-/* Rayleigh-Ritz on the m applied columns, for the nvec largest Ritz values only: theta
- * descending in theta[0..nvec), vectors in y (m x nvec, column i for theta[i]), residual
- * estimates ||E y_i|| in res. */
-static int rayleigh_ritz(const krylov *kr, int m, int nvec, double *theta, double *y,
-                         double *res)
+/* Rayleigh-Ritz on the m applied columns for the nvec largest Ritz values. H = Q T Q' by
+ * Householder tridiagonalisation (dsytrd; the only m^3 part), then MRRR on the wanted
+ * index range of T (dstemr; dsyevr would take the slow bisection path for a range). The
+ * residual estimates need only E y_i = (E Q) z_i, so the Ritz vectors y = Q z are formed
+ * (ritz_vectors) only once they are used: at convergence or before a restart.
+ * theta descending in theta[0..nvec), residual estimates in res. */
+static int rayleigh_ritz(krylov *kr, int m, int nvec, double *theta, double *res)
 {
     int b = kr->b;
-    double *a = malloc((size_t)m * m * sizeof *a), *w = malloc((size_t)m * sizeof *w);
-    double *z = malloc((size_t)m * nvec * sizeof *z), *ey = malloc((size_t)b * nvec * sizeof *ey);
-    int rc = -1;
-    if (!a || !w || !z || !ey)
-        goto done;
+    double *a = kr->rr_a, *z = kr->rr_z, *tau = kr->rr_tau, *w = kr->rr_w;
+    double *d = kr->rr_d, *e = kr->rr_e, *eq = kr->rr_eq, *ey = kr->rr_ey;
+    lapack_int found = 0, tryrac = 1;
     for (int j = 0; j < m; j++)
         memcpy(a + (size_t)j * m, kr->h + (size_t)j * kr->ldh, (size_t)m * sizeof *a);
-    if (top_eigenpairs(m, nvec, a, w, z) < 0)
-        goto done;
+    if (LAPACKE_dsytrd(LAPACK_COL_MAJOR, 'U', m, a, m, d, e, tau) != 0 ||
+        LAPACKE_dstemr(LAPACK_COL_MAJOR, 'V', 'I', m, d, e, 0.0, 0.0, m - nvec + 1, m, &found, w,
+                       z, m, nvec, kr->rr_support, &tryrac) != 0 ||
+        found != nvec)
+        return -1;
+    /* (E Q)' = Q' E': apply Q' to the b columns of E'. */
+    for (int j = 0; j < m; j++)
+        for (int i = 0; i < b; i++)
+            eq[j + (size_t)i * m] = kr->e[i + (size_t)j * b];
+    if (LAPACKE_dormtr(LAPACK_COL_MAJOR, 'L', 'U', 'T', m, b, a, m, tau, eq, m) != 0)
+        return -1;
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, b, nvec, m, 1.0, eq, m, z, m, 0.0, ey,
+                b);
     for (int i = 0; i < nvec; i++) { /* ascending -> descending */
         theta[i] = w[nvec - 1 - i];
-        memcpy(y + (size_t)i * m, z + (size_t)(nvec - 1 - i) * m, (size_t)m * sizeof *y);
+        res[i] = cblas_dnrm2(b, ey + (size_t)(nvec - 1 - i) * b, 1);
     }
-    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, b, nvec, m, 1.0, kr->e, b, y, m, 0.0,
-                ey, b);
+    kr->rr_m = m;
+    kr->rr_nvec = nvec;
+    return 0;
+}
+
+/* The Ritz vectors y (m x nvec, column i for theta[i]) of the last rayleigh_ritz. */
+static int ritz_vectors(krylov *kr, double *y)
+{
+    int m = kr->rr_m, nvec = kr->rr_nvec;
+    if (LAPACKE_dormtr(LAPACK_COL_MAJOR, 'L', 'U', 'N', m, nvec, kr->rr_a, m, kr->rr_tau,
+                       kr->rr_z, m) != 0)
+        return -1;
     for (int i = 0; i < nvec; i++)
-        res[i] = cblas_dnrm2(b, ey + (size_t)i * b, 1);
-    rc = 0;
-done:
-    free(a);
-    free(w);
-    free(z);
-    free(ey);
-    return rc;
+        memcpy(y + (size_t)i * m, kr->rr_z + (size_t)(nvec - 1 - i) * m, (size_t)m * sizeof *y);
+    return 0;
 }
 
 /* Thick restart: the first p Ritz vectors become the basis, the next block follows
@@ -436,7 +432,7 @@ static double worst_residual(const double *theta, const double *res, int want)
 /* Columns to add before the next Rayleigh-Ritz step. The residual falls faster and faster
  * as the basis grows (superlinear convergence), so the rate seen so far overestimates the
  * distance, early on by far: aim one block short of the estimate and never jump more than
- * MAX_JUMP blocks. A check costs a few ms (top_eigenpairs); overshooting costs whole
+ * MAX_JUMP blocks. A check costs a few ms (rayleigh_ritz); overshooting costs whole
  * blocks. */
 #define MAX_JUMP 4
 #define FIRST_CHECK 3 /* x the wanted pairs: basis size of the first check */
@@ -462,6 +458,15 @@ static void krylov_free(krylov *kr)
     free(kr->work);
     free(kr->one);
     free(kr->mw);
+    free(kr->rr_a);
+    free(kr->rr_z);
+    free(kr->rr_tau);
+    free(kr->rr_w);
+    free(kr->rr_d);
+    free(kr->rr_e);
+    free(kr->rr_eq);
+    free(kr->rr_ey);
+    free(kr->rr_support);
 }
 
 static int krylov_alloc(krylov *kr)
@@ -478,8 +483,18 @@ static int krylov_alloc(krylov *kr)
     kr->work = swkdd_chol_work_alloc(kr->n, kr->b);
     kr->one = swkdd_alloc_array(n, sizeof *kr->one);
     kr->mw = swkdd_alloc_array(n * kr->b, sizeof *kr->mw);
+    kr->rr_a = swkdd_alloc_array(cols * cols, sizeof *kr->rr_a);
+    kr->rr_z = swkdd_alloc_array(cols * cols, sizeof *kr->rr_z);
+    kr->rr_tau = swkdd_alloc_array(cols, sizeof *kr->rr_tau);
+    kr->rr_w = swkdd_alloc_array(cols, sizeof *kr->rr_w);
+    kr->rr_d = swkdd_alloc_array(cols, sizeof *kr->rr_d);
+    kr->rr_e = swkdd_alloc_array(cols, sizeof *kr->rr_e);
+    kr->rr_eq = swkdd_alloc_array(cols * kr->b, sizeof *kr->rr_eq);
+    kr->rr_ey = swkdd_alloc_array(cols * kr->b, sizeof *kr->rr_ey);
+    kr->rr_support = swkdd_alloc_array(2 * cols, sizeof *kr->rr_support);
     return kr->q && kr->h && kr->e && kr->coef && kr->scratch && kr->qf && kr->wf && kr->cf &&
-                   kr->work && kr->one && kr->mw
+                   kr->work && kr->one && kr->mw && kr->rr_a && kr->rr_z && kr->rr_tau &&
+                   kr->rr_w && kr->rr_d && kr->rr_e && kr->rr_eq && kr->rr_ey && kr->rr_support
                ? 0
                : -1;
 }
@@ -574,12 +589,14 @@ static int iterate(krylov *kr, int want, int keep, const swkdd_eigs_block_opts *
         if (m < check_at && m + kr->b <= kr->mmax)
             continue;
         double t = swkdd_now_ms();
-        int nvec = m + kr->b > kr->mmax ? keep : want; /* a restart comes next: keep */
-        if (rayleigh_ritz(kr, m, nvec, theta, y, res) < 0)
+        int restart_next = m + kr->b > kr->mmax;
+        if (rayleigh_ritz(kr, m, restart_next ? keep : want, theta, res) < 0)
             return swkdd_error_set(error, SWKDD_ERR_NUMERIC, "Rayleigh-Ritz step failed");
-        kr->st.rr_ms += swkdd_now_ms() - t;
         kr->theta_max = fmax(kr->theta_max, theta[0]);
         double worst = worst_residual(theta, res, want);
+        if ((worst <= o->tol || restart_next) && ritz_vectors(kr, y) < 0)
+            return swkdd_error_set(error, SWKDD_ERR_NUMERIC, "Rayleigh-Ritz step failed");
+        kr->st.rr_ms += swkdd_now_ms() - t;
         if (worst <= o->tol)
             return m;
         check_at = m + next_check(worst, last_worst, m - last_m, o->tol, kr->b);
