@@ -27,6 +27,7 @@
 #include "progress.h"
 #include "registry.h"
 #include "sha256.h"
+#include "threads.h"
 
 #define RETRIES 30
 
@@ -316,6 +317,7 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
 static void *worker(void *arg)
 {
     enroll *en = arg;
+    compute_thread_init();
     for (;;) {
         int i = atomic_fetch_add(&en->next, 1);
         if (i >= en->n)
@@ -340,6 +342,8 @@ static int run(enroll *en, int jobs)
 {
     pthread_t t[64];
     int started = 0;
+    if (!en->server)
+        compute_threads_configure(jobs);
     progress_init(&en->prog, en->n);
     for (; started < jobs && started < 64; started++)
         if (pthread_create(&t[started], NULL, worker, en))

@@ -14,6 +14,7 @@
 #include "apperr.h"
 #include "internal.h"
 #include "record.h"
+#include "threads.h"
 
 typedef struct task {
     pool_fn fn;
@@ -63,6 +64,7 @@ static task *pop(lane *l)
 static void *worker(void *arg)
 {
     compute_pool *p = arg;
+    compute_thread_init();
     pthread_mutex_lock(&p->lock);
     for (;;) {
         while (!p->fg.n && !p->bg.n && !p->stopping)
@@ -102,6 +104,7 @@ compute_pool *pool_new(int workers, int capacity, swkdd_error *e)
     pthread_cond_init(&p->room, NULL);
     p->workers = workers;
     p->capacity = capacity;
+    compute_threads_configure(workers);
     for (; p->started < workers; p->started++)
         if (pthread_create(&p->threads[p->started], NULL, worker, p)) {
             swkdd_error_set(e, SWKDD_ERR_NOMEM, "pool: cannot start worker thread");
