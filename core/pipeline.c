@@ -22,9 +22,7 @@ static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *
     t->clean_ms = t1 - t0;
     st->vertices_before_simplify = m->nv;
     if (p->max_vertices && m->nv > p->max_vertices) {
-        /* faces scale with vertices (F ~ 2V on a closed surface): keep the ratio */
-        size_t target = (size_t)((double)m->nf * (double)p->max_vertices / (double)m->nv);
-        if (swkdd_mesh_simplify(m, target, e) < 0)
+        if (swkdd_mesh_simplify_to_vertices(m, p->max_vertices, e) < 0)
             return -1;
         swkdd_mesh_stats after;
         if (swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &after, e) < 0)
