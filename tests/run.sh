@@ -15,8 +15,8 @@ for t in "$B"/tests/test_* tests/*.test.sh; do
     if "$t" >"$log" 2>&1; then rc=0; else rc=$?; fi
     cat "$log"
     line=$(grep -E '^[^ ]*:? ?[0-9]+ passed, [0-9]+ failed' "$log" | tail -n 1)
-    p=$(echo "$line" | sed -nE 's/.* ?([0-9]+) passed, ([0-9]+) failed.*/\1/p')
-    f=$(echo "$line" | sed -nE 's/.* ?([0-9]+) passed, ([0-9]+) failed.*/\2/p')
+    p=$(echo "$line" | sed -nE 's/^(.*[^0-9])?([0-9]+) passed, ([0-9]+) failed.*/\2/p')
+    f=$(echo "$line" | sed -nE 's/^(.*[^0-9])?([0-9]+) passed, ([0-9]+) failed.*/\3/p')
     if [ -z "$line" ] || [ "$rc" -ne 0 ] && [ "${f:-0}" -eq 0 ]; then
         echo "!! $t exited with status $rc without reporting a failure"
         crashed=$((crashed + 1)); f=$(( ${f:-0} + 1 ))
