@@ -36,10 +36,11 @@ static double l1(const double *restrict a, const double *restrict b, int n)
     return (s0 + s1) + (s2 + s3);
 }
 
-/* Lower bounds of one tile: lb[r] = sum_b |tile[b][r] - q[b]|. */
+/* Lower bounds of one tile: lb[r] = sum_b |tile[b][r] - q[b]|; returns the smallest, so
+ * that a tile with no candidate costs no per-row work at all. */
 __attribute__((target_clones("avx2", "default")))
-static void tile_bounds(const float *restrict tile, int blocks, const float *restrict q,
-                        float *restrict lb)
+static float tile_bounds(const float *restrict tile, int blocks, const float *restrict q,
+                         float *restrict lb)
 {
     for (int r = 0; r < INDEX_TILE; r++)
         lb[r] = 0.0f;
@@ -49,6 +50,10 @@ static void tile_bounds(const float *restrict tile, int blocks, const float *res
         for (int r = 0; r < INDEX_TILE; r++)
             lb[r] += fabsf(col[r] - qb);
     }
+    float m = lb[0];
+    for (int r = 1; r < INDEX_TILE; r++)
+        m = lb[r] < m ? lb[r] : m;
+    return m;
 }
 
 static int filter_match(const skull_index *ix, size_t r, const index_filter *f)
@@ -178,7 +183,9 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
     double t = cutoff(&best, max_sum, margin);
     st.rows = ix->rows;
     for (size_t base = 0; base < ix->rows; base += INDEX_TILE) {
-        tile_bounds(ix->blk[v] + base * (size_t)ix->blocks, ix->blocks, qb, lb);
+        float least = tile_bounds(ix->blk[v] + base * (size_t)ix->blocks, ix->blocks, qb, lb);
+        if (!(least <= t)) /* (the unused tail of the last tile only lowers least) */
+            continue;
         size_t end = ix->rows - base < INDEX_TILE ? ix->rows - base : INDEX_TILE;
         for (size_t i = 0; i < end; i++) {
             if (!(lb[i] <= t))
