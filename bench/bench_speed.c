@@ -6,6 +6,9 @@
  * Each mesh runs in its own child process, so the peak RSS (getrusage of the child) is
  * that mesh's alone. Times are medians over several runs; "read" is parsing the file
  * bytes (already in memory), the other columns are the pipeline's own stage timings.
+ * A last section sweeps the vertex budget on odedstein_skull.obj: time, peak RSS and the
+ * similarity to the descriptor computed without a budget, which is what the default
+ * budget was chosen from.
  * Usage: bench_speed DATA_DIR [--max-vertices N] [--laplacian cotan|intrinsic] [--quick]
  */
 #include <dirent.h>
@@ -117,6 +120,82 @@ static void run_isolated(const char *label, const char *path, int sphere_n,
     fflush(stdout);
 }
 
+/* One budget of the sweep, in a child: prints time, RSS and similarity to `reference`. */
+static void budget_point(const char *path, const swkdd_params *base, size_t budget,
+                         const swkdd_descriptor *reference)
+{
+    int fd[2];
+    if (pipe(fd) < 0)
+        return;
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(fd[0]);
+        double out[3] = {-1, -1, 0};
+        char *data = NULL;
+        size_t size = 0;
+        swkdd_params p = *base;
+        p.max_vertices = budget;
+        if (cli_read_file(path, &data, &size, NULL) == 0) {
+            double t[3];
+            for (int r = 0; r < 3; r++) {
+                swkdd_descriptor *d = swkdd_describe_bytes(data, size, SWKDD_FORMAT_UNKNOWN,
+                                                           NULL, &p, NULL);
+                if (!d)
+                    break;
+                t[r] = swkdd_descriptor_timings(d)->total_ms;
+                out[2] = (double)swkdd_descriptor_stats(d)->vertices;
+                if (r == 0 && reference)
+                    swkdd_compare(d, reference, SWKDD_VARIANT_SWKDD, NULL, &out[1], NULL);
+                swkdd_descriptor_free(d);
+                if (r == 2) {
+                    qsort(t, 3, sizeof *t, compare_double);
+                    out[0] = t[1];
+                }
+            }
+        }
+        free(data);
+        ssize_t w = write(fd[1], out, sizeof out);
+        _exit(w == (ssize_t)sizeof out ? 0 : 1);
+    }
+    close(fd[1]);
+    double out[3] = {-1, -1, 0};
+    ssize_t got = read(fd[0], out, sizeof out);
+    close(fd[0]);
+    int status;
+    struct rusage ru;
+    wait4(pid, &status, 0, &ru);
+    if (got != (ssize_t)sizeof out || out[0] < 0) {
+        printf("  budget %-8zu FAILED\n", budget);
+        return;
+    }
+    char label[32] = "none";
+    if (budget)
+        snprintf(label, sizeof label, "%zu", budget);
+    printf("  budget %-8s %9.0f %9.1f %8.0f %10.4f\n", label, out[2], out[0],
+           ru.ru_maxrss / 1024.0, out[1]);
+}
+
+static void budget_sweep(const char *dir, const swkdd_params *base)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/odedstein_skull.obj", dir);
+    char *data = NULL;
+    size_t size = 0;
+    if (cli_read_file(path, &data, &size, NULL) < 0)
+        return;
+    swkdd_params p = *base;
+    p.max_vertices = 0;
+    swkdd_descriptor *reference =
+        swkdd_describe_bytes(data, size, SWKDD_FORMAT_UNKNOWN, NULL, &p, NULL);
+    free(data);
+    printf("\nvertex budget sweep on odedstein_skull.obj (similarity to no budget)\n");
+    printf("  %-15s %9s %9s %8s %10s\n", "", "vertices", "total_ms", "peakMB", "similarity");
+    static const size_t budgets[] = {5000, 10000, 15000, 20000, 30000, 40000, 0};
+    for (size_t i = 0; i < sizeof budgets / sizeof budgets[0]; i++)
+        budget_point(path, base, budgets[i], reference);
+    swkdd_descriptor_free(reference);
+}
+
 static int compare_names(const void *a, const void *b)
 {
     return strcmp(*(char *const *)a, *(char *const *)b);
@@ -186,6 +265,7 @@ int main(int argc, char **argv)
         if (i == 3)
             big_ms = ms, big_rss = rss;
     }
+    budget_sweep(argv[1], &p);
     printf("\ntargets: odedstein_skull.obj %.0f ms (<= 1000), %.0f MB (<= 300): %s\n", skull_ms,
            skull_rss, skull_ms >= 0 && skull_ms <= 1000 && skull_rss <= 300 ? "met" : "MISSED");
     if (!quick)
