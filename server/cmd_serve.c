@@ -44,7 +44,9 @@ static const char USAGE[] =
     "  --max-k N               largest k a search may ask for (default 1000)\n"
     "  --port-file PATH        write the bound port there once listening\n"
     "  --log-level L           debug, info, warn, error (default info)\n"
-    "  --quiet                 no per-request log lines\n";
+    "  --quiet                 no per-request log lines\n"
+    "  --allow-anonymous       /v1 routes without an API key (loopback only)\n"
+    "  --metrics-public        /metrics without an API key\n";
 
 void server_config_init(server_config *c)
 {
@@ -112,6 +114,8 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"port-file", OPT_STRING, &port_file, 0, 0},
         {"log-level", OPT_STRING, &level, 0, 0},
         {"quiet", OPT_FLAG, &quiet, 0, 1},
+        {"allow-anonymous", OPT_FLAG, &c->allow_anonymous, 0, 1},
+        {"metrics-public", OPT_FLAG, &c->metrics_public, 0, 1},
         {0},
     };
     char *pos[64];

@@ -36,6 +36,8 @@ typedef struct {
     size_t archive_max_entries;
     size_t archive_max_bytes; /* uncompressed, whole archive */
     swkdd_read_limits limits;
+    int allow_anonymous;      /* /v1 without an API key (refused on non-loopback) */
+    int metrics_public;       /* /metrics without an API key */
 } server_config;
 
 void server_config_init(server_config *c);
