@@ -145,7 +145,7 @@ static double start_daemon(const char *bin, const char *db, const char *dir, dae
         snprintf(log, sizeof log, "%s/daemon.log", dir);
         freopen(log, "a", stderr);
         execl(bin, bin, "serve", "--listen", "127.0.0.1:0", "--db", db, "--port-file", d->portfile,
-              "--quiet", (char *)NULL);
+              "--quiet", "--allow-anonymous", (char *)NULL);
         _exit(127);
     }
     d->port = 0;

@@ -38,7 +38,7 @@ expect_grep "^   1  1.000000 .*female *Skull D" "$T/out" "the file itself at ran
 [ "$(grep -c '^ *[0-9]  ' "$T/out")" -eq 2 ] && ok || bad "-k 2 gives two rows: $(cat "$T/out")"
 
 # --server against a daemon on a free port, on the same database
-"$BIN" serve --listen 127.0.0.1:0 --db "$T/cli.db" --port-file "$T/port" --quiet 2>"$T/daemon.log" &
+"$BIN" serve --listen 127.0.0.1:0 --db "$T/cli.db" --port-file "$T/port" --quiet --allow-anonymous 2>"$T/daemon.log" &
 pid=$!
 i=0; while [ ! -s "$T/port" ] && [ $i -lt 600 ]; do sleep 0.1; i=$((i + 1)); done
 URL="http://127.0.0.1:$(cat "$T/port" 2>/dev/null)"

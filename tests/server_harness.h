@@ -5,6 +5,10 @@
  * Shared by the daemon's test programs (tests/test_server_*.c). The daemon's stderr
  * (its JSON log) goes to DIR/daemon.log, which daemon_dump_log prints when a check
  * fails, so a failure in CI shows what the daemon said.
+ *
+ * Access control: by default the daemon starts with --allow-anonymous (loopback), so the
+ * tests that are not about keys need none. A test about keys sets d->secure before
+ * daemon_start (no --allow-anonymous) and d->key to the bearer key every request sends.
  */
 #ifndef SWKDD_SERVER_HARNESS_H
 #define SWKDD_SERVER_HARNESS_H
@@ -27,6 +31,8 @@ typedef struct {
     int port;
     char dir[256], db[320], log[320], portfile[320];
     const char *bin;
+    int secure;    /* start without --allow-anonymous */
+    char key[128]; /* sent as "Authorization: Bearer KEY" when set */
 } daemon_t;
 
 static inline void harness_sleep_ms(int ms)
@@ -68,6 +74,8 @@ static inline int daemon_start(daemon_t *d, const char *const *extra)
     const char *argv[64] = {d->bin, "serve", "--listen", listen, "--db", d->db,
                             "--port-file", d->portfile};
     int n = 8;
+    if (!d->secure)
+        argv[n++] = "--allow-anonymous";
     for (; extra && *extra && n < 62; extra++)
         argv[n++] = *extra;
     argv[n] = NULL;
@@ -226,6 +234,11 @@ static inline CURL *harness_handle(daemon_t *d, const char *method, const char *
     curl_easy_setopt(c, CURLOPT_TIMEOUT, 300L);
     curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
     *headers = curl_slist_append(*headers, "Expect:");
+    if (d->key[0]) {
+        char auth[160];
+        snprintf(auth, sizeof auth, "Authorization: Bearer %s", d->key);
+        *headers = curl_slist_append(*headers, auth);
+    }
     return c;
 }
 
