@@ -66,8 +66,6 @@ typedef struct {
     double *e;         /* b x ldh coupling of the next block */
     double *coef;      /* ldh x b orthogonalisation coefficients */
     double *scratch;   /* ldh x b */
-    float *qf;         /* single-precision copy of q (see project_global) */
-    float *wf, *cf;    /* n x b and ldh x b scratch for it */
     double *work;      /* block solve workspace */
     double *one;       /* the deflated constant mode, M-normalised */
     int local_start;   /* first column the next block couples to (see krylov_extend) */
@@ -138,46 +136,12 @@ static void column_norms(const krylov *kr, const double *w, int nb, double *norm
     }
 }
 
-/* The global pass: w -= Q <Q, w>, coefficients added to coef. The coefficients are taken
- * in double precision, but the update uses the float copy of the basis: by now (after the
- * local passes) the coefficients are tiny, so its rounding (~1e-7 of them) is far below
- * double precision, and reading 4-byte entries for half of the pass cuts the memory
- * traffic that bounds this step by a quarter. (Taking the coefficients from the float
- * copy is not accurate enough: its rounding, ~1e-7 / sqrt(n) per coefficient, would then
- * be subtracted as if it were signal.) */
-static void project_global(const krylov *kr, int m, double *w, int nb, double *coef)
-{
-    size_t n = (size_t)kr->n;
-    double *c = kr->scratch;
-    const double *mw = mass_times(kr, w, nb);
-    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, (int)n, 1.0, kr->q, (int)n, mw,
-                (int)n, 0.0, c, m);
-    for (size_t i = 0; i < (size_t)m * nb; i++)
-        kr->cf[i] = (float)c[i];
-    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, nb, m, 1.0f, kr->qf, (int)n,
-                kr->cf, m, 0.0f, kr->wf, (int)n);
-    for (size_t i = 0; i < n * nb; i++)
-        w[i] -= kr->wf[i];
-    if (coef)
-        for (int j = 0; j < nb; j++)
-            for (int i = 0; i < m; i++)
-                coef[i + (size_t)j * m] += c[i + (size_t)j * m];
-}
-
-/* Refreshes the float copy of basis columns [from, to). */
-static void sync_single(krylov *kr, int from, int to)
-{
-    size_t n = (size_t)kr->n;
-    for (size_t i = n * from; i < n * to; i++)
-        kr->qf[i] = (float)kr->q[i];
-}
-
 /* Makes w (n x nb) orthogonal to the constant mode and the first m basis columns; the
  * coefficients q_i' w go to coef (ld m). Columns [local, m) hold the large coefficients
- * (in Lanczos, T q_j only couples to q_(j-1) and q_j): two double passes there, then one
- * single-precision pass over all m, and double passes after it only if that pass still
- * cancelled much (Kahan-Parlett "twice is enough"). */
-/* Returns 1 if the global pass ran, 0 if it was skipped. */
+ * (in Lanczos, T q_j only couples to q_(j-1) and q_j): two passes there, then one pass
+ * over all m, repeated only if it still cancelled much (Kahan-Parlett "twice is enough").
+ * With may_skip, the pass over all m is skipped when the loss it would repair is
+ * estimated below SKIP_LOSS_MAX. Returns 1 if the global pass ran, 0 if skipped. */
 static int orthogonalise(const krylov *kr, int m, int local, int may_skip, double *w, int nb,
                          double *coef)
 {
@@ -201,10 +165,7 @@ static int orthogonalise(const krylov *kr, int m, int local, int may_skip, doubl
     }
     for (int pass = 0; pass < 3; pass++) {
         column_norms(kr, w, nb, before);
-        if (pass == 0)
-            project_global(kr, m, w, nb, coef);
-        else
-            project(kr, kr->q, m, w, nb, coef, m);
+        project(kr, kr->q, m, w, nb, coef, m);
         column_norms(kr, w, nb, after);
         int cancelled = 0;
         for (int j = 0; j < nb; j++)
@@ -329,7 +290,6 @@ static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
     kr->st.solve_ms += t1 - t0;
     kr->st.orth_ms += swkdd_now_ms() - t1;
     kr->local_start = m; /* the next block couples to this one and itself */
-    sync_single(kr, m + b, m + 2 * b);
     const double *cf = kr->coef; /* cf(i, j) = q_i' T q_(m+j), i < m + b */
     for (int j = 0; j < b; j++) {
         for (int i = 0; i < m; i++) {
@@ -414,7 +374,6 @@ static void thick_restart(krylov *kr, int m, int p, const double *theta, const d
     for (int i = 0; i < p; i++)
         kr->h[i + (size_t)i * ldh] = theta[i];
     kr->local_start = 0;
-    sync_single(kr, 0, p + b);
 }
 
 /* Largest relative residual estimate over the wanted Ritz pairs. */
@@ -452,9 +411,6 @@ static void krylov_free(krylov *kr)
     free(kr->e);
     free(kr->coef);
     free(kr->scratch);
-    free(kr->qf);
-    free(kr->wf);
-    free(kr->cf);
     free(kr->work);
     free(kr->one);
     free(kr->mw);
@@ -477,9 +433,6 @@ static int krylov_alloc(krylov *kr)
     kr->e = swkdd_calloc_array((size_t)kr->b * cols, sizeof *kr->e);
     kr->coef = swkdd_alloc_array(cols * kr->b, sizeof *kr->coef);
     kr->scratch = swkdd_alloc_array(cols * kr->b, sizeof *kr->scratch);
-    kr->qf = swkdd_alloc_big(n * cols, sizeof *kr->qf);
-    kr->wf = swkdd_alloc_array(n * kr->b, sizeof *kr->wf);
-    kr->cf = swkdd_alloc_array(cols * kr->b, sizeof *kr->cf);
     kr->work = swkdd_chol_work_alloc(kr->n, kr->b);
     kr->one = swkdd_alloc_array(n, sizeof *kr->one);
     kr->mw = swkdd_alloc_array(n * kr->b, sizeof *kr->mw);
@@ -492,7 +445,7 @@ static int krylov_alloc(krylov *kr)
     kr->rr_eq = swkdd_alloc_array(cols * kr->b, sizeof *kr->rr_eq);
     kr->rr_ey = swkdd_alloc_array(cols * kr->b, sizeof *kr->rr_ey);
     kr->rr_support = swkdd_alloc_array(2 * cols, sizeof *kr->rr_support);
-    return kr->q && kr->h && kr->e && kr->coef && kr->scratch && kr->qf && kr->wf && kr->cf &&
+    return kr->q && kr->h && kr->e && kr->coef && kr->scratch &&
                    kr->work && kr->one && kr->mw && kr->rr_a && kr->rr_z && kr->rr_tau &&
                    kr->rr_w && kr->rr_d && kr->rr_e && kr->rr_eq && kr->rr_ey && kr->rr_support
                ? 0
@@ -511,10 +464,7 @@ static int krylov_start(krylov *kr, uint64_t *seed)
     for (size_t i = 0; i < (size_t)n * kr->b; i++)
         kr->q[i] = rand_sym(seed);
     kr->local_start = 0;
-    if (orthonormalise(kr, 0, 0, 1, kr->q, NULL, r, seed) < 0)
-        return -1;
-    sync_single(kr, 0, kr->b);
-    return 0;
+    return orthonormalise(kr, 0, 0, 1, kr->q, NULL, r, seed);
 }
 
 /* Eigenpair j (ascending lambda) from Ritz pair j-1, behind the constant mode. */

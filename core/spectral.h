@@ -92,8 +92,7 @@ int swkdd_laplacian_intrinsic(const swkdd_mesh *mesh, swkdd_csc *L, double *mass
 
 /* ---- Large working arrays (spectral_alloc.c) --------------------------------------- */
 
-/* n * size bytes, 64-byte aligned, and from 4 MB on 2 MB-aligned with transparent huge
- * pages requested; NULL on overflow or OOM. Free with free(). */
+/* n * size bytes, 64-byte aligned; NULL on overflow or OOM. Free with free(). */
 void *swkdd_alloc_big(size_t n, size_t size);
 
 /* ---- Cholesky of L - sigma M (cholesky.c) ------------------------------------------ */
@@ -119,6 +118,12 @@ int swkdd_chol_solve_block(const swkdd_chol *c, int b, double *x, int ldx,
                            const double *scale_in, const double *scale_out, double *work,
                            swkdd_error *error);
 double *swkdd_chol_work_alloc(int n, int b);
+
+/* How swkdd_chol_solve_block spreads over threads: AUTO picks the tree split when it is
+ * planned and the block is big enough, else the right-hand sides split, else one thread.
+ * The others force one way (for tests; TREE falls back to ONE if no split was planned). */
+enum { SWKDD_CHOL_AUTO = 0, SWKDD_CHOL_ONE, SWKDD_CHOL_COLUMNS, SWKDD_CHOL_TREE };
+void swkdd_chol_set_mode(swkdd_chol *c, int mode);
 
 /* ---- Eigensolvers ------------------------------------------------------------------ */
 

@@ -8,6 +8,7 @@
  * dense dsygvd as the oracle for the sparse solvers.
  */
 #include "check.h"
+#include "chol_internal.h"
 #include "internal.h"
 #include "meshgen.h"
 #include "spectral.h"
@@ -413,6 +414,82 @@ static void test_intrinsic_sphere(void)
     swkdd_mesh_free(m);
 }
 
+/* max |a - b| / max |b| over n x b values. */
+static double rel_diff(const double *a, const double *b, size_t count)
+{
+    double d = 0, s = 0;
+    for (size_t i = 0; i < count; i++) {
+        d = fmax(d, fabs(a[i] - b[i]));
+        s = fmax(s, fabs(b[i]));
+    }
+    return d / s;
+}
+
+static void test_block_solve_paths(void)
+{
+    /* The row-major block solve against CHOLMOD's own solve, column by column, on a mesh
+     * big enough for the two-thread tree split, in every threading mode and for block
+     * widths that use the 4-, 2- and 1-chunk kernels (tolerance 1e-12 relative: the tree
+     * split adds partial sums in another order). The tree split must also be
+     * bit-reproducible. */
+    swkdd_mesh *m = meshgen_icosphere(5);
+    meshgen_jitter(m, 0.002, 9);
+    problem p;
+    memset(&p, 0, sizeof p);
+    scale_to_unit_area(m);
+    int n = (int)swkdd_mesh_vertex_count(m);
+    p.mass = malloc((size_t)n * sizeof *p.mass);
+    swkdd_error e;
+    double sigma = swkdd_eigs_shift(p.mass, n);
+    CHECK(swkdd_laplacian_build(m, SWKDD_LAPLACIAN_INTRINSIC, &p.L, p.mass, &e) == 0, "laplacian");
+    sigma = swkdd_eigs_shift(p.mass, n);
+    swkdd_chol *c = swkdd_chol_factor(&p.L, p.mass, &sigma, &e);
+    CHECK(c != NULL, "factor: %s", e.text);
+    CHECK(c && c->split.ok && c->split.balance < 0.6 && c->split.top_share < 0.3,
+          "tree split planned: balance %.2f, top %.2f", c ? c->split.balance : 0.0,
+          c ? c->split.top_share : 0.0);
+    int widths[3] = {40, 16, 5};
+    for (int w = 0; c && w < 3; w++) {
+        int b = widths[w];
+        double *x0 = malloc((size_t)n * b * sizeof *x0), *ref = malloc((size_t)n * b * sizeof *ref);
+        double *x = malloc((size_t)n * b * sizeof *x), *x2 = malloc((size_t)n * b * sizeof *x2);
+        double *work = swkdd_chol_work_alloc(n, b);
+        uint64_t s = 17;
+        for (size_t i = 0; i < (size_t)n * b; i++)
+            x0[i] = 2 * meshgen_random(&s) - 1;
+        for (int q = 0; q < b; q++) /* reference: K^-1 M x by CHOLMOD, one column each */
+        {
+            double *mx = malloc((size_t)n * sizeof *mx);
+            for (int i = 0; i < n; i++)
+                mx[i] = p.mass[i] * x0[(size_t)q * n + i];
+            swkdd_chol_solve_one(c, mx, ref + (size_t)q * n, &e);
+            free(mx);
+        }
+        int modes[4] = {SWKDD_CHOL_AUTO, SWKDD_CHOL_ONE, SWKDD_CHOL_COLUMNS, SWKDD_CHOL_TREE};
+        for (int md = 0; md < 4; md++) {
+            swkdd_chol_set_mode(c, modes[md]);
+            memcpy(x, x0, (size_t)n * b * sizeof *x);
+            CHECK(swkdd_chol_solve_block(c, b, x, n, p.mass, NULL, work, &e) == 0, "solve");
+            double d = rel_diff(x, ref, (size_t)n * b);
+            CHECK(d < 1e-12, "block solve b = %d mode %d vs cholmod_solve: %.3g", b, modes[md], d);
+        }
+        swkdd_chol_set_mode(c, SWKDD_CHOL_TREE);
+        memcpy(x, x0, (size_t)n * b * sizeof *x);
+        memcpy(x2, x0, (size_t)n * b * sizeof *x2);
+        swkdd_chol_solve_block(c, b, x, n, p.mass, NULL, work, &e);
+        swkdd_chol_solve_block(c, b, x2, n, p.mass, NULL, work, &e);
+        CHECK(!memcmp(x, x2, (size_t)n * b * sizeof *x), "tree split b = %d bit-reproducible", b);
+        free(x0);
+        free(ref);
+        free(x);
+        free(x2);
+        free(work);
+    }
+    swkdd_chol_free(c);
+    release(&p);
+    swkdd_mesh_free(m);
+}
+
 static void test_residual_detects_garbage(void)
 {
     /* The residual check (swkdd_eigs_residual) on the dense oracle's pairs is tiny; with
@@ -482,5 +559,6 @@ int main(void)
     test_intrinsic_sphere();
     test_factor_shift_retry();
     test_residual_detects_garbage();
+    test_block_solve_paths();
     return check_report("test_eigs");
 }
