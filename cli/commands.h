@@ -16,5 +16,7 @@ int cmd_matrix(int argc, char **argv);   /* cli/cmd_matrix.c */
 int cmd_serve(int argc, char **argv);    /* server/cmd_serve.c */
 int cmd_enroll(int argc, char **argv);   /* server/cmd_enroll.c */
 int cmd_search(int argc, char **argv);   /* server/cmd_search.c */
+int cmd_backup(int argc, char **argv);   /* server/cmd_backup.c */
+int cmd_restore(int argc, char **argv);  /* server/cmd_restore.c */
 
 #endif

@@ -20,6 +20,8 @@ static const command commands[] = {
     {"serve", cmd_serve, "run the similarity search daemon"},
     {"enroll", cmd_enroll, "enrol meshes into a daemon or a database"},
     {"search", cmd_search, "rank the enrolled skulls by similarity to a mesh"},
+    {"backup", cmd_backup, "a consistent copy of a database, while the daemon runs"},
+    {"restore", cmd_restore, "put a backup back in place of a database"},
 };
 
 static void print_usage(FILE *out)
