@@ -11,9 +11,11 @@
 #include "embed.h"
 
 EMBED(swkdd_schema_001, "schema/001_init.sql");
+EMBED(swkdd_schema_002, "schema/002_auth_audit.sql");
 
 static const migration MIGRATIONS[] = {
     {1, "001_init.sql", swkdd_schema_001},
+    {2, "002_auth_audit.sql", swkdd_schema_002},
 };
 
 const migration *migrations_list(int *count)
