@@ -44,6 +44,8 @@ int store_sqlite_error(store_conn *c, const char *what, swkdd_error *e)
     return swkdd_error_set(e, code, "database: %s: %s", what, sqlite3_errmsg(c->db));
 }
 
+sqlite3 *store_sqlite_db(store_conn *c) { return c->db; }
+
 sqlite3_stmt *store_stmt(store_conn *c, int slot, const char *sql, swkdd_error *e)
 {
     sqlite3_stmt *st = c->stmts[slot];

@@ -113,5 +113,8 @@ typedef struct sqlite3_stmt sqlite3_stmt;
 sqlite3_stmt *store_stmt(store_conn *c, int slot, const char *sql, swkdd_error *e);
 int store_sqlite_error(store_conn *c, const char *what, swkdd_error *e);
 enum { STORE_STMT_SLOTS = 48 };
+/* The connection's handle, for statements built at run time (the audit filters). */
+typedef struct sqlite3 sqlite3;
+sqlite3 *store_sqlite_db(store_conn *c);
 
 #endif
