@@ -137,7 +137,7 @@ static int apply_manifest(enroll *en, const char *file)
     manifest m;
     swkdd_error e = {0};
     const char *dot = strrchr(file, '.');
-    int rc = dot && !strcasecmp(dot, ".json") ? manifest_parse_json(text, size, &m, &e)
+    int rc = dot && !strcasecmp(dot, ".json") ? manifest_parse_json(text, size, NULL, &m, &e)
                                               : manifest_parse_csv(text, size, &m, &e);
     free(text);
     if (rc < 0) {

@@ -22,6 +22,7 @@
 #include "dblock.h"
 #include "internal.h"
 #include "jobs.h"
+#include "limit_detail.h"
 #include "options.h"
 #include "server.h"
 
@@ -41,6 +42,14 @@ static const char USAGE[] =
     "  --archive-max-mb N      bulk job archive, uncompressed total (default 4096)\n"
     "  --connection-limit N    simultaneous connections (default 256)\n"
     "  --connection-timeout S  idle connection timeout in seconds (default 60)\n"
+    "  --per-ip-connection-limit N  simultaneous connections from one address (default 64, 0 = none)\n"
+    "  --request-timeout S     headers within S seconds, the body within S plus its size at\n"
+    "                          --min-upload-rate-kb, or the connection is dropped (default 60)\n"
+    "  --min-upload-rate-kb N  slowest accepted body, KB per second (default 64)\n"
+    "  --max-header-kb N       request line + header fields (default 16)\n"
+    "  --max-headers N         header fields per request (default 100)\n"
+    "  --json-max-depth N      nesting of any JSON body (default 32)\n"
+    "  --json-max-string-kb N  longest string in any JSON body (default 64)\n"
     "  --max-k N               largest k a search may ask for (default 1000)\n"
     "  --port-file PATH        write the bound port there once listening\n"
     "  --log-level L           debug, info, warn, error (default info)\n"
@@ -67,6 +76,12 @@ void server_config_init(server_config *c)
     c->archive_max_entries = 10000;
     c->archive_max_bytes = (size_t)4096 << 20;
     swkdd_read_limits_init(&c->limits);
+    json_limits_init(&c->json);
+    c->max_header_bytes = (size_t)16 << 10;
+    c->max_headers = 100;
+    c->per_ip_connection_limit = 64;
+    c->request_timeout_s = 60;
+    c->min_upload_rate = (size_t)64 << 10;
 }
 
 /* "host:port", "[v6]:port" or ":port". */
@@ -96,7 +111,10 @@ static int parse_args(int argc, char **argv, server_config *c)
 {
     const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
     int quiet = 0, queue = 0, threads = 0;
-    size_t upload_mb = 256, archive_mb = 4096;
+    size_t upload_mb = 256, archive_mb = 4096, header_kb = c->max_header_bytes >> 10;
+    size_t rate_kb = c->min_upload_rate >> 10, json_string_kb = c->json.max_string >> 10;
+    int per_ip = (int)c->per_ip_connection_limit, request_timeout = (int)c->request_timeout_s;
+    int max_headers = (int)c->max_headers;
     cli_option opts[] = {
         {"listen", OPT_STRING, &listen, 0, 0},
         {"db", OPT_STRING, &db, 0, 0},
@@ -110,6 +128,13 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"archive-max-mb", OPT_SIZE, &archive_mb, 1, 1e6},
         {"connection-limit", OPT_INT, &c->connection_limit, 1, 100000},
         {"connection-timeout", OPT_INT, &c->connection_timeout_s, 1, 86400},
+        {"per-ip-connection-limit", OPT_INT, &per_ip, 0, 100000},
+        {"request-timeout", OPT_INT, &request_timeout, 1, 86400},
+        {"min-upload-rate-kb", OPT_SIZE, &rate_kb, 1, 1e6},
+        {"max-header-kb", OPT_SIZE, &header_kb, 1, 1024},
+        {"max-headers", OPT_INT, &max_headers, 1, 10000},
+        {"json-max-depth", OPT_INT, &c->json.max_depth, 1, 1000},
+        {"json-max-string-kb", OPT_SIZE, &json_string_kb, 1, 1e6},
         {"max-k", OPT_INT, &c->max_k, 1, 1000000},
         {"port-file", OPT_STRING, &port_file, 0, 0},
         {"log-level", OPT_STRING, &level, 0, 0},
@@ -148,6 +173,12 @@ static int parse_args(int argc, char **argv, server_config *c)
         c->http_threads = threads;
     c->max_upload = upload_mb << 20;
     c->archive_max_bytes = archive_mb << 20;
+    c->max_header_bytes = header_kb << 10;
+    c->min_upload_rate = rate_kb << 10;
+    c->json.max_string = json_string_kb << 10;
+    c->per_ip_connection_limit = (unsigned)per_ip;
+    c->request_timeout_s = (unsigned)request_timeout;
+    c->max_headers = (unsigned)max_headers;
     c->log_requests = !quiet;
     return 0;
 }
@@ -178,6 +209,11 @@ static void fatal(server *s, const char *what, const swkdd_error *e)
     fprintf(stderr, "swkdd serve: %s: %s\n", what, e->text);
 }
 
+static json_t *error_detail(void *ctx, const swkdd_error *e)
+{
+    return limit_detail(&((server *)ctx)->cfg, e);
+}
+
 static int start(server *s, swkdd_error *e)
 {
     int nroutes;
@@ -185,9 +221,15 @@ static int start(server *s, swkdd_error *e)
     if (!(s->metrics = metrics_new(nroutes + 1)) ||
         !(s->pool = pool_new(s->cfg.workers, s->cfg.queue, e)))
         return e->code ? -1 : swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
-    http_options o = {s->cfg.host, s->cfg.port, s->cfg.http_threads, s->cfg.max_upload,
-                      s->cfg.connection_limit, s->cfg.connection_timeout_s, routes, nroutes,
-                      s, is_ready, s->metrics, s->log};
+    http_options o = {.host = s->cfg.host, .port = s->cfg.port, .threads = s->cfg.http_threads,
+                      .max_body = s->cfg.max_upload, .connection_limit = s->cfg.connection_limit,
+                      .connection_timeout_s = s->cfg.connection_timeout_s, .routes = routes,
+                      .nroutes = nroutes, .ctx = s, .is_ready = is_ready, .metrics = s->metrics,
+                      .log = s->log, .max_header_bytes = s->cfg.max_header_bytes,
+                      .max_headers = s->cfg.max_headers,
+                      .per_ip_connection_limit = s->cfg.per_ip_connection_limit,
+                      .request_timeout_s = s->cfg.request_timeout_s,
+                      .min_upload_rate = s->cfg.min_upload_rate, .error_detail = error_detail};
     if (!(s->http = http_start(&o, e)))
         return -1;
     if (s->cfg.port_file[0] && write_port_file(s->cfg.port_file, http_port(s->http)) < 0)

@@ -7,7 +7,10 @@
  * the route's handler runs. A deferred handler's connection is suspended until its task
  * calls http_complete; a per-request mutex orders "suspend" before "resume", which
  * libmicrohttpd requires. The completion callback logs the request, records metrics
- * and frees it.
+ * and frees it. The request's header fields are copied into the request object, so
+ * that the handlers never need the connection (http_offline.c drives them without one);
+ * too many or too large header fields are a 431 before routing, and slow clients are
+ * dropped by the guard (http_guard.c).
  */
 #include "http_internal.h"
 
@@ -105,18 +108,46 @@ static void allow_header(http_server *hs, http_request *r)
     http_add_header(r, "Allow", allow);
 }
 
-static enum MHD_Result collect_query(void *cls, enum MHD_ValueKind kind, const char *key,
-                                     const char *value)
+int http_request_add_query(http_request *r, const char *key, const char *value)
 {
-    (void)kind;
-    http_request *r = cls;
+    r->header_bytes += strlen(key) + (value ? strlen(value) + 1 : 0) + 1;
     if (r->nquery == QUERY_MAX) {
         r->query_overflow = 1;
-        return MHD_YES;
+        return 0;
     }
     r->qk[r->nquery] = key;
     r->qv[r->nquery] = value ? value : "";
     r->nquery++;
+    return 0;
+}
+
+/* The strings stay valid for the request's life (libmicrohttpd's, or the caller's). */
+int http_request_add_header(http_request *r, const char *name, const char *value)
+{
+    r->header_bytes += strlen(name) + (value ? strlen(value) : 0) + 4;
+    if ((unsigned)r->nheaders_in >= r->hs->opt.max_headers) {
+        r->header_overflow = 1;
+        return 0;
+    }
+    r->hk[r->nheaders_in] = name;
+    r->hv[r->nheaders_in] = value ? value : "";
+    r->nheaders_in++;
+    return 0;
+}
+
+static enum MHD_Result collect_query(void *cls, enum MHD_ValueKind kind, const char *key,
+                                     const char *value)
+{
+    (void)kind;
+    http_request_add_query(cls, key, value);
+    return MHD_YES;
+}
+
+static enum MHD_Result collect_header(void *cls, enum MHD_ValueKind kind, const char *key,
+                                      const char *value)
+{
+    (void)kind;
+    http_request_add_header(cls, key, value);
     return MHD_YES;
 }
 
@@ -136,23 +167,47 @@ static void client_address(http_request *r)
                   r->client, sizeof r->client);
 }
 
-static http_request *request_new(http_server *hs, struct MHD_Connection *c, const char *url,
-                                 const char *method)
+http_request *http_request_alloc(http_server *hs, const char *url, const char *method)
 {
     http_request *r = calloc(1, sizeof *r);
-    if (!r || !(r->path = strdup(url))) {
+    if (!r)
+        return NULL;
+    r->hs = hs;
+    r->path = strdup(url);
+    r->hk = calloc(hs->opt.max_headers + 1, sizeof *r->hk);
+    r->hv = calloc(hs->opt.max_headers + 1, sizeof *r->hv);
+    if (!r->path || !r->hk || !r->hv) {
+        free(r->path);
+        free(r->hk);
+        free(r->hv);
         free(r);
         return NULL;
     }
-    r->hs = hs;
-    r->conn = c;
     r->t0 = wall_ms();
     snprintf(r->method, sizeof r->method, "%s", method);
     snprintf(r->id, sizeof r->id, "rq%llx", (unsigned long long)atomic_fetch_add(&hs->seq, 1));
+    r->header_bytes = strlen(method) + strlen(url) + 11; /* " HTTP/1.1\r\n" */
     pthread_mutex_init(&r->mu, NULL);
-    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_query, r);
-    client_address(r);
+    pthread_cond_init(&r->cv, NULL);
     atomic_fetch_add(&hs->inflight, 1);
+    return r;
+}
+
+static http_request *request_new(http_server *hs, struct MHD_Connection *c, const char *url,
+                                 const char *method)
+{
+    http_request *r = http_request_alloc(hs, url, method);
+    if (!r)
+        return NULL;
+    r->conn = c;
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_query, r);
+    MHD_get_connection_values(c, MHD_HEADER_KIND, collect_header, r);
+    const union MHD_ConnectionInfo *ci =
+        MHD_get_connection_info(c, MHD_CONNECTION_INFO_REQUEST_HEADER_SIZE);
+    if (ci && ci->header_size) /* exact, where libmicrohttpd says */
+        r->header_bytes = ci->header_size;
+    client_address(r);
+    r->cs = http_guard_state(c);
     return r;
 }
 
@@ -165,14 +220,42 @@ static void request_free(http_request *r)
     }
     json_decref(r->log_fields);
     pthread_mutex_destroy(&r->mu);
+    pthread_cond_destroy(&r->cv);
     free(r->body);
     free(r->path);
+    free(r->hk);
+    free(r->hv);
     free(r);
 }
 
-/* First call: decide what can be decided from the headers alone. 1 = answered. */
-static int early_checks(http_server *hs, http_request *r)
+/* 431 for too many or too large header fields, naming the limit. */
+static int header_limits(http_server *hs, http_request *r)
 {
+    char msg[160];
+    if (r->header_overflow) {
+        snprintf(msg, sizeof msg, "the request has more than %u header fields (--max-headers %u)",
+                 hs->opt.max_headers, hs->opt.max_headers);
+        http_fail(r, 431, "headers_too_large", msg,
+                  json_pack("{s:s, s:I}", "limit", "max-headers", "value",
+                            (json_int_t)hs->opt.max_headers));
+        return 1;
+    }
+    if (r->header_bytes > hs->opt.max_header_bytes) {
+        snprintf(msg, sizeof msg, "the request line and header fields exceed %zu bytes "
+                 "(--max-header-kb %zu)", hs->opt.max_header_bytes, hs->opt.max_header_bytes >> 10);
+        http_fail(r, 431, "headers_too_large", msg,
+                  json_pack("{s:s, s:I}", "limit", "max-header-kb", "value",
+                            (json_int_t)(hs->opt.max_header_bytes >> 10)));
+        return 1;
+    }
+    return 0;
+}
+
+/* First call: decide what can be decided from the headers alone. 1 = answered. */
+int http_early_checks(http_server *hs, http_request *r)
+{
+    if (header_limits(hs, r))
+        return 1;
     int known;
     r->route = route_of(hs, r, &known);
     if (r->route == hs->opt.nroutes) {
@@ -207,15 +290,18 @@ static int early_checks(http_server *hs, http_request *r)
     return 0;
 }
 
-static void too_large(http_server *hs, http_request *r)
+void http_too_large(http_server *hs, http_request *r)
 {
-    char msg[96];
-    snprintf(msg, sizeof msg, "the request body exceeds the limit of %zu bytes", hs->opt.max_body);
+    char msg[128];
+    snprintf(msg, sizeof msg, "the request body exceeds the limit of %zu bytes (--max-upload-mb %zu)",
+             hs->opt.max_body, hs->opt.max_body >> 20);
     http_fail(r, 413, "too_large", msg,
-              json_pack("{s:I}", "max_bytes", (json_int_t)hs->opt.max_body));
+              json_pack("{s:s, s:I, s:I}", "limit", "max-upload-mb", "value",
+                        (json_int_t)(hs->opt.max_body >> 20), "max_bytes",
+                        (json_int_t)hs->opt.max_body));
 }
 
-static int append_body(http_server *hs, http_request *r, const char *data, size_t n)
+int http_append_body(http_server *hs, http_request *r, const char *data, size_t n)
 {
     if (r->too_large || r->len + n > hs->opt.max_body) {
         r->too_large = 1; /* keep reading (and dropping) so the client gets its 413 */
@@ -249,22 +335,27 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         if (!(r = request_new(hs, c, url, method)))
             return MHD_NO;
         *con_cls = r;
-        if (!early_checks(hs, r))
+        if (!http_early_checks(hs, r)) {
+            http_guard_phase(hs->guard, r->cs, GUARD_BODY);
             return MHD_YES;
+        }
+        http_guard_phase(hs->guard, r->cs, GUARD_BUSY);
         if (r->too_large)
-            too_large(hs, r);
+            http_too_large(hs, r);
         return send_response(r);
     }
     if (*upload_size) {
-        if (append_body(hs, r, upload_data, *upload_size) < 0)
+        http_guard_bytes(hs->guard, r->cs, *upload_size);
+        if (http_append_body(hs, r, upload_data, *upload_size) < 0)
             return MHD_NO;
         *upload_size = 0;
         return MHD_YES;
     }
     if (r->deferred) /* resumed: the task has set the response */
         return send_response(r);
+    http_guard_phase(hs->guard, r->cs, GUARD_BUSY);
     if (r->too_large) {
-        too_large(hs, r);
+        http_too_large(hs, r);
         return send_response(r);
     }
     const http_route *route = &hs->opt.routes[r->route];
@@ -281,16 +372,12 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     return done ? send_response(r) : MHD_YES;
 }
 
-static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
-                         enum MHD_RequestTerminationCode toe)
+/* Logs the request, records its metrics and frees it; completed = 0 when the client
+ * went away or the connection failed before the response was sent. */
+void http_request_finish(http_server *hs, http_request *r, int completed)
 {
-    (void)c;
-    http_server *hs = cls;
-    http_request *r = *con_cls;
-    if (!r)
-        return;
     double ms = wall_ms() - r->t0;
-    int status = toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? r->status : 0;
+    int status = completed ? r->status : 0;
     const char *name = r->route < hs->opt.nroutes ? hs->opt.routes[r->route].name : "unmatched";
     metrics_request(hs->opt.metrics, r->route, status, ms / 1000.0);
     if (logger_requests(hs->opt.log) || status >= 500 || status == 0) {
@@ -306,6 +393,18 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
     }
     atomic_fetch_sub(&hs->inflight, 1);
     request_free(r);
+}
+
+static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
+                         enum MHD_RequestTerminationCode toe)
+{
+    http_server *hs = cls;
+    http_request *r = *con_cls;
+    if (!r)
+        return;
+    http_guard_phase(hs->guard, r->cs, GUARD_HEADERS); /* the next request's clock */
+    (void)c;
+    http_request_finish(hs, r, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK);
     *con_cls = NULL;
 }
 
@@ -346,6 +445,10 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
         return NULL;
     }
     hs->opt = *opt;
+    if (!hs->opt.max_header_bytes)
+        hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;
+    if (!hs->opt.max_headers)
+        hs->opt.max_headers = HTTP_DEFAULT_MAX_HEADERS;
     struct sockaddr_storage ss;
     int v6 = 0;
     if (resolve(opt->host, opt->port, &ss, &v6, e) < 0) {
@@ -354,14 +457,28 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
     }
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
                      MHD_USE_ERROR_LOG | (v6 ? MHD_USE_IPv6 : 0);
+    /* Room for headers a little over our limit, so that we answer them with our 431
+     * (libmicrohttpd answers a request that does not fit in the pool itself). */
+    size_t pool = 2 * hs->opt.max_header_bytes + ((size_t)16 << 10);
+    if (pool < ((size_t)32 << 10))
+        pool = (size_t)32 << 10;
+    if (!(hs->guard = http_guard_start(hs))) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        free(hs);
+        return NULL;
+    }
     hs->d = MHD_start_daemon(
         flags, 0, NULL, NULL, on_request, hs, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, hs,
         MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)(opt->threads > 0 ? opt->threads : 2),
         MHD_OPTION_CONNECTION_LIMIT, opt->connection_limit ? opt->connection_limit : 256u,
         MHD_OPTION_CONNECTION_TIMEOUT, opt->connection_timeout_s ? opt->connection_timeout_s : 60u,
-        MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u, MHD_OPTION_END);
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u,
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, pool,
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, opt->per_ip_connection_limit,
+        MHD_OPTION_NOTIFY_CONNECTION, http_guard_notify, hs->guard, MHD_OPTION_END);
     if (!hs->d) {
+        http_guard_free(hs->guard);
         swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
                         "address of this machine?)", opt->host, opt->port);
         free(hs);
@@ -385,6 +502,9 @@ void http_stop(http_server *hs)
 {
     if (!hs)
         return;
-    MHD_stop_daemon(hs->d);
+    http_guard_stop(hs->guard); /* the sweeper goes first: the daemon frees the states */
+    if (hs->d)
+        MHD_stop_daemon(hs->d);
+    http_guard_free(hs->guard);
     free(hs);
 }

@@ -38,13 +38,23 @@ typedef struct {
     int threads;      /* libmicrohttpd polling threads */
     size_t max_body;  /* bytes; larger bodies get 413 */
     unsigned connection_limit;
-    unsigned connection_timeout_s;
+    unsigned connection_timeout_s; /* idle: no byte in either direction */
     const http_route *routes;
     int nroutes;
     void *ctx;                   /* handed to handlers */
     int (*is_ready)(void *ctx);  /* for needs_ready routes */
     metrics *metrics;            /* route i = routes[i]; nroutes = "unmatched" */
     logger *log;
+    /* Hostile-client limits (0 = the default in brackets). */
+    size_t max_header_bytes;      /* request line + header fields [16 KB]; more is 431 */
+    unsigned max_headers;         /* header fields [100]; more is 431 */
+    unsigned per_ip_connection_limit; /* [0 = none] */
+    unsigned request_timeout_s;   /* [60] headers must be in within this; the body within
+                                     this plus its size at min_upload_rate */
+    size_t min_upload_rate;       /* bytes per second [64 KB] */
+    /* The error detail for an error without one (limits: which and its value); NULL =
+     * none. New reference or NULL. */
+    json_t *(*error_detail)(void *ctx, const swkdd_error *e);
 } http_options;
 
 http_server *http_start(const http_options *opt, swkdd_error *e);
@@ -66,6 +76,7 @@ const char *http_query_key(const http_request *r, int i);
 const char *http_query_value(const http_request *r, int i); /* "" for "?flag" */
 const char *http_body(const http_request *r, size_t *size);
 const char *http_client(const http_request *r);
+void *http_context(const http_request *r); /* http_options.ctx */
 const char *http_request_id(const http_request *r);
 double http_elapsed_ms(const http_request *r);
 /* Extra fields for this request's log line (value stolen). */
@@ -85,5 +96,27 @@ void http_error(http_request *r, const swkdd_error *e, json_t *detail);
 /* A deferred handler's task calls this once the response is set; it must not touch the
  * request afterwards. */
 void http_complete(http_request *r);
+
+/* ---- without a socket (tests and fuzzing) ----
+ * A server that routes and answers requests handed to it as values, through the same
+ * checks, routes and handlers as the daemon (deferred handlers are waited for). The
+ * URL is the request target ("/v1/skulls?label=a%20b"); its query is split and
+ * percent-decoded as libmicrohttpd does. */
+typedef struct {
+    const char *name, *value;
+} http_field;
+
+typedef struct {
+    int status;
+    char *body; /* malloc'ed, NUL-terminated */
+    size_t size;
+    char content_type[128];
+} http_answer;
+
+http_server *http_offline_start(const http_options *opt, swkdd_error *e);
+int http_offline_handle(http_server *hs, const char *method, const char *url,
+                        const http_field *headers, int nheaders, const void *body, size_t size,
+                        http_answer *out);
+void http_answer_free(http_answer *a);
 
 #endif

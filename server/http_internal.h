@@ -15,12 +15,16 @@
 #define QUERY_MAX 64
 #define HEADERS_OUT_MAX 8
 
+typedef struct http_guard http_guard;           /* http_guard.c */
+typedef struct http_conn_state http_conn_state; /* one per connection */
+
 struct http_server {
-    struct MHD_Daemon *d;
+    struct MHD_Daemon *d; /* NULL for an offline server (http_offline.c) */
     http_options opt;
     atomic_int inflight;
     atomic_ullong seq;
     int port;
+    http_guard *guard;
 };
 
 struct http_request {
@@ -33,6 +37,10 @@ struct http_request {
     int has_param;
     const char *qk[QUERY_MAX], *qv[QUERY_MAX];
     int nquery, query_overflow;
+    const char **hk, **hv; /* request header fields (opt.max_headers of room) */
+    int nheaders_in, header_overflow;
+    size_t header_bytes;   /* request line + header fields */
+    http_conn_state *cs;   /* the connection's guard state (NULL offline) */
     char *body;
     size_t len, cap;
     int too_large;
@@ -47,6 +55,7 @@ struct http_request {
     json_t *log_fields;
     /* deferral */
     pthread_mutex_t mu;
+    pthread_cond_t cv; /* offline: signalled by http_complete */
     int deferred, done, suspended;
     double t0;
     char id[24], client[64];
@@ -54,5 +63,36 @@ struct http_request {
 
 /* Frees the response body kept in the request (if it owns it). */
 void http_clear_response(http_request *r);
+
+/* http.c, shared with http_offline.c: the request's life without libmicrohttpd. */
+http_request *http_request_alloc(http_server *hs, const char *url, const char *method);
+int http_request_add_header(http_request *r, const char *name, const char *value);
+int http_request_add_query(http_request *r, const char *key, const char *value);
+int http_early_checks(http_server *hs, http_request *r); /* 1 = answered */
+int http_append_body(http_server *hs, http_request *r, const char *data, size_t n);
+void http_too_large(http_server *hs, http_request *r);
+void http_request_finish(http_server *hs, http_request *r, int completed);
+
+/* The defaults of the limits in http_options. */
+#define HTTP_DEFAULT_MAX_HEADER_BYTES ((size_t)16 << 10)
+#define HTTP_DEFAULT_MAX_HEADERS 100u
+#define HTTP_DEFAULT_REQUEST_TIMEOUT_S 60u
+#define HTTP_DEFAULT_MIN_UPLOAD_RATE ((size_t)64 << 10)
+
+/* ---- the connection guard (http_guard.c): slow clients are dropped ----
+ * libmicrohttpd's connection timeout is an idle timeout, which a client sending one
+ * byte a second never trips. The guard follows each connection's phase and a sweeper
+ * thread shuts down the socket of one whose headers take longer than the request
+ * timeout, or whose body falls behind the minimum rate after it. */
+enum { GUARD_HEADERS = 0, GUARD_BODY, GUARD_BUSY };
+http_guard *http_guard_start(http_server *hs);
+void http_guard_stop(http_guard *g); /* before MHD_stop_daemon; frees at http_guard_free */
+void http_guard_free(http_guard *g);  /* after MHD_stop_daemon */
+/* MHD_OPTION_NOTIFY_CONNECTION callback (cls = the guard). */
+void http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_context,
+                       enum MHD_ConnectionNotificationCode code);
+http_conn_state *http_guard_state(struct MHD_Connection *c);
+void http_guard_phase(http_guard *g, http_conn_state *cs, int phase);
+void http_guard_bytes(http_guard *g, http_conn_state *cs, size_t n);
 
 #endif

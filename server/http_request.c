@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "apperr.h"
 #include "internal.h"
@@ -24,9 +25,15 @@ int http_query_count(const http_request *r) { return r->nquery; }
 const char *http_query_key(const http_request *r, int i) { return r->qk[i]; }
 const char *http_query_value(const http_request *r, int i) { return r->qv[i]; }
 
+void *http_context(const http_request *r) { return r->hs->opt.ctx; }
+
+/* The first field of that name, case-insensitively (as libmicrohttpd looks them up). */
 const char *http_header(const http_request *r, const char *name)
 {
-    return MHD_lookup_connection_value(r->conn, MHD_HEADER_KIND, name);
+    for (int i = 0; i < r->nheaders_in; i++)
+        if (!strcasecmp(r->hk[i], name))
+            return r->hv[i];
+    return NULL;
 }
 
 const char *http_query(const http_request *r, const char *key)
@@ -116,6 +123,9 @@ void http_fail(http_request *r, int status, const char *code, const char *messag
 
 void http_error(http_request *r, const swkdd_error *e, json_t *detail)
 {
+    if (!detail && r->hs->opt.error_detail &&
+        (detail = r->hs->opt.error_detail(r->hs->opt.ctx, e)) && e->offset >= 0)
+        json_object_set_new(detail, "offset", json_integer(e->offset));
     if (!detail && (e->line > 0 || e->offset >= 0))
         detail = json_pack("{s:I, s:I}", "line", (json_int_t)e->line, "offset",
                            (json_int_t)e->offset);
@@ -132,6 +142,8 @@ void http_complete(http_request *r)
     r->done = 1;
     int suspended = r->suspended;
     struct MHD_Connection *conn = r->conn;
+    if (!conn) /* offline: the caller waits on the condition */
+        pthread_cond_signal(&r->cv);
     pthread_mutex_unlock(&r->mu);
     if (suspended)
         MHD_resume_connection(conn);

@@ -112,9 +112,10 @@ int archive_item_read(archive_item *item, char **bytes, size_t *size, swkdd_erro
             if (w->total > w->limits->max_total)
                 return swkdd_error_set(e, APP_ERR_TOO_LARGE,
                                        "the archive expands beyond the uncompressed limit of %zu "
-                                       "bytes (at %.100s)", w->limits->max_total, item->name);
-            return swkdd_error_set(e, SWKDD_ERR_LIMIT, "%.100s is larger than the upload limit",
-                                   item->name);
+                                       "bytes at %.100s (--archive-max-mb %zu)",
+                                       w->limits->max_total, item->name, w->limits->max_total >> 20);
+            return swkdd_error_set(e, SWKDD_ERR_LIMIT, "%.100s is larger than the upload limit "
+                                   "(--max-upload-mb %zu)", item->name, w->limits->max_entry >> 20);
         }
     }
     buf[len] = 0;
@@ -162,7 +163,8 @@ static int walk_entries(walk_state *w, archive_fn fn, void *ctx, char format[32]
         if (archive_entry_size_is_set(entry))
             it.size = archive_entry_size(entry);
         if (it.kind == ITEM_MESH && (size_t)(it.seq = seq++) >= w->limits->max_entries)
-            return swkdd_error_set(e, APP_ERR_TOO_LARGE, "the archive has more than %zu meshes",
+            return swkdd_error_set(e, APP_ERR_TOO_LARGE, "the archive has more than %zu meshes "
+                                   "(--archive-max-entries %zu)", w->limits->max_entries,
                                    w->limits->max_entries);
         int r = fn(ctx, &it, e);
         if (r)

@@ -155,7 +155,7 @@ int jobs_create(job_runner *j, const void *archive, size_t size, const char *nam
     if (rc == 0 && c.manifest_text) {
         rc = c.manifest_kind == ITEM_MANIFEST_CSV
                  ? manifest_parse_csv(c.manifest_text, c.manifest_size, &m, e)
-                 : manifest_parse_json(c.manifest_text, c.manifest_size, &m, e);
+                 : manifest_parse_json(c.manifest_text, c.manifest_size, &s->cfg.json, &m, e);
         have_manifest = rc == 0;
     }
     if (rc == 0 && c.n == 0)

@@ -234,13 +234,13 @@ static int json_row(manifest *m, const char *file, const json_t *obj, int with_f
     return rc;
 }
 
-int manifest_parse_json(const char *text, size_t size, manifest *m, swkdd_error *e)
+int manifest_parse_json(const char *text, size_t size, const json_limits *limits, manifest *m,
+                        swkdd_error *e)
 {
     memset(m, 0, sizeof *m);
-    json_error_t je;
-    json_t *j = json_loadb(text, size, JSON_REJECT_DUPLICATES, &je);
+    json_t *j = json_load_limited(text, size, limits, "manifest.json", SWKDD_ERR_PARSE, e);
     if (!j)
-        return swkdd_error_at(e, SWKDD_ERR_PARSE, je.line, je.position, "manifest.json: %s", je.text);
+        return -1;
     int rc = 0;
     if (json_is_array(j)) {
         size_t i;

@@ -10,6 +10,7 @@
 #ifndef SWKDD_MANIFEST_H
 #define SWKDD_MANIFEST_H
 
+#include "json_limits.h"
 #include "record.h"
 
 typedef struct {
@@ -24,7 +25,9 @@ typedef struct {
 } manifest;
 
 int manifest_parse_csv(const char *text, size_t size, manifest *m, swkdd_error *e);
-int manifest_parse_json(const char *text, size_t size, manifest *m, swkdd_error *e);
+/* limits NULL = the defaults of json_limits.h */
+int manifest_parse_json(const char *text, size_t size, const json_limits *limits, manifest *m,
+                        swkdd_error *e);
 void manifest_free(manifest *m);
 /* The row for an archive entry: the exact path, else a unique base-name match. */
 manifest_row *manifest_find(manifest *m, const char *entry_name);

@@ -56,13 +56,11 @@ void upload_free(upload *u)
     memset(u, 0, sizeof *u);
 }
 
-static int read_json(const char *body, size_t size, upload *u, swkdd_error *e)
+static int read_json(const server *s, const char *body, size_t size, upload *u, swkdd_error *e)
 {
-    json_error_t je;
-    u->json = json_loadb(body, size, JSON_REJECT_DUPLICATES, &je);
+    u->json = json_load_limited(body, size, &s->cfg.json, "the JSON body", APP_ERR_BAD_REQUEST, e);
     if (!u->json)
-        return swkdd_error_at(e, APP_ERR_BAD_REQUEST, je.line, je.position,
-                              "the JSON body is malformed: %s", je.text);
+        return -1;
     if (!json_is_object(u->json))
         return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the JSON body must be an object");
     u->kind = UPLOAD_JSON;
@@ -104,7 +102,7 @@ int upload_read(http_request *r, unsigned accept, const char *mesh_part, upload 
         return swkdd_error_set(e, APP_ERR_MEDIA_TYPE, "malformed Content-Type \"%.80s\"", ct);
     swkdd_format f = SWKDD_FORMAT_UNKNOWN;
     if (!strcmp(type, "application/json") && (accept & ACCEPT_JSON))
-        return read_json(body, size, u, e);
+        return read_json(http_context(r), body, size, u, e);
     if (!strcmp(type, "multipart/form-data") && (accept & ACCEPT_MULTIPART))
         return read_multipart(body, size, boundary, mesh_part, u, e);
     if (!(accept & ACCEPT_MESH) || !mesh_type(type, &f))

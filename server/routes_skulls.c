@@ -200,11 +200,10 @@ static int form_metadata(enrol_task *t, swkdd_error *e)
             continue;
         if (strcmp(p->name, "metadata"))
             return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "unknown form part \"%.60s\"", p->name);
-        json_error_t je;
-        json_t *j = json_loadb(p->data, p->size, JSON_REJECT_DUPLICATES, &je);
+        json_t *j = json_load_limited(p->data, p->size, &t->srv->cfg.json, "the metadata part",
+                                      APP_ERR_BAD_REQUEST, e);
         if (!j)
-            return swkdd_error_at(e, APP_ERR_BAD_REQUEST, je.line, je.position,
-                                  "the metadata part is not JSON: %s", je.text);
+            return -1;
         skull_meta m;
         int rc = meta_from_json(j, &m, e);
         json_decref(j);

@@ -13,6 +13,7 @@
 #include <stddef.h>
 
 #include "http.h"
+#include "json_limits.h"
 #include "log.h"
 #include "metrics.h"
 #include "pool.h"
@@ -36,6 +37,12 @@ typedef struct {
     size_t archive_max_entries;
     size_t archive_max_bytes; /* uncompressed, whole archive */
     swkdd_read_limits limits;
+    json_limits json;         /* depth and string length of every JSON body */
+    size_t max_header_bytes;  /* request line + headers; more is 431 */
+    unsigned max_headers;     /* header fields; more is 431 */
+    unsigned per_ip_connection_limit; /* 0 = none */
+    unsigned request_timeout_s;       /* headers, and the body at the minimum rate */
+    size_t min_upload_rate;   /* bytes/s a body must keep up after request_timeout_s */
     int allow_anonymous;      /* /v1 without an API key (refused on non-loopback) */
     int metrics_public;       /* /metrics without an API key */
 } server_config;
