@@ -18,5 +18,7 @@ int cmd_enroll(int argc, char **argv);   /* server/cmd_enroll.c */
 int cmd_search(int argc, char **argv);   /* server/cmd_search.c */
 int cmd_backup(int argc, char **argv);   /* server/cmd_backup.c */
 int cmd_restore(int argc, char **argv);  /* server/cmd_restore.c */
+int cmd_keys(int argc, char **argv);     /* server/cmd_keys.c */
+int cmd_audit(int argc, char **argv);    /* server/cmd_audit.c */
 
 #endif

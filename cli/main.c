@@ -22,6 +22,8 @@ static const command commands[] = {
     {"search", cmd_search, "rank the enrolled skulls by similarity to a mesh"},
     {"backup", cmd_backup, "a consistent copy of a database, while the daemon runs"},
     {"restore", cmd_restore, "put a backup back in place of a database"},
+    {"keys", cmd_keys, "create, list and revoke API keys"},
+    {"audit", cmd_audit, "show the audit log (who did what, when)"},
 };
 
 static void print_usage(FILE *out)
