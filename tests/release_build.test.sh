@@ -1,0 +1,162 @@
+#!/bin/sh
+# release_build.test.sh — the Docker image's build steps, proven without a Docker engine.
+#
+# Copies the Docker build context (the working tree minus .dockerignore), runs
+# scripts/build-release.sh from it into a temporary prefix exactly as docker/Dockerfile's
+# build stage does (a clean out-of-tree build; nothing from build/ is reused, no package
+# reinstalled), then runs the staged binary (--version, describe, a short serve answering
+# the Dockerfile's own HEALTHCHECK command), checks with ldd + dpkg that
+# docker/runtime-packages.txt covers every library it loads (and that the check catches
+# a missing one), that the Dockerfile and compose.yaml use these steps and flags the
+# binary has, and docker/keys-from-secrets.sh with a stand-in for `swkdd keys`.
+# Skipped in the sanitizer pass of `make test` (SAN=1): it builds its own release
+# binary, so running it once is enough.
+BIN=${SWKDD_BIN:-build/swkdd}
+if [ "${SAN:-0}" = 1 ]; then
+    echo "release_build: skipped in the sanitizer build (it builds its own release binary)"
+    echo "release_build: 0 passed, 0 failed"
+    exit 0
+fi
+T=$(mktemp -d)
+pid=
+cleanup() { [ -n "$pid" ] && kill -9 "$pid" 2>/dev/null; rm -rf "$T"; }
+trap cleanup EXIT
+pass=0; fail=0
+ok()  { pass=$((pass + 1)); }
+bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
+check() { # DESCRIPTION CMD... : passes when CMD succeeds
+    what=$1; shift
+    if "$@"; then ok; else bad "$what"; fi
+}
+
+# ---- the build context, as `docker build .` would send it --------------------------
+ignored() { # PATH: matches a .dockerignore pattern (plain names relative to the root)
+    while read -r pat; do
+        case $pat in '' | '#'*) continue ;; esac
+        # shellcheck disable=SC2254 # the pattern is a glob on purpose
+        case $1 in $pat | $pat/*) return 0 ;; esac
+    done <.dockerignore
+    return 1
+}
+if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+    git ls-files --cached --others --exclude-standard
+else
+    find . -type f | sed 's|^\./||'
+fi | while read -r f; do
+    [ -f "$f" ] && ! ignored "$f" && echo "$f"
+done >"$T/context.list"
+mkdir -p "$T/context"
+tar -cf - -T "$T/context.list" | tar -xf - -C "$T/context"
+check "the context holds the sources" test -f "$T/context/Makefile" -a -f "$T/context/scripts/build-release.sh"
+check "the context leaves out build/ and data/" test ! -e "$T/context/build" -a ! -e "$T/context/data"
+
+# ---- the build stage ----------------------------------------------------------------
+(cd "$T/context" && SWKDD_BUILD_DIR="$T/build" JOBS=2 scripts/build-release.sh "$T/prefix") \
+    >"$T/build.log" 2>&1
+rc=$?
+if [ "$rc" -eq 0 ]; then ok; else bad "build-release.sh exit $rc: $(tail -n 20 "$T/build.log")"; fi
+if grep -q "deps: installing" "$T/build.log"; then bad "packages reinstalled although present"; else ok; fi
+compiled=$(grep -c -- "-c .* -o $T/build/" "$T/build.log")
+stale=$(grep -c -- "-o build/" "$T/build.log")
+if [ "$compiled" -gt 40 ] && [ "$stale" -eq 0 ]; then ok; else
+    bad "a clean out-of-tree build: $compiled objects compiled in $T/build, $stale into build/"; fi
+S=$T/prefix/usr/local/bin/swkdd
+check "the binary is staged" test -x "$S"
+check "the key provisioning script is staged" test -x "$T/prefix/usr/local/bin/swkdd-keys-from-secrets"
+check "the runtime package list is staged" cmp -s "$T/prefix/usr/local/share/swkdd/runtime-packages.txt" docker/runtime-packages.txt
+if readelf -S "$S" 2>/dev/null | grep -q "\.debug_info"; then bad "debug info stripped"; else ok; fi
+
+# ---- the staged binary runs ----------------------------------------------------------
+"$S" --version >"$T/out" 2>&1
+if grep -q "^swkdd descriptor format [0-9]" "$T/out"; then ok; else bad "--version: $(cat "$T/out")"; fi
+MESH=${SWKDD_DATA:-data/skulls}/openforge_skull_b.stl
+if "$S" describe --json "$MESH" >"$T/release.json" 2>"$T/err" && grep -q '"swkdd": \[' "$T/release.json"; then
+    ok
+else
+    bad "describe $MESH: $(head -c 300 "$T/err")"
+fi
+if [ -x "$BIN" ]; then # the same program as the development build, to the last bit
+    "$BIN" describe --json "$MESH" 2>/dev/null | sed 's/"timings_ms": {[^}]*}//' >"$T/dev.json"
+    sed 's/"timings_ms": {[^}]*}//' "$T/release.json" >"$T/release.cmp"
+    check "the release binary's descriptor equals $BIN's" cmp -s "$T/dev.json" "$T/release.cmp"
+fi
+
+# The Dockerfile's CMD, with a loopback port and a temporary database, and its HEALTHCHECK.
+cmd=$(sed -n 's/^CMD \[\(.*\)\]$/\1/p' docker/Dockerfile | tr -d '",')
+args=
+for a in $cmd; do
+    case $prev in --listen) a=127.0.0.1:0 ;; --db) a=$T/var/swkdd.db ;; esac
+    args="$args $a"; prev=$a
+done
+mkdir -p "$T/var"
+# shellcheck disable=SC2086 # word splitting of the argument list on purpose
+"$S" $args --port-file "$T/port" --quiet 2>"$T/daemon.log" &
+pid=$!
+i=0; while [ ! -s "$T/port" ] && [ $i -lt 300 ]; do sleep 0.1; i=$((i + 1)); done
+URL="http://127.0.0.1:$(cat "$T/port" 2>/dev/null)"
+i=0; until curl -sf "$URL/readyz" >/dev/null 2>&1 || [ $i -ge 300 ]; do sleep 0.1; i=$((i + 1)); done
+check "the Dockerfile's CMD serves (args:$args)" curl -sf -o /dev/null "$URL/readyz"
+health=$(sed -n 's/^ *CMD \(curl .*\)$/\1/p' docker/Dockerfile)
+if [ -n "$health" ] && SWKDD_HEALTH_URL="$URL/healthz" sh -c "$health"; then ok; else
+    bad "the Dockerfile's HEALTHCHECK command ($health) against $URL/healthz"; fi
+if [ -n "$health" ] && SWKDD_HEALTH_URL="http://127.0.0.1:1/healthz" sh -c "$health" 2>/dev/null; then
+    bad "the HEALTHCHECK command fails when nothing answers"; else ok; fi
+kill -TERM "$pid"; wait "$pid"; rc=$?; pid=
+check "graceful stop on SIGTERM (exit $rc): $(tail -n 3 "$T/daemon.log")" test "$rc" -eq 0
+
+# ---- the runtime stage's packages ----------------------------------------------------
+if scripts/check-runtime-deps.sh "$S" docker/runtime-packages.txt >"$T/deps.out" 2>&1; then ok; else
+    bad "runtime packages: $(grep -v '^ok' "$T/deps.out")"; fi
+grep -v '^libsqlite3-0' docker/runtime-packages.txt >"$T/short.txt"
+if scripts/check-runtime-deps.sh "$S" "$T/short.txt" >"$T/deps2.out" 2>&1; then
+    bad "the check misses a library whose package is not listed"
+else
+    check "the check names what is missing" grep -q "MISSING: libsqlite3.so.0 .*libsqlite3-0" "$T/deps2.out"
+fi
+
+# ---- the Dockerfile and compose.yaml use what is tested here -------------------------
+for want in "^FROM debian:bookworm AS build" "^RUN .*scripts/build-release.sh /out" \
+    "^FROM debian:bookworm" "runtime-packages.txt" "^USER swkdd" "^VOLUME" "^HEALTHCHECK" "^EXPOSE 8080"; do
+    check "docker/Dockerfile has '$want'" grep -q -- "$want" docker/Dockerfile
+done
+# Every serve flag compose.yaml passes exists, except those issue 4 is adding.
+PENDING="--tls-cert --tls-key"
+"$S" serve --help >"$T/serve.help" 2>&1
+sed -n 's/^ *- \(--[a-z-]*\).*/\1/p' docker/compose.yaml >"$T/compose.flags"
+while read -r flag; do
+    if grep -q -- "$flag" "$T/serve.help"; then
+        ok
+    elif echo " $PENDING " | grep -q -- " $flag "; then
+        echo "release_build: note: compose.yaml uses $flag, which swkdd serve does not have yet (issue 4)"
+    else
+        bad "compose.yaml passes $flag, which swkdd serve does not know"
+    fi
+done <"$T/compose.flags"
+if "$S" keys create --help >"$T/keys.help" 2>&1; then
+    if grep -q -- "--key-file" "$T/keys.help"; then ok; else
+        echo "release_build: note: swkdd keys create has no --key-file yet (keys-from-secrets.sh needs it)"; fi
+else
+    echo "release_build: note: no swkdd keys command yet (issue 4); keys-from-secrets.sh needs it"
+fi
+
+# ---- keys-from-secrets.sh, with a stand-in for swkdd ----------------------------------
+mkdir -p "$T/secrets" "$T/empty" "$T/badrole"
+printf 'k1\n' >"$T/secrets/key.admin.lab-admin"
+printf 'k2\n' >"$T/secrets/key.reader.search.desk-2"
+printf 'k3\n' >"$T/badrole/key.root.x"
+printf '#!/bin/sh\necho "$*" >>"%s/calls"\n' "$T" >"$T/fake-swkdd"
+chmod +x "$T/fake-swkdd"
+SWKDD="$T/fake-swkdd" sh docker/keys-from-secrets.sh /data/swkdd.db "$T/secrets" >"$T/out" 2>&1
+check "keys-from-secrets: two keys" grep -q "2 keys stored" "$T/out"
+check "keys-from-secrets: name and role from the file name" grep -qx \
+    "keys create --name lab-admin --role admin --db /data/swkdd.db --key-file $T/secrets/key.admin.lab-admin" "$T/calls"
+check "keys-from-secrets: dots in names" grep -q -- "--name search.desk-2 --role reader" "$T/calls"
+if grep -q "k1\|k2" "$T/out" "$T/calls"; then bad "keys-from-secrets never prints a key"; else ok; fi
+SWKDD="$T/fake-swkdd" sh docker/keys-from-secrets.sh /d.db "$T/badrole" >/dev/null 2>&1
+check "keys-from-secrets: an unknown role is refused" test $? -eq 2
+SWKDD="$T/fake-swkdd" sh docker/keys-from-secrets.sh /d.db "$T/empty" >/dev/null 2>&1
+check "keys-from-secrets: no key files is an error" test $? -eq 1
+
+echo "release_build: $(grep -o 'done in [0-9]* s' "$T/build.log")"
+echo "release_build: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
