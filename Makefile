@@ -31,7 +31,7 @@ APP_OBJ    := $(APP_SRC:%.c=$(B)/%.o)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
-.PHONY: all deps run test test-run test-sanitize bench bench-accuracy fuzz clean
+.PHONY: all deps run test test-run test-sanitize bench bench-accuracy soak fuzz clean
 
 all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
 
@@ -85,6 +85,11 @@ bench: deps all
 
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls
+
+# The load test (tests/soak.h) for SOAK_SECONDS (default 120).
+SOAK_SECONDS ?= 120
+soak: deps all
+	SWKDD_BIN=$(B)/swkdd $(B)/bench/soak $(SOAK_SECONDS)
 
 fuzz: deps
 	scripts/fuzz.sh $(FUZZ_SECONDS)

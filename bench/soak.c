@@ -1,0 +1,38 @@
+/*
+ * soak.c — `make soak`: the daemon under 32 concurrent loopback clients for
+ * SOAK_SECONDS (default 120), then the end checks and the figures table (tests/soak.h).
+ *
+ * Usage: build/bench/soak [SECONDS]   (SWKDD_BIN names the daemon, default build/swkdd;
+ * SOAK_SEED changes the mix). Exits non-zero when a check failed.
+ */
+#include "check.h"
+#include "server_harness.h"
+#include "soak.h"
+
+int main(int argc, char **argv)
+{
+    const char *env = getenv("SOAK_SECONDS"), *seed = getenv("SOAK_SEED");
+    soak_config cfg = {.seconds = 120, .clients = 32, .per_client = 24, .seed = 20240517,
+                       .check_rss = 1, .skull_path = "data/skulls/openforge_skull_b.stl"};
+    if (argc > 1)
+        cfg.seconds = atoi(argv[1]);
+    else if (env && *env)
+        cfg.seconds = atoi(env);
+    if (seed && *seed)
+        cfg.seed = strtoull(seed, NULL, 0);
+    if (cfg.seconds < 5 || cfg.seconds > 86400) {
+        fprintf(stderr, "usage: soak [SECONDS]   (5 to 86400)\n");
+        return 2;
+    }
+#if defined(__SANITIZE_ADDRESS__)
+    cfg.check_rss = 0;
+#endif
+    daemon_t d;
+    if (daemon_init(&d, "soak") < 0)
+        return 1;
+    soak_run(&cfg, &d);
+    if (check_failed)
+        daemon_dump_log(&d);
+    daemon_cleanup(&d);
+    return check_report("soak");
+}
