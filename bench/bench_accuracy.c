@@ -100,6 +100,60 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, int p, int seed)
     return m;
 }
 
+/* Similarities of queries to their own identity (genuine) and to every other identity
+ * (impostor). Their ROC AUC, P(genuine > impostor), measures separation independently of
+ * the similarity scale: squashing all similarities towards 1 cannot raise it. */
+typedef struct {
+    double *v;
+    size_t n, cap;
+} score_list;
+
+static void score_add(score_list *l, double x)
+{
+    if (l->n == l->cap) {
+        l->cap = l->cap ? 2 * l->cap : 256;
+        l->v = realloc(l->v, l->cap * sizeof *l->v);
+    }
+    l->v[l->n++] = x;
+}
+
+static int compare_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* AUC by sorting both lists and merging (ties count one half). */
+static double roc_auc(score_list *g, score_list *im)
+{
+    if (!g->n || !im->n)
+        return 0;
+    qsort(g->v, g->n, sizeof(double), compare_double);
+    qsort(im->v, im->n, sizeof(double), compare_double);
+    double wins = 0;
+    size_t lo = 0, hi = 0;
+    for (size_t i = 0; i < g->n; i++) {
+        while (lo < im->n && im->v[lo] < g->v[i])
+            lo++;
+        if (hi < lo)
+            hi = lo;
+        while (hi < im->n && im->v[hi] <= g->v[i])
+            hi++;
+        wins += (double)lo + 0.5 * (double)(hi - lo);
+    }
+    return wins / ((double)g->n * (double)im->n);
+}
+
+static void score_query(const swkdd_descriptor *q, skull *g, int n, int identity,
+                        swkdd_variant v, score_list *genuine, score_list *impostor)
+{
+    for (int i = 0; i < n; i++) {
+        double s = 0;
+        if (swkdd_compare(q, g[i].desc, v, NULL, &s, NULL) == 0)
+            score_add(g[i].identity == identity ? genuine : impostor, s);
+    }
+}
+
 /* Rank-1 identity of a query: the gallery skull with the highest similarity. */
 static int best_match(const swkdd_descriptor *q, skull *g, int n, swkdd_variant v,
                       double *best_similarity)
@@ -211,6 +265,7 @@ int main(int argc, char **argv)
     print_gallery_spread(g, n, v);
     printf("%-18s %8s %8s %8s\n", "perturbation", "sim_mean", "sim_min", "top1");
     int total_top1 = 0, total = 0, decimation_ok = 1;
+    score_list genuine = {0}, impostor = {0};
     for (int pi = 0; pi < (quick ? FIRST_ENCODING : PERTURBATIONS); pi++) {
         double sum = 0, lo = 1;
         int top1 = 0, count = 0;
@@ -223,6 +278,7 @@ int main(int argc, char **argv)
             if (d) {
                 swkdd_compare(d, g[i].desc, v, NULL, &s, NULL);
                 b = best_match(d, g, n, v, &best_s);
+                score_query(d, g, n, g[i].identity, v, &genuine, &impostor);
                 hit = b >= 0 && g[b].identity == g[i].identity;
             }
             if (verbose && hit)
@@ -251,6 +307,10 @@ int main(int argc, char **argv)
            rate >= 95.0 ? "met" : "MISSED");
     printf("mean similarity >= 0.95 at every decimation level: %s\n",
            decimation_ok ? "met" : "MISSED");
+    printf("separation: ROC AUC of genuine vs impostor similarities %.4f (%zu genuine, %zu "
+           "impostor pairs)\n", roc_auc(&genuine, &impostor), genuine.n, impostor.n);
+    free(genuine.v);
+    free(impostor.v);
     for (int i = 0; i < n; i++) {
         swkdd_descriptor_free(g[i].desc);
         swkdd_mesh_free(g[i].mesh);
