@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "apperr.h"
+#include "auth.h"
 #include "commands.h"
 #include "dblock.h"
 #include "internal.h"
@@ -55,7 +56,12 @@ static const char USAGE[] =
     "  --log-level L           debug, info, warn, error (default info)\n"
     "  --quiet                 no per-request log lines\n"
     "  --allow-anonymous       /v1 routes without an API key (loopback only)\n"
-    "  --metrics-public        /metrics without an API key\n";
+    "  --metrics-public        /metrics without an API key\n"
+    "  --tls-cert FILE         serve HTTPS with this PEM certificate (chain) ...\n"
+    "  --tls-key FILE          ... and this PEM private key\n"
+    "Access: every /v1 route needs \"Authorization: Bearer KEY\" (swkdd keys create) unless\n"
+    "--allow-anonymous, which only a loopback --listen accepts; off loopback the database must\n"
+    "hold a key. /healthz and /readyz are always open.\n";
 
 void server_config_init(server_config *c)
 {
@@ -110,6 +116,7 @@ static int parse_listen(const char *s, server_config *c)
 static int parse_args(int argc, char **argv, server_config *c)
 {
     const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
+    const char *tls_cert = NULL, *tls_key = NULL;
     int quiet = 0, queue = 0, threads = 0;
     size_t upload_mb = 256, archive_mb = 4096, header_kb = c->max_header_bytes >> 10;
     size_t rate_kb = c->min_upload_rate >> 10, json_string_kb = c->json.max_string >> 10;
@@ -141,6 +148,8 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"quiet", OPT_FLAG, &quiet, 0, 1},
         {"allow-anonymous", OPT_FLAG, &c->allow_anonymous, 0, 1},
         {"metrics-public", OPT_FLAG, &c->metrics_public, 0, 1},
+        {"tls-cert", OPT_STRING, &tls_cert, 0, 0},
+        {"tls-key", OPT_STRING, &tls_key, 0, 0},
         {0},
     };
     char *pos[64];
@@ -163,6 +172,14 @@ static int parse_args(int argc, char **argv, server_config *c)
     if (level && log_level_from_name(level, &c->level) < 0) {
         fprintf(stderr, "swkdd serve: --log-level '%s': debug, info, warn or error\n%s", level, USAGE);
         return EXIT_USAGE;
+    }
+    if (!tls_cert != !tls_key) {
+        fprintf(stderr, "swkdd serve: HTTPS needs both --tls-cert and --tls-key\n%s", USAGE);
+        return EXIT_USAGE;
+    }
+    if (tls_cert) {
+        snprintf(c->tls_cert, sizeof c->tls_cert, "%s", tls_cert);
+        snprintf(c->tls_key, sizeof c->tls_key, "%s", tls_key);
     }
     if (db)
         snprintf(c->db, sizeof c->db, "%s", db);
@@ -214,8 +231,40 @@ static json_t *error_detail(void *ctx, const swkdd_error *e)
     return limit_detail(&((server *)ctx)->cfg, e);
 }
 
+/* The whole of a PEM file, NUL-terminated (malloc'ed). */
+static char *read_pem(const char *path, const char *what, swkdd_error *e)
+{
+    FILE *f = fopen(path, "rb");
+    char *buf = NULL;
+    size_t n = 0;
+    if (f) {
+        buf = malloc(1 << 20);
+        n = buf ? fread(buf, 1, (1 << 20) - 1, f) : 0;
+        fclose(f);
+    }
+    if (!buf || !n) {
+        free(buf);
+        swkdd_error_set(e, SWKDD_ERR_USAGE, "cannot read the TLS %s %s: %s", what, path,
+                        f ? "empty or too large" : strerror(errno));
+        return NULL;
+    }
+    buf[n] = 0;
+    return buf;
+}
+
+static void free_pem(char *p)
+{
+    if (p)
+        memset(p, 0, strlen(p)); /* the private key does not linger in freed memory */
+    free(p);
+}
+
 static int start(server *s, swkdd_error *e)
 {
+    if (s->cfg.tls_cert[0] &&
+        (!(s->tls_cert_pem = read_pem(s->cfg.tls_cert, "certificate", e)) ||
+         !(s->tls_key_pem = read_pem(s->cfg.tls_key, "key", e))))
+        return -1;
     int nroutes;
     const http_route *routes = server_routes(&nroutes);
     if (!(s->metrics = metrics_new(nroutes + 1)) ||
@@ -229,16 +278,19 @@ static int start(server *s, swkdd_error *e)
                       .max_headers = s->cfg.max_headers,
                       .per_ip_connection_limit = s->cfg.per_ip_connection_limit,
                       .request_timeout_s = s->cfg.request_timeout_s,
-                      .min_upload_rate = s->cfg.min_upload_rate, .error_detail = error_detail};
+                      .min_upload_rate = s->cfg.min_upload_rate, .error_detail = error_detail,
+                      .authorize = auth_authorize, .answering = auth_answering,
+                      .tls_cert_pem = s->tls_cert_pem, .tls_key_pem = s->tls_key_pem};
     if (!(s->http = http_start(&o, e)))
         return -1;
     if (s->cfg.port_file[0] && write_port_file(s->cfg.port_file, http_port(s->http)) < 0)
         return swkdd_error_set(e, APP_ERR_STORAGE, "cannot write %s: %s", s->cfg.port_file,
                                strerror(errno));
     log_event(s->log, LOG_INFO, "listening",
-              json_pack("{s:s, s:i, s:s, s:i, s:i}", "host", s->cfg.host, "port",
+              json_pack("{s:s, s:i, s:s, s:i, s:i, s:b, s:b}", "host", s->cfg.host, "port",
                         http_port(s->http), "db", s->cfg.db, "workers", s->cfg.workers,
-                        "http_threads", s->cfg.http_threads));
+                        "http_threads", s->cfg.http_threads, "tls", s->tls_cert_pem != NULL,
+                        "anonymous", s->cfg.allow_anonymous));
     double t0 = wall_ms();
     int64_t n = registry_load(s->reg, e);
     if (n < 0)
@@ -302,7 +354,8 @@ int cmd_serve(int argc, char **argv)
         return EXIT_FAIL;
     }
     rc = EXIT_FAIL;
-    if (!(s.reg = registry_open(s.cfg.db, STORE_CREATE, NULL, &e)) || start(&s, &e) < 0) {
+    if (!(s.reg = registry_open(s.cfg.db, STORE_CREATE, NULL, &e)) ||
+        auth_startup_check(&s, &e) < 0 || start(&s, &e) < 0) {
         fatal(&s, "cannot start", &e);
         atomic_store(&s.stopping, 1);
         if (s.http) {
@@ -326,6 +379,8 @@ int cmd_serve(int argc, char **argv)
     log_event(s.log, LOG_INFO, "stopped", NULL);
     metrics_free(s.metrics);
     logger_free(s.log);
+    free_pem(s.tls_cert_pem);
+    free_pem(s.tls_key_pem);
     dblock_release(lock);
     return rc;
 }

@@ -29,10 +29,17 @@
 #include "internal.h"
 #include "record.h"
 
-static enum MHD_Result send_response(http_request *r)
+void http_answering(http_server *hs, http_request *r)
 {
     if (!r->status)
         http_fail(r, 500, "internal", "the handler set no response", NULL);
+    if (hs->opt.answering)
+        hs->opt.answering(hs->opt.ctx, r);
+}
+
+static enum MHD_Result send_response(http_request *r)
+{
+    http_answering(r->hs, r);
     struct MHD_Response *resp;
     if (r->resp_static)
         resp = MHD_create_response_from_buffer(r->resp_len, r->resp, MHD_RESPMEM_PERSISTENT);
@@ -219,6 +226,7 @@ static void request_free(http_request *r)
         free(r->hvalue[i]);
     }
     json_decref(r->log_fields);
+    json_decref(r->audit);
     pthread_mutex_destroy(&r->mu);
     pthread_cond_destroy(&r->cv);
     free(r->body);
@@ -271,6 +279,10 @@ int http_early_checks(http_server *hs, http_request *r)
         http_fail(r, 400, "bad_request", "too many query parameters", NULL);
         return 1;
     }
+    /* before the body: an unknown caller's upload is never read */
+    int role = hs->opt.routes[r->route].role;
+    if (role && hs->opt.authorize && hs->opt.authorize(hs->opt.ctx, r, role))
+        return 1;
     const char *cl = http_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
     if (cl && strtoull(cl, NULL, 10) > hs->opt.max_body) {
         /* A client waiting for "100 Continue" gets the 413 before sending anything. One
@@ -457,6 +469,20 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
     }
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
                      MHD_USE_ERROR_LOG | (v6 ? MHD_USE_IPv6 : 0);
+    /* HTTPS through libmicrohttpd's GnuTLS; the PEM text is copied by libmicrohttpd */
+    struct MHD_OptionItem tls[] = {{MHD_OPTION_HTTPS_MEM_CERT, 0, (void *)opt->tls_cert_pem},
+                                   {MHD_OPTION_HTTPS_MEM_KEY, 0, (void *)opt->tls_key_pem},
+                                   {MHD_OPTION_END, 0, NULL}};
+    int use_tls = opt->tls_cert_pem && opt->tls_key_pem;
+    if (use_tls && MHD_is_feature_supported(MHD_FEATURE_TLS) != MHD_YES) {
+        free(hs);
+        swkdd_error_set(e, SWKDD_ERR_USAGE, "this libmicrohttpd was built without TLS support");
+        return NULL;
+    }
+    if (use_tls)
+        flags |= MHD_USE_TLS;
+    else
+        tls[0].option = MHD_OPTION_END;
     /* Room for headers a little over our limit, so that we answer them with our 431
      * (libmicrohttpd answers a request that does not fit in the pool itself). */
     size_t pool = 2 * hs->opt.max_header_bytes + ((size_t)16 << 10);
@@ -476,11 +502,17 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u,
         MHD_OPTION_CONNECTION_MEMORY_LIMIT, pool,
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, opt->per_ip_connection_limit,
-        MHD_OPTION_NOTIFY_CONNECTION, http_guard_notify, hs->guard, MHD_OPTION_END);
+        MHD_OPTION_NOTIFY_CONNECTION, http_guard_notify, hs->guard, MHD_OPTION_ARRAY, tls,
+        MHD_OPTION_END);
     if (!hs->d) {
         http_guard_free(hs->guard);
-        swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
-                        "address of this machine?)", opt->host, opt->port);
+        if (use_tls)
+            swkdd_error_set(e, SWKDD_ERR_USAGE, "cannot start HTTPS on %s:%d: is the address in "
+                            "use, or are the certificate and key not a matching PEM pair? (see "
+                            "the libmicrohttpd lines of the log)", opt->host, opt->port);
+        else
+            swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
+                            "address of this machine?)", opt->host, opt->port);
         free(hs);
         return NULL;
     }

@@ -30,6 +30,7 @@ typedef struct {
     const char *name;    /* metrics / log label */
     http_handler fn;
     int needs_ready;     /* 503 while the index is loading or the server is stopping */
+    int role;            /* the least role a caller needs (0 = open; see authorize) */
 } http_route;
 
 typedef struct {
@@ -55,6 +56,15 @@ typedef struct {
     /* The error detail for an error without one (limits: which and its value); NULL =
      * none. New reference or NULL. */
     json_t *(*error_detail)(void *ctx, const swkdd_error *e);
+    /* Access control: called for a route with a role once it is matched, before the body
+     * is read; to refuse, it answers (401/403) and returns 1. NULL = all open. */
+    int (*authorize)(void *ctx, http_request *r, int role);
+    /* Called once per request with its final response set, just before it goes out
+     * (the audit row of a read is written here). NULL = none. */
+    void (*answering)(void *ctx, http_request *r);
+    /* HTTPS: the PEM text of the certificate (chain) and of its private key; NULL =
+     * plain HTTP. */
+    const char *tls_cert_pem, *tls_key_pem;
 } http_options;
 
 http_server *http_start(const http_options *opt, swkdd_error *e);
@@ -79,6 +89,17 @@ const char *http_client(const http_request *r);
 void *http_context(const http_request *r); /* http_options.ctx */
 const char *http_request_id(const http_request *r);
 double http_elapsed_ms(const http_request *r);
+/* The matched route's name (NULL when unmatched) and the response status set so far. */
+const char *http_route_name(const http_request *r);
+int http_status(const http_request *r);
+/* Who is calling, as the authorize callback decided (NULL / 0 before). */
+void http_set_principal(http_request *r, const char *name, int role);
+const char *http_principal(const http_request *r);
+int http_principal_role(const http_request *r);
+/* Audit facts a handler leaves for the answering callback (value stolen); get returns
+ * a borrowed reference or NULL. */
+void http_audit_set(http_request *r, const char *key, json_t *value);
+json_t *http_audit_get(const http_request *r, const char *key);
 /* Extra fields for this request's log line (value stolen). */
 void http_log_field(http_request *r, const char *key, json_t *value);
 

@@ -53,6 +53,9 @@ struct http_request {
     char *hname[HEADERS_OUT_MAX], *hvalue[HEADERS_OUT_MAX];
     int nheaders;
     json_t *log_fields;
+    json_t *audit;       /* http_audit_set */
+    char principal[64];  /* http_set_principal */
+    int principal_role;
     /* deferral */
     pthread_mutex_t mu;
     pthread_cond_t cv; /* offline: signalled by http_complete */
@@ -61,6 +64,9 @@ struct http_request {
     char id[24], client[64];
 };
 
+/* Runs the answering callback (once): http.c and http_offline.c call it just before a
+ * response goes out. */
+void http_answering(http_server *hs, http_request *r);
 /* Frees the response body kept in the request (if it owns it). */
 void http_clear_response(http_request *r);
 

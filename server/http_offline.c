@@ -100,8 +100,7 @@ int http_offline_handle(http_server *hs, const char *method, const char *url,
     for (int i = 0; i < nheaders; i++)
         http_request_add_header(r, headers[i].name, headers[i].value);
     run(hs, r, body, size);
-    if (!r->status)
-        http_fail(r, 500, "internal", "the handler set no response", NULL);
+    http_answering(hs, r);
     out->status = r->status;
     out->size = r->resp_len;
     out->body = malloc(r->resp_len + 1);

@@ -50,6 +50,34 @@ const char *http_body(const http_request *r, size_t *size)
     return r->body ? r->body : "";
 }
 
+const char *http_route_name(const http_request *r)
+{
+    return r->route < r->hs->opt.nroutes ? r->hs->opt.routes[r->route].name : NULL;
+}
+
+int http_status(const http_request *r) { return r->status; }
+
+void http_set_principal(http_request *r, const char *name, int role)
+{
+    snprintf(r->principal, sizeof r->principal, "%s", name);
+    r->principal_role = role;
+}
+
+const char *http_principal(const http_request *r) { return r->principal[0] ? r->principal : NULL; }
+int http_principal_role(const http_request *r) { return r->principal_role; }
+
+void http_audit_set(http_request *r, const char *key, json_t *value)
+{
+    if (!r->audit)
+        r->audit = json_object();
+    json_object_set_new(r->audit, key, value);
+}
+
+json_t *http_audit_get(const http_request *r, const char *key)
+{
+    return r->audit ? json_object_get(r->audit, key) : NULL;
+}
+
 void http_log_field(http_request *r, const char *key, json_t *value)
 {
     if (!r->log_fields)

@@ -45,6 +45,8 @@ typedef struct {
     size_t min_upload_rate;   /* bytes/s a body must keep up after request_timeout_s */
     int allow_anonymous;      /* /v1 without an API key (refused on non-loopback) */
     int metrics_public;       /* /metrics without an API key */
+    char tls_cert[PATH_MAX];  /* PEM files for HTTPS ("" = plain HTTP) */
+    char tls_key[PATH_MAX];
 } server_config;
 
 void server_config_init(server_config *c);
@@ -60,6 +62,7 @@ typedef struct server {
     atomic_int ready;    /* index loaded */
     atomic_int stopping; /* SIGTERM received */
     double started_ms;
+    char *tls_cert_pem, *tls_key_pem; /* the files' text, alive while HTTP runs */
 } server;
 
 /* The routing table (routes.c) and the route handlers (routes_*.c). */
@@ -81,5 +84,9 @@ http_result route_jobs_create(void *srv, http_request *r);
 http_result route_jobs_list(void *srv, http_request *r);
 http_result route_jobs_get(void *srv, http_request *r);
 http_result route_jobs_delete(void *srv, http_request *r);
+http_result route_audit_list(void *srv, http_request *r);   /* routes_audit.c */
+http_result route_keys_create(void *srv, http_request *r);
+http_result route_keys_list(void *srv, http_request *r);
+http_result route_keys_revoke(void *srv, http_request *r);
 
 #endif
