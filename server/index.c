@@ -14,6 +14,20 @@
 
 #include "internal.h"
 
+/* Not under clang's sanitizers or libFuzzer: their runtime starts after the ifunc
+ * resolvers of target_clones run (and clang 14 then fails to link the clones). */
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer) ||                    \
+    __has_feature(thread_sanitizer)
+#define INDEX_NO_CLONES
+#endif
+#endif
+#if defined(__x86_64__) && !defined(INDEX_NO_CLONES)
+#define INDEX_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define INDEX_CLONES
+#endif
+
 static uint64_t hash_id(const char *s)
 {
     uint64_t h = 1469598103934665603ULL; /* FNV-1a */
@@ -186,7 +200,7 @@ void index_hash_insert(skull_index *ix, size_t r)
     slot_put_new(ix->slots, ix->nslots - 1, slot_make(r, hash_id(ix->ids[r])));
 }
 
-__attribute__((target_clones("avx2", "default")))
+INDEX_CLONES
 void index_zscore(double *x, int n)
 {
     if (n <= 0)
@@ -209,7 +223,7 @@ void index_zscore(double *x, int n)
 
 /* Two vectors at once: the same operations in the same order for each, interleaved so
  * that the two sequential sums overlap in the pipeline (a sum is latency-bound). */
-__attribute__((target_clones("avx2", "default")))
+INDEX_CLONES
 void index_zscore2(double *x, double *y, int n)
 {
     if (n <= 0)
