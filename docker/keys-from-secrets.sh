@@ -12,6 +12,11 @@ set -eu
 DB=${1:?usage: swkdd-keys-from-secrets DB [DIR]}
 DIR=${2:-/run/secrets}
 SWKDD=${SWKDD:-swkdd}
+if ! "$SWKDD" keys create --help 2>&1 | grep -q -- "--key-file"; then
+    echo "swkdd-keys-from-secrets: this swkdd cannot store a key from a file (keys create" \
+        "--key-file); create keys with: swkdd keys create --name NAME --role ROLE --db $DB" >&2
+    exit 1
+fi
 n=0
 for f in "$DIR"/key.*.*; do
     [ -e "$f" ] || continue

@@ -122,9 +122,10 @@ int cmd_backup(int argc, char **argv)
     dbcopy_remove(tmp); /* left by a backup that crashed */
     int tty = isatty(STDERR_FILENO), steps = 0;
     dbcopy_options o = {a.step_pages, a.sleep_ms, tty ? show_progress : NULL, NULL};
-    double t0 = wall_ms();
+    double t0 = wall_ms(), t1 = 0;
     dbcopy_facts f;
     rc = dbcopy_snapshot(a.db, tmp, &o, &steps, &e);
+    t1 = wall_ms();
     if (tty)
         fputc('\n', stderr);
     if (rc < 0) {
@@ -139,10 +140,10 @@ int cmd_backup(int argc, char **argv)
         rc = EXIT_FAIL;
     } else if (!a.quiet) {
         printf("backed up %s to %s: schema version %d, %lld skulls, %lld pages of %lld bytes "
-               "(%.1f MB) in %d steps, %.2f s\n",
+               "(%.1f MB); copied in %d steps in %.2f s, verified in %.2f s\n",
                a.db, a.out, f.schema_version, (long long)f.skulls, (long long)f.pages,
                (long long)f.page_size, (double)(f.pages * f.page_size) / 1e6, steps,
-               (wall_ms() - t0) / 1e3);
+               (t1 - t0) / 1e3, (wall_ms() - t1) / 1e3);
     }
     if (rc)
         dbcopy_remove(tmp);

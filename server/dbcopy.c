@@ -221,6 +221,11 @@ int dbcopy_snapshot(const char *src, const char *dst, const dbcopy_options *o, i
     }
     if (rc == 0)
         rc = copy_pages(in, out, src, dst, o, steps, e);
+    /* The copy arrives in WAL mode (page 1 says so). A rollback-journal file is one
+     * self-contained file that read-only openers leave alone (in WAL mode they would
+     * create -wal/-shm beside a backup); the daemon switches it back when it opens it. */
+    if (rc == 0)
+        rc = exec_sql(out, "PRAGMA journal_mode=DELETE", dst, e);
     sqlite3_exec(in, "COMMIT", NULL, NULL, NULL); /* ends the read transaction */
     sqlite3_close(in);
     if (out && sqlite3_close(out) != SQLITE_OK && rc == 0)

@@ -43,8 +43,9 @@ typedef struct {
 int dbcopy_inspect(const char *path, dbcopy_facts *facts, swkdd_error *e);
 
 /* Copies the database at src as of one instant into a new file dst (which must not
- * exist; its directory must). steps counts the backup steps taken (may be NULL). On
- * failure dst is removed. Never writes to src. */
+ * exist; its directory must), in rollback-journal mode: one self-contained file. steps
+ * counts the backup steps taken (may be NULL). On failure dst is removed. Never writes
+ * to src. */
 int dbcopy_snapshot(const char *src, const char *dst, const dbcopy_options *o, int *steps,
                     swkdd_error *e);
 

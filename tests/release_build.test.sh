@@ -54,7 +54,12 @@ check "the context leaves out build/ and data/" test ! -e "$T/context/build" -a 
 (cd "$T/context" && SWKDD_BUILD_DIR="$T/build" JOBS=2 scripts/build-release.sh "$T/prefix") \
     >"$T/build.log" 2>&1
 rc=$?
-if [ "$rc" -eq 0 ]; then ok; else bad "build-release.sh exit $rc: $(tail -n 20 "$T/build.log")"; fi
+if [ "$rc" -ne 0 ]; then # nothing else can be checked
+    bad "build-release.sh exit $rc: $(tail -n 20 "$T/build.log")"
+    echo "release_build: $pass passed, $fail failed"
+    exit 1
+fi
+ok
 if grep -q "deps: installing" "$T/build.log"; then bad "packages reinstalled although present"; else ok; fi
 compiled=$(grep -c -- "-c .* -o $T/build/" "$T/build.log")
 stale=$(grep -c -- "-o build/" "$T/build.log")
@@ -141,21 +146,35 @@ fi
 
 # ---- keys-from-secrets.sh, with a stand-in for swkdd ----------------------------------
 mkdir -p "$T/secrets" "$T/empty" "$T/badrole"
-printf 'k1\n' >"$T/secrets/key.admin.lab-admin"
-printf 'k2\n' >"$T/secrets/key.reader.search.desk-2"
-printf 'k3\n' >"$T/badrole/key.root.x"
-printf '#!/bin/sh\necho "$*" >>"%s/calls"\n' "$T" >"$T/fake-swkdd"
+newkey() { # the recipe of docs/operations.md: "swk_" + 51 base64url characters
+    printf 'swk_%s\n' "$(head -c 38 /dev/urandom | base64 -w0 | tr '+/' '-_' | cut -c1-51)"
+}
+k1=$(newkey); k2=$(newkey)
+echo "$k1" >"$T/secrets/key.admin.lab-admin"
+echo "$k2" >"$T/secrets/key.reader.search.desk-2"
+newkey >"$T/badrole/key.root.x"
+check "the key recipe gives swk_ and 51 base64url characters" \
+    sh -c "echo '$k1' | grep -qx 'swk_[A-Za-z0-9_-]\{51\}'"
+printf '#!/bin/sh\ncase "$*" in *--help*) echo "  --key-file FILE"; exit 0;; esac\necho "$*" >>"%s/calls"\n' \
+    "$T" >"$T/fake-swkdd"
 chmod +x "$T/fake-swkdd"
 SWKDD="$T/fake-swkdd" sh docker/keys-from-secrets.sh /data/swkdd.db "$T/secrets" >"$T/out" 2>&1
 check "keys-from-secrets: two keys" grep -q "2 keys stored" "$T/out"
 check "keys-from-secrets: name and role from the file name" grep -qx \
     "keys create --name lab-admin --role admin --db /data/swkdd.db --key-file $T/secrets/key.admin.lab-admin" "$T/calls"
 check "keys-from-secrets: dots in names" grep -q -- "--name search.desk-2 --role reader" "$T/calls"
-if grep -q "k1\|k2" "$T/out" "$T/calls"; then bad "keys-from-secrets never prints a key"; else ok; fi
+if grep -q -e "$k1" -e "$k2" "$T/out" "$T/calls"; then bad "keys-from-secrets never prints a key"; else ok; fi
 SWKDD="$T/fake-swkdd" sh docker/keys-from-secrets.sh /d.db "$T/badrole" >/dev/null 2>&1
 check "keys-from-secrets: an unknown role is refused" test $? -eq 2
 SWKDD="$T/fake-swkdd" sh docker/keys-from-secrets.sh /d.db "$T/empty" >/dev/null 2>&1
 check "keys-from-secrets: no key files is an error" test $? -eq 1
+SWKDD="$S" sh docker/keys-from-secrets.sh "$T/var/swkdd.db" "$T/secrets" >"$T/out" 2>&1
+rc=$?
+if grep -q -- "--key-file" "$T/keys.help" 2>/dev/null; then
+    check "keys-from-secrets with the real swkdd (exit $rc): $(cat "$T/out")" test "$rc" -eq 0
+else
+    check "keys-from-secrets explains a swkdd without --key-file: $(cat "$T/out")" grep -q "keys create --name" "$T/out"
+fi
 
 echo "release_build: $(grep -o 'done in [0-9]* s' "$T/build.log")"
 echo "release_build: $pass passed, $fail failed"

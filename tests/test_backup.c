@@ -17,6 +17,7 @@
 
 #include "check.h"
 #include "descriptor_json.h"
+#include "migrations.h"
 #include "registry.h"
 #include "server_harness.h"
 #include "sha256.h"
@@ -311,7 +312,9 @@ static void test_backup_while_enrolling(const char *copy)
     printf("backup: %d steps; %d enrolments acknowledged during the copy\n", steps, after - before);
 
     CHECK(integrity_ok(copy), "the copy passes integrity_check");
-    CHECK(query(copy, "PRAGMA user_version") == 1, "schema version of the copy");
+    int count;
+    const migration *m = migrations_list(&count);
+    CHECK(query(copy, "PRAGMA user_version") == m[count - 1].version, "schema version of the copy");
     CHECK(query(copy, "SELECT count(*) FROM skulls WHERE label LIKE 'prefill-%'") == PREFILL,
           "every prefilled record is in the copy");
     int prefix = 0, holes = 0;
@@ -350,6 +353,9 @@ static void test_restore(const char *backup)
     mkdir(dir, 0755);
     int rc = run((const char *[]){"restore", "--db", db, "--from", backup, NULL});
     CHECK(rc == 0, "restore into a new path: %d %s", rc, output("err"));
+    char side[420];
+    snprintf(side, sizeof side, "%s-wal", backup);
+    CHECK(!file_exists(side), "the backup stays one file: reading it left no %s", side);
     long long count = query(backup, "SELECT count(*) FROM skulls");
     CHECK(integrity_ok(db) && query(db, "SELECT count(*) FROM skulls") == count,
           "the restored database holds the backup's %lld records", count);
