@@ -57,9 +57,10 @@ $(B)/libswkdd_app.a: $(APP_OBJ)
 $(B)/swkdd: $(B)/cli/main.o $(B)/libswkdd_app.a $(B)/libswkdd.a
 	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
 
+# Only $< is compiled: a test may #include another .c (test_fuzz_regress the fuzz targets).
 $(B)/tests/%: tests/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -lcurl -o $@
+	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
 
 $(B)/bench/%: bench/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
