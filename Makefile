@@ -87,10 +87,13 @@ bench: deps all
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls
 
-# The load test (tests/soak.h) for SOAK_SECONDS (default 120).
+# The load test (tests/soak.h) for SOAK_SECONDS (default 120), then the kill -9 fault test
+# with more rounds (FAULT_ROUNDS) than `make test` runs.
 SOAK_SECONDS ?= 120
+FAULT_ROUNDS ?= 40
 soak: deps all
 	SWKDD_BIN=$(B)/swkdd $(B)/bench/soak $(SOAK_SECONDS)
+	SWKDD_BIN=$(B)/swkdd FAULT_ROUNDS=$(FAULT_ROUNDS) $(B)/tests/test_faults
 
 fuzz: deps
 	scripts/fuzz.sh $(FUZZ_SECONDS)
