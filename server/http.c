@@ -115,9 +115,12 @@ static void allow_header(http_server *hs, http_request *r)
     http_add_header(r, "Allow", allow);
 }
 
-int http_request_add_query(http_request *r, const char *key, const char *value)
+int http_request_add_query(http_request *r, const char *key, size_t key_size,
+                           const char *value, size_t value_size)
 {
-    r->header_bytes += strlen(key) + (value ? strlen(value) + 1 : 0) + 1;
+    r->header_bytes += key_size + (value ? value_size + 1 : 0) + 1;
+    if (strlen(key) != key_size || (value && strlen(value) != value_size))
+        r->query_nul = 1; /* "%00" decoded: the C string would silently lose the rest */
     if (r->nquery == QUERY_MAX) {
         r->query_overflow = 1;
         return 0;
@@ -143,11 +146,36 @@ int http_request_add_header(http_request *r, const char *name, const char *value
 }
 
 static enum MHD_Result collect_query(void *cls, enum MHD_ValueKind kind, const char *key,
-                                     const char *value)
+                                     size_t key_size, const char *value, size_t value_size)
 {
     (void)kind;
-    http_request_add_query(cls, key, value);
+    http_request_add_query(cls, key, key_size, value, value_size);
     return MHD_YES;
+}
+
+/* 400 for a query parameter that is not text: NUL, control characters, not UTF-8. Every
+ * parameter becomes a filter, a name or metadata, and none of those may be binary. */
+static int query_text(http_request *r)
+{
+    char msg[160];
+    if (r->query_nul) {
+        http_fail(r, 400, "bad_request", "a query parameter contains a NUL byte (%00)", NULL);
+        return 1;
+    }
+    for (int i = 0; i < r->nquery; i++) {
+        size_t at;
+        const char *bad = text_check(r->qk[i], strlen(r->qk[i]), &at) ? r->qk[i]
+                          : text_check(r->qv[i], strlen(r->qv[i]), &at) ? r->qv[i] : NULL;
+        if (!bad)
+            continue;
+        snprintf(msg, sizeof msg, "query parameter \"%.40s\": %s at byte %zu",
+                 bad == r->qk[i] ? "(its name)" : r->qk[i],
+                 text_check(bad, strlen(bad), &at) == -1 ? "not valid UTF-8" : "a control character",
+                 at);
+        http_fail(r, 400, "bad_request", msg, NULL);
+        return 1;
+    }
+    return 0;
 }
 
 static enum MHD_Result collect_header(void *cls, enum MHD_ValueKind kind, const char *key,
@@ -207,7 +235,7 @@ static http_request *request_new(http_server *hs, struct MHD_Connection *c, cons
     if (!r)
         return NULL;
     r->conn = c;
-    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_query, r);
+    MHD_get_connection_values_n(c, MHD_GET_ARGUMENT_KIND, collect_query, r);
     MHD_get_connection_values(c, MHD_HEADER_KIND, collect_header, r);
     const union MHD_ConnectionInfo *ci =
         MHD_get_connection_info(c, MHD_CONNECTION_INFO_REQUEST_HEADER_SIZE);
@@ -279,6 +307,8 @@ int http_early_checks(http_server *hs, http_request *r)
         http_fail(r, 400, "bad_request", "too many query parameters", NULL);
         return 1;
     }
+    if (query_text(r))
+        return 1;
     /* before the body: an unknown caller's upload is never read */
     int role = hs->opt.routes[r->route].role;
     if (role && hs->opt.authorize && hs->opt.authorize(hs->opt.ctx, r, role))

@@ -36,7 +36,7 @@ struct http_request {
     char param[SKULL_ID_SIZE * 2];
     int has_param;
     const char *qk[QUERY_MAX], *qv[QUERY_MAX];
-    int nquery, query_overflow;
+    int nquery, query_overflow, query_nul;
     const char **hk, **hv; /* request header fields (opt.max_headers of room) */
     int nheaders_in, header_overflow;
     size_t header_bytes;   /* request line + header fields */
@@ -73,7 +73,8 @@ void http_clear_response(http_request *r);
 /* http.c, shared with http_offline.c: the request's life without libmicrohttpd. */
 http_request *http_request_alloc(http_server *hs, const char *url, const char *method);
 int http_request_add_header(http_request *r, const char *name, const char *value);
-int http_request_add_query(http_request *r, const char *key, const char *value);
+int http_request_add_query(http_request *r, const char *key, size_t key_size,
+                           const char *value, size_t value_size); /* value NULL: "?flag" */
 int http_early_checks(http_server *hs, http_request *r); /* 1 = answered */
 int http_append_body(http_server *hs, http_request *r, const char *data, size_t n);
 void http_too_large(http_server *hs, http_request *r);

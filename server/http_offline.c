@@ -43,12 +43,13 @@ static void split_query(http_request *r, char *q)
             *amp = 0;
         if (*q) {
             char *eq = strchr(q, '=');
+            size_t vn = 0;
             if (eq) {
                 *eq = 0;
-                MHD_http_unescape(eq + 1);
+                vn = MHD_http_unescape(eq + 1);
             }
-            MHD_http_unescape(q);
-            http_request_add_query(r, q, eq ? eq + 1 : NULL);
+            size_t kn = MHD_http_unescape(q);
+            http_request_add_query(r, q, kn, eq ? eq + 1 : NULL, vn);
         }
         q = amp ? amp + 1 : NULL;
     }

@@ -14,6 +14,7 @@
 
 #include "apperr.h"
 #include "internal.h"
+#include "record.h"
 
 #define HEADER_LINE_MAX 1024
 
@@ -155,7 +156,13 @@ static int part_headers(multipart_part *part, const char **pp, const char *end, 
             return bad(e, "part headers do not end");
         if (eol == p) { /* blank line: data follows */
             *pp = eol + 2;
-            return part->name[0] ? 0 : bad(e, "a part without a name");
+            size_t at;
+            if (!part->name[0])
+                return bad(e, "a part without a name");
+            if (text_check(part->name, strlen(part->name), &at) ||
+                text_check(part->filename, strlen(part->filename), &at))
+                return bad(e, "a part name or file name that is not UTF-8 text");
+            return 0;
         }
         size_t len = (size_t)(eol - p);
         if (len >= HEADER_LINE_MAX)

@@ -78,29 +78,38 @@ int meta_copy(skull_meta *dst, const skull_meta *src, swkdd_error *e)
     return 0;
 }
 
-/* Well-formed UTF-8 without NUL or other C0 controls except tab and newlines. */
-static int text_ok(const char *s, size_t max, const char *key, swkdd_error *e)
+int text_check(const char *s, size_t n, size_t *at)
 {
-    size_t n = strlen(s);
-    if (n > max)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: %zu bytes, at most %zu allowed",
-                               key, n, max);
     const unsigned char *p = (const unsigned char *)s;
     for (size_t i = 0; i < n;) {
         unsigned c = p[i];
         int len = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
+        *at = i;
         if (!len || i + (size_t)len > n)
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: not valid UTF-8 at byte %zu",
-                                   key, i);
+            return -1;
         for (int k = 1; k < len; k++)
             if ((p[i + k] & 0xC0) != 0x80)
-                return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                       "%s: not valid UTF-8 at byte %zu", key, i);
-        if (len == 1 && c < 0x20 && c != '\t' && c != '\n' && c != '\r')
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                   "%s: control character 0x%02x at byte %zu", key, c, i);
+                return -1;
+        if (len == 1 && (c < 0x20 || c == 0x7f) && c != '\t' && c != '\n' && c != '\r')
+            return -2;
         i += (size_t)len;
     }
+    return 0;
+}
+
+/* Well-formed UTF-8 without NUL or other C0 controls except tab and newlines. */
+static int text_ok(const char *s, size_t max, const char *key, swkdd_error *e)
+{
+    size_t n = strlen(s), at = 0;
+    if (n > max)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: %zu bytes, at most %zu allowed",
+                               key, n, max);
+    int rc = text_check(s, n, &at);
+    if (rc == -1)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: not valid UTF-8 at byte %zu", key, at);
+    if (rc == -2)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: control character 0x%02x at byte %zu",
+                               key, (unsigned char)s[at], at);
     return 0;
 }
 

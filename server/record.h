@@ -60,6 +60,10 @@ void meta_to_json(const skull_meta *m, json_t *obj, int all_fields);
 /* The tags as compact JSON text ("[]" when none); malloc'ed. */
 char *meta_tags_text(const skull_meta *m);
 int meta_has_tag(const skull_meta *m, const char *tag);
+/* Whether s[0..n) is well-formed UTF-8 without control characters other than tab, CR
+ * and LF (NUL included): 0, or -1 (not UTF-8) / -2 (a control character) with the byte
+ * offset in *at. The rule for every text that reaches a record or a log. */
+int text_check(const char *s, size_t n, size_t *at);
 
 /* A new record to store. mesh_bytes NULL = enrolled from a descriptor (no original). */
 typedef struct {
