@@ -5,10 +5,11 @@
 # scripts/build-release.sh from it into a temporary prefix exactly as docker/Dockerfile's
 # build stage does (a clean out-of-tree build; nothing from build/ is reused, no package
 # reinstalled), then runs the staged binary (--version, describe, a short serve answering
-# the Dockerfile's own HEALTHCHECK command), checks with ldd + dpkg that
-# docker/runtime-packages.txt covers every library it loads (and that the check catches
-# a missing one), that the Dockerfile and compose.yaml use these steps and flags the
-# binary has, and docker/keys-from-secrets.sh with a stand-in for `swkdd keys`.
+# the Dockerfile's own HEALTHCHECK command; compose.yaml's HTTPS command line with a
+# throw-away certificate), checks with ldd + dpkg that docker/runtime-packages.txt covers
+# every library it loads (and that the check catches a missing one), that the Dockerfile
+# and compose.yaml use these steps and flags the binary has, and
+# docker/keys-from-secrets.sh with a stand-in for `swkdd keys`.
 # Skipped in the sanitizer pass of `make test` (SAN=1): it builds its own release
 # binary, so running it once is enough.
 BIN=${SWKDD_BIN:-build/swkdd}
@@ -109,6 +110,39 @@ if [ -n "$health" ] && SWKDD_HEALTH_URL="http://127.0.0.1:1/healthz" sh -c "$hea
 kill -TERM "$pid"; wait "$pid"; rc=$?; pid=
 check "graceful stop on SIGTERM (exit $rc): $(tail -n 3 "$T/daemon.log")" test "$rc" -eq 0
 
+# compose.yaml's serve command (TLS from files), on loopback with a throw-away certificate,
+# answering the HEALTHCHECK with compose's SWKDD_HEALTH_URL.
+if command -v openssl >/dev/null 2>&1; then
+    mkdir -p "$T/c"
+    openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 2 \
+        -subj /CN=localhost -keyout "$T/c/tls.key" -out "$T/c/tls.crt" >/dev/null 2>&1
+    sed -n '/^    command:/,/^    [a-z]/p' docker/compose.yaml | sed -n 's/^ *- //p' >"$T/compose.cmd"
+    cargs=
+    while read -r a; do
+        case $a in
+        --listen=*) a=--listen=127.0.0.1:0 ;;
+        --db=*) a=--db=$T/c/swkdd.db ;;
+        --tls-cert=*) a=--tls-cert=$T/c/tls.crt ;;
+        --tls-key=*) a=--tls-key=$T/c/tls.key ;;
+        esac
+        cargs="$cargs $a"
+    done <"$T/compose.cmd"
+    # shellcheck disable=SC2086 # word splitting of the argument list on purpose
+    "$S" $cargs --port-file "$T/c/port" --quiet 2>"$T/c/daemon.log" &
+    pid=$!
+    i=0; while [ ! -s "$T/c/port" ] && [ $i -lt 300 ] && kill -0 "$pid" 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
+    hurl=$(sed -n 's/^ *SWKDD_HEALTH_URL: *//p' docker/compose.yaml | sed "s/:[0-9][0-9]*\//:$(cat "$T/c/port" 2>/dev/null)\//")
+    i=0; until curl -sfk "$hurl" >/dev/null 2>&1 || [ $i -ge 300 ] || ! kill -0 "$pid" 2>/dev/null; do sleep 0.1; i=$((i + 1)); done
+    if [ -n "$health" ] && SWKDD_HEALTH_URL="$hurl" sh -c "$health"; then ok; else
+        bad "compose.yaml's command ($cargs) with its HEALTHCHECK URL $hurl: $(tail -n 3 "$T/c/daemon.log")"; fi
+    if curl -sf -o /dev/null "http://127.0.0.1:$(cat "$T/c/port" 2>/dev/null)/healthz"; then
+        bad "compose.yaml's daemon speaks plain HTTP"; else ok; fi
+    kill -TERM "$pid"; wait "$pid"; rc=$?; pid=
+    check "graceful stop of the TLS daemon (exit $rc)" test "$rc" -eq 0
+else
+    echo "release_build: note: no openssl here to make a certificate; compose.yaml's TLS command not run"
+fi
+
 # ---- the runtime stage's packages ----------------------------------------------------
 if scripts/check-runtime-deps.sh "$S" docker/runtime-packages.txt >"$T/deps.out" 2>&1; then ok; else
     bad "runtime packages: $(grep -v '^ok' "$T/deps.out")"; fi
@@ -124,18 +158,11 @@ for want in "^FROM debian:bookworm AS build" "^RUN .*scripts/build-release.sh /o
     "^FROM debian:bookworm" "runtime-packages.txt" "^USER swkdd" "^VOLUME" "^HEALTHCHECK" "^EXPOSE 8080"; do
     check "docker/Dockerfile has '$want'" grep -q -- "$want" docker/Dockerfile
 done
-# Every serve flag compose.yaml passes exists, except those issue 4 is adding.
-PENDING="--tls-cert --tls-key"
+# Every serve flag compose.yaml passes exists.
 "$S" serve --help >"$T/serve.help" 2>&1
 sed -n 's/^ *- \(--[a-z-]*\).*/\1/p' docker/compose.yaml >"$T/compose.flags"
 while read -r flag; do
-    if grep -q -- "$flag" "$T/serve.help"; then
-        ok
-    elif echo " $PENDING " | grep -q -- " $flag "; then
-        echo "release_build: note: compose.yaml uses $flag, which swkdd serve does not have yet (issue 4)"
-    else
-        bad "compose.yaml passes $flag, which swkdd serve does not know"
-    fi
+    check "compose.yaml passes $flag, which swkdd serve knows" grep -q -- "$flag " "$T/serve.help"
 done <"$T/compose.flags"
 if "$S" keys create --help >"$T/keys.help" 2>&1; then
     if grep -q -- "--key-file" "$T/keys.help"; then ok; else
