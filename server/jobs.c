@@ -7,13 +7,20 @@
  * descriptor and enrols the skull with its entry marked done in the same transaction;
  * duplicates and failures are recorded with their reason. Cancel and shutdown both
  * stop the submission loop; the entries already in flight finish and are recorded.
+ *
+ * A full disk is not the entry's fault: an entry that cannot be stored (or whose outcome
+ * cannot be recorded) for lack of space stays pending, the run stops submitting, and the
+ * job is retried every JOB_RETRY_SECONDS until there is room, so freeing space is all an
+ * operator has to do. The same holds when the job's end cannot be recorded.
  */
 #include "jobs.h"
 
+#include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "apperr.h"
 #include "descriptor_json.h"
@@ -23,6 +30,8 @@
 #include "sha256.h"
 #include "store_jobs.h"
 
+#define JOB_RETRY_SECONDS 5
+
 struct job_runner {
     server *srv;
     pthread_t thread;
@@ -31,6 +40,7 @@ struct job_runner {
     pthread_cond_t wake, done;
     int stopping, wakeups, inflight;
     atomic_int halt; /* stop submitting: shutdown or cancel of the current job */
+    atomic_int out_of_space; /* the current run met a full disk: pause the job */
     atomic_int active;
     int64_t current;
     int processed; /* entries finished in this run of the current job */
@@ -46,10 +56,18 @@ typedef struct {
     skull_meta meta;
 } entry_task;
 
+/* The disk is full: leave the entry pending and stop this run; the runner retries. */
+static void pause_for_space(job_runner *j)
+{
+    atomic_store(&j->out_of_space, 1);
+    atomic_store(&j->halt, 1);
+}
+
 /* Records an entry's outcome in its own transaction. */
-static void finish_entry(server *s, int64_t pk, int seq, const char *status, const char *id,
+static void finish_entry(job_runner *j, int64_t pk, int seq, const char *status, const char *id,
                          const swkdd_error *err, double ms)
 {
+    server *s = j->srv;
     swkdd_error e = {0};
     store *st = registry_store(s->reg);
     store_conn *w = store_writer_lock(st);
@@ -62,6 +80,8 @@ static void finish_entry(server *s, int64_t pk, int seq, const char *status, con
     if (rc < 0)
         store_rollback(w);
     store_writer_unlock(st);
+    if (rc < 0 && e.code == APP_ERR_DISK_FULL)
+        pause_for_space(j); /* still pending: it runs again when there is room */
     if (rc < 0)
         log_event(s->log, LOG_ERROR, "job entry not recorded",
                   json_pack("{s:I, s:i, s:s}", "job", (json_int_t)pk, "seq", seq, "detail", e.text));
@@ -86,7 +106,7 @@ static void enrol_entry(entry_task *t)
     char sha[65], existing[SKULL_ID_SIZE] = "";
     sha256_hex(t->bytes, t->size, sha);
     if (registry_find_mesh(s->reg, sha, existing, &e) == 1) {
-        finish_entry(s, t->pk, t->seq, "duplicate", existing, NULL, -1);
+        finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, -1);
         return;
     }
     double start = wall_ms();
@@ -95,7 +115,7 @@ static void enrol_entry(entry_task *t)
     double ms = wall_ms() - start;
     metrics_compute(s->metrics, 1, ms / 1000.0, d != NULL);
     if (!d) {
-        finish_entry(s, t->pk, t->seq, "failed", NULL, &e, ms);
+        finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms);
         return;
     }
     skull_new n;
@@ -116,9 +136,11 @@ static void enrol_entry(entry_task *t)
     done_hook_ctx h = {t->pk, t->seq, ms};
     if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) < 0) {
         if (e.code == APP_ERR_CONFLICT)
-            finish_entry(s, t->pk, t->seq, "duplicate", existing, NULL, ms);
+            finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, ms);
+        else if (e.code == APP_ERR_DISK_FULL)
+            pause_for_space(t->j);
         else
-            finish_entry(s, t->pk, t->seq, "failed", NULL, &e, ms);
+            finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms);
     }
     json_decref(n.stats);
     json_decref(n.timings);
@@ -164,7 +186,7 @@ static int submit_entry(void *ctx, archive_item *it, swkdd_error *e)
     if (w->rows[it->seq].metadata)
         meta_from_json(w->rows[it->seq].metadata, &t->meta, &re);
     if (archive_item_read(it, &t->bytes, &t->size, &re) < 0) {
-        finish_entry(w->j->srv, w->pk, it->seq, "failed", NULL, &re, -1);
+        finish_entry(w->j, w->pk, it->seq, "failed", NULL, &re, -1);
         free(t->name);
         meta_free(&t->meta);
         free(t);
@@ -249,8 +271,8 @@ static void wait_inflight(job_runner *j)
     pthread_mutex_unlock(&j->lock);
 }
 
-/* Runs one job to its end (or until shutdown). */
-static void run_job(job_runner *j, int64_t pk)
+/* Runs one job to its end (or until shutdown); 1 when it paused for lack of space. */
+static int run_job(job_runner *j, int64_t pk)
 {
     server *s = j->srv;
     swkdd_error e = {0};
@@ -268,7 +290,7 @@ static void run_job(job_runner *j, int64_t pk)
         job_entries_free(rows, nrows);
         free(archive);
         set_current(j, 0);
-        return;
+        return 0;
     }
     log_event(s->log, LOG_INFO, "job running", json_pack("{s:s, s:i}", "job", job.id, "total", job.total));
     archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
@@ -279,16 +301,26 @@ static void run_job(job_runner *j, int64_t pk)
     pthread_mutex_lock(&j->lock);
     int stopping = j->stopping;
     pthread_mutex_unlock(&j->lock);
-    if (!stopping) {
+    int paused = atomic_exchange(&j->out_of_space, 0);
+    if (!stopping && !paused) {
         const char *status = rc < 0 ? "failed" : "done";
-        if (set_status(s, pk, status, rc < 0 ? e.text : NULL, 1) == 0) /* cancelled meanwhile */
-            set_status(s, pk, status = "cancelled", NULL, 1);
-        log_event(s->log, LOG_INFO, "job finished", json_pack("{s:s, s:s}", "job", job.id, "status", status));
+        int changed = set_status(s, pk, status, rc < 0 ? e.text : NULL, 1);
+        if (changed == 0) /* cancelled meanwhile */
+            changed = set_status(s, pk, status = "cancelled", NULL, 1);
+        paused = changed < 0; /* the end could not be recorded: run it again later */
+        if (!paused)
+            log_event(s->log, LOG_INFO, "job finished", json_pack("{s:s, s:s}", "job", job.id, "status", status));
     }
+    if (paused && !stopping)
+        log_event(s->log, LOG_WARN, "job paused",
+                  json_pack("{s:s, s:s, s:i}", "job", job.id, "reason",
+                            "the database could not record its progress (disk full?)",
+                            "retry_s", JOB_RETRY_SECONDS));
     set_current(j, 0);
     job_row_free(&job);
     job_entries_free(rows, nrows);
     free(archive);
+    return paused && !stopping;
 }
 
 static int active_jobs(store_conn *c, void *ctx, swkdd_error *e)
@@ -308,19 +340,26 @@ static void *runner(void *arg)
         if (registry_read(j->srv->reg, active_jobs, ctx, &e) < 0)
             log_event(j->srv->log, LOG_ERROR, "jobs: cannot list", json_pack("{s:s}", "detail", e.text));
         atomic_store(&j->active, n);
+        int retry = 0;
         for (int i = 0; i < n; i++) {
             pthread_mutex_lock(&j->lock);
             int stop = j->stopping;
             pthread_mutex_unlock(&j->lock);
             if (stop)
                 break;
-            run_job(j, pks[i]);
+            retry |= run_job(j, pks[i]);
             atomic_store(&j->active, n - i - 1);
         }
         free(pks);
         pthread_mutex_lock(&j->lock);
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_sec += JOB_RETRY_SECONDS;
         while (!j->stopping && !j->wakeups)
-            pthread_cond_wait(&j->wake, &j->lock);
+            if (!retry)
+                pthread_cond_wait(&j->wake, &j->lock);
+            else if (pthread_cond_timedwait(&j->wake, &j->lock, &until) == ETIMEDOUT)
+                break; /* a paused job: look again */
         j->wakeups = 0;
         int stop = j->stopping;
         pthread_mutex_unlock(&j->lock);

@@ -1,0 +1,354 @@
+/*
+ * test_disk_full.c — the database on a small filesystem that fills up: enrolments fail
+ * with 507 "disk_full" (never a 500), the daemon keeps serving reads (records, originals,
+ * searches, lists), and once space is freed writes work again. A bulk job that runs into
+ * the full disk must not lose or fail its entries for good: it finishes once there is
+ * room again, and reports exactly what it did.
+ *
+ * The filesystem is an 8 MB tmpfs mounted on a temporary directory, else a 16 MB ext4
+ * image on a loop device; the space is taken by a filler file beside the database, which
+ * the test shrinks or deletes to free it. Without permission to mount (not root, no
+ * loop devices) the test says so and reports itself skipped, not passed. The mount is
+ * undone on every exit path (atexit, and SIGINT/SIGTERM).
+ */
+#include <signal.h>
+#include <sys/mount.h>
+#include <sys/statvfs.h>
+
+#include "archive_builder.h"
+#include "check.h"
+#include "db_verify.h"
+#include "descriptor_json.h"
+#include "meshgen.h"
+#include "server_harness.h"
+#include "synth_descriptor.h"
+
+static daemon_t D;
+static char mnt[280], filler[300], image[300];
+static int mounted, looped;
+
+static void unmount_all(void)
+{
+    if (D.pid)
+        daemon_kill9(&D);
+    if (mounted && umount(mnt) != 0)
+        umount2(mnt, MNT_DETACH); /* lazily, rather than leave it */
+    mounted = 0;
+    if (looped)
+        unlink(image);
+    looped = 0;
+}
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    exit(2); /* runs unmount_all */
+}
+
+/* 1 mounted tmpfs, 2 mounted a loop image, 0 not permitted here. */
+static int mount_small_fs(void)
+{
+    snprintf(mnt, sizeof mnt, "%s/fs", D.dir);
+    snprintf(image, sizeof image, "%s/fs.img", D.dir);
+    if (mkdir(mnt, 0700) != 0)
+        return 0;
+    if (mount("tmpfs", mnt, "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0700") == 0)
+        return mounted = 1;
+    printf("  tmpfs mount failed (%s); trying a loop device\n", strerror(errno));
+    char cmd[1600];
+    snprintf(cmd, sizeof cmd, "truncate -s 16M '%s' && mkfs.ext4 -q -F '%s' >/dev/null 2>&1 && "
+             "mount -o loop '%s' '%s' 2>/dev/null", image, image, image, mnt);
+    looped = 1;
+    if (system(cmd) == 0) {
+        mounted = 1;
+        return 2;
+    }
+    return 0;
+}
+
+static long free_bytes(void)
+{
+    struct statvfs v;
+    return statvfs(mnt, &v) == 0 ? (long)(v.f_bavail * v.f_frsize) : -1;
+}
+
+/* The filler file takes all free space but `leave` bytes. */
+static void fill(long leave)
+{
+    int fd = open(filler, O_WRONLY | O_CREAT | O_APPEND, 0600);
+    static char chunk[65536];
+    memset(chunk, 0xA5, sizeof chunk);
+    for (int i = 0; i < 100000 && fd >= 0; i++)
+        if (write(fd, chunk, sizeof chunk) <= 0)
+            break; /* ENOSPC */
+    if (fd >= 0) {
+        off_t size = lseek(fd, 0, SEEK_END);
+        if (ftruncate(fd, size > leave ? size - leave : 0) != 0)
+            perror("ftruncate filler");
+        fsync(fd);
+        close(fd);
+    }
+}
+
+static char *sphere_obj(uint64_t seed, int subdiv, size_t *size)
+{
+    swkdd_mesh *m = meshgen_icosphere(subdiv);
+    meshgen_jitter(m, 0.02, seed);
+    char *out = NULL;
+    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
+    swkdd_mesh_free(m);
+    return out;
+}
+
+static swkdd_descriptor *descriptor_of(uint64_t seed)
+{
+    uint64_t s = 2 * seed + 1; /* xorshift needs a non-zero state; distinct seeds stay distinct */
+    return synth_descriptor(&s);
+}
+
+static char *descriptor_body(uint64_t seed, int as_query)
+{
+    swkdd_descriptor *d = descriptor_of(seed);
+    json_t *o = descriptor_to_json(d, NULL, NULL, 0);
+    swkdd_descriptor_free(d);
+    if (as_query)
+        o = json_pack("{s:o, s:i}", "descriptor", o, "k", 3);
+    char *text = json_dumps(o, JSON_COMPACT);
+    json_decref(o);
+    return text;
+}
+
+static const char *code_of(const http_resp *r)
+{
+    static char buf[64];
+    return resp_error_code(r, buf, sizeof buf);
+}
+
+/* Enrols a descriptor; the status, and the id into id when 201. */
+static long enrol_descriptor(uint64_t seed, char id[SKULL_ID_SIZE], http_resp *r)
+{
+    char *body = descriptor_body(seed, 0);
+    http_do(&D, "POST", "/v1/skulls", "application/json", body, strlen(body), r);
+    free(body);
+    json_t *j = resp_json(r);
+    snprintf(id, SKULL_ID_SIZE, "%s", r->status == 201 ? json_string_value(json_object_get(j, "id")) ?: "" : "");
+    json_decref(j);
+    return r->status;
+}
+
+static long enrol_mesh(uint64_t seed, char id[SKULL_ID_SIZE], http_resp *r)
+{
+    size_t n;
+    char *body = sphere_obj(seed, 3, &n);
+    http_do(&D, "POST", "/v1/skulls?name=s.obj", "model/obj", body, n, r);
+    free(body);
+    json_t *j = resp_json(r);
+    snprintf(id, SKULL_ID_SIZE, "%s", r->status == 201 ? json_string_value(json_object_get(j, "id")) ?: "" : "");
+    json_decref(j);
+    return r->status;
+}
+
+enum { BASE_DESC = 4, BASE_MESH = 2 };
+static char base_id[BASE_DESC + BASE_MESH][SKULL_ID_SIZE];
+
+/* Every read the daemon offers still answers correctly. */
+static void check_reads(const char *when)
+{
+    http_resp r;
+    CHECK(http_get_status(&D, "/readyz") == 200, "%s: readyz", when);
+    for (int i = 0; i < BASE_DESC + BASE_MESH; i++) {
+        char path[96];
+        snprintf(path, sizeof path, "/v1/skulls/%s", base_id[i]);
+        http_do(&D, "GET", path, NULL, NULL, 0, &r);
+        CHECK(r.status == 200, "%s: GET %s: %ld", when, base_id[i], r.status);
+        http_resp_free(&r);
+        if (i >= BASE_DESC) {
+            size_t n;
+            char *bytes = sphere_obj(100 + (uint64_t)i, 3, &n);
+            snprintf(path, sizeof path, "/v1/skulls/%s/mesh", base_id[i]);
+            http_do(&D, "GET", path, NULL, NULL, 0, &r);
+            CHECK(r.status == 200 && r.len == n && !memcmp(r.body, bytes, n),
+                  "%s: original of %s byte for byte: %ld", when, base_id[i], r.status);
+            http_resp_free(&r);
+            free(bytes);
+        }
+    }
+    char *q = descriptor_body(1, 1); /* base descriptor 0's seed */
+    http_do(&D, "POST", "/v1/search", "application/json", q, strlen(q), &r);
+    json_t *j = resp_json(&r);
+    const char *first = json_string_value(json_object_get(json_array_get(json_object_get(j, "results"), 0), "id"));
+    CHECK(r.status == 200 && first && !strcmp(first, base_id[0]),
+          "%s: search by descriptor ranks the record first: %ld %.200s", when, r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    free(q);
+    char body[96];
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": 3}", base_id[1]);
+    CHECK(http_do(&D, "POST", "/v1/search", "application/json", body, strlen(body), &r) == 200,
+          "%s: search by id: %ld", when, r.status);
+    http_resp_free(&r);
+    http_do(&D, "GET", "/v1/skulls?limit=5", NULL, NULL, 0, &r);
+    j = resp_json(&r);
+    CHECK(r.status == 200 && json_integer_value(json_object_get(j, "total")) >= BASE_DESC + BASE_MESH,
+          "%s: list: %ld", when, r.status);
+    json_decref(j);
+    http_resp_free(&r);
+}
+
+/* Descriptors until the disk is full: returns the 507 count (0 when none came). */
+static int fill_with_enrolments(uint64_t first_seed, int *stored)
+{
+    http_resp r;
+    char id[SKULL_ID_SIZE];
+    int full = 0, other = 0;
+    *stored = 0;
+    for (int i = 0; i < 3000 && !full; i++) {
+        long s = enrol_descriptor(first_seed + (uint64_t)i, id, &r);
+        if (s == 201)
+            (*stored)++;
+        else if (s == 507 && !strcmp(code_of(&r), "disk_full"))
+            full++;
+        else if (!other++)
+            CHECK(0, "filling: enrolment answered %ld %.300s", s, r.body ? r.body : "");
+        http_resp_free(&r);
+    }
+    return full;
+}
+
+/* A bulk job that meets the full disk finishes once space is back, every entry done. */
+static void job_on_full_disk(void)
+{
+    enum { ENTRIES = 8 };
+    arc_entry en[ENTRIES];
+    char *b[ENTRIES], names[ENTRIES][24];
+    size_t s[ENTRIES], asize;
+    for (int i = 0; i < ENTRIES; i++) {
+        b[i] = sphere_obj(7000 + (uint64_t)i, 4, &s[i]);
+        snprintf(names[i], sizeof names[i], "e%02d.obj", i);
+        en[i] = (arc_entry){names[i], b[i], s[i], 0};
+    }
+    char *a = arc_build(en, ENTRIES, 0, &asize);
+    fill((long)asize * 3); /* room for the job, then for a few of its entries */
+    http_resp r;
+    http_do(&D, "POST", "/v1/jobs", "application/gzip", a, asize, &r);
+    json_t *j = resp_json(&r);
+    char path[96];
+    snprintf(path, sizeof path, "/v1/jobs/%s", json_string_value(json_object_get(j, "id")) ?: "none");
+    CHECK(r.status == 202, "job accepted with room for its archive: %ld %.200s", r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    harness_sleep_ms(3000); /* let it run into the full disk */
+    CHECK(http_get_status(&D, "/readyz") == 200, "a job on a full disk leaves the daemon serving");
+    http_do(&D, "GET", path, NULL, NULL, 0, &r);
+    j = resp_json(&r);
+    printf("  job on the full disk after 3 s: status %s, %lld done, %lld pending, %lld failed "
+           "(archive %zu bytes, %ld KB free)\n", json_string_value(json_object_get(j, "status")),
+           json_integer_value(json_object_get(j, "done")), json_integer_value(json_object_get(j, "pending")),
+           json_integer_value(json_object_get(j, "failed")), asize, free_bytes() / 1024);
+    json_decref(j);
+    http_resp_free(&r);
+    unlink(filler);
+    json_t *st = NULL;
+    for (int i = 0; i < 1200; i++) { /* up to 60 s */
+        http_do(&D, "GET", path, NULL, NULL, 0, &r);
+        json_decref(st);
+        st = resp_json(&r);
+        http_resp_free(&r);
+        if (!strcmp(json_string_value(json_object_get(st, "status")) ?: "", "done"))
+            break;
+        harness_sleep_ms(50);
+    }
+    char *text = json_dumps(st, JSON_COMPACT);
+    CHECK(!strcmp(json_string_value(json_object_get(st, "status")) ?: "", "done") &&
+              json_integer_value(json_object_get(st, "done")) == ENTRIES,
+          "the job finishes after space is freed, all %d entries enrolled: %.400s", ENTRIES,
+          text ? text : "");
+    free(text);
+    json_decref(st);
+    free(a);
+    for (int i = 0; i < ENTRIES; i++)
+        free(b[i]);
+}
+
+int main(void)
+{
+    if (daemon_init(&D, "diskfull") < 0)
+        return 1;
+    atexit(unmount_all);
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    int how = mount_small_fs();
+    if (!how) {
+        printf("  cannot mount a small filesystem here (needs root for tmpfs, or loop "
+               "devices): full-disk behaviour NOT tested\n");
+        daemon_cleanup(&D);
+        printf("test_disk_full: 0 passed, 0 failed, 1 skipped\n");
+        return 0;
+    }
+    printf("  database on a %s of %ld KB\n", how == 1 ? "tmpfs" : "loop-mounted ext4", free_bytes() / 1024);
+    snprintf(D.db, sizeof D.db, "%s/swkdd.db", mnt);
+    snprintf(filler, sizeof filler, "%s/filler", mnt);
+    const char *args[] = {"--quiet", "--workers", "2", NULL};
+    CHECK(daemon_start(&D, args) == 0, "the daemon starts on the small filesystem");
+    if (!D.pid) {
+        daemon_dump_log(&D);
+        unmount_all();
+        daemon_cleanup(&D);
+        return check_report("test_disk_full");
+    }
+    http_resp r;
+    for (int i = 0; i < BASE_DESC + BASE_MESH; i++) {
+        long s = i < BASE_DESC ? enrol_descriptor((uint64_t)i + 1, base_id[i], &r)
+                               : enrol_mesh(100 + (uint64_t)i, base_id[i], &r);
+        CHECK(s == 201, "baseline enrolment %d: %ld", i, s);
+        http_resp_free(&r);
+    }
+    check_reads("before the disk fills");
+
+    fill(512 * 1024);
+    long room = free_bytes();
+    int stored = 0, full = fill_with_enrolments(1000, &stored);
+    printf("  %ld KB left beside the filler: %d more descriptors fitted before the first 507\n",
+           room / 1024, stored);
+    CHECK(full > 0, "enrolment on a full disk answers 507 disk_full (after %d more fitted)", stored);
+    char id[SKULL_ID_SIZE];
+    enrol_mesh(555, id, &r);
+    CHECK(r.status == 507 && !strcmp(code_of(&r), "disk_full"),
+          "mesh enrolment on a full disk: 507 disk_full: %ld %.200s", r.status, r.body ? r.body : "");
+    http_resp_free(&r);
+    char patch[] = "{\"notes\": \"written while the disk is full\"}", path[96];
+    snprintf(path, sizeof path, "/v1/skulls/%s", base_id[0]);
+    http_do(&D, "PATCH", path, "application/json", patch, strlen(patch), &r);
+    CHECK(r.status == 200 || (r.status == 507 && !strcmp(code_of(&r), "disk_full")),
+          "patch on a full disk: 200 or 507, never a 500: %ld", r.status);
+    http_resp_free(&r);
+    check_reads("with the disk full");
+
+    unlink(filler);
+    CHECK(enrol_descriptor(99999, id, &r) == 201, "descriptor enrolment after space is freed: %ld", r.status);
+    http_resp_free(&r);
+    CHECK(enrol_mesh(556, id, &r) == 201, "mesh enrolment after space is freed: %ld %.200s", r.status,
+          r.body ? r.body : "");
+    http_resp_free(&r);
+    check_reads("after space is freed");
+
+    job_on_full_disk();
+    unlink(filler);
+    CHECK(daemon_stop(&D) == 0, "graceful stop");
+    sqlite3 *db = dbv_open(D.db);
+    if (db) {
+        dbv_check_all(db, "after the full disk");
+        int missing = 0;
+        for (int i = 0; i < BASE_DESC + BASE_MESH; i++)
+            missing += dbv_has(db, base_id[i]) != 1;
+        CHECK(missing == 0, "%d baseline records missing", missing);
+        CHECK(dbv_scalar(db, "SELECT count(*) FROM job_entries WHERE status != 'done'") == 0,
+              "no job entry left pending or failed");
+        sqlite3_close(db);
+    }
+    if (check_failed)
+        daemon_dump_log(&D);
+    unmount_all();
+    daemon_cleanup(&D);
+    return check_report("test_disk_full");
+}
