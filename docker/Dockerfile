@@ -26,8 +26,8 @@ RUN apt-get update \
         $(sed 's/#.*//' /usr/local/share/swkdd/runtime-packages.txt) \
  && rm -rf /var/lib/apt/lists/*
 # A fixed uid/gid so that volumes and secret files can be given to it on the host.
-RUN groupadd --system --gid 10001 swkdd \
- && useradd --system --uid 10001 --gid swkdd --home-dir /var/lib/swkdd \
+RUN groupadd --gid 10001 swkdd \
+ && useradd --uid 10001 --gid swkdd --no-create-home --home-dir /var/lib/swkdd \
         --shell /usr/sbin/nologin swkdd \
  && install -d -o swkdd -g swkdd -m 0750 /var/lib/swkdd
 COPY --from=build /out/ /

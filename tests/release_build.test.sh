@@ -95,18 +95,34 @@ for a in $cmd; do
     args="$args $a"; prev=$a
 done
 mkdir -p "$T/var"
-# shellcheck disable=SC2086 # word splitting of the argument list on purpose
-"$S" $args --port-file "$T/port" --quiet 2>"$T/daemon.log" &
+# As the image does, not as root: an unprivileged uid owning only the database directory.
+RUNAS=
+if [ "$(id -u)" -eq 0 ] && command -v setpriv >/dev/null 2>&1; then
+    chmod 755 "$T"
+    chown 65534:65534 "$T/var"
+    RUNAS="setpriv --reuid=65534 --regid=65534 --clear-groups"
+    args="$args --port-file $T/var/port"
+else
+    args="$args --port-file $T/port"
+    echo "release_build: note: not root, so the daemon runs as $(id -un) here"
+fi
+# shellcheck disable=SC2086 # word splitting of the argument lists on purpose
+$RUNAS "$S" $args --quiet 2>"$T/daemon.log" &
 pid=$!
-i=0; while [ ! -s "$T/port" ] && [ $i -lt 300 ]; do sleep 0.1; i=$((i + 1)); done
-URL="http://127.0.0.1:$(cat "$T/port" 2>/dev/null)"
+port_file=$T/port
+[ -n "$RUNAS" ] && port_file=$T/var/port
+i=0; while [ ! -s "$port_file" ] && [ $i -lt 300 ]; do sleep 0.1; i=$((i + 1)); done
+URL="http://127.0.0.1:$(cat "$port_file" 2>/dev/null)"
 i=0; until curl -sf "$URL/readyz" >/dev/null 2>&1 || [ $i -ge 300 ]; do sleep 0.1; i=$((i + 1)); done
-check "the Dockerfile's CMD serves (args:$args)" curl -sf -o /dev/null "$URL/readyz"
+check "the Dockerfile's CMD serves${RUNAS:+ as uid 65534} (args:$args)" curl -sf -o /dev/null "$URL/readyz"
 health=$(sed -n 's/^ *CMD \(curl .*\)$/\1/p' docker/Dockerfile)
 if [ -n "$health" ] && SWKDD_HEALTH_URL="$URL/healthz" sh -c "$health"; then ok; else
     bad "the Dockerfile's HEALTHCHECK command ($health) against $URL/healthz"; fi
 if [ -n "$health" ] && SWKDD_HEALTH_URL="http://127.0.0.1:1/healthz" sh -c "$health" 2>/dev/null; then
     bad "the HEALTHCHECK command fails when nothing answers"; else ok; fi
+if [ -n "$RUNAS" ]; then
+    check "the database belongs to the daemon's uid" test "$(stat -c %u "$T/var/swkdd.db")" = 65534
+fi
 kill -TERM "$pid"; wait "$pid"; rc=$?; pid=
 check "graceful stop on SIGTERM (exit $rc): $(tail -n 3 "$T/daemon.log")" test "$rc" -eq 0
 
