@@ -78,8 +78,11 @@ int meta_copy(skull_meta *dst, const skull_meta *src, swkdd_error *e)
     return 0;
 }
 
+/* Strict UTF-8 (RFC 3629, as jansson checks it: no overlong forms, no surrogates,
+ * nothing above U+10FFFF), or json_string() would refuse the text later. */
 int text_check(const char *s, size_t n, size_t *at)
 {
+    static const unsigned min_of_len[5] = {0, 0, 0x80, 0x800, 0x10000};
     const unsigned char *p = (const unsigned char *)s;
     for (size_t i = 0; i < n;) {
         unsigned c = p[i];
@@ -87,9 +90,14 @@ int text_check(const char *s, size_t n, size_t *at)
         *at = i;
         if (!len || i + (size_t)len > n)
             return -1;
-        for (int k = 1; k < len; k++)
+        unsigned cp = len == 1 ? c : c & (0x7Fu >> len);
+        for (int k = 1; k < len; k++) {
             if ((p[i + k] & 0xC0) != 0x80)
                 return -1;
+            cp = (cp << 6) | (p[i + k] & 0x3Fu);
+        }
+        if (len > 1 && (cp < min_of_len[len] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)))
+            return -1;
         if (len == 1 && (c < 0x20 || c == 0x7f) && c != '\t' && c != '\n' && c != '\r')
             return -2;
         i += (size_t)len;

@@ -38,8 +38,9 @@ static int number(const char *key, const char *v, double lo, double hi, double *
                   swkdd_error *e)
 {
     char *end;
-    double x = strtod(v, &end);
-    if (end == v || *end || !isfinite(x) || x < lo || x > hi)
+    /* decimal only: strtod would also take hex ("0x10"), "inf" and leading spaces */
+    double x = v[strspn(v, "+-.0123456789eE")] ? NAN : strtod(v, &end);
+    if (isnan(x) || end == v || *end || !isfinite(x) || x < lo || x > hi)
         return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not a number in [%g, %g]", key,
                                v, lo, hi);
     *out = x;

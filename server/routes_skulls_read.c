@@ -4,6 +4,7 @@
  */
 #include "routes.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,8 +36,9 @@ static int parse_int(const char *key, const char *v, long long lo, long long hi,
                      swkdd_error *e)
 {
     char *end;
+    errno = 0;
     long long x = strtoll(v, &end, 10);
-    if (end == v || *end || x < lo || x > hi)
+    if (end == v || *end || errno == ERANGE || x < lo || x > hi) /* no clamped overflow */
         return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not an integer in [%lld, %lld]",
                                key, v, lo, hi);
     *out = x;
