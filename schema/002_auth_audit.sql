@@ -42,8 +42,9 @@ END;
 -- the database file). status: the HTTP status of the answer (201, 200, 204, 202 for
 -- done; 4xx/5xx for refused or failed attempts). targets: the ids acted on (JSON array;
 -- also one audit_targets row each, for the filter). Searches keep the SHA-256 of the
--- query (the uploaded mesh bytes, the descriptor JSON, or the query record's mesh hash)
--- and the ids returned, best first.
+-- query (the uploaded mesh bytes, or the JSON body of an id or descriptor query) and the
+-- ids returned, best first. Enrolments and exports keep the SHA-256 of the mesh that
+-- came in or went out (the evidence hash, kept here after the record is deleted).
 CREATE TABLE audit (
     id           INTEGER PRIMARY KEY,
     time         TEXT NOT NULL,
@@ -57,6 +58,7 @@ CREATE TABLE audit (
     case_number  TEXT,
     status       INTEGER NOT NULL,
     query_sha256 TEXT,
+    mesh_sha256  TEXT,
     top_ids      TEXT CHECK (top_ids IS NULL OR (json_valid(top_ids)
                                                  AND json_type(top_ids) = 'array')),
     request_id   TEXT

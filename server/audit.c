@@ -85,8 +85,8 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
     now_iso8601(now);
     sqlite3_stmt *st = store_stmt(w, SLOT_AUDIT_INSERT,
                                   "INSERT INTO audit (time, key_name, client, action, targets, "
-                                  "case_number, status, query_sha256, top_ids, request_id) "
-                                  "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", e);
+                                  "case_number, status, query_sha256, top_ids, request_id, "
+                                  "mesh_sha256) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", e);
     int rc = -1;
     if (st && ttext && (top || !a->top_ids)) {
         sqlite3_bind_text(st, 1, now, -1, SQLITE_STATIC);
@@ -99,6 +99,7 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
         bind_text_or_null(st, 8, a->query_sha256);
         bind_text_or_null(st, 9, top);
         bind_text_or_null(st, 10, a->request_id);
+        bind_text_or_null(st, 11, a->mesh_sha256);
         rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(w, "audit", e);
         sqlite3_reset(st);
         int64_t row = sqlite3_last_insert_rowid(store_sqlite_db(w));
@@ -117,7 +118,8 @@ int audit_hook(store_conn *w, void *entry, const char *id, swkdd_error *e)
     return audit_write(w, entry, id, e);
 }
 
-int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id, swkdd_error *e)
+int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
+                          const char *mesh_sha256, swkdd_error *e)
 {
     sqlite3_stmt *st = store_stmt(
         w, SLOT_AUDIT_JOB,
@@ -139,7 +141,7 @@ int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id, s
     snprintf(client, sizeof client, "%s", c ? (const char *)c : "?");
     snprintf(case_number, sizeof case_number, "%s", cn ? (const char *)cn : "");
     sqlite3_reset(st);
-    audit_entry a = {key, client, NULL, "enrol", case_number, 201, {job}, 1, NULL, NULL};
+    audit_entry a = {key, client, NULL, "enrol", case_number, 201, {job}, 1, NULL, NULL, mesh_sha256};
     return audit_write(w, &a, skull_id, e);
 }
 
@@ -181,8 +183,10 @@ static json_t *row_json(sqlite3_stmt *st)
                           "status", sqlite3_column_int(st, 7),
                           "query_sha256", json_text_or_null(st, 8),
                           "request_id", json_text_or_null(st, 10));
-    if (o)
+    if (o) {
         json_object_set_new(o, "top_ids", top ? json_loads((const char *)top, 0, NULL) : json_null());
+        json_object_set_new(o, "mesh_sha256", json_text_or_null(st, 11));
+    }
     return o;
 }
 
@@ -193,7 +197,8 @@ json_t *audit_query(store_conn *c, const audit_filter *f, int64_t *next, swkdd_e
     int nb = 0;
     size_t n = (size_t)snprintf(sql, sizeof sql,
                                 "SELECT id, time, key_name, client, action, targets, case_number, "
-                                "status, query_sha256, top_ids, request_id FROM audit WHERE id > ?");
+                                "status, query_sha256, top_ids, request_id, mesh_sha256 FROM audit "
+                                "WHERE id > ?");
 #define FILTER(value, clause)                                                   \
     if (value && *value) {                                                      \
         n += (size_t)snprintf(sql + n, sizeof sql - n, " AND " clause);         \

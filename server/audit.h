@@ -29,6 +29,7 @@ typedef struct {
     int ntargets;
     const char *query_sha256; /* searches */
     const json_t *top_ids;    /* searches: the ids returned, best first (borrowed) */
+    const char *mesh_sha256;  /* enrolments, exports: the evidence hash */
 } audit_entry;
 
 /* Writes the row inside the caller's transaction on the writer connection; first_target
@@ -38,7 +39,8 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
 int audit_hook(store_conn *w, void *entry, const char *id, swkdd_error *e);
 /* The enrolment of a bulk-job entry, attributed to whoever created the job (from the
  * job_create row); inside the entry's transaction. */
-int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id, swkdd_error *e);
+int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
+                          const char *mesh_sha256, swkdd_error *e);
 /* The row in a transaction of its own. Reads take synchronous=NORMAL for it: in WAL mode
  * a committed row survives a crash of the process, and the next change's fsync makes it
  * survive power loss too, without an fsync on every search. */

@@ -112,6 +112,7 @@ void auth_answering(void *srv, http_request *r)
             ra.a.targets[ra.a.ntargets++] = json_string_value(t);
     ra.a.query_sha256 = json_string_value(http_audit_get(r, "query_sha256"));
     ra.a.top_ids = http_audit_get(r, "top_ids");
+    ra.a.mesh_sha256 = json_string_value(http_audit_get(r, "mesh_sha256"));
     swkdd_error e = {0};
     if (audit_append(registry_store(s->reg), &ra.a, &e) == 0)
         return;

@@ -1,5 +1,9 @@
 /*
  * client.c — libcurl requests for `swkdd enroll/search --server` (see client.h).
+ *
+ * The API key comes from the environment (SWKDD_API_KEY), not from an option, so that it
+ * never shows in `ps` or in shell history; SWKDD_CA_CERT names a PEM file of the CA (or
+ * the self-signed certificate) to trust for an https:// daemon.
  */
 #include "client.h"
 
@@ -64,6 +68,15 @@ int client_post(const char *base, const char *path, const char *content_type, co
     snprintf(ct, sizeof ct, "Content-Type: %s", content_type);
     struct curl_slist *h = curl_slist_append(NULL, ct);
     h = curl_slist_append(h, "Expect:");
+    const char *key = getenv("SWKDD_API_KEY"), *ca = getenv("SWKDD_CA_CERT");
+    char auth[160];
+    if (key && *key && strlen(key) < 128) {
+        snprintf(auth, sizeof auth, "Authorization: Bearer %s", key);
+        h = curl_slist_append(h, auth);
+        memset(auth, 0, sizeof auth); /* libcurl copied it */
+    }
+    if (ca && *ca)
+        curl_easy_setopt(c, CURLOPT_CAINFO, ca);
     sink s = {0};
     curl_easy_setopt(c, CURLOPT_URL, url);
     curl_easy_setopt(c, CURLOPT_POST, 1L);

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "apperr.h"
+#include "audit.h"
 #include "client.h"
 #include "commands.h"
 #include "dblock.h"
@@ -34,6 +35,7 @@
 static const char USAGE[] =
     "usage: swkdd enroll FILES|DIRS... (--server URL | --db PATH) [options]\n"
     "  --server URL      a running daemon, e.g. http://127.0.0.1:8080\n"
+    "                    (API key from $SWKDD_API_KEY; $SWKDD_CA_CERT: CA file for https)\n"
     "  --db PATH         enrol straight into a database (no daemon may be using it)\n"
     "  --manifest F      metadata per file: manifest.csv or manifest.json (see docs/api.md)\n"
     "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n";
@@ -299,7 +301,10 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
     n.timings = json_pack("{s:f}", "total", t->total_ms);
     n.descriptor = d;
     now_iso8601(n.created_at);
-    if (registry_enrol(en->reg, &n, NULL, NULL, existing, &e) == 0) {
+    char who[64]; /* enrolments on the file are audited too, as local:USER */
+    audit_local_name(who);
+    audit_entry a = {who, "local", NULL, "enrol", it->meta.case_number, 201, {0}, 0, NULL, NULL, sha};
+    if (registry_enrol(en->reg, &n, audit_hook, &a, existing, &e) == 0) {
         atomic_fetch_add(&en->ok, 1);
         progress_file(&en->prog, "enrolled %s as %s", it->path, n.id);
     } else if (e.code == APP_ERR_CONFLICT) {

@@ -20,6 +20,7 @@
 static const char USAGE[] =
     "usage: swkdd search MESH (--server URL | --db PATH) [options]\n"
     "  --server URL      a running daemon, e.g. http://127.0.0.1:8080\n"
+    "                    (API key from $SWKDD_API_KEY; $SWKDD_CA_CERT: CA file for https)\n"
     "  --db PATH         rank the records of a database directly\n"
     "  -k N, --k N       results (default 10)\n"
     "  --variant V       swkdd (default), wkdd_cdf or wkdd_svd\n"

@@ -23,6 +23,7 @@
 #include <time.h>
 
 #include "apperr.h"
+#include "audit.h"
 #include "descriptor_json.h"
 #include "internal.h"
 #include "jobarchive.h"
@@ -91,12 +92,15 @@ typedef struct {
     int64_t pk;
     int seq;
     double ms;
+    const char *sha;
 } done_hook_ctx;
 
 static int done_hook(store_conn *c, void *ctx, const char *id, swkdd_error *e)
 {
     done_hook_ctx *h = ctx;
-    return store_job_entry_finish(c, h->pk, h->seq, "done", id, NULL, NULL, h->ms, e);
+    if (store_job_entry_finish(c, h->pk, h->seq, "done", id, NULL, NULL, h->ms, e) < 0)
+        return -1;
+    return audit_write_job_entry(c, h->pk, id, h->sha, e); /* attributed to the job's creator */
 }
 
 static void enrol_entry(entry_task *t)
@@ -133,7 +137,7 @@ static void enrol_entry(entry_task *t)
     n.timings = timings_json(swkdd_descriptor_timings(d));
     n.descriptor = d;
     now_iso8601(n.created_at);
-    done_hook_ctx h = {t->pk, t->seq, ms};
+    done_hook_ctx h = {t->pk, t->seq, ms, sha};
     if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) < 0) {
         if (e.code == APP_ERR_CONFLICT)
             finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, ms);

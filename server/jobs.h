@@ -22,14 +22,18 @@ void jobs_stop(job_runner *j);
 int jobs_active(job_runner *j);
 
 /* Checks the archive and creates the job; id receives its id. defaults: metadata for
- * every entry (a manifest row overrides it). */
+ * every entry (a manifest row overrides it). hook (may be NULL) runs inside the
+ * creating transaction with the new job's id (the audit row). */
 int jobs_create(job_runner *j, const void *archive, size_t size, const char *name,
-                const skull_meta *defaults, char id[SKULL_ID_SIZE], swkdd_error *e);
+                const skull_meta *defaults, registry_hook hook, void *hook_ctx,
+                char id[SKULL_ID_SIZE], swkdd_error *e);
 /* The job as the API shows it (APP_ERR_NOT_FOUND when there is none). */
 json_t *jobs_status(job_runner *j, const char *id, int all_entries, swkdd_error *e);
 json_t *jobs_list(job_runner *j, int limit, swkdd_error *e);
-/* Cancels a queued or running job (pending entries are not enrolled). */
-int jobs_cancel(job_runner *j, const char *id, swkdd_error *e);
+/* Cancels a queued or running job (pending entries are not enrolled); hook (may be
+ * NULL) runs inside its transaction when the job exists. */
+int jobs_cancel(job_runner *j, const char *id, registry_hook hook, void *hook_ctx,
+                swkdd_error *e);
 
 /* ---- shared by jobs.c and jobs_create.c ---- */
 server *jobs_server(job_runner *j);

@@ -126,13 +126,15 @@ static int entry_metadata(scan_ctx *c, manifest *m, const skull_meta *defaults, 
 }
 
 static int insert_job(server *s, job_row *job, scan_ctx *c, const void *archive, size_t size,
-                      swkdd_error *e)
+                      registry_hook hook, void *hook_ctx, swkdd_error *e)
 {
     store *st = registry_store(s->reg);
     store_conn *w = store_writer_lock(st);
     int rc = store_begin(w, e);
     if (rc == 0)
         rc = store_job_insert(w, job, c->entries, c->n, archive, size, e);
+    if (rc == 0 && hook)
+        rc = hook(w, hook_ctx, job->id, e);
     if (rc == 0)
         rc = store_commit(w, e);
     if (rc < 0)
@@ -142,7 +144,8 @@ static int insert_job(server *s, job_row *job, scan_ctx *c, const void *archive,
 }
 
 int jobs_create(job_runner *j, const void *archive, size_t size, const char *name,
-                const skull_meta *defaults, char id[SKULL_ID_SIZE], swkdd_error *e)
+                const skull_meta *defaults, registry_hook hook, void *hook_ctx,
+                char id[SKULL_ID_SIZE], swkdd_error *e)
 {
     server *s = jobs_server(j);
     scan_ctx c;
@@ -173,7 +176,7 @@ int jobs_create(job_runner *j, const void *archive, size_t size, const char *nam
                                      : NULL;
         job.total = c.n;
         now_iso8601(job.created_at);
-        rc = insert_job(s, &job, &c, archive, size, e);
+        rc = insert_job(s, &job, &c, archive, size, hook, hook_ctx, e);
     }
     if (rc == 0) {
         snprintf(id, SKULL_ID_SIZE, "%s", job.id);
@@ -265,7 +268,8 @@ json_t *jobs_list(job_runner *j, int limit, swkdd_error *e)
     return registry_read(jobs_server(j)->reg, read_list, &l, e) < 0 ? NULL : l.list;
 }
 
-int jobs_cancel(job_runner *j, const char *id, swkdd_error *e)
+int jobs_cancel(job_runner *j, const char *id, registry_hook hook, void *hook_ctx,
+                swkdd_error *e)
 {
     store *st = registry_store(jobs_server(j)->reg);
     store_conn *w = store_writer_lock(st);
@@ -284,6 +288,8 @@ int jobs_cancel(job_runner *j, const char *id, swkdd_error *e)
             else
                 jobs_halt_current(j, job.pk);
         }
+        if (rc == 0 && hook && hook(w, hook_ctx, job.id, e) < 0)
+            rc = -1;
         job_row_free(&job);
     }
     if (rc == 0)

@@ -205,7 +205,7 @@ int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *ho
 }
 
 int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_record *out,
-                   swkdd_error *e)
+                   registry_hook hook, void *hook_ctx, swkdd_error *e)
 {
     skull_record rec;
     memset(&rec, 0, sizeof rec);
@@ -213,6 +213,8 @@ int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_r
     int rc = store_begin(w, e);
     if (rc == 0)
         rc = store_skull_patch(w, id, patch, &rec, e);
+    if (rc == 1 && hook && hook(w, hook_ctx, id, e) < 0)
+        rc = -1;
     if (rc == 1 && store_commit(w, e) < 0)
         rc = -1;
     if (rc != 1)
@@ -227,12 +229,15 @@ int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_r
     return rc;
 }
 
-int registry_delete(registry *g, const char *id, swkdd_error *e)
+int registry_delete(registry *g, const char *id, registry_hook hook, void *hook_ctx,
+                    swkdd_error *e)
 {
     store_conn *w = store_writer_lock(g->st);
     int rc = store_begin(w, e);
     if (rc == 0)
         rc = store_skull_delete(w, id, e);
+    if (rc == 1 && hook && hook(w, hook_ctx, id, e) < 0)
+        rc = -1;
     if (rc == 1 && store_commit(w, e) < 0)
         rc = -1;
     if (rc != 1)

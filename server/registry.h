@@ -31,17 +31,19 @@ const swkdd_params *registry_params(const registry *g);
 /* Whether a descriptor can join this database (format version and parameters). */
 int registry_check_descriptor(const registry *g, const swkdd_descriptor *d, swkdd_error *e);
 
-/* Called inside the enrolment transaction (e.g. to mark a bulk-job entry done). */
+/* Called inside the write's transaction, after the change and before COMMIT (to mark a
+ * bulk-job entry done, to write the audit row); a failure rolls the change back. */
 typedef int (*registry_hook)(store_conn *c, void *ctx, const char *id, swkdd_error *e);
 
 /* Stores a new record (descriptor checked against the database's parameters) and adds it
  * to the index. A duplicate mesh fails with APP_ERR_CONFLICT and its id in existing. */
 int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *hook_ctx,
                    char existing[SKULL_ID_SIZE], swkdd_error *e);
-/* 1 done, 0 no such id. */
+/* 1 done, 0 no such id; the hook (may be NULL) runs only when the record exists. */
 int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_record *out,
-                   swkdd_error *e);
-int registry_delete(registry *g, const char *id, swkdd_error *e);
+                   registry_hook hook, void *hook_ctx, swkdd_error *e);
+int registry_delete(registry *g, const char *id, registry_hook hook, void *hook_ctx,
+                    swkdd_error *e);
 /* A mesh-SHA-256 or descriptor-hash lookup (1 found). */
 int registry_find_mesh(registry *g, const char *sha, char id[SKULL_ID_SIZE], swkdd_error *e);
 int registry_find_descriptor(registry *g, const swkdd_descriptor *d, char id[SKULL_ID_SIZE],

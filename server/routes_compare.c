@@ -15,6 +15,7 @@
 #include "apperr.h"
 #include "descriptor_json.h"
 #include "internal.h"
+#include "sha256.h"
 
 typedef struct {
     char id[SKULL_ID_SIZE];
@@ -66,8 +67,26 @@ static int side_from_mesh(server *s, side *d, swkdd_error *e)
     return 0;
 }
 
+/* The audit facts of a comparison: the ids compared; a mesh side's SHA-256 as the
+ * query's (the first mesh's when both are meshes). */
+static void audit_sides(http_request *r, const side sides[2])
+{
+    json_t *ids = json_array();
+    int sha_set = 0;
+    for (int i = 0; i < 2; i++)
+        if (!sides[i].mesh) {
+            json_array_append_new(ids, json_string(sides[i].id));
+        } else if (!sha_set++) {
+            char sha[65];
+            sha256_hex(sides[i].mesh->data, sides[i].mesh->size, sha);
+            http_audit_set(r, "query_sha256", json_string(sha));
+        }
+    http_audit_set(r, "targets", ids);
+}
+
 static void answer(server *s, http_request *r, side sides[2])
 {
+    audit_sides(r, sides);
     int bins = registry_params(s->reg)->bins;
     json_t *variants = json_object();
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
@@ -91,6 +110,7 @@ static void compare_run(void *arg)
             snprintf(text, sizeof text, "%s", e.text);
             snprintf(e.text, sizeof e.text, "mesh %c: %.200s", 'a' + i, text);
             http_error(t->req, &e, NULL);
+            audit_sides(t->req, t->s);
             ok = 0;
         }
     if (ok)

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "auth.h"
 #include "internal.h"
 
 static const char *const ARCHIVE_TYPES[] = {
@@ -46,9 +47,14 @@ static void create_run(void *arg)
     server *s = t->srv;
     swkdd_error e = {0};
     char id[SKULL_ID_SIZE];
-    if (jobs_create(s->jobs, t->data, t->size, t->name[0] ? t->name : NULL, &t->defaults, id, &e) < 0) {
+    request_audit ra; /* the audit row commits with the job */
+    request_audit_init(&ra, t->req, "job_create", 202,
+                       (t->defaults.set & META_CASE_NUMBER) ? t->defaults.case_number : NULL);
+    if (jobs_create(s->jobs, t->data, t->size, t->name[0] ? t->name : NULL, &t->defaults,
+                    audit_hook, &ra.a, id, &e) < 0) {
         job_error(t->req, &e);
     } else {
+        request_audit_written(t->req);
         json_t *status = jobs_status(s->jobs, id, 0, &e);
         char location[96];
         snprintf(location, sizeof location, "/v1/jobs/%s", id);
@@ -172,13 +178,16 @@ http_result route_jobs_delete(void *ctx, http_request *r)
 {
     server *s = ctx;
     swkdd_error e = {0};
+    request_audit ra;
+    request_audit_init(&ra, r, "job_cancel", 200, NULL);
     if (query_check(r, NULL, NULL, &e) < 0 || !id_valid(http_param(r)) ||
-        jobs_cancel(s->jobs, http_param(r), &e) < 0) {
+        jobs_cancel(s->jobs, http_param(r), audit_hook, &ra.a, &e) < 0) {
         if (!e.code)
             swkdd_error_set(&e, APP_ERR_NOT_FOUND, "no job with this id");
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }
+    request_audit_written(r);
     json_t *o = jobs_status(s->jobs, http_param(r), 0, &e);
     if (o)
         http_json(r, 200, o);

@@ -32,8 +32,20 @@ static http_result fail(http_request *r, const swkdd_error *e)
     return HTTP_DONE;
 }
 
+/* The audit facts of a search: the ids returned, best first. */
+static void audit_results(http_request *r, const json_t *res)
+{
+    json_t *ids = json_array(), *row;
+    size_t i;
+    json_array_foreach(json_object_get(res, "results"), i, row)
+        json_array_append(ids, json_object_get(row, "id"));
+    http_audit_set(r, "top_ids", ids);
+}
+
 static void finish(http_request *r, json_t *res, json_t *query, const swkdd_error *e)
 {
+    if (res)
+        audit_results(r, res);
     if (!res) {
         json_decref(query);
         http_error(r, e, NULL);
@@ -49,6 +61,9 @@ static void search_mesh_run(void *arg)
     search_task *t = arg;
     server *s = t->srv;
     swkdd_error e = {0};
+    char sha[65];
+    sha256_hex(t->u.data, t->u.size, sha);
+    http_audit_set(t->req, "query_sha256", json_string(sha));
     double start = wall_ms();
     swkdd_descriptor *d = swkdd_describe_bytes(t->u.data, t->u.size, t->u.hint, &s->cfg.limits,
                                                registry_params(s->reg), &e);
@@ -57,9 +72,7 @@ static void search_mesh_run(void *arg)
         http_error(t->req, &e, NULL);
     } else {
         double q[INDEX_MAX_BINS];
-        char sha[65];
         swkdd_descriptor_comparable(d, t->opt.variant, q);
-        sha256_hex(t->u.data, t->u.size, sha);
         json_t *query = json_pack("{s:s, s:o, s:o, s:f}", "sha256", sha, "mesh",
                                   mesh_stats_to_json(swkdd_descriptor_stats(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
@@ -79,6 +92,11 @@ static http_result search_json(server *s, http_request *r, search_task *t)
     swkdd_error e = {0};
     const char *key;
     json_t *v, *o = t->u.json;
+    size_t size;
+    const char *body = http_body(r, &size);
+    char sha[65];
+    sha256_hex(body, size, sha); /* a JSON query's identity: the body as sent */
+    http_audit_set(r, "query_sha256", json_string(sha));
     json_object_foreach(o, key, v) {
         if (!strcmp(key, "id") || !strcmp(key, "descriptor"))
             continue;
@@ -108,6 +126,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
             return HTTP_DONE;
         }
         t->opt.filter.exclude_id = sid; /* the record itself is not a result */
+        http_audit_set(r, "targets", json_pack("[s]", sid));
         query = json_pack("{s:s}", "id", sid);
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);

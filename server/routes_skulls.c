@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "auth.h"
 #include "descriptor_json.h"
 #include "internal.h"
 #include "sha256.h"
@@ -46,6 +47,7 @@ static void conflict(http_request *r, const char *existing)
     snprintf(msg, sizeof msg, "already enrolled as %s", existing);
     http_fail(r, 409, "duplicate", msg, json_pack("{s:s}", "id", existing));
     http_log_field(r, "skull", json_string(existing));
+    http_audit_set(r, "targets", json_pack("[s]", existing));
 }
 
 typedef struct {
@@ -111,8 +113,13 @@ static void enrol_run(void *arg)
         n.descriptor = d;
         now_iso8601(n.created_at);
         char existing[SKULL_ID_SIZE] = "";
-        if (registry_enrol(s->reg, &n, NULL, NULL, existing, &e) == 0)
+        request_audit ra; /* the audit row commits with the record */
+        request_audit_init(&ra, t->req, "enrol", 201, t->meta.case_number);
+        ra.a.mesh_sha256 = t->sha;
+        if (registry_enrol(s->reg, &n, audit_hook, &ra.a, existing, &e) == 0) {
+            request_audit_written(t->req);
             created(s, t->req, n.id, json_incref(n.timings), start - t->queued_ms);
+        }
         else if (e.code == APP_ERR_CONFLICT)
             conflict(t->req, existing);
         else
@@ -182,8 +189,13 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
     n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
     n.descriptor = d;
     now_iso8601(n.created_at);
-    if (registry_enrol(s->reg, &n, NULL, NULL, existing, &e) == 0)
+    request_audit ra;
+    request_audit_init(&ra, r, "enrol", 201, t->meta.case_number);
+    if (registry_enrol(s->reg, &n, audit_hook, &ra.a, existing, &e) == 0) {
+        request_audit_written(r);
         created(s, r, n.id, NULL, 0);
+    } else if (e.code == APP_ERR_CONFLICT)
+        conflict(r, existing);
     else
         http_error(r, &e, NULL);
     json_decref(n.stats);
@@ -239,6 +251,7 @@ http_result route_skulls_create(void *ctx, http_request *r)
     } else {
         char existing[SKULL_ID_SIZE];
         sha256_hex(t->u.data, t->u.size, t->sha);
+        http_audit_set(r, "mesh_sha256", json_string(t->sha));
         int found = registry_find_mesh(s->reg, t->sha, existing, &e);
         if (found > 0)
             conflict(r, existing);
@@ -283,7 +296,13 @@ http_result route_skulls_patch(void *ctx, http_request *r)
     upload_free(&u);
     if (rc < 0)
         return fail(r, &e, NULL);
-    rc = id_valid(http_param(r)) ? registry_patch(s->reg, http_param(r), &patch, &rec, &e) : 0;
+    request_audit ra;
+    request_audit_init(&ra, r, "patch", 200, (patch.set & META_CASE_NUMBER) ? patch.case_number : NULL);
+    rc = id_valid(http_param(r))
+             ? registry_patch(s->reg, http_param(r), &patch, &rec, audit_hook, &ra.a, &e)
+             : 0;
+    if (rc == 1)
+        request_audit_written(r);
     meta_free(&patch);
     if (rc < 0)
         return fail(r, &e, NULL);
@@ -303,7 +322,11 @@ http_result route_skulls_delete(void *ctx, http_request *r)
     swkdd_error e = {0};
     if (query_check(r, NULL, NULL, &e) < 0)
         return fail(r, &e, NULL);
-    int rc = id_valid(http_param(r)) ? registry_delete(s->reg, http_param(r), &e) : 0;
+    request_audit ra;
+    request_audit_init(&ra, r, "delete", 204, NULL);
+    int rc = id_valid(http_param(r)) ? registry_delete(s->reg, http_param(r), audit_hook, &ra.a, &e) : 0;
+    if (rc == 1)
+        request_audit_written(r);
     if (rc < 0)
         return fail(r, &e, NULL);
     if (!rc) {

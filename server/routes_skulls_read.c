@@ -173,8 +173,10 @@ http_result route_skulls_mesh(void *ctx, http_request *r)
         download_name(&m.rec, name, sizeof name);
         snprintf(disposition, sizeof disposition, "attachment; filename=\"%s\"", name);
         http_add_header(r, "Content-Disposition", disposition);
-        if (m.rec.mesh_sha256)
+        if (m.rec.mesh_sha256) {
             http_add_header(r, "X-Content-SHA256", m.rec.mesh_sha256);
+            http_audit_set(r, "mesh_sha256", json_string(m.rec.mesh_sha256)); /* what left */
+        }
         http_bytes(r, 200, mesh_content_type(m.rec.mesh_format), m.bytes, m.size);
     }
     record_free(&m.rec);
