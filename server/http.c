@@ -458,7 +458,18 @@ static void mhd_log(void *cls, const char *fmt, va_list ap)
     size_t n = strlen(msg);
     while (n && (msg[n - 1] == '\n' || msg[n - 1] == '\r'))
         msg[--n] = 0;
-    log_event(hs->opt.log, LOG_WARN, "libmicrohttpd", json_pack("{s:s}", "detail", msg));
+    long long now = (long long)(wall_ms() / 1000), was = atomic_load(&hs->log_second);
+    if (was != now && atomic_compare_exchange_strong(&hs->log_second, &was, now))
+        atomic_store(&hs->log_count, 0);
+    if (atomic_fetch_add(&hs->log_count, 1) >= HTTP_MHD_LOG_PER_S) {
+        atomic_fetch_add(&hs->log_suppressed, 1); /* reported with the next line */
+        return;
+    }
+    json_t *f = json_pack("{s:s}", "detail", msg);
+    int suppressed = atomic_exchange(&hs->log_suppressed, 0);
+    if (suppressed && f)
+        json_object_set_new(f, "suppressed_before", json_integer(suppressed));
+    log_event(hs->opt.log, LOG_WARN, "libmicrohttpd", f);
 }
 
 static int resolve(const char *host, int port, struct sockaddr_storage *ss, int *v6,

@@ -25,7 +25,12 @@ struct http_server {
     atomic_ullong seq;
     int port;
     http_guard *guard;
+    /* libmicrohttpd's messages, at most HTTP_MHD_LOG_PER_S a second (a connection flood
+     * is one message per refused connection) */
+    atomic_llong log_second;
+    atomic_int log_count, log_suppressed;
 };
+#define HTTP_MHD_LOG_PER_S 10
 
 struct http_request {
     http_server *hs;
