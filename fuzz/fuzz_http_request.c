@@ -7,8 +7,11 @@
  * The input is a request as it goes over the wire: "METHOD URL [VERSION]", header lines
  * "Name: value", an empty line, the body (LF or CRLF). "{ID}" in the URL or body stands
  * for a record that exists (it is enrolled again when an input deletes it), so the
- * routes with an id are reachable. Content-Length is set to the body's size and
- * Transfer-Encoding dropped, as libmicrohttpd would hand a complete request to us.
+ * routes with an id are reachable; "{ADMIN}" and "{READER}" anywhere stand for valid API
+ * keys of those roles (made again when an input revokes them): access control is on, as
+ * in production, so a request without a key meets the 401. Content-Length is set to the
+ * body's size and Transfer-Encoding dropped, as libmicrohttpd would hand a complete
+ * request to us.
  *
  * Properties, beyond no crash / sanitizer report / leak / hang:
  *   - the status is 2xx-4xx, or 503 / 507 (back-pressure, disk): never a 500 or
@@ -28,6 +31,7 @@
 
 #include "../tests/meshgen.h"
 #include "apperr.h"
+#include "auth.h"
 #include "internal.h"
 #include "jobs.h"
 #include "limit_detail.h"
@@ -39,6 +43,9 @@ typedef struct {
     server s;
     char dir[64], db[128];
     char id[SKULL_ID_SIZE]; /* what {ID} stands for */
+    char admin[API_KEY_SIZE], reader[API_KEY_SIZE]; /* {ADMIN}, {READER} */
+    char auth_admin[API_KEY_SIZE + 16];
+    int keys_made;
     char *descriptor;       /* its describe --json object, to enrol it again */
     int up;
 } fuzz_http_state;
@@ -60,8 +67,9 @@ static int fh_send(const char *method, const char *url, const char *ctype, const
 {
     char len[32];
     snprintf(len, sizeof len, "%zu", size);
-    http_field h[2] = {{"Content-Type", ctype}, {"Content-Length", len}};
-    return http_offline_handle(FH.s.http, method, url, h, ctype ? 2 : 0, body, size, a);
+    http_field h[3] = {{"Authorization", FH.auth_admin}, {"Content-Type", ctype},
+                       {"Content-Length", len}};
+    return http_offline_handle(FH.s.http, method, url, h, ctype ? 3 : 1, body, size, a);
 }
 
 /* The id of a 201 or 409 answer. */
@@ -75,6 +83,46 @@ static int fh_take_id(const http_answer *a)
         snprintf(FH.id, sizeof FH.id, "%s", id);
     json_decref(j);
     return id ? 0 : -1;
+}
+
+static int fh_key_valid(store_conn *c, void *ctx, swkdd_error *e)
+{
+    api_key_info info;
+    return apikey_verify(c, ctx, &info, e);
+}
+
+/* One key of this role, made directly in the database (names are never reused). */
+static int fh_make_key(int role, char key[API_KEY_SIZE])
+{
+    store *st = registry_store(FH.s.reg);
+    store_conn *w = store_writer_lock(st);
+    swkdd_error e = {0};
+    char name[48];
+    api_key_info info;
+    snprintf(name, sizeof name, "fuzz-%s-%d", api_role_name(role), FH.keys_made++);
+    int rc = store_begin(w, &e);
+    if (rc == 0)
+        rc = apikey_create(w, name, role, key, &info, &e);
+    if (rc == 0)
+        rc = store_commit(w, &e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(st);
+    return rc;
+}
+
+/* Both keys valid again (an input may have revoked them through /v1/keys). */
+static int fh_ensure_keys(void)
+{
+    swkdd_error e = {0};
+    if (registry_read(FH.s.reg, fh_key_valid, FH.admin, &e) != 1 &&
+        fh_make_key(ROLE_ADMIN, FH.admin) < 0)
+        return -1;
+    if (registry_read(FH.s.reg, fh_key_valid, FH.reader, &e) != 1 &&
+        fh_make_key(ROLE_READER, FH.reader) < 0)
+        return -1;
+    snprintf(FH.auth_admin, sizeof FH.auth_admin, "Bearer %s", FH.admin);
+    return 0;
 }
 
 /* A small sphere enrolled from its mesh; its descriptor kept for re-enrolment. */
@@ -166,7 +214,7 @@ static int fuzz_http_setup(void)
     s->cfg.archive_max_entries = 8;
     s->cfg.archive_max_bytes = (size_t)1 << 20;
     s->cfg.max_k = 50;
-    s->cfg.allow_anonymous = 1;
+    s->cfg.allow_anonymous = 0; /* keys required, as in production */
     s->cfg.json.max_depth = 12;
     s->cfg.json.max_string = 4096;
     swkdd_error e = {0};
@@ -179,7 +227,8 @@ static int fuzz_http_setup(void)
     http_options o = {.host = "offline", .threads = 1, .max_body = s->cfg.max_upload,
                       .routes = routes, .nroutes = nroutes, .ctx = s, .is_ready = fh_ready,
                       .metrics = s->metrics, .log = s->log, .max_header_bytes = 8192,
-                      .max_headers = 64, .error_detail = fh_error_detail};
+                      .max_headers = 64, .error_detail = fh_error_detail,
+                      .authorize = auth_authorize, .answering = auth_answering};
     if (!s->log || !s->metrics || !s->reg || !(s->http = http_offline_start(&o, &e)) ||
         registry_load(s->reg, &e) < 0) {
         fprintf(stderr, "fuzz_http_request: setup failed: %s\n", e.text);
@@ -189,7 +238,7 @@ static int fuzz_http_setup(void)
     s->jobs = jobs_start(s, &e);
     FH.up = 1;
     atexit(fuzz_http_teardown);
-    return fh_seed_record();
+    return fh_ensure_keys() < 0 ? -1 : fh_seed_record();
 }
 
 /* ---- one input ---- */
@@ -209,21 +258,27 @@ static char *fh_line(const char **p, const char *end)
     return s;
 }
 
-/* A copy of text[0..n) with every "{ID}" replaced by the live id. */
+/* A copy of text[0..n) with "{ID}", "{ADMIN}" and "{READER}" replaced. */
 static char *fh_substitute(const char *text, size_t n, size_t *out_n)
 {
-    size_t idn = strlen(FH.id), cap = n + 1, len = 0;
-    for (size_t i = 0; i + 4 <= n; i++)
-        if (!memcmp(text + i, "{ID}", 4))
-            cap += idn;
+    const char *token[3] = {"{ID}", "{ADMIN}", "{READER}"}, *value[3] = {FH.id, FH.admin, FH.reader};
+    size_t cap = n + 1, len = 0;
+    for (size_t i = 0; i < n; i++)
+        if (text[i] == '{')
+            cap += API_KEY_SIZE; /* room for any replacement */
     char *out = malloc(cap);
     if (!out)
         return NULL;
     for (size_t i = 0; i < n;) {
-        if (i + 4 <= n && !memcmp(text + i, "{ID}", 4)) {
-            memcpy(out + len, FH.id, idn);
-            len += idn;
-            i += 4;
+        int t = 3;
+        if (text[i] == '{')
+            for (t = 0; t < 3; t++)
+                if (i + strlen(token[t]) <= n && !memcmp(text + i, token[t], strlen(token[t])))
+                    break;
+        if (t < 3) {
+            memcpy(out + len, value[t], strlen(value[t]));
+            len += strlen(value[t]);
+            i += strlen(token[t]);
         } else {
             out[len++] = text[i++];
         }
@@ -281,6 +336,14 @@ int fuzz_http_request(const uint8_t *data, size_t size)
             free(hl);
             break;
         }
+        size_t subst_n;
+        char *sub = fh_substitute(hl, strlen(hl), &subst_n);
+        free(hl);
+        if (!sub || !(colon = strchr(hl = sub, ':'))) {
+            free(sub);
+            bad = 1;
+            break;
+        }
         lines[nl++] = hl;
         *colon = 0;
         char *v = colon + 1;
@@ -299,10 +362,14 @@ int fuzz_http_request(const uint8_t *data, size_t size)
         h[nh++] = (http_field){"Content-Length", cl};
     http_answer a;
     if (body && http_offline_handle(FH.s.http, method, url, h, nh, body, body_n, &a) == 0) {
+        if (getenv("FUZZ_TRACE")) /* what a corpus does: FUZZ_TRACE=1 */
+            fprintf(stderr, "%d %s %.100s %.160s\n", a.status, method, url, a.body ? a.body : "");
         fh_check_answer(&a, method, url);
         http_answer_free(&a);
         if (!strcmp(method, "DELETE"))
             fh_restore_record();
+        if (!strncmp(url, "/v1/keys", 8) && fh_ensure_keys() < 0)
+            abort();
     }
     free(body);
     free(url);
