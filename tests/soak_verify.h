@@ -96,7 +96,8 @@ static inline void soak_figures(soak *s, soak_op_stats all[OP_NTYPES])
             if (!p)
                 continue;
             a->ms = p;
-            memcpy(a->ms + a->n, o->ms, o->n * sizeof *p);
+            if (o->n)
+                memcpy(a->ms + a->n, o->ms, o->n * sizeof *p);
             a->n += o->n;
         }
         qsort(a->ms, a->n, sizeof *a->ms, soak_cmp_double);
@@ -153,6 +154,9 @@ static inline int soak_api_intact(soak_client *v, const soak_rec *r, char *why, 
         swkdd_descriptor_free(got);
         swkdd_descriptor_free(want);
     }
+    char rec_sha[80] = "";
+    snprintf(rec_sha, sizeof rec_sha, "%s",
+             json_string_value(json_object_get(json_object_get(j, "mesh"), "sha256")) ?: "");
     json_decref(j);
     http_resp_free(&resp);
     if (ok && r->kind != KIND_DESC) {
@@ -162,10 +166,11 @@ static inline int soak_api_intact(soak_client *v, const soak_rec *r, char *why, 
         soak_http(v, "GET", path, NULL, NULL, 0, &resp);
         sha256_hex(bytes, n, sha);
         ok = bytes && resp.status == 200 && resp.len == n && !memcmp(resp.body, bytes, n) &&
-             !strcmp(resp.sha, sha);
+             !strcmp(resp.sha, sha) && !strcmp(rec_sha, sha);
         if (!ok)
-            snprintf(why, size, "%s: original not served byte for byte (%ld, %zu bytes, sha %s)",
-                     r->id, resp.status, resp.len, resp.sha);
+            snprintf(why, size, "%s: original not served byte for byte (%ld, %zu bytes, "
+                     "X-Content-SHA256 %.64s, record's mesh.sha256 %.64s)", r->id, resp.status,
+                     resp.len, resp.sha, rec_sha);
         http_resp_free(&resp);
         free(bytes);
     }

@@ -237,11 +237,20 @@ static void job_on_full_disk(void)
     CHECK(r.status == 202, "job accepted with room for its archive: %ld %.200s", r.status, r.body ? r.body : "");
     json_decref(j);
     http_resp_free(&r);
-    harness_sleep_ms(3000); /* let it run into the full disk */
+    int paused = 0;
+    for (int i = 0; i < 1200 && !paused; i++) { /* until it runs into the full disk, <= 120 s */
+        size_t n;
+        char *log = read_file(D.log, &n);
+        paused = log && memmem(log, n, "\"job paused\"", 12) != NULL;
+        free(log);
+        if (!paused)
+            harness_sleep_ms(100);
+    }
+    CHECK(paused, "the job runs into the full disk and pauses (log: \"job paused\")");
     CHECK(http_get_status(&D, "/readyz") == 200, "a job on a full disk leaves the daemon serving");
     http_do(&D, "GET", path, NULL, NULL, 0, &r);
     j = resp_json(&r);
-    printf("  job on the full disk after 3 s: status %s, %lld done, %lld pending, %lld failed "
+    printf("  job on the full disk, paused: status %s, %lld done, %lld pending, %lld failed "
            "(archive %zu bytes, %ld KB free)\n", json_string_value(json_object_get(j, "status")),
            json_integer_value(json_object_get(j, "done")), json_integer_value(json_object_get(j, "pending")),
            json_integer_value(json_object_get(j, "failed")), asize, free_bytes() / 1024);
@@ -249,7 +258,7 @@ static void job_on_full_disk(void)
     http_resp_free(&r);
     unlink(filler);
     json_t *st = NULL;
-    for (int i = 0; i < 1200; i++) { /* up to 60 s */
+    for (int i = 0; i < 3600; i++) { /* up to 180 s (sanitizer builds are slow) */
         http_do(&D, "GET", path, NULL, NULL, 0, &r);
         json_decref(st);
         st = resp_json(&r);

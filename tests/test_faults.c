@@ -333,7 +333,7 @@ static void check_file(const char *what, int *unfinished)
 /* The restarted daemon finishes every job; 1 when all are done. */
 static int wait_jobs(void)
 {
-    for (int i = 0; i < 2400; i++) { /* up to 120 s */
+    for (int i = 0; i < 6000; i++) { /* up to 300 s (sanitizer builds are slow) */
         sqlite3 *db = dbv_open(D.db);
         long long left = db ? dbv_scalar(db, "SELECT count(*) FROM jobs WHERE status IN ('queued', 'running')") : -1;
         sqlite3_close(db);
