@@ -9,7 +9,7 @@
  * image on a loop device; the space is taken by a filler file beside the database, which
  * the test shrinks or deletes to free it. Without permission to mount (not root, no
  * loop devices) the test says so and reports itself skipped, not passed. The mount is
- * undone on every exit path (atexit, and SIGINT/SIGTERM).
+ * undone on every exit path (atexit, and SIGINT/SIGTERM). DISK_FULL_FS=loop skips tmpfs.
  */
 #include <signal.h>
 #include <sys/mount.h>
@@ -52,9 +52,12 @@ static int mount_small_fs(void)
     snprintf(image, sizeof image, "%s/fs.img", D.dir);
     if (mkdir(mnt, 0700) != 0)
         return 0;
-    if (mount("tmpfs", mnt, "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0700") == 0)
-        return mounted = 1;
-    printf("  tmpfs mount failed (%s); trying a loop device\n", strerror(errno));
+    const char *want = getenv("DISK_FULL_FS"); /* "loop" tries only the loop device */
+    if (!(want && !strcmp(want, "loop"))) {
+        if (mount("tmpfs", mnt, "tmpfs", MS_NOSUID | MS_NODEV, "size=8m,mode=0700") == 0)
+            return mounted = 1;
+        printf("  tmpfs mount failed (%s); trying a loop device\n", strerror(errno));
+    }
     char cmd[1600];
     snprintf(cmd, sizeof cmd, "truncate -s 16M '%s' && mkfs.ext4 -q -F '%s' >/dev/null 2>&1 && "
              "mount -o loop '%s' '%s' 2>/dev/null", image, image, image, mnt);
