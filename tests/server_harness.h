@@ -9,6 +9,7 @@
  * Access control: by default the daemon starts with --allow-anonymous (loopback), so the
  * tests that are not about keys need none. A test about keys sets d->secure before
  * daemon_start (no --allow-anonymous) and d->key to the bearer key every request sends.
+ * HTTPS: d->cainfo names the PEM file to trust; requests then go to https://.
  */
 #ifndef SWKDD_SERVER_HARNESS_H
 #define SWKDD_SERVER_HARNESS_H
@@ -33,6 +34,7 @@ typedef struct {
     const char *bin;
     int secure;    /* start without --allow-anonymous */
     char key[128]; /* sent as "Authorization: Bearer KEY" when set */
+    char cainfo[320]; /* https:// with this CA file when set */
 } daemon_t;
 
 static inline void harness_sleep_ms(int ms)
@@ -163,6 +165,7 @@ typedef struct {
     char *body;
     size_t len;
     char content_type[128], retry_after[32], location[256], allow[128], sha[80];
+    char www_authenticate[128];
 } http_resp;
 
 static inline size_t harness_write(char *p, size_t size, size_t n, void *ctx)
@@ -202,6 +205,7 @@ static inline size_t harness_header(char *p, size_t size, size_t n, void *ctx)
     harness_copy_header(p, len, "Location", r->location, sizeof r->location);
     harness_copy_header(p, len, "Allow", r->allow, sizeof r->allow);
     harness_copy_header(p, len, "X-Content-SHA256", r->sha, sizeof r->sha);
+    harness_copy_header(p, len, "WWW-Authenticate", r->www_authenticate, sizeof r->www_authenticate);
     return len;
 }
 
@@ -223,8 +227,10 @@ static inline CURL *harness_handle(daemon_t *d, const char *method, const char *
 {
     CURL *c = curl_easy_init();
     char url[1200];
-    snprintf(url, sizeof url, "http://127.0.0.1:%d%s", d->port, path);
+    snprintf(url, sizeof url, "%s://127.0.0.1:%d%s", d->cainfo[0] ? "https" : "http", d->port, path);
     memset(r, 0, sizeof *r);
+    if (d->cainfo[0])
+        curl_easy_setopt(c, CURLOPT_CAINFO, d->cainfo);
     curl_easy_setopt(c, CURLOPT_URL, url);
     curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
     curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, harness_write);
