@@ -14,11 +14,21 @@
 
 #include "apperr.h"
 #include "check.h"
+#include "migrations.h"
 #include "descriptor_json.h"
 #include "record.h"
 #include "sha256.h"
 #include "store.h"
 #include "synth_descriptor.h"
+
+
+/* The version the embedded migrations bring a database to: the last one's. */
+static int latest_schema(void)
+{
+    int count = 0;
+    const migration *m = migrations_list(&count);
+    return count > 0 ? m[count - 1].version : -1;
+}
 
 static char dir[] = "/tmp/swkdd-test-storage-XXXXXX";
 static char path[256];
@@ -140,7 +150,8 @@ static void test_store(void)
     CHECK(s != NULL, "open: %s", e.text);
     if (!s)
         return;
-    CHECK(store_schema_version(s) == 1, "version %d", store_schema_version(s));
+    CHECK(store_schema_version(s) == latest_schema(), "version %d, latest migration %d",
+          store_schema_version(s), latest_schema());
     CHECK(sql_count("SELECT count(*) FROM pragma_journal_mode WHERE journal_mode = 'wal'") == 1, "WAL");
     store_conn *w = store_writer_lock(s);
     CHECK(store_meta_set(w, "params", "{\"a\":1}", &e) == 0, "meta set");
@@ -249,7 +260,7 @@ static void test_store(void)
     CHECK(access(path, F_OK) == 0, "db file exists");
 
     s = store_open(path, 0, &e);
-    CHECK(s && store_schema_version(s) == 1, "reopen without create: %s", e.text);
+    CHECK(s && store_schema_version(s) == latest_schema(), "reopen without create: %s", e.text);
     store_close(s);
     sqlite3 *db;
     sqlite3_open(path, &db);
