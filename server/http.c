@@ -56,6 +56,8 @@ static enum MHD_Result send_response(http_request *r)
     for (int i = 0; i < r->nheaders; i++)
         if (r->hname[i] && r->hvalue[i])
             MHD_add_response_header(resp, r->hname[i], r->hvalue[i]);
+    /* a client that reads the answer a byte at a time is dropped like a slow sender */
+    http_guard_sending(r->hs->guard, r->cs, r->resp_len);
     enum MHD_Result ok = MHD_queue_response(r->conn, (unsigned)r->status, resp);
     MHD_destroy_response(resp);
     return ok;

@@ -9,7 +9,9 @@
  * phase of its current request, and a sweeper thread shuts down the socket of one that
  * is late: the headers (counted from the connection's start, or the end of the previous
  * request on a kept-alive connection) after request_timeout_s, the body after
- * request_timeout_s plus its length at min_upload_rate. shutdown() leaves the descriptor
+ * request_timeout_s plus its length at min_upload_rate; likewise the response, from the
+ * moment it is queued (a client reading it a byte at a time holds its memory). The time a
+ * request spends being computed does not count. shutdown() leaves the descriptor
  * open, so libmicrohttpd sees the connection end and closes it the ordinary way; the
  * record is unlinked under the same mutex before libmicrohttpd closes the descriptor,
  * so a descriptor the sweeper shuts down is always still that connection's.
@@ -123,6 +125,17 @@ void http_guard_phase(http_guard *g, http_conn_state *cs, int phase)
     pthread_mutex_unlock(&g->mu);
 }
 
+void http_guard_sending(http_guard *g, http_conn_state *cs, size_t n)
+{
+    if (!g || !cs)
+        return;
+    pthread_mutex_lock(&g->mu);
+    cs->phase = GUARD_SENDING;
+    cs->start_ms = wall_ms();
+    cs->bytes = n;
+    pthread_mutex_unlock(&g->mu);
+}
+
 void http_guard_bytes(http_guard *g, http_conn_state *cs, size_t n)
 {
     if (!g || !cs)
@@ -138,7 +151,7 @@ static int late(const http_guard *g, const http_conn_state *cs, double now)
     double elapsed = now - cs->start_ms;
     if (cs->phase == GUARD_HEADERS)
         return elapsed > g->timeout_ms;
-    if (cs->phase == GUARD_BODY)
+    if (cs->phase == GUARD_BODY || cs->phase == GUARD_SENDING)
         return elapsed > g->timeout_ms + (double)cs->bytes / g->rate;
     return 0; /* being answered: the handler's time is not the client's */
 }
@@ -165,7 +178,10 @@ static void sweep(http_guard *g)
     for (int i = 0; i < n && i < 4; i++) /* logged outside the lock */
         log_event(g->hs->opt.log, LOG_WARN, "dropped a slow client",
                   json_pack("{s:s, s:s, s:i}", "client", who[i], "phase",
-                            phase[i] == GUARD_HEADERS ? "headers" : "body", "timeout_s",
+                            phase[i] == GUARD_HEADERS ? "headers"
+                            : phase[i] == GUARD_BODY  ? "body"
+                                                      : "response",
+                            "timeout_s",
                             (int)(g->timeout_ms / 1000)));
 }
 

@@ -96,7 +96,7 @@ void http_request_finish(http_server *hs, http_request *r, int completed);
  * byte a second never trips. The guard follows each connection's phase and a sweeper
  * thread shuts down the socket of one whose headers take longer than the request
  * timeout, or whose body falls behind the minimum rate after it. */
-enum { GUARD_HEADERS = 0, GUARD_BODY, GUARD_BUSY };
+enum { GUARD_HEADERS = 0, GUARD_BODY, GUARD_BUSY, GUARD_SENDING };
 http_guard *http_guard_start(http_server *hs);
 void http_guard_stop(http_guard *g); /* before MHD_stop_daemon; frees at http_guard_free */
 void http_guard_free(http_guard *g);  /* after MHD_stop_daemon */
@@ -106,5 +106,8 @@ void http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_contex
 http_conn_state *http_guard_state(struct MHD_Connection *c);
 void http_guard_phase(http_guard *g, http_conn_state *cs, int phase);
 void http_guard_bytes(http_guard *g, http_conn_state *cs, size_t n);
+/* The response (n bytes) is queued: it must leave within the timeout plus n at the
+ * minimum rate. */
+void http_guard_sending(http_guard *g, http_conn_state *cs, size_t n);
 
 #endif
