@@ -16,7 +16,8 @@
  * Properties, beyond no crash / sanitizer report / leak / hang:
  *   - the status is 2xx-4xx, or 503 / 507 (back-pressure, disk): never a 500 or
  *     another 5xx, whatever the input;
- *   - a JSON response parses, and an error response has error.code and error.message;
+ *   - a JSON response parses, an error response has error.code and error.message, and
+ *     every skull record in a response is whole (its mesh object and times are there);
  *   - 204 has an empty body.
  */
 #include "fuzz_assert.h"
@@ -300,6 +301,22 @@ static void fh_check_answer(const http_answer *a, const char *method, const char
     json_error_t je;
     json_t *j = json_loadb(a->body, a->size, 0, &je);
     FUZZ_ASSERT(j != NULL, "the JSON response does not parse: %s", je.text);
+    /* a record is whole: text that cannot be JSON would make json_pack drop its parts */
+    json_t *records = json_object_get(j, "skulls");
+    if (j && a->status < 300 && !json_is_array(records) &&
+        !strncmp(json_string_value(json_object_get(j, "id")) ?: "", "sk_", 3)) {
+        records = json_array();
+        json_array_append(records, j);
+    } else {
+        json_incref(records);
+    }
+    size_t i;
+    json_t *rec;
+    json_array_foreach(records, i, rec)
+        FUZZ_ASSERT(json_is_object(json_object_get(rec, "mesh")) &&
+                        json_is_string(json_object_get(rec, "created_at")),
+                    "a record without its mesh or times: %.300s", a->body);
+    json_decref(records);
     if (j && a->status >= 400) {
         json_t *err = json_object_get(j, "error");
         FUZZ_ASSERT(json_is_string(json_object_get(err, "code")) &&
