@@ -1,0 +1,422 @@
+/*
+ * test_audit.c — the chain of custody through the real daemon: an audit row with the
+ * right fields for every enrol, patch, delete, search, compare, export, bulk job
+ * (create, each entry, cancel) and key change, refused attempts included; a deleted
+ * skull keeps its trail; GET /v1/audit filters and pages; `swkdd audit` agrees; the
+ * rows cannot be changed through the API nor with UPDATE/DELETE on the file.
+ */
+#include <sqlite3.h>
+
+#include "archive_builder.h"
+#include "auth_helpers.h"
+#include "check.h"
+#include "sha256.h"
+
+static daemon_t D;
+static char K_ADMIN[128], K_WRITER[128], K_READER[128];
+
+static char *slurp(const char *name, size_t *n)
+{
+    char path[512];
+    snprintf(path, sizeof path, "%s/%s", check_data_dir(), name);
+    return read_file(path, n);
+}
+
+/* The audit rows for a query string (as admin); NULL on failure. */
+static json_t *audit(const char *query)
+{
+    char path[600];
+    snprintf(path, sizeof path, "/v1/audit%s", query);
+    json_t *j = get_json_as(&D, K_ADMIN, path);
+    json_t *rows = json_incref(json_object_get(j, "audit"));
+    json_decref(j);
+    return rows;
+}
+
+static const char *str(const json_t *o, const char *k)
+{
+    return json_string_value(json_object_get(o, k)) ?: "";
+}
+
+static int has_target(const json_t *row, const char *id)
+{
+    size_t i;
+    json_t *t;
+    json_array_foreach(json_object_get(row, "targets"), i, t)
+        if (!strcmp(json_string_value(t) ?: "", id))
+            return 1;
+    return 0;
+}
+
+/* The newest row of this action about this target (borrowed from *rows). */
+static json_t *last_row(json_t **rows, const char *action, const char *target)
+{
+    char q[300];
+    snprintf(q, sizeof q, "?action=%s&target=%s&limit=1000", action, target);
+    json_decref(*rows);
+    *rows = audit(q);
+    size_t n = json_array_size(*rows);
+    return n ? json_array_get(*rows, n - 1) : NULL;
+}
+
+static char *enrol(const char *key, const char *file, const char *case_header, long *status)
+{
+    size_t n;
+    char *mesh = slurp(file, &n);
+    struct curl_slist *h = NULL;
+    http_resp r;
+    char auth[200], path[300];
+    snprintf(path, sizeof path, "/v1/skulls?label=%s", file);
+    snprintf(auth, sizeof auth, "Authorization: Bearer %s", key);
+    CURL *c = harness_handle(&D, "POST", path, &r, &h);
+    h = curl_slist_append(h, auth);
+    h = curl_slist_append(h, "Content-Type: application/octet-stream");
+    if (case_header)
+        h = curl_slist_append(h, case_header);
+    curl_easy_setopt(c, CURLOPT_POSTFIELDS, mesh);
+    curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)n);
+    curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
+    if (curl_easy_perform(c) == CURLE_OK)
+        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r.status);
+    curl_easy_cleanup(c);
+    curl_slist_free_all(h);
+    free(mesh);
+    json_t *j = resp_json(&r);
+    char *id = json_string_value(json_object_get(j, "id")) ? strdup(str(j, "id")) : NULL;
+    *status = r.status;
+    json_decref(j);
+    http_resp_free(&r);
+    return id;
+}
+
+static void file_sha(const char *file, char sha[65])
+{
+    size_t n;
+    char *b = slurp(file, &n);
+    sha256_hex(b, n, sha);
+    free(b);
+}
+
+static char A[64], B[64];
+static long status_of_get(const char *key, const char *path);
+
+static void test_skull_actions(void)
+{
+    long st;
+    char *a = enrol(K_WRITER, "openforge_skull_b.stl", "X-Case-Number: CASE-42", &st);
+    char *b = enrol(K_WRITER, "openforge_skull_d.stl", NULL, &st);
+    CHECK(a && b, "two enrolments (%ld)", st);
+    snprintf(A, sizeof A, "%s", a ? a : "none");
+    snprintf(B, sizeof B, "%s", b ? b : "none");
+    free(a);
+    free(b);
+    char sha_a[65], sha_d[65];
+    file_sha("openforge_skull_b.stl", sha_a);
+    file_sha("openforge_skull_d.stl", sha_d);
+    json_t *rows = NULL, *row = last_row(&rows, "enrol", A);
+    CHECK(row && !strcmp(str(row, "key"), "writer") && !strcmp(str(row, "client"), "127.0.0.1") &&
+              json_integer_value(json_object_get(row, "status")) == 201 &&
+              !strcmp(str(row, "case_number"), "CASE-42") && !strcmp(str(row, "mesh_sha256"), sha_a) &&
+              str(row, "time")[0] && !strncmp(str(row, "request_id"), "rq", 2),
+          "the enrol row: %s", row ? json_dumps(row, JSON_COMPACT) : "none");
+    free(enrol(K_WRITER, "openforge_skull_b.stl", NULL, &st));
+    row = last_row(&rows, "enrol", A);
+    CHECK(st == 409 && row && json_integer_value(json_object_get(row, "status")) == 409,
+          "the duplicate attempt is audited with its 409 (%ld)", st);
+
+    char path[200], body[300];
+    snprintf(path, sizeof path, "/v1/skulls/%s", A);
+    http_resp r;
+    http_as(&D, K_WRITER, "PATCH", path, "application/json", "{\"notes\": \"seen\"}", 17, &r);
+    http_resp_free(&r);
+    row = last_row(&rows, "patch", A);
+    CHECK(row && json_integer_value(json_object_get(row, "status")) == 200 &&
+              !strcmp(str(row, "key"), "writer"), "the patch row");
+
+    size_t n;
+    char *mesh = slurp("openforge_skull_b.stl", &n);
+    http_as(&D, K_READER, "POST", "/v1/search?k=2", "application/octet-stream", mesh, n, &r);
+    free(mesh);
+    http_resp_free(&r);
+    json_decref(rows);
+    rows = audit("?action=search&key=reader");
+    row = json_array_get(rows, json_array_size(rows) - 1);
+    json_t *top = json_object_get(row, "top_ids");
+    CHECK(row && !strcmp(str(row, "query_sha256"), sha_a) && json_array_size(top) == 2 &&
+              !strcmp(json_string_value(json_array_get(top, 0)) ?: "", A),
+          "the search row: query SHA-256 and the ids returned, best first: %s",
+          row ? json_dumps(row, JSON_COMPACT) : "none");
+
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": 1}", A);
+    char body_sha[65];
+    sha256_hex(body, strlen(body), body_sha);
+    http_as(&D, K_READER, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    http_resp_free(&r);
+    row = last_row(&rows, "search", A);
+    top = json_object_get(row, "top_ids");
+    CHECK(row && !strcmp(str(row, "query_sha256"), body_sha) && json_array_size(top) == 1 &&
+              !strcmp(json_string_value(json_array_get(top, 0)) ?: "", B),
+          "a search by id names the id and the JSON body's SHA-256");
+
+    snprintf(body, sizeof body, "{\"a\": \"%s\", \"b\": \"%s\"}", A, B);
+    http_as(&D, K_READER, "POST", "/v1/compare", "application/json", body, strlen(body), &r);
+    http_resp_free(&r);
+    row = last_row(&rows, "compare", A);
+    CHECK(row && has_target(row, B) && json_integer_value(json_object_get(row, "status")) == 200,
+          "the compare row names both ids");
+
+    snprintf(path, sizeof path, "/v1/skulls/%s/mesh", A);
+    http_as(&D, K_READER, "GET", path, NULL, NULL, 0, &r);
+    http_resp_free(&r);
+    row = last_row(&rows, "export", A);
+    CHECK(row && !strcmp(str(row, "mesh_sha256"), sha_a) &&
+              json_integer_value(json_object_get(row, "status")) == 200,
+          "the export row keeps the SHA-256 of the bytes that left");
+
+    snprintf(path, sizeof path, "/v1/skulls/%s", A);
+    http_as(&D, K_READER, "DELETE", path, NULL, NULL, 0, &r);
+    http_resp_free(&r);
+    row = last_row(&rows, "delete", A);
+    CHECK(row && json_integer_value(json_object_get(row, "status")) == 403 &&
+              !strcmp(str(row, "key"), "reader"), "a refused delete is audited (403)");
+    http_as(&D, K_ADMIN, "DELETE", path, NULL, NULL, 0, &r);
+    CHECK(r.status == 204, "the admin deletes %s: %ld", A, r.status);
+    http_resp_free(&r);
+    row = last_row(&rows, "delete", A);
+    CHECK(row && json_integer_value(json_object_get(row, "status")) == 204 &&
+              !strcmp(str(row, "key"), "admin"), "the delete row");
+    CHECK(http_as(&D, K_READER, "GET", path, NULL, NULL, 0, &r) == 404, "the record is gone");
+    http_resp_free(&r);
+
+    json_decref(rows);
+    snprintf(path, sizeof path, "?target=%s&limit=1000", A);
+    rows = audit(path);
+    const char *want[] = {"enrol", "patch", "search", "compare", "export", "delete"};
+    for (size_t w = 0; w < sizeof want / sizeof want[0]; w++) {
+        int found = 0;
+        size_t i;
+        json_array_foreach(rows, i, row)
+            found += !strcmp(str(row, "action"), want[w]) && has_target(row, A);
+        CHECK(found >= 1, "the deleted skull's trail keeps its %s rows", want[w]);
+    }
+    json_decref(rows);
+}
+
+static void test_jobs(void)
+{
+    size_t n;
+    char *mesh = slurp("openforge_skull_c.stl", &n);
+    arc_entry en[] = {{"c.stl", mesh, n, 0}};
+    size_t size;
+    char *arc = arc_build(en, 1, 0, &size);
+    free(mesh);
+    struct curl_slist *h = NULL;
+    http_resp r;
+    char auth[200];
+    snprintf(auth, sizeof auth, "Authorization: Bearer %s", K_WRITER);
+    CURL *c = harness_handle(&D, "POST", "/v1/jobs", &r, &h);
+    h = curl_slist_append(h, auth);
+    h = curl_slist_append(h, "Content-Type: application/gzip");
+    h = curl_slist_append(h, "X-Case-Number: CASE-JOB");
+    curl_easy_setopt(c, CURLOPT_POSTFIELDS, arc);
+    curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)size);
+    curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
+    if (curl_easy_perform(c) == CURLE_OK)
+        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r.status);
+    curl_easy_cleanup(c);
+    curl_slist_free_all(h);
+    json_t *j = resp_json(&r);
+    char job[64];
+    snprintf(job, sizeof job, "%s", str(j, "id"));
+    CHECK(r.status == 202 && job[0], "job created: %ld", r.status);
+    json_decref(j);
+    http_resp_free(&r);
+    char path[200];
+    snprintf(path, sizeof path, "/v1/jobs/%s", job);
+    int done = 0;
+    for (int i = 0; i < 2400 && !done; i++) { /* up to 120 s (sanitizers) */
+        json_t *s = get_json_as(&D, K_WRITER, path);
+        done = !strcmp(str(s, "status"), "done");
+        json_decref(s);
+        if (!done)
+            harness_sleep_ms(50);
+    }
+    CHECK(done, "the job finished");
+    json_t *rows = NULL, *row = last_row(&rows, "job_create", job);
+    CHECK(row && !strcmp(str(row, "key"), "writer") && !strcmp(str(row, "case_number"), "CASE-JOB") &&
+              json_integer_value(json_object_get(row, "status")) == 202, "the job_create row");
+    row = last_row(&rows, "enrol", job);
+    char sha_c[65];
+    file_sha("openforge_skull_c.stl", sha_c);
+    CHECK(row && !strcmp(str(row, "key"), "writer") && !strcmp(str(row, "case_number"), "CASE-JOB") &&
+              json_array_size(json_object_get(row, "targets")) == 2 &&
+              !strcmp(str(row, "mesh_sha256"), sha_c),
+          "the job's enrolment is audited as the job creator's, with skull and job ids: %s",
+          row ? json_dumps(row, JSON_COMPACT) : "none");
+    http_as(&D, K_WRITER, "DELETE", path, NULL, NULL, 0, &r);
+    http_resp_free(&r);
+    row = last_row(&rows, "job_cancel", job);
+    CHECK(row && !strcmp(str(row, "key"), "writer"), "the job_cancel row");
+    json_decref(rows);
+    free(arc);
+}
+
+static void test_keys_and_filters(void)
+{
+    json_t *rows = NULL, *row = last_row(&rows, "key_create", "key:reader");
+    CHECK(row && !strncmp(str(row, "key"), "local:", 6) && !strcmp(str(row, "client"), "local"),
+          "keys made on the file are audited as local:USER");
+    const char *body = "{\"name\": \"made-by-api\", \"role\": \"writer\"}";
+    http_resp r;
+    http_as(&D, K_ADMIN, "POST", "/v1/keys", "application/json", body, strlen(body), &r);
+    http_resp_free(&r);
+    http_as(&D, K_ADMIN, "DELETE", "/v1/keys/made-by-api", NULL, NULL, 0, &r);
+    http_resp_free(&r);
+    row = last_row(&rows, "key_create", "key:made-by-api");
+    CHECK(row && !strcmp(str(row, "key"), "admin"), "key_create through the API");
+    row = last_row(&rows, "key_revoke", "key:made-by-api");
+    CHECK(row && !strcmp(str(row, "key"), "admin"), "key_revoke through the API");
+
+    json_decref(rows);
+    rows = audit("?limit=1000");
+    size_t total = json_array_size(rows), i;
+    CHECK(total >= 15, "%zu rows in all", total);
+    json_t *mid = json_array_get(rows, total / 2);
+    char since[200], q[300];
+    snprintf(since, sizeof since, "%s", str(mid, "time"));
+    snprintf(q, sizeof q, "?since=%s&limit=1000", since);
+    json_t *after = audit(q);
+    int ok = json_array_size(after) > 0;
+    json_array_foreach(after, i, row)
+        ok = ok && strcmp(str(row, "time"), since) >= 0;
+    snprintf(q, sizeof q, "?until=%s&limit=1000", since);
+    json_t *before = audit(q);
+    json_array_foreach(before, i, row)
+        ok = ok && strcmp(str(row, "time"), since) < 0;
+    CHECK(ok && json_array_size(after) + json_array_size(before) == total,
+          "since and until split the log (%zu + %zu of %zu)", json_array_size(after),
+          json_array_size(before), total);
+    json_decref(after);
+    json_decref(before);
+    json_t *mine = audit("?key=reader&limit=1000");
+    ok = json_array_size(mine) > 0;
+    json_array_foreach(mine, i, row)
+        ok = ok && !strcmp(str(row, "key"), "reader");
+    CHECK(ok, "the key filter");
+    json_decref(mine);
+    /* paging: limit 3 pages in order, no overlap, all rows */
+    size_t seen = 0;
+    long long last = 0;
+    char cursor[40] = "0";
+    ok = 1;
+    for (int page = 0; page < 1000; page++) {
+        snprintf(q, sizeof q, "/v1/audit?limit=3&cursor=%s", cursor);
+        json_t *j = get_json_as(&D, K_ADMIN, q);
+        json_array_foreach(json_object_get(j, "audit"), i, row) {
+            long long id = json_integer_value(json_object_get(row, "id"));
+            ok = ok && id > last;
+            last = id;
+            seen++;
+        }
+        const char *next = json_string_value(json_object_get(j, "next_cursor"));
+        snprintf(cursor, sizeof cursor, "%s", next ? next : "");
+        json_decref(j);
+        if (!next)
+            break;
+    }
+    CHECK(ok && seen == total, "paging by 3: %zu of %zu rows, in order", seen, total);
+    CHECK(status_of_get(K_ADMIN, "/v1/audit?action=frobnicate") == 400, "an unknown action is a 400");
+    CHECK(status_of_get(K_ADMIN, "/v1/audit?limit=0") == 400, "limit=0 is a 400");
+    CHECK(status_of_get(K_ADMIN, "/v1/audit?colour=red") == 400, "an unknown filter is a 400");
+    CHECK(status_of_get(K_WRITER, "/v1/audit") == 403, "a writer may not read the audit log");
+
+    char cmd[1200], *out = NULL;
+    snprintf(cmd, sizeof cmd, "'%s' audit --db '%s' --target '%s' --json", D.bin, D.db, A);
+    int rc = run_capture(cmd, &out);
+    json_t *cli = out ? json_loads(out, 0, NULL) : NULL;
+    snprintf(q, sizeof q, "?target=%s&limit=1000", A);
+    json_t *api = audit(q);
+    CHECK(rc == 0 && json_array_size(json_object_get(cli, "audit")) == json_array_size(api) &&
+              json_array_size(api) > 0,
+          "swkdd audit --target agrees with the API (%zu rows): %.200s", json_array_size(api),
+          out ? out : "");
+    json_decref(cli);
+    json_decref(api);
+    free(out);
+    snprintf(cmd, sizeof cmd, "'%s' audit --db '%s' --action delete", D.bin, D.db);
+    rc = run_capture(cmd, &out);
+    CHECK(rc == 0 && out && strstr(out, A) && strstr(out, "admin"), "swkdd audit prints a table");
+    free(out);
+    json_decref(rows);
+}
+
+static void test_append_only(void)
+{
+    http_resp r;
+    CHECK(http_as(&D, K_ADMIN, "DELETE", "/v1/audit", NULL, NULL, 0, &r) == 405, "no DELETE /v1/audit");
+    http_resp_free(&r);
+    CHECK(http_as(&D, K_ADMIN, "PATCH", "/v1/audit", "application/json", "{}", 2, &r) == 405,
+          "no PATCH /v1/audit");
+    http_resp_free(&r);
+    sqlite3 *db = NULL;
+    CHECK(sqlite3_open(D.db, &db) == SQLITE_OK, "open the database file");
+    sqlite3_busy_timeout(db, 10000);
+    const char *count = "SELECT (SELECT count(*) FROM audit) * 100000 + (SELECT count(*) FROM audit_targets)";
+    sqlite3_stmt *st;
+    long long before = -1, after = -2;
+    if (sqlite3_prepare_v2(db, count, -1, &st, NULL) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
+        before = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    const char *attacks[] = {"UPDATE audit SET key_name = 'nobody'", "DELETE FROM audit",
+                             "UPDATE audit SET status = 200 WHERE status = 403",
+                             "DELETE FROM audit_targets", "UPDATE audit_targets SET target = 'x'",
+                             "DELETE FROM api_keys", "UPDATE api_keys SET role = 'admin'"};
+    for (size_t i = 0; i < sizeof attacks / sizeof attacks[0]; i++) {
+        char *msg = NULL;
+        int rc = sqlite3_exec(db, attacks[i], NULL, NULL, &msg);
+        CHECK(rc == SQLITE_CONSTRAINT && msg && (strstr(msg, "append-only") || strstr(msg, "api key")),
+              "%s is refused: %d %s", attacks[i], rc, msg ? msg : "");
+        sqlite3_free(msg);
+    }
+    if (sqlite3_prepare_v2(db, count, -1, &st, NULL) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
+        after = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    CHECK(before > 0 && before == after, "the audit tables are unchanged (%lld, %lld)", before, after);
+    sqlite3_close(db);
+}
+
+static long status_of_get(const char *key, const char *path)
+{
+    http_resp r;
+    long s = http_as(&D, key, "GET", path, NULL, NULL, 0, &r);
+    http_resp_free(&r);
+    return s;
+}
+
+int main(void)
+{
+    if (daemon_init(&D, "audit") < 0) {
+        fprintf(stderr, "cannot make a temporary directory\n");
+        return 1;
+    }
+    CHECK(key_create(&D, D.db, "admin", "admin", K_ADMIN) == 0, "keys create admin");
+    CHECK(key_create(&D, D.db, "writer", "writer", K_WRITER) == 0, "keys create writer");
+    CHECK(key_create(&D, D.db, "reader", "reader", K_READER) == 0, "keys create reader");
+    D.secure = 1;
+    const char *args[] = {"--quiet", NULL};
+    if (daemon_start(&D, args) != 0) {
+        CHECK(0, "daemon starts (%s)", D.bin);
+        daemon_dump_log(&D);
+        daemon_cleanup(&D);
+        return check_report("test_audit");
+    }
+    test_skull_actions();
+    test_jobs();
+    test_keys_and_filters();
+    test_append_only();
+    CHECK(daemon_stop(&D) == 0, "clean stop");
+    if (check_failed)
+        daemon_dump_log(&D);
+    daemon_cleanup(&D);
+    return check_report("test_audit");
+}
