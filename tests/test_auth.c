@@ -183,7 +183,7 @@ static void measure(const char *key, const char *what)
 
 static int restart(const char *const *extra)
 {
-    daemon_stop(&D);
+    CHECK(daemon_stop(&D) == 0, "the daemon stops cleanly");
     D.port = 0;
     return daemon_start(&D, extra);
 }
@@ -205,7 +205,7 @@ static void test_modes(void)
           "a key given is checked even with --allow-anonymous");
     measure("", "anonymous");
     D.secure = 1;
-    daemon_stop(&D);
+    CHECK(daemon_stop(&D) == 0, "the daemon stops cleanly");
 }
 
 /* `swkdd serve` with these arguments must refuse to start, saying `why`. */
@@ -233,7 +233,7 @@ static void test_startup_rules(void)
     CHECK(daemon_start(&D, wide) == 0, "off loopback with keys, the daemon starts");
     CHECK(status_as(K_READER, "GET", "/v1/skulls", NULL) == 200, "and serves keys");
     CHECK(file_contains(D.log, "without TLS"), "and warns about clear text");
-    daemon_stop(&D);
+    CHECK(daemon_stop(&D) == 0, "the daemon stops cleanly");
 }
 
 static void test_tls(void)
@@ -263,7 +263,7 @@ static void test_tls(void)
              D.bin, check_data_dir(), D.port);
     CHECK(run_capture(cmd, &out) == 0, "the CLI client over HTTPS: %.300s", out ? out : "");
     free(out);
-    daemon_stop(&D);
+    CHECK(daemon_stop(&D) == 0, "the HTTPS daemon stops cleanly");
     D.cainfo[0] = 0;
     refuses(D.db, "--listen 127.0.0.1:0 --tls-cert /etc/hostname --tls-key /etc/hostname", "HTTPS");
 }
