@@ -31,11 +31,13 @@ typedef double v8d __attribute__((vector_size(8 * sizeof(double))));
 
 /* Not under sanitizers: their runtime starts after ifunc resolvers run. */
 #if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer)
+#if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer) ||                    \
+    __has_feature(thread_sanitizer)
 #define SWKDD_NO_CLONES
 #endif
 #endif
-#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && !defined(SWKDD_NO_CLONES)
+#if defined(__x86_64__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) &&   \
+    !defined(SWKDD_NO_CLONES)
 #define SWKDD_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define SWKDD_CLONES
