@@ -4,7 +4,7 @@
  *
  * Why not only ARPACK: single-vector Lanczos spends its time in memory-bound single
  * solves (~4 ms each on a 50k-vertex skull) and BLAS-2 reorthogonalisation; a block of b
- * right-hand sides reads the factor once (cholesky.c) and every dense step is BLAS-3.
+ * right-hand sides reads the factor once (chol_solve.c) and every dense step is BLAS-3.
  * ARPACK stays as the reference path (eigs_sparse.c); tests check the two agree, and
  * bench/bench_eigs --arpack compares their speed.
  *
@@ -26,19 +26,17 @@
  * eigenpair. Its theta = 1 / |sigma| would otherwise dominate the spectrum of T. Further
  * zero modes (several components) are found like any others.
  *
+ * The new blocks are M-orthonormalised in eigs_block_orth.c.
+ *
  * Deterministic: fixed pseudo-random start block, fixed block sizes and thread split.
  */
-#include "spectral.h"
+#include "krylov.h"
 
 #include <cblas.h>
-#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-
-#define GLOBAL_EVERY 2     /* at least every second block gets the global pass */
-#define SKIP_LOSS_MAX 1e-12 /* estimated orthogonality loss below which it may be skipped */
 
 /* Basis memory is capped (n x max_basis doubles); beyond it the solver restarts. */
 #define BASIS_BYTES_MAX ((size_t)768 << 20)
@@ -56,216 +54,7 @@ void swkdd_eigs_block_defaults(swkdd_eigs_block_opts *o, int n, int k)
     o->stats = NULL;
 }
 
-typedef struct {
-    int n, b, mmax, ldh;
-    const swkdd_chol *chol;
-    const double *mass;
-    double *mw;        /* n x b: M w, the left factor of every inner product */
-    double *q;         /* n x (mmax + b) basis, column-major */
-    double *h;         /* ldh x ldh projected matrix, ldh = mmax + b */
-    double *e;         /* b x ldh coupling of the next block */
-    double *coef;      /* ldh x b orthogonalisation coefficients */
-    double *scratch;   /* ldh x b */
-    double *work;      /* block solve workspace */
-    double *one;       /* the deflated constant mode, M-normalised */
-    int local_start;   /* first column the next block couples to (see krylov_extend) */
-    int since_global;  /* blocks since the last global orthogonalisation pass */
-    double theta_max;  /* largest theta seen (||T q|| and Ritz values) */
-    int solves;
-    /* Rayleigh-Ritz workspace (ldh-sized): the reduced H, its reflectors, T's vectors */
-    double *rr_a, *rr_z, *rr_tau, *rr_w, *rr_d, *rr_e, *rr_eq, *rr_ey;
-    lapack_int *rr_support;
-    int rr_m, rr_nvec;
-    swkdd_eigs_block_stats st;
-} krylov;
 
-/* Deterministic xorshift64* in [-1, 1). */
-static double rand_sym(uint64_t *s)
-{
-    uint64_t x = *s;
-    x ^= x >> 12;
-    x ^= x << 25;
-    x ^= x >> 27;
-    *s = x;
-    return (double)((x * 0x2545F4914F6CDD1Dull) >> 11) / 4503599627370496.0 - 1.0;
-}
-
-/* mw = M w for nb columns. */
-static double *mass_times(const krylov *kr, const double *w, int nb)
-{
-    size_t n = (size_t)kr->n;
-    for (int j = 0; j < nb; j++)
-        for (size_t i = 0; i < n; i++)
-            kr->mw[i + j * n] = kr->mass[i] * w[i + j * n];
-    return kr->mw;
-}
-
-/* w (n x nb) -= V <V, w> for the m columns V, adding <V, w> to coef (ld ldc) if given. */
-static void project(const krylov *kr, const double *v, int m, double *w, int nb, double *coef,
-                    int ldc)
-{
-    int n = kr->n;
-    double *c = kr->scratch;
-    if (m == 0)
-        return;
-    const double *mw = mass_times(kr, w, nb);
-    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, n, 1.0, v, n, mw, n, 0.0, c, m);
-    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, nb, m, -1.0, v, n, c, m, 1.0, w,
-                n);
-    if (coef)
-        for (int j = 0; j < nb; j++)
-            for (int i = 0; i < m; i++)
-                coef[i + (size_t)j * ldc] += c[i + (size_t)j * m];
-}
-
-/* Column M-norms (plain sums: the columns are O(1), no overflow to guard). */
-static void column_norms(const krylov *kr, const double *w, int nb, double *norms)
-{
-    const double *m = kr->mass;
-    for (int j = 0; j < nb; j++) {
-        const double *v = w + (size_t)j * kr->n;
-        double s0 = 0.0, s1 = 0.0;
-        int i = 0;
-        for (; i + 1 < kr->n; i += 2) {
-            s0 += m[i] * v[i] * v[i];
-            s1 += m[i + 1] * v[i + 1] * v[i + 1];
-        }
-        if (i < kr->n)
-            s0 += m[i] * v[i] * v[i];
-        norms[j] = sqrt(s0 + s1);
-    }
-}
-
-/* Makes w (n x nb) orthogonal to the constant mode and the first m basis columns; the
- * coefficients q_i' w go to coef (ld m). Columns [local, m) hold the large coefficients
- * (in Lanczos, T q_j only couples to q_(j-1) and q_j): two passes there, then one pass
- * over all m, repeated only if it still cancelled much (Kahan-Parlett "twice is enough").
- * With may_skip, the pass over all m is skipped when the loss it would repair is
- * estimated below SKIP_LOSS_MAX. Returns 1 if the global pass ran, 0 if skipped. */
-static int orthogonalise(const krylov *kr, int m, int local, int may_skip, double *w, int nb,
-                         double *coef)
-{
-    double before[nb], after[nb];
-    for (int pass = 0; pass < 2; pass++) {
-        project(kr, kr->one, 1, w, nb, NULL, 0);
-        project(kr, kr->q + (size_t)local * kr->n, m - local, w, nb, coef ? coef + local : NULL, m);
-    }
-    if (local == 0)
-        return 1;
-    if (may_skip) {
-        /* Rounding in T q_j and in the local passes leaves components ~eps theta_max
-         * along the old basis; normalising by the new block's norm (~beta) scales them
-         * to eps theta_max / beta. Skip the global pass only if that stays tiny. */
-        column_norms(kr, w, nb, after);
-        double beta = INFINITY;
-        for (int j = 0; j < nb; j++)
-            beta = fmin(beta, after[j]);
-        if (DBL_EPSILON * kr->theta_max / beta < SKIP_LOSS_MAX)
-            return 0;
-    }
-    for (int pass = 0; pass < 3; pass++) {
-        column_norms(kr, w, nb, before);
-        project(kr, kr->q, m, w, nb, coef, m);
-        column_norms(kr, w, nb, after);
-        int cancelled = 0;
-        for (int j = 0; j < nb; j++)
-            cancelled |= !(after[j] > 0.7 * before[j]);
-        if (!cancelled)
-            break;
-    }
-    return 1;
-}
-
-/* M-orthonormalisation of w by Gram-Schmidt, column after column, each twice: the
- * robust fallback of block_qr (R into r). */
-static void gram_schmidt_qr(const krylov *kr, double *w, double *r)
-{
-    int n = kr->n, b = kr->b;
-    memset(r, 0, (size_t)b * b * sizeof *r);
-    for (int j = 0; j < b; j++) {
-        double *wj = w + (size_t)j * n, norm;
-        for (int pass = 0; pass < 2; pass++)
-            project(kr, w, j, wj, 1, r + (size_t)j * b, b);
-        column_norms(kr, wj, 1, &norm);
-        r[j + (size_t)j * b] = norm;
-        cblas_dscal(n, norm > 0.0 ? 1.0 / norm : 0.0, wj, 1);
-    }
-}
-
-/* QR of w in the M inner product (w = Q R, Q' M Q = I) by Cholesky QR applied twice: two
- * BLAS-3 sweeps over w (LAPACK's Householder QR of thin blocks is BLAS-2 and dominated).
- * It is accurate while cond(w) stays well below 1/sqrt(eps); beyond 1e6 (judged from the
- * first factor) or if the Gram matrix is not numerically positive definite, Gram-Schmidt
- * takes over. */
-static int block_qr(const krylov *kr, double *w, double *r)
-{
-    int n = kr->n, b = kr->b;
-    double g[b * b], acc[b * b];
-    for (int i = 0; i < b * b; i++)
-        acc[i] = (i % (b + 1)) == 0; /* identity */
-    for (int pass = 0; pass < 2; pass++) {
-        const double *mw = mass_times(kr, w, b);
-        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, b, b, n, 1.0, w, n, mw, n, 0.0, g, b);
-        int bad = LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'U', b, g, b) != 0;
-        double lo = INFINITY, hi = 0.0;
-        for (int i = 0; !bad && i < b; i++) {
-            lo = fmin(lo, fabs(g[i + (size_t)i * b]));
-            hi = fmax(hi, fabs(g[i + (size_t)i * b]));
-        }
-        if (bad || (pass == 0 && !(lo > 1e-6 * hi))) {
-            if (pass == 1)
-                return -1; /* cannot happen after a good first pass */
-            gram_schmidt_qr(kr, w, r); /* w is untouched so far */
-            return 0;
-        }
-        for (int j = 0; j < b; j++) /* the strict lower part holds the Gram matrix */
-            for (int i = j + 1; i < b; i++)
-                g[i + (size_t)j * b] = 0.0;
-        cblas_dtrsm(CblasColMajor, CblasRight, CblasUpper, CblasNoTrans, CblasNonUnit, n, b, 1.0,
-                    g, b, w, n);
-        cblas_dtrmm(CblasColMajor, CblasLeft, CblasUpper, CblasNoTrans, CblasNonUnit, b, b, 1.0,
-                    g, b, acc, b); /* acc = R_pass acc */
-    }
-    memcpy(r, acc, sizeof acc);
-    return 0;
-}
-
-/* Orthonormalises block w against the first m basis columns and within itself (R into
- * r, b x b). Columns that vanish (an invariant subspace was found) are replaced by fresh
- * pseudo-random directions with zero coupling. */
-static int orthonormalise(krylov *kr, int m, int local, int may_skip, double *w, double *coef,
-                          double *r, uint64_t *seed)
-{
-    int n = kr->n, b = kr->b;
-    double norms[b], after[b];
-    int replaced[b];
-    column_norms(kr, w, b, norms);
-    if (coef)
-        memset(coef, 0, (size_t)m * b * sizeof *coef);
-    if (coef) /* w = T q (not the start block): ||T q|| <= theta_max */
-        for (int j = 0; j < b; j++)
-            kr->theta_max = fmax(kr->theta_max, norms[j]);
-    int full = orthogonalise(kr, m, local, may_skip, w, b, coef);
-    kr->since_global = full ? 0 : kr->since_global + 1;
-    kr->st.global_skipped += !full;
-    column_norms(kr, w, b, after);
-    for (int j = 0; j < b; j++) {
-        double *wj = w + (size_t)j * n;
-        replaced[j] = !(after[j] > 1e-10 * norms[j]);
-        if (replaced[j]) {
-            for (int i = 0; i < n; i++)
-                wj[i] = rand_sym(seed);
-            orthogonalise(kr, m, 0, 1, wj, 1, NULL);
-        }
-    }
-    if (block_qr(kr, w, r) < 0)
-        return -1;
-    for (int j = 0; j < b; j++)
-        if (replaced[j])
-            for (int i = 0; i < b; i++)
-                r[i + (size_t)j * b] = 0.0;
-    return 0;
-}
 
 /* Applies T to the next block (columns m..m+b) and orthonormalises the result into
  * columns m+b..m+2b: H gains row and column block m, E becomes the new coupling. */
@@ -279,13 +68,11 @@ static int krylov_extend(krylov *kr, int m, uint64_t *seed, swkdd_error *error)
         return -1;
     kr->solves += b;
     double t1 = swkdd_now_ms();
-    /* The global pass may be skipped on every other block (see orthogonalise): the loss
-     * of orthogonality it leaves is estimated below SKIP_LOSS_MAX, far below the sqrt(eps)
-     * that Lanczos needs, the next block restores full orthogonality, and skipping
-     * halves the memory traffic that dominates. Skipped blocks keep their tiny
-     * components, which perturb Ritz values by as little. */
-    int may_skip = kr->since_global + 1 < GLOBAL_EVERY;
-    if (orthonormalise(kr, m + b, kr->local_start, may_skip, w, kr->coef, r, seed) < 0)
+    /* The pass over the whole basis may be skipped on every other block (see
+     * eigs_block_orth.c): the loss of orthogonality it leaves is estimated far below the
+     * sqrt(eps) Lanczos needs, the next block restores full orthogonality, and skipping
+     * halves the memory traffic that dominates. */
+    if (swkdd_krylov_orthonormalise(kr, m + b, kr->local_start, 1, w, kr->coef, r, seed) < 0)
         return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory in the eigensolver");
     kr->st.solve_ms += t1 - t0;
     kr->st.orth_ms += swkdd_now_ms() - t1;
@@ -462,9 +249,9 @@ static int krylov_start(krylov *kr, uint64_t *seed)
     for (int i = 0; i < n; i++)
         kr->one[i] = 1.0 / sqrt(total);
     for (size_t i = 0; i < (size_t)n * kr->b; i++)
-        kr->q[i] = rand_sym(seed);
+        kr->q[i] = swkdd_krylov_random(seed);
     kr->local_start = 0;
-    return orthonormalise(kr, 0, 0, 1, kr->q, NULL, r, seed);
+    return swkdd_krylov_orthonormalise(kr, 0, 0, 0, kr->q, NULL, r, seed);
 }
 
 /* Eigenpair j (ascending lambda) from Ritz pair j-1, behind the constant mode. */

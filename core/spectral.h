@@ -134,9 +134,10 @@ void swkdd_chol_set_mode(swkdd_chol *c, int mode);
 #define SWKDD_SHIFT_REL 1e-3
 double swkdd_eigs_shift(const double *mass, int n);
 
-/* Block shift-invert Krylov solver with thick restarts on CHOLMOD multi-RHS solves
- * (eigs_block.c): the fast path. Thread-safe (no ARPACK). */
-/* Default convergence tolerance of the block solver: relative Ritz residual in the
+/* Block shift-invert Lanczos with thick restarts on multi-right-hand-side Cholesky
+ * solves (eigs_block.c, eigs_block_orth.c): the fast path, thread-safe (no ARPACK).
+ *
+ * Default convergence tolerance of the block solver: relative Ritz residual in the
  * shift-inverted problem. On real skulls 1e-5 gives eigenvalues to ~1e-10 relative and
  * the WKS-weighted spectral projector (what the descriptor sees) to ~1e-8 of a 1e-11
  * solve (bench/bench_eigs.c measures this). */
