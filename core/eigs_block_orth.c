@@ -82,14 +82,53 @@ static void column_norms(const krylov *kr, const double *w, int nb, double *norm
  * over all m, repeated only if it still cancelled much (Kahan-Parlett "twice is enough").
  * With may_skip, the pass over all m is skipped when the loss it would repair is
  * estimated below SKIP_LOSS_MAX. Returns 1 if the global pass ran, 0 if skipped. */
+/* project() against the m columns v and the deflated constant mode together: one pass
+ * over w for M w serves both, and the constant's coefficient is just a column sum. */
+static void project_with_one(const krylov *kr, const double *v, int m, double *w, int nb,
+                             double *coef, int ldc)
+{
+    size_t n = (size_t)kr->n;
+    double *c = kr->scratch, one = kr->one[0], sums[nb];
+    for (int j = 0; j < nb; j++) {
+        const double *wj = w + j * n;
+        double *mwj = kr->mw + j * n, s0 = 0.0, s1 = 0.0;
+        size_t i = 0;
+        for (; i + 1 < n; i += 2) {
+            mwj[i] = kr->mass[i] * wj[i];
+            mwj[i + 1] = kr->mass[i + 1] * wj[i + 1];
+            s0 += mwj[i];
+            s1 += mwj[i + 1];
+        }
+        if (i < n) {
+            mwj[i] = kr->mass[i] * wj[i];
+            s0 += mwj[i];
+        }
+        sums[j] = (s0 + s1) * one * one; /* <one, w> one, per entry */
+    }
+    if (m > 0) {
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, nb, (int)n, 1.0, v, (int)n,
+                    kr->mw, (int)n, 0.0, c, m);
+        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, (int)n, nb, m, -1.0, v, (int)n, c,
+                    m, 1.0, w, (int)n);
+        if (coef)
+            for (int j = 0; j < nb; j++)
+                for (int i = 0; i < m; i++)
+                    coef[i + (size_t)j * ldc] += c[i + (size_t)j * m];
+    }
+    for (int j = 0; j < nb; j++) {
+        double *wj = w + j * n;
+        for (size_t i = 0; i < n; i++)
+            wj[i] -= sums[j];
+    }
+}
+
 static int orthogonalise(const krylov *kr, int m, int local, int may_skip, double *w, int nb,
                          double *coef)
 {
     double before[nb], after[nb];
-    for (int pass = 0; pass < 2; pass++) {
-        project(kr, kr->one, 1, w, nb, NULL, 0);
-        project(kr, kr->q + (size_t)local * kr->n, m - local, w, nb, coef ? coef + local : NULL, m);
-    }
+    for (int pass = 0; pass < 2; pass++)
+        project_with_one(kr, kr->q + (size_t)local * kr->n, m - local, w, nb,
+                         coef ? coef + local : NULL, m);
     if (local == 0)
         return 1;
     if (may_skip) {
@@ -105,7 +144,7 @@ static int orthogonalise(const krylov *kr, int m, int local, int may_skip, doubl
     }
     for (int pass = 0; pass < 3; pass++) {
         column_norms(kr, w, nb, before);
-        project(kr, kr->q, m, w, nb, coef, m);
+        project_with_one(kr, kr->q, m, w, nb, coef, m);
         column_norms(kr, w, nb, after);
         int cancelled = 0;
         for (int j = 0; j < nb; j++)
