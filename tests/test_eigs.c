@@ -313,6 +313,25 @@ static void test_determinism(void)
     }
 }
 
+static void test_determinism_threaded(void)
+{
+    /* A mesh big enough for the two-thread solve (tree split) and threaded BLAS: the
+     * block solver must still give the same bits twice. */
+    problem a, b;
+    swkdd_mesh *m1 = meshgen_icosphere(5), *m2 = meshgen_icosphere(5);
+    meshgen_jitter(m1, 0.002, 4);
+    meshgen_jitter(m2, 0.002, 4);
+    if (setup(&a, m1, SWKDD_LAPLACIAN_INTRINSIC, 20, swkdd_eigs_block) == 0 &&
+        setup(&b, m2, SWKDD_LAPLACIAN_INTRINSIC, 20, swkdd_eigs_block) == 0)
+        CHECK(!memcmp(a.evals, b.evals, 20 * sizeof *a.evals) &&
+                  !memcmp(a.evecs, b.evecs, (size_t)a.n * 20 * sizeof *a.evecs),
+              "block solver on %d vertices: two runs bit-identical", a.n);
+    release(&a);
+    release(&b);
+    swkdd_mesh_free(m1);
+    swkdd_mesh_free(m2);
+}
+
 static void test_too_few_vertices(void)
 {
     /* 12 vertices: k = 11 needs 13. Every solver refuses with SWKDD_ERR_MESH. */
@@ -553,6 +572,7 @@ int main(void)
     test_solvers_agree();
     test_block_vs_arpack_k100();
     test_determinism();
+    test_determinism_threaded();
     test_too_few_vertices();
     test_two_components();
     test_threads();
