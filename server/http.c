@@ -9,8 +9,8 @@
  * libmicrohttpd requires. The completion callback logs the request, records metrics
  * and frees it. The request's header fields are copied into the request object, so
  * that the handlers never need the connection (http_offline.c drives them without one);
- * too many or too large header fields are a 431 before routing, and slow clients are
- * dropped by the guard (http_guard.c).
+ * their limits and text rules are in http_fields.c; slow clients are dropped by the guard
+ * (http_guard.c).
  */
 #include "http_internal.h"
 
@@ -117,77 +117,6 @@ static void allow_header(http_server *hs, http_request *r)
     http_add_header(r, "Allow", allow);
 }
 
-int http_request_add_query(http_request *r, const char *key, size_t key_size,
-                           const char *value, size_t value_size)
-{
-    r->header_bytes += key_size + (value ? value_size + 1 : 0) + 1;
-    if (strlen(key) != key_size || (value && strlen(value) != value_size))
-        r->query_nul = 1; /* "%00" decoded: the C string would silently lose the rest */
-    if (r->nquery == QUERY_MAX) {
-        r->query_overflow = 1;
-        return 0;
-    }
-    r->qk[r->nquery] = key;
-    r->qv[r->nquery] = value ? value : "";
-    r->nquery++;
-    return 0;
-}
-
-/* The strings stay valid for the request's life (libmicrohttpd's, or the caller's). */
-int http_request_add_header(http_request *r, const char *name, const char *value)
-{
-    r->header_bytes += strlen(name) + (value ? strlen(value) : 0) + 4;
-    if ((unsigned)r->nheaders_in >= r->hs->opt.max_headers) {
-        r->header_overflow = 1;
-        return 0;
-    }
-    r->hk[r->nheaders_in] = name;
-    r->hv[r->nheaders_in] = value ? value : "";
-    r->nheaders_in++;
-    return 0;
-}
-
-static enum MHD_Result collect_query(void *cls, enum MHD_ValueKind kind, const char *key,
-                                     size_t key_size, const char *value, size_t value_size)
-{
-    (void)kind;
-    http_request_add_query(cls, key, key_size, value, value_size);
-    return MHD_YES;
-}
-
-/* 400 for a query parameter that is not text: NUL, control characters, not UTF-8. Every
- * parameter becomes a filter, a name or metadata, and none of those may be binary. */
-static int query_text(http_request *r)
-{
-    char msg[160];
-    if (r->query_nul) {
-        http_fail(r, 400, "bad_request", "a query parameter contains a NUL byte (%00)", NULL);
-        return 1;
-    }
-    for (int i = 0; i < r->nquery; i++) {
-        size_t at;
-        const char *bad = text_check(r->qk[i], strlen(r->qk[i]), &at) ? r->qk[i]
-                          : text_check(r->qv[i], strlen(r->qv[i]), &at) ? r->qv[i] : NULL;
-        if (!bad)
-            continue;
-        snprintf(msg, sizeof msg, "query parameter \"%.40s\": %s at byte %zu",
-                 bad == r->qk[i] ? "(its name)" : r->qk[i],
-                 text_check(bad, strlen(bad), &at) == -1 ? "not valid UTF-8" : "a control character",
-                 at);
-        http_fail(r, 400, "bad_request", msg, NULL);
-        return 1;
-    }
-    return 0;
-}
-
-static enum MHD_Result collect_header(void *cls, enum MHD_ValueKind kind, const char *key,
-                                      const char *value)
-{
-    (void)kind;
-    http_request_add_header(cls, key, value);
-    return MHD_YES;
-}
-
 static void client_address(http_request *r)
 {
     const union MHD_ConnectionInfo *ci =
@@ -237,8 +166,7 @@ static http_request *request_new(http_server *hs, struct MHD_Connection *c, cons
     if (!r)
         return NULL;
     r->conn = c;
-    MHD_get_connection_values_n(c, MHD_GET_ARGUMENT_KIND, collect_query, r);
-    MHD_get_connection_values(c, MHD_HEADER_KIND, collect_header, r);
+    http_collect_fields(r, c);
     const union MHD_ConnectionInfo *ci =
         MHD_get_connection_info(c, MHD_CONNECTION_INFO_REQUEST_HEADER_SIZE);
     if (ci && ci->header_size) /* exact, where libmicrohttpd says */
@@ -266,33 +194,10 @@ static void request_free(http_request *r)
     free(r);
 }
 
-/* 431 for too many or too large header fields, naming the limit. */
-static int header_limits(http_server *hs, http_request *r)
-{
-    char msg[160];
-    if (r->header_overflow) {
-        snprintf(msg, sizeof msg, "the request has more than %u header fields (--max-headers %u)",
-                 hs->opt.max_headers, hs->opt.max_headers);
-        http_fail(r, 431, "headers_too_large", msg,
-                  json_pack("{s:s, s:I}", "limit", "max-headers", "value",
-                            (json_int_t)hs->opt.max_headers));
-        return 1;
-    }
-    if (r->header_bytes > hs->opt.max_header_bytes) {
-        snprintf(msg, sizeof msg, "the request line and header fields exceed %zu bytes "
-                 "(--max-header-kb %zu)", hs->opt.max_header_bytes, hs->opt.max_header_bytes >> 10);
-        http_fail(r, 431, "headers_too_large", msg,
-                  json_pack("{s:s, s:I}", "limit", "max-header-kb", "value",
-                            (json_int_t)(hs->opt.max_header_bytes >> 10)));
-        return 1;
-    }
-    return 0;
-}
-
 /* First call: decide what can be decided from the headers alone. 1 = answered. */
 int http_early_checks(http_server *hs, http_request *r)
 {
-    if (header_limits(hs, r))
+    if (http_header_limits(hs, r))
         return 1;
     int known;
     r->route = route_of(hs, r, &known);
@@ -309,7 +214,7 @@ int http_early_checks(http_server *hs, http_request *r)
         http_fail(r, 400, "bad_request", "too many query parameters", NULL);
         return 1;
     }
-    if (query_text(r))
+    if (http_query_text(r))
         return 1;
     /* before the body: an unknown caller's upload is never read */
     int role = hs->opt.routes[r->route].role;

@@ -81,6 +81,11 @@ int http_request_add_header(http_request *r, const char *name, const char *value
 int http_request_add_query(http_request *r, const char *key, size_t key_size,
                            const char *value, size_t value_size); /* value NULL: "?flag" */
 int http_early_checks(http_server *hs, http_request *r); /* 1 = answered */
+/* http_fields.c: copying the fields from libmicrohttpd, and the checks on them (1 =
+ * answered: 431 / 400). */
+void http_collect_fields(http_request *r, struct MHD_Connection *c);
+int http_header_limits(http_server *hs, http_request *r);
+int http_query_text(http_request *r);
 int http_append_body(http_server *hs, http_request *r, const char *data, size_t n);
 void http_too_large(http_server *hs, http_request *r);
 void http_request_finish(http_server *hs, http_request *r, int completed);
