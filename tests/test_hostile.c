@@ -10,100 +10,18 @@
  *
  * The daemon runs with small limits so that each is reached cheaply (see main).
  */
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
 #include <sqlite3.h>
-#include <sys/socket.h>
 
 #include "archive_builder.h"
 #include "check.h"
 #include "meshgen.h"
+#include "raw_client.h"
 #include "server_harness.h"
 
 #define TIMEOUT_S 2 /* --request-timeout of the daemon under test */
 
 static daemon_t D;
 static char *ids[2];
-
-/* ---- raw sockets ---- */
-
-static int raw_connect(const char *source_ip)
-{
-    int fd = socket(AF_INET, SOCK_STREAM, 0);
-    if (fd < 0)
-        return -1;
-    if (source_ip) {
-        struct sockaddr_in src = {.sin_family = AF_INET};
-        inet_pton(AF_INET, source_ip, &src.sin_addr);
-        if (bind(fd, (struct sockaddr *)&src, sizeof src) < 0) {
-            close(fd);
-            return -1;
-        }
-    }
-    struct sockaddr_in a = {.sin_family = AF_INET, .sin_port = htons((uint16_t)D.port)};
-    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-    if (connect(fd, (struct sockaddr *)&a, sizeof a) < 0) {
-        close(fd);
-        return -1;
-    }
-    return fd;
-}
-
-static int raw_send(int fd, const void *p, size_t n)
-{
-    const char *c = p;
-    while (n) {
-        ssize_t k = send(fd, c, n, MSG_NOSIGNAL);
-        if (k <= 0)
-            return -1;
-        c += k;
-        n -= (size_t)k;
-    }
-    return 0;
-}
-
-/* Whether the server has closed fd (EOF or reset) within wait_ms; any response bytes
- * that came first are read into buf (NUL-terminated) when given. */
-static int raw_closed(int fd, int wait_ms, char *buf, size_t cap)
-{
-    size_t len = 0;
-    double end = harness_now_ms() + wait_ms;
-    for (;;) {
-        int left = (int)(end - harness_now_ms());
-        struct pollfd p = {fd, POLLIN, 0};
-        if (left <= 0 || poll(&p, 1, left) <= 0)
-            return 0;
-        char tmp[4096];
-        ssize_t k = recv(fd, tmp, sizeof tmp, 0);
-        if (k <= 0)
-            return 1;
-        if (buf && len + 1 < cap) {
-            size_t take = (size_t)k < cap - 1 - len ? (size_t)k : cap - 1 - len;
-            memcpy(buf + len, tmp, take);
-            len += take;
-            buf[len] = 0;
-        }
-    }
-}
-
-/* One request over a fresh connection (it should say "Connection: close"); the status
- * of the answer, 0 when the server closed without one. body receives the response. */
-static int raw_request(const void *req, size_t n, char *resp, size_t cap)
-{
-    int fd = raw_connect(NULL);
-    if (fd < 0)
-        return -1;
-    resp[0] = 0;
-    raw_send(fd, req, n); /* may fail half-way when the server answers early */
-    shutdown(fd, SHUT_WR);
-    raw_closed(fd, 10000, resp, cap);
-    close(fd);
-    int status = 0;
-    if (sscanf(resp, "HTTP/1.%*d %d", &status) != 1)
-        status = 0;
-    return status;
-}
 
 /* ---- the database, read directly ---- */
 
@@ -206,7 +124,7 @@ static void test_truncated(void)
     const char *kinds[] = {"/v1/skulls", "/v1/search", "/v1/jobs"};
     const char *types[] = {"model/obj", "model/obj", "application/x-tar"};
     for (int i = 0; i < 3; i++) { /* Content-Length beyond the body, then close */
-        int fd = raw_connect(NULL);
+        int fd = raw_connect(D.port, NULL);
         snprintf(head, sizeof head, "POST %s HTTP/1.1\r\nHost: x\r\nContent-Type: %s\r\n"
                  "Content-Length: %zu\r\n\r\n", kinds[i], types[i], n + 50000);
         CHECK(fd >= 0 && raw_send(fd, head, strlen(head)) == 0 && raw_send(fd, obj, n / 2) == 0,
@@ -216,7 +134,7 @@ static void test_truncated(void)
     harness_sleep_ms(300);
     nothing_written("truncated uploads");
     /* the same, but the client stays: the guard drops it */
-    int fd = raw_connect(NULL);
+    int fd = raw_connect(D.port, NULL);
     snprintf(head, sizeof head, "POST /v1/skulls HTTP/1.1\r\nHost: x\r\nContent-Type: model/obj\r\n"
              "Content-Length: %zu\r\n\r\n", n + 50000);
     raw_send(fd, head, strlen(head));
@@ -243,7 +161,7 @@ static void test_slowloris(void)
 {
     /* 60 bytes at 4 per second: 15 s, against a 2 s timeout */
     const char *headers = "GET /v1/skulls HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: aaaaaaaaaaaa\r\n\r\n";
-    int fd = raw_connect(NULL);
+    int fd = raw_connect(D.port, NULL);
     double t0 = harness_now_ms();
     CHECK(fd >= 0 && drip(fd, headers, 250), "headers at 4 bytes/s are dropped");
     double took = harness_now_ms() - t0;
@@ -253,7 +171,7 @@ static void test_slowloris(void)
     char body[256];
     memset(body, 'v', 200);
     body[200] = 0;
-    fd = raw_connect(NULL);
+    fd = raw_connect(D.port, NULL);
     const char *head = "POST /v1/skulls HTTP/1.1\r\nHost: x\r\nContent-Type: model/obj\r\nContent-Length: 200\r\n\r\n";
     CHECK(fd >= 0 && raw_send(fd, head, strlen(head)) == 0 && drip(fd, body, 250),
           "a body at 4 bytes/s is dropped");
@@ -261,7 +179,7 @@ static void test_slowloris(void)
     /* ten at once, while the daemon keeps serving */
     int many[10];
     for (int i = 0; i < 10; i++)
-        many[i] = raw_connect(NULL);
+        many[i] = raw_connect(D.port, NULL);
     for (int b = 0; b < 6; b++) {
         for (int i = 0; i < 10; i++)
             if (many[i] >= 0)
@@ -286,7 +204,7 @@ static void test_headers(void)
     char *req = malloc(cap), *resp = malloc(65536);
     /* 6 KB of one header: over our 4 KB limit, answered by us */
     int n = snprintf(req, cap, "GET /v1/skulls HTTP/1.1\r\nHost: x\r\nConnection: close\r\nX-Big: %06000d\r\n\r\n", 0);
-    int st = raw_request(req, (size_t)n, resp, 65536);
+    int st = raw_request(D.port, req, (size_t)n, resp, 65536);
     CHECK(st == 431 && strstr(resp, "\"max-header-kb\"") && strstr(resp, "\"value\":4"),
           "6 KB header: 431 naming max-header-kb: %.300s", resp);
     /* 200 KB: beyond what a connection may hold, answered by libmicrohttpd */
@@ -294,7 +212,7 @@ static void test_headers(void)
     memset(req + n, 'b', 200000);
     n += 200000;
     n += snprintf(req + n, cap - (size_t)n, "\r\n\r\n");
-    st = raw_request(req, (size_t)n, resp, 65536);
+    st = raw_request(D.port, req, (size_t)n, resp, 65536);
     CHECK(st == 431 || st == 413 || st == 400 || st == 0, "200 KB header: %d", st);
     /* 60 header fields (limit 40), and 3,000 */
     int counts_[2] = {60, 3000};
@@ -303,7 +221,7 @@ static void test_headers(void)
         for (int i = 0; i < counts_[k]; i++)
             n += snprintf(req + n, cap - (size_t)n, "X-%d: v\r\n", i);
         n += snprintf(req + n, cap - (size_t)n, "\r\n");
-        st = raw_request(req, (size_t)n, resp, 65536);
+        st = raw_request(D.port, req, (size_t)n, resp, 65536);
         CHECK(st == 431 && (k || strstr(resp, "\"max-headers\"")), "%d header fields: %d %.200s",
               counts_[k], st, resp);
     }
@@ -312,7 +230,7 @@ static void test_headers(void)
     memset(req + n, 'u', 100000);
     n += 100000;
     n += snprintf(req + n, cap - (size_t)n, " HTTP/1.1\r\nHost: x\r\n\r\n");
-    st = raw_request(req, (size_t)n, resp, 65536);
+    st = raw_request(D.port, req, (size_t)n, resp, 65536);
     CHECK((st >= 400 && st < 500) || st == 0, "100 KB URL: %d", st);
     free(req);
     free(resp);
@@ -545,61 +463,6 @@ static void test_sql(void)
     alive("SQL metacharacters");
 }
 
-/* How many of the sockets the server closes within wait_ms (all watched at once, so
- * that the count is taken well inside the request timeout). */
-static int count_closed(const int *fds, int n, int wait_ms)
-{
-    int closed[64] = {0}, count = 0;
-    double end = harness_now_ms() + wait_ms;
-    while (harness_now_ms() < end && count < n) {
-        struct pollfd p[64];
-        int m = 0, map[64];
-        for (int i = 0; i < n && i < 64; i++)
-            if (fds[i] >= 0 && !closed[i]) {
-                p[m] = (struct pollfd){fds[i], POLLIN, 0};
-                map[m++] = i;
-            }
-        if (!m || poll(p, (nfds_t)m, 20) < 0)
-            break;
-        for (int k = 0; k < m; k++) {
-            char tmp[256];
-            if (p[k].revents && recv(fds[map[k]], tmp, sizeof tmp, MSG_DONTWAIT) <= 0) {
-                closed[map[k]] = 1;
-                count++;
-            }
-        }
-    }
-    return count;
-}
-
-/* How many of the sockets have an HTTP 200 answer within wait_ms (read at once). */
-static int count_answered(const int *fds, int n, int wait_ms)
-{
-    int done[64] = {0}, count = 0;
-    double end = harness_now_ms() + wait_ms;
-    while (harness_now_ms() < end) {
-        struct pollfd p[64];
-        int m = 0, map[64];
-        for (int i = 0; i < n && i < 64; i++)
-            if (fds[i] >= 0 && !done[i]) {
-                p[m] = (struct pollfd){fds[i], POLLIN, 0};
-                map[m++] = i;
-            }
-        if (!m || poll(p, (nfds_t)m, 20) < 0)
-            break;
-        for (int k = 0; k < m; k++) {
-            char tmp[512];
-            ssize_t got;
-            if (!p[k].revents)
-                continue;
-            done[map[k]] = 1;
-            got = recv(fds[map[k]], tmp, sizeof tmp - 1, MSG_DONTWAIT);
-            count += got >= 12 && !strncmp(tmp, "HTTP/1.1 200", 12);
-        }
-    }
-    return count;
-}
-
 /* More connections than the daemon takes. libmicrohttpd closes a connection over the
  * per-address limit at once; over the global limit it stops accepting, so the excess
  * waits in the kernel's listen queue. Either way no more than the limit are served at
@@ -610,11 +473,11 @@ static void test_flood(void)
     enum { N = 30 }; /* per address; the daemon allows 20 per address, 40 in all */
     int a[N], b[N], open_a = 0, open_b = 0;
     for (int i = 0; i < N; i++)
-        open_a += (a[i] = raw_connect(NULL)) >= 0;
+        open_a += (a[i] = raw_connect(D.port, NULL)) >= 0;
     int refused_a = count_closed(a, N, 150);
     CHECK(open_a == N && refused_a >= N - 20, "per-address limit: %d of %d refused", refused_a, N);
     for (int i = 0; i < N; i++)
-        open_b += (b[i] = raw_connect("127.0.0.2")) >= 0;
+        open_b += (b[i] = raw_connect(D.port, "127.0.0.2")) >= 0;
     if (open_b == 0) {
         printf("test_hostile: 127.0.0.2 is not usable here; the global limit is not tested\n");
     } else {
