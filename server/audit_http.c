@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "audit_queue.h"
 #include "routes.h"
 
 static const struct {
@@ -114,20 +115,8 @@ void auth_answering(void *srv, http_request *r)
     ra.a.top_ids = http_audit_get(r, "top_ids");
     ra.a.mesh_sha256 = json_string_value(http_audit_get(r, "mesh_sha256"));
     swkdd_error e = {0};
-    if (audit_append(registry_store(s->reg), &ra.a, &e) == 0)
-        return;
-    json_t *row = json_pack("{s:s, s:s, s:s, s:s, s:i, s:s}", "key", ra.a.key_name, "client",
-                            ra.a.client, "request_id", ra.a.request_id, "action", action,
-                            "status", ra.a.status, "detail", e.text);
-    json_t *targets = json_array();
-    for (int k = 0; k < ra.a.ntargets; k++)
-        json_array_append_new(targets, json_string(ra.a.targets[k]));
-    json_object_set_new(row, "targets", targets);
-    if (ra.a.case_number)
-        json_object_set_new(row, "case_number", json_string(ra.a.case_number));
-    if (ra.a.query_sha256)
-        json_object_set_new(row, "query_sha256", json_string(ra.a.query_sha256));
-    if (ra.a.top_ids)
-        json_object_set(row, "top_ids", (json_t *)ra.a.top_ids);
-    log_event(s->log, LOG_ERROR, "audit row not written; it is kept in this log line", row);
+    if (s->audit)
+        audit_queue_push(s->audit, &ra.a);
+    else if (audit_append(registry_store(s->reg), &ra.a, &e) < 0)
+        audit_log_unwritten(s->log, &ra.a, e.text);
 }

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "apperr.h"
+#include "audit_queue.h"
 #include "auth.h"
 #include "commands.h"
 #include "dblock.h"
@@ -58,6 +59,9 @@ static const char USAGE[] =
     "  --quiet                 no per-request log lines\n"
     "  --allow-anonymous       /v1 routes without an API key (loopback only)\n"
     "  --metrics-public        /metrics without an API key\n"
+    "  --audit-sync            write a read's audit row before answering it (default:\n"
+    "                          batched just after; changes are always audited in their\n"
+    "                          own transaction)\n"
     "  --tls-cert FILE         serve HTTPS with this PEM certificate (chain) ...\n"
     "  --tls-key FILE          ... and this PEM private key\n"
     "Access: every /v1 route needs \"Authorization: Bearer KEY\" (swkdd keys create) unless\n"
@@ -149,6 +153,7 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"quiet", OPT_FLAG, &quiet, 0, 1},
         {"allow-anonymous", OPT_FLAG, &c->allow_anonymous, 0, 1},
         {"metrics-public", OPT_FLAG, &c->metrics_public, 0, 1},
+        {"audit-sync", OPT_FLAG, &c->audit_sync, 0, 1},
         {"tls-cert", OPT_STRING, &tls_cert, 0, 0},
         {"tls-key", OPT_STRING, &tls_key, 0, 0},
         {0},
@@ -266,6 +271,8 @@ static int start(server *s, swkdd_error *e)
         (!(s->tls_cert_pem = read_pem(s->cfg.tls_cert, "certificate", e)) ||
          !(s->tls_key_pem = read_pem(s->cfg.tls_key, "key", e))))
         return -1;
+    if (!s->cfg.audit_sync && !(s->audit = audit_queue_start(registry_store(s->reg), s->log, e)))
+        return -1;
     int nroutes;
     const http_route *routes = server_routes(&nroutes);
     if (!(s->metrics = metrics_new(nroutes + 1)) ||
@@ -326,6 +333,8 @@ static int stop(server *s, int sig)
     }
     http_stop(s->http);
     s->http = NULL;
+    audit_queue_stop(s->audit); /* after the last request: writes every queued row */
+    s->audit = NULL;
     pool_free(s->pool);
     s->pool = NULL;
     return EXIT_OK;
@@ -365,6 +374,7 @@ int cmd_serve(int argc, char **argv)
         }
         jobs_stop(s.jobs);
         http_stop(s.http);
+        audit_queue_stop(s.audit);
         pool_free(s.pool);
     } else {
         int sig = 0;

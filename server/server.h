@@ -20,6 +20,7 @@
 #include "registry.h"
 
 typedef struct job_runner job_runner;
+typedef struct audit_queue audit_queue;
 
 typedef struct {
     char host[256];
@@ -45,6 +46,7 @@ typedef struct {
     size_t min_upload_rate;   /* bytes/s a body must keep up after request_timeout_s */
     int allow_anonymous;      /* /v1 without an API key (refused on non-loopback) */
     int metrics_public;       /* /metrics without an API key */
+    int audit_sync;           /* write each read's audit row before answering */
     char tls_cert[PATH_MAX];  /* PEM files for HTTPS ("" = plain HTTP) */
     char tls_key[PATH_MAX];
 } server_config;
@@ -56,6 +58,7 @@ typedef struct server {
     registry *reg;
     compute_pool *pool;
     job_runner *jobs;
+    audit_queue *audit; /* rows of reads and refused attempts (NULL with --audit-sync) */
     metrics *metrics;
     logger *log;
     http_server *http;

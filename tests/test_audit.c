@@ -59,6 +59,21 @@ static json_t *last_row(json_t **rows, const char *action, const char *target)
     return n ? json_array_get(*rows, n - 1) : NULL;
 }
 
+/* The rows of reads and refused attempts are written by the daemon's audit thread just
+ * after the answer: wait (up to 20 s, for sanitizer builds) for the newest row of this
+ * action and target to have this status. */
+static json_t *await_row(json_t **rows, const char *action, const char *target, int status)
+{
+    json_t *row = NULL;
+    for (int i = 0; i < 400; i++) {
+        row = last_row(rows, action, target);
+        if (row && json_integer_value(json_object_get(row, "status")) == status)
+            return row;
+        harness_sleep_ms(50);
+    }
+    return row;
+}
+
 static char *enrol(const char *key, const char *file, const char *case_header, long *status)
 {
     size_t n;
@@ -120,7 +135,7 @@ static void test_skull_actions(void)
               str(row, "time")[0] && !strncmp(str(row, "request_id"), "rq", 2),
           "the enrol row: %s", row ? json_dumps(row, JSON_COMPACT) : "none");
     free(enrol(K_WRITER, "openforge_skull_b.stl", NULL, &st));
-    row = last_row(&rows, "enrol", A);
+    row = await_row(&rows, "enrol", A, 409);
     CHECK(st == 409 && row && json_integer_value(json_object_get(row, "status")) == 409,
           "the duplicate attempt is audited with its 409 (%ld)", st);
 
@@ -138,9 +153,14 @@ static void test_skull_actions(void)
     http_as(&D, K_READER, "POST", "/v1/search?k=2", "application/octet-stream", mesh, n, &r);
     free(mesh);
     http_resp_free(&r);
-    json_decref(rows);
-    rows = audit("?action=search&key=reader");
-    row = json_array_get(rows, json_array_size(rows) - 1);
+    for (int i = 0; i < 400; i++) { /* written just after the answer: wait for it */
+        json_decref(rows);
+        rows = audit("?action=search&key=reader");
+        row = json_array_get(rows, json_array_size(rows) - 1);
+        if (row)
+            break;
+        harness_sleep_ms(50);
+    }
     json_t *top = json_object_get(row, "top_ids");
     CHECK(row && !strcmp(str(row, "query_sha256"), sha_a) && json_array_size(top) == 2 &&
               !strcmp(json_string_value(json_array_get(top, 0)) ?: "", A),
@@ -152,7 +172,7 @@ static void test_skull_actions(void)
     sha256_hex(body, strlen(body), body_sha);
     http_as(&D, K_READER, "POST", "/v1/search", "application/json", body, strlen(body), &r);
     http_resp_free(&r);
-    row = last_row(&rows, "search", A);
+    row = await_row(&rows, "search", A, 200);
     top = json_object_get(row, "top_ids");
     CHECK(row && !strcmp(str(row, "query_sha256"), body_sha) && json_array_size(top) == 1 &&
               !strcmp(json_string_value(json_array_get(top, 0)) ?: "", B),
@@ -161,14 +181,14 @@ static void test_skull_actions(void)
     snprintf(body, sizeof body, "{\"a\": \"%s\", \"b\": \"%s\"}", A, B);
     http_as(&D, K_READER, "POST", "/v1/compare", "application/json", body, strlen(body), &r);
     http_resp_free(&r);
-    row = last_row(&rows, "compare", A);
+    row = await_row(&rows, "compare", A, 200);
     CHECK(row && has_target(row, B) && json_integer_value(json_object_get(row, "status")) == 200,
           "the compare row names both ids");
 
     snprintf(path, sizeof path, "/v1/skulls/%s/mesh", A);
     http_as(&D, K_READER, "GET", path, NULL, NULL, 0, &r);
     http_resp_free(&r);
-    row = last_row(&rows, "export", A);
+    row = await_row(&rows, "export", A, 200);
     CHECK(row && !strcmp(str(row, "mesh_sha256"), sha_a) &&
               json_integer_value(json_object_get(row, "status")) == 200,
           "the export row keeps the SHA-256 of the bytes that left");
@@ -176,7 +196,7 @@ static void test_skull_actions(void)
     snprintf(path, sizeof path, "/v1/skulls/%s", A);
     http_as(&D, K_READER, "DELETE", path, NULL, NULL, 0, &r);
     http_resp_free(&r);
-    row = last_row(&rows, "delete", A);
+    row = await_row(&rows, "delete", A, 403);
     CHECK(row && json_integer_value(json_object_get(row, "status")) == 403 &&
               !strcmp(str(row, "key"), "reader"), "a refused delete is audited (403)");
     http_as(&D, K_ADMIN, "DELETE", path, NULL, NULL, 0, &r);
@@ -385,6 +405,28 @@ static void test_append_only(void)
     sqlite3_close(db);
 }
 
+/* --audit-sync: a read's row is in the table before its answer arrives. */
+static void test_audit_sync(void)
+{
+    CHECK(daemon_stop(&D) == 0, "clean stop (the queued rows are written)");
+    const char *args[] = {"--quiet", "--audit-sync", NULL};
+    D.port = 0;
+    CHECK(daemon_start(&D, args) == 0, "restart with --audit-sync");
+    char body[200], q[200];
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": 1}", B);
+    snprintf(q, sizeof q, "?action=search&target=%s", B);
+    json_t *before = audit(q);
+    http_resp r;
+    http_as(&D, K_READER, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    http_resp_free(&r);
+    json_t *after = audit(q);
+    CHECK(json_array_size(after) == json_array_size(before) + 1,
+          "the row is there as soon as the answer (%zu, %zu)", json_array_size(before),
+          json_array_size(after));
+    json_decref(before);
+    json_decref(after);
+}
+
 static long status_of_get(const char *key, const char *path)
 {
     http_resp r;
@@ -414,6 +456,7 @@ int main(void)
     test_jobs();
     test_keys_and_filters();
     test_append_only();
+    test_audit_sync();
     CHECK(daemon_stop(&D) == 0, "clean stop");
     if (check_failed)
         daemon_dump_log(&D);
