@@ -216,6 +216,7 @@ static int fuzz_http_setup(void)
     s->cfg.archive_max_bytes = (size_t)1 << 20;
     s->cfg.max_k = 50;
     s->cfg.allow_anonymous = 0; /* keys required, as in production */
+    s->cfg.audit_sync = 1;      /* audit rows written in the request (no queue thread) */
     s->cfg.json.max_depth = 12;
     s->cfg.json.max_string = 4096;
     swkdd_error e = {0};
