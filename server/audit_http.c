@@ -2,14 +2,16 @@
  * audit_http.c — the audit rows of HTTP requests (see auth.h).
  *
  * A change (enrol, patch, delete, job create/cancel, key change) writes its row inside
- * its own transaction and marks the request; the answering callback then writes a row
- * for everything else an audited route answers: reads (search, compare, export) just
- * before the result goes out, and refused or failed attempts (403, 404, 409, 422, ...).
+ * its own transaction and marks the request; the answering callback then makes a row
+ * for everything else an audited route answers: reads (search, compare, export) and
+ * refused or failed attempts (403, 404, 409, 422, ...). Those go to the audit queue
+ * (audit_queue.h), which writes them in batches milliseconds later, or with --audit-sync
+ * straight away, before the answer is sent.
  * 401s are not audited: the caller is unknown, and an unauthenticated client must not be
  * able to grow a table nobody may prune; they are in the request log.
  *
- * If a read's row cannot be written (a full disk), the read is still answered — the
- * daemon keeps serving reads on a full disk — and the row goes to the log at error
+ * If a read's row cannot be written (a full disk), the read is answered all the same —
+ * the daemon keeps serving reads on a full disk — and the row goes to the log at error
  * level, whole, so the trail is kept there.
  */
 #include "auth.h"
