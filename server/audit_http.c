@@ -8,7 +8,9 @@
  * (audit_queue.h), which writes them in batches milliseconds later, or with --audit-sync
  * straight away, before the answer is sent.
  * 401s are not audited: the caller is unknown, and an unauthenticated client must not be
- * able to grow a table nobody may prune; they are in the request log.
+ * able to grow a table nobody may prune; they are in the request log. Nor are 503s
+ * (back-pressure, shutdown): nothing was done or shown, and under overload the audit
+ * must not add to the load.
  *
  * If a read's row cannot be written (a full disk), the read is answered all the same —
  * the daemon keeps serving reads on a full disk — and the row goes to the log at error
@@ -99,7 +101,8 @@ void auth_answering(void *srv, http_request *r)
 {
     server *s = srv;
     const char *action = action_of(http_route_name(r));
-    if (!action || !http_principal(r) || json_is_true(http_audit_get(r, "written")))
+    if (!action || !http_principal(r) || json_is_true(http_audit_get(r, "written")) ||
+        http_status(r) == 503) /* busy or stopping: nothing was done or shown, try again */
         return;
     request_audit ra;
     const json_t *cn = http_audit_get(r, "case_number");
