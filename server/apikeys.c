@@ -152,64 +152,148 @@ static void copy_text(char *out, size_t size, const unsigned char *t)
     snprintf(out, size, "%s", t ? (const char *)t : "");
 }
 
-int apikey_create(store_conn *w, const char *name, int role, char key[API_KEY_SIZE],
-                  api_key_info *out, swkdd_error *e)
+static int check_name_role(const char *name, int role, swkdd_error *e)
 {
     if (apikey_name_check(name, e) < 0)
         return -1;
     if (role < ROLE_READER || role > ROLE_ADMIN)
         return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the role must be reader, writer or admin");
+    return 0;
+}
+
+static int name_taken(store_conn *w, const char *name, swkdd_error *e)
+{
+    sqlite3_stmt *q = store_stmt(w, SLOT_KEY_COUNT, "SELECT count(*) FROM api_keys WHERE name = ?", e);
+    if (!q)
+        return -1;
+    sqlite3_bind_text(q, 1, name, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(q);
+    int64_t taken = rc == SQLITE_ROW ? sqlite3_column_int64(q, 0) : 0;
+    sqlite3_reset(q);
+    if (rc != SQLITE_ROW)
+        return store_sqlite_error(w, "api key", e);
+    return taken ? swkdd_error_set(e, APP_ERR_CONFLICT, "a key named \"%s\" exists or existed (names "
+                                   "are never reused, so the audit log stays unambiguous)", name)
+                 : 0;
+}
+
+/* Stores key under name with a fresh salt: 0, or 1 when its prefix is taken. */
+static int insert_key(store_conn *w, const char *name, int role, const char *key,
+                      const api_key_info *info, swkdd_error *e)
+{
     sqlite3_stmt *st = store_stmt(w, SLOT_KEY_INSERT,
                                   "INSERT INTO api_keys (name, role, prefix, salt, hash, created_at) "
                                   "VALUES (?, ?, ?, ?, ?, ?)", e);
     if (!st)
         return -1;
+    unsigned char salt[SALT_BYTES];
+    char prefix[PREFIX_CHARS + 1], salt_hex[2 * SALT_BYTES + 1], hash[65];
+    random_bytes(salt, sizeof salt);
+    memcpy(prefix, key + 4, PREFIX_CHARS);
+    prefix[PREFIX_CHARS] = 0;
+    hex(salt, sizeof salt, salt_hex);
+    key_hash(salt, key, hash);
+    sqlite3_bind_text(st, 1, name, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, api_role_name(role), -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, prefix, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 4, salt_hex, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 5, hash, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(st, 6, info->created_at, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    sqlite3_reset(st);
+    if (rc == SQLITE_DONE)
+        return 0;
+    if ((rc & 0xff) == SQLITE_CONSTRAINT)
+        return name_taken(w, name, e) < 0 ? -1 : 1; /* the name, else the prefix */
+    return store_sqlite_error(w, "api key", e);
+}
+
+static void info_init(api_key_info *out, const char *name, int role)
+{
     memset(out, 0, sizeof *out);
     snprintf(out->name, sizeof out->name, "%s", name);
     out->role = role;
     now_iso8601(out->created_at);
+}
+
+int apikey_create(store_conn *w, const char *name, int role, char key[API_KEY_SIZE],
+                  api_key_info *out, swkdd_error *e)
+{
+    if (check_name_role(name, role, e) < 0)
+        return -1;
+    info_init(out, name, role);
     for (int attempt = 0; attempt < 4; attempt++) { /* a prefix collision: draw again */
-        unsigned char raw[KEY_BYTES], salt[SALT_BYTES];
-        char prefix[PREFIX_CHARS + 1], salt_hex[2 * SALT_BYTES + 1], hash[65];
+        unsigned char raw[KEY_BYTES];
         random_bytes(raw, sizeof raw);
-        random_bytes(salt, sizeof salt);
         memcpy(key, KEY_TAG, 4);
         base64url(raw, sizeof raw, key + 4);
-        memcpy(prefix, key + 4, PREFIX_CHARS);
-        prefix[PREFIX_CHARS] = 0;
-        hex(salt, sizeof salt, salt_hex);
-        key_hash(salt, key, hash);
-        sqlite3_reset(st);
-        sqlite3_bind_text(st, 1, name, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, api_role_name(role), -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, prefix, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 4, salt_hex, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 5, hash, -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(st, 6, out->created_at, -1, SQLITE_STATIC);
-        int rc = sqlite3_step(st);
-        sqlite3_reset(st);
-        if (rc == SQLITE_DONE)
-            return 0;
         memset(raw, 0, sizeof raw);
-        if ((rc & 0xff) != SQLITE_CONSTRAINT)
-            return store_sqlite_error(w, "api key", e);
-        int64_t taken = 0;
-        sqlite3_stmt *q = store_stmt(w, SLOT_KEY_COUNT, "SELECT count(*) FROM api_keys WHERE name = ?", e);
-        if (!q)
-            return -1;
-        sqlite3_bind_text(q, 1, name, -1, SQLITE_STATIC);
-        if (sqlite3_step(q) == SQLITE_ROW)
-            taken = sqlite3_column_int64(q, 0);
-        sqlite3_reset(q);
-        if (taken) {
-            memset(key, 0, API_KEY_SIZE);
-            return swkdd_error_set(e, APP_ERR_CONFLICT, "a key named \"%s\" exists or existed "
-                                   "(names are never reused, so the audit log stays unambiguous)",
-                                   name);
+        int rc = insert_key(w, name, role, key, out, e);
+        if (rc <= 0) {
+            if (rc < 0)
+                memset(key, 0, API_KEY_SIZE);
+            return rc;
         }
     }
     memset(key, 0, API_KEY_SIZE);
     return swkdd_error_set(e, APP_ERR_STORAGE, "could not draw a unique key prefix");
+}
+
+typedef struct {
+    int found, role, revoked, matches;
+} stored_key;
+
+/* What the table holds under name, and whether key is that key. */
+static int compare_stored(store_conn *w, const char *name, const char *key, stored_key *k,
+                          swkdd_error *e)
+{
+    memset(k, 0, sizeof *k);
+    sqlite3_stmt *st;
+    if (sqlite3_prepare_v2(store_sqlite_db(w),
+                           "SELECT role, salt, hash, revoked_at IS NOT NULL FROM api_keys "
+                           "WHERE name = ?", -1, &st, NULL) != SQLITE_OK)
+        return store_sqlite_error(w, "api key", e);
+    sqlite3_bind_text(st, 1, name, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        unsigned char salt[SALT_BYTES];
+        const char *salt_hex = (const char *)sqlite3_column_text(st, 1);
+        const char *stored = (const char *)sqlite3_column_text(st, 2);
+        char hash[65];
+        k->found = 1;
+        k->role = api_role_from_name((const char *)sqlite3_column_text(st, 0));
+        k->revoked = sqlite3_column_int(st, 3);
+        if (salt_hex && stored && strlen(stored) == 64 && strlen(salt_hex) == 2 * SALT_BYTES &&
+            unhex(salt_hex, salt, SALT_BYTES) == 0) {
+            key_hash(salt, key, hash);
+            k->matches = equal_constant_time(hash, stored, 64);
+        }
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : store_sqlite_error(w, "api key", e);
+}
+
+int apikey_store(store_conn *w, const char *name, int role, const char *key, api_key_info *out,
+                 swkdd_error *e)
+{
+    if (check_name_role(name, role, e) < 0)
+        return -1;
+    if (!key || !key_shape_ok(key))
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "not a key of swkdd's shape: \"swk_\" and "
+                               "51 base64url characters (256 random bits and more)");
+    stored_key k;
+    if (compare_stored(w, name, key, &k, e) < 0)
+        return -1;
+    if (k.found && k.matches && k.role == role && !k.revoked)
+        return 1;
+    if (k.found)
+        return swkdd_error_set(e, APP_ERR_CONFLICT, "a key named \"%s\" exists or existed%s (names "
+                               "are never reused)", name, k.revoked ? " and was revoked"
+                               : k.matches ? " with another role" : " and is another key");
+    info_init(out, name, role);
+    int rc = insert_key(w, name, role, key, out, e);
+    return rc == 1 ? swkdd_error_set(e, APP_ERR_CONFLICT, "another key begins like this one: make "
+                                     "a new one") : rc;
 }
 
 static int key_by_name(store_conn *c, const char *name, api_key_info *out, swkdd_error *e)

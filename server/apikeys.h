@@ -41,6 +41,11 @@ int apikey_name_check(const char *name, swkdd_error *e);
  * APP_ERR_CONFLICT. */
 int apikey_create(store_conn *w, const char *name, int role, char key[API_KEY_SIZE],
                   api_key_info *out, swkdd_error *e);
+/* Stores a key made elsewhere (a secret file): 0 stored, 1 this very key is stored under
+ * name already with this role (nothing to do); a name in use otherwise, a revoked name,
+ * or a string that is not a key of swkdd's shape fail. Inside a transaction. */
+int apikey_store(store_conn *w, const char *name, int role, const char *key, api_key_info *out,
+                 swkdd_error *e);
 /* 1 revoked now, 2 it was revoked already, 0 no such key; out filled when found. */
 int apikey_revoke(store_conn *w, const char *name, api_key_info *out, swkdd_error *e);
 /* 1 when key is a valid, unrevoked key (out filled), 0 when unknown, malformed or
@@ -54,6 +59,9 @@ int apikey_count_valid(store_conn *c, int64_t *n, swkdd_error *e);
  * are filled in) in one transaction of their own (apikeys_admin.c). */
 int apikey_create_audited(store *st, audit_entry *a, const char *name, int role,
                           char key[API_KEY_SIZE], api_key_info *info, swkdd_error *e);
+/* apikey_store with its audit row (only when it stores: 0; 1 = was stored already). */
+int apikey_store_audited(store *st, audit_entry *a, const char *name, int role, const char *key,
+                         api_key_info *info, swkdd_error *e);
 int apikey_revoke_audited(store *st, audit_entry *a, const char *name,
                           api_key_info *info, swkdd_error *e);
 

@@ -21,17 +21,21 @@
 
 static const char USAGE[] =
     "usage: swkdd keys create --name NAME --role reader|writer|admin [--db PATH]\n"
+    "                         [--key-file FILE]\n"
     "       swkdd keys list [--db PATH] [--json]\n"
     "       swkdd keys revoke --name NAME [--db PATH]\n"
     "  --db PATH     the daemon's database (default ./var/swkdd.db; created by create)\n"
     "  --name NAME   1-48 letters, digits, . _ @ -; names are never reused\n"
     "  --role ROLE   reader: search, compare, get, list, download meshes;\n"
     "                writer: also enrol, patch, bulk jobs; admin: also delete, audit, keys\n"
+    "  --key-file F  store the key in F (its first line; made elsewhere, e.g. a secret\n"
+    "                file) instead of making one; nothing is printed, and a key already\n"
+    "                stored under NAME with this role is left as it is\n"
     "  --json        list as JSON\n"
-    "create prints the key once on stdout; only a salted hash is stored.\n";
+    "create prints the new key once on stdout; only a salted hash is stored.\n";
 
 typedef struct {
-    const char *db, *name, *role;
+    const char *db, *name, *role, *key_file;
     int json;
 } keys_args;
 
@@ -49,6 +53,49 @@ static void local_actor(audit_entry *a, char who[64])
     a->client = "local";
 }
 
+/* The first line of the file, without its line end; 0 on success. */
+static int read_key_file(const char *path, char key[API_KEY_SIZE])
+{
+    FILE *f = fopen(path, "r");
+    char line[256];
+    int ok = f && fgets(line, sizeof line, f) != NULL;
+    if (f)
+        fclose(f);
+    if (!ok)
+        return -1;
+    size_t n = strcspn(line, "\r\n");
+    while (n && (line[n - 1] == ' ' || line[n - 1] == '\t'))
+        n--;
+    line[n] = 0;
+    if (n >= API_KEY_SIZE)
+        n = 0; /* too long to be a key: refused as malformed */
+    memcpy(key, line, n);
+    key[n] = 0;
+    memset(line, 0, sizeof line);
+    return 0;
+}
+
+/* --key-file: store a key made elsewhere; idempotent. */
+static int keys_store(store *st, const keys_args *a, int role)
+{
+    swkdd_error e = {0};
+    char key[API_KEY_SIZE], who[64];
+    if (read_key_file(a->key_file, key) < 0) {
+        fprintf(stderr, "swkdd keys create: cannot read a key from %s\n", a->key_file);
+        return EXIT_FAIL;
+    }
+    audit_entry au;
+    local_actor(&au, who);
+    api_key_info info;
+    int rc = apikey_store_audited(st, &au, a->name, role, key, &info, &e);
+    memset(key, 0, sizeof key);
+    if (rc < 0)
+        return fail("create", &e);
+    fprintf(stderr, rc == 1 ? "key \"%s\" (%s) is stored already\n" : "stored key \"%s\" (%s) from %s\n",
+            a->name, api_role_name(role), a->key_file);
+    return EXIT_OK;
+}
+
 static int keys_create(store *st, const keys_args *a)
 {
     swkdd_error e = {0};
@@ -57,6 +104,8 @@ static int keys_create(store *st, const keys_args *a)
         fprintf(stderr, "swkdd keys create: give --name and --role reader|writer|admin\n%s", USAGE);
         return EXIT_USAGE;
     }
+    if (a->key_file)
+        return keys_store(st, a, role);
     char key[API_KEY_SIZE];
     api_key_info info;
     char who[64];
@@ -136,15 +185,16 @@ static int keys_list(store *st, keys_args *a)
 
 int cmd_keys(int argc, char **argv)
 {
-    keys_args a = {"./var/swkdd.db", NULL, NULL, 0};
+    keys_args a = {"./var/swkdd.db", NULL, NULL, NULL, 0};
     cli_option opts[] = {{"db", OPT_STRING, &a.db, 0, 0},
                          {"name", OPT_STRING, &a.name, 0, 0},
                          {"role", OPT_STRING, &a.role, 0, 0},
                          {"json", OPT_FLAG, &a.json, 0, 1},
+                         {"key-file", OPT_STRING, &a.key_file, 0, 0},
                          {0}};
-    char *pos[8];
+    char *pos[12];
     int npos = 0;
-    if (argc > 8) {
+    if (argc > 10) {
         fprintf(stderr, "swkdd keys: too many arguments\n%s", USAGE);
         return EXIT_USAGE;
     }

@@ -156,6 +156,37 @@ static void test_revocation(void)
     CHECK(file_contains(D.log, "\"key\":\"writer\""), "the log names the key that was used");
 }
 
+/* A key made elsewhere (a secret file), stored with keys create --key-file. */
+static void test_key_file(void)
+{
+    char path[400], cmd[1400], *out = NULL, key[128] = "";
+    snprintf(path, sizeof path, "%s/key.writer.intake", D.dir);
+    snprintf(cmd, sizeof cmd, "printf 'swk_%%s\\n' \"$(head -c 38 /dev/urandom | base64 -w0 | "
+             "tr '+/' '-_' | cut -c1-51)\" > '%s'", path);
+    CHECK(run_capture(cmd, NULL) == 0, "write a key file");
+    FILE *f = fopen(path, "r");
+    if (f) {
+        if (!fgets(key, sizeof key, f))
+            key[0] = 0;
+        fclose(f);
+    }
+    key[strcspn(key, "\n")] = 0;
+    snprintf(cmd, sizeof cmd, "'%s' keys create --name intake --role writer --db '%s' --key-file '%s'",
+             D.bin, D.db, path);
+    CHECK(run_capture(cmd, &out) == 0 && out && !strstr(out, key + 4),
+          "keys create --key-file stores it without printing it: %.200s", out ? out : "");
+    free(out);
+    CHECK(run_capture(cmd, &out) == 0 && out && strstr(out, "already"),
+          "storing the same key again is a no-op: %.200s", out ? out : "");
+    free(out);
+    CHECK(status_as(key, "PATCH", "/v1/skulls/sk_none", "{}") == 404,
+          "the stored key works, as a writer, without a restart");
+    CHECK(status_as(key, "DELETE", "/v1/skulls/sk_none", NULL) == 403, "and only as a writer");
+    snprintf(cmd, sizeof cmd, "'%s' keys create --name intake --role admin --db '%s' --key-file '%s'",
+             D.bin, D.db, path);
+    CHECK(run_capture(cmd, NULL) == 2, "the same name with another role is refused");
+}
+
 static void test_cli_client(void)
 {
     char cmd[1400], *out = NULL;
@@ -288,6 +319,7 @@ int main(void)
     }
     test_matrix();
     test_revocation();
+    test_key_file();
     test_cli_client();
     test_modes();
     test_startup_rules();
