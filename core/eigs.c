@@ -172,6 +172,12 @@ int swkdd_eigs(const swkdd_csc *L, const double *mass, int k, double *evals, dou
         rc = swkdd_eigs_block(L, mass, k, evals, evecs, info, error);
         if (rc < 0 && error && error->code == SWKDD_ERR_USAGE && n <= SWKDD_DENSE_LIMIT_N)
             rc = swkdd_eigs_dense(L, mass, k, evals, evecs, info, error); /* basis won't fit */
+        /* The block solver's convergence test is an estimate; on rare meshes (heavily
+         * decimated, needle-ridden) the measured residual misses the bound. ARPACK, the
+         * slower reference, is tried before giving up: a missed bound must cost time,
+         * not the answer. */
+        else if (rc == 0 && !(info->max_residual <= SWKDD_RESIDUAL_MAX))
+            rc = swkdd_eigs_sparse(L, mass, k, evals, evecs, info, error);
     }
     if (rc < 0)
         return rc;

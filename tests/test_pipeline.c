@@ -201,6 +201,26 @@ static void test_determinism_and_threads(void)
     swkdd_mesh_free(n);
 }
 
+/* Regression: the block Lanczos solver's measured residual once missed its bound on this
+ * mesh (skull a decimated to 6.5 %, ~960 vertices) and the whole describe failed; the
+ * dispatcher now falls back to ARPACK. */
+static void test_decimated_needles(void)
+{
+    swkdd_mesh *m = load("openforge_skull_a.stl");
+    swkdd_mesh_stats st;
+    swkdd_error err;
+    if (!m || swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &st, &err) < 0 ||
+        swkdd_mesh_simplify(m, (size_t)(0.065 * swkdd_mesh_face_count(m)), &err) < 0) {
+        CHECK(0, "skull a decimates");
+        swkdd_mesh_free(m);
+        return;
+    }
+    swkdd_descriptor *d = swkdd_describe(m, NULL, &err);
+    CHECK(d != NULL, "skull a at 6.5 %% describes: %s", d ? "ok" : err.text);
+    swkdd_descriptor_free(d);
+    swkdd_mesh_free(m);
+}
+
 static void test_too_small(void)
 {
     swkdd_mesh *m = meshgen_icosphere(1); /* 42 vertices < k + 2 = 102 */
@@ -225,6 +245,7 @@ static void test_too_small(void)
 int main(void)
 {
     test_too_small();
+    test_decimated_needles();
     test_rigid_motion_and_scale();
     test_determinism_and_threads();
     test_small_holes();
