@@ -303,11 +303,14 @@ static int start(server *s, swkdd_error *e)
     int64_t n = registry_load(s->reg, e);
     if (n < 0)
         return -1;
+    /* the job runner before "ready": a /v1/jobs request must find it */
+    if (!(s->jobs = jobs_start(s, e)) && e->code)
+        return -1;
     atomic_store(&s->ready, 1);
     log_event(s->log, LOG_INFO, "ready",
               json_pack("{s:I, s:f, s:f}", "enrolled", (json_int_t)n, "load_ms", wall_ms() - t0,
                         "startup_ms", wall_ms() - s->started_ms));
-    return (s->jobs = jobs_start(s, e)) || !e->code ? 0 : -1;
+    return 0;
 }
 
 /* Waits for requests in progress; 0 when all finished in time. */
