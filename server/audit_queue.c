@@ -13,7 +13,10 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "internal.h"
 
@@ -143,6 +146,11 @@ static void gather(audit_queue *q)
 static void *writer(void *arg)
 {
     audit_queue *q = arg;
+    /* Below the HTTP threads: its SQLite work (and the WAL checkpoints that fall to it)
+     * must not take a core from a request; a burst waits in the queue instead. On Linux
+     * the nice value is per thread. */
+    if (setpriority(PRIO_PROCESS, (id_t)syscall(SYS_gettid), 10) != 0)
+        log_event(q->log, LOG_DEBUG, "audit writer: cannot lower its priority", NULL);
     pthread_mutex_lock(&q->mu);
     for (;;) {
         while (!q->head && !q->stopping)
@@ -205,7 +213,8 @@ void audit_queue_push(audit_queue *q, const audit_entry *a)
     *q->tail = r;
     q->tail = &r->next;
     q->count++;
-    pthread_cond_signal(&q->wake);
+    if (q->count == 1 || q->count == GATHER_ROWS) /* wake the writer only when it can act */
+        pthread_cond_signal(&q->wake);
     pthread_mutex_unlock(&q->mu);
 }
 
