@@ -273,6 +273,8 @@ int http_append_body(http_server *hs, http_request *r, const char *data, size_t 
     return 0;
 }
 
+static enum MHD_Result refuse_while_stopping(struct MHD_Connection *c);
+
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
                                   const char *method, const char *version,
                                   const char *upload_data, size_t *upload_size, void **con_cls)
@@ -281,6 +283,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     http_server *hs = cls;
     http_request *r = *con_cls;
     if (!r) {
+        if (atomic_load(&hs->quiescing))
+            return refuse_while_stopping(c);
         if (!(r = request_new(hs, c, url, method)))
             return MHD_NO;
         *con_cls = r;
@@ -470,11 +474,30 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
 }
 
 int http_port(const http_server *hs) { return hs->port; }
+/* Stops taking new work: requests that arrive from now on are answered 503 with
+ * Retry-After while the ones in flight finish. MHD_quiesce_daemon is not used: with the
+ * epoll thread pool, libmicrohttpd 0.9.75 aborts the process ("Failed to remove listen FD
+ * from epoll set") when a worker had already dropped the listen socket at its
+ * connection limit. */
 void http_quiesce(http_server *hs)
 {
-    MHD_socket fd = MHD_quiesce_daemon(hs->d); /* we own the listen socket now */
-    if (fd != MHD_INVALID_SOCKET)
-        close(fd);
+    atomic_store(&hs->quiescing, 1);
+}
+
+static enum MHD_Result refuse_while_stopping(struct MHD_Connection *c)
+{
+    static const char body[] = "{\"error\": {\"code\": \"shutting_down\", \"message\": "
+                               "\"the daemon is shutting down\", \"detail\": null}}";
+    struct MHD_Response *resp = MHD_create_response_from_buffer(
+        sizeof body - 1, (void *)body, MHD_RESPMEM_PERSISTENT);
+    if (!resp)
+        return MHD_NO;
+    MHD_add_response_header(resp, "Content-Type", "application/json");
+    MHD_add_response_header(resp, "Retry-After", "5");
+    MHD_add_response_header(resp, "Connection", "close");
+    enum MHD_Result ret = MHD_queue_response(c, MHD_HTTP_SERVICE_UNAVAILABLE, resp);
+    MHD_destroy_response(resp);
+    return ret;
 }
 int http_inflight(http_server *hs) { return atomic_load(&hs->inflight); }
 

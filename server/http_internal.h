@@ -22,6 +22,7 @@ struct http_server {
     struct MHD_Daemon *d; /* NULL for an offline server (http_offline.c) */
     http_options opt;
     atomic_int inflight;
+    atomic_int quiescing; /* set at shutdown: new requests get 503 (see http_quiesce) */
     atomic_ullong seq;
     int port;
     http_guard *guard;
