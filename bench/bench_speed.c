@@ -10,8 +10,10 @@
  * similarity to the descriptor computed without a budget, which is what the default
  * budget was chosen from.
  * Usage: bench_speed DATA_DIR [--max-vertices N] [--laplacian cotan|intrinsic] [--quick]
+ *        [--sweep-only]
  */
 #include <dirent.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -120,9 +122,11 @@ static void run_isolated(const char *label, const char *path, int sphere_n,
     fflush(stdout);
 }
 
-/* One budget of the sweep, in a child: prints time, RSS and similarity to `reference`. */
+/* One budget of the sweep, in a child: prints time, RSS and similarity to `reference`
+ * (the comparable SWKDD vector without a budget, `bins` long). The parent never calls
+ * into BLAS: a child forked after OpenBLAS has started its threads can hang. */
 static void budget_point(const char *path, const swkdd_params *base, size_t budget,
-                         const swkdd_descriptor *reference)
+                         const double *reference)
 {
     int fd[2];
     if (pipe(fd) < 0)
@@ -144,8 +148,11 @@ static void budget_point(const char *path, const swkdd_params *base, size_t budg
                     break;
                 t[r] = swkdd_descriptor_timings(d)->total_ms;
                 out[2] = (double)swkdd_descriptor_stats(d)->vertices;
-                if (r == 0 && reference)
-                    swkdd_compare(d, reference, SWKDD_VARIANT_SWKDD, NULL, &out[1], NULL);
+                if (r == 0 && reference) {
+                    double v[4096];
+                    swkdd_descriptor_comparable(d, SWKDD_VARIANT_SWKDD, v);
+                    out[1] = exp(-swkdd_vector_distance(v, reference, p.bins));
+                }
                 swkdd_descriptor_free(d);
                 if (r == 2) {
                     qsort(t, 3, sizeof *t, compare_double);
@@ -175,25 +182,51 @@ static void budget_point(const char *path, const swkdd_params *base, size_t budg
            ru.ru_maxrss / 1024.0, out[1]);
 }
 
+/* The comparable SWKDD vector of a file without a budget, computed in a child. */
+static int reference_vector(const char *path, const swkdd_params *base, double *out)
+{
+    int fd[2];
+    if (pipe(fd) < 0)
+        return -1;
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(fd[0]);
+        char *data = NULL;
+        size_t size = 0;
+        swkdd_params p = *base;
+        p.max_vertices = 0;
+        swkdd_descriptor *d = NULL;
+        if (cli_read_file(path, &data, &size, NULL) == 0)
+            d = swkdd_describe_bytes(data, size, SWKDD_FORMAT_UNKNOWN, NULL, &p, NULL);
+        if (d)
+            swkdd_descriptor_comparable(d, SWKDD_VARIANT_SWKDD, out);
+        size_t bytes = (size_t)base->bins * sizeof *out;
+        ssize_t w = d ? write(fd[1], out, bytes) : -1;
+        _exit(w == (ssize_t)bytes ? 0 : 1);
+    }
+    close(fd[1]);
+    size_t bytes = (size_t)base->bins * sizeof *out;
+    ssize_t got = read(fd[0], out, bytes);
+    close(fd[0]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    return got == (ssize_t)bytes ? 0 : -1;
+}
+
 static void budget_sweep(const char *dir, const swkdd_params *base)
 {
     char path[4096];
     snprintf(path, sizeof path, "%s/odedstein_skull.obj", dir);
-    char *data = NULL;
-    size_t size = 0;
-    if (cli_read_file(path, &data, &size, NULL) < 0)
+    double reference[4096];
+    if (base->bins > 4096 || reference_vector(path, base, reference) < 0)
         return;
-    swkdd_params p = *base;
-    p.max_vertices = 0;
-    swkdd_descriptor *reference =
-        swkdd_describe_bytes(data, size, SWKDD_FORMAT_UNKNOWN, NULL, &p, NULL);
-    free(data);
     printf("\nvertex budget sweep on odedstein_skull.obj (similarity to no budget)\n");
     printf("  %-15s %9s %9s %8s %10s\n", "", "vertices", "total_ms", "peakMB", "similarity");
     static const size_t budgets[] = {5000, 10000, 15000, 20000, 30000, 40000, 0};
-    for (size_t i = 0; i < sizeof budgets / sizeof budgets[0]; i++)
+    for (size_t i = 0; i < sizeof budgets / sizeof budgets[0]; i++) {
         budget_point(path, base, budgets[i], reference);
-    swkdd_descriptor_free(reference);
+        fflush(stdout);
+    }
 }
 
 static int compare_names(const void *a, const void *b)
@@ -228,7 +261,7 @@ int main(int argc, char **argv)
     }
     swkdd_params p;
     swkdd_params_init(&p);
-    int quick = 0;
+    int quick = 0, sweep_only = 0;
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--max-vertices") && i + 1 < argc)
             p.max_vertices = (size_t)atol(argv[++i]);
@@ -236,6 +269,12 @@ int main(int argc, char **argv)
             swkdd_laplacian_from_name(argv[++i], &p.laplacian);
         else if (!strcmp(argv[i], "--quick"))
             quick = 1;
+        else if (!strcmp(argv[i], "--sweep-only"))
+            sweep_only = 1;
+    }
+    if (sweep_only) {
+        budget_sweep(argv[1], &p);
+        return 0;
     }
     print_machine(&p);
     DIR *dir = opendir(argv[1]);
