@@ -29,6 +29,7 @@
 #include "registry.h"
 #include "sha256.h"
 #include "threads.h"
+#include "load.h"
 
 #define RETRIES 30
 
@@ -177,22 +178,11 @@ static void default_label(item *it)
     meta_set_text(&it->meta, "label", label, NULL);
 }
 
+/* The whole file, or NULL: cli_read_file (cli/load.c) without its error details. */
 static char *read_all(const char *path, size_t *size)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = n >= 0 ? malloc((size_t)n + 1) : NULL;
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    *size = buf ? (size_t)n : 0;
-    return buf;
+    char *data = NULL;
+    return cli_read_file(path, &data, size, NULL) == 0 ? data : NULL;
 }
 
 static void append_param(char *q, size_t size, const char *key, const char *value)

@@ -16,6 +16,7 @@
 #include "internal.h"
 #include "options.h"
 #include "registry.h"
+#include "load.h"
 
 static const char USAGE[] =
     "usage: swkdd search MESH (--server URL | --db PATH) [options]\n"
@@ -48,22 +49,11 @@ static void print_table(const json_t *results)
         printf("(no enrolled skulls)\n");
 }
 
+/* The whole file, or NULL: cli_read_file (cli/load.c) without its error details. */
 static char *read_all(const char *path, size_t *size)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = n >= 0 ? malloc((size_t)n + 1) : NULL;
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    *size = buf ? (size_t)n : 0;
-    return buf;
+    char *data = NULL;
+    return cli_read_file(path, &data, size, NULL) == 0 ? data : NULL;
 }
 
 static int via_server(const char *server, const char *file, const char *bytes, size_t size,
