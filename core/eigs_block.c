@@ -378,6 +378,7 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
         goto done;
     double t1 = swkdd_now_ms();
     write_pairs(&kr, m, k, sigma, theta, y, evals, evecs);
+    swkdd_eigs_polish(L, mass, k, evals, evecs); /* OOM there only skips the polish */
     swkdd_eigs_fix_signs(n, k, evecs);
     kr.st.vectors_ms = swkdd_now_ms() - t1;
     kr.st.basis = m;

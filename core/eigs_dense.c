@@ -53,6 +53,7 @@ int swkdd_eigs_dense(const swkdd_csc *L, const double *mass, int k, double *eval
     free(a);
     free(b);
     free(w);
+    swkdd_eigs_polish(L, mass, k, evals, evecs); /* M's conditioning blurs light vertices */
     swkdd_eigs_fix_signs(n, k, evecs);
     if (info) {
         info->solves = 0;

@@ -172,6 +172,13 @@ int swkdd_eigs_block(const swkdd_csc *L, const double *mass, int k, double *eval
  * swkdd_eigs_residual): a wrong solve gives ~1. */
 #define SWKDD_RESIDUAL_MAX 1e-3
 
+/* Recomputes the eigenvector values at vertices lighter than SWKDD_POLISH_MASS_REL of
+ * the mean mass from their rows of L phi = lambda M phi (eigs_polish.c). Returns how many
+ * vertices were polished, or -1 on OOM (vectors untouched). */
+#define SWKDD_POLISH_MASS_REL 1e-5
+int swkdd_eigs_polish(const swkdd_csc *L, const double *mass, int k, const double *evals,
+                      double *evecs);
+
 /* Shared post-processing (eigs.c): flips each vector so that its entry of largest
  * magnitude (lowest index on ties) is positive. */
 void swkdd_eigs_fix_signs(int n, int k, double *evecs);

@@ -10,6 +10,7 @@
 #include "check.h"
 #include "chol_internal.h"
 #include "internal.h"
+#include "load.h"
 #include "meshgen.h"
 #include "spectral.h"
 
@@ -534,6 +535,60 @@ static void test_residual_detects_garbage(void)
     swkdd_mesh_free(m);
 }
 
+static void test_needle_vertices(void)
+{
+    /* Skull a decimated to 6.5 % (~960 vertices) has vertices of mass 1e-9..1e-14 of the
+     * mean. Their values are polished from their rows (eigs_polish.c), and the block
+     * solver alone, without the dispatcher's ARPACK fallback, must meet the residual
+     * bound (SWKDD_RESIDUAL_MAX) for both operators; eigenvalues agree with ARPACK to
+     * 1e-8 and the contract holds. */
+    char path[1024], *data = NULL;
+    size_t size = 0;
+    swkdd_error e;
+    snprintf(path, sizeof path, "%s/openforge_skull_a.stl", check_data_dir());
+    if (cli_read_file(path, &data, &size, &e) < 0) {
+        CHECK(0, "%s: %s", path, e.text);
+        return;
+    }
+    swkdd_mesh *m = swkdd_mesh_read(data, size, SWKDD_FORMAT_UNKNOWN, NULL, &e);
+    free(data);
+    swkdd_mesh_stats st;
+    if (!m || swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &st, &e) < 0 ||
+        swkdd_mesh_simplify(m, (size_t)(0.065 * swkdd_mesh_face_count(m)), &e) < 0 ||
+        swkdd_mesh_clean(m, SWKDD_COMPONENTS_LARGEST, &st, &e) < 0) {
+        CHECK(0, "skull a decimates: %s", e.text);
+        swkdd_mesh_free(m);
+        return;
+    }
+    for (int kind = 0; kind < 2; kind++) {
+        problem b, a;
+        swkdd_mesh *m1 = swkdd_mesh_copy(m), *m2 = swkdd_mesh_copy(m);
+        if (setup(&b, m1, (swkdd_laplacian)kind, 100, swkdd_eigs_block) == 0 &&
+            setup(&a, m2, (swkdd_laplacian)kind, 100, swkdd_eigs_sparse) == 0) {
+            double total = 0, lightest = INFINITY;
+            for (int i = 0; i < b.n; i++) {
+                total += b.mass[i];
+                lightest = fmin(lightest, b.mass[i]);
+            }
+            CHECK(lightest < 1e-6 * total / b.n, "%s: lightest vertex %.2g of the mean",
+                  swkdd_laplacian_name(kind), lightest / (total / b.n));
+            check_contract(&b, swkdd_laplacian_name(kind));
+            CHECK(b.info.max_residual <= SWKDD_RESIDUAL_MAX, "%s: block residual %.3g",
+                  swkdd_laplacian_name(kind), b.info.max_residual);
+            double worst = 0;
+            for (int i = 1; i < 100; i++)
+                worst = fmax(worst, fabs(b.evals[i] - a.evals[i]) / a.evals[i]);
+            CHECK(worst < 1e-8, "%s: block vs arpack eigenvalues %.3g", swkdd_laplacian_name(kind),
+                  worst);
+        }
+        release(&b);
+        release(&a);
+        swkdd_mesh_free(m1);
+        swkdd_mesh_free(m2);
+    }
+    swkdd_mesh_free(m);
+}
+
 static void test_factor_shift_retry(void)
 {
     /* A path-graph Laplacian made slightly indefinite at one vertex (like rounding in a
@@ -580,5 +635,6 @@ int main(void)
     test_factor_shift_retry();
     test_residual_detects_garbage();
     test_block_solve_paths();
+    test_needle_vertices();
     return check_report("test_eigs");
 }
