@@ -401,7 +401,7 @@ static int resolve(const char *host, int port, struct sockaddr_storage *ss, int 
     return 0;
 }
 
-http_server *http_start(const http_options *opt, swkdd_error *e)
+http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
 {
     http_server *hs = calloc(1, sizeof *hs);
     if (!hs) {
@@ -413,6 +413,14 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
         hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;
     if (!hs->opt.max_headers)
         hs->opt.max_headers = HTTP_DEFAULT_MAX_HEADERS;
+    return hs;
+}
+
+http_server *http_start(const http_options *opt, swkdd_error *e)
+{
+    http_server *hs = http_server_alloc(opt, e);
+    if (!hs)
+        return NULL;
     struct sockaddr_storage ss;
     int v6 = 0;
     if (resolve(opt->host, opt->port, &ss, &v6, e) < 0) {

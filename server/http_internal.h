@@ -116,4 +116,8 @@ void http_guard_bytes(http_guard *g, http_conn_state *cs, size_t n);
  * minimum rate. */
 void http_guard_sending(http_guard *g, http_conn_state *cs, size_t n);
 
+/* A server object with the options copied and their defaults filled in, not listening:
+ * shared by http_start and http_offline_start (http.c). */
+http_server *http_server_alloc(const http_options *opt, swkdd_error *error);
+
 #endif

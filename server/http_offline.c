@@ -21,17 +21,7 @@
 
 http_server *http_offline_start(const http_options *opt, swkdd_error *e)
 {
-    http_server *hs = calloc(1, sizeof *hs);
-    if (!hs) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
-        return NULL;
-    }
-    hs->opt = *opt;
-    if (!hs->opt.max_header_bytes)
-        hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;
-    if (!hs->opt.max_headers)
-        hs->opt.max_headers = HTTP_DEFAULT_MAX_HEADERS;
-    return hs;
+    return http_server_alloc(opt, e);
 }
 
 /* "a=1&b&c=%20" into the request's query, decoded in place (q stays alive). */
