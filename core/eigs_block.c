@@ -43,7 +43,7 @@
 
 void swkdd_eigs_block_defaults(swkdd_eigs_block_opts *o, int n, int k)
 {
-    o->block = 16; /* fewest solves per converged pair that still fills two threads */
+    o->block = 8; /* measured fastest (bench_eigs --block): fewer solves and a smaller basis */
     o->max_basis = 4 * k + 64;
     size_t cap = BASIS_BYTES_MAX / sizeof(double) / (size_t)(n > 0 ? n : 1);
     if ((size_t)o->max_basis > cap)
