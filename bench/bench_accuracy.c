@@ -8,8 +8,8 @@
  * gallery. Reported per perturbation: similarity to its source (mean, min) and how often
  * the source ranks first. openforge_skull_c and _d are one identity (near-duplicates), and
  * so are odedstein_skull and odedstein_skull_low (one skull at two resolutions).
- * Usage: bench_accuracy DATA_DIR [--laplacian L] [--max-vertices N] [--variant V]
- *        [--samples M] [--k K] [--verbose] [--quick]
+ * Usage: bench_accuracy DATA_DIR [--laplacian L] [--cdf-range zero|min] [--max-vertices N]
+ *        [--variant V] [--samples M] [--k K] [--verbose] [--quick]
  * --quick leaves out the re-encodings (the slowest part, and the least informative once
  * the readers are known to be exact).
  */
@@ -232,7 +232,7 @@ static void print_gallery_spread(skull *g, int n, swkdd_variant v)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: bench_accuracy DATA_DIR [--laplacian L] [--max-vertices N] "
+        fprintf(stderr, "usage: bench_accuracy DATA_DIR [--laplacian L] [--cdf-range R] [--max-vertices N] "
                         "[--variant V] [--samples M] [--k K] [--verbose]\n");
         return 2;
     }
@@ -243,6 +243,8 @@ int main(int argc, char **argv)
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--laplacian") && i + 1 < argc)
             swkdd_laplacian_from_name(argv[++i], &p.laplacian);
+        else if (!strcmp(argv[i], "--cdf-range") && i + 1 < argc)
+            swkdd_cdf_range_from_name(argv[++i], &p.cdf_range);
         else if (!strcmp(argv[i], "--max-vertices") && i + 1 < argc)
             p.max_vertices = (size_t)atol(argv[++i]);
         else if (!strcmp(argv[i], "--samples") && i + 1 < argc)
@@ -256,8 +258,9 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--quick"))
             quick = 1;
     }
-    printf("params: k=%d samples=%d bins=%d laplacian=%s max_vertices=%zu variant=%s\n", p.k,
-           p.samples, p.bins, swkdd_laplacian_name(p.laplacian), p.max_vertices,
+    printf("params: k=%d samples=%d bins=%d laplacian=%s cdf_range=%s max_vertices=%zu "
+           "variant=%s\n", p.k, p.samples, p.bins, swkdd_laplacian_name(p.laplacian),
+           swkdd_cdf_range_name(p.cdf_range), p.max_vertices,
            swkdd_variant_name(v));
     skull g[MAX_SKULLS];
     int n = load_gallery(argv[1], &p, g);

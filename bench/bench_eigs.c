@@ -139,7 +139,7 @@ static int descriptor_vector(const swkdd_mesh *m, const double *mass, const doub
         for (int a = 0; a < ms; a++)
             for (int i = 0; i < kept; i++)
                 psi[(size_t)a * kept + i] = sqrt(w[i]) * evecs[(size_t)(first + i) * n + samples[a]];
-        rc = swkdd_wkdd_vectors(psi, ms, kept, mu, p.bins, out, cdf, svd, &e);
+        rc = swkdd_wkdd_vectors(psi, ms, kept, mu, p.bins, p.cdf_range, out, cdf, svd, &e);
     }
     free(w);
     free(mu);

@@ -45,9 +45,10 @@ static void print_summary(const char *path, const char *format, const swkdd_desc
                s->vertices_before_simplify, s->vertices, p->max_vertices);
     else
         printf("simplified   no\n");
-    printf("params       k=%d energies=%d wks_variance=%g samples=%d bins=%d laplacian=%s\n",
+    printf("params       k=%d energies=%d wks_variance=%g samples=%d bins=%d laplacian=%s "
+           "cdf_range=%s\n",
            p->k, p->energies, p->wks_variance, p->samples, p->bins,
-           swkdd_laplacian_name(p->laplacian));
+           swkdd_laplacian_name(p->laplacian), swkdd_cdf_range_name(p->cdf_range));
     print_vector("swkdd", swkdd_descriptor_vector(d, SWKDD_VARIANT_SWKDD), p->bins);
     double read = read_ms + t->parse_ms + t->clean_ms + t->simplify_ms;
     printf("time_ms      %.1f (read %.1f, laplacian %.1f, eigs %.1f, descriptor %.1f)\n",

@@ -48,10 +48,11 @@ json_t *mesh_stats_to_json(const swkdd_mesh_stats *s)
 
 static json_t *params_to_json(const swkdd_params *p, int version)
 {
-    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:I}", "version", version,
+    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I}", "version", version,
                      "k", p->k, "energies", p->energies, "wks_variance", p->wks_variance,
                      "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
+                     "cdf_range", swkdd_cdf_range_name(p->cdf_range),
                      "components", p->components == SWKDD_COMPONENTS_ALL ? "all" : "largest",
                      "max_vertices", (json_int_t)p->max_vertices);
 }
@@ -118,6 +119,11 @@ static int parse_params(const json_t *o, swkdd_params *p, int *version, swkdd_er
     if (!lap || swkdd_laplacian_from_name(lap, &p->laplacian) < 0)
         return swkdd_error_set(e, SWKDD_ERR_PARSE,
                                "params.laplacian: missing or not \"cotan\"/\"intrinsic\"");
+    /* Absent in files written before the option existed, which all used SPEC's reading. */
+    const json_t *range = json_object_get(o, "cdf_range");
+    p->cdf_range = SWKDD_CDF_RANGE_MIN;
+    if (range && swkdd_cdf_range_from_name(json_string_value(range), &p->cdf_range) < 0)
+        return swkdd_error_set(e, SWKDD_ERR_PARSE, "params.cdf_range: not \"zero\"/\"min\"");
     const char *comp = json_string_value(json_object_get(o, "components"));
     if (comp)
         p->components = strcmp(comp, "all") ? SWKDD_COMPONENTS_LARGEST : SWKDD_COMPONENTS_ALL;

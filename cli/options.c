@@ -101,6 +101,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
     swkdd_params_init(&po->params);
     po->components = NULL;
     po->laplacian = NULL;
+    po->cdf_range = NULL;
     swkdd_params *p = &po->params;
     cli_option add[] = {
         {"k", OPT_INT, &p->k, 3, 2000},
@@ -110,6 +111,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
         {"wks-variance", OPT_DOUBLE, &p->wks_variance, 1e-6, 1000},
         {"components", OPT_STRING, &po->components, 0, 0},
         {"laplacian", OPT_STRING, &po->laplacian, 0, 0},
+        {"cdf-range", OPT_STRING, &po->cdf_range, 0, 0},
         {"max-vertices", OPT_SIZE, &p->max_vertices, 0, 1e9},
     };
     for (size_t i = 0; i < sizeof add / sizeof add[0]; i++)
@@ -133,6 +135,10 @@ int cli_param_options_finish(cli_param_options *po)
     if (po->laplacian && swkdd_laplacian_from_name(po->laplacian, &po->params.laplacian) < 0) {
         fprintf(stderr, "swkdd: --laplacian: '%s' is not 'cotan' or 'intrinsic'\n",
                 po->laplacian);
+        return EXIT_USAGE;
+    }
+    if (po->cdf_range && swkdd_cdf_range_from_name(po->cdf_range, &po->params.cdf_range) < 0) {
+        fprintf(stderr, "swkdd: --cdf-range: '%s' is not 'zero' or 'min'\n", po->cdf_range);
         return EXIT_USAGE;
     }
     swkdd_error err;

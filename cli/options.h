@@ -31,6 +31,7 @@ typedef struct {
     swkdd_params params;
     const char *components;
     const char *laplacian;
+    const char *cdf_range;
 } cli_param_options;
 
 /* Appends the shared parameter options to `opts` at index *n (room for 10 more). */
@@ -46,6 +47,8 @@ int cli_param_options_finish(cli_param_options *po);
     "  --wks-variance V   WKS variance factor (default 6)\n"                                \
     "  --components largest|all   which connected components to keep (default largest)\n"  \
     "  --laplacian cotan|intrinsic   the operator (default: see README)\n"                  \
+    "  --cdf-range zero|min   wkdd_cdf thresholds start at distance 0 (default) or at\n"   \
+    "                     the closest pair of samples (SPEC 7 literally)\n"             \
     "  --max-vertices N   simplify meshes above N vertices first (0 = never)\n"
 
 #endif

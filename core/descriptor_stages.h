@@ -36,8 +36,9 @@ int swkdd_sample_farthest(const double *xyz, const double *mass, int n, int requ
                           int *samples, double *mu, swkdd_error *error);
 
 /* SPEC §7: from the m x K embedding psi (row-major, row a = psi(x_a)) and measure mu,
- * the three vectors of length bins. */
+ * the three vectors of length bins; range says where the CDF's thresholds start. */
 int swkdd_wkdd_vectors(const double *psi, int m, int kdim, const double *mu, int bins,
-                       double *swkdd, double *cdf, double *svd, swkdd_error *error);
+                       swkdd_cdf_range range, double *swkdd, double *cdf, double *svd,
+                       swkdd_error *error);
 
 #endif

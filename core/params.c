@@ -1,7 +1,7 @@
 /*
  * params.c — descriptor parameters: defaults, validation and the names of enums.
  *
- * The defaults are SPEC §4–7's. The laplacian and max_vertices defaults were chosen by
+ * The defaults are SPEC §4–7's. The laplacian, cdf_range and max_vertices defaults were chosen by
  * `make bench-accuracy` and `make bench`; README.md records the figures behind them.
  */
 #include "internal.h"
@@ -21,6 +21,7 @@ void swkdd_params_init(swkdd_params *p)
     p->samples = 1000;
     p->bins = 64;
     p->laplacian = SWKDD_LAPLACIAN_COTAN;
+    p->cdf_range = SWKDD_CDF_RANGE_ZERO;
     p->components = SWKDD_COMPONENTS_LARGEST;
     p->max_vertices = DEFAULT_MAX_VERTICES;
 }
@@ -45,6 +46,8 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
                                p->bins);
     if (p->laplacian != SWKDD_LAPLACIAN_COTAN && p->laplacian != SWKDD_LAPLACIAN_INTRINSIC)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown laplacian %d", (int)p->laplacian);
+    if (p->cdf_range != SWKDD_CDF_RANGE_ZERO && p->cdf_range != SWKDD_CDF_RANGE_MIN)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown cdf_range %d", (int)p->cdf_range);
     if (p->components != SWKDD_COMPONENTS_LARGEST && p->components != SWKDD_COMPONENTS_ALL)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown components mode %d",
                                (int)p->components);
@@ -66,6 +69,22 @@ int swkdd_laplacian_from_name(const char *name, swkdd_laplacian *out)
         *out = SWKDD_LAPLACIAN_COTAN;
     else if (name && !strcasecmp(name, "intrinsic"))
         *out = SWKDD_LAPLACIAN_INTRINSIC;
+    else
+        return -1;
+    return 0;
+}
+
+const char *swkdd_cdf_range_name(swkdd_cdf_range r)
+{
+    return r == SWKDD_CDF_RANGE_MIN ? "min" : "zero";
+}
+
+int swkdd_cdf_range_from_name(const char *name, swkdd_cdf_range *out)
+{
+    if (name && !strcasecmp(name, "zero"))
+        *out = SWKDD_CDF_RANGE_ZERO;
+    else if (name && !strcasecmp(name, "min"))
+        *out = SWKDD_CDF_RANGE_MIN;
     else
         return -1;
     return 0;

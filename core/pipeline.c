@@ -86,7 +86,7 @@ static int spectral_descriptor(const swkdd_mesh *m, swkdd_descriptor *d, swkdd_e
         for (int i = 0; i < kept; i++)
             psi[(size_t)a * kept + i] =
                 sqrt(w[i]) * evecs[(size_t)(first + i) * n + samples[a]];
-    if (swkdd_wkdd_vectors(psi, ms, kept, mu, p->bins, d->vec[SWKDD_VARIANT_SWKDD],
+    if (swkdd_wkdd_vectors(psi, ms, kept, mu, p->bins, p->cdf_range, d->vec[SWKDD_VARIANT_SWKDD],
                            d->vec[SWKDD_VARIANT_CDF], d->vec[SWKDD_VARIANT_SVD], e) < 0)
         goto done;
     d->timings.laplacian_ms = t1 - t0;

@@ -54,6 +54,10 @@ int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
     if (p->bins != q->bins || a->bins != b->bins)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "bins differ (%d vs %d)", p->bins,
                                q->bins);
+    if (p->cdf_range != q->cdf_range)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "cdf_range differs (%s vs %s)",
+                               swkdd_cdf_range_name(p->cdf_range),
+                               swkdd_cdf_range_name(q->cdf_range));
     if (p->laplacian != q->laplacian)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "laplacian differs (%s vs %s)",
                                swkdd_laplacian_name(p->laplacian),

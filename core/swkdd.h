@@ -172,6 +172,15 @@ typedef enum {
     SWKDD_LAPLACIAN_INTRINSIC = 1  /* intrinsic Delaunay on the tufted cover */
 } swkdd_laplacian;
 
+/* Where wkdd_cdf's thresholds start (SPEC §7 and docs/method.md "The CDF's range").
+ * ZERO starts at distance 0, the continuum limit of the closest pair; MIN is SPEC §7
+ * literally, the closest pair of samples, which moves with the sample spacing and so
+ * with the mesh's resolution. ZERO is the default: it won on `make bench-accuracy`. */
+typedef enum {
+    SWKDD_CDF_RANGE_ZERO = 0,
+    SWKDD_CDF_RANGE_MIN = 1
+} swkdd_cdf_range;
+
 typedef struct {
     int k;                 /* eigenpairs, default 100 */
     int energies;          /* WKS energies E, default 100 */
@@ -179,6 +188,7 @@ typedef struct {
     int samples;           /* sample points m, default 1000 */
     int bins;              /* descriptor length I, default 64 */
     swkdd_laplacian laplacian;
+    swkdd_cdf_range cdf_range;
     swkdd_components components;
     size_t max_vertices;   /* vertex budget before simplification; 0 = no budget */
 } swkdd_params;
@@ -187,6 +197,8 @@ void swkdd_params_init(swkdd_params *params);
 int swkdd_params_check(const swkdd_params *params, swkdd_error *error);
 const char *swkdd_laplacian_name(swkdd_laplacian laplacian); /* "cotan", "intrinsic" */
 int swkdd_laplacian_from_name(const char *name, swkdd_laplacian *out);
+const char *swkdd_cdf_range_name(swkdd_cdf_range range); /* "zero", "min" */
+int swkdd_cdf_range_from_name(const char *name, swkdd_cdf_range *out);
 
 /* ---------------------------------------------------------------------------------
  * Descriptors

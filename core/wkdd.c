@@ -5,7 +5,10 @@
  * D is formed from the Gram matrix of the embedding (one dsyrk), z-scored with the
  * sample measure, and summarised two ways: the magnitudes of the eigenvalues of the
  * measure-weighted operator diag(sqrt mu) Dz diag(sqrt mu) (its singular values), and
- * the measure-weighted CDF of the off-diagonal distances. Because sum mu_a mu_b Dz_ab^2
+ * the measure-weighted CDF of the off-diagonal distances. The CDF's thresholds start at
+ * distance 0 by default rather than at the closest pair of samples (SPEC's reading, kept
+ * as SWKDD_CDF_RANGE_MIN): the closest pair shrinks as samples get denser, so it tied
+ * every bin to the mesh's resolution (docs/method.md, README "Choosing the defaults"). Because sum mu_a mu_b Dz_ab^2
  * = 1, the singular values lie in [0, 1] and exp() of them cannot overflow.
  */
 #include "descriptor_stages.h"
@@ -33,8 +36,10 @@ static void distance_matrix(const double *psi, int m, int kdim, double *D)
     }
 }
 
-/* Dz = (D - mean) / std with the product measure mu x mu over all pairs. */
-static int zscore_with_measure(double *D, int m, const double *mu, swkdd_error *e)
+/* Dz = (D - mean) / std with the product measure mu x mu over all pairs; *zero_z is
+ * where distance 0 lands, -mean / std. */
+static int zscore_with_measure(double *D, int m, const double *mu, double *zero_z,
+                               swkdd_error *e)
 {
     double mean = 0.0;
     for (int a = 0; a < m; a++) {
@@ -59,6 +64,7 @@ static int zscore_with_measure(double *D, int m, const double *mu, swkdd_error *
                                sd);
     for (size_t i = 0; i < (size_t)m * m; i++)
         D[i] = (D[i] - mean) / sd;
+    *zero_z = -mean / sd;
     return 0;
 }
 
@@ -100,8 +106,11 @@ static int singular_values(const double *Dz, int m, const double *mu, int bins, 
     return 0;
 }
 
-/* wkdd_cdf: the measure of off-diagonal pairs with Dz <= t_j, t_j = min + j (max-min)/I. */
-static void distance_cdf(const double *Dz, int m, const double *mu, int bins, double *cdf)
+/* wkdd_cdf: the measure of off-diagonal pairs with Dz <= t_j, t_j = lo + j (max-lo)/I,
+ * lo = the smallest off-diagonal Dz (SPEC §7) or, for SWKDD_CDF_RANGE_ZERO, zero_z, where
+ * distance 0 lands. No distance is negative, so no pair falls below zero_z. */
+static void distance_cdf(const double *Dz, int m, const double *mu, int bins,
+                         swkdd_cdf_range range, double zero_z, double *cdf)
 {
     double lo = INFINITY, hi = -INFINITY;
     for (int a = 0; a < m; a++) {
@@ -111,6 +120,8 @@ static void distance_cdf(const double *Dz, int m, const double *mu, int bins, do
             hi = fmax(hi, d);
         }
     }
+    if (range == SWKDD_CDF_RANGE_ZERO)
+        lo = fmin(lo, zero_z);
     double step = (hi - lo) / bins;
     for (int j = 0; j < bins; j++)
         cdf[j] = 0.0;
@@ -141,7 +152,8 @@ static void distance_cdf(const double *Dz, int m, const double *mu, int bins, do
 }
 
 int swkdd_wkdd_vectors(const double *psi, int m, int kdim, const double *mu, int bins,
-                       double *swkdd, double *cdf, double *svd, swkdd_error *e)
+                       swkdd_cdf_range range, double *swkdd, double *cdf, double *svd,
+                       swkdd_error *e)
 {
     if (m < 3)
         return swkdd_error_set(e, SWKDD_ERR_MESH, "%d sample points: need at least 3", m);
@@ -149,11 +161,12 @@ int swkdd_wkdd_vectors(const double *psi, int m, int kdim, const double *mu, int
     if (!D)
         return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for %d x %d distances", m, m);
     distance_matrix(psi, m, kdim, D);
-    int rc = zscore_with_measure(D, m, mu, e);
+    double zero_z = 0.0;
+    int rc = zscore_with_measure(D, m, mu, &zero_z, e);
     if (rc == 0)
         rc = singular_values(D, m, mu, bins, svd, e);
     if (rc == 0) {
-        distance_cdf(D, m, mu, bins, cdf);
+        distance_cdf(D, m, mu, bins, range, zero_z, cdf);
         for (int j = 0; j < bins; j++)
             swkdd[j] = svd[j] * cdf[j];
         swkdd_zscore(swkdd, bins);

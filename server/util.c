@@ -52,10 +52,11 @@ double wall_ms(void)
 
 json_t *params_to_json_obj(const swkdd_params *p, int version)
 {
-    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:I}", "version", version,
+    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I}", "version", version,
                      "k", p->k, "energies", p->energies, "wks_variance", p->wks_variance,
                      "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
+                     "cdf_range", swkdd_cdf_range_name(p->cdf_range),
                      "components", p->components == SWKDD_COMPONENTS_ALL ? "all" : "largest",
                      "max_vertices", (json_int_t)p->max_vertices);
 }
@@ -64,13 +65,14 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
 {
     json_int_t k, energies, samples, bins, max_vertices, v;
     double variance;
-    const char *lap, *comp;
+    const char *lap, *comp, *range = NULL;
     json_error_t je;
     swkdd_params_init(p);
-    if (json_unpack_ex((json_t *)o, &je, 0, "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s:s, s:I}",
+    if (json_unpack_ex((json_t *)o, &je, 0, "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s?s, s:s, s:I}",
                        "version", &v, "k", &k, "energies", &energies, "wks_variance",
                        &variance, "samples", &samples, "bins", &bins, "laplacian", &lap,
-                       "components", &comp, "max_vertices", &max_vertices) < 0)
+                       "cdf_range", &range, "components", &comp, "max_vertices",
+                       &max_vertices) < 0)
         return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: %s", je.text);
     p->k = (int)k;
     p->energies = (int)energies;
@@ -82,6 +84,10 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
     *version = (int)v;
     if (swkdd_laplacian_from_name(lap, &p->laplacian) < 0)
         return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: laplacian \"%s\"", lap);
+    /* Databases created before cdf_range existed hold SPEC's reading. */
+    p->cdf_range = SWKDD_CDF_RANGE_MIN;
+    if (range && swkdd_cdf_range_from_name(range, &p->cdf_range) < 0)
+        return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: cdf_range \"%s\"", range);
     return swkdd_params_check(p, e);
 }
 
@@ -93,6 +99,7 @@ int params_equal(const swkdd_params *a, const swkdd_params *b, swkdd_error *e)
                        : a->samples != b->samples           ? "samples"
                        : a->bins != b->bins                 ? "bins"
                        : a->laplacian != b->laplacian       ? "laplacian"
+                       : a->cdf_range != b->cdf_range       ? "cdf_range"
                                                             : NULL;
     if (what)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH,

@@ -113,9 +113,10 @@ static void test_sampling(void)
     CHECK(ok, "measure of single-vertex cells is the normalised mass");
 }
 
-/* Brute force SPEC §7 on a small embedding. */
+/* Brute force SPEC §7 on a small embedding; with from_zero the CDF's thresholds start
+ * where distance 0 lands instead of at the closest pair. */
 static void reference_wkdd(const double *psi, int m, int kd, const double *mu, int bins,
-                           double *sw, double *cdf, double *svd)
+                           int from_zero, double *sw, double *cdf, double *svd)
 {
     double *D = calloc((size_t)m * m, sizeof *D);
     for (int a = 0; a < m; a++)
@@ -142,6 +143,8 @@ static void reference_wkdd(const double *psi, int m, int kd, const double *mu, i
                 hi = fmax(hi, D[a * m + b]);
                 pairs += mu[a] * mu[b];
             }
+    if (from_zero)
+        lo = -mean / sqrt(var);
     for (int j = 0; j < bins; j++) {
         double t = lo + (j + 1) * (hi - lo) / bins, below = 0;
         for (int a = 0; a < m; a++)
@@ -171,9 +174,10 @@ static void reference_wkdd(const double *psi, int m, int kd, const double *mu, i
     free(ev);
 }
 
-static void test_wkdd_against_reference(void)
+static void check_wkdd_against_reference(swkdd_cdf_range range)
 {
     enum { M = 120, KD = 7, BINS = 16 };
+    const char *name = swkdd_cdf_range_name(range);
     double psi[M * KD], mu[M], total = 0;
     for (int i = 0; i < M * KD; i++)
         psi[i] = uniform() - 0.5;
@@ -182,8 +186,9 @@ static void test_wkdd_against_reference(void)
     for (int a = 0; a < M; a++)
         mu[a] /= total;
     double sw[BINS], cdf[BINS], svd[BINS], rsw[BINS], rcdf[BINS], rsvd[BINS];
-    CHECK(swkdd_wkdd_vectors(psi, M, KD, mu, BINS, sw, cdf, svd, NULL) == 0, "wkdd computed");
-    reference_wkdd(psi, M, KD, mu, BINS, rsw, rcdf, rsvd);
+    CHECK(swkdd_wkdd_vectors(psi, M, KD, mu, BINS, range, sw, cdf, svd, NULL) == 0,
+          "wkdd computed (cdf_range %s)", name);
+    reference_wkdd(psi, M, KD, mu, BINS, range == SWKDD_CDF_RANGE_ZERO, rsw, rcdf, rsvd);
     double e_sw = 0, e_cdf = 0, e_svd = 0, sq = 0;
     for (int j = 0; j < BINS; j++) {
         e_sw = fmax(e_sw, fabs(sw[j] - rsw[j]));
@@ -191,15 +196,23 @@ static void test_wkdd_against_reference(void)
         e_svd = fmax(e_svd, fabs(svd[j] - rsvd[j]));
         sq += log(svd[j]) * log(svd[j]);
     }
-    CHECK(e_cdf < 1e-10, "cdf matches brute force (max err %g)", e_cdf);
+    CHECK(e_cdf < 1e-10, "cdf matches brute force, cdf_range %s (max err %g)", name, e_cdf);
     CHECK(e_svd < 1e-10, "svd matches dsyev (max err %g)", e_svd);
-    CHECK(e_sw < 1e-9, "swkdd matches (max err %g)", e_sw);
+    CHECK(e_sw < 1e-9, "swkdd matches, cdf_range %s (max err %g)", name, e_sw);
     CHECK(cdf[BINS - 1] == 1.0, "cdf ends at 1");
     CHECK(sq <= 1.0 + 1e-12, "sum of squared singular values <= 1 (%g)", sq);
     int monotone = 1;
     for (int j = 1; j < BINS; j++)
         monotone &= cdf[j] >= cdf[j - 1] && svd[j] <= svd[j - 1];
     CHECK(monotone, "cdf non-decreasing, svd non-increasing");
+    if (range == SWKDD_CDF_RANGE_MIN)
+        CHECK(cdf[0] > 0.0, "SPEC's range: the closest pair falls in the first bin");
+}
+
+static void test_wkdd_against_reference(void)
+{
+    check_wkdd_against_reference(SWKDD_CDF_RANGE_MIN);
+    check_wkdd_against_reference(SWKDD_CDF_RANGE_ZERO);
 }
 
 static swkdd_descriptor *fake_descriptor(const swkdd_params *p, double shift)
