@@ -313,6 +313,23 @@ static void test_json_codec(void)
           "swkdd that is not z-scored (or the wrong length) rejected");
     CHECK(accepts_edited(text, "\"file\"", "\"unknown_extra\": 1, \"file\"") == 1,
           "unknown fields are ignored");
+    CHECK(accepts_edited(text, "\"cdf_range\": \"zero\"", "\"cdf_range\": \"max\"") == 0,
+          "unknown cdf_range rejected");
+    CHECK(accepts_edited(text, "\"cdf_range\": \"zero\"", "\"cdf_range\": 0") == 0,
+          "non-string cdf_range rejected");
+    /* A file written before cdf_range existed was computed with SPEC's reading (min): it
+     * is read as such, and so cannot be compared with a default (zero) descriptor. */
+    json_t *legacy = json_deep_copy(o);
+    json_object_del(json_object_get(legacy, "params"), "cdf_range");
+    swkdd_descriptor *old = descriptor_from_json(legacy, &err);
+    CHECK(old && swkdd_descriptor_params(old)->cdf_range == SWKDD_CDF_RANGE_MIN,
+          "a file without cdf_range reads as min");
+    double dd, ss;
+    CHECK(old && swkdd_compare(old, a, SWKDD_VARIANT_SWKDD, &dd, &ss, &err) < 0 &&
+              strstr(err.text, "cdf_range"),
+          "min against zero is refused, naming cdf_range: %s", err.text);
+    swkdd_descriptor_free(old);
+    json_decref(legacy);
     json_t *no_params = json_deep_copy(o);
     json_object_del(no_params, "params");
     CHECK(descriptor_from_json(no_params, &err) == NULL && strstr(err.text, "params"),

@@ -17,6 +17,7 @@
 #include "migrations.h"
 #include "descriptor_json.h"
 #include "record.h"
+#include "registry.h"
 #include "sha256.h"
 #include "store.h"
 #include "synth_descriptor.h"
@@ -277,6 +278,48 @@ static void test_store(void)
     swkdd_descriptor_free(d1); swkdd_descriptor_free(d2); swkdd_descriptor_free(d3);
 }
 
+/* A database created before cdf_range existed stores parameters without it; its
+ * descriptors were computed with SPEC's reading, so it must open as cdf_range = min and
+ * refuse default (zero) descriptors by name rather than mix the two readings. */
+static void test_legacy_params(void)
+{
+    char legacy[300];
+    snprintf(legacy, sizeof legacy, "%s/legacy.db", dir);
+    swkdd_error e = {0};
+    registry *g = registry_open(legacy, STORE_CREATE, NULL, &e);
+    CHECK(g && registry_params(g)->cdf_range == SWKDD_CDF_RANGE_ZERO,
+          "a new database takes the default cdf_range (zero): %s", e.text);
+    registry_close(g);
+    sqlite3 *db;
+    sqlite3_open(legacy, &db);
+    CHECK(sqlite3_exec(db,
+                       "UPDATE meta SET value = json_remove(value, '$.cdf_range') "
+                       "WHERE key = 'params'",
+                       NULL, NULL, NULL) == SQLITE_OK && sqlite3_changes(db) == 1,
+          "stored parameters rewritten without cdf_range");
+    sqlite3_close(db);
+    g = registry_open(legacy, 0, NULL, &e);
+    CHECK(g && registry_params(g)->cdf_range == SWKDD_CDF_RANGE_MIN,
+          "a database without cdf_range opens as min: %s", e.text);
+    uint64_t seed = 11;
+    swkdd_descriptor *zero = synth_descriptor(&seed);
+    CHECK(g && zero && registry_check_descriptor(g, zero, &e) < 0 && strstr(e.text, "cdf_range"),
+          "a zero descriptor is refused, naming cdf_range: %s", e.text);
+    swkdd_params p = *swkdd_descriptor_params(zero);
+    p.cdf_range = SWKDD_CDF_RANGE_MIN;
+    int k = 0;
+    const double *ev = swkdd_descriptor_eigenvalues(zero, &k);
+    swkdd_descriptor *min = swkdd_descriptor_from_parts(
+        &p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(zero, SWKDD_VARIANT_SWKDD),
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD), p.bins, NULL, &e);
+    CHECK(g && min && registry_check_descriptor(g, min, &e) == 0,
+          "a min descriptor is accepted: %s", e.text);
+    swkdd_descriptor_free(zero);
+    swkdd_descriptor_free(min);
+    registry_close(g);
+}
+
 int main(void)
 {
     if (!mkdtemp(dir))
@@ -285,6 +328,7 @@ int main(void)
     test_sha256();
     test_meta();
     test_store();
+    test_legacy_params();
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)
