@@ -11,7 +11,7 @@
 #include <strings.h>
 
 /* Chosen from measurement, see README "Choosing the defaults". */
-#define DEFAULT_MAX_VERTICES 30000
+#define DEFAULT_MAX_VERTICES 20000
 
 void swkdd_params_init(swkdd_params *p)
 {

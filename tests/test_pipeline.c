@@ -126,9 +126,14 @@ static void test_vertex_budget(void)
           budget ? swkdd_descriptor_stats(budget)->vertices : 0);
     double s = similarity(full, budget);
     CHECK(s >= 0.95, "simplified to 10k vertices: similarity %.4f >= 0.95", s);
-    swkdd_descriptor *dflt = describe(m, 30000);
+    swkdd_params defaults;
+    swkdd_params_init(&defaults);
+    swkdd_descriptor *dflt = describe(m, defaults.max_vertices);
     double s2 = similarity(full, dflt);
-    CHECK(s2 >= 0.97, "simplified to 30k vertices: similarity %.4f >= 0.97", s2);
+    CHECK(dflt && swkdd_descriptor_stats(dflt)->simplified,
+          "the default budget (%zu) simplifies the 50k skull", defaults.max_vertices);
+    CHECK(s2 >= 0.97, "simplified to the default budget (%zu): similarity %.4f >= 0.97",
+          defaults.max_vertices, s2);
     swkdd_descriptor_free(full);
     swkdd_descriptor_free(budget);
     swkdd_descriptor_free(dflt);
