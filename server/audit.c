@@ -25,7 +25,7 @@ enum { SLOT_AUDIT_INSERT = 6, SLOT_AUDIT_TARGET = 7, SLOT_AUDIT_JOB = 22 };
 
 const char *const AUDIT_ACTIONS[] = {"enrol", "patch", "delete", "search", "compare",
                                      "export", "job_create", "job_cancel", "key_create",
-                                     "key_revoke", NULL};
+                                     "key_revoke", "restore", NULL};
 
 int audit_action_valid(const char *action)
 {
@@ -66,6 +66,23 @@ static int add_target(store_conn *w, int64_t row, const char *target, swkdd_erro
     return rc == SQLITE_DONE ? 0 : store_sqlite_error(w, "audit", e);
 }
 
+/* The detail column's text (malloc'ed), NULL when the row has none; *failed on no memory. */
+static char *detail_text(const audit_entry *a, int *failed)
+{
+    *failed = 0;
+    if (!a->detail && !a->proxy && !a->forwarded)
+        return NULL;
+    json_t *d = a->detail ? json_deep_copy(a->detail) : json_object();
+    if (d && a->proxy)
+        json_object_set_new(d, "proxy", json_string(a->proxy));
+    if (d && a->forwarded)
+        json_object_set_new(d, "forwarded_for", json_string(a->forwarded));
+    char *text = d ? json_dumps(d, JSON_COMPACT) : NULL;
+    json_decref(d);
+    *failed = !text;
+    return text;
+}
+
 int audit_write(store_conn *w, const audit_entry *a, const char *first_target, swkdd_error *e)
 {
     const char *targets[AUDIT_TARGETS_MAX + 1];
@@ -80,15 +97,18 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
         json_array_append_new(tj, json_string(targets[i]));
     char *ttext = json_dumps(tj, JSON_COMPACT);
     char *top = a->top_ids ? json_dumps(a->top_ids, JSON_COMPACT) : NULL;
+    int no_detail;
+    char *detail = detail_text(a, &no_detail);
     json_decref(tj);
     char now[TIME_SIZE];
     now_iso8601(now);
     sqlite3_stmt *st = store_stmt(w, SLOT_AUDIT_INSERT,
                                   "INSERT INTO audit (time, key_name, client, action, targets, "
                                   "case_number, status, query_sha256, top_ids, request_id, "
-                                  "mesh_sha256) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", e);
+                                  "mesh_sha256, detail) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                                  e);
     int rc = -1;
-    if (st && ttext && (top || !a->top_ids)) {
+    if (st && ttext && (top || !a->top_ids) && !no_detail) {
         sqlite3_bind_text(st, 1, now, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 2, a->key_name ? a->key_name : "?", -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 3, a->client ? a->client : "?", -1, SQLITE_STATIC);
@@ -100,6 +120,7 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
         bind_text_or_null(st, 9, top);
         bind_text_or_null(st, 10, a->request_id);
         bind_text_or_null(st, 11, a->mesh_sha256);
+        bind_text_or_null(st, 12, detail);
         rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(w, "audit", e);
         sqlite3_reset(st);
         int64_t row = sqlite3_last_insert_rowid(store_sqlite_db(w));
@@ -110,6 +131,7 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
     }
     free(ttext);
     free(top);
+    free(detail);
     return rc;
 }
 
@@ -141,7 +163,9 @@ int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
     snprintf(client, sizeof client, "%s", c ? (const char *)c : "?");
     snprintf(case_number, sizeof case_number, "%s", cn ? (const char *)cn : "");
     sqlite3_reset(st);
-    audit_entry a = {key, client, NULL, "enrol", case_number, 201, {job}, 1, NULL, NULL, mesh_sha256};
+    audit_entry a = {.key_name = key, .client = client, .action = "enrol",
+                     .case_number = case_number, .status = 201, .targets = {job}, .ntargets = 1,
+                     .mesh_sha256 = mesh_sha256};
     return audit_write(w, &a, skull_id, e);
 }
 
@@ -173,7 +197,8 @@ static json_t *json_text_or_null(sqlite3_stmt *st, int i)
 
 static json_t *row_json(sqlite3_stmt *st)
 {
-    const unsigned char *targets = sqlite3_column_text(st, 5), *top = sqlite3_column_text(st, 9);
+    const unsigned char *targets = sqlite3_column_text(st, 5), *top = sqlite3_column_text(st, 9),
+                        *detail = sqlite3_column_text(st, 12);
     json_t *o = json_pack("{s:I, s:o, s:o, s:o, s:o, s:o, s:o, s:i, s:o, s:o}",
                           "id", (json_int_t)sqlite3_column_int64(st, 0),
                           "time", json_text_or_null(st, 1), "key", json_text_or_null(st, 2),
@@ -186,6 +211,8 @@ static json_t *row_json(sqlite3_stmt *st)
     if (o) {
         json_object_set_new(o, "top_ids", top ? json_loads((const char *)top, 0, NULL) : json_null());
         json_object_set_new(o, "mesh_sha256", json_text_or_null(st, 11));
+        json_object_set_new(o, "detail",
+                            detail ? json_loads((const char *)detail, 0, NULL) : json_null());
     }
     return o;
 }
@@ -197,7 +224,8 @@ json_t *audit_query(store_conn *c, const audit_filter *f, int64_t *next, swkdd_e
     int nb = 0;
     size_t n = (size_t)snprintf(sql, sizeof sql,
                                 "SELECT id, time, key_name, client, action, targets, case_number, "
-                                "status, query_sha256, top_ids, request_id, mesh_sha256 FROM audit "
+                                "status, query_sha256, top_ids, request_id, mesh_sha256, detail "
+                                "FROM audit "
                                 "WHERE id > ?");
 #define FILTER(value, clause)                                                   \
     if (value && *value) {                                                      \

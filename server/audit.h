@@ -1,11 +1,12 @@
 /*
- * audit.h — the chain of custody: append-only audit rows (the audit tables, schema 002).
+ * audit.h — the chain of custody: append-only audit rows (the audit tables, schemas 002
+ * and 003).
  *
  * Changes write their row inside their own transaction (audit_write, or audit_hook as a
  * registry_hook), so an acknowledged change is always audited and a rolled-back one never
  * is. Reads (search, compare, export) and refused attempts write theirs in a transaction
  * of their own just before the answer goes out (audit_append). Used by the daemon and by
- * the command line (`swkdd keys`, `swkdd enroll --db`, `swkdd audit`).
+ * the command line (`swkdd keys`, `swkdd enroll --db`, `swkdd audit`, `swkdd restore`).
  */
 #ifndef SWKDD_AUDIT_H
 #define SWKDD_AUDIT_H
@@ -22,7 +23,7 @@ typedef struct {
     const char *client;     /* the client's address; "local" for the command line */
     const char *request_id; /* NULL outside the daemon */
     const char *action;     /* enrol, patch, delete, search, compare, export, job_create,
-                               job_cancel, key_create, key_revoke */
+                               job_cancel, key_create, key_revoke, restore */
     const char *case_number; /* the case/reference number given, NULL = none */
     int status;             /* the HTTP status of the answer */
     const char *targets[AUDIT_TARGETS_MAX];
@@ -30,6 +31,11 @@ typedef struct {
     const char *query_sha256; /* searches */
     const json_t *top_ids;    /* searches: the ids returned, best first (borrowed) */
     const char *mesh_sha256;  /* enrolments, exports: the evidence hash */
+    const json_t *detail;     /* a JSON object for the detail column, or NULL (borrowed) */
+    const char *proxy;        /* the trusted proxy the request came through, when client
+                                 is the address it forwarded: detail "proxy" */
+    const char *forwarded;    /* why a trusted proxy's X-Forwarded-For was not used (client
+                                 is then the proxy): detail "forwarded_for" */
 } audit_entry;
 
 /* Writes the row inside the caller's transaction on the writer connection; first_target

@@ -29,7 +29,7 @@ typedef struct row {
     audit_entry a;
     char *text[16]; /* the copies a points into */
     int ntext;
-    json_t *top;
+    json_t *top, *detail;
 } row;
 
 struct audit_queue {
@@ -57,6 +57,7 @@ static void row_free(row *r)
     for (int i = 0; i < r->ntext; i++)
         free(r->text[i]);
     json_decref(r->top);
+    json_decref(r->detail);
     free(r);
 }
 
@@ -76,6 +77,9 @@ static row *row_copy(const audit_entry *a)
     r->a.query_sha256 = keep(r, a->query_sha256);
     r->a.mesh_sha256 = keep(r, a->mesh_sha256);
     r->a.top_ids = r->top = a->top_ids ? json_deep_copy(a->top_ids) : NULL;
+    r->a.detail = r->detail = a->detail ? json_deep_copy(a->detail) : NULL;
+    r->a.proxy = keep(r, a->proxy);
+    r->a.forwarded = keep(r, a->forwarded);
     if (!r->a.action) { /* out of memory: the row cannot even name its action */
         row_free(r);
         return NULL;
@@ -95,6 +99,10 @@ void audit_log_unwritten(logger *log, const audit_entry *a, const char *why)
     json_object_set_new(o, "targets", targets);
     if (a->top_ids)
         json_object_set(o, "top_ids", (json_t *)a->top_ids);
+    if (a->proxy)
+        json_object_set_new(o, "proxy", json_string(a->proxy));
+    if (a->forwarded)
+        json_object_set_new(o, "forwarded_for", json_string(a->forwarded));
     log_event(log, LOG_ERROR, "audit row not written; it is kept in this log line", o);
 }
 

@@ -293,7 +293,8 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
     now_iso8601(n.created_at);
     char who[64]; /* enrolments on the file are audited too, as local:USER */
     audit_local_name(who);
-    audit_entry a = {who, "local", NULL, "enrol", it->meta.case_number, 201, {0}, 0, NULL, NULL, sha};
+    audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
+                     .case_number = it->meta.case_number, .status = 201, .mesh_sha256 = sha};
     if (registry_enrol(en->reg, &n, audit_hook, &a, existing, &e) == 0) {
         atomic_fetch_add(&en->ok, 1);
         progress_file(&en->prog, "enrolled %s as %s", it->path, n.id);

@@ -9,6 +9,11 @@
  * deleted) as PATH.replaced-TIME, together with its WAL: a WAL left beside PATH would be
  * replayed into the restored file at the next open and corrupt it, so it is checkpointed
  * first and moved along with the old file.
+ *
+ * The restore audits itself in the copy, before the rename (audit_restore.c): the rename is
+ * the one step that puts the backup in service, so the restored database never serves
+ * without its restore row, and a restore that fails before the rename leaves no row
+ * anywhere. The copy is migrated to this binary's schema for that row.
  */
 #include <errno.h>
 #include <stdio.h>
@@ -19,6 +24,7 @@
 #include <unistd.h>
 
 #include "apperr.h"
+#include "audit_restore.h"
 #include "commands.h"
 #include "dbcopy.h"
 #include "dblock.h"
@@ -27,6 +33,9 @@
 
 static const char USAGE[] =
     "usage: swkdd restore --db PATH --from FILE [--force]\n"
+    "Appends a 'restore' row (by local:USER) to the restored database's audit log, naming\n"
+    "the backup (path, size, SHA-256) and the audit heads of the backup and of the database\n"
+    "it replaces; a backup of an older schema is migrated first.\n"
     "  --db PATH     the database to restore (stop the daemon using it first)\n"
     "  --from FILE   a backup written by swkdd backup\n"
     "  --force       replace an existing database; it is kept as PATH.replaced-TIME\n"
@@ -111,7 +120,21 @@ static void replaced_name(const char *db, char *out, size_t size)
     snprintf(out, size, "%s.replaced-%s", db, stamp);
 }
 
-/* Copy, verify and swap in, with the lock held. */
+/* The verified copy gets its restore row: the audit heads of the backup (read from the
+ * copy, which is the backup as of its moment) and of the database it replaces. */
+static int record_restore(const char *db, const char *from, const char *tmp,
+                          const dbcopy_facts *f, const char *kept, swkdd_error *e)
+{
+    restore_facts rf = {.backup = from, .backup_schema = f->schema_version, .replaced = kept};
+    if (audit_restore_hash(from, &rf, e) < 0)
+        return -1;
+    rf.backup_has_audit = audit_restore_head(tmp, &rf.backup_head);
+    if (kept)
+        rf.replaced_has_audit = audit_restore_head(db, &rf.replaced_head);
+    return audit_restore_record(tmp, &rf, e);
+}
+
+/* Copy, verify, audit and swap in, with the lock held. */
 static int restore_locked(const char *db, const char *from, int force, dbcopy_facts *f,
                           char *kept, swkdd_error *e)
 {
@@ -124,17 +147,20 @@ static int restore_locked(const char *db, const char *from, int force, dbcopy_fa
     dbcopy_remove(tmp);
     if (dbcopy_snapshot(from, tmp, NULL, NULL, e) < 0)
         return -1;
+    if (exists)
+        replaced_name(db, kept, NAME_MAX_LEN);
     if (dbcopy_verify(tmp, f, e) < 0 || check_restorable(from, f, e) < 0 ||
+        record_restore(db, from, tmp, f, exists ? kept : NULL, e) < 0 ||
         dbcopy_sync_file(tmp, e) < 0) {
         char text[SWKDD_ERROR_TEXT_LENGTH];
         snprintf(text, sizeof text, "%s", e->text);
         if (e->code == SWKDD_ERR_PARSE) /* name the backup, not the temporary copy */
             swkdd_error_set(e, SWKDD_ERR_PARSE, "%s: fails verification (%s)", from, text);
         dbcopy_remove(tmp);
+        kept[0] = 0;
         return -1;
     }
     if (exists) {
-        replaced_name(db, kept, NAME_MAX_LEN);
         if (retire_old(db, kept, e) < 0) {
             dbcopy_remove(tmp);
             return -1;
@@ -178,8 +204,9 @@ int cmd_restore(int argc, char **argv)
         if (kept[0])
             printf("the previous database is kept as %s\n", kept);
         if (f.schema_version < dbcopy_latest_schema())
-            printf("the daemon migrates it from schema version %d to %d when it starts\n",
-                   f.schema_version, dbcopy_latest_schema());
+            printf("migrated from schema version %d to %d\n", f.schema_version,
+                   dbcopy_latest_schema());
+        printf("the restore is recorded in its audit log\n");
     }
     dblock_release(lock);
     return rc;

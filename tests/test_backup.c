@@ -10,9 +10,13 @@
  * (a daemon serves the restored file), restore refusing a database in use or one that
  * exists without --force, a forced restore over a database with a WAL full of changes
  * (the stale WAL must not be replayed into the restored file), and the error cases.
+ * Every restore must leave its audit row in the restored database (the backup's SHA-256
+ * and audit head, the replaced database's head), with the audit log still append-only;
+ * a backup of schema 002 is migrated by the restore, keeping its audit rows.
  */
 #include <pthread.h>
 #include <sqlite3.h>
+#include <stdarg.h>
 #include <stdatomic.h>
 
 #include "check.h"
@@ -143,6 +147,81 @@ static void copy_file(const char *from, const char *to)
     if (f)
         fclose(f);
     free(b);
+}
+
+/* One integer from a query built with sqlite3_mprintf (%Q quotes the text). */
+static long long queryf(const char *db, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char *sql = sqlite3_vmprintf(fmt, ap);
+    va_end(ap);
+    long long v = sql ? query(db, sql) : -1;
+    sqlite3_free(sql);
+    return v;
+}
+
+/* The error message of sql run on db opened read-write; "" when it succeeded. */
+static const char *exec_error(const char *db, const char *sql)
+{
+    static char msg[256];
+    sqlite3 *c;
+    char *m = NULL;
+    msg[0] = 0;
+    if (sqlite3_open_v2(db, &c, SQLITE_OPEN_READWRITE, NULL) == SQLITE_OK &&
+        sqlite3_exec(c, sql, NULL, NULL, &m) != SQLITE_OK)
+        snprintf(msg, sizeof msg, "%s", m ? m : "?");
+    sqlite3_free(m);
+    sqlite3_close(c);
+    return msg;
+}
+
+static void file_sha256(const char *path, char hex[65], long long *size)
+{
+    size_t n = 0;
+    char *b = read_file(path, &n);
+    sha256_hex(b ? b : "", b ? n : 0, hex);
+    *size = b ? (long long)n : -1;
+    free(b);
+}
+
+/* The restore row is db's last audit row, names the backup by SHA-256 and size, gives
+ * the backup's audit head (and the replaced database's, kept or NULL), and the audit
+ * tables still refuse UPDATE and DELETE. */
+static void check_restore_row(const char *db, const char *backup, const char *kept)
+{
+    char sha[65];
+    long long size;
+    file_sha256(backup, sha, &size);
+    long long last = query(backup, "SELECT coalesce(max(id), 0) FROM audit");
+    long long rows = query(backup, "SELECT count(*) FROM audit");
+    const char *row = "(SELECT detail FROM audit WHERE id = (SELECT max(id) FROM audit) "
+                      "AND action = 'restore' AND key_name LIKE 'local:%%' AND client = 'local')";
+    CHECK(queryf(db, "SELECT json_extract(%s, '$.backup.sha256') = %Q", row, sha) == 1,
+          "the restore row names the backup's SHA-256 %.16s…", sha);
+    CHECK(queryf(db, "SELECT json_extract(%s, '$.backup.size')", row) == size,
+          "the restore row gives the backup's size %lld", size);
+    CHECK(queryf(db, "SELECT json_extract(%s, '$.backup.audit.audit_last_id')", row) == last &&
+              queryf(db, "SELECT json_extract(%s, '$.backup.audit.audit_rows')", row) == rows,
+          "the restore row gives the backup's audit head: %lld rows, last id %lld", rows, last);
+    CHECK(query(db, "SELECT max(id) FROM audit") == last + 1 &&
+              query(db, "SELECT count(*) FROM audit") == rows + 1,
+          "the restored log is the backup's, then the restore row");
+    if (kept) {
+        CHECK(queryf(db, "SELECT json_extract(%s, '$.replaced.kept_as') = %Q", row, kept) == 1 &&
+                  queryf(db, "SELECT json_extract(%s, '$.replaced.audit.audit_last_id')", row) ==
+                      query(kept, "SELECT max(id) FROM audit"),
+              "the restore row gives the replaced database's audit head and where it is kept");
+    } else {
+        CHECK(queryf(db, "SELECT json_type(%s, '$.replaced') = 'null'", row) == 1,
+              "a restore into a new path replaced nothing");
+    }
+    const char *sqls[] = {"UPDATE audit SET client = 'x'", "DELETE FROM audit WHERE action = 'restore'",
+                          "UPDATE audit_targets SET target = 'x'", "DELETE FROM audit_targets"};
+    for (int i = 0; i < 4; i++)
+        CHECK(strstr(exec_error(db, sqls[i]), "append-only"), "after a restore, %s is refused: %s",
+              sqls[i], exec_error(db, sqls[i]));
+    CHECK(query(db, "SELECT count(*) FROM pragma_foreign_key_check") == 0, "no dangling audit target");
 }
 
 /* ---- the database before the daemon starts -------------------------------------- */
@@ -353,6 +432,7 @@ static void test_restore(const char *backup)
     mkdir(dir, 0755);
     int rc = run((const char *[]){"restore", "--db", db, "--from", backup, NULL});
     CHECK(rc == 0, "restore into a new path: %d %s", rc, output("err"));
+    check_restore_row(db, backup, NULL);
     char side[420];
     snprintf(side, sizeof side, "%s-wal", backup);
     CHECK(!file_exists(side), "the backup stays one file: reading it left no %s", side);
@@ -405,6 +485,11 @@ static void test_restore(const char *backup)
         sscanf(k + 8, "%419s", kept);
     CHECK(kept[0] && integrity_ok(kept) && has_id(kept, extra),
           "the replaced database is kept whole, with the change from its WAL: %s", kept);
+    check_restore_row(db, backup, kept);
+    CHECK(query(kept, "SELECT count(*) FROM audit WHERE action = 'restore'") == 1 &&
+              query(kept, "SELECT count(*) FROM audit WHERE action = 'enrol'") >
+                  query(db, "SELECT count(*) FROM audit WHERE action = 'enrol'"),
+          "the kept database has the first restore's row and the enrolment rolled back");
     R.port = 0;
     if (daemon_start(&R, (const char *[]){"--quiet", NULL}) == 0) {
         snprintf(path, sizeof path, "/v1/skulls/%s", extra);
@@ -413,6 +498,34 @@ static void test_restore(const char *backup)
     } else {
         CHECK(0, "the daemon starts on the force-restored database");
     }
+}
+
+/* A backup of schema 002 (before the restore action existed): the restore migrates it,
+ * keeping its audit rows and targets, and appends its row. */
+static void test_restore_old_schema(void)
+{
+    char old[400], db[400];
+    path_in_dir(old, sizeof old, "schema2.db");
+    path_in_dir(db, sizeof db, "restored/schema2.db");
+    int count;
+    const migration *m = migrations_list(&count);
+    sqlite3 *c;
+    int ok = sqlite3_open(old, &c) == SQLITE_OK && sqlite3_exec(c, m[0].sql, NULL, NULL, NULL) == SQLITE_OK &&
+             sqlite3_exec(c, m[1].sql, NULL, NULL, NULL) == SQLITE_OK &&
+             sqlite3_exec(c, "PRAGMA user_version = 2;"
+                             "INSERT INTO audit (time, key_name, client, action, targets, status) VALUES "
+                             "('2025-01-01T00:00:00.000Z', 'lab', '10.0.0.9', 'delete', '[\"sk_old\"]', 204);"
+                             "INSERT INTO audit_targets VALUES ('sk_old', 1);", NULL, NULL, NULL) == SQLITE_OK;
+    sqlite3_close(c);
+    CHECK(ok, "a schema 002 database with one audit row");
+    int rc = run((const char *[]){"restore", "--db", db, "--from", old, NULL});
+    CHECK(rc == 0 && strstr(output("out"), "migrated from schema version 2"), "restore of schema 002: %d %s %s",
+          rc, output("out"), output("err"));
+    CHECK(query(db, "PRAGMA user_version") == m[count - 1].version, "the restored copy is migrated");
+    CHECK(query(db, "SELECT count(*) FROM audit WHERE id = 1 AND action = 'delete' AND client = '10.0.0.9'") == 1 &&
+              query(db, "SELECT count(*) FROM audit_targets WHERE target = 'sk_old' AND audit = 1") == 1,
+          "the migration keeps the old audit row and its target");
+    check_restore_row(db, old, NULL);
 }
 
 static void test_errors(const char *good)
@@ -521,6 +634,7 @@ int main(void)
     test_backup_while_enrolling(copy);
     test_backup_after_kill9(copy2);
     test_restore(copy);
+    test_restore_old_schema();
     test_errors(copy);
     if (check_failed)
         daemon_dump_log(&D);
