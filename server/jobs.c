@@ -11,7 +11,9 @@
  * A full disk is not the entry's fault: an entry that cannot be stored (or whose outcome
  * cannot be recorded) for lack of space stays pending, the run stops submitting, and the
  * job is retried every JOB_RETRY_SECONDS until there is room, so freeing space is all an
- * operator has to do. The same holds when the job's end cannot be recorded.
+ * operator has to do. The same holds when the job's end cannot be recorded. While it
+ * waits the job is marked paused (jobs_pause.c) so that the API does not call it
+ * running; the mark goes as soon as one of its entries is recorded again, or it ends.
  */
 #include "jobs.h"
 
@@ -43,7 +45,9 @@ struct job_runner {
     atomic_int halt; /* stop submitting: shutdown or cancel of the current job */
     atomic_int out_of_space; /* the current run met a full disk: pause the job */
     atomic_int active;
+    job_pauses *pauses;
     int64_t current;
+    char current_id[SKULL_ID_SIZE]; /* "" until the current job is loaded */
     int processed; /* entries finished in this run of the current job */
     double run_started_ms;
 };
@@ -57,15 +61,46 @@ typedef struct {
     skull_meta meta;
 } entry_task;
 
+static void mark_paused(job_runner *j, const char *id, swkdd_error_code code, const char *why)
+{
+    char detail[sizeof ((job_pause *)0)->detail];
+    if (code == APP_ERR_DISK_FULL)
+        snprintf(detail, sizeof detail, "the disk holding the database is full: pending entries "
+                 "wait, and the job is retried every %d s until space is freed", JOB_RETRY_SECONDS);
+    else
+        snprintf(detail, sizeof detail, "the database could not record the job's progress "
+                 "(%.100s); retried every %d s", why ? why : "storage error", JOB_RETRY_SECONDS);
+    job_pauses_set(j->pauses, id, code == APP_ERR_DISK_FULL ? "disk_full" : "storage_error", detail);
+}
+
+/* Entries in flight always belong to the current job. */
+static void current_id(job_runner *j, char id[SKULL_ID_SIZE])
+{
+    pthread_mutex_lock(&j->lock);
+    memcpy(id, j->current_id, SKULL_ID_SIZE);
+    pthread_mutex_unlock(&j->lock);
+}
+
 /* The disk is full: leave the entry pending and stop this run; the runner retries. */
 static void pause_for_space(job_runner *j)
 {
+    char id[SKULL_ID_SIZE];
+    current_id(j, id);
+    mark_paused(j, id, APP_ERR_DISK_FULL, NULL);
     atomic_store(&j->out_of_space, 1);
     atomic_store(&j->halt, 1);
 }
 
-/* Records an entry's outcome in its own transaction. */
-static void finish_entry(job_runner *j, int64_t pk, int seq, const char *status, const char *id,
+/* An entry's outcome is stored: the job is progressing (again). */
+static void entry_recorded(job_runner *j)
+{
+    char id[SKULL_ID_SIZE];
+    current_id(j, id);
+    job_pauses_clear(j->pauses, id);
+}
+
+/* Records an entry's outcome in its own transaction; 0 when it is stored. */
+static int finish_entry(job_runner *j, int64_t pk, int seq, const char *status, const char *id,
                          const swkdd_error *err, double ms)
 {
     server *s = j->srv;
@@ -86,6 +121,9 @@ static void finish_entry(job_runner *j, int64_t pk, int seq, const char *status,
     if (rc < 0)
         log_event(s->log, LOG_ERROR, "job entry not recorded",
                   json_pack("{s:I, s:i, s:s}", "job", (json_int_t)pk, "seq", seq, "detail", e.text));
+    else
+        entry_recorded(j);
+    return rc;
 }
 
 typedef struct {
@@ -103,25 +141,22 @@ static int done_hook(store_conn *c, void *ctx, const char *id, swkdd_error *e)
     return audit_write_job_entry(c, h->pk, id, h->sha, e); /* attributed to the job's creator */
 }
 
-static void enrol_entry(entry_task *t)
+/* 1 when the entry's outcome is stored, 0 when it stays pending (a full disk). */
+static int enrol_entry(entry_task *t)
 {
     server *s = t->j->srv;
     swkdd_error e = {0};
     char sha[65], existing[SKULL_ID_SIZE] = "";
     sha256_hex(t->bytes, t->size, sha);
-    if (registry_find_mesh(s->reg, sha, existing, &e) == 1) {
-        finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, -1);
-        return;
-    }
+    if (registry_find_mesh(s->reg, sha, existing, &e) == 1)
+        return finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, -1) == 0;
     double start = wall_ms();
     swkdd_descriptor *d = swkdd_describe_bytes(t->bytes, t->size, format_hint(t->name, NULL),
                                                &s->cfg.limits, registry_params(s->reg), &e);
     double ms = wall_ms() - start;
     metrics_compute(s->metrics, 1, ms / 1000.0, d != NULL);
-    if (!d) {
-        finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms);
-        return;
-    }
+    if (!d)
+        return finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms) == 0;
     skull_new n;
     memset(&n, 0, sizeof n);
     make_id("sk_", n.id, sizeof n.id);
@@ -138,31 +173,34 @@ static void enrol_entry(entry_task *t)
     n.descriptor = d;
     now_iso8601(n.created_at);
     done_hook_ctx h = {t->pk, t->seq, ms, sha};
-    if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) < 0) {
-        if (e.code == APP_ERR_CONFLICT)
-            finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, ms);
-        else if (e.code == APP_ERR_DISK_FULL)
-            pause_for_space(t->j);
-        else
-            finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms);
-    }
+    int recorded = 1;
+    if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) == 0)
+        entry_recorded(t->j);
+    else if (e.code == APP_ERR_CONFLICT)
+        recorded = finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, ms) == 0;
+    else if (e.code == APP_ERR_DISK_FULL) {
+        pause_for_space(t->j);
+        recorded = 0;
+    } else
+        recorded = finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms) == 0;
     json_decref(n.stats);
     json_decref(n.timings);
     swkdd_descriptor_free(d);
+    return recorded;
 }
 
 static void entry_run(void *arg)
 {
     entry_task *t = arg;
     job_runner *j = t->j;
-    enrol_entry(t);
+    int recorded = enrol_entry(t);
     free(t->name);
     free(t->bytes);
     meta_free(&t->meta);
     free(t);
     pthread_mutex_lock(&j->lock);
     j->inflight--;
-    j->processed++;
+    j->processed += recorded; /* the rate counts progress, not entries bounced by a full disk */
     pthread_cond_broadcast(&j->done);
     pthread_mutex_unlock(&j->lock);
 }
@@ -235,21 +273,21 @@ static int load_job(store_conn *c, void *ctx, swkdd_error *e)
     return 1;
 }
 
-static int set_status(server *s, int64_t pk, const char *status, const char *error, int drop)
+static int set_status(server *s, int64_t pk, const char *status, const char *error, int drop,
+                      swkdd_error *e)
 {
-    swkdd_error e = {0};
     store *st = registry_store(s->reg);
     store_conn *w = store_writer_lock(st);
-    int rc = store_begin(w, &e);
+    int rc = store_begin(w, e);
     if (rc == 0 && error)
-        rc = store_job_cancel_pending(w, pk, &e) < 0 ? -1 : 0;
+        rc = store_job_cancel_pending(w, pk, e) < 0 ? -1 : 0;
     int changed = 0;
     if (rc == 0)
-        rc = (changed = store_job_set_status(w, pk, status, error, &e)) < 0 ? -1 : 0;
+        rc = (changed = store_job_set_status(w, pk, status, error, e)) < 0 ? -1 : 0;
     if (rc == 0 && drop) /* the archive is only needed to resume */
-        rc = store_job_drop_archive(w, pk, &e);
+        rc = store_job_drop_archive(w, pk, e);
     if (rc == 0)
-        rc = store_commit(w, &e);
+        rc = store_commit(w, e);
     if (rc < 0)
         store_rollback(w);
     store_writer_unlock(st);
@@ -260,10 +298,18 @@ static void set_current(job_runner *j, int64_t pk)
 {
     pthread_mutex_lock(&j->lock);
     j->current = pk;
+    j->current_id[0] = 0;
     j->processed = 0;
     j->run_started_ms = wall_ms();
     if (!pk)
         atomic_store(&j->halt, j->stopping);
+    pthread_mutex_unlock(&j->lock);
+}
+
+static void set_current_id(job_runner *j, const char *id)
+{
+    pthread_mutex_lock(&j->lock);
+    snprintf(j->current_id, sizeof j->current_id, "%s", id);
     pthread_mutex_unlock(&j->lock);
 }
 
@@ -273,6 +319,57 @@ static void wait_inflight(job_runner *j)
     while (j->inflight > 0)
         pthread_cond_wait(&j->done, &j->lock);
     pthread_mutex_unlock(&j->lock);
+}
+
+/* Records the end of a run that got through its archive (failed with error when it could
+ * not be read); 1 when that could not be written and the job is paused instead. */
+static int finish_job(job_runner *j, const job_row *job, const char *error)
+{
+    server *s = j->srv;
+    swkdd_error e = {0};
+    const char *status = error ? "failed" : "done";
+    int changed = set_status(s, job->pk, status, error, 1, &e);
+    if (changed == 0) /* cancelled meanwhile */
+        changed = set_status(s, job->pk, status = "cancelled", NULL, 1, &e);
+    if (changed < 0) { /* run it again later */
+        mark_paused(j, job->id, e.code, e.text);
+        return 1;
+    }
+    job_pauses_clear(j->pauses, job->id);
+    log_event(s->log, LOG_INFO, "job finished", json_pack("{s:s, s:s}", "job", job->id, "status", status));
+    return 0;
+}
+
+/* After a run that was not stopped by shutdown: 1 when the job is paused. */
+static int end_run(job_runner *j, const job_row *job, const char *error)
+{
+    int paused = atomic_exchange(&j->out_of_space, 0);
+    if (paused) /* again: an entry recorded meanwhile may have cleared the mark */
+        mark_paused(j, job->id, APP_ERR_DISK_FULL, NULL);
+    else
+        paused = finish_job(j, job, error);
+    if (paused) {
+        job_pause p = {0};
+        job_pauses_get(j->pauses, job->id, &p);
+        log_event(j->srv->log, LOG_WARN, "job paused",
+                  json_pack("{s:s, s:s, s:s, s:i}", "job", job->id, "reason", p.reason, "detail",
+                            p.detail, "retry_s", JOB_RETRY_SECONDS));
+    }
+    return paused;
+}
+
+/* Marks the job running, 1 to go on; else the run ends here: 0 when it has finished or
+ * was cancelled, -1 when even that could not be written (it is paused and retried). */
+static int start_run(job_runner *j, const job_row *job, swkdd_error *e)
+{
+    int started = set_status(j->srv, job->pk, "running", NULL, 0, e);
+    if (started < 0)
+        mark_paused(j, job->id, e->code, e->text);
+    else if (started == 0)
+        job_pauses_clear(j->pauses, job->id);
+    else
+        set_current_id(j, job->id);
+    return started;
 }
 
 /* Runs one job to its end (or until shutdown); 1 when it paused for lack of space. */
@@ -288,13 +385,14 @@ static int run_job(job_runner *j, int64_t pk)
     load_ctx l = {pk, &job, &rows, &nrows, &archive, &size};
     set_current(j, pk); /* from here on a cancel halts this run */
     int found = registry_read(s->reg, load_job, &l, &e);
-    if (found <= 0 || set_status(s, pk, "running", NULL, 0) != 1) { /* finished or cancelled */
+    int started = found > 0 ? start_run(j, &job, &e) : 0;
+    if (started != 1) {
         if (found > 0)
             job_row_free(&job);
         job_entries_free(rows, nrows);
         free(archive);
         set_current(j, 0);
-        return 0;
+        return started < 0;
     }
     log_event(s->log, LOG_INFO, "job running", json_pack("{s:s, s:i}", "job", job.id, "total", job.total));
     archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
@@ -305,26 +403,12 @@ static int run_job(job_runner *j, int64_t pk)
     pthread_mutex_lock(&j->lock);
     int stopping = j->stopping;
     pthread_mutex_unlock(&j->lock);
-    int paused = atomic_exchange(&j->out_of_space, 0);
-    if (!stopping && !paused) {
-        const char *status = rc < 0 ? "failed" : "done";
-        int changed = set_status(s, pk, status, rc < 0 ? e.text : NULL, 1);
-        if (changed == 0) /* cancelled meanwhile */
-            changed = set_status(s, pk, status = "cancelled", NULL, 1);
-        paused = changed < 0; /* the end could not be recorded: run it again later */
-        if (!paused)
-            log_event(s->log, LOG_INFO, "job finished", json_pack("{s:s, s:s}", "job", job.id, "status", status));
-    }
-    if (paused && !stopping)
-        log_event(s->log, LOG_WARN, "job paused",
-                  json_pack("{s:s, s:s, s:i}", "job", job.id, "reason",
-                            "the database could not record its progress (disk full?)",
-                            "retry_s", JOB_RETRY_SECONDS));
+    int paused = !stopping && end_run(j, &job, rc < 0 ? e.text : NULL);
     set_current(j, 0);
     job_row_free(&job);
     job_entries_free(rows, nrows);
     free(archive);
-    return paused && !stopping;
+    return paused;
 }
 
 static int active_jobs(store_conn *c, void *ctx, swkdd_error *e)
@@ -380,6 +464,11 @@ job_runner *jobs_start(server *s, swkdd_error *e)
         return NULL;
     }
     j->srv = s;
+    if (!(j->pauses = job_pauses_new())) {
+        free(j);
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
     pthread_mutex_init(&j->lock, NULL);
     pthread_cond_init(&j->wake, NULL);
     pthread_cond_init(&j->done, NULL);
@@ -407,10 +496,13 @@ void jobs_stop(job_runner *j)
     pthread_mutex_destroy(&j->lock);
     pthread_cond_destroy(&j->wake);
     pthread_cond_destroy(&j->done);
+    job_pauses_free(j->pauses);
     free(j);
 }
 
 int jobs_active(job_runner *j) { return j ? atomic_load(&j->active) : 0; }
+
+job_pauses *jobs_pauses(job_runner *j) { return j ? j->pauses : NULL; }
 
 void jobs_wake(job_runner *j)
 {

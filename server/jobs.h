@@ -8,6 +8,10 @@
  * first. Each entry's outcome is written in the same transaction as the skull it
  * enrols, so after a crash or restart the job resumes with exactly the entries that are
  * still pending, and reports exactly what was done.
+ *
+ * A job that cannot go on for lack of space is paused, not failed: the runner retries it
+ * every few seconds, and the API reports it as "paused" with the reason over the stored
+ * status "running" (jobs_pause.c) until one of its entries is recorded again.
  */
 #ifndef SWKDD_JOBS_H
 #define SWKDD_JOBS_H
@@ -42,5 +46,23 @@ void jobs_wake(job_runner *j);
 void jobs_halt_current(job_runner *j, int64_t pk);
 /* Progress of the job being run now: 1 when pk is the current job. */
 int jobs_progress(job_runner *j, int64_t pk, double *rate_per_s);
+
+/* ---- paused jobs, by job id (jobs_pause.c) ---- */
+typedef struct {
+    char reason[16];       /* "disk_full"; "storage_error" for any other failed write */
+    char detail[200];      /* for a person */
+    char since[TIME_SIZE]; /* when it stopped progressing */
+} job_pause;
+typedef struct job_pauses job_pauses;
+job_pauses *job_pauses_new(void);
+void job_pauses_free(job_pauses *p);
+/* Pauses id (again); a job already paused keeps its `since`. */
+void job_pauses_set(job_pauses *p, const char *id, const char *reason, const char *detail);
+void job_pauses_clear(job_pauses *p, const char *id);
+/* 1 when id is paused, *out (may be NULL) receiving why. NULL p: none is. */
+int job_pauses_get(job_pauses *p, const char *id, job_pause *out);
+int job_pauses_count(job_pauses *p);
+/* The runner's table; NULL for NULL. */
+job_pauses *jobs_pauses(job_runner *j);
 
 #endif

@@ -5,6 +5,9 @@
  * that no entry name is unsafe, that the entry count and the uncompressed size stay
  * within the limits (read, not trusted from headers), that the manifest parses and names
  * only files that exist. A rejected archive leaves nothing behind.
+ *
+ * A report shows the runner's pause (jobs_pause.c) over the stored status: a job waiting
+ * for disk space is "paused", with why and since when, and no rate or ETA.
  */
 #include "jobs.h"
 
@@ -218,6 +221,20 @@ static json_t *opt_text(const char *s)
     return s && *s ? json_string(s) : json_null();
 }
 
+/* Sets "status" (in place: the key keeps its position) and the paused_* fields of a
+ * job's report; 1 when it is paused. */
+static int pause_fields(job_runner *j, json_t *o, const char *id, const char *stored)
+{
+    job_pause p;
+    int active = !strcmp(stored, "queued") || !strcmp(stored, "running");
+    int paused = active && job_pauses_get(jobs_pauses(j), id, &p);
+    json_object_set_new(o, "status", json_string(paused ? "paused" : stored));
+    json_object_set_new(o, "paused_reason", paused ? json_string(p.reason) : json_null());
+    json_object_set_new(o, "paused_detail", paused ? json_string(p.detail) : json_null());
+    json_object_set_new(o, "paused_at", paused ? json_string(p.since) : json_null());
+    return paused;
+}
+
 json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
 {
     status_ctx s = {id, all, {0}, {0}, NULL};
@@ -235,6 +252,7 @@ json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
                           "duplicates", s.counts[JOB_DUPLICATE], "failed", s.counts[JOB_FAILED],
                           "cancelled", s.counts[JOB_CANCELLED], "pending", pending, "processed",
                           s.job.total - pending - s.counts[JOB_CANCELLED]);
+    running = !pause_fields(j, o, s.job.id, s.job.status) && running; /* a pause has no ETA */
     json_object_set_new(o, "rate_per_s", running && rate > 0 ? json_real(rate) : json_null());
     json_object_set_new(o, "eta_s", running && rate > 0 ? json_real(pending / rate) : json_null());
     json_object_set_new(o, "created_at", json_string(s.job.created_at));
@@ -265,7 +283,18 @@ static int read_list(store_conn *c, void *ctx, swkdd_error *e)
 json_t *jobs_list(job_runner *j, int limit, swkdd_error *e)
 {
     list_ctx l = {limit, NULL};
-    return registry_read(jobs_server(j)->reg, read_list, &l, e) < 0 ? NULL : l.list;
+    if (registry_read(jobs_server(j)->reg, read_list, &l, e) < 0)
+        return NULL;
+    size_t i;
+    json_t *row;
+    json_array_foreach(l.list, i, row) {
+        const char *id = json_string_value(json_object_get(row, "id"));
+        const char *status = json_string_value(json_object_get(row, "status"));
+        char stored[16]; /* a copy: setting "status" frees the old string */
+        snprintf(stored, sizeof stored, "%s", status ? status : "");
+        pause_fields(j, row, id ? id : "", stored);
+    }
+    return l.list;
 }
 
 int jobs_cancel(job_runner *j, const char *id, registry_hook hook, void *hook_ctx,
@@ -297,5 +326,7 @@ int jobs_cancel(job_runner *j, const char *id, registry_hook hook, void *hook_ct
     if (rc < 0)
         store_rollback(w);
     store_writer_unlock(st);
+    if (rc == 0) /* a cancelled job waits for nothing */
+        job_pauses_clear(jobs_pauses(j), id);
     return rc;
 }

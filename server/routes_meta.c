@@ -57,6 +57,8 @@ http_result route_metrics(void *ctx, http_request *r)
          (double)pool_running(s->pool)},
         {"swkdd_compute_workers", "Descriptor worker threads.", (double)pool_workers(s->pool)},
         {"swkdd_jobs_active", "Bulk jobs queued or running.", (double)jobs_active(s->jobs)},
+        {"swkdd_jobs_paused", "Active bulk jobs paused: their progress cannot be stored (disk full).",
+         (double)job_pauses_count(jobs_pauses(s->jobs))},
         {"swkdd_http_inflight_requests", "Requests being handled.",
          (double)http_inflight(s->http)},
         {"swkdd_ready", "1 once the index is loaded.", (double)atomic_load(&s->ready)},
