@@ -2,8 +2,9 @@
  * test_disk_full.c — the database on a small filesystem that fills up: enrolments fail
  * with 507 "disk_full" (never a 500), the daemon keeps serving reads (records, originals,
  * searches, lists), and once space is freed writes work again. A bulk job that runs into
- * the full disk must not lose or fail its entries for good: it finishes once there is
- * room again, and reports exactly what it did.
+ * the full disk must not lose or fail its entries for good: while it waits the API and
+ * /metrics call it paused (reason disk_full, since when, no ETA), through its retries;
+ * it finishes once there is room again, and reports exactly what it did.
  *
  * The filesystem is an 8 MB tmpfs mounted on a temporary directory, else a 16 MB ext4
  * image on a loop device; the space is taken by a filler file beside the database, which
@@ -218,7 +219,93 @@ static int fill_with_enrolments(uint64_t first_seed, int *stored)
     return full;
 }
 
-/* A bulk job that meets the full disk finishes once space is back, every entry done. */
+/* How many times the daemon has logged "job paused" (once per retry on a full disk). */
+static int pause_lines(void)
+{
+    size_t n;
+    char *log = read_file(D.log, &n);
+    int count = 0;
+    for (const char *p = log; p && (p = memmem(p, n - (size_t)(p - log), "\"job paused\"", 12)); p += 12)
+        count++;
+    free(log);
+    return count;
+}
+
+static json_t *get_json(const char *path)
+{
+    http_resp r;
+    http_do(&D, "GET", path, NULL, NULL, 0, &r);
+    json_t *j = r.status == 200 ? resp_json(&r) : NULL;
+    http_resp_free(&r);
+    return j;
+}
+
+static const char *field(json_t *o, const char *key)
+{
+    return json_string_value(json_object_get(o, key)) ?: "";
+}
+
+/* The gauge's value in /metrics, -1 when it is missing. */
+static double metric(const char *name)
+{
+    http_resp r;
+    http_do(&D, "GET", "/metrics", NULL, NULL, 0, &r);
+    char key[96];
+    snprintf(key, sizeof key, "\n%s ", name);
+    const char *at = r.status == 200 && r.body ? strstr(r.body, key) : NULL;
+    double v = at ? strtod(at + strlen(key), NULL) : -1;
+    http_resp_free(&r);
+    return v;
+}
+
+/* The paused job as GET /v1/jobs/{id} and GET /v1/jobs show it; its paused_at into since. */
+static void check_paused(const char *path, const char *when, char since[TIME_SIZE])
+{
+    json_t *j = get_json(path);
+    char *text = j ? json_dumps(j, JSON_COMPACT) : NULL;
+    CHECK(!strcmp(field(j, "status"), "paused") && !strcmp(field(j, "paused_reason"), "disk_full") &&
+              strstr(field(j, "paused_detail"), "full") && strlen(field(j, "paused_at")) >= 20,
+          "%s: the job is reported paused, reason disk_full, with detail and time: %.500s", when,
+          text ? text : "(no answer)");
+    CHECK(j && json_is_null(json_object_get(j, "eta_s")) && json_is_null(json_object_get(j, "rate_per_s")),
+          "%s: a paused job has no rate or ETA", when);
+    CHECK(json_integer_value(json_object_get(j, "pending")) > 0 && json_integer_value(json_object_get(j, "failed")) == 0,
+          "%s: its entries wait as pending, none failed", when);
+    snprintf(since, TIME_SIZE, "%s", field(j, "paused_at"));
+    free(text);
+    json_decref(j);
+    json_t *list = get_json("/v1/jobs");
+    json_t *first = json_array_get(json_object_get(list, "jobs"), 0); /* newest first */
+    CHECK(!strcmp(field(first, "status"), "paused") && !strcmp(field(first, "paused_reason"), "disk_full"),
+          "%s: the job list says paused too", when);
+    json_decref(list);
+    CHECK(metric("swkdd_jobs_paused") == 1, "%s: /metrics swkdd_jobs_paused 1", when);
+}
+
+/* After space is freed: the job goes on by itself to "done", and once it is reported
+ * anything but paused it is never paused again (the disk has room now). */
+static json_t *wait_done(const char *path, int *repaused)
+{
+    json_t *st = NULL;
+    int moved_on = 0;
+    *repaused = 0;
+    for (int i = 0; i < 3600; i++) { /* up to 180 s (sanitizer builds are slow) */
+        json_decref(st);
+        st = get_json(path);
+        const char *status = field(st, "status");
+        if (strcmp(status, "paused"))
+            moved_on = 1;
+        else if (moved_on)
+            (*repaused)++;
+        if (!strcmp(status, "done"))
+            break;
+        harness_sleep_ms(50);
+    }
+    return st;
+}
+
+/* A bulk job that meets the full disk is reported paused while it waits, and finishes
+ * once space is back, every entry done. */
 static void job_on_full_disk(void)
 {
     enum { ENTRIES = 8 };
@@ -242,39 +329,41 @@ static void job_on_full_disk(void)
     http_resp_free(&r);
     int paused = 0;
     for (int i = 0; i < 1200 && !paused; i++) { /* until it runs into the full disk, <= 120 s */
-        size_t n;
-        char *log = read_file(D.log, &n);
-        paused = log && memmem(log, n, "\"job paused\"", 12) != NULL;
-        free(log);
+        paused = pause_lines() > 0;
         if (!paused)
             harness_sleep_ms(100);
     }
     CHECK(paused, "the job runs into the full disk and pauses (log: \"job paused\")");
     CHECK(http_get_status(&D, "/readyz") == 200, "a job on a full disk leaves the daemon serving");
-    http_do(&D, "GET", path, NULL, NULL, 0, &r);
-    j = resp_json(&r);
-    printf("  job on the full disk, paused: status %s, %lld done, %lld pending, %lld failed "
-           "(archive %zu bytes, %ld KB free)\n", json_string_value(json_object_get(j, "status")),
+    j = get_json(path);
+    printf("  job on the full disk, paused: status %s (%s), %lld done, %lld pending, %lld failed "
+           "(archive %zu bytes, %ld KB free)\n", field(j, "status"), field(j, "paused_reason"),
            json_integer_value(json_object_get(j, "done")), json_integer_value(json_object_get(j, "pending")),
            json_integer_value(json_object_get(j, "failed")), asize, free_bytes() / 1024);
+    long long done_before = json_integer_value(json_object_get(j, "done"));
     json_decref(j);
-    http_resp_free(&r);
-    unlink(filler);
-    json_t *st = NULL;
-    for (int i = 0; i < 3600; i++) { /* up to 180 s (sanitizer builds are slow) */
-        http_do(&D, "GET", path, NULL, NULL, 0, &r);
-        json_decref(st);
-        st = resp_json(&r);
-        http_resp_free(&r);
-        if (!strcmp(json_string_value(json_object_get(st, "status")) ?: "", "done"))
-            break;
+    char since[TIME_SIZE], since2[TIME_SIZE];
+    check_paused(path, "paused", since);
+    int lines = pause_lines();
+    for (int i = 0; i < 400 && pause_lines() == lines; i++) /* its retry, 5 s later */
         harness_sleep_ms(50);
-    }
+    CHECK(pause_lines() > lines, "the paused job is retried on the still-full disk");
+    j = get_json(path);
+    int progressed = json_integer_value(json_object_get(j, "done")) != done_before;
+    json_decref(j);
+    check_paused(path, "after a retry on the full disk", since2);
+    CHECK(progressed || !strcmp(since, since2), "a retry keeps the time it paused (%s, then %s)", since, since2);
+    unlink(filler);
+    int repaused;
+    json_t *st = wait_done(path, &repaused);
     char *text = json_dumps(st, JSON_COMPACT);
-    CHECK(!strcmp(json_string_value(json_object_get(st, "status")) ?: "", "done") &&
-              json_integer_value(json_object_get(st, "done")) == ENTRIES,
+    CHECK(!strcmp(field(st, "status"), "done") && json_integer_value(json_object_get(st, "done")) == ENTRIES,
           "the job finishes after space is freed, all %d entries enrolled: %.400s", ENTRIES,
           text ? text : "");
+    CHECK(st && json_is_null(json_object_get(st, "paused_reason")) && json_is_null(json_object_get(st, "paused_at")),
+          "a finished job has no pause: %.400s", text ? text : "");
+    CHECK(repaused == 0, "once it moves on with room, it is not reported paused again (%d times)", repaused);
+    CHECK(metric("swkdd_jobs_paused") == 0, "/metrics swkdd_jobs_paused 0 after it ends");
     free(text);
     json_decref(st);
     free(a);
