@@ -12,6 +12,9 @@
  * (back-pressure, shutdown): nothing was done or shown, and under overload the audit
  * must not add to the load.
  *
+ * The client is http_client: behind a --trusted-proxy the address the proxy forwarded,
+ * with the proxy (or why its X-Forwarded-For was refused) going into the row's detail.
+ *
  * If a read's row cannot be written (a full disk), the read is answered all the same —
  * the daemon keeps serving reads on a full disk — and the row goes to the log at error
  * level, whole, so the trail is kept there.
@@ -75,6 +78,8 @@ void request_audit_init(request_audit *ra, http_request *r, const char *action, 
         clean_text(case_number, ra->case_number, sizeof ra->case_number);
     ra->a.key_name = http_principal(r) ? http_principal(r) : "?";
     ra->a.client = http_client(r);
+    ra->a.proxy = http_proxy(r);
+    ra->a.forwarded = http_forwarded_refused(r);
     ra->a.request_id = http_request_id(r);
     ra->a.action = action;
     ra->a.case_number = ra->case_number[0] ? ra->case_number : NULL;

@@ -64,6 +64,13 @@ static const char USAGE[] =
     "                          own transaction)\n"
     "  --tls-cert FILE         serve HTTPS with this PEM certificate (chain) ...\n"
     "  --tls-key FILE          ... and this PEM private key\n"
+    "  --trusted-proxy ADDR    a reverse proxy (IPv4/IPv6 address or ADDR/BITS; repeatable\n"
+    "                          or a comma list): for requests from it the client is the\n"
+    "                          rightmost X-Forwarded-For entry that is not a trusted proxy,\n"
+    "                          audited with the proxy; the header is ignored from any other\n"
+    "                          peer, and a malformed one (not bare addresses, over 1 KB or 16\n"
+    "                          hops) leaves the proxy as the client. Connection limits still\n"
+    "                          count the TCP peer\n"
     "Access: every /v1 route needs \"Authorization: Bearer KEY\" (swkdd keys create) unless\n"
     "--allow-anonymous, which only a loopback --listen accepts; off loopback the database must\n"
     "hold a key. /healthz and /readyz are always open.\n";
@@ -118,10 +125,41 @@ static int parse_listen(const char *s, server_config *c)
     return 0;
 }
 
+static const cli_option *option_named(const cli_option *opts, const char *name, size_t len)
+{
+    for (const cli_option *o = opts; o->name; o++)
+        if (strlen(o->name) == len && !strncmp(o->name, name, len))
+            return o;
+    return NULL;
+}
+
+/* Every --trusted-proxy value, after cli_parse accepted argv (it keeps only the last of a
+ * repeated option): the values of the other options are skipped as cli_parse takes them. */
+static int trusted_proxies(int argc, char **argv, const cli_option *opts, server_config *c)
+{
+    for (int i = 1; i < argc && strcmp(argv[i], "--"); i++) {
+        if (strncmp(argv[i], "--", 2))
+            continue;
+        const char *name = argv[i] + 2, *eq = strchr(name, '=');
+        const cli_option *o = option_named(opts, name, eq ? (size_t)(eq - name) : strlen(name));
+        if (!o || o->kind == OPT_FLAG)
+            continue;
+        const char *value = eq ? eq + 1 : (i + 1 < argc ? argv[++i] : "");
+        char bad[128];
+        if (!strcmp(o->name, "trusted-proxy") &&
+            http_trusted_parse(&c->trusted_proxies, value, bad, sizeof bad) < 0) {
+            fprintf(stderr, "swkdd serve: --trusted-proxy '%.200s': %s\n%s", value,
+                    c->trusted_proxies.n == HTTP_TRUSTED_MAX ? "more than 32 proxies" : bad, USAGE);
+            return EXIT_USAGE;
+        }
+    }
+    return 0;
+}
+
 static int parse_args(int argc, char **argv, server_config *c)
 {
     const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
-    const char *tls_cert = NULL, *tls_key = NULL;
+    const char *tls_cert = NULL, *tls_key = NULL, *proxy = NULL;
     int quiet = 0, queue = 0, threads = 0;
     size_t upload_mb = 256, archive_mb = 4096, header_kb = c->max_header_bytes >> 10;
     size_t rate_kb = c->min_upload_rate >> 10, json_string_kb = c->json.max_string >> 10;
@@ -156,6 +194,7 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"audit-sync", OPT_FLAG, &c->audit_sync, 0, 1},
         {"tls-cert", OPT_STRING, &tls_cert, 0, 0},
         {"tls-key", OPT_STRING, &tls_key, 0, 0},
+        {"trusted-proxy", OPT_STRING, &proxy, 0, 0},
         {0},
     };
     char *pos[64];
@@ -171,6 +210,8 @@ static int parse_args(int argc, char **argv, server_config *c)
         fprintf(stderr, "swkdd serve: unexpected argument '%s'\n%s", pos[0], USAGE);
         return EXIT_USAGE;
     }
+    if (proxy && (rc = trusted_proxies(argc, argv, opts, c)))
+        return rc;
     if (listen && parse_listen(listen, c) < 0) {
         fprintf(stderr, "swkdd serve: --listen '%s' is not HOST:PORT\n%s", listen, USAGE);
         return EXIT_USAGE;
@@ -288,7 +329,8 @@ static int start(server *s, swkdd_error *e)
                       .request_timeout_s = s->cfg.request_timeout_s,
                       .min_upload_rate = s->cfg.min_upload_rate, .error_detail = error_detail,
                       .authorize = auth_authorize, .answering = auth_answering,
-                      .tls_cert_pem = s->tls_cert_pem, .tls_key_pem = s->tls_key_pem};
+                      .tls_cert_pem = s->tls_cert_pem, .tls_key_pem = s->tls_key_pem,
+                      .trusted_proxies = &s->cfg.trusted_proxies};
     if (!(s->http = http_start(&o, e)))
         return -1;
     if (s->cfg.port_file[0] && write_port_file(s->cfg.port_file, http_port(s->http)) < 0)

@@ -10,7 +10,8 @@
  * and frees it. The request's header fields are copied into the request object, so
  * that the handlers never need the connection (http_offline.c drives them without one);
  * their limits and text rules are in http_fields.c; slow clients are dropped by the guard
- * (http_guard.c).
+ * (http_guard.c); behind a trusted reverse proxy the client's address is the one the
+ * proxy forwarded (http_proxy.c).
  */
 #include "http_internal.h"
 
@@ -131,6 +132,7 @@ static void client_address(http_request *r)
     else if (sa->sa_family == AF_INET6)
         inet_ntop(AF_INET6, &((const struct sockaddr_in6 *)(const void *)sa)->sin6_addr,
                   r->client, sizeof r->client);
+    http_forwarded(r->hs, r, sa);
 }
 
 http_request *http_request_alloc(http_server *hs, const char *url, const char *method)
@@ -340,6 +342,10 @@ void http_request_finish(http_server *hs, http_request *r, int completed)
                               (json_int_t)r->resp_len, "client", r->client);
         if (f && r->log_fields)
             json_object_update(f, r->log_fields);
+        if (r->proxy[0])
+            json_object_set_new(f, "proxy", json_string(r->proxy));
+        if (r->forwarded_refused)
+            json_object_set_new(f, "forwarded_for", json_string(r->forwarded_refused));
         if (status == 0)
             json_object_set_new(f, "aborted", json_true());
         log_event(hs->opt.log, status >= 500 || status == 0 ? LOG_WARN : LOG_INFO, "request", f);

@@ -33,6 +33,22 @@ typedef struct {
     int role;            /* the least role a caller needs (0 = open; see authorize) */
 } http_route;
 
+/* The reverse proxies whose X-Forwarded-For is believed (http_proxy.c). */
+#define HTTP_TRUSTED_MAX 32
+typedef struct {
+    int family; /* AF_INET or AF_INET6 */
+    unsigned char addr[16];
+    int bits;   /* prefix length: 32 / 128 for one address */
+} http_trusted_net;
+typedef struct {
+    http_trusted_net net[HTTP_TRUSTED_MAX];
+    int n;
+} http_trusted;
+/* Adds a comma list of IPv4/IPv6 addresses or ADDR/BITS networks; -1 with a message
+ * naming the bad entry (at most 64 bytes of it) in bad when one is not, or the list is
+ * full (t->n == HTTP_TRUSTED_MAX). */
+int http_trusted_parse(http_trusted *t, const char *list, char *bad, size_t size);
+
 typedef struct {
     const char *host; /* numeric address or name; "127.0.0.1" */
     int port;         /* 0 = any free port (see http_port) */
@@ -65,6 +81,9 @@ typedef struct {
     /* HTTPS: the PEM text of the certificate (chain) and of its private key; NULL =
      * plain HTTP. */
     const char *tls_cert_pem, *tls_key_pem;
+    /* Peers whose X-Forwarded-For names the client (http_client); NULL = none, the
+     * header is ignored. */
+    const http_trusted *trusted_proxies;
 } http_options;
 
 http_server *http_start(const http_options *opt, swkdd_error *e);
@@ -85,7 +104,13 @@ int http_query_count(const http_request *r);
 const char *http_query_key(const http_request *r, int i);
 const char *http_query_value(const http_request *r, int i); /* "" for "?flag" */
 const char *http_body(const http_request *r, size_t *size);
-const char *http_client(const http_request *r);
+const char *http_client(const http_request *r); /* behind a trusted proxy: the address
+                                                  it forwarded */
+/* The trusted proxy the request came through when http_client is the address it
+ * forwarded, else NULL; and why a trusted proxy's X-Forwarded-For was not used ("too
+ * long", "too many hops", "malformed"; http_client is then the proxy), else NULL. */
+const char *http_proxy(const http_request *r);
+const char *http_forwarded_refused(const http_request *r);
 void *http_context(const http_request *r); /* http_options.ctx */
 const char *http_request_id(const http_request *r);
 double http_elapsed_ms(const http_request *r);

@@ -68,6 +68,8 @@ struct http_request {
     int deferred, done, suspended;
     double t0;
     char id[24], client[64];
+    char proxy[64];                /* the peer, when client is from its X-Forwarded-For */
+    const char *forwarded_refused; /* static text, see http_forwarded_refused */
 };
 
 /* Runs the answering callback (once): http.c and http_offline.c call it just before a
@@ -82,6 +84,8 @@ int http_request_add_header(http_request *r, const char *name, const char *value
 int http_request_add_query(http_request *r, const char *key, size_t key_size,
                            const char *value, size_t value_size); /* value NULL: "?flag" */
 int http_early_checks(http_server *hs, http_request *r); /* 1 = answered */
+/* http_proxy.c: replaces r->client by the address a trusted peer forwarded. */
+void http_forwarded(http_server *hs, http_request *r, const struct sockaddr *peer);
 /* http_fields.c: copying the fields from libmicrohttpd, and the checks on them (1 =
  * answered: 431 / 400). */
 void http_collect_fields(http_request *r, struct MHD_Connection *c);

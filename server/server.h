@@ -49,6 +49,7 @@ typedef struct {
     int audit_sync;           /* write each read's audit row before answering */
     char tls_cert[PATH_MAX];  /* PEM files for HTTPS ("" = plain HTTP) */
     char tls_key[PATH_MAX];
+    http_trusted trusted_proxies; /* whose X-Forwarded-For names the client */
 } server_config;
 
 void server_config_init(server_config *c);

@@ -3,13 +3,16 @@
  * right fields for every enrol, patch, delete, search, compare, export, bulk job
  * (create, each entry, cancel) and key change, refused attempts included; a deleted
  * skull keeps its trail; GET /v1/audit filters and pages; `swkdd audit` agrees; the
- * rows cannot be changed through the API nor with UPDATE/DELETE on the file.
+ * rows cannot be changed through the API nor with UPDATE/DELETE on the file. Behind
+ * --trusted-proxy the row names the address the proxy forwarded and the proxy, from any
+ * other peer X-Forwarded-For is ignored, and hostile values of it fall back to the peer.
  */
 #include <sqlite3.h>
 
 #include "archive_builder.h"
 #include "auth_helpers.h"
 #include "check.h"
+#include "raw_client.h"
 #include "sha256.h"
 
 static daemon_t D;
@@ -427,6 +430,101 @@ static void test_audit_sync(void)
     json_decref(after);
 }
 
+/* An export of B from source_ip (NULL = 127.0.0.1) carrying X-Forwarded-For xff over a
+ * raw socket; its audit row (new reference, NULL when none), found by its X-Request-Id. */
+static json_t *export_via(const char *source_ip, const char *xff)
+{
+    size_t cap = strlen(xff) + 1024;
+    char *req = malloc(cap), resp[4096], rid[32] = "";
+    int n = snprintf(req, cap, "GET /v1/skulls/%s/mesh HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer %s\r\n"
+                     "X-Forwarded-For: %s\r\nConnection: close\r\n\r\n", B, K_READER, xff);
+    int fd = raw_connect(D.port, source_ip);
+    if (fd >= 0) {
+        raw_send(fd, req, (size_t)n);
+        shutdown(fd, SHUT_WR);
+        raw_closed(fd, 10000, resp, sizeof resp);
+        close(fd);
+        const char *h = strcasestr(resp, "X-Request-Id: ");
+        if (h)
+            sscanf(h + 14, "%31[^\r\n]", rid);
+    }
+    free(req);
+    char q[200];
+    snprintf(q, sizeof q, "?action=export&target=%s&limit=1000", B);
+    json_t *rows = audit(q), *row = NULL, *r;
+    size_t i;
+    json_array_foreach(rows, i, r)
+        if (rid[0] && !strcmp(str(r, "request_id"), rid))
+            row = json_incref(r);
+    json_decref(rows);
+    return row;
+}
+
+/* The row's client, and its detail's proxy and forwarded_for ("" when absent). */
+static int forwarded_as(const char *source_ip, const char *xff, const char *client, const char *proxy,
+                        const char *refused)
+{
+    json_t *row = export_via(source_ip, xff);
+    json_t *detail = json_object_get(row, "detail");
+    int ok = row && !strcmp(str(row, "client"), client) && !strcmp(str(detail, "proxy"), proxy) &&
+             !strcmp(str(detail, "forwarded_for"), refused) && (json_is_object(detail) || (!*proxy && !*refused));
+    if (!ok) {
+        char *t = row ? json_dumps(row, JSON_COMPACT) : NULL;
+        fprintf(stderr, "X-Forwarded-For %.60s from %s: %s\n", xff, source_ip ? source_ip : "127.0.0.1",
+                t ? t : "no row");
+        free(t);
+    }
+    json_decref(row);
+    return ok;
+}
+
+static void test_trusted_proxy(void)
+{
+    char *out = NULL, cmd[1200];
+    snprintf(cmd, sizeof cmd, "%s serve --db %s --trusted-proxy 127.0.0.1,not-an-ip", D.bin, D.db);
+    int rc = run_capture(cmd, &out);
+    CHECK(rc == 2 && out && strstr(out, "not-an-ip"), "a bad --trusted-proxy is a usage error naming it: %d %s",
+          rc, out ? out : "");
+    free(out);
+    snprintf(cmd, sizeof cmd, "%s serve --db %s --trusted-proxy 10.0.0.0/33", D.bin, D.db);
+    CHECK(run_capture(cmd, NULL) == 2, "a prefix longer than the address is refused");
+
+    CHECK(daemon_stop(&D) == 0, "stop before --trusted-proxy");
+    const char *args[] = {"--quiet", "--audit-sync", "--trusted-proxy", "::1",
+                          "--trusted-proxy=127.0.0.1", NULL};
+    D.port = 0;
+    CHECK(daemon_start(&D, args) == 0, "restart with --trusted-proxy ::1 --trusted-proxy=127.0.0.1");
+    CHECK(forwarded_as(NULL, "203.0.113.7", "203.0.113.7", "127.0.0.1", ""),
+          "through the trusted proxy, the forwarded address is audited, with the proxy");
+    CHECK(forwarded_as(NULL, "spoofed, 198.51.100.4 ,127.0.0.1", "198.51.100.4", "127.0.0.1", ""),
+          "the rightmost untrusted hop, not what the client wrote to its left");
+    CHECK(forwarded_as(NULL, "2001:db8::7", "2001:db8::7", "127.0.0.1", ""), "an IPv6 client");
+    CHECK(forwarded_as("127.0.0.2", "203.0.113.7", "127.0.0.2", "", ""),
+          "from a peer that is not a trusted proxy the header is ignored");
+    char *lng = malloc(5001), *hops = malloc(40 * 9 + 1);
+    memset(lng, 'a', 5000);
+    lng[5000] = 0;
+    hops[0] = 0;
+    for (int i = 0; i < 40; i++)
+        strcat(hops, i ? ",1.2.3.4" : "1.2.3.4");
+    const char *malformed[] = {"garbage", "203.0.113.7:443", "[2001:db8::1]", "203.0.113.7,,", "999.1.1.1",
+                               "203.0.113.7, <script>"};
+    for (size_t i = 0; i < sizeof malformed / sizeof malformed[0]; i++)
+        CHECK(forwarded_as(NULL, malformed[i], "127.0.0.1", "", "malformed"),
+              "a malformed X-Forwarded-For (%s) leaves the proxy as the client", malformed[i]);
+    CHECK(forwarded_as(NULL, lng, "127.0.0.1", "", "too long"), "an overlong one is not used nor recorded");
+    CHECK(forwarded_as(NULL, hops, "127.0.0.1", "", "too many hops"), "nor one of 40 hops");
+    free(lng);
+    free(hops);
+
+    CHECK(daemon_stop(&D) == 0, "stop after --trusted-proxy");
+    const char *plain[] = {"--quiet", "--audit-sync", NULL};
+    D.port = 0;
+    CHECK(daemon_start(&D, plain) == 0, "restart without --trusted-proxy");
+    CHECK(forwarded_as(NULL, "203.0.113.7", "127.0.0.1", "", ""),
+          "without --trusted-proxy the header is ignored and the peer is audited");
+}
+
 static long status_of_get(const char *key, const char *path)
 {
     http_resp r;
@@ -457,6 +555,7 @@ int main(void)
     test_keys_and_filters();
     test_append_only();
     test_audit_sync();
+    test_trusted_proxy();
     CHECK(daemon_stop(&D) == 0, "clean stop");
     if (check_failed)
         daemon_dump_log(&D);
