@@ -431,7 +431,8 @@ static void test_audit_sync(void)
 }
 
 /* An export of B from source_ip (NULL = 127.0.0.1) carrying X-Forwarded-For xff over a
- * raw socket; its audit row (new reference, NULL when none), found by its X-Request-Id. */
+ * raw socket; its audit row (new reference, NULL when none), found by its X-Request-Id
+ * (the daemon runs with --audit-sync, so the row is in before the answer). */
 static json_t *export_via(const char *source_ip, const char *xff)
 {
     size_t cap = strlen(xff) + 1024;
@@ -454,8 +455,10 @@ static json_t *export_via(const char *source_ip, const char *xff)
     json_t *rows = audit(q), *row = NULL, *r;
     size_t i;
     json_array_foreach(rows, i, r)
-        if (rid[0] && !strcmp(str(r, "request_id"), rid))
+        if (rid[0] && !strcmp(str(r, "request_id"), rid)) { /* the newest: ids restart with the daemon */
+            json_decref(row);
             row = json_incref(r);
+        }
     json_decref(rows);
     return row;
 }
