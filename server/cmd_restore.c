@@ -33,12 +33,12 @@
 
 static const char USAGE[] =
     "usage: swkdd restore --db PATH --from FILE [--force]\n"
-    "Appends a 'restore' row (by local:USER) to the restored database's audit log, naming\n"
-    "the backup (path, size, SHA-256) and the audit heads of the backup and of the database\n"
-    "it replaces; a backup of an older schema is migrated first.\n"
     "  --db PATH     the database to restore (stop the daemon using it first)\n"
     "  --from FILE   a backup written by swkdd backup\n"
     "  --force       replace an existing database; it is kept as PATH.replaced-TIME\n"
+    "The restore appends a 'restore' row (by local:USER) to the restored database's audit\n"
+    "log, naming the backup (path, size, SHA-256) and the audit heads of the backup and of\n"
+    "the database it replaces; a backup of an older schema is migrated first.\n"
     "Exit codes: 0 done, 1 failure (PATH in use or exists without --force, ...),\n"
     "2 usage error, 3 FILE is missing, not a swkdd database, damaged, or too new.\n";
 

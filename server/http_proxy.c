@@ -67,9 +67,15 @@ static int trusted(const http_trusted *t, int family, const unsigned char *a)
     return 0;
 }
 
-/* One "ADDR" or "ADDR/BITS" (n bytes) onto the list. */
+/* One "ADDR" or "ADDR/BITS" (n bytes, blanks around it allowed) onto the list. */
 static int add_net(http_trusted *t, const char *s, size_t n)
 {
+    while (n && (*s == ' ' || *s == '\t')) {
+        s++;
+        n--;
+    }
+    while (n && (s[n - 1] == ' ' || s[n - 1] == '\t'))
+        n--;
     const char *slash = memchr(s, '/', n);
     size_t alen = slash ? (size_t)(slash - s) : n;
     http_trusted_net net;
@@ -96,6 +102,7 @@ int http_trusted_parse(http_trusted *t, const char *list, char *bad, size_t size
 {
     const char *p = list;
     for (;;) {
+        p += strspn(p, " \t");
         size_t n = strcspn(p, ",");
         if (add_net(t, p, n) < 0) {
             snprintf(bad, size, "'%.*s' is not an IPv4 or IPv6 address or ADDR/BITS",
