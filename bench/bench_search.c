@@ -6,7 +6,8 @@
  * port and measures: the server-side median of search by id over 100,000 records (the
  * response's took_ms: request parsing, the exact scan, the JSON answer), requests per
  * second with 8 concurrent keep-alive clients, and the start-up time (spawn to /readyz
- * = 200) with 1,000,000 records. Prints a table against the targets of issue 3.
+ * = 200) with 1,000,000 records, the median of three starts. Prints a table against the
+ * targets of issue 3.
  *
  * usage: bench_search [SWKDD_BINARY]   (default $SWKDD_BIN or build/swkdd)
  * BENCH_QUICK=1 skips the million-record start-up (it needs ~2 GB of disk and a minute
@@ -166,6 +167,12 @@ static double start_daemon(const char *bin, const char *db, const char *dir, dae
         nanosleep(&ts, NULL);
     }
     return -1;
+}
+
+static double median3(const double v[3])
+{
+    double a = v[0], b = v[1], c = v[2];
+    return a > b ? (b > c ? b : a > c ? c : a) : (a > c ? a : b > c ? c : b);
 }
 
 static void stop_daemon(daemon_proc *d)
@@ -350,7 +357,8 @@ int main(int argc, char **argv)
     stop_daemon(&d);
     double brute = brute_force_ms(SMALL);
 
-    double start_large = NAN;
+    double start_large = NAN, starts_large[3] = {NAN, NAN, NAN};
+    int nstarts = 0;
     if (!quick) {
         t0 = now_ms();
         static char none[1][SKULL_ID_SIZE];
@@ -358,9 +366,17 @@ int main(int argc, char **argv)
             printf("  built %d records in %.1f s\n", LARGE, (now_ms() - t0) / 1000);
             fflush(stdout);
             sync(); /* measure a start from a database at rest, not one still being written back */
-            start_large = start_daemon(bin, db_large, dir, &d);
-            if (start_large >= 0)
+            /* The first start meets whatever the build left in the page cache; two more
+             * restarts show what a routine restart costs. Median of the three. */
+            for (int i = 0; i < 3; i++) {
+                starts_large[i] = start_daemon(bin, db_large, dir, &d);
+                if (starts_large[i] < 0)
+                    break;
                 stop_daemon(&d);
+                nstarts = i + 1;
+            }
+            if (nstarts == 3)
+                start_large = median3(starts_large);
         }
     }
     printf("\n  %-52s %14s %12s\n", "", "measured", "target");
@@ -374,7 +390,12 @@ int main(int argc, char **argv)
     if (quick)
         printf("  %-52s %14s %12s\n", "start-up with 1,000,000 enrolled", "(skipped)", "<= 5 s");
     else
-        printf("  %-52s %12.2f s %12s\n", "start-up with 1,000,000 enrolled (spawn to ready)", start_large / 1000, "<= 5 s");
+    {
+        printf("  %-52s %12.2f s %12s\n", "start-up with 1,000,000 enrolled (median of 3)",
+               start_large / 1000, "<= 5 s");
+        printf("    starts: %.2f s (first, after the build), %.2f s, %.2f s\n",
+               starts_large[0] / 1000, starts_large[1] / 1000, starts_large[2] / 1000);
+    }
     printf("  %-52s %11.3f ms\n", "for reference: one brute-force scan, no bound", brute);
     printf("  errors: %d (latency run), %d (throughput run)\n", errors, terr);
     char cmd[400];

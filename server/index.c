@@ -10,7 +10,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 
 #include "internal.h"
 
@@ -143,17 +142,6 @@ size_t skull_index_count(skull_index *ix)
     return n;
 }
 
-/* Large matrices on transparent huge pages where the kernel allows it (madvise mode):
- * loading a million rows touches 1.7 GB, and 4 KB page faults would be a fifth of the
- * start-up time. Advice only; failure changes nothing. */
-static void advise_huge(void *p, size_t bytes)
-{
-    const uintptr_t huge = (uintptr_t)2 << 20;
-    uintptr_t lo = ((uintptr_t)p + huge - 1) & ~(huge - 1), hi = ((uintptr_t)p + bytes) & ~(huge - 1);
-    if (hi > lo)
-        madvise((void *)lo, hi - lo, MADV_HUGEPAGE);
-}
-
 int index_grow(skull_index *ix, size_t cap, swkdd_error *e)
 {
     if (cap <= ix->cap)
@@ -174,7 +162,6 @@ int index_grow(skull_index *ix, size_t cap, swkdd_error *e)
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
         REGROW(ix->vec[v], (size_t)ix->bins);
         REGROW(ix->blk[v], (size_t)ix->blocks);
-        advise_huge(ix->vec[v], cap * (size_t)ix->bins * sizeof(double));
         /* the bound kernel reads whole tiles: keep the unused tail defined */
         memset(ix->blk[v] + ix->cap * (size_t)ix->blocks, 0,
                (cap - ix->cap) * (size_t)ix->blocks * sizeof(float));
