@@ -58,6 +58,21 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
     return 0;
 }
 
+/* The enums' names, indexed by value: one lookup serves all three. */
+static const char *const laplacian_names[] = {"cotan", "intrinsic"};
+static const char *const cdf_range_names[] = {"zero", "min"};
+static const char *const variant_names[SWKDD_VARIANT_COUNT] = {"swkdd", "wkdd_cdf",
+                                                               "wkdd_svd"};
+#define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
+
+static int index_of_name(const char *const names[], int count, const char *name)
+{
+    for (int i = 0; name && i < count; i++)
+        if (!strcasecmp(name, names[i]))
+            return i;
+    return -1;
+}
+
 const char *swkdd_laplacian_name(swkdd_laplacian l)
 {
     return l == SWKDD_LAPLACIAN_INTRINSIC ? "intrinsic" : "cotan";
@@ -65,12 +80,10 @@ const char *swkdd_laplacian_name(swkdd_laplacian l)
 
 int swkdd_laplacian_from_name(const char *name, swkdd_laplacian *out)
 {
-    if (name && !strcasecmp(name, "cotan"))
-        *out = SWKDD_LAPLACIAN_COTAN;
-    else if (name && !strcasecmp(name, "intrinsic"))
-        *out = SWKDD_LAPLACIAN_INTRINSIC;
-    else
+    int i = index_of_name(laplacian_names, COUNT(laplacian_names), name);
+    if (i < 0)
         return -1;
+    *out = (swkdd_laplacian)i;
     return 0;
 }
 
@@ -81,17 +94,12 @@ const char *swkdd_cdf_range_name(swkdd_cdf_range r)
 
 int swkdd_cdf_range_from_name(const char *name, swkdd_cdf_range *out)
 {
-    if (name && !strcasecmp(name, "zero"))
-        *out = SWKDD_CDF_RANGE_ZERO;
-    else if (name && !strcasecmp(name, "min"))
-        *out = SWKDD_CDF_RANGE_MIN;
-    else
+    int i = index_of_name(cdf_range_names, COUNT(cdf_range_names), name);
+    if (i < 0)
         return -1;
+    *out = (swkdd_cdf_range)i;
     return 0;
 }
-
-static const char *const variant_names[SWKDD_VARIANT_COUNT] = {"swkdd", "wkdd_cdf",
-                                                               "wkdd_svd"};
 
 const char *swkdd_variant_name(swkdd_variant v)
 {
@@ -100,11 +108,9 @@ const char *swkdd_variant_name(swkdd_variant v)
 
 int swkdd_variant_from_name(const char *name, swkdd_variant *out)
 {
-    for (int i = 0; name && i < SWKDD_VARIANT_COUNT; i++) {
-        if (!strcasecmp(name, variant_names[i])) {
-            *out = (swkdd_variant)i;
-            return 0;
-        }
-    }
-    return -1;
+    int i = index_of_name(variant_names, SWKDD_VARIANT_COUNT, name);
+    if (i < 0)
+        return -1;
+    *out = (swkdd_variant)i;
+    return 0;
 }
