@@ -24,6 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/random.h>
 #include <unistd.h>
 
 #include "apperr.h"
@@ -153,7 +154,8 @@ http_request *http_request_alloc(http_server *hs, const char *url, const char *m
     }
     r->t0 = wall_ms();
     snprintf(r->method, sizeof r->method, "%s", method);
-    snprintf(r->id, sizeof r->id, "rq%llx", (unsigned long long)atomic_fetch_add(&hs->seq, 1));
+    snprintf(r->id, sizeof r->id, "%s-%llx", hs->boot,
+             (unsigned long long)atomic_fetch_add(&hs->seq, 1));
     r->header_bytes = strlen(method) + strlen(url) + 11; /* " HTTP/1.1\r\n" */
     pthread_mutex_init(&r->mu, NULL);
     pthread_cond_init(&r->cv, NULL);
@@ -407,6 +409,24 @@ static int resolve(const char *host, int port, struct sockaddr_storage *ss, int 
     return 0;
 }
 
+/* "rq" and six characters of getrandom (Crockford base 32). */
+static void boot_tag(char out[9])
+{
+    static const char digits[] = "0123456789abcdefghjkmnpqrstvwxyz";
+    unsigned char rnd[6];
+    size_t got = 0;
+    while (got < sizeof rnd) {
+        ssize_t n = getrandom(rnd + got, sizeof rnd - got, 0);
+        if (n > 0)
+            got += (size_t)n;
+    }
+    out[0] = 'r';
+    out[1] = 'q';
+    for (int i = 0; i < 6; i++)
+        out[2 + i] = digits[rnd[i] & 31];
+    out[8] = 0;
+}
+
 http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
 {
     http_server *hs = calloc(1, sizeof *hs);
@@ -415,6 +435,7 @@ http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
         return NULL;
     }
     hs->opt = *opt;
+    boot_tag(hs->boot);
     if (!hs->opt.max_header_bytes)
         hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;
     if (!hs->opt.max_headers)

@@ -24,6 +24,10 @@ struct http_server {
     atomic_int inflight;
     atomic_int quiescing; /* set at shutdown: new requests get 503 (see http_quiesce) */
     atomic_ullong seq;
+    /* "rq" and six random characters, drawn when the server is made: request ids are
+     * BOOT-SEQ, so an id in the audit log or the request log names one request even
+     * across restarts, when SEQ starts again at 0 */
+    char boot[9];
     int port;
     http_guard *guard;
     /* libmicrohttpd's messages, at most HTTP_MHD_LOG_PER_S a second (a connection flood
@@ -67,7 +71,7 @@ struct http_request {
     pthread_cond_t cv; /* offline: signalled by http_complete */
     int deferred, done, suspended;
     double t0;
-    char id[24], client[64];
+    char id[32], client[64];
     char proxy[64];                /* the peer, when client is from its X-Forwarded-For */
     const char *forwarded_refused; /* static text, see http_forwarded_refused */
 };

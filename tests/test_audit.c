@@ -455,7 +455,7 @@ static json_t *export_via(const char *source_ip, const char *xff)
     json_t *rows = audit(q), *row = NULL, *r;
     size_t i;
     json_array_foreach(rows, i, r)
-        if (rid[0] && !strcmp(str(r, "request_id"), rid)) { /* the newest: ids restart with the daemon */
+        if (rid[0] && !strcmp(str(r, "request_id"), rid)) { /* one row: ids carry a boot tag */
             json_decref(row);
             row = json_incref(r);
         }
@@ -536,6 +536,33 @@ static long status_of_get(const char *key, const char *path)
     return s;
 }
 
+/* By now the daemon has been restarted three times (--audit-sync, --trusted-proxy and
+ * back), each time counting requests from 0 again: every request id in the log must still
+ * name one request, "rq" + six characters of the daemon's boot tag + "-" + hex. */
+static void test_request_ids_unique(void)
+{
+    json_t *rows = audit("");
+    size_t i, n = 0, dup = 0, bad = 0;
+    json_t *seen = json_object(), *r;
+    json_array_foreach(rows, i, r) {
+        const char *id = str(r, "request_id");
+        if (!id[0])
+            continue; /* command-line rows have none */
+        n++;
+        char boot[7], seq[20], extra;
+        if (strlen(id) > 30 || sscanf(id, "rq%6[0-9a-z]-%19[0-9a-f]%c", boot, seq, &extra) != 2 ||
+            strlen(boot) != 6)
+            bad++;
+        if (json_object_get(seen, id))
+            dup++;
+        json_object_set_new(seen, id, json_true());
+    }
+    CHECK(n > 20 && bad == 0, "%zu request ids, %zu not of the form rqBOOT-SEQ", n, bad);
+    CHECK(dup == 0, "request ids unique across 4 daemon starts (%zu repeated)", dup);
+    json_decref(seen);
+    json_decref(rows);
+}
+
 int main(void)
 {
     if (daemon_init(&D, "audit") < 0) {
@@ -559,6 +586,7 @@ int main(void)
     test_append_only();
     test_audit_sync();
     test_trusted_proxy();
+    test_request_ids_unique();
     CHECK(daemon_stop(&D) == 0, "clean stop");
     if (check_failed)
         daemon_dump_log(&D);
