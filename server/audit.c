@@ -145,7 +145,8 @@ int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
 {
     sqlite3_stmt *st = store_stmt(
         w, SLOT_AUDIT_JOB,
-        "SELECT j.id, a.key_name, a.client, a.case_number FROM jobs j LEFT JOIN audit a ON a.id = "
+        "SELECT j.id, a.key_name, a.client, a.case_number, a.detail FROM jobs j LEFT JOIN audit a "
+        "ON a.id = "
         "(SELECT min(t.audit) FROM audit_targets t JOIN audit x ON x.id = t.audit "
         " WHERE t.target = j.id AND x.action = 'job_create') WHERE j.pk = ?", e);
     if (!st)
@@ -162,11 +163,16 @@ int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
     snprintf(key, sizeof key, "%s", k ? (const char *)k : "unknown"); /* a job older than 002 */
     snprintf(client, sizeof client, "%s", c ? (const char *)c : "?");
     snprintf(case_number, sizeof case_number, "%s", cn ? (const char *)cn : "");
+    /* the job's creator came through a proxy: its entries say so too */
+    const char *dt = (const char *)sqlite3_column_text(st, 4);
+    json_t *detail = dt ? json_loads(dt, 0, NULL) : NULL;
     sqlite3_reset(st);
     audit_entry a = {.key_name = key, .client = client, .action = "enrol",
                      .case_number = case_number, .status = 201, .targets = {job}, .ntargets = 1,
-                     .mesh_sha256 = mesh_sha256};
-    return audit_write(w, &a, skull_id, e);
+                     .mesh_sha256 = mesh_sha256, .detail = detail};
+    int rc = audit_write(w, &a, skull_id, e);
+    json_decref(detail);
+    return rc;
 }
 
 int audit_append(store *s, const audit_entry *a, swkdd_error *e)

@@ -225,22 +225,27 @@ static void test_skull_actions(void)
     json_decref(rows);
 }
 
-static void test_jobs(void)
+/* A bulk job of one mesh, created as the writer (with an X-Forwarded-For header when
+ * xff is given), run to its end; its id in job. */
+static void run_job(const char *file, const char *xff, char job[64])
 {
     size_t n;
-    char *mesh = slurp("openforge_skull_c.stl", &n);
-    arc_entry en[] = {{"c.stl", mesh, n, 0}};
+    char *mesh = slurp(file, &n);
+    arc_entry en[] = {{"skull.stl", mesh, n, 0}};
     size_t size;
     char *arc = arc_build(en, 1, 0, &size);
     free(mesh);
     struct curl_slist *h = NULL;
     http_resp r;
-    char auth[200];
+    char auth[200], fwd[200];
     snprintf(auth, sizeof auth, "Authorization: Bearer %s", K_WRITER);
+    snprintf(fwd, sizeof fwd, "X-Forwarded-For: %s", xff ? xff : "");
     CURL *c = harness_handle(&D, "POST", "/v1/jobs", &r, &h);
     h = curl_slist_append(h, auth);
     h = curl_slist_append(h, "Content-Type: application/gzip");
     h = curl_slist_append(h, "X-Case-Number: CASE-JOB");
+    if (xff)
+        h = curl_slist_append(h, fwd);
     curl_easy_setopt(c, CURLOPT_POSTFIELDS, arc);
     curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)size);
     curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
@@ -249,11 +254,11 @@ static void test_jobs(void)
     curl_easy_cleanup(c);
     curl_slist_free_all(h);
     json_t *j = resp_json(&r);
-    char job[64];
-    snprintf(job, sizeof job, "%s", str(j, "id"));
+    snprintf(job, 64, "%s", str(j, "id"));
     CHECK(r.status == 202 && job[0], "job created: %ld", r.status);
     json_decref(j);
     http_resp_free(&r);
+    free(arc);
     char path[200];
     snprintf(path, sizeof path, "/v1/jobs/%s", job);
     int done = 0;
@@ -264,7 +269,15 @@ static void test_jobs(void)
         if (!done)
             harness_sleep_ms(50);
     }
-    CHECK(done, "the job finished");
+    CHECK(done, "the job %s finished", job);
+}
+
+static void test_jobs(void)
+{
+    char job[64], path[200];
+    http_resp r;
+    run_job("openforge_skull_c.stl", NULL, job);
+    snprintf(path, sizeof path, "/v1/jobs/%s", job);
     json_t *rows = NULL, *row = last_row(&rows, "job_create", job);
     CHECK(row && !strcmp(str(row, "key"), "writer") && !strcmp(str(row, "case_number"), "CASE-JOB") &&
               json_integer_value(json_object_get(row, "status")) == 202, "the job_create row");
@@ -281,7 +294,6 @@ static void test_jobs(void)
     row = last_row(&rows, "job_cancel", job);
     CHECK(row && !strcmp(str(row, "key"), "writer"), "the job_cancel row");
     json_decref(rows);
-    free(arc);
 }
 
 static void test_keys_and_filters(void)
@@ -519,6 +531,16 @@ static void test_trusted_proxy(void)
     CHECK(forwarded_as(NULL, hops, "127.0.0.1", "", "too many hops"), "nor one of 40 hops");
     free(lng);
     free(hops);
+    char job[64];
+    run_job("openforge_skull_e.stl", "203.0.113.8", job);
+    json_t *rows = NULL, *row = last_row(&rows, "enrol", job);
+    char *dump = row ? json_dumps(row, JSON_COMPACT) : NULL;
+    CHECK(row && !strcmp(str(row, "client"), "203.0.113.8") &&
+              !strcmp(str(json_object_get(row, "detail"), "proxy"), "127.0.0.1"),
+          "a job created through the proxy: its enrolments carry the client and the proxy: %s",
+          dump ? dump : "none");
+    free(dump);
+    json_decref(rows);
 
     CHECK(daemon_stop(&D) == 0, "stop after --trusted-proxy");
     const char *plain[] = {"--quiet", "--audit-sync", NULL};
