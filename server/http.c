@@ -14,6 +14,7 @@
  * proxy forwarded (http_proxy.c).
  */
 #include "http_internal.h"
+#include "record.h"
 
 #include <arpa/inet.h>
 #include <microhttpd.h>
@@ -24,7 +25,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/random.h>
 #include <unistd.h>
 
 #include "apperr.h"
@@ -409,24 +409,6 @@ static int resolve(const char *host, int port, struct sockaddr_storage *ss, int 
     return 0;
 }
 
-/* "rq" and six characters of getrandom (Crockford base 32). */
-static void boot_tag(char out[9])
-{
-    static const char digits[] = "0123456789abcdefghjkmnpqrstvwxyz";
-    unsigned char rnd[6];
-    size_t got = 0;
-    while (got < sizeof rnd) {
-        ssize_t n = getrandom(rnd + got, sizeof rnd - got, 0);
-        if (n > 0)
-            got += (size_t)n;
-    }
-    out[0] = 'r';
-    out[1] = 'q';
-    for (int i = 0; i < 6; i++)
-        out[2 + i] = digits[rnd[i] & 31];
-    out[8] = 0;
-}
-
 http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
 {
     http_server *hs = calloc(1, sizeof *hs);
@@ -435,7 +417,7 @@ http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
         return NULL;
     }
     hs->opt = *opt;
-    boot_tag(hs->boot);
+    make_id("rq", hs->boot, sizeof hs->boot); /* rq + six random characters */
     if (!hs->opt.max_header_bytes)
         hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;
     if (!hs->opt.max_headers)
