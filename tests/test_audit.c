@@ -77,27 +77,39 @@ static json_t *await_row(json_t **rows, const char *action, const char *target, 
     return row;
 }
 
+/* POST body as key, with up to two extra header lines (NULL for none); the answer in r. */
+static void post_as(const char *key, const char *path, const char *content_type,
+                    const void *body, size_t n, const char *extra1, const char *extra2,
+                    http_resp *r)
+{
+    struct curl_slist *h = NULL;
+    char auth[200], type[200];
+    snprintf(auth, sizeof auth, "Authorization: Bearer %s", key);
+    snprintf(type, sizeof type, "Content-Type: %s", content_type);
+    CURL *c = harness_handle(&D, "POST", path, r, &h);
+    h = curl_slist_append(h, auth);
+    h = curl_slist_append(h, type);
+    if (extra1)
+        h = curl_slist_append(h, extra1);
+    if (extra2)
+        h = curl_slist_append(h, extra2);
+    curl_easy_setopt(c, CURLOPT_POSTFIELDS, body);
+    curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)n);
+    curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
+    if (curl_easy_perform(c) == CURLE_OK)
+        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r->status);
+    curl_easy_cleanup(c);
+    curl_slist_free_all(h);
+}
+
 static char *enrol(const char *key, const char *file, const char *case_header, long *status)
 {
     size_t n;
     char *mesh = slurp(file, &n);
-    struct curl_slist *h = NULL;
     http_resp r;
-    char auth[200], path[300];
+    char path[300];
     snprintf(path, sizeof path, "/v1/skulls?label=%s", file);
-    snprintf(auth, sizeof auth, "Authorization: Bearer %s", key);
-    CURL *c = harness_handle(&D, "POST", path, &r, &h);
-    h = curl_slist_append(h, auth);
-    h = curl_slist_append(h, "Content-Type: application/octet-stream");
-    if (case_header)
-        h = curl_slist_append(h, case_header);
-    curl_easy_setopt(c, CURLOPT_POSTFIELDS, mesh);
-    curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)n);
-    curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
-    if (curl_easy_perform(c) == CURLE_OK)
-        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r.status);
-    curl_easy_cleanup(c);
-    curl_slist_free_all(h);
+    post_as(key, path, "application/octet-stream", mesh, n, case_header, NULL, &r);
     free(mesh);
     json_t *j = resp_json(&r);
     char *id = json_string_value(json_object_get(j, "id")) ? strdup(str(j, "id")) : NULL;
@@ -235,24 +247,11 @@ static void run_job(const char *file, const char *xff, char job[64])
     size_t size;
     char *arc = arc_build(en, 1, 0, &size);
     free(mesh);
-    struct curl_slist *h = NULL;
     http_resp r;
-    char auth[200], fwd[200];
-    snprintf(auth, sizeof auth, "Authorization: Bearer %s", K_WRITER);
+    char fwd[200];
     snprintf(fwd, sizeof fwd, "X-Forwarded-For: %s", xff ? xff : "");
-    CURL *c = harness_handle(&D, "POST", "/v1/jobs", &r, &h);
-    h = curl_slist_append(h, auth);
-    h = curl_slist_append(h, "Content-Type: application/gzip");
-    h = curl_slist_append(h, "X-Case-Number: CASE-JOB");
-    if (xff)
-        h = curl_slist_append(h, fwd);
-    curl_easy_setopt(c, CURLOPT_POSTFIELDS, arc);
-    curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)size);
-    curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
-    if (curl_easy_perform(c) == CURLE_OK)
-        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &r.status);
-    curl_easy_cleanup(c);
-    curl_slist_free_all(h);
+    post_as(K_WRITER, "/v1/jobs", "application/gzip", arc, size, "X-Case-Number: CASE-JOB",
+            xff ? fwd : NULL, &r);
     json_t *j = resp_json(&r);
     snprintf(job, 64, "%s", str(j, "id"));
     CHECK(r.status == 202 && job[0], "job created: %ld", r.status);
