@@ -322,4 +322,16 @@ static inline void meshgen_jitter(swkdd_mesh *m, double amount, uint64_t seed)
         x[i] += amount * (2.0 * meshgen_random(&seed) - 1.0);
 }
 
+/* An icosphere of the given subdivisions, jittered by 0.02 with seed, as the bytes of an
+ * ASCII OBJ (malloc'ed; its length in *size): a distinct valid mesh per seed for uploads. */
+static inline char *meshgen_sphere_obj(int subdivisions, uint64_t seed, size_t *size)
+{
+    swkdd_mesh *m = meshgen_icosphere(subdivisions);
+    meshgen_jitter(m, 0.02, seed);
+    char *out = NULL;
+    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
+    swkdd_mesh_free(m);
+    return out;
+}
+
 #endif

@@ -127,12 +127,7 @@ static inline char *soak_mesh_bytes(const soak *s, int kind, uint64_t seed, size
         *size = s->skull_size;
         return b;
     }
-    swkdd_mesh *m = meshgen_icosphere(3);
-    meshgen_jitter(m, 0.02, seed);
-    char *out = NULL;
-    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
-    swkdd_mesh_free(m);
-    return out;
+    return meshgen_sphere_obj(3, seed, size);
 }
 
 /* The label a record must have after `patches` acknowledged PATCHes. */

@@ -69,4 +69,11 @@ static inline swkdd_descriptor *synth_descriptor(uint64_t *seed)
                                        NULL, NULL);
 }
 
+/* The synthetic descriptor of a seed: distinct seeds give distinct descriptors. */
+static inline swkdd_descriptor *synth_descriptor_of(uint64_t seed)
+{
+    uint64_t s = 2 * seed + 1; /* xorshift needs a non-zero state; distinct seeds stay distinct */
+    return synth_descriptor(&s);
+}
+
 #endif

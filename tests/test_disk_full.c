@@ -94,25 +94,9 @@ static void fill(long leave)
     }
 }
 
-static char *sphere_obj(uint64_t seed, int subdiv, size_t *size)
-{
-    swkdd_mesh *m = meshgen_icosphere(subdiv);
-    meshgen_jitter(m, 0.02, seed);
-    char *out = NULL;
-    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
-    swkdd_mesh_free(m);
-    return out;
-}
-
-static swkdd_descriptor *descriptor_of(uint64_t seed)
-{
-    uint64_t s = 2 * seed + 1; /* xorshift needs a non-zero state; distinct seeds stay distinct */
-    return synth_descriptor(&s);
-}
-
 static char *descriptor_body(uint64_t seed, int as_query)
 {
-    swkdd_descriptor *d = descriptor_of(seed);
+    swkdd_descriptor *d = synth_descriptor_of(seed);
     json_t *o = descriptor_to_json(d, NULL, NULL, 0);
     swkdd_descriptor_free(d);
     if (as_query)
@@ -143,7 +127,7 @@ static long enrol_descriptor(uint64_t seed, char id[SKULL_ID_SIZE], http_resp *r
 static long enrol_mesh(uint64_t seed, char id[SKULL_ID_SIZE], http_resp *r)
 {
     size_t n;
-    char *body = sphere_obj(seed, 3, &n);
+    char *body = meshgen_sphere_obj(3, seed, &n);
     http_do(&D, "POST", "/v1/skulls?name=s.obj", "model/obj", body, n, r);
     free(body);
     json_t *j = resp_json(r);
@@ -168,7 +152,7 @@ static void check_reads(const char *when)
         http_resp_free(&r);
         if (i >= BASE_DESC) {
             size_t n;
-            char *bytes = sphere_obj(100 + (uint64_t)i, 3, &n);
+            char *bytes = meshgen_sphere_obj(3, 100 + (uint64_t)i, &n);
             snprintf(path, sizeof path, "/v1/skulls/%s/mesh", base_id[i]);
             http_do(&D, "GET", path, NULL, NULL, 0, &r);
             CHECK(r.status == 200 && r.len == n && !memcmp(r.body, bytes, n),
@@ -313,7 +297,7 @@ static void job_on_full_disk(void)
     char *b[ENTRIES], names[ENTRIES][24];
     size_t s[ENTRIES], asize;
     for (int i = 0; i < ENTRIES; i++) {
-        b[i] = sphere_obj(7000 + (uint64_t)i, 4, &s[i]);
+        b[i] = meshgen_sphere_obj(4, 7000 + (uint64_t)i, &s[i]);
         snprintf(names[i], sizeof names[i], "e%02d.obj", i);
         en[i] = (arc_entry){names[i], b[i], s[i], 0};
     }

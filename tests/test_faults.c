@@ -42,25 +42,9 @@ static int nunacked;
 static char jobs[MAX_JOBS][64];
 static int njobs;
 
-static char *sphere_obj(uint64_t seed, int subdiv, size_t *size)
-{
-    swkdd_mesh *m = meshgen_icosphere(subdiv);
-    meshgen_jitter(m, 0.02, seed);
-    char *out = NULL;
-    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
-    swkdd_mesh_free(m);
-    return out;
-}
-
-static swkdd_descriptor *descriptor_of(uint64_t seed)
-{
-    uint64_t s = 2 * seed + 1; /* xorshift needs a non-zero state; distinct seeds stay distinct */
-    return synth_descriptor(&s);
-}
-
 static char *descriptor_body(uint64_t seed, size_t *size)
 {
-    swkdd_descriptor *d = descriptor_of(seed);
+    swkdd_descriptor *d = synth_descriptor_of(seed);
     json_t *o = descriptor_to_json(d, NULL, NULL, 0);
     swkdd_descriptor_free(d);
     char *text = json_dumps(o, JSON_COMPACT);
@@ -76,7 +60,7 @@ static char *job_archive(int job, size_t *size)
     char *b[JOB_ENTRIES], names[JOB_ENTRIES][32];
     size_t s[JOB_ENTRIES];
     for (int i = 0; i < JOB_ENTRIES; i++) {
-        b[i] = sphere_obj(5000000 + 100 * (uint64_t)job + (uint64_t)i, 4, &s[i]);
+        b[i] = meshgen_sphere_obj(4, 5000000 + 100 * (uint64_t)job + (uint64_t)i, &s[i]);
         snprintf(names[i], sizeof names[i], "job%d/e%02d.obj", job, i);
         en[i] = (arc_entry){names[i], b[i], s[i], 0};
     }
@@ -135,7 +119,7 @@ static void build_round(round_batch *b, int round, uint64_t *rng, int with_job)
     size_t len;
     for (int i = 0; i < UPLOADS; i++) {
         uint64_t seed = 1000 * (uint64_t)round + (uint64_t)i + 1;
-        char *body = sphere_obj(seed, 3, &len);
+        char *body = meshgen_sphere_obj(3, seed, &len);
         add(b, 0, seed, -1, "POST", "model/obj", body, len);
     }
     for (int i = 0; i < DESCRIPTORS; i++) {
@@ -196,7 +180,7 @@ static void record_answers(round_batch *b, int round)
 /* ---- the checks on the file ---- */
 static int id_by_descriptor(sqlite3 *db, uint64_t seed, char id[SKULL_ID_SIZE])
 {
-    swkdd_descriptor *d = descriptor_of(seed);
+    swkdd_descriptor *d = synth_descriptor_of(seed);
     char sha[65];
     descriptor_sha256(d, sha);
     swkdd_descriptor_free(d);
@@ -228,13 +212,13 @@ static int label_is(sqlite3 *db, const char *id, const char *want)
 static int intact(sqlite3 *db, int kind, uint64_t seed, const char *id)
 {
     if (kind == KIND_DESC) {
-        swkdd_descriptor *d = descriptor_of(seed);
+        swkdd_descriptor *d = synth_descriptor_of(seed);
         int same = dbv_same_descriptor(db, id, d) == 1;
         swkdd_descriptor_free(d);
         return same;
     }
     size_t n;
-    char *bytes = sphere_obj(seed, 3, &n);
+    char *bytes = meshgen_sphere_obj(3, seed, &n);
     int same = dbv_same_original(db, id, bytes, n) == 1;
     free(bytes);
     return same;
@@ -281,7 +265,7 @@ static void check_unacknowledged(sqlite3 *db, const char *what)
             n = id_by_descriptor(db, unacked[i][1], id);
         } else {
             size_t len;
-            char *bytes = sphere_obj(unacked[i][1], 3, &len);
+            char *bytes = meshgen_sphere_obj(3, unacked[i][1], &len);
             sha256_hex(bytes, len, sha);
             free(bytes);
             n = dbv_id_by_sha(db, sha, id);

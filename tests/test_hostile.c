@@ -104,22 +104,12 @@ static void expect_4xx(http_resp *r, int status, const char *code, const char *l
     http_resp_free(r);
 }
 
-static char *sphere_obj(int subdivisions, uint64_t seed, size_t *size)
-{
-    swkdd_mesh *m = meshgen_icosphere(subdivisions);
-    meshgen_jitter(m, 0.02, seed);
-    char *out = NULL;
-    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
-    swkdd_mesh_free(m);
-    return out;
-}
-
 /* ---- the attacks ---- */
 
 static void test_truncated(void)
 {
     size_t n;
-    char *obj = sphere_obj(2, 901, &n);
+    char *obj = meshgen_sphere_obj(2, 901, &n);
     char head[512];
     const char *kinds[] = {"/v1/skulls", "/v1/search", "/v1/jobs"};
     const char *types[] = {"model/obj", "model/obj", "application/x-tar"};
@@ -242,7 +232,7 @@ static void test_not_utf8(void)
 {
     http_resp r;
     size_t n;
-    char *obj = sphere_obj(2, 902, &n);
+    char *obj = meshgen_sphere_obj(2, 902, &n);
     const char *paths[] = {"/v1/skulls?label=%FF%FE", "/v1/skulls?name=%C3%28.obj",
                            "/v1/skulls?notes=a%07b", "/v1/skulls?label=a%00b",
                            "/v1/skulls?case_number=%ED%A0%80"};
@@ -288,7 +278,7 @@ static void post_archive(const arc_entry *en, int count, int zip, int status, co
 static void test_archives(void)
 {
     size_t n;
-    char *obj = sphere_obj(2, 903, &n);
+    char *obj = meshgen_sphere_obj(2, 903, &n);
     arc_entry ok = {"ok.obj", obj, n, 0};
     arc_entry up[] = {ok, {"../up.obj", obj, n, 0}};
     post_archive(up, 2, 0, 422, "archive_rejected", NULL, "../ in a tar.gz");
@@ -313,7 +303,7 @@ static void test_limits(void)
 {
     http_resp r;
     size_t n;
-    char *big = sphere_obj(4, 904, &n); /* 2562 vertices, limit 1000 */
+    char *big = meshgen_sphere_obj(4, 904, &n); /* 2562 vertices, limit 1000 */
     http_do(&D, "POST", "/v1/skulls", "model/obj", big, n, &r);
     expect_4xx(&r, 413, "mesh_too_large", "max-vertices-read", "mesh over the vertex limit");
     free(big);
@@ -510,7 +500,7 @@ static int enrol_two(void)
 {
     for (int i = 0; i < 2; i++) {
         size_t n;
-        char *obj = sphere_obj(2, 800 + (uint64_t)i, &n);
+        char *obj = meshgen_sphere_obj(2, 800 + (uint64_t)i, &n);
         http_resp r;
         http_do(&D, "POST", "/v1/skulls?label=base", "model/obj", obj, n, &r);
         json_t *j = resp_json(&r);

@@ -16,16 +16,6 @@
 static daemon_t D;
 
 /* A distinct small mesh for each seed, as OBJ text (malloc'ed). */
-static char *sphere_obj(uint64_t seed, size_t *size)
-{
-    swkdd_mesh *m = meshgen_icosphere(2);
-    meshgen_jitter(m, 0.02, seed);
-    char *out = NULL;
-    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
-    swkdd_mesh_free(m);
-    return out;
-}
-
 static char *sphere_stl(uint64_t seed, size_t *size)
 {
     swkdd_mesh *m = meshgen_icosphere(2);
@@ -83,7 +73,7 @@ static void test_meta_routes(void)
 static char *enrol_raw(uint64_t seed, const char *query, long want)
 {
     size_t n;
-    char *obj = sphere_obj(seed, &n), path[300];
+    char *obj = meshgen_sphere_obj(2, seed, &n), path[300];
     snprintf(path, sizeof path, "/v1/skulls%s", query);
     http_resp r;
     http_do(&D, "POST", path, "application/octet-stream", obj, n, &r);
@@ -121,7 +111,7 @@ static void test_enrol_and_read(char **ids)
 
     /* duplicate bytes -> 409 with the existing id, raw and multipart alike */
     size_t on;
-    char *obj = sphere_obj(1, &on);
+    char *obj = meshgen_sphere_obj(2, 1, &on);
     http_do(&D, "POST", "/v1/skulls?label=again", "model/obj", obj, on, &r);
     j = resp_json(&r);
     CHECK(r.status == 409 && ids[0] &&
@@ -199,7 +189,7 @@ static void test_enrol_and_read(char **ids)
 static void test_descriptor_enrol(void)
 {
     size_t n;
-    char *obj = sphere_obj(40, &n);
+    char *obj = meshgen_sphere_obj(2, 40, &n);
     swkdd_params p;
     swkdd_params_init(&p);
     swkdd_error e = {0};
@@ -258,7 +248,7 @@ static void test_search_and_compare(char **ids)
 {
     http_resp r;
     size_t n;
-    char *obj = sphere_obj(2, &n), body[512];
+    char *obj = meshgen_sphere_obj(2, 2, &n), body[512];
     /* the mesh of ids[1], as a raw body: itself at rank 1, similarity 1 */
     http_do(&D, "POST", "/v1/search?k=2", "application/octet-stream", obj, n, &r);
     json_t *j = resp_json(&r);

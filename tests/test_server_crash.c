@@ -31,16 +31,6 @@ static void *send_batch(void *arg)
     return NULL;
 }
 
-static char *sphere(uint64_t seed, int subdiv, size_t *size)
-{
-    swkdd_mesh *m = meshgen_icosphere(subdiv);
-    meshgen_jitter(m, 0.02, seed);
-    char *out = NULL;
-    swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &out, size, NULL);
-    swkdd_mesh_free(m);
-    return out;
-}
-
 static long long scalar(sqlite3 *db, const char *sql)
 {
     sqlite3_stmt *st;
@@ -120,7 +110,7 @@ int main(void)
             char *jb[JOB_ENTRIES], names[JOB_ENTRIES][24];
             size_t js[JOB_ENTRIES];
             for (int i = 0; i < JOB_ENTRIES; i++) {
-                jb[i] = sphere(900 + (uint64_t)i, 4, &js[i]);
+                jb[i] = meshgen_sphere_obj(4, 900 + (uint64_t)i, &js[i]);
                 snprintf(names[i], sizeof names[i], "j%02d.obj", i);
                 en[i] = (arc_entry){names[i], jb[i], js[i], 0};
             }
@@ -140,7 +130,8 @@ int main(void)
         batch b;
         memset(&b, 0, sizeof b);
         for (int i = 0; i < UPLOADS; i++) {
-            bodies[round][i] = sphere(100 * (uint64_t)round + (uint64_t)i, 4, &sizes[round][i]);
+            bodies[round][i] =
+                meshgen_sphere_obj(4, 100 * (uint64_t)round + (uint64_t)i, &sizes[round][i]);
             b.req[i] = (http_req_spec){"POST", "/v1/skulls", "model/obj", bodies[round][i], sizes[round][i]};
         }
         pthread_t t;
