@@ -10,6 +10,7 @@
 
 #include "archive_builder.h"
 #include "check.h"
+#include "db_verify.h"
 #include "meshgen.h"
 #include "server_harness.h"
 #include "sha256.h"
@@ -31,18 +32,6 @@ static void *send_batch(void *arg)
     return NULL;
 }
 
-static long long scalar(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *st;
-    long long v = -1;
-    if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK) {
-        if (sqlite3_step(st) == SQLITE_ROW)
-            v = sqlite3_column_int64(st, 0);
-        sqlite3_finalize(st);
-    }
-    return v;
-}
-
 /* The consistency checks on the database file as the crash left it. */
 static void check_db(int round, char acked[][64], int nacked)
 {
@@ -58,15 +47,15 @@ static void check_db(int round, char acked[][64], int nacked)
         ic = (const char *)sqlite3_column_text(st, 0);
     CHECK(!strcmp(ic, "ok"), "round %d: integrity_check: %s", round, ic);
     sqlite3_finalize(st);
-    CHECK(scalar(db, "PRAGMA foreign_key_check") == -1, "round %d: foreign keys consistent", round);
-    CHECK(scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_vectors v ON v.skull = s.pk "
+    CHECK(dbv_scalar(db, "PRAGMA foreign_key_check") == -1, "round %d: foreign keys consistent", round);
+    CHECK(dbv_scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_vectors v ON v.skull = s.pk "
                      "WHERE v.skull IS NULL") == 0, "round %d: no record lacks its descriptor", round);
-    CHECK(scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_spectra v ON v.skull = s.pk "
+    CHECK(dbv_scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_spectra v ON v.skull = s.pk "
                      "WHERE v.skull IS NULL") == 0, "round %d: no record lacks its eigenvalues", round);
-    CHECK(scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_meshes m ON m.skull = s.pk "
+    CHECK(dbv_scalar(db, "SELECT count(*) FROM skulls s LEFT JOIN skull_meshes m ON m.skull = s.pk "
                      "WHERE s.has_original = 1 AND m.skull IS NULL") == 0,
           "round %d: no record lacks its original", round);
-    CHECK(scalar(db, "SELECT count(*) FROM job_entries e LEFT JOIN skulls s ON s.id = e.skull_id "
+    CHECK(dbv_scalar(db, "SELECT count(*) FROM job_entries e LEFT JOIN skulls s ON s.id = e.skull_id "
                      "WHERE e.status = 'done' AND s.pk IS NULL") == 0,
           "round %d: every entry marked done has its record", round);
     int bad = 0, n = 0;
@@ -84,7 +73,7 @@ static void check_db(int round, char acked[][64], int nacked)
     for (int i = 0; i < nacked; i++) {
         char sql[200];
         snprintf(sql, sizeof sql, "SELECT count(*) FROM skulls WHERE id = '%s'", acked[i]);
-        missing += scalar(db, sql) != 1;
+        missing += dbv_scalar(db, sql) != 1;
     }
     CHECK(missing == 0, "round %d: %d of %d acknowledged enrolments lost", round, missing, nacked);
     sqlite3_close(db);
