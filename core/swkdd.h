@@ -252,6 +252,28 @@ const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count
 void swkdd_descriptor_comparable(const swkdd_descriptor *d, swkdd_variant v, double *out);
 
 /* ---------------------------------------------------------------------------------
+ * Warnings: a descriptor that was computed but deserves less trust than usual
+ * (docs/method.md "Warnings"). Derived from the stats and parameters, never stored.
+ * ------------------------------------------------------------------------------- */
+typedef enum {
+    /* The spectral step used fewer vertices than the m sample points, so every vertex is
+     * a sample and the descriptor drifts with the mesh's resolution (make bench-accuracy,
+     * "resolution sweep"). Not raised when the stats do not say (vertices = 0). */
+    SWKDD_WARNING_COARSE_MESH = 1u << 0
+} swkdd_warning;
+#define SWKDD_WARNING_COUNT 1
+
+/* The warnings (a bit set of swkdd_warning) for what the spectral step used. */
+unsigned swkdd_warnings(const swkdd_mesh_stats *stats, const swkdd_params *params);
+unsigned swkdd_descriptor_warnings(const swkdd_descriptor *d);
+/* The stable code of one warning ("coarse_mesh"); NULL for a value that is not one. */
+const char *swkdd_warning_name(swkdd_warning w);
+/* One sentence with the figures, e.g. "931 vertices used, fewer than the 1000 sample
+ * points: ...", written to buf (always terminated); returns buf. */
+const char *swkdd_warning_message(swkdd_warning w, const swkdd_mesh_stats *stats,
+                                  const swkdd_params *params, char *buf, size_t size);
+
+/* ---------------------------------------------------------------------------------
  * Similarity (SPEC §8)
  * ------------------------------------------------------------------------------- */
 /* 0 if a and b were computed with the same parameters and version; otherwise

@@ -247,9 +247,69 @@ static void test_too_small(void)
     swkdd_mesh_free(m);
 }
 
+/* swkdd.h "Warnings": coarse_mesh exactly when the spectral step used fewer vertices
+ * than the sample count, derived again for a descriptor rebuilt from its parts. */
+static void test_coarse_warning(void)
+{
+    swkdd_mesh_stats st;
+    memset(&st, 0, sizeof st);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    st.vertices = (size_t)p.samples - 1;
+    CHECK(swkdd_warnings(&st, &p) == SWKDD_WARNING_COARSE_MESH, "m - 1 vertices: coarse");
+    st.vertices = (size_t)p.samples;
+    CHECK(swkdd_warnings(&st, &p) == 0, "m vertices: no warning");
+    st.vertices = 0;
+    CHECK(swkdd_warnings(&st, &p) == 0 && swkdd_warnings(NULL, &p) == 0,
+          "unknown vertex count: no warning");
+    CHECK(!strcmp(swkdd_warning_name(SWKDD_WARNING_COARSE_MESH) ?: "", "coarse_mesh") &&
+              swkdd_warning_name((swkdd_warning)0) == NULL &&
+              swkdd_warning_name((swkdd_warning)(1u << 7)) == NULL,
+          "warning names");
+
+    swkdd_mesh *m = meshgen_icosphere(3); /* 642 vertices */
+    swkdd_error err;
+    swkdd_descriptor *d = swkdd_describe(m, NULL, &err);
+    char text[320] = "";
+    if (d)
+        swkdd_warning_message(SWKDD_WARNING_COARSE_MESH, swkdd_descriptor_stats(d),
+                              swkdd_descriptor_params(d), text, sizeof text);
+    CHECK(d && swkdd_descriptor_warnings(d) == SWKDD_WARNING_COARSE_MESH &&
+              strstr(text, "642 vertices used") && strstr(text, "1000 sample points"),
+          "642-vertex sphere is coarse: %s", text);
+    int k = 0;
+    const double *ev = d ? swkdd_descriptor_eigenvalues(d, &k) : NULL;
+    const swkdd_params *dp = d ? swkdd_descriptor_params(d) : &p;
+    swkdd_descriptor *back = NULL, *bare = NULL;
+    if (d) {
+        back = swkdd_descriptor_from_parts(dp, SWKDD_FORMAT_VERSION, ev, k,
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_SWKDD),
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_CDF),
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_SVD),
+                                           dp->bins, swkdd_descriptor_stats(d), NULL);
+        bare = swkdd_descriptor_from_parts(dp, SWKDD_FORMAT_VERSION, ev, k,
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_SWKDD),
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_CDF),
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_SVD),
+                                           dp->bins, NULL, NULL);
+    }
+    CHECK(back && swkdd_descriptor_warnings(back) == SWKDD_WARNING_COARSE_MESH,
+          "rebuilt from parts with its stats: still coarse");
+    CHECK(bare && swkdd_descriptor_warnings(bare) == 0, "rebuilt without stats: no warning");
+    swkdd_descriptor_free(back);
+    swkdd_descriptor_free(bare);
+    swkdd_descriptor_free(d);
+    p.samples = 500;
+    d = swkdd_describe(m, &p, &err);
+    CHECK(d && swkdd_descriptor_warnings(d) == 0, "with m = 500 the same sphere is not coarse");
+    swkdd_descriptor_free(d);
+    swkdd_mesh_free(m);
+}
+
 int main(void)
 {
     test_too_small();
+    test_coarse_warning();
     test_decimated_needles();
     test_rigid_motion_and_scale();
     test_determinism_and_threads();
