@@ -66,9 +66,13 @@ int cmd_compare(int argc, char **argv)
             json_object_set_new(variants, swkdd_variant_name((swkdd_variant)v),
                                 json_pack("{s:f, s:f}", "similarity", sim[v], "distance",
                                           dist[v]));
-        json_t *o = json_pack("{s:s, s:s, s:s, s:f, s:f, s:o}", "a", pos[0], "b", pos[1],
+        json_t *warnings = json_array();
+        for (int i = 0; i < 2; i++)
+            warnings_append(warnings, pos[i], d[i]);
+        json_t *o = json_pack("{s:s, s:s, s:s, s:f, s:f, s:o, s:o}", "a", pos[0], "b", pos[1],
                               "variant", swkdd_variant_name(variant), "similarity",
-                              sim[variant], "distance", dist[variant], "variants", variants);
+                              sim[variant], "distance", dist[variant], "variants", variants,
+                              "warnings", warnings);
         char *text = json_dumps(o, JSON_REAL_PRECISION(17));
         printf("%s\n", text);
         free(text);

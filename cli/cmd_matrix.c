@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "descriptor_json.h"
 #include "heatmap.h"
 #include "load.h"
 #include "options.h"
@@ -64,7 +65,8 @@ static void print_table(char **labels, const double *s, int n, int tsv)
     }
 }
 
-static void print_json(char **paths, const double *s, int n, const char *variant)
+static void print_json(char **paths, const double *s, int n, const char *variant,
+                       json_t *warnings)
 {
     json_t *files = json_array(), *rows = json_array();
     for (int i = 0; i < n; i++) {
@@ -74,17 +76,18 @@ static void print_json(char **paths, const double *s, int n, const char *variant
             json_array_append_new(row, json_real(s[(size_t)i * n + j]));
         json_array_append_new(rows, row);
     }
-    json_t *o = json_pack("{s:s, s:o, s:o}", "variant", variant, "files", files, "similarity",
-                          rows);
+    json_t *o = json_pack("{s:s, s:o, s:o, s:O}", "variant", variant, "files", files,
+                          "similarity", rows, "warnings", warnings);
     char *text = json_dumps(o, JSON_REAL_PRECISION(17));
     printf("%s\n", text);
     free(text);
     json_decref(o);
 }
 
-/* Fills the n x n similarity matrix; 0 or an exit code. */
+/* Fills the n x n similarity matrix and appends the inputs' warnings; 0 or an exit
+ * code. */
 static int similarity_matrix(char **paths, int n, const cli_param_options *po,
-                             swkdd_variant variant, double *s)
+                             swkdd_variant variant, double *s, json_t *warnings)
 {
     swkdd_descriptor **d = calloc((size_t)n, sizeof *d);
     swkdd_error err;
@@ -94,6 +97,8 @@ static int similarity_matrix(char **paths, int n, const cli_param_options *po,
         if (!d[i]) {
             cli_print_error(paths[i], &err);
             rc = cli_exit_code(&err);
+        } else {
+            warnings_append(warnings, paths[i], d[i]);
         }
     }
     for (int i = 0; i < n && rc == 0; i++) {
@@ -143,13 +148,16 @@ int cmd_matrix(int argc, char **argv)
     char **labels = rc == 0 ? calloc((size_t)npos, sizeof *labels) : NULL;
     if (rc == 0 && (!s || !labels))
         rc = EXIT_FAIL;
+    json_t *warnings = json_array();
+    if (rc == 0 && !warnings)
+        rc = EXIT_FAIL;
     if (rc == 0)
-        rc = similarity_matrix(pos, npos, &po, variant, s);
+        rc = similarity_matrix(pos, npos, &po, variant, s, warnings);
     for (int i = 0; rc == 0 && i < npos; i++)
         labels[i] = label_of(pos[i]);
     if (rc == 0) {
         if (json)
-            print_json(pos, s, npos, swkdd_variant_name(variant));
+            print_json(pos, s, npos, swkdd_variant_name(variant), warnings);
         else
             print_table(labels, s, npos, tsv);
         if (png && heatmap_write_png(png, (const char *const *)labels, s, npos) < 0) {
@@ -160,6 +168,7 @@ int cmd_matrix(int argc, char **argv)
     for (int i = 0; labels && i < npos; i++)
         free(labels[i]);
     free(labels);
+    json_decref(warnings);
     free(s);
     free(pos);
     return rc < 0 ? EXIT_OK : rc;

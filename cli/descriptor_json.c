@@ -46,6 +46,35 @@ json_t *mesh_stats_to_json(const swkdd_mesh_stats *s)
                      "vertices_before_simplify", (json_int_t)s->vertices_before_simplify);
 }
 
+json_t *warnings_to_json(const swkdd_mesh_stats *stats, const swkdd_params *params)
+{
+    json_t *a = json_array();
+    unsigned w = swkdd_warnings(stats, params);
+    for (unsigned bit = 1; a && bit && bit <= w; bit <<= 1) {
+        if (!(w & bit))
+            continue;
+        char text[320];
+        swkdd_warning_message((swkdd_warning)bit, stats, params, text, sizeof text);
+        json_array_append_new(a, json_pack("{s:s, s:s}", "code",
+                                           swkdd_warning_name((swkdd_warning)bit), "message",
+                                           text));
+    }
+    return a;
+}
+
+void warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
+{
+    json_t *mine = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    size_t i;
+    json_t *w;
+    json_array_foreach(mine, i, w) {
+        if (file)
+            json_object_set_new(w, "file", json_string(file));
+        json_array_append(list, w);
+    }
+    json_decref(mine);
+}
+
 static json_t *params_to_json(const swkdd_params *p, int version)
 {
     return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I}", "version", version,
@@ -73,6 +102,8 @@ json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const ch
     json_object_set_new(o, "mesh", mesh_stats_to_json(swkdd_descriptor_stats(d)));
     json_object_set_new(o, "params", params_to_json(swkdd_descriptor_params(d),
                                                     swkdd_descriptor_version(d)));
+    json_object_set_new(o, "warnings", warnings_to_json(swkdd_descriptor_stats(d),
+                                                        swkdd_descriptor_params(d)));
     json_object_set_new(o, "eigenvalues", array_of(ev, k));
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         json_object_set_new(o, swkdd_variant_name((swkdd_variant)v),

@@ -5,7 +5,8 @@
  * POST /v1/skulls and returns it inside skull records.
  *
  *   { "file", "format", "mesh": {...stats...}, "params": {k, energies, wks_variance,
- *     samples, bins, laplacian, version}, "eigenvalues": [k], "swkdd": [I],
+ *     samples, bins, laplacian, version}, "warnings": [{code, message}],
+ *     "eigenvalues": [k], "swkdd": [I],
  *     "wkdd_cdf": [I], "wkdd_svd": [I], "timings_ms": {read, laplacian, eigs,
  *     descriptor, total} }
  */
@@ -20,6 +21,11 @@
  * added to the parse/clean/simplify time in timings_ms.read. New reference. */
 json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const char *format,
                            double read_ms);
+/* The descriptor's warnings (swkdd.h, "Warnings") as [{"code", "message"}], [] when
+ * none. Derived, never read back. New reference. */
+json_t *warnings_to_json(const swkdd_mesh_stats *stats, const swkdd_params *params);
+/* Appends d's warnings to list, each with "file" added when file is not NULL. */
+void warnings_append(json_t *list, const char *file, const swkdd_descriptor *d);
 /* Only the stats as the "mesh" object. New reference. */
 json_t *mesh_stats_to_json(const swkdd_mesh_stats *s);
 /* Parses the object back; checks version, parameters and vector lengths, and rejects

@@ -94,7 +94,21 @@ swkdd_descriptor *cli_load_descriptor(const char *path, const swkdd_params *para
                                             : hint);
     }
     free(data);
+    if (d)
+        cli_print_warnings(path, d);
     return d;
+}
+
+void cli_print_warnings(const char *path, const swkdd_descriptor *d)
+{
+    json_t *list = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    size_t i;
+    json_t *w;
+    json_array_foreach(list, i, w)
+        fprintf(stderr, "swkdd: %s: warning: %s: %s\n", path,
+                json_string_value(json_object_get(w, "code")),
+                json_string_value(json_object_get(w, "message")));
+    json_decref(list);
 }
 
 void cli_print_error(const char *path, const swkdd_error *e)

@@ -22,6 +22,9 @@ swkdd_descriptor *cli_load_descriptor(const char *path, const swkdd_params *para
                                       double *read_ms, const char **format,
                                       swkdd_error *error);
 
+/* "swkdd: FILE: warning: CODE: text" on stderr for each warning of d (swkdd.h,
+ * "Warnings"); cli_load_descriptor already does this for what it loads. */
+void cli_print_warnings(const char *path, const swkdd_descriptor *d);
 /* "swkdd: FILE: text (line L, byte B)" on stderr. */
 void cli_print_error(const char *path, const swkdd_error *error);
 /* The exit code an error maps to: 3 bad input, 2 usage, 1 otherwise. */

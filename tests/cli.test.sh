@@ -94,5 +94,21 @@ expect_exit 0 "matrix --png" "$BIN" matrix --png "$T/m.png" $J
 if [ "$(head -c 4 "$T/m.png" | od -An -c | tr -d ' ')" = "211PNG" ]; then ok; else bad "matrix --png writes a PNG"; fi
 expect_exit 2 "matrix --json --tsv" "$BIN" matrix --json --tsv $J
 
+# Warnings (swkdd.h): a descriptor from fewer vertices than samples says so, on stderr
+# and in every JSON output, and still succeeds; a fine mesh says nothing.
+c="$DATA/openforge_skull_c.stl"
+expect_exit 0 "describe a coarse copy" "$BIN" describe --json --no-timings --max-vertices 800 "$c"
+cp "$T/out" "$T/coarse.json"
+expect_grep '"warnings": \[{"code": "coarse_mesh", "message": "800 vertices used, fewer than the 1000 sample points' "$T/coarse.json" "coarse JSON carries the warning"
+expect_grep "^swkdd: $c: warning: coarse_mesh: 800 vertices used" "$T/err" "coarse describe warns on stderr"
+expect_grep '"warnings": \[\]' "$T/openforge_skull_c.stl.json" "a fine skull's JSON has an empty warnings list"
+expect_exit 0 "describe a fine skull" "$BIN" describe "$c"
+if grep -q warning "$T/err"; then bad "a fine skull warns: $(head -c 200 "$T/err")"; else ok; fi
+expect_exit 0 "compare --json with a coarse side" "$BIN" compare --json "$T/coarse.json" "$T/openforge_skull_c.stl.json"
+expect_grep '"warnings": \[{"code": "coarse_mesh", "message": "800 vertices used.*"file": "'"$T"'/coarse.json"}\]' "$T/out" "compare --json names the coarse file"
+expect_grep "^swkdd: $T/coarse.json: warning: coarse_mesh" "$T/err" "a coarse descriptor read back warns too"
+expect_exit 0 "matrix --json with a coarse file" "$BIN" matrix --json "$T/coarse.json" "$T/openforge_skull_d.stl.json"
+expect_grep '"warnings": \[{"code": "coarse_mesh".*"file": "'"$T"'/coarse.json"}\]' "$T/out" "matrix --json lists the coarse file's warning"
+
 echo "cli: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
