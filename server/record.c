@@ -344,6 +344,24 @@ static json_t *descriptor_json(const skull_record *r)
     return d;
 }
 
+/* Derived as the command line derives them (swkdd.h "Warnings"): from what the spectral
+ * step used, as the stored stats say, and the record's own parameters. */
+static json_t *record_warnings(const skull_record *r)
+{
+    swkdd_mesh_stats st;
+    memset(&st, 0, sizeof st);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.samples = 0; /* unknown parameters raise nothing */
+    const json_t *v = json_object_get(r->stats, "vertices");
+    const json_t *m = json_object_get(r->params, "samples");
+    if (json_is_integer(v) && json_integer_value(v) > 0)
+        st.vertices = (size_t)json_integer_value(v);
+    if (json_is_integer(m) && json_integer_value(m) > 0 && json_integer_value(m) <= INT32_MAX)
+        p.samples = (int)json_integer_value(m);
+    return warnings_to_json(&st, &p);
+}
+
 json_t *record_to_json(const skull_record *r, int with_descriptor)
 {
     json_t *o = json_object();
@@ -362,6 +380,7 @@ json_t *record_to_json(const skull_record *r, int with_descriptor)
                                   "size", r->mesh_sha256 ? json_integer(r->mesh_size) : json_null(),
                                   "has_original", r->has_original,
                                   "stats", r->stats));
+    json_object_set_new(o, "warnings", record_warnings(r));
     json_object_set_new(o, "descriptor_version", json_integer(r->version));
     if (r->params)
         json_object_set(o, "params", r->params);

@@ -60,9 +60,11 @@ static int side_from_mesh(server *s, side *d, swkdd_error *e)
         return -1;
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         swkdd_descriptor_comparable(desc, v, d->vec[v]);
-    d->about = json_pack("{s:s, s:o, s:o}", "file", d->mesh->filename, "mesh",
-                         mesh_stats_to_json(swkdd_descriptor_stats(desc)), "timings_ms",
-                         timings_json(swkdd_descriptor_timings(desc)));
+    d->about = json_pack("{s:s, s:o, s:o, s:o}", "file", d->mesh->filename, "mesh",
+                         mesh_stats_to_json(swkdd_descriptor_stats(desc)), "warnings",
+                         warnings_to_json(swkdd_descriptor_stats(desc),
+                                          swkdd_descriptor_params(desc)),
+                         "timings_ms", timings_json(swkdd_descriptor_timings(desc)));
     swkdd_descriptor_free(desc);
     return 0;
 }

@@ -56,6 +56,12 @@ static void finish(http_request *r, json_t *res, json_t *query, const swkdd_erro
     http_json(r, 200, res);
 }
 
+/* The query's warnings (swkdd.h "Warnings"): a coarse query ranks less reliably. */
+static json_t *query_warnings(const swkdd_descriptor *d)
+{
+    return warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+}
+
 static void search_mesh_run(void *arg)
 {
     search_task *t = arg;
@@ -73,8 +79,9 @@ static void search_mesh_run(void *arg)
     } else {
         double q[INDEX_MAX_BINS];
         swkdd_descriptor_comparable(d, t->opt.variant, q);
-        json_t *query = json_pack("{s:s, s:o, s:o, s:f}", "sha256", sha, "mesh",
-                                  mesh_stats_to_json(swkdd_descriptor_stats(d)), "timings_ms",
+        json_t *query = json_pack("{s:s, s:o, s:o, s:o, s:f}", "sha256", sha, "mesh",
+                                  mesh_stats_to_json(swkdd_descriptor_stats(d)), "warnings",
+                                  query_warnings(d), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
         finish(t->req, search_run(s, &t->opt, q, &e), query, &e);
@@ -135,8 +142,8 @@ static http_result search_json(server *s, http_request *r, search_task *t)
             return fail(r, &e);
         }
         swkdd_descriptor_comparable(d, t->opt.variant, q);
+        query = json_pack("{s:b, s:o}", "descriptor", 1, "warnings", query_warnings(d));
         swkdd_descriptor_free(d);
-        query = json_pack("{s:b}", "descriptor", 1);
     }
     finish(r, search_run(s, &t->opt, q, &e), query, &e);
     return HTTP_DONE;

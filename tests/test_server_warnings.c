@@ -1,0 +1,166 @@
+/*
+ * test_server_warnings.c — the daemon tells a caller when a descriptor deserves less
+ * trust (swkdd.h "Warnings"): on the record at enrolment and on every read of it, on a
+ * search's query and on a comparison's mesh side; and never for a mesh fine enough.
+ *
+ * A coarse mesh is a jittered icosphere of 162 vertices (under the 1000 sample points);
+ * a fine one has 2562. Both run through the real daemon over loopback HTTP.
+ */
+#include "check.h"
+#include "descriptor_json.h"
+#include "meshgen.h"
+#include "server_harness.h"
+
+static daemon_t D;
+
+enum { COARSE = 2, FINE = 4 }; /* icosphere subdivisions: 162 and 2562 vertices */
+
+/* 1 if `warnings` is exactly one coarse_mesh entry whose message names `vertices`. */
+static int is_coarse_warning(const json_t *warnings, int vertices)
+{
+    const json_t *w = json_array_get(warnings, 0);
+    const char *code = json_string_value(json_object_get(w, "code"));
+    const char *msg = json_string_value(json_object_get(w, "message"));
+    char want[64];
+    snprintf(want, sizeof want, "%d vertices used", vertices);
+    return json_array_size(warnings) == 1 && code && !strcmp(code, "coarse_mesh") && msg &&
+           strstr(msg, want) && strstr(msg, "1000 sample points");
+}
+
+static int is_empty_list(const json_t *warnings)
+{
+    return json_is_array(warnings) && json_array_size(warnings) == 0;
+}
+
+/* Enrols the sphere and returns the created record (NULL on failure). */
+static json_t *enrol(int subdivisions, uint64_t seed)
+{
+    size_t n;
+    char *obj = meshgen_sphere_obj(subdivisions, seed, &n);
+    http_resp r;
+    http_do(&D, "POST", "/v1/skulls", "model/obj", obj, n, &r);
+    CHECK(r.status == 201, "enrol icosphere(%d): %ld %.300s", subdivisions, r.status,
+          r.body ? r.body : "");
+    json_t *rec = r.status == 201 ? resp_json(&r) : NULL;
+    http_resp_free(&r);
+    free(obj);
+    return rec;
+}
+
+static json_t *get_record(const json_t *rec)
+{
+    char path[200];
+    snprintf(path, sizeof path, "/v1/skulls/%s",
+             json_string_value(json_object_get(rec, "id")) ?: "none");
+    http_resp r;
+    http_do(&D, "GET", path, NULL, NULL, 0, &r);
+    json_t *j = r.status == 200 ? resp_json(&r) : NULL;
+    CHECK(j != NULL, "GET %s: %ld", path, r.status);
+    http_resp_free(&r);
+    return j;
+}
+
+static void test_records(void)
+{
+    json_t *coarse = enrol(COARSE, 1), *fine = enrol(FINE, 2);
+    CHECK(is_coarse_warning(json_object_get(coarse, "warnings"), 162),
+          "coarse enrolment carries coarse_mesh");
+    CHECK(is_empty_list(json_object_get(fine, "warnings")),
+          "fine enrolment: warnings is an empty list");
+    json_t *again = get_record(coarse), *fine_again = get_record(fine);
+    CHECK(is_coarse_warning(json_object_get(again, "warnings"), 162),
+          "GET of the coarse record: the same warning");
+    CHECK(is_empty_list(json_object_get(fine_again, "warnings")), "GET of the fine record: none");
+    http_resp r;
+    http_do(&D, "GET", "/v1/skulls?limit=10", NULL, NULL, 0, &r);
+    json_t *list = resp_json(&r);
+    size_t flagged = 0, i;
+    json_t *item;
+    json_array_foreach(json_object_get(list, "skulls"), i, item)
+        flagged += is_coarse_warning(json_object_get(item, "warnings"), 162);
+    CHECK(r.status == 200 && flagged == 1, "the list flags exactly the coarse record (%zu)",
+          flagged);
+    json_decref(list);
+    http_resp_free(&r);
+    json_decref(coarse);
+    json_decref(fine);
+    json_decref(again);
+    json_decref(fine_again);
+}
+
+/* POST /v1/search with a raw mesh; the response's query object. */
+static json_t *search_query(int subdivisions, uint64_t seed)
+{
+    size_t n;
+    char *obj = meshgen_sphere_obj(subdivisions, seed, &n);
+    http_resp r;
+    http_do(&D, "POST", "/v1/search?k=1", "application/octet-stream", obj, n, &r);
+    json_t *j = resp_json(&r);
+    json_t *q = json_incref(json_object_get(j, "query"));
+    CHECK(r.status == 200 && q, "search icosphere(%d): %ld %.200s", subdivisions, r.status,
+          r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    free(obj);
+    return q;
+}
+
+static void test_search_and_compare(void)
+{
+    json_t *q = search_query(COARSE, 7);
+    CHECK(is_coarse_warning(json_object_get(q, "warnings"), 162), "coarse query is flagged");
+    json_decref(q);
+    q = search_query(FINE, 8);
+    CHECK(is_empty_list(json_object_get(q, "warnings")), "fine query: no warning");
+    json_decref(q);
+
+    /* a descriptor query computed elsewhere: flagged from its own stats */
+    size_t n;
+    char *obj = meshgen_sphere_obj(COARSE, 9, &n);
+    swkdd_descriptor *d = swkdd_describe_bytes(obj, n, SWKDD_FORMAT_OBJ, NULL, NULL, NULL);
+    json_t *body = json_pack("{s:o}", "descriptor", descriptor_to_json(d, "q.obj", "obj", 0));
+    char *text = json_dumps(body, JSON_COMPACT);
+    http_resp r;
+    http_do(&D, "POST", "/v1/search", "application/json", text, strlen(text), &r);
+    json_t *j = resp_json(&r);
+    CHECK(r.status == 200 &&
+              is_coarse_warning(json_object_get(json_object_get(j, "query"), "warnings"), 162),
+          "descriptor query is flagged: %.300s", r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+
+    /* compare: the mesh side says so; the other side is a fine mesh */
+    size_t fn;
+    char *fine = meshgen_sphere_obj(FINE, 10, &fn);
+    form_part parts[] = {{"a", "a.obj", NULL, obj, n}, {"b", "b.obj", NULL, fine, fn}};
+    http_form(&D, "/v1/compare", parts, 2, &r);
+    j = resp_json(&r);
+    CHECK(r.status == 200 &&
+              is_coarse_warning(json_object_get(json_object_get(j, "a"), "warnings"), 162) &&
+              is_empty_list(json_object_get(json_object_get(j, "b"), "warnings")),
+          "compare: a flagged, b not: %.300s", r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    free(fine);
+    free(text);
+    json_decref(body);
+    swkdd_descriptor_free(d);
+    free(obj);
+}
+
+int main(void)
+{
+    if (daemon_init(&D, "warnings") < 0)
+        return 1;
+    const char *args[] = {"--workers", "2", NULL};
+    CHECK(daemon_start(&D, args) == 0, "daemon starts (%s)", D.bin);
+    if (D.pid) {
+        test_records();
+        test_search_and_compare();
+        CHECK(daemon_stop(&D) == 0, "SIGTERM: clean exit");
+    }
+    if (check_failed)
+        daemon_dump_log(&D);
+    daemon_cleanup(&D);
+    return check_report("test_server_warnings");
+}
