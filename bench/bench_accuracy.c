@@ -11,7 +11,12 @@
  * Usage: bench_accuracy DATA_DIR [--laplacian L] [--cdf-range zero|min] [--max-vertices N]
  *        [--variant V] [--samples M] [--k K] [--verbose] [--quick]
  * --quick leaves out the re-encodings (the slowest part, and the least informative once
- * the readers are known to be exact).
+ * the readers are known to be exact) and the resolution sweep.
+ *
+ * The resolution sweep simplifies each skull's largest component to fixed vertex counts
+ * and reports the similarity to the source against the vertices used, split at the
+ * sample count m: below it every vertex is a sample, which is when a descriptor carries
+ * the coarse_mesh warning (docs/method.md "Warnings").
  */
 #include <dirent.h>
 #include <stdio.h>
@@ -229,6 +234,73 @@ static void print_gallery_spread(skull *g, int n, swkdd_variant v)
            pairs ? sum / pairs : 0, lo, hi);
 }
 
+
+/* Similarity to the source of copies simplified to fixed vertex counts, split at m. */
+enum { SWEEP_COUNTS = 11 };
+static const size_t sweep_counts[SWEEP_COUNTS] = {300,  500,  750,  1000, 1500, 2000,
+                                                  3000, 4000, 6000, 8000, 12000};
+
+typedef struct {
+    double sum, lo;
+    int n, below;
+} sweep_cell;
+
+static void sweep_add(sweep_cell *c, double s)
+{
+    if (!c->n || s < c->lo)
+        c->lo = s;
+    c->sum += s;
+    c->n++;
+    c->below += s < 0.95;
+}
+
+static void sweep_print(const char *label, const sweep_cell *c)
+{
+    if (c->n)
+        printf("%-26s %8.4f %8.4f %5d/%d\n", label, c->sum / c->n, c->lo, c->below, c->n);
+}
+
+static void resolution_sweep(skull *g, int n, const swkdd_params *p, swkdd_variant v)
+{
+    sweep_cell cells[SWEEP_COUNTS] = {{0}}, coarse = {0}, fine = {0};
+    for (int i = 0; i < n; i++) {
+        swkdd_mesh *src = swkdd_mesh_copy(g[i].mesh);
+        swkdd_mesh_stats st;
+        if (!src || swkdd_mesh_clean(src, SWKDD_COMPONENTS_LARGEST, &st, NULL) < 0) {
+            swkdd_mesh_free(src);
+            continue;
+        }
+        for (int c = 0; c < SWEEP_COUNTS; c++) {
+            if (sweep_counts[c] >= 0.9 * swkdd_mesh_vertex_count(src))
+                break;
+            swkdd_mesh *m = swkdd_mesh_copy(src);
+            swkdd_descriptor *d = NULL;
+            if (m && swkdd_mesh_simplify_to_vertices(m, sweep_counts[c], NULL) == 0)
+                d = swkdd_describe(m, p, NULL);
+            double s = 0;
+            if (d && swkdd_compare(d, g[i].desc, v, NULL, &s, NULL) == 0) {
+                sweep_add(&cells[c], s);
+                sweep_add(swkdd_descriptor_warnings(d) ? &coarse : &fine, s);
+            }
+            swkdd_descriptor_free(d);
+            swkdd_mesh_free(m);
+        }
+        swkdd_mesh_free(src);
+    }
+    printf("\nresolution sweep (largest component simplified to N vertices):\n");
+    printf("%-26s %8s %8s %s\n", "vertices", "sim_mean", "sim_min", "below 0.95");
+    for (int c = 0; c < SWEEP_COUNTS; c++) {
+        char label[32];
+        snprintf(label, sizeof label, "%zu", sweep_counts[c]);
+        sweep_print(label, &cells[c]);
+    }
+    char label[64];
+    snprintf(label, sizeof label, "under %d (coarse_mesh)", p->samples);
+    sweep_print(label, &coarse);
+    snprintf(label, sizeof label, "%d or more", p->samples);
+    sweep_print(label, &fine);
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -314,6 +386,8 @@ int main(int argc, char **argv)
            "impostor pairs)\n", roc_auc(&genuine, &impostor), genuine.n, impostor.n);
     free(genuine.v);
     free(impostor.v);
+    if (!quick)
+        resolution_sweep(g, n, &p, v);
     for (int i = 0; i < n; i++) {
         swkdd_descriptor_free(g[i].desc);
         swkdd_mesh_free(g[i].mesh);
