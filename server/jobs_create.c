@@ -200,6 +200,8 @@ typedef struct {
     job_row job;
     int counts[JOB_NSTATES];
     json_t *entries;
+    json_t *warnings; /* done entries with warnings, the first 100 */
+    int warned;       /* how many in all */
 } status_ctx;
 
 static int read_status(store_conn *c, void *ctx, swkdd_error *e)
@@ -209,7 +211,10 @@ static int read_status(store_conn *c, void *ctx, swkdd_error *e)
     if (found <= 0)
         return found;
     if (store_job_counts(c, s->job.pk, s->counts, e) < 0 ||
-        !(s->entries = store_job_entries_json(c, s->job.pk, !s->all, s->all ? 1000000 : 100, e))) {
+        !(s->entries = store_job_entries_json(c, s->job.pk, !s->all, s->all ? 1000000 : 100, e)) ||
+        !(s->warnings = store_job_warnings_json(c, s->job.pk, 100, &s->warned, e))) {
+        json_decref(s->entries);
+        s->entries = NULL;
         job_row_free(&s->job);
         return -1;
     }
@@ -237,7 +242,7 @@ static int pause_fields(job_runner *j, json_t *o, const char *id, const char *st
 
 json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
 {
-    status_ctx s = {id, all, {0}, {0}, NULL};
+    status_ctx s = {id, all, {0}, {0}, NULL, NULL, 0};
     int found = registry_read(jobs_server(j)->reg, read_status, &s, e);
     if (found <= 0) {
         if (!found)
@@ -265,6 +270,8 @@ json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
     json_object_set_new(o, "manifest", opt_text(s.job.manifest));
     json_object_set_new(o, "error", opt_text(s.job.error));
     json_object_set_new(o, all ? "entries" : "errors", s.entries);
+    json_object_set_new(o, "warned", json_integer(s.warned));
+    json_object_set_new(o, "warnings", s.warnings);
     job_row_free(&s.job);
     return o;
 }

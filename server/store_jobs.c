@@ -9,12 +9,13 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "descriptor_json.h"
 #include "internal.h"
 
 enum {
     SLOT_JOB_INSERT = 32, SLOT_ENTRY_INSERT, SLOT_ARCHIVE_INSERT, SLOT_JOB_GET, SLOT_COUNTS,
     SLOT_ENTRIES_JSON, SLOT_LIST, SLOT_STATUS, SLOT_FINISH, SLOT_CANCEL, SLOT_ACTIVE,
-    SLOT_ENTRIES, SLOT_ARCHIVE, SLOT_DROP
+    SLOT_ENTRIES, SLOT_ARCHIVE, SLOT_DROP, SLOT_WARNINGS
 };
 
 const char *const JOB_ENTRY_STATES[JOB_NSTATES] = {"pending", "done", "duplicate", "failed",
@@ -172,13 +173,34 @@ static json_t *text_or_null(sqlite3_stmt *st, int i)
     return t ? json_string((const char *)t) : json_null();
 }
 
+/* The warnings of the record an entry enrolled (columns i, i + 1: its stats' vertices and
+ * its parameters' samples, NULL when the record is gone), derived as everywhere else. */
+static json_t *entry_warnings(sqlite3_stmt *st, int i)
+{
+    swkdd_mesh_stats stats;
+    memset(&stats, 0, sizeof stats);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.samples = 0;
+    if (sqlite3_column_type(st, i) == SQLITE_INTEGER && sqlite3_column_int64(st, i) > 0)
+        stats.vertices = (size_t)sqlite3_column_int64(st, i);
+    if (sqlite3_column_type(st, i + 1) == SQLITE_INTEGER)
+        p.samples = sqlite3_column_int(st, i + 1);
+    return warnings_to_json(&stats, &p);
+}
+
+#define ENTRY_RECORD_JOIN                                                                   \
+    "json_extract(s.mesh_stats, '$.vertices'), json_extract(s.params, '$.samples') "        \
+    "FROM job_entries e LEFT JOIN skulls s ON e.status = 'done' AND s.id = e.skull_id "
+
 json_t *store_job_entries_json(store_conn *c, int64_t pk, int only_failed, int limit,
                                swkdd_error *e)
 {
     sqlite3_stmt *st = store_stmt(c, SLOT_ENTRIES_JSON,
-                                  "SELECT seq, name, status, skull_id, error_code, error_message, "
-                                  "compute_ms FROM job_entries WHERE job = ?1 AND "
-                                  "(?2 = 0 OR status = 'failed') ORDER BY seq LIMIT ?3", e);
+                                  "SELECT e.seq, e.name, e.status, e.skull_id, e.error_code, "
+                                  "e.error_message, e.compute_ms, " ENTRY_RECORD_JOIN
+                                  "WHERE e.job = ?1 AND (?2 = 0 OR e.status = 'failed') "
+                                  "ORDER BY e.seq LIMIT ?3", e);
     if (!st)
         return NULL;
     sqlite3_bind_int64(st, 1, pk);
@@ -187,20 +209,54 @@ json_t *store_job_entries_json(store_conn *c, int64_t pk, int only_failed, int l
     json_t *a = json_array();
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *status = (const char *)sqlite3_column_text(st, 2);
         json_t *o = json_pack("{s:i, s:s, s:s, s:o}", "seq", sqlite3_column_int(st, 0), "file",
-                              (const char *)sqlite3_column_text(st, 1), "status",
-                              (const char *)sqlite3_column_text(st, 2), "id", text_or_null(st, 3));
+                              (const char *)sqlite3_column_text(st, 1), "status", status,
+                              "id", text_or_null(st, 3));
         if (sqlite3_column_type(st, 4) != SQLITE_NULL)
             json_object_set_new(o, "error", json_pack("{s:o, s:o}", "code", text_or_null(st, 4),
                                                       "message", text_or_null(st, 5)));
         if (sqlite3_column_type(st, 6) != SQLITE_NULL)
             json_object_set_new(o, "compute_ms", json_real(sqlite3_column_double(st, 6)));
+        if (!strcmp(status, "done"))
+            json_object_set_new(o, "warnings", entry_warnings(st, 7));
         json_array_append_new(a, o);
     }
     sqlite3_reset(st);
     if (rc != SQLITE_DONE) {
         json_decref(a);
         store_sqlite_error(c, "job entries", e);
+        return NULL;
+    }
+    return a;
+}
+
+json_t *store_job_warnings_json(store_conn *c, int64_t pk, int limit, int *count,
+                                swkdd_error *e)
+{
+    sqlite3_stmt *st = store_stmt(c, SLOT_WARNINGS,
+                                  "SELECT e.seq, e.name, e.skull_id, " ENTRY_RECORD_JOIN
+                                  "WHERE e.job = ?1 AND e.status = 'done' ORDER BY e.seq", e);
+    if (!st)
+        return NULL;
+    sqlite3_bind_int64(st, 1, pk);
+    json_t *a = json_array();
+    int rc;
+    *count = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        json_t *w = entry_warnings(st, 3);
+        if (json_array_size(w) && (*count)++ < limit)
+            json_array_append_new(a, json_pack("{s:i, s:s, s:o, s:o}", "seq",
+                                               sqlite3_column_int(st, 0), "file",
+                                               (const char *)sqlite3_column_text(st, 1), "id",
+                                               text_or_null(st, 2), "warnings", w));
+        else
+            json_decref(w);
+    }
+    sqlite3_reset(st);
+    if (rc != SQLITE_DONE) {
+        json_decref(a);
+        store_sqlite_error(c, "job warnings", e);
         return NULL;
     }
     return a;

@@ -41,10 +41,15 @@ int store_job_get(store_conn *c, const char *id, int64_t pk, job_row *out, swkdd
 enum { JOB_PENDING, JOB_DONE, JOB_DUPLICATE, JOB_FAILED, JOB_CANCELLED, JOB_NSTATES };
 extern const char *const JOB_ENTRY_STATES[JOB_NSTATES];
 int store_job_counts(store_conn *c, int64_t pk, int counts[JOB_NSTATES], swkdd_error *e);
-/* Entries as JSON [{seq, file, status, id, error: {code, message}}] in archive order;
- * only the failed ones when only_failed. */
+/* Entries as JSON [{seq, file, status, id, error: {code, message}, compute_ms, warnings}]
+ * in archive order (warnings: those of the record a done entry enrolled); only the
+ * failed ones when only_failed. */
 json_t *store_job_entries_json(store_conn *c, int64_t pk, int only_failed, int limit,
                                swkdd_error *e);
+/* The done entries whose record carries warnings (swkdd.h "Warnings"), the first `limit`
+ * as [{seq, file, id, warnings}]; *count gets how many there are in all. */
+json_t *store_job_warnings_json(store_conn *c, int64_t pk, int limit, int *count,
+                                swkdd_error *e);
 /* Jobs newest first, as summaries. */
 json_t *store_job_list_json(store_conn *c, int limit, swkdd_error *e);
 

@@ -4,8 +4,10 @@
  * search's query and on a comparison's mesh side; and never for a mesh fine enough.
  *
  * A coarse mesh is a jittered icosphere of 162 vertices (under the 1000 sample points);
- * a fine one has 2562. Both run through the real daemon over loopback HTTP.
+ * a fine one has 2562. Both run through the real daemon over loopback HTTP, one at a time
+ * and as a bulk job, whose report counts and lists the enrolled entries with warnings.
  */
+#include "archive_builder.h"
 #include "check.h"
 #include "descriptor_json.h"
 #include "meshgen.h"
@@ -148,6 +150,77 @@ static void test_search_and_compare(void)
     free(obj);
 }
 
+static json_t *job_report(const char *id, int all)
+{
+    char path[200];
+    snprintf(path, sizeof path, "/v1/jobs/%s%s", id, all ? "?entries=all" : "");
+    http_resp r;
+    http_do(&D, "GET", path, NULL, NULL, 0, &r);
+    json_t *j = r.status == 200 ? resp_json(&r) : NULL;
+    http_resp_free(&r);
+    return j;
+}
+
+static void test_bulk_job(void)
+{
+    size_t n0, n1, n2;
+    char *fine = meshgen_sphere_obj(FINE, 20, &n0), *coarse = meshgen_sphere_obj(COARSE, 21, &n1);
+    char *coarse2 = meshgen_sphere_obj(COARSE, 22, &n2);
+    arc_entry en[] = {{"a/fine.obj", fine, n0, 0}, {"a/coarse.obj", coarse, n1, 0},
+                      {"b/coarse2.obj", coarse2, n2, 0}, {"broken.obj", "v 1 2", 5, 0}};
+    size_t size;
+    char *tgz = arc_build(en, 4, 0, &size);
+    http_resp r;
+    http_do(&D, "POST", "/v1/jobs", "application/gzip", tgz, size, &r);
+    json_t *j = resp_json(&r);
+    char id[64] = "";
+    snprintf(id, sizeof id, "%s", json_string_value(json_object_get(j, "id")) ?: "");
+    CHECK(r.status == 202 && *id, "job created: %ld %.200s", r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    json_t *rep = NULL;
+    for (int i = 0; *id && i < 600; i++) { /* up to a minute */
+        json_decref(rep);
+        rep = job_report(id, 0);
+        const char *st = json_string_value(json_object_get(rep, "status"));
+        if (st && (!strcmp(st, "done") || !strcmp(st, "failed") || !strcmp(st, "cancelled")))
+            break;
+        harness_sleep_ms(100);
+    }
+    json_t *w = json_object_get(rep, "warnings");
+    const json_t *first = json_array_get(w, 0), *second = json_array_get(w, 1);
+    CHECK(json_integer_value(json_object_get(rep, "done")) == 3 &&
+              json_integer_value(json_object_get(rep, "failed")) == 1 &&
+              json_integer_value(json_object_get(rep, "warned")) == 2 && json_array_size(w) == 2,
+          "job report: 3 done, 1 failed, 2 warned");
+    CHECK(!strcmp(json_string_value(json_object_get(first, "file")) ?: "", "a/coarse.obj") &&
+              !strcmp(json_string_value(json_object_get(second, "file")) ?: "", "b/coarse2.obj") &&
+              json_is_string(json_object_get(first, "id")) &&
+              is_coarse_warning(json_object_get(first, "warnings"), 162) &&
+              is_coarse_warning(json_object_get(second, "warnings"), 162),
+          "the warned entries are the two coarse meshes, in archive order, with their ids");
+    json_decref(rep);
+    rep = *id ? job_report(id, 1) : NULL;
+    int fine_ok = 0, coarse_ok = 0, broken_ok = 0;
+    size_t i;
+    json_t *e;
+    json_array_foreach(json_object_get(rep, "entries"), i, e) {
+        const char *file = json_string_value(json_object_get(e, "file")) ?: "";
+        json_t *ew = json_object_get(e, "warnings");
+        fine_ok += !strcmp(file, "a/fine.obj") && is_empty_list(ew);
+        coarse_ok += !strcmp(file, "a/coarse.obj") && is_coarse_warning(ew, 162);
+        broken_ok += !strcmp(file, "broken.obj") && ew == NULL;
+    }
+    CHECK(fine_ok == 1 && coarse_ok == 1 && broken_ok == 1,
+          "?entries=all: warnings per enrolled entry, none on a failed one (%d %d %d)", fine_ok,
+          coarse_ok, broken_ok);
+    json_decref(rep);
+    free(tgz);
+    free(fine);
+    free(coarse);
+    free(coarse2);
+}
+
 int main(void)
 {
     if (daemon_init(&D, "warnings") < 0)
@@ -157,6 +230,7 @@ int main(void)
     if (D.pid) {
         test_records();
         test_search_and_compare();
+        test_bulk_job();
         CHECK(daemon_stop(&D) == 0, "SIGTERM: clean exit");
     }
     if (check_failed)
