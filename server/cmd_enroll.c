@@ -54,6 +54,7 @@ typedef struct {
     registry *reg;
     progress prog;
     atomic_int ok, duplicate, rejected, failed;
+    atomic_int warned; /* enrolled, with warnings (swkdd.h "Warnings") */
 } enroll;
 
 static int is_mesh_name(const char *name)
@@ -222,6 +223,22 @@ static void meta_query(const item *it, char *q, size_t size)
     }
 }
 
+/* One enrolled file: its line names the record and, when the descriptor carries
+ * warnings, the first of them, so a collection's coarse meshes stand out in the log. */
+static void report_enrolled(enroll *en, const item *it, const char *id, const json_t *warnings)
+{
+    atomic_fetch_add(&en->ok, 1);
+    const json_t *w = json_array_get(warnings, 0);
+    if (!w) {
+        progress_file(&en->prog, "enrolled %s as %s", it->path, id ? id : "?");
+        return;
+    }
+    atomic_fetch_add(&en->warned, 1);
+    progress_file(&en->prog, "enrolled %s as %s, warning: %s: %s", it->path, id ? id : "?",
+                  json_string_value(json_object_get(w, "code")) ?: "?",
+                  json_string_value(json_object_get(w, "message")) ?: "");
+}
+
 static void via_server(enroll *en, item *it, const char *bytes, size_t size)
 {
     char *path = malloc(200000), msg[300];
@@ -241,8 +258,7 @@ static void via_server(enroll *en, item *it, const char *bytes, size_t size)
         }
         const char *id = json_string_value(json_object_get(r.body, "id"));
         if (r.status == 201) {
-            atomic_fetch_add(&en->ok, 1);
-            progress_file(&en->prog, "enrolled %s as %s", it->path, id ? id : "?");
+            report_enrolled(en, it, id, json_object_get(r.body, "warnings"));
         } else if (r.status == 409) {
             atomic_fetch_add(&en->duplicate, 1);
             id = json_string_value(json_object_get(json_object_get(json_object_get(r.body, "error"), "detail"), "id"));
@@ -296,8 +312,9 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
     audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
                      .case_number = it->meta.case_number, .status = 201, .mesh_sha256 = sha};
     if (registry_enrol(en->reg, &n, audit_hook, &a, existing, &e) == 0) {
-        atomic_fetch_add(&en->ok, 1);
-        progress_file(&en->prog, "enrolled %s as %s", it->path, n.id);
+        json_t *w = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+        report_enrolled(en, it, n.id, w);
+        json_decref(w);
     } else if (e.code == APP_ERR_CONFLICT) {
         atomic_fetch_add(&en->duplicate, 1);
         progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, existing);
@@ -349,9 +366,9 @@ static int run(enroll *en, int jobs)
     for (int i = 0; i < started; i++)
         pthread_join(t[i], NULL);
     progress_done(&en->prog);
-    fprintf(stderr, "swkdd: %d enrolled, %d duplicates, %d rejected, %d failed\n",
-            atomic_load(&en->ok), atomic_load(&en->duplicate), atomic_load(&en->rejected),
-            atomic_load(&en->failed));
+    fprintf(stderr, "swkdd: %d enrolled (%d with warnings), %d duplicates, %d rejected, %d failed\n",
+            atomic_load(&en->ok), atomic_load(&en->warned), atomic_load(&en->duplicate),
+            atomic_load(&en->rejected), atomic_load(&en->failed));
     return atomic_load(&en->failed) ? EXIT_FAIL : atomic_load(&en->rejected) ? EXIT_BADINPUT : EXIT_OK;
 }
 

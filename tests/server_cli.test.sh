@@ -27,10 +27,28 @@ cp "$DATA/openforge_skull_d.stl" "$T/meshes/sub/"
 printf 'not a mesh\n' >"$T/meshes/notes.txt"
 printf 'file,label,sex,tags\nopenforge_skull_d.stl,Skull D,female,museum;adult\n' >"$T/manifest.csv"
 
+
+# A coarse mesh (572 vertices, under the 1000 sample points): a bumpy latitude-longitude
+# sphere, so that enrolment must report the coarse_mesh warning.
+awk 'BEGIN { nu = 30; nv = 20; pi = atan2(0, -1); print "v 0 0 1.05"
+    for (j = 1; j < nv; j++) for (i = 0; i < nu; i++) {
+        th = pi * j / nv; ph = 2 * pi * i / nu; r = 1 + 0.05 * sin(3 * th) * cos(4 * ph)
+        printf "v %.6f %.6f %.6f\n", r * sin(th) * cos(ph), r * sin(th) * sin(ph), r * cos(th) }
+    print "v 0 0 -0.95"; last = 2 + (nv - 1) * nu
+    for (i = 0; i < nu; i++) printf "f 1 %d %d\n", 2 + i, 2 + (i + 1) % nu
+    for (j = 0; j < nv - 2; j++) for (i = 0; i < nu; i++) {
+        a = 2 + j * nu + i; b = 2 + j * nu + (i + 1) % nu; c = a + nu; d = b + nu
+        printf "f %d %d %d\nf %d %d %d\n", a, c, b, b, c, d }
+    for (i = 0; i < nu; i++) { a = 2 + (nv - 2) * nu + i; b = 2 + (nv - 2) * nu + (i + 1) % nu
+        printf "f %d %d %d\n", a, last, b } }' >"$T/coarse.obj"
+
 # --db: enrol a directory, search it
 expect_exit 0 "enroll --db a directory" "$BIN" enroll "$T/meshes" --db "$T/cli.db" --manifest "$T/manifest.csv"
 expect_grep "\[3/3\]" "$T/out" "plain progress lines when not on a terminal"
 expect_grep "3 enrolled" "$T/err" "summary"
+expect_exit 0 "enroll --db a coarse mesh" "$BIN" enroll "$T/coarse.obj" --db "$T/cli.db"
+expect_grep "enrolled $T/coarse.obj as sk_[A-Za-z0-9]*, warning: coarse_mesh: 572 vertices used" "$T/out" "the coarse mesh's line carries its warning (--db)"
+expect_grep "1 enrolled (1 with warnings)" "$T/err" "the summary counts it"
 expect_exit 0 "enroll --db again: duplicates are not an error" "$BIN" enroll "$T/meshes/openforge_skull_b.stl" --db "$T/cli.db"
 expect_grep "duplicate" "$T/out" "a duplicate is reported"
 expect_exit 0 "search --db" "$BIN" search "$T/meshes/sub/openforge_skull_d.stl" --db "$T/cli.db" -k 2
@@ -49,6 +67,11 @@ cp "$DATA/odedstein_skull_low.obj" "$T/low.obj"
 expect_exit 0 "enroll --server" "$BIN" enroll "$T/low.obj" "$T/meshes/openforge_skull_c.stl" --server "$URL"
 expect_grep "enrolled $T/low.obj as sk_" "$T/out" "new file enrolled"
 expect_grep "duplicate $T/meshes/openforge_skull_c.stl" "$T/out" "known file is a duplicate"
+if grep "enrolled $T/low.obj" "$T/out" | grep -q warning; then bad "a fine file is reported with a warning"; else ok; fi
+expect_grep "1 enrolled (0 with warnings)" "$T/err" "summary without warnings"
+sed 's/^v 0 0 1.05$/v 0 0 1.06/' "$T/coarse.obj" >"$T/coarse2.obj"
+expect_exit 0 "enroll --server a coarse mesh" "$BIN" enroll "$T/coarse2.obj" --server "$URL"
+expect_grep "enrolled $T/coarse2.obj as sk_[A-Za-z0-9]*, warning: coarse_mesh: 572 vertices used" "$T/out" "the coarse mesh's line carries its warning (--server)"
 expect_exit 0 "search --server" "$BIN" search "$T/low.obj" --server "$URL" -k 3
 expect_grep "^   1  1.000000 .*low" "$T/out" "rank 1 over HTTP"
 expect_exit 0 "search --server --json" "$BIN" search "$T/low.obj" --server "$URL" --json
