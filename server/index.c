@@ -127,6 +127,7 @@ void skull_index_free(skull_index *ix)
     free(ix->pk);
     free(ix->ids);
     free(ix->meta);
+    free(ix->vertices);
     free(ix->slots);
     pthread_rwlock_destroy(&ix->lock);
     free(ix);
@@ -159,6 +160,7 @@ int index_grow(skull_index *ix, size_t cap, swkdd_error *e)
     REGROW(ix->pk, 1);
     REGROW(ix->ids, 1);
     REGROW(ix->meta, 1);
+    REGROW(ix->vertices, 1);
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
         REGROW(ix->vec[v], (size_t)ix->bins);
         REGROW(ix->blk[v], (size_t)ix->blocks);
@@ -258,8 +260,13 @@ static void fill_row(skull_index *ix, size_t r, const double *raw[SWKDD_VARIANT_
     }
 }
 
+uint32_t index_vertex_count(size_t vertices)
+{
+    return vertices > UINT32_MAX ? UINT32_MAX : (uint32_t)vertices;
+}
+
 int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_meta *meta,
-                    const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
+                    size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
 {
     skull_meta copy;
     if (strlen(id) >= SKULL_ID_SIZE)
@@ -283,6 +290,7 @@ int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_met
     }
     ix->pk[r] = pk;
     ix->meta[r] = copy;
+    ix->vertices[r] = index_vertex_count(vertices);
     fill_row(ix, r, raw);
     pthread_rwlock_unlock(&ix->lock);
     return 0;
@@ -298,7 +306,7 @@ int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
     const double *raw[SWKDD_VARIANT_COUNT];
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         raw[v] = swkdd_descriptor_vector(d, (swkdd_variant)v);
-    return skull_index_put(ix, pk, id, meta, raw, e);
+    return skull_index_put(ix, pk, id, meta, swkdd_descriptor_stats(d)->vertices, raw, e);
 }
 
 int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta,
@@ -336,6 +344,7 @@ int skull_index_remove(skull_index *ix, const char *id)
         ix->pk[r] = ix->pk[last];
         memcpy(ix->ids[r], ix->ids[last], SKULL_ID_SIZE);
         ix->meta[r] = ix->meta[last];
+        ix->vertices[r] = ix->vertices[last];
         for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
             memcpy(ix->vec[v] + r * (size_t)ix->bins, ix->vec[v] + last * (size_t)ix->bins,
                    (size_t)ix->bins * sizeof(double));
@@ -358,6 +367,17 @@ int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double 
     if (found)
         memcpy(out, ix->vec[v] + slot_row(ix->slots[slot]) * (size_t)ix->bins,
                (size_t)ix->bins * sizeof *out);
+    pthread_rwlock_unlock(&ix->lock);
+    return found;
+}
+
+int skull_index_vertices(skull_index *ix, const char *id, size_t *out)
+{
+    pthread_rwlock_rdlock(&ix->lock);
+    size_t slot = find_slot(ix, id);
+    int found = ix->slots[slot] != 0;
+    if (found)
+        *out = ix->vertices[slot_row(ix->slots[slot])];
     pthread_rwlock_unlock(&ix->lock);
     return found;
 }

@@ -33,9 +33,11 @@ size_t skull_index_count(skull_index *ix);
 /* Room for n rows, so that loading a large database does not reallocate. */
 int skull_index_reserve(skull_index *ix, size_t n, swkdd_error *e);
 
-/* Adds or replaces a row from the raw descriptor vectors (bins each). */
+/* Adds or replaces a row from the raw descriptor vectors (bins each). vertices: how many
+ * the spectral step used (the stats' `vertices`, 0 when unknown), kept so that results
+ * can carry their record's warnings without a database read. */
 int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_meta *meta,
-                    const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e);
+                    size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e);
 int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
                                const skull_meta *meta, const swkdd_descriptor *d,
                                swkdd_error *e);
@@ -45,10 +47,10 @@ int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
 typedef struct index_batch index_batch;
 index_batch *index_batch_new(skull_index *ix, int capacity, swkdd_error *e);
 int index_batch_add(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
-                    const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e);
+                    size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e);
 /* The same from little-endian bytes (the store's scan). */
 int index_batch_add_le(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
-                       const void *le[SWKDD_VARIANT_COUNT], swkdd_error *e);
+                       size_t vertices, const void *le[SWKDD_VARIANT_COUNT], swkdd_error *e);
 /* Appends the prepared rows (and empties the batch). */
 int index_batch_commit(index_batch *b, swkdd_error *e);
 int index_batch_full(const index_batch *b);
@@ -60,6 +62,8 @@ int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta
 int skull_index_remove(skull_index *ix, const char *id);
 /* Copies the row's comparable vector of variant v: 1 found, 0 no such id. */
 int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out);
+/* The row's vertex count as given to put (0 unknown): 1 found, 0 no such id. */
+int skull_index_vertices(skull_index *ix, const char *id, size_t *out);
 
 /* What a result must match; NULL / NaN fields match everything. */
 typedef struct {
@@ -74,6 +78,7 @@ typedef struct {
     double distance;   /* mean |a - b| over the comparable vectors */
     double similarity; /* exp(-distance) */
     skull_meta meta;   /* a copy; free with index_hits_free */
+    size_t vertices;   /* as given to put, for the result's warnings */
 } index_hit;
 
 typedef struct {

@@ -20,6 +20,7 @@ struct index_batch {
     int64_t *pk;
     char (*ids)[SKULL_ID_SIZE];
     skull_meta *meta;
+    uint32_t *vertices;
     double *vec[SWKDD_VARIANT_COUNT];  /* cap x bins */
     double *sums[SWKDD_VARIANT_COUNT]; /* cap x blocks */
     double abs_max[SWKDD_VARIANT_COUNT];
@@ -38,6 +39,7 @@ void index_batch_free(index_batch *b)
     free(b->pk);
     free(b->ids);
     free(b->meta);
+    free(b->vertices);
     free(b);
 }
 
@@ -49,7 +51,8 @@ index_batch *index_batch_new(skull_index *ix, int cap, swkdd_error *e)
         b->ix = ix;
         b->cap = cap;
         ok = (b->pk = malloc((size_t)cap * sizeof *b->pk)) && (b->ids = malloc((size_t)cap * sizeof *b->ids)) &&
-             (b->meta = calloc((size_t)cap, sizeof *b->meta));
+             (b->meta = calloc((size_t)cap, sizeof *b->meta)) &&
+             (b->vertices = malloc((size_t)cap * sizeof *b->vertices));
         for (int v = 0; ok && v < SWKDD_VARIANT_COUNT; v++)
             ok = (b->vec[v] = malloc((size_t)cap * (size_t)ix->bins * sizeof(double))) &&
                  (b->sums[v] = malloc((size_t)cap * (size_t)ix->blocks * sizeof(double)));
@@ -66,7 +69,7 @@ int index_batch_full(const index_batch *b) { return b->n == b->cap; }
 
 /* Copies (from doubles or little-endian bytes) and prepares row i of the batch. */
 static int add(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
-               const void *src[SWKDD_VARIANT_COUNT], int le, swkdd_error *e)
+               size_t vertices, const void *src[SWKDD_VARIANT_COUNT], int le, swkdd_error *e)
 {
     skull_index *ix = b->ix;
     size_t idlen = strlen(id);
@@ -78,6 +81,7 @@ static int add(index_batch *b, int64_t pk, const char *id, const skull_meta *met
     if (meta_copy(&b->meta[i], meta, e) < 0)
         return -1;
     b->pk[i] = pk;
+    b->vertices[i] = index_vertex_count(vertices);
     memcpy(b->ids[i], id, idlen + 1);
     double *x[SWKDD_VARIANT_COUNT];
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
@@ -106,16 +110,16 @@ static int add(index_batch *b, int64_t pk, const char *id, const skull_meta *met
 }
 
 int index_batch_add(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
-                    const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
+                    size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
 {
     const void *src[SWKDD_VARIANT_COUNT] = {raw[0], raw[1], raw[2]};
-    return add(b, pk, id, meta, src, 0, e);
+    return add(b, pk, id, meta, vertices, src, 0, e);
 }
 
 int index_batch_add_le(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
-                       const void *le[SWKDD_VARIANT_COUNT], swkdd_error *e)
+                       size_t vertices, const void *le[SWKDD_VARIANT_COUNT], swkdd_error *e)
 {
-    return add(b, pk, id, meta, le, 1, e);
+    return add(b, pk, id, meta, vertices, le, 1, e);
 }
 
 int index_batch_commit(index_batch *b, swkdd_error *e)
@@ -131,6 +135,7 @@ int index_batch_commit(index_batch *b, swkdd_error *e)
         ix->pk[r] = b->pk[i];
         memcpy(ix->ids[r], b->ids[i], SKULL_ID_SIZE);
         ix->meta[r] = b->meta[i]; /* moved */
+        ix->vertices[r] = b->vertices[i];
         meta_init(&b->meta[i]);
         for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
             memcpy(ix->vec[v] + r * (size_t)ix->bins, b->vec[v] + (size_t)i * (size_t)ix->bins,

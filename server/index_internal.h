@@ -29,6 +29,7 @@ struct skull_index {
     int64_t *pk;
     char (*ids)[SKULL_ID_SIZE];
     skull_meta *meta;
+    uint32_t *vertices;   /* what each row's descriptor was computed from (its warnings) */
     double *vec[SWKDD_VARIANT_COUNT]; /* rows x bins, comparable */
     float *blk[SWKDD_VARIANT_COUNT];  /* block sums of vec, tiled (index_blk_at) */
     double blk_abs_max[SWKDD_VARIANT_COUNT]; /* max over rows of sum |block sum| */
@@ -41,5 +42,7 @@ struct skull_index {
  * the hash (the id must be new). */
 int index_grow(skull_index *ix, size_t cap, swkdd_error *e);
 void index_hash_insert(skull_index *ix, size_t r);
+/* A vertex count as a row stores it (saturated at UINT32_MAX). */
+uint32_t index_vertex_count(size_t vertices);
 
 #endif

@@ -208,6 +208,7 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
         snprintf(hits[n].id, SKULL_ID_SIZE, "%s", ix->ids[r]);
         hits[n].distance = best.e[n].d / ix->bins;
         hits[n].similarity = exp(-hits[n].distance);
+        hits[n].vertices = ix->vertices[r];
         if (meta_copy(&hits[n].meta, &ix->meta[r], e) < 0)
             break;
     }

@@ -93,13 +93,14 @@ typedef struct {
 } loader;
 
 static int load_row(void *ctx, int64_t pk, const char *id, const skull_meta *meta,
-                    const void *v[SWKDD_VARIANT_COUNT], int bins, swkdd_error *e)
+                    size_t vertices, const void *v[SWKDD_VARIANT_COUNT], int bins,
+                    swkdd_error *e)
 {
     loader *l = ctx;
     if (bins != l->g->params.bins)
         return swkdd_error_set(e, APP_ERR_STORAGE, "record %s has %d bins, the database %d", id,
                                bins, l->g->params.bins);
-    return index_batch_add_le(l->batch, pk, id, meta, v, e);
+    return index_batch_add_le(l->batch, pk, id, meta, vertices, v, e);
 }
 
 static void *load_range(void *arg)

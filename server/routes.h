@@ -58,6 +58,10 @@ extern const char *const SEARCH_QUERY_KEYS[];
 
 /* Runs the search and builds the response object (results + stats). */
 json_t *search_run(server *s, const search_options *o, const double *query, swkdd_error *e);
+/* One result row as the API gives it: rank, id, similarity, distance, the metadata but
+ * notes, and the warnings of the record (from the vertex count the index keeps and the
+ * database's parameters p). Shared with `swkdd search --db`. */
+json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p);
 
 /* Hands a task to the compute pool; on a full queue answers 503 with Retry-After and
  * returns -1 (the caller frees its task). */

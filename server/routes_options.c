@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "descriptor_json.h"
 #include "internal.h"
 
 const char *const SEARCH_QUERY_KEYS[] = {"k", "variant", "min_similarity", "sex", "tag",
@@ -112,13 +113,17 @@ int search_option_json(search_options *o, const char *key, const json_t *v, int 
     return search_option_text(o, key, text, max_k, e);
 }
 
-static json_t *hit_json(const index_hit *h, int rank)
+json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p)
 {
     json_t *o = json_pack("{s:i, s:s, s:f, s:f}", "rank", rank, "id", h->id, "similarity",
                           h->similarity, "distance", h->distance);
     if (o)
         meta_to_json(&h->meta, o, 1);
     json_object_del(o, "notes"); /* free text stays out of result lists */
+    swkdd_mesh_stats st;
+    memset(&st, 0, sizeof st);
+    st.vertices = h->vertices;
+    json_object_set_new(o, "warnings", warnings_to_json(&st, p));
     return o;
 }
 
@@ -141,7 +146,7 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
     double scan_ms = wall_ms() - t0;
     json_t *results = json_array();
     for (int i = 0; i < n; i++)
-        json_array_append_new(results, hit_json(&hits[i], i + 1));
+        json_array_append_new(results, index_hit_json(&hits[i], i + 1, registry_params(s->reg)));
     index_hits_free(hits, n);
     free(hits);
     return json_pack("{s:o, s:s, s:i, s:I, s:I, s:f}", "results", results, "variant",

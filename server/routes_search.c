@@ -134,7 +134,11 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         }
         t->opt.filter.exclude_id = sid; /* the record itself is not a result */
         http_audit_set(r, "targets", json_pack("[s]", sid));
-        query = json_pack("{s:s}", "id", sid);
+        swkdd_mesh_stats st; /* the record's warnings, from what the index keeps */
+        memset(&st, 0, sizeof st);
+        skull_index_vertices(registry_index(s->reg), sid, &st.vertices);
+        query = json_pack("{s:s, s:o}", "id", sid, "warnings",
+                          warnings_to_json(&st, registry_params(s->reg)));
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);
         if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {

@@ -97,11 +97,12 @@ int store_skull_delete(store_conn *c, const char *id, swkdd_error *e);
 
 /* Every record's index data in pk order: the three raw vectors (bins little-endian
  * doubles each, straight from SQLite's row buffer, so not necessarily aligned: copy them
- * with doubles_from_le) and the metadata the search filters use. Returns the number of
- * rows or -1; a non-zero return of fn stops the scan with that error. */
+ * with doubles_from_le), the metadata the search filters use, and the vertex count its
+ * stats give (0 when they give none; the results' warnings). Returns the number of rows
+ * or -1; a non-zero return of fn stops the scan with that error. */
 typedef int (*store_scan_fn)(void *ctx, int64_t pk, const char *id, const skull_meta *meta,
-                             const void *le_vectors[SWKDD_VARIANT_COUNT], int bins,
-                             swkdd_error *e);
+                             size_t vertices, const void *le_vectors[SWKDD_VARIANT_COUNT],
+                             int bins, swkdd_error *e);
 int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error *e);
 /* The same for the records with lo <= pk < hi (parallel loading). */
 int64_t store_skull_scan_range(store_conn *c, int64_t lo, int64_t hi, store_scan_fn fn,

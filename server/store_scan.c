@@ -47,8 +47,9 @@ static int emit(sqlite3_stmt *meta, sqlite3_stmt *vec, store_scan_fn fn, void *c
     m.age = sqlite3_column_double(meta, 5);
     m.population = (char *)sqlite3_column_text(meta, 6);
     m.tags = tags_of(meta, 7);
+    sqlite3_int64 vertices = sqlite3_column_int64(meta, 8); /* NULL reads as 0 */
     int rc = fn(ctx, sqlite3_column_int64(meta, 0), (const char *)sqlite3_column_text(meta, 1),
-                &m, v, bins, e);
+                &m, vertices > 0 ? (size_t)vertices : 0, v, bins, e);
     json_decref(m.tags);
     return rc ? -1 : 0;
 }
@@ -63,7 +64,8 @@ int64_t store_skull_scan_range(store_conn *c, int64_t lo, int64_t hi, store_scan
 {
     sqlite3_stmt *meta = store_stmt(c, SLOT_SCAN_META,
                                     "SELECT pk, id, label, case_number, sex, age, population, "
-                                    "tags FROM skulls WHERE pk >= ?1 AND pk < ?2 ORDER BY pk", e);
+                                    "tags, json_extract(mesh_stats, '$.vertices') FROM skulls "
+                                    "WHERE pk >= ?1 AND pk < ?2 ORDER BY pk", e);
     if (!meta)
         return -1;
     sqlite3_stmt *vec = store_stmt(c, SLOT_SCAN_VEC,

@@ -85,6 +85,36 @@ static void compare(skull_index *ix, int v, int qi, int k, const char *sex, int 
     free(hits);
 }
 
+/* Each row's vertex count, distinct so that a row moved by a removal is caught. */
+#define VERTICES(i) ((size_t)(700 + 3 * (i)))
+
+/* Every live row reports its own vertex count, and every hit carries its row's. */
+static void check_vertices(skull_index *ix, const char *what)
+{
+    int ok = 1;
+    for (int i = 0; i < N; i++) {
+        size_t got = 0;
+        int found = skull_index_vertices(ix, rows[i].id, &got);
+        ok &= found == rows[i].alive && (!found || got == VERTICES(i));
+    }
+    index_filter f;
+    index_filter_init(&f);
+    index_hit hits[20];
+    int n = 0;
+    double q[BINS];
+    index_comparable(0, rows[1].raw[0], BINS, q);
+    swkdd_error e;
+    ok &= skull_index_search(ix, 0, q, 20, INFINITY, &f, hits, &n, NULL, &e) == 0 && n == 20;
+    for (int h = 0; h < n; h++) {
+        int i = 0;
+        while (i < N && strcmp(rows[i].id, hits[h].id))
+            i++;
+        ok &= i < N && hits[h].vertices == VERTICES(i);
+    }
+    index_hits_free(hits, n);
+    CHECK(ok, "%s: vertex counts follow their rows (lookups and hits)", what);
+}
+
 static void put(skull_index *ix, int i)
 {
     skull_meta m;
@@ -94,7 +124,8 @@ static void put(skull_index *ix, int i)
     if (rows[i].tagged)
         meta_set_text(&m, "tags", "museum,x", &e);
     const double *raw[3] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]};
-    CHECK(skull_index_put(ix, i + 1, rows[i].id, &m, raw, &e) == 0, "put: %s", e.text);
+    CHECK(skull_index_put(ix, i + 1, rows[i].id, &m, VERTICES(i), raw, &e) == 0, "put: %s",
+          e.text);
     meta_free(&m);
 }
 
@@ -182,12 +213,14 @@ int main(void)
     for (int v = 0; v < 3; v++)
         for (int qi = 1; qi < 200; qi += 37)
             compare(ix, v, qi, 10, NULL, 0, INFINITY, "after updates");
+    check_vertices(ix, "after removals");
     /* re-add removed rows (hash slots reused after backward-shift deletion) */
     for (int i = 0; i < N; i += 3) {
         rows[i].alive = 1;
         put(ix, i);
     }
     compare(ix, 0, 0, 30, NULL, 0, INFINITY, "after re-adding");
+    check_vertices(ix, "after re-adding");
     skull_meta m;
     meta_init(&m);
     meta_set_text(&m, "sex", "female", &e);
@@ -220,10 +253,13 @@ int main(void)
         if (rows[i].tagged)
             meta_set_text(&m, "tags", "museum,x", &e);
         const double *raw[3] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]};
-        CHECK(index_batch_add(b, i + 1, rows[i].id, &m, raw, &e) == 0, "batch add: %s", e.text);
+        CHECK(index_batch_add(b, i + 1, rows[i].id, &m, VERTICES(i), raw, &e) == 0,
+              "batch add: %s", e.text);
         meta_free(&m);
     }
     CHECK(b && index_batch_commit(b, &e) == 0 && skull_index_count(bx) == N, "batch load of %d rows", N);
+    if (bx)
+        check_vertices(bx, "batch load");
     index_batch_free(b);
     for (int v = 0; bx && v < 3; v++)
         for (int qi = 0; qi < 300; qi += 29) {

@@ -14,6 +14,7 @@
 #include "server_harness.h"
 
 static daemon_t D;
+static char coarse_id[64], fine_id[64]; /* the two records test_records enrols */
 
 enum { COARSE = 2, FINE = 4 }; /* icosphere subdivisions: 162 and 2562 vertices */
 
@@ -65,6 +66,8 @@ static json_t *get_record(const json_t *rec)
 static void test_records(void)
 {
     json_t *coarse = enrol(COARSE, 1), *fine = enrol(FINE, 2);
+    snprintf(coarse_id, sizeof coarse_id, "%s", json_string_value(json_object_get(coarse, "id")) ?: "");
+    snprintf(fine_id, sizeof fine_id, "%s", json_string_value(json_object_get(fine, "id")) ?: "");
     CHECK(is_coarse_warning(json_object_get(coarse, "warnings"), 162),
           "coarse enrolment carries coarse_mesh");
     CHECK(is_empty_list(json_object_get(fine, "warnings")),
@@ -107,8 +110,45 @@ static json_t *search_query(int subdivisions, uint64_t seed)
     return q;
 }
 
+/* Searches with a fine mesh: the result rows carry their records' warnings (from the
+ * index, so this also holds after a restart has rebuilt it from the database). */
+static void check_result_rows(const char *when)
+{
+    size_t n;
+    char *obj = meshgen_sphere_obj(FINE, 30, &n);
+    http_resp r;
+    http_do(&D, "POST", "/v1/search?k=50", "application/octet-stream", obj, n, &r);
+    json_t *j = resp_json(&r);
+    int coarse_ok = 0, fine_ok = 0, rows = 0;
+    size_t i;
+    json_t *row;
+    json_array_foreach(json_object_get(j, "results"), i, row) {
+        const char *id = json_string_value(json_object_get(row, "id")) ?: "";
+        json_t *w = json_object_get(row, "warnings");
+        coarse_ok += !strcmp(id, coarse_id) && is_coarse_warning(w, 162);
+        fine_ok += !strcmp(id, fine_id) && is_empty_list(w);
+        rows += json_is_array(w);
+    }
+    CHECK(r.status == 200 && coarse_ok == 1 && fine_ok == 1 &&
+              rows == (int)json_array_size(json_object_get(j, "results")),
+          "%s: every result row has warnings, the coarse record's is coarse_mesh", when);
+    json_decref(j);
+    http_resp_free(&r);
+    free(obj);
+    char body[160];
+    snprintf(body, sizeof body, "{\"id\": \"%s\"}", coarse_id);
+    http_do(&D, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    j = resp_json(&r);
+    CHECK(r.status == 200 &&
+              is_coarse_warning(json_object_get(json_object_get(j, "query"), "warnings"), 162),
+          "%s: a search by the coarse record's id flags the query", when);
+    json_decref(j);
+    http_resp_free(&r);
+}
+
 static void test_search_and_compare(void)
 {
+    check_result_rows("live index");
     json_t *q = search_query(COARSE, 7);
     CHECK(is_coarse_warning(json_object_get(q, "warnings"), 162), "coarse query is flagged");
     json_decref(q);
@@ -232,6 +272,11 @@ int main(void)
         test_search_and_compare();
         test_bulk_job();
         CHECK(daemon_stop(&D) == 0, "SIGTERM: clean exit");
+        CHECK(daemon_start(&D, args) == 0, "daemon restarts on the same database");
+        if (D.pid) {
+            check_result_rows("after a restart");
+            CHECK(daemon_stop(&D) == 0, "SIGTERM: clean exit");
+        }
     }
     if (check_failed)
         daemon_dump_log(&D);

@@ -134,12 +134,13 @@ static int insert(store *s, skull_new *r, char existing[SKULL_ID_SIZE], swkdd_er
     return rc;
 }
 
+/* Counts the rows that come with their vectors and the stats' vertex count (42). */
 static int scan_count(void *ctx, int64_t pk, const char *id, const skull_meta *m,
-                      const void *v[3], int bins, swkdd_error *e)
+                      size_t vertices, const void *v[3], int bins, swkdd_error *e)
 {
     (void)pk; (void)id; (void)m; (void)e;
     int *n = ctx;
-    if (bins == 64 && v[0] && v[2])
+    if (bins == 64 && v[0] && v[2] && vertices == 42)
         (*n)++;
     return 0;
 }
@@ -226,7 +227,8 @@ static void test_store(void)
     skull_filter lp2 = {.label_prefix = "%"};
     CHECK(store_skull_count(r, &lp2, &cnt, &e) == 0 && cnt == 0, "prefix is literal, not LIKE");
     int scanned = 0;
-    CHECK(store_skull_scan(r, scan_count, &scanned, &e) == 3 && scanned == 3, "scan");
+    CHECK(store_skull_scan(r, scan_count, &scanned, &e) == 3 && scanned == 3,
+          "scan: every row with its vectors and its stats' vertex count");
     store_release(s, r);
 
     /* patch, rollback, delete */
