@@ -99,15 +99,20 @@ swkdd_descriptor *cli_load_descriptor(const char *path, const swkdd_params *para
     return d;
 }
 
+void cli_print_warning_list(const char *path, const json_t *list)
+{
+    size_t i;
+    const json_t *w;
+    json_array_foreach(list, i, w)
+        fprintf(stderr, "swkdd: %s: warning: %s: %s\n", path,
+                json_string_value(json_object_get(w, "code")) ?: "?",
+                json_string_value(json_object_get(w, "message")) ?: "");
+}
+
 void cli_print_warnings(const char *path, const swkdd_descriptor *d)
 {
     json_t *list = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
-    size_t i;
-    json_t *w;
-    json_array_foreach(list, i, w)
-        fprintf(stderr, "swkdd: %s: warning: %s: %s\n", path,
-                json_string_value(json_object_get(w, "code")),
-                json_string_value(json_object_get(w, "message")));
+    cli_print_warning_list(path, list);
     json_decref(list);
 }
 

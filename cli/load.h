@@ -5,6 +5,7 @@
 #ifndef SWKDD_LOAD_H
 #define SWKDD_LOAD_H
 
+#include <jansson.h>
 #include <stddef.h>
 
 #include "swkdd.h"
@@ -25,6 +26,8 @@ swkdd_descriptor *cli_load_descriptor(const char *path, const swkdd_params *para
 /* "swkdd: FILE: warning: CODE: text" on stderr for each warning of d (swkdd.h,
  * "Warnings"); cli_load_descriptor already does this for what it loads. */
 void cli_print_warnings(const char *path, const swkdd_descriptor *d);
+/* The same for a [{"code", "message"}] list, e.g. from the daemon's answer. */
+void cli_print_warning_list(const char *path, const json_t *list);
 /* "swkdd: FILE: text (line L, byte B)" on stderr. */
 void cli_print_error(const char *path, const swkdd_error *error);
 /* The exit code an error maps to: 3 bad input, 2 usage, 1 otherwise. */

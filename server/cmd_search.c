@@ -16,6 +16,7 @@
 #include "internal.h"
 #include "options.h"
 #include "registry.h"
+#include "routes.h"
 #include "load.h"
 
 static const char USAGE[] =
@@ -38,13 +39,19 @@ static void print_table(const json_t *results)
            "label");
     size_t i;
     json_t *r;
-    json_array_foreach(results, i, r)
-        printf("%4lld  %-10.6f  %-8.5f  %-24s  %-7s  %s\n",
+    json_array_foreach(results, i, r) {
+        printf("%4lld  %-10.6f  %-8.5f  %-24s  %-7s  %s",
                (long long)json_integer_value(json_object_get(r, "rank")),
                json_number_value(json_object_get(r, "similarity")),
                json_number_value(json_object_get(r, "distance")),
                text_or_dash(json_object_get(r, "id")), text_or_dash(json_object_get(r, "sex")),
                text_or_dash(json_object_get(r, "label")));
+        size_t j;
+        json_t *w;
+        json_array_foreach(json_object_get(r, "warnings"), j, w) /* the record's own */
+            printf("  [%s]", text_or_dash(json_object_get(w, "code")));
+        printf("\n");
+    }
     if (!json_array_size(results))
         printf("(no enrolled skulls)\n");
 }
@@ -75,6 +82,8 @@ static int via_server(const char *server, const char *file, const char *bytes, s
         rc = r.status >= 400 && r.status < 500 && r.status != 404 ? EXIT_BADINPUT : EXIT_FAIL;
     } else {
         *out = json_incref(r.body);
+        /* the query's own warnings, printed as every command prints a file's */
+        cli_print_warning_list(file, json_object_get(json_object_get(r.body, "query"), "warnings"));
     }
     client_response_free(&r);
     return rc;
@@ -109,13 +118,10 @@ static int via_db(const char *db, const char *file, const char *bytes, size_t si
             fprintf(stderr, "swkdd: %s\n", e.text);
             rc = EXIT_FAIL;
         }
+        cli_print_warnings(file, d);
         json_t *results = json_array();
-        for (int i = 0; i < n; i++) {
-            json_t *o = json_pack("{s:i, s:s, s:f, s:f}", "rank", i + 1, "id", hits[i].id,
-                                  "similarity", hits[i].similarity, "distance", hits[i].distance);
-            meta_to_json(&hits[i].meta, o, 1);
-            json_array_append_new(results, o);
-        }
+        for (int i = 0; i < n; i++)
+            json_array_append_new(results, index_hit_json(&hits[i], i + 1, registry_params(g)));
         *out = json_pack("{s:o, s:s, s:i}", "results", results, "variant", swkdd_variant_name(v), "k", k);
         index_hits_free(hits, n);
     }

@@ -49,6 +49,9 @@ expect_grep "3 enrolled" "$T/err" "summary"
 expect_exit 0 "enroll --db a coarse mesh" "$BIN" enroll "$T/coarse.obj" --db "$T/cli.db"
 expect_grep "enrolled $T/coarse.obj as sk_[A-Za-z0-9]*, warning: coarse_mesh: 572 vertices used" "$T/out" "the coarse mesh's line carries its warning (--db)"
 expect_grep "1 enrolled (1 with warnings)" "$T/err" "the summary counts it"
+expect_exit 0 "search --db with a coarse query" "$BIN" search "$T/coarse.obj" --db "$T/cli.db" -k 1
+expect_grep "^   1  1.000000 .*coarse  \[coarse_mesh\]$" "$T/out" "the coarse record's row is marked"
+expect_grep "^swkdd: $T/coarse.obj: warning: coarse_mesh: 572 vertices used" "$T/err" "the coarse query warns (--db)"
 expect_exit 0 "enroll --db again: duplicates are not an error" "$BIN" enroll "$T/meshes/openforge_skull_b.stl" --db "$T/cli.db"
 expect_grep "duplicate" "$T/out" "a duplicate is reported"
 expect_exit 0 "search --db" "$BIN" search "$T/meshes/sub/openforge_skull_d.stl" --db "$T/cli.db" -k 2
@@ -72,6 +75,9 @@ expect_grep "1 enrolled (0 with warnings)" "$T/err" "summary without warnings"
 sed 's/^v 0 0 1.05$/v 0 0 1.06/' "$T/coarse.obj" >"$T/coarse2.obj"
 expect_exit 0 "enroll --server a coarse mesh" "$BIN" enroll "$T/coarse2.obj" --server "$URL"
 expect_grep "enrolled $T/coarse2.obj as sk_[A-Za-z0-9]*, warning: coarse_mesh: 572 vertices used" "$T/out" "the coarse mesh's line carries its warning (--server)"
+expect_exit 0 "search --server with a coarse query" "$BIN" search "$T/coarse2.obj" --server "$URL" -k 1
+expect_grep "^   1  1.000000 .*  \[coarse_mesh\]$" "$T/out" "the coarse record's row is marked (--server)"
+expect_grep "^swkdd: $T/coarse2.obj: warning: coarse_mesh: 572 vertices used" "$T/err" "the coarse query warns (--server)"
 expect_exit 0 "search --server" "$BIN" search "$T/low.obj" --server "$URL" -k 3
 expect_grep "^   1  1.000000 .*low" "$T/out" "rank 1 over HTTP"
 expect_exit 0 "search --server --json" "$BIN" search "$T/low.obj" --server "$URL" --json
