@@ -25,6 +25,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "descriptor_json.h"
 #include "registry.h"
 #include "store.h"
 #include "synth_descriptor.h"
@@ -66,7 +67,13 @@ static int build_db(const char *path, int n, char (*ids)[SKULL_ID_SIZE], int nid
     store *st = registry_store(g);
     store_conn *w = store_writer_lock(st);
     uint64_t seed = 42;
-    json_t *stats = json_object();
+    /* the stats a real 20,000-vertex enrolment stores: the start-up scan reads them */
+    swkdd_mesh_stats ms = {.vertices_read = 120000, .vertices_in = 49999, .faces_in = 99994,
+                           .components = 1, .components_kept = 1, .kept_area_fraction = 1.0,
+                           .area = 1234.5678, .bbox_min = {-91.2, -101.7, -73.3},
+                           .bbox_max = {88.4, 97.9, 79.1}, .vertices = 20000, .faces = 39996,
+                           .simplified = 1, .vertices_before_simplify = 49999};
+    json_t *stats = mesh_stats_to_json(&ms);
     int rc = store_begin(w, &e);
     static const char *sexes[] = {"female", "male", "unknown"};
     for (int i = 0; rc == 0 && i < n; i++) {
