@@ -29,13 +29,12 @@ typedef struct {
 #define COLLAPSE_PARENT(i) (((i) - 1) / 4)
 #define COLLAPSE_CHILD(i) (4 * (i) + 1)
 
+/* Without branches: the order of heap entries is data, so branches on it mispredict.
+ * Costs are never NaN (see swkdd_simplify_evaluate), so this is a total order. */
 static inline int collapse_less(const swkdd_collapse *x, const swkdd_collapse *y)
 {
-    if (x->cost != y->cost)
-        return x->cost < y->cost;
-    if (x->a != y->a)
-        return x->a < y->a;
-    return x->b < y->b;
+    int by_a = (x->a < y->a) | ((x->a == y->a) & (x->b < y->b));
+    return (x->cost < y->cost) | ((x->cost == y->cost) & by_a);
 }
 
 /* Room for cap entries; 0 or -1 on OOM (the old contents are kept). */
@@ -65,10 +64,21 @@ static inline void collapse_heap_free(swkdd_collapse_heap *q)
     memset(q, 0, sizeof *q);
 }
 
+/* The first of the smallest children of i. With all four present it is a tournament
+ * (ties keep the earlier index, as the scan does) whose selects compile to cmov, and
+ * the grandchildren's lines are fetched meanwhile: the next level is one of them. */
 static inline size_t collapse_smallest_child(const swkdd_collapse *h, size_t n, size_t i)
 {
-    size_t c = COLLAPSE_CHILD(i), end = c + 4 < n ? c + 4 : n, best = c;
-    for (size_t k = c + 1; k < end; k++)
+    size_t c = COLLAPSE_CHILD(i);
+    if (c + 4 <= n) {
+        for (size_t k = 0; k < 4; k++)
+            __builtin_prefetch(&h[COLLAPSE_CHILD(c + k)]);
+        size_t x = c + (size_t)collapse_less(&h[c + 1], &h[c]);
+        size_t y = c + 2 + (size_t)collapse_less(&h[c + 3], &h[c + 2]);
+        return collapse_less(&h[y], &h[x]) ? y : x;
+    }
+    size_t best = c;
+    for (size_t k = c + 1; k < n; k++)
         if (collapse_less(&h[k], &h[best]))
             best = k;
     return best;

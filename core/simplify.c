@@ -144,10 +144,10 @@ static size_t prune(swkdd_simplifier *s, uint32_t v)
     return n;
 }
 
-void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3])
+void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3],
+                          const uint32_t opp[2])
 {
-    uint32_t opp[2] = {NONE, NONE}, tail = NONE;
-    swkdd_simplify_shared_faces(s, a, b, opp);
+    uint32_t tail = NONE;
     FOR_CORNERS(s, b, k) {
         tail = k;
         uint32_t f = k / 3;

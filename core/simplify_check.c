@@ -146,9 +146,9 @@ static int geometry_ok_around(const swkdd_simplifier *s, uint32_t v, uint32_t ot
 }
 
 int swkdd_simplify_collapse_allowed(swkdd_simplifier *s, const swkdd_collapse *c,
-                                    const double p[3])
+                                    const double p[3], uint32_t opp[2])
 {
-    uint32_t opp[2] = {SIMPLIFY_NONE, SIMPLIFY_NONE};
+    opp[0] = opp[1] = SIMPLIFY_NONE;
     int nshared = swkdd_simplify_shared_faces(s, c->a, c->b, opp);
     if (nshared < 1 || nshared > 2)
         return 0;

@@ -51,15 +51,29 @@ static size_t ring_of(swkdd_simplifier *s, uint32_t v, simplify_ring *r)
                 r->v = grown;
                 r->cap = cap;
             }
+            SIMPLIFY_PREFETCH(s, w); /* its edge to v is evaluated next */
             r->v[n++] = w;
         }
     }
     return n;
 }
 
+static int has_edges(const swkdd_simplifier *s, uint32_t v)
+{
+    return (s->flag[v] & SIMPLIFY_ALIVE) && !(s->flag[v] & SIMPLIFY_FROZEN);
+}
+
+static void keep_cheaper(swkdd_collapse *best, const swkdd_collapse *c)
+{
+    if (best->a == NONE || collapse_less(c, best))
+        *best = *c;
+}
+
 /* Sets best[v] to v's cheapest edge ordered after `after` (NULL: any) and queues it;
- * best[v].a = NONE when there is none. */
-static int refresh_best(swkdd_simplifier *s, uint32_t v, const swkdd_collapse *after)
+ * best[v].a = NONE when there is none. known (or NULL) is one of v's edges evaluated
+ * just before, in the same state: it is not evaluated again. */
+static int refresh_best(swkdd_simplifier *s, uint32_t v, const swkdd_collapse *after,
+                        const swkdd_collapse *known)
 {
     swkdd_collapse *best = &s->best[v];
     best->a = NONE;
@@ -68,14 +82,17 @@ static int refresh_best(swkdd_simplifier *s, uint32_t v, const swkdd_collapse *a
     size_t n = ring_of(s, v, &s->ring);
     if (n == (size_t)-1)
         return -1;
+    uint32_t known_w = !known ? NONE : known->a == v ? known->b : known->a;
     for (size_t k = 0; k < n; k++) {
         swkdd_collapse c;
         double p[3];
-        swkdd_simplify_evaluate(s, v, s->ring.v[k], &c, p);
+        if (s->ring.v[k] == known_w)
+            c = *known;
+        else
+            swkdd_simplify_evaluate(s, v, s->ring.v[k], &c, p);
         if (after && !collapse_less(after, &c))
             continue;
-        if (best->a == NONE || collapse_less(&c, best))
-            *best = c;
+        keep_cheaper(best, &c);
     }
     return best->a == NONE ? 0 : collapse_heap_push(&s->heap, best);
 }
@@ -96,17 +113,20 @@ static int update_around(swkdd_simplifier *s, uint32_t a, uint32_t b)
     int hub = (s->flag[a] & SIMPLIFY_FROZEN) != 0; /* the merge made a a hub: no edges */
     swkdd_collapse *best_a = &s->best[a];
     best_a->a = NONE;
+    for (size_t k = 0; k < n; k++) { /* read for each below, and heads for refreshes */
+        __builtin_prefetch(&s->best[s->around.v[k]]);
+        __builtin_prefetch(&s->head[s->around.v[k]]);
+    }
     for (size_t k = 0; k < n; k++) {
         uint32_t w = s->around.v[k], partner = best_partner(s, w);
         swkdd_collapse c;
         double p[3];
         if (!hub) {
             swkdd_simplify_evaluate(s, a, w, &c, p);
-            if (best_a->a == NONE || collapse_less(&c, best_a))
-                *best_a = c;
+            keep_cheaper(best_a, &c);
         }
         if (partner == NONE || partner == a || partner == b) {
-            if (refresh_best(s, w, NULL) < 0)
+            if (refresh_best(s, w, NULL, hub ? NULL : &c) < 0)
                 return -1;
         } else if (!hub && collapse_less(&c, &s->best[w])) {
             s->best[w] = c;
@@ -124,24 +144,43 @@ static int refused(swkdd_simplifier *s, const swkdd_collapse *c)
     for (int j = 0; j < 2; j++) {
         const swkdd_collapse *b = &s->best[ends[j]];
         if (b->a == c->a && b->b == c->b && b->va == c->va && b->vb == c->vb &&
-            refresh_best(s, ends[j], c) < 0)
+            refresh_best(s, ends[j], c, NULL) < 0)
             return -1;
     }
     return 0;
 }
 
-/* Every vertex's cheapest edge, into the heap. */
+/* Every vertex's cheapest edge, into the heap, in vertex order. Each edge is evaluated
+ * once, from its lower end, for both ends (the cost is the same from either, bit for
+ * bit, and a minimum does not depend on the order it is taken in). */
 static int start_queue(swkdd_simplifier *s)
 {
     s->heap.n = 0;
     if (collapse_heap_reserve(&s->heap, s->vertices_alive + 1) < 0)
         return -1;
-    for (uint32_t v = 0; v < s->m->nv; v++) {
+    for (uint32_t v = 0; v < s->m->nv; v++)
         s->best[v].a = NONE;
-        if ((s->flag[v] & SIMPLIFY_ALIVE) && !(s->flag[v] & SIMPLIFY_FROZEN) &&
-            refresh_best(s, v, NULL) < 0)
+    for (uint32_t v = 0; v < s->m->nv; v++) {
+        if (!has_edges(s, v))
+            continue;
+        size_t n = ring_of(s, v, &s->ring);
+        if (n == (size_t)-1)
             return -1;
+        for (size_t k = 0; k < n; k++) {
+            uint32_t w = s->ring.v[k];
+            if (w < v && has_edges(s, w))
+                continue; /* done from w */
+            swkdd_collapse c;
+            double p[3];
+            swkdd_simplify_evaluate(s, v, w, &c, p);
+            keep_cheaper(&s->best[v], &c);
+            if (has_edges(s, w))
+                keep_cheaper(&s->best[w], &c);
+        }
     }
+    for (uint32_t v = 0; v < s->m->nv; v++)
+        if (s->best[v].a != NONE && collapse_heap_push(&s->heap, &s->best[v]) < 0)
+            return -1;
     return 0;
 }
 
@@ -155,14 +194,21 @@ int swkdd_simplify_greedy(swkdd_simplifier *s, size_t target_faces, size_t targe
     while (rc == 0 && s->faces_alive > target_faces && s->vertices_alive > target_vertices &&
            s->heap.n > 0) {
         swkdd_collapse c = collapse_heap_pop(&s->heap);
+        if (s->heap.n > 0) { /* the next entry's check, while this one is handled */
+            __builtin_prefetch(&s->flag[s->heap.h[0].a]);
+            __builtin_prefetch(&s->flag[s->heap.h[0].b]);
+            __builtin_prefetch(&s->version[s->heap.h[0].a]);
+            __builtin_prefetch(&s->version[s->heap.h[0].b]);
+        }
         if (!is_current(s, &c))
             continue;
         double p[3];
+        uint32_t opp[2];
         swkdd_simplify_evaluate(s, c.a, c.b, &c, p); /* same vertices, versions: same cost */
-        if (!swkdd_simplify_collapse_allowed(s, &c, p)) {
+        if (!swkdd_simplify_collapse_allowed(s, &c, p, opp)) {
             rc = refused(s, &c);
         } else {
-            swkdd_simplify_merge(s, c.a, c.b, p);
+            swkdd_simplify_merge(s, c.a, c.b, p, opp);
             rc = update_around(s, c.a, c.b);
         }
     }

@@ -69,6 +69,19 @@ static inline int simplify_face_has(const swkdd_simplifier *s, uint32_t f, uint3
     return t[0] == v || t[1] == v || t[2] == v;
 }
 
+/* Asks for what swkdd_simplify_evaluate reads of v (its quadric spans two cache lines),
+ * so that the misses of several candidate edges overlap instead of queueing. A macro:
+ * GCC takes a function that only prefetches for one without effects and drops its
+ * calls before inlining them. */
+#define SIMPLIFY_PREFETCH(s, v)                                                \
+    do {                                                                       \
+        const char *pf_q = (const char *)&(s)->q[v];                           \
+        __builtin_prefetch(pf_q);                                              \
+        __builtin_prefetch(pf_q + sizeof(swkdd_quadric) - 1);                  \
+        __builtin_prefetch((s)->m->xyz + 3 * (size_t)(v));                     \
+        __builtin_prefetch(&(s)->version[v]);                                  \
+    } while (0)
+
 /* The corner's two other vertices, in the face's order. */
 static inline void simplify_others(const swkdd_simplifier *s, uint32_t c, uint32_t *x,
                                    uint32_t *y)
@@ -84,8 +97,10 @@ static inline void simplify_others(const swkdd_simplifier *s, uint32_t c, uint32
 void swkdd_simplify_evaluate(const swkdd_simplifier *s, uint32_t a, uint32_t b,
                              swkdd_collapse *c, double p[3]);
 
-/* Merges b into a at p: faces on the edge die, b's corners join a's list, quadrics add. */
-void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3]);
+/* Merges b into a at p: faces on the edge die, b's corners join a's list, quadrics add.
+ * opp: the vertices opposite the edge, as swkdd_simplify_collapse_allowed found them. */
+void swkdd_simplify_merge(swkdd_simplifier *s, uint32_t a, uint32_t b, const double p[3],
+                          const uint32_t opp[2]);
 
 /* Renumbers the live vertices and faces densely, in their order, carrying quadrics and
  * flags along and rebuilding the corner lists, so that the arrays a phase walks stay
@@ -107,8 +122,9 @@ int swkdd_simplify_shared_faces(const swkdd_simplifier *s, uint32_t a, uint32_t 
 
 /* Whether collapsing edge (c->a, c->b) to position p keeps the surface a valid one:
  * link condition, no normal turned by ~90 degrees or more, no degenerate or much worse
- * triangle. */
+ * triangle. If so, opp holds the vertices opposite the edge (NONE for a missing one),
+ * which the merge needs: the walk that found them is not repeated there. */
 int swkdd_simplify_collapse_allowed(swkdd_simplifier *s, const swkdd_collapse *c,
-                                    const double p[3]);
+                                    const double p[3], uint32_t opp[2]);
 
 #endif

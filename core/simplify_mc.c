@@ -48,12 +48,12 @@ typedef struct {
     double p[3];
 } choice;
 
-/* Draws up to CHOICES collapsible edges, sorted cheapest first; returns how many. The
- * candidates are the edges of the live faces that follow a random pool position: the
- * pool keeps the face order, and in real meshes consecutive faces are neighbours, so a
- * step touches one region of memory rather than eight (random draws all over a large
- * mesh are cache misses). */
-static int draw_choices(swkdd_simplifier *s, choice *out)
+/* Draws up to CHOICES collapsible edges into edges (2 vertices each); returns how many.
+ * The candidates are the edges of the live faces that follow a random pool position:
+ * the pool keeps the face order, and in real meshes consecutive faces are neighbours,
+ * so a step touches one region of memory rather than eight (random draws all over a
+ * large mesh are cache misses). What their costs need is prefetched as they are drawn. */
+static int draw_edges(swkdd_simplifier *s, uint32_t edges[2 * CHOICES])
 {
     int n = 0;
     if (s->pool_n == 0)
@@ -74,9 +74,26 @@ static int draw_choices(swkdd_simplifier *s, choice *out)
         uint32_t b = s->m->tri[3 * f + (uint32_t)(j + 1) % 3];
         if ((s->flag[a] | s->flag[b]) & SIMPLIFY_FROZEN)
             continue;
+        SIMPLIFY_PREFETCH(s, a);
+        SIMPLIFY_PREFETCH(s, b);
+        __builtin_prefetch(&s->head[a]); /* the check walks their corners */
+        __builtin_prefetch(&s->head[b]);
+        edges[2 * n] = a;
+        edges[2 * n + 1] = b;
+        n++;
+    }
+    return n;
+}
+
+/* The drawn edges with their costs, sorted cheapest first (stable); returns how many. */
+static int draw_choices(swkdd_simplifier *s, choice *out)
+{
+    uint32_t edges[2 * CHOICES];
+    int n = draw_edges(s, edges);
+    for (int k = 0; k < n; k++) {
         choice x;
-        swkdd_simplify_evaluate(s, a, b, &x.c, x.p);
-        int m = n++;
+        swkdd_simplify_evaluate(s, edges[2 * k], edges[2 * k + 1], &x.c, x.p);
+        int m = k;
         for (; m > 0 && collapse_less(&x.c, &out[m - 1].c); m--)
             out[m] = out[m - 1];
         out[m] = x;
@@ -104,8 +121,9 @@ int swkdd_simplify_multiple_choice(swkdd_simplifier *s, size_t stop_faces,
         for (int i = 0; i < n && !done; i++) {
             if (i > 0 && c[i].c.a == c[i - 1].c.a && c[i].c.b == c[i - 1].c.b)
                 continue; /* the same edge drawn twice */
-            if (swkdd_simplify_collapse_allowed(s, &c[i].c, c[i].p)) {
-                swkdd_simplify_merge(s, c[i].c.a, c[i].c.b, c[i].p);
+            uint32_t opp[2];
+            if (swkdd_simplify_collapse_allowed(s, &c[i].c, c[i].p, opp)) {
+                swkdd_simplify_merge(s, c[i].c.a, c[i].c.b, c[i].p, opp);
                 done = 1;
             }
         }
