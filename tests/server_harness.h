@@ -317,6 +317,16 @@ static inline json_t *resp_json(const http_resp *r)
     return r->body ? json_loadb(r->body, r->len, 0, NULL) : NULL;
 }
 
+/* GET path: the body as JSON when the status is 200, else NULL. */
+static inline json_t *http_get_json(daemon_t *d, const char *path)
+{
+    http_resp r;
+    http_do(d, "GET", path, NULL, NULL, 0, &r);
+    json_t *j = r.status == 200 ? resp_json(&r) : NULL;
+    http_resp_free(&r);
+    return j;
+}
+
 /* The "error.code" of an error body, "" if none. */
 static inline const char *resp_error_code(const http_resp *r, char *buf, size_t size)
 {

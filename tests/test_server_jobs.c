@@ -124,11 +124,7 @@ static json_t *job_status(const char *id, int all)
 {
     char path[200];
     snprintf(path, sizeof path, "/v1/jobs/%s%s", id, all ? "?entries=all" : "");
-    http_resp r;
-    http_do(&D, "GET", path, NULL, NULL, 0, &r);
-    json_t *j = r.status == 200 ? resp_json(&r) : NULL;
-    http_resp_free(&r);
-    return j;
+    return http_get_json(&D, path);
 }
 
 static int jint(const json_t *o, const char *k) { return (int)json_integer_value(json_object_get(o, k)); }

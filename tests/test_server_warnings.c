@@ -55,11 +55,8 @@ static json_t *get_record(const json_t *rec)
     char path[200];
     snprintf(path, sizeof path, "/v1/skulls/%s",
              json_string_value(json_object_get(rec, "id")) ?: "none");
-    http_resp r;
-    http_do(&D, "GET", path, NULL, NULL, 0, &r);
-    json_t *j = r.status == 200 ? resp_json(&r) : NULL;
-    CHECK(j != NULL, "GET %s: %ld", path, r.status);
-    http_resp_free(&r);
+    json_t *j = http_get_json(&D, path);
+    CHECK(j != NULL, "GET %s", path);
     return j;
 }
 
@@ -194,11 +191,7 @@ static json_t *job_report(const char *id, int all)
 {
     char path[200];
     snprintf(path, sizeof path, "/v1/jobs/%s%s", id, all ? "?entries=all" : "");
-    http_resp r;
-    http_do(&D, "GET", path, NULL, NULL, 0, &r);
-    json_t *j = r.status == 200 ? resp_json(&r) : NULL;
-    http_resp_free(&r);
-    return j;
+    return http_get_json(&D, path);
 }
 
 static void test_bulk_job(void)
