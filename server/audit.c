@@ -70,13 +70,15 @@ static int add_target(store_conn *w, int64_t row, const char *target, swkdd_erro
 static char *detail_text(const audit_entry *a, int *failed)
 {
     *failed = 0;
-    if (!a->detail && !a->proxy && !a->forwarded)
+    if (!a->detail && !a->proxy && !a->forwarded && !a->warnings)
         return NULL;
     json_t *d = a->detail ? json_deep_copy(a->detail) : json_object();
     if (d && a->proxy)
         json_object_set_new(d, "proxy", json_string(a->proxy));
     if (d && a->forwarded)
         json_object_set_new(d, "forwarded_for", json_string(a->forwarded));
+    if (d && a->warnings)
+        json_object_set_new(d, "warnings", json_deep_copy(a->warnings));
     char *text = d ? json_dumps(d, JSON_COMPACT) : NULL;
     json_decref(d);
     *failed = !text;
@@ -140,8 +142,22 @@ int audit_hook(store_conn *w, void *entry, const char *id, swkdd_error *e)
     return audit_write(w, entry, id, e);
 }
 
+void audit_add_warnings(json_t **obj, const char *what, const json_t *warnings)
+{
+    if (!json_array_size(warnings))
+        return;
+    json_t *codes = json_array();
+    size_t i;
+    const json_t *w;
+    json_array_foreach(warnings, i, w)
+        json_array_append(codes, json_object_get(w, "code"));
+    if (!*obj)
+        *obj = json_object();
+    json_object_set_new(*obj, what, codes);
+}
+
 int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
-                          const char *mesh_sha256, swkdd_error *e)
+                          const char *mesh_sha256, const json_t *warnings, swkdd_error *e)
 {
     sqlite3_stmt *st = store_stmt(
         w, SLOT_AUDIT_JOB,
@@ -170,7 +186,11 @@ int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
     audit_entry a = {.key_name = key, .client = client, .action = "enrol",
                      .case_number = case_number, .status = 201, .targets = {job}, .ntargets = 1,
                      .mesh_sha256 = mesh_sha256, .detail = detail};
+    json_t *warned = NULL;
+    audit_add_warnings(&warned, "record", warnings);
+    a.warnings = warned;
     int rc = audit_write(w, &a, skull_id, e);
+    json_decref(warned);
     json_decref(detail);
     return rc;
 }

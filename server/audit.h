@@ -36,17 +36,23 @@ typedef struct {
                                  is the address it forwarded: detail "proxy" */
     const char *forwarded;    /* why a trusted proxy's X-Forwarded-For was not used (client
                                  is then the proxy): detail "forwarded_for" */
+    const json_t *warnings;   /* what the action rested on that carried warnings, as
+                                 {"record"|"query"|"a"|"b": [codes]}: detail "warnings"
+                                 (borrowed; NULL = none) */
 } audit_entry;
 
 /* Writes the row inside the caller's transaction on the writer connection; first_target
  * (may be NULL) goes before the entry's targets (the id the change just created). */
 int audit_write(store_conn *w, const audit_entry *a, const char *first_target, swkdd_error *e);
+/* Adds `what`: [the codes of warnings] to *obj (created when needed) if warnings, a
+ * [{"code", ...}] list, is not empty: the audit keeps codes, the messages are derived. */
+void audit_add_warnings(json_t **obj, const char *what, const json_t *warnings);
 /* audit_write as a registry_hook: ctx is the audit_entry, id the record's id. */
 int audit_hook(store_conn *w, void *entry, const char *id, swkdd_error *e);
 /* The enrolment of a bulk-job entry, attributed to whoever created the job (from the
  * job_create row); inside the entry's transaction. */
 int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
-                          const char *mesh_sha256, swkdd_error *e);
+                          const char *mesh_sha256, const json_t *warnings, swkdd_error *e);
 /* The row in a transaction of its own. Reads take synchronous=NORMAL for it: in WAL mode
  * a committed row survives a crash of the process, and the next change's fsync makes it
  * survive power loss too, without an fsync on every search. */

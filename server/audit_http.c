@@ -124,6 +124,7 @@ void auth_answering(void *srv, http_request *r)
     ra.a.query_sha256 = json_string_value(http_audit_get(r, "query_sha256"));
     ra.a.top_ids = http_audit_get(r, "top_ids");
     ra.a.mesh_sha256 = json_string_value(http_audit_get(r, "mesh_sha256"));
+    ra.a.warnings = http_audit_get(r, "warnings");
     swkdd_error e = {0};
     if (s->audit)
         audit_queue_push(s->audit, &ra.a);

@@ -29,7 +29,7 @@ typedef struct row {
     audit_entry a;
     char *text[16]; /* the copies a points into */
     int ntext;
-    json_t *top, *detail;
+    json_t *top, *detail, *warnings;
 } row;
 
 struct audit_queue {
@@ -58,6 +58,7 @@ static void row_free(row *r)
         free(r->text[i]);
     json_decref(r->top);
     json_decref(r->detail);
+    json_decref(r->warnings);
     free(r);
 }
 
@@ -78,6 +79,7 @@ static row *row_copy(const audit_entry *a)
     r->a.mesh_sha256 = keep(r, a->mesh_sha256);
     r->a.top_ids = r->top = a->top_ids ? json_deep_copy(a->top_ids) : NULL;
     r->a.detail = r->detail = a->detail ? json_deep_copy(a->detail) : NULL;
+    r->a.warnings = r->warnings = a->warnings ? json_deep_copy(a->warnings) : NULL;
     r->a.proxy = keep(r, a->proxy);
     r->a.forwarded = keep(r, a->forwarded);
     if (!r->a.action) { /* out of memory: the row cannot even name its action */
@@ -103,6 +105,8 @@ void audit_log_unwritten(logger *log, const audit_entry *a, const char *why)
         json_object_set_new(o, "proxy", json_string(a->proxy));
     if (a->forwarded)
         json_object_set_new(o, "forwarded_for", json_string(a->forwarded));
+    if (a->warnings)
+        json_object_set(o, "warnings", (json_t *)a->warnings);
     log_event(log, LOG_ERROR, "audit row not written; it is kept in this log line", o);
 }
 

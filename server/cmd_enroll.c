@@ -309,12 +309,14 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
     now_iso8601(n.created_at);
     char who[64]; /* enrolments on the file are audited too, as local:USER */
     audit_local_name(who);
+    json_t *w = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *warned = NULL;
+    audit_add_warnings(&warned, "record", w);
     audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
-                     .case_number = it->meta.case_number, .status = 201, .mesh_sha256 = sha};
+                     .case_number = it->meta.case_number, .status = 201, .mesh_sha256 = sha,
+                     .warnings = warned};
     if (registry_enrol(en->reg, &n, audit_hook, &a, existing, &e) == 0) {
-        json_t *w = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
         report_enrolled(en, it, n.id, w);
-        json_decref(w);
     } else if (e.code == APP_ERR_CONFLICT) {
         atomic_fetch_add(&en->duplicate, 1);
         progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, existing);
@@ -322,6 +324,8 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
         atomic_fetch_add(&en->failed, 1);
         progress_file(&en->prog, "failed %s: %s", it->path, e.text);
     }
+    json_decref(w);
+    json_decref(warned);
     json_decref(n.stats);
     json_decref(n.timings);
     swkdd_descriptor_free(d);

@@ -131,6 +131,7 @@ typedef struct {
     int seq;
     double ms;
     const char *sha;
+    const json_t *warnings; /* the descriptor's, for the audit row */
 } done_hook_ctx;
 
 static int done_hook(store_conn *c, void *ctx, const char *id, swkdd_error *e)
@@ -138,7 +139,8 @@ static int done_hook(store_conn *c, void *ctx, const char *id, swkdd_error *e)
     done_hook_ctx *h = ctx;
     if (store_job_entry_finish(c, h->pk, h->seq, "done", id, NULL, NULL, h->ms, e) < 0)
         return -1;
-    return audit_write_job_entry(c, h->pk, id, h->sha, e); /* attributed to the job's creator */
+    /* attributed to the job's creator */
+    return audit_write_job_entry(c, h->pk, id, h->sha, h->warnings, e);
 }
 
 /* 1 when the entry's outcome is stored, 0 when it stays pending (a full disk). */
@@ -172,7 +174,8 @@ static int enrol_entry(entry_task *t)
     n.timings = timings_json(swkdd_descriptor_timings(d));
     n.descriptor = d;
     now_iso8601(n.created_at);
-    done_hook_ctx h = {t->pk, t->seq, ms, sha};
+    json_t *warnings = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    done_hook_ctx h = {t->pk, t->seq, ms, sha, warnings};
     int recorded = 1;
     if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) == 0)
         entry_recorded(t->j);
@@ -183,6 +186,7 @@ static int enrol_entry(entry_task *t)
         recorded = 0;
     } else
         recorded = finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms) == 0;
+    json_decref(warnings);
     json_decref(n.stats);
     json_decref(n.timings);
     swkdd_descriptor_free(d);

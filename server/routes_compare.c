@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "audit.h"
 #include "descriptor_json.h"
 #include "internal.h"
 #include "sha256.h"
@@ -45,7 +46,11 @@ static int side_from_id(server *s, side *d)
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         if (!id_valid(d->id) || !skull_index_vector(registry_index(s->reg), d->id, v, d->vec[v]))
             return 0;
-    d->about = json_pack("{s:s}", "id", d->id);
+    swkdd_mesh_stats st; /* the record's warnings, from what the index keeps */
+    memset(&st, 0, sizeof st);
+    skull_index_vertices(registry_index(s->reg), d->id, &st.vertices);
+    d->about = json_pack("{s:s, s:o}", "id", d->id, "warnings",
+                         warnings_to_json(&st, registry_params(s->reg)));
     return 1;
 }
 
@@ -70,11 +75,15 @@ static int side_from_mesh(server *s, side *d, swkdd_error *e)
 }
 
 /* The audit facts of a comparison: the ids compared; a mesh side's SHA-256 as the
- * query's (the first mesh's when both are meshes). */
+ * query's (the first mesh's when both are meshes); the sides' warnings as codes. */
 static void audit_sides(http_request *r, const side sides[2])
 {
-    json_t *ids = json_array();
+    json_t *ids = json_array(), *warned = NULL;
     int sha_set = 0;
+    for (int i = 0; i < 2; i++)
+        audit_add_warnings(&warned, i ? "b" : "a", json_object_get(sides[i].about, "warnings"));
+    if (warned)
+        http_audit_set(r, "warnings", warned);
     for (int i = 0; i < 2; i++)
         if (!sides[i].mesh) {
             json_array_append_new(ids, json_string(sides[i].id));

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "audit.h"
 #include "descriptor_json.h"
 #include "internal.h"
 #include "sha256.h"
@@ -56,10 +57,16 @@ static void finish(http_request *r, json_t *res, json_t *query, const swkdd_erro
     http_json(r, 200, res);
 }
 
-/* The query's warnings (swkdd.h "Warnings"): a coarse query ranks less reliably. */
-static json_t *query_warnings(const swkdd_descriptor *d)
+/* The query's warnings (swkdd.h "Warnings"), for the answer and, as codes, for the
+ * audit row: a ranking made from a coarse query should say so in the trail too. */
+static json_t *query_warnings(http_request *r, const swkdd_mesh_stats *st,
+                              const swkdd_params *p)
 {
-    return warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *list = warnings_to_json(st, p), *audit = NULL;
+    audit_add_warnings(&audit, "query", list);
+    if (audit)
+        http_audit_set(r, "warnings", audit);
+    return list;
 }
 
 static void search_mesh_run(void *arg)
@@ -81,7 +88,8 @@ static void search_mesh_run(void *arg)
         swkdd_descriptor_comparable(d, t->opt.variant, q);
         json_t *query = json_pack("{s:s, s:o, s:o, s:o, s:f}", "sha256", sha, "mesh",
                                   mesh_stats_to_json(swkdd_descriptor_stats(d)), "warnings",
-                                  query_warnings(d), "timings_ms",
+                                  query_warnings(t->req, swkdd_descriptor_stats(d),
+                                                 swkdd_descriptor_params(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
         finish(t->req, search_run(s, &t->opt, q, &e), query, &e);
@@ -138,7 +146,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         memset(&st, 0, sizeof st);
         skull_index_vertices(registry_index(s->reg), sid, &st.vertices);
         query = json_pack("{s:s, s:o}", "id", sid, "warnings",
-                          warnings_to_json(&st, registry_params(s->reg)));
+                          query_warnings(r, &st, registry_params(s->reg)));
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);
         if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {
@@ -146,7 +154,8 @@ static http_result search_json(server *s, http_request *r, search_task *t)
             return fail(r, &e);
         }
         swkdd_descriptor_comparable(d, t->opt.variant, q);
-        query = json_pack("{s:b, s:o}", "descriptor", 1, "warnings", query_warnings(d));
+        query = json_pack("{s:b, s:o}", "descriptor", 1, "warnings",
+                          query_warnings(r, swkdd_descriptor_stats(d), swkdd_descriptor_params(d)));
         swkdd_descriptor_free(d);
     }
     finish(r, search_run(s, &t->opt, q, &e), query, &e);

@@ -85,6 +85,16 @@ static void created(server *s, http_request *r, const char *id, json_t *timings,
     http_json(r, 201, o);
 }
 
+/* The enrolment's audit warnings, {"record": [codes]}, or NULL. */
+static json_t *record_warnings_audit(const swkdd_descriptor *d)
+{
+    json_t *list = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *obj = NULL;
+    audit_add_warnings(&obj, "record", list);
+    json_decref(list);
+    return obj;
+}
+
 static void enrol_run(void *arg)
 {
     enrol_task *t = arg;
@@ -116,6 +126,8 @@ static void enrol_run(void *arg)
         request_audit ra; /* the audit row commits with the record */
         request_audit_init(&ra, t->req, "enrol", 201, t->meta.case_number);
         ra.a.mesh_sha256 = t->sha;
+        json_t *warned = record_warnings_audit(d);
+        ra.a.warnings = warned;
         if (registry_enrol(s->reg, &n, audit_hook, &ra.a, existing, &e) == 0) {
             request_audit_written(t->req);
             created(s, t->req, n.id, json_incref(n.timings), start - t->queued_ms);
@@ -124,6 +136,7 @@ static void enrol_run(void *arg)
             conflict(t->req, existing);
         else
             http_error(t->req, &e, NULL);
+        json_decref(warned);
         json_decref(n.stats);
         json_decref(n.timings);
         swkdd_descriptor_free(d);
@@ -191,6 +204,8 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
     now_iso8601(n.created_at);
     request_audit ra;
     request_audit_init(&ra, r, "enrol", 201, t->meta.case_number);
+    json_t *warned = record_warnings_audit(d);
+    ra.a.warnings = warned;
     if (registry_enrol(s->reg, &n, audit_hook, &ra.a, existing, &e) == 0) {
         request_audit_written(r);
         created(s, r, n.id, NULL, 0);
@@ -198,6 +213,7 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
         conflict(r, existing);
     else
         http_error(r, &e, NULL);
+    json_decref(warned);
     json_decref(n.stats);
     swkdd_descriptor_free(d);
     return HTTP_DONE;

@@ -6,12 +6,15 @@
  * rows cannot be changed through the API nor with UPDATE/DELETE on the file. Behind
  * --trusted-proxy the row names the address the proxy forwarded and the proxy, from any
  * other peer X-Forwarded-For is ignored, and hostile values of it fall back to the peer.
+ * What an action rested on that carried warnings (a coarse enrolment, query or compared
+ * side) is in its row's detail as codes.
  */
 #include <sqlite3.h>
 
 #include "archive_builder.h"
 #include "auth_helpers.h"
 #include "check.h"
+#include "meshgen.h"
 #include "raw_client.h"
 #include "sha256.h"
 
@@ -239,14 +242,12 @@ static void test_skull_actions(void)
 
 /* A bulk job of one mesh, created as the writer (with an X-Forwarded-For header when
  * xff is given), run to its end; its id in job. */
-static void run_job(const char *file, const char *xff, char job[64])
+/* A one-entry job of these bytes, run to the end. */
+static void run_job_of(const char *mesh, size_t n, const char *xff, char job[64])
 {
-    size_t n;
-    char *mesh = slurp(file, &n);
     arc_entry en[] = {{"skull.stl", mesh, n, 0}};
     size_t size;
     char *arc = arc_build(en, 1, 0, &size);
-    free(mesh);
     http_resp r;
     char fwd[200];
     snprintf(fwd, sizeof fwd, "X-Forwarded-For: %s", xff ? xff : "");
@@ -271,6 +272,14 @@ static void run_job(const char *file, const char *xff, char job[64])
     CHECK(done, "the job %s finished", job);
 }
 
+static void run_job(const char *file, const char *xff, char job[64])
+{
+    size_t n;
+    char *mesh = slurp(file, &n);
+    run_job_of(mesh, n, xff, job);
+    free(mesh);
+}
+
 static void test_jobs(void)
 {
     char job[64], path[200];
@@ -293,6 +302,92 @@ static void test_jobs(void)
     row = last_row(&rows, "job_cancel", job);
     CHECK(row && !strcmp(str(row, "key"), "writer"), "the job_cancel row");
     json_decref(rows);
+}
+
+/* The newest row of an action whose query_sha256 is sha (the queue writes reads a few
+ * milliseconds late, so it is awaited). Owned by the caller. */
+static json_t *await_query_row(const char *action, const char *sha)
+{
+    char q[200];
+    snprintf(q, sizeof q, "?action=%s&limit=1000", action);
+    for (int i = 0; i < 400; i++) {
+        json_t *rows = audit(q), *found = NULL;
+        size_t k;
+        json_t *row;
+        json_array_foreach(rows, k, row)
+            if (!strcmp(str(row, "query_sha256"), sha))
+                found = row;
+        json_incref(found);
+        json_decref(rows);
+        if (found)
+            return found;
+        harness_sleep_ms(50);
+    }
+    return NULL;
+}
+
+/* 1 if the row's detail.warnings.<what> is exactly ["coarse_mesh"]. */
+static int warned_coarse(const json_t *row, const char *what)
+{
+    const json_t *codes = json_object_get(json_object_get(json_object_get(row, "detail"),
+                                                          "warnings"), what);
+    return json_array_size(codes) == 1 &&
+           !strcmp(json_string_value(json_array_get(codes, 0)) ?: "", "coarse_mesh");
+}
+
+static void test_warning_rows(void)
+{
+    size_t n;
+    char *coarse = meshgen_sphere_obj(2, 77, &n), sha[65];
+    sha256_hex(coarse, n, sha);
+    http_resp r;
+    post_as(K_WRITER, "/v1/skulls?label=coarse", "model/obj", coarse, n, NULL, NULL, &r);
+    json_t *j = resp_json(&r);
+    char id[64];
+    snprintf(id, sizeof id, "%s", str(j, "id"));
+    CHECK(r.status == 201 && id[0], "coarse enrolment: %ld", r.status);
+    json_decref(j);
+    http_resp_free(&r);
+    json_t *rows = NULL, *row = last_row(&rows, "enrol", id);
+    CHECK(row && warned_coarse(row, "record"), "the coarse enrolment's row: detail.warnings.record");
+    row = last_row(&rows, "enrol", A);
+    CHECK(row && !json_object_get(json_object_get(row, "detail"), "warnings"),
+          "a fine enrolment's row has no warnings");
+
+    post_as(K_READER, "/v1/search?k=1", "model/obj", coarse, n, NULL, NULL, &r);
+    CHECK(r.status == 200, "search with the coarse mesh: %ld", r.status);
+    http_resp_free(&r);
+    json_t *q = await_query_row("search", sha);
+    CHECK(q && warned_coarse(q, "query"), "the search row: detail.warnings.query");
+    json_decref(q);
+
+    const char *form_type = "multipart/form-data; boundary=XyZ";
+    char *body = malloc(n + 600);
+    int len = snprintf(body, 600, "--XyZ\r\nContent-Disposition: form-data; name=\"a\"; "
+                                  "filename=\"q.obj\"\r\n\r\n");
+    memcpy(body + len, coarse, n);
+    len += (int)n;
+    len += snprintf(body + len, 600, "\r\n--XyZ\r\nContent-Disposition: form-data; "
+                                     "name=\"b\"\r\n\r\n%s\r\n--XyZ--\r\n", B);
+    post_as(K_READER, "/v1/compare", form_type, body, (size_t)len, NULL, NULL, &r);
+    CHECK(r.status == 200, "compare the coarse mesh with a fine record: %ld %.200s", r.status,
+          r.body ? r.body : "");
+    http_resp_free(&r);
+    free(body);
+    q = await_query_row("compare", sha);
+    CHECK(q && warned_coarse(q, "a") &&
+              !json_object_get(json_object_get(json_object_get(q, "detail"), "warnings"), "b"),
+          "the compare row: the coarse side a, not the fine side b");
+    json_decref(q);
+
+    char job[64];
+    char *coarse2 = meshgen_sphere_obj(2, 78, &n);
+    run_job_of(coarse2, n, NULL, job);
+    row = await_row(&rows, "enrol", job, 201);
+    CHECK(row && warned_coarse(row, "record"), "a job entry's enrolment row: detail.warnings.record");
+    json_decref(rows);
+    free(coarse2);
+    free(coarse);
 }
 
 static void test_keys_and_filters(void)
@@ -603,6 +698,7 @@ int main(void)
     }
     test_skull_actions();
     test_jobs();
+    test_warning_rows();
     test_keys_and_filters();
     test_append_only();
     test_audit_sync();
