@@ -141,6 +141,15 @@ static void check_result_rows(const char *when)
           "%s: a search by the coarse record's id flags the query", when);
     json_decref(j);
     http_resp_free(&r);
+    snprintf(body, sizeof body, "{\"a\": \"%s\", \"b\": \"%s\"}", coarse_id, fine_id);
+    http_do(&D, "POST", "/v1/compare", "application/json", body, strlen(body), &r);
+    j = resp_json(&r);
+    CHECK(r.status == 200 &&
+              is_coarse_warning(json_object_get(json_object_get(j, "a"), "warnings"), 162) &&
+              is_empty_list(json_object_get(json_object_get(j, "b"), "warnings")),
+          "%s: comparing two ids, each side carries its record's warnings", when);
+    json_decref(j);
+    http_resp_free(&r);
 }
 
 static void test_search_and_compare(void)
