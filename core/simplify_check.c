@@ -72,7 +72,8 @@ static int faces_with(const swkdd_simplifier *s, uint32_t v, uint32_t x, uint32_
     return n;
 }
 
-/* Sets mark[w] = stamp for the neighbours of v. */
+/* Sets mark[w] = stamp for the neighbours of v, and asks for their positions, which the
+ * geometry check reads next. */
 static void mark_neighbours(swkdd_simplifier *s, uint32_t v, uint32_t stamp)
 {
     FOR_CORNERS(s, v, c) {
@@ -82,6 +83,8 @@ static void mark_neighbours(swkdd_simplifier *s, uint32_t v, uint32_t stamp)
         simplify_others(s, c, &x, &y);
         s->mark[x] = stamp;
         s->mark[y] = stamp;
+        __builtin_prefetch(simplify_pos(s, x));
+        __builtin_prefetch(simplify_pos(s, y));
     }
 }
 
@@ -104,6 +107,8 @@ static int link_condition_holds(swkdd_simplifier *s, uint32_t a, uint32_t b, int
             continue;
         uint32_t xy[2];
         simplify_others(s, c, &xy[0], &xy[1]);
+        __builtin_prefetch(simplify_pos(s, xy[0])); /* for the geometry check */
+        __builtin_prefetch(simplify_pos(s, xy[1]));
         for (int k = 0; k < 2; k++)
             if (xy[k] != a && s->mark[xy[k]] == first) {
                 s->mark[xy[k]] = second;

@@ -82,6 +82,19 @@ static inline int simplify_face_has(const swkdd_simplifier *s, uint32_t f, uint3
         __builtin_prefetch(&(s)->version[v]);                                  \
     } while (0)
 
+/* Asks for the first corner of v's list (it reads head[v], which is best asked for
+ * earlier): a walk of the list starts there, and a vertex's faces mostly lie near each
+ * other in memory. A macro for the same reason as SIMPLIFY_PREFETCH. */
+#define SIMPLIFY_PREFETCH_CORNERS(s, v)                                        \
+    do {                                                                       \
+        uint32_t pf_c = (s)->head[v];                                          \
+        if (pf_c != SIMPLIFY_NONE) {                                           \
+            __builtin_prefetch(&(s)->next[pf_c]);                              \
+            __builtin_prefetch(&(s)->m->tri[pf_c - pf_c % 3]);                 \
+            __builtin_prefetch(&(s)->dead[pf_c / 3]);                          \
+        }                                                                      \
+    } while (0)
+
 /* The corner's two other vertices, in the face's order. */
 static inline void simplify_others(const swkdd_simplifier *s, uint32_t c, uint32_t *x,
                                    uint32_t *y)

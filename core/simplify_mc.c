@@ -92,6 +92,8 @@ static int draw_choices(swkdd_simplifier *s, choice *out)
     int n = draw_edges(s, edges);
     for (int k = 0; k < n; k++) {
         choice x;
+        SIMPLIFY_PREFETCH_CORNERS(s, edges[2 * k]); /* heads asked for when drawn */
+        SIMPLIFY_PREFETCH_CORNERS(s, edges[2 * k + 1]);
         swkdd_simplify_evaluate(s, edges[2 * k], edges[2 * k + 1], &x.c, x.p);
         int m = k;
         for (; m > 0 && collapse_less(&x.c, &out[m - 1].c); m--)
