@@ -1,6 +1,6 @@
 /*
- * fuzz_assert.h — the property checks of the daemon's fuzz targets (fuzz_http_request,
- * fuzz_manifest, fuzz_metadata, fuzz_multipart), in two modes:
+ * fuzz_assert.h — the property checks of the daemon's fuzz targets (fuzz_descriptor_json,
+ * fuzz_http_request, fuzz_manifest, fuzz_metadata, fuzz_multipart), in two modes:
  *   - as a libFuzzer target, a broken property aborts, so libFuzzer saves the input;
  *   - replayed by tests/test_fuzz_regress.c (FUZZ_REPLAY defined), it is counted in
  *     fuzz_failures and the test reports it, so one bad input does not hide the others.

@@ -7,8 +7,8 @@
 #     fuzz/seeds/<format>/, the saved regressions in tests/corpus/regress/ and the first
 #     kilobytes of the sample skulls. Crashing inputs go to tests/corpus/regress/
 #     (test_readers replays them).
-#   - the daemon's targets (fuzz_http_request, fuzz_manifest, fuzz_metadata,
-#     fuzz_multipart): against the core, cli and server sources; seeds in
+#   - the daemon's targets (fuzz_descriptor_json, fuzz_http_request, fuzz_manifest,
+#     fuzz_metadata, fuzz_multipart): against the core, cli and server sources; seeds in
 #     fuzz/seeds/<name>/ and tests/corpus/regress-http/<target>/. Crashing inputs go to
 #     tests/corpus/regress-http/<target>/ (test_fuzz_regress replays them).
 # Crashing inputs are left in build-fuzz/artifacts/.

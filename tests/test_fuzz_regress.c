@@ -13,6 +13,7 @@
 
 #include <dirent.h>
 
+#include "../fuzz/fuzz_descriptor_json.c"
 #include "../fuzz/fuzz_http_request.c"
 #include "../fuzz/fuzz_manifest.c"
 #include "../fuzz/fuzz_metadata.c"
@@ -24,6 +25,7 @@ typedef struct {
 } fuzz_target;
 
 static const fuzz_target TARGETS[] = {
+    {"fuzz_descriptor_json", "descriptor_json", fuzz_descriptor_json},
     {"fuzz_manifest", "manifest", fuzz_manifest},
     {"fuzz_metadata", "metadata", fuzz_metadata},
     {"fuzz_multipart", "multipart", fuzz_multipart},
