@@ -204,6 +204,8 @@ int swkdd_simplify_greedy(swkdd_simplifier *s, size_t target_faces, size_t targe
             continue;
         double p[3];
         uint32_t opp[2];
+        SIMPLIFY_PREFETCH_CORNERS(s, c.a); /* for the check, while the cost is computed */
+        SIMPLIFY_PREFETCH_CORNERS(s, c.b);
         swkdd_simplify_evaluate(s, c.a, c.b, &c, p); /* same vertices, versions: same cost */
         if (!swkdd_simplify_collapse_allowed(s, &c, p, opp)) {
             rc = refused(s, &c);
