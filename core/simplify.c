@@ -24,7 +24,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 
 #define NONE SIMPLIFY_NONE
 /* Above MC_MIN_FACES faces and MC_FACTOR times the target, collapses are chosen by
@@ -36,31 +35,6 @@
 #define BOUNDARY_WEIGHT 1000.0
 /* How many faces ahead init_quadrics asks for the quadrics it will add to. */
 #define FACE_AHEAD 8
-
-/* Arrays at least this large ask for transparent huge pages. */
-#define HUGE_PAGE ((size_t)1 << 21)
-
-/* A zeroed array of n elements, NULL on overflow or OOM. The simplifier reads its arrays
- * at random, and on a million-vertex mesh with 4 KiB pages many such reads also miss the
- * TLB; so large arrays are aligned to and advised for huge pages (a hint: where the
- * kernel gives none, nothing changes). Freed with free(). */
-static void *simplify_calloc(size_t n, size_t size)
-{
-    if (size && n > (SIZE_MAX - HUGE_PAGE) / size)
-        return NULL;
-    size_t bytes = n * size;
-    if (bytes < HUGE_PAGE)
-        return calloc(n ? n : 1, size ? size : 1);
-    size_t rounded = (bytes + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
-    void *p = aligned_alloc(HUGE_PAGE, rounded);
-    if (!p)
-        return NULL;
-#ifdef MADV_HUGEPAGE
-    madvise(p, rounded, MADV_HUGEPAGE);
-#endif
-    memset(p, 0, bytes);
-    return p;
-}
 
 static double dot3(const double *x, const double *y)
 {
@@ -268,14 +242,14 @@ static int simplifier_init(swkdd_simplifier *s, swkdd_mesh *m, swkdd_error *erro
     swkdd_edges e;
     if (swkdd_edges_build(m, &e, error) < 0)
         return -1;
-    s->q = simplify_calloc(nv, sizeof *s->q);
-    s->head = simplify_calloc(nv, sizeof *s->head);
-    s->next = simplify_calloc(3 * m->nf + 1, sizeof *s->next);
-    s->version = simplify_calloc(nv, sizeof *s->version);
-    s->mark = simplify_calloc(nv, sizeof *s->mark);
-    s->flag = simplify_calloc(nv, 1);
-    s->dead = simplify_calloc(m->nf + 1, 1);
-    s->best = simplify_calloc(nv, sizeof *s->best);
+    s->q = swkdd_calloc_array(nv, sizeof *s->q);
+    s->head = swkdd_alloc_array(nv, sizeof *s->head);
+    s->next = swkdd_alloc_array(3 * m->nf + 1, sizeof *s->next);
+    s->version = swkdd_calloc_array(nv, sizeof *s->version);
+    s->mark = swkdd_calloc_array(nv, sizeof *s->mark);
+    s->flag = swkdd_calloc_array(nv, 1);
+    s->dead = swkdd_calloc_array(m->nf + 1, 1);
+    s->best = swkdd_alloc_array(nv, sizeof *s->best);
     uint32_t *fans = s->mark; /* borrowed until the queue is built */
     if (!s->q || !s->head || !s->next || !s->version || !s->mark || !s->flag || !s->dead ||
         !s->best || swkdd_vertex_fans(m, &e, fans, error) < 0) {
