@@ -62,9 +62,25 @@ json_t *warnings_to_json(const swkdd_mesh_stats *stats, const swkdd_params *para
     return a;
 }
 
+json_t *descriptor_warnings_json(const swkdd_descriptor *d)
+{
+    return warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+}
+
+json_t *warnings_of_counts(size_t vertices, int samples)
+{
+    swkdd_mesh_stats stats;
+    memset(&stats, 0, sizeof stats);
+    stats.vertices = vertices;
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.samples = samples;
+    return warnings_to_json(&stats, &p);
+}
+
 void warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
 {
-    json_t *mine = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *mine = descriptor_warnings_json(d);
     size_t i;
     json_t *w;
     json_array_foreach(mine, i, w) {
@@ -102,8 +118,7 @@ json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const ch
     json_object_set_new(o, "mesh", mesh_stats_to_json(swkdd_descriptor_stats(d)));
     json_object_set_new(o, "params", params_to_json(swkdd_descriptor_params(d),
                                                     swkdd_descriptor_version(d)));
-    json_object_set_new(o, "warnings", warnings_to_json(swkdd_descriptor_stats(d),
-                                                        swkdd_descriptor_params(d)));
+    json_object_set_new(o, "warnings", descriptor_warnings_json(d));
     json_object_set_new(o, "eigenvalues", array_of(ev, k));
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         json_object_set_new(o, swkdd_variant_name((swkdd_variant)v),

@@ -24,6 +24,12 @@ json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const ch
 /* The descriptor's warnings (swkdd.h, "Warnings") as [{"code", "message"}], [] when
  * none. Derived, never read back. New reference. */
 json_t *warnings_to_json(const swkdd_mesh_stats *stats, const swkdd_params *params);
+/* warnings_to_json for a descriptor's own stats and parameters. */
+json_t *descriptor_warnings_json(const swkdd_descriptor *d);
+/* The same for a descriptor known only by the vertices its spectral step used and its
+ * sample count (0 = unknown, which raises nothing): what records, job entries and index
+ * rows keep. */
+json_t *warnings_of_counts(size_t vertices, int samples);
 /* Appends d's warnings to list, each with "file" added when file is not NULL. */
 void warnings_append(json_t *list, const char *file, const swkdd_descriptor *d);
 /* Only the stats as the "mesh" object. New reference. */

@@ -111,7 +111,7 @@ void cli_print_warning_list(const char *path, const json_t *list)
 
 void cli_print_warnings(const char *path, const swkdd_descriptor *d)
 {
-    json_t *list = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *list = descriptor_warnings_json(d);
     cli_print_warning_list(path, list);
     json_decref(list);
 }

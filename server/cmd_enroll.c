@@ -309,7 +309,7 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
     now_iso8601(n.created_at);
     char who[64]; /* enrolments on the file are audited too, as local:USER */
     audit_local_name(who);
-    json_t *w = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *w = descriptor_warnings_json(d);
     json_t *warned = NULL;
     audit_add_warnings(&warned, "record", w);
     audit_entry a = {.key_name = who, .client = "local", .action = "enrol",

@@ -174,7 +174,7 @@ static int enrol_entry(entry_task *t)
     n.timings = timings_json(swkdd_descriptor_timings(d));
     n.descriptor = d;
     now_iso8601(n.created_at);
-    json_t *warnings = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *warnings = descriptor_warnings_json(d);
     done_hook_ctx h = {t->pk, t->seq, ms, sha, warnings};
     int recorded = 1;
     if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) == 0)

@@ -348,18 +348,14 @@ static json_t *descriptor_json(const skull_record *r)
  * step used, as the stored stats say, and the record's own parameters. */
 static json_t *record_warnings(const skull_record *r)
 {
-    swkdd_mesh_stats st;
-    memset(&st, 0, sizeof st);
-    swkdd_params p;
-    swkdd_params_init(&p);
-    p.samples = 0; /* unknown parameters raise nothing */
     const json_t *v = json_object_get(r->stats, "vertices");
     const json_t *m = json_object_get(r->params, "samples");
-    if (json_is_integer(v) && json_integer_value(v) > 0)
-        st.vertices = (size_t)json_integer_value(v);
-    if (json_is_integer(m) && json_integer_value(m) > 0 && json_integer_value(m) <= INT32_MAX)
-        p.samples = (int)json_integer_value(m);
-    return warnings_to_json(&st, &p);
+    size_t vertices = json_is_integer(v) && json_integer_value(v) > 0
+                          ? (size_t)json_integer_value(v) : 0;
+    int samples = json_is_integer(m) && json_integer_value(m) > 0 &&
+                          json_integer_value(m) <= INT32_MAX
+                      ? (int)json_integer_value(m) : 0;
+    return warnings_of_counts(vertices, samples);
 }
 
 json_t *record_to_json(const skull_record *r, int with_descriptor)

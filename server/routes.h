@@ -62,6 +62,8 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
  * notes, and the warnings of the record (from the vertex count the index keeps and the
  * database's parameters p). Shared with `swkdd search --db`. */
 json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p);
+/* An enrolled record's warnings from what the index keeps ([] when the id is gone). */
+json_t *index_record_warnings(server *s, const char *id);
 
 /* Hands a task to the compute pool; on a full queue answers 503 with Retry-After and
  * returns -1 (the caller frees its task). */

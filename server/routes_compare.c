@@ -46,11 +46,8 @@ static int side_from_id(server *s, side *d)
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         if (!id_valid(d->id) || !skull_index_vector(registry_index(s->reg), d->id, v, d->vec[v]))
             return 0;
-    swkdd_mesh_stats st; /* the record's warnings, from what the index keeps */
-    memset(&st, 0, sizeof st);
-    skull_index_vertices(registry_index(s->reg), d->id, &st.vertices);
     d->about = json_pack("{s:s, s:o}", "id", d->id, "warnings",
-                         warnings_to_json(&st, registry_params(s->reg)));
+                         index_record_warnings(s, d->id));
     return 1;
 }
 
@@ -67,8 +64,7 @@ static int side_from_mesh(server *s, side *d, swkdd_error *e)
         swkdd_descriptor_comparable(desc, v, d->vec[v]);
     d->about = json_pack("{s:s, s:o, s:o, s:o}", "file", d->mesh->filename, "mesh",
                          mesh_stats_to_json(swkdd_descriptor_stats(desc)), "warnings",
-                         warnings_to_json(swkdd_descriptor_stats(desc),
-                                          swkdd_descriptor_params(desc)),
+                         descriptor_warnings_json(desc),
                          "timings_ms", timings_json(swkdd_descriptor_timings(desc)));
     swkdd_descriptor_free(desc);
     return 0;

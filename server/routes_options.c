@@ -120,11 +120,15 @@ json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p)
     if (o)
         meta_to_json(&h->meta, o, 1);
     json_object_del(o, "notes"); /* free text stays out of result lists */
-    swkdd_mesh_stats st;
-    memset(&st, 0, sizeof st);
-    st.vertices = h->vertices;
-    json_object_set_new(o, "warnings", warnings_to_json(&st, p));
+    json_object_set_new(o, "warnings", warnings_of_counts(h->vertices, p->samples));
     return o;
+}
+
+json_t *index_record_warnings(server *s, const char *id)
+{
+    size_t vertices = 0;
+    skull_index_vertices(registry_index(s->reg), id, &vertices);
+    return warnings_of_counts(vertices, registry_params(s->reg)->samples);
 }
 
 json_t *search_run(server *s, const search_options *o, const double *query, swkdd_error *e)

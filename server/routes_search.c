@@ -57,12 +57,11 @@ static void finish(http_request *r, json_t *res, json_t *query, const swkdd_erro
     http_json(r, 200, res);
 }
 
-/* The query's warnings (swkdd.h "Warnings"), for the answer and, as codes, for the
- * audit row: a ranking made from a coarse query should say so in the trail too. */
-static json_t *query_warnings(http_request *r, const swkdd_mesh_stats *st,
-                              const swkdd_params *p)
+/* The query's warnings (swkdd.h "Warnings"), returned for the answer and, as codes,
+ * given to the audit row: a ranking made from a coarse query says so in the trail too. */
+static json_t *query_warnings(http_request *r, json_t *list)
 {
-    json_t *list = warnings_to_json(st, p), *audit = NULL;
+    json_t *audit = NULL;
     audit_add_warnings(&audit, "query", list);
     if (audit)
         http_audit_set(r, "warnings", audit);
@@ -88,8 +87,7 @@ static void search_mesh_run(void *arg)
         swkdd_descriptor_comparable(d, t->opt.variant, q);
         json_t *query = json_pack("{s:s, s:o, s:o, s:o, s:f}", "sha256", sha, "mesh",
                                   mesh_stats_to_json(swkdd_descriptor_stats(d)), "warnings",
-                                  query_warnings(t->req, swkdd_descriptor_stats(d),
-                                                 swkdd_descriptor_params(d)), "timings_ms",
+                                  query_warnings(t->req, descriptor_warnings_json(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
         finish(t->req, search_run(s, &t->opt, q, &e), query, &e);
@@ -142,11 +140,8 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         }
         t->opt.filter.exclude_id = sid; /* the record itself is not a result */
         http_audit_set(r, "targets", json_pack("[s]", sid));
-        swkdd_mesh_stats st; /* the record's warnings, from what the index keeps */
-        memset(&st, 0, sizeof st);
-        skull_index_vertices(registry_index(s->reg), sid, &st.vertices);
         query = json_pack("{s:s, s:o}", "id", sid, "warnings",
-                          query_warnings(r, &st, registry_params(s->reg)));
+                          query_warnings(r, index_record_warnings(s, sid)));
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);
         if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {
@@ -155,7 +150,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         }
         swkdd_descriptor_comparable(d, t->opt.variant, q);
         query = json_pack("{s:b, s:o}", "descriptor", 1, "warnings",
-                          query_warnings(r, swkdd_descriptor_stats(d), swkdd_descriptor_params(d)));
+                          query_warnings(r, descriptor_warnings_json(d)));
         swkdd_descriptor_free(d);
     }
     finish(r, search_run(s, &t->opt, q, &e), query, &e);

@@ -88,7 +88,7 @@ static void created(server *s, http_request *r, const char *id, json_t *timings,
 /* The enrolment's audit warnings, {"record": [codes]}, or NULL. */
 static json_t *record_warnings_audit(const swkdd_descriptor *d)
 {
-    json_t *list = warnings_to_json(swkdd_descriptor_stats(d), swkdd_descriptor_params(d));
+    json_t *list = descriptor_warnings_json(d);
     json_t *obj = NULL;
     audit_add_warnings(&obj, "record", list);
     json_decref(list);

@@ -177,16 +177,8 @@ static json_t *text_or_null(sqlite3_stmt *st, int i)
  * its parameters' samples, NULL when the record is gone), derived as everywhere else. */
 static json_t *entry_warnings(sqlite3_stmt *st, int i)
 {
-    swkdd_mesh_stats stats;
-    memset(&stats, 0, sizeof stats);
-    swkdd_params p;
-    swkdd_params_init(&p);
-    p.samples = 0;
-    if (sqlite3_column_type(st, i) == SQLITE_INTEGER && sqlite3_column_int64(st, i) > 0)
-        stats.vertices = (size_t)sqlite3_column_int64(st, i);
-    if (sqlite3_column_type(st, i + 1) == SQLITE_INTEGER)
-        p.samples = sqlite3_column_int(st, i + 1);
-    return warnings_to_json(&stats, &p);
+    sqlite3_int64 vertices = sqlite3_column_int64(st, i); /* NULL reads as 0 */
+    return warnings_of_counts(vertices > 0 ? (size_t)vertices : 0, sqlite3_column_int(st, i + 1));
 }
 
 #define ENTRY_RECORD_JOIN                                                                   \
