@@ -104,10 +104,14 @@ int store_job_insert(store_conn *c, job_row *j, const job_entry_new *entries, in
     return step_done(c, st, "insert archive", e);
 }
 
-static char *dup_col(sqlite3_stmt *st, int i)
+/* *bad is set when the column had a value that could not be copied (out of memory): a
+ * job read with its manifest silently missing would enrol without the manifest's fields. */
+static char *dup_col(sqlite3_stmt *st, int i, int *bad)
 {
     const unsigned char *t = sqlite3_column_text(st, i);
-    return t ? strdup((const char *)t) : NULL;
+    char *s = t ? strdup((const char *)t) : NULL;
+    *bad |= (t && !s) || (!t && sqlite3_column_type(st, i) != SQLITE_NULL);
+    return s;
 }
 
 static void text_col(sqlite3_stmt *st, int i, char *out, size_t size)
@@ -124,24 +128,29 @@ int store_job_get(store_conn *c, const char *id, int64_t pk, job_row *j, swkdd_e
         return -1;
     bind_opt(st, 1, id);
     sqlite3_bind_int64(st, 2, id ? -1 : pk);
-    int rc = sqlite3_step(st);
+    int rc = sqlite3_step(st), bad = 0;
     if (rc == SQLITE_ROW) {
         memset(j, 0, sizeof *j);
         j->pk = sqlite3_column_int64(st, 0);
         text_col(st, 1, j->id, sizeof j->id);
         text_col(st, 2, j->status, sizeof j->status);
-        j->archive_name = dup_col(st, 3);
+        j->archive_name = dup_col(st, 3, &bad);
         text_col(st, 4, j->archive_format, sizeof j->archive_format);
         j->archive_size = sqlite3_column_int64(st, 5);
         text_col(st, 6, j->archive_sha256, sizeof j->archive_sha256);
-        j->manifest = dup_col(st, 7);
+        j->manifest = dup_col(st, 7, &bad);
         j->total = sqlite3_column_int(st, 8);
         text_col(st, 9, j->created_at, sizeof j->created_at);
         text_col(st, 10, j->started_at, sizeof j->started_at);
         text_col(st, 11, j->finished_at, sizeof j->finished_at);
-        j->error = dup_col(st, 12);
+        j->error = dup_col(st, 12, &bad);
     }
     sqlite3_reset(st);
+    if (rc == SQLITE_ROW && bad) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (reading job %s)", j->id);
+        job_row_free(j);
+        return -1;
+    }
     if (rc == SQLITE_ROW)
         return 1;
     return rc == SQLITE_DONE ? 0 : store_sqlite_error(c, "get job", e);
@@ -379,13 +388,13 @@ int store_job_entries(store_conn *c, int64_t pk, job_entry_row **rows, int *n, s
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, pk);
-    int rc, cap = 0;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    int rc, cap = 0, bad = 0;
+    while (!bad && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         if (*n == cap) {
             cap = cap ? 2 * cap : 64;
             job_entry_row *r = realloc(*rows, (size_t)cap * sizeof *r);
             if (!r) {
-                rc = SQLITE_NOMEM;
+                bad = 1;
                 break;
             }
             *rows = r;
@@ -393,16 +402,18 @@ int store_job_entries(store_conn *c, int64_t pk, job_entry_row **rows, int *n, s
         job_entry_row *r = &(*rows)[(*n)++];
         r->seq = sqlite3_column_int(st, 0);
         text_col(st, 1, r->status, sizeof r->status);
-        r->name = dup_col(st, 2);
+        r->name = dup_col(st, 2, &bad);
         const char *m = (const char *)sqlite3_column_text(st, 3);
         r->metadata = m ? json_loads(m, 0, NULL) : NULL;
+        bad |= m && !r->metadata; /* an entry must not run without its manifest fields */
     }
     sqlite3_reset(st);
-    if (rc != SQLITE_DONE) {
+    if (bad || rc != SQLITE_DONE) {
         job_entries_free(*rows, *n);
         *rows = NULL;
         *n = 0;
-        return store_sqlite_error(c, "job entries", e);
+        return bad ? swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (reading job entries)")
+                   : store_sqlite_error(c, "job entries", e);
     }
     return 0;
 }

@@ -39,10 +39,12 @@ static void bind_text_or_null(sqlite3_stmt *st, int i, const char *s)
         sqlite3_bind_null(st, i);
 }
 
-static void bind_json(sqlite3_stmt *st, int i, const json_t *j, char **keep)
+/* 0, or -1 when j could not be written out (out of memory): never a silent NULL. */
+static int bind_json(sqlite3_stmt *st, int i, const json_t *j, char **keep)
 {
     *keep = j ? json_dumps(j, JSON_COMPACT) : NULL;
     bind_text_or_null(st, i, *keep);
+    return j && !*keep ? -1 : 0;
 }
 
 static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, swkdd_error *e)
@@ -124,7 +126,7 @@ int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
         sqlite3_bind_double(st, 5, m->age);
     bind_text_or_null(st, 6, m->population);
     bind_text_or_null(st, 7, m->notes);
-    bind_text_or_null(st, 8, tags ? tags : "[]");
+    bind_text_or_null(st, 8, tags);
     sqlite3_bind_text(st, 9, r->created_at, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 10, r->source, -1, SQLITE_STATIC);
     bind_text_or_null(st, 11, r->mesh_sha256[0] ? r->mesh_sha256 : NULL);
@@ -133,17 +135,21 @@ int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
     if (r->mesh_sha256[0])
         sqlite3_bind_int64(st, 14, (sqlite3_int64)r->mesh_size);
     sqlite3_bind_int(st, 15, has_original);
-    bind_json(st, 16, r->stats, &stats);
-    if (!stats)
+    int lost = !tags || !params;
+    lost |= bind_json(st, 16, r->stats, &stats) < 0;
+    if (!r->stats)
         sqlite3_bind_text(st, 16, "{}", -1, SQLITE_STATIC);
-    bind_json(st, 17, params, &params_text);
+    lost |= bind_json(st, 17, params, &params_text) < 0;
     sqlite3_bind_int(st, 18, swkdd_descriptor_version(d));
     sqlite3_bind_text(st, 19, dsha, -1, SQLITE_STATIC);
-    bind_json(st, 20, r->timings, &timings);
-    int rc = sqlite3_step(st);
+    lost |= bind_json(st, 20, r->timings, &timings) < 0;
+    /* a field that could not be written out fails the insert rather than going in empty */
+    int rc = lost ? SQLITE_ABORT : sqlite3_step(st);
     int ext = sqlite3_extended_errcode(sqlite3_db_handle(st));
     int result = 0;
-    if (rc != SQLITE_DONE) {
+    if (lost) {
+        result = swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (writing record %s)", r->id);
+    } else if (rc != SQLITE_DONE) {
         if (ext == SQLITE_CONSTRAINT_UNIQUE && r->mesh_sha256[0] &&
             store_skull_by_mesh_sha(c, r->mesh_sha256, existing, e) == 1)
             result = swkdd_error_set(e, APP_ERR_CONFLICT, "this mesh is already enrolled as %s",
@@ -199,48 +205,71 @@ int store_skull_by_descriptor_sha(store_conn *c, const char *sha, char id[SKULL_
                  id, e);
 }
 
-static char *col_dup(sqlite3_stmt *st, int i)
-{
-    const unsigned char *t = sqlite3_column_text(st, i);
-    return t ? strdup((const char *)t) : NULL;
-}
-
-static json_t *col_json(sqlite3_stmt *st, int i)
+/* Column i as text (NULL for SQL NULL); *bad is set when a value was there but could
+ * not be had (out of memory), so that a record is never read with a field silently
+ * missing: a patch writes every field back. */
+static const char *col_text(sqlite3_stmt *st, int i, int *bad)
 {
     const char *t = (const char *)sqlite3_column_text(st, i);
-    return t ? json_loads(t, 0, NULL) : NULL;
+    *bad |= !t && sqlite3_column_type(st, i) != SQLITE_NULL;
+    return t;
 }
 
-/* One row of RECORD_COLUMNS into a record. */
-static void read_record(sqlite3_stmt *st, skull_record *r)
+static char *col_dup(sqlite3_stmt *st, int i, int *bad)
 {
+    const char *t = col_text(st, i, bad);
+    char *s = t ? strdup(t) : NULL;
+    *bad |= t && !s;
+    return s;
+}
+
+/* Also bad when the text is not JSON: this store wrote it, so the row is damaged. */
+static json_t *col_json(sqlite3_stmt *st, int i, int *bad)
+{
+    const char *t = col_text(st, i, bad);
+    json_t *j = t ? json_loads(t, 0, NULL) : NULL;
+    *bad |= t && !j;
+    return j;
+}
+
+/* One row of RECORD_COLUMNS into a record; -1 (and r freed) when a field could not be
+ * read. */
+static int read_record(sqlite3_stmt *st, skull_record *r, swkdd_error *e)
+{
+    int bad = 0;
     memset(r, 0, sizeof *r);
     r->pk = sqlite3_column_int64(st, 0);
     snprintf(r->id, sizeof r->id, "%s", (const char *)sqlite3_column_text(st, 1));
     skull_meta *m = &r->meta;
     m->set = META_ALL;
-    m->label = col_dup(st, 2);
-    m->case_number = col_dup(st, 3);
-    m->sex = col_dup(st, 4);
+    m->label = col_dup(st, 2, &bad);
+    m->case_number = col_dup(st, 3, &bad);
+    m->sex = col_dup(st, 4, &bad);
     m->has_age = sqlite3_column_type(st, 5) != SQLITE_NULL;
     m->age = sqlite3_column_double(st, 5);
-    m->population = col_dup(st, 6);
-    m->notes = col_dup(st, 7);
-    m->tags = col_json(st, 8);
+    m->population = col_dup(st, 6, &bad);
+    m->notes = col_dup(st, 7, &bad);
+    m->tags = col_json(st, 8, &bad);
     snprintf(r->created_at, sizeof r->created_at, "%s", (const char *)sqlite3_column_text(st, 9));
     snprintf(r->updated_at, sizeof r->updated_at, "%s", (const char *)sqlite3_column_text(st, 10));
-    r->source = col_dup(st, 11);
-    r->mesh_sha256 = col_dup(st, 12);
-    r->mesh_name = col_dup(st, 13);
-    r->mesh_format = col_dup(st, 14);
+    r->source = col_dup(st, 11, &bad);
+    r->mesh_sha256 = col_dup(st, 12, &bad);
+    r->mesh_name = col_dup(st, 13, &bad);
+    r->mesh_format = col_dup(st, 14, &bad);
     r->mesh_size = sqlite3_column_int64(st, 15);
     r->has_original = sqlite3_column_int(st, 16);
-    r->stats = col_json(st, 17);
-    r->params = col_json(st, 18);
+    r->stats = col_json(st, 17, &bad);
+    r->params = col_json(st, 18, &bad);
     r->version = sqlite3_column_int(st, 19);
     snprintf(r->descriptor_sha256, sizeof r->descriptor_sha256, "%s",
              (const char *)sqlite3_column_text(st, 20));
-    r->timings = col_json(st, 21);
+    r->timings = col_json(st, 21, &bad);
+    if (!bad)
+        return 0;
+    swkdd_error_set(e, SWKDD_ERR_NOMEM, "record %s could not be read whole (out of memory, or a "
+                                        "damaged row)", r->id);
+    record_free(r);
+    return -1;
 }
 
 static int load_descriptor(store_conn *c, skull_record *r, swkdd_error *e)
@@ -285,14 +314,14 @@ int store_skull_get(store_conn *c, const char *id, unsigned flags, skull_record 
     if (!st)
         return -1;
     sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    if (rc == SQLITE_ROW)
-        read_record(st, out);
+    int rc = sqlite3_step(st), read = rc == SQLITE_ROW ? read_record(st, out, e) : 0;
     sqlite3_reset(st);
     if (rc == SQLITE_DONE)
         return 0;
     if (rc != SQLITE_ROW)
         return store_sqlite_error(c, "get skull", e);
+    if (read < 0)
+        return -1;
     if ((flags & STORE_WITH_DESCRIPTOR) && load_descriptor(c, out, e) < 0) {
         record_free(out);
         return -1;
@@ -353,15 +382,16 @@ int store_skull_list(store_conn *c, const skull_filter *f, int64_t after, int li
     sqlite3_bind_int64(st, 1, after);
     bind_filter(st, f);
     sqlite3_bind_int(st, 7, limit + 1); /* one more tells whether there is a next page */
-    int n = 0, rc;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW && n <= limit)
-        read_record(st, &rows[n++]);
+    int n = 0, rc, read = 0;
+    while (read == 0 && (rc = sqlite3_step(st)) == SQLITE_ROW && n <= limit)
+        if ((read = read_record(st, &rows[n], e)) == 0)
+            n++;
     sqlite3_reset(st);
-    if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
+    if (read < 0 || (rc != SQLITE_ROW && rc != SQLITE_DONE)) {
         for (int i = 0; i < n; i++)
             record_free(&rows[i]);
         free(rows);
-        return store_sqlite_error(c, "list skulls", e);
+        return read < 0 ? -1 : store_sqlite_error(c, "list skulls", e);
     }
     if (n > limit) {
         record_free(&rows[limit]);
@@ -416,7 +446,9 @@ int store_skull_patch(store_conn *c, const char *id, const skull_meta *patch,
                                   "updated_at = ?9 WHERE id = ?1", e);
     int rc = -1;
     char *tags = meta_tags_text(&r.meta);
-    if (st) {
+    if (st && !tags)
+        rc = swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (patching record %s)", id);
+    else if (st) {
         const skull_meta *m = &r.meta;
         sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
         bind_text_or_null(st, 2, m->label);
@@ -426,7 +458,7 @@ int store_skull_patch(store_conn *c, const char *id, const skull_meta *patch,
             sqlite3_bind_double(st, 5, m->age);
         bind_text_or_null(st, 6, m->population);
         bind_text_or_null(st, 7, m->notes);
-        bind_text_or_null(st, 8, tags ? tags : "[]");
+        bind_text_or_null(st, 8, tags);
         sqlite3_bind_text(st, 9, r.updated_at, -1, SQLITE_STATIC);
         rc = sqlite3_step(st) == SQLITE_DONE ? 1 : store_sqlite_error(c, "update skull", e);
         sqlite3_reset(st);
