@@ -62,6 +62,9 @@ $(B)/tests/%: tests/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
 
+# test_registry_oom makes our own allocations fail one by one (the test defines the wraps).
+$(B)/tests/test_registry_oom: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
+
 $(B)/bench/%: bench/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -lcurl -o $@

@@ -265,34 +265,115 @@ uint32_t index_vertex_count(size_t vertices)
     return vertices > UINT32_MAX ? UINT32_MAX : (uint32_t)vertices;
 }
 
-int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_meta *meta,
-                    size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
+int skull_index_prepare(skull_index *ix, const char *id, const skull_meta *meta, int bins,
+                        index_prepared *p, swkdd_error *e)
 {
-    skull_meta copy;
+    p->holds_row = 0;
+    meta_init(&p->meta);
     if (strlen(id) >= SKULL_ID_SIZE)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "index: id too long");
-    if (meta_copy(&copy, meta, e) < 0)
+    if (bins != ix->bins)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "descriptor has %d bins, the index %d",
+                               bins, ix->bins);
+    if (meta_copy(&p->meta, meta, e) < 0)
         return -1;
     pthread_rwlock_wrlock(&ix->lock);
+    size_t need = ix->rows + ix->reserved + 1;
+    int rc = need > ix->cap ? index_grow(ix, need > 2 * ix->cap ? need : 2 * ix->cap, e) : 0;
+    if (rc == 0) {
+        ix->reserved++;
+        p->holds_row = 1;
+    }
+    pthread_rwlock_unlock(&ix->lock);
+    if (rc < 0)
+        meta_free(&p->meta);
+    return rc;
+}
+
+int skull_index_prepare_meta(const skull_meta *meta, index_prepared *p, swkdd_error *e)
+{
+    p->holds_row = 0;
+    return meta_copy(&p->meta, meta, e);
+}
+
+/* With the write lock held. */
+static void release_row(skull_index *ix, index_prepared *p)
+{
+    if (p->holds_row)
+        ix->reserved--;
+    p->holds_row = 0;
+}
+
+void skull_index_publish(skull_index *ix, index_prepared *p, int64_t pk, const char *id,
+                         size_t vertices, const double *raw[SWKDD_VARIANT_COUNT])
+{
+    pthread_rwlock_wrlock(&ix->lock);
+    release_row(ix, p); /* before taking a row: the reserved one is this write's */
     size_t slot = find_slot(ix, id), r;
     if (ix->slots[slot]) {
         r = slot_row(ix->slots[slot]);
         meta_free(&ix->meta[r]);
-    } else {
-        if (ix->rows == ix->cap && index_grow(ix, ix->cap ? 2 * ix->cap : 256, e) < 0) {
-            pthread_rwlock_unlock(&ix->lock);
-            meta_free(&copy);
-            return -1;
-        }
+    } else { /* rows < cap and the hash has room: index_grow keeps nslots >= 2 cap */
         r = ix->rows++;
         snprintf(ix->ids[r], SKULL_ID_SIZE, "%s", id);
-        ix->slots[find_slot(ix, id)] = slot_make(r, hash_id(id)); /* the table may have grown */
+        ix->slots[slot] = slot_make(r, hash_id(id));
     }
     ix->pk[r] = pk;
-    ix->meta[r] = copy;
+    ix->meta[r] = p->meta; /* moved */
+    meta_init(&p->meta);
     ix->vertices[r] = index_vertex_count(vertices);
     fill_row(ix, r, raw);
     pthread_rwlock_unlock(&ix->lock);
+}
+
+static void descriptor_vectors(const swkdd_descriptor *d, const double *raw[SWKDD_VARIANT_COUNT])
+{
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        raw[v] = swkdd_descriptor_vector(d, (swkdd_variant)v);
+}
+
+void skull_index_publish_descriptor(skull_index *ix, index_prepared *p, int64_t pk,
+                                    const char *id, const swkdd_descriptor *d)
+{
+    const double *raw[SWKDD_VARIANT_COUNT];
+    descriptor_vectors(d, raw);
+    skull_index_publish(ix, p, pk, id, swkdd_descriptor_stats(d)->vertices, raw);
+}
+
+int skull_index_publish_meta(skull_index *ix, index_prepared *p, const char *id)
+{
+    pthread_rwlock_wrlock(&ix->lock);
+    release_row(ix, p);
+    size_t slot = find_slot(ix, id);
+    int found = ix->slots[slot] != 0;
+    if (found) {
+        size_t r = slot_row(ix->slots[slot]);
+        meta_free(&ix->meta[r]);
+        ix->meta[r] = p->meta; /* moved */
+        meta_init(&p->meta);
+    }
+    pthread_rwlock_unlock(&ix->lock);
+    meta_free(&p->meta);
+    return found;
+}
+
+void skull_index_drop(skull_index *ix, index_prepared *p)
+{
+    if (p->holds_row) {
+        pthread_rwlock_wrlock(&ix->lock);
+        release_row(ix, p);
+        pthread_rwlock_unlock(&ix->lock);
+    }
+    meta_free(&p->meta);
+}
+
+int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_meta *meta,
+                    size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
+{
+    index_prepared p;
+    if (skull_index_prepare(ix, id, meta, ix->bins, &p, e) < 0)
+        return -1;
+    skull_index_publish(ix, &p, pk, id, vertices, raw);
     return 0;
 }
 
@@ -300,33 +381,20 @@ int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
                                const skull_meta *meta, const swkdd_descriptor *d,
                                swkdd_error *e)
 {
-    if (swkdd_descriptor_bins(d) != ix->bins)
-        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "descriptor has %d bins, the index %d",
-                               swkdd_descriptor_bins(d), ix->bins);
-    const double *raw[SWKDD_VARIANT_COUNT];
-    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
-        raw[v] = swkdd_descriptor_vector(d, (swkdd_variant)v);
-    return skull_index_put(ix, pk, id, meta, swkdd_descriptor_stats(d)->vertices, raw, e);
+    index_prepared p;
+    if (skull_index_prepare(ix, id, meta, swkdd_descriptor_bins(d), &p, e) < 0)
+        return -1;
+    skull_index_publish_descriptor(ix, &p, pk, id, d);
+    return 0;
 }
 
 int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta,
                          swkdd_error *e)
 {
-    skull_meta copy;
-    if (meta_copy(&copy, meta, e) < 0)
+    index_prepared p;
+    if (skull_index_prepare_meta(meta, &p, e) < 0)
         return -1;
-    pthread_rwlock_wrlock(&ix->lock);
-    size_t slot = find_slot(ix, id);
-    int found = ix->slots[slot] != 0;
-    if (found) {
-        size_t r = slot_row(ix->slots[slot]);
-        meta_free(&ix->meta[r]);
-        ix->meta[r] = copy;
-    }
-    pthread_rwlock_unlock(&ix->lock);
-    if (!found)
-        meta_free(&copy);
-    return found;
+    return skull_index_publish_meta(ix, &p, id);
 }
 
 int skull_index_remove(skull_index *ix, const char *id)

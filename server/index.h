@@ -41,6 +41,28 @@ int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_met
 int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
                                const skull_meta *meta, const swkdd_descriptor *d,
                                swkdd_error *e);
+
+/* A put or a metadata change in two steps, so that a write committed to the store always
+ * reaches the index: prepare before COMMIT does everything that allocates (the metadata
+ * copy, room for one more row) and may fail, and then nothing need be committed; publish
+ * after COMMIT cannot fail. Every prepared write is published or dropped exactly once. */
+typedef struct {
+    skull_meta meta;
+    int holds_row; /* a reserved row, released by publish or drop */
+} index_prepared;
+/* bins: the length of the vectors to be published (checked against the index's). */
+int skull_index_prepare(skull_index *ix, const char *id, const skull_meta *meta, int bins,
+                        index_prepared *p, swkdd_error *e);
+/* Like prepare, for skull_index_publish_meta: the copy only, no row. */
+int skull_index_prepare_meta(const skull_meta *meta, index_prepared *p, swkdd_error *e);
+void skull_index_publish(skull_index *ix, index_prepared *p, int64_t pk, const char *id,
+                         size_t vertices, const double *raw[SWKDD_VARIANT_COUNT]);
+void skull_index_publish_descriptor(skull_index *ix, index_prepared *p, int64_t pk,
+                                    const char *id, const swkdd_descriptor *d);
+/* 1 updated, 0 no such id (the copy is freed either way). */
+int skull_index_publish_meta(skull_index *ix, index_prepared *p, const char *id);
+void skull_index_drop(skull_index *ix, index_prepared *p);
+
 /* Bulk loading: rows are prepared (z-scored, block sums) without the lock, by as many
  * threads as there are batches, and appended under the lock in one go. The ids must
  * not be in the index yet. */

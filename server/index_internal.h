@@ -26,6 +26,7 @@ struct skull_index {
     pthread_rwlock_t lock;
     int bins, blocks;     /* bins per vector, ceil(bins / INDEX_BLOCK) */
     size_t rows, cap;
+    size_t reserved;      /* rows promised to prepared puts (index.h) */
     int64_t *pk;
     char (*ids)[SKULL_ID_SIZE];
     skull_meta *meta;

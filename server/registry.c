@@ -4,6 +4,9 @@
  * The index is updated after COMMIT and before the writer lock is released: a search
  * may briefly miss a record that was just committed, but never sees one that was rolled
  * back, and two writes to the same id reach the index in the order they were committed.
+ * What the index update allocates is done before COMMIT (skull_index_prepare), so a
+ * write that fails for want of memory is rolled back whole instead of being committed
+ * and then reported as failed.
  */
 #include "registry.h"
 
@@ -186,7 +189,9 @@ int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *ho
                    char existing[SKULL_ID_SIZE], swkdd_error *e)
 {
     const swkdd_descriptor *d = r->descriptor;
-    if (registry_check_descriptor(g, d, e) < 0)
+    index_prepared ip;
+    if (registry_check_descriptor(g, d, e) < 0 ||
+        skull_index_prepare(g->ix, r->id, &r->meta, swkdd_descriptor_bins(d), &ip, e) < 0)
         return -1;
     store_conn *w = store_writer_lock(g->st);
     int64_t pk = 0;
@@ -197,10 +202,12 @@ int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *ho
         rc = hook(w, hook_ctx, r->id, e);
     if (rc == 0)
         rc = store_commit(w, e);
-    if (rc < 0)
+    if (rc < 0) {
         store_rollback(w);
-    else if (skull_index_put_descriptor(g->ix, pk, r->id, &r->meta, d, e) < 0)
-        rc = -1; /* committed but not searchable until restart: only on out of memory */
+        skull_index_drop(g->ix, &ip);
+    } else {
+        skull_index_publish_descriptor(g->ix, &ip, pk, r->id, d);
+    }
     store_writer_unlock(g->st);
     return rc;
 }
@@ -210,18 +217,25 @@ int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_r
 {
     skull_record rec;
     memset(&rec, 0, sizeof rec);
+    index_prepared ip;
+    meta_init(&ip.meta);
+    ip.holds_row = 0;
     store_conn *w = store_writer_lock(g->st);
     int rc = store_begin(w, e);
     if (rc == 0)
         rc = store_skull_patch(w, id, patch, &rec, e);
+    if (rc == 1 && skull_index_prepare_meta(&rec.meta, &ip, e) < 0)
+        rc = -1;
     if (rc == 1 && hook && hook(w, hook_ctx, id, e) < 0)
         rc = -1;
     if (rc == 1 && store_commit(w, e) < 0)
         rc = -1;
-    if (rc != 1)
+    if (rc != 1) {
         store_rollback(w);
-    if (rc == 1 && skull_index_set_meta(g->ix, id, &rec.meta, e) < 0)
-        rc = -1;
+        skull_index_drop(g->ix, &ip);
+    } else {
+        skull_index_publish_meta(g->ix, &ip, id);
+    }
     store_writer_unlock(g->st);
     if (rc == 1 && out)
         *out = rec;

@@ -1,0 +1,368 @@
+/*
+ * test_registry_oom.c — a registry write that runs out of memory is either done whole
+ * (stored and searchable) or not at all (rolled back, and reported as failed).
+ *
+ * Each write is repeated with its 1st, 2nd, 3rd, ... allocation failing until it goes
+ * through; after every failed try the store and the index must both be as before, and
+ * after the try that succeeds both must hold the change. The allocations are those our
+ * own code makes (malloc, calloc, realloc, strdup, strndup, wrapped at link time with
+ * -Wl,--wrap, see the Makefile) and jansson's (json_set_alloc_funcs); SQLite's are its
+ * own business. Writes covered: the first enrolment (the index grows from nothing), an
+ * enrolment that fills a tile and grows the index's arrays, and a metadata patch. A
+ * real SQLite file; a reopened registry must load exactly what was acknowledged.
+ */
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "apperr.h"
+#include "check.h"
+#include "record.h"
+#include "registry.h"
+#include "sha256.h"
+#include "store.h"
+#include "store_jobs.h"
+#include "synth_descriptor.h"
+
+/* The allocation that fails: the fault_at-th after arming; 0 = none. */
+static long fault_at, fault_seen;
+
+static int fault_now(void) { return fault_at > 0 && ++fault_seen == fault_at; }
+
+void *__real_malloc(size_t n);
+void *__real_calloc(size_t n, size_t size);
+void *__real_realloc(void *p, size_t n);
+char *__real_strdup(const char *s);
+char *__real_strndup(const char *s, size_t n);
+void *__wrap_malloc(size_t n) { return fault_now() ? NULL : __real_malloc(n); }
+void *__wrap_calloc(size_t n, size_t size) { return fault_now() ? NULL : __real_calloc(n, size); }
+void *__wrap_realloc(void *p, size_t n) { return fault_now() ? NULL : __real_realloc(p, n); }
+char *__wrap_strdup(const char *s) { return fault_now() ? NULL : __real_strdup(s); }
+char *__wrap_strndup(const char *s, size_t n) { return fault_now() ? NULL : __real_strndup(s, n); }
+static void *json_alloc(size_t n) { return fault_now() ? NULL : __real_malloc(n); }
+
+static void arm(long n)
+{
+    fault_at = n;
+    fault_seen = 0;
+}
+
+static char dir[] = "/tmp/swkdd-test-registry-oom-XXXXXX";
+static size_t acknowledged; /* enrolments that returned success */
+static char path[128];
+
+static int stored(registry *g, const char *id, skull_record *out)
+{
+    store_conn *c = store_reader(registry_store(g), NULL);
+    swkdd_error e = {0};
+    int rc = c ? store_skull_get(c, id, 0, out, &e) : -1;
+    store_release(registry_store(g), c);
+    return rc;
+}
+
+static int stored_count(registry *g)
+{
+    store_conn *c = store_reader(registry_store(g), NULL);
+    skull_filter f = {0};
+    int64_t n = -1;
+    swkdd_error e = {0};
+    if (c)
+        store_skull_count(c, &f, &n, &e);
+    store_release(registry_store(g), c);
+    return (int)n;
+}
+
+static int indexed(registry *g, const char *id)
+{
+    size_t v;
+    return skull_index_vertices(registry_index(g), id, &v);
+}
+
+static void fill_new(skull_new *r, swkdd_descriptor *d, const char *bytes, const char *label)
+{
+    memset(r, 0, sizeof *r);
+    make_id("sk_", r->id, sizeof r->id);
+    r->source = "upload";
+    meta_init(&r->meta);
+    swkdd_error e;
+    meta_set_text(&r->meta, "label", label, &e);
+    meta_set_text(&r->meta, "tags", "oom, test", &e);
+    r->mesh_bytes = bytes;
+    r->mesh_size = strlen(bytes);
+    sha256_hex(bytes, r->mesh_size, r->mesh_sha256);
+    r->mesh_format = "obj";
+    r->mesh_name = "x.obj";
+    r->stats = json_pack("{s:i}", "vertices", 4242);
+    r->descriptor = d;
+    now_iso8601(r->created_at);
+}
+
+static void free_new(skull_new *r)
+{
+    meta_free(&r->meta);
+    json_decref(r->stats);
+}
+
+/* Whether the stored record is whole: what fill_new gave it, field for field. */
+static int stored_whole(registry *g, const char *id, const char *label)
+{
+    skull_record rec;
+    memset(&rec, 0, sizeof rec);
+    int whole = stored(g, id, &rec) == 1 && rec.meta.label && !strcmp(rec.meta.label, label) &&
+                json_array_size(rec.meta.tags) == 2 && rec.stats &&
+                json_integer_value(json_object_get(rec.stats, "vertices")) == 4242 &&
+                rec.mesh_sha256 && strlen(rec.mesh_sha256) == 64;
+    record_free(&rec);
+    return whole;
+}
+
+/* Enrolments with their 1st, 2nd, ... allocation failing, a fresh record each try, until a
+ * try makes fewer allocations than the one that was to fail. Returns the failed tries. */
+static int enrol_under_faults(registry *g, uint64_t seed, const char *what, int *index_hit)
+{
+    int failures = 0;
+    long n = 1;
+    for (; n < 100000; n++) {
+        swkdd_descriptor *d = synth_descriptor_of(seed * 100000 + (uint64_t)n);
+        char bytes[64], label[64], existing[SKULL_ID_SIZE];
+        snprintf(bytes, sizeof bytes, "# mesh %llu %ld\n", (unsigned long long)seed, n);
+        snprintf(label, sizeof label, "%s, try %ld", what, n);
+        skull_new r;
+        fill_new(&r, d, bytes, label);
+        int before = stored_count(g);
+        size_t rows = skull_index_count(registry_index(g));
+        swkdd_error e = {0};
+        arm(n);
+        int rc = registry_enrol(g, &r, NULL, NULL, existing, &e);
+        int reached = fault_seen >= n;
+        arm(0);
+        skull_record rec;
+        memset(&rec, 0, sizeof rec);
+        int in_store = stored(g, r.id, &rec);
+        record_free(&rec);
+        if (rc == 0) {
+            acknowledged++;
+            CHECK(stored_whole(g, r.id, label) && indexed(g, r.id) == 1 &&
+                      skull_index_count(registry_index(g)) == rows + 1,
+                  "%s, allocation %ld: acknowledged but not whole (stored %d, indexed %d)", what,
+                  n, in_store, indexed(g, r.id));
+        } else {
+            failures++;
+            *index_hit |= strstr(e.text, "index") != NULL;
+            CHECK(e.text[0] != 0, "%s: allocation %ld failed without a message", what, n);
+            CHECK(in_store == 0 && stored_count(g) == before,
+                  "%s: allocation %ld failed (%s) yet the record was committed", what, n, e.text);
+            CHECK(indexed(g, r.id) == 0 && skull_index_count(registry_index(g)) == rows,
+                  "%s: allocation %ld failed yet the index changed", what, n);
+        }
+        free_new(&r);
+        swkdd_descriptor_free(d);
+        if (!reached)
+            break;
+    }
+    CHECK(n > 1 && n < 100000, "%s: the sweep ended (%ld tries)", what, n);
+    return failures;
+}
+
+/* Whether the index holds exactly this label for id (a search filtered by it). */
+static int index_has_label(registry *g, const char *id, const char *label)
+{
+    skull_index *ix = registry_index(g);
+    double q[4096];
+    if (skull_index_vector(ix, id, SWKDD_VARIANT_SWKDD, q) != 1)
+        return 0;
+    index_filter f;
+    index_filter_init(&f);
+    f.label_prefix = label;
+    f.exclude_id = NULL;
+    index_hit hit[8];
+    int count = 0;
+    swkdd_error e = {0};
+    int ok = 0;
+    if (skull_index_search(ix, SWKDD_VARIANT_SWKDD, q, 8, INFINITY, &f, hit, &count, NULL, &e) == 0)
+        for (int i = 0; i < count; i++)
+            ok |= !strcmp(hit[i].id, id) && hit[i].meta.label && !strcmp(hit[i].meta.label, label);
+    index_hits_free(hit, count);
+    return ok;
+}
+
+static int stored_label(registry *g, const char *id, const char *label)
+{
+    skull_record rec;
+    memset(&rec, 0, sizeof rec);
+    int same = stored(g, id, &rec) == 1 && rec.meta.label && !strcmp(rec.meta.label, label) &&
+               json_array_size(rec.meta.tags) == 2;
+    record_free(&rec);
+    return same;
+}
+
+/* Label patches with their 1st, 2nd, ... allocation failing, a new label each try. */
+static void patch_under_faults(registry *g, const char *id, const char *label)
+{
+    char current[64], next[64];
+    snprintf(current, sizeof current, "%s", label);
+    int failures = 0;
+    long n = 1;
+    for (; n < 100000; n++) {
+        skull_meta patch;
+        meta_init(&patch);
+        swkdd_error e = {0};
+        snprintf(next, sizeof next, "patched, try %ld", n);
+        meta_set_text(&patch, "label", next, &e);
+        skull_record out;
+        memset(&out, 0, sizeof out);
+        arm(n);
+        int rc = registry_patch(g, id, &patch, &out, NULL, NULL, &e);
+        int reached = fault_seen >= n;
+        arm(0);
+        if (rc == 1) {
+            record_free(&out);
+            CHECK(stored_label(g, id, next) && index_has_label(g, id, next),
+                  "allocation %ld: patch acknowledged but not stored whole or not in the index", n);
+            snprintf(current, sizeof current, "%s", next);
+        } else {
+            failures++;
+            CHECK(rc < 0 && e.text[0], "allocation %ld: patch failed without an error", n);
+            CHECK(stored_label(g, id, current), "allocation %ld failed (%s) yet the stored record "
+                                                "changed", n, e.text);
+            CHECK(index_has_label(g, id, current), "allocation %ld failed yet the index changed", n);
+        }
+        meta_free(&patch);
+        if (!reached)
+            break;
+    }
+    CHECK(failures > 0 && n < 100000, "the patch sweep failed %d tries of %ld", failures, n);
+}
+
+static void test_enrol_and_patch(void)
+{
+    swkdd_error e = {0};
+    registry *g = registry_open(path, STORE_CREATE, NULL, &e);
+    CHECK(g != NULL, "open: %s", e.text);
+    if (!g)
+        return;
+    int index_hit = 0;
+    int failures = enrol_under_faults(g, 1, "first enrolment", &index_hit);
+    CHECK(failures > 0 && index_hit, "the first enrolment's sweep reached the index's growth "
+                                      "(%d failed tries)", failures);
+    /* fill the first tile of rows so that the next enrolment must grow every array */
+    char last[SKULL_ID_SIZE] = "";
+    while (skull_index_count(registry_index(g)) < 256) {
+        uint64_t seed = 100 + skull_index_count(registry_index(g));
+        swkdd_descriptor *d = synth_descriptor_of(seed);
+        char bytes[64], existing[SKULL_ID_SIZE];
+        snprintf(bytes, sizeof bytes, "# filler %llu\n", (unsigned long long)seed);
+        skull_new r;
+        fill_new(&r, d, bytes, "filler");
+        int rc = registry_enrol(g, &r, NULL, NULL, existing, &e);
+        CHECK(rc == 0, "filler enrolment: %s", e.text);
+        acknowledged += rc == 0;
+        snprintf(last, sizeof last, "%s", r.id);
+        free_new(&r);
+        swkdd_descriptor_free(d);
+        if (rc)
+            break;
+    }
+    index_hit = 0;
+    failures = enrol_under_faults(g, 2, "enrolment 257", &index_hit);
+    CHECK(failures > 0 && index_hit, "enrolment 257's sweep reached the index's growth "
+                                      "(%d failed tries)", failures);
+    patch_under_faults(g, last, "filler");
+    int count = stored_count(g);
+    registry_close(g);
+
+    g = registry_open(path, 0, NULL, &e);
+    int64_t loaded = g ? registry_load(g, &e) : -1;
+    CHECK(loaded == count && count == (int)acknowledged, "a reopened registry loads what was "
+          "acknowledged: %lld of %d (%zu acknowledged)", (long long)loaded, count, acknowledged);
+    registry_close(g);
+}
+
+/* A bulk job as the runner reads it back (the job row with its manifest, the entries with
+ * their metadata), with every allocation failing in turn: each read is whole or an error,
+ * never a job or an entry silently without its manifest fields. */
+static void test_job_reads(void)
+{
+    swkdd_error e = {0};
+    registry *g = registry_open(path, 0, NULL, &e);
+    CHECK(g != NULL, "open: %s", e.text);
+    if (!g)
+        return;
+    store *st = registry_store(g);
+    enum { ENTRIES = 5 };
+    job_row j;
+    memset(&j, 0, sizeof j);
+    make_id("job_", j.id, sizeof j.id);
+    snprintf(j.status, sizeof j.status, "queued");
+    j.archive_name = "skulls.zip";
+    j.manifest = "id,label\n";
+    snprintf(j.archive_format, sizeof j.archive_format, "zip");
+    j.total = ENTRIES;
+    now_iso8601(j.created_at);
+    job_entry_new en[ENTRIES];
+    json_t *meta[ENTRIES];
+    for (int i = 0; i < ENTRIES; i++) {
+        meta[i] = json_pack("{s:s, s:s}", "label", "from the manifest", "case_number", "C-1");
+        en[i] = (job_entry_new){.seq = i, .name = "s.obj", .size = 10, .metadata = meta[i],
+                                .status = "pending"};
+    }
+    store_conn *w = store_writer_lock(st);
+    int rc = store_begin(w, &e);
+    if (rc == 0 && (rc = store_job_insert(w, &j, en, ENTRIES, "zip", 3, &e)) == 0)
+        rc = store_commit(w, &e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(st);
+    CHECK(rc == 0, "job insert: %s", e.text);
+    for (int i = 0; i < ENTRIES; i++)
+        json_decref(meta[i]);
+    int failures = 0;
+    long n = 1;
+    for (; rc == 0 && n < 100000; n++) {
+        store_conn *r = store_reader(st, &e);
+        job_row got;
+        job_entry_row *rows = NULL;
+        int count = 0;
+        arm(n);
+        int found = store_job_get(r, j.id, 0, &got, &e);
+        int listed = found == 1 ? store_job_entries(r, got.pk, &rows, &count, &e) : -1;
+        int reached = fault_seen >= n;
+        arm(0);
+        store_release(st, r);
+        if (found == 1 && listed == 0) {
+            int whole = got.manifest && !strcmp(got.manifest, j.manifest) && count == ENTRIES;
+            for (int i = 0; whole && i < count; i++)
+                whole = rows[i].name && json_object_size(rows[i].metadata) == 2;
+            CHECK(whole, "allocation %ld: a job read succeeded without all its fields", n);
+        } else {
+            failures++;
+            CHECK(found < 0 || listed < 0, "allocation %ld: the job was not found (%d)", n, found);
+            CHECK(e.text[0] != 0, "allocation %ld: a failed job read without a message", n);
+        }
+        if (found == 1)
+            job_row_free(&got);
+        job_entries_free(rows, count);
+        if (!reached)
+            break;
+    }
+    CHECK(failures > 0 && n < 100000, "the job read sweep failed %d tries of %ld", failures, n);
+    registry_close(g);
+}
+
+int main(void)
+{
+    json_set_alloc_funcs(json_alloc, free);
+    if (!mkdtemp(dir))
+        return 1;
+    snprintf(path, sizeof path, "%s/swkdd.db", dir);
+    test_enrol_and_patch();
+    test_job_reads();
+    char cmd[200];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+    return check_report("test_registry_oom");
+}
