@@ -121,13 +121,22 @@ static void replaced_name(const char *db, char *out, size_t size)
 }
 
 /* The verified copy gets its restore row: the audit heads of the backup (read from the
- * copy, which is the backup as of its moment) and of the database it replaces. */
+ * copy, which is the backup as of its moment) and of the database it replaces. The
+ * backup is hashed before the copy and again here: the row's SHA-256 names the bytes
+ * that were restored only if the file did not change in between. */
 static int record_restore(const char *db, const char *from, const char *tmp,
-                          const dbcopy_facts *f, const char *kept, swkdd_error *e)
+                          const dbcopy_facts *f, const char *kept, const restore_facts *before,
+                          swkdd_error *e)
 {
     restore_facts rf = {.backup = from, .backup_schema = f->schema_version, .replaced = kept};
     if (audit_restore_hash(from, &rf, e) < 0)
         return -1;
+    if (rf.backup_size != before->backup_size || strcmp(rf.backup_sha256, before->backup_sha256))
+        return swkdd_error_set(e, APP_ERR_STORAGE, "%s: changed while it was being restored "
+                               "(%lld bytes, SHA-256 %.16s... before the copy; %lld bytes, "
+                               "%.16s... after); nothing was replaced", from,
+                               (long long)before->backup_size, before->backup_sha256,
+                               (long long)rf.backup_size, rf.backup_sha256);
     rf.backup_has_audit = audit_restore_head(tmp, &rf.backup_head);
     if (kept)
         rf.replaced_has_audit = audit_restore_head(db, &rf.replaced_head);
@@ -145,12 +154,13 @@ static int restore_locked(const char *db, const char *from, int force, dbcopy_fa
         return swkdd_error_set(e, APP_ERR_CONFLICT, "%s: already exists (--force replaces it, "
                                                     "keeping it as %s.replaced-TIME)", db, db);
     dbcopy_remove(tmp);
-    if (dbcopy_snapshot(from, tmp, NULL, NULL, e) < 0)
+    restore_facts before = {0};
+    if (audit_restore_hash(from, &before, e) < 0 || dbcopy_snapshot(from, tmp, NULL, NULL, e) < 0)
         return -1;
     if (exists)
         replaced_name(db, kept, NAME_MAX_LEN);
     if (dbcopy_verify(tmp, f, e) < 0 || check_restorable(from, f, e) < 0 ||
-        record_restore(db, from, tmp, f, exists ? kept : NULL, e) < 0 ||
+        record_restore(db, from, tmp, f, exists ? kept : NULL, &before, e) < 0 ||
         dbcopy_sync_file(tmp, e) < 0) {
         char text[SWKDD_ERROR_TEXT_LENGTH];
         snprintf(text, sizeof text, "%s", e->text);
