@@ -13,6 +13,16 @@
  * --quick leaves out the re-encodings (the slowest part, and the least informative once
  * the readers are known to be exact) and the resolution sweep.
  *
+ * The extra perturbations are not among the issue's targets and count in neither the
+ * overall top-1, the decimation line nor the separation above them: they are what real
+ * labs will also do to a skull, measured so that we learn how robust the descriptor is.
+ * Flat 1->4 subdivision (same surface, 4x the faces: resolution independence upwards, and
+ * the vertex budget's simplification for the big skulls), a crop of one region of about
+ * 3 % of the area (a damaged or partial skull), noise of 0.3 mean edge length (a poor
+ * scanner) and anisotropic splits (two rounds of splitting the edges within 45 degrees
+ * of a random axis: the same surface, triangles elongated across that axis). They get
+ * their own table, top-1 counts and separation, and run under --quick too.
+ *
  * The resolution sweep simplifies each skull's largest component to fixed vertex counts
  * and reports the similarity to the source against the vertices used, split at the
  * sample count m: below it every vertex is a sample, which is when a descriptor carries
@@ -27,7 +37,11 @@
 #include "perturb.h"
 #include "swkdd.h"
 
-enum { MAX_SKULLS = 64, PERTURBATIONS = 14, FIRST_ENCODING = 7 };
+enum { MAX_SKULLS = 64, PERTURBATIONS = 14, FIRST_ENCODING = 7, EXTRAS = 4 };
+
+/* Indices from PERTURBATIONS on: the extra perturbations, see make_perturbed. */
+static const char *const extra_names[EXTRAS] = {"subdivide 1->4", "crop 3% area",
+                                                "noise 0.3 edge", "anisotropic split"};
 
 typedef struct {
     const char *name;
@@ -72,8 +86,23 @@ static int identity_of(const char *name, int index)
     return index;
 }
 
+static const char *perturbation_name(int p)
+{
+    return p < PERTURBATIONS ? perturbations[p].name : extra_names[p - PERTURBATIONS];
+}
+
 static swkdd_mesh *make_perturbed(const swkdd_mesh *src, int p, int seed)
 {
+    switch (p - PERTURBATIONS) {
+    case 0:
+        return perturb_subdivide(src);
+    case 1:
+        return perturb_crop(src, 0.03, (uint64_t)seed);
+    case 2: /* the same seed as noise 0.1: the same displacements, three times larger */
+        return perturb_noise(src, 0.3, (uint64_t)seed);
+    case 3:
+        return perturb_anisotropic(src, 2, (uint64_t)seed);
+    }
     const perturbation *pt = &perturbations[p];
     if (pt->decimate > 0) {
         swkdd_mesh *m = swkdd_mesh_copy(src);
@@ -174,6 +203,69 @@ static int best_match(const swkdd_descriptor *q, skull *g, int n, swkdd_variant 
     }
     *best_similarity = best_s;
     return best;
+}
+
+/* One perturbation applied to every gallery skull, each copy searched: one table line
+ * and, with verbose, one line per skull. */
+typedef struct {
+    double sum;
+    int top1, count;
+} row;
+
+static row run_row(skull *g, int n, const swkdd_params *p, swkdd_variant v, int pi,
+                   int verbose, score_list *genuine, score_list *impostor)
+{
+    row r = {0, 0, 0};
+    double lo = 1;
+    for (int i = 0; i < n; i++) {
+        swkdd_error err;
+        swkdd_mesh *m = make_perturbed(g[i].mesh, pi, i + 1);
+        swkdd_descriptor *d = m ? swkdd_describe(m, p, &err) : NULL;
+        double s = 0, best_s = 0;
+        int hit = 0, b = -1;
+        if (d) {
+            swkdd_compare(d, g[i].desc, v, NULL, &s, NULL);
+            b = best_match(d, g, n, v, &best_s);
+            score_query(d, g, n, g[i].identity, v, genuine, impostor);
+            hit = b >= 0 && g[b].identity == g[i].identity;
+        }
+        if (verbose && hit)
+            printf("    %-26s %-18s %.4f rank 1\n", g[i].name, perturbation_name(pi), s);
+        else if (verbose)
+            printf("    %-26s %-18s %.4f MISSED: %s %.4f%s\n", g[i].name,
+                   perturbation_name(pi), s, b >= 0 ? g[b].name : "-", best_s,
+                   d ? "" : " (describe failed)");
+        r.sum += s;
+        lo = s < lo ? s : lo;
+        r.top1 += hit;
+        r.count++;
+        swkdd_descriptor_free(d);
+        swkdd_mesh_free(m);
+    }
+    printf("%-18s %8.4f %8.4f %5d/%d\n", perturbation_name(pi), r.count ? r.sum / r.count : 0,
+           lo, r.top1, r.count);
+    fflush(stdout);
+    return r;
+}
+
+/* The extra perturbations' table, with its own totals so the targets above stay the
+ * issue's. */
+static void run_extras(skull *g, int n, const swkdd_params *p, swkdd_variant v, int verbose)
+{
+    score_list genuine = {0}, impostor = {0};
+    int top1 = 0, total = 0;
+    printf("\nextra perturbations (not in the issue's targets, not counted above):\n");
+    printf("%-18s %8s %8s %8s\n", "perturbation", "sim_mean", "sim_min", "top1");
+    for (int e = 0; e < EXTRAS; e++) {
+        row r = run_row(g, n, p, v, PERTURBATIONS + e, verbose, &genuine, &impostor);
+        top1 += r.top1;
+        total += r.count;
+    }
+    printf("extra top-1: %d/%d = %.1f%%\n", top1, total, total ? 100.0 * top1 / total : 0);
+    printf("extra separation: ROC AUC %.4f (%zu genuine, %zu impostor pairs)\n",
+           roc_auc(&genuine, &impostor), genuine.n, impostor.n);
+    free(genuine.v);
+    free(impostor.v);
 }
 
 static int compare_names(const void *a, const void *b)
@@ -342,40 +434,11 @@ int main(int argc, char **argv)
     int total_top1 = 0, total = 0, decimation_ok = 1;
     score_list genuine = {0}, impostor = {0};
     for (int pi = 0; pi < (quick ? FIRST_ENCODING : PERTURBATIONS); pi++) {
-        double sum = 0, lo = 1;
-        int top1 = 0, count = 0;
-        for (int i = 0; i < n; i++) {
-            swkdd_error err;
-            swkdd_mesh *m = make_perturbed(g[i].mesh, pi, i + 1);
-            swkdd_descriptor *d = m ? swkdd_describe(m, &p, &err) : NULL;
-            double s = 0, best_s = 0;
-            int hit = 0, b = -1;
-            if (d) {
-                swkdd_compare(d, g[i].desc, v, NULL, &s, NULL);
-                b = best_match(d, g, n, v, &best_s);
-                score_query(d, g, n, g[i].identity, v, &genuine, &impostor);
-                hit = b >= 0 && g[b].identity == g[i].identity;
-            }
-            if (verbose && hit)
-                printf("    %-26s %-18s %.4f rank 1\n", g[i].name, perturbations[pi].name, s);
-            else if (verbose)
-                printf("    %-26s %-18s %.4f MISSED: %s %.4f%s\n", g[i].name,
-                       perturbations[pi].name, s, b >= 0 ? g[b].name : "-", best_s,
-                       d ? "" : " (describe failed)");
-            sum += s;
-            lo = s < lo ? s : lo;
-            top1 += hit;
-            count++;
-            swkdd_descriptor_free(d);
-            swkdd_mesh_free(m);
-        }
-        printf("%-18s %8.4f %8.4f %5d/%d\n", perturbations[pi].name, count ? sum / count : 0,
-               lo, top1, count);
-        fflush(stdout);
-        if (perturbations[pi].decimate > 0 && count && sum / count < 0.95)
+        row r = run_row(g, n, &p, v, pi, verbose, &genuine, &impostor);
+        if (perturbations[pi].decimate > 0 && r.count && r.sum / r.count < 0.95)
             decimation_ok = 0;
-        total_top1 += top1;
-        total += count;
+        total_top1 += r.top1;
+        total += r.count;
     }
     double rate = total ? 100.0 * total_top1 / total : 0;
     printf("\noverall top-1: %d/%d = %.1f%% (target >= 95%%): %s\n", total_top1, total, rate,
@@ -386,6 +449,7 @@ int main(int argc, char **argv)
            "impostor pairs)\n", roc_auc(&genuine, &impostor), genuine.n, impostor.n);
     free(genuine.v);
     free(impostor.v);
+    run_extras(g, n, &p, v, verbose);
     if (!quick)
         resolution_sweep(g, n, &p, v);
     for (int i = 0; i < n; i++) {

@@ -1,7 +1,8 @@
 /*
  * perturb.h — the perturbations that the accuracy benchmark and the pipeline tests apply
- * to real skulls: rigid motion with uniform scale, vertex noise, small border holes, and
- * a geodesic sphere of any resolution. Header-only so tests and benches share one copy.
+ * to real skulls: rigid motion with uniform scale, vertex noise, small border holes, flat
+ * 1->4 subdivision, one cropped region, anisotropic edge splits, and a geodesic sphere of
+ * any resolution. Header-only so tests and benches share one copy.
  * All randomness comes from a seeded xorshift generator: runs are repeatable.
  */
 #ifndef SWKDD_PERTURB_H
@@ -125,6 +126,158 @@ static inline swkdd_mesh *perturb_holes(const swkdd_mesh *m, int holes, int face
     free(dist);
     free(gone);
     free(kept);
+    return out;
+}
+
+/* One directed corner edge of a face, keyed by its sorted vertex pair so that the two
+ * faces sharing an edge meet at one key. */
+typedef struct {
+    uint64_t key;
+    size_t corner; /* 3 * face + edge */
+} perturb_edge;
+
+static inline int perturb_edge_cmp(const void *a, const void *b)
+{
+    uint64_t x = ((const perturb_edge *)a)->key, y = ((const perturb_edge *)b)->key;
+    return (x > y) - (x < y);
+}
+
+/* Flat midpoint split of the edges within acos(min_cos) of `axis` (every edge when axis
+ * is NULL), the same surface. Midpoints are shared per vertex pair, so a watertight source
+ * stays watertight; each face cuts off its corners between two split edges and fans the
+ * rest from a midpoint, which never makes a zero-area triangle and keeps orientation. */
+static inline swkdd_mesh *perturb_split(const swkdd_mesh *m, const double *axis, double min_cos)
+{
+    size_t nv = swkdd_mesh_vertex_count(m), nf = swkdd_mesh_face_count(m), ne = 0, nt = 0;
+    const double *x = swkdd_mesh_vertices(m);
+    const uint32_t *f = swkdd_mesh_faces(m);
+    perturb_edge *e = malloc(3 * nf * sizeof *e);
+    uint32_t *mid = malloc(3 * nf * sizeof *mid), *t = malloc(12 * nf * sizeof *t);
+    double *y = malloc(3 * (nv + 3 * nf) * sizeof *y);
+    memcpy(y, x, 3 * nv * sizeof *y);
+    for (size_t c = 0; c < 3 * nf; c++) {
+        uint64_t a = f[c], b = f[c - c % 3 + (c + 1) % 3];
+        e[c] = (perturb_edge){a < b ? a << 32 | b : b << 32 | a, c};
+    }
+    qsort(e, 3 * nf, sizeof *e, perturb_edge_cmp);
+    for (size_t i = 0; i < 3 * nf; i++) {
+        const double *a = x + 3 * (e[i].key >> 32), *b = x + 3 * (e[i].key & 0xffffffffu);
+        double dot = 0, len2 = 0;
+        for (int d = 0; d < 3 && axis; d++)
+            dot += (b[d] - a[d]) * axis[d], len2 += (b[d] - a[d]) * (b[d] - a[d]);
+        if (axis && dot * dot < min_cos * min_cos * len2) {
+            mid[e[i].corner] = UINT32_MAX;
+            continue;
+        }
+        if (i == 0 || e[i].key != e[i - 1].key) {
+            for (int d = 0; d < 3; d++)
+                y[3 * (nv + ne) + d] = 0.5 * (a[d] + b[d]);
+            ne++;
+        }
+        mid[e[i].corner] = (uint32_t)(nv + ne - 1);
+    }
+    for (size_t i = 0; i < nf; i++) {
+        const uint32_t *v = f + 3 * i, *h = mid + 3 * i;
+        uint32_t poly[6];
+        int n = 0, first = -1;
+        for (int c = 0; c < 3; c++) {
+            int prev = (c + 2) % 3;
+            if (h[c] != UINT32_MAX && h[prev] != UINT32_MAX) { /* cut off the corner */
+                uint32_t q[3] = {h[prev], v[c], h[c]};
+                memcpy(t + 3 * nt++, q, sizeof q);
+            } else
+                poly[n++] = v[c];
+            if (h[c] != UINT32_MAX) {
+                first = first < 0 ? n : first;
+                poly[n++] = h[c];
+            }
+        }
+        int s0 = first < 0 ? 0 : first;
+        for (int k = 1; k + 1 < n; k++) {
+            uint32_t q[3] = {poly[s0], poly[(s0 + k) % n], poly[(s0 + k + 1) % n]};
+            memcpy(t + 3 * nt++, q, sizeof q);
+        }
+    }
+    swkdd_mesh *out = swkdd_mesh_new(y, nv + ne, t, nt, NULL);
+    free(e);
+    free(mid);
+    free(t);
+    free(y);
+    return out;
+}
+
+/* Every triangle into four: the same surface at 4x the faces. */
+static inline swkdd_mesh *perturb_subdivide(const swkdd_mesh *m)
+{
+    return perturb_split(m, NULL, 0);
+}
+
+/* Removes every face whose centroid lies in a Euclidean ball around a random vertex,
+ * the radius bisected until about `fraction` of the area is gone: one missing region, as
+ * on a damaged or partly scanned skull (perturb_holes makes several small ones). */
+static inline swkdd_mesh *perturb_crop(const swkdd_mesh *m, double fraction, uint64_t seed)
+{
+    perturb_rng r = {seed * 1103515245u + 11};
+    size_t nf = swkdd_mesh_face_count(m);
+    const double *x = swkdd_mesh_vertices(m);
+    const uint32_t *f = swkdd_mesh_faces(m);
+    double *area = malloc(nf * sizeof *area), *dist = malloc(nf * sizeof *dist);
+    /* a corner of a random face: an unreferenced vertex could lie off the surface */
+    const double *o = x + 3 * (size_t)f[3 * ((size_t)(perturb_uniform(&r) * nf) % nf)];
+    double total = 0, hi = 0, lo = 0;
+    for (size_t i = 0; i < nf; i++) {
+        const double *a = x + 3 * (size_t)f[3 * i], *b = x + 3 * (size_t)f[3 * i + 1],
+                     *c = x + 3 * (size_t)f[3 * i + 2];
+        double u[3], w[3], d2 = 0;
+        for (int d = 0; d < 3; d++) {
+            u[d] = b[d] - a[d], w[d] = c[d] - a[d];
+            double g = (a[d] + b[d] + c[d]) / 3.0 - o[d];
+            d2 += g * g;
+        }
+        double n0 = u[1] * w[2] - u[2] * w[1], n1 = u[2] * w[0] - u[0] * w[2],
+               n2 = u[0] * w[1] - u[1] * w[0];
+        area[i] = 0.5 * sqrt(n0 * n0 + n1 * n1 + n2 * n2);
+        dist[i] = sqrt(d2);
+        total += area[i];
+        hi = dist[i] > hi ? dist[i] : hi;
+    }
+    for (int it = 0; it < 60; it++) {
+        double rad = 0.5 * (lo + hi), gone = 0;
+        for (size_t i = 0; i < nf; i++)
+            gone += dist[i] < rad ? area[i] : 0;
+        if (gone < fraction * total)
+            lo = rad;
+        else
+            hi = rad;
+    }
+    uint32_t *kept = malloc(3 * nf * sizeof *kept);
+    size_t nk = 0;
+    for (size_t i = 0; i < nf; i++)
+        if (dist[i] >= hi)
+            memcpy(kept + 3 * nk++, f + 3 * i, 3 * sizeof *kept);
+    swkdd_mesh *out = swkdd_mesh_new(x, swkdd_mesh_vertex_count(m), kept, nk, NULL);
+    free(area);
+    free(dist);
+    free(kept);
+    return out;
+}
+
+/* Triangles elongated across a random axis, as some scanners' and slicers' meshes have:
+ * `passes` rounds of splitting the edges within 45 degrees of the axis. The surface does
+ * not move; only the triangulation does. */
+static inline swkdd_mesh *perturb_anisotropic(const swkdd_mesh *m, int passes, uint64_t seed)
+{
+    perturb_rng r = {seed * 22695477u + 5};
+    double ax[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
+    double len = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
+    for (int d = 0; d < 3; d++)
+        ax[d] /= len;
+    swkdd_mesh *out = swkdd_mesh_copy(m);
+    for (int k = 0; k < passes && out; k++) {
+        swkdd_mesh *next = perturb_split(out, ax, sqrt(0.5));
+        swkdd_mesh_free(out);
+        out = next;
+    }
     return out;
 }
 
