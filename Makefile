@@ -62,8 +62,9 @@ $(B)/tests/%: tests/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
 
-# test_registry_oom makes our own allocations fail one by one (the test defines the wraps).
+# The OOM tests make our own allocations fail one by one (each test defines the wraps).
 $(B)/tests/test_registry_oom: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
+$(B)/tests/test_core_oom: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
 
 $(B)/bench/%: bench/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)

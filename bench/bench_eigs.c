@@ -92,7 +92,8 @@ static int run_once(const swkdd_mesh *m, const options *o, timing *t, int first,
     double t4 = swkdd_now_ms();
     if (rc == 0) {
         double r0 = swkdd_now_ms();
-        t->max_residual = swkdd_eigs_residual(&Li, mass, o->k, evals, evecs);
+        if (swkdd_eigs_residual(&Li, mass, o->k, evals, evecs, &t->max_residual) < 0)
+            t->max_residual = NAN; /* out of memory: printed as nan */
         keep_min(&t->residual, swkdd_now_ms() - r0, first);
         keep_min(&t->eigs, t4 - t3 - (swkdd_now_ms() - r0), first); /* without the check */
         keep_min(&t->factor, st.factor_ms, first);

@@ -105,6 +105,7 @@ typedef struct {
     double mass_floor;
     int k, first, step; /* chunks first, first + step, ... */
     double worst;
+    int nomem;
 } residual_job;
 
 static void *residual_run(void *arg)
@@ -114,7 +115,8 @@ static void *residual_run(void *arg)
     double *x = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *x);
     double *r = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *r);
     double *s = swkdd_calloc_array((size_t)n * RESIDUAL_CHUNK, sizeof *s);
-    j->worst = x && r && s ? 0.0 : NAN;
+    j->worst = 0.0;
+    j->nomem = !(x && r && s);
     for (int q0 = j->first * RESIDUAL_CHUNK; x && r && s && q0 < j->k;
          q0 += j->step * RESIDUAL_CHUNK) {
         int nq = j->k - q0 < RESIDUAL_CHUNK ? j->k - q0 : RESIDUAL_CHUNK;
@@ -130,15 +132,15 @@ static void *residual_run(void *arg)
 }
 
 /* Memory-latency bound (scattered rows), so two threads nearly halve it. */
-double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
-                           const double *evals, const double *evecs)
+int swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k, const double *evals,
+                        const double *evecs, double *worst_out)
 {
     double total = 0.0;
     for (int i = 0; i < L->n; i++)
         total += mass[i];
     double floor = SWKDD_RESIDUAL_MASS_FLOOR * total / L->n;
-    residual_job jobs[2] = {{L, mass, evals, evecs, floor, k, 0, 2, 0.0},
-                            {L, mass, evals, evecs, floor, k, 1, 2, 0.0}};
+    residual_job jobs[2] = {{L, mass, evals, evecs, floor, k, 0, 2, 0.0, 0},
+                            {L, mass, evals, evecs, floor, k, 1, 2, 0.0, 0}};
     pthread_t helper;
     int threaded = (size_t)L->n * k >= 200000 && pthread_create(&helper, NULL, residual_run, &jobs[1]) == 0;
     if (!threaded)
@@ -149,7 +151,8 @@ double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
     double worst = jobs[0].worst;
     if (threaded && !(jobs[1].worst <= worst))
         worst = jobs[1].worst;
-    return worst;
+    *worst_out = worst;
+    return jobs[0].nomem || (threaded && jobs[1].nomem) ? -1 : 0;
 }
 
 int swkdd_eigs(const swkdd_csc *L, const double *mass, int k, double *evals, double *evecs,

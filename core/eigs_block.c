@@ -378,7 +378,10 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
         goto done;
     double t1 = swkdd_now_ms();
     write_pairs(&kr, m, k, sigma, theta, y, evals, evecs);
-    swkdd_eigs_polish(L, mass, k, evals, evecs); /* OOM there only skips the polish */
+    if (swkdd_eigs_polish(L, mass, k, evals, evecs) < 0) {
+        swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory (eigenvector polish)");
+        goto done;
+    }
     swkdd_eigs_fix_signs(n, k, evecs);
     kr.st.vectors_ms = swkdd_now_ms() - t1;
     kr.st.basis = m;
@@ -388,7 +391,10 @@ int swkdd_eigs_block_run(const swkdd_csc *L, const double *mass, int k,
         info->solves = kr.solves;
         info->iterations = restarts;
         info->method = "block-lanczos";
-        info->max_residual = swkdd_eigs_residual(L, mass, k, evals, evecs);
+        if (swkdd_eigs_residual(L, mass, k, evals, evecs, &info->max_residual) < 0) {
+            swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory (eigenpair residuals)");
+            goto done;
+        }
     }
     rc = 0;
 done:

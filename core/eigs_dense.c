@@ -53,13 +53,16 @@ int swkdd_eigs_dense(const swkdd_csc *L, const double *mass, int k, double *eval
     free(a);
     free(b);
     free(w);
-    swkdd_eigs_polish(L, mass, k, evals, evecs); /* M's conditioning blurs light vertices */
+    /* M's conditioning blurs light vertices */
+    if (swkdd_eigs_polish(L, mass, k, evals, evecs) < 0)
+        return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory (eigenvector polish)");
     swkdd_eigs_fix_signs(n, k, evecs);
     if (info) {
         info->solves = 0;
         info->iterations = 0;
         info->method = "dense-dsygvd";
-        info->max_residual = swkdd_eigs_residual(L, mass, k, evals, evecs);
+        if (swkdd_eigs_residual(L, mass, k, evals, evecs, &info->max_residual) < 0)
+            return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory (eigenpair residuals)");
     }
     return 0;
 }

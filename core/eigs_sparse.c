@@ -194,7 +194,8 @@ int swkdd_eigs_sparse(const swkdd_csc *L, const double *mass, int k, double *eva
             info->solves = solves;
             info->iterations = w.iparam[2];
             info->method = "arpack-shift-invert";
-            info->max_residual = swkdd_eigs_residual(L, mass, k, evals, evecs);
+            if (swkdd_eigs_residual(L, mass, k, evals, evecs, &info->max_residual) < 0)
+                rc = swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory (eigenpair residuals)");
         }
     }
     swkdd_chol_free(chol);

@@ -174,7 +174,8 @@ int swkdd_eigs_block(const swkdd_csc *L, const double *mass, int k, double *eval
 
 /* Recomputes the eigenvector values at vertices lighter than SWKDD_POLISH_MASS_REL of
  * the mean mass from their rows of L phi = lambda M phi (eigs_polish.c). Returns how many
- * vertices were polished, or -1 on OOM (vectors untouched). */
+ * vertices were polished, or -1 on OOM (vectors untouched: the caller must fail, since
+ * unpolished vectors are a different answer). */
 #define SWKDD_POLISH_MASS_REL 1e-5
 int swkdd_eigs_polish(const swkdd_csc *L, const double *mass, int k, const double *evals,
                       double *evecs);
@@ -191,7 +192,8 @@ void swkdd_eigs_fix_signs(int n, int k, double *evecs);
  * eigenvector correct to 1e-8 in the M-norm (what the descriptor uses) still leaves
  * residuals of ~10 there. A correct pair scores ~1e-9..1e-6, garbage ~1. */
 #define SWKDD_RESIDUAL_MASS_FLOOR 1e-3
-double swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k,
-                           const double *evals, const double *evecs);
+/* 0 with *worst set, or -1 when out of memory (no guess: the bound decides the answer). */
+int swkdd_eigs_residual(const swkdd_csc *L, const double *mass, int k, const double *evals,
+                        const double *evecs, double *worst);
 
 #endif

@@ -518,17 +518,18 @@ static void test_residual_detects_garbage(void)
     problem d;
     swkdd_mesh *m = jittered_sphere(2);
     if (setup(&d, m, SWKDD_LAPLACIAN_COTAN, 20, swkdd_eigs_dense) == 0) {
-        double exact = swkdd_eigs_residual(&d.L, d.mass, 20, d.evals, d.evecs);
+        double exact = 1, shifted = 0, mixed = 0;
+        CHECK(swkdd_eigs_residual(&d.L, d.mass, 20, d.evals, d.evecs, &exact) == 0, "residual");
         CHECK(exact < 1e-10, "exact pairs: residual %.3g", exact);
         double ev[20];
         for (int i = 0; i < 20; i++)
             ev[i] = d.evals[i] * 1.01;
-        double shifted = swkdd_eigs_residual(&d.L, d.mass, 20, ev, d.evecs);
+        CHECK(swkdd_eigs_residual(&d.L, d.mass, 20, ev, d.evecs, &shifted) == 0, "residual");
         CHECK(shifted > SWKDD_RESIDUAL_MAX, "eigenvalues off by 1%%: residual %.3g", shifted);
         double *v = d.evecs + 5 * (size_t)d.n, *w = d.evecs + 12 * (size_t)d.n;
         for (int i = 0; i < d.n; i++)
             v[i] = (v[i] + w[i]) / sqrt(2.0);
-        double mixed = swkdd_eigs_residual(&d.L, d.mass, 20, d.evals, d.evecs);
+        CHECK(swkdd_eigs_residual(&d.L, d.mass, 20, d.evals, d.evecs, &mixed) == 0, "residual");
         CHECK(mixed > SWKDD_RESIDUAL_MAX, "mixed vector: residual %.3g", mixed);
     }
     release(&d);

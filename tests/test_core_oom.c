@@ -1,0 +1,179 @@
+/*
+ * test_core_oom.c — the descriptor pipeline out of memory: every answer is either the
+ * right one, bit for bit, or a clear out-of-memory error; never a crash, a leak (ASan) or
+ * a descriptor silently computed from less than it should have been.
+ *
+ * swkdd_describe_bytes runs with its 1st, 2nd, 3rd, ... allocation failing (our own
+ * malloc/calloc/realloc calls, wrapped at link time with -Wl,--wrap: see the Makefile;
+ * CHOLMOD, ARPACK and OpenBLAS allocate inside their shared libraries and are not
+ * reached) until a run makes fewer allocations than the one that was to fail. Two
+ * inputs: a 2,562-vertex sphere over a 2,000-vertex budget, so the reader, welding,
+ * cleaning, simplification, the sparse eigensolver (CHOLMOD + block Lanczos) and the
+ * descriptor all run; and a 162-vertex sphere, which takes the dense LAPACK path. Then
+ * swkdd_mesh_read alone on every format and encoding: the mesh whole, or the error.
+ * Allocations are counted across threads (the solver's helper thread allocates too).
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "meshgen.h"
+#include "swkdd.h"
+
+/* The allocation that fails: the fault_at-th after arming; 0 = none. */
+static long fault_at, fault_seen;
+
+static int fault_now(void)
+{
+    long at = __atomic_load_n(&fault_at, __ATOMIC_RELAXED);
+    return at > 0 && __atomic_add_fetch(&fault_seen, 1, __ATOMIC_RELAXED) == at;
+}
+
+void *__real_malloc(size_t n);
+void *__real_calloc(size_t n, size_t size);
+void *__real_realloc(void *p, size_t n);
+void *__wrap_malloc(size_t n) { return fault_now() ? NULL : __real_malloc(n); }
+void *__wrap_calloc(size_t n, size_t size) { return fault_now() ? NULL : __real_calloc(n, size); }
+void *__wrap_realloc(void *p, size_t n) { return fault_now() ? NULL : __real_realloc(p, n); }
+
+static void arm(long n)
+{
+    __atomic_store_n(&fault_seen, 0, __ATOMIC_RELAXED);
+    __atomic_store_n(&fault_at, n, __ATOMIC_RELAXED);
+}
+
+static char *obj_text(swkdd_mesh *m, size_t *size)
+{
+    char *buf = NULL;
+    swkdd_error e;
+    if (!m || swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &buf, size, &e) < 0)
+        buf = NULL;
+    swkdd_mesh_free(m);
+    return buf;
+}
+
+static int same_descriptor(const swkdd_descriptor *a, const swkdd_descriptor *b)
+{
+    int ka = 0, kb = 0;
+    const double *ea = swkdd_descriptor_eigenvalues(a, &ka), *eb = swkdd_descriptor_eigenvalues(b, &kb);
+    int bins = swkdd_descriptor_bins(a);
+    if (ka != kb || bins != swkdd_descriptor_bins(b) || memcmp(ea, eb, (size_t)ka * sizeof *ea))
+        return 0;
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        if (memcmp(swkdd_descriptor_vector(a, (swkdd_variant)v),
+                   swkdd_descriptor_vector(b, (swkdd_variant)v), (size_t)bins * sizeof(double)))
+            return 0;
+    const swkdd_mesh_stats *sa = swkdd_descriptor_stats(a), *sb = swkdd_descriptor_stats(b);
+    return sa->vertices == sb->vertices && sa->faces == sb->faces &&
+           sa->simplified == sb->simplified;
+}
+
+static void sweep(const char *what, swkdd_mesh *mesh, const swkdd_params *p)
+{
+    size_t size = 0;
+    char *text = obj_text(mesh, &size);
+    CHECK(text != NULL, "%s: the OBJ text", what);
+    if (!text)
+        return;
+    swkdd_error e = {0};
+    swkdd_descriptor *ref = swkdd_describe_bytes(text, size, SWKDD_FORMAT_UNKNOWN, NULL, p, &e);
+    CHECK(ref != NULL, "%s: the reference descriptor: %s", what, e.text);
+    int failures = 0, right = 0;
+    long n = 1;
+    for (; ref && n < 1000000; n++) {
+        arm(n);
+        swkdd_descriptor *d = swkdd_describe_bytes(text, size, SWKDD_FORMAT_UNKNOWN, NULL, p, &e);
+        int reached = __atomic_load_n(&fault_seen, __ATOMIC_RELAXED) >= n;
+        arm(0);
+        if (d) {
+            right += same_descriptor(d, ref);
+            CHECK(same_descriptor(d, ref), "%s: allocation %ld failed and the descriptor differs "
+                                           "from the reference", what, n);
+        } else {
+            failures++;
+            CHECK(e.code == SWKDD_ERR_NOMEM && strstr(e.text, "memory"),
+                  "%s: allocation %ld: error %d \"%s\" is not a clear out-of-memory error", what,
+                  n, (int)e.code, e.text);
+        }
+        swkdd_descriptor_free(d);
+        if (!reached)
+            break;
+    }
+    printf("%s: %ld allocations, %d runs refused, %d answered right\n", what, n - 1, failures,
+           right);
+    CHECK(failures > 10 && n < 1000000, "%s: the sweep ended with refusals (%d of %ld)", what,
+          failures, n);
+    swkdd_descriptor_free(ref);
+    free(text);
+}
+
+static int same_mesh(const swkdd_mesh *a, const swkdd_mesh *b)
+{
+    size_t nv = swkdd_mesh_vertex_count(a), nf = swkdd_mesh_face_count(a);
+    return nv == swkdd_mesh_vertex_count(b) && nf == swkdd_mesh_face_count(b) &&
+           !memcmp(swkdd_mesh_vertices(a), swkdd_mesh_vertices(b), 3 * nv * sizeof(double)) &&
+           !memcmp(swkdd_mesh_faces(a), swkdd_mesh_faces(b), 3 * nf * sizeof(uint32_t));
+}
+
+/* Every reader, every encoding: the mesh read whole or an out-of-memory error. */
+static void sweep_readers(void)
+{
+    static const struct {
+        swkdd_format f;
+        swkdd_encoding enc;
+        const char *name;
+    } forms[] = {{SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, "obj"},
+                 {SWKDD_FORMAT_PLY, SWKDD_ENCODING_ASCII, "ply ascii"},
+                 {SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE, "ply binary le"},
+                 {SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_BE, "ply binary be"},
+                 {SWKDD_FORMAT_STL, SWKDD_ENCODING_ASCII, "stl ascii"},
+                 {SWKDD_FORMAT_STL, SWKDD_ENCODING_BINARY_LE, "stl binary"},
+                 {SWKDD_FORMAT_OFF, SWKDD_ENCODING_ASCII, "off"}};
+    swkdd_mesh *src = meshgen_icosphere(3);
+    for (size_t i = 0; src && i < sizeof forms / sizeof forms[0]; i++) {
+        char *buf = NULL;
+        size_t size = 0;
+        swkdd_error e = {0};
+        swkdd_mesh *ref = NULL;
+        if (swkdd_mesh_write(src, forms[i].f, forms[i].enc, &buf, &size, &e) == 0)
+            ref = swkdd_mesh_read(buf, size, SWKDD_FORMAT_UNKNOWN, NULL, &e);
+        CHECK(ref != NULL, "%s: the reference read: %s", forms[i].name, e.text);
+        int failures = 0;
+        long n = 1;
+        for (; ref && n < 1000000; n++) {
+            arm(n);
+            swkdd_mesh *m = swkdd_mesh_read(buf, size, SWKDD_FORMAT_UNKNOWN, NULL, &e);
+            int reached = __atomic_load_n(&fault_seen, __ATOMIC_RELAXED) >= n;
+            arm(0);
+            if (m)
+                CHECK(same_mesh(m, ref), "%s: allocation %ld failed and the mesh differs",
+                      forms[i].name, n);
+            else
+                CHECK(e.code == SWKDD_ERR_NOMEM && strstr(e.text, "memory"),
+                      "%s: allocation %ld: error %d \"%s\" is not a clear out-of-memory error",
+                      forms[i].name, n, (int)e.code, e.text);
+            failures += !m;
+            swkdd_mesh_free(m);
+            if (!reached)
+                break;
+        }
+        CHECK(failures > 0, "%s: the sweep refused some reads (%d of %ld)", forms[i].name,
+              failures, n);
+        swkdd_mesh_free(ref);
+        free(buf);
+    }
+    swkdd_mesh_free(src);
+}
+
+int main(void)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.max_vertices = 2000;
+    sweep("sparse path, 2,562 vertices over a 2,000 budget", meshgen_icosphere(4), &p);
+    swkdd_params_init(&p);
+    sweep("dense path, 162 vertices", meshgen_icosphere(2), &p);
+    sweep_readers();
+    return check_report("test_core_oom");
+}
