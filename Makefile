@@ -62,9 +62,9 @@ $(B)/tests/%: tests/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
 
-# The OOM tests make our own allocations fail one by one (each test defines the wraps).
-$(B)/tests/test_registry_oom: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
-$(B)/tests/test_core_oom: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
+# The OOM tests make our own allocations fail one by one (tests/alloc_faults.h).
+OOM_WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
+$(B)/tests/test_registry_oom $(B)/tests/test_core_oom: LDFLAGS += $(OOM_WRAP)
 
 $(B)/bench/%: bench/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
 	@mkdir -p $(dir $@)

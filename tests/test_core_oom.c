@@ -4,44 +4,22 @@
  * a descriptor silently computed from less than it should have been.
  *
  * swkdd_describe_bytes runs with its 1st, 2nd, 3rd, ... allocation failing (our own
- * malloc/calloc/realloc calls, wrapped at link time with -Wl,--wrap: see the Makefile;
- * CHOLMOD, ARPACK and OpenBLAS allocate inside their shared libraries and are not
- * reached) until a run makes fewer allocations than the one that was to fail. Two
+ * calls, alloc_faults.h; CHOLMOD, ARPACK and OpenBLAS allocate inside their shared
+ * libraries and are not reached) until a run makes fewer allocations than the one that
+ * was to fail. Two
  * inputs: a 2,562-vertex sphere over a 2,000-vertex budget, so the reader, welding,
  * cleaning, simplification, the sparse eigensolver (CHOLMOD + block Lanczos) and the
  * descriptor all run; and a 162-vertex sphere, which takes the dense LAPACK path. Then
  * swkdd_mesh_read alone on every format and encoding: the mesh whole, or the error.
- * Allocations are counted across threads (the solver's helper thread allocates too).
  */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "alloc_faults.h"
 #include "check.h"
 #include "meshgen.h"
 #include "swkdd.h"
-
-/* The allocation that fails: the fault_at-th after arming; 0 = none. */
-static long fault_at, fault_seen;
-
-static int fault_now(void)
-{
-    long at = __atomic_load_n(&fault_at, __ATOMIC_RELAXED);
-    return at > 0 && __atomic_add_fetch(&fault_seen, 1, __ATOMIC_RELAXED) == at;
-}
-
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t n, size_t size);
-void *__real_realloc(void *p, size_t n);
-void *__wrap_malloc(size_t n) { return fault_now() ? NULL : __real_malloc(n); }
-void *__wrap_calloc(size_t n, size_t size) { return fault_now() ? NULL : __real_calloc(n, size); }
-void *__wrap_realloc(void *p, size_t n) { return fault_now() ? NULL : __real_realloc(p, n); }
-
-static void arm(long n)
-{
-    __atomic_store_n(&fault_seen, 0, __ATOMIC_RELAXED);
-    __atomic_store_n(&fault_at, n, __ATOMIC_RELAXED);
-}
 
 static char *obj_text(swkdd_mesh *m, size_t *size)
 {
@@ -82,10 +60,10 @@ static void sweep(const char *what, swkdd_mesh *mesh, const swkdd_params *p)
     int failures = 0, right = 0;
     long n = 1;
     for (; ref && n < 1000000; n++) {
-        arm(n);
+        alloc_faults_arm(n);
         swkdd_descriptor *d = swkdd_describe_bytes(text, size, SWKDD_FORMAT_UNKNOWN, NULL, p, &e);
-        int reached = __atomic_load_n(&fault_seen, __ATOMIC_RELAXED) >= n;
-        arm(0);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
         if (d) {
             right += same_descriptor(d, ref);
             CHECK(same_descriptor(d, ref), "%s: allocation %ld failed and the descriptor differs "
@@ -142,10 +120,10 @@ static void sweep_readers(void)
         int failures = 0;
         long n = 1;
         for (; ref && n < 1000000; n++) {
-            arm(n);
+            alloc_faults_arm(n);
             swkdd_mesh *m = swkdd_mesh_read(buf, size, SWKDD_FORMAT_UNKNOWN, NULL, &e);
-            int reached = __atomic_load_n(&fault_seen, __ATOMIC_RELAXED) >= n;
-            arm(0);
+            int reached = alloc_faults_reached(n);
+            alloc_faults_arm(0);
             if (m)
                 CHECK(same_mesh(m, ref), "%s: allocation %ld failed and the mesh differs",
                       forms[i].name, n);

@@ -5,9 +5,7 @@
  * Each write is repeated with its 1st, 2nd, 3rd, ... allocation failing until it goes
  * through; after every failed try the store and the index must both be as before, and
  * after the try that succeeds both must hold the change. The allocations are those our
- * own code makes (malloc, calloc, realloc, strdup, strndup, wrapped at link time with
- * -Wl,--wrap, see the Makefile) and jansson's (json_set_alloc_funcs); SQLite's are its
- * own business. Writes covered: the first enrolment (the index grows from nothing), an
+ * own code and jansson make (alloc_faults.h); SQLite's are its own business. Writes covered: the first enrolment (the index grows from nothing), an
  * enrolment that fills a tile and grows the index's arrays, and a metadata patch. A
  * real SQLite file; a reopened registry must load exactly what was acknowledged.
  */
@@ -18,6 +16,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "alloc_faults.h"
 #include "apperr.h"
 #include "check.h"
 #include "record.h"
@@ -26,29 +25,6 @@
 #include "store.h"
 #include "store_jobs.h"
 #include "synth_descriptor.h"
-
-/* The allocation that fails: the fault_at-th after arming; 0 = none. */
-static long fault_at, fault_seen;
-
-static int fault_now(void) { return fault_at > 0 && ++fault_seen == fault_at; }
-
-void *__real_malloc(size_t n);
-void *__real_calloc(size_t n, size_t size);
-void *__real_realloc(void *p, size_t n);
-char *__real_strdup(const char *s);
-char *__real_strndup(const char *s, size_t n);
-void *__wrap_malloc(size_t n) { return fault_now() ? NULL : __real_malloc(n); }
-void *__wrap_calloc(size_t n, size_t size) { return fault_now() ? NULL : __real_calloc(n, size); }
-void *__wrap_realloc(void *p, size_t n) { return fault_now() ? NULL : __real_realloc(p, n); }
-char *__wrap_strdup(const char *s) { return fault_now() ? NULL : __real_strdup(s); }
-char *__wrap_strndup(const char *s, size_t n) { return fault_now() ? NULL : __real_strndup(s, n); }
-static void *json_alloc(size_t n) { return fault_now() ? NULL : __real_malloc(n); }
-
-static void arm(long n)
-{
-    fault_at = n;
-    fault_seen = 0;
-}
 
 static char dir[] = "/tmp/swkdd-test-registry-oom-XXXXXX";
 static size_t acknowledged; /* enrolments that returned success */
@@ -135,10 +111,10 @@ static int enrol_under_faults(registry *g, uint64_t seed, const char *what, int 
         int before = stored_count(g);
         size_t rows = skull_index_count(registry_index(g));
         swkdd_error e = {0};
-        arm(n);
+        alloc_faults_arm(n);
         int rc = registry_enrol(g, &r, NULL, NULL, existing, &e);
-        int reached = fault_seen >= n;
-        arm(0);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
         skull_record rec;
         memset(&rec, 0, sizeof rec);
         int in_store = stored(g, r.id, &rec);
@@ -214,10 +190,10 @@ static void patch_under_faults(registry *g, const char *id, const char *label)
         meta_set_text(&patch, "label", next, &e);
         skull_record out;
         memset(&out, 0, sizeof out);
-        arm(n);
+        alloc_faults_arm(n);
         int rc = registry_patch(g, id, &patch, &out, NULL, NULL, &e);
-        int reached = fault_seen >= n;
-        arm(0);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
         if (rc == 1) {
             record_free(&out);
             CHECK(stored_label(g, id, next) && index_has_label(g, id, next),
@@ -326,11 +302,11 @@ static void test_job_reads(void)
         job_row got;
         job_entry_row *rows = NULL;
         int count = 0;
-        arm(n);
+        alloc_faults_arm(n);
         int found = store_job_get(r, j.id, 0, &got, &e);
         int listed = found == 1 ? store_job_entries(r, got.pk, &rows, &count, &e) : -1;
-        int reached = fault_seen >= n;
-        arm(0);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
         store_release(st, r);
         if (found == 1 && listed == 0) {
             int whole = got.manifest && !strcmp(got.manifest, j.manifest) && count == ENTRIES;
@@ -354,7 +330,7 @@ static void test_job_reads(void)
 
 int main(void)
 {
-    json_set_alloc_funcs(json_alloc, free);
+    alloc_faults_route_jansson();
     if (!mkdtemp(dir))
         return 1;
     snprintf(path, sizeof path, "%s/swkdd.db", dir);
