@@ -18,6 +18,7 @@
 
 #include "alloc_faults.h"
 #include "check.h"
+#include "descriptor_json.h"
 #include "meshgen.h"
 #include "swkdd.h"
 
@@ -31,20 +32,23 @@ static char *obj_text(swkdd_mesh *m, size_t *size)
     return buf;
 }
 
-static int same_descriptor(const swkdd_descriptor *a, const swkdd_descriptor *b)
+/* Everything `describe --json` writes but the timings, with every double to 17 digits
+ * (so that equal texts mean bit-identical values). */
+static char *descriptor_text(const swkdd_descriptor *d)
 {
-    int ka = 0, kb = 0;
-    const double *ea = swkdd_descriptor_eigenvalues(a, &ka), *eb = swkdd_descriptor_eigenvalues(b, &kb);
-    int bins = swkdd_descriptor_bins(a);
-    if (ka != kb || bins != swkdd_descriptor_bins(b) || memcmp(ea, eb, (size_t)ka * sizeof *ea))
-        return 0;
-    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
-        if (memcmp(swkdd_descriptor_vector(a, (swkdd_variant)v),
-                   swkdd_descriptor_vector(b, (swkdd_variant)v), (size_t)bins * sizeof(double)))
-            return 0;
-    const swkdd_mesh_stats *sa = swkdd_descriptor_stats(a), *sb = swkdd_descriptor_stats(b);
-    return sa->vertices == sb->vertices && sa->faces == sb->faces &&
-           sa->simplified == sb->simplified;
+    json_t *o = descriptor_to_json(d, NULL, NULL, 0);
+    json_object_del(o, "timings_ms");
+    char *t = o ? json_dumps(o, JSON_SORT_KEYS | JSON_REAL_PRECISION(17)) : NULL;
+    json_decref(o);
+    return t;
+}
+
+static int same_descriptor(const swkdd_descriptor *d, const char *ref)
+{
+    char *t = descriptor_text(d);
+    int same = t && ref && !strcmp(t, ref);
+    free(t);
+    return same;
 }
 
 static void sweep(const char *what, swkdd_mesh *mesh, const swkdd_params *p)
@@ -57,6 +61,7 @@ static void sweep(const char *what, swkdd_mesh *mesh, const swkdd_params *p)
     swkdd_error e = {0};
     swkdd_descriptor *ref = swkdd_describe_bytes(text, size, SWKDD_FORMAT_UNKNOWN, NULL, p, &e);
     CHECK(ref != NULL, "%s: the reference descriptor: %s", what, e.text);
+    char *ref_text = ref ? descriptor_text(ref) : NULL;
     int failures = 0, right = 0;
     long n = 1;
     for (; ref && n < 1000000; n++) {
@@ -65,8 +70,8 @@ static void sweep(const char *what, swkdd_mesh *mesh, const swkdd_params *p)
         int reached = alloc_faults_reached(n);
         alloc_faults_arm(0);
         if (d) {
-            right += same_descriptor(d, ref);
-            CHECK(same_descriptor(d, ref), "%s: allocation %ld failed and the descriptor differs "
+            right += same_descriptor(d, ref_text);
+            CHECK(same_descriptor(d, ref_text), "%s: allocation %ld failed and the descriptor differs "
                                            "from the reference", what, n);
         } else {
             failures++;
@@ -83,6 +88,7 @@ static void sweep(const char *what, swkdd_mesh *mesh, const swkdd_params *p)
     CHECK(failures > 10 && n < 1000000, "%s: the sweep ended with refusals (%d of %ld)", what,
           failures, n);
     swkdd_descriptor_free(ref);
+    free(ref_text);
     free(text);
 }
 
