@@ -75,7 +75,7 @@ typedef struct {
     char mesh_sha256[65];     /* "" when no original */
     const char *mesh_name;    /* original file name, may be NULL */
     const char *mesh_format;  /* "obj", ... may be NULL */
-    json_t *stats;            /* mesh stats object (borrowed) */
+    json_t *stats;            /* mesh stats object (borrowed; required: NULL fails the insert) */
     json_t *timings;          /* may be NULL (borrowed) */
     const swkdd_descriptor *descriptor;
     char created_at[TIME_SIZE];

@@ -135,10 +135,8 @@ int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
     if (r->mesh_sha256[0])
         sqlite3_bind_int64(st, 14, (sqlite3_int64)r->mesh_size);
     sqlite3_bind_int(st, 15, has_original);
-    int lost = !tags || !params;
+    int lost = !tags || !params || !r->stats; /* stats are NULL only when they could not be made */
     lost |= bind_json(st, 16, r->stats, &stats) < 0;
-    if (!r->stats)
-        sqlite3_bind_text(st, 16, "{}", -1, SQLITE_STATIC);
     lost |= bind_json(st, 17, params, &params_text) < 0;
     sqlite3_bind_int(st, 18, swkdd_descriptor_version(d));
     sqlite3_bind_text(st, 19, dsha, -1, SQLITE_STATIC);

@@ -12,16 +12,30 @@
 #ifndef SWKDD_ALLOC_FAULTS_H
 #define SWKDD_ALLOC_FAULTS_H
 
+#include <execinfo.h>
 #include <jansson.h>
+#include <stdio.h>
 #include <stddef.h>
 #include <stdlib.h>
 
 static long alloc_fault_at, alloc_fault_seen; /* fail the fault_at-th; 0 = none */
 
-static inline int alloc_fault_now(void)
+/* ALLOC_FAULTS_TRACE=1 prints where each injected failure happened (to find which
+ * caller swallowed one). */
+static int alloc_fault_now(void)
 {
     long at = __atomic_load_n(&alloc_fault_at, __ATOMIC_RELAXED);
-    return at > 0 && __atomic_add_fetch(&alloc_fault_seen, 1, __ATOMIC_RELAXED) == at;
+    int fail = at > 0 && __atomic_add_fetch(&alloc_fault_seen, 1, __ATOMIC_RELAXED) == at;
+    static int trace = -1;
+    if (fail && trace < 0)
+        trace = getenv("ALLOC_FAULTS_TRACE") != NULL;
+    if (fail && trace) {
+        void *frames[12];
+        int n = backtrace(frames, 12);
+        fprintf(stderr, "alloc_faults: allocation %ld fails at\n", at);
+        backtrace_symbols_fd(frames, n, 2);
+    }
+    return fail;
 }
 
 void *__real_malloc(size_t n);

@@ -1,13 +1,15 @@
 /*
  * test_registry_oom.c — a registry write that runs out of memory is either done whole
- * (stored and searchable) or not at all (rolled back, and reported as failed).
+ * (stored, searchable and audited) or not at all (rolled back, and reported as failed).
  *
- * Each write is repeated with its 1st, 2nd, 3rd, ... allocation failing until it goes
- * through; after every failed try the store and the index must both be as before, and
- * after the try that succeeds both must hold the change. The allocations are those our
- * own code and jansson make (alloc_faults.h); SQLite's are its own business. Writes covered: the first enrolment (the index grows from nothing), an
- * enrolment that fills a tile and grows the index's arrays, and a metadata patch. A
- * real SQLite file; a reopened registry must load exactly what was acknowledged.
+ * Each write is repeated with its 1st, 2nd, 3rd, ... allocation failing until a try makes
+ * fewer allocations than the one set to fail. After every failed try the store, the
+ * index and the audit log must be as before; after every successful one all three must
+ * hold the change. The allocations are those our own code and jansson make
+ * (alloc_faults.h); SQLite's are its own business. Writes covered: the first enrolment
+ * (the index grows from nothing), an enrolment that fills a tile and grows the index's
+ * arrays, a metadata patch, and a bulk job read back as its runner reads it. A real
+ * SQLite file; a reopened registry must load exactly what was acknowledged.
  */
 #include <jansson.h>
 #include <math.h>
@@ -18,6 +20,7 @@
 
 #include "alloc_faults.h"
 #include "apperr.h"
+#include "audit.h"
 #include "check.h"
 #include "record.h"
 #include "registry.h"
@@ -49,6 +52,30 @@ static int stored_count(registry *g)
         store_skull_count(c, &f, &n, &e);
     store_release(registry_store(g), c);
     return (int)n;
+}
+
+/* The audit rows of one action on one record (written inside the write's transaction). */
+static int audit_rows(registry *g, const char *id, const char *action)
+{
+    store_conn *c = store_reader(registry_store(g), NULL);
+    audit_filter f = {.target = id, .action = action, .limit = 1000};
+    int64_t next = 0;
+    swkdd_error e = {0};
+    json_t *rows = c ? audit_query(c, &f, &next, &e) : NULL;
+    store_release(registry_store(g), c);
+    int n = rows ? (int)json_array_size(rows) : -1;
+    for (int i = 0; i < n; i++) { /* each row whole: it names the record */
+        json_t *t = json_object_get(json_array_get(rows, (size_t)i), "targets");
+        int named = 0;
+        for (size_t k = 0; k < json_array_size(t); k++) {
+            const char *v = json_string_value(json_array_get(t, k));
+            named |= v && !strcmp(v, id);
+        }
+        if (!named)
+            n = -2;
+    }
+    json_decref(rows);
+    return n;
 }
 
 static int indexed(registry *g, const char *id)
@@ -112,7 +139,9 @@ static int enrol_under_faults(registry *g, uint64_t seed, const char *what, int 
         size_t rows = skull_index_count(registry_index(g));
         swkdd_error e = {0};
         alloc_faults_arm(n);
-        int rc = registry_enrol(g, &r, NULL, NULL, existing, &e);
+        audit_entry a = {.key_name = "oom-test", .client = "local", .action = "enrol",
+                         .status = 201, .mesh_sha256 = r.mesh_sha256};
+        int rc = registry_enrol(g, &r, audit_hook, &a, existing, &e);
         int reached = alloc_faults_reached(n);
         alloc_faults_arm(0);
         skull_record rec;
@@ -122,15 +151,17 @@ static int enrol_under_faults(registry *g, uint64_t seed, const char *what, int 
         if (rc == 0) {
             acknowledged++;
             CHECK(stored_whole(g, r.id, label) && indexed(g, r.id) == 1 &&
-                      skull_index_count(registry_index(g)) == rows + 1,
+                      skull_index_count(registry_index(g)) == rows + 1 &&
+                      audit_rows(g, r.id, "enrol") == 1,
                   "%s, allocation %ld: acknowledged but not whole (stored %d, indexed %d)", what,
                   n, in_store, indexed(g, r.id));
         } else {
             failures++;
             *index_hit |= strstr(e.text, "index") != NULL;
             CHECK(e.text[0] != 0, "%s: allocation %ld failed without a message", what, n);
-            CHECK(in_store == 0 && stored_count(g) == before,
-                  "%s: allocation %ld failed (%s) yet the record was committed", what, n, e.text);
+            CHECK(in_store == 0 && stored_count(g) == before && audit_rows(g, r.id, "enrol") == 0,
+                  "%s: allocation %ld failed (%s) yet the record or its audit row was committed",
+                  what, n, e.text);
             CHECK(indexed(g, r.id) == 0 && skull_index_count(registry_index(g)) == rows,
                   "%s: allocation %ld failed yet the index changed", what, n);
         }
@@ -190,13 +221,17 @@ static void patch_under_faults(registry *g, const char *id, const char *label)
         meta_set_text(&patch, "label", next, &e);
         skull_record out;
         memset(&out, 0, sizeof out);
+        int audited = audit_rows(g, id, "patch");
+        audit_entry a = {.key_name = "oom-test", .client = "local", .action = "patch",
+                         .status = 200};
         alloc_faults_arm(n);
-        int rc = registry_patch(g, id, &patch, &out, NULL, NULL, &e);
+        int rc = registry_patch(g, id, &patch, &out, audit_hook, &a, &e);
         int reached = alloc_faults_reached(n);
         alloc_faults_arm(0);
         if (rc == 1) {
             record_free(&out);
-            CHECK(stored_label(g, id, next) && index_has_label(g, id, next),
+            CHECK(stored_label(g, id, next) && index_has_label(g, id, next) &&
+                      audit_rows(g, id, "patch") == audited + 1,
                   "allocation %ld: patch acknowledged but not stored whole or not in the index", n);
             snprintf(current, sizeof current, "%s", next);
         } else {
@@ -205,6 +240,8 @@ static void patch_under_faults(registry *g, const char *id, const char *label)
             CHECK(stored_label(g, id, current), "allocation %ld failed (%s) yet the stored record "
                                                 "changed", n, e.text);
             CHECK(index_has_label(g, id, current), "allocation %ld failed yet the index changed", n);
+            CHECK(audit_rows(g, id, "patch") == audited, "allocation %ld failed yet an audit row "
+                                                         "was committed", n);
         }
         meta_free(&patch);
         if (!reached)
