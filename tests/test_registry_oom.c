@@ -294,10 +294,59 @@ static void test_enrol_and_patch(void)
     registry_close(g);
 }
 
-/* A bulk job as the runner reads it back (the job row with its manifest, the entries with
- * their metadata), with every allocation failing in turn: each read is whole or an error,
- * never a job or an entry silently without its manifest fields. */
-static void test_job_reads(void)
+/* Whether the job with this id reads back whole: its manifest, and every entry with the
+ * two metadata fields it was given. -1 when it is not there. */
+static int job_whole(store *st, const char *id, const char *manifest, int entries)
+{
+    swkdd_error e = {0};
+    store_conn *r = store_reader(st, &e);
+    job_row got;
+    job_entry_row *rows = NULL;
+    int count = 0, found = r ? store_job_get(r, id, 0, &got, &e) : -1, whole = -1;
+    if (found == 1 && store_job_entries(r, got.pk, &rows, &count, &e) == 0) {
+        whole = got.manifest && !strcmp(got.manifest, manifest) && count == entries;
+        for (int i = 0; whole && i < count; i++)
+            whole = rows[i].name && json_object_size(rows[i].metadata) == 2;
+    }
+    if (found == 1)
+        job_row_free(&got);
+    job_entries_free(rows, count);
+    store_release(st, r);
+    return found == 0 ? -1 : whole;
+}
+
+enum { JOB_ENTRIES = 5 };
+
+/* A job row and its entries as job creation inserts them, in one transaction; meta: the
+ * entries' manifest fields (made by the caller, before any allocation is set to fail). */
+static int insert_job(store *st, job_row *j, json_t *const meta[JOB_ENTRIES], swkdd_error *e)
+{
+    memset(j, 0, sizeof *j);
+    make_id("job_", j->id, sizeof j->id);
+    snprintf(j->status, sizeof j->status, "queued");
+    j->archive_name = "skulls.zip";
+    j->manifest = "id,label\n";
+    snprintf(j->archive_format, sizeof j->archive_format, "zip");
+    j->total = JOB_ENTRIES;
+    now_iso8601(j->created_at);
+    job_entry_new en[JOB_ENTRIES];
+    for (int i = 0; i < JOB_ENTRIES; i++)
+        en[i] = (job_entry_new){.seq = i, .name = "s.obj", .size = 10, .metadata = meta[i],
+                                .status = "pending"};
+    store_conn *w = store_writer_lock(st);
+    int rc = store_begin(w, e);
+    if (rc == 0 && (rc = store_job_insert(w, j, en, JOB_ENTRIES, "zip", 3, e)) == 0)
+        rc = store_commit(w, e);
+    if (rc < 0)
+        store_rollback(w);
+    store_writer_unlock(st);
+    return rc;
+}
+
+/* Job creation and the runner's read-back, each with every allocation failing in turn:
+ * each is whole or an error, never a job or an entry silently without its manifest
+ * fields. */
+static void test_jobs(void)
 {
     swkdd_error e = {0};
     registry *g = registry_open(path, 0, NULL, &e);
@@ -305,35 +354,36 @@ static void test_job_reads(void)
     if (!g)
         return;
     store *st = registry_store(g);
-    enum { ENTRIES = 5 };
-    job_row j;
-    memset(&j, 0, sizeof j);
-    make_id("job_", j.id, sizeof j.id);
-    snprintf(j.status, sizeof j.status, "queued");
-    j.archive_name = "skulls.zip";
-    j.manifest = "id,label\n";
-    snprintf(j.archive_format, sizeof j.archive_format, "zip");
-    j.total = ENTRIES;
-    now_iso8601(j.created_at);
-    job_entry_new en[ENTRIES];
-    json_t *meta[ENTRIES];
-    for (int i = 0; i < ENTRIES; i++) {
+    json_t *meta[JOB_ENTRIES];
+    for (int i = 0; i < JOB_ENTRIES; i++)
         meta[i] = json_pack("{s:s, s:s}", "label", "from the manifest", "case_number", "C-1");
-        en[i] = (job_entry_new){.seq = i, .name = "s.obj", .size = 10, .metadata = meta[i],
-                                .status = "pending"};
-    }
-    store_conn *w = store_writer_lock(st);
-    int rc = store_begin(w, &e);
-    if (rc == 0 && (rc = store_job_insert(w, &j, en, ENTRIES, "zip", 3, &e)) == 0)
-        rc = store_commit(w, &e);
-    if (rc < 0)
-        store_rollback(w);
-    store_writer_unlock(st);
-    CHECK(rc == 0, "job insert: %s", e.text);
-    for (int i = 0; i < ENTRIES; i++)
-        json_decref(meta[i]);
-    int failures = 0;
+    job_row j;
+    int inserts_refused = 0;
     long n = 1;
+    for (; n < 100000; n++) {
+        alloc_faults_arm(n);
+        int rc = insert_job(st, &j, meta, &e);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        int whole = job_whole(st, j.id, j.manifest, JOB_ENTRIES);
+        if (rc == 0) {
+            CHECK(whole == 1, "allocation %ld: a job insert succeeded but reads back %d", n, whole);
+        } else {
+            inserts_refused++;
+            CHECK(whole == -1 && e.text[0], "allocation %ld: a refused job insert left a job (%d) "
+                                            "or no message", n, whole);
+        }
+        if (!reached)
+            break;
+    }
+    CHECK(inserts_refused > 0 && n < 100000, "the job insert sweep refused %d tries of %ld",
+          inserts_refused, n);
+    int rc = insert_job(st, &j, meta, &e);
+    CHECK(rc == 0, "job insert: %s", e.text);
+    for (int i = 0; i < JOB_ENTRIES; i++)
+        json_decref(meta[i]);
+    n = 1;
+    int failures = 0;
     for (; rc == 0 && n < 100000; n++) {
         store_conn *r = store_reader(st, &e);
         job_row got;
@@ -346,7 +396,7 @@ static void test_job_reads(void)
         alloc_faults_arm(0);
         store_release(st, r);
         if (found == 1 && listed == 0) {
-            int whole = got.manifest && !strcmp(got.manifest, j.manifest) && count == ENTRIES;
+            int whole = got.manifest && !strcmp(got.manifest, j.manifest) && count == JOB_ENTRIES;
             for (int i = 0; whole && i < count; i++)
                 whole = rows[i].name && json_object_size(rows[i].metadata) == 2;
             CHECK(whole, "allocation %ld: a job read succeeded without all its fields", n);
@@ -372,7 +422,7 @@ int main(void)
         return 1;
     snprintf(path, sizeof path, "%s/swkdd.db", dir);
     test_enrol_and_patch();
-    test_job_reads();
+    test_jobs();
     char cmd[200];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)
