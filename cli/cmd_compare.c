@@ -67,14 +67,24 @@ int cmd_compare(int argc, char **argv)
                                 json_pack("{s:f, s:f}", "similarity", sim[v], "distance",
                                           dist[v]));
         json_t *warnings = json_array();
+        int lost = !warnings;
         for (int i = 0; i < 2; i++)
-            warnings_append(warnings, pos[i], d[i]);
-        json_t *o = json_pack("{s:s, s:s, s:s, s:f, s:f, s:o, s:o}", "a", pos[0], "b", pos[1],
+            lost |= warnings_append(warnings, pos[i], d[i]) < 0;
+        if (lost) {
+            json_decref(warnings);
+            json_decref(variants);
+        }
+        json_t *o = lost ? NULL : json_pack("{s:s, s:s, s:s, s:f, s:f, s:o, s:o}", "a", pos[0], "b", pos[1],
                               "variant", swkdd_variant_name(variant), "similarity",
                               sim[variant], "distance", dist[variant], "variants", variants,
                               "warnings", warnings);
-        char *text = json_dumps(o, JSON_REAL_PRECISION(17));
-        printf("%s\n", text);
+        char *text = o ? json_dumps(o, JSON_REAL_PRECISION(17)) : NULL;
+        if (text) {
+            printf("%s\n", text);
+        } else {
+            fprintf(stderr, "swkdd: out of memory\n");
+            rc = EXIT_FAIL;
+        }
         free(text);
         json_decref(o);
     } else if (rc == 0) {

@@ -97,8 +97,9 @@ static int similarity_matrix(char **paths, int n, const cli_param_options *po,
         if (!d[i]) {
             cli_print_error(paths[i], &err);
             rc = cli_exit_code(&err);
-        } else {
-            warnings_append(warnings, paths[i], d[i]);
+        } else if (warnings_append(warnings, paths[i], d[i]) < 0) {
+            fprintf(stderr, "swkdd: out of memory\n");
+            rc = EXIT_FAIL;
         }
     }
     for (int i = 0; i < n && rc == 0; i++) {

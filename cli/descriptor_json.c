@@ -13,13 +13,15 @@
 #include <string.h>
 
 #include "internal.h"
+#include "json_build.h"
 
 static json_t *array_of(const double *x, int n)
 {
     json_t *a = json_array();
+    int bad = 0;
     for (int i = 0; a && i < n; i++)
-        json_array_append_new(a, json_real(x[i]));
-    return a;
+        jb_append(a, json_real(x[i]), &bad);
+    return jb_done(a, bad);
 }
 
 json_t *mesh_stats_to_json(const swkdd_mesh_stats *s)
@@ -49,17 +51,17 @@ json_t *mesh_stats_to_json(const swkdd_mesh_stats *s)
 json_t *warnings_to_json(const swkdd_mesh_stats *stats, const swkdd_params *params)
 {
     json_t *a = json_array();
+    int bad = 0;
     unsigned w = swkdd_warnings(stats, params);
     for (unsigned bit = 1; a && bit && bit <= w; bit <<= 1) {
         if (!(w & bit))
             continue;
         char text[320];
         swkdd_warning_message((swkdd_warning)bit, stats, params, text, sizeof text);
-        json_array_append_new(a, json_pack("{s:s, s:s}", "code",
-                                           swkdd_warning_name((swkdd_warning)bit), "message",
-                                           text));
+        jb_append(a, json_pack("{s:s, s:s}", "code", swkdd_warning_name((swkdd_warning)bit),
+                               "message", text), &bad);
     }
-    return a;
+    return jb_done(a, bad);
 }
 
 json_t *descriptor_warnings_json(const swkdd_descriptor *d)
@@ -78,17 +80,19 @@ json_t *warnings_of_counts(size_t vertices, int samples)
     return warnings_to_json(&stats, &p);
 }
 
-void warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
+int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
 {
     json_t *mine = descriptor_warnings_json(d);
+    int bad = !mine;
     size_t i;
     json_t *w;
     json_array_foreach(mine, i, w) {
         if (file)
-            json_object_set_new(w, "file", json_string(file));
-        json_array_append(list, w);
+            jb_set(w, "file", json_string(file), &bad);
+        jb_append(list, json_incref(w), &bad);
     }
     json_decref(mine);
+    return bad ? -1 : 0;
 }
 
 static json_t *params_to_json(const swkdd_params *p, int version)
@@ -109,27 +113,26 @@ json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const ch
     int k = 0, bins = swkdd_descriptor_bins(d);
     const double *ev = swkdd_descriptor_eigenvalues(d, &k);
     json_t *o = json_object();
-    if (!o)
-        return NULL;
+    int bad = 0;
     if (file)
-        json_object_set_new(o, "file", json_string(file));
+        jb_set(o, "file", json_string(file), &bad);
     if (format)
-        json_object_set_new(o, "format", json_string(format));
-    json_object_set_new(o, "mesh", mesh_stats_to_json(swkdd_descriptor_stats(d)));
-    json_object_set_new(o, "params", params_to_json(swkdd_descriptor_params(d),
-                                                    swkdd_descriptor_version(d)));
-    json_object_set_new(o, "warnings", descriptor_warnings_json(d));
-    json_object_set_new(o, "eigenvalues", array_of(ev, k));
+        jb_set(o, "format", json_string(format), &bad);
+    jb_set(o, "mesh", mesh_stats_to_json(swkdd_descriptor_stats(d)), &bad);
+    jb_set(o, "params", params_to_json(swkdd_descriptor_params(d), swkdd_descriptor_version(d)),
+           &bad);
+    jb_set(o, "warnings", descriptor_warnings_json(d), &bad);
+    jb_set(o, "eigenvalues", array_of(ev, k), &bad);
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
-        json_object_set_new(o, swkdd_variant_name((swkdd_variant)v),
-                            array_of(swkdd_descriptor_vector(d, (swkdd_variant)v), bins));
+        jb_set(o, swkdd_variant_name((swkdd_variant)v),
+               array_of(swkdd_descriptor_vector(d, (swkdd_variant)v), bins), &bad);
     double read = read_ms + t->parse_ms + t->clean_ms + t->simplify_ms;
-    json_object_set_new(o, "timings_ms",
-                        json_pack("{s:f, s:f, s:f, s:f, s:f}", "read", read,
-                                  "laplacian", t->laplacian_ms, "eigs", t->eigs_ms,
-                                  "descriptor", t->descriptor_ms,
-                                  "total", t->total_ms + read_ms));
-    return o;
+    jb_set(o, "timings_ms",
+           json_pack("{s:f, s:f, s:f, s:f, s:f}", "read", read, "laplacian", t->laplacian_ms,
+                     "eigs", t->eigs_ms, "descriptor", t->descriptor_ms,
+                     "total", t->total_ms + read_ms),
+           &bad);
+    return jb_done(o, bad);
 }
 
 /* ---- reading ---------------------------------------------------------------------- */

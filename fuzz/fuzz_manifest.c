@@ -24,14 +24,15 @@ static void fm_check_rows(manifest *m)
         FUZZ_ASSERT(manifest_find(m, r->file) == r, "row %d (%.80s) not found by its name", i,
                     r->file);
         json_t *o = json_object();
-        meta_to_json(&r->meta, o, 0);
+        int bad = 0;
+        meta_to_json(&r->meta, o, 0, &bad);
         skull_meta back;
         swkdd_error e = {0};
         int rc = meta_from_json(o, &back, &e);
         FUZZ_ASSERT(rc == 0, "row %d: its metadata does not read back: %s", i, e.text);
         if (rc == 0) {
             json_t *o2 = json_object();
-            meta_to_json(&back, o2, 0);
+            meta_to_json(&back, o2, 0, &bad);
             FUZZ_ASSERT(json_equal(o, o2), "row %d: metadata changed in a round trip", i);
             json_decref(o2);
             meta_free(&back);

@@ -49,13 +49,14 @@ static void fd_check_meta(const json_t *obj)
         return;
     }
     json_t *o = json_object();
-    meta_to_json(&m, o, 0);
+    int bad = 0;
+    meta_to_json(&m, o, 0, &bad);
     skull_meta back;
     int rc = meta_from_json(o, &back, &e);
     FUZZ_ASSERT(rc == 0, "metadata does not read back: %s", e.text);
     if (rc == 0) {
         json_t *o2 = json_object();
-        meta_to_json(&back, o2, 0);
+        meta_to_json(&back, o2, 0, &bad);
         FUZZ_ASSERT(json_equal(o, o2) && back.set == m.set, "metadata changed in a round trip");
         json_decref(o2);
         meta_free(&back);

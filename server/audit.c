@@ -18,6 +18,7 @@
 
 #include "apperr.h"
 #include "internal.h"
+#include "json_build.h"
 #include "record.h"
 
 /* Statement slots of store_stmt (see apikeys.c for 2..5). */
@@ -72,13 +73,15 @@ static char *detail_text(const audit_entry *a, int *failed)
     *failed = 0;
     if (!a->detail && !a->proxy && !a->forwarded && !a->warnings)
         return NULL;
+    int bad = a->warnings && !json_is_object(a->warnings); /* audit_add_warnings lost them */
     json_t *d = a->detail ? json_deep_copy(a->detail) : json_object();
-    if (d && a->proxy)
-        json_object_set_new(d, "proxy", json_string(a->proxy));
-    if (d && a->forwarded)
-        json_object_set_new(d, "forwarded_for", json_string(a->forwarded));
-    if (d && a->warnings)
-        json_object_set_new(d, "warnings", json_deep_copy(a->warnings));
+    if (a->proxy)
+        jb_set(d, "proxy", json_string(a->proxy), &bad);
+    if (a->forwarded)
+        jb_set(d, "forwarded_for", json_string(a->forwarded), &bad);
+    if (a->warnings)
+        jb_set(d, "warnings", json_deep_copy(a->warnings), &bad);
+    d = jb_done(d, bad);
     char *text = d ? json_dumps(d, JSON_COMPACT) : NULL;
     json_decref(d);
     *failed = !text;
@@ -145,16 +148,21 @@ int audit_hook(store_conn *w, void *entry, const char *id, swkdd_error *e)
 
 void audit_add_warnings(json_t **obj, const char *what, const json_t *warnings)
 {
-    if (!json_array_size(warnings))
-        return;
+    if (*obj == json_false() || (warnings && !json_array_size(warnings)))
+        return; /* already lost, or nothing to add */
+    int bad = !warnings; /* the list itself could not be made */
     json_t *codes = json_array();
     size_t i;
     const json_t *w;
     json_array_foreach(warnings, i, w)
-        json_array_append(codes, json_object_get(w, "code"));
+        jb_append(codes, json_incref(json_object_get(w, "code")), &bad);
     if (!*obj)
         *obj = json_object();
-    json_object_set_new(*obj, what, codes);
+    jb_set(*obj, what, codes, &bad);
+    if (bad || !*obj) { /* a marker that fails the row (detail_text): never a silent gap */
+        json_decref(*obj);
+        *obj = json_false();
+    }
 }
 
 int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
@@ -235,13 +243,11 @@ static json_t *row_json(sqlite3_stmt *st)
                           "status", sqlite3_column_int(st, 7),
                           "query_sha256", json_text_or_null(st, 8),
                           "request_id", json_text_or_null(st, 10));
-    if (o) {
-        json_object_set_new(o, "top_ids", top ? json_loads((const char *)top, 0, NULL) : json_null());
-        json_object_set_new(o, "mesh_sha256", json_text_or_null(st, 11));
-        json_object_set_new(o, "detail",
-                            detail ? json_loads((const char *)detail, 0, NULL) : json_null());
-    }
-    return o;
+    int bad = 0;
+    jb_set(o, "top_ids", top ? json_loads((const char *)top, 0, NULL) : json_null(), &bad);
+    jb_set(o, "mesh_sha256", json_text_or_null(st, 11), &bad);
+    jb_set(o, "detail", detail ? json_loads((const char *)detail, 0, NULL) : json_null(), &bad);
+    return jb_done(o, bad);
 }
 
 json_t *audit_query(store_conn *c, const audit_filter *f, int64_t *next, swkdd_error *e)
@@ -277,7 +283,7 @@ json_t *audit_query(store_conn *c, const audit_filter *f, int64_t *next, swkdd_e
         sqlite3_bind_text(st, i + 2, binds[i], -1, SQLITE_STATIC);
     sqlite3_bind_int(st, nb + 2, limit + 1); /* one more says whether a next page exists */
     json_t *rows = json_array();
-    int rc, count = 0;
+    int rc, count = 0, bad = 0;
     int64_t last = 0;
     *next = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
@@ -286,10 +292,14 @@ json_t *audit_query(store_conn *c, const audit_filter *f, int64_t *next, swkdd_e
             break;
         }
         last = sqlite3_column_int64(st, 0);
-        json_array_append_new(rows, row_json(st));
+        jb_append(rows, row_json(st), &bad); /* a trail with a row missing would mislead */
         count++;
     }
     sqlite3_finalize(st);
+    if (!(rows = jb_done(rows, bad)) && (rc == SQLITE_ROW || rc == SQLITE_DONE)) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (audit rows)");
+        return NULL;
+    }
     if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
         json_decref(rows);
         swkdd_error_set(e, APP_ERR_STORAGE, "database: audit: %s", sqlite3_errstr(rc));

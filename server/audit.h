@@ -45,7 +45,9 @@ typedef struct {
  * (may be NULL) goes before the entry's targets (the id the change just created). */
 int audit_write(store_conn *w, const audit_entry *a, const char *first_target, swkdd_error *e);
 /* Adds `what`: [the codes of warnings] to *obj (created when needed) if warnings, a
- * [{"code", ...}] list, is not empty: the audit keeps codes, the messages are derived. */
+ * [{"code", ...}] list, is not empty: the audit keeps codes, the messages are derived.
+ * warnings NULL means the list could not be made; then, or when out of memory here, *obj
+ * becomes json_false(), which fails the row's write instead of leaving the gap unseen. */
 void audit_add_warnings(json_t **obj, const char *what, const json_t *warnings);
 /* audit_write as a registry_hook: ctx is the audit_entry, id the record's id. */
 int audit_hook(store_conn *w, void *entry, const char *id, swkdd_error *e);

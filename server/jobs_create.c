@@ -18,6 +18,7 @@
 #include "apperr.h"
 #include "internal.h"
 #include "jobarchive.h"
+#include "json_build.h"
 #include "manifest.h"
 #include "sha256.h"
 #include "store_jobs.h"
@@ -116,9 +117,12 @@ static int entry_metadata(scan_ctx *c, manifest *m, const skull_meta *defaults, 
                 *dot = 0;
             meta_set_text(&meta, "label", label, e);
         }
+        int bad = 0;
         c->entries[i].metadata = json_object();
-        meta_to_json(&meta, c->entries[i].metadata, 0);
+        meta_to_json(&meta, c->entries[i].metadata, 0, &bad);
         meta_free(&meta);
+        if (!(c->entries[i].metadata = jb_done(c->entries[i].metadata, bad)))
+            return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the entries' metadata)");
     }
     for (int i = 0; m && i < m->count; i++)
         if (!m->rows[i].used)
@@ -228,15 +232,15 @@ static json_t *opt_text(const char *s)
 
 /* Sets "status" (in place: the key keeps its position) and the paused_* fields of a
  * job's report; 1 when it is paused. */
-static int pause_fields(job_runner *j, json_t *o, const char *id, const char *stored)
+static int pause_fields(job_runner *j, json_t *o, const char *id, const char *stored, int *bad)
 {
     job_pause p;
     int active = !strcmp(stored, "queued") || !strcmp(stored, "running");
     int paused = active && job_pauses_get(jobs_pauses(j), id, &p);
-    json_object_set_new(o, "status", json_string(paused ? "paused" : stored));
-    json_object_set_new(o, "paused_reason", paused ? json_string(p.reason) : json_null());
-    json_object_set_new(o, "paused_detail", paused ? json_string(p.detail) : json_null());
-    json_object_set_new(o, "paused_at", paused ? json_string(p.since) : json_null());
+    jb_set(o, "status", json_string(paused ? "paused" : stored), bad);
+    jb_set(o, "paused_reason", paused ? json_string(p.reason) : json_null(), bad);
+    jb_set(o, "paused_detail", paused ? json_string(p.detail) : json_null(), bad);
+    jb_set(o, "paused_at", paused ? json_string(p.since) : json_null(), bad);
     return paused;
 }
 
@@ -257,22 +261,25 @@ json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
                           "duplicates", s.counts[JOB_DUPLICATE], "failed", s.counts[JOB_FAILED],
                           "cancelled", s.counts[JOB_CANCELLED], "pending", pending, "processed",
                           s.job.total - pending - s.counts[JOB_CANCELLED]);
-    running = !pause_fields(j, o, s.job.id, s.job.status) && running; /* a pause has no ETA */
-    json_object_set_new(o, "rate_per_s", running && rate > 0 ? json_real(rate) : json_null());
-    json_object_set_new(o, "eta_s", running && rate > 0 ? json_real(pending / rate) : json_null());
-    json_object_set_new(o, "created_at", json_string(s.job.created_at));
-    json_object_set_new(o, "started_at", opt_text(s.job.started_at));
-    json_object_set_new(o, "finished_at", opt_text(s.job.finished_at));
-    json_object_set_new(o, "archive", json_pack("{s:o, s:s, s:I, s:s}", "name", opt_text(s.job.archive_name),
+    int bad = 0;
+    running = !pause_fields(j, o, s.job.id, s.job.status, &bad) && running; /* no ETA paused */
+    jb_set(o, "rate_per_s", running && rate > 0 ? json_real(rate) : json_null(), &bad);
+    jb_set(o, "eta_s", running && rate > 0 ? json_real(pending / rate) : json_null(), &bad);
+    jb_set(o, "created_at", json_string(s.job.created_at), &bad);
+    jb_set(o, "started_at", opt_text(s.job.started_at), &bad);
+    jb_set(o, "finished_at", opt_text(s.job.finished_at), &bad);
+    jb_set(o, "archive", json_pack("{s:o, s:s, s:I, s:s}", "name", opt_text(s.job.archive_name),
                                                 "format", s.job.archive_format, "size",
                                                 (json_int_t)s.job.archive_size, "sha256",
-                                                s.job.archive_sha256));
-    json_object_set_new(o, "manifest", opt_text(s.job.manifest));
-    json_object_set_new(o, "error", opt_text(s.job.error));
-    json_object_set_new(o, all ? "entries" : "errors", s.entries);
-    json_object_set_new(o, "warned", json_integer(s.warned));
-    json_object_set_new(o, "warnings", s.warnings);
+                                                s.job.archive_sha256), &bad);
+    jb_set(o, "manifest", opt_text(s.job.manifest), &bad);
+    jb_set(o, "error", opt_text(s.job.error), &bad);
+    jb_set(o, all ? "entries" : "errors", s.entries, &bad);
+    jb_set(o, "warned", json_integer(s.warned), &bad);
+    jb_set(o, "warnings", s.warnings, &bad);
     job_row_free(&s.job);
+    if (!(o = jb_done(o, bad)))
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job report)");
     return o;
 }
 
@@ -294,13 +301,16 @@ json_t *jobs_list(job_runner *j, int limit, swkdd_error *e)
         return NULL;
     size_t i;
     json_t *row;
+    int bad = 0;
     json_array_foreach(l.list, i, row) {
         const char *id = json_string_value(json_object_get(row, "id"));
         const char *status = json_string_value(json_object_get(row, "status"));
         char stored[16]; /* a copy: setting "status" frees the old string */
         snprintf(stored, sizeof stored, "%s", status ? status : "");
-        pause_fields(j, row, id ? id : "", stored);
+        pause_fields(j, row, id ? id : "", stored, &bad);
     }
+    if (!(l.list = jb_done(l.list, bad)))
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job list)");
     return l.list;
 }
 

@@ -17,6 +17,7 @@
 #include "apperr.h"
 #include "descriptor_json.h"
 #include "internal.h"
+#include "json_build.h"
 
 #define TAG_MAX 200
 
@@ -160,8 +161,8 @@ static int add_tag(skull_meta *m, const char *tag, size_t len, swkdd_error *e)
     if (rc == 0 && !meta_has_tag(m, t)) {
         if (json_array_size(m->tags) >= META_TAGS_MAX)
             rc = swkdd_error_set(e, APP_ERR_BAD_REQUEST, "tags: more than %d tags", META_TAGS_MAX);
-        else
-            json_array_append_new(m->tags, json_string(t));
+        else if (json_array_append_new(m->tags, json_string(t)) < 0)
+            rc = swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (tags)");
     }
     free(t);
     return rc;
@@ -300,19 +301,19 @@ static json_t *text_or_null(const char *s)
     return s ? json_string(s) : json_null();
 }
 
-void meta_to_json(const skull_meta *m, json_t *o, int all)
+void meta_to_json(const skull_meta *m, json_t *o, int all, int *bad)
 {
-    if (all || (m->set & META_LABEL)) json_object_set_new(o, "label", text_or_null(m->label));
+    if (all || (m->set & META_LABEL)) jb_set(o, "label", text_or_null(m->label), bad);
     if (all || (m->set & META_CASE_NUMBER))
-        json_object_set_new(o, "case_number", text_or_null(m->case_number));
-    if (all || (m->set & META_SEX)) json_object_set_new(o, "sex", text_or_null(m->sex));
+        jb_set(o, "case_number", text_or_null(m->case_number), bad);
+    if (all || (m->set & META_SEX)) jb_set(o, "sex", text_or_null(m->sex), bad);
     if (all || (m->set & META_AGE))
-        json_object_set_new(o, "age", m->has_age ? json_real(m->age) : json_null());
+        jb_set(o, "age", m->has_age ? json_real(m->age) : json_null(), bad);
     if (all || (m->set & META_POPULATION))
-        json_object_set_new(o, "population", text_or_null(m->population));
-    if (all || (m->set & META_NOTES)) json_object_set_new(o, "notes", text_or_null(m->notes));
+        jb_set(o, "population", text_or_null(m->population), bad);
+    if (all || (m->set & META_NOTES)) jb_set(o, "notes", text_or_null(m->notes), bad);
     if (all || (m->set & META_TAGS))
-        json_object_set_new(o, "tags", m->tags ? json_deep_copy(m->tags) : json_array());
+        jb_set(o, "tags", m->tags ? json_deep_copy(m->tags) : json_array(), bad);
 }
 
 void record_free(skull_record *r)
@@ -329,19 +330,18 @@ void record_free(skull_record *r)
     memset(r, 0, sizeof *r);
 }
 
-/* The describe --json object, with the stored stats and timings. */
+/* The describe --json object, with the stored stats and timings; NULL when out of memory. */
 static json_t *descriptor_json(const skull_record *r)
 {
     json_t *d = descriptor_to_json(r->descriptor, r->mesh_name, r->mesh_format, 0.0);
-    if (!d)
-        return json_null();
-    if (r->stats)
-        json_object_set(d, "mesh", r->stats);
-    if (r->timings)
-        json_object_set(d, "timings_ms", r->timings);
-    else
+    int bad = 0;
+    if (d && r->stats)
+        jb_set_copy(d, "mesh", r->stats, &bad);
+    if (d && r->timings)
+        jb_set_copy(d, "timings_ms", r->timings, &bad);
+    else if (d)
         json_object_del(d, "timings_ms");
-    return d;
+    return jb_done(d, bad);
 }
 
 /* Derived as the command line derives them (swkdd.h "Warnings"): from what the spectral
@@ -361,28 +361,27 @@ static json_t *record_warnings(const skull_record *r)
 json_t *record_to_json(const skull_record *r, int with_descriptor)
 {
     json_t *o = json_object();
-    if (!o)
-        return NULL;
-    json_object_set_new(o, "id", json_string(r->id));
-    meta_to_json(&r->meta, o, 1);
-    json_object_set_new(o, "created_at", json_string(r->created_at));
-    json_object_set_new(o, "updated_at", json_string(r->updated_at));
-    json_object_set_new(o, "source", text_or_null(r->source));
-    json_object_set_new(o, "mesh",
+    int bad = 0;
+    jb_set(o, "id", json_string(r->id), &bad);
+    meta_to_json(&r->meta, o, 1, &bad);
+    jb_set(o, "created_at", json_string(r->created_at), &bad);
+    jb_set(o, "updated_at", json_string(r->updated_at), &bad);
+    jb_set(o, "source", text_or_null(r->source), &bad);
+    jb_set(o, "mesh",
                         json_pack("{s:o, s:o, s:o, s:o, s:b, s:O*}",
                                   "sha256", text_or_null(r->mesh_sha256),
                                   "name", text_or_null(r->mesh_name),
                                   "format", text_or_null(r->mesh_format),
                                   "size", r->mesh_sha256 ? json_integer(r->mesh_size) : json_null(),
                                   "has_original", r->has_original,
-                                  "stats", r->stats));
-    json_object_set_new(o, "warnings", record_warnings(r));
-    json_object_set_new(o, "descriptor_version", json_integer(r->version));
+                                  "stats", r->stats), &bad);
+    jb_set(o, "warnings", record_warnings(r), &bad);
+    jb_set(o, "descriptor_version", json_integer(r->version), &bad);
     if (r->params)
-        json_object_set(o, "params", r->params);
+        jb_set_copy(o, "params", r->params, &bad);
     if (r->timings)
-        json_object_set(o, "timings_ms", r->timings);
+        jb_set_copy(o, "timings_ms", r->timings, &bad);
     if (with_descriptor && r->descriptor)
-        json_object_set_new(o, "descriptor", descriptor_json(r));
-    return o;
+        jb_set(o, "descriptor", descriptor_json(r), &bad);
+    return jb_done(o, bad);
 }

@@ -56,7 +56,7 @@ int meta_from_json(const json_t *obj, skull_meta *out, swkdd_error *e);
  * comma- or semicolon-separated here. */
 int meta_set_text(skull_meta *m, const char *key, const char *value, swkdd_error *e);
 /* Adds the set fields to obj (absent ones as null when all_fields). */
-void meta_to_json(const skull_meta *m, json_t *obj, int all_fields);
+void meta_to_json(const skull_meta *m, json_t *obj, int all_fields, int *bad); /* json_build.h */
 /* The tags as compact JSON text ("[]" when none); malloc'ed. */
 char *meta_tags_text(const skull_meta *m);
 int meta_has_tag(const skull_meta *m, const char *tag);

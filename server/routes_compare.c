@@ -16,6 +16,7 @@
 #include "audit.h"
 #include "descriptor_json.h"
 #include "internal.h"
+#include "json_build.h"
 #include "sha256.h"
 
 typedef struct {
@@ -96,11 +97,13 @@ static void answer(server *s, http_request *r, side sides[2])
     audit_sides(r, sides);
     int bins = registry_params(s->reg)->bins;
     json_t *variants = json_object();
+    int bad = 0;
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
         double d = swkdd_vector_distance(sides[0].vec[v], sides[1].vec[v], bins);
-        json_object_set_new(variants, swkdd_variant_name(v),
-                            json_pack("{s:f, s:f}", "distance", d, "similarity", exp(-d)));
+        jb_set(variants, swkdd_variant_name(v),
+               json_pack("{s:f, s:f}", "distance", d, "similarity", exp(-d)), &bad);
     }
+    variants = jb_done(variants, bad); /* NULL fails the pack: 503 out_of_memory */
     http_json(r, 200, json_pack("{s:O, s:O, s:o, s:f}", "a", sides[0].about, "b",
                                 sides[1].about, "variants", variants, "took_ms",
                                 http_elapsed_ms(r)));

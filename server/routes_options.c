@@ -11,6 +11,7 @@
 
 #include "apperr.h"
 #include "descriptor_json.h"
+#include "json_build.h"
 #include "internal.h"
 
 const char *const SEARCH_QUERY_KEYS[] = {"k", "variant", "min_similarity", "sex", "tag",
@@ -117,11 +118,11 @@ json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p)
 {
     json_t *o = json_pack("{s:i, s:s, s:f, s:f}", "rank", rank, "id", h->id, "similarity",
                           h->similarity, "distance", h->distance);
-    if (o)
-        meta_to_json(&h->meta, o, 1);
+    int bad = 0;
+    meta_to_json(&h->meta, o, 1, &bad);
     json_object_del(o, "notes"); /* free text stays out of result lists */
-    json_object_set_new(o, "warnings", warnings_of_counts(h->vertices, p->samples));
-    return o;
+    jb_set(o, "warnings", warnings_of_counts(h->vertices, p->samples), &bad);
+    return jb_done(o, bad);
 }
 
 json_t *index_record_warnings(server *s, const char *id)
@@ -149,10 +150,15 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
     }
     double scan_ms = wall_ms() - t0;
     json_t *results = json_array();
+    int bad = 0; /* a ranking with a row missing would mislead: all of it or an error */
     for (int i = 0; i < n; i++)
-        json_array_append_new(results, index_hit_json(&hits[i], i + 1, registry_params(s->reg)));
+        jb_append(results, index_hit_json(&hits[i], i + 1, registry_params(s->reg)), &bad);
     index_hits_free(hits, n);
     free(hits);
+    if (!(results = jb_done(results, bad))) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search results)");
+        return NULL;
+    }
     return json_pack("{s:o, s:s, s:i, s:I, s:I, s:f}", "results", results, "variant",
                      swkdd_variant_name(o->variant), "k", o->k, "enrolled", (json_int_t)st.rows,
                      "evaluated", (json_int_t)st.evaluated, "scan_ms", scan_ms);

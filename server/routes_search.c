@@ -17,6 +17,7 @@
 #include "audit.h"
 #include "descriptor_json.h"
 #include "internal.h"
+#include "json_build.h"
 #include "sha256.h"
 
 typedef struct {
@@ -52,9 +53,10 @@ static void finish(http_request *r, json_t *res, json_t *query, const swkdd_erro
         http_error(r, e, NULL);
         return;
     }
-    json_object_set_new(res, "query", query);
-    json_object_set_new(res, "took_ms", json_real(http_elapsed_ms(r)));
-    http_json(r, 200, res);
+    int bad = 0;
+    jb_set(res, "query", query, &bad);
+    jb_set(res, "took_ms", json_real(http_elapsed_ms(r)), &bad);
+    http_json(r, 200, jb_done(res, bad)); /* NULL: 503 out_of_memory */
 }
 
 /* The query's warnings (swkdd.h "Warnings"), returned for the answer and, as codes,

@@ -17,6 +17,7 @@
 #include "auth.h"
 #include "descriptor_json.h"
 #include "internal.h"
+#include "json_build.h"
 #include "sha256.h"
 
 typedef struct {
@@ -74,10 +75,12 @@ static void created(server *s, http_request *r, const char *id, json_t *timings,
     }
     json_t *o = record_to_json(&g.rec, 0);
     record_free(&g.rec);
+    int bad = 0;
     if (timings)
-        json_object_set_new(o, "timings_ms", timings);
-    json_object_set_new(o, "queue_ms", json_real(queue_ms));
-    json_object_set_new(o, "took_ms", json_real(http_elapsed_ms(r)));
+        jb_set(o, "timings_ms", timings, &bad);
+    jb_set(o, "queue_ms", json_real(queue_ms), &bad);
+    jb_set(o, "took_ms", json_real(http_elapsed_ms(r)), &bad);
+    o = jb_done(o, bad); /* NULL: 503 out_of_memory, though the record is stored */
     char location[96];
     snprintf(location, sizeof location, "/v1/skulls/%s", id);
     http_add_header(r, "Location", location);

@@ -11,6 +11,7 @@
 #include "apperr.h"
 #include "descriptor_json.h"
 #include "internal.h"
+#include "json_build.h"
 
 enum {
     SLOT_JOB_INSERT = 32, SLOT_ENTRY_INSERT, SLOT_ARCHIVE_INSERT, SLOT_JOB_GET, SLOT_COUNTS,
@@ -196,6 +197,20 @@ static json_t *entry_warnings(sqlite3_stmt *st, int i)
     "json_extract(s.mesh_stats, '$.vertices'), json_extract(s.params, '$.samples') "        \
     "FROM job_entries e LEFT JOIN skulls s ON e.status = 'done' AND s.id = e.skull_id "
 
+/* A list built from a finished statement: the list, or NULL with the error (the
+ * database's, or out of memory when the list lost an element). */
+static json_t *built(store_conn *c, json_t *list, int rc, const char *what, swkdd_error *e)
+{
+    if (rc != SQLITE_DONE) {
+        json_decref(list);
+        store_sqlite_error(c, what, e);
+        return NULL;
+    }
+    if (!list)
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (%s)", what);
+    return list;
+}
+
 json_t *store_job_entries_json(store_conn *c, int64_t pk, int only_failed, int limit,
                                swkdd_error *e)
 {
@@ -210,28 +225,23 @@ json_t *store_job_entries_json(store_conn *c, int64_t pk, int only_failed, int l
     sqlite3_bind_int(st, 2, only_failed);
     sqlite3_bind_int(st, 3, limit);
     json_t *a = json_array();
-    int rc;
+    int rc, bad = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         const char *status = (const char *)sqlite3_column_text(st, 2);
         json_t *o = json_pack("{s:i, s:s, s:s, s:o}", "seq", sqlite3_column_int(st, 0), "file",
                               (const char *)sqlite3_column_text(st, 1), "status", status,
                               "id", text_or_null(st, 3));
         if (sqlite3_column_type(st, 4) != SQLITE_NULL)
-            json_object_set_new(o, "error", json_pack("{s:o, s:o}", "code", text_or_null(st, 4),
-                                                      "message", text_or_null(st, 5)));
+            jb_set(o, "error", json_pack("{s:o, s:o}", "code", text_or_null(st, 4), "message",
+                                         text_or_null(st, 5)), &bad);
         if (sqlite3_column_type(st, 6) != SQLITE_NULL)
-            json_object_set_new(o, "compute_ms", json_real(sqlite3_column_double(st, 6)));
-        if (!strcmp(status, "done"))
-            json_object_set_new(o, "warnings", entry_warnings(st, 7));
-        json_array_append_new(a, o);
+            jb_set(o, "compute_ms", json_real(sqlite3_column_double(st, 6)), &bad);
+        if (status && !strcmp(status, "done"))
+            jb_set(o, "warnings", entry_warnings(st, 7), &bad);
+        jb_append(a, o, &bad);
     }
     sqlite3_reset(st);
-    if (rc != SQLITE_DONE) {
-        json_decref(a);
-        store_sqlite_error(c, "job entries", e);
-        return NULL;
-    }
-    return a;
+    return built(c, jb_done(a, bad), rc, "job entries", e);
 }
 
 json_t *store_job_warnings_json(store_conn *c, int64_t pk, int limit, int *count,
@@ -244,25 +254,20 @@ json_t *store_job_warnings_json(store_conn *c, int64_t pk, int limit, int *count
         return NULL;
     sqlite3_bind_int64(st, 1, pk);
     json_t *a = json_array();
-    int rc;
+    int rc, bad = 0;
     *count = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         json_t *w = entry_warnings(st, 3);
+        bad |= !w; /* not "no warnings": unknown */
         if (json_array_size(w) && (*count)++ < limit)
-            json_array_append_new(a, json_pack("{s:i, s:s, s:o, s:o}", "seq",
-                                               sqlite3_column_int(st, 0), "file",
-                                               (const char *)sqlite3_column_text(st, 1), "id",
-                                               text_or_null(st, 2), "warnings", w));
+            jb_append(a, json_pack("{s:i, s:s, s:o, s:o}", "seq", sqlite3_column_int(st, 0),
+                                   "file", (const char *)sqlite3_column_text(st, 1), "id",
+                                   text_or_null(st, 2), "warnings", w), &bad);
         else
             json_decref(w);
     }
     sqlite3_reset(st);
-    if (rc != SQLITE_DONE) {
-        json_decref(a);
-        store_sqlite_error(c, "job warnings", e);
-        return NULL;
-    }
-    return a;
+    return built(c, jb_done(a, bad), rc, "job warnings", e);
 }
 
 json_t *store_job_list_json(store_conn *c, int limit, swkdd_error *e)
@@ -274,21 +279,17 @@ json_t *store_job_list_json(store_conn *c, int limit, swkdd_error *e)
         return NULL;
     sqlite3_bind_int(st, 1, limit);
     json_t *a = json_array();
-    int rc;
+    int rc, bad = 0;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW)
-        json_array_append_new(a, json_pack("{s:s, s:s, s:i, s:s, s:o, s:o}", "id",
+        jb_append(a, json_pack("{s:s, s:s, s:i, s:s, s:o, s:o}", "id",
                                            (const char *)sqlite3_column_text(st, 0), "status",
                                            (const char *)sqlite3_column_text(st, 1), "total",
                                            sqlite3_column_int(st, 2), "created_at",
                                            (const char *)sqlite3_column_text(st, 3), "finished_at",
-                                           text_or_null(st, 4), "archive_name", text_or_null(st, 5)));
+                                           text_or_null(st, 4), "archive_name", text_or_null(st, 5)),
+                  &bad);
     sqlite3_reset(st);
-    if (rc != SQLITE_DONE) {
-        json_decref(a);
-        store_sqlite_error(c, "list jobs", e);
-        return NULL;
-    }
-    return a;
+    return built(c, jb_done(a, bad), rc, "list jobs", e);
 }
 
 int store_job_set_status(store_conn *c, int64_t pk, const char *status, const char *error,

@@ -21,6 +21,7 @@
 #include "alloc_faults.h"
 #include "apperr.h"
 #include "audit.h"
+#include "descriptor_json.h"
 #include "check.h"
 #include "record.h"
 #include "registry.h"
@@ -64,14 +65,18 @@ static int audit_rows(registry *g, const char *id, const char *action)
     json_t *rows = c ? audit_query(c, &f, &next, &e) : NULL;
     store_release(registry_store(g), c);
     int n = rows ? (int)json_array_size(rows) : -1;
-    for (int i = 0; i < n; i++) { /* each row whole: it names the record */
-        json_t *t = json_object_get(json_array_get(rows, (size_t)i), "targets");
+    for (int i = 0; i < n; i++) { /* each row whole: it names the record, and an
+                                     * enrolment the warning it was given */
+        json_t *row = json_array_get(rows, (size_t)i), *t = json_object_get(row, "targets");
         int named = 0;
         for (size_t k = 0; k < json_array_size(t); k++) {
             const char *v = json_string_value(json_array_get(t, k));
             named |= v && !strcmp(v, id);
         }
-        if (!named)
+        json_t *w = json_object_get(json_object_get(json_object_get(row, "detail"), "warnings"),
+                                    "record");
+        const char *code = json_string_value(json_array_get(w, 0));
+        if (!named || (!strcmp(action, "enrol") && !(code && !strcmp(code, "coarse_mesh"))))
             n = -2;
     }
     json_decref(rows);
@@ -138,11 +143,17 @@ static int enrol_under_faults(registry *g, uint64_t seed, const char *what, int 
         int before = stored_count(g);
         size_t rows = skull_index_count(registry_index(g));
         swkdd_error e = {0};
-        alloc_faults_arm(n);
+        /* the record's warnings as codes for its audit row, as the daemon gives them (a
+         * coarse_mesh warning, as for a 500-vertex mesh); test_audit_marker sweeps that */
+        json_t *list = warnings_of_counts(500, 1000), *warned = NULL;
+        audit_add_warnings(&warned, "record", list);
         audit_entry a = {.key_name = "oom-test", .client = "local", .action = "enrol",
-                         .status = 201, .mesh_sha256 = r.mesh_sha256};
+                         .status = 201, .mesh_sha256 = r.mesh_sha256, .warnings = warned};
+        alloc_faults_arm(n);
         int rc = registry_enrol(g, &r, audit_hook, &a, existing, &e);
         int reached = alloc_faults_reached(n);
+        json_decref(list);
+        json_decref(warned);
         alloc_faults_arm(0);
         skull_record rec;
         memset(&rec, 0, sizeof rec);
@@ -294,6 +305,51 @@ static void test_enrol_and_patch(void)
     registry_close(g);
 }
 
+/* The audit's warning codes built with each allocation failing in turn: the whole object,
+ * or the marker (json_false) that fails the row; and a write given the marker is refused
+ * whole. */
+static void test_audit_marker(void)
+{
+    json_t *list = warnings_of_counts(500, 1000);
+    int lost = 0;
+    long n = 1;
+    for (; n < 100000; n++) {
+        json_t *warned = NULL;
+        alloc_faults_arm(n);
+        audit_add_warnings(&warned, "record", list);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        const char *code =
+            json_string_value(json_array_get(json_object_get(warned, "record"), 0));
+        lost += warned == json_false();
+        CHECK(warned == json_false() || (code && !strcmp(code, "coarse_mesh")),
+              "allocation %ld: the audit warnings are neither whole nor marked lost", n);
+        json_decref(warned);
+        if (!reached)
+            break;
+    }
+    CHECK(lost > 0 && n < 100000, "the marker sweep lost %d of %ld", lost, n);
+    json_decref(list);
+    swkdd_error e = {0};
+    registry *g = registry_open(path, 0, NULL, &e);
+    if (!g)
+        return;
+    swkdd_descriptor *d = synth_descriptor_of(77);
+    skull_new r;
+    fill_new(&r, d, "# marked\n", "marked");
+    audit_entry a = {.key_name = "oom-test", .client = "local", .action = "enrol",
+                     .status = 201, .warnings = json_false()};
+    char existing[SKULL_ID_SIZE];
+    int before = stored_count(g);
+    int rc = registry_enrol(g, &r, audit_hook, &a, existing, &e);
+    CHECK(rc < 0 && e.code == SWKDD_ERR_NOMEM && stored_count(g) == before &&
+              indexed(g, r.id) == 0,
+          "an enrolment whose audit warnings were lost is refused whole (rc %d: %s)", rc, e.text);
+    free_new(&r);
+    swkdd_descriptor_free(d);
+    registry_close(g);
+}
+
 /* Whether the job with this id reads back whole: its manifest, and every entry with the
  * two metadata fields it was given. -1 when it is not there. */
 static int job_whole(store *st, const char *id, const char *manifest, int entries)
@@ -423,6 +479,7 @@ int main(void)
     snprintf(path, sizeof path, "%s/swkdd.db", dir);
     test_enrol_and_patch();
     test_jobs();
+    test_audit_marker();
     char cmd[200];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)

@@ -1,0 +1,47 @@
+/*
+ * json_build.h — building JSON that is whole or nothing.
+ *
+ * jansson's json_object_set_new and json_array_append_new fail quietly when the value is
+ * NULL (a constructor that ran out of memory) or the insertion itself runs out of memory:
+ * the object is simply left without the field. For this service that is a silently
+ * degraded answer (a record without its warnings, an audit row without its detail), so
+ * every builder of an answer or of stored JSON sets and appends through these, which
+ * remember the failure, and returns jb_done()'s result: NULL when anything was lost (the
+ * daemon then answers 503 out_of_memory), the whole value otherwise.
+ */
+#ifndef SWKDD_JSON_BUILD_H
+#define SWKDD_JSON_BUILD_H
+
+#include <jansson.h>
+
+/* Steals v, as json_object_set_new does (also when o is NULL). */
+static inline void jb_set(json_t *o, const char *key, json_t *v, int *bad)
+{
+    if (!v || json_object_set_new(o, key, v) < 0)
+        *bad = 1;
+}
+
+/* Adds a reference to v. */
+static inline void jb_set_copy(json_t *o, const char *key, json_t *v, int *bad)
+{
+    if (!v || json_object_set(o, key, v) < 0)
+        *bad = 1;
+}
+
+static inline void jb_append(json_t *a, json_t *v, int *bad)
+{
+    if (!v || json_array_append_new(a, v) < 0)
+        *bad = 1;
+}
+
+/* v, or NULL (and v released) when anything went missing while it was built. */
+static inline json_t *jb_done(json_t *v, int bad)
+{
+    if (bad || !v) {
+        json_decref(v);
+        return NULL;
+    }
+    return v;
+}
+
+#endif
