@@ -72,29 +72,35 @@ static int side_from_mesh(server *s, side *d, swkdd_error *e)
 }
 
 /* The audit facts of a comparison: the ids compared; a mesh side's SHA-256 as the
- * query's (the first mesh's when both are meshes); the sides' warnings as codes. */
-static void audit_sides(http_request *r, const side sides[2])
+ * query's (the first mesh's when both are meshes); the sides' warnings as codes. -1 when
+ * an id could not be listed (out of memory): the row would not say what was compared. */
+static int audit_sides(http_request *r, const side sides[2])
 {
     json_t *ids = json_array(), *warned = NULL;
-    int sha_set = 0;
+    int sha_set = 0, bad = 0;
     for (int i = 0; i < 2; i++)
         audit_add_warnings(&warned, i ? "b" : "a", json_object_get(sides[i].about, "warnings"));
     if (warned)
         http_audit_set(r, "warnings", warned);
     for (int i = 0; i < 2; i++)
         if (!sides[i].mesh) {
-            json_array_append_new(ids, json_string(sides[i].id));
+            jb_append(ids, json_string(sides[i].id), &bad);
         } else if (!sha_set++) {
             char sha[65];
             sha256_hex(sides[i].mesh->data, sides[i].mesh->size, sha);
             http_audit_set(r, "query_sha256", json_string(sha));
         }
-    http_audit_set(r, "targets", ids);
+    if ((ids = jb_done(ids, bad)))
+        http_audit_set(r, "targets", ids);
+    return ids ? 0 : -1;
 }
 
 static void answer(server *s, http_request *r, side sides[2])
 {
-    audit_sides(r, sides);
+    if (audit_sides(r, sides) < 0) {
+        http_json(r, 200, NULL); /* 503 out_of_memory: nothing shown, so nothing to audit */
+        return;
+    }
     int bins = registry_params(s->reg)->bins;
     json_t *variants = json_object();
     int bad = 0;
