@@ -192,6 +192,8 @@ int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
     const char *dt = (const char *)sqlite3_column_text(st, 4);
     json_t *detail = dt ? json_loads(dt, 0, NULL) : NULL;
     sqlite3_reset(st);
+    if (dt && !detail) /* the creator's detail (its proxy) must not vanish from the entries */
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the job's audit detail)");
     audit_entry a = {.key_name = key, .client = client, .action = "enrol",
                      .case_number = case_number, .status = 201, .targets = {job}, .ntargets = 1,
                      .mesh_sha256 = mesh_sha256, .detail = detail};
