@@ -19,11 +19,14 @@
 
 enum { SLOT_SCAN_VEC = 30, SLOT_SCAN_META = 31 };
 
-/* Tags are "[]" for most records; only parse the others. */
-static json_t *tags_of(sqlite3_stmt *st, int col)
+/* Tags are "[]" for most records; only parse the others. *bad when tags were there but
+ * could not be had: an index row without them would drop out of tag-filtered searches. */
+static json_t *tags_of(sqlite3_stmt *st, int col, int *bad)
 {
     const char *t = (const char *)sqlite3_column_text(st, col);
-    return t && strcmp(t, "[]") ? json_loads(t, 0, NULL) : NULL;
+    json_t *tags = t && strcmp(t, "[]") ? json_loads(t, 0, NULL) : NULL;
+    *bad = t && strcmp(t, "[]") && !tags;
+    return tags;
 }
 
 static int emit(sqlite3_stmt *meta, sqlite3_stmt *vec, store_scan_fn fn, void *ctx,
@@ -46,7 +49,12 @@ static int emit(sqlite3_stmt *meta, sqlite3_stmt *vec, store_scan_fn fn, void *c
     m.has_age = sqlite3_column_type(meta, 5) != SQLITE_NULL;
     m.age = sqlite3_column_double(meta, 5);
     m.population = (char *)sqlite3_column_text(meta, 6);
-    m.tags = tags_of(meta, 7);
+    int bad;
+    m.tags = tags_of(meta, 7, &bad);
+    if (bad)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "record pk %lld: its tags could not be read "
+                               "(out of memory, or a damaged row)",
+                               (long long)sqlite3_column_int64(meta, 0));
     sqlite3_int64 vertices = sqlite3_column_int64(meta, 8); /* NULL reads as 0 */
     int rc = fn(ctx, sqlite3_column_int64(meta, 0), (const char *)sqlite3_column_text(meta, 1),
                 &m, vertices > 0 ? (size_t)vertices : 0, v, bins, e);

@@ -8,7 +8,8 @@
  * hold the change. The allocations are those our own code and jansson make
  * (alloc_faults.h); SQLite's are its own business. Writes covered: the first enrolment
  * (the index grows from nothing), an enrolment that fills a tile and grows the index's
- * arrays, a metadata patch, and a bulk job read back as its runner reads it. A real
+ * arrays, a metadata patch, a bulk job's creation and its read-back as the runner reads
+ * it, and the start-up load (every record indexed with its tags, or an error). A real
  * SQLite file; a reopened registry must load exactly what was acknowledged.
  */
 #include <jansson.h>
@@ -261,6 +262,48 @@ static void patch_under_faults(registry *g, const char *id, const char *label)
     CHECK(failures > 0 && n < 100000, "the patch sweep failed %d tries of %ld", failures, n);
 }
 
+/* The start-up load with each allocation failing in turn: every record in the index with
+ * its tags (a row without them would drop out of tag-filtered searches), or an error. */
+static void load_under_faults(int count)
+{
+    int refused = 0;
+    long n = 1;
+    for (; n < 1000000; n++) {
+        swkdd_error e = {0};
+        registry *g = registry_open(path, 0, NULL, &e);
+        if (!g)
+            break;
+        alloc_faults_arm(n);
+        int64_t loaded = registry_load(g, &e);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        if (loaded >= 0) {
+            /* every record carries the tag "oom" (fill_new): all of them must be found by it */
+            index_filter f;
+            index_filter_init(&f);
+            f.tag = "oom";
+            static const double zero[4096];
+            index_hit *hits = calloc((size_t)count, sizeof *hits);
+            int found = -1;
+            if (hits && skull_index_search(registry_index(g), SWKDD_VARIANT_SWKDD, zero, count,
+                                           INFINITY, &f, hits, &found, NULL, &e) < 0)
+                found = -1;
+            if (hits && found > 0)
+                index_hits_free(hits, found);
+            free(hits);
+            CHECK(loaded == count && found == count, "allocation %ld: the load answered %lld of "
+                  "%d records, %d with their tags", n, (long long)loaded, count, found);
+        } else {
+            refused++;
+            CHECK(e.text[0] != 0, "allocation %ld: a refused load without a message", n);
+        }
+        registry_close(g);
+        if (!reached)
+            break;
+    }
+    CHECK(refused > 0 && n < 1000000, "the load sweep refused %d of %ld tries", refused, n);
+}
+
 static void test_enrol_and_patch(void)
 {
     swkdd_error e = {0};
@@ -303,6 +346,7 @@ static void test_enrol_and_patch(void)
     CHECK(loaded == count && count == (int)acknowledged, "a reopened registry loads what was "
           "acknowledged: %lld of %d (%zu acknowledged)", (long long)loaded, count, acknowledged);
     registry_close(g);
+    load_under_faults(count);
 }
 
 /* The audit's warning codes built with each allocation failing in turn: the whole object,
