@@ -27,6 +27,7 @@
 #include "limit_detail.h"
 #include "options.h"
 #include "server.h"
+#include "threads.h"
 
 #define DRAIN_SECONDS 60
 
@@ -393,6 +394,7 @@ int cmd_serve(int argc, char **argv)
     int rc = parse_args(argc, argv, &s.cfg);
     if (rc)
         return rc < 0 ? EXIT_OK : rc;
+    compute_threads_exec_limited(s.cfg.workers, argv - 1); /* argv - 1: main's argv[0] */
     sigset_t sigs;
     sigemptyset(&sigs);
     sigaddset(&sigs, SIGTERM);

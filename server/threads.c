@@ -8,6 +8,8 @@
 #include "threads.h"
 
 #include <stdatomic.h>
+#include <stdlib.h>
+#include <unistd.h>
 
 extern void openblas_set_num_threads(int n) __attribute__((weak));
 extern void omp_set_num_threads(int n) __attribute__((weak));
@@ -26,4 +28,13 @@ void compute_thread_init(void)
 {
     if (atomic_load(&single) && omp_set_num_threads)
         omp_set_num_threads(1);
+}
+
+void compute_threads_exec_limited(int workers, char **argv)
+{
+    if (workers < 2 || getenv("OMP_THREAD_LIMIT"))
+        return;
+    if (setenv("OMP_THREAD_LIMIT", "1", 1) == 0)
+        execv("/proc/self/exe", argv);
+    unsetenv("OMP_THREAD_LIMIT"); /* not re-executed: this process's libgomp never saw it */
 }
