@@ -334,4 +334,15 @@ static inline char *meshgen_sphere_obj(int subdivisions, uint64_t seed, size_t *
     return out;
 }
 
+/* The mesh as OBJ text (malloc'ed), NULL on failure; frees m. */
+static inline char *meshgen_obj_text(swkdd_mesh *m, size_t *size)
+{
+    char *buf = NULL;
+    swkdd_error e;
+    if (!m || swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &buf, size, &e) < 0)
+        buf = NULL;
+    swkdd_mesh_free(m);
+    return buf;
+}
+
 #endif

@@ -22,16 +22,6 @@
 #include "meshgen.h"
 #include "swkdd.h"
 
-static char *obj_text(swkdd_mesh *m, size_t *size)
-{
-    char *buf = NULL;
-    swkdd_error e;
-    if (!m || swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &buf, size, &e) < 0)
-        buf = NULL;
-    swkdd_mesh_free(m);
-    return buf;
-}
-
 /* Everything `describe --json` writes but the timings, with every double to 17 digits
  * (so that equal texts mean bit-identical values). */
 static char *descriptor_text(const swkdd_descriptor *d)
@@ -54,7 +44,7 @@ static int same_descriptor(const swkdd_descriptor *d, const char *ref)
 static void sweep(const char *what, swkdd_mesh *mesh, const swkdd_params *p)
 {
     size_t size = 0;
-    char *text = obj_text(mesh, &size);
+    char *text = meshgen_obj_text(mesh, &size);
     CHECK(text != NULL, "%s: the OBJ text", what);
     if (!text)
         return;

@@ -93,17 +93,6 @@ static long enrol(const char *body, size_t size, http_resp *r)
     return r->status;
 }
 
-static char *sphere_obj(size_t *size)
-{
-    swkdd_mesh *m = meshgen_icosphere(7);
-    char *buf = NULL;
-    swkdd_error e;
-    if (!m || swkdd_mesh_write(m, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, &buf, size, &e) < 0)
-        buf = NULL;
-    swkdd_mesh_free(m);
-    return buf;
-}
-
 static json_int_t total_enrolled(void)
 {
     json_t *j = http_get_json(&D, "/v1/skulls?limit=10");
@@ -149,7 +138,7 @@ int main(void)
 {
     unsetenv("OMP_THREAD_LIMIT"); /* as a user starts it: the daemon must set it itself */
     size_t size = 0;
-    char *body = sphere_obj(&size);
+    char *body = meshgen_obj_text(meshgen_icosphere(7), &size);
     CHECK(body != NULL, "the sphere");
     const char *extra[] = {"--workers", "2", "--quiet", NULL};
     if (!body || daemon_init(&D, "oom") < 0 || daemon_start(&D, extra) < 0) {
