@@ -389,6 +389,10 @@ int cmd_enroll(int argc, char **argv)
         fprintf(stderr, "swkdd enroll: give files or directories and exactly one of --server, --db\n%s", USAGE);
         rc = EXIT_USAGE;
     }
+    if (rc == 0 && db) { /* local computing threads: as serve does (threads.h) */
+        long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+        compute_threads_exec_limited(jobs ? jobs : (int)(ncpu > 0 ? ncpu : 2), argv - 1);
+    }
     enroll en;
     memset(&en, 0, sizeof en);
     en.server = server;
