@@ -46,6 +46,29 @@ int store_sqlite_error(store_conn *c, const char *what, swkdd_error *e)
 
 sqlite3 *store_sqlite_db(store_conn *c) { return c->db; }
 
+static const char *column_text(sqlite3_stmt *st, int i, int *bad)
+{
+    const char *t = (const char *)sqlite3_column_text(st, i);
+    *bad |= !t && sqlite3_column_type(st, i) != SQLITE_NULL;
+    return t;
+}
+
+char *store_column_dup(sqlite3_stmt *st, int i, int *bad)
+{
+    const char *t = column_text(st, i, bad);
+    char *s = t ? strdup(t) : NULL;
+    *bad |= t && !s;
+    return s;
+}
+
+json_t *store_column_json(sqlite3_stmt *st, int i, int *bad)
+{
+    const char *t = column_text(st, i, bad);
+    json_t *j = t ? json_loads(t, 0, NULL) : NULL;
+    *bad |= t && !j;
+    return j;
+}
+
 sqlite3_stmt *store_stmt(store_conn *c, int slot, const char *sql, swkdd_error *e)
 {
     sqlite3_stmt *st = c->stmts[slot];

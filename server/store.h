@@ -117,5 +117,11 @@ enum { STORE_STMT_SLOTS = 48 };
 /* The connection's handle, for statements built at run time (the audit filters). */
 typedef struct sqlite3 sqlite3;
 sqlite3 *store_sqlite_db(store_conn *c);
+/* Column i of a row as a malloc'ed copy / parsed JSON, NULL for SQL NULL. *bad is set
+ * when a value was there but could not be had (out of memory, or JSON this store did not
+ * write): a row is never read with a field silently missing (a patch writes every
+ * field back, a job entry runs with its manifest fields). */
+char *store_column_dup(sqlite3_stmt *st, int i, int *bad);
+json_t *store_column_json(sqlite3_stmt *st, int i, int *bad);
 
 #endif

@@ -107,16 +107,6 @@ int store_job_insert(store_conn *c, job_row *j, const job_entry_new *entries, in
     return step_done(c, st, "insert archive", e);
 }
 
-/* *bad is set when the column had a value that could not be copied (out of memory): a
- * job read with its manifest silently missing would enrol without the manifest's fields. */
-static char *dup_col(sqlite3_stmt *st, int i, int *bad)
-{
-    const unsigned char *t = sqlite3_column_text(st, i);
-    char *s = t ? strdup((const char *)t) : NULL;
-    *bad |= (t && !s) || (!t && sqlite3_column_type(st, i) != SQLITE_NULL);
-    return s;
-}
-
 static void text_col(sqlite3_stmt *st, int i, char *out, size_t size)
 {
     const unsigned char *t = sqlite3_column_text(st, i);
@@ -137,16 +127,16 @@ int store_job_get(store_conn *c, const char *id, int64_t pk, job_row *j, swkdd_e
         j->pk = sqlite3_column_int64(st, 0);
         text_col(st, 1, j->id, sizeof j->id);
         text_col(st, 2, j->status, sizeof j->status);
-        j->archive_name = dup_col(st, 3, &bad);
+        j->archive_name = store_column_dup(st, 3, &bad);
         text_col(st, 4, j->archive_format, sizeof j->archive_format);
         j->archive_size = sqlite3_column_int64(st, 5);
         text_col(st, 6, j->archive_sha256, sizeof j->archive_sha256);
-        j->manifest = dup_col(st, 7, &bad);
+        j->manifest = store_column_dup(st, 7, &bad);
         j->total = sqlite3_column_int(st, 8);
         text_col(st, 9, j->created_at, sizeof j->created_at);
         text_col(st, 10, j->started_at, sizeof j->started_at);
         text_col(st, 11, j->finished_at, sizeof j->finished_at);
-        j->error = dup_col(st, 12, &bad);
+        j->error = store_column_dup(st, 12, &bad);
     }
     sqlite3_reset(st);
     if (rc == SQLITE_ROW && bad) {
@@ -405,10 +395,8 @@ int store_job_entries(store_conn *c, int64_t pk, job_entry_row **rows, int *n, s
         job_entry_row *r = &(*rows)[(*n)++];
         r->seq = sqlite3_column_int(st, 0);
         text_col(st, 1, r->status, sizeof r->status);
-        r->name = dup_col(st, 2, &bad);
-        const char *m = (const char *)sqlite3_column_text(st, 3);
-        r->metadata = m ? json_loads(m, 0, NULL) : NULL;
-        bad |= m && !r->metadata; /* an entry must not run without its manifest fields */
+        r->name = store_column_dup(st, 2, &bad);
+        r->metadata = store_column_json(st, 3, &bad); /* never an entry without its manifest fields */
     }
     sqlite3_reset(st);
     if (bad || rc != SQLITE_DONE) {

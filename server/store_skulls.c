@@ -203,33 +203,6 @@ int store_skull_by_descriptor_sha(store_conn *c, const char *sha, char id[SKULL_
                  id, e);
 }
 
-/* Column i as text (NULL for SQL NULL); *bad is set when a value was there but could
- * not be had (out of memory), so that a record is never read with a field silently
- * missing: a patch writes every field back. */
-static const char *col_text(sqlite3_stmt *st, int i, int *bad)
-{
-    const char *t = (const char *)sqlite3_column_text(st, i);
-    *bad |= !t && sqlite3_column_type(st, i) != SQLITE_NULL;
-    return t;
-}
-
-static char *col_dup(sqlite3_stmt *st, int i, int *bad)
-{
-    const char *t = col_text(st, i, bad);
-    char *s = t ? strdup(t) : NULL;
-    *bad |= t && !s;
-    return s;
-}
-
-/* Also bad when the text is not JSON: this store wrote it, so the row is damaged. */
-static json_t *col_json(sqlite3_stmt *st, int i, int *bad)
-{
-    const char *t = col_text(st, i, bad);
-    json_t *j = t ? json_loads(t, 0, NULL) : NULL;
-    *bad |= t && !j;
-    return j;
-}
-
 /* One row of RECORD_COLUMNS into a record; -1 (and r freed) when a field could not be
  * read. */
 static int read_record(sqlite3_stmt *st, skull_record *r, swkdd_error *e)
@@ -240,28 +213,28 @@ static int read_record(sqlite3_stmt *st, skull_record *r, swkdd_error *e)
     snprintf(r->id, sizeof r->id, "%s", (const char *)sqlite3_column_text(st, 1));
     skull_meta *m = &r->meta;
     m->set = META_ALL;
-    m->label = col_dup(st, 2, &bad);
-    m->case_number = col_dup(st, 3, &bad);
-    m->sex = col_dup(st, 4, &bad);
+    m->label = store_column_dup(st, 2, &bad);
+    m->case_number = store_column_dup(st, 3, &bad);
+    m->sex = store_column_dup(st, 4, &bad);
     m->has_age = sqlite3_column_type(st, 5) != SQLITE_NULL;
     m->age = sqlite3_column_double(st, 5);
-    m->population = col_dup(st, 6, &bad);
-    m->notes = col_dup(st, 7, &bad);
-    m->tags = col_json(st, 8, &bad);
+    m->population = store_column_dup(st, 6, &bad);
+    m->notes = store_column_dup(st, 7, &bad);
+    m->tags = store_column_json(st, 8, &bad);
     snprintf(r->created_at, sizeof r->created_at, "%s", (const char *)sqlite3_column_text(st, 9));
     snprintf(r->updated_at, sizeof r->updated_at, "%s", (const char *)sqlite3_column_text(st, 10));
-    r->source = col_dup(st, 11, &bad);
-    r->mesh_sha256 = col_dup(st, 12, &bad);
-    r->mesh_name = col_dup(st, 13, &bad);
-    r->mesh_format = col_dup(st, 14, &bad);
+    r->source = store_column_dup(st, 11, &bad);
+    r->mesh_sha256 = store_column_dup(st, 12, &bad);
+    r->mesh_name = store_column_dup(st, 13, &bad);
+    r->mesh_format = store_column_dup(st, 14, &bad);
     r->mesh_size = sqlite3_column_int64(st, 15);
     r->has_original = sqlite3_column_int(st, 16);
-    r->stats = col_json(st, 17, &bad);
-    r->params = col_json(st, 18, &bad);
+    r->stats = store_column_json(st, 17, &bad);
+    r->params = store_column_json(st, 18, &bad);
     r->version = sqlite3_column_int(st, 19);
     snprintf(r->descriptor_sha256, sizeof r->descriptor_sha256, "%s",
              (const char *)sqlite3_column_text(st, 20));
-    r->timings = col_json(st, 21, &bad);
+    r->timings = store_column_json(st, 21, &bad);
     if (!bad)
         return 0;
     swkdd_error_set(e, SWKDD_ERR_NOMEM, "record %s could not be read whole (out of memory, or a "
