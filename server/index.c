@@ -176,6 +176,11 @@ int index_grow(skull_index *ix, size_t cap, swkdd_error *e)
     return want > ix->nslots ? rehash(ix, want, e) : 0;
 }
 
+int index_room_for(skull_index *ix, size_t rows, swkdd_error *e)
+{
+    return rows > ix->cap ? index_grow(ix, rows > 2 * ix->cap ? rows : 2 * ix->cap, e) : 0;
+}
+
 int skull_index_reserve(skull_index *ix, size_t n, swkdd_error *e)
 {
     pthread_rwlock_wrlock(&ix->lock);
@@ -278,8 +283,7 @@ int skull_index_prepare(skull_index *ix, const char *id, const skull_meta *meta,
     if (meta_copy(&p->meta, meta, e) < 0)
         return -1;
     pthread_rwlock_wrlock(&ix->lock);
-    size_t need = ix->rows + ix->reserved + 1;
-    int rc = need > ix->cap ? index_grow(ix, need > 2 * ix->cap ? need : 2 * ix->cap, e) : 0;
+    int rc = index_room_for(ix, ix->rows + ix->reserved + 1, e);
     if (rc == 0) {
         ix->reserved++;
         p->holds_row = 1;
@@ -326,17 +330,12 @@ void skull_index_publish(skull_index *ix, index_prepared *p, int64_t pk, const c
     pthread_rwlock_unlock(&ix->lock);
 }
 
-static void descriptor_vectors(const swkdd_descriptor *d, const double *raw[SWKDD_VARIANT_COUNT])
-{
-    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
-        raw[v] = swkdd_descriptor_vector(d, (swkdd_variant)v);
-}
-
 void skull_index_publish_descriptor(skull_index *ix, index_prepared *p, int64_t pk,
                                     const char *id, const swkdd_descriptor *d)
 {
     const double *raw[SWKDD_VARIANT_COUNT];
-    descriptor_vectors(d, raw);
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        raw[v] = swkdd_descriptor_vector(d, (swkdd_variant)v);
     skull_index_publish(ix, p, pk, id, swkdd_descriptor_stats(d)->vertices, raw);
 }
 
@@ -374,17 +373,6 @@ int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_met
     if (skull_index_prepare(ix, id, meta, ix->bins, &p, e) < 0)
         return -1;
     skull_index_publish(ix, &p, pk, id, vertices, raw);
-    return 0;
-}
-
-int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
-                               const skull_meta *meta, const swkdd_descriptor *d,
-                               swkdd_error *e)
-{
-    index_prepared p;
-    if (skull_index_prepare(ix, id, meta, swkdd_descriptor_bins(d), &p, e) < 0)
-        return -1;
-    skull_index_publish_descriptor(ix, &p, pk, id, d);
     return 0;
 }
 

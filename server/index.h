@@ -38,9 +38,6 @@ int skull_index_reserve(skull_index *ix, size_t n, swkdd_error *e);
  * can carry their record's warnings without a database read. */
 int skull_index_put(skull_index *ix, int64_t pk, const char *id, const skull_meta *meta,
                     size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e);
-int skull_index_put_descriptor(skull_index *ix, int64_t pk, const char *id,
-                               const skull_meta *meta, const swkdd_descriptor *d,
-                               swkdd_error *e);
 
 /* A put or a metadata change in two steps, so that a write committed to the store always
  * reaches the index: prepare before COMMIT does everything that allocates (the metadata

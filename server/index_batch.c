@@ -128,8 +128,8 @@ int index_batch_commit(index_batch *b, swkdd_error *e)
     if (!b->n)
         return 0;
     pthread_rwlock_wrlock(&ix->lock);
-    size_t want = ix->rows + ix->reserved + (size_t)b->n; /* prepared puts keep their rows */
-    int rc = want > ix->cap ? index_grow(ix, want > 2 * ix->cap ? want : 2 * ix->cap, e) : 0;
+    /* prepared puts keep their rows */
+    int rc = index_room_for(ix, ix->rows + ix->reserved + (size_t)b->n, e);
     for (int i = 0; rc == 0 && i < b->n; i++) {
         size_t r = ix->rows++;
         ix->pk[r] = b->pk[i];

@@ -42,6 +42,8 @@ struct skull_index {
 /* For index_batch.c, with the write lock held: room for cap rows; the id of row r into
  * the hash (the id must be new). */
 int index_grow(skull_index *ix, size_t cap, swkdd_error *e);
+/* Room for `rows` rows, growing by at least doubling (so appends stay amortised O(1)). */
+int index_room_for(skull_index *ix, size_t rows, swkdd_error *e);
 void index_hash_insert(skull_index *ix, size_t r);
 /* A vertex count as a row stores it (saturated at UINT32_MAX). */
 uint32_t index_vertex_count(size_t vertices);
