@@ -394,25 +394,26 @@ static void test_audit_marker(void)
     registry_close(g);
 }
 
-/* Whether the job with this id reads back whole: its manifest, and every entry with the
- * two metadata fields it was given. -1 when it is not there. */
-static int job_whole(store *st, const char *id, const char *manifest, int entries)
+/* The job with this id read back as the runner reads it: 1 whole (its manifest, and every
+ * entry with the two metadata fields it was given), 0 read but not whole, -1 not there,
+ * -2 the read failed (e says why). */
+static int read_job(store *st, const char *id, const char *manifest, int entries,
+                    swkdd_error *e)
 {
-    swkdd_error e = {0};
-    store_conn *r = store_reader(st, &e);
+    store_conn *r = store_reader(st, e);
     job_row got;
     job_entry_row *rows = NULL;
-    int count = 0, found = r ? store_job_get(r, id, 0, &got, &e) : -1, whole = -1;
-    if (found == 1 && store_job_entries(r, got.pk, &rows, &count, &e) == 0) {
-        whole = got.manifest && !strcmp(got.manifest, manifest) && count == entries;
-        for (int i = 0; whole && i < count; i++)
-            whole = rows[i].name && json_object_size(rows[i].metadata) == 2;
+    int count = 0, found = r ? store_job_get(r, id, 0, &got, e) : -2, rc = found ? -2 : -1;
+    if (found == 1 && store_job_entries(r, got.pk, &rows, &count, e) == 0) {
+        rc = got.manifest && !strcmp(got.manifest, manifest) && count == entries;
+        for (int i = 0; rc && i < count; i++)
+            rc = rows[i].name && json_object_size(rows[i].metadata) == 2;
     }
     if (found == 1)
         job_row_free(&got);
     job_entries_free(rows, count);
     store_release(st, r);
-    return found == 0 ? -1 : whole;
+    return rc;
 }
 
 enum { JOB_ENTRIES = 5 };
@@ -465,7 +466,8 @@ static void test_jobs(void)
         int rc = insert_job(st, &j, meta, &e);
         int reached = alloc_faults_reached(n);
         alloc_faults_arm(0);
-        int whole = job_whole(st, j.id, j.manifest, JOB_ENTRIES);
+        swkdd_error re = {0};
+        int whole = read_job(st, j.id, j.manifest, JOB_ENTRIES, &re);
         if (rc == 0) {
             CHECK(whole == 1, "allocation %ld: a job insert succeeded but reads back %d", n, whole);
         } else {
@@ -485,29 +487,15 @@ static void test_jobs(void)
     n = 1;
     int failures = 0;
     for (; rc == 0 && n < 100000; n++) {
-        store_conn *r = store_reader(st, &e);
-        job_row got;
-        job_entry_row *rows = NULL;
-        int count = 0;
+        swkdd_error re = {0};
         alloc_faults_arm(n);
-        int found = store_job_get(r, j.id, 0, &got, &e);
-        int listed = found == 1 ? store_job_entries(r, got.pk, &rows, &count, &e) : -1;
+        int whole = read_job(st, j.id, j.manifest, JOB_ENTRIES, &re);
         int reached = alloc_faults_reached(n);
         alloc_faults_arm(0);
-        store_release(st, r);
-        if (found == 1 && listed == 0) {
-            int whole = got.manifest && !strcmp(got.manifest, j.manifest) && count == JOB_ENTRIES;
-            for (int i = 0; whole && i < count; i++)
-                whole = rows[i].name && json_object_size(rows[i].metadata) == 2;
-            CHECK(whole, "allocation %ld: a job read succeeded without all its fields", n);
-        } else {
-            failures++;
-            CHECK(found < 0 || listed < 0, "allocation %ld: the job was not found (%d)", n, found);
-            CHECK(e.text[0] != 0, "allocation %ld: a failed job read without a message", n);
-        }
-        if (found == 1)
-            job_row_free(&got);
-        job_entries_free(rows, count);
+        failures += whole == -2;
+        CHECK(whole == 1 || (whole == -2 && re.text[0]),
+              "allocation %ld: a job read was neither whole nor a failure with a message (%d)",
+              n, whole);
         if (!reached)
             break;
     }
