@@ -389,10 +389,10 @@ int cmd_enroll(int argc, char **argv)
         fprintf(stderr, "swkdd enroll: give files or directories and exactly one of --server, --db\n%s", USAGE);
         rc = EXIT_USAGE;
     }
-    if (rc == 0 && db) { /* local computing threads: as serve does (threads.h) */
-        long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-        compute_threads_exec_limited(jobs ? jobs : (int)(ncpu > 0 ? ncpu : 2), argv - 1);
-    }
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    int threads = jobs ? jobs : server ? 4 : (int)(ncpu > 0 ? ncpu : 2);
+    if (rc == 0 && db) /* computing here: as serve does (threads.h) */
+        compute_threads_exec_limited(threads, argv - 1);
     enroll en;
     memset(&en, 0, sizeof en);
     en.server = server;
@@ -422,9 +422,8 @@ int cmd_enroll(int argc, char **argv)
         }
     }
     if (rc == 0) {
-        long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
         client_global_init();
-        rc = run(&en, jobs ? jobs : server ? 4 : (int)(ncpu > 0 ? ncpu : 2));
+        rc = run(&en, threads);
     }
     registry_close(en.reg);
     dblock_release(lock);
