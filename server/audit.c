@@ -98,10 +98,11 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
         if (a->targets[i] && *a->targets[i])
             targets[n++] = a->targets[i];
     json_t *tj = json_array();
-    int lost = !tj; /* a target dropped for want of memory must fail the row, not vanish */
-    for (int i = 0; !lost && i < n; i++)
-        lost = json_array_append_new(tj, json_string(targets[i])) < 0;
-    char *ttext = lost ? NULL : json_dumps(tj, JSON_COMPACT);
+    int lost = 0; /* a target dropped for want of memory must fail the row, not vanish */
+    for (int i = 0; i < n; i++)
+        jb_append(tj, json_string(targets[i]), &lost);
+    tj = jb_done(tj, lost);
+    char *ttext = tj ? json_dumps(tj, JSON_COMPACT) : NULL;
     char *top = a->top_ids ? json_dumps(a->top_ids, JSON_COMPACT) : NULL;
     int no_detail;
     char *detail = detail_text(a, &no_detail);
