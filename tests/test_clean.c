@@ -379,6 +379,12 @@ static void check_documented(const char *name, const swkdd_mesh_stats *s)
     if (strcmp(name, "openforge_skull_b.stl") == 0)
         CHECK(s->components == 11 && s->vertices == 1075, "%s: components %zu kept %zu",
               name, s->components, s->vertices);
+    if (strcmp(name, "myohub_skull.stl") == 0)
+        CHECK(s->components == 33 && fabs(s->kept_area_fraction - 0.16) < 0.01,
+              "%s: components %zu kept fraction %g", name, s->components, s->kept_area_fraction);
+    if (strcmp(name, "ct_human_skull.ply") == 0)
+        CHECK(s->components == 1 && s->boundary_loops == 118, "%s: components %zu loops %zu",
+              name, s->components, s->boundary_loops);
     if (strcmp(name, "openforge_skull_e.stl") == 0)
         CHECK(s->components == 9 && s->boundary_loops > 0, "%s: components %zu loops %zu",
               name, s->components, s->boundary_loops);
@@ -399,7 +405,10 @@ static void check_sane(const char *name, swkdd_mesh *m, const swkdd_mesh_stats *
           "%s: faces %zu of %zu left", name, s->faces, left);
     CHECK(s->components >= 1 && s->components_kept == (mode == SWKDD_COMPONENTS_ALL ? s->components : 1),
           "%s: components %zu kept %zu", name, s->components, s->components_kept);
-    CHECK(s->kept_area_fraction > 0.5 && s->kept_area_fraction <= 1.0 &&
+    /* The largest piece holds most of the area, except on a skull segmented into many
+     * pieces (myohub_skull.stl: 33 pieces, the largest 16 %, checked in check_documented). */
+    double least = strcmp(name, "myohub_skull.stl") == 0 ? 0.1 : 0.5;
+    CHECK(s->kept_area_fraction > least && s->kept_area_fraction <= 1.0 &&
               (s->components > 1 || s->kept_area_fraction == 1.0),
           "%s: kept fraction %g", name, s->kept_area_fraction);
     double area = swkdd_mesh_area(m, NULL);
