@@ -11,7 +11,7 @@ CC       ?= cc
 OPT      ?= -O2
 CPPFLAGS += -Icore -Icli -Iserver -I/usr/include/suitesparse -D_GNU_SOURCE
 CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
-LDLIBS_CORE = -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
+LDLIBS_CORE = -lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
 LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl
 LDLIBS   = $(LDLIBS_APP) $(LDLIBS_CORE)
 
@@ -45,6 +45,7 @@ $(B)/%.o: %.c
 # server/migrations.c embeds schema/*.sql with .incbin: rebuild it when one changes.
 $(B)/server/migrations.o: $(wildcard schema/*.sql)
 $(B)/server/routes_meta.o: docs/openapi.json
+$(B)/server/calibration.o: bench/calibration.tsv
 
 $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@

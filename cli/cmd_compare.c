@@ -13,14 +13,14 @@
 static const char usage[] =
     "usage: swkdd compare A B [options]\n"
     "Similarity exp(-d) of two skulls; A and B are meshes or 'describe --json' files.\n"
-    "  --json             print similarity, distance and all three variants as JSON\n"
-    "  --variant NAME     swkdd (default), wkdd_cdf or wkdd_svd\n"
+    "  --json             print similarity, distance and every variant as JSON\n"
+    "  --variant NAME     spectrum (default), swkdd, wkdd_cdf or wkdd_svd\n"
     CLI_PARAM_USAGE;
 
 int cmd_compare(int argc, char **argv)
 {
     int json = 0, npos = 0;
-    const char *variant_name = "swkdd";
+    const char *variant_name = "spectrum";
     cli_param_options po;
     cli_option opts[16] = {{"json", OPT_FLAG, &json, 0, 0},
                            {"variant", OPT_STRING, &variant_name, 0, 0}};
@@ -28,13 +28,13 @@ int cmd_compare(int argc, char **argv)
     cli_param_options_add(&po, opts, &n);
     char **pos = calloc((size_t)argc + 1, sizeof *pos);
     int rc = pos ? cli_parse(argc, argv, opts, pos, &npos, usage) : EXIT_FAIL;
-    swkdd_variant variant = SWKDD_VARIANT_SWKDD;
+    swkdd_variant variant = SWKDD_VARIANT_DEFAULT;
     if (rc == 0 && npos != 2) {
         fprintf(stderr, "swkdd: compare takes two files\n%s", usage);
         rc = EXIT_USAGE;
     }
     if (rc == 0 && swkdd_variant_from_name(variant_name, &variant) < 0) {
-        fprintf(stderr, "swkdd: --variant: '%s' is not swkdd, wkdd_cdf or wkdd_svd\n",
+        fprintf(stderr, "swkdd: --variant: '%s' is not spectrum, swkdd, wkdd_cdf or wkdd_svd\n",
                 variant_name);
         rc = EXIT_USAGE;
     }

@@ -19,7 +19,7 @@ static const char usage[] =
     "The similarity matrix of skulls given as meshes or 'describe --json' files.\n"
     "  --json | --tsv     output format (default: an aligned table)\n"
     "  --png OUT.png      also draw a heat map with labelled rows and columns\n"
-    "  --variant NAME     swkdd (default), wkdd_cdf or wkdd_svd\n"
+    "  --variant NAME     spectrum (default), swkdd, wkdd_cdf or wkdd_svd\n"
     CLI_PARAM_USAGE;
 
 /* The file name without directory and extension, for labels. */
@@ -121,7 +121,7 @@ static int similarity_matrix(char **paths, int n, const cli_param_options *po,
 int cmd_matrix(int argc, char **argv)
 {
     int json = 0, tsv = 0, npos = 0;
-    const char *png = NULL, *variant_name = "swkdd";
+    const char *png = NULL, *variant_name = "spectrum";
     cli_param_options po;
     cli_option opts[20] = {{"json", OPT_FLAG, &json, 0, 0},
                            {"tsv", OPT_FLAG, &tsv, 0, 0},
@@ -131,7 +131,7 @@ int cmd_matrix(int argc, char **argv)
     cli_param_options_add(&po, opts, &n);
     char **pos = calloc((size_t)argc + 1, sizeof *pos);
     int rc = pos ? cli_parse(argc, argv, opts, pos, &npos, usage) : EXIT_FAIL;
-    swkdd_variant variant = SWKDD_VARIANT_SWKDD;
+    swkdd_variant variant = SWKDD_VARIANT_DEFAULT;
     if (rc == 0 && npos < 1) {
         fprintf(stderr, "swkdd: matrix needs at least one file\n%s", usage);
         rc = EXIT_USAGE;
@@ -139,7 +139,7 @@ int cmd_matrix(int argc, char **argv)
         fprintf(stderr, "swkdd: --json and --tsv exclude each other\n%s", usage);
         rc = EXIT_USAGE;
     } else if (rc == 0 && swkdd_variant_from_name(variant_name, &variant) < 0) {
-        fprintf(stderr, "swkdd: --variant: '%s' is not swkdd, wkdd_cdf or wkdd_svd\n",
+        fprintf(stderr, "swkdd: --variant: '%s' is not spectrum, swkdd, wkdd_cdf or wkdd_svd\n",
                 variant_name);
         rc = EXIT_USAGE;
     }

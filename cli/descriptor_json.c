@@ -102,7 +102,7 @@ static json_t *params_to_json(const swkdd_params *p, int version)
                      "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
                      "cdf_range", swkdd_cdf_range_name(p->cdf_range),
-                     "components", p->components == SWKDD_COMPONENTS_ALL ? "all" : "largest",
+                     "components", swkdd_components_name(p->components),
                      "max_vertices", (json_int_t)p->max_vertices);
 }
 
@@ -174,8 +174,9 @@ static int parse_params(const json_t *o, swkdd_params *p, int *version, swkdd_er
     if (range && swkdd_cdf_range_from_name(json_string_value(range), &p->cdf_range) < 0)
         return swkdd_error_set(e, SWKDD_ERR_PARSE, "params.cdf_range: not \"zero\"/\"min\"");
     const char *comp = json_string_value(json_object_get(o, "components"));
-    if (comp)
-        p->components = strcmp(comp, "all") ? SWKDD_COMPONENTS_LARGEST : SWKDD_COMPONENTS_ALL;
+    if (comp && swkdd_components_from_name(comp, &p->components) < 0)
+        return swkdd_error_set(e, SWKDD_ERR_PARSE,
+                               "params.components: not \"largest\"/\"all\"/\"glued\"");
     const json_t *mv = json_object_get(o, "max_vertices");
     if (json_is_integer(mv) && json_integer_value(mv) >= 0)
         p->max_vertices = (size_t)json_integer_value(mv);
@@ -227,6 +228,27 @@ static int check_plausible(const double *sw, const double *cdf, const double *sv
         return swkdd_error_set(e, SWKDD_ERR_PARSE,
                                "swkdd: mean %g, variance %g; a descriptor is z-scored", mean, var);
     return 0;
+}
+
+/* The spectrum is recomputed from the eigenvalues; one given beside them must agree
+ * (17 significant digits in, so 1e-9 is slack for the text round trip only). */
+static int check_spectrum(const json_t *obj, const swkdd_descriptor *d, swkdd_error *e)
+{
+    if (!json_object_get(obj, "spectrum"))
+        return 0;
+    int bins = swkdd_descriptor_bins(d);
+    double *given = malloc((size_t)bins * sizeof *given);
+    if (!given)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+    int rc = get_vector(obj, "spectrum", bins, given, e);
+    const double *want = swkdd_descriptor_vector(d, SWKDD_VARIANT_SPECTRUM);
+    for (int j = 0; rc == 0 && j < bins; j++)
+        if (fabs(given[j] - want[j]) > 1e-9 * (1.0 + fabs(want[j])))
+            rc = swkdd_error_set(e, SWKDD_ERR_PARSE,
+                                 "spectrum[%d] = %.17g: the eigenvalues give %.17g", j,
+                                 given[j], want[j]);
+    free(given);
+    return rc;
 }
 
 static size_t stat_size(const json_t *mesh, const char *key)
@@ -294,6 +316,10 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
         swkdd_mesh_stats stats;
         parse_stats(json_object_get(obj, "mesh"), &stats);
         d = swkdd_descriptor_from_parts(&p, version, ev, p.k, sw, cdf, svd, p.bins, &stats, e);
+    }
+    if (d && check_spectrum(obj, d, e) < 0) {
+        swkdd_descriptor_free(d);
+        d = NULL;
     }
     free(buf);
     return d;

@@ -7,7 +7,8 @@
  *   { "file", "format", "mesh": {...stats...}, "params": {k, energies, wks_variance,
  *     samples, bins, laplacian, version}, "warnings": [{code, message}],
  *     "eigenvalues": [k], "swkdd": [I],
- *     "wkdd_cdf": [I], "wkdd_svd": [I], "timings_ms": {read, laplacian, eigs,
+ *     "wkdd_cdf": [I], "wkdd_svd": [I], "spectrum": [I] (recomputed from the eigenvalues
+ *     when read; one given must agree), "timings_ms": {read, laplacian, eigs,
  *     descriptor, total} }
  */
 #ifndef SWKDD_DESCRIPTOR_JSON_H

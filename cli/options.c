@@ -121,16 +121,11 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
 
 int cli_param_options_finish(cli_param_options *po)
 {
-    if (po->components) {
-        if (!strcmp(po->components, "largest"))
-            po->params.components = SWKDD_COMPONENTS_LARGEST;
-        else if (!strcmp(po->components, "all"))
-            po->params.components = SWKDD_COMPONENTS_ALL;
-        else {
-            fprintf(stderr, "swkdd: --components: '%s' is not 'largest' or 'all'\n",
-                    po->components);
-            return EXIT_USAGE;
-        }
+    if (po->components &&
+        swkdd_components_from_name(po->components, &po->params.components) < 0) {
+        fprintf(stderr, "swkdd: --components: '%s' is not 'glued', 'largest' or 'all'\n",
+                po->components);
+        return EXIT_USAGE;
     }
     if (po->laplacian && swkdd_laplacian_from_name(po->laplacian, &po->params.laplacian) < 0) {
         fprintf(stderr, "swkdd: --laplacian: '%s' is not 'cotan' or 'intrinsic'\n",

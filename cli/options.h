@@ -45,7 +45,8 @@ int cli_param_options_finish(cli_param_options *po);
     "  --bins I           descriptor length (default 64)\n"                                 \
     "  --energies E       WKS energies (default 100)\n"                                     \
     "  --wks-variance V   WKS variance factor (default 6)\n"                                \
-    "  --components largest|all   which connected components to keep (default largest)\n"  \
+    "  --components glued|largest|all   pieces: glued where they touch (default),\n"   \
+    "                     the largest only, or all apart\n"  \
     "  --laplacian cotan|intrinsic   the operator (default: see README)\n"                  \
     "  --cdf-range zero|min   wkdd_cdf thresholds start at distance 0 (default) or at\n"   \
     "                     the closest pair of samples (SPEC 7 literally)\n"             \

@@ -295,7 +295,7 @@ int swkdd_mesh_clean(swkdd_mesh *mesh, swkdd_components mode, swkdd_mesh_stats *
 {
     if (!mesh)
         return swkdd_error_set(error, SWKDD_ERR_USAGE, "no mesh to clean");
-    if (mode != SWKDD_COMPONENTS_LARGEST && mode != SWKDD_COMPONENTS_ALL)
+    if ((unsigned)mode > SWKDD_COMPONENTS_GLUED)
         return swkdd_error_set(error, SWKDD_ERR_USAGE, "unknown components mode %d",
                                (int)mode);
     swkdd_mesh_stats local, *s = stats ? stats : &local;

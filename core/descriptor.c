@@ -68,8 +68,9 @@ swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int ve
                         bins, params->k, params->bins);
         return NULL;
     }
-    const double *src[SWKDD_VARIANT_COUNT] = {swkdd, wkdd_cdf, wkdd_svd};
-    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+    /* The spectrum is not a stored part: it is a function of the eigenvalues. */
+    const double *src[SWKDD_VARIANT_SPECTRUM] = {swkdd, wkdd_cdf, wkdd_svd};
+    for (int v = 0; v < SWKDD_VARIANT_SPECTRUM; v++) {
         if (!src[v] || !all_finite(src[v], bins)) {
             swkdd_error_set(e, SWKDD_ERR_USAGE, "%s is missing or not finite",
                             swkdd_variant_name((swkdd_variant)v));
@@ -86,8 +87,12 @@ swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int ve
         return NULL;
     }
     memcpy(d->eigenvalues, eigenvalues, (size_t)k * sizeof(double));
-    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+    for (int v = 0; v < SWKDD_VARIANT_SPECTRUM; v++)
         memcpy(d->vec[v], src[v], (size_t)bins * sizeof(double));
+    if (swkdd_spectrum_vector(eigenvalues, k, bins, d->vec[SWKDD_VARIANT_SPECTRUM], e) < 0) {
+        swkdd_descriptor_free(d);
+        return NULL;
+    }
     if (stats)
         d->stats = *stats;
     return d;
@@ -114,7 +119,8 @@ const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count
 void swkdd_descriptor_comparable(const swkdd_descriptor *d, swkdd_variant v, double *out)
 {
     memcpy(out, d->vec[v], (size_t)d->bins * sizeof *out);
-    /* SWKDD is z-scored by definition (eq. 14); the other two are z-scored here (SPEC §8). */
-    if (v != SWKDD_VARIANT_SWKDD)
+    /* SWKDD is z-scored by definition (eq. 14) and the spectrum when it is made; the
+     * other two are z-scored here (SPEC §8). */
+    if (!swkdd_variant_is_comparable(v))
         swkdd_zscore(out, d->bins);
 }

@@ -209,3 +209,40 @@ int swkdd_laplacian_build(const swkdd_mesh *mesh, swkdd_laplacian kind, swkdd_cs
     }
     return swkdd_error_set(error, SWKDD_ERR_USAGE, "unknown Laplacian kind %d", (int)kind);
 }
+
+int swkdd_laplacian_add_bridges(swkdd_csc *L, const uint32_t *pairs, long count,
+                                double weight, swkdd_error *error)
+{
+    size_t offdiag = (size_t)L->colptr[L->n] - (size_t)L->n, total = offdiag + (size_t)count;
+    int *row = swkdd_alloc_array(total, sizeof *row), *col = swkdd_alloc_array(total, sizeof *col);
+    double *val = swkdd_alloc_array(total, sizeof *val);
+    if (!row || !col || !val) {
+        free(row);
+        free(col);
+        free(val);
+        return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory for the glued Laplacian");
+    }
+    size_t t = 0;
+    for (int j = 0; j < L->n; j++)
+        for (int p = L->colptr[j]; p < L->colptr[j + 1]; p++)
+            if (L->rowind[p] != j) {
+                row[t] = L->rowind[p];
+                col[t] = j;
+                val[t++] = L->val[p];
+            }
+    for (long b = 0; b < count; b++) { /* pairs are lo < hi: strictly upper */
+        row[t] = (int)pairs[2 * b];
+        col[t] = (int)pairs[2 * b + 1];
+        val[t++] = -weight; /* off-diagonals are minus the stiffness, like -cot/2 */
+    }
+    swkdd_csc glued;
+    int rc = swkdd_csc_from_offdiag(L->n, t, row, col, val, &glued, error);
+    free(row);
+    free(col);
+    free(val);
+    if (rc == 0) {
+        swkdd_csc_free(L);
+        *L = glued;
+    }
+    return rc;
+}

@@ -22,7 +22,7 @@ void swkdd_params_init(swkdd_params *p)
     p->bins = 64;
     p->laplacian = SWKDD_LAPLACIAN_COTAN;
     p->cdf_range = SWKDD_CDF_RANGE_ZERO;
-    p->components = SWKDD_COMPONENTS_LARGEST;
+    p->components = SWKDD_COMPONENTS_GLUED;
     p->max_vertices = DEFAULT_MAX_VERTICES;
 }
 
@@ -48,7 +48,7 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown laplacian %d", (int)p->laplacian);
     if (p->cdf_range != SWKDD_CDF_RANGE_ZERO && p->cdf_range != SWKDD_CDF_RANGE_MIN)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown cdf_range %d", (int)p->cdf_range);
-    if (p->components != SWKDD_COMPONENTS_LARGEST && p->components != SWKDD_COMPONENTS_ALL)
+    if ((unsigned)p->components > SWKDD_COMPONENTS_GLUED)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown components mode %d",
                                (int)p->components);
     if (p->max_vertices && p->max_vertices < (size_t)p->k + 2)
@@ -61,8 +61,9 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
 /* The enums' names, indexed by value: one lookup serves all three. */
 static const char *const laplacian_names[] = {"cotan", "intrinsic"};
 static const char *const cdf_range_names[] = {"zero", "min"};
+static const char *const components_names[] = {"largest", "all", "glued"};
 static const char *const variant_names[SWKDD_VARIANT_COUNT] = {"swkdd", "wkdd_cdf",
-                                                               "wkdd_svd"};
+                                                               "wkdd_svd", "spectrum"};
 #define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
 
 static int index_of_name(const char *const names[], int count, const char *name)
@@ -87,6 +88,20 @@ int swkdd_laplacian_from_name(const char *name, swkdd_laplacian *out)
     return 0;
 }
 
+const char *swkdd_components_name(swkdd_components c)
+{
+    return (unsigned)c < (unsigned)COUNT(components_names) ? components_names[c] : "unknown";
+}
+
+int swkdd_components_from_name(const char *name, swkdd_components *out)
+{
+    int i = index_of_name(components_names, COUNT(components_names), name);
+    if (i < 0)
+        return -1;
+    *out = (swkdd_components)i;
+    return 0;
+}
+
 const char *swkdd_cdf_range_name(swkdd_cdf_range r)
 {
     return r == SWKDD_CDF_RANGE_MIN ? "min" : "zero";
@@ -104,6 +119,11 @@ int swkdd_cdf_range_from_name(const char *name, swkdd_cdf_range *out)
 const char *swkdd_variant_name(swkdd_variant v)
 {
     return (unsigned)v < SWKDD_VARIANT_COUNT ? variant_names[v] : "unknown";
+}
+
+int swkdd_variant_is_comparable(swkdd_variant v)
+{
+    return v == SWKDD_VARIANT_SWKDD || v == SWKDD_VARIANT_SPECTRUM;
 }
 
 int swkdd_variant_from_name(const char *name, swkdd_variant *out)

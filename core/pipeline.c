@@ -1,8 +1,9 @@
 /*
  * pipeline.c — swkdd_describe: mesh in, descriptor out, each stage timed.
  *
- * clean -> simplify to the vertex budget -> scale to area 1 -> Laplacian -> eigenpairs
- * -> WKS weights -> samples and measure -> wkdd vectors. The caller's mesh is never
+ * clean -> simplify to the vertex budget -> glue the pieces -> scale to area 1 ->
+ * Laplacian (with the glue's bridges) -> eigenpairs -> WKS weights -> samples and
+ * measure -> wkdd vectors, and the spectrum from the eigenvalues. The caller's mesh is never
  * modified; all work happens on a copy.
  */
 #include "descriptor_stages.h"
@@ -11,9 +12,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Cleaning and the vertex budget; fills the stats and the two timings. */
+/* Cleaning, the vertex budget and (components = glued) the gluing of the pieces; fills
+ * the stats and the two timings, and hands back the bridges between the glued pieces. */
 static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *st,
-                        swkdd_timings *t, swkdd_error *e)
+                        swkdd_timings *t, swkdd_bridges *glue, swkdd_error *e)
 {
     double t0 = swkdd_now_ms();
     if (swkdd_mesh_clean(m, p->components, st, e) < 0)
@@ -29,6 +31,9 @@ static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *
             return -1;
         st->simplified = 1;
     }
+    if (p->components == SWKDD_COMPONENTS_GLUED &&
+        (glue->count = swkdd_mesh_glue(m, &glue->pairs, st, e)) < 0)
+        return -1;
     t->simplify_ms = swkdd_now_ms() - t1;
     st->vertices = m->nv;
     st->faces = m->nf;
@@ -43,8 +48,10 @@ static void scale_to_unit_area(swkdd_mesh *m)
         m->xyz[i] *= s;
 }
 
-/* Eigenpairs through the descriptor vectors, on a cleaned area-1 mesh. */
-static int spectral_descriptor(const swkdd_mesh *m, swkdd_descriptor *d, swkdd_error *e)
+/* Eigenpairs through the descriptor vectors, on a cleaned area-1 mesh whose glued pieces
+ * are joined by `glue`'s bridges. */
+static int spectral_descriptor(const swkdd_mesh *m, const swkdd_bridges *glue,
+                               swkdd_descriptor *d, swkdd_error *e)
 {
     const swkdd_params *p = &d->params;
     int n = (int)m->nv, k = p->k;
@@ -65,7 +72,9 @@ static int spectral_descriptor(const swkdd_mesh *m, swkdd_descriptor *d, swkdd_e
         goto done;
     }
     double t0 = swkdd_now_ms();
-    if (swkdd_laplacian_build(m, p->laplacian, &L, mass, e) < 0)
+    if (swkdd_laplacian_build(m, p->laplacian, &L, mass, e) < 0 ||
+        (glue->count > 0 &&
+         swkdd_laplacian_add_bridges(&L, glue->pairs, glue->count, SWKDD_GLUE_WEIGHT, e) < 0))
         goto done;
     double t1 = swkdd_now_ms();
     if (swkdd_eigs(&L, mass, k, d->eigenvalues, evecs, NULL, e) < 0)
@@ -87,7 +96,8 @@ static int spectral_descriptor(const swkdd_mesh *m, swkdd_descriptor *d, swkdd_e
             psi[(size_t)a * kept + i] =
                 sqrt(w[i]) * evecs[(size_t)(first + i) * n + samples[a]];
     if (swkdd_wkdd_vectors(psi, ms, kept, mu, p->bins, p->cdf_range, d->vec[SWKDD_VARIANT_SWKDD],
-                           d->vec[SWKDD_VARIANT_CDF], d->vec[SWKDD_VARIANT_SVD], e) < 0)
+                           d->vec[SWKDD_VARIANT_CDF], d->vec[SWKDD_VARIANT_SVD], e) < 0 ||
+        swkdd_spectrum_vector(d->eigenvalues, k, p->bins, d->vec[SWKDD_VARIANT_SPECTRUM], e) < 0)
         goto done;
     d->timings.laplacian_ms = t1 - t0;
     d->timings.eigs_ms = t2 - t1;
@@ -122,19 +132,22 @@ swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *par
         return NULL;
     swkdd_descriptor *d = swkdd_descriptor_alloc(params, params->k, params->bins);
     swkdd_mesh *m = swkdd_mesh_copy(mesh);
+    swkdd_bridges glue = {NULL, 0};
     if (!d || !m) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         goto fail;
     }
-    if (prepare_mesh(m, params, &d->stats, &d->timings, e) < 0)
+    if (prepare_mesh(m, params, &d->stats, &d->timings, &glue, e) < 0)
         goto fail;
     scale_to_unit_area(m);
-    if (spectral_descriptor(m, d, e) < 0)
+    if (spectral_descriptor(m, &glue, d, e) < 0)
         goto fail;
+    free(glue.pairs);
     swkdd_mesh_free(m);
     d->timings.total_ms = swkdd_now_ms() - start;
     return d;
 fail:
+    free(glue.pairs);
     swkdd_mesh_free(m);
     swkdd_descriptor_free(d);
     return NULL;

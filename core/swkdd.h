@@ -27,7 +27,8 @@ extern "C" {
 
 /* Bumped whenever a change alters descriptor values: descriptors of different versions
  * are never compared. */
-#define SWKDD_FORMAT_VERSION 1
+/* 2: the spectrum variant (session 5) is part of every descriptor. */
+#define SWKDD_FORMAT_VERSION 2
 
 /* ---------------------------------------------------------------------------------
  * Errors
@@ -124,8 +125,15 @@ int swkdd_mesh_write(const swkdd_mesh *mesh, swkdd_format format, swkdd_encoding
  * ------------------------------------------------------------------------------- */
 typedef enum {
     SWKDD_COMPONENTS_LARGEST = 0, /* keep the component with the largest area */
-    SWKDD_COMPONENTS_ALL = 1
+    SWKDD_COMPONENTS_ALL = 1,
+    /* The default: the pieces in contact with the largest one (within two median edge
+     * lengths, directly or through others) are described together, bridged into one
+     * surface; loose pieces are dropped (core/glue.c). swkdd_mesh_clean keeps every
+     * piece in this mode; the pipeline glues after the vertex budget. */
+    SWKDD_COMPONENTS_GLUED = 2
 } swkdd_components;
+const char *swkdd_components_name(swkdd_components mode); /* "largest", "all", "glued" */
+int swkdd_components_from_name(const char *name, swkdd_components *out);
 
 typedef struct {
     size_t vertices_read;        /* vertex records in the file */
@@ -203,14 +211,37 @@ int swkdd_cdf_range_from_name(const char *name, swkdd_cdf_range *out);
 /* ---------------------------------------------------------------------------------
  * Descriptors
  * ------------------------------------------------------------------------------- */
+/* The rankings a descriptor offers. SWKDD, wkdd_cdf and wkdd_svd are SPEC §7. SPECTRUM
+ * is the normalised Laplace-Beltrami spectrum (ShapeDNA-style: the log of the non-zero
+ * eigenvalues of the area-1 surface, resampled to `bins` points, z-scored, times
+ * SWKDD_SPECTRUM_SCALE); it ranks by shape far more reliably than the distance
+ * distribution on damaged, cut and resampled skulls (docs/method.md "The default
+ * ranking", `make bench-accuracy`), so it is the default. */
 typedef enum {
     SWKDD_VARIANT_SWKDD = 0,
-    SWKDD_VARIANT_CDF = 1,  /* wkdd_cdf */
-    SWKDD_VARIANT_SVD = 2   /* wkdd_svd */
+    SWKDD_VARIANT_CDF = 1,      /* wkdd_cdf */
+    SWKDD_VARIANT_SVD = 2,      /* wkdd_svd */
+    SWKDD_VARIANT_SPECTRUM = 3  /* the normalised spectrum: the default ranking */
 } swkdd_variant;
-#define SWKDD_VARIANT_COUNT 3
-const char *swkdd_variant_name(swkdd_variant v); /* "swkdd", "wkdd_cdf", "wkdd_svd" */
+#define SWKDD_VARIANT_COUNT 4
+#define SWKDD_VARIANT_DEFAULT SWKDD_VARIANT_SPECTRUM
+/* The z-scored log spectrum is multiplied by this so that exp(-d) spreads like SWKDD's:
+ * without it the median different-skull pair of the benchmark gallery has d = 0.032
+ * (similarity 0.97); with it d = 0.63 (0.53). A fixed constant of the format. */
+#define SWKDD_SPECTRUM_SCALE 20.0
+/* "swkdd", "wkdd_cdf", "wkdd_svd", "spectrum" */
+const char *swkdd_variant_name(swkdd_variant v);
 int swkdd_variant_from_name(const char *name, swkdd_variant *out);
+/* 1 if the variant's stored vector is already the one distances are taken on (SWKDD and
+ * spectrum), 0 if it is z-scored first (wkdd_cdf, wkdd_svd). */
+int swkdd_variant_is_comparable(swkdd_variant v);
+
+/* The spectrum variant's vector from a descriptor's k eigenvalues (ascending, zero modes
+ * included), written to out (bins): what every descriptor of format 2 holds, and how a
+ * database of format 1 gains it on upgrade. Fails on fewer than 2 non-zero eigenvalues
+ * or on non-positive or descending ones. */
+int swkdd_spectrum_vector(const double *evals, int k, int bins, double *out,
+                          swkdd_error *error);
 
 /* Wall time of each stage in milliseconds. */
 typedef struct {
@@ -229,7 +260,8 @@ swkdd_descriptor *swkdd_describe_bytes(const void *data, size_t size, swkdd_form
                                        const swkdd_params *params, swkdd_error *error);
 
 /* Rebuilds a descriptor from stored parts (e.g. JSON or a database row); the arrays are
- * copied. `version` must equal SWKDD_FORMAT_VERSION. stats may be NULL. */
+ * copied. `version` must equal SWKDD_FORMAT_VERSION. stats may be NULL. The spectrum
+ * variant is not a part: it is recomputed from the eigenvalues. */
 swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int version,
                                               const double *eigenvalues, int k,
                                               const double *swkdd, const double *wkdd_cdf,

@@ -25,7 +25,7 @@ static const char USAGE[] =
     "                    (API key from $SWKDD_API_KEY; $SWKDD_CA_CERT: CA file for https)\n"
     "  --db PATH         rank the records of a database directly\n"
     "  -k N, --k N       results (default 10)\n"
-    "  --variant V       swkdd (default), wkdd_cdf or wkdd_svd\n"
+    "  --variant V       spectrum (default), swkdd, wkdd_cdf or wkdd_svd\n"
     "  --json            print the JSON answer instead of the table\n";
 
 static const char *text_or_dash(const json_t *v)
@@ -114,14 +114,16 @@ static int via_db(const char *db, const char *file, const char *bytes, size_t si
         index_filter f;
         index_filter_init(&f);
         swkdd_descriptor_comparable(d, v, q);
-        if (skull_index_search(registry_index(g), v, q, k, NAN, &f, hits, &n, NULL, &e) < 0) {
+        index_search_stats st = {0};
+        if (skull_index_search(registry_index(g), v, q, k, NAN, &f, hits, &n, &st, &e) < 0) {
             fprintf(stderr, "swkdd: %s\n", e.text);
             rc = EXIT_FAIL;
         }
         cli_print_warnings(file, d);
         json_t *results = json_array();
         for (int i = 0; i < n; i++)
-            json_array_append_new(results, index_hit_json(&hits[i], i + 1, registry_params(g)));
+            json_array_append_new(results, index_hit_json(&hits[i], i + 1, st.rows, v,
+                                                          registry_params(g)));
         *out = json_pack("{s:o, s:s, s:i}", "results", results, "variant", swkdd_variant_name(v), "k", k);
         index_hits_free(hits, n);
     }
@@ -134,7 +136,7 @@ static int via_db(const char *db, const char *file, const char *bytes, size_t si
 
 int cmd_search(int argc, char **argv)
 {
-    const char *server = NULL, *db = NULL, *variant = "swkdd";
+    const char *server = NULL, *db = NULL, *variant = "spectrum";
     int k = 10, as_json = 0;
     cli_option opts[] = {{"server", OPT_STRING, &server, 0, 0}, {"db", OPT_STRING, &db, 0, 0},
                          {"k", OPT_INT, &k, 1, 100000}, {"variant", OPT_STRING, &variant, 0, 0},
@@ -148,12 +150,12 @@ int cmd_search(int argc, char **argv)
     for (int i = 0; i < argc; i++) /* -k N is the documented short form */
         args[i] = !strcmp(argv[i], "-k") ? (char *)"--k" : argv[i];
     int npos = 0, rc = cli_parse(argc, args, opts, pos, &npos, USAGE);
-    swkdd_variant v = SWKDD_VARIANT_SWKDD;
+    swkdd_variant v = SWKDD_VARIANT_DEFAULT;
     if (rc == 0 && (npos != 1 || !!server == !!db)) {
         fprintf(stderr, "swkdd search: give one MESH and exactly one of --server, --db\n%s", USAGE);
         rc = EXIT_USAGE;
     } else if (rc == 0 && swkdd_variant_from_name(variant, &v) < 0) {
-        fprintf(stderr, "swkdd search: --variant '%s': swkdd, wkdd_cdf or wkdd_svd\n", variant);
+        fprintf(stderr, "swkdd search: --variant '%s': spectrum, swkdd, wkdd_cdf or wkdd_svd\n", variant);
         rc = EXIT_USAGE;
     }
     size_t size = 0;

@@ -244,7 +244,7 @@ void index_zscore2(double *x, double *y, int n)
 void index_comparable(swkdd_variant v, const double *raw, int bins, double *out)
 {
     memcpy(out, raw, (size_t)bins * sizeof *out);
-    if (v != SWKDD_VARIANT_SWKDD) /* as swkdd_descriptor_comparable */
+    if (!swkdd_variant_is_comparable(v)) /* as swkdd_descriptor_comparable */
         index_zscore(out, bins);
 }
 

@@ -91,7 +91,8 @@ static int add(index_batch *b, int64_t pk, const char *id, const skull_meta *met
         else
             memcpy(x[v], src[v], (size_t)ix->bins * sizeof *x[v]);
     }
-    /* as swkdd_descriptor_comparable: SWKDD as is, the other two z-scored */
+    /* as swkdd_descriptor_comparable: SWKDD and the spectrum as they are, the other two
+     * z-scored */
     index_zscore2(x[SWKDD_VARIANT_CDF], x[SWKDD_VARIANT_SVD], ix->bins);
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
         double total = 0.0;
@@ -112,7 +113,9 @@ static int add(index_batch *b, int64_t pk, const char *id, const skull_meta *met
 int index_batch_add(index_batch *b, int64_t pk, const char *id, const skull_meta *meta,
                     size_t vertices, const double *raw[SWKDD_VARIANT_COUNT], swkdd_error *e)
 {
-    const void *src[SWKDD_VARIANT_COUNT] = {raw[0], raw[1], raw[2]};
+    const void *src[SWKDD_VARIANT_COUNT];
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        src[v] = raw[v];
     return add(b, pk, id, meta, vertices, src, 0, e);
 }
 

@@ -11,6 +11,7 @@
 #include "registry.h"
 
 #include <pthread.h>
+#include <stdio.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,6 +27,31 @@ struct registry {
     int version;
 };
 
+/* Format 1 -> 2: every record gains its spectrum (store_upgrade.c) and the database's
+ * parameters then say format 2, in one transaction: a crash leaves format 1 whole. */
+static int upgrade_from_format_1(registry *g, store_conn *w, swkdd_error *e)
+{
+    if (store_begin(w, e) < 0)
+        return -1;
+    int64_t rows = store_spectrum_backfill(w, g->params.bins, e);
+    json_t *j = rows < 0 ? NULL : params_to_json_obj(&g->params, SWKDD_FORMAT_VERSION);
+    char *text = j ? json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
+    json_decref(j);
+    int rc = rows < 0 ? -1
+             : !text  ? swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory")
+                      : store_meta_set(w, "params", text, e);
+    free(text);
+    if (rc == 0 && store_commit(w, e) == 0) {
+        fprintf(stderr, "swkdd: upgraded the database from descriptor format 1 to %d: "
+                        "%lld records gained the spectrum ranking\n",
+                SWKDD_FORMAT_VERSION, (long long)rows);
+        g->version = SWKDD_FORMAT_VERSION;
+        return 0;
+    }
+    store_exec(w, "ROLLBACK", NULL);
+    return -1;
+}
+
 static int establish_params(registry *g, const swkdd_params *want, swkdd_error *e)
 {
     store_conn *w = store_writer_lock(g->st);
@@ -36,6 +62,8 @@ static int establish_params(registry *g, const swkdd_params *want, swkdd_error *
         rc = j ? params_from_json_obj(j, &g->params, &g->version, e)
                : swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters are not JSON");
         json_decref(j);
+        if (rc == 0 && g->version == 1 && SWKDD_FORMAT_VERSION == 2)
+            rc = upgrade_from_format_1(g, w, e);
         if (rc == 0 && g->version != SWKDD_FORMAT_VERSION)
             rc = swkdd_error_set(e, SWKDD_ERR_MISMATCH,
                                  "the database holds descriptor format version %d, this build "

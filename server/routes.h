@@ -61,7 +61,10 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
 /* One result row as the API gives it: rank, id, similarity, distance, the metadata but
  * notes, and the warnings of the record (from the vertex count the index keeps and the
  * database's parameters p). Shared with `swkdd search --db`. */
-json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p);
+/* One result row: rank, id, similarity, distance, its percentile among the `enrolled`
+ * skulls, the calibration of its similarity (calibration.h), metadata, warnings. */
+json_t *index_hit_json(const index_hit *h, int rank, size_t enrolled, swkdd_variant v,
+                       const swkdd_params *p);
 /* An enrolled record's warnings from what the index keeps ([] when the id is gone). */
 json_t *index_record_warnings(server *s, const char *id);
 

@@ -1,5 +1,5 @@
 /*
- * routes_compare.c — POST /v1/compare: two skulls, similarity for all three variants.
+ * routes_compare.c — POST /v1/compare: two skulls, similarity for every variant.
  *
  * Each side is an enrolled id (JSON {"a": id, "b": id}, or a form field) or a mesh (a
  * form file part named "a" / "b", computed on the pool). Enrolled ids use the index's
@@ -14,6 +14,7 @@
 
 #include "apperr.h"
 #include "audit.h"
+#include "calibration.h"
 #include "descriptor_json.h"
 #include "internal.h"
 #include "json_build.h"
@@ -107,7 +108,9 @@ static void answer(server *s, http_request *r, side sides[2])
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
         double d = swkdd_vector_distance(sides[0].vec[v], sides[1].vec[v], bins);
         jb_set(variants, swkdd_variant_name(v),
-               json_pack("{s:f, s:f}", "distance", d, "similarity", exp(-d)), &bad);
+               json_pack("{s:f, s:f, s:o}", "distance", d, "similarity", exp(-d),
+                         "calibration", calibration_json(v, exp(-d))),
+               &bad);
     }
     variants = jb_done(variants, bad); /* NULL fails the pack: 503 out_of_memory */
     http_json(r, 200, json_pack("{s:O, s:O, s:o, s:f}", "a", sides[0].about, "b",

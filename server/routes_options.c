@@ -12,6 +12,7 @@
 #include "apperr.h"
 #include "descriptor_json.h"
 #include "json_build.h"
+#include "calibration.h"
 #include "internal.h"
 
 const char *const SEARCH_QUERY_KEYS[] = {"k", "variant", "min_similarity", "sex", "tag",
@@ -22,7 +23,7 @@ void search_options_init(search_options *o)
 {
     memset(o, 0, sizeof *o);
     o->k = 10;
-    o->variant = SWKDD_VARIANT_SWKDD;
+    o->variant = SWKDD_VARIANT_DEFAULT;
     index_filter_init(&o->filter);
 }
 
@@ -63,7 +64,7 @@ int search_option_text(search_options *o, const char *key, const char *v, int ma
     if (!strcmp(key, "variant")) {
         if (swkdd_variant_from_name(v, &o->variant) < 0)
             return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                   "variant=%.40s: not one of swkdd, wkdd_cdf, wkdd_svd", v);
+                                   "variant=%.40s: not one of spectrum, swkdd, wkdd_cdf, wkdd_svd", v);
         return 1;
     }
     if (!strcmp(key, "min_similarity"))
@@ -114,11 +115,17 @@ int search_option_json(search_options *o, const char *key, const json_t *v, int 
     return search_option_text(o, key, text, max_k, e);
 }
 
-json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p)
+json_t *index_hit_json(const index_hit *h, int rank, size_t enrolled, swkdd_variant v,
+                       const swkdd_params *p)
 {
     json_t *o = json_pack("{s:i, s:s, s:f, s:f}", "rank", rank, "id", h->id, "similarity",
                           h->similarity, "distance", h->distance);
     int bad = 0;
+    /* The share of the enrolled skulls that rank below this one, in percent. */
+    double below = enrolled > 0 ? 100.0 * (double)(enrolled - (size_t)rank) / (double)enrolled
+                                : 0.0;
+    jb_set(o, "percentile", json_real(below < 0 ? 0 : below), &bad);
+    jb_set(o, "calibration", calibration_json(v, h->similarity), &bad);
     meta_to_json(&h->meta, o, 1, &bad);
     json_object_del(o, "notes"); /* free text stays out of result lists */
     jb_set(o, "warnings", warnings_of_counts(h->vertices, p->samples), &bad);
@@ -152,7 +159,9 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
     json_t *results = json_array();
     int bad = 0; /* a ranking with a row missing would mislead: all of it or an error */
     for (int i = 0; i < n; i++)
-        jb_append(results, index_hit_json(&hits[i], i + 1, registry_params(s->reg)), &bad);
+        jb_append(results,
+                  index_hit_json(&hits[i], i + 1, st.rows, o->variant, registry_params(s->reg)),
+                  &bad);
     index_hits_free(hits, n);
     free(hits);
     if (!(results = jb_done(results, bad))) {

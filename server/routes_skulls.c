@@ -150,7 +150,7 @@ static void enrol_run(void *arg)
 }
 
 static const char *const DESCRIPTOR_KEYS[] = {"file", "format", "mesh", "params", "eigenvalues",
-                                              "swkdd", "wkdd_cdf", "wkdd_svd", "timings_ms",
+                                              "swkdd", "wkdd_cdf", "wkdd_svd", "spectrum", "timings_ms",
                                               "warnings", "metadata", NULL};
 
 static int known_key(const char *const *keys, const char *k)

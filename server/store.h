@@ -95,7 +95,7 @@ int store_skull_patch(store_conn *c, const char *id, const skull_meta *patch,
 /* 1 deleted (with vectors and original), 0 no such id. Inside a transaction. */
 int store_skull_delete(store_conn *c, const char *id, swkdd_error *e);
 
-/* Every record's index data in pk order: the three raw vectors (bins little-endian
+/* Every record's index data in pk order: the four raw vectors (bins little-endian
  * doubles each, straight from SQLite's row buffer, so not necessarily aligned: copy them
  * with doubles_from_le), the metadata the search filters use, and the vertex count its
  * stats give (0 when they give none; the results' warnings). Returns the number of rows
@@ -107,6 +107,12 @@ int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error
 /* The same for the records with lo <= pk < hi (parallel loading). */
 int64_t store_skull_scan_range(store_conn *c, int64_t lo, int64_t hi, store_scan_fn fn,
                                void *ctx, swkdd_error *e);
+
+/* The upgrade from descriptor format 1: fills skull_vectors.spectrum, wherever it is
+ * NULL, from the record's eigenvalues (swkdd_spectrum_vector). Inside the caller's
+ * transaction; returns the number of rows filled or -1 (a row whose eigenvalues cannot
+ * give a spectrum fails the upgrade, naming the record). */
+int64_t store_spectrum_backfill(store_conn *c, int bins, swkdd_error *e);
 
 /* ---- internals shared by the store_*.c files ------------------------------------- */
 typedef struct sqlite3_stmt sqlite3_stmt;

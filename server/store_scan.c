@@ -77,7 +77,7 @@ int64_t store_skull_scan_range(store_conn *c, int64_t lo, int64_t hi, store_scan
     if (!meta)
         return -1;
     sqlite3_stmt *vec = store_stmt(c, SLOT_SCAN_VEC,
-                                   "SELECT skull, bins, swkdd, wkdd_cdf, wkdd_svd FROM skull_vectors "
+                                   "SELECT skull, bins, swkdd, wkdd_cdf, wkdd_svd, spectrum FROM skull_vectors "
                                    "WHERE skull >= ?1 AND skull < ?2 ORDER BY skull", e);
     if (!vec || store_exec(c, "BEGIN", e) < 0)
         return -1;

@@ -51,12 +51,12 @@ static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, 
 {
     int bins = swkdd_descriptor_bins(d), k = 0;
     const double *ev = swkdd_descriptor_eigenvalues(d, &k);
-    unsigned char *buf = malloc(8 * (3 * (size_t)bins + (size_t)k));
+    unsigned char *buf = malloc(8 * (SWKDD_VARIANT_COUNT * (size_t)bins + (size_t)k));
     if (!buf)
         return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     sqlite3_stmt *st = store_stmt(c, SLOT_INSERT_VEC,
                                   "INSERT INTO skull_vectors (skull, bins, swkdd, wkdd_cdf, "
-                                  "wkdd_svd) VALUES (?, ?, ?, ?, ?)", e);
+                                  "wkdd_svd, spectrum) VALUES (?, ?, ?, ?, ?, ?)", e);
     int rc = -1;
     if (st) {
         sqlite3_bind_int64(st, 1, pk);
@@ -73,7 +73,7 @@ static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, 
                               "INSERT INTO skull_spectra (skull, eigenvalues) VALUES (?, ?)", e)
                  : NULL;
     if (st) {
-        unsigned char *p = buf + 24 * (size_t)bins;
+        unsigned char *p = buf + 8 * SWKDD_VARIANT_COUNT * (size_t)bins;
         doubles_to_le(ev, (size_t)k, p);
         sqlite3_bind_int64(st, 1, pk);
         sqlite3_bind_blob(st, 2, p, 8 * k, SQLITE_STATIC);

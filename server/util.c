@@ -57,7 +57,7 @@ json_t *params_to_json_obj(const swkdd_params *p, int version)
                      "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
                      "cdf_range", swkdd_cdf_range_name(p->cdf_range),
-                     "components", p->components == SWKDD_COMPONENTS_ALL ? "all" : "largest",
+                     "components", swkdd_components_name(p->components),
                      "max_vertices", (json_int_t)p->max_vertices);
 }
 
@@ -79,7 +79,8 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
     p->wks_variance = variance;
     p->samples = (int)samples;
     p->bins = (int)bins;
-    p->components = strcmp(comp, "all") ? SWKDD_COMPONENTS_LARGEST : SWKDD_COMPONENTS_ALL;
+    if (swkdd_components_from_name(comp, &p->components) < 0)
+        return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: components \"%s\"", comp);
     p->max_vertices = (size_t)max_vertices;
     *version = (int)v;
     if (swkdd_laplacian_from_name(lap, &p->laplacian) < 0)
@@ -138,7 +139,9 @@ void descriptor_sha256(const swkdd_descriptor *d, char hex[65])
     unsigned char buf[8 * 64], digest[32];
     sha256_ctx c;
     sha256_init(&c);
-    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+    /* The three stored vectors (SPEC §7), as format 1 hashed them: the spectrum is a
+     * function of the eigenvalues, and records enrolled before it keep their hash. */
+    for (int v = 0; v < SWKDD_VARIANT_SPECTRUM; v++) {
         const double *x = swkdd_descriptor_vector(d, (swkdd_variant)v);
         for (int j = 0; j < bins; j += 64) {
             size_t n = (size_t)(bins - j < 64 ? bins - j : 64);

@@ -54,8 +54,17 @@ static inline void synth_vectors(uint64_t *seed, int k, int bins, double *ev, do
     double sd = sqrt(var / bins);
     for (int j = 0; j < bins; j++)
         sw[j] = sd > 0 ? (sw[j] - mean) / sd : 0.0;
-    for (int i = 0; i < k; i++)
-        ev[i] = i == 0 ? 1e-12 : i * (10.0 + synth_uniform(seed));
+    for (int i = 0; i < k; i++) /* ascending, as an eigensolver gives them */
+        ev[i] = i == 0 ? 1e-12 : (i == 1 ? 0.0 : ev[i - 1]) + 10.0 + synth_uniform(seed);
+}
+
+/* The same plus the spectrum variant's vector (what a descriptor derives from ev). */
+static inline void synth_vectors4(uint64_t *seed, int k, int bins, double *ev,
+                                  double *raw[SWKDD_VARIANT_COUNT])
+{
+    synth_vectors(seed, k, bins, ev, raw[SWKDD_VARIANT_SWKDD], raw[SWKDD_VARIANT_CDF],
+                  raw[SWKDD_VARIANT_SVD]);
+    swkdd_spectrum_vector(ev, k, bins, raw[SWKDD_VARIANT_SPECTRUM], NULL);
 }
 
 /* A descriptor with the default parameters. */

@@ -300,7 +300,8 @@ static void test_json_codec(void)
     CHECK(c && !memcmp(swkdd_descriptor_vector(a, 0), swkdd_descriptor_vector(c, 0),
                        64 * sizeof(double)),
           "17-digit text round trip is bit-identical");
-    CHECK(accepts_edited(text, "\"version\": 1", "\"version\": 2") == 0, "version 2 rejected");
+    CHECK(accepts_edited(text, "\"version\": 2", "\"version\": 3") == 0, "version 3 rejected");
+    CHECK(accepts_edited(text, "\"version\": 2", "\"version\": 1") == 0, "version 1 rejected");
     CHECK(accepts_edited(text, "\"bins\": 64", "\"bins\": 63") == 0, "length mismatch rejected");
     CHECK(accepts_edited(text, "\"laplacian\": \"cotan\"", "\"laplacian\": \"x\"") == 0,
           "unknown laplacian rejected");

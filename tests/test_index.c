@@ -21,7 +21,7 @@
 
 typedef struct {
     char id[SKULL_ID_SIZE];
-    double raw[3][BINS];
+    double raw[SWKDD_VARIANT_COUNT][BINS];
     int alive;
     const char *sex;
     int tagged;
@@ -115,6 +115,14 @@ static void check_vertices(skull_index *ix, const char *what)
     CHECK(ok, "%s: vertex counts follow their rows (lookups and hits)", what);
 }
 
+static void synth_row(uint64_t *seed, double *ev, int i)
+{
+    double *raw[SWKDD_VARIANT_COUNT];
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        raw[v] = rows[i].raw[v];
+    synth_vectors4(seed, 100, BINS, ev, raw);
+}
+
 static void put(skull_index *ix, int i)
 {
     skull_meta m;
@@ -123,7 +131,8 @@ static void put(skull_index *ix, int i)
     meta_set_text(&m, "sex", rows[i].sex, &e);
     if (rows[i].tagged)
         meta_set_text(&m, "tags", "museum,x", &e);
-    const double *raw[3] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]};
+    const double *raw[SWKDD_VARIANT_COUNT] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2],
+                                              rows[i].raw[3]};
     CHECK(skull_index_put(ix, i + 1, rows[i].id, &m, VERTICES(i), raw, &e) == 0, "put: %s",
           e.text);
     meta_free(&m);
@@ -167,7 +176,7 @@ int main(void)
         if (i % 10 == 9) /* exact duplicates of the previous row: ties */
             memcpy(rows[i].raw, rows[i - 1].raw, sizeof rows[i].raw);
         else
-            synth_vectors(&seed, 100, BINS, ev, rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]);
+            synth_row(&seed, ev, i);
         rows[i].alive = 1;
         rows[i].sex = i % 3 == 0 ? "female" : i % 3 == 1 ? "male" : "unknown";
         rows[i].tagged = i % 4 == 0;
@@ -180,7 +189,7 @@ int main(void)
     for (int i = 0; i < N; i++)
         put(ix, i);
     CHECK(skull_index_count(ix) == N, "count %zu", skull_index_count(ix));
-    for (int v = 0; v < 3; v++)
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         for (int qi = 0; qi < 40; qi += 3) {
             compare(ix, v, qi * 71 % N, 10, NULL, 0, INFINITY, "plain");
             compare(ix, v, qi * 71 % N, 1, NULL, 0, INFINITY, "k=1");
@@ -201,7 +210,7 @@ int main(void)
     for (int i = 1; i < N; i += 50) {
         if (!rows[i].alive)
             continue;
-        synth_vectors(&seed, 100, BINS, ev, rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]);
+        synth_row(&seed, ev, i);
         put(ix, i);
     }
     CHECK(skull_index_count(ix) == N - (N + 2) / 3, "count after removals %zu", skull_index_count(ix));
@@ -252,7 +261,8 @@ int main(void)
         meta_set_text(&m, "sex", rows[i].sex, &e);
         if (rows[i].tagged)
             meta_set_text(&m, "tags", "museum,x", &e);
-        const double *raw[3] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2]};
+        const double *raw[SWKDD_VARIANT_COUNT] = {rows[i].raw[0], rows[i].raw[1], rows[i].raw[2],
+                                              rows[i].raw[3]};
         CHECK(index_batch_add(b, i + 1, rows[i].id, &m, VERTICES(i), raw, &e) == 0,
               "batch add: %s", e.text);
         meta_free(&m);

@@ -136,7 +136,8 @@ static int insert(store *s, skull_new *r, char existing[SKULL_ID_SIZE], swkdd_er
 
 /* Counts the rows that come with their vectors and the stats' vertex count (42). */
 static int scan_count(void *ctx, int64_t pk, const char *id, const skull_meta *m,
-                      size_t vertices, const void *v[3], int bins, swkdd_error *e)
+                      size_t vertices, const void *v[SWKDD_VARIANT_COUNT], int bins,
+                      swkdd_error *e)
 {
     (void)pk; (void)id; (void)m; (void)e;
     int *n = ctx;
@@ -322,6 +323,92 @@ static void test_legacy_params(void)
     registry_close(g);
 }
 
+static long long db_count(const char *file, const char *sql)
+{
+    char keep[256];
+    snprintf(keep, sizeof keep, "%s", path);
+    snprintf(path, sizeof path, "%s", file);
+    long long n = sql_count(sql);
+    snprintf(path, sizeof path, "%s", keep);
+    return n;
+}
+
+static int db_exec(const char *file, const char *sql)
+{
+    sqlite3 *db;
+    int rc = sqlite3_open(file, &db) == SQLITE_OK ? sqlite3_exec(db, sql, NULL, NULL, NULL) : -1;
+    sqlite3_close(db);
+    return rc;
+}
+
+/* A database of descriptor format 1 (records without the spectrum, parameters saying
+ * version 1, as 004_spectrum.sql leaves one) opens upgraded: every row gains exactly the
+ * spectrum its eigenvalues give and the parameters say format 2; a row whose eigenvalues
+ * cannot give one fails the upgrade by name and leaves the database at format 1. */
+static void test_format_upgrade(void)
+{
+    char file[300];
+    snprintf(file, sizeof file, "%s/upgrade.db", dir);
+    swkdd_error e = {0};
+    registry *g = registry_open(file, STORE_CREATE, NULL, &e);
+    uint64_t seed = 5;
+    for (int i = 0; g && i < 3; i++) {
+        swkdd_descriptor *d = synth_descriptor(&seed);
+        skull_new r;
+        fill_new(&r, d, NULL, "old", NULL, NULL);
+        r.source = "descriptor";
+        char existing[SKULL_ID_SIZE];
+        CHECK(insert(registry_store(g), &r, existing, &e) == 0, "insert: %s", e.text);
+        meta_free(&r.meta);
+        json_decref(r.stats);
+        swkdd_descriptor_free(d);
+    }
+    registry_close(g);
+    const char *to_v1 = "UPDATE skull_vectors SET spectrum = NULL; UPDATE meta SET value = "
+                        "json_set(value, '$.version', 1) WHERE key = 'params'";
+    CHECK(db_exec(file, to_v1) == SQLITE_OK, "made format 1");
+    CHECK(db_exec(file, "UPDATE skull_spectra SET eigenvalues = zeroblob(800) WHERE skull = "
+                        "(SELECT min(skull) FROM skull_spectra)") == SQLITE_OK,
+          "one record's eigenvalues broken");
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(!g && strstr(e.text, "pk 1") && strstr(e.text, "spectrum"),
+          "a broken row fails the upgrade by name: %s", e.text);
+    registry_close(g);
+    CHECK(db_count(file, "SELECT count(*) FROM skull_vectors WHERE spectrum IS NULL") == 3 &&
+              db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
+                             "'params'") == 1,
+          "the failed upgrade changed nothing");
+    CHECK(db_exec(file, "PRAGMA foreign_keys = ON; DELETE FROM skulls WHERE pk = 1") == SQLITE_OK,
+          "broken row removed");
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g != NULL, "format 1 opens upgraded: %s", e.text);
+    CHECK(db_count(file, "SELECT count(*) FROM skull_vectors WHERE spectrum IS NULL") == 0 &&
+              db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
+                             "'params'") == 2,
+          "every row has its spectrum and the parameters say format 2");
+    CHECK(g && registry_load(g, &e) == 2, "the upgraded records load: %s", e.text);
+    sqlite3 *db;
+    sqlite3_stmt *st;
+    int same = 0, rows = 0;
+    if (sqlite3_open(file, &db) == SQLITE_OK &&
+        sqlite3_prepare_v2(db, "SELECT v.spectrum, s.eigenvalues FROM skull_vectors v JOIN "
+                               "skull_spectra s ON s.skull = v.skull", -1, &st, NULL) == SQLITE_OK) {
+        while (sqlite3_step(st) == SQLITE_ROW) {
+            double ev[100], want[64], got[64];
+            doubles_from_le(sqlite3_column_blob(st, 1), 100, ev);
+            doubles_from_le(sqlite3_column_blob(st, 0), 64, got);
+            rows++;
+            same += swkdd_spectrum_vector(ev, 100, 64, want, NULL) == 0 &&
+                    !memcmp(want, got, sizeof want);
+        }
+        sqlite3_finalize(st);
+    }
+    sqlite3_close(db);
+    CHECK(rows == 2 && same == 2, "stored spectra are exactly the eigenvalues' (%d of %d)", same,
+          rows);
+    registry_close(g);
+}
+
 int main(void)
 {
     if (!mkdtemp(dir))
@@ -331,6 +418,7 @@ int main(void)
     test_meta();
     test_store();
     test_legacy_params();
+    test_format_upgrade();
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)

@@ -1,0 +1,226 @@
+/*
+ * glue.c — describing a skull in pieces as one surface (components = glued, the default).
+ *
+ * Segmented and printed skulls come in pieces: myohub_skull.stl is 33 bones whose
+ * largest holds 16 % of the area, strixman_skull.obj has its mandible apart, openforge
+ * e has teeth and a jaw split off by small gaps. Describing the largest piece alone
+ * describes a different shape. Pieces that touch are glued instead: two pieces are in
+ * contact where a vertex of one lies within a gap g of the other, g = SWKDD_GLUE_GAP
+ * times the median edge length (the sampling the mesh itself resolves, so the rule does
+ * not depend on units or resolution). The pieces in contact with the largest one,
+ * directly or through others, are kept; the rest (loose fragments, a far-away part) are
+ * dropped and reported in the stats like the largest-component rule reports them.
+ *
+ * Each contact becomes a bridge: an edge between the vertex and its nearest vertex of
+ * the other piece with the constant stiffness SWKDD_GLUE_WEIGHT, the cotangent weight
+ * of an edge between two equilateral triangles (cot 60° = 0.577, rounded to 0.5): a
+ * seam of bridges conducts like a strip of ordinary mesh, so the Laplacian sees one
+ * connected surface (one zero mode) and the eigenfunctions cross the seams. Mass is
+ * unchanged (the lumped vertex areas): bridges add no surface.
+ *
+ * Nearest neighbours come from FLANN's exact single k-d tree (no hand-written tree).
+ * Deterministic: contacts are sorted before use, so the bridge list does not depend on
+ * the tree's traversal order.
+ */
+#include "internal.h"
+#include "topology.h"
+
+#include <flann/flann.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { GLUE_MAX_NN = 32 };
+
+static uint32_t find_root(uint32_t *parent, uint32_t x)
+{
+    while (parent[x] != x) {
+        parent[x] = parent[parent[x]];
+        x = parent[x];
+    }
+    return x;
+}
+
+static int compare_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static int compare_pair(const void *a, const void *b)
+{
+    const uint32_t *x = a, *y = b;
+    return x[0] != y[0] ? (x[0] > y[0]) - (x[0] < y[0]) : (x[1] > y[1]) - (x[1] < y[1]);
+}
+
+/* Median length of the faces' edges (each interior edge counted twice: same median). */
+static double median_edge(const swkdd_mesh *m)
+{
+    size_t n = 3 * m->nf;
+    double *len = swkdd_alloc_array(n, sizeof *len);
+    if (!len)
+        return NAN;
+    for (size_t f = 0; f < m->nf; f++)
+        for (int c = 0; c < 3; c++) {
+            const double *p = m->xyz + 3 * (size_t)m->tri[3 * f + c];
+            const double *q = m->xyz + 3 * (size_t)m->tri[3 * f + (c + 1) % 3];
+            len[3 * f + c] = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                  (p[2] - q[2]) * (p[2] - q[2]));
+        }
+    qsort(len, n, sizeof *len, compare_double);
+    double med = len[n / 2];
+    free(len);
+    return med;
+}
+
+/* For every vertex, its nearest vertex of another piece within `gap` (pairs lo < hi,
+ * sorted, unique). Returns the count or -1. */
+static long find_contacts(const swkdd_mesh *m, const uint32_t *label, double gap,
+                          uint32_t **pairs_out, swkdd_error *e)
+{
+    struct FLANNParameters fp = DEFAULT_FLANN_PARAMETERS;
+    fp.algorithm = FLANN_INDEX_KDTREE_SINGLE;
+    fp.checks = FLANN_CHECKS_UNLIMITED;
+    fp.cores = 1;
+    fp.sorted = 1;
+    fp.log_level = FLANN_LOG_NONE;
+    float speedup;
+    uint32_t *pairs = swkdd_alloc_array(2 * m->nv, sizeof *pairs);
+    flann_index_t ix = pairs ? flann_build_index_double(m->xyz, (int)m->nv, 3, &speedup, &fp)
+                             : NULL;
+    if (!ix) {
+        free(pairs);
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for the pieces' k-d tree");
+    }
+    int idx[GLUE_MAX_NN];
+    double dist[GLUE_MAX_NN];
+    long n = 0;
+    for (size_t v = 0; v < m->nv; v++) {
+        int found = flann_radius_search_double(ix, m->xyz + 3 * v, idx, dist, GLUE_MAX_NN,
+                                               (float)(gap * gap), &fp);
+        for (int i = 0; i < found; i++) {
+            uint32_t u = (uint32_t)idx[i];
+            if (u < m->nv && label[u] != label[v]) {
+                pairs[2 * n] = v < u ? (uint32_t)v : u;
+                pairs[2 * n + 1] = v < u ? u : (uint32_t)v;
+                n++;
+                break;
+            }
+        }
+    }
+    flann_free_index_double(ix, &fp);
+    qsort(pairs, (size_t)n, 2 * sizeof *pairs, compare_pair);
+    long u = 0;
+    for (long i = 0; i < n; i++)
+        if (u == 0 || compare_pair(pairs + 2 * i, pairs + 2 * (u - 1))) {
+            pairs[2 * u] = pairs[2 * i];
+            pairs[2 * u + 1] = pairs[2 * i + 1];
+            u++;
+        }
+    *pairs_out = pairs;
+    return u;
+}
+
+/* Keeps the faces of the pieces whose root is `keep_root`, renumbering vertices; the
+ * bridges are renumbered with them (both ends are kept pieces). */
+static int keep_cluster(swkdd_mesh *m, const uint32_t *label, uint32_t *parent,
+                        uint32_t keep_root, uint32_t *pairs, long npairs, swkdd_error *e)
+{
+    uint32_t *map = swkdd_alloc_array(m->nv, sizeof *map);
+    if (!map)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
+    size_t nv = 0, nf = 0;
+    for (size_t v = 0; v < m->nv; v++) {
+        int kept = find_root(parent, label[v]) == keep_root;
+        map[v] = kept ? (uint32_t)nv : UINT32_MAX;
+        if (kept) {
+            memmove(m->xyz + 3 * nv, m->xyz + 3 * v, 3 * sizeof *m->xyz);
+            nv++;
+        }
+    }
+    for (size_t f = 0; f < m->nf; f++)
+        if (map[m->tri[3 * f]] != UINT32_MAX) {
+            for (int c = 0; c < 3; c++)
+                m->tri[3 * nf + (size_t)c] = map[m->tri[3 * f + (size_t)c]];
+            nf++;
+        }
+    for (long i = 0; i < 2 * npairs; i++)
+        pairs[i] = map[pairs[i]];
+    m->nv = nv;
+    m->nf = nf;
+    free(map);
+    return 0;
+}
+
+long swkdd_mesh_glue(swkdd_mesh *m, uint32_t **bridges, swkdd_mesh_stats *st, swkdd_error *e)
+{
+    *bridges = NULL;
+    size_t ncomp = 0;
+    uint32_t *label = swkdd_alloc_array(m->nv, sizeof *label);
+    uint32_t *parent = NULL, *pairs = NULL;
+    double *farea = swkdd_alloc_array(m->nf, sizeof *farea), *carea = NULL;
+    long rc = -1, npairs = 0;
+    if (!label || !farea) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
+        goto done;
+    }
+    if (swkdd_mesh_components(m, label, &ncomp, e) < 0)
+        goto done;
+    if (ncomp < 2) {
+        rc = 0;
+        goto done;
+    }
+    double total = swkdd_mesh_area(m, farea), gap = SWKDD_GLUE_GAP * median_edge(m);
+    parent = swkdd_alloc_array(ncomp, sizeof *parent);
+    carea = swkdd_calloc_array(ncomp, sizeof *carea);
+    if (!parent || !carea || !(gap >= 0.0)) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
+        goto done;
+    }
+    if ((npairs = find_contacts(m, label, gap, &pairs, e)) < 0)
+        goto done;
+    size_t largest = 0;
+    for (size_t f = 0; f < m->nf; f++)
+        carea[label[m->tri[3 * f]]] += farea[f];
+    for (size_t c = 0; c < ncomp; c++) {
+        parent[c] = (uint32_t)c;
+        if (carea[c] > carea[largest])
+            largest = c;
+    }
+    for (long i = 0; i < npairs; i++) {
+        uint32_t a = find_root(parent, label[pairs[2 * i]]);
+        uint32_t b = find_root(parent, label[pairs[2 * i + 1]]);
+        if (a != b)
+            parent[a > b ? a : b] = a > b ? b : a;
+    }
+    uint32_t root = find_root(parent, (uint32_t)largest);
+    double kept = 0.0;
+    size_t pieces = 0;
+    for (size_t c = 0; c < ncomp; c++)
+        if (find_root(parent, (uint32_t)c) == root) {
+            kept += carea[c];
+            pieces++;
+        }
+    long nb = 0; /* contacts between two kept pieces: all of them, as contacts join */
+    for (long i = 0; i < npairs; i++)
+        if (find_root(parent, label[pairs[2 * i]]) == root) {
+            pairs[2 * nb] = pairs[2 * i];
+            pairs[2 * nb + 1] = pairs[2 * i + 1];
+            nb++;
+        }
+    if (keep_cluster(m, label, parent, root, pairs, nb, e) < 0)
+        goto done;
+    st->components_kept = pieces;
+    st->kept_area_fraction *= total > 0.0 ? kept / total : 0.0;
+    st->area *= total > 0.0 ? kept / total : 0.0;
+    *bridges = pairs;
+    pairs = NULL;
+    rc = nb;
+done:
+    free(label);
+    free(parent);
+    free(pairs);
+    free(farea);
+    free(carea);
+    return rc;
+}
