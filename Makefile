@@ -31,7 +31,7 @@ APP_OBJ    := $(APP_SRC:%.c=$(B)/%.o)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
-.PHONY: all deps run test test-run test-sanitize bench bench-accuracy soak fuzz clean
+.PHONY: all deps run test test-run test-sanitize bench bench-accuracy calibrate soak fuzz clean
 
 all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
 
@@ -91,6 +91,13 @@ bench: deps all
 
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls
+
+# The calibration table the daemon embeds (server/calibration.h), from the benchmark's
+# genuine and impostor pairs; rebuilds the binary with it.
+calibrate: deps all
+	$(B)/bench/bench_accuracy data/skulls --quick --dump $(B)/bench-pairs.tsv
+	bench/calibrate.sh $(B)/bench-pairs.tsv > bench/calibration.tsv
+	$(MAKE) all
 
 # The load test (tests/soak.h) for SOAK_SECONDS (default 120), then the kill -9 fault test
 # with more rounds (FAULT_ROUNDS) than `make test` runs.

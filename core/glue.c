@@ -11,12 +11,16 @@
  * directly or through others, are kept; the rest (loose fragments, a far-away part) are
  * dropped and reported in the stats like the largest-component rule reports them.
  *
- * Each contact becomes a bridge: an edge between the vertex and its nearest vertex of
- * the other piece with the constant stiffness SWKDD_GLUE_WEIGHT, the cotangent weight
- * of an edge between two equilateral triangles (cot 60° = 0.577, rounded to 0.5): a
- * seam of bridges conducts like a strip of ordinary mesh, so the Laplacian sees one
- * connected surface (one zero mode) and the eigenfunctions cross the seams. Mass is
- * unchanged (the lumped vertex areas): bridges add no surface.
+ * A bridge joins two vertices of different pieces that are each other's nearest across
+ * the gap (mutual nearest neighbours: one row of bridges along a contact, as one row of
+ * mesh edges would cross it). Its stiffness is that of a strip of surface spanning the
+ * gap: a strip of width d and length h (the spacing of the bridges, the median edge
+ * length) has Dirichlet energy (du)^2 h / d, so the weight is h / d, capped at
+ * SWKDD_GLUE_MAX_WEIGHT for pieces whose seam vertices coincide (d = 0: the cap makes
+ * them one vertex to within 1 %). The Laplacian then sees one connected surface (one
+ * zero mode) and the eigenfunctions cross the seams; tests/test_glue.c checks that a
+ * sphere split into two hemispheres along a seam keeps its spectrum. Mass is unchanged
+ * (the lumped vertex areas): bridges add no surface.
  *
  * Nearest neighbours come from FLANN's exact single k-d tree (no hand-written tree).
  * Deterministic: contacts are sorted before use, so the bridge list does not depend on
@@ -85,7 +89,7 @@ static long find_contacts(const swkdd_mesh *m, const uint32_t *label, double gap
     fp.sorted = 1;
     fp.log_level = FLANN_LOG_NONE;
     float speedup;
-    uint32_t *pairs = swkdd_alloc_array(2 * m->nv, sizeof *pairs);
+    uint32_t *pairs = swkdd_alloc_array(2 * m->nv, sizeof *pairs); /* n <= nv / 2 pairs */
     flann_index_t ix = pairs ? flann_build_index_double(m->xyz, (int)m->nv, 3, &speedup, &fp)
                              : NULL;
     if (!ix) {
@@ -94,21 +98,27 @@ static long find_contacts(const swkdd_mesh *m, const uint32_t *label, double gap
     }
     int idx[GLUE_MAX_NN];
     double dist[GLUE_MAX_NN];
-    long n = 0;
+    uint32_t *near = pairs + m->nv; /* second half: each vertex's nearest other-piece vertex */
     for (size_t v = 0; v < m->nv; v++) {
         int found = flann_radius_search_double(ix, m->xyz + 3 * v, idx, dist, GLUE_MAX_NN,
                                                (float)(gap * gap), &fp);
-        for (int i = 0; i < found; i++) {
-            uint32_t u = (uint32_t)idx[i];
-            if (u < m->nv && label[u] != label[v]) {
-                pairs[2 * n] = v < u ? (uint32_t)v : u;
-                pairs[2 * n + 1] = v < u ? u : (uint32_t)v;
-                n++;
-                break;
-            }
-        }
+        near[v] = UINT32_MAX;
+        for (int i = 0; i < found && near[v] == UINT32_MAX; i++)
+            if ((size_t)idx[i] < m->nv && label[idx[i]] != label[v])
+                near[v] = (uint32_t)idx[i];
     }
     flann_free_index_double(ix, &fp);
+    /* Mutual nearest pairs only: one row of bridges along a contact, as one row of mesh
+     * edges would cross it (every vertex within the gap would stack several rows). */
+    long n = 0;
+    for (size_t v = 0; v < m->nv; v++) {
+        uint32_t u = near[v];
+        if (u != UINT32_MAX && u > v && near[u] == (uint32_t)v) {
+            pairs[2 * n] = (uint32_t)v;
+            pairs[2 * n + 1] = u;
+            n++;
+        }
+    }
     qsort(pairs, (size_t)n, 2 * sizeof *pairs, compare_pair);
     long u = 0;
     for (long i = 0; i < n; i++)
@@ -152,9 +162,34 @@ static int keep_cluster(swkdd_mesh *m, const uint32_t *label, uint32_t *parent,
     return 0;
 }
 
-long swkdd_mesh_glue(swkdd_mesh *m, uint32_t **bridges, swkdd_mesh_stats *st, swkdd_error *e)
+void swkdd_bridges_free(swkdd_bridges *b)
 {
-    *bridges = NULL;
+    free(b->pairs);
+    free(b->weight);
+    b->pairs = NULL;
+    b->weight = NULL;
+    b->count = 0;
+}
+
+/* Stiffness h / d of each bridge (see the file's top), capped. */
+static double *bridge_weights(const swkdd_mesh *m, const uint32_t *pairs, long n, double h)
+{
+    double *w = swkdd_alloc_array(n > 0 ? (size_t)n : 1, sizeof *w);
+    for (long i = 0; w && i < n; i++) {
+        const double *p = m->xyz + 3 * (size_t)pairs[2 * i], *q = m->xyz + 3 * (size_t)pairs[2 * i + 1];
+        double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                        (p[2] - q[2]) * (p[2] - q[2]));
+        w[i] = d * SWKDD_GLUE_MAX_WEIGHT > h ? h / d : SWKDD_GLUE_MAX_WEIGHT;
+    }
+    return w;
+}
+
+long swkdd_mesh_glue(swkdd_mesh *m, swkdd_bridges *bridges, swkdd_mesh_stats *st,
+                     swkdd_error *e)
+{
+    bridges->pairs = NULL;
+    bridges->weight = NULL;
+    bridges->count = 0;
     size_t ncomp = 0;
     uint32_t *label = swkdd_alloc_array(m->nv, sizeof *label);
     uint32_t *parent = NULL, *pairs = NULL;
@@ -170,7 +205,7 @@ long swkdd_mesh_glue(swkdd_mesh *m, uint32_t **bridges, swkdd_mesh_stats *st, sw
         rc = 0;
         goto done;
     }
-    double total = swkdd_mesh_area(m, farea), gap = SWKDD_GLUE_GAP * median_edge(m);
+    double total = swkdd_mesh_area(m, farea), h = median_edge(m), gap = SWKDD_GLUE_GAP * h;
     parent = swkdd_alloc_array(ncomp, sizeof *parent);
     carea = swkdd_calloc_array(ncomp, sizeof *carea);
     if (!parent || !carea || !(gap >= 0.0)) {
@@ -210,10 +245,17 @@ long swkdd_mesh_glue(swkdd_mesh *m, uint32_t **bridges, swkdd_mesh_stats *st, sw
         }
     if (keep_cluster(m, label, parent, root, pairs, nb, e) < 0)
         goto done;
+    if (!(bridges->weight = bridge_weights(m, pairs, nb, h))) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
+        goto done;
+    }
     st->components_kept = pieces;
-    st->kept_area_fraction *= total > 0.0 ? kept / total : 0.0;
-    st->area *= total > 0.0 ? kept / total : 0.0;
-    *bridges = pairs;
+    if (pieces < ncomp) { /* all kept: the figures stand as cleaning gave them */
+        st->kept_area_fraction *= total > 0.0 ? kept / total : 0.0;
+        st->area *= total > 0.0 ? kept / total : 0.0;
+    }
+    bridges->pairs = pairs;
+    bridges->count = nb;
     pairs = NULL;
     rc = nb;
 done:

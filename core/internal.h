@@ -53,20 +53,22 @@ int swkdd_laplacian_build(const swkdd_mesh *mesh, swkdd_laplacian kind, swkdd_cs
 /* Pieces glued into one surface (glue.c, components = glued): keeps the pieces in
  * contact with the largest (a vertex within SWKDD_GLUE_GAP median edge lengths of
  * another piece), drops the rest, updates components_kept, kept_area_fraction and area
- * in st, and returns the bridges (pairs of vertex indices of the kept mesh, malloc'ed,
- * *bridges NULL when there are none) and their count, or -1. */
+ * in st, and fills the bridges (vertex pairs of the kept mesh and their stiffness,
+ * malloc'ed, NULL when there are none). Returns the count or -1. */
 typedef struct {
     uint32_t *pairs; /* 2 * count vertex indices, lo < hi */
+    double *weight;  /* count stiffnesses */
     long count;
 } swkdd_bridges;
 #define SWKDD_GLUE_GAP 2.0
-#define SWKDD_GLUE_WEIGHT 0.5
-long swkdd_mesh_glue(swkdd_mesh *mesh, uint32_t **bridges, swkdd_mesh_stats *st,
+#define SWKDD_GLUE_MAX_WEIGHT 100.0
+long swkdd_mesh_glue(swkdd_mesh *mesh, swkdd_bridges *bridges, swkdd_mesh_stats *st,
                      swkdd_error *error);
-/* Adds a stiffness `weight` edge between each pair's two vertices to L (upper CSC with
- * zero row sums, as swkdd_laplacian_build makes it), keeping the row sums zero. */
-int swkdd_laplacian_add_bridges(swkdd_csc *L, const uint32_t *pairs, long count,
-                                double weight, swkdd_error *error);
+void swkdd_bridges_free(swkdd_bridges *bridges);
+/* Adds each bridge as an edge of its stiffness to L (upper CSC with zero row sums, as
+ * swkdd_laplacian_build makes it), keeping the row sums zero. */
+int swkdd_laplacian_add_bridges(swkdd_csc *L, const swkdd_bridges *bridges,
+                                swkdd_error *error);
 
 /* Solver diagnostics. */
 typedef struct {

@@ -210,9 +210,11 @@ int swkdd_laplacian_build(const swkdd_mesh *mesh, swkdd_laplacian kind, swkdd_cs
     return swkdd_error_set(error, SWKDD_ERR_USAGE, "unknown Laplacian kind %d", (int)kind);
 }
 
-int swkdd_laplacian_add_bridges(swkdd_csc *L, const uint32_t *pairs, long count,
-                                double weight, swkdd_error *error)
+int swkdd_laplacian_add_bridges(swkdd_csc *L, const swkdd_bridges *bridges,
+                                swkdd_error *error)
 {
+    long count = bridges->count;
+    const uint32_t *pairs = bridges->pairs;
     size_t offdiag = (size_t)L->colptr[L->n] - (size_t)L->n, total = offdiag + (size_t)count;
     int *row = swkdd_alloc_array(total, sizeof *row), *col = swkdd_alloc_array(total, sizeof *col);
     double *val = swkdd_alloc_array(total, sizeof *val);
@@ -233,7 +235,7 @@ int swkdd_laplacian_add_bridges(swkdd_csc *L, const uint32_t *pairs, long count,
     for (long b = 0; b < count; b++) { /* pairs are lo < hi: strictly upper */
         row[t] = (int)pairs[2 * b];
         col[t] = (int)pairs[2 * b + 1];
-        val[t++] = -weight; /* off-diagonals are minus the stiffness, like -cot/2 */
+        val[t++] = -bridges->weight[b]; /* off-diagonals are minus the stiffness */
     }
     swkdd_csc glued;
     int rc = swkdd_csc_from_offdiag(L->n, t, row, col, val, &glued, error);

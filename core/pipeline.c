@@ -32,7 +32,7 @@ static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *
         st->simplified = 1;
     }
     if (p->components == SWKDD_COMPONENTS_GLUED &&
-        (glue->count = swkdd_mesh_glue(m, &glue->pairs, st, e)) < 0)
+        swkdd_mesh_glue(m, glue, st, e) < 0)
         return -1;
     t->simplify_ms = swkdd_now_ms() - t1;
     st->vertices = m->nv;
@@ -73,8 +73,7 @@ static int spectral_descriptor(const swkdd_mesh *m, const swkdd_bridges *glue,
     }
     double t0 = swkdd_now_ms();
     if (swkdd_laplacian_build(m, p->laplacian, &L, mass, e) < 0 ||
-        (glue->count > 0 &&
-         swkdd_laplacian_add_bridges(&L, glue->pairs, glue->count, SWKDD_GLUE_WEIGHT, e) < 0))
+        (glue->count > 0 && swkdd_laplacian_add_bridges(&L, glue, e) < 0))
         goto done;
     double t1 = swkdd_now_ms();
     if (swkdd_eigs(&L, mass, k, d->eigenvalues, evecs, NULL, e) < 0)
@@ -132,7 +131,7 @@ swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *par
         return NULL;
     swkdd_descriptor *d = swkdd_descriptor_alloc(params, params->k, params->bins);
     swkdd_mesh *m = swkdd_mesh_copy(mesh);
-    swkdd_bridges glue = {NULL, 0};
+    swkdd_bridges glue = {NULL, NULL, 0};
     if (!d || !m) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         goto fail;
@@ -142,12 +141,12 @@ swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *par
     scale_to_unit_area(m);
     if (spectral_descriptor(m, &glue, d, e) < 0)
         goto fail;
-    free(glue.pairs);
+    swkdd_bridges_free(&glue);
     swkdd_mesh_free(m);
     d->timings.total_ms = swkdd_now_ms() - start;
     return d;
 fail:
-    free(glue.pairs);
+    swkdd_bridges_free(&glue);
     swkdd_mesh_free(m);
     swkdd_descriptor_free(d);
     return NULL;

@@ -46,11 +46,17 @@ for f in "$DATA"/*.obj "$DATA"/*.stl; do
     for key in '"file"' '"format"' '"vertices_in"' '"vertices"' '"faces"' '"components"' \
                '"boundary_loops"' '"nonmanifold_edges"' '"kept_area_fraction"' '"simplified"' \
                '"k": 100' '"energies": 100' '"wks_variance"' '"samples": 1000' '"bins": 64' \
-               '"version": 1' '"eigenvalues"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"' \
+               '"version": 2' '"eigenvalues"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"' '"spectrum"' \
                '"timings_ms"' '"read"' '"laplacian"' '"eigs"' '"descriptor"' '"total"'; do
         expect_grep "$key" "$T/$b.json" "$b JSON has $key"
     done
 done
+
+# A skull in 33 pieces is described whole by default (glued), by its largest piece on request.
+expect_grep '"components_kept": 33' "$T/myohub_skull.stl.json" "myohub: the 33 touching pieces are glued"
+expect_grep '"components": "glued"' "$T/myohub_skull.stl.json" "the component mode is recorded"
+expect_exit 0 "describe --components largest" "$BIN" describe --json --components largest "$DATA/myohub_skull.stl"
+expect_grep '"components_kept": 1,' "$T/out" "largest keeps one piece"
 
 f="$DATA/openforge_skull_e.stl"
 "$BIN" describe --json --no-timings "$f" >"$T/run1.json"
@@ -63,7 +69,7 @@ expect_grep "^swkdd " "$T/out" "summary prints the vector"
 expect_exit 0 "compare mesh with its own JSON" "$BIN" compare "$f" "$T/openforge_skull_e.stl.json"
 expect_grep "^1.000000$" "$T/out" "a mesh and its own descriptor have similarity 1"
 expect_exit 0 "compare --json" "$BIN" compare --json "$T/openforge_skull_c.stl.json" "$T/openforge_skull_d.stl.json"
-for key in '"similarity"' '"distance"' '"variants"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"'; do
+for key in '"similarity"' '"distance"' '"variants"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"' '"spectrum"'; do
     expect_grep "$key" "$T/out" "compare --json has $key"
 done
 expect_exit 2 "compare with one file" "$BIN" compare "$f"
@@ -78,7 +84,7 @@ expect_exit 3 "compare descriptors with different cdf_range" "$BIN" compare "$T/
 expect_grep "cdf_range differs" "$T/err" "the cdf_range mismatch is named"
 expect_exit 0 "compare a mesh with a min descriptor under --cdf-range min" "$BIN" compare --cdf-range min "$T/min.json" "$DATA/openforge_skull_b.stl"
 expect_grep "^1.000000$" "$T/out" "the same reading on both sides gives 1"
-sed 's/"version": 1/"version": 7/' "$T/openforge_skull_b.stl.json" >"$T/v7.json"
+sed 's/"version": 2/"version": 7/' "$T/openforge_skull_b.stl.json" >"$T/v7.json"
 expect_exit 3 "compare a descriptor of another version" "$BIN" compare "$T/v7.json" "$T/openforge_skull_b.stl.json"
 expect_grep "version 7" "$T/err" "the version is named"
 printf '{"params": ' >"$T/trunc.json"

@@ -87,6 +87,25 @@ int main(void)
               "%s: the source at rank 1 (got %s, similarity %.4f; status %ld)", SKULLS[i],
               top ? top : "-", s1, resp[i].status);
         CHECK(json_array_size(results) == 3 && s1 >= s2, "%s: results best first", SKULLS[i]);
+        CHECK(!strcmp(json_string_value(json_object_get(j, "variant")) ?: "", "spectrum"),
+              "%s: the default ranking is the spectrum", SKULLS[i]);
+        /* percentile: the share of the enrolled ranked below, rank r of N -> 100 (N - r) / N */
+        double n = (double)json_integer_value(json_object_get(j, "enrolled"));
+        for (size_t r = 0; r < json_array_size(results); r++) {
+            json_t *row = json_array_get(results, r);
+            double pc = json_number_value(json_object_get(row, "percentile"));
+            CHECK(n == NSKULLS && fabs(pc - 100.0 * (n - (double)(r + 1)) / n) < 1e-9,
+                  "%s: rank %zu percentile %g of %g enrolled", SKULLS[i], r + 1, pc, n);
+            json_t *cal = json_object_get(row, "calibration");
+            double fmr = json_number_value(json_object_get(cal, "impostor_rate"));
+            double tmr = json_number_value(json_object_get(cal, "genuine_rate"));
+            CHECK(json_is_object(cal) && fmr >= 0 && fmr <= 1 && tmr >= 0 && tmr <= 1,
+                  "%s: rank %zu is calibrated (impostor %g, genuine %g)", SKULLS[i], r + 1, fmr,
+                  tmr);
+            if (r == 0)
+                CHECK(fmr <= 0.05, "%s: the source's similarity %.4f is one few impostors reach "
+                      "(impostor rate %g)", SKULLS[i], s1, fmr);
+        }
         printf("  %-26s rank-1 similarity %.4f, runner-up %.4f\n", SKULLS[i], s1, s2);
         json_decref(j);
         http_resp_free(&resp[i]);
