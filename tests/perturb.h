@@ -1,8 +1,9 @@
 /*
  * perturb.h — the perturbations that the accuracy benchmark and the pipeline tests apply
  * to real skulls: rigid motion with uniform scale, vertex noise, small border holes, flat
- * 1->4 subdivision, one cropped region, anisotropic edge splits, and a geodesic sphere of
- * any resolution. Header-only so tests and benches share one copy.
+ * 1->4 subdivision, one cropped region, anisotropic edge splits, a fragment behind a plane,
+ * a piece split off (kept as its own component or absent), resampling to a vertex count,
+ * a re-triangulation, and a geodesic sphere of any resolution. Header-only so tests and benches share one copy.
  * All randomness comes from a seeded xorshift generator: runs are repeatable.
  */
 #ifndef SWKDD_PERTURB_H
@@ -278,6 +279,217 @@ static inline swkdd_mesh *perturb_anisotropic(const swkdd_mesh *m, int passes, u
         swkdd_mesh_free(out);
         out = next;
     }
+    return out;
+}
+
+/* Area and centroid of every face (area[nf], cent[3 nf]); returns the total area. */
+static inline double perturb_face_geometry(const swkdd_mesh *m, double *area, double *cent)
+{
+    const double *x = swkdd_mesh_vertices(m);
+    const uint32_t *f = swkdd_mesh_faces(m);
+    double total = 0;
+    for (size_t i = 0; i < swkdd_mesh_face_count(m); i++) {
+        const double *a = x + 3 * (size_t)f[3 * i], *b = x + 3 * (size_t)f[3 * i + 1],
+                     *c = x + 3 * (size_t)f[3 * i + 2];
+        double u[3], w[3];
+        for (int d = 0; d < 3; d++) {
+            u[d] = b[d] - a[d], w[d] = c[d] - a[d];
+            cent[3 * i + d] = (a[d] + b[d] + c[d]) / 3.0;
+        }
+        double n0 = u[1] * w[2] - u[2] * w[1], n1 = u[2] * w[0] - u[0] * w[2],
+               n2 = u[0] * w[1] - u[1] * w[0];
+        area[i] = 0.5 * sqrt(n0 * n0 + n1 * n1 + n2 * n2);
+        total += area[i];
+    }
+    return total;
+}
+
+/* The threshold t such that the faces with score > t hold about `fraction` of the area
+ * (bisection); marks them in `region` (nf bytes). */
+static inline void perturb_top_area(const double *score, const double *area, size_t nf,
+                                    double total, double fraction, unsigned char *region)
+{
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t i = 0; i < nf; i++) {
+        lo = score[i] < lo ? score[i] : lo;
+        hi = score[i] > hi ? score[i] : hi;
+    }
+    for (int it = 0; it < 60; it++) { /* invariant: above hi too little, above lo enough */
+        double t = 0.5 * (lo + hi), above = 0;
+        for (size_t i = 0; i < nf; i++)
+            above += score[i] > t ? area[i] : 0;
+        if (above < fraction * total)
+            hi = t;
+        else
+            lo = t;
+    }
+    for (size_t i = 0; i < nf; i++)
+        region[i] = score[i] > lo;
+}
+
+/* The mesh without the faces marked in `drop` (every vertex kept: cleaning drops the
+ * unreferenced ones). */
+static inline swkdd_mesh *perturb_without(const swkdd_mesh *m, const unsigned char *drop)
+{
+    size_t nf = swkdd_mesh_face_count(m), nk = 0;
+    const uint32_t *f = swkdd_mesh_faces(m);
+    uint32_t *kept = malloc(3 * nf * sizeof *kept);
+    for (size_t i = 0; kept && i < nf; i++)
+        if (!drop[i])
+            memcpy(kept + 3 * nk++, f + 3 * i, 3 * sizeof *kept);
+    swkdd_mesh *out = kept ? swkdd_mesh_new(swkdd_mesh_vertices(m), swkdd_mesh_vertex_count(m),
+                                            kept, nk, NULL) : NULL;
+    free(kept);
+    return out;
+}
+
+/* A fragment: everything behind a random plane removed, the plane placed so that about
+ * `fraction` of the area is gone (a skull found incomplete, one side broken away). */
+static inline swkdd_mesh *perturb_plane_cut(const swkdd_mesh *m, double fraction,
+                                            uint64_t seed)
+{
+    perturb_rng r = {seed * 134775813u + 13};
+    double n[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
+    size_t nf = swkdd_mesh_face_count(m);
+    double *area = malloc(nf * sizeof *area), *cent = malloc(3 * nf * sizeof *cent);
+    double *height = malloc(nf * sizeof *height);
+    unsigned char *gone = malloc(nf ? nf : 1);
+    swkdd_mesh *out = NULL;
+    if (area && cent && height && gone) {
+        double total = perturb_face_geometry(m, area, cent);
+        for (size_t i = 0; i < nf; i++)
+            height[i] = n[0] * cent[3 * i] + n[1] * cent[3 * i + 1] + n[2] * cent[3 * i + 2];
+        perturb_top_area(height, area, nf, total, fraction, gone);
+        out = perturb_without(m, gone);
+    }
+    free(area);
+    free(cent);
+    free(height);
+    free(gone);
+    return out;
+}
+
+/* The first principal axis of the surface (area-weighted face centroids; power
+ * iteration), signed so that its largest component is positive: deterministic. */
+static inline void perturb_principal_axis(const double *area, const double *cent, size_t nf,
+                                          double total, double axis[3], double mean[3])
+{
+    double cov[3][3] = {{0}};
+    for (int d = 0; d < 3; d++) {
+        mean[d] = 0;
+        for (size_t i = 0; i < nf; i++)
+            mean[d] += area[i] * cent[3 * i + d] / total;
+    }
+    for (size_t i = 0; i < nf; i++)
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++)
+                cov[a][b] += area[i] * (cent[3 * i + a] - mean[a]) * (cent[3 * i + b] - mean[b]);
+    double v[3] = {1, 0.7, 0.4};
+    for (int it = 0; it < 200; it++) {
+        double w[3], len = 0;
+        for (int a = 0; a < 3; a++) {
+            w[a] = cov[a][0] * v[0] + cov[a][1] * v[1] + cov[a][2] * v[2];
+            len += w[a] * w[a];
+        }
+        len = sqrt(len);
+        for (int a = 0; a < 3 && len > 0; a++)
+            v[a] = w[a] / len;
+    }
+    int big = 0;
+    for (int a = 1; a < 3; a++)
+        big = fabs(v[a]) > fabs(v[big]) ? a : big;
+    for (int a = 0; a < 3; a++)
+        axis[a] = v[big] < 0 ? -v[a] : v[a];
+}
+
+/* A piece split off: the `fraction` of the area at the low end of the first principal
+ * axis becomes a separate component (its own copies of the vertices), moved away along
+ * the axis by `gap` x the surface's extent along it; with keep = 0 the piece is absent.
+ * Models a mandible, teeth or a broken-off part scanned or segmented as its own piece,
+ * or missing. */
+static inline swkdd_mesh *perturb_split_off(const swkdd_mesh *m, double fraction, double gap,
+                                            int keep)
+{
+    size_t nf = swkdd_mesh_face_count(m), nv = swkdd_mesh_vertex_count(m);
+    const double *x = swkdd_mesh_vertices(m);
+    const uint32_t *f = swkdd_mesh_faces(m);
+    double *area = malloc(nf * sizeof *area), *cent = malloc(3 * nf * sizeof *cent);
+    double *low = malloc(nf * sizeof *low), *y = malloc(6 * nv * sizeof *y);
+    uint32_t *t = malloc(3 * nf * sizeof *t), *copy = malloc(nv * sizeof *copy);
+    unsigned char *piece = malloc(nf ? nf : 1);
+    swkdd_mesh *out = NULL;
+    if (area && cent && low && y && t && copy && piece) {
+        double total = perturb_face_geometry(m, area, cent), axis[3], mean[3], lo = 0, hi = 0;
+        perturb_principal_axis(area, cent, nf, total, axis, mean);
+        for (size_t i = 0; i < nf; i++) {
+            low[i] = -(axis[0] * (cent[3 * i] - mean[0]) + axis[1] * (cent[3 * i + 1] - mean[1]) +
+                       axis[2] * (cent[3 * i + 2] - mean[2]));
+            lo = low[i] < lo ? low[i] : lo;
+            hi = low[i] > hi ? low[i] : hi;
+        }
+        perturb_top_area(low, area, nf, total, fraction, piece);
+        if (!keep)
+            out = perturb_without(m, piece);
+        else {
+            size_t ny = nv;
+            memcpy(y, x, 3 * nv * sizeof *y);
+            memset(copy, 0xff, nv * sizeof *copy);
+            for (size_t i = 0; i < nf; i++)
+                for (int c = 0; c < 3; c++) {
+                    uint32_t v = f[3 * i + c];
+                    t[3 * i + c] = v;
+                    if (!piece[i])
+                        continue;
+                    if (copy[v] == UINT32_MAX) { /* the piece's own copy of the vertex */
+                        for (int d = 0; d < 3; d++)
+                            y[3 * ny + d] = x[3 * (size_t)v + d] - gap * (hi - lo) * axis[d];
+                        copy[v] = (uint32_t)ny++;
+                    }
+                    t[3 * i + c] = copy[v];
+                }
+            out = swkdd_mesh_new(y, ny, t, nf, NULL);
+        }
+    }
+    free(area);
+    free(cent);
+    free(low);
+    free(y);
+    free(t);
+    free(copy);
+    free(piece);
+    return out;
+}
+
+/* The surface resampled to at most `vertices` vertices by quadric simplification of
+ * every component: the same skull exported at another resolution. */
+static inline swkdd_mesh *perturb_resample(const swkdd_mesh *m, size_t vertices)
+{
+    swkdd_mesh *out = swkdd_mesh_copy(m);
+    swkdd_mesh_stats st;
+    if (!out || swkdd_mesh_clean(out, SWKDD_COMPONENTS_ALL, &st, NULL) < 0 ||
+        swkdd_mesh_simplify_to_vertices(out, vertices, NULL) < 0) {
+        swkdd_mesh_free(out);
+        return NULL;
+    }
+    return out;
+}
+
+/* A re-triangulation at the same resolution: flat 1->4 subdivision, then quadric
+ * simplification back to the vertex count of the cleaned source (not an isotropic
+ * remesher: the vertices move within the surface only as far as the collapses take them). */
+static inline swkdd_mesh *perturb_retriangulate(const swkdd_mesh *m)
+{
+    swkdd_mesh *src = swkdd_mesh_copy(m), *out = NULL;
+    swkdd_mesh_stats st;
+    if (src && swkdd_mesh_clean(src, SWKDD_COMPONENTS_ALL, &st, NULL) == 0) {
+        out = perturb_split(src, NULL, 0);
+        if (out && (swkdd_mesh_clean(out, SWKDD_COMPONENTS_ALL, &st, NULL) < 0 ||
+                    swkdd_mesh_simplify_to_vertices(out, swkdd_mesh_vertex_count(src), NULL) < 0)) {
+            swkdd_mesh_free(out);
+            out = NULL;
+        }
+    }
+    swkdd_mesh_free(src);
     return out;
 }
 
