@@ -1,130 +1,219 @@
 /*
  * bench_accuracy.c — `make bench-accuracy`: the identification benchmark.
  *
- * Every skull in the data directory is enrolled as-is (the gallery). Each is then
- * perturbed — quadric decimation to 50/25/12.5/6.5 % of its faces, rigid motion with
- * scale, Gaussian vertex noise of 0.1 mean edge length (RMS), five small holes, and
- * re-encoding in every format — and each perturbed copy is searched against the
- * gallery. Reported per perturbation: similarity to its source (mean, min) and how often
- * the source ranks first. openforge_skull_c and _d are one identity (near-duplicates), and
- * so are odedstein_skull and odedstein_skull_low (one skull at two resolutions).
- * Usage: bench_accuracy DATA_DIR [--laplacian L] [--cdf-range zero|min] [--max-vertices N]
- *        [--variant V] [--samples M] [--k K] [--verbose] [--quick]
- * --quick leaves out the re-encodings (the slowest part, and the least informative once
- * the readers are known to be exact) and the resolution sweep.
+ * The gallery is every mesh file in DATA_DIR, described with the default parameters
+ * (or the options below). Which files show the same physical skull comes from
+ * bench/identities.tsv (set from geometry by rigid alignment, never from a descriptor);
+ * a gallery file it does not list is an error.
  *
- * The extra perturbations are not among the issue's targets and count in neither the
- * overall top-1, the decimation line nor the separation above them: they are what real
- * labs will also do to a skull, measured so that we learn how robust the descriptor is.
- * Flat 1->4 subdivision (same surface, 4x the faces: resolution independence upwards, and
- * the vertex budget's simplification for the big skulls), a crop of one region of about
- * 3 % of the area (a damaged or partial skull), noise of 0.3 mean edge length (a poor
- * scanner) and anisotropic splits (two rounds of splitting the edges within 45 degrees
- * of a random axis: the same surface, triangles elongated across that axis). They get
- * their own table, top-1 counts and separation, and run under --quick too.
+ * Queries:
+ *  - leave-one-out: each gallery skull against all the others. Only files with a partner
+ *    in the gallery (another file of their identity) have a defined nearest neighbour,
+ *    tiers and AP; the others still give impostor similarities to the AUC.
+ *  - perturbed copies of every gallery skull against the whole gallery: quadric
+ *    decimation to 50/25/12.5/6.5 % of the faces, rigid motion with scale, vertex noise
+ *    of 0.1 mean edge, five small holes; damage: cuts of 1, 3 and 10 % of the area around a
+ *    random point, a fragment with 25 % of the area missing behind a random plane, a piece
+ *    of 12 % of the area at the low end of the first principal axis split off with a gap
+ *    (kept as its own component, and absent); resampling of the meshes over 20k vertices
+ *    to 20k, 10k, 5k and 2k; a re-triangulation (1->4 subdivision, quadric back to the
+ *    vertex count: not an isotropic remesher); re-encoding in every format (full run).
+ *    Random ones use 2 seeds in the full run, 1 with --quick; all are deterministic.
  *
- * The resolution sweep simplifies each skull's largest component to fixed vertex counts
- * and reports the similarity to the source against the vertices used, split at the
- * sample count m: below it every vertex is a sample, which is when a descriptor carries
- * the coarse_mesh warning (docs/method.md "Warnings").
+ * Rankings: every variant the library offers (swkdd_compare for v < SWKDD_VARIANT_COUNT)
+ * and one bench-only reference, the z-scored log eigenvalues without the zero mode
+ * (ShapeDNA-style). Each mesh is described once; every ranking is read from the same
+ * descriptors. Metrics (bench/retrieval_metrics.h, as SHREC reports them): nearest
+ * neighbour, first tier, second tier, mAP with the relevant set = the gallery files of the
+ * query's identity, and the ROC AUC of genuine against impostor similarities, overall and
+ * per perturbation, every ranking side by side; then the named checks on openforge c, d, e.
+ *
+ * Usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME]
+ *        [--perturbation NAME] [--dump FILE] [--threads 1|2] [--laplacian L]
+ *        [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K] [--verbose]
+ * --only and --perturbation keep the queries whose file / perturbation name contains NAME
+ * (the gallery stays whole). --dump writes one TSV row per (ranking, query, perturbation,
+ * candidate): genuine 0/1, similarity, rank, seed — the genuine and impostor distributions.
  */
 #include <dirent.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "load.h"
 #include "perturb.h"
+#include "retrieval_metrics.h"
 #include "swkdd.h"
+#include "threads.h"
 
-enum { MAX_SKULLS = 64, PERTURBATIONS = 14, FIRST_ENCODING = 7, EXTRAS = 4 };
+enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 1,
+       REFERENCE = SWKDD_VARIANT_COUNT, LOO = -1 };
 
-/* Indices from PERTURBATIONS on: the extra perturbations, see make_perturbed. */
-static const char *const extra_names[EXTRAS] = {"subdivide 1->4", "crop 3% area",
-                                                "noise 0.3 edge", "anisotropic split"};
+/* The name in the tables, and in the dump (no spaces). */
+static const char *ranking_name(int r)
+{
+    return r == REFERENCE ? "logeig_z (ref)" : swkdd_variant_name((swkdd_variant)r);
+}
+
+static const char *ranking_id(int r)
+{
+    return r == REFERENCE ? "logeig_z" : swkdd_variant_name((swkdd_variant)r);
+}
+
+typedef enum {
+    P_DECIMATE, P_RIGID, P_NOISE, P_HOLES, P_CUT, P_FRAGMENT, P_SPLIT_KEPT, P_SPLIT_ABSENT,
+    P_RESAMPLE, P_RETRIANGULATE, P_ENCODE
+} perturbation_kind;
 
 typedef struct {
     const char *name;
+    perturbation_kind kind;
+    double amount; /* fraction kept / removed, scale, noise, holes or vertex count */
+    int seeds;     /* in the full run; --quick uses one */
     swkdd_format format;
     swkdd_encoding encoding;
-    double decimate; /* fraction of faces kept, 0 = no decimation */
 } perturbation;
 
-static const perturbation perturbations[PERTURBATIONS] = {
-    {"decimate 50%", 0, 0, 0.5},
-    {"decimate 25%", 0, 0, 0.25},
-    {"decimate 12.5%", 0, 0, 0.125},
-    {"decimate 6.5%", 0, 0, 0.065},
-    {"rigid+scale", 0, 0, 0},
-    {"noise 0.1 edge", 0, 0, 0},
-    {"5 small holes", 0, 0, 0},
-    {"as obj", SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII, 0},
-    {"as ply ascii", SWKDD_FORMAT_PLY, SWKDD_ENCODING_ASCII, 0},
-    {"as ply binary le", SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE, 0},
-    {"as ply binary be", SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_BE, 0},
-    {"as stl ascii", SWKDD_FORMAT_STL, SWKDD_ENCODING_ASCII, 0},
-    {"as stl binary", SWKDD_FORMAT_STL, SWKDD_ENCODING_BINARY_LE, 0},
-    {"as off", SWKDD_FORMAT_OFF, SWKDD_ENCODING_ASCII, 0},
+static const perturbation perturbations[] = {
+    {"decimate 50%", P_DECIMATE, 0.5, 1, 0, 0},
+    {"decimate 25%", P_DECIMATE, 0.25, 1, 0, 0},
+    {"decimate 12.5%", P_DECIMATE, 0.125, 1, 0, 0},
+    {"decimate 6.5%", P_DECIMATE, 0.065, 1, 0, 0},
+    {"rigid+scale", P_RIGID, 1.7, 1, 0, 0},
+    {"noise 0.1 edge", P_NOISE, 0.1, 1, 0, 0},
+    {"5 small holes", P_HOLES, 5, 1, 0, 0},
+    {"cut 1% area", P_CUT, 0.01, 2, 0, 0},
+    {"cut 3% area", P_CUT, 0.03, 2, 0, 0},
+    {"cut 10% area", P_CUT, 0.10, 2, 0, 0},
+    {"fragment -25% plane", P_FRAGMENT, 0.25, 2, 0, 0},
+    {"split-off 12% kept", P_SPLIT_KEPT, 0.12, 1, 0, 0},
+    {"split-off 12% absent", P_SPLIT_ABSENT, 0.12, 1, 0, 0},
+    {"resample 20k", P_RESAMPLE, 20000, 1, 0, 0},
+    {"resample 10k", P_RESAMPLE, 10000, 1, 0, 0},
+    {"resample 5k", P_RESAMPLE, 5000, 1, 0, 0},
+    {"resample 2k", P_RESAMPLE, 2000, 1, 0, 0},
+    {"retriangulate", P_RETRIANGULATE, 0, 1, 0, 0},
+    {"as obj", P_ENCODE, 0, 1, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII},
+    {"as ply ascii", P_ENCODE, 0, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_ASCII},
+    {"as ply binary le", P_ENCODE, 0, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE},
+    {"as ply binary be", P_ENCODE, 0, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_BE},
+    {"as stl ascii", P_ENCODE, 0, 1, SWKDD_FORMAT_STL, SWKDD_ENCODING_ASCII},
+    {"as stl binary", P_ENCODE, 0, 1, SWKDD_FORMAT_STL, SWKDD_ENCODING_BINARY_LE},
+    {"as off", P_ENCODE, 0, 1, SWKDD_FORMAT_OFF, SWKDD_ENCODING_ASCII},
 };
+enum { PERTURBATIONS = sizeof perturbations / sizeof perturbations[0],
+       RESAMPLE_ABOVE = 20000 /* only meshes over this many vertices are resampled */ };
+
+/* A described mesh: its descriptor and the reference reading's vector. */
+typedef struct {
+    swkdd_descriptor *desc;
+    double *logeig; /* z-scored log eigenvalues without the zero mode */
+    int nlog;
+} described;
 
 typedef struct {
     char *name;
     swkdd_mesh *mesh;
-    swkdd_descriptor *desc;
+    described d;
     int identity;
 } skull;
 
-/* One physical skull, one identity: openforge c and d are near-duplicates (the issue
- * says to treat them as one), and odedstein_skull and _low are the same skull at 50k and
- * 5k vertices (data/skulls/ATTRIBUTION.md). Every other file is its own. */
-static int identity_of(const char *name, int index)
+typedef struct {
+    int pert; /* index into perturbations, or LOO */
+    int seed, source;
+    int failed;
+    double seconds; /* perturbing and describing */
+    double *sim; /* RANKINGS x gallery similarities (LOO: the source's own entry unused) */
+} query;
+
+typedef struct {
+    const char *data_dir, *identities, *only, *only_perturbation, *dump;
+    swkdd_params params;
+    int quick, verbose, threads;
+} options;
+
+typedef struct {
+    skull g[MAX_SKULLS];
+    int n;
+    char *identity_names[MAX_IDENTITIES];
+    int identities;
+    query *q;
+    int nq;
+    const options *opt;
+} bench;
+
+static double now_s(void)
 {
-    if (strstr(name, "openforge_skull_c") || strstr(name, "openforge_skull_d"))
-        return 1000;
-    if (strstr(name, "odedstein_skull"))
-        return 1001;
-    return index;
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static const char *perturbation_name(int p)
+/* ---- describing, and the reference reading ---------------------------------------- */
+
+static int describe(const swkdd_mesh *m, const swkdd_params *p, described *out,
+                    swkdd_error *err)
 {
-    return p < PERTURBATIONS ? perturbations[p].name : extra_names[p - PERTURBATIONS];
+    *out = (described){0};
+    out->desc = m ? swkdd_describe(m, p, err) : NULL;
+    if (!out->desc)
+        return -1;
+    int k = 0;
+    const double *ev = swkdd_descriptor_eigenvalues(out->desc, &k);
+    out->nlog = k - 1; /* eigenvalue 0 is the zero mode */
+    out->logeig = malloc((size_t)(out->nlog > 0 ? out->nlog : 1) * sizeof(double));
+    if (!out->logeig || out->nlog < 2)
+        return -1;
+    for (int i = 0; i < out->nlog; i++)
+        out->logeig[i] = log(ev[i + 1] > 1e-12 ? ev[i + 1] : 1e-12);
+    swkdd_zscore(out->logeig, out->nlog);
+    return 0;
 }
 
-static swkdd_mesh *make_perturbed(const swkdd_mesh *src, int p, int seed)
+static void described_free(described *d)
 {
-    switch (p - PERTURBATIONS) {
-    case 0:
-        return perturb_subdivide(src);
-    case 1:
-        return perturb_crop(src, 0.03, (uint64_t)seed);
-    case 2: /* the same seed as noise 0.1: the same displacements, three times larger */
-        return perturb_noise(src, 0.3, (uint64_t)seed);
-    case 3:
-        return perturb_anisotropic(src, 2, (uint64_t)seed);
+    swkdd_descriptor_free(d->desc);
+    free(d->logeig);
+    *d = (described){0};
+}
+
+/* Similarity of a and b under ranking r: exp(-distance), as swkdd_compare gives it. */
+static double similarity(const described *a, const described *b, int r)
+{
+    double s = NAN;
+    if (r == REFERENCE)
+        return a->nlog == b->nlog ? exp(-swkdd_vector_distance(a->logeig, b->logeig, a->nlog))
+                                  : NAN;
+    if (swkdd_compare(a->desc, b->desc, (swkdd_variant)r, NULL, &s, NULL) < 0)
+        return NAN;
+    return s;
+}
+
+/* ---- the perturbed copies ----------------------------------------------------------- */
+
+static int applies(const perturbation *pt, const skull *s)
+{
+    return pt->kind != P_RESAMPLE || swkdd_mesh_vertex_count(s->mesh) > RESAMPLE_ABOVE;
+}
+
+static swkdd_mesh *decimated(const swkdd_mesh *src, double kept)
+{
+    swkdd_mesh *m = swkdd_mesh_copy(src);
+    swkdd_mesh_stats st;
+    if (!m || swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &st, NULL) < 0 ||
+        swkdd_mesh_simplify(m, (size_t)(kept * swkdd_mesh_face_count(m)), NULL) < 0) {
+        swkdd_mesh_free(m);
+        return NULL;
     }
-    const perturbation *pt = &perturbations[p];
-    if (pt->decimate > 0) {
-        swkdd_mesh *m = swkdd_mesh_copy(src);
-        swkdd_mesh_stats st;
-        if (!m || swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &st, NULL) < 0 ||
-            swkdd_mesh_simplify(m, (size_t)(pt->decimate * swkdd_mesh_face_count(m)), NULL) < 0) {
-            swkdd_mesh_free(m);
-            return NULL;
-        }
-        return m;
-    }
-    if (p == 4) {
-        swkdd_mesh *m = swkdd_mesh_copy(src);
-        perturb_rigid(m, 1.7, (uint64_t)seed);
-        return m;
-    }
-    if (p == 5)
-        return perturb_noise(src, 0.1, (uint64_t)seed);
-    if (p == 6) {
-        int per = (int)(swkdd_mesh_face_count(src) / 1000);
-        return perturb_holes(src, 5, per < 10 ? 10 : per, (uint64_t)seed);
-    }
+    return m;
+}
+
+static swkdd_mesh *reencoded(const swkdd_mesh *src, const perturbation *pt)
+{
     char *buf = NULL;
     size_t size = 0;
     swkdd_mesh *m = NULL;
@@ -134,138 +223,142 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, int p, int seed)
     return m;
 }
 
-/* Similarities of queries to their own identity (genuine) and to every other identity
- * (impostor). Their ROC AUC, P(genuine > impostor), measures separation independently of
- * the similarity scale: squashing all similarities towards 1 cannot raise it. */
+static swkdd_mesh *make_perturbed(const swkdd_mesh *src, const perturbation *pt, uint64_t seed)
+{
+    swkdd_mesh *m;
+    int per_hole;
+    switch (pt->kind) {
+    case P_DECIMATE:
+        return decimated(src, pt->amount);
+    case P_RIGID:
+        if ((m = swkdd_mesh_copy(src)))
+            perturb_rigid(m, pt->amount, seed);
+        return m;
+    case P_NOISE:
+        return perturb_noise(src, pt->amount, seed);
+    case P_HOLES:
+        per_hole = (int)(swkdd_mesh_face_count(src) / 1000);
+        return perturb_holes(src, (int)pt->amount, per_hole < 10 ? 10 : per_hole, seed);
+    case P_CUT:
+        return perturb_crop(src, pt->amount, seed);
+    case P_FRAGMENT:
+        return perturb_plane_cut(src, pt->amount, seed);
+    case P_SPLIT_KEPT:
+    case P_SPLIT_ABSENT: /* a gap of 1 % of the extent along the axis */
+        return perturb_split_off(src, pt->amount, 0.01, pt->kind == P_SPLIT_KEPT);
+    case P_RESAMPLE:
+        return perturb_resample(src, (size_t)pt->amount);
+    case P_RETRIANGULATE:
+        return perturb_retriangulate(src);
+    case P_ENCODE:
+        return reencoded(src, pt);
+    }
+    return NULL;
+}
+
+/* ---- running jobs on at most two threads -------------------------------------------- */
+
 typedef struct {
-    double *v;
-    size_t n, cap;
-} score_list;
+    atomic_int next, done;
+    int count;
+    void (*fn)(bench *b, int i);
+    bench *b;
+    const char *what;
+} pool;
 
-static void score_add(score_list *l, double x)
+static void *pool_worker(void *arg)
 {
-    if (l->n == l->cap) {
-        l->cap = l->cap ? 2 * l->cap : 256;
-        l->v = realloc(l->v, l->cap * sizeof *l->v);
+    pool *p = arg;
+    compute_thread_init();
+    for (int i; (i = atomic_fetch_add(&p->next, 1)) < p->count;) {
+        p->fn(p->b, i);
+        int done = atomic_fetch_add(&p->done, 1) + 1;
+        if (done % 25 == 0 || done == p->count)
+            fprintf(stderr, "bench_accuracy: %s %d/%d\n", p->what, done, p->count);
     }
-    l->v[l->n++] = x;
+    return NULL;
 }
 
-static int compare_double(const void *a, const void *b)
+static void run_parallel(bench *b, int count, void (*fn)(bench *, int), const char *what)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
+    pool p = {0, 0, count, fn, b, what};
+    pthread_t helper;
+    int helped = b->opt->threads > 1 && pthread_create(&helper, NULL, pool_worker, &p) == 0;
+    pool_worker(&p);
+    if (helped)
+        pthread_join(helper, NULL);
 }
 
-/* AUC by sorting both lists and merging (ties count one half). */
-static double roc_auc(score_list *g, score_list *im)
+static void run_query(bench *b, int i)
 {
-    if (!g->n || !im->n)
-        return 0;
-    qsort(g->v, g->n, sizeof(double), compare_double);
-    qsort(im->v, im->n, sizeof(double), compare_double);
-    double wins = 0;
-    size_t lo = 0, hi = 0;
-    for (size_t i = 0; i < g->n; i++) {
-        while (lo < im->n && im->v[lo] < g->v[i])
-            lo++;
-        if (hi < lo)
-            hi = lo;
-        while (hi < im->n && im->v[hi] <= g->v[i])
-            hi++;
-        wins += (double)lo + 0.5 * (double)(hi - lo);
-    }
-    return wins / ((double)g->n * (double)im->n);
-}
-
-static void score_query(const swkdd_descriptor *q, skull *g, int n, int identity,
-                        swkdd_variant v, score_list *genuine, score_list *impostor)
-{
-    for (int i = 0; i < n; i++) {
-        double s = 0;
-        if (swkdd_compare(q, g[i].desc, v, NULL, &s, NULL) == 0)
-            score_add(g[i].identity == identity ? genuine : impostor, s);
-    }
-}
-
-/* Rank-1 identity of a query: the gallery skull with the highest similarity. */
-static int best_match(const swkdd_descriptor *q, skull *g, int n, swkdd_variant v,
-                      double *best_similarity)
-{
-    int best = -1;
-    double best_s = -1.0;
-    for (int i = 0; i < n; i++) {
-        double s = 0.0;
-        if (swkdd_compare(q, g[i].desc, v, NULL, &s, NULL) == 0 && s > best_s) {
-            best_s = s;
-            best = i;
-        }
-    }
-    *best_similarity = best_s;
-    return best;
-}
-
-/* One perturbation applied to every gallery skull, each copy searched: one table line
- * and, with verbose, one line per skull. */
-typedef struct {
-    double sum;
-    int top1, count;
-} row;
-
-static row run_row(skull *g, int n, const swkdd_params *p, swkdd_variant v, int pi,
-                   int verbose, score_list *genuine, score_list *impostor)
-{
-    row r = {0, 0, 0};
-    double lo = 1;
-    for (int i = 0; i < n; i++) {
-        swkdd_error err;
-        swkdd_mesh *m = make_perturbed(g[i].mesh, pi, i + 1);
-        swkdd_descriptor *d = m ? swkdd_describe(m, p, &err) : NULL;
-        double s = 0, best_s = 0;
-        int hit = 0, b = -1;
-        if (d) {
-            swkdd_compare(d, g[i].desc, v, NULL, &s, NULL);
-            b = best_match(d, g, n, v, &best_s);
-            score_query(d, g, n, g[i].identity, v, genuine, impostor);
-            hit = b >= 0 && g[b].identity == g[i].identity;
-        }
-        if (verbose && hit)
-            printf("    %-26s %-18s %.4f rank 1\n", g[i].name, perturbation_name(pi), s);
-        else if (verbose)
-            printf("    %-26s %-18s %.4f MISSED: %s %.4f%s\n", g[i].name,
-                   perturbation_name(pi), s, b >= 0 ? g[b].name : "-", best_s,
-                   d ? "" : " (describe failed)");
-        r.sum += s;
-        lo = s < lo ? s : lo;
-        r.top1 += hit;
-        r.count++;
-        swkdd_descriptor_free(d);
+    query *q = &b->q[i];
+    const skull *src = &b->g[q->source];
+    described d = {0};
+    swkdd_error err = {0};
+    double t0 = now_s();
+    if (q->pert == LOO)
+        d = src->d;
+    else {
+        swkdd_mesh *m = make_perturbed(src->mesh, &perturbations[q->pert], (uint64_t)q->seed);
+        q->failed = describe(m, &b->opt->params, &d, &err) < 0;
+        if (q->failed)
+            fprintf(stderr, "bench_accuracy: %s, %s seed %d: %s\n", src->name,
+                    perturbations[q->pert].name, q->seed, m ? err.text : "perturbation failed");
         swkdd_mesh_free(m);
     }
-    printf("%-18s %8.4f %8.4f %5d/%d\n", perturbation_name(pi), r.count ? r.sum / r.count : 0,
-           lo, r.top1, r.count);
-    fflush(stdout);
-    return r;
+    q->seconds = now_s() - t0;
+    for (int r = 0; r < RANKINGS && !q->failed; r++)
+        for (int c = 0; c < b->n; c++) {
+            double s = similarity(&d, &b->g[c].d, r);
+            q->sim[r * b->n + c] = s;
+            q->failed |= isnan(s) && !(q->pert == LOO && c == q->source);
+        }
+    if (q->pert != LOO)
+        described_free(&d);
 }
 
-/* The extra perturbations' table, with its own totals so the targets above stay the
- * issue's. */
-static void run_extras(skull *g, int n, const swkdd_params *p, swkdd_variant v, int verbose)
+/* ---- the gallery and its identities ---------------------------------------------- */
+
+static int identity_index(bench *b, const char *name)
 {
-    score_list genuine = {0}, impostor = {0};
-    int top1 = 0, total = 0;
-    printf("\nextra perturbations (not in the issue's targets, not counted above):\n");
-    printf("%-18s %8s %8s %8s\n", "perturbation", "sim_mean", "sim_min", "top1");
-    for (int e = 0; e < EXTRAS; e++) {
-        row r = run_row(g, n, p, v, PERTURBATIONS + e, verbose, &genuine, &impostor);
-        top1 += r.top1;
-        total += r.count;
+    for (int i = 0; i < b->identities; i++)
+        if (!strcmp(b->identity_names[i], name))
+            return i;
+    if (b->identities == MAX_IDENTITIES)
+        return -1;
+    b->identity_names[b->identities] = strdup(name);
+    return b->identities++;
+}
+
+/* Sets every gallery skull's identity from the file's first two columns; -1 on a file
+ * the table does not list (identity is never guessed). */
+static int read_identities(bench *b, const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "bench_accuracy: %s: cannot open the identity table\n", path);
+        return -1;
     }
-    printf("extra top-1: %d/%d = %.1f%%\n", top1, total, total ? 100.0 * top1 / total : 0);
-    printf("extra separation: ROC AUC %.4f (%zu genuine, %zu impostor pairs)\n",
-           roc_auc(&genuine, &impostor), genuine.n, impostor.n);
-    free(genuine.v);
-    free(impostor.v);
+    for (int i = 0; i < b->n; i++)
+        b->g[i].identity = -1;
+    char line[1024];
+    while (fgets(line, sizeof line, f)) {
+        char *file = strtok(line, "\t\r\n"), *id = strtok(NULL, "\t\r\n");
+        if (!file || file[0] == '#' || !id || !strcmp(file, "file"))
+            continue;
+        for (int i = 0; i < b->n; i++)
+            if (!strcmp(b->g[i].name, file))
+                b->g[i].identity = identity_index(b, id);
+    }
+    fclose(f);
+    int missing = 0;
+    for (int i = 0; i < b->n; i++)
+        if (b->g[i].identity < 0) {
+            fprintf(stderr, "bench_accuracy: %s: not in %s (add it with its identity)\n",
+                    b->g[i].name, path);
+            missing++;
+        }
+    return missing ? -1 : 0;
 }
 
 static int compare_names(const void *a, const void *b)
@@ -273,7 +366,15 @@ static int compare_names(const void *a, const void *b)
     return strcmp(*(char *const *)a, *(char *const *)b);
 }
 
-static int load_gallery(const char *dirpath, const swkdd_params *p, skull *g)
+static void describe_gallery_one(bench *b, int i)
+{
+    swkdd_error err = {0};
+    if (describe(b->g[i].mesh, &b->opt->params, &b->g[i].d, &err) < 0)
+        fprintf(stderr, "bench_accuracy: %s: %s\n", b->g[i].name, err.text);
+}
+
+/* Reads every mesh file of the directory (sorted by name) and describes them. */
+static int load_gallery(bench *b, const char *dirpath)
 {
     DIR *dir = opendir(dirpath);
     char *names[MAX_SKULLS];
@@ -284,178 +385,518 @@ static int load_gallery(const char *dirpath, const swkdd_params *p, skull *g)
     if (dir)
         closedir(dir);
     qsort(names, (size_t)n, sizeof *names, compare_names);
-    int kept = 0;
     for (int i = 0; i < n; i++) {
         char path[4096], *data = NULL;
         size_t size = 0;
-        swkdd_error err;
+        swkdd_error err = {0};
         snprintf(path, sizeof path, "%s/%s", dirpath, names[i]);
         swkdd_mesh *m = NULL;
         if (cli_read_file(path, &data, &size, &err) == 0)
             m = swkdd_mesh_read(data, size, swkdd_format_from_name(names[i]), NULL, &err);
         free(data);
-        swkdd_descriptor *d = m ? swkdd_describe(m, p, &err) : NULL;
-        if (!d) {
+        if (!m) {
             fprintf(stderr, "bench_accuracy: %s: %s\n", names[i], err.text);
-            swkdd_mesh_free(m);
-            free(names[i]);
-            continue;
+            return -1;
         }
-        g[kept] = (skull){names[i], m, d, identity_of(names[i], i)};
-        kept++;
+        b->g[b->n++] = (skull){names[i], m, {0}, -1};
     }
-    return kept;
+    run_parallel(b, b->n, describe_gallery_one, "gallery");
+    for (int i = 0; i < b->n; i++)
+        if (!b->g[i].d.desc || !b->g[i].d.logeig)
+            return -1; /* a gallery skull that cannot be described: the bench means nothing */
+    return b->n ? 0 : -1;
 }
 
-static void print_gallery_spread(skull *g, int n, swkdd_variant v)
+/* ---- the queries ------------------------------------------------------------------ */
+
+static int seeds_of(const perturbation *pt, const options *o)
 {
-    double lo = 1, hi = 0, sum = 0;
-    int pairs = 0;
-    for (int i = 0; i < n; i++)
-        for (int j = i + 1; j < n; j++) {
-            if (g[i].identity == g[j].identity)
-                continue;
-            double s = 0;
-            swkdd_compare(g[i].desc, g[j].desc, v, NULL, &s, NULL);
-            lo = s < lo ? s : lo;
-            hi = s > hi ? s : hi;
-            sum += s;
-            pairs++;
-        }
-    printf("different skulls: %d pairs, similarity mean %.3f, min %.3f, max %.3f\n\n", pairs,
-           pairs ? sum / pairs : 0, lo, hi);
+    return o->quick ? 1 : pt->seeds;
 }
 
+static int wanted(const perturbation *pt, const options *o)
+{
+    if (o->quick && pt->kind == P_ENCODE)
+        return 0;
+    return !o->only_perturbation || strstr(pt->name, o->only_perturbation);
+}
 
-/* Similarity to the source of copies simplified to fixed vertex counts, split at m. */
-enum { SWEEP_COUNTS = 11 };
-static const size_t sweep_counts[SWEEP_COUNTS] = {300,  500,  750,  1000, 1500, 2000,
-                                                  3000, 4000, 6000, 8000, 12000};
+/* Seed of copy s of skull i: the skull's index + 1 for the first, as the bench always
+ * used, then 1000 apart. */
+static void add_query(bench *b, int pert, int seed, int source)
+{
+    query *q = &b->q[b->nq++];
+    *q = (query){pert, seed, source, 0, 0, calloc((size_t)RANKINGS * b->n, sizeof(double))};
+}
 
+static void make_queries(bench *b)
+{
+    int cap = b->n * (1 + 2 * PERTURBATIONS);
+    b->q = calloc((size_t)cap, sizeof *b->q);
+    for (int i = 0; i < b->n; i++)
+        if (!b->opt->only || strstr(b->g[i].name, b->opt->only))
+            add_query(b, LOO, 0, i);
+    for (int p = 0; p < PERTURBATIONS; p++) {
+        if (!wanted(&perturbations[p], b->opt))
+            continue;
+        for (int s = 0; s < seeds_of(&perturbations[p], b->opt); s++)
+            for (int i = 0; i < b->n; i++)
+                if ((!b->opt->only || strstr(b->g[i].name, b->opt->only)) &&
+                    applies(&perturbations[p], &b->g[i]))
+                    add_query(b, p, i + 1 + 1000 * s, i);
+    }
+}
+
+/* The candidates of a query under ranking r, their genuine flags and gallery indices:
+ * the whole gallery, less the query itself when it is a leave-one-out query. */
+static size_t candidates(const bench *b, const query *q, int r, double *sim,
+                         unsigned char *genuine, int *index)
+{
+    size_t n = 0;
+    for (int c = 0; c < b->n; c++) {
+        if (q->pert == LOO && c == q->source)
+            continue;
+        sim[n] = q->sim[r * b->n + c];
+        genuine[n] = b->g[c].identity == b->g[q->source].identity;
+        index[n++] = c;
+    }
+    return n;
+}
+
+/* ---- scoring ---------------------------------------------------------------------- */
+
+/* Sums of the per-query scores and the two AUC lists of one (ranking, perturbation). */
 typedef struct {
-    double sum, lo;
-    int n, below;
-} sweep_cell;
+    double nn, ft, st, ap;
+    int defined, failed;
+    retrieval_list genuine, impostor;
+} tally;
 
-static void sweep_add(sweep_cell *c, double s)
+static void tally_query(tally *t, const double *sim, const unsigned char *genuine, size_t n,
+                        int failed)
 {
-    if (!c->n || s < c->lo)
-        c->lo = s;
-    c->sum += s;
-    c->n++;
-    c->below += s < 0.95;
+    retrieval_scores s = {0, 0, 0, 0};
+    int relevant = 0;
+    for (size_t c = 0; c < n; c++)
+        relevant |= genuine[c];
+    if (!relevant)
+        ; /* no partner: NN, tiers and AP undefined; impostors still count below */
+    else if (failed) {
+        t->defined++, t->failed++; /* a copy that cannot be described is a miss */
+        return;
+    } else if (retrieval_score(sim, genuine, n, &s) == 0) {
+        t->nn += s.nn, t->ft += s.ft, t->st += s.st, t->ap += s.ap;
+        t->defined++;
+    }
+    for (size_t c = 0; c < n && !failed; c++)
+        retrieval_list_add(genuine[c] ? &t->genuine : &t->impostor, sim[c]);
 }
 
-static void sweep_print(const char *label, const sweep_cell *c)
+static double tally_mean(const tally *t, double sum)
 {
-    if (c->n)
-        printf("%-26s %8.4f %8.4f %5d/%d\n", label, c->sum / c->n, c->lo, c->below, c->n);
+    return t->defined ? sum / t->defined : NAN;
 }
 
-static void resolution_sweep(skull *g, int n, const swkdd_params *p, swkdd_variant v)
+/* tallies[r][slot]: slot 0 leave-one-out, 1 + p perturbation p, 1 + PERTURBATIONS all
+ * perturbed copies together. */
+enum { SLOTS = PERTURBATIONS + 2, ALL_PERTURBED = PERTURBATIONS + 1 };
+
+static void score_all(const bench *b, tally t[RANKINGS][SLOTS])
 {
-    sweep_cell cells[SWEEP_COUNTS] = {{0}}, coarse = {0}, fine = {0};
-    for (int i = 0; i < n; i++) {
-        swkdd_mesh *src = swkdd_mesh_copy(g[i].mesh);
-        swkdd_mesh_stats st;
-        if (!src || swkdd_mesh_clean(src, SWKDD_COMPONENTS_LARGEST, &st, NULL) < 0) {
-            swkdd_mesh_free(src);
+    double *sim = malloc((size_t)b->n * sizeof *sim);
+    unsigned char *genuine = malloc((size_t)b->n);
+    int *index = malloc((size_t)b->n * sizeof *index);
+    for (int r = 0; r < RANKINGS; r++)
+        for (int i = 0; i < b->nq; i++) {
+            const query *q = &b->q[i];
+            size_t n = candidates(b, q, r, sim, genuine, index);
+            tally_query(&t[r][q->pert + 1], sim, genuine, n, q->failed);
+            if (q->pert != LOO)
+                tally_query(&t[r][ALL_PERTURBED], sim, genuine, n, q->failed);
+        }
+    free(sim);
+    free(genuine);
+    free(index);
+}
+
+/* ---- printing ---------------------------------------------------------------------- */
+
+static void print_pct(double x)
+{
+    if (isnan(x))
+        printf(" %7s", "-");
+    else
+        printf(" %6.1f%%", 100 * x);
+}
+
+static void print_num(double x)
+{
+    if (isnan(x) || x < 0)
+        printf(" %7s", "-");
+    else
+        printf(" %7.3f", x);
+}
+
+static void print_summary(tally t[RANKINGS][SLOTS])
+{
+    printf("\nsummary: perturbed copies against the gallery (all perturbations) | "
+           "leave-one-out on the gallery\n");
+    printf("%-15s %7s %7s %7s %7s %7s %9s | %7s %7s %7s %5s\n", "ranking", "NN", "FT", "ST",
+           "mAP", "AUC", "queries", "NN", "mAP", "AUC", "n");
+    for (int r = 0; r < RANKINGS; r++) {
+        tally *a = &t[r][ALL_PERTURBED], *l = &t[r][0];
+        printf("%-15s", ranking_name(r));
+        print_pct(tally_mean(a, a->nn));
+        print_pct(tally_mean(a, a->ft));
+        print_pct(tally_mean(a, a->st));
+        print_num(tally_mean(a, a->ap));
+        print_num(retrieval_auc(&a->genuine, &a->impostor));
+        printf(" %9d |", a->defined);
+        print_pct(tally_mean(l, l->nn));
+        print_num(tally_mean(l, l->ap));
+        print_num(retrieval_auc(&l->genuine, &l->impostor));
+        printf(" %5d\n", l->defined);
+    }
+}
+
+static const char *slot_name(int slot)
+{
+    return slot == 0 ? "leave-one-out" : slot == ALL_PERTURBED ? "all perturbed"
+                                                                : perturbations[slot - 1].name;
+}
+
+/* One line per perturbation that ran; `which` 0: NN and mAP, 1: FT and ST, 2: AUC. */
+static void print_per_perturbation(tally t[RANKINGS][SLOTS], int which)
+{
+    static const char *const titles[] = {"nearest neighbour (top-1) and mAP",
+                                         "first tier and second tier", "ROC AUC"};
+    printf("\nper perturbation: %s\n%-22s %5s", titles[which], "perturbation", "n");
+    for (int r = 0; r < RANKINGS; r++)
+        printf(" %15.15s", ranking_name(r));
+    printf("\n");
+    for (int slot = 0; slot < SLOTS; slot++) {
+        if (!t[0][slot].defined && !t[0][slot].impostor.n)
             continue;
-        }
-        for (int c = 0; c < SWEEP_COUNTS; c++) {
-            if (sweep_counts[c] >= 0.9 * swkdd_mesh_vertex_count(src))
-                break;
-            swkdd_mesh *m = swkdd_mesh_copy(src);
-            swkdd_descriptor *d = NULL;
-            if (m && swkdd_mesh_simplify_to_vertices(m, sweep_counts[c], NULL) == 0)
-                d = swkdd_describe(m, p, NULL);
-            double s = 0;
-            if (d && swkdd_compare(d, g[i].desc, v, NULL, &s, NULL) == 0) {
-                sweep_add(&cells[c], s);
-                sweep_add(swkdd_descriptor_warnings(d) ? &coarse : &fine, s);
+        printf("%-22s %5d", slot_name(slot), t[0][slot].defined);
+        for (int r = 0; r < RANKINGS; r++) {
+            tally *x = &t[r][slot];
+            if (which == 2) {
+                printf("        ");
+                print_num(retrieval_auc(&x->genuine, &x->impostor));
+                continue;
             }
-            swkdd_descriptor_free(d);
-            swkdd_mesh_free(m);
+            print_pct(tally_mean(x, which ? x->ft : x->nn));
+            print_num(tally_mean(x, which ? x->st : x->ap));
         }
-        swkdd_mesh_free(src);
+        printf("\n");
     }
-    printf("\nresolution sweep (largest component simplified to N vertices):\n");
-    printf("%-26s %8s %8s %s\n", "vertices", "sim_mean", "sim_min", "below 0.95");
-    for (int c = 0; c < SWEEP_COUNTS; c++) {
-        char label[32];
-        snprintf(label, sizeof label, "%zu", sweep_counts[c]);
-        sweep_print(label, &cells[c]);
-    }
-    char label[64];
-    snprintf(label, sizeof label, "under %d (coarse_mesh)", p->samples);
-    sweep_print(label, &coarse);
-    snprintf(label, sizeof label, "%d or more", p->samples);
-    sweep_print(label, &fine);
 }
+
+static int gallery_index(const bench *b, const char *name)
+{
+    for (int i = 0; i < b->n; i++)
+        if (strstr(b->g[i].name, name) == b->g[i].name)
+            return i;
+    return -1;
+}
+
+static const query *loo_query(const bench *b, int source)
+{
+    for (int i = 0; i < b->nq; i++)
+        if (b->q[i].pert == LOO && b->q[i].source == source)
+            return &b->q[i];
+    return NULL;
+}
+
+/* 1-based rank of gallery skull c in query q's ranking r (ties against the query). */
+static size_t rank_of(const bench *b, const query *q, int r, int c)
+{
+    double sim[MAX_SKULLS];
+    unsigned char genuine[MAX_SKULLS];
+    int index[MAX_SKULLS];
+    size_t order[MAX_SKULLS], rank[MAX_SKULLS];
+    size_t n = candidates(b, q, r, sim, genuine, index);
+    retrieval_rank(sim, genuine, n, order, rank);
+    for (size_t k = 0; k < n; k++)
+        if (index[k] == c)
+            return rank[k] + 1;
+    return 0;
+}
+
+static int nearest(const bench *b, const query *q, int r)
+{
+    for (int c = 0; c < b->n; c++)
+        if (!(q->pert == LOO && c == q->source) && rank_of(b, q, r, c) == 1)
+            return c;
+    return -1;
+}
+
+/* A file name without its extension, for the narrow table cells. */
+static const char *stem(const char *name, char *buf, size_t size)
+{
+    snprintf(buf, size, "%s", name);
+    char *dot = strrchr(buf, '.');
+    if (dot)
+        *dot = 0;
+    return buf;
+}
+
+/* Every gallery file with a partner: its nearest neighbour under each ranking. */
+static void print_partner_table(const bench *b)
+{
+    printf("\nleave-one-out, the files with a partner: nearest neighbour (* = right)\n%-24s",
+           "query");
+    for (int r = 0; r < RANKINGS; r++)
+        printf(" %-25.25s", ranking_name(r));
+    printf("\n");
+    for (int i = 0; i < b->nq; i++) {
+        const query *q = &b->q[i];
+        int partner = 0;
+        for (int c = 0; c < b->n; c++)
+            partner |= c != q->source && b->g[c].identity == b->g[q->source].identity;
+        if (q->pert != LOO || !partner)
+            continue;
+        char name[64];
+        printf("%-24.24s", stem(b->g[q->source].name, name, sizeof name));
+        for (int r = 0; r < RANKINGS; r++) {
+            int c = nearest(b, q, r);
+            char cell[96], name[64];
+            snprintf(cell, sizeof cell, "%s%s %.3f",
+                     c < 0 ? "-" : stem(b->g[c].name, name, sizeof name),
+                     c >= 0 && b->g[c].identity == b->g[q->source].identity ? "*" : "",
+                     c < 0 ? 0 : q->sim[r * b->n + c]);
+            printf(" %-25.25s", cell);
+        }
+        printf("\n");
+    }
+}
+
+/* The issue's checks: c and e one skull (each the other's nearest), d never above e. */
+static void print_named_checks(const bench *b)
+{
+    int c = gallery_index(b, "openforge_skull_c"), d = gallery_index(b, "openforge_skull_d"),
+        e = gallery_index(b, "openforge_skull_e");
+    const query *qc = c >= 0 ? loo_query(b, c) : NULL, *qe = e >= 0 ? loo_query(b, e) : NULL;
+    if (!qc || !qe || d < 0) {
+        printf("\nnamed checks: skipped (openforge_skull_c, _d, _e not all queried)\n");
+        return;
+    }
+    printf("\nnamed checks (leave-one-out)\n%-24s", "check");
+    for (int r = 0; r < RANKINGS; r++)
+        printf(" %15.15s", ranking_name(r));
+    printf("\n%-24s", "c's nearest is e");
+    for (int r = 0; r < RANKINGS; r++)
+        printf(" %15s", nearest(b, qc, r) == e ? "yes" : "NO");
+    printf("\n%-24s", "e's nearest is c");
+    for (int r = 0; r < RANKINGS; r++)
+        printf(" %15s", nearest(b, qe, r) == c ? "yes" : "NO");
+    printf("\n%-24s", "for c, d above e");
+    for (int r = 0; r < RANKINGS; r++)
+        printf(" %15s", rank_of(b, qc, r, d) < rank_of(b, qc, r, e) ? "YES (wrong)" : "no");
+    printf("\n%-24s", "for c, rank of e / d");
+    for (int r = 0; r < RANKINGS; r++) {
+        char cell[32];
+        snprintf(cell, sizeof cell, "%zu / %zu", rank_of(b, qc, r, e), rank_of(b, qc, r, d));
+        printf(" %15s", cell);
+    }
+    printf("\n");
+}
+
+static const char *query_pert_name(const query *q)
+{
+    return q->pert == LOO ? "leave-one-out" : perturbations[q->pert].name;
+}
+
+/* --verbose: every perturbed copy whose nearest neighbour is wrong, per ranking. */
+static void print_misses(const bench *b)
+{
+    printf("\nmisses (nearest neighbour of another identity)\n");
+    for (int r = 0; r < RANKINGS; r++)
+        for (int i = 0; i < b->nq; i++) {
+            const query *q = &b->q[i];
+            int c = q->failed ? -1 : nearest(b, q, r);
+            if (q->pert == LOO || (c >= 0 && b->g[c].identity == b->g[q->source].identity))
+                continue;
+            printf("  %-15s %-24s %-21s seed %-5d -> %s %.4f (source %.4f, rank %zu)\n",
+                   ranking_name(r), b->g[q->source].name, query_pert_name(q), q->seed,
+                   c < 0 ? "(failed)" : b->g[c].name, c < 0 ? 0 : q->sim[r * b->n + c],
+                   q->failed ? 0 : q->sim[r * b->n + q->source],
+                   q->failed ? 0 : rank_of(b, q, r, q->source));
+        }
+}
+
+/* --verbose: where the time goes, per perturbation, and the slowest copy of each. */
+static void print_times(const bench *b)
+{
+    printf("\ntime per perturbation (perturbing + describing, seconds of one thread)\n");
+    for (int p = 0; p < PERTURBATIONS; p++) {
+        double sum = 0;
+        const query *slow = NULL;
+        for (int i = 0; i < b->nq; i++)
+            if (b->q[i].pert == p) {
+                sum += b->q[i].seconds;
+                slow = !slow || b->q[i].seconds > slow->seconds ? &b->q[i] : slow;
+            }
+        if (slow)
+            printf("  %-22s %7.1f s, slowest %s %.1f s\n", perturbations[p].name, sum,
+                   b->g[slow->source].name, slow->seconds);
+    }
+}
+
+/* --dump: ranking, query, perturbation, candidate, genuine, similarity, rank, seed. */
+static int write_dump(const bench *b, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "bench_accuracy: %s: cannot write the dump\n", path);
+        return -1;
+    }
+    fprintf(f, "ranking\tquery\tperturbation\tcandidate\tgenuine\tsimilarity\trank\tseed\n");
+    double sim[MAX_SKULLS];
+    unsigned char genuine[MAX_SKULLS];
+    int index[MAX_SKULLS];
+    size_t order[MAX_SKULLS], rank[MAX_SKULLS];
+    for (int r = 0; r < RANKINGS; r++)
+        for (int i = 0; i < b->nq; i++) {
+            const query *q = &b->q[i];
+            if (q->failed)
+                continue;
+            size_t n = candidates(b, q, r, sim, genuine, index);
+            retrieval_rank(sim, genuine, n, order, rank);
+            for (size_t k = 0; k < n; k++)
+                fprintf(f, "%s\t%s\t%s\t%s\t%d\t%.8f\t%zu\t%d\n", ranking_id(r),
+                        b->g[q->source].name, query_pert_name(q), b->g[index[k]].name,
+                        genuine[k], sim[k], rank[k] + 1, q->seed);
+        }
+    return fclose(f) == 0 ? 0 : -1;
+}
+
+/* ---- main ------------------------------------------------------------------------- */
+
+static int parse_options(int argc, char **argv, options *o)
+{
+    *o = (options){.identities = "bench/identities.tsv", .threads = 2};
+    swkdd_params_init(&o->params);
+    if (argc < 2 || argv[1][0] == '-')
+        return -1;
+    o->data_dir = argv[1];
+    for (int i = 2; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int ok = 1; /* 1: the option and its value, 2: a flag alone, 0: not understood */
+        if (!strcmp(a, "--quick"))
+            o->quick = 1, ok = 2;
+        else if (!strcmp(a, "--verbose"))
+            o->verbose = 1, ok = 2;
+        else if (!v)
+            return -1;
+        else if (!strcmp(a, "--laplacian"))
+            ok = swkdd_laplacian_from_name(v, &o->params.laplacian) == 0;
+        else if (!strcmp(a, "--cdf-range"))
+            ok = swkdd_cdf_range_from_name(v, &o->params.cdf_range) == 0;
+        else if (!strcmp(a, "--max-vertices"))
+            o->params.max_vertices = (size_t)atol(v);
+        else if (!strcmp(a, "--samples"))
+            o->params.samples = atoi(v);
+        else if (!strcmp(a, "--k"))
+            o->params.k = atoi(v);
+        else if (!strcmp(a, "--threads"))
+            ok = (o->threads = atoi(v)) == 1 || o->threads == 2;
+        else if (!strcmp(a, "--identities"))
+            o->identities = v;
+        else if (!strcmp(a, "--only"))
+            o->only = v;
+        else if (!strcmp(a, "--perturbation"))
+            o->only_perturbation = v;
+        else if (!strcmp(a, "--dump"))
+            o->dump = v;
+        else
+            ok = 0;
+        if (!ok) {
+            fprintf(stderr, "bench_accuracy: %s%s%s: not understood\n", a, v ? " " : "", v ? v : "");
+            return -1;
+        }
+        i += ok == 1;
+    }
+    swkdd_error err;
+    if (swkdd_params_check(&o->params, &err) < 0) {
+        fprintf(stderr, "bench_accuracy: %s\n", err.text);
+        return -1;
+    }
+    return 0;
+}
+
+static void print_header(const bench *b, double gallery_s)
+{
+    const swkdd_params *p = &b->opt->params;
+    printf("params: k=%d samples=%d bins=%d laplacian=%s cdf_range=%s max_vertices=%zu\n",
+           p->k, p->samples, p->bins, swkdd_laplacian_name(p->laplacian),
+           swkdd_cdf_range_name(p->cdf_range), p->max_vertices);
+    printf("gallery: %d skulls, %d identities (from %s), described in %.1f s\n", b->n,
+           b->identities, b->opt->identities, gallery_s);
+    for (int id = 0; id < b->identities; id++) {
+        int files = 0;
+        for (int i = 0; i < b->n; i++)
+            files += b->g[i].identity == id;
+        for (int i = 0; files > 1 && i < b->n; i++)
+            if (b->g[i].identity == id)
+                printf("  one skull, %s: %s\n", b->identity_names[id], b->g[i].name);
+    }
+    int loo = 0;
+    for (int i = 0; i < b->nq; i++)
+        loo += b->q[i].pert == LOO;
+    printf("queries: %d perturbed copies (%s run: %s) and %d leave-one-out; leave-one-out "
+           "queries without a partner count only on the AUC's impostor side\n",
+           b->nq - loo, b->opt->quick ? "quick" : "full",
+           b->opt->quick ? "one seed, no re-encodings" : "2 seeds where random, re-encodings",
+           loo);
+}
+
+static const char usage[] =
+    "usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME] "
+    "[--perturbation NAME] [--dump FILE] [--threads 1|2] [--laplacian L] [--cdf-range R] "
+    "[--max-vertices N] [--samples M] [--k K] [--verbose]\n";
 
 int main(int argc, char **argv)
 {
-    if (argc < 2) {
-        fprintf(stderr, "usage: bench_accuracy DATA_DIR [--laplacian L] [--cdf-range R] [--max-vertices N] "
-                        "[--variant V] [--samples M] [--k K] [--verbose]\n");
+    static options opt;
+    static bench b;
+    static tally t[RANKINGS][SLOTS];
+    if (parse_options(argc, argv, &opt) < 0) {
+        fputs(usage, stderr);
         return 2;
     }
-    swkdd_params p;
-    swkdd_params_init(&p);
-    swkdd_variant v = SWKDD_VARIANT_SWKDD;
-    int verbose = 0, quick = 0;
-    for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--laplacian") && i + 1 < argc)
-            swkdd_laplacian_from_name(argv[++i], &p.laplacian);
-        else if (!strcmp(argv[i], "--cdf-range") && i + 1 < argc)
-            swkdd_cdf_range_from_name(argv[++i], &p.cdf_range);
-        else if (!strcmp(argv[i], "--max-vertices") && i + 1 < argc)
-            p.max_vertices = (size_t)atol(argv[++i]);
-        else if (!strcmp(argv[i], "--samples") && i + 1 < argc)
-            p.samples = atoi(argv[++i]);
-        else if (!strcmp(argv[i], "--k") && i + 1 < argc)
-            p.k = atoi(argv[++i]);
-        else if (!strcmp(argv[i], "--variant") && i + 1 < argc)
-            swkdd_variant_from_name(argv[++i], &v);
-        else if (!strcmp(argv[i], "--verbose"))
-            verbose = 1;
-        else if (!strcmp(argv[i], "--quick"))
-            quick = 1;
-    }
-    printf("params: k=%d samples=%d bins=%d laplacian=%s cdf_range=%s max_vertices=%zu "
-           "variant=%s\n", p.k, p.samples, p.bins, swkdd_laplacian_name(p.laplacian),
-           swkdd_cdf_range_name(p.cdf_range), p.max_vertices,
-           swkdd_variant_name(v));
-    skull g[MAX_SKULLS];
-    int n = load_gallery(argv[1], &p, g);
-    printf("gallery: %d skulls\n", n);
-    print_gallery_spread(g, n, v);
-    printf("%-18s %8s %8s %8s\n", "perturbation", "sim_mean", "sim_min", "top1");
-    int total_top1 = 0, total = 0, decimation_ok = 1;
-    score_list genuine = {0}, impostor = {0};
-    for (int pi = 0; pi < (quick ? FIRST_ENCODING : PERTURBATIONS); pi++) {
-        row r = run_row(g, n, &p, v, pi, verbose, &genuine, &impostor);
-        if (perturbations[pi].decimate > 0 && r.count && r.sum / r.count < 0.95)
-            decimation_ok = 0;
-        total_top1 += r.top1;
-        total += r.count;
-    }
-    double rate = total ? 100.0 * total_top1 / total : 0;
-    printf("\noverall top-1: %d/%d = %.1f%% (target >= 95%%): %s\n", total_top1, total, rate,
-           rate >= 95.0 ? "met" : "MISSED");
-    printf("mean similarity >= 0.95 at every decimation level: %s\n",
-           decimation_ok ? "met" : "MISSED");
-    printf("separation: ROC AUC of genuine vs impostor similarities %.4f (%zu genuine, %zu "
-           "impostor pairs)\n", roc_auc(&genuine, &impostor), genuine.n, impostor.n);
-    free(genuine.v);
-    free(impostor.v);
-    run_extras(g, n, &p, v, verbose);
-    if (!quick)
-        resolution_sweep(g, n, &p, v);
-    for (int i = 0; i < n; i++) {
-        swkdd_descriptor_free(g[i].desc);
-        swkdd_mesh_free(g[i].mesh);
-        free(g[i].name);
-    }
-    return 0;
+    compute_threads_exec_limited(opt.threads, argv); /* the math libraries single-threaded */
+    compute_threads_configure(opt.threads);
+    b.opt = &opt;
+    double t0 = now_s();
+    if (load_gallery(&b, opt.data_dir) < 0 || read_identities(&b, opt.identities) < 0)
+        return 1;
+    double t1 = now_s();
+    make_queries(&b);
+    print_header(&b, t1 - t0);
+    fflush(stdout);
+    run_parallel(&b, b.nq, run_query, "queries");
+    score_all(&b, t);
+    print_summary(t);
+    for (int which = 0; which < 3; which++)
+        if (which != 1 || opt.verbose)
+            print_per_perturbation(t, which);
+    print_partner_table(&b);
+    print_named_checks(&b);
+    if (opt.verbose)
+        print_misses(&b), print_times(&b);
+    int rc = opt.dump ? write_dump(&b, opt.dump) : 0;
+    printf("\ntime: %.1f s (gallery %.1f s, %d queries %.1f s, %d thread%s)\n", now_s() - t0,
+           t1 - t0, b.nq, now_s() - t1, opt.threads, opt.threads > 1 ? "s" : "");
+    for (int r = 0; r < RANKINGS; r++)
+        for (int s = 0; s < SLOTS; s++)
+            retrieval_list_free(&t[r][s].genuine), retrieval_list_free(&t[r][s].impostor);
+    for (int i = 0; i < b.nq; i++)
+        free(b.q[i].sim);
+    free(b.q);
+    for (int i = 0; i < b.n; i++)
+        described_free(&b.g[i].d), swkdd_mesh_free(b.g[i].mesh), free(b.g[i].name);
+    for (int i = 0; i < b.identities; i++)
+        free(b.identity_names[i]);
+    return rc ? 1 : 0;
 }
