@@ -17,8 +17,10 @@
  *    of 12 % of the area at the low end of the first principal axis split off with a gap
  *    (kept as its own component, and absent); resampling of the meshes over 20k vertices
  *    to 20k, 10k, 5k and 2k; a re-triangulation (1->4 subdivision, quadric back to the
- *    vertex count: not an isotropic remesher); re-encoding in every format (full run).
+ *    vertex count: not an isotropic remesher). The full run adds flat 1->4 subdivision,
+ *    anisotropic edge splits, noise of 0.3 mean edge and re-encoding in every format.
  *    Random ones use 2 seeds in the full run, 1 with --quick; all are deterministic.
+ *    A copy that cannot be described counts as a miss (and is named on stderr).
  *
  * Rankings: every variant the library offers (swkdd_compare for v < SWKDD_VARIANT_COUNT)
  * and one bench-only reference, the z-scored log eigenvalues without the zero mode
@@ -66,7 +68,7 @@ static const char *ranking_id(int r)
 
 typedef enum {
     P_DECIMATE, P_RIGID, P_NOISE, P_HOLES, P_CUT, P_FRAGMENT, P_SPLIT_KEPT, P_SPLIT_ABSENT,
-    P_RESAMPLE, P_RETRIANGULATE, P_ENCODE
+    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE
 } perturbation_kind;
 
 typedef struct {
@@ -74,36 +76,40 @@ typedef struct {
     perturbation_kind kind;
     double amount; /* fraction kept / removed, scale, noise, holes or vertex count */
     int seeds;     /* in the full run; --quick uses one */
+    int full_only; /* left out by --quick */
     swkdd_format format;
     swkdd_encoding encoding;
 } perturbation;
 
 static const perturbation perturbations[] = {
-    {"decimate 50%", P_DECIMATE, 0.5, 1, 0, 0},
-    {"decimate 25%", P_DECIMATE, 0.25, 1, 0, 0},
-    {"decimate 12.5%", P_DECIMATE, 0.125, 1, 0, 0},
-    {"decimate 6.5%", P_DECIMATE, 0.065, 1, 0, 0},
-    {"rigid+scale", P_RIGID, 1.7, 1, 0, 0},
-    {"noise 0.1 edge", P_NOISE, 0.1, 1, 0, 0},
-    {"5 small holes", P_HOLES, 5, 1, 0, 0},
-    {"cut 1% area", P_CUT, 0.01, 2, 0, 0},
-    {"cut 3% area", P_CUT, 0.03, 2, 0, 0},
-    {"cut 10% area", P_CUT, 0.10, 2, 0, 0},
-    {"fragment -25% plane", P_FRAGMENT, 0.25, 2, 0, 0},
-    {"split-off 12% kept", P_SPLIT_KEPT, 0.12, 1, 0, 0},
-    {"split-off 12% absent", P_SPLIT_ABSENT, 0.12, 1, 0, 0},
-    {"resample 20k", P_RESAMPLE, 20000, 1, 0, 0},
-    {"resample 10k", P_RESAMPLE, 10000, 1, 0, 0},
-    {"resample 5k", P_RESAMPLE, 5000, 1, 0, 0},
-    {"resample 2k", P_RESAMPLE, 2000, 1, 0, 0},
-    {"retriangulate", P_RETRIANGULATE, 0, 1, 0, 0},
-    {"as obj", P_ENCODE, 0, 1, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII},
-    {"as ply ascii", P_ENCODE, 0, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_ASCII},
-    {"as ply binary le", P_ENCODE, 0, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE},
-    {"as ply binary be", P_ENCODE, 0, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_BE},
-    {"as stl ascii", P_ENCODE, 0, 1, SWKDD_FORMAT_STL, SWKDD_ENCODING_ASCII},
-    {"as stl binary", P_ENCODE, 0, 1, SWKDD_FORMAT_STL, SWKDD_ENCODING_BINARY_LE},
-    {"as off", P_ENCODE, 0, 1, SWKDD_FORMAT_OFF, SWKDD_ENCODING_ASCII},
+    {"decimate 50%", P_DECIMATE, 0.5, 1, 0, 0, 0},
+    {"decimate 25%", P_DECIMATE, 0.25, 1, 0, 0, 0},
+    {"decimate 12.5%", P_DECIMATE, 0.125, 1, 0, 0, 0},
+    {"decimate 6.5%", P_DECIMATE, 0.065, 1, 0, 0, 0},
+    {"rigid+scale", P_RIGID, 1.7, 2, 0, 0, 0},
+    {"noise 0.1 edge", P_NOISE, 0.1, 2, 0, 0, 0},
+    {"5 small holes", P_HOLES, 5, 2, 0, 0, 0},
+    {"cut 1% area", P_CUT, 0.01, 2, 0, 0, 0},
+    {"cut 3% area", P_CUT, 0.03, 2, 0, 0, 0},
+    {"cut 10% area", P_CUT, 0.10, 2, 0, 0, 0},
+    {"fragment -25% plane", P_FRAGMENT, 0.25, 2, 0, 0, 0},
+    {"split-off 12% kept", P_SPLIT_KEPT, 0.12, 1, 0, 0, 0},
+    {"split-off 12% absent", P_SPLIT_ABSENT, 0.12, 1, 0, 0, 0},
+    {"resample 20k", P_RESAMPLE, 20000, 1, 0, 0, 0},
+    {"resample 10k", P_RESAMPLE, 10000, 1, 0, 0, 0},
+    {"resample 5k", P_RESAMPLE, 5000, 1, 0, 0, 0},
+    {"resample 2k", P_RESAMPLE, 2000, 1, 0, 0, 0},
+    {"retriangulate", P_RETRIANGULATE, 0, 1, 0, 0, 0},
+    {"subdivide 1->4", P_SUBDIVIDE, 0, 1, 1, 0, 0},
+    {"anisotropic split", P_ANISOTROPIC, 2, 1, 1, 0, 0},
+    {"noise 0.3 edge", P_NOISE, 0.3, 1, 1, 0, 0},
+    {"as obj", P_ENCODE, 0, 1, 1, SWKDD_FORMAT_OBJ, SWKDD_ENCODING_ASCII},
+    {"as ply ascii", P_ENCODE, 0, 1, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_ASCII},
+    {"as ply binary le", P_ENCODE, 0, 1, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE},
+    {"as ply binary be", P_ENCODE, 0, 1, 1, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_BE},
+    {"as stl ascii", P_ENCODE, 0, 1, 1, SWKDD_FORMAT_STL, SWKDD_ENCODING_ASCII},
+    {"as stl binary", P_ENCODE, 0, 1, 1, SWKDD_FORMAT_STL, SWKDD_ENCODING_BINARY_LE},
+    {"as off", P_ENCODE, 0, 1, 1, SWKDD_FORMAT_OFF, SWKDD_ENCODING_ASCII},
 };
 enum { PERTURBATIONS = sizeof perturbations / sizeof perturbations[0],
        RESAMPLE_ABOVE = 20000 /* only meshes over this many vertices are resampled */ };
@@ -250,6 +256,10 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, const perturbation *pt,
         return perturb_resample(src, (size_t)pt->amount);
     case P_RETRIANGULATE:
         return perturb_retriangulate(src);
+    case P_SUBDIVIDE:
+        return perturb_subdivide(src);
+    case P_ANISOTROPIC:
+        return perturb_anisotropic(src, (int)pt->amount, seed);
     case P_ENCODE:
         return reencoded(src, pt);
     }
@@ -416,7 +426,7 @@ static int seeds_of(const perturbation *pt, const options *o)
 
 static int wanted(const perturbation *pt, const options *o)
 {
-    if (o->quick && pt->kind == P_ENCODE)
+    if (o->quick && pt->full_only)
         return 0;
     return !o->only_perturbation || strstr(pt->name, o->only_perturbation);
 }
