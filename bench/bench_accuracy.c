@@ -896,8 +896,9 @@ int main(int argc, char **argv)
     if (opt.verbose)
         print_misses(&b), print_times(&b);
     int rc = opt.dump ? write_dump(&b, opt.dump) : 0;
-    printf("\ntime: %.1f s (gallery %.1f s, %d queries %.1f s, %d thread%s)\n", now_s() - t0,
-           t1 - t0, b.nq, now_s() - t1, opt.threads, opt.threads > 1 ? "s" : "");
+    printf("\ntime: %.1f s (gallery %.1f s, %d queries %.1f s, %d thread%s; %.1f s of CPU)\n",
+           now_s() - t0, t1 - t0, b.nq, now_s() - t1, opt.threads, opt.threads > 1 ? "s" : "",
+           (double)clock() / CLOCKS_PER_SEC);
     for (int r = 0; r < RANKINGS; r++)
         for (int s = 0; s < SLOTS; s++)
             retrieval_list_free(&t[r][s].genuine), retrieval_list_free(&t[r][s].impostor);
