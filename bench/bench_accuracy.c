@@ -383,7 +383,7 @@ static void describe_gallery_one(bench *b, int i)
         fprintf(stderr, "bench_accuracy: %s: %s\n", b->g[i].name, err.text);
 }
 
-/* Reads every mesh file of the directory (sorted by name) and describes them. */
+/* Reads every mesh file of the directory, sorted by name. */
 static int load_gallery(bench *b, const char *dirpath)
 {
     DIR *dir = opendir(dirpath);
@@ -410,11 +410,19 @@ static int load_gallery(bench *b, const char *dirpath)
         }
         b->g[b->n++] = (skull){names[i], m, {0}, -1};
     }
+    if (!b->n)
+        fprintf(stderr, "bench_accuracy: %s: no mesh files\n", dirpath);
+    return b->n ? 0 : -1;
+}
+
+/* Describes the gallery; a skull that cannot be described makes the bench meaningless. */
+static int describe_gallery(bench *b)
+{
     run_parallel(b, b->n, describe_gallery_one, "gallery");
     for (int i = 0; i < b->n; i++)
         if (!b->g[i].d.desc || !b->g[i].d.logeig)
-            return -1; /* a gallery skull that cannot be described: the bench means nothing */
-    return b->n ? 0 : -1;
+            return -1;
+    return 0;
 }
 
 /* ---- the queries ------------------------------------------------------------------ */
@@ -657,7 +665,7 @@ static void print_partner_table(const bench *b)
     printf("\nleave-one-out, the files with a partner: nearest neighbour (* = right)\n%-24s",
            "query");
     for (int r = 0; r < RANKINGS; r++)
-        printf(" %-25.25s", ranking_name(r));
+        printf(" %-27.27s", ranking_name(r));
     printf("\n");
     for (int i = 0; i < b->nq; i++) {
         const query *q = &b->q[i];
@@ -675,7 +683,7 @@ static void print_partner_table(const bench *b)
                      c < 0 ? "-" : stem(b->g[c].name, name, sizeof name),
                      c >= 0 && b->g[c].identity == b->g[q->source].identity ? "*" : "",
                      c < 0 ? 0 : q->sim[r * b->n + c]);
-            printf(" %-25.25s", cell);
+            printf(" %-27.27s", cell);
         }
         printf("\n");
     }
@@ -797,8 +805,10 @@ static int parse_options(int argc, char **argv, options *o)
             o->quick = 1, ok = 2;
         else if (!strcmp(a, "--verbose"))
             o->verbose = 1, ok = 2;
-        else if (!v)
+        else if (!v) {
+            fprintf(stderr, "bench_accuracy: %s: not understood, or its value is missing\n", a);
             return -1;
+        }
         else if (!strcmp(a, "--laplacian"))
             ok = swkdd_laplacian_from_name(v, &o->params.laplacian) == 0;
         else if (!strcmp(a, "--cdf-range"))
@@ -879,7 +889,8 @@ int main(int argc, char **argv)
     compute_threads_configure(opt.threads);
     b.opt = &opt;
     double t0 = now_s();
-    if (load_gallery(&b, opt.data_dir) < 0 || read_identities(&b, opt.identities) < 0)
+    if (load_gallery(&b, opt.data_dir) < 0 || read_identities(&b, opt.identities) < 0 ||
+        describe_gallery(&b) < 0)
         return 1;
     double t1 = now_s();
     make_queries(&b);
