@@ -735,11 +735,13 @@ static void print_misses(const bench *b)
             int c = q->failed ? -1 : nearest(b, q, r);
             if (q->pert == LOO || (c >= 0 && b->g[c].identity == b->g[q->source].identity))
                 continue;
-            printf("  %-15s %-24s %-21s seed %-5d -> %s %.4f (source %.4f, rank %zu)\n",
-                   ranking_name(r), b->g[q->source].name, query_pert_name(q), q->seed,
-                   c < 0 ? "(failed)" : b->g[c].name, c < 0 ? 0 : q->sim[r * b->n + c],
-                   q->failed ? 0 : q->sim[r * b->n + q->source],
-                   q->failed ? 0 : rank_of(b, q, r, q->source));
+            printf("  %-15s %-24s %-21s seed %-5d -> ", ranking_name(r), b->g[q->source].name,
+                   query_pert_name(q), q->seed);
+            if (c < 0)
+                printf("(the copy could not be described)\n");
+            else
+                printf("%s %.4f (source %.4f, rank %zu)\n", b->g[c].name, q->sim[r * b->n + c],
+                       q->sim[r * b->n + q->source], rank_of(b, q, r, q->source));
         }
 }
 
