@@ -11,7 +11,7 @@ CC       ?= cc
 OPT      ?= -O2
 CPPFLAGS += -Icore -Icli -Iserver -I/usr/include/suitesparse -D_GNU_SOURCE
 CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
-LDLIBS_CORE = -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
+LDLIBS_CORE = -lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
 LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl
 LDLIBS   = $(LDLIBS_APP) $(LDLIBS_CORE)
 
@@ -87,6 +87,7 @@ test-sanitize:
 bench: deps all
 	$(B)/bench/bench_speed data/skulls
 	$(B)/bench/bench_search $(B)/swkdd
+	$(B)/bench/bench_align data/skulls
 
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls

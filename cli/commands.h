@@ -13,6 +13,7 @@ enum { EXIT_OK = 0, EXIT_FAIL = 1, EXIT_USAGE = 2, EXIT_BADINPUT = 3 };
 int cmd_describe(int argc, char **argv); /* cli/cmd_describe.c */
 int cmd_compare(int argc, char **argv);  /* cli/cmd_compare.c */
 int cmd_matrix(int argc, char **argv);   /* cli/cmd_matrix.c */
+int cmd_align(int argc, char **argv);    /* cli/cmd_align.c */
 int cmd_serve(int argc, char **argv);    /* server/cmd_serve.c */
 int cmd_enroll(int argc, char **argv);   /* server/cmd_enroll.c */
 int cmd_search(int argc, char **argv);   /* server/cmd_search.c */

@@ -17,6 +17,7 @@ static const command commands[] = {
     {"describe", cmd_describe, "the SWKDD descriptor of a mesh"},
     {"compare", cmd_compare, "the similarity of two skulls"},
     {"matrix", cmd_matrix, "the similarity matrix of many skulls (table, TSV, JSON, PNG)"},
+    {"align", cmd_align, "superimpose two skulls and measure their surface distances"},
     {"serve", cmd_serve, "run the similarity search daemon"},
     {"enroll", cmd_enroll, "enrol meshes into a daemon or a database"},
     {"search", cmd_search, "rank the enrolled skulls by similarity to a mesh"},

@@ -4,7 +4,8 @@
  * libswkdd turns a triangle mesh of a skull into its SWKDD descriptor (synthetic wave
  * kernel distance distribution, see docs/method.md and SPEC) and compares descriptors.
  * It owns: mesh reading (OBJ, PLY, STL, OFF from memory), cleaning, simplification, the
- * Laplace–Beltrami operator, the eigensolver, the descriptor and the similarity.
+ * Laplace–Beltrami operator, the eigensolver, the descriptor, the similarity and the
+ * alignment of two meshes (verification by superimposition).
  *
  * Rules of the API, in the style of jansson:
  *   - every name starts with swkdd_ / SWKDD_; objects are opaque and freed by their
@@ -287,6 +288,72 @@ int swkdd_compare(const swkdd_descriptor *a, const swkdd_descriptor *b, swkdd_va
 double swkdd_vector_distance(const double *a, const double *b, int n);
 /* In-place z-score with the population standard deviation (constant vector -> zeros). */
 void swkdd_zscore(double *v, int n);
+
+
+/* ---------------------------------------------------------------------------------
+ * Alignment: verification by superimposition (core/align.c, docs/method.md
+ * "Verification by alignment"). A moving mesh is brought onto a fixed one by a rotation
+ * (det +1: a mirror image is never aligned as identical), a uniform scale and a
+ * translation, from many starts, by trimmed ICP that copes with partial overlap (a
+ * fragment against a whole skull); then every moving vertex gets its distance to the
+ * fixed surface. Lengths are in the fixed mesh's units; *_rel figures are divided by the
+ * fixed mesh's RMS radius (area-weighted RMS distance of its surface from its centroid).
+ * ------------------------------------------------------------------------------- */
+typedef struct {
+    double tolerance;     /* overlap: a moving vertex within tolerance * RMS radius of the
+                           * fixed surface counts as overlapping; default 0.02 */
+    double min_overlap;   /* smallest share of points trimmed ICP may keep, default 0.3 */
+    double trim_lambda;   /* the trim minimises RMS / share^lambda, default 2 */
+    int allow_scale;      /* 1 (default): rotation, uniform scale and translation; 0: rigid */
+    size_t coarse_points; /* moving points the best starts are refined on, default 600 */
+    size_t fine_points;   /* moving points of the final refinement, default 1500 */
+    int max_iterations;   /* ICP iterations of each refinement, default 8 */
+} swkdd_align_params;
+
+void swkdd_align_params_init(swkdd_align_params *params);
+int swkdd_align_params_check(const swkdd_align_params *params, swkdd_error *error);
+
+/* A fixed mesh made ready for many alignments (its nearest-neighbour tree, its frame);
+ * read-only once built, so several threads may align onto one target at once. The mesh
+ * is copied. Fails with SWKDD_ERR_MESH for fewer than 4 vertices, no triangle, a
+ * non-finite coordinate or all vertices at one point. */
+typedef struct swkdd_align_target swkdd_align_target;
+swkdd_align_target *swkdd_align_target_new(const swkdd_mesh *fixed, swkdd_error *error);
+void swkdd_align_target_free(swkdd_align_target *target);
+double swkdd_align_target_radius(const swkdd_align_target *target);
+
+typedef struct {
+    /* x_fixed = transform[0..8] (row-major, = scale * rotation) x + transform[9..11], the
+     * layout of swkdd_mesh_transform. */
+    double transform[12];
+    double rotation[9];     /* row-major, det +1 */
+    double scale;
+    double translation[3];
+    double fixed_radius;    /* the fixed mesh's RMS radius, fixed units */
+    double tolerance;       /* the overlap tolerance, fixed units */
+    double rms, rms_trimmed, median, p90;                 /* fixed units */
+    double rms_rel, rms_trimmed_rel, median_rel, p90_rel; /* / fixed_radius */
+    double overlap;         /* share of moving vertices within tolerance, [0, 1] */
+    double trim_fraction;   /* share of moving vertices the trimmed RMS is taken over */
+    size_t vertices;        /* moving vertices = length of the deviations */
+    int start;              /* which start won: offset * 25 + rotation (core/align.c) */
+    int iterations;         /* ICP iterations run in all */
+} swkdd_align_figures;
+
+typedef struct swkdd_alignment swkdd_alignment;
+
+/* Aligns `moving` onto the target. Fails with SWKDD_ERR_MESH on an unusable moving mesh
+ * (as for the target, but triangles are not needed), SWKDD_ERR_USAGE on bad params. */
+swkdd_alignment *swkdd_align(const swkdd_align_target *fixed, const swkdd_mesh *moving,
+                             const swkdd_align_params *params, swkdd_error *error);
+/* The same for one pair: builds the target from `fixed` and frees it. */
+swkdd_alignment *swkdd_align_meshes(const swkdd_mesh *moving, const swkdd_mesh *fixed,
+                                    const swkdd_align_params *params, swkdd_error *error);
+void swkdd_alignment_free(swkdd_alignment *alignment);
+const swkdd_align_figures *swkdd_alignment_figures(const swkdd_alignment *alignment);
+/* Distance of every moving vertex (in the moving mesh's order, after the transform) to
+ * the fixed surface, fixed units; *count = the moving mesh's vertex count. */
+const double *swkdd_alignment_deviations(const swkdd_alignment *alignment, size_t *count);
 
 #ifdef __cplusplus
 }

@@ -3,9 +3,10 @@
 # Called by `make run`, `make test` and friends; a no-op when everything is present.
 set -eu
 # openssl: tests/test_auth.c makes a self-signed certificate for its HTTPS round trip.
+# libflann-dev: exact nearest neighbours for the alignment (core/align.c).
 PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev liblapacke-dev
 libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
-libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl"
+libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl libflann-dev"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
