@@ -44,6 +44,8 @@ typedef struct {
     int k;
     swkdd_variant variant;
     double min_similarity; /* 0 = none */
+    int verify;            /* align the top `verify` results to the query (0 = none) */
+    int rank_verified;     /* rank_by=verified: those reordered by their alignment */
     index_filter filter;
     char sex[16], tag[256], label_prefix[256], population[256], case_number[256];
 } search_options;
@@ -64,6 +66,26 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
 json_t *index_hit_json(const index_hit *h, int rank, const swkdd_params *p);
 /* An enrolled record's warnings from what the index keeps ([] when the id is gone). */
 json_t *index_record_warnings(server *s, const char *id);
+
+/* ---- verification by alignment (routes_align.c) ---- */
+#define VERIFY_MAX 20 /* verify=N: at most this many alignments per search */
+typedef enum { DEVIATIONS_ARRAY = 0, DEVIATIONS_NONE, DEVIATIONS_PLY } align_deviations;
+/* align=true|false|1|0 and deviations=array|none|ply; 1, or -1 with a 400 naming key. */
+int align_flag_text(const char *key, const char *v, int *out, swkdd_error *e);
+int align_deviations_text(const char *v, align_deviations *out, swkdd_error *e);
+/* An enrolled record's original as a mesh: 1 (*out set), 0 no such id, 2 the record has
+ * no original (enrolled from a descriptor), -1 error (it could not be read or parsed). */
+int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e);
+/* {"error": code, "message"} objects in place of an alignment. */
+json_t *align_error_json(const char *code, const char *fmt, const char *arg);
+json_t *align_no_mesh_json(const char *id);
+json_t *align_failed_json(const swkdd_error *e);
+/* Adds "verification" (the query aligned onto each record's original; or an error object
+ * such as no_mesh) to the first `verify` results, "descriptor_rank" to every result,
+ * "verified" and "rank_by" to res; with by_verified reorders those rows by their median
+ * distance (verified ones first) and renumbers "rank". On the compute pool only. */
+int verify_results(server *s, json_t *res, const swkdd_mesh *query, int verify, int by_verified,
+                   swkdd_error *e);
 
 /* Hands a task to the compute pool; on a full queue answers 503 with Retry-After and
  * returns -1 (the caller frees its task). */

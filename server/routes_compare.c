@@ -3,7 +3,10 @@
  *
  * Each side is an enrolled id (JSON {"a": id, "b": id}, or a form field) or a mesh (a
  * form file part named "a" / "b", computed on the pool). Enrolled ids use the index's
- * comparable vectors, so the numbers are exactly those a search reports.
+ * comparable vectors, so the numbers are exactly those a search reports. With align=true
+ * (a query parameter or a JSON field) a is also superimposed onto b on the pool (an id's
+ * original read back from the database) and the answer carries `alignment`, or with
+ * deviations=ply is the vertex-coloured PLY of a in b's frame (routes_align.c).
  */
 #include "routes.h"
 
@@ -12,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "alignment_out.h"
 #include "apperr.h"
 #include "audit.h"
 #include "descriptor_json.h"
@@ -31,6 +35,8 @@ typedef struct {
     http_request *req;
     upload u;
     side s[2];
+    int align;
+    align_deviations deviations;
 } compare_task;
 
 static void task_free(compare_task *t)
@@ -95,7 +101,7 @@ static int audit_sides(http_request *r, const side sides[2])
     return ids ? 0 : -1;
 }
 
-static void answer(server *s, http_request *r, side sides[2])
+static void answer(server *s, http_request *r, side sides[2], json_t *alignment)
 {
     if (audit_sides(r, sides) < 0) {
         http_json(r, 200, NULL); /* 503 out_of_memory: nothing shown, so nothing to audit */
@@ -110,9 +116,87 @@ static void answer(server *s, http_request *r, side sides[2])
                json_pack("{s:f, s:f}", "distance", d, "similarity", exp(-d)), &bad);
     }
     variants = jb_done(variants, bad); /* NULL fails the pack: 503 out_of_memory */
-    http_json(r, 200, json_pack("{s:O, s:O, s:o, s:f}", "a", sides[0].about, "b",
-                                sides[1].about, "variants", variants, "took_ms",
-                                http_elapsed_ms(r)));
+    json_t *o = json_pack("{s:O, s:O, s:o, s:f}", "a", sides[0].about, "b", sides[1].about,
+                          "variants", variants, "took_ms", http_elapsed_ms(r));
+    if (alignment)
+        jb_set(o, "alignment", alignment, &bad);
+    http_json(r, 200, jb_done(o, bad));
+}
+
+/* A side's mesh for the alignment: the uploaded part parsed again, or the record's
+ * original. NULL with *error set to the object that stands in for the alignment. */
+static swkdd_mesh *side_mesh(server *s, const side *d, json_t **error)
+{
+    swkdd_error e = {0};
+    swkdd_mesh *m = NULL;
+    if (d->mesh) {
+        m = swkdd_mesh_read(d->mesh->data, d->mesh->size,
+                            format_hint(d->mesh->filename, d->mesh->content_type),
+                            &s->cfg.limits, &e);
+        if (!m)
+            *error = align_failed_json(&e);
+        return m;
+    }
+    int found = enrolled_mesh(s, d->id, &m, &e);
+    if (found == 2)
+        *error = align_no_mesh_json(d->id);
+    else if (found == 0)
+        *error = align_error_json("not_found", "%s is no longer enrolled", d->id);
+    else if (found < 0)
+        *error = align_failed_json(&e);
+    return m;
+}
+
+/* a onto b; the PLY answer when deviations=ply asked for it (1: answered). */
+static int align_sides(compare_task *t, json_t **out)
+{
+    json_t *error = NULL;
+    swkdd_mesh *a = side_mesh(t->srv, &t->s[0], &error);
+    swkdd_mesh *b = a ? side_mesh(t->srv, &t->s[1], &error) : NULL;
+    swkdd_alignment *al = NULL;
+    swkdd_error e = {0};
+    if (b && !(al = swkdd_align_meshes(a, b, NULL, &e)))
+        error = align_failed_json(&e);
+    int answered = 0;
+    if (al && t->deviations == DEVIATIONS_PLY) {
+        char *ply = NULL;
+        size_t size = 0;
+        json_t *fig = alignment_to_json(al, 0);
+        char *header = fig ? json_dumps(fig, JSON_COMPACT) : NULL;
+        if (header && alignment_ply(a, al, &ply, &size) == 0) {
+            http_add_header(t->req, "Content-Disposition", "attachment; filename=\"alignment.ply\"");
+            http_add_header(t->req, "X-Swkdd-Alignment", header);
+            http_bytes(t->req, 200, "model/ply", ply, size);
+        } else {
+            http_json(t->req, 200, NULL); /* 503 out_of_memory */
+        }
+        free(header);
+        json_decref(fig);
+        answered = 1;
+    } else if (al) {
+        *out = alignment_to_json(al, t->deviations == DEVIATIONS_ARRAY);
+        int bad = !*out;
+        jb_set(*out, "moving", json_string("a"), &bad);
+        jb_set(*out, "fixed", json_string("b"), &bad);
+        if (bad) {
+            json_decref(*out);
+            *out = NULL;
+            http_json(t->req, 200, NULL);
+            answered = 1;
+        }
+    } else if (t->deviations == DEVIATIONS_PLY) {
+        http_fail(t->req, 422, json_string_value(json_object_get(error, "error")) ?: "no_mesh",
+                  json_string_value(json_object_get(error, "message")) ?: "no alignment", NULL);
+        answered = 1;
+    } else {
+        *out = error;
+        error = NULL;
+    }
+    json_decref(error);
+    swkdd_alignment_free(al);
+    swkdd_mesh_free(a);
+    swkdd_mesh_free(b);
+    return answered;
 }
 
 static void compare_run(void *arg)
@@ -129,8 +213,17 @@ static void compare_run(void *arg)
             audit_sides(t->req, t->s);
             ok = 0;
         }
+    json_t *alignment = NULL;
+    if (ok && t->align) {
+        if (audit_sides(t->req, t->s) < 0) {
+            http_json(t->req, 200, NULL);
+            ok = 0;
+        } else if (align_sides(t, &alignment)) {
+            ok = 0;
+        }
+    }
     if (ok)
-        answer(t->srv, t->req, t->s);
+        answer(t->srv, t->req, t->s, alignment);
     http_request *r = t->req;
     task_free(t);
     http_complete(r);
@@ -144,9 +237,20 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
     if (t->u.kind == UPLOAD_JSON) {
         const char *key;
         json_t *v;
-        json_object_foreach(t->u.json, key, v)
-            if (strcmp(key, "a") && strcmp(key, "b"))
+        json_object_foreach(t->u.json, key, v) {
+            if (!strcmp(key, "align") && !json_is_boolean(v))
+                return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "\"align\" must be true or false");
+            if (!strcmp(key, "align"))
+                t->align = json_is_true(v);
+            else if (!strcmp(key, "deviations") && !json_is_string(v))
+                return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
+                                       "\"deviations\" must be array, none or ply");
+            else if (!strcmp(key, "deviations") &&
+                     align_deviations_text(json_string_value(v), &t->deviations, e) < 0)
+                return -1;
+            else if (strcmp(key, "a") && strcmp(key, "b") && strcmp(key, "deviations"))
                 return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key);
+        }
     } else if (t->u.nparts != 2) {
         return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the compare form takes two parts, a and b");
     }
@@ -174,7 +278,25 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
             return 0;
         }
     }
-    return meshes ? 2 : 1;
+    if (t->deviations != DEVIATIONS_ARRAY && !t->align)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "deviations needs align=true");
+    return meshes || t->align ? 2 : 1;
+}
+
+/* align and deviations from the query; the JSON body may set them again. */
+static int compare_query(http_request *r, compare_task *t, swkdd_error *e)
+{
+    static const char *const allowed[] = {"align", "deviations", NULL};
+    if (query_check(r, allowed, NULL, e) < 0)
+        return -1;
+    for (int i = 0; i < http_query_count(r); i++) {
+        const char *k = http_query_key(r, i), *v = http_query_value(r, i);
+        if (!strcmp(k, "align") && align_flag_text(k, v, &t->align, e) < 0)
+            return -1;
+        if (!strcmp(k, "deviations") && align_deviations_text(v, &t->deviations, e) < 0)
+            return -1;
+    }
+    return 0;
 }
 
 http_result route_compare(void *ctx, http_request *r)
@@ -190,12 +312,12 @@ http_result route_compare(void *ctx, http_request *r)
     t->srv = s;
     t->req = r;
     int rc = -1;
-    if (query_check(r, NULL, NULL, &e) < 0 ||
+    if (compare_query(r, t, &e) < 0 ||
         upload_read(r, ACCEPT_MULTIPART | ACCEPT_JSON, NULL, &t->u, &e) < 0 ||
         (rc = read_sides(s, r, t, &e)) < 0)
         http_error(r, &e, NULL);
     else if (rc == 1)
-        answer(s, r, t->s);
+        answer(s, r, t->s, NULL);
     else if (rc == 2 && defer_compute(s, r, compare_run, t) == 0)
         return HTTP_DEFERRED;
     task_free(t);

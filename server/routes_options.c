@@ -16,7 +16,7 @@
 
 const char *const SEARCH_QUERY_KEYS[] = {"k", "variant", "min_similarity", "sex", "tag",
                                          "label_prefix", "population", "case_number",
-                                         "age_min", "age_max", NULL};
+                                         "age_min", "age_max", "verify", "rank_by", NULL};
 
 void search_options_init(search_options *o)
 {
@@ -68,6 +68,20 @@ int search_option_text(search_options *o, const char *key, const char *v, int ma
     }
     if (!strcmp(key, "min_similarity"))
         return number(key, v, 0, 1, &o->min_similarity, e);
+    if (!strcmp(key, "verify")) {
+        if (number(key, v, 0, VERIFY_MAX, &x, e) < 0 || x != floor(x))
+            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
+                                   "verify=%.40s: not an integer in [0, %d]", v, VERIFY_MAX);
+        o->verify = (int)x;
+        return 1;
+    }
+    if (!strcmp(key, "rank_by")) {
+        if (strcmp(v, "similarity") && strcmp(v, "verified"))
+            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
+                                   "rank_by=%.40s: not one of similarity, verified", v);
+        o->rank_verified = !strcmp(v, "verified");
+        return 1;
+    }
     if (!strcmp(key, "age_min"))
         return number(key, v, 0, 150, &o->filter.age_min, e);
     if (!strcmp(key, "age_max"))

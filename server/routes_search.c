@@ -4,7 +4,8 @@
  * The query skull is a mesh (raw or the "mesh" form part; its descriptor is computed on
  * the pool, so the request is deferred), an enrolled id, or a descriptor object; the
  * ranking itself is the index's exact scan. Options come from query parameters and, for
- * JSON bodies, from fields of the body (the body wins).
+ * JSON bodies, from fields of the body (the body wins). With verify=N the top N are then
+ * aligned to the query's mesh on the pool (routes_align.c).
  */
 #include "routes.h"
 
@@ -70,6 +71,30 @@ static json_t *query_warnings(http_request *r, json_t *list)
     return list;
 }
 
+/* rank_by=verified reorders verified results: without verify it would mean nothing. */
+static int check_verify_options(const search_options *o, swkdd_error *e)
+{
+    if (o->rank_verified && o->verify < 1)
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
+                               "rank_by=verified needs verify=N (N from 1 to %d)", VERIFY_MAX);
+    return 0;
+}
+
+/* The verification step of a search with verify=N on the query's mesh (the audit row's
+ * top_ids are the answer's order, so a verified reordering is what the trail shows). res
+ * is released (and the error set) on failure. */
+static json_t *verify_search(server *s, const search_options *o, json_t *res,
+                             const swkdd_mesh *query, swkdd_error *e)
+{
+    if (!res || o->verify < 1)
+        return res;
+    if (verify_results(s, res, query, o->verify, o->rank_verified, e) < 0) {
+        json_decref(res);
+        return NULL;
+    }
+    return res;
+}
+
 static void search_mesh_run(void *arg)
 {
     search_task *t = arg;
@@ -92,13 +117,80 @@ static void search_mesh_run(void *arg)
                                   query_warnings(t->req, descriptor_warnings_json(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
-        finish(t->req, search_run(s, &t->opt, q, &e), query, &e);
+        json_t *res = search_run(s, &t->opt, q, &e);
+        swkdd_mesh *m = NULL;
+        if (res && t->opt.verify > 0 &&
+            !(m = swkdd_mesh_read(t->u.data, t->u.size, t->u.hint, &s->cfg.limits, &e))) {
+            json_decref(res);
+            res = NULL;
+        }
+        finish(t->req, verify_search(s, &t->opt, res, m, &e), query, &e);
+        swkdd_mesh_free(m);
         swkdd_descriptor_free(d);
     }
     http_request *r = t->req;
     upload_free(&t->u);
     free(t);
     http_complete(r);
+}
+
+/* A search by id with verify=N: the ranking is done; the alignments run on the pool with
+ * the record's original as the query mesh. */
+typedef struct {
+    server *srv;
+    http_request *req;
+    search_options opt;
+    json_t *res, *query;
+    char id[SKULL_ID_SIZE];
+} verify_task;
+
+static void verify_id_run(void *arg)
+{
+    verify_task *t = arg;
+    swkdd_error e = {0};
+    swkdd_mesh *m = NULL;
+    int found = enrolled_mesh(t->srv, t->id, &m, &e);
+    if (found == 1) {
+        finish(t->req, verify_search(t->srv, &t->opt, t->res, m, &e), t->query, &e);
+    } else {
+        json_decref(t->res);
+        json_decref(t->query);
+        if (found == 2)
+            http_fail(t->req, 422, "no_mesh",
+                      "the query record was enrolled from a descriptor alone: no mesh is "
+                      "stored to align (verify needs one)", NULL);
+        else if (found == 0)
+            http_fail(t->req, 404, "not_found", "no skull with this id", NULL);
+        else
+            http_error(t->req, &e, NULL);
+    }
+    swkdd_mesh_free(m);
+    http_request *r = t->req;
+    free(t);
+    http_complete(r);
+}
+
+static http_result defer_verify(server *s, http_request *r, const search_task *st, json_t *res,
+                                json_t *query, const char *id)
+{
+    swkdd_error e = {0};
+    verify_task *t = res ? calloc(1, sizeof *t) : NULL;
+    if (!t) {
+        if (res)
+            swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        json_decref(res);
+        json_decref(query);
+        return fail(r, &e);
+    }
+    *t = (verify_task){s, r, st->opt, res, query, ""};
+    snprintf(t->id, sizeof t->id, "%s", id);
+    t->opt.filter.exclude_id = t->id;
+    if (defer_compute(s, r, verify_id_run, t) == 0)
+        return HTTP_DEFERRED;
+    json_decref(res);
+    json_decref(query);
+    free(t);
+    return HTTP_DONE;
 }
 
 /* {"id": ...} or {"descriptor": {...}} with options as fields. */
@@ -128,6 +220,13 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "give exactly one of \"id\" and \"descriptor\"");
         return fail(r, &e);
     }
+    if (check_verify_options(&t->opt, &e) < 0)
+        return fail(r, &e);
+    if (desc && t->opt.verify > 0) {
+        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "verify: a descriptor query has no mesh to "
+                        "align; search with the mesh or with an enrolled id instead");
+        return fail(r, &e);
+    }
     double q[INDEX_MAX_BINS];
     json_t *query;
     if (id) {
@@ -144,6 +243,8 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         http_audit_set(r, "targets", json_pack("[s]", sid));
         query = json_pack("{s:s, s:o}", "id", sid, "warnings",
                           query_warnings(r, index_record_warnings(s, sid)));
+        if (t->opt.verify > 0)
+            return defer_verify(s, r, t, search_run(s, &t->opt, q, &e), query, sid);
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);
         if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {
@@ -183,7 +284,8 @@ http_result route_search(void *ctx, http_request *r)
             swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown query parameter \"%.60s\"", k);
         bad = rc <= 0;
     }
-    if (bad || upload_read(r, ACCEPT_MESH | ACCEPT_MULTIPART | ACCEPT_JSON, "mesh", &t->u, &e) < 0)
+    if (bad || upload_read(r, ACCEPT_MESH | ACCEPT_MULTIPART | ACCEPT_JSON, "mesh", &t->u, &e) < 0 ||
+        (t->u.kind != UPLOAD_JSON && check_verify_options(&t->opt, &e) < 0))
         http_error(r, &e, NULL);
     else if (t->u.kind == UPLOAD_JSON)
         res = search_json(s, r, t);

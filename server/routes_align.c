@@ -1,0 +1,173 @@
+/*
+ * routes_align.c — verification by alignment for POST /v1/compare (align=true) and
+ * POST /v1/search (verify=N, rank_by=verified): the options, an enrolled record's
+ * original read back as a mesh, and the `alignment` / `verification` objects
+ * (core/align.c through cli/alignment_out.c). Runs on the compute pool only.
+ */
+#include "routes.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "alignment_out.h"
+#include "apperr.h"
+#include "internal.h"
+#include "json_build.h"
+
+int align_flag_text(const char *key, const char *v, int *out, swkdd_error *e)
+{
+    if (!strcmp(v, "true") || !strcmp(v, "1"))
+        *out = 1;
+    else if (!strcmp(v, "false") || !strcmp(v, "0"))
+        *out = 0;
+    else
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not true or false", key, v);
+    return 1;
+}
+
+int align_deviations_text(const char *v, align_deviations *out, swkdd_error *e)
+{
+    if (!strcmp(v, "array"))
+        *out = DEVIATIONS_ARRAY;
+    else if (!strcmp(v, "none"))
+        *out = DEVIATIONS_NONE;
+    else if (!strcmp(v, "ply"))
+        *out = DEVIATIONS_PLY;
+    else
+        return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
+                               "deviations=%.40s: not one of array, none, ply", v);
+    return 1;
+}
+
+typedef struct {
+    const char *id;
+    void *bytes;
+    size_t size;
+    char format[16];
+} original_ctx;
+
+static int read_original(store_conn *c, void *ctx, swkdd_error *e)
+{
+    original_ctx *o = ctx;
+    skull_record rec;
+    int found = store_skull_get(c, o->id, 0, &rec, e);
+    if (found <= 0)
+        return found;
+    snprintf(o->format, sizeof o->format, "%s", rec.mesh_format ? rec.mesh_format : "");
+    record_free(&rec);
+    found = store_skull_mesh(c, o->id, &o->bytes, &o->size, e);
+    return found;
+}
+
+int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e)
+{
+    *out = NULL;
+    original_ctx o = {id, NULL, 0, ""};
+    if (!id_valid(id))
+        return 0;
+    int found = registry_read(s->reg, read_original, &o, e);
+    if (found <= 0)
+        return found;
+    if (!o.bytes)
+        return 2;
+    *out = swkdd_mesh_read(o.bytes, o.size, swkdd_format_from_name(o.format), &s->cfg.limits, e);
+    free(o.bytes);
+    return *out ? 1 : -1;
+}
+
+json_t *align_error_json(const char *code, const char *fmt, const char *arg)
+{
+    char message[SWKDD_ERROR_TEXT_LENGTH + 80];
+    snprintf(message, sizeof message, fmt, arg);
+    return json_pack("{s:s, s:s}", "error", code, "message", message);
+}
+
+json_t *align_no_mesh_json(const char *id)
+{
+    return align_error_json("no_mesh",
+                            "%s was enrolled from a descriptor alone: no mesh is stored to "
+                            "align",
+                            id);
+}
+
+json_t *align_failed_json(const swkdd_error *e)
+{
+    return align_error_json(app_error_code_name(e->code), "%s", e->text);
+}
+
+/* The verification of one result: the query aligned onto the record's original. */
+static json_t *verify_one(server *s, const char *id, const swkdd_mesh *query, double *score)
+{
+    swkdd_error e = {0};
+    swkdd_mesh *m = NULL;
+    *score = -1.0;
+    int found = enrolled_mesh(s, id, &m, &e);
+    if (found == 0)
+        return align_error_json("not_found", "%s is no longer enrolled", id);
+    if (found == 2)
+        return align_no_mesh_json(id);
+    if (found < 0)
+        return align_failed_json(&e);
+    swkdd_alignment *a = swkdd_align_meshes(query, m, NULL, &e);
+    swkdd_mesh_free(m);
+    if (!a)
+        return align_failed_json(&e);
+    *score = swkdd_alignment_figures(a)->median_rel;
+    json_t *o = alignment_to_json(a, 0);
+    swkdd_alignment_free(a);
+    return o;
+}
+
+typedef struct {
+    json_t *row;
+    double score; /* < 0: not verified */
+    int rank;
+} verified_row;
+
+static int by_verification(const void *a, const void *b)
+{
+    const verified_row *x = a, *y = b;
+    int xs = x->score >= 0, ys = y->score >= 0;
+    if (xs != ys)
+        return ys - xs; /* verified rows first */
+    if (xs && x->score != y->score)
+        return x->score < y->score ? -1 : 1;
+    return x->rank - y->rank;
+}
+
+int verify_results(server *s, json_t *res, const swkdd_mesh *query, int verify, int by_verified,
+                   swkdd_error *e)
+{
+    json_t *results = json_object_get(res, "results");
+    size_t n = json_array_size(results);
+    if ((size_t)verify < n)
+        n = (size_t)verify;
+    verified_row rows[VERIFY_MAX];
+    size_t filled = 0;
+    int bad = 0;
+    for (; filled < n && !bad; filled++) {
+        json_t *row = json_array_get(results, filled);
+        const char *id = json_string_value(json_object_get(row, "id"));
+        rows[filled] = (verified_row){json_incref(row), -1.0, (int)filled + 1};
+        jb_set(row, "verification", verify_one(s, id ? id : "", query, &rows[filled].score),
+               &bad);
+    }
+    for (size_t i = 0; i < json_array_size(results) && !bad; i++)
+        jb_set(json_array_get(results, i), "descriptor_rank", json_integer((json_int_t)i + 1),
+               &bad);
+    if (by_verified && !bad) {
+        qsort(rows, n, sizeof *rows, by_verification);
+        for (size_t i = 0; i < n && !bad; i++) {
+            bad |= json_array_set(results, i, rows[i].row) < 0;
+            jb_set(rows[i].row, "rank", json_integer((json_int_t)i + 1), &bad);
+        }
+    }
+    for (size_t i = 0; i < filled; i++)
+        json_decref(rows[i].row);
+    jb_set(res, "verified", json_integer((json_int_t)n), &bad);
+    jb_set(res, "rank_by", json_string(by_verified ? "verified" : "similarity"), &bad);
+    if (bad)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (verification)");
+    return 0;
+}
