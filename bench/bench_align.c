@@ -4,12 +4,15 @@
  * POST /v1/search with verify=10 does: each candidate's tree built once, the query
  * aligned onto it. Prints each alignment's time and figures, the total, the time per
  * alignment and the peak RSS of the process. The target is <= 1.0 s in all (issue 10).
+ * The CPU time of the process is printed beside the wall time: on a machine shared with
+ * other work the wall time is the CPU time plus the waiting.
  * Usage: bench_align DATA_DIR
  */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include "internal.h"
 #include "load.h"
@@ -50,6 +53,13 @@ static swkdd_mesh *make_query(const char *dir)
     return q;
 }
 
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -68,7 +78,7 @@ int main(int argc, char **argv)
            swkdd_mesh_vertex_count(query));
     printf("%-26s %8s %8s %8s %9s %9s %8s\n", "candidate", "vertices", "tree_ms", "align_ms",
            "median_%", "p90_%", "overlap");
-    double total = 0.0, tree_total = 0.0, align_total = 0.0;
+    double total = 0.0, tree_total = 0.0, align_total = 0.0, cpu0 = cpu_ms();
     for (int i = 0; i < 10; i++) {
         swkdd_error err;
         double t0 = swkdd_now_ms();
@@ -91,11 +101,13 @@ int main(int argc, char **argv)
         swkdd_align_target_free(t);
         swkdd_mesh_free(fixed[i]);
     }
+    double cpu = cpu_ms() - cpu0;
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
-    printf("total %.1f ms for 10 alignments (trees %.1f ms, alignments %.1f ms); "
-           "%.1f ms per alignment; peak RSS %.1f MB (target: total <= 1000 ms)\n",
-           total, tree_total, align_total, total / 10, ru.ru_maxrss / 1024.0);
+    printf("total %.1f ms wall for 10 alignments (trees %.1f ms, alignments %.1f ms); "
+           "%.1f ms per alignment; CPU %.1f ms in all, %.1f ms per alignment; peak RSS %.1f MB "
+           "(target: total <= 1000 ms)\n",
+           total, tree_total, align_total, total / 10, cpu, cpu / 10, ru.ru_maxrss / 1024.0);
     swkdd_mesh_free(query);
     return 0;
 }

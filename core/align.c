@@ -50,7 +50,7 @@
 #define OFFSET_SHARE 0.35     /* of the fixed radius, along each fixed axis both ways */
 #define SCREEN_KEEP 10
 #define KEEP_STARTS 2
-#define POLISH_ITERATIONS 3
+#define POLISH_ITERATIONS 2
 #define SPARSE_TREE 400  /* fixed vertices in the tree of the screening stages */
 #define COARSE_TREE 2000 /* and in the tree of the coarse refinement */
 #define TRIM_STEPS 200
@@ -91,7 +91,7 @@ void swkdd_align_params_init(swkdd_align_params *p)
     p->trim_lambda = 2.0;
     p->allow_scale = 1;
     p->coarse_points = 600;
-    p->fine_points = 1500;
+    p->fine_points = 1000;
     p->max_iterations = 8;
 }
 

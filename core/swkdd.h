@@ -306,7 +306,7 @@ typedef struct {
     double trim_lambda;   /* the trim minimises RMS / share^lambda, default 2 */
     int allow_scale;      /* 1 (default): rotation, uniform scale and translation; 0: rigid */
     size_t coarse_points; /* moving points the best starts are refined on, default 600 */
-    size_t fine_points;   /* moving points of the final refinement, default 1500 */
+    size_t fine_points;   /* moving points of the final refinement, default 1000 */
     int max_iterations;   /* ICP iterations of each refinement, default 8 */
 } swkdd_align_params;
 

@@ -208,6 +208,8 @@ static void check_mirror(void)
         CHECK(fabs(det - 1.0) < 1e-9, "mirror: rotation has det %g", det);
         CHECK(fb->rms_rel > 0.002 && fb->rms_rel > 1000 * fa->rms_rel,
               "mirror rms %g of the radius against the copy's %g", fb->rms_rel, fa->rms_rel);
+        printf("  mirror image: rms %.3f %%, median %.3f %% of the radius (the copy: %.1e, %.1e)\n",
+               100 * fb->rms_rel, 100 * fb->median_rel, 100 * fa->rms_rel, 100 * fa->median_rel);
         CHECK(fb->median_rel > 1e-4 && fb->median_rel > 1000 * fa->median_rel,
               "mirror median %g against the copy's %g", fb->median_rel, fa->median_rel);
     }
