@@ -116,11 +116,24 @@ json_t *alignment_to_json(const swkdd_alignment *a, int with_deviations)
     return jb_done(o, bad);
 }
 
-static void put_le(unsigned char *p, const void *v, size_t n)
+/* Little-endian bytes whatever the host's order. */
+static void put_u64_le(unsigned char *p, uint64_t v)
 {
-    /* x86-64 and every platform Debian builds this for here are little-endian; the
-     * byte copy keeps the file's layout explicit. */
-    memcpy(p, v, n);
+    for (int i = 0; i < 8; i++)
+        p[i] = (unsigned char)(v >> (8 * i));
+}
+
+static void put_double_le(unsigned char *p, double x)
+{
+    uint64_t v;
+    memcpy(&v, &x, sizeof v);
+    put_u64_le(p, v);
+}
+
+static void put_u32_le(unsigned char *p, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        p[i] = (unsigned char)(v >> (8 * i));
 }
 
 int alignment_ply(const swkdd_mesh *moving, const swkdd_alignment *a, char **out, size_t *size)
@@ -152,17 +165,17 @@ int alignment_ply(const swkdd_mesh *moving, const swkdd_alignment *a, char **out
     memcpy(buf, header, (size_t)hl);
     p = buf + hl;
     for (size_t i = 0; i < nv; i++, p += 27) {
-        double q[3];
         for (int r = 0; r < 3; r++)
-            q[r] = f->transform[3 * r] * xyz[3 * i] + f->transform[3 * r + 1] * xyz[3 * i + 1] +
-                   f->transform[3 * r + 2] * xyz[3 * i + 2] + f->transform[9 + r];
-        put_le(p, q, 24);
+            put_double_le(p + 8 * r, f->transform[3 * r] * xyz[3 * i] +
+                                         f->transform[3 * r + 1] * xyz[3 * i + 1] +
+                                         f->transform[3 * r + 2] * xyz[3 * i + 2] +
+                                         f->transform[9 + r]);
         deviation_colour(dev[i], max, p + 24);
     }
     for (size_t k = 0; k < nf; k++, p += 13) {
         p[0] = 3;
-        int32_t v[3] = {(int32_t)tri[3 * k], (int32_t)tri[3 * k + 1], (int32_t)tri[3 * k + 2]};
-        put_le(p + 1, v, 12);
+        for (int c = 0; c < 3; c++)
+            put_u32_le(p + 1 + 4 * c, tri[3 * k + c]);
     }
     *out = (char *)buf;
     *size = total;

@@ -83,12 +83,12 @@ static int check_verify_options(const search_options *o, swkdd_error *e)
 /* The verification step of a search with verify=N on the query's mesh (the audit row's
  * top_ids are the answer's order, so a verified reordering is what the trail shows). res
  * is released (and the error set) on failure. */
-static json_t *verify_search(server *s, const search_options *o, json_t *res,
+static json_t *verify_search(server *s, int verify, int by_verified, json_t *res,
                              const swkdd_mesh *query, swkdd_error *e)
 {
-    if (!res || o->verify < 1)
+    if (!res || verify < 1)
         return res;
-    if (verify_results(s, res, query, o->verify, o->rank_verified, e) < 0) {
+    if (verify_results(s, res, query, verify, by_verified, e) < 0) {
         json_decref(res);
         return NULL;
     }
@@ -124,7 +124,7 @@ static void search_mesh_run(void *arg)
             json_decref(res);
             res = NULL;
         }
-        finish(t->req, verify_search(s, &t->opt, res, m, &e), query, &e);
+        finish(t->req, verify_search(s, t->opt.verify, t->opt.rank_verified, res, m, &e), query, &e);
         swkdd_mesh_free(m);
         swkdd_descriptor_free(d);
     }
@@ -139,7 +139,7 @@ static void search_mesh_run(void *arg)
 typedef struct {
     server *srv;
     http_request *req;
-    search_options opt;
+    int verify, rank_verified;
     json_t *res, *query;
     char id[SKULL_ID_SIZE];
 } verify_task;
@@ -151,7 +151,7 @@ static void verify_id_run(void *arg)
     swkdd_mesh *m = NULL;
     int found = enrolled_mesh(t->srv, t->id, &m, &e);
     if (found == 1) {
-        finish(t->req, verify_search(t->srv, &t->opt, t->res, m, &e), t->query, &e);
+        finish(t->req, verify_search(t->srv, t->verify, t->rank_verified, t->res, m, &e), t->query, &e);
     } else {
         json_decref(t->res);
         json_decref(t->query);
@@ -174,17 +174,15 @@ static http_result defer_verify(server *s, http_request *r, const search_task *s
                                 json_t *query, const char *id)
 {
     swkdd_error e = {0};
-    verify_task *t = res ? calloc(1, sizeof *t) : NULL;
+    verify_task *t = calloc(1, sizeof *t);
     if (!t) {
-        if (res)
-            swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
         json_decref(res);
         json_decref(query);
         return fail(r, &e);
     }
-    *t = (verify_task){s, r, st->opt, res, query, ""};
+    *t = (verify_task){s, r, st->opt.verify, st->opt.rank_verified, res, query, ""};
     snprintf(t->id, sizeof t->id, "%s", id);
-    t->opt.filter.exclude_id = t->id;
     if (defer_compute(s, r, verify_id_run, t) == 0)
         return HTTP_DEFERRED;
     json_decref(res);
@@ -243,8 +241,14 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         http_audit_set(r, "targets", json_pack("[s]", sid));
         query = json_pack("{s:s, s:o}", "id", sid, "warnings",
                           query_warnings(r, index_record_warnings(s, sid)));
-        if (t->opt.verify > 0)
-            return defer_verify(s, r, t, search_run(s, &t->opt, q, &e), query, sid);
+        if (t->opt.verify > 0) {
+            json_t *res = search_run(s, &t->opt, q, &e);
+            if (!res) {
+                json_decref(query);
+                return fail(r, &e);
+            }
+            return defer_verify(s, r, t, res, query, sid);
+        }
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);
         if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {
