@@ -88,6 +88,7 @@ test-sanitize:
 bench: deps all
 	$(B)/bench/bench_speed data/skulls
 	$(B)/bench/bench_search $(B)/swkdd
+	$(B)/bench/bench_align data/skulls
 
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls
