@@ -52,18 +52,25 @@
 #include "swkdd.h"
 #include "threads.h"
 
-enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 1,
-       REFERENCE = SWKDD_VARIANT_COUNT, LOO = -1 };
+enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 2,
+       REFERENCE = SWKDD_VARIANT_COUNT, VERIFIED = SWKDD_VARIANT_COUNT + 1, LOO = -1,
+       VERIFY_TOP = 10 };
 
-/* The name in the tables, and in the dump (no spaces). */
+/* The name in the tables, and in the dump (no spaces). VERIFIED is the daemon's
+ * verify=10 with rank_by=verified: the default ranking's top 10 aligned to the query
+ * (core/align.c) and reordered by the median surface distance, the rest as they were. */
 static const char *ranking_name(int r)
 {
-    return r == REFERENCE ? "logeig_z (ref)" : swkdd_variant_name((swkdd_variant)r);
+    return r == REFERENCE  ? "logeig_z (ref)"
+           : r == VERIFIED ? "verified top 10"
+                           : swkdd_variant_name((swkdd_variant)r);
 }
 
 static const char *ranking_id(int r)
 {
-    return r == REFERENCE ? "logeig_z" : swkdd_variant_name((swkdd_variant)r);
+    return r == REFERENCE  ? "logeig_z"
+           : r == VERIFIED ? "verified10"
+                           : swkdd_variant_name((swkdd_variant)r);
 }
 
 typedef enum {
@@ -126,12 +133,14 @@ typedef struct {
     swkdd_mesh *mesh;
     described d;
     int identity;
+    swkdd_align_target *target; /* for the verified ranking */
 } skull;
 
 typedef struct {
     int pert; /* index into perturbations, or LOO */
     int seed, source;
     int failed;
+    int recall10;   /* the default ranking's top 10 holds a gallery skull of the identity */
     double seconds; /* perturbing and describing */
     double *sim; /* RANKINGS x gallery similarities (LOO: the source's own entry unused) */
 } query;
@@ -299,6 +308,38 @@ static void run_parallel(bench *b, int count, void (*fn)(bench *, int), const ch
         pthread_join(helper, NULL);
 }
 
+/* The verified ranking's scores: the default ranking's top VERIFY_TOP aligned to the
+ * query and scored 1 + 1 / (1 + 100 median_rel), in (1, 2], above every unverified
+ * candidate, which keeps its similarity in [0, 1]. An alignment that fails counts as
+ * unverified. */
+static void verify_query(bench *b, query *q, const swkdd_mesh *m)
+{
+    const double *def = q->sim + SWKDD_VARIANT_DEFAULT * b->n;
+    double *ver = q->sim + VERIFIED * b->n;
+    int order[MAX_SKULLS], n = 0;
+    for (int c = 0; c < b->n; c++) {
+        ver[c] = def[c];
+        if (!(q->pert == LOO && c == q->source))
+            order[n++] = c;
+    }
+    for (int a = 1; a < n; a++) /* by descending default similarity, ties by index */
+        for (int k = a; k > 0 && def[order[k]] > def[order[k - 1]]; k--) {
+            int t = order[k];
+            order[k] = order[k - 1];
+            order[k - 1] = t;
+        }
+    swkdd_align_params ap;
+    swkdd_align_params_init(&ap);
+    for (int k = 0; k < n && k < VERIFY_TOP; k++) {
+        int c = order[k];
+        q->recall10 |= b->g[c].identity == b->g[q->source].identity;
+        swkdd_alignment *al = b->g[c].target ? swkdd_align(b->g[c].target, m, &ap, NULL) : NULL;
+        if (al)
+            ver[c] = 1.0 + 1.0 / (1.0 + 100.0 * swkdd_alignment_figures(al)->median_rel);
+        swkdd_alignment_free(al);
+    }
+}
+
 static void run_query(bench *b, int i)
 {
     query *q = &b->q[i];
@@ -306,23 +347,26 @@ static void run_query(bench *b, int i)
     described d = {0};
     swkdd_error err = {0};
     double t0 = now_s();
+    swkdd_mesh *m = NULL;
     if (q->pert == LOO)
         d = src->d;
     else {
-        swkdd_mesh *m = make_perturbed(src->mesh, &perturbations[q->pert], (uint64_t)q->seed);
+        m = make_perturbed(src->mesh, &perturbations[q->pert], (uint64_t)q->seed);
         q->failed = describe(m, &b->opt->params, &d, &err) < 0;
         if (q->failed)
             fprintf(stderr, "bench_accuracy: %s, %s seed %d: %s\n", src->name,
                     perturbations[q->pert].name, q->seed, m ? err.text : "perturbation failed");
-        swkdd_mesh_free(m);
     }
     q->seconds = now_s() - t0;
-    for (int r = 0; r < RANKINGS && !q->failed; r++)
+    for (int r = 0; r < VERIFIED && !q->failed; r++)
         for (int c = 0; c < b->n; c++) {
             double s = similarity(&d, &b->g[c].d, r);
             q->sim[r * b->n + c] = s;
             q->failed |= isnan(s) && !(q->pert == LOO && c == q->source);
         }
+    if (!q->failed)
+        verify_query(b, q, q->pert == LOO ? src->mesh : m);
+    swkdd_mesh_free(m);
     if (q->pert != LOO)
         described_free(&d);
 }
@@ -381,6 +425,8 @@ static void describe_gallery_one(bench *b, int i)
     swkdd_error err = {0};
     if (describe(b->g[i].mesh, &b->opt->params, &b->g[i].d, &err) < 0)
         fprintf(stderr, "bench_accuracy: %s: %s\n", b->g[i].name, err.text);
+    if (!(b->g[i].target = swkdd_align_target_new(b->g[i].mesh, &err)))
+        fprintf(stderr, "bench_accuracy: %s: no alignment target: %s\n", b->g[i].name, err.text);
 }
 
 /* Reads every mesh file of the directory, sorted by name. */
@@ -408,7 +454,7 @@ static int load_gallery(bench *b, const char *dirpath)
             fprintf(stderr, "bench_accuracy: %s: %s\n", names[i], err.text);
             return -1;
         }
-        b->g[b->n++] = (skull){names[i], m, {0}, -1};
+        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL};
     }
     if (!b->n)
         fprintf(stderr, "bench_accuracy: %s: no mesh files\n", dirpath);
@@ -444,7 +490,7 @@ static int wanted(const perturbation *pt, const options *o)
 static void add_query(bench *b, int pert, int seed, int source)
 {
     query *q = &b->q[b->nq++];
-    *q = (query){pert, seed, source, 0, 0, calloc((size_t)RANKINGS * b->n, sizeof(double))};
+    *q = (query){pert, seed, source, 0, 0, 0, calloc((size_t)RANKINGS * b->n, sizeof(double))};
 }
 
 static void make_queries(bench *b)
@@ -745,6 +791,37 @@ static void print_misses(const bench *b)
         }
 }
 
+/* How often the default ranking's top 10 (what verify=10 aligns) holds the right skull:
+ * the verified ranking can find no more than this. Queries with a partner only. */
+static void print_recall(const bench *b)
+{
+    printf("\nrecall@%d of the default ranking (%s): the right skull among the %d that "
+           "verify=%d aligns\n", VERIFY_TOP, swkdd_variant_name(SWKDD_VARIANT_DEFAULT),
+           VERIFY_TOP, VERIFY_TOP);
+    int all = 0, all_hit = 0;
+    for (int p = -1; p < PERTURBATIONS; p++) {
+        int n = 0, hit = 0;
+        for (int i = 0; i < b->nq; i++) {
+            const query *q = &b->q[i];
+            int partner = 0;
+            for (int c = 0; c < b->n; c++)
+                partner |= b->g[c].identity == b->g[q->source].identity &&
+                           !(q->pert == LOO && c == q->source);
+            if (q->pert != p || !partner)
+                continue;
+            n++;
+            hit += !q->failed && q->recall10;
+        }
+        if (n)
+            printf("  %-24s %4d / %-4d %6.1f%%\n", p == LOO ? "leave-one-out" : perturbations[p].name,
+                   hit, n, 100.0 * hit / n);
+        if (p != LOO)
+            all += n, all_hit += hit;
+    }
+    if (all)
+        printf("  %-24s %4d / %-4d %6.1f%%\n", "all perturbed", all_hit, all, 100.0 * all_hit / all);
+}
+
 /* --verbose: where the time goes, per perturbation, and the slowest copy of each. */
 static void print_times(const bench *b)
 {
@@ -904,6 +981,7 @@ int main(int argc, char **argv)
     for (int which = 0; which < 3; which++)
         if (which != 1 || opt.verbose)
             print_per_perturbation(t, which);
+    print_recall(&b);
     print_partner_table(&b);
     print_named_checks(&b);
     if (opt.verbose)
@@ -919,7 +997,8 @@ int main(int argc, char **argv)
         free(b.q[i].sim);
     free(b.q);
     for (int i = 0; i < b.n; i++)
-        described_free(&b.g[i].d), swkdd_mesh_free(b.g[i].mesh), free(b.g[i].name);
+        described_free(&b.g[i].d), swkdd_mesh_free(b.g[i].mesh), free(b.g[i].name),
+            swkdd_align_target_free(b.g[i].target);
     for (int i = 0; i < b.identities; i++)
         free(b.identity_names[i]);
     return rc ? 1 : 0;
