@@ -9,12 +9,15 @@
  *     rotations of the cube (every axis permutation and sign with det +1), plus one
  *     that keeps the moving mesh's orientation as it is; each of these 25 from 7 places
  *     (centroid onto centroid, and 6 offsets along the fixed axes, for a fragment whose
- *     centroid is not the whole's): 175 starts; scale = ratio of the RMS radii.
+ *     centroid is not the whole's); and SPREAD_ROTATIONS rotations spread evenly over all
+ *     of SO(3), centroid onto centroid, because a fragment's principal axes need not be
+ *     its skull's: 375 starts; scale = ratio of the RMS radii.
  *   - Trimmed ICP (Chetverikov's TrICP, Phillips' FICP): each iteration pairs every
  *     moving point with its nearest fixed point, keeps the share f of the closest pairs
  *     that minimises sqrt(RMS(f)^2 + noise^2) / f^lambda, f in [min_overlap, 1], and
  *     fits the similarity to them in closed form (Umeyama, reflections excluded, so a
- *     mirror image is never aligned as identical). The scale is held within a factor of 4 of the start's.
+ *     mirror image is never aligned as identical). The scale is held within a factor
+ *     of 4 of the start's.
  *   - Search (search_transform's plan): every start runs 3 iterations on 30 moving
  *     points against SPARSE_TREE fixed vertices; the SCREEN_KEEP best 8 more on 150; the
  *     KEEP_STARTS best run on coarse_points against COARSE_TREE fixed vertices; the best
@@ -33,9 +36,9 @@
  * ties are broken by index. Thread-safe: a target is read-only once built. FLANN's C API
  * writes its logger's level (a process global) on every call: we always pass
  * FLANN_LOG_NONE, so every such write stores the same value and FLANN never prints.
- * Limits: the basin of ICP is some 10-20 degrees for a half skull, so a fragment is found
- * when its pose is within that of one of the starts (always for a whole skull, whose
- * principal axes agree with the other's; a fragment's may not).
+ * Limits: the basin of ICP is some 10-20 degrees for a fragment, about the spacing of the
+ * spread rotations, so a fragment in an arbitrary pose is found most of the time, not
+ * always (11 of 12 fragments holding 75 % of odedstein_skull_low in random poses).
  */
 #include "align_internal.h"
 
@@ -46,11 +49,13 @@
 #include <string.h>
 
 #define ROTATIONS 25          /* the 24 cube rotations and the moving mesh's own */
-#define STARTS (7 * ROTATIONS) /* each from 7 places: centroid on centroid and 6 offsets */
+#define PLACED (7 * ROTATIONS) /* each from 7 places: centroid on centroid and 6 offsets */
+#define SPREAD_ROTATIONS 200   /* rotations spread evenly over all of SO(3) (super-Fibonacci) */
+#define STARTS (PLACED + SPREAD_ROTATIONS)
 #define OFFSET_SHARE 0.35     /* of the fixed radius, along each fixed axis both ways */
 #define SCREEN_KEEP 10
 #define KEEP_STARTS 2
-#define POLISH_ITERATIONS 2
+#define POLISH_ITERATIONS 5
 #define SPARSE_TREE 400  /* fixed vertices in the tree of the screening stages */
 #define COARSE_TREE 2000 /* and in the tree of the coarse refinement */
 #define TRIM_STEPS 200
@@ -92,7 +97,7 @@ void swkdd_align_params_init(swkdd_align_params *p)
     p->allow_scale = 1;
     p->coarse_points = 600;
     p->fine_points = 1000;
-    p->max_iterations = 8;
+    p->max_iterations = 25;
 }
 
 int swkdd_align_params_check(const swkdd_align_params *p, swkdd_error *e)
@@ -484,12 +489,28 @@ static double *spaced_points(const swkdd_mesh *m, size_t count, size_t *out_n, s
  * puts the centroid onto the fixed centroid, offsets 1..6 OFFSET_SHARE of the fixed
  * radius away from it along the fixed axes (a fragment's centroid is not the whole's).
  * Scale = radius ratio. */
+/* Rotation i of n spread evenly over SO(3): Alexa's super-Fibonacci spiral (CVPR 2022). */
+static void spread_rotation(int i, int n, double R[9])
+{
+    const double phi = sqrt(2.0), psi = 1.533751168755204288118041;
+    double s = i + 0.5, r = sqrt(s / n), R1 = sqrt(1.0 - s / n);
+    double a = 2.0 * M_PI * s / phi, b = 2.0 * M_PI * s / psi;
+    double w = r * sin(a), x = r * cos(a), y = R1 * sin(b), z = R1 * cos(b);
+    double q[9] = {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),
+                   2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                   2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
+    memcpy(R, q, sizeof q);
+}
+
 static void start_transform(const align_frame *fm, const align_frame *ff, int start,
                             double s0, align_similarity *T)
 {
     int rotation = start % ROTATIONS, offset = start / ROTATIONS;
     double C[9], FC[9];
-    if (rotation < ROTATIONS - 1) {
+    if (start >= PLACED) {
+        spread_rotation(start - PLACED, SPREAD_ROTATIONS, T->R);
+        offset = 0;
+    } else if (rotation < ROTATIONS - 1) {
         align_cube_rotation(rotation, C);
         for (int r = 0; r < 3; r++)
             for (int c = 0; c < 3; c++)

@@ -307,7 +307,7 @@ typedef struct {
     int allow_scale;      /* 1 (default): rotation, uniform scale and translation; 0: rigid */
     size_t coarse_points; /* moving points the best starts are refined on, default 600 */
     size_t fine_points;   /* moving points of the final refinement, default 1000 */
-    int max_iterations;   /* ICP iterations of each refinement, default 8 */
+    int max_iterations;   /* ICP iterations of each refinement, default 25 */
 } swkdd_align_params;
 
 void swkdd_align_params_init(swkdd_align_params *params);

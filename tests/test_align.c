@@ -1,7 +1,8 @@
 /*
  * test_align.c — core/align.c on real skulls: a known rotation + scale + translation
- * recovered to 1e-6 from an exact copy; a fragment cut behind a plane found inside its
- * whole skull with its overlap and distances right in both units; a mirror image not
+ * recovered to 1e-6 from an exact copy; fragments cut behind a plane (half a skull, and
+ * three quarters in an arbitrary pose) found inside their whole skull with the overlap
+ * and distances right in both units; a mirror image not
  * aligned as identical; clear errors for unusable meshes and parameters; the same answer
  * twice and from two threads at once on one target.
  */
@@ -144,22 +145,23 @@ static swkdd_mesh *cut_behind_plane(const swkdd_mesh *m, const double dir[3], do
     return out;
 }
 
-static void check_fragment(void)
+/* The part of odedstein_skull at or beyond the q-quantile plane along dir, under a known
+ * rotation by `angle`, scale 0.8 and translation, aligned onto the whole skull. */
+static void check_fragment(double q, const double dir[3], double angle)
 {
     swkdd_mesh *whole = read_skull("odedstein_skull.obj");
     if (!whole)
         return;
-    const double dir[3] = {0.3, 1.0, -0.2};
-    swkdd_mesh *frag = cut_behind_plane(whole, dir, 0.5);
+    swkdd_mesh *frag = cut_behind_plane(whole, dir, q);
     CHECK(frag != NULL, "no fragment");
     if (!frag) {
         swkdd_mesh_free(whole);
         return;
     }
     double share = (double)swkdd_mesh_vertex_count(frag) / (double)swkdd_mesh_vertex_count(whole);
-    CHECK(share > 0.4 && share < 0.6, "the fragment holds %.2f of the vertices", share);
+    CHECK(fabs(share - (1 - q)) < 0.1, "the fragment holds %.2f of the vertices", share);
     double g[12], t[3] = {40.0, -12.0, 7.5}, axis[3] = {-0.4, 0.2, 1.0};
-    similarity_affine(axis, 0.1, 0.8, t, g);
+    similarity_affine(axis, angle, 0.8, t, g);
     swkdd_mesh_transform(frag, g);
     swkdd_error err;
     swkdd_align_target *target = swkdd_align_target_new(whole, &err);
@@ -355,7 +357,10 @@ int main(void)
     check_known_transform("odedstein_skull_low.obj", axis1, 1.1, 1.7, t1);
     const double t2[3] = {-0.3, 0.8, 2.0}, axis2[3] = {0.0, -1.0, 0.4};
     check_known_transform("openforge_skull_c.stl", axis2, 2.9, 0.45, t2);
-    check_fragment();
+    /* half a skull in nearly its own pose; three quarters in an arbitrary one */
+    const double dir1[3] = {0.3, 1.0, -0.2}, dir2[3] = {-0.7, 0.1, 0.6};
+    check_fragment(0.5, dir1, 0.1);
+    check_fragment(0.25, dir2, 2.0);
     check_mirror();
     check_bad_input();
     check_deterministic_and_threads();
