@@ -3,8 +3,8 @@
 # geometry: `swkdd align` in both directions for every pair of files in data/skulls, each
 # pair's figures taken from the direction with the larger median distance: one skull
 # must fit the other both ways round. The better direction alone would let a small mesh
-# shrunk onto a patch of a big one pass (clayscan onto the rat: median 1.8 %, the rat
-# onto clayscan 11 %). Each file's closest other file is the one with the smallest such
+# shrunk onto a patch of a big one pass (clayscan onto the rat: median 1.7 %, the rat
+# onto clayscan 10 %). Each file's closest other file is the one with the smallest such
 # median. The identity column is never changed; the script checks it against the
 # thresholds below (one skull iff median < 2 % and p90 < 5 % of the fixed mesh's RMS
 # radius) and exits 1, naming the pair, where the geometry disagrees.

@@ -15,7 +15,7 @@
 static const char usage[] =
     "usage: swkdd align A B [options]\n"
     "Aligns mesh A (moving) onto mesh B (fixed): rotation (never a mirror image), uniform\n"
-    "scale and translation, by trimmed ICP from 25 starts, which copes with a fragment\n"
+    "scale and translation, by trimmed ICP from 375 starts, which copes with a fragment\n"
     "against a whole skull. Prints the transform, the RMS, trimmed RMS, median and 90th\n"
     "percentile of A's vertex distances to B's surface (in B's units and in % of B's RMS\n"
     "radius) and the overlap (share of A's vertices within the tolerance of B).\n"

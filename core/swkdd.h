@@ -336,7 +336,8 @@ typedef struct {
     double overlap;         /* share of moving vertices within tolerance, [0, 1] */
     double trim_fraction;   /* share of moving vertices the trimmed RMS is taken over */
     size_t vertices;        /* moving vertices = length of the deviations */
-    int start;              /* which start won: offset * 25 + rotation (core/align.c) */
+    int start;              /* which start won (core/align.c: below 175, offset * 25 +
+                             * rotation; from 175, one of the spread rotations) */
     int iterations;         /* ICP iterations run in all */
 } swkdd_align_figures;
 
