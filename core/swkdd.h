@@ -339,7 +339,7 @@ typedef struct {
     int allow_scale;      /* 1 (default): rotation, uniform scale and translation; 0: rigid */
     size_t coarse_points; /* moving points the best starts are refined on, default 600 */
     size_t fine_points;   /* moving points of the final refinement, default 1000 */
-    int max_iterations;   /* ICP iterations of each refinement, default 8 */
+    int max_iterations;   /* ICP iterations of each refinement, default 25 */
 } swkdd_align_params;
 
 void swkdd_align_params_init(swkdd_align_params *params);
@@ -368,7 +368,8 @@ typedef struct {
     double overlap;         /* share of moving vertices within tolerance, [0, 1] */
     double trim_fraction;   /* share of moving vertices the trimmed RMS is taken over */
     size_t vertices;        /* moving vertices = length of the deviations */
-    int start;              /* which start won: offset * 25 + rotation (core/align.c) */
+    int start;              /* which start won (core/align.c: below 175, offset * 25 +
+                             * rotation; from 175, one of the spread rotations) */
     int iterations;         /* ICP iterations run in all */
 } swkdd_align_figures;
 
