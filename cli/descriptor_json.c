@@ -235,6 +235,45 @@ static size_t stat_size(const json_t *mesh, const char *key)
     return json_is_integer(v) && json_integer_value(v) > 0 ? (size_t)json_integer_value(v) : 0;
 }
 
+/* The keys mesh_stats_to_json writes: any other is a typo or a forgery, refused like an
+ * unknown top-level field instead of dropped. */
+static int check_stats_keys(const json_t *mesh, swkdd_error *e)
+{
+    static const char *const keys[] = {
+        "vertices_read", "vertices_in", "vertices", "faces_in", "faces", "faces_degenerate",
+        "faces_duplicate", "vertices_unreferenced", "components", "components_kept",
+        "boundary_loops", "nonmanifold_edges", "kept_area_fraction", "area", "bbox",
+        "simplified", "vertices_before_simplify", NULL};
+    const char *key;
+    const json_t *v;
+    if (mesh && !json_is_object(mesh))
+        return swkdd_error_set(e, SWKDD_ERR_PARSE, "mesh: not an object");
+    json_object_foreach((json_t *)mesh, key, v) {
+        int known = 0;
+        for (int i = 0; keys[i] && !known; i++)
+            known = !strcmp(keys[i], key);
+        if (!known)
+            return swkdd_error_set(e, SWKDD_ERR_PARSE, "mesh: unknown field \"%.60s\"", key);
+    }
+    return 0;
+}
+
+/* Laplacian eigenvalues are >= 0 and come in ascending order (tolerance for the round
+ * trip and for the numerically zero first one). */
+static int check_eigenvalues(const double *ev, int k, swkdd_error *e)
+{
+    double tol = 1e-9 * (k ? fmax(1.0, fabs(ev[k - 1])) : 1.0);
+    for (int i = 0; i < k; i++) {
+        if (ev[i] < -tol)
+            return swkdd_error_set(e, SWKDD_ERR_PARSE, "eigenvalues[%d] = %g: negative", i, ev[i]);
+        if (i && ev[i] < ev[i - 1] - tol)
+            return swkdd_error_set(e, SWKDD_ERR_PARSE,
+                                   "eigenvalues[%d] = %g: below eigenvalues[%d] = %g (they ascend)",
+                                   i, ev[i], i - 1, ev[i - 1]);
+    }
+    return 0;
+}
+
 static void parse_stats(const json_t *mesh, swkdd_mesh_stats *s)
 {
     memset(s, 0, sizeof *s);
@@ -286,7 +325,8 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
         return NULL;
     }
     double *ev = buf, *sw = buf + p.k, *cdf = sw + p.bins, *svd = cdf + p.bins;
-    if (get_vector(obj, "eigenvalues", p.k, ev, e) == 0 &&
+    if (get_vector(obj, "eigenvalues", p.k, ev, e) == 0 && check_eigenvalues(ev, p.k, e) == 0 &&
+        check_stats_keys(json_object_get(obj, "mesh"), e) == 0 &&
         get_vector(obj, "swkdd", p.bins, sw, e) == 0 &&
         get_vector(obj, "wkdd_cdf", p.bins, cdf, e) == 0 &&
         get_vector(obj, "wkdd_svd", p.bins, svd, e) == 0 &&

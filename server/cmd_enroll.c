@@ -150,8 +150,15 @@ static int apply_manifest(enroll *en, const char *file)
     }
     for (int i = 0; i < en->n; i++) {
         manifest_row *row = manifest_find(&m, en->items[i].path);
+        if (row && row->used) { /* one row, two files: which skull is it? */
+            fprintf(stderr, "swkdd: %s: the row \"%s\" matches both %s and %s by base name; "
+                    "name each by its path\n", file, row->file, en->items[row->used - 1].path,
+                    en->items[i].path);
+            manifest_free(&m);
+            return EXIT_BADINPUT;
+        }
         if (row && meta_apply(&en->items[i].meta, &row->meta, &e) == 0)
-            row->used = 1;
+            row->used = i + 1;
     }
     for (int i = 0; i < m.count; i++)
         if (!m.rows[i].used)

@@ -43,13 +43,18 @@ static const char USAGE[] =
     "  --max-faces-read N      largest mesh accepted, triangles (default 40000000)\n"
     "  --archive-max-entries N bulk job archive entries (default 10000)\n"
     "  --archive-max-mb N      bulk job archive, uncompressed total (default 4096)\n"
-    "  --connection-limit N    simultaneous connections (default 256)\n"
+    "  --connection-limit N    simultaneous connections (default 1024)\n"
     "  --connection-timeout S  idle connection timeout in seconds (default 60)\n"
     "  --per-ip-connection-limit N  simultaneous connections from one address (default 64, 0 = none)\n"
     "  --request-timeout S     headers within S seconds, the body (and the response) within S\n"
     "                          plus its size at --min-upload-rate-kb, or the connection is\n"
     "                          dropped (default 60)\n"
     "  --min-upload-rate-kb N  slowest accepted body or response, KB per second (default 64)\n"
+    "  --header-timeout S      the request line and header fields within S seconds of the\n"
+    "                          connection's start or the previous answer (default 5)\n"
+    "  --body-budget-mb N      request bodies held at once, all connections together; an\n"
+    "                          upload beyond it gets 503 with Retry-After (default 1024)\n"
+    "  --json-max-kb N         largest application/json request body (default 256)\n"
     "  --max-header-kb N       request line + header fields (default 16)\n"
     "  --max-headers N         header fields per request (default 100)\n"
     "  --json-max-depth N      nesting of any JSON body (default 32)\n"
@@ -65,6 +70,8 @@ static const char USAGE[] =
     "                          own transaction)\n"
     "  --tls-cert FILE         serve HTTPS with this PEM certificate (chain) ...\n"
     "  --tls-key FILE          ... and this PEM private key\n"
+    "  --tls-priorities S      GnuTLS priority string (default: TLS 1.2 and 1.3 only, AEAD\n"
+    "                          ciphers with ECDHE key exchange)\n"
     "  --trusted-proxy ADDR    a reverse proxy (IPv4/IPv6 address or ADDR/BITS; repeatable\n"
     "                          or a comma list): for requests from it the client is the\n"
     "                          rightmost X-Forwarded-For entry that is not a trusted proxy,\n"
@@ -87,7 +94,7 @@ void server_config_init(server_config *c)
     c->queue = 4 * c->workers;
     c->http_threads = c->workers < 2 ? 2 : c->workers;
     c->max_upload = (size_t)256 << 20;
-    c->connection_limit = 256;
+    c->connection_limit = 1024;
     c->connection_timeout_s = 60;
     c->max_k = 1000;
     c->log_requests = 1;
@@ -101,6 +108,10 @@ void server_config_init(server_config *c)
     c->per_ip_connection_limit = 64;
     c->request_timeout_s = 60;
     c->min_upload_rate = (size_t)64 << 10;
+    c->header_timeout_s = 5;
+    c->body_budget = (size_t)1024 << 20;
+    c->max_json_body = (size_t)256 << 10;
+    snprintf(c->tls_priorities, sizeof c->tls_priorities, "%s", HTTP_DEFAULT_TLS_PRIORITIES);
 }
 
 /* "host:port", "[v6]:port" or ":port". */
@@ -160,12 +171,13 @@ static int trusted_proxies(int argc, char **argv, const cli_option *opts, server
 static int parse_args(int argc, char **argv, server_config *c)
 {
     const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
-    const char *tls_cert = NULL, *tls_key = NULL, *proxy = NULL;
+    const char *tls_cert = NULL, *tls_key = NULL, *proxy = NULL, *tls_priorities = NULL;
     int quiet = 0, queue = 0, threads = 0;
     size_t upload_mb = 256, archive_mb = 4096, header_kb = c->max_header_bytes >> 10;
     size_t rate_kb = c->min_upload_rate >> 10, json_string_kb = c->json.max_string >> 10;
     int per_ip = (int)c->per_ip_connection_limit, request_timeout = (int)c->request_timeout_s;
-    int max_headers = (int)c->max_headers;
+    int max_headers = (int)c->max_headers, header_timeout = (int)c->header_timeout_s;
+    size_t budget_mb = c->body_budget >> 20, json_kb = c->max_json_body >> 10;
     cli_option opts[] = {
         {"listen", OPT_STRING, &listen, 0, 0},
         {"db", OPT_STRING, &db, 0, 0},
@@ -182,6 +194,10 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"per-ip-connection-limit", OPT_INT, &per_ip, 0, 100000},
         {"request-timeout", OPT_INT, &request_timeout, 1, 86400},
         {"min-upload-rate-kb", OPT_SIZE, &rate_kb, 1, 1e6},
+        {"header-timeout", OPT_INT, &header_timeout, 1, 3600},
+        {"body-budget-mb", OPT_SIZE, &budget_mb, 1, 1e6},
+        {"json-max-kb", OPT_SIZE, &json_kb, 1, 1e6},
+        {"tls-priorities", OPT_STRING, &tls_priorities, 0, 0},
         {"max-header-kb", OPT_SIZE, &header_kb, 1, 1024},
         {"max-headers", OPT_INT, &max_headers, 1, 10000},
         {"json-max-depth", OPT_INT, &c->json.max_depth, 1, 1000},
@@ -229,6 +245,13 @@ static int parse_args(int argc, char **argv, server_config *c)
         snprintf(c->tls_cert, sizeof c->tls_cert, "%s", tls_cert);
         snprintf(c->tls_key, sizeof c->tls_key, "%s", tls_key);
     }
+    if (tls_priorities && strlen(tls_priorities) >= sizeof c->tls_priorities) {
+        fprintf(stderr, "swkdd serve: --tls-priorities is longer than %zu bytes\n%s",
+                sizeof c->tls_priorities - 1, USAGE);
+        return EXIT_USAGE;
+    }
+    if (tls_priorities)
+        snprintf(c->tls_priorities, sizeof c->tls_priorities, "%s", tls_priorities);
     if (db)
         snprintf(c->db, sizeof c->db, "%s", db);
     if (port_file)
@@ -244,6 +267,9 @@ static int parse_args(int argc, char **argv, server_config *c)
     c->per_ip_connection_limit = (unsigned)per_ip;
     c->request_timeout_s = (unsigned)request_timeout;
     c->max_headers = (unsigned)max_headers;
+    c->header_timeout_s = (unsigned)header_timeout;
+    c->body_budget = budget_mb << 20;
+    c->max_json_body = json_kb << 10;
     c->log_requests = !quiet;
     return 0;
 }
@@ -329,6 +355,9 @@ static int start(server *s, swkdd_error *e)
                       .per_ip_connection_limit = s->cfg.per_ip_connection_limit,
                       .request_timeout_s = s->cfg.request_timeout_s,
                       .min_upload_rate = s->cfg.min_upload_rate, .error_detail = error_detail,
+                      .header_timeout_s = s->cfg.header_timeout_s,
+                      .body_budget = s->cfg.body_budget, .max_json_body = s->cfg.max_json_body,
+                      .tls_priorities = s->cfg.tls_priorities,
                       .authorize = auth_authorize, .answering = auth_answering,
                       .tls_cert_pem = s->tls_cert_pem, .tls_key_pem = s->tls_key_pem,
                       .trusted_proxies = &s->cfg.trusted_proxies};

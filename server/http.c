@@ -17,6 +17,8 @@
 #include "record.h"
 
 #include <arpa/inet.h>
+#include <malloc.h>
+#include <sys/resource.h>
 #include <microhttpd.h>
 #include <netdb.h>
 #include <pthread.h>
@@ -153,6 +155,7 @@ http_request *http_request_alloc(http_server *hs, const char *url, const char *m
         return NULL;
     }
     r->t0 = wall_ms();
+    r->route = hs->opt.nroutes; /* "unmatched" until routed (a 431 comes before routing) */
     snprintf(r->method, sizeof r->method, "%s", method);
     snprintf(r->id, sizeof r->id, "%s-%llx", hs->boot,
              (unsigned long long)atomic_fetch_add(&hs->seq, 1));
@@ -191,11 +194,101 @@ static void request_free(http_request *r)
     json_decref(r->audit);
     pthread_mutex_destroy(&r->mu);
     pthread_cond_destroy(&r->cv);
+    size_t held = r->cap;
+    if (r->reserved)
+        atomic_fetch_sub(&r->hs->body_reserved, r->reserved);
     free(r->body);
     free(r->path);
     free(r->hk);
     free(r->hv);
     free(r);
+    if (held >= HTTP_TRIM_AFTER) /* a big body's pages go back to the system at once */
+        malloc_trim(0);
+}
+
+/* Whether the Content-Type is application/json (parameters aside). */
+static int json_content(const http_request *r)
+{
+    const char *ct = http_header(r, MHD_HTTP_HEADER_CONTENT_TYPE);
+    if (!ct)
+        return 0;
+    while (*ct == ' ' || *ct == '\t')
+        ct++;
+    size_t n = strlen("application/json");
+    return !strncasecmp(ct, "application/json", n) &&
+           (!ct[n] || ct[n] == ';' || ct[n] == ' ' || ct[n] == '\t');
+}
+
+/* Takes n bytes of the body budget for r; 0 when there is not that much left. */
+static int budget_take(http_server *hs, http_request *r, size_t n)
+{
+    size_t was = atomic_load(&hs->body_reserved);
+    do {
+        if (was + n > hs->opt.body_budget || was + n < was)
+            return 0;
+    } while (!atomic_compare_exchange_weak(&hs->body_reserved, &was, was + n));
+    r->reserved += n;
+    return 1;
+}
+
+void http_over_budget(http_server *hs, http_request *r)
+{
+    char msg[200];
+    snprintf(msg, sizeof msg, "the uploads in progress fill the daemon's body budget of %zu MB "
+             "(--body-budget-mb); retry shortly", hs->opt.body_budget >> 20);
+    http_add_header(r, "Retry-After", "2");
+    http_fail(r, 503, "busy", msg,
+              json_pack("{s:s, s:I, s:i}", "limit", "body-budget-mb", "value",
+                        (json_int_t)(hs->opt.body_budget >> 20), "retry_after", 2));
+}
+
+/* The body's size limits and budget, from Content-Length. 1 = answered or refused
+ * (r->too_large set: the caller answers 413). */
+static int body_checks(http_server *hs, http_request *r)
+{
+    r->is_json = json_content(r);
+    const char *cl = http_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    unsigned long long n = cl ? strtoull(cl, NULL, 10) : 0;
+    /* A client waiting for "100 Continue" gets the answer before sending anything; one
+     * that sends the body anyway is read away by the lingering close. */
+    if (r->is_json && n > hs->opt.max_json_body)
+        return r->too_large = 2;
+    if (n > hs->opt.max_body)
+        return r->too_large = 1;
+    if (hs->opt.routes[r->route].needs_ready && hs->opt.is_ready &&
+        !hs->opt.is_ready(hs->opt.ctx)) {
+        http_add_header(r, "Retry-After", "1");
+        http_fail(r, 503, "unavailable", "the server is starting or stopping", NULL);
+        return 1;
+    }
+    if (n && !budget_take(hs, r, (size_t)n)) {
+        http_over_budget(hs, r);
+        return 1;
+    }
+    return 0;
+}
+
+/* 400 for a query repeated ("k=1&k=2": which one was meant?), too many parameters, or
+ * one that is not text. */
+static int query_checks(http_server *hs, http_request *r)
+{
+    char msg[160];
+    http_conn_flags *f = http_guard_flags(r->cs);
+    if (r->query_overflow || (f && f->query_params > QUERY_MAX)) {
+        snprintf(msg, sizeof msg, "too many query parameters (more than %d)", QUERY_MAX);
+        http_fail(r, 400, "bad_request", msg, NULL);
+        return 1;
+    }
+    for (int i = 0; i < r->nquery; i++)
+        for (int k = 0; k < i; k++)
+            if (!strcmp(r->qk[i], r->qk[k])) {
+                snprintf(msg, sizeof msg, "query parameter \"%.60s\" is given more than once",
+                         r->qk[i]);
+                http_fail(r, 400, "bad_request", msg, NULL);
+                return 1;
+            }
+    (void)hs;
+    return http_query_text(r);
 }
 
 /* First call: decide what can be decided from the headers alone. 1 = answered. */
@@ -203,6 +296,11 @@ int http_early_checks(http_server *hs, http_request *r)
 {
     if (http_header_limits(hs, r))
         return 1;
+    http_conn_flags *f = http_guard_flags(r->cs);
+    if (f && f->path_nul) {
+        http_fail(r, 400, "bad_request", "the path contains a NUL byte (%00)", NULL);
+        return 1;
+    }
     int known;
     r->route = route_of(hs, r, &known);
     if (r->route == hs->opt.nroutes) {
@@ -214,38 +312,27 @@ int http_early_checks(http_server *hs, http_request *r)
         }
         return 1;
     }
-    if (r->query_overflow) {
-        http_fail(r, 400, "bad_request", "too many query parameters", NULL);
-        return 1;
-    }
-    if (http_query_text(r))
+    if (query_checks(hs, r))
         return 1;
     /* before the body: an unknown caller's upload is never read */
     int role = hs->opt.routes[r->route].role;
     if (role && hs->opt.authorize && hs->opt.authorize(hs->opt.ctx, r, role))
         return 1;
-    const char *cl = http_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
-    if (cl && strtoull(cl, NULL, 10) > hs->opt.max_body) {
-        /* A client waiting for "100 Continue" gets the 413 before sending anything. One
-         * that sends the body anyway would see a reset if we closed now with its data
-         * unread, so a moderately oversized body is read (and dropped) first. */
-        const char *expect = http_header(r, MHD_HTTP_HEADER_EXPECT);
-        r->too_large = 1;
-        return (expect && strcasestr(expect, "100-continue")) ||
-               strtoull(cl, NULL, 10) > hs->opt.max_body + ((size_t)64 << 20);
-    }
-    if (hs->opt.routes[r->route].needs_ready && hs->opt.is_ready &&
-        !hs->opt.is_ready(hs->opt.ctx)) {
-        http_add_header(r, "Retry-After", "1");
-        http_fail(r, 503, "unavailable", "the server is starting or stopping", NULL);
-        return 1;
-    }
-    return 0;
+    return body_checks(hs, r);
 }
 
 void http_too_large(http_server *hs, http_request *r)
 {
-    char msg[128];
+    char msg[160];
+    if (r->too_large == 2) {
+        snprintf(msg, sizeof msg, "the JSON body exceeds the limit of %zu bytes (--json-max-kb %zu)",
+                 hs->opt.max_json_body, hs->opt.max_json_body >> 10);
+        http_fail(r, 413, "too_large", msg,
+                  json_pack("{s:s, s:I, s:I}", "limit", "json-max-kb", "value",
+                            (json_int_t)(hs->opt.max_json_body >> 10), "max_bytes",
+                            (json_int_t)hs->opt.max_json_body));
+        return;
+    }
     snprintf(msg, sizeof msg, "the request body exceeds the limit of %zu bytes (--max-upload-mb %zu)",
              hs->opt.max_body, hs->opt.max_body >> 20);
     http_fail(r, 413, "too_large", msg,
@@ -256,16 +343,26 @@ void http_too_large(http_server *hs, http_request *r)
 
 int http_append_body(http_server *hs, http_request *r, const char *data, size_t n)
 {
-    if (r->too_large || r->len + n > hs->opt.max_body) {
-        r->too_large = 1; /* keep reading (and dropping) so the client gets its 413 */
+    size_t limit = r->is_json ? hs->opt.max_json_body : hs->opt.max_body;
+    if (r->too_large || r->over_budget || r->len + n > limit) {
+        /* keep reading (and dropping) so the client gets its 413 */
+        if (!r->too_large && !r->over_budget)
+            r->too_large = r->is_json ? 2 : 1;
         return 0;
     }
     if (r->len + n > r->cap) {
         size_t cap = r->cap ? r->cap : 65536;
         while (cap < r->len + n)
             cap *= 2;
-        if (cap > hs->opt.max_body)
-            cap = hs->opt.max_body;
+        if (cap > limit)
+            cap = limit;
+        if (r->reserved >= r->len + n && r->reserved < cap)
+            cap = r->reserved; /* the Content-Length taken in body_checks */
+        /* without Content-Length the budget is taken as the body grows */
+        if (cap > r->reserved && !budget_take(hs, r, cap - r->reserved)) {
+            r->over_budget = 1;
+            return 0;
+        }
         char *p = realloc(r->body, cap);
         if (!p)
             return -1;
@@ -278,6 +375,49 @@ int http_append_body(http_server *hs, http_request *r, const char *data, size_t 
 }
 
 static enum MHD_Result refuse_while_stopping(struct MHD_Connection *c);
+
+/* Answered from the headers alone: when a body is on its way, the connection closes
+ * after the answer and lingers, reading the body away, so that the client reads the
+ * answer instead of a reset. */
+static void answered_early(http_request *r)
+{
+    const char *cl = http_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
+    const char *te = http_header(r, MHD_HTTP_HEADER_TRANSFER_ENCODING);
+    http_conn_flags *f = http_guard_flags(r->cs);
+    if (!((cl && strtoull(cl, NULL, 10) > 0) || te))
+        return;
+    http_add_header(r, "Connection", "close");
+    if (f)
+        f->linger = 1;
+}
+
+/* Called with the raw request line's target before libmicrohttpd decodes the path and
+ * splits the query: a %00 in the path is noted (the decoded path would end there), and a
+ * query of more than QUERY_MAX parameters is run together before libmicrohttpd stores them
+ * (thousands would exhaust the connection's memory pool, and the client would get no
+ * answer at all); the request is then refused with a 400. */
+static void *uri_seen(void *cls, const char *uri, struct MHD_Connection *c)
+{
+    (void)cls;
+    http_conn_flags *f = http_guard_flags(http_guard_state(c));
+    if (!f)
+        return NULL;
+    const char *q = strchr(uri, '?');
+    size_t path = q ? (size_t)(q - uri) : strlen(uri);
+    f->path_nul = 0;
+    for (size_t i = 0; i + 2 < path; i++)
+        if (uri[i] == '%' && uri[i + 1] == '0' && uri[i + 2] == '0')
+            f->path_nul = 1;
+    f->query_params = 0;
+    for (char *p = (char *)q; p; p = strchr(p + 1, '&')) {
+        f->query_params += p[1] && p[1] != '&';
+        /* the buffer is libmicrohttpd's own copy of the request line, split after this
+         * call: past the limit the separators go, so it stores one long parameter */
+        if (f->query_params > QUERY_MAX && *p == '&')
+            *p = '_';
+    }
+    return NULL;
+}
 
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
                                   const char *method, const char *version,
@@ -299,6 +439,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         http_guard_phase(hs->guard, r->cs, GUARD_BUSY);
         if (r->too_large)
             http_too_large(hs, r);
+        answered_early(r);
         return send_response(r);
     }
     if (*upload_size) {
@@ -311,8 +452,11 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     if (r->deferred) /* resumed: the task has set the response */
         return send_response(r);
     http_guard_phase(hs->guard, r->cs, GUARD_BUSY);
-    if (r->too_large) {
-        http_too_large(hs, r);
+    if (r->too_large || r->over_budget) {
+        if (r->too_large)
+            http_too_large(hs, r);
+        else
+            http_over_budget(hs, r);
         return send_response(r);
     }
     const http_route *route = &hs->opt.routes[r->route];
@@ -422,7 +566,42 @@ http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
         hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;
     if (!hs->opt.max_headers)
         hs->opt.max_headers = HTTP_DEFAULT_MAX_HEADERS;
+    if (!hs->opt.body_budget)
+        hs->opt.body_budget = HTTP_DEFAULT_BODY_BUDGET;
+    if (!hs->opt.max_json_body)
+        hs->opt.max_json_body = HTTP_DEFAULT_MAX_JSON_BODY;
+    if (!hs->opt.connection_limit)
+        hs->opt.connection_limit = HTTP_DEFAULT_CONNECTION_LIMIT;
     return hs;
+}
+
+/* libmicrohttpd's own connection limit: never reached (see http_guard.c). Each of its
+ * threads takes an equal share, and a thread can accept more than its share of a burst,
+ * so the share is our whole limit plus room for the connections being refused; the
+ * descriptor limit is raised to its hard maximum to make room. */
+static unsigned mhd_connection_limit(http_server *hs)
+{
+    unsigned threads = (unsigned)(hs->opt.threads > 0 ? hs->opt.threads : 2);
+    unsigned want = (hs->opt.connection_limit + 256) * threads;
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_NOFILE, &rl) == 0) {
+        if (rl.rlim_cur < rl.rlim_max) {
+            rl.rlim_cur = rl.rlim_max;
+            setrlimit(RLIMIT_NOFILE, &rl);
+            getrlimit(RLIMIT_NOFILE, &rl);
+        }
+        if (rl.rlim_cur != RLIM_INFINITY && rl.rlim_cur > 128 && want > rl.rlim_cur - 64)
+            want = (unsigned)(rl.rlim_cur - 64);
+    }
+    unsigned share = want / threads;
+    if (share < hs->opt.connection_limit + 128) { /* too few descriptors for our limit */
+        unsigned was = hs->opt.connection_limit;
+        hs->opt.connection_limit = share > 256 ? share - 128 : share / 2;
+        log_event(hs->opt.log, LOG_WARN, "connection limit lowered to fit the descriptor limit",
+                  json_pack("{s:i, s:i, s:i}", "asked", (int)was, "connection_limit",
+                            (int)hs->opt.connection_limit, "open_files", (int)want));
+    }
+    return want;
 }
 
 http_server *http_start(const http_options *opt, swkdd_error *e)
@@ -439,8 +618,11 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
                      MHD_USE_ERROR_LOG | (v6 ? MHD_USE_IPv6 : 0);
     /* HTTPS through libmicrohttpd's GnuTLS; the PEM text is copied by libmicrohttpd */
+    const char *priorities = opt->tls_priorities ? opt->tls_priorities
+                                                 : HTTP_DEFAULT_TLS_PRIORITIES;
     struct MHD_OptionItem tls[] = {{MHD_OPTION_HTTPS_MEM_CERT, 0, (void *)opt->tls_cert_pem},
                                    {MHD_OPTION_HTTPS_MEM_KEY, 0, (void *)opt->tls_key_pem},
+                                   {MHD_OPTION_HTTPS_PRIORITIES, 0, (void *)priorities},
                                    {MHD_OPTION_END, 0, NULL}};
     int use_tls = opt->tls_cert_pem && opt->tls_key_pem;
     if (use_tls && MHD_is_feature_supported(MHD_FEATURE_TLS) != MHD_YES) {
@@ -457,6 +639,11 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
     size_t pool = 2 * hs->opt.max_header_bytes + ((size_t)16 << 10);
     if (pool < ((size_t)32 << 10))
         pool = (size_t)32 << 10;
+    unsigned mhd_limit = mhd_connection_limit(hs);
+    /* bodies and buffers over HTTP_TRIM_AFTER are their own mappings, returned to the
+     * system when freed (a fixed threshold: glibc's sliding one would move up to 32 MB
+     * after the first big free and keep later bodies in the heap) */
+    mallopt(M_MMAP_THRESHOLD, (int)HTTP_TRIM_AFTER);
     if (!(hs->guard = http_guard_start(hs))) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         free(hs);
@@ -466,19 +653,19 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
         flags, 0, NULL, NULL, on_request, hs, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, hs,
         MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)(opt->threads > 0 ? opt->threads : 2),
-        MHD_OPTION_CONNECTION_LIMIT, opt->connection_limit ? opt->connection_limit : 256u,
+        MHD_OPTION_CONNECTION_LIMIT, mhd_limit, MHD_OPTION_URI_LOG_CALLBACK, uri_seen, hs,
         MHD_OPTION_CONNECTION_TIMEOUT, opt->connection_timeout_s ? opt->connection_timeout_s : 60u,
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u,
         MHD_OPTION_CONNECTION_MEMORY_LIMIT, pool,
-        MHD_OPTION_PER_IP_CONNECTION_LIMIT, opt->per_ip_connection_limit,
         MHD_OPTION_NOTIFY_CONNECTION, http_guard_notify, hs->guard, MHD_OPTION_ARRAY, tls,
         MHD_OPTION_END);
     if (!hs->d) {
         http_guard_free(hs->guard);
         if (use_tls)
             swkdd_error_set(e, SWKDD_ERR_USAGE, "cannot start HTTPS on %s:%d: is the address in "
-                            "use, or are the certificate and key not a matching PEM pair? (see "
-                            "the libmicrohttpd lines of the log)", opt->host, opt->port);
+                            "use, are the certificate and key not a matching PEM pair, or is "
+                            "--tls-priorities not a GnuTLS priority string? (see the "
+                            "libmicrohttpd lines of the log)", opt->host, opt->port);
         else
             swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
                             "address of this machine?)", opt->host, opt->port);

@@ -69,6 +69,12 @@ typedef struct {
     unsigned request_timeout_s;   /* [60] headers must be in within this; the body within
                                      this plus its size at min_upload_rate */
     size_t min_upload_rate;       /* bytes per second [64 KB] */
+    unsigned header_timeout_s;    /* [5] the request line and headers (also the wait for
+                                     the next request on a kept-alive connection) */
+    size_t body_budget;           /* bytes of request bodies held at once, all connections
+                                     together [1 GB]; beyond it a body gets 503 + Retry-After */
+    size_t max_json_body;         /* an application/json body [256 KB]; more is 413 */
+    const char *tls_priorities;   /* GnuTLS priority string [HTTP_DEFAULT_TLS_PRIORITIES] */
     /* The error detail for an error without one (limits: which and its value); NULL =
      * none. New reference or NULL. */
     json_t *(*error_detail)(void *ctx, const swkdd_error *e);
@@ -85,6 +91,11 @@ typedef struct {
      * header is ignored. */
     const http_trusted *trusted_proxies;
 } http_options;
+
+/* TLS 1.2 and 1.3 only, AEAD ciphers with forward secrecy. */
+#define HTTP_DEFAULT_TLS_PRIORITIES                                                        \
+    "NORMAL:-VERS-ALL:+VERS-TLS1.3:+VERS-TLS1.2:-CIPHER-ALL:+AES-256-GCM:+AES-128-GCM:"    \
+    "+CHACHA20-POLY1305:-MAC-ALL:+AEAD:-KX-ALL:+ECDHE-ECDSA:+ECDHE-RSA"
 
 http_server *http_start(const http_options *opt, swkdd_error *e);
 int http_port(const http_server *hs);

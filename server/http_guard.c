@@ -11,7 +11,18 @@
  * request on a kept-alive connection) after request_timeout_s, the body after
  * request_timeout_s plus its length at min_upload_rate; likewise the response, from the
  * moment it is queued (a client reading it a byte at a time holds its memory). The time a
- * request spends being computed does not count. shutdown() leaves the descriptor
+ * request spends being computed does not count. The headers have their own, short
+ * header_timeout_s (a well-behaved client sends them in one packet).
+ *
+ * The guard also owns the connection limits. libmicrohttpd's own limit is set far above
+ * ours and never reached: at its limit libmicrohttpd 0.9.75's epoll threads stop
+ * noticing peers that closed (CLOSE-WAIT until a timeout), so the daemon went off the air
+ * for minutes after a flood. Instead each new connection is counted here by address:
+ * beyond the per-address limit it is shut at once; at the global limit a newcomer takes
+ * the slot of the oldest connection still waiting for its headers from the address that
+ * holds the most (when that address holds more than the newcomer's plus one), else it is
+ * shut. So one address cannot take every slot, and a client on an address with few
+ * connections is served while another address floods. shutdown() leaves the descriptor
  * open, so libmicrohttpd sees the connection end and closes it the ordinary way; the
  * record is unlinked under the same mutex before libmicrohttpd closes the descriptor,
  * so a descriptor the sweeper shuts down is always still that connection's.
@@ -29,14 +40,27 @@
 #include "record.h"
 
 #define SWEEP_MS 200
+#define ADDR_BUCKETS 1024
 
+typedef struct addr_slot addr_slot;
+struct addr_slot { /* one client address and its live connections, oldest first */
+    addr_slot *next;
+    unsigned char key[17]; /* family byte + address */
+    unsigned live;
+    http_conn_state *first, *last;
+};
+
+/* (the fields flagged by the URI callback are in http_internal.h's http_conn_flags) */
 struct http_conn_state {
-    http_conn_state *prev, *next;
+    http_conn_state *prev, *next;   /* every connection */
+    http_conn_state *aprev, *anext; /* the live ones of its address */
+    addr_slot *slot;                /* NULL once it no longer counts */
     MHD_socket fd;
     int phase;
     double start_ms; /* this request's start (or the connection's) */
     size_t bytes;    /* body bytes received */
     int dropped;
+    http_conn_flags flags;
     char client[64];
 };
 
@@ -45,25 +69,180 @@ struct http_guard {
     pthread_mutex_t mu;
     pthread_cond_t cv;
     http_conn_state *head;
+    addr_slot *addr[ADDR_BUCKETS];
+    unsigned live, limit, per_ip;
+    long refused_per_ip, refused_full, evicted; /* since the last report */
     int stop, running;
     pthread_t thread;
-    double timeout_ms, rate; /* bytes per ms */
+    double timeout_ms, header_ms, rate; /* bytes per ms */
+    http_linger *linger;
 };
 
-static void client_of(struct MHD_Connection *c, char *out, size_t size)
+/* The client's address as text and as a hash key (family byte + address bytes). */
+static void client_of(struct MHD_Connection *c, char *out, size_t size, unsigned char key[17])
 {
     snprintf(out, size, "?");
+    memset(key, 0, 17);
     const union MHD_ConnectionInfo *ci =
         MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
     if (!ci || !ci->client_addr)
         return;
     const struct sockaddr *sa = ci->client_addr;
-    if (sa->sa_family == AF_INET)
-        inet_ntop(AF_INET, &((const struct sockaddr_in *)(const void *)sa)->sin_addr, out,
-                  (socklen_t)size);
-    else if (sa->sa_family == AF_INET6)
-        inet_ntop(AF_INET6, &((const struct sockaddr_in6 *)(const void *)sa)->sin6_addr, out,
-                  (socklen_t)size);
+    if (sa->sa_family == AF_INET) {
+        const struct in_addr *a = &((const struct sockaddr_in *)(const void *)sa)->sin_addr;
+        inet_ntop(AF_INET, a, out, (socklen_t)size);
+        key[0] = 4;
+        memcpy(key + 1, a, 4);
+    } else if (sa->sa_family == AF_INET6) {
+        const struct in6_addr *a = &((const struct sockaddr_in6 *)(const void *)sa)->sin6_addr;
+        inet_ntop(AF_INET6, a, out, (socklen_t)size);
+        key[0] = 6;
+        memcpy(key + 1, a, 16);
+    }
+}
+
+static addr_slot **bucket_of(http_guard *g, const unsigned char key[17])
+{
+    unsigned h = 2166136261u;
+    for (int i = 0; i < 17; i++)
+        h = (h ^ key[i]) * 16777619u;
+    return &g->addr[h % ADDR_BUCKETS];
+}
+
+static addr_slot *slot_get(http_guard *g, const unsigned char key[17])
+{
+    addr_slot **b = bucket_of(g, key);
+    for (addr_slot *a = *b; a; a = a->next)
+        if (!memcmp(a->key, key, 17))
+            return a;
+    addr_slot *a = calloc(1, sizeof *a);
+    if (a) {
+        memcpy(a->key, key, 17);
+        a->next = *b;
+        *b = a;
+    }
+    return a;
+}
+
+/* An address with no live connection left is forgotten. */
+static void slot_forget(http_guard *g, addr_slot *a)
+{
+    if (a->live)
+        return;
+    addr_slot **p = bucket_of(g, a->key);
+    while (*p != a)
+        p = &(*p)->next;
+    *p = a->next;
+    free(a);
+}
+
+/* The connection stops counting against its address and the limit (under g->mu). */
+static void uncount(http_guard *g, http_conn_state *cs)
+{
+    addr_slot *a = cs->slot;
+    if (!a)
+        return;
+    if (cs->aprev)
+        cs->aprev->anext = cs->anext;
+    else
+        a->first = cs->anext;
+    if (cs->anext)
+        cs->anext->aprev = cs->aprev;
+    else
+        a->last = cs->aprev;
+    cs->slot = NULL;
+    g->live--;
+    a->live--;
+    slot_forget(g, a);
+}
+
+static void count(http_guard *g, http_conn_state *cs, addr_slot *a)
+{
+    cs->slot = a;
+    cs->aprev = a->last;
+    if (a->last)
+        a->last->anext = cs;
+    else
+        a->first = cs;
+    a->last = cs;
+    a->live++;
+    g->live++;
+}
+
+/* Shuts the connection's socket; libmicrohttpd then closes it as a client that left. */
+static void drop(http_guard *g, http_conn_state *cs)
+{
+    cs->dropped = 1;
+    uncount(g, cs);
+    shutdown(cs->fd, SHUT_RDWR);
+}
+
+/* At the global limit: the oldest connection waiting for its headers, from the address
+ * that holds the most connections, when that is more than newcomers + 1. */
+static http_conn_state *eviction_victim(http_guard *g, unsigned newcomers)
+{
+    http_conn_state *victim = NULL;
+    unsigned most = newcomers + 1;
+    for (int b = 0; b < ADDR_BUCKETS; b++)
+        for (addr_slot *a = g->addr[b]; a; a = a->next) {
+            if (a->live <= most)
+                continue;
+            for (http_conn_state *cs = a->first; cs; cs = cs->anext)
+                if (cs->phase == GUARD_HEADERS) {
+                    victim = cs;
+                    most = a->live;
+                    break;
+                }
+        }
+    return victim;
+}
+
+/* Whether a new connection from slot a may stay (under g->mu); may evict another. */
+static int admit(http_guard *g, addr_slot *a)
+{
+    if (g->per_ip && a->live >= g->per_ip) {
+        g->refused_per_ip++;
+        return 0;
+    }
+    if (g->live < g->limit)
+        return 1;
+    http_conn_state *victim = eviction_victim(g, a->live);
+    if (!victim) {
+        g->refused_full++;
+        return 0;
+    }
+    drop(g, victim);
+    g->evicted++;
+    return 1;
+}
+
+static void connection_started(http_guard *g, struct MHD_Connection *c, void **socket_context)
+{
+    http_conn_state *cs = calloc(1, sizeof *cs);
+    const union MHD_ConnectionInfo *ci =
+        MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+    *socket_context = cs;
+    if (!cs || !ci) /* not guarded: the idle timeout still applies */
+        return;
+    unsigned char key[17];
+    cs->fd = ci->connect_fd;
+    cs->start_ms = wall_ms();
+    client_of(c, cs->client, sizeof cs->client, key);
+    pthread_mutex_lock(&g->mu);
+    cs->next = g->head;
+    if (g->head)
+        g->head->prev = cs;
+    g->head = cs;
+    addr_slot *a = slot_get(g, key);
+    if (a && admit(g, a))
+        count(g, cs, a);
+    else if (a)
+        slot_forget(g, a);
+    if (!cs->slot) {
+        cs->dropped = 1;
+        shutdown(cs->fd, SHUT_RDWR);
+    }
+    pthread_mutex_unlock(&g->mu);
 }
 
 void http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_context,
@@ -71,21 +250,7 @@ void http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_contex
 {
     http_guard *g = cls;
     if (code == MHD_CONNECTION_NOTIFY_STARTED) {
-        http_conn_state *cs = calloc(1, sizeof *cs);
-        const union MHD_ConnectionInfo *ci =
-            MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
-        *socket_context = cs;
-        if (!cs || !ci) /* not guarded: the idle timeout still applies */
-            return;
-        cs->fd = ci->connect_fd;
-        cs->start_ms = wall_ms();
-        client_of(c, cs->client, sizeof cs->client);
-        pthread_mutex_lock(&g->mu);
-        cs->next = g->head;
-        if (g->head)
-            g->head->prev = cs;
-        g->head = cs;
-        pthread_mutex_unlock(&g->mu);
+        connection_started(g, c, socket_context);
         return;
     }
     http_conn_state *cs = *socket_context;
@@ -100,8 +265,12 @@ void http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_contex
             g->head = cs->next;
         if (cs->next)
             cs->next->prev = cs->prev;
+        uncount(g, cs);
     }
+    int linger = cs->flags.linger && !cs->dropped;
     pthread_mutex_unlock(&g->mu);
+    if (linger) /* the descriptor is still open: libmicrohttpd closes it after this */
+        http_linger_add(g->linger, cs->fd);
     free(cs);
 }
 
@@ -150,7 +319,7 @@ static int late(const http_guard *g, const http_conn_state *cs, double now)
 {
     double elapsed = now - cs->start_ms;
     if (cs->phase == GUARD_HEADERS)
-        return elapsed > g->timeout_ms;
+        return elapsed > g->header_ms;
     if (cs->phase == GUARD_BODY || cs->phase == GUARD_SENDING)
         return elapsed > g->timeout_ms + (double)cs->bytes / g->rate;
     return 0; /* being answered: the handler's time is not the client's */
@@ -166,14 +335,16 @@ static void sweep(http_guard *g)
     for (http_conn_state *cs = g->head; cs; cs = cs->next) {
         if (cs->dropped || !late(g, cs, now))
             continue;
-        cs->dropped = 1;
-        shutdown(cs->fd, SHUT_RDWR);
+        drop(g, cs);
         if (n < 4) {
             snprintf(who[n], sizeof who[n], "%s", cs->client);
             phase[n] = cs->phase;
         }
         n++;
     }
+    long per_ip = g->refused_per_ip, full = g->refused_full, evicted = g->evicted;
+    unsigned live = g->live;
+    g->refused_per_ip = g->refused_full = g->evicted = 0;
     pthread_mutex_unlock(&g->mu);
     for (int i = 0; i < n && i < 4; i++) /* logged outside the lock */
         log_event(g->hs->opt.log, LOG_WARN, "dropped a slow client",
@@ -182,7 +353,15 @@ static void sweep(http_guard *g)
                             : phase[i] == GUARD_BODY  ? "body"
                                                       : "response",
                             "timeout_s",
-                            (int)(g->timeout_ms / 1000)));
+                            (int)((phase[i] == GUARD_HEADERS ? g->header_ms : g->timeout_ms) /
+                                  1000)));
+    if (per_ip || full || evicted) /* a flood is one line per sweep, not one per socket */
+        log_event(g->hs->opt.log, LOG_WARN, "connections refused",
+                  json_pack("{s:I, s:I, s:I, s:i, s:i, s:i}", "over_per_address_limit",
+                            (json_int_t)per_ip, "over_connection_limit", (json_int_t)full,
+                            "idle_evicted", (json_int_t)evicted, "open", (int)live,
+                            "connection_limit", (int)g->limit, "per_address_limit",
+                            (int)g->per_ip));
 }
 
 static void *sweeper(void *arg)
@@ -216,14 +395,25 @@ http_guard *http_guard_start(http_server *hs)
     g->hs = hs;
     g->timeout_ms = 1000.0 * (hs->opt.request_timeout_s ? hs->opt.request_timeout_s
                                                         : HTTP_DEFAULT_REQUEST_TIMEOUT_S);
+    g->header_ms = 1000.0 * (hs->opt.header_timeout_s ? hs->opt.header_timeout_s
+                                                      : HTTP_DEFAULT_HEADER_TIMEOUT_S);
     g->rate = (double)(hs->opt.min_upload_rate ? hs->opt.min_upload_rate
                                                : HTTP_DEFAULT_MIN_UPLOAD_RATE) / 1000.0;
+    g->limit = hs->opt.connection_limit ? hs->opt.connection_limit
+                                        : HTTP_DEFAULT_CONNECTION_LIMIT;
+    g->per_ip = hs->opt.per_ip_connection_limit;
+    if (!(g->linger = http_linger_start())) {
+        free(g);
+        return NULL;
+    }
     pthread_mutex_init(&g->mu, NULL);
     pthread_cond_init(&g->cv, NULL);
     if (pthread_create(&g->thread, NULL, sweeper, g) == 0)
         g->running = 1;
     return g;
 }
+
+http_conn_flags *http_guard_flags(http_conn_state *cs) { return cs ? &cs->flags : NULL; }
 
 void http_guard_stop(http_guard *g)
 {
@@ -242,6 +432,13 @@ void http_guard_free(http_guard *g)
     if (!g)
         return;
     http_guard_stop(g);
+    http_linger_stop(g->linger); /* after the daemon: no connection adds to it now */
+    for (int b = 0; b < ADDR_BUCKETS; b++)
+        while (g->addr[b]) {
+            addr_slot *a = g->addr[b];
+            g->addr[b] = a->next;
+            free(a);
+        }
     pthread_mutex_destroy(&g->mu);
     pthread_cond_destroy(&g->cv);
     free(g);

@@ -17,11 +17,22 @@
 
 typedef struct http_guard http_guard;           /* http_guard.c */
 typedef struct http_conn_state http_conn_state; /* one per connection */
+typedef struct http_linger http_linger;         /* http_linger.c */
+
+/* What the URI callback saw in the raw request line of the connection's current request
+ * (libmicrohttpd decodes the path to a C string, so a %00 there is gone by the time the
+ * handler is called), and whether the connection must linger when it closes. */
+typedef struct {
+    int path_nul;     /* the path has a %00 */
+    int query_params; /* parameters in the raw query (counted up to QUERY_MAX + 1) */
+    int linger;       /* answered with the body unread: read it away before closing */
+} http_conn_flags;
 
 struct http_server {
     struct MHD_Daemon *d; /* NULL for an offline server (http_offline.c) */
     http_options opt;
     atomic_int inflight;
+    atomic_size_t body_reserved; /* bytes of bodies held (or announced) now: body_budget */
     atomic_int quiescing; /* set at shutdown: new requests get 503 (see http_quiesce) */
     atomic_ullong seq;
     /* "rq" and six random characters, drawn when the server is made: request ids are
@@ -53,7 +64,10 @@ struct http_request {
     http_conn_state *cs;   /* the connection's guard state (NULL offline) */
     char *body;
     size_t len, cap;
-    int too_large;
+    int too_large;  /* 1: over max_body; 2: an application/json body over max_json_body */
+    int is_json;    /* Content-Type application/json */
+    size_t reserved; /* bytes of hs->body_reserved held by this request */
+    int over_budget; /* a body without Content-Length outgrew the budget: 503 at its end */
     /* response */
     int status;
     char *resp;
@@ -104,6 +118,12 @@ void http_request_finish(http_server *hs, http_request *r, int completed);
 #define HTTP_DEFAULT_MAX_HEADERS 100u
 #define HTTP_DEFAULT_REQUEST_TIMEOUT_S 60u
 #define HTTP_DEFAULT_MIN_UPLOAD_RATE ((size_t)64 << 10)
+#define HTTP_DEFAULT_HEADER_TIMEOUT_S 5u
+#define HTTP_DEFAULT_CONNECTION_LIMIT 1024u
+#define HTTP_DEFAULT_BODY_BUDGET ((size_t)1 << 30)
+#define HTTP_DEFAULT_MAX_JSON_BODY ((size_t)256 << 10)
+#define HTTP_TRIM_AFTER ((size_t)1 << 20) /* freeing a body this big returns memory */
+void http_over_budget(http_server *hs, http_request *r); /* 503 + Retry-After */
 
 /* ---- the connection guard (http_guard.c): slow clients are dropped ----
  * libmicrohttpd's connection timeout is an idle timeout, which a client sending one
@@ -123,6 +143,24 @@ void http_guard_bytes(http_guard *g, http_conn_state *cs, size_t n);
 /* The response (n bytes) is queued: it must leave within the timeout plus n at the
  * minimum rate. */
 void http_guard_sending(http_guard *g, http_conn_state *cs, size_t n);
+
+/* The connection's flags (NULL when it is not guarded). */
+http_conn_flags *http_guard_flags(http_conn_state *cs);
+
+/* ---- lingering close (http_linger.c) ----
+ * A connection answered before its body was read (401, 403, 413, 503) would be closed
+ * with the client's data unread, and the kernel then answers with a reset that can
+ * overtake the response: the client sees ECONNRESET instead of the JSON error. Like
+ * nginx's lingering close, the descriptor is kept (a dup, taken just before
+ * libmicrohttpd closes its own), the write side is shut after the response, and what
+ * the client still sends is read and dropped until it closes, goes quiet for
+ * HTTP_LINGER_IDLE_MS, or HTTP_LINGER_TOTAL_MS have passed. */
+#define HTTP_LINGER_IDLE_MS 2000
+#define HTTP_LINGER_TOTAL_MS 10000
+#define HTTP_LINGER_MAX 512 /* lingering sockets at once; beyond, closed at once */
+http_linger *http_linger_start(void);
+void http_linger_add(http_linger *l, int fd); /* dups fd */
+void http_linger_stop(http_linger *l);        /* closes what is left, frees */
 
 /* A server object with the options copied and their defaults filled in, not listening:
  * shared by http_start and http_offline_start (http.c). */

@@ -56,8 +56,11 @@ static void run(http_server *hs, http_request *r, const void *body, size_t size)
         http_fail(r, 503, "out_of_memory", "out of memory", NULL);
         return;
     }
-    if (r->too_large) {
-        http_too_large(hs, r);
+    if (r->too_large || r->over_budget) {
+        if (r->too_large)
+            http_too_large(hs, r);
+        else
+            http_over_budget(hs, r);
         return;
     }
     if (hs->opt.routes[r->route].fn(hs->opt.ctx, r) == HTTP_DONE)

@@ -78,6 +78,16 @@ static archive_item_kind classify(const char *name)
     return ITEM_IGNORED;
 }
 
+/* Reads the rest of the current entry without keeping it, counting it in the total (up
+ * to just past the total limit). */
+static void skip_rest(walk_state *w)
+{
+    char buf[65536];
+    la_ssize_t n;
+    while (w->total <= w->limits->max_total && (n = archive_read_data(w->a, buf, sizeof buf)) > 0)
+        w->total += (size_t)n;
+}
+
 int archive_item_read(archive_item *item, char **bytes, size_t *size, swkdd_error *e)
 {
     walk_state *w = item->reader;
@@ -107,6 +117,8 @@ int archive_item_read(archive_item *item, char **bytes, size_t *size, swkdd_erro
             break;
         len += (size_t)n;
         w->total += (size_t)n;
+        if (len > w->limits->max_entry && w->total <= w->limits->max_total)
+            skip_rest(w); /* an entry over the upload limit may also break the total */
         if (len > w->limits->max_entry || w->total > w->limits->max_total) {
             free(buf);
             if (w->total > w->limits->max_total)
@@ -154,6 +166,10 @@ static int walk_entries(walk_state *w, archive_fn fn, void *ctx, char format[32]
         if (archive_entry_filetype(entry) == AE_IFDIR)
             continue;
         archive_item it = {classify(raw), raw, -1, -1, w};
+        /* a link is refused whatever its name: "d -> /elsewhere" then "d/x.obj" would
+         * name a file through it */
+        if (archive_entry_filetype(entry) == AE_IFLNK || archive_entry_hardlink(entry))
+            return swkdd_error_set(e, SWKDD_ERR_PARSE, "archive entry \"%.100s\" is a link", raw);
         if (archive_entry_filetype(entry) != AE_IFREG) {
             if (it.kind != ITEM_IGNORED)
                 return swkdd_error_set(e, SWKDD_ERR_PARSE,

@@ -101,8 +101,15 @@ static int entry_metadata(scan_ctx *c, manifest *m, const skull_meta *defaults, 
         if (meta_copy(&meta, defaults, e) < 0)
             return -1;
         manifest_row *row = m ? manifest_find(m, c->entries[i].name) : NULL;
+        if (row && row->used) { /* one row, two entries: which skull is it? */
+            meta_free(&meta);
+            return swkdd_error_set(e, SWKDD_ERR_PARSE, "the manifest row \"%.100s\" matches both "
+                                   "\"%.100s\" and \"%.100s\" by base name; name each by its "
+                                   "path in the archive", row->file,
+                                   c->entries[row->used - 1].name, c->entries[i].name);
+        }
         if (row) {
-            row->used = 1;
+            row->used = i + 1;
             if (meta_apply(&meta, &row->meta, e) < 0) {
                 meta_free(&meta);
                 return -1;

@@ -16,7 +16,7 @@
 typedef struct {
     char *file;
     skull_meta meta;
-    int used; /* matched to an archive entry */
+    int used; /* matched to an archive entry: its index + 1 (a row labels one entry) */
 } manifest_row;
 
 typedef struct {

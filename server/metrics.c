@@ -20,7 +20,7 @@ static const double LATENCY_BOUNDS[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.02
 static const double COMPUTE_BOUNDS[] = {0.05, 0.1, 0.25, 0.5, 1, 2, 4, 8, 16, 32, 64};
 #define NCOMP (sizeof COMPUTE_BOUNDS / sizeof COMPUTE_BOUNDS[0])
 static const int STATUSES[] = {200, 201, 202, 204, 400, 401, 403, 404, 405, 409,
-                               413, 415, 422, 429, 500, 503, 507};
+                               413, 415, 422, 429, 431, 500, 503, 507};
 #define NSTATUS (sizeof STATUSES / sizeof STATUSES[0])
 
 typedef struct {

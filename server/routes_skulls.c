@@ -172,6 +172,15 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
             swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\" in a descriptor", key);
             return fail(r, &e, NULL);
         }
+    const json_t *fmt = json_object_get(o, "format");
+    if (fmt && !json_is_null(fmt) && (!json_is_string(fmt) || (strcmp(json_string_value(fmt), "obj") &&
+                                         strcmp(json_string_value(fmt), "ply") &&
+                                         strcmp(json_string_value(fmt), "stl") &&
+                                         strcmp(json_string_value(fmt), "off")))) {
+        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "\"format\" of a descriptor: one of \"obj\", "
+                        "\"ply\", \"stl\", \"off\"");
+        return fail(r, &e, NULL);
+    }
     skull_meta m;
     if (json_object_get(o, "metadata")) {
         if (meta_from_json(json_object_get(o, "metadata"), &m, &e) < 0 ||

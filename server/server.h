@@ -44,6 +44,10 @@ typedef struct {
     unsigned per_ip_connection_limit; /* 0 = none */
     unsigned request_timeout_s;       /* headers, and the body at the minimum rate */
     size_t min_upload_rate;   /* bytes/s a body must keep up after request_timeout_s */
+    unsigned header_timeout_s; /* the request line and header fields */
+    size_t body_budget;       /* bytes of request bodies held at once, all connections */
+    size_t max_json_body;     /* an application/json request body */
+    char tls_priorities[512]; /* GnuTLS priority string */
     int allow_anonymous;      /* /v1 without an API key (refused on non-loopback) */
     int metrics_public;       /* /metrics without an API key */
     int audit_sync;           /* write each read's audit row before answering */

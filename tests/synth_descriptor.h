@@ -55,7 +55,7 @@ static inline void synth_vectors(uint64_t *seed, int k, int bins, double *ev, do
     for (int j = 0; j < bins; j++)
         sw[j] = sd > 0 ? (sw[j] - mean) / sd : 0.0;
     for (int i = 0; i < k; i++)
-        ev[i] = i == 0 ? 1e-12 : i * (10.0 + synth_uniform(seed));
+        ev[i] = i == 0 ? 1e-12 : i * 10.0 + synth_uniform(seed); /* ascending, as eigs gives */
 }
 
 /* A descriptor with the default parameters. */

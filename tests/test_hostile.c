@@ -17,6 +17,8 @@
 #include "meshgen.h"
 #include "raw_client.h"
 #include "server_harness.h"
+#include "synth_descriptor.h"
+#include "descriptor_json.h"
 
 #define TIMEOUT_S 2 /* --request-timeout of the daemon under test */
 
@@ -293,7 +295,43 @@ static void test_archives(void)
     char *zeros = calloc(1, big);
     arc_entry bomb[] = {{"z1.obj", zeros, big, 0}, {"z2.obj", zeros, big, 0}};
     post_archive(bomb, 2, 0, 413, "too_large", "archive-max-mb", "decompression bomb");
+    post_archive(bomb, 2, 1, 413, "too_large", "archive-max-mb", "zip over --archive-max-mb");
     free(zeros);
+    /* one entry over the upload limit (1 MB) and the archive limit (2 MB) of a second
+     * daemon: the archive limit is what it breaks, 413, not a job with a failed entry */
+    daemon_t D2;
+    const char *args2[] = {"--max-upload-mb", "1", "--archive-max-mb", "2", "--quiet", NULL};
+    char *zeros3 = calloc(1, (size_t)3 << 20);
+    if (daemon_init(&D2, "hostile2") == 0 && daemon_start(&D2, args2) == 0) {
+        arc_entry one[] = {{"big.obj", zeros3, (size_t)3 << 20, 0}};
+        size_t zsize;
+        char *z = arc_build(one, 1, 1, &zsize);
+        http_resp zr;
+        http_do(&D2, "POST", "/v1/jobs", "application/zip", z, zsize, &zr);
+        expect_4xx(&zr, 413, "too_large", "archive-max-mb", "a zip entry over --archive-max-mb");
+        free(z);
+        daemon_stop(&D2);
+    } else {
+        CHECK(0, "a second daemon starts");
+    }
+    daemon_cleanup(&D2);
+    free(zeros3);
+    /* a link to a folder outside, then a file "through" it: links reject the archive */
+    arc_entry dirlink[] = {{"d", "/etc", 0, 1}, {"d/evil.obj", obj, n, 0}};
+    post_archive(dirlink, 2, 0, 422, "archive_rejected", NULL, "symlink to a folder, then d/evil.obj");
+    /* one manifest row, two entries with that base name: which skull is AMBIG? */
+    const char *csv = "file,label\nx.obj,AMBIG\n";
+    arc_entry ambiguous[] = {{"manifest.csv", csv, strlen(csv), 0}, {"a/x.obj", obj, n, 0},
+                             {"b/x.obj", obj, n, 0}};
+    size_t asize;
+    char *a = arc_build(ambiguous, 3, 0, &asize);
+    http_resp r;
+    http_do(&D, "POST", "/v1/jobs", "application/gzip", a, asize, &r);
+    CHECK(r.status == 422 && r.body && strstr(r.body, "a/x.obj") && strstr(r.body, "b/x.obj"),
+          "one manifest row for a/x.obj and b/x.obj: 422 naming both: %ld %.300s", r.status,
+          r.body ? r.body : "");
+    http_resp_free(&r);
+    free(a);
     free(obj);
     nothing_written("hostile archives");
     alive("hostile archives");
@@ -496,6 +534,218 @@ static void test_flood(void)
     alive("connection flood");
 }
 
+/* The daemon's sockets on its port in CLOSE-WAIT (the peer closed, the daemon has not
+ * noticed), from /proc/net/tcp. */
+static int close_wait_count(void)
+{
+    FILE *f = fopen("/proc/net/tcp", "r");
+    char line[512];
+    int n = 0;
+    unsigned lport, state;
+    if (!f)
+        return -1;
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, " %*d: %*x:%x %*x:%*x %x", &lport, &state) == 2 &&
+            lport == (unsigned)D.port && state == 0x08)
+            n++;
+    fclose(f);
+    return n;
+}
+
+/* ms until /healthz from src answers (a raw request), -1 when not within wait_ms. */
+static double healthz_ms(const char *src, int wait_ms)
+{
+    const char *req = "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+    char buf[512];
+    double t0 = harness_now_ms();
+    int fd = raw_connect(D.port, src);
+    if (fd < 0 || raw_send(fd, req, strlen(req)) < 0) {
+        if (fd >= 0)
+            close(fd);
+        return -1;
+    }
+    buf[0] = 0;
+    raw_closed(fd, wait_ms, buf, sizeof buf);
+    close(fd);
+    return strncmp(buf, "HTTP/1.1 200", 12) ? -1 : harness_now_ms() - t0;
+}
+
+/* Defect: half-open connections from many addresses, at the connection limit, then all
+ * closed by the client: the daemon must notice at once (no CLOSE-WAIT left), and a
+ * client on another address is served meanwhile and after. */
+static void test_half_open(void)
+{
+    enum { ADDRS = 4, PER = 20 }; /* 80 against a limit of 40, 20 per address */
+    int fd[ADDRS * PER], open_ = 0;
+    const char *partial = "POST /v1/skulls HTTP/1.1\r\nHost: x\r\n";
+    char src[32];
+    for (int i = 0; i < ADDRS * PER; i++) {
+        snprintf(src, sizeof src, "127.0.0.%d", 2 + i % ADDRS);
+        fd[i] = raw_connect(D.port, src);
+        if (fd[i] >= 0 && raw_send(fd[i], partial, strlen(partial)) == 0)
+            open_++;
+    }
+    if (open_ == 0) {
+        printf("test_hostile: 127.0.0.x sources not usable; half-open test skipped\n");
+        return;
+    }
+    harness_sleep_ms(300);
+    double during = healthz_ms("127.0.0.9", 1000);
+    CHECK(during >= 0, "a client on another address is served while %d half-open connections "
+          "hold the limit (%.0f ms)", open_, during);
+    for (int i = 0; i < ADDRS * PER; i++)
+        if (fd[i] >= 0)
+            close(fd[i]);
+    harness_sleep_ms(300);
+    int waiting = close_wait_count();
+    double after = healthz_ms(NULL, 1000);
+    CHECK(waiting == 0, "the closed peers are noticed at once: %d sockets in CLOSE-WAIT", waiting);
+    CHECK(after >= 0, "healthz right after the flood closed: %.0f ms", after);
+    alive("half-open connections");
+}
+
+/* Defect: the bodies in flight had no budget (--body-budget-mb 2 here): two uploads that
+ * announce 900 KB each hold it, the third gets 503 + Retry-After at once, naming the
+ * limit; once they go, uploads are taken again. */
+static void test_body_budget(void)
+{
+    char head[256], buf[2048];
+    snprintf(head, sizeof head, "POST /v1/skulls HTTP/1.1\r\nHost: x\r\nContent-Type: model/obj\r\n"
+             "Content-Length: 900000\r\n\r\nv 0 0 0\n");
+    int a = raw_connect(D.port, "127.0.0.5"), b = raw_connect(D.port, "127.0.0.6");
+    CHECK(a >= 0 && b >= 0 && raw_send(a, head, strlen(head)) == 0 &&
+              raw_send(b, head, strlen(head)) == 0, "two uploads started");
+    harness_sleep_ms(200);
+    int c = raw_connect(D.port, "127.0.0.7");
+    raw_send(c, head, strlen(head));
+    buf[0] = 0;
+    double t0 = harness_now_ms();
+    raw_closed(c, 3000, buf, sizeof buf);
+    CHECK(!strncmp(buf, "HTTP/1.1 503", 12) && strstr(buf, "Retry-After: 2") &&
+              strstr(buf, "\"body-budget-mb\"") && harness_now_ms() - t0 < 1000,
+          "a third upload over the body budget: 503 with Retry-After at once: %.300s", buf);
+    close(c);
+    close(a);
+    close(b);
+    harness_sleep_ms(300);
+    http_resp r;
+    size_t n;
+    char *obj = meshgen_sphere_obj(4, 905, &n); /* over the vertex limit: 413 once read */
+    http_do(&D, "POST", "/v1/skulls", "model/obj", obj, n, &r);
+    expect_4xx(&r, 413, "mesh_too_large", NULL, "an upload once the budget is free again");
+    free(obj);
+    nothing_written("body budget");
+}
+
+/* Defect: JSON bodies had only the upload limit (JSON costs ~20x its size parsed): a JSON
+ * body over --json-max-kb (16 here) is a 413 naming it, by Content-Length or chunked. */
+static void test_json_limit(void)
+{
+    size_t big = 20 << 10;
+    char *body = malloc(big + 1);
+    body[0] = '[';
+    for (size_t i = 1; i + 2 < big; i += 2)
+        memcpy(body + i, "1,", 2);
+    memcpy(body + big - 2, "1]", 2);
+    body[big] = 0;
+    http_resp r;
+    http_do(&D, "POST", "/v1/search", "application/json", body, big, &r);
+    expect_4xx(&r, 413, "too_large", "json-max-kb", "a 20 KB JSON search body");
+    http_do(&D, "POST", "/v1/compare", "application/json; charset=utf-8", body, big, &r);
+    expect_4xx(&r, 413, "too_large", "json-max-kb", "a 20 KB JSON compare body");
+    char head[256], resp[4096];
+    int k = snprintf(head, sizeof head, "POST /v1/search HTTP/1.1\r\nHost: x\r\nContent-Type: "
+                     "application/json\r\nTransfer-Encoding: chunked\r\nConnection: close\r\n\r\n"
+                     "%zx\r\n", big);
+    size_t total = (size_t)k + big + 7;
+    char *req = malloc(total + 1);
+    memcpy(req, head, (size_t)k);
+    memcpy(req + k, body, big);
+    memcpy(req + k + big, "\r\n0\r\n\r\n", 7);
+    CHECK(raw_request(D.port, req, total, resp, sizeof resp) == 413 &&
+              strstr(resp, "\"json-max-kb\""), "a chunked 20 KB JSON body: %.300s", resp);
+    free(req);
+    free(body);
+    nothing_written("JSON limit");
+}
+
+/* Defect 7: a %00 in the path cut it short; a repeated parameter took the last value;
+ * 1,500 parameters (3 KB) got no answer; a 431 was counted as route "healthz". */
+static void test_request_line(void)
+{
+    char req[600], resp[4096];
+    const char *paths[] = {"/v1/skulls/%s%%00garbage/../x", "/v1/audit%%00xyz"};
+    for (int i = 0; i < 2; i++) {
+        char path[200];
+        snprintf(path, sizeof path, paths[i], ids[0]);
+        int n = snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n", path);
+        int st = raw_request(D.port, req, (size_t)n, resp, sizeof resp);
+        CHECK(st == 400 && strstr(resp, "NUL"), "%s: 400 naming the NUL: %d %.200s", path, st, resp);
+    }
+    http_resp r;
+    http_do(&D, "GET", "/v1/skulls?limit=1&limit=2", NULL, NULL, 0, &r);
+    CHECK(r.status == 400 && r.body && strstr(r.body, "limit\\\" is given more than once"),
+          "a repeated query parameter: %ld %.200s", r.status, r.body ? r.body : "");
+    http_resp_free(&r);
+    size_t cap = 20000;
+    char *big = malloc(cap);
+    int n = snprintf(big, cap, "GET /v1/skulls?");
+    for (int i = 0; i < 1500 && (size_t)n + 12 < cap; i++) /* 3 KB, within --max-header-kb */
+        n += snprintf(big + n, cap - (size_t)n, "%sq", i ? "&" : "");
+    n += snprintf(big + n, cap - (size_t)n, " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    int st = raw_request(D.port, big, (size_t)n, resp, sizeof resp);
+    CHECK(st == 400 && strstr(resp, "too many query parameters"),
+          "1,500 query parameters: an answer, 400: %d %.200s", st, resp);
+    free(big);
+    char *req2 = malloc(6000);
+    n = snprintf(req2, 6000, "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\nX-Big: %05000d\r\n\r\n", 0);
+    st = raw_request(D.port, req2, (size_t)n, resp, sizeof resp);
+    free(req2);
+    http_do(&D, "GET", "/metrics", NULL, NULL, 0, &r);
+    CHECK(st == 431 && r.body && !strstr(r.body, "route=\"healthz\",status=\"431\"") &&
+              strstr(r.body, "route=\"unmatched\",status=\"431\""),
+          "a 431 is counted as unmatched, not healthz (%d)", st);
+    http_resp_free(&r);
+}
+
+/* Defect 7: a descriptor enrolled as JSON was stored with negative or descending
+ * eigenvalues, a "format" of any text, and unknown keys inside "mesh" dropped: now a
+ * 400 (the format) or 422 (the descriptor does not parse, as for a decreasing CDF). */
+static void test_descriptor_json(void)
+{
+    struct {
+        const char *what, *expect;
+    } cases[] = {{"negative eigenvalue", "negative"}, {"descending eigenvalues", "ascend"},
+                 {"format ../../etc/passwd", "format"}, {"unknown key in mesh", "unknown field"}};
+    for (int c = 0; c < 4; c++) {
+        swkdd_descriptor *d = synth_descriptor_of(77);
+        json_t *o = descriptor_to_json(d, "x.obj", "obj", 0);
+        swkdd_descriptor_free(d);
+        json_t *ev = json_object_get(o, "eigenvalues");
+        if (c == 0)
+            json_array_set_new(ev, 1, json_real(-5.0));
+        if (c == 1) {
+            double a = json_real_value(json_array_get(ev, 2));
+            json_array_set_new(ev, 2, json_real(json_real_value(json_array_get(ev, 3)) + 1.0));
+            json_array_set_new(ev, 3, json_real(a));
+        }
+        if (c == 2)
+            json_object_set_new(o, "format", json_string("../../etc/passwd"));
+        if (c == 3)
+            json_object_set_new(json_object_get(o, "mesh"), "evil", json_integer(1));
+        char *text = json_dumps(o, JSON_COMPACT);
+        json_decref(o);
+        http_resp r;
+        http_do(&D, "POST", "/v1/skulls", "application/json", text, strlen(text), &r);
+        CHECK((r.status == 400 || r.status == 422) && r.body && strstr(r.body, cases[c].expect),
+              "descriptor JSON with a %s: 400/422 naming it: %ld %.300s", cases[c].what, r.status,
+              r.body ? r.body : "");
+        http_resp_free(&r);
+        free(text);
+    }
+    nothing_written("bad descriptor JSON");
+}
+
 static int enrol_two(void)
 {
     for (int i = 0; i < 2; i++) {
@@ -524,7 +774,8 @@ int main(void)
                           "--connection-limit", "40", "--per-ip-connection-limit", "20",
                           "--request-timeout", "2", "--max-header-kb", "4", "--max-headers", "40",
                           "--json-max-depth", "8", "--json-max-string-kb", "1", "--workers", "1",
-                          "--max-k", "50", "--quiet", NULL};
+                          "--max-k", "50", "--header-timeout", "2", "--body-budget-mb", "2",
+                          "--json-max-kb", "16", "--quiet", NULL};
     CHECK(daemon_start(&D, args) == 0, "daemon starts (%s)", D.bin);
     if (D.pid && enrol_two() == 0) {
         BASE = counts();
@@ -538,6 +789,11 @@ int main(void)
         test_absurd_numbers();
         test_sql();
         test_flood();
+        test_half_open();
+        test_body_budget();
+        test_json_limit();
+        test_request_line();
+        test_descriptor_json();
         CHECK(daemon_stop(&D) == 0, "SIGTERM after the attacks: clean exit");
     }
     if (check_failed)
