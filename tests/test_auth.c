@@ -8,6 +8,7 @@
  */
 #include "auth_helpers.h"
 #include "check.h"
+#include "raw_client.h"
 
 static daemon_t D;
 static char K_ADMIN[128], K_WRITER[128], K_READER[128], K_TEMP[128];
@@ -267,6 +268,65 @@ static void test_startup_rules(void)
     CHECK(daemon_stop(&D) == 0, "the daemon stops cleanly");
 }
 
+/* Defect: a 401 to an upload was sometimes sent before the body was read and the
+ * connection closed with the client's data unread, so the client saw a reset instead
+ * of the answer. A client that writes the whole 750 kB body first (as Python's
+ * http.client does) and only then reads must read the JSON 401, every time. */
+static void test_early_refusal(void)
+{
+    size_t n;
+    char path[600], *body;
+    snprintf(path, sizeof path, "%s/openforge_skull_c.stl", check_data_dir());
+    if (!(body = read_file(path, &n))) {
+        CHECK(0, "read %s", path);
+        return;
+    }
+    int read_ok = 0;
+    for (int i = 0; i < 20; i++) {
+        char head[256], resp[4096];
+        int k = snprintf(head, sizeof head, "POST /v1/skulls HTTP/1.1\r\nHost: x\r\n"
+                         "Content-Type: model/stl\r\nContent-Length: %zu\r\n\r\n", n);
+        int fd = raw_connect(D.port, NULL);
+        int sent = fd >= 0 && raw_send(fd, head, (size_t)k) == 0 && raw_send(fd, body, n) == 0;
+        resp[0] = 0;
+        if (fd >= 0)
+            raw_closed(fd, 5000, resp, sizeof resp);
+        if (fd >= 0)
+            close(fd);
+        const char *json = strstr(resp, "\r\n\r\n");
+        json_t *j = json ? json_loads(json + 4, 0, NULL) : NULL;
+        const char *code = json_string_value(json_object_get(json_object_get(j, "error"), "code"));
+        read_ok += sent && !strncmp(resp, "HTTP/1.1 401", 12) && code && !strcmp(code, "unauthorized");
+        json_decref(j);
+    }
+    CHECK(read_ok == 20, "a 750 kB upload without a key, sent whole before reading: the JSON "
+          "401 read %d times of 20", read_ok);
+    free(body);
+}
+
+/* openssl s_client with one protocol version; 1 when a cipher was negotiated. */
+static int tls_handshake(int port, const char *version, const char *cipher)
+{
+    char cmd[400], *out = NULL;
+    snprintf(cmd, sizeof cmd, "echo | timeout 10 openssl s_client -connect 127.0.0.1:%d %s "
+             "-cipher '%s' 2>&1", port, version, cipher);
+    run_capture(cmd, &out);
+    int ok = out && strstr(out, "Cipher is ") && !strstr(out, "Cipher is (NONE)");
+    free(out);
+    return ok;
+}
+
+/* Defect: TLS 1.0 and 1.1 were accepted, and CBC ciphers with SHA-1. */
+static void test_tls_versions(void)
+{
+    CHECK(!tls_handshake(D.port, "-tls1", "ALL:@SECLEVEL=0"), "TLS 1.0 is refused");
+    CHECK(!tls_handshake(D.port, "-tls1_1", "ALL:@SECLEVEL=0"), "TLS 1.1 is refused");
+    CHECK(!tls_handshake(D.port, "-tls1_2", "ECDHE-ECDSA-AES256-SHA:@SECLEVEL=0"),
+          "TLS 1.2 with a CBC/SHA-1 cipher is refused");
+    CHECK(tls_handshake(D.port, "-tls1_2", "ALL"), "TLS 1.2 is accepted");
+    CHECK(tls_handshake(D.port, "-tls1_3", "ALL"), "TLS 1.3 is accepted");
+}
+
 static void test_tls(void)
 {
     char cert[300], key[300], cmd[1400], *out = NULL;
@@ -286,6 +346,7 @@ static void test_tls(void)
     CHECK(daemon_start(&D, tls) == 0, "the daemon starts with HTTPS");
     CHECK(status_as(K_READER, "GET", "/v1/skulls", NULL) == 200, "HTTPS round trip with a key");
     CHECK(status_as("", "GET", "/v1/skulls", NULL) == 401, "HTTPS without a key: 401");
+    test_tls_versions();
     D.cainfo[0] = 0;
     CHECK(status_as(K_READER, "GET", "/v1/skulls", NULL) == 0, "plain HTTP to the HTTPS port fails");
     snprintf(D.cainfo, sizeof D.cainfo, "%s", cert);
@@ -297,6 +358,9 @@ static void test_tls(void)
     CHECK(daemon_stop(&D) == 0, "the HTTPS daemon stops cleanly");
     D.cainfo[0] = 0;
     refuses(D.db, "--listen 127.0.0.1:0 --tls-cert /etc/hostname --tls-key /etc/hostname", "HTTPS");
+    snprintf(cmd, sizeof cmd, "--listen 127.0.0.1:0 --tls-cert '%s' --tls-key '%s' "
+             "--tls-priorities 'NORMAL:+NO-SUCH-THING'", cert, key);
+    refuses(D.db, cmd, "--tls-priorities"); /* the string is used, and a bad one is named */
 }
 
 int main(void)
@@ -318,6 +382,7 @@ int main(void)
         return check_report("test_auth");
     }
     test_matrix();
+    test_early_refusal();
     test_revocation();
     test_key_file();
     test_cli_client();
