@@ -70,7 +70,13 @@ static void mark_paused(job_runner *j, const char *id, swkdd_error_code code, co
     else
         snprintf(detail, sizeof detail, "the database could not record the job's progress "
                  "(%.100s); retried every %d s", why ? why : "storage error", JOB_RETRY_SECONDS);
-    job_pauses_set(j->pauses, id, code == APP_ERR_DISK_FULL ? "disk_full" : "storage_error", detail);
+    const char *reason = code == APP_ERR_DISK_FULL ? "disk_full" : "storage_error";
+    /* once per pause, wherever it starts (the start of a run, an entry, the end): the
+     * retries every few seconds are not news */
+    if (job_pauses_set(j->pauses, id, reason, detail))
+        log_event(j->srv->log, LOG_WARN, "job paused",
+                  json_pack("{s:s, s:s, s:s, s:i}", "job", id, "reason", reason, "detail", detail,
+                            "retry_s", JOB_RETRY_SECONDS));
 }
 
 /* Entries in flight always belong to the current job. */
@@ -352,13 +358,6 @@ static int end_run(job_runner *j, const job_row *job, const char *error)
         mark_paused(j, job->id, APP_ERR_DISK_FULL, NULL);
     else
         paused = finish_job(j, job, error);
-    if (paused) {
-        job_pause p = {0};
-        job_pauses_get(j->pauses, job->id, &p);
-        log_event(j->srv->log, LOG_WARN, "job paused",
-                  json_pack("{s:s, s:s, s:s, s:i}", "job", job->id, "reason", p.reason, "detail",
-                            p.detail, "retry_s", JOB_RETRY_SECONDS));
-    }
     return paused;
 }
 
@@ -389,6 +388,8 @@ static int run_job(job_runner *j, int64_t pk)
     load_ctx l = {pk, &job, &rows, &nrows, &archive, &size};
     set_current(j, pk); /* from here on a cancel halts this run */
     int found = registry_read(s->reg, load_job, &l, &e);
+    if (found > 0 && job_pauses_get(j->pauses, job.id, NULL))
+        log_event(s->log, LOG_INFO, "retrying a paused job", json_pack("{s:s}", "job", job.id));
     int started = found > 0 ? start_run(j, &job, &e) : 0;
     if (started != 1) {
         if (found > 0)

@@ -57,7 +57,8 @@ typedef struct job_pauses job_pauses;
 job_pauses *job_pauses_new(void);
 void job_pauses_free(job_pauses *p);
 /* Pauses id (again); a job already paused keeps its `since`. */
-void job_pauses_set(job_pauses *p, const char *id, const char *reason, const char *detail);
+/* 1 when the job was not paused before (the caller logs the pause once). */
+int job_pauses_set(job_pauses *p, const char *id, const char *reason, const char *detail);
 void job_pauses_clear(job_pauses *p, const char *id);
 /* 1 when id is paused, *out (may be NULL) receiving why. NULL p: none is. */
 int job_pauses_get(job_pauses *p, const char *id, job_pause *out);

@@ -70,12 +70,13 @@ static pause_row *add(job_pauses *p, const char *id)
 
 /* A job already paused keeps its first `since`: every retry on a still-full disk pauses
  * it again, and the technician wants to know how long nothing has moved. */
-void job_pauses_set(job_pauses *p, const char *id, const char *reason, const char *detail)
+int job_pauses_set(job_pauses *p, const char *id, const char *reason, const char *detail)
 {
     if (!p || !id || !*id)
-        return;
+        return 0;
     pthread_mutex_lock(&p->lock);
     pause_row *r = find(p, id);
+    int fresh = !r;
     if (!r)
         r = add(p, id); /* out of memory: the job is still retried, only not shown paused */
     if (r) {
@@ -83,6 +84,7 @@ void job_pauses_set(job_pauses *p, const char *id, const char *reason, const cha
         snprintf(r->p.detail, sizeof r->p.detail, "%s", detail);
     }
     pthread_mutex_unlock(&p->lock);
+    return fresh;
 }
 
 void job_pauses_clear(job_pauses *p, const char *id)

@@ -203,17 +203,20 @@ static int fill_with_enrolments(uint64_t first_seed, int *stored)
     return full;
 }
 
-/* How many times the daemon has logged "job paused" (once per retry on a full disk). */
-static int pause_lines(void)
+/* How many times the daemon has logged msg (a quoted JSON string). */
+static int log_lines(const char *msg)
 {
-    size_t n;
+    size_t n, k = strlen(msg);
     char *log = read_file(D.log, &n);
     int count = 0;
-    for (const char *p = log; p && (p = memmem(p, n - (size_t)(p - log), "\"job paused\"", 12)); p += 12)
+    for (const char *p = log; p && (p = memmem(p, n - (size_t)(p - log), msg, k)); p += k)
         count++;
     free(log);
     return count;
 }
+
+/* "job paused" is logged once per pause, not once per retry. */
+static int pause_lines(void) { return log_lines("\"job paused\""); }
 
 static json_t *get_json(const char *path)
 {
@@ -328,10 +331,14 @@ static void job_on_full_disk(void)
     json_decref(j);
     char since[TIME_SIZE], since2[TIME_SIZE];
     check_paused(path, "paused", since);
-    int lines = pause_lines();
-    for (int i = 0; i < 400 && pause_lines() == lines; i++) /* its retry, 5 s later */
-        harness_sleep_ms(50);
-    CHECK(pause_lines() > lines, "the paused job is retried on the still-full disk");
+    int retries = log_lines("\"retrying a paused job\"");
+    for (int i = 0; i < 400 && log_lines("\"retrying a paused job\"") == retries; i++)
+        harness_sleep_ms(50); /* its retry, 5 s later */
+    CHECK(log_lines("\"retrying a paused job\"") > retries,
+          "the paused job is retried on the still-full disk");
+    harness_sleep_ms(500); /* the retry's run into the full disk */
+    CHECK(pause_lines() == 1, "the pause is logged once, not again at each retry (%d lines)",
+          pause_lines());
     j = get_json(path);
     int progressed = json_integer_value(json_object_get(j, "done")) != done_before;
     json_decref(j);
