@@ -615,7 +615,11 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
         free(hs);
         return NULL;
     }
-    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_ALLOW_SUSPEND_RESUME |
+    /* poll(), not epoll: libmicrohttpd 0.9.75's edge-triggered epoll threads were seen to
+     * miss a peer's close (CLOSE-WAIT) at their connection limit and, in the soak with
+     * hostile clients, on uploads until the idle timeout; poll is level-triggered, and
+     * a thousand descriptors a turn cost it little */
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_POLL | MHD_ALLOW_SUSPEND_RESUME |
                      MHD_USE_ERROR_LOG | (v6 ? MHD_USE_IPv6 : 0);
     /* HTTPS through libmicrohttpd's GnuTLS; the PEM text is copied by libmicrohttpd */
     const char *priorities = opt->tls_priorities ? opt->tls_priorities
@@ -679,8 +683,8 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
 
 int http_port(const http_server *hs) { return hs->port; }
 /* Stops taking new work: requests that arrive from now on are answered 503 with
- * Retry-After while the ones in flight finish. MHD_quiesce_daemon is not used: with the
- * epoll thread pool, libmicrohttpd 0.9.75 aborts the process ("Failed to remove listen FD
+ * Retry-After while the ones in flight finish. MHD_quiesce_daemon is not used: with an
+ * epoll thread pool (as this daemon had), libmicrohttpd 0.9.75 aborts the process ("Failed to remove listen FD
  * from epoll set") when a worker had already dropped the listen socket at its
  * connection limit. */
 void http_quiesce(http_server *hs)

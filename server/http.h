@@ -2,7 +2,7 @@
  * http.h — the HTTP layer over libmicrohttpd: routing, bodies, JSON responses, errors,
  * request logs and metrics, deferred responses, graceful stop.
  *
- * Threading: libmicrohttpd's internal epoll threads (a pool of them) run the handlers.
+ * Threading: libmicrohttpd's internal poll threads (a pool of them) run the handlers.
  * A handler either answers at once (HTTP_DONE) or hands the work to the compute pool and
  * returns HTTP_DEFERRED; the connection is then suspended (it costs no thread while the
  * descriptor is computed) and the task resumes it with http_complete once the response

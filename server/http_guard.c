@@ -59,6 +59,7 @@ struct http_conn_state {
     int phase;
     double start_ms; /* this request's start (or the connection's) */
     size_t bytes;    /* body bytes received */
+    double last_ms;  /* the last body bytes (or the start of the body) */
     int dropped;
     http_conn_flags flags;
     char client[64];
@@ -290,6 +291,8 @@ void http_guard_phase(http_guard *g, http_conn_state *cs, int phase)
         cs->start_ms = wall_ms();
         cs->bytes = 0;
     }
+    if (phase == GUARD_BODY)
+        cs->last_ms = wall_ms();
     cs->phase = phase;
     pthread_mutex_unlock(&g->mu);
 }
@@ -311,6 +314,7 @@ void http_guard_bytes(http_guard *g, http_conn_state *cs, size_t n)
         return;
     pthread_mutex_lock(&g->mu);
     cs->bytes += n;
+    cs->last_ms = wall_ms();
     pthread_mutex_unlock(&g->mu);
 }
 
@@ -320,6 +324,12 @@ static int late(const http_guard *g, const http_conn_state *cs, double now)
     double elapsed = now - cs->start_ms;
     if (cs->phase == GUARD_HEADERS)
         return elapsed > g->header_ms;
+    /* a body that stops arriving for twice the header time is dropped too: the average
+     * rate would let it sit for minutes, and under heavy load libmicrohttpd 0.9.75 was
+     * seen to miss a peer's close on such a connection until its idle timeout; the
+     * shutdown wakes it */
+    if (cs->phase == GUARD_BODY && now - cs->last_ms > 2 * g->header_ms)
+        return 1;
     if (cs->phase == GUARD_BODY || cs->phase == GUARD_SENDING)
         return elapsed > g->timeout_ms + (double)cs->bytes / g->rate;
     return 0; /* being answered: the handler's time is not the client's */

@@ -35,6 +35,8 @@ typedef struct {
     uint64_t seed;
     int check_rss;           /* 0 under ASan: its quarantine keeps freed memory resident */
     const char *skull_path;  /* a small sample skull (binary STL), NULL = none */
+    int hostile;             /* a timed well-behaved probe; 2: with tests/hostile_mix.h's
+                                attackers */
 } soak_config;
 
 enum { OP_SEARCH_DESC, OP_SEARCH_OWN, OP_SEARCH_ID, OP_GET, OP_LIST, OP_PATCH, OP_DELETE,

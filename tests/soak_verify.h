@@ -17,6 +17,8 @@
 #define SWKDD_SOAK_VERIFY_H
 
 #include "db_verify.h"
+#include "raw_client.h"
+#include "hostile_mix.h"
 
 static inline int soak_read_status(pid_t pid, long *rss_kb, long *anon_kb)
 {
@@ -252,6 +254,28 @@ static inline void soak_check_db(soak *s)
 }
 
 /* The whole soak; results go through CHECK. */
+/* The well-behaved probe's search: a synthetic descriptor, k = 5. */
+static inline char *soak_probe_search(void)
+{
+    swkdd_descriptor *d = synth_descriptor_of(424242);
+    json_t *o = json_pack("{s:o, s:i}", "descriptor", descriptor_to_json(d, NULL, NULL, 0), "k", 5);
+    swkdd_descriptor_free(d);
+    char *text = o ? json_dumps(o, JSON_COMPACT) : NULL;
+    json_decref(o);
+    return text;
+}
+
+static inline void soak_mix_report(hostile_mix *m)
+{
+    mix_latency l = hostile_mix_latency(m);
+    printf("soak: beside the clients, hostile clients opened %ld connections (slowloris, slow "
+           "and oversized bodies, held uploads, floods); the well-behaved probe (127.0.0.20, a "
+           "descriptor search every 50 ms): %zu searches, p50 %.1f ms, p99 %.1f ms, max %.1f ms; "
+           "%zu unanswered (%ld not connected, %ld no answer in 5 s, %ld another status)\n",
+           atomic_load(&m->attacks), l.searches, l.p50, l.p99, l.max, l.unanswered,
+           atomic_load(&m->no_connect), atomic_load(&m->no_answer), atomic_load(&m->not_200));
+}
+
 static inline void soak_run(const soak_config *cfg, daemon_t *d)
 {
     soak s;
@@ -260,8 +284,12 @@ static inline void soak_run(const soak_config *cfg, daemon_t *d)
     s.d = d;
     if (cfg->skull_path && !(s.skull = read_file(cfg->skull_path, &s.skull_size)))
         printf("soak: %s not readable, no real skulls in the mix\n", cfg->skull_path);
-    /* a short queue, so that bursts of mesh uploads meet back-pressure (503) */
-    const char *args[] = {"--quiet", "--workers", "2", "--queue", "2", NULL};
+    /* a short queue, so that bursts of mesh uploads meet back-pressure (503); with the
+     * attackers, a body budget they can fill */
+    const char *args[] = {"--quiet", "--workers", "2", "--queue", "2", "--max-upload-mb", "32",
+                          "--body-budget-mb", "128", NULL};
+    if (!cfg->hostile)
+        args[5] = NULL;
     CHECK(daemon_start(d, args) == 0, "daemon starts");
     if (!d->pid)
         return;
@@ -282,6 +310,11 @@ static inline void soak_run(const soak_config *cfg, daemon_t *d)
     s.deadline = s.t0 + cfg->seconds * 1000.0;
     pthread_barrier_wait(&s.go);
     pthread_create(&sampler, NULL, soak_sampler, &s);
+    hostile_mix mix;
+    char *probe = cfg->hostile ? soak_probe_search() : NULL;
+    int mixing = probe && hostile_mix_start(&mix, d->port, probe, cfg->hostile > 1) == 0;
+    if (probe && !mixing)
+        printf("soak: 127.0.0.x source addresses not usable here: no attackers\n");
     soak_client *burst = &s.cl[cfg->clients];
     *burst = (soak_client){.s = &s, .index = cfg->clients, .rng = soak_mix(cfg->seed ^ 0xb0b)};
     while (harness_now_ms() < s.t0 + 500.0 * cfg->seconds) /* at half time */
@@ -289,8 +322,15 @@ static inline void soak_run(const soak_config *cfg, daemon_t *d)
     soak_burst(burst, 12);
     for (int i = 0; i < cfg->clients; i++)
         pthread_join(t[i], NULL);
+    if (probe)
+        hostile_mix_stop(&mix);
     atomic_store(&s.stop, 1);
     pthread_join(sampler, NULL);
+    if (mixing)
+        soak_mix_report(&mix);
+    if (probe)
+        hostile_mix_free(&mix);
+    free(probe);
     printf("soak: %d clients for %d s (seed %llu), about %d live records each\n", cfg->clients,
            cfg->seconds, (unsigned long long)cfg->seed, cfg->per_client);
     soak_op_stats all[OP_NTYPES];
