@@ -181,9 +181,9 @@ static inline void *mix_flood(void *arg)
     enum { FLOOD = 320 };
     hostile_mix *m = arg;
     const char *partial = "POST /v1/skulls HTTP/1.1\r\nHost: x\r\n";
-    char src[8][16];
-    for (int a = 0; a < 8; a++)
-        snprintf(src[a], sizeof src[a], "127.0.0.%d", 6 + a);
+    char src[8][24];
+    for (unsigned a = 0; a < 8; a++)
+        snprintf(src[a], sizeof src[a], "127.0.0.%u", (6 + a) & 0xffu);
     int fd[FLOOD];
     while (!atomic_load(&m->stop)) {
         for (int i = 0; i < FLOOD; i++) {
