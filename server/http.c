@@ -20,6 +20,7 @@
 #include <malloc.h>
 #include <sys/resource.h>
 #include <microhttpd.h>
+#include <errno.h>
 #include <netdb.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -604,6 +605,16 @@ static unsigned mhd_connection_limit(http_server *hs)
     return want;
 }
 
+static int bound_port(int fd, int asked)
+{
+    struct sockaddr_storage bound;
+    socklen_t len = sizeof bound;
+    if (getsockname(fd, (struct sockaddr *)&bound, &len) < 0)
+        return asked;
+    return ntohs(bound.ss_family == AF_INET6 ? ((struct sockaddr_in6 *)(void *)&bound)->sin6_port
+                                             : ((struct sockaddr_in *)(void *)&bound)->sin_port);
+}
+
 http_server *http_start(const http_options *opt, swkdd_error *e)
 {
     http_server *hs = http_server_alloc(opt, e);
@@ -620,7 +631,8 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
      * hostile clients, on uploads until the idle timeout; poll is level-triggered, and
      * a thousand descriptors a turn cost it little */
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_POLL | MHD_ALLOW_SUSPEND_RESUME |
-                     MHD_USE_ERROR_LOG | (v6 ? MHD_USE_IPv6 : 0);
+                     MHD_USE_ERROR_LOG | MHD_USE_NO_LISTEN_SOCKET | MHD_USE_ITC |
+                     (v6 ? MHD_USE_IPv6 : 0); /* we accept: http_accept.c */
     /* HTTPS through libmicrohttpd's GnuTLS; the PEM text is copied by libmicrohttpd */
     const char *priorities = opt->tls_priorities ? opt->tls_priorities
                                                  : HTTP_DEFAULT_TLS_PRIORITIES;
@@ -648,22 +660,34 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
      * system when freed (a fixed threshold: glibc's sliding one would move up to 32 MB
      * after the first big free and keep later bodies in the heap) */
     mallopt(M_MMAP_THRESHOLD, (int)HTTP_TRIM_AFTER);
+    int lfd = http_listen_socket(&ss, v6);
+    if (lfd < 0) {
+        swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d: %s", opt->host, opt->port,
+                        strerror(errno));
+        free(hs);
+        return NULL;
+    }
     if (!(hs->guard = http_guard_start(hs))) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        close(lfd);
         free(hs);
         return NULL;
     }
     hs->d = MHD_start_daemon(
         flags, 0, NULL, NULL, on_request, hs, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, hs,
-        MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&ss,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)(opt->threads > 0 ? opt->threads : 2),
         MHD_OPTION_CONNECTION_LIMIT, mhd_limit, MHD_OPTION_URI_LOG_CALLBACK, uri_seen, hs,
         MHD_OPTION_CONNECTION_TIMEOUT, opt->connection_timeout_s ? opt->connection_timeout_s : 60u,
-        MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs, MHD_OPTION_LISTENING_ADDRESS_REUSE, 1u,
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, hs,
         MHD_OPTION_CONNECTION_MEMORY_LIMIT, pool,
         MHD_OPTION_NOTIFY_CONNECTION, http_guard_notify, hs->guard, MHD_OPTION_ARRAY, tls,
         MHD_OPTION_END);
+    if (hs->d && !(hs->acceptor = http_acceptor_start(hs->d, lfd))) {
+        MHD_stop_daemon(hs->d);
+        hs->d = NULL;
+    }
     if (!hs->d) {
+        close(lfd);
         http_guard_free(hs->guard);
         if (use_tls)
             swkdd_error_set(e, SWKDD_ERR_USAGE, "cannot start HTTPS on %s:%d: is the address in "
@@ -676,8 +700,7 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
         free(hs);
         return NULL;
     }
-    const union MHD_DaemonInfo *di = MHD_get_daemon_info(hs->d, MHD_DAEMON_INFO_BIND_PORT);
-    hs->port = di ? di->port : opt->port;
+    hs->port = bound_port(lfd, opt->port);
     return hs;
 }
 
@@ -713,6 +736,7 @@ void http_stop(http_server *hs)
 {
     if (!hs)
         return;
+    http_acceptor_stop(hs->acceptor); /* no new connection from here on */
     http_guard_stop(hs->guard); /* the sweeper goes first: the daemon frees the states */
     if (hs->d)
         MHD_stop_daemon(hs->d);

@@ -8,6 +8,7 @@
 #include <microhttpd.h>
 #include <pthread.h>
 #include <stdatomic.h>
+#include <sys/socket.h>
 
 #include "http.h"
 #include "record.h"
@@ -18,6 +19,7 @@
 typedef struct http_guard http_guard;           /* http_guard.c */
 typedef struct http_conn_state http_conn_state; /* one per connection */
 typedef struct http_linger http_linger;         /* http_linger.c */
+typedef struct http_acceptor http_acceptor;     /* http_accept.c */
 
 /* What the URI callback saw in the raw request line of the connection's current request
  * (libmicrohttpd decodes the path to a C string, so a %00 there is gone by the time the
@@ -41,6 +43,7 @@ struct http_server {
     char boot[9];
     int port;
     http_guard *guard;
+    http_acceptor *acceptor; /* our accept thread (NULL offline) */
     /* libmicrohttpd's messages, at most HTTP_MHD_LOG_PER_S a second (a connection flood
      * is one message per refused connection) */
     atomic_llong log_second;
@@ -161,6 +164,13 @@ http_conn_flags *http_guard_flags(http_conn_state *cs);
 http_linger *http_linger_start(void);
 void http_linger_add(http_linger *l, int fd); /* dups fd */
 void http_linger_stop(http_linger *l);        /* closes what is left, frees */
+
+/* ---- accepting (http_accept.c) ---- */
+/* A listening socket on ss (non-blocking, backlog 4096); -1 on failure (errno). */
+int http_listen_socket(const struct sockaddr_storage *ss, int v6);
+/* Accepts every queued connection on listen_fd and hands it to d; stop closes it. */
+http_acceptor *http_acceptor_start(struct MHD_Daemon *d, int listen_fd);
+void http_acceptor_stop(http_acceptor *a);
 
 /* A server object with the options copied and their defaults filled in, not listening:
  * shared by http_start and http_offline_start (http.c). */

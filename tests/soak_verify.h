@@ -287,7 +287,7 @@ static inline void soak_run(const soak_config *cfg, daemon_t *d)
     /* a short queue, so that bursts of mesh uploads meet back-pressure (503); with the
      * attackers, a body budget they can fill */
     const char *args[] = {"--quiet", "--workers", "2", "--queue", "2", "--max-upload-mb", "32",
-                          "--body-budget-mb", "128", NULL};
+                          "--body-budget-mb", "32", NULL};
     if (!cfg->hostile)
         args[5] = NULL;
     CHECK(daemon_start(d, args) == 0, "daemon starts");
@@ -355,10 +355,13 @@ static inline void soak_run(const soak_config *cfg, daemon_t *d)
     CHECK(unexpected == 0, "no unexpected status: %ld (%s)", unexpected, first);
     CHECK(wrong == 0, "no wrong answers: %ld; first: %s", wrong, first);
     double warm = soak_mean_rss(&s, 0.2, 0.3, 0), end = soak_mean_rss(&s, 0.9, 1.0, 0);
+    /* with the attackers, the bodies they have in flight at either moment may differ by up
+     * to the body budget (32 MB) */
+    double slack = cfg->hostile > 1 ? 32 * 1024 : 0;
     if (cfg->check_rss)
-        CHECK(warm > 0 && end > 0 && end <= 1.10 * warm,
-              "memory flat: RSS %.1f MB at the end, %.1f MB after warm-up (limit +10 %%)",
-              end / 1024, warm / 1024);
+        CHECK(warm > 0 && end > 0 && end <= 1.10 * warm + slack,
+              "memory flat: RSS %.1f MB at the end, %.1f MB after warm-up (limit +10 %%%s)",
+              end / 1024, warm / 1024, slack > 0 ? " + the 32 MB body budget" : "");
     else
         printf("RSS not checked under AddressSanitizer (its quarantine keeps freed memory); "
                "LeakSanitizer checks the daemon at exit instead\n");
