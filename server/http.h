@@ -2,7 +2,7 @@
  * http.h — the HTTP layer over libmicrohttpd: routing, bodies, JSON responses, errors,
  * request logs and metrics, deferred responses, graceful stop.
  *
- * Threading: libmicrohttpd's internal epoll threads (a pool of them) run the handlers.
+ * Threading: libmicrohttpd's internal poll threads (a pool of them) run the handlers.
  * A handler either answers at once (HTTP_DONE) or hands the work to the compute pool and
  * returns HTTP_DEFERRED; the connection is then suspended (it costs no thread while the
  * descriptor is computed) and the task resumes it with http_complete once the response
@@ -69,6 +69,12 @@ typedef struct {
     unsigned request_timeout_s;   /* [60] headers must be in within this; the body within
                                      this plus its size at min_upload_rate */
     size_t min_upload_rate;       /* bytes per second [64 KB] */
+    unsigned header_timeout_s;    /* [5] the request line and headers (also the wait for
+                                     the next request on a kept-alive connection) */
+    size_t body_budget;           /* bytes of request bodies held at once, all connections
+                                     together [1 GB]; beyond it a body gets 503 + Retry-After */
+    size_t max_json_body;         /* an application/json body [256 KB]; more is 413 */
+    const char *tls_priorities;   /* GnuTLS priority string [HTTP_DEFAULT_TLS_PRIORITIES] */
     /* The error detail for an error without one (limits: which and its value); NULL =
      * none. New reference or NULL. */
     json_t *(*error_detail)(void *ctx, const swkdd_error *e);
@@ -85,6 +91,11 @@ typedef struct {
      * header is ignored. */
     const http_trusted *trusted_proxies;
 } http_options;
+
+/* TLS 1.2 and 1.3 only, AEAD ciphers with forward secrecy. */
+#define HTTP_DEFAULT_TLS_PRIORITIES                                                        \
+    "NORMAL:-VERS-ALL:+VERS-TLS1.3:+VERS-TLS1.2:-CIPHER-ALL:+AES-256-GCM:+AES-128-GCM:"    \
+    "+CHACHA20-POLY1305:-MAC-ALL:+AEAD:-KX-ALL:+ECDHE-ECDSA:+ECDHE-RSA"
 
 http_server *http_start(const http_options *opt, swkdd_error *e);
 int http_port(const http_server *hs);
