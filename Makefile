@@ -45,6 +45,8 @@ $(B)/%.o: %.c
 # server/migrations.c embeds schema/*.sql with .incbin: rebuild it when one changes.
 $(B)/server/migrations.o: $(wildcard schema/*.sql)
 $(B)/server/routes_meta.o: docs/openapi.json
+# server/routes_web.c embeds the intranet page (web/): rebuild it when a file changes.
+$(B)/server/routes_web.o: $(wildcard web/*.html web/*.css web/*.js web/vendor/three/*)
 
 $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@

@@ -3,13 +3,16 @@
 # Called by `make run`, `make test` and friends; a no-op when everything is present.
 set -eu
 # openssl: tests/test_auth.c makes a self-signed certificate for its HTTPS round trip.
+# chromium, nodejs: tests/browser.test.sh drives Debian's chromium with playwright-core (npm).
 PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev liblapacke-dev
 libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
-libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl"
+libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl chromium nodejs"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
+# npm: part of some nodejs builds; Debian's own nodejs has it as a separate package
+command -v npm >/dev/null 2>&1 || missing="$missing npm"
 [ -z "$missing" ] && exit 0
 echo "deps: installing$missing"
 SUDO=""

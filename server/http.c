@@ -39,6 +39,20 @@ void http_answering(http_server *hs, http_request *r)
         hs->opt.answering(hs->opt.ctx, r);
 }
 
+/* On every answer, so that no response of the daemon can be framed, sniffed into
+ * another type, leak its URL in a Referer, or run a script that is not one of the page's
+ * own files (the intranet page, routes_web.c: no inline script, no eval). */
+static const char *const SECURITY_HEADERS[][2] = {
+    {"Content-Security-Policy",
+     "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' blob: data:; "
+     "connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'none'; "
+     "frame-ancestors 'none'"},
+    {"X-Content-Type-Options", "nosniff"},
+    {"X-Frame-Options", "DENY"},
+    {"Referrer-Policy", "no-referrer"},
+    {"Cross-Origin-Opener-Policy", "same-origin"},
+};
+
 static enum MHD_Result send_response(http_request *r)
 {
     http_answering(r->hs, r);
@@ -55,6 +69,8 @@ static enum MHD_Result send_response(http_request *r)
     if (r->ctype)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, r->ctype);
     MHD_add_response_header(resp, "X-Request-Id", r->id);
+    for (size_t i = 0; i < sizeof SECURITY_HEADERS / sizeof SECURITY_HEADERS[0]; i++)
+        MHD_add_response_header(resp, SECURITY_HEADERS[i][0], SECURITY_HEADERS[i][1]);
     for (int i = 0; i < r->nheaders; i++)
         if (r->hname[i] && r->hvalue[i])
             MHD_add_response_header(resp, r->hname[i], r->hvalue[i]);

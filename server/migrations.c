@@ -13,11 +13,13 @@
 EMBED(swkdd_schema_001, "schema/001_init.sql");
 EMBED(swkdd_schema_002, "schema/002_auth_audit.sql");
 EMBED(swkdd_schema_003, "schema/003_audit_detail.sql");
+EMBED(swkdd_schema_004, "schema/004_previews.sql");
 
 static const migration MIGRATIONS[] = {
     {1, "001_init.sql", swkdd_schema_001},
     {2, "002_auth_audit.sql", swkdd_schema_002},
     {3, "003_audit_detail.sql", swkdd_schema_003},
+    {4, "004_previews.sql", swkdd_schema_004},
 };
 
 const migration *migrations_list(int *count)

@@ -30,6 +30,15 @@ static const http_route ROUTES[] = {
     {"POST", "/v1/keys", "keys_create", route_keys_create, 0, ROLE_ADMIN},
     {"GET", "/v1/keys", "keys_list", route_keys_list, 0, ROLE_ADMIN},
     {"DELETE", "/v1/keys/{id}", "keys_revoke", route_keys_revoke, 0, ROLE_ADMIN},
+    {"GET", "/v1/whoami", "whoami", route_whoami, 0, ROLE_READER},
+    {"GET", "/v1/skulls/{id}/preview", "skulls_preview", route_skull_preview, 1, ROLE_READER},
+    {"GET", "/v1/skulls/{id}/thumbnail", "skulls_thumbnail", route_skull_thumbnail, 1,
+     ROLE_READER},
+    {"POST", "/v1/preview", "preview", route_preview, 1, ROLE_READER},
+    /* the intranet page (routes_web.c): open, it holds no data */
+    {"GET", "/", "web_index", route_web, 0, ROLE_OPEN},
+    {"GET", "/web/{id}", "web_asset", route_web, 0, ROLE_OPEN},
+    {"GET", "/web/vendor/three/{id}", "web_vendor", route_web, 0, ROLE_OPEN},
 };
 
 const http_route *server_routes(int *count)

@@ -92,5 +92,10 @@ http_result route_audit_list(void *srv, http_request *r);   /* routes_audit.c */
 http_result route_keys_create(void *srv, http_request *r);
 http_result route_keys_list(void *srv, http_request *r);
 http_result route_keys_revoke(void *srv, http_request *r);
+http_result route_whoami(void *srv, http_request *r);          /* routes_whoami.c */
+http_result route_skull_preview(void *srv, http_request *r);   /* routes_preview.c */
+http_result route_skull_thumbnail(void *srv, http_request *r);
+http_result route_preview(void *srv, http_request *r);
+http_result route_web(void *srv, http_request *r);             /* routes_web.c */
 
 #endif

@@ -1,0 +1,333 @@
+// run.mjs — the intranet page in a real browser (Debian's chromium, headless, through
+// playwright-core) against the real daemon on a loopback port with a real database.
+// Every number the page shows is checked against the API's own answer for the same
+// request, never against a number written here. Screenshots of the main screens go to
+// build/screenshots/. Run by tests/browser.test.sh (and so by `make test`).
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import {execFileSync} from 'node:child_process';
+import {DATA, Daemon, SHOTS, assert, closeBrowser, countChanged, countUnlike, decodePng,
+  launchBrowser, near, run, sleep, test} from './harness.mjs';
+
+const XSS = '<img src=x onerror=alert(1)>';
+const PANE_BG = [0x20, 0x24, 0x2b];
+const T = 60000; // generous: the sanitizer build computes descriptors several times slower
+
+async function newPage(env) {
+  const page = await env.browser.newPage();
+  page.dialogs = [];
+  page.cspErrors = [];
+  page.on('dialog', (d) => { page.dialogs.push(d.message()); d.dismiss().catch(() => {}); });
+  page.on('console', (m) => { if (/Content.Security.Policy/i.test(m.text())) page.cspErrors.push(m.text()); });
+  page.on('pageerror', (e) => page.cspErrors.push('page error: ' + e.message));
+  env.pages.push(page);
+  return page;
+}
+
+async function signIn(env, page, keyName, daemon = env.d) {
+  await page.goto(daemon.url + '/');
+  await page.fill('#key', daemon.keys[keyName]);
+  await page.click('#signin button[type=submit]');
+  await page.waitForSelector('#who-name', {timeout: T});
+}
+
+async function shot(page, name) {
+  fs.mkdirSync(SHOTS, {recursive: true});
+  await page.screenshot({path: path.join(SHOTS, name + '.png'), fullPage: true});
+}
+
+async function searchWithFile(page, file, k) {
+  await page.goto(page.url().split('#')[0] + '#/search');
+  await page.waitForSelector('#mesh-file', {state: 'attached'});
+  if (k) await page.fill('#opt-k', String(k));
+  const sawComputing = page.waitForSelector('#search-phase.busy', {timeout: T}).then(() => true, () => false);
+  await page.setInputFiles('#mesh-file', file);
+  await page.waitForSelector('#results-table tbody tr, #search-status .error', {timeout: 3 * T});
+  return sawComputing;
+}
+
+async function setup() {
+  const d = new Daemon('main');
+  d.key('lab-admin', 'admin');
+  d.key('lab-reader', 'reader');
+  d.key('lab-writer', 'writer');
+  d.key('lab-temp', 'reader');
+  await d.start();
+  const ids = {};
+  ids.full = (await d.enrol('lab-admin', path.join(DATA, 'odedstein_skull.obj'), {label: 'odedstein full', case_number: '2024-17', sex: 'female', age: '41', tags: 'museum,adult'})).id;
+  for (const f of ['openforge_skull_b.stl', 'openforge_skull_c.stl', 'openforge_skull_d.stl', 'openforge_skull_g.stl'])
+    ids[f] = (await d.enrol('lab-admin', path.join(DATA, f), {label: f.replace(/\.stl$/, ''), population: 'openforge'})).id;
+  ids.xss = (await d.enrol('lab-admin', path.join(DATA, 'openforge_skull_e.stl'), {label: XSS, notes: XSS, tags: XSS})).id;
+  const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'swkdd-browser-files-'));
+  const browser = await launchBrowser();
+  return {d, ids, tmp, browser, pages: [],
+    async onFailure(name) {
+      for (const p of this.pages) if (!p.isClosed()) await shot(p, 'failed-' + name.replace(/\W+/g, '_').slice(0, 40)).catch(() => {});
+      console.log('daemon log tail:\n' + d.logTail());
+    }};
+}
+
+async function teardown(env) {
+  if (!env) return;
+  await closeBrowser(env.browser).catch(() => {});
+  await env.d.stop();
+  if (env.busy) await env.busy.stop();
+  fs.rmSync(env.tmp, {recursive: true, force: true});
+}
+
+test('the page and its assets carry the security headers; the page breaks none of them', async (env) => {
+  const res = await fetch(env.d.url + '/');
+  const csp = res.headers.get('content-security-policy') || '';
+  assert(res.status === 200 && (res.headers.get('content-type') || '').startsWith('text/html'), `GET / ${res.status} ${res.headers.get('content-type')}`);
+  assert(csp.includes("default-src 'self'") && csp.includes("script-src 'self'") && csp.includes("frame-ancestors 'none'"), 'CSP: ' + csp);
+  assert(!/unsafe-inline|unsafe-eval/.test(csp), 'CSP allows inline or eval: ' + csp);
+  assert(res.headers.get('x-content-type-options') === 'nosniff', 'nosniff');
+  assert(res.headers.get('x-frame-options') === 'DENY', 'frame denial');
+  assert(res.headers.get('referrer-policy') === 'no-referrer', 'Referrer-Policy');
+  const etag = res.headers.get('etag');
+  assert(etag && res.headers.get('cache-control') === 'no-cache', 'ETag and revalidation');
+  const again = await fetch(env.d.url + '/', {headers: {'If-None-Match': etag}});
+  assert(again.status === 304, `If-None-Match gives ${again.status}`);
+  const js = await fetch(env.d.url + '/web/vendor/three/three.module.js');
+  assert(js.status === 200 && js.headers.get('content-type').startsWith('text/javascript'), 'three.js served as JavaScript');
+  const api = await fetch(env.d.url + '/v1/whoami');
+  assert(api.status === 401 && api.headers.get('content-security-policy') === csp, 'API answers carry the same headers');
+  const page = await newPage(env);
+  await page.goto(env.d.url + '/');
+  await page.waitForSelector('#signin');
+  await shot(page, 'signin');
+  assert(page.cspErrors.length === 0, 'console: ' + page.cspErrors.join(' | '));
+  await page.close();
+});
+
+test('a reader key: name and role in the header, no enrolment, editing or deleting offered', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  assert(await page.textContent('#who-name') === 'lab-reader', 'key name shown');
+  assert(await page.textContent('#who-role') === 'reader', 'role shown');
+  assert(await page.locator('nav a[href="#/enrol"]').count() === 0, 'Enrol is not offered to a reader');
+  assert(await page.locator('nav a[href="#/jobs"]').count() === 0, 'bulk jobs are not offered to a reader');
+  await page.goto(env.d.url + '/#/skull/' + env.ids.full);
+  await page.waitForSelector('#record-title');
+  assert(await page.locator('button.edit').count() === 0 && await page.locator('button.delete').count() === 0, 'no edit/delete for a reader');
+  assert(await page.evaluate(() => document.cookie === '' && localStorage.length === 0), 'no cookie, nothing in localStorage');
+  await page.click('text=Sign out');
+  await page.waitForSelector('#signin');
+  assert(await page.evaluate(() => sessionStorage.length === 0), 'signing out forgets the key');
+  await page.close();
+});
+
+test('a writer key: enrolment and bulk jobs offered, deleting not', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-writer');
+  assert(await page.textContent('#who-role') === 'writer', 'role shown');
+  assert(await page.locator('nav a[href="#/enrol"]').count() === 1, 'Enrol offered');
+  await page.click('nav a[href="#/enrol"]');
+  await page.waitForSelector('#enrol-form');
+  await page.goto(env.d.url + '/#/skull/' + env.ids.full);
+  await page.waitForSelector('#record-title');
+  assert(await page.locator('button.edit').count() === 1, 'edit offered to a writer');
+  assert(await page.locator('button.delete').count() === 0, 'delete not offered to a writer');
+  await page.close();
+});
+
+test('search by upload: the low-resolution odedstein skull finds the full one first, with the API\'s similarity', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  const file = path.join(DATA, 'odedstein_skull_low.obj');
+  const sawComputing = await searchWithFile(page, file);
+  const api = await env.d.call('lab-reader', 'POST', '/v1/search?name=odedstein_skull_low.obj', {body: fs.readFileSync(file), headers: {'Content-Type': 'application/octet-stream'}});
+  const first = page.locator('#results-table tbody tr').first();
+  assert(await first.getAttribute('data-id') === env.ids.full, 'first row is odedstein_skull.obj');
+  assert(api.results[0].id === env.ids.full, 'and so is the API\'s');
+  const shown = Number(await first.locator('.sim-value').textContent());
+  near(shown, api.results[0].similarity, 0.0005, 'similarity shown vs the API');
+  assert(await page.locator('#results-table tbody tr').count() === api.results.length, 'as many rows as the API gives');
+  assert(await sawComputing, 'the "computing descriptor" state was shown');
+  await page.waitForSelector('#results-table tbody tr .thumb img', {timeout: T});
+  await shot(page, 'search');
+  await page.close();
+});
+
+test('a coarse query (made with the simplifier) shows the coarse_mesh badge with its message', async (env) => {
+  const ply = await env.d.call('lab-reader', 'POST', '/v1/preview?max_faces=1200', {body: fs.readFileSync(path.join(DATA, 'odedstein_skull_low.obj')), headers: {'Content-Type': 'application/octet-stream'}});
+  const file = path.join(env.tmp, 'coarse_low.ply');
+  fs.writeFileSync(file, ply);
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  await searchWithFile(page, file);
+  const api = await env.d.call('lab-reader', 'POST', '/v1/search', {body: ply, headers: {'Content-Type': 'application/octet-stream'}});
+  const w = api.query.warnings.find((x) => x.code === 'coarse_mesh');
+  assert(w, 'the API calls the query coarse: ' + JSON.stringify(api.query.warnings));
+  const badge = page.locator('#query-summary .warning');
+  assert(await badge.locator('.badge').textContent() === 'coarse_mesh', 'badge shown');
+  assert(await badge.locator('.warning-message').textContent() === w.message, 'with the API\'s message');
+  await page.close();
+});
+
+test('3D view: both canvases draw a skull, rotating one turns the other; /v1/compare\'s three variants shown', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  const file = path.join(DATA, 'odedstein_skull_low.obj');
+  await searchWithFile(page, file);
+  await page.locator('#results-table tbody tr').first().locator('button.view3d').click();
+  await page.waitForSelector('.pane.drawn >> nth=1', {timeout: 2 * T});
+  await page.waitForSelector('#compare-result', {timeout: 2 * T});
+  await sleep(300);
+  const left = page.locator('#canvas-left'), right = page.locator('#canvas-right');
+  const l0 = decodePng(await left.screenshot()), r0 = decodePng(await right.screenshot());
+  const area = l0.width * l0.height;
+  assert(countUnlike(l0, PANE_BG) > area * 0.03, `left canvas drew something: ${countUnlike(l0, PANE_BG)} of ${area}`);
+  assert(countUnlike(r0, PANE_BG) > area * 0.03, `right canvas drew something: ${countUnlike(r0, PANE_BG)} of ${area}`);
+  await shot(page, 'view3d');
+  const box = await left.boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  for (let i = 1; i <= 10; i++) await page.mouse.move(box.x + box.width / 2 + 18 * i, box.y + box.height / 2 + 4 * i);
+  await page.mouse.up();
+  await sleep(200);
+  const l1 = decodePng(await left.screenshot()), r1 = decodePng(await right.screenshot());
+  assert(countChanged(l0, l1) > area * 0.01, 'the dragged view turned');
+  assert(countChanged(r0, r1) > area * 0.01, `the other view followed: ${countChanged(r0, r1)} pixels changed`);
+  const form = new FormData();
+  form.append('a', new Blob([fs.readFileSync(file)]), 'odedstein_skull_low.obj');
+  form.append('b', env.ids.full);
+  const api = await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form});
+  for (const v of ['swkdd', 'wkdd_cdf', 'wkdd_svd'])
+    near(Number(await page.textContent(`#compare-result tr[data-variant=${v}] .cmp-sim`)), api.variants[v].similarity, 0.00005, v);
+  await page.click('button.reset-view');
+  await page.close();
+});
+
+test('similarity matrix: (k+1)² cells, each /v1/compare\'s value', async (env) => {
+  const k = 3;
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  const file = path.join(DATA, 'odedstein_skull_low.obj');
+  await searchWithFile(page, file, k);
+  const ids = await page.locator('#results-table tbody tr').evaluateAll((rows) => rows.map((r) => r.dataset.id));
+  assert(ids.length === k, `k = ${k} rows`);
+  await page.click('button.matrix-button');
+  await page.waitForSelector('#heatmap', {timeout: 3 * T});
+  const cells = await page.locator('#heatmap td.cell').evaluateAll((c) => c.map((x) => ({i: +x.dataset.i, j: +x.dataset.j, v: x.dataset.value, text: x.textContent})));
+  assert(cells.length === (k + 1) ** 2, `${cells.length} cells`);
+  const mesh = fs.readFileSync(file);
+  const expect = async (i, j) => {
+    if (i === j) return 1;
+    if (i === 0 || j === 0) {
+      const form = new FormData();
+      form.append('a', new Blob([mesh]), 'odedstein_skull_low.obj');
+      form.append('b', ids[Math.max(i, j) - 1]);
+      return (await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form})).variants.swkdd.similarity;
+    }
+    return (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[i - 1], b: ids[j - 1]}})).variants.swkdd.similarity;
+  };
+  for (const c of cells) {
+    const want = await expect(c.i, c.j);
+    near(Number(c.v), want, 1e-9, `cell ${c.i},${c.j}`);
+    assert(c.text === want.toFixed(2), `cell ${c.i},${c.j} reads ${c.text}`);
+  }
+  const self = (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[0], b: ids[0]}})).variants.swkdd.similarity;
+  near(self, 1, 1e-12, 'the API agrees that the diagonal is 1');
+  await page.hover('#heatmap td.cell[data-i="0"][data-j="1"]');
+  assert((await page.textContent('#matrix-readout')).includes(Number(cells.find((c) => c.i === 0 && c.j === 1).v).toFixed(4)), 'value on hover');
+  await shot(page, 'matrix');
+  await page.close();
+});
+
+test('a bulk archive through the page reaches done, with the right counts and the broken file\'s error', async (env) => {
+  const dir = path.join(env.tmp, 'bulk');
+  fs.mkdirSync(path.join(dir, 'skulls'), {recursive: true});
+  fs.copyFileSync(path.join(DATA, 'myohub_skull.stl'), path.join(dir, 'skulls/myohub.stl'));
+  fs.copyFileSync(path.join(DATA, 'clayscan_skull.obj'), path.join(dir, 'skulls/clayscan.obj'));
+  fs.writeFileSync(path.join(dir, 'skulls/broken.obj'), 'v 0 0 0\nv 1 0 0\nf 1 2 7\nthis is not obj\n');
+  fs.writeFileSync(path.join(dir, 'manifest.csv'), 'file,label,sex\nskulls/myohub.stl,Myohub bulk,male\nskulls/clayscan.obj,Clayscan bulk,female\n');
+  const archive = path.join(env.tmp, 'batch.tar.gz');
+  execFileSync('tar', ['-czf', archive, '-C', dir, 'manifest.csv', 'skulls']);
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-writer');
+  await page.goto(env.d.url + '/#/enrol');
+  await page.setInputFiles('#bulk-file', archive);
+  await page.click('#bulk-form button[type=submit]');
+  await page.waitForSelector('#job-status', {timeout: T});
+  const jobId = decodeURIComponent(page.url().split('#/jobs/')[1]);
+  await page.waitForFunction(() => ['done', 'failed', 'cancelled'].includes(document.querySelector('#job-status')?.textContent), null, {timeout: 5 * T});
+  const job = await env.d.call('lab-writer', 'GET', `/v1/jobs/${jobId}`);
+  assert(await page.textContent('#job-status') === 'done' && job.status === 'done', `status ${job.status}`);
+  assert(job.total === 3 && job.done === 2 && job.failed === 1, 'the API counts 2 done, 1 failed: ' + JSON.stringify(job));
+  for (const k of ['total', 'done', 'failed', 'duplicates', 'pending'])
+    assert(await page.textContent('#job-' + k) === String(job[k]), `${k} shown as the API gives it`);
+  const row = page.locator('#job-errors tbody tr');
+  assert(await row.count() === 1, 'one failed entry listed');
+  assert((await row.locator('td').nth(1).textContent()) === 'skulls/broken.obj', 'the broken file named');
+  assert((await row.locator('td').nth(3).textContent()) === job.errors[0].error.message, 'with the API\'s error message');
+  await shot(page, 'bulk-job');
+  await page.close();
+});
+
+test('the XSS label renders as text everywhere and no dialog opens', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-admin');
+  await page.goto(env.d.url + '/#/browse');
+  await page.waitForSelector(`#browse-table tr[data-id="${env.ids.xss}"]`);
+  assert(await page.textContent(`#browse-table tr[data-id="${env.ids.xss}"] a.label`) === XSS, 'label shown literally in the list');
+  assert(await page.textContent(`#browse-table tr[data-id="${env.ids.xss}"] .tag`) === XSS, 'tag shown literally');
+  await page.goto(env.d.url + '/#/skull/' + env.ids.xss);
+  await page.waitForSelector('#record-title');
+  assert(await page.textContent('#record-title') === XSS, 'record title literal');
+  assert(await page.textContent('.notes') === XSS, 'notes literal');
+  await page.click('button.delete');
+  assert((await page.textContent('#delete-name')).includes(XSS), 'the delete confirmation names the record, literally');
+  await page.click('#delete-dialog button.secondary');
+  await page.waitForSelector('#audit-table', {timeout: T});
+  await sleep(300);
+  assert(await page.locator('img[src="x"]').count() === 0, 'no <img src=x> was made');
+  assert(page.dialogs.length === 0, 'no dialog opened: ' + page.dialogs.join(', '));
+  assert(page.cspErrors.length === 0, 'no CSP violation: ' + page.cspErrors.join(' | '));
+  await shot(page, 'record');
+  await page.close();
+});
+
+test('a 401 in the middle of a session returns to sign-in', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-temp');
+  await page.goto(env.d.url + '/#/browse');
+  await page.waitForSelector('#browse-table');
+  env.d.revoke('lab-temp');
+  await page.click('#browse-filters button[type=submit]');
+  await page.waitForSelector('#signin', {timeout: T});
+  const note = await page.textContent('#signin-note');
+  assert(/Signed out: .+/.test(note), 'the reason is shown: ' + note);
+  assert(await page.evaluate(() => sessionStorage.length === 0), 'the key is forgotten');
+  await page.close();
+});
+
+test('a 503 busy is shown, then the request is retried and answered', async (env) => {
+  const b = env.busy = new Daemon('busy', ['--workers', '1', '--queue', '1']);
+  b.key('lab-admin', 'admin');
+  await b.start();
+  await b.enrol('lab-admin', path.join(DATA, 'openforge_skull_c.stl'), {label: 'c'});
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-admin', b);
+  await page.goto(b.url + '/#/search');
+  await page.waitForSelector('#mesh-file', {state: 'attached'});
+  // fill the worker and its one queue place with two slow computations
+  const big = fs.readFileSync(path.join(DATA, 'rat_skull.ply'));
+  const blockers = [0, 1].map(() => b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
+  for (let i = 0; i < 400; i++) {
+    const m = (await b.call('lab-admin', 'GET', '/metrics')).toString();
+    if (/swkdd_compute_queue_depth 1\b/.test(m) && /swkdd_compute_running 1\b/.test(m)) break;
+    await sleep(10);
+  }
+  const sawBusy = page.waitForSelector('#banner .busy', {timeout: T}).then(() => true, () => false);
+  await page.setInputFiles('#mesh-file', path.join(DATA, 'openforge_skull_c.stl'));
+  assert(await sawBusy, 'the busy state was shown');
+  assert(/busy/i.test(await page.textContent('#banner')), 'with the daemon\'s words');
+  await page.waitForSelector('#results-table tbody tr', {timeout: 3 * T});
+  assert(await page.isHidden('#banner'), 'the banner goes once answered');
+  await Promise.all(blockers);
+  await page.close();
+});
+
+run(setup, teardown);

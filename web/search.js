@@ -1,0 +1,214 @@
+// search.js — search with a mesh (or an enrolled record), the ranked list, and from it
+// the 3D comparison (#/view/ID, viewer.js) and the similarity matrix (#/matrix, matrix.js).
+//
+// The query stays in this module while the tab lives: the File the user picked (a
+// browser File is a handle, not a copy) or the record's id, the options and the last
+// answer, so that going to the 3D view and back does not search again.
+import {api, queryString} from './api.js';
+import {button, field, fmtNumber, h, put, similarityCell, tagChips, text, warningBadges} from './dom.js';
+import {openViewer} from './viewer.js';
+import {matrixView} from './matrix.js';
+
+const VARIANTS = ['swkdd', 'wkdd_cdf', 'wkdd_svd'];
+const OPTION_KEYS = ['k', 'variant', 'min_similarity', 'sex', 'tag', 'label_prefix',
+  'population', 'case_number', 'age_min', 'age_max'];
+
+const state = {
+  query: null,   // {kind: 'mesh', file} or {kind: 'id', id, label}
+  options: {k: 10, variant: 'swkdd'},
+  result: null,
+};
+const thumbs = new Map(); // id → object URL (or null: no preview)
+
+export function forget() {
+  state.query = null;
+  state.result = null;
+  for (const url of thumbs.values()) if (url) URL.revokeObjectURL(url);
+  thumbs.clear();
+}
+
+export const currentQuery = () => state.query;
+
+// ---- thumbnails: fetched with the key (an <img src> cannot send it), two at a time ----
+const thumbQueue = [];
+let thumbActive = 0;
+
+export function thumbnail(id) {
+  const box = h('div.thumb', {'aria-hidden': 'true'}, h('span.thumb-wait', {}, '…'));
+  const show = (url) => put(box, url ? h('img', {src: url, alt: '', width: 64, height: 64})
+    : h('span.thumb-none', {title: 'no preview: no stored mesh, or it cannot be read'}, 'no preview'));
+  if (thumbs.has(id)) show(thumbs.get(id));
+  else { thumbQueue.push({id, show}); pumpThumbs(); }
+  return box;
+}
+
+function pumpThumbs() {
+  while (thumbActive < 2 && thumbQueue.length) {
+    const {id, show} = thumbQueue.shift();
+    if (thumbs.has(id)) { show(thumbs.get(id)); continue; }
+    thumbActive++;
+    api('GET', `/v1/skulls/${encodeURIComponent(id)}/thumbnail`, {as: 'blob'})
+      .then((blob) => { const u = URL.createObjectURL(blob); thumbs.set(id, u); show(u); })
+      .catch(() => { thumbs.set(id, null); show(null); })
+      .finally(() => { thumbActive--; pumpThumbs(); });
+  }
+}
+
+// ---- the form ----
+function optionsForm(onSubmit) {
+  const o = state.options;
+  const num = (name, attrs) => h('input', {type: 'number', name, id: 'opt-' + name, value: o[name] ?? '', ...attrs});
+  const txt = (name) => h('input', {type: 'text', name, id: 'opt-' + name, value: o[name] ?? ''});
+  const variant = h('select', {name: 'variant', id: 'opt-variant'},
+    VARIANTS.map((v) => h('option', {value: v, selected: o.variant === v}, v)));
+  const sex = h('select', {name: 'sex', id: 'opt-sex'},
+    ['', 'female', 'male', 'unknown'].map((v) => h('option', {value: v, selected: (o.sex || '') === v}, v || 'any')));
+  const form = h('form.options', {id: 'search-options', onsubmit: (ev) => { ev.preventDefault(); onSubmit(); }},
+    h('fieldset', {}, h('legend', {}, 'Options'),
+      h('div.grid', {},
+        field('k (results)', num('k', {min: 1, max: 1000, step: 1})),
+        field('Variant', variant),
+        field('Min. similarity', num('min_similarity', {min: 0, max: 1, step: 0.01, placeholder: '0–1'})),
+        field('Sex', sex),
+        field('Tag', txt('tag')),
+        field('Label starts with', txt('label_prefix')),
+        field('Population', txt('population')),
+        field('Case number', txt('case_number')),
+        field('Age from', num('age_min', {min: 0, max: 150, step: 'any'})),
+        field('Age to', num('age_max', {min: 0, max: 150, step: 'any'})))));
+  return form;
+}
+
+function readOptions(form) {
+  const o = {};
+  for (const k of OPTION_KEYS) {
+    const el = form.elements[k];
+    if (el && el.value !== '') o[k] = el.value.trim();
+  }
+  state.options = o;
+  return o;
+}
+
+export async function render(main, ctx) {
+  const recordId = ctx.params[0];
+  const status = h('div.status', {id: 'search-status', 'aria-live': 'polite'});
+  const results = h('section', {id: 'results'});
+  const input = h('input', {type: 'file', id: 'mesh-file', accept: '.obj,.ply,.stl,.off', class: 'file-input'});
+  const chosen = h('span.chosen', {id: 'chosen'}, state.query && state.query.kind === 'mesh' ? state.query.file.name : 'no file chosen');
+  const drop = h('label.drop', {for: 'mesh-file', id: 'drop'}, input,
+    h('strong', {}, 'Drop a mesh here, or choose a file'), h('span', {}, 'OBJ, PLY, STL or OFF — the unknown skull'), chosen);
+  let form;
+  const run = () => {
+    const opts = readOptions(form);
+    if (!state.query) return put(status, h('div.error', {role: 'alert'}, 'Choose a mesh file first.'));
+    doSearch(opts, status, results, ctx);
+  };
+  const pick = (file) => {
+    if (!file) return;
+    state.query = {kind: 'mesh', file};
+    put(chosen, file.name);
+    run();
+  };
+  input.addEventListener('change', () => pick(input.files[0]));
+  for (const ev of ['dragenter', 'dragover']) drop.addEventListener(ev, (e) => { e.preventDefault(); drop.classList.add('over'); });
+  for (const ev of ['dragleave', 'drop']) drop.addEventListener(ev, () => drop.classList.remove('over'));
+  drop.addEventListener('drop', (e) => { e.preventDefault(); pick(e.dataTransfer.files[0]); });
+  form = optionsForm(run);
+  put(main,
+    h('h1', {}, 'Search'),
+    h('div.search-top', {}, drop, h('div', {}, form, h('div.actions', {}, button('Search again', run)))),
+    status, results);
+  if (recordId) {
+    const rec = await api('GET', `/v1/skulls/${encodeURIComponent(recordId)}`);
+    state.query = {kind: 'id', id: rec.id, label: rec.label || rec.id};
+    put(chosen, `record ${rec.label || rec.id}`);
+    run();
+  } else if (state.result) {
+    showResults(results, state.result, ctx);
+  }
+}
+
+async function doSearch(opts, status, results, ctx) {
+  put(results);
+  const q = state.query;
+  const bar = h('progress', {id: 'upload-progress', max: 1, value: 0});
+  const phase = h('span.phase', {id: 'search-phase'}, q.kind === 'mesh' ? 'uploading…' : 'searching…');
+  put(status, h('div.progress-line', {}, phase, q.kind === 'mesh' ? bar : null));
+  try {
+    let res;
+    if (q.kind === 'mesh') {
+      res = await api('POST', '/v1/search' + queryString({...opts, name: q.file.name}), {
+        body: q.file, headers: {'Content-Type': 'application/octet-stream'},
+        onUpload: (loaded, total) => { bar.max = total || 1; bar.value = loaded; },
+        onUploaded: () => { bar.value = bar.max; put(phase, 'computing descriptor…'); phase.classList.add('busy'); },
+      });
+    } else {
+      const body = {id: q.id};
+      for (const [k, v] of Object.entries(opts))
+        body[k] = ['k', 'min_similarity', 'age_min', 'age_max'].includes(k) ? Number(v) : v;
+      res = await api('POST', '/v1/search', {json: body});
+    }
+    state.result = res;
+    put(status);
+    showResults(results, res, ctx);
+  } catch (err) {
+    put(status, ctx.errorBox(err));
+  }
+}
+
+function queryLine(res) {
+  const q = state.query, m = (res.query && res.query.mesh) || {};
+  return h('div.query-line', {id: 'query-summary'},
+    h('div', {}, h('strong', {}, 'Query: '), q.kind === 'mesh' ? q.file.name : `record ${q.label}`,
+      m.vertices ? ` · ${m.vertices} vertices used` : '',
+      ` · ${res.results.length} of ${res.enrolled} enrolled · variant ${res.variant}`,
+      typeof res.took_ms === 'number' ? ` · ${fmtNumber(res.took_ms / 1000, 2)} s` : ''),
+    warningBadges(res.query && res.query.warnings));
+}
+
+function showResults(el, res, ctx) {
+  const rows = res.results.map((r) => h('tr', {dataset: {id: r.id}},
+    h('td.num', {}, String(r.rank)),
+    h('td', {}, thumbnail(r.id)),
+    h('td', {}, h('a.label', {href: `#/skull/${encodeURIComponent(r.id)}`}, text(r.label, r.id))),
+    h('td', {}, text(r.case_number)),
+    h('td', {}, text(r.sex)),
+    h('td.num', {}, r.age === null || r.age === undefined ? '—' : String(r.age)),
+    h('td', {}, text(r.population)),
+    h('td', {}, tagChips(r.tags)),
+    h('td.similarity', {}, similarityCell(r.similarity)),
+    h('td', {}, warningBadges(r.warnings) || ''),
+    h('td', {}, button('3D', () => ctx.go(`#/view/${encodeURIComponent(r.id)}`), 'small view3d'))));
+  put(el,
+    queryLine(res),
+    h('div.actions', {}, res.results.length
+      ? button(`Similarity matrix: query + top ${res.results.length}`, () => ctx.go('#/matrix'), 'matrix-button') : null),
+    res.results.length ? h('div.table-wrap', {}, h('table.results', {id: 'results-table'},
+      h('thead', {}, h('tr', {}, ['Rank', '', 'Label', 'Case', 'Sex', 'Age', 'Population', 'Tags', 'Similarity', 'Warnings', '']
+        .map((t) => h('th', {scope: 'col'}, t)))),
+      h('tbody', {}, rows)))
+      : h('p.empty', {}, 'No enrolled skull passes these options.'));
+}
+
+// ---- #/view/ID: the query beside a candidate, in 3D ----
+export async function renderViewer(main, ctx) {
+  const id = ctx.params[0];
+  if (!state.query) return ctx.go('#/search');
+  const row = state.result && state.result.results.find((r) => r.id === id);
+  const left = state.query.kind === 'mesh'
+    ? {kind: 'mesh', file: state.query.file, label: `query: ${state.query.file.name}`}
+    : {kind: 'id', id: state.query.id, label: `query: ${state.query.label}`};
+  const right = {kind: 'id', id, label: row ? text(row.label, id) : id};
+  await openViewer(main, ctx, left, right, () => ctx.go('#/search'));
+}
+
+// ---- #/matrix: the query and its top k ----
+export async function renderMatrix(main, ctx) {
+  if (!state.query || !state.result) return ctx.go('#/search');
+  const q = state.query;
+  const items = [q.kind === 'mesh'
+    ? {kind: 'mesh', file: q.file, label: `query (${q.file.name})`}
+    : {kind: 'id', id: q.id, label: `query (${q.label})`}];
+  for (const r of state.result.results) items.push({kind: 'id', id: r.id, label: text(r.label, r.id)});
+  await matrixView(main, ctx, items, state.result.variant, () => ctx.go('#/search'));
+}
