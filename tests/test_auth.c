@@ -39,6 +39,10 @@ static const route_case ROUTES[] = {
     {"POST", "/v1/keys", "application/json", "{}", ADMIN},
     {"GET", "/v1/keys", NULL, NULL, ADMIN},
     {"DELETE", "/v1/keys/nobody", NULL, NULL, ADMIN},
+    {"GET", "/v1/whoami", NULL, NULL, READER},
+    {"GET", "/v1/skulls/sk_none/preview", NULL, NULL, READER},
+    {"GET", "/v1/skulls/sk_none/thumbnail", NULL, NULL, READER},
+    {"POST", "/v1/preview", "application/octet-stream", "not a mesh", READER},
 };
 
 static const char *code_of(const http_resp *r)
@@ -95,6 +99,7 @@ static void test_matrix(void)
         http_resp_free(&r);
     }
     CHECK(http_get_status(&D, "/healthz") == 200, "/healthz is open");
+    CHECK(http_get_status(&D, "/") == 200, "the intranet page is open (it holds no data)");
     CHECK(http_get_status(&D, "/readyz") == 200, "/readyz is open");
 }
 
