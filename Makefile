@@ -31,7 +31,7 @@ APP_OBJ    := $(APP_SRC:%.c=$(B)/%.o)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
-.PHONY: all deps run test test-run test-sanitize bench bench-accuracy soak fuzz clean
+.PHONY: all deps run test test-run test-sanitize bench bench-accuracy soak fuzz clean browser-deps
 
 all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
 
@@ -80,8 +80,14 @@ test: deps
 	$(MAKE) test-run
 	$(MAKE) test-sanitize
 
-test-run: all
+test-run: all browser-deps
 	tests/run.sh $(B)
+
+# The browser tests' npm packages (playwright-core only; it drives Debian's chromium and
+# never downloads a browser), exactly as tests/browser/package-lock.json pins them.
+browser-deps: tests/browser/node_modules/.package-lock.json
+tests/browser/node_modules/.package-lock.json: tests/browser/package-lock.json
+	cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error
 
 test-sanitize:
 	$(MAKE) B=build-san SAN=1 OPT=-O1 test-run

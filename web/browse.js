@@ -121,7 +121,7 @@ export async function renderRecord(main, ctx) {
         ['Boundary loops', text(st.boundary_loops)], ['Non-manifold edges', text(st.nonmanifold_edges)],
         ['Kept area', typeof st.kept_area_fraction === 'number' ? `${fmtNumber(100 * st.kept_area_fraction, 1)} %` : '—'],
         ['Simplified', st.simplified ? 'yes' : 'no']])),
-      h('div', {}, h('h2', {}, 'Descriptor'), dl([['Version', text(rec.descriptor_version)],
+      h('div', {}, h('h2', {}, 'Descriptor'), dl([['Format version', text(rec.descriptor_version)],
         ...Object.entries(rec.params || {}).map(([k, v]) => [k, typeof v === 'object' ? JSON.stringify(v) : String(v)])]))),
     edit, audit);
   if (may.audit) loadAudit(audit, rec.id, ctx);

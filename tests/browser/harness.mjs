@@ -146,7 +146,10 @@ export function countChanged(a, b, tol = 24) {
 
 // ---- the runner -------------------------------------------------------------------
 const tests = [];
-export function test(name, fn) { tests.push({name, fn}); }
+// BROWSER_TESTS=regex runs only the tests whose name matches (while working on one).
+export function test(name, fn) {
+  if (!process.env.BROWSER_TESTS || new RegExp(process.env.BROWSER_TESTS).test(name)) tests.push({name, fn});
+}
 export function assert(cond, what) { if (!cond) throw new Error(what); }
 export function near(a, b, tol, what) {
   if (!(Math.abs(a - b) <= tol)) throw new Error(`${what}: ${a} vs ${b} (tolerance ${tol})`);

@@ -172,8 +172,10 @@ test('3D view: both canvases draw a skull, rotating one turns the other; /v1/com
   const file = path.join(DATA, 'odedstein_skull_low.obj');
   await searchWithFile(page, file);
   await page.locator('#results-table tbody tr').first().locator('button.view3d').click();
+  const t0 = Date.now();
   await page.waitForSelector('.pane.drawn >> nth=1', {timeout: 2 * T});
   await page.waitForSelector('#compare-result', {timeout: 2 * T});
+  if (process.env.BROWSER_TIMING) console.log(`3D view drawn in ${Date.now() - t0} ms`);
   await sleep(300);
   const left = page.locator('#canvas-left'), right = page.locator('#canvas-right');
   const l0 = decodePng(await left.screenshot()), r0 = decodePng(await right.screenshot());
@@ -184,8 +186,9 @@ test('3D view: both canvases draw a skull, rotating one turns the other; /v1/com
   const box = await left.boundingBox();
   await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
   await page.mouse.down();
-  for (let i = 1; i <= 10; i++) await page.mouse.move(box.x + box.width / 2 + 18 * i, box.y + box.height / 2 + 4 * i);
+  for (let i = 1; i <= 3; i++) await page.mouse.move(box.x + box.width / 2 + 60 * i, box.y + box.height / 2 + 12 * i);
   await page.mouse.up();
+  if (process.env.BROWSER_TIMING) console.log(`dragged at ${Date.now() - t0} ms`);
   await sleep(200);
   const l1 = decodePng(await left.screenshot()), r1 = decodePng(await right.screenshot());
   assert(countChanged(l0, l1) > area * 0.01, 'the dragged view turned');
@@ -264,6 +267,67 @@ test('a bulk archive through the page reaches done, with the right counts and th
   assert((await row.locator('td').nth(3).textContent()) === job.errors[0].error.message, 'with the API\'s error message');
   await shot(page, 'bulk-job');
   await page.close();
+});
+
+test('keyboard only: sign in with Enter, then Tab reaches the search's file input, with a visible focus', async (env) => {
+  const page = await newPage(env);
+  await page.goto(env.d.url + '/');
+  await page.waitForSelector('#key:focus');
+  await page.keyboard.type(env.d.keys['lab-reader']);
+  await page.keyboard.press('Enter');
+  await page.waitForSelector('#who-name', {timeout: T});
+  let reached = false;
+  for (let i = 0; i < 12 && !reached; i++) {
+    await page.keyboard.press('Tab');
+    reached = await page.evaluate(() => document.activeElement && document.activeElement.id === 'mesh-file');
+  }
+  assert(reached, 'Tab reaches the file input');
+  assert(await page.evaluate(() => getComputedStyle(document.querySelector('#drop')).outlineStyle !== 'none'), 'the drop zone shows focus');
+  await page.close();
+});
+
+test('enrol one mesh with its metadata, edit it as a writer, delete it as an admin after the named confirmation', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-writer');
+  await page.goto(env.d.url + '/#/enrol');
+  await page.setInputFiles('#enrol-file', path.join(DATA, 'openforge_skull_f.stl'));
+  await page.fill('#enrol-label', 'Skull F (page)');
+  await page.fill('#enrol-case_number', '2025-3');
+  await page.selectOption('#enrol-sex', 'male');
+  await page.fill('#enrol-tags', 'page, test');
+  await page.click('#enrol-form button[type=submit]');
+  await page.waitForSelector('#enrol-out .ok a', {timeout: T});
+  const id = decodeURIComponent((await page.getAttribute('#enrol-out .ok a', 'href')).split('#/skull/')[1]);
+  const rec = await env.d.call('lab-reader', 'GET', `/v1/skulls/${id}`);
+  assert(rec.label === 'Skull F (page)' && rec.case_number === '2025-3' && rec.sex === 'male' &&
+    JSON.stringify(rec.tags) === '["page","test"]', 'stored as typed: ' + JSON.stringify(rec));
+  await page.click('#enrol-out .ok a');
+  await page.waitForSelector('button.edit');
+  await page.click('button.edit');
+  await page.fill('#edit-form input[name=label]', 'Skull F (edited)');
+  await page.click('#edit-form button[type=submit]');
+  await page.waitForFunction(() => document.querySelector('#record-title')?.textContent === 'Skull F (edited)', null, {timeout: T});
+  assert((await env.d.call('lab-reader', 'GET', `/v1/skulls/${id}`)).label === 'Skull F (edited)', 'PATCHed');
+  await page.close();
+  const admin = await newPage(env);
+  await signIn(env, admin, 'lab-admin');
+  await admin.goto(env.d.url + '/#/skull/' + id);
+  await admin.click('button.delete');
+  assert((await admin.textContent('#delete-name')) === `Skull F (edited) (${id})`, 'the confirmation names the record');
+  await admin.click('#delete-dialog button.confirm-delete');
+  await admin.waitForSelector('#browse-table', {timeout: T});
+  const gone = await fetch(`${env.d.url}/v1/skulls/${id}`, {headers: {Authorization: `Bearer ${env.d.keys['lab-admin']}`}});
+  assert(gone.status === 404, 'deleted: ' + gone.status);
+  for (const [w, h] of [[1280, 800], [1920, 1080]]) {
+    await admin.setViewportSize({width: w, height: h});
+    await admin.goto(env.d.url + '/#/browse');
+    await admin.waitForSelector('#browse-table tbody tr');
+    await admin.waitForFunction(() => !document.querySelector('.thumb-wait'), null, {timeout: 3 * T});
+    const overflow = await admin.evaluate(() => document.documentElement.scrollWidth - document.documentElement.clientWidth);
+    assert(overflow <= 0, `no sideways scrolling at ${w} px: ${overflow}`);
+    await shot(admin, `browse-${w}`);
+  }
+  await admin.close();
 });
 
 test('the XSS label renders as text everywhere and no dialog opens', async (env) => {
