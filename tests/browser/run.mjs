@@ -269,7 +269,7 @@ test('a bulk archive through the page reaches done, with the right counts and th
   await page.close();
 });
 
-test('keyboard only: sign in with Enter, then Tab reaches the search's file input, with a visible focus', async (env) => {
+test('keyboard only: sign in with Enter, then Tab reaches the search file input, with a visible focus', async (env) => {
   const page = await newPage(env);
   await page.goto(env.d.url + '/');
   await page.waitForSelector('#key:focus');
