@@ -27,7 +27,8 @@ swkdd: $DB has no API key yet, so an admin key named "$name" was made:
     export SWKDD_API_KEY=$key
 
 It is shown only this once. Send it as "Authorization: Bearer \$SWKDD_API_KEY" (the
-swkdd command line reads \$SWKDD_API_KEY). Keys for people and programs:
+swkdd command line reads \$SWKDD_API_KEY), or paste it into the intranet page at
+http://127.0.0.1:8080/. Keys for people and programs:
     $BIN keys create --name NAME --role reader|writer|admin --db $DB
 
 EOF
