@@ -31,7 +31,7 @@ APP_OBJ    := $(APP_SRC:%.c=$(B)/%.o)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
-.PHONY: all deps run test test-run test-sanitize bench bench-accuracy calibrate soak fuzz clean
+.PHONY: all deps run test test-run test-sanitize bench bench-accuracy calibrate soak fuzz clean browser-deps
 
 all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
 
@@ -46,6 +46,8 @@ $(B)/%.o: %.c
 $(B)/server/migrations.o: $(wildcard schema/*.sql)
 $(B)/server/routes_meta.o: docs/openapi.json
 $(B)/server/calibration.o: bench/calibration.tsv
+# server/routes_web.c embeds the intranet page (web/): rebuild it when a file changes.
+$(B)/server/routes_web.o: $(wildcard web/*.html web/*.css web/*.js web/vendor/three/*)
 
 $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@
@@ -79,8 +81,14 @@ test: deps
 	$(MAKE) test-run
 	$(MAKE) test-sanitize
 
-test-run: all
+test-run: all browser-deps
 	tests/run.sh $(B)
+
+# The browser tests' npm packages (playwright-core only; it drives Debian's chromium and
+# never downloads a browser), exactly as tests/browser/package-lock.json pins them.
+browser-deps: tests/browser/node_modules/.package-lock.json
+tests/browser/node_modules/.package-lock.json: tests/browser/package-lock.json
+	cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error
 
 test-sanitize:
 	$(MAKE) B=build-san SAN=1 OPT=-O1 test-run
