@@ -64,6 +64,7 @@ async function setup() {
   return {d, ids, tmp, browser, pages: [],
     async onFailure(name) {
       for (const p of this.pages) if (!p.isClosed()) await shot(p, 'failed-' + name.replace(/\W+/g, '_').slice(0, 40)).catch(() => {});
+      for (const p of this.pages) if (p.cspErrors.length) console.log('page errors: ' + p.cspErrors.join(' | '));
       console.log('daemon log tail:\n' + d.logTail());
     }};
 }
@@ -200,6 +201,47 @@ test('3D view: both canvases draw a skull, rotating one turns the other; /v1/com
   for (const v of ['swkdd', 'wkdd_cdf', 'wkdd_svd'])
     near(Number(await page.textContent(`#compare-result tr[data-variant=${v}] .cmp-sim`)), api.variants[v].similarity, 0.00005, v);
   await page.click('button.reset-view');
+  await page.close();
+});
+
+test('aligned overlay: the moving preview painted on the fixed skull, figures as /v1/compare?align=true gives', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  const file = path.join(DATA, 'odedstein_skull_low.obj');
+  await searchWithFile(page, file);
+  await page.locator(`#results-table tbody tr[data-id="${env.ids.full}"] button.view3d`).click();
+  await page.waitForSelector('.pane.drawn >> nth=1', {timeout: 2 * T});
+  await page.click('button.align-view');
+  await page.waitForSelector('#aligned-pane.drawn, #aligned-out .error', {timeout: 3 * T});
+  assert(await page.locator('#aligned-out .error').count() === 0, 'aligned: ' + await page.textContent('#aligned-out'));
+  assert((await page.textContent('#aligned-pane .pane-status')) === '', 'painted: ' + await page.textContent('#aligned-pane .pane-status'));
+  await sleep(300);
+  const img = decodePng(await page.locator('#canvas-aligned').screenshot());
+  assert(countUnlike(img, PANE_BG) > img.width * img.height * 0.03, `the aligned canvas drew: ${countUnlike(img, PANE_BG)}`);
+  // the same request from node: the query's preview (what the page draws) onto the record
+  const preview = await env.d.call('lab-reader', 'POST', '/v1/preview?name=odedstein_skull_low.obj', {body: fs.readFileSync(file), headers: {'Content-Type': 'application/octet-stream'}});
+  const form = new FormData();
+  form.append('a', new Blob([preview]), 'moving-preview.ply');
+  form.append('b', env.ids.full);
+  const al = (await env.d.call('lab-reader', 'POST', '/v1/compare?align=true', {body: form})).alignment;
+  assert(!al.error && al.deviations.count === al.vertices, 'the API aligned the preview: ' + JSON.stringify(al).slice(0, 200));
+  const s3 = (v) => Number(v.toPrecision(3)).toString();
+  for (const k of ['rms', 'rms_trimmed', 'median', 'p90']) {
+    assert(await page.textContent(`#aligned-figures tr[data-figure=${k}] .fig-abs`) === s3(al.distances[k]), `${k} in units`);
+    assert(await page.textContent(`#aligned-figures tr[data-figure=${k}] .fig-rel`) === s3(100 * al.relative[k]), `${k} in %`);
+  }
+  assert(await page.textContent('#fig-overlap') === `${s3(100 * al.overlap)} %`, 'overlap');
+  assert(await page.textContent('#fig-scale') === s3(al.transform.scale), 'scale');
+  assert(await page.textContent('#fig-vertices') === String(al.vertices), 'as many deviations as vertices drawn');
+  assert((await page.textContent('#aligned-legend')).includes(`${s3(100 * al.colour_scale.max_relative)} %`), 'legend in %');
+  await page.locator('#aligned-pane').scrollIntoViewIfNeeded();
+  await shot(page, 'aligned');
+  const download = page.waitForEvent('download', {timeout: 3 * T});
+  await page.click('button.download-ply');
+  const saved = await (await download).path();
+  const head = fs.readFileSync(saved).subarray(0, 400).toString('latin1');
+  assert(head.startsWith('ply') && /property uchar red/.test(head), 'a vertex-coloured PLY: ' + head.slice(0, 120));
+  assert(page.cspErrors.length === 0, 'no CSP violation: ' + page.cspErrors.join(' | '));
   await page.close();
 });
 
