@@ -11,7 +11,9 @@ import {matrixView} from './matrix.js';
 
 const VARIANTS = ['swkdd', 'wkdd_cdf', 'wkdd_svd'];
 const OPTION_KEYS = ['k', 'variant', 'min_similarity', 'sex', 'tag', 'label_prefix',
-  'population', 'case_number', 'age_min', 'age_max'];
+  'population', 'case_number', 'age_min', 'age_max', 'verify'];
+const NUMERIC_KEYS = ['k', 'min_similarity', 'age_min', 'age_max', 'verify'];
+const MAX_VERIFY = 20; // the API's limit (docs/api.md, verify=N)
 
 const state = {
   query: null,   // {kind: 'mesh', file} or {kind: 'id', id, label}
@@ -63,6 +65,12 @@ function optionsForm(onSubmit) {
     VARIANTS.map((v) => h('option', {value: v, selected: o.variant === v}, v)));
   const sex = h('select', {name: 'sex', id: 'opt-sex'},
     ['', 'female', 'male', 'unknown'].map((v) => h('option', {value: v, selected: (o.sex || '') === v}, v || 'any')));
+  // rank by verified is offered only when something is verified (the API refuses it otherwise)
+  const rankBy = h('input', {type: 'checkbox', name: 'rank_by', id: 'opt-rank_by', checked: o.rank_by === 'verified'});
+  const verify = num('verify', {min: 0, max: MAX_VERIFY, step: 1, placeholder: '0–20'});
+  const syncRankBy = () => { rankBy.disabled = !(Number(verify.value) >= 1); };
+  verify.addEventListener('input', syncRankBy);
+  syncRankBy();
   const form = h('form.options', {id: 'search-options', onsubmit: (ev) => { ev.preventDefault(); onSubmit(); }},
     h('fieldset', {}, h('legend', {}, 'Options'),
       h('div.grid', {},
@@ -75,7 +83,10 @@ function optionsForm(onSubmit) {
         field('Population', txt('population')),
         field('Case number', txt('case_number')),
         field('Age from', num('age_min', {min: 0, max: 150, step: 'any'})),
-        field('Age to', num('age_max', {min: 0, max: 150, step: 'any'})))));
+        field('Age to', num('age_max', {min: 0, max: 150, step: 'any'})),
+        field('Verify top N by alignment', verify),
+        h('div.field.check', {}, h('label', {for: 'opt-rank_by'}, 'Rank by verified'),
+          h('span', {}, rankBy, ' median distance, smallest first')))));
   return form;
 }
 
@@ -85,6 +96,8 @@ function readOptions(form) {
     const el = form.elements[k];
     if (el && el.value !== '') o[k] = el.value.trim();
   }
+  if (o.verify === '0') delete o.verify;
+  if (o.verify && form.elements.rank_by.checked) o.rank_by = 'verified';
   state.options = o;
   return o;
 }
@@ -145,7 +158,7 @@ async function doSearch(opts, status, results, ctx) {
     } else {
       const body = {id: q.id};
       for (const [k, v] of Object.entries(opts))
-        body[k] = ['k', 'min_similarity', 'age_min', 'age_max'].includes(k) ? Number(v) : v;
+        body[k] = NUMERIC_KEYS.includes(k) ? Number(v) : v;
       res = await api('POST', '/v1/search', {json: body});
     }
     state.result = res;
@@ -162,8 +175,25 @@ function queryLine(res) {
     h('div', {}, h('strong', {}, 'Query: '), q.kind === 'mesh' ? q.file.name : `record ${q.label}`,
       m.vertices ? ` · ${m.vertices} vertices used` : '',
       ` · ${res.results.length} of ${res.enrolled} enrolled · variant ${res.variant}`,
+      res.verified ? ` · top ${res.verified} verified by alignment, ranked by ${res.rank_by === 'verified' ? 'median distance' : 'similarity'}` : '',
       typeof res.took_ms === 'number' ? ` · ${fmtNumber(res.took_ms / 1000, 2)} s` : ''),
     warningBadges(res.query && res.query.warnings));
+}
+
+// A result's verification (POST /v1/search?verify=N): the median distance of the aligned
+// query to the record's surface as % of its RMS radius, and the overlap; or why not, in
+// the API's words (no_mesh: enrolled from a descriptor alone).
+const sig3 = (v) => Number(v.toPrecision(3)).toString();
+const rankNote = (r) => (typeof r.descriptor_rank === 'number' && r.descriptor_rank !== r.rank
+  ? h('span.hint.ver-rank', {}, ` (descriptor rank ${r.descriptor_rank})`) : null);
+function verificationCell(r) {
+  const v = r.verification;
+  if (!v) return h('span.hint', {}, 'not verified');
+  if (v.error) return h('span.verification-none', {dataset: {error: v.error}}, text(v.message));
+  return h('span.verification', {dataset: {median: 100 * v.relative.median, overlap: 100 * v.overlap}},
+    h('span.ver-median', {}, `median ${sig3(100 * v.relative.median)} %`), ' · ',
+    h('span.ver-overlap', {}, `overlap ${sig3(100 * v.overlap)} %`),
+    rankNote(r));
 }
 
 function showResults(el, res, ctx) {
@@ -178,13 +208,15 @@ function showResults(el, res, ctx) {
     h('td', {}, tagChips(r.tags)),
     h('td.similarity', {}, similarityCell(r.similarity)),
     h('td', {}, warningBadges(r.warnings) || ''),
+    res.verified ? h('td.verification-cell', {}, verificationCell(r)) : null,
     h('td', {}, button('3D', () => ctx.go(`#/view/${encodeURIComponent(r.id)}`), 'small view3d'))));
   put(el,
     queryLine(res),
     h('div.actions', {}, res.results.length
       ? button(`Similarity matrix: query + top ${res.results.length}`, () => ctx.go('#/matrix'), 'matrix-button') : null),
     res.results.length ? h('div.table-wrap', {}, h('table.results', {id: 'results-table'},
-      h('thead', {}, h('tr', {}, ['Rank', '', 'Label', 'Case', 'Sex', 'Age', 'Population', 'Tags', 'Similarity', 'Warnings', '']
+      h('thead', {}, h('tr', {}, ['Rank', '', 'Label', 'Case', 'Sex', 'Age', 'Population', 'Tags', 'Similarity', 'Warnings',
+        res.verified ? 'Verification' : null, ''].filter((t) => t !== null)
         .map((t) => h('th', {scope: 'col'}, t)))),
       h('tbody', {}, rows)))
       : h('p.empty', {}, 'No enrolled skull passes these options.'));

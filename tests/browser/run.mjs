@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import {execFileSync} from 'node:child_process';
-import {DATA, Daemon, SHOTS, assert, closeBrowser, countChanged, countUnlike, decodePng,
+import {BIN, DATA, Daemon, SHOTS, assert, closeBrowser, countChanged, countUnlike, decodePng,
   launchBrowser, near, run, sleep, test} from './harness.mjs';
 
 const XSS = '<img src=x onerror=alert(1)>';
@@ -243,6 +243,67 @@ test('aligned overlay: the moving preview painted on the fixed skull, figures as
   assert(head.startsWith('ply') && /property uchar red/.test(head), 'a vertex-coloured PLY: ' + head.slice(0, 120));
   assert(page.cspErrors.length === 0, 'no CSP violation: ' + page.cspErrors.join(' | '));
   await page.close();
+});
+
+test('verify top 3 in the search form: the verification column and rank by verified as the API answers; no_mesh in its words', async (env) => {
+  // a record enrolled from the query's own descriptor alone: ranked first, with no mesh
+  const desc = JSON.parse(execFileSync(BIN, ['describe', path.join(DATA, 'odedstein_skull_low.obj'), '--json']).toString());
+  const only = (await env.d.call('lab-admin', 'POST', '/v1/skulls', {json: {...desc, metadata: {label: 'descriptor only'}}})).id;
+  try {
+    const page = await newPage(env);
+    await signIn(env, page, 'lab-reader');
+    await page.goto(env.d.url + '/#/search');
+    await page.waitForSelector('#opt-verify');
+    assert(await page.isDisabled('#opt-rank_by'), 'rank by verified is not offered before N >= 1');
+    await page.fill('#opt-verify', '3');
+    assert(await page.isEnabled('#opt-rank_by'), 'and is with N = 3');
+    const file = path.join(DATA, 'odedstein_skull_low.obj'), body = fs.readFileSync(file);
+    const octet = {'Content-Type': 'application/octet-stream'};
+    const check = async (res, what) => {
+      const rows = await page.locator('#results-table tbody tr').evaluateAll((trs) => trs.map((tr) => ({
+        id: tr.dataset.id, rank: tr.cells[0].textContent, cell: tr.querySelector('.verification-cell')?.textContent,
+        median: tr.querySelector('.ver-median')?.textContent, overlap: tr.querySelector('.ver-overlap')?.textContent})));
+      assert(JSON.stringify(rows.map((r) => r.id)) === JSON.stringify(res.results.map((r) => r.id)), `${what}: the API's order ${JSON.stringify(res.results.map((r) => [r.id, r.similarity]))}, the page's ${JSON.stringify(rows)}`);
+      const s3 = (v) => Number(v.toPrecision(3)).toString();
+      res.results.forEach((r, i) => {
+        assert(rows[i].rank === String(r.rank), `${what}: rank of row ${i}`);
+        const v = r.verification;
+        if (!v) assert(rows[i].cell === 'not verified', `${what}: row ${i} unverified`);
+        else if (v.error) assert(rows[i].cell === v.message, `${what}: row ${i} says ${rows[i].cell}, the API ${v.message}`);
+        else {
+          assert(rows[i].median === `median ${s3(100 * v.relative.median)} %`, `${what}: row ${i} median ${rows[i].median}`);
+          assert(rows[i].overlap === `overlap ${s3(100 * v.overlap)} %`, `${what}: row ${i} overlap ${rows[i].overlap}`);
+        }
+      });
+    };
+    await page.setInputFiles('#mesh-file', file);
+    await page.waitForSelector('#results-table tbody tr', {timeout: 3 * T});
+    // the same request from node, with the options the form sends (its variant, its k)
+    const same = `variant=${await page.inputValue('#opt-variant')}&k=${await page.inputValue('#opt-k')}&name=odedstein_skull_low.obj`;
+    const plain = await env.d.call('lab-reader', 'POST', '/v1/search?verify=3&' + same, {body, headers: octet});
+    assert(plain.verified === 3 && plain.results.slice(0, 3).some((r) => r.id === only && r.verification.error === 'no_mesh'), 'the descriptor-only record is among the verified and has no mesh');
+    await check(plain, 'verify=3');
+    await page.check('#opt-rank_by');
+    await page.click('text=Search again');
+    await page.waitForFunction(() => /ranked by median distance/.test(document.querySelector('#query-summary')?.textContent || ''), null, {timeout: 3 * T});
+    const ranked = await env.d.call('lab-reader', 'POST', '/v1/search?verify=3&rank_by=verified&' + same, {body, headers: octet});
+    assert(JSON.stringify(ranked.results.map((r) => r.id)) !== JSON.stringify(plain.results.map((r) => r.id)), 'the API reorders (no_mesh goes after the verified)');
+    await check(ranked, 'rank_by=verified');
+    await shot(page, 'search-verified');
+    // the aligned view of a record with no mesh says so as the API does
+    await page.locator(`#results-table tbody tr[data-id="${only}"] button.view3d`).click();
+    await page.click('button.align-view');
+    await page.waitForSelector('#aligned-out .error', {timeout: 3 * T});
+    const form = new FormData();
+    form.append('a', new Blob([body]), 'odedstein_skull_low.obj');
+    form.append('b', only);
+    const al = (await env.d.call('lab-reader', 'POST', '/v1/compare?align=true&deviations=none', {body: form})).alignment;
+    assert(al.error === 'no_mesh', 'the API: no_mesh');
+    assert((await page.textContent('#aligned-error strong')) === al.message, 'shown as the API words it: ' + await page.textContent('#aligned-out'));
+    await page.close();
+  } finally {
+    await env.d.call('lab-admin', 'DELETE', `/v1/skulls/${only}`);
+  }
 });
 
 test('similarity matrix: (k+1)² cells, each /v1/compare\'s value', async (env) => {
