@@ -9,7 +9,8 @@ import {button, field, fmtNumber, h, put, similarityCell, tagChips, text, warnin
 import {openViewer} from './viewer.js';
 import {matrixView} from './matrix.js';
 
-const VARIANTS = ['swkdd', 'wkdd_cdf', 'wkdd_svd'];
+// the API's default first (docs/api.md: spectrum), so the form asks what the API would
+const VARIANTS = ['spectrum', 'swkdd', 'wkdd_cdf', 'wkdd_svd'];
 const OPTION_KEYS = ['k', 'variant', 'min_similarity', 'sex', 'tag', 'label_prefix',
   'population', 'case_number', 'age_min', 'age_max', 'verify'];
 const NUMERIC_KEYS = ['k', 'min_similarity', 'age_min', 'age_max', 'verify'];
@@ -17,7 +18,7 @@ const MAX_VERIFY = 20; // the API's limit (docs/api.md, verify=N)
 
 const state = {
   query: null,   // {kind: 'mesh', file} or {kind: 'id', id, label}
-  options: {k: 10, variant: 'swkdd'},
+  options: {k: 10, variant: 'spectrum'},
   result: null,
 };
 const thumbs = new Map(); // id → object URL (or null: no preview)

@@ -1,6 +1,6 @@
 // viewer.js — skulls in 3D (three.js, vendored): the query and a candidate side by side
 // with linked cameras (rotate, zoom or pan one and the other follows), a reset, and the
-// three variants' similarities from POST /v1/compare.
+// variants' similarities from POST /v1/compare.
 //
 // What is drawn is always the daemon's simplified preview (binary PLY, at most a few
 // tens of thousands of faces): GET /v1/skulls/{id}/preview for a record, POST
@@ -154,7 +154,7 @@ function compareTable(res) {
   return h('div', {id: 'compare-result'},
     h('table.compare', {},
       h('thead', {}, h('tr', {}, h('th', {scope: 'col'}, 'Variant'), h('th', {scope: 'col'}, 'Similarity'), h('th', {scope: 'col'}, 'Distance'))),
-      h('tbody', {}, ['swkdd', 'wkdd_cdf', 'wkdd_svd'].map((v) => h('tr', {dataset: {variant: v}},
+      h('tbody', {}, ['spectrum', 'swkdd', 'wkdd_cdf', 'wkdd_svd'].filter((v) => res.variants[v]).map((v) => h('tr', {dataset: {variant: v}},
         h('th', {scope: 'row'}, v),
         h('td.num.cmp-sim', {}, res.variants[v].similarity.toFixed(4)),
         h('td.num', {}, res.variants[v].distance.toFixed(4)))))),

@@ -167,7 +167,7 @@ test('a coarse query (made with the simplifier) shows the coarse_mesh badge with
   await page.close();
 });
 
-test('3D view: both canvases draw a skull, rotating one turns the other; /v1/compare\'s three variants shown', async (env) => {
+test('3D view: both canvases draw a skull, rotating one turns the other; /v1/compare\'s variants shown', async (env) => {
   const page = await newPage(env);
   await signIn(env, page, 'lab-reader');
   const file = path.join(DATA, 'odedstein_skull_low.obj');
@@ -198,7 +198,7 @@ test('3D view: both canvases draw a skull, rotating one turns the other; /v1/com
   form.append('a', new Blob([fs.readFileSync(file)]), 'odedstein_skull_low.obj');
   form.append('b', env.ids.full);
   const api = await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form});
-  for (const v of ['swkdd', 'wkdd_cdf', 'wkdd_svd'])
+  for (const v of ['spectrum', 'swkdd', 'wkdd_cdf', 'wkdd_svd'])
     near(Number(await page.textContent(`#compare-result tr[data-variant=${v}] .cmp-sim`)), api.variants[v].similarity, 0.00005, v);
   await page.click('button.reset-view');
   await page.close();
@@ -312,6 +312,7 @@ test('similarity matrix: (k+1)² cells, each /v1/compare\'s value', async (env) 
   await signIn(env, page, 'lab-reader');
   const file = path.join(DATA, 'odedstein_skull_low.obj');
   await searchWithFile(page, file, k);
+  const variant = await page.inputValue('#opt-variant');
   const ids = await page.locator('#results-table tbody tr').evaluateAll((rows) => rows.map((r) => r.dataset.id));
   assert(ids.length === k, `k = ${k} rows`);
   await page.click('button.matrix-button');
@@ -325,16 +326,16 @@ test('similarity matrix: (k+1)² cells, each /v1/compare\'s value', async (env) 
       const form = new FormData();
       form.append('a', new Blob([mesh]), 'odedstein_skull_low.obj');
       form.append('b', ids[Math.max(i, j) - 1]);
-      return (await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form})).variants.swkdd.similarity;
+      return (await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form})).variants[variant].similarity;
     }
-    return (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[i - 1], b: ids[j - 1]}})).variants.swkdd.similarity;
+    return (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[i - 1], b: ids[j - 1]}})).variants[variant].similarity;
   };
   for (const c of cells) {
     const want = await expect(c.i, c.j);
     near(Number(c.v), want, 1e-9, `cell ${c.i},${c.j}`);
     assert(c.text === want.toFixed(2), `cell ${c.i},${c.j} reads ${c.text}`);
   }
-  const self = (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[0], b: ids[0]}})).variants.swkdd.similarity;
+  const self = (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[0], b: ids[0]}})).variants[variant].similarity;
   near(self, 1, 1e-12, 'the API agrees that the diagonal is 1');
   await page.hover('#heatmap td.cell[data-i="0"][data-j="1"]');
   assert((await page.textContent('#matrix-readout')).includes(Number(cells.find((c) => c.i === 0 && c.j === 1).v).toFixed(4)), 'value on hover');
