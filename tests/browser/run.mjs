@@ -482,12 +482,19 @@ test('a 503 busy is shown, then the request is retried and answered', async (env
   await page.waitForSelector('#mesh-file', {state: 'attached'});
   // fill the worker and its one queue place with two slow computations
   const big = fs.readFileSync(path.join(DATA, 'rat_skull.ply'));
-  const blockers = [0, 1].map(() => b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
-  for (let i = 0; i < 400; i++) {
-    const m = (await b.call('lab-admin', 'GET', '/metrics')).toString();
-    if (/swkdd_compute_queue_depth 1\b/.test(m) && /swkdd_compute_running 1\b/.test(m)) break;
-    await sleep(10);
-  }
+  // one at a time: the second sent while the first still waits in the queue would be a 503
+  const blockers = [];
+  const waitFor = async (res) => {
+    for (let i = 0; i < 400; i++) {
+      const m = (await b.call('lab-admin', 'GET', '/metrics')).toString();
+      if (res.every((r) => r.test(m))) return;
+      await sleep(10);
+    }
+  };
+  blockers.push(b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
+  await waitFor([/swkdd_compute_running 1\b/]);
+  blockers.push(b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
+  await waitFor([/swkdd_compute_queue_depth 1\b/, /swkdd_compute_running 1\b/]);
   const sawBusy = page.waitForSelector('#banner .busy', {timeout: T}).then(() => true, () => false);
   await page.setInputFiles('#mesh-file', path.join(DATA, 'openforge_skull_c.stl'));
   assert(await sawBusy, 'the busy state was shown');
