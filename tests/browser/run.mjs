@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import {execFileSync} from 'node:child_process';
-import {DATA, Daemon, SHOTS, assert, closeBrowser, countChanged, countUnlike, decodePng,
+import {BIN, DATA, Daemon, SHOTS, assert, closeBrowser, countChanged, countUnlike, decodePng,
   launchBrowser, near, run, sleep, test} from './harness.mjs';
 
 const XSS = '<img src=x onerror=alert(1)>';
@@ -64,6 +64,7 @@ async function setup() {
   return {d, ids, tmp, browser, pages: [],
     async onFailure(name) {
       for (const p of this.pages) if (!p.isClosed()) await shot(p, 'failed-' + name.replace(/\W+/g, '_').slice(0, 40)).catch(() => {});
+      for (const p of this.pages) if (p.cspErrors.length) console.log('page errors: ' + p.cspErrors.join(' | '));
       console.log('daemon log tail:\n' + d.logTail());
     }};
 }
@@ -166,7 +167,7 @@ test('a coarse query (made with the simplifier) shows the coarse_mesh badge with
   await page.close();
 });
 
-test('3D view: both canvases draw a skull, rotating one turns the other; /v1/compare\'s three variants shown', async (env) => {
+test('3D view: both canvases draw a skull, rotating one turns the other; /v1/compare\'s variants shown', async (env) => {
   const page = await newPage(env);
   await signIn(env, page, 'lab-reader');
   const file = path.join(DATA, 'odedstein_skull_low.obj');
@@ -197,10 +198,112 @@ test('3D view: both canvases draw a skull, rotating one turns the other; /v1/com
   form.append('a', new Blob([fs.readFileSync(file)]), 'odedstein_skull_low.obj');
   form.append('b', env.ids.full);
   const api = await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form});
-  for (const v of ['swkdd', 'wkdd_cdf', 'wkdd_svd'])
+  for (const v of ['spectrum', 'swkdd', 'wkdd_cdf', 'wkdd_svd'])
     near(Number(await page.textContent(`#compare-result tr[data-variant=${v}] .cmp-sim`)), api.variants[v].similarity, 0.00005, v);
   await page.click('button.reset-view');
   await page.close();
+});
+
+test('aligned overlay: the moving preview painted on the fixed skull, figures as /v1/compare?align=true gives', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  const file = path.join(DATA, 'odedstein_skull_low.obj');
+  await searchWithFile(page, file);
+  await page.locator(`#results-table tbody tr[data-id="${env.ids.full}"] button.view3d`).click();
+  await page.waitForSelector('.pane.drawn >> nth=1', {timeout: 2 * T});
+  await page.click('button.align-view');
+  await page.waitForSelector('#aligned-pane.drawn, #aligned-out .error', {timeout: 3 * T});
+  assert(await page.locator('#aligned-out .error').count() === 0, 'aligned: ' + await page.textContent('#aligned-out'));
+  assert((await page.textContent('#aligned-pane .pane-status')) === '', 'painted: ' + await page.textContent('#aligned-pane .pane-status'));
+  await sleep(300);
+  const img = decodePng(await page.locator('#canvas-aligned').screenshot());
+  assert(countUnlike(img, PANE_BG) > img.width * img.height * 0.03, `the aligned canvas drew: ${countUnlike(img, PANE_BG)}`);
+  // the same request from node: the query's preview (what the page draws) onto the record
+  const preview = await env.d.call('lab-reader', 'POST', '/v1/preview?name=odedstein_skull_low.obj', {body: fs.readFileSync(file), headers: {'Content-Type': 'application/octet-stream'}});
+  const form = new FormData();
+  form.append('a', new Blob([preview]), 'moving-preview.ply');
+  form.append('b', env.ids.full);
+  const al = (await env.d.call('lab-reader', 'POST', '/v1/compare?align=true', {body: form})).alignment;
+  assert(!al.error && al.deviations.count === al.vertices, 'the API aligned the preview: ' + JSON.stringify(al).slice(0, 200));
+  const s3 = (v) => Number(v.toPrecision(3)).toString();
+  for (const k of ['rms', 'rms_trimmed', 'median', 'p90']) {
+    assert(await page.textContent(`#aligned-figures tr[data-figure=${k}] .fig-abs`) === s3(al.distances[k]), `${k} in units`);
+    assert(await page.textContent(`#aligned-figures tr[data-figure=${k}] .fig-rel`) === s3(100 * al.relative[k]), `${k} in %`);
+  }
+  assert(await page.textContent('#fig-overlap') === `${s3(100 * al.overlap)} %`, 'overlap');
+  assert(await page.textContent('#fig-scale') === s3(al.transform.scale), 'scale');
+  assert(await page.textContent('#fig-vertices') === String(al.vertices), 'as many deviations as vertices drawn');
+  assert((await page.textContent('#aligned-legend')).includes(`${s3(100 * al.colour_scale.max_relative)} %`), 'legend in %');
+  await page.locator('#aligned-pane').scrollIntoViewIfNeeded();
+  await shot(page, 'aligned');
+  const download = page.waitForEvent('download', {timeout: 3 * T});
+  await page.click('button.download-ply');
+  const saved = await (await download).path();
+  const head = fs.readFileSync(saved).subarray(0, 400).toString('latin1');
+  assert(head.startsWith('ply') && /property uchar red/.test(head), 'a vertex-coloured PLY: ' + head.slice(0, 120));
+  assert(page.cspErrors.length === 0, 'no CSP violation: ' + page.cspErrors.join(' | '));
+  await page.close();
+});
+
+test('verify top 3 in the search form: the verification column and rank by verified as the API answers; no_mesh in its words', async (env) => {
+  // a record enrolled from the query's own descriptor alone: ranked first, with no mesh
+  const desc = JSON.parse(execFileSync(BIN, ['describe', path.join(DATA, 'odedstein_skull_low.obj'), '--json']).toString());
+  const only = (await env.d.call('lab-admin', 'POST', '/v1/skulls', {json: {...desc, metadata: {label: 'descriptor only'}}})).id;
+  try {
+    const page = await newPage(env);
+    await signIn(env, page, 'lab-reader');
+    await page.goto(env.d.url + '/#/search');
+    await page.waitForSelector('#opt-verify');
+    assert(await page.isDisabled('#opt-rank_by'), 'rank by verified is not offered before N >= 1');
+    await page.fill('#opt-verify', '3');
+    assert(await page.isEnabled('#opt-rank_by'), 'and is with N = 3');
+    const file = path.join(DATA, 'odedstein_skull_low.obj'), body = fs.readFileSync(file);
+    const octet = {'Content-Type': 'application/octet-stream'};
+    const check = async (res, what) => {
+      const rows = await page.locator('#results-table tbody tr').evaluateAll((trs) => trs.map((tr) => ({
+        id: tr.dataset.id, rank: tr.cells[0].textContent, cell: tr.querySelector('.verification-cell')?.textContent,
+        median: tr.querySelector('.ver-median')?.textContent, overlap: tr.querySelector('.ver-overlap')?.textContent})));
+      assert(JSON.stringify(rows.map((r) => r.id)) === JSON.stringify(res.results.map((r) => r.id)), `${what}: the API's order ${JSON.stringify(res.results.map((r) => [r.id, r.similarity]))}, the page's ${JSON.stringify(rows)}`);
+      const s3 = (v) => Number(v.toPrecision(3)).toString();
+      res.results.forEach((r, i) => {
+        assert(rows[i].rank === String(r.rank), `${what}: rank of row ${i}`);
+        const v = r.verification;
+        if (!v) assert(rows[i].cell === 'not verified', `${what}: row ${i} unverified`);
+        else if (v.error) assert(rows[i].cell === v.message, `${what}: row ${i} says ${rows[i].cell}, the API ${v.message}`);
+        else {
+          assert(rows[i].median === `median ${s3(100 * v.relative.median)} %`, `${what}: row ${i} median ${rows[i].median}`);
+          assert(rows[i].overlap === `overlap ${s3(100 * v.overlap)} %`, `${what}: row ${i} overlap ${rows[i].overlap}`);
+        }
+      });
+    };
+    await page.setInputFiles('#mesh-file', file);
+    await page.waitForSelector('#results-table tbody tr', {timeout: 3 * T});
+    // the same request from node, with the options the form sends (its variant, its k)
+    const same = `variant=${await page.inputValue('#opt-variant')}&k=${await page.inputValue('#opt-k')}&name=odedstein_skull_low.obj`;
+    const plain = await env.d.call('lab-reader', 'POST', '/v1/search?verify=3&' + same, {body, headers: octet});
+    assert(plain.verified === 3 && plain.results.slice(0, 3).some((r) => r.id === only && r.verification.error === 'no_mesh'), 'the descriptor-only record is among the verified and has no mesh');
+    await check(plain, 'verify=3');
+    await page.check('#opt-rank_by');
+    await page.click('text=Search again');
+    await page.waitForFunction(() => /ranked by median distance/.test(document.querySelector('#query-summary')?.textContent || ''), null, {timeout: 3 * T});
+    const ranked = await env.d.call('lab-reader', 'POST', '/v1/search?verify=3&rank_by=verified&' + same, {body, headers: octet});
+    assert(JSON.stringify(ranked.results.map((r) => r.id)) !== JSON.stringify(plain.results.map((r) => r.id)), 'the API reorders (no_mesh goes after the verified)');
+    await check(ranked, 'rank_by=verified');
+    await shot(page, 'search-verified');
+    // the aligned view of a record with no mesh says so as the API does
+    await page.locator(`#results-table tbody tr[data-id="${only}"] button.view3d`).click();
+    await page.click('button.align-view');
+    await page.waitForSelector('#aligned-out .error', {timeout: 3 * T});
+    const form = new FormData();
+    form.append('a', new Blob([body]), 'odedstein_skull_low.obj');
+    form.append('b', only);
+    const al = (await env.d.call('lab-reader', 'POST', '/v1/compare?align=true&deviations=none', {body: form})).alignment;
+    assert(al.error === 'no_mesh', 'the API: no_mesh');
+    assert((await page.textContent('#aligned-error strong')) === al.message, 'shown as the API words it: ' + await page.textContent('#aligned-out'));
+    await page.close();
+  } finally {
+    await env.d.call('lab-admin', 'DELETE', `/v1/skulls/${only}`);
+  }
 });
 
 test('similarity matrix: (k+1)² cells, each /v1/compare\'s value', async (env) => {
@@ -209,6 +312,7 @@ test('similarity matrix: (k+1)² cells, each /v1/compare\'s value', async (env) 
   await signIn(env, page, 'lab-reader');
   const file = path.join(DATA, 'odedstein_skull_low.obj');
   await searchWithFile(page, file, k);
+  const variant = await page.inputValue('#opt-variant');
   const ids = await page.locator('#results-table tbody tr').evaluateAll((rows) => rows.map((r) => r.dataset.id));
   assert(ids.length === k, `k = ${k} rows`);
   await page.click('button.matrix-button');
@@ -222,16 +326,16 @@ test('similarity matrix: (k+1)² cells, each /v1/compare\'s value', async (env) 
       const form = new FormData();
       form.append('a', new Blob([mesh]), 'odedstein_skull_low.obj');
       form.append('b', ids[Math.max(i, j) - 1]);
-      return (await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form})).variants.swkdd.similarity;
+      return (await env.d.call('lab-reader', 'POST', '/v1/compare', {body: form})).variants[variant].similarity;
     }
-    return (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[i - 1], b: ids[j - 1]}})).variants.swkdd.similarity;
+    return (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[i - 1], b: ids[j - 1]}})).variants[variant].similarity;
   };
   for (const c of cells) {
     const want = await expect(c.i, c.j);
     near(Number(c.v), want, 1e-9, `cell ${c.i},${c.j}`);
     assert(c.text === want.toFixed(2), `cell ${c.i},${c.j} reads ${c.text}`);
   }
-  const self = (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[0], b: ids[0]}})).variants.swkdd.similarity;
+  const self = (await env.d.call('lab-reader', 'POST', '/v1/compare', {json: {a: ids[0], b: ids[0]}})).variants[variant].similarity;
   near(self, 1, 1e-12, 'the API agrees that the diagonal is 1');
   await page.hover('#heatmap td.cell[data-i="0"][data-j="1"]');
   assert((await page.textContent('#matrix-readout')).includes(Number(cells.find((c) => c.i === 0 && c.j === 1).v).toFixed(4)), 'value on hover');
@@ -378,12 +482,19 @@ test('a 503 busy is shown, then the request is retried and answered', async (env
   await page.waitForSelector('#mesh-file', {state: 'attached'});
   // fill the worker and its one queue place with two slow computations
   const big = fs.readFileSync(path.join(DATA, 'rat_skull.ply'));
-  const blockers = [0, 1].map(() => b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
-  for (let i = 0; i < 400; i++) {
-    const m = (await b.call('lab-admin', 'GET', '/metrics')).toString();
-    if (/swkdd_compute_queue_depth 1\b/.test(m) && /swkdd_compute_running 1\b/.test(m)) break;
-    await sleep(10);
-  }
+  // one at a time: the second sent while the first still waits in the queue would be a 503
+  const blockers = [];
+  const waitFor = async (res) => {
+    for (let i = 0; i < 400; i++) {
+      const m = (await b.call('lab-admin', 'GET', '/metrics')).toString();
+      if (res.every((r) => r.test(m))) return;
+      await sleep(10);
+    }
+  };
+  blockers.push(b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
+  await waitFor([/swkdd_compute_running 1\b/]);
+  blockers.push(b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
+  await waitFor([/swkdd_compute_queue_depth 1\b/, /swkdd_compute_running 1\b/]);
   const sawBusy = page.waitForSelector('#banner .busy', {timeout: T}).then(() => true, () => false);
   await page.setInputFiles('#mesh-file', path.join(DATA, 'openforge_skull_c.stl'));
   assert(await sawBusy, 'the busy state was shown');
