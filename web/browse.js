@@ -80,7 +80,7 @@ function selectionMatrix(out, ctx) {
   if (list.selected.size < 2)
     return put(out.querySelector('.actions') || out, h('div.error', {role: 'alert'}, 'Select at least two records.'));
   const items = [...list.selected].map(([id, label]) => ({kind: 'id', id, label}));
-  matrixView(document.getElementById('main'), ctx, items, 'swkdd', () => ctx.go('#/browse'));
+  matrixView(document.getElementById('main'), ctx, items, 'spectrum', () => ctx.go('#/browse'));
 }
 
 // ---- a record ----
