@@ -97,12 +97,15 @@ static void pause_for_space(job_runner *j)
     atomic_store(&j->halt, 1);
 }
 
-/* An entry's outcome is stored: the job is progressing (again). */
+/* An entry's outcome is stored: the job is progressing (again). Not while this run is
+ * halting for a full disk: an entry that was already in flight when another ran out of
+ * space does not end the pause, and end_run would only mark (and log) it again. */
 static void entry_recorded(job_runner *j)
 {
     char id[SKULL_ID_SIZE];
     current_id(j, id);
-    job_pauses_clear(j->pauses, id);
+    if (!atomic_load(&j->out_of_space))
+        job_pauses_clear(j->pauses, id);
 }
 
 /* Records an entry's outcome in its own transaction; 0 when it is stored. */

@@ -337,11 +337,14 @@ static void job_on_full_disk(void)
     CHECK(log_lines("\"retrying a paused job\"") > retries,
           "the paused job is retried on the still-full disk");
     harness_sleep_ms(500); /* the retry's run into the full disk */
-    CHECK(pause_lines() == 1, "the pause is logged once, not again at each retry (%d lines)",
-          pause_lines());
     j = get_json(path);
     int progressed = json_integer_value(json_object_get(j, "done")) != done_before;
     json_decref(j);
+    /* A retry that stores an entry (SQLite can find a freed page) ends that pause; the
+     * next full write is a new pause, logged once more. Without progress: one line. */
+    CHECK(pause_lines() == 1 || (progressed && pause_lines() == 2),
+          "the pause is logged once, not again at each retry (%d lines, progressed %d)",
+          pause_lines(), progressed);
     check_paused(path, "after a retry on the full disk", since2);
     CHECK(progressed || !strcmp(since, since2), "a retry keeps the time it paused (%s, then %s)", since, since2);
     unlink(filler);
