@@ -340,22 +340,16 @@ int http_early_checks(http_server *hs, http_request *r)
 
 void http_too_large(http_server *hs, http_request *r)
 {
+    /* the JSON routes' own limit (too_large = 2) or the upload limit: one answer shape */
+    int json = r->too_large == 2;
+    size_t max = json ? hs->opt.max_json_body : hs->opt.max_body, shift = json ? 10 : 20;
+    const char *what = json ? "JSON body" : "request body", *flag = json ? "json-max-kb" : "max-upload-mb";
     char msg[160];
-    if (r->too_large == 2) {
-        snprintf(msg, sizeof msg, "the JSON body exceeds the limit of %zu bytes (--json-max-kb %zu)",
-                 hs->opt.max_json_body, hs->opt.max_json_body >> 10);
-        http_fail(r, 413, "too_large", msg,
-                  json_pack("{s:s, s:I, s:I}", "limit", "json-max-kb", "value",
-                            (json_int_t)(hs->opt.max_json_body >> 10), "max_bytes",
-                            (json_int_t)hs->opt.max_json_body));
-        return;
-    }
-    snprintf(msg, sizeof msg, "the request body exceeds the limit of %zu bytes (--max-upload-mb %zu)",
-             hs->opt.max_body, hs->opt.max_body >> 20);
+    snprintf(msg, sizeof msg, "the %s exceeds the limit of %zu bytes (--%s %zu)", what, max, flag,
+             max >> shift);
     http_fail(r, 413, "too_large", msg,
-              json_pack("{s:s, s:I, s:I}", "limit", "max-upload-mb", "value",
-                        (json_int_t)(hs->opt.max_body >> 20), "max_bytes",
-                        (json_int_t)hs->opt.max_body));
+              json_pack("{s:s, s:I, s:I}", "limit", flag, "value", (json_int_t)(max >> shift),
+                        "max_bytes", (json_int_t)max));
 }
 
 int http_append_body(http_server *hs, http_request *r, const char *data, size_t n)
