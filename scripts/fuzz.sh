@@ -19,7 +19,7 @@ B=build-fuzz
 CC=${FUZZ_CC:-clang}
 CFLAGS="-std=c11 -g -O1 -fno-omit-frame-pointer -D_GNU_SOURCE -Icore -Icli -Iserver -I/usr/include/suitesparse"
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=undefined"
-LIBS="-lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread"
+LIBS="-lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread"
 APP_LIBS="-lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl"
 
 command -v "$CC" >/dev/null 2>&1 || { echo "fuzz: $CC not found (scripts/deps.sh installs clang)"; exit 1; }
