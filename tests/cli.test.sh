@@ -6,17 +6,7 @@
 BIN=${SWKDD_BIN:-build/swkdd}
 DATA=${SWKDD_DATA:-data/skulls}
 T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
-pass=0; fail=0
-ok()   { pass=$((pass + 1)); }
-bad()  { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
-expect_exit() { # CODE DESCRIPTION CMD...
-    want=$1; what=$2; shift 2
-    "$@" >"$T/out" 2>"$T/err"; got=$?
-    if [ "$got" -eq "$want" ]; then ok; else bad "$what: exit $got, want $want: $(head -c 300 "$T/err")"; fi
-}
-expect_grep() { # PATTERN FILE DESCRIPTION
-    if grep -q -- "$1" "$2"; then ok; else bad "$3: '$1' not in $(head -c 300 "$2")"; fi
-}
+. tests/contract.sh
 
 expect_exit 0 "top-level --help" "$BIN" --help
 expect_exit 2 "no command" "$BIN"

@@ -9,17 +9,7 @@ T=$(mktemp -d)
 pid=
 cleanup() { [ -n "$pid" ] && kill -9 "$pid" 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
-pass=0; fail=0
-ok()  { pass=$((pass + 1)); }
-bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
-expect_exit() { # CODE DESCRIPTION CMD...
-    want=$1; what=$2; shift 2
-    "$@" >"$T/out" 2>"$T/err"; got=$?
-    if [ "$got" -eq "$want" ]; then ok; else bad "$what: exit $got, want $want: $(head -c 400 "$T/err")"; fi
-}
-expect_grep() { # PATTERN FILE DESCRIPTION
-    if grep -q -- "$1" "$2"; then ok; else bad "$3: '$1' not in $(head -c 400 "$2")"; fi
-}
+. tests/contract.sh
 
 mkdir -p "$T/meshes/sub"
 cp "$DATA/openforge_skull_b.stl" "$DATA/openforge_skull_c.stl" "$T/meshes/"
