@@ -1,15 +1,24 @@
 # swkdd — top-level build. `make run` and `make test` are the two commands of the README.
 #
-# Layout: core/ -> libswkdd.a (the descriptor library), cli/ + server/ -> the one binary
-# `swkdd`, tests/test_*.c -> one test program each, fuzz/fuzz_*.c -> libFuzzer targets,
-# bench/*.c -> benchmark programs. B selects the build directory so that the sanitizer
-# build (build-san) lives beside the normal one.
+# Layout (README "Layout"): five rooms, each a static library, each compiled with the
+# include paths of only the rooms it may use, so that the arrows point one way:
+#
+#   cli/ -> server/ -> store/ -> common/ -> core/      (cli/ may also use store/, common/,
+#                                                       core/ directly; and so on down)
+#
+# core/ -> libswkdd.a (the descriptor library), common/ -> libswkdd_common.a, store/ ->
+# libswkdd_store.a, server/ -> libswkdd_server.a, cli/ -> libswkdd_cli.a + cli/main.c =
+# the one binary `swkdd`. tests/test_*.c -> one test program each, fuzz/fuzz_*.c ->
+# libFuzzer targets (scripts/fuzz.sh), bench/*.c -> benchmark programs; these three may
+# use every room (tests/support/ holds their shared header-only helpers).
+# tests/boundaries.test.sh checks the arrows and libswkdd.a's exports. B selects the
+# build directory so that the sanitizer build (build-san) lives beside the normal one.
 
 B        ?= build
 SAN      ?= 0
 CC       ?= cc
 OPT      ?= -O2
-CPPFLAGS += -Icore -Icli -Iserver -I/usr/include/suitesparse -D_GNU_SOURCE
+CPPFLAGS += -I/usr/include/suitesparse -D_GNU_SOURCE
 CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
 LDLIBS_CORE = -lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
 LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl
@@ -20,16 +29,28 @@ CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-re
 LDFLAGS += -fsanitize=address,undefined
 endif
 
+# The rooms, lowest first, and the include path of each: its own folder and those below.
+ROOMS        := core common store server cli
+INC_core     := -Icore
+INC_common   := -Icommon $(INC_core)
+INC_store    := -Istore $(INC_common)
+INC_server   := -Iserver $(INC_store)
+INC_cli      := -Icli $(INC_server)
+INC_ALL      := $(INC_cli) -Itests
+
 CORE_SRC   := $(wildcard core/*.c)
-APP_SRC    := $(filter-out cli/main.c,$(wildcard cli/*.c server/*.c))
 TEST_SRC   := $(wildcard tests/test_*.c)
 BENCH_SRC  := $(wildcard bench/*.c)
 FUZZ_SRC   := $(wildcard fuzz/fuzz_*.c)
 
-CORE_OBJ   := $(CORE_SRC:%.c=$(B)/%.o)
-APP_OBJ    := $(APP_SRC:%.c=$(B)/%.o)
+room_obj    = $(patsubst %.c,$(B)/%.o,$(filter-out cli/main.c,$(wildcard $(1)/*.c)))
+CORE_OBJ   := $(call room_obj,core)
 TEST_BIN   := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
+
+# Link order: a library before the ones it uses.
+APP_LIBS   := $(B)/libswkdd_cli.a $(B)/libswkdd_server.a $(B)/libswkdd_store.a $(B)/libswkdd_common.a
+ALL_LIBS   := $(APP_LIBS) $(B)/libswkdd.a
 
 .PHONY: all deps run test test-run test-sanitize bench bench-accuracy calibrate soak fuzz clean browser-deps
 
@@ -38,12 +59,13 @@ all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
 deps:
 	@scripts/deps.sh
 
+$(foreach r,$(ROOMS),$(eval $(B)/$(r)/%.o: ROOM_INC = $(INC_$(r))))
 $(B)/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+	$(CC) $(ROOM_INC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
-# server/migrations.c embeds schema/*.sql with .incbin: rebuild it when one changes.
-$(B)/server/migrations.o: $(wildcard schema/*.sql)
+# store/migrations.c embeds schema/*.sql with .incbin: rebuild it when one changes.
+$(B)/store/migrations.o: $(wildcard schema/*.sql)
 $(B)/server/routes_meta.o: docs/openapi.json
 $(B)/server/calibration.o: bench/calibration.tsv
 # server/routes_web.c embeds the intranet page (web/): rebuild it when a file changes.
@@ -53,25 +75,26 @@ $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(B)/libswkdd_app.a: $(APP_OBJ)
+.SECONDEXPANSION:
+$(B)/libswkdd_%.a: $$(call room_obj,$$*)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(B)/swkdd: $(B)/cli/main.o $(B)/libswkdd_app.a $(B)/libswkdd.a
+$(B)/swkdd: $(B)/cli/main.o $(ALL_LIBS)
 	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
 
 # Only $< is compiled: a test may #include another .c (test_fuzz_regress the fuzz targets).
-$(B)/tests/%: tests/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
+$(B)/tests/%: tests/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
+	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
 
 # The OOM tests make our own allocations fail one by one (tests/alloc_faults.h).
 OOM_WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
 $(B)/tests/test_registry_oom $(B)/tests/test_core_oom: LDFLAGS += $(OOM_WRAP)
 
-$(B)/bench/%: bench/%.c $(B)/libswkdd_app.a $(B)/libswkdd.a
+$(B)/bench/%: bench/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -lcurl -o $@
+	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -lcurl -o $@
 
 run: deps $(B)/swkdd
 	scripts/run.sh $(B)/swkdd

@@ -10,13 +10,14 @@
 
 #include "commands.h"
 #include "descriptor_json.h"
-#include "internal.h"
+#include "apperr.h"
+#include "ids_time.h"
 
 int cli_read_file(const char *path, char **data, size_t *size, swkdd_error *e)
 {
     FILE *f = strcmp(path, "-") ? fopen(path, "rb") : stdin;
     if (!f)
-        return swkdd_error_set(e, SWKDD_ERR_USAGE, "cannot open: %s", strerror(errno));
+        return app_error_set(e, SWKDD_ERR_USAGE, "cannot open: %s", strerror(errno));
     size_t cap = 1 << 16, len = 0;
     char *buf = malloc(cap + 1);
     while (buf) {
@@ -37,10 +38,10 @@ int cli_read_file(const char *path, char **data, size_t *size, swkdd_error *e)
     if (f != stdin)
         fclose(f);
     if (!buf)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory reading the file");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory reading the file");
     if (failed) {
         free(buf);
-        return swkdd_error_set(e, SWKDD_ERR_USAGE, "read error");
+        return app_error_set(e, SWKDD_ERR_USAGE, "read error");
     }
     buf[len] = '\0';
     *data = buf;
@@ -62,7 +63,7 @@ static swkdd_descriptor *descriptor_from_json_text(const char *data, size_t size
     json_error_t jerr;
     json_t *obj = json_loadb(data, size, JSON_REJECT_DUPLICATES, &jerr);
     if (!obj) {
-        swkdd_error_at(e, SWKDD_ERR_PARSE, jerr.line, jerr.position, "JSON: %s", jerr.text);
+        app_error_at(e, SWKDD_ERR_PARSE, jerr.line, jerr.position, "JSON: %s", jerr.text);
         return NULL;
     }
     swkdd_descriptor *d = descriptor_from_json(obj, e);
@@ -73,13 +74,13 @@ static swkdd_descriptor *descriptor_from_json_text(const char *data, size_t size
 swkdd_descriptor *cli_load_descriptor(const char *path, const swkdd_params *params,
                                       double *read_ms, const char **format, swkdd_error *e)
 {
-    double t0 = swkdd_now_ms();
+    double t0 = wall_ms();
     char *data = NULL;
     size_t size = 0;
     if (cli_read_file(path, &data, &size, e) < 0)
         return NULL;
     if (read_ms)
-        *read_ms = swkdd_now_ms() - t0;
+        *read_ms = wall_ms() - t0;
     swkdd_descriptor *d;
     if (cli_looks_like_json(data, size)) {
         d = descriptor_from_json_text(data, size, e);

@@ -8,7 +8,8 @@
 #     kilobytes of the sample skulls. Crashing inputs go to tests/corpus/regress/
 #     (test_readers replays them).
 #   - the daemon's targets (fuzz_descriptor_json, fuzz_http_request, fuzz_manifest,
-#     fuzz_metadata, fuzz_multipart): against the core, cli and server sources; seeds in
+#     fuzz_metadata, fuzz_multipart): against the core, common, store, server and cli
+#     sources; seeds in
 #     fuzz/seeds/<name>/ and tests/corpus/regress-http/<target>/. Crashing inputs go to
 #     tests/corpus/regress-http/<target>/ (test_fuzz_regress replays them).
 # Crashing inputs are left in build-fuzz/artifacts/.
@@ -17,7 +18,7 @@ SECONDS_EACH=${1:-30}
 [ -n "$SECONDS_EACH" ] || SECONDS_EACH=30
 B=build-fuzz
 CC=${FUZZ_CC:-clang}
-CFLAGS="-std=c11 -g -O1 -fno-omit-frame-pointer -D_GNU_SOURCE -Icore -Icli -Iserver -I/usr/include/suitesparse"
+CFLAGS="-std=c11 -g -O1 -fno-omit-frame-pointer -D_GNU_SOURCE -Icore -Icommon -Istore -Iserver -Icli -Itests -I/usr/include/suitesparse"
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=undefined"
 LIBS="-lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread"
 APP_LIBS="-lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl"
@@ -38,13 +39,14 @@ done
 rm -f "$B/libswkdd_fuzz.a"
 ar rcs "$B/libswkdd_fuzz.a" $objs
 
-# The daemon's sources (cli/ and server/ but the CLI's main), for the daemon's targets.
+# The rooms above core (common/, store/, server/, cli/ but the CLI's main), for the
+# daemon's targets.
 objs=""
-for src in cli/*.c server/*.c; do
+for src in common/*.c store/*.c server/*.c cli/*.c; do
     [ "$src" = cli/main.c ] && continue
     obj="$B/app/$(echo "$src" | tr / _ | sed 's/\.c$/.o/')"
     if [ ! -e "$obj" ] || [ "$src" -nt "$obj" ] ||
-       [ -n "$(find core cli server -name '*.h' -newer "$obj")" ]; then
+       [ -n "$(find core common store server cli -name '*.h' -newer "$obj")" ]; then
         $CC $CFLAGS $SAN -fsanitize=fuzzer-no-link -c "$src" -o "$obj"
     fi
     objs="$objs $obj"

@@ -18,7 +18,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "internal.h"
+#include "apperr.h"
 
 #define QUEUE_MAX 4096
 #define GATHER_MS 2
@@ -192,7 +192,7 @@ audit_queue *audit_queue_start(store *st, logger *log, swkdd_error *e)
 {
     audit_queue *q = calloc(1, sizeof *q);
     if (!q) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     q->st = st;
@@ -206,7 +206,7 @@ audit_queue *audit_queue_start(store *st, logger *log, swkdd_error *e)
         pthread_cond_destroy(&q->wake);
         pthread_cond_destroy(&q->space);
         free(q);
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "cannot start the audit writer thread");
+        app_error_set(e, SWKDD_ERR_NOMEM, "cannot start the audit writer thread");
         return NULL;
     }
     return q;

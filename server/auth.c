@@ -16,7 +16,6 @@
 #include <strings.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 static int unauthorized(http_request *r, const char *code, const char *message, int invalid)
 {
@@ -146,16 +145,16 @@ int auth_startup_check(server *s, swkdd_error *e)
         return -1;
     int loopback = auth_host_is_loopback(s->cfg.host);
     if (!loopback && s->cfg.allow_anonymous)
-        return swkdd_error_set(e, SWKDD_ERR_USAGE,
-                               "refusing --allow-anonymous on %s, which is not a loopback address: "
-                               "anyone on the network could read and change the records. Create "
-                               "keys with `swkdd keys create --name NAME --role ROLE --db %s` and "
-                               "drop --allow-anonymous", s->cfg.host, s->cfg.db);
+        return app_error_set(e, SWKDD_ERR_USAGE,
+                             "refusing --allow-anonymous on %s, which is not a loopback address: "
+                             "anyone on the network could read and change the records. Create "
+                             "keys with `swkdd keys create --name NAME --role ROLE --db %s` and "
+                             "drop --allow-anonymous", s->cfg.host, s->cfg.db);
     if (!loopback && keys == 0)
-        return swkdd_error_set(e, SWKDD_ERR_USAGE,
-                               "refusing to listen on %s without API keys: %s holds no valid key, "
-                               "so nobody could use the daemon. Create one with `swkdd keys create "
-                               "--name NAME --role admin --db %s`", s->cfg.host, s->cfg.db, s->cfg.db);
+        return app_error_set(e, SWKDD_ERR_USAGE,
+                             "refusing to listen on %s without API keys: %s holds no valid key, "
+                             "so nobody could use the daemon. Create one with `swkdd keys create "
+                             "--name NAME --role admin --db %s`", s->cfg.host, s->cfg.db, s->cfg.db);
     if (keys == 0 && !s->cfg.allow_anonymous)
         log_event(s->log, LOG_WARN, "no API keys: every /v1 request will get 401 until one is "
                   "created with `swkdd keys create` (or start with --allow-anonymous on loopback)",

@@ -14,7 +14,6 @@
  * proxy forwarded (http_proxy.c).
  */
 #include "http_internal.h"
-#include "record.h"
 
 #include <arpa/inet.h>
 #include <malloc.h>
@@ -31,8 +30,7 @@
 #include <unistd.h>
 
 #include "apperr.h"
-#include "internal.h"
-#include "record.h"
+#include "ids_time.h"
 
 void http_answering(http_server *hs, http_request *r)
 {
@@ -557,7 +555,7 @@ static int resolve(const char *host, int port, struct sockaddr_storage *ss, int 
     snprintf(service, sizeof service, "%d", port);
     int rc = getaddrinfo(host, service, &hints, &res);
     if (rc || !res)
-        return swkdd_error_set(e, SWKDD_ERR_USAGE, "listen address %s: %s", host, gai_strerror(rc));
+        return app_error_set(e, SWKDD_ERR_USAGE, "listen address %s: %s", host, gai_strerror(rc));
     memcpy(ss, res->ai_addr, res->ai_addrlen);
     *v6 = res->ai_family == AF_INET6;
     freeaddrinfo(res);
@@ -568,7 +566,7 @@ http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
 {
     http_server *hs = calloc(1, sizeof *hs);
     if (!hs) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     hs->opt = *opt;
@@ -653,7 +651,7 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
     int use_tls = opt->tls_cert_pem && opt->tls_key_pem;
     if (use_tls && MHD_is_feature_supported(MHD_FEATURE_TLS) != MHD_YES) {
         free(hs);
-        swkdd_error_set(e, SWKDD_ERR_USAGE, "this libmicrohttpd was built without TLS support");
+        app_error_set(e, SWKDD_ERR_USAGE, "this libmicrohttpd was built without TLS support");
         return NULL;
     }
     if (use_tls)
@@ -672,13 +670,13 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
     mallopt(M_MMAP_THRESHOLD, (int)HTTP_TRIM_AFTER);
     int lfd = http_listen_socket(&ss, v6);
     if (lfd < 0) {
-        swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d: %s", opt->host, opt->port,
-                        strerror(errno));
+        app_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d: %s", opt->host, opt->port,
+                      strerror(errno));
         free(hs);
         return NULL;
     }
     if (!(hs->guard = http_guard_start(hs))) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         close(lfd);
         free(hs);
         return NULL;
@@ -700,13 +698,13 @@ http_server *http_start(const http_options *opt, swkdd_error *e)
         close(lfd);
         http_guard_free(hs->guard);
         if (use_tls)
-            swkdd_error_set(e, SWKDD_ERR_USAGE, "cannot start HTTPS on %s:%d: is the address in "
-                            "use, are the certificate and key not a matching PEM pair, or is "
-                            "--tls-priorities not a GnuTLS priority string? (see the "
-                            "libmicrohttpd lines of the log)", opt->host, opt->port);
+            app_error_set(e, SWKDD_ERR_USAGE, "cannot start HTTPS on %s:%d: is the address in "
+                          "use, are the certificate and key not a matching PEM pair, or is "
+                          "--tls-priorities not a GnuTLS priority string? (see the "
+                          "libmicrohttpd lines of the log)", opt->host, opt->port);
         else
-            swkdd_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
-                            "address of this machine?)", opt->host, opt->port);
+            app_error_set(e, APP_ERR_UNAVAILABLE, "cannot listen on %s:%d (in use, or not an "
+                          "address of this machine?)", opt->host, opt->port);
         free(hs);
         return NULL;
     }

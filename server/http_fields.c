@@ -10,7 +10,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "record.h"
+#include "text_check.h"
 
 int http_request_add_query(http_request *r, const char *key, size_t key_size,
                            const char *value, size_t value_size)

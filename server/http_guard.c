@@ -37,7 +37,7 @@
 #include <sys/socket.h>
 #include <time.h>
 
-#include "record.h"
+#include "ids_time.h"
 
 #define SWEEP_MS 200
 #define ADDR_BUCKETS 1024

@@ -11,7 +11,7 @@
 #include <sys/socket.h>
 
 #include "http.h"
-#include "record.h"
+#include "ids_time.h"
 
 #define QUERY_MAX 64
 #define HEADERS_OUT_MAX 8
@@ -57,7 +57,7 @@ struct http_request {
     int route; /* index into opt.routes, opt.nroutes when unmatched */
     char method[16];
     char *path;
-    char param[SKULL_ID_SIZE * 2];
+    char param[OPAQUE_ID_SIZE * 2];
     int has_param;
     const char *qk[QUERY_MAX], *qv[QUERY_MAX];
     int nquery, query_overflow, query_nul;

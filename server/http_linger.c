@@ -16,7 +16,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-#include "record.h"
+#include "ids_time.h"
 
 typedef struct {
     int fd;

@@ -17,7 +17,6 @@
 #include <string.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 http_server *http_offline_start(const http_options *opt, swkdd_error *e)
 {

@@ -12,7 +12,6 @@
 #include <strings.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 /* ---- request accessors ---- */
 const char *http_method(const http_request *r) { return r->method; }

@@ -15,7 +15,6 @@
 #include <strings.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 #define NAME_MAX_BYTES 1024
 
@@ -29,28 +28,28 @@ int archive_name_safe(const char *name, swkdd_error *e)
 {
     size_t n = strlen(name);
     if (!n || n > NAME_MAX_BYTES)
-        return swkdd_error_set(e, SWKDD_ERR_PARSE, "archive entry with an empty or overlong name");
+        return app_error_set(e, SWKDD_ERR_PARSE, "archive entry with an empty or overlong name");
     if (name[0] == '/' || (n >= 2 && name[1] == ':'))
-        return swkdd_error_set(e, SWKDD_ERR_PARSE, "archive entry \"%.100s\": absolute path", name);
+        return app_error_set(e, SWKDD_ERR_PARSE, "archive entry \"%.100s\": absolute path", name);
     const unsigned char *p = (const unsigned char *)name;
     for (size_t i = 0; i < n;) {
         unsigned c = p[i];
         if (c < 0x20 || c == 0x7f || c == '\\')
-            return swkdd_error_set(e, SWKDD_ERR_PARSE,
-                                   "archive entry \"%.100s\": control character or backslash", name);
+            return app_error_set(e, SWKDD_ERR_PARSE,
+                                 "archive entry \"%.100s\": control character or backslash", name);
         int len = c < 0x80 ? 1 : (c >> 5) == 6 ? 2 : (c >> 4) == 14 ? 3 : (c >> 3) == 30 ? 4 : 0;
         for (int k = 1; len && k < len; k++)
             if (i + (size_t)k >= n || (p[i + k] & 0xC0) != 0x80)
                 len = 0;
         if (!len)
-            return swkdd_error_set(e, SWKDD_ERR_PARSE, "archive entry name is not valid UTF-8");
+            return app_error_set(e, SWKDD_ERR_PARSE, "archive entry name is not valid UTF-8");
         i += (size_t)len;
     }
     for (const char *s = name; *s;) { /* no "." or ".." component */
         size_t len = strcspn(s, "/");
         if ((len == 1 && s[0] == '.') || (len == 2 && s[0] == '.' && s[1] == '.'))
-            return swkdd_error_set(e, SWKDD_ERR_PARSE,
-                                   "archive entry \"%.100s\": a \".\" or \"..\" path component", name);
+            return app_error_set(e, SWKDD_ERR_PARSE,
+                                 "archive entry \"%.100s\": a \".\" or \"..\" path component", name);
         s += len;
         while (*s == '/')
             s++;
@@ -95,14 +94,14 @@ int archive_item_read(archive_item *item, char **bytes, size_t *size, swkdd_erro
                      ? (size_t)item->size + 1 : 65536, len = 0;
     char *buf = malloc(cap);
     if (!buf)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     for (;;) {
         if (len + 65536 + 1 > cap) {
             size_t ncap = cap * 2 < len + 65536 + 1 ? len + 65536 + 1 : cap * 2;
             char *p = realloc(buf, ncap);
             if (!p) {
                 free(buf);
-                return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+                return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
             }
             buf = p;
             cap = ncap;
@@ -110,8 +109,8 @@ int archive_item_read(archive_item *item, char **bytes, size_t *size, swkdd_erro
         la_ssize_t n = archive_read_data(w->a, buf + len, 65536);
         if (n < 0) {
             free(buf);
-            return swkdd_error_set(e, SWKDD_ERR_PARSE, "archive entry %.100s: %s", item->name,
-                                   archive_error_string(w->a));
+            return app_error_set(e, SWKDD_ERR_PARSE, "archive entry %.100s: %s", item->name,
+                                 archive_error_string(w->a));
         }
         if (n == 0)
             break;
@@ -122,12 +121,12 @@ int archive_item_read(archive_item *item, char **bytes, size_t *size, swkdd_erro
         if (len > w->limits->max_entry || w->total > w->limits->max_total) {
             free(buf);
             if (w->total > w->limits->max_total)
-                return swkdd_error_set(e, APP_ERR_TOO_LARGE,
-                                       "the archive expands beyond the uncompressed limit of %zu "
-                                       "bytes at %.100s (--archive-max-mb %zu)",
-                                       w->limits->max_total, item->name, w->limits->max_total >> 20);
-            return swkdd_error_set(e, SWKDD_ERR_LIMIT, "%.100s is larger than the upload limit "
-                                   "(--max-upload-mb %zu)", item->name, w->limits->max_entry >> 20);
+                return app_error_set(e, APP_ERR_TOO_LARGE,
+                                     "the archive expands beyond the uncompressed limit of %zu "
+                                     "bytes at %.100s (--archive-max-mb %zu)",
+                                     w->limits->max_total, item->name, w->limits->max_total >> 20);
+            return app_error_set(e, SWKDD_ERR_LIMIT, "%.100s is larger than the upload limit "
+                                 "(--max-upload-mb %zu)", item->name, w->limits->max_entry >> 20);
         }
     }
     buf[len] = 0;
@@ -156,7 +155,7 @@ static int walk_entries(walk_state *w, archive_fn fn, void *ctx, char format[32]
         if (!raw)
             raw = archive_entry_pathname(entry);
         if (!raw)
-            return swkdd_error_set(e, SWKDD_ERR_PARSE, "archive entry without a name");
+            return app_error_set(e, SWKDD_ERR_PARSE, "archive entry without a name");
         while (raw[0] == '.' && raw[1] == '/') /* "tar c ." writes ./a/b */
             raw += 2;
         if (!*raw && archive_entry_filetype(entry) == AE_IFDIR)
@@ -169,28 +168,28 @@ static int walk_entries(walk_state *w, archive_fn fn, void *ctx, char format[32]
         /* a link is refused whatever its name: "d -> /elsewhere" then "d/x.obj" would
          * name a file through it */
         if (archive_entry_filetype(entry) == AE_IFLNK || archive_entry_hardlink(entry))
-            return swkdd_error_set(e, SWKDD_ERR_PARSE, "archive entry \"%.100s\" is a link", raw);
+            return app_error_set(e, SWKDD_ERR_PARSE, "archive entry \"%.100s\" is a link", raw);
         if (archive_entry_filetype(entry) != AE_IFREG) {
             if (it.kind != ITEM_IGNORED)
-                return swkdd_error_set(e, SWKDD_ERR_PARSE,
-                                       "archive entry \"%.100s\" is a link or special file", raw);
+                return app_error_set(e, SWKDD_ERR_PARSE,
+                                     "archive entry \"%.100s\" is a link or special file", raw);
             continue;
         }
         if (archive_entry_size_is_set(entry))
             it.size = archive_entry_size(entry);
         if (it.kind == ITEM_MESH && (size_t)(it.seq = seq++) >= w->limits->max_entries)
-            return swkdd_error_set(e, APP_ERR_TOO_LARGE, "the archive has more than %zu meshes "
-                                   "(--archive-max-entries %zu)", w->limits->max_entries,
-                                   w->limits->max_entries);
+            return app_error_set(e, APP_ERR_TOO_LARGE, "the archive has more than %zu meshes "
+                                 "(--archive-max-entries %zu)", w->limits->max_entries,
+                                 w->limits->max_entries);
         int r = fn(ctx, &it, e);
         if (r)
             return r < 0 ? -1 : 0;
     }
     if (rc != ARCHIVE_EOF)
-        return swkdd_error_set(e, first ? SWKDD_ERR_FORMAT : SWKDD_ERR_PARSE,
-                               first ? "the upload is not a tar, tar.gz or zip archive (%s)"
-                                     : "the archive is corrupt: %s",
-                               archive_error_string(w->a) ? archive_error_string(w->a) : "?");
+        return app_error_set(e, first ? SWKDD_ERR_FORMAT : SWKDD_ERR_PARSE,
+                             first ? "the upload is not a tar, tar.gz or zip archive (%s)"
+                                   : "the archive is corrupt: %s",
+                             archive_error_string(w->a) ? archive_error_string(w->a) : "?");
     if (first && format)
         snprintf(format, 32, "empty");
     return 0;
@@ -201,7 +200,7 @@ int archive_walk(const void *data, size_t size, const archive_limits *limits, ar
 {
     walk_state w = {archive_read_new(), limits, 0};
     if (!w.a)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     if (format)
         snprintf(format, 32, "unknown");
     archive_read_support_filter_gzip(w.a);
@@ -209,7 +208,7 @@ int archive_walk(const void *data, size_t size, const archive_limits *limits, ar
     archive_read_support_format_zip(w.a);
     int rc;
     if (archive_read_open_memory(w.a, data, size) != ARCHIVE_OK)
-        rc = swkdd_error_set(e, SWKDD_ERR_FORMAT, "the upload is not a tar, tar.gz or zip archive");
+        rc = app_error_set(e, SWKDD_ERR_FORMAT, "the upload is not a tar, tar.gz or zip archive");
     else
         rc = walk_entries(&w, fn, ctx, format, e);
     archive_read_free(w.a);

@@ -27,7 +27,6 @@
 #include "apperr.h"
 #include "audit.h"
 #include "descriptor_json.h"
-#include "internal.h"
 #include "jobarchive.h"
 #include "routes.h"
 #include "sha256.h"
@@ -234,7 +233,7 @@ static int submit_entry(void *ctx, archive_item *it, swkdd_error *e)
         return 0;
     entry_task *t = calloc(1, sizeof *t);
     if (!t)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     *t = (entry_task){w->j, w->pk, it->seq, strdup(it->name), NULL, 0, {0}};
     swkdd_error re = {0};
     meta_init(&t->meta);
@@ -406,7 +405,7 @@ static int run_job(job_runner *j, int64_t pk)
     archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
     walk_ctx w = {j, pk, rows, nrows};
     int rc = archive ? archive_walk(archive, size, &lim, submit_entry, &w, NULL, &e)
-                     : swkdd_error_set(&e, APP_ERR_STORAGE, "the job's archive is missing");
+                     : app_error_set(&e, APP_ERR_STORAGE, "the job's archive is missing");
     wait_inflight(j);
     pthread_mutex_lock(&j->lock);
     int stopping = j->stopping;
@@ -468,20 +467,20 @@ job_runner *jobs_start(server *s, swkdd_error *e)
 {
     job_runner *j = calloc(1, sizeof *j);
     if (!j) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     j->srv = s;
     if (!(j->pauses = job_pauses_new())) {
         free(j);
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     pthread_mutex_init(&j->lock, NULL);
     pthread_cond_init(&j->wake, NULL);
     pthread_cond_init(&j->done, NULL);
     if (pthread_create(&j->thread, NULL, runner, j)) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "cannot start the job runner");
+        app_error_set(e, SWKDD_ERR_NOMEM, "cannot start the job runner");
         jobs_stop(j);
         return NULL;
     }

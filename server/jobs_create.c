@@ -16,7 +16,6 @@
 #include <string.h>
 
 #include "apperr.h"
-#include "internal.h"
 #include "jobarchive.h"
 #include "json_build.h"
 #include "manifest.h"
@@ -52,7 +51,7 @@ static int scan_entry(void *ctx, archive_item *it, swkdd_error *e)
         return 0;
     if (it->kind != ITEM_MESH) {
         if (c->manifest_text)
-            return swkdd_error_set(e, SWKDD_ERR_PARSE, "the archive has two manifests");
+            return app_error_set(e, SWKDD_ERR_PARSE, "the archive has two manifests");
         if (archive_item_read(it, &c->manifest_text, &c->manifest_size, e) < 0)
             return -1;
         c->manifest_kind = it->kind;
@@ -67,13 +66,13 @@ static int scan_entry(void *ctx, archive_item *it, swkdd_error *e)
         if (nm)
             c->names = nm;
         if (!en || !nm)
-            return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+            return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         c->cap = cap;
     }
     job_entry_new *en = &c->entries[c->n];
     memset(en, 0, sizeof *en);
     if (!(c->names[c->n] = strdup(it->name)))
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     en->seq = it->seq;
     en->name = c->names[c->n];
     en->status = "pending";
@@ -103,10 +102,10 @@ static int entry_metadata(scan_ctx *c, manifest *m, const skull_meta *defaults, 
         manifest_row *row = m ? manifest_find(m, c->entries[i].name) : NULL;
         if (row && row->used) { /* one row, two entries: which skull is it? */
             meta_free(&meta);
-            return swkdd_error_set(e, SWKDD_ERR_PARSE, "the manifest row \"%.100s\" matches both "
-                                   "\"%.100s\" and \"%.100s\" by base name; name each by its "
-                                   "path in the archive", row->file,
-                                   c->entries[row->used - 1].name, c->entries[i].name);
+            return app_error_set(e, SWKDD_ERR_PARSE, "the manifest row \"%.100s\" matches both "
+                                 "\"%.100s\" and \"%.100s\" by base name; name each by its "
+                                 "path in the archive", row->file,
+                                 c->entries[row->used - 1].name, c->entries[i].name);
         }
         if (row) {
             row->used = i + 1;
@@ -129,13 +128,13 @@ static int entry_metadata(scan_ctx *c, manifest *m, const skull_meta *defaults, 
         meta_to_json(&meta, c->entries[i].metadata, 0, &bad);
         meta_free(&meta);
         if (!(c->entries[i].metadata = jb_done(c->entries[i].metadata, bad)))
-            return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the entries' metadata)");
+            return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the entries' metadata)");
     }
     for (int i = 0; m && i < m->count; i++)
         if (!m->rows[i].used)
-            return swkdd_error_set(e, SWKDD_ERR_PARSE,
-                                   "the manifest names \"%.100s\", which is not a mesh in the archive",
-                                   m->rows[i].file);
+            return app_error_set(e, SWKDD_ERR_PARSE,
+                                 "the manifest names \"%.100s\", which is not a mesh in the archive",
+                                 m->rows[i].file);
     return 0;
 }
 
@@ -176,7 +175,7 @@ int jobs_create(job_runner *j, const void *archive, size_t size, const char *nam
         have_manifest = rc == 0;
     }
     if (rc == 0 && c.n == 0)
-        rc = swkdd_error_set(e, SWKDD_ERR_PARSE, "the archive holds no meshes (.obj, .ply, .stl, .off)");
+        rc = app_error_set(e, SWKDD_ERR_PARSE, "the archive holds no meshes (.obj, .ply, .stl, .off)");
     if (rc == 0)
         rc = entry_metadata(&c, have_manifest ? &m : NULL, defaults, e);
     if (rc == 0) {
@@ -257,7 +256,7 @@ json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
     int found = registry_read(jobs_server(j)->reg, read_status, &s, e);
     if (found <= 0) {
         if (!found)
-            swkdd_error_set(e, APP_ERR_NOT_FOUND, "no job with this id");
+            app_error_set(e, APP_ERR_NOT_FOUND, "no job with this id");
         return NULL;
     }
     double rate = 0;
@@ -286,7 +285,7 @@ json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
     jb_set(o, "warnings", s.warnings, &bad);
     job_row_free(&s.job);
     if (!(o = jb_done(o, bad)))
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job report)");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job report)");
     return o;
 }
 
@@ -317,7 +316,7 @@ json_t *jobs_list(job_runner *j, int limit, swkdd_error *e)
         pause_fields(j, row, id ? id : "", stored, &bad);
     }
     if (!(l.list = jb_done(l.list, bad)))
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job list)");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job list)");
     return l.list;
 }
 
@@ -330,7 +329,7 @@ int jobs_cancel(job_runner *j, const char *id, registry_hook hook, void *hook_ct
     int rc = store_begin(w, e);
     int found = rc == 0 ? store_job_get(w, id, 0, &job, e) : -1;
     if (found == 0)
-        rc = swkdd_error_set(e, APP_ERR_NOT_FOUND, "no job with this id");
+        rc = app_error_set(e, APP_ERR_NOT_FOUND, "no job with this id");
     else if (found < 0)
         rc = -1;
     if (found == 1) {

@@ -12,7 +12,6 @@
 #include <string.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 void json_limits_init(json_limits *l)
 {
@@ -104,14 +103,14 @@ json_t *json_load_limited(const char *text, size_t size, const json_limits *l, c
     size_t at = 0;
     switch (json_limits_scan(text, size, l, &at)) {
     case JSON_TOO_DEEP:
-        swkdd_error_at(e, APP_ERR_BAD_REQUEST, 0, (long long)at,
-                       "%s nests arrays/objects deeper than %d levels (--json-max-depth %d)", what,
-                       l->max_depth, l->max_depth);
+        app_error_at(e, APP_ERR_BAD_REQUEST, 0, (long long)at,
+                     "%s nests arrays/objects deeper than %d levels (--json-max-depth %d)", what,
+                     l->max_depth, l->max_depth);
         return NULL;
     case JSON_STRING_TOO_LONG:
-        swkdd_error_at(e, APP_ERR_BAD_REQUEST, 0, (long long)at,
-                       "%s has a string longer than %zu bytes (--json-max-string-kb %zu)", what,
-                       l->max_string, l->max_string >> 10);
+        app_error_at(e, APP_ERR_BAD_REQUEST, 0, (long long)at,
+                     "%s has a string longer than %zu bytes (--json-max-string-kb %zu)", what,
+                     l->max_string, l->max_string >> 10);
         return NULL;
     case JSON_WITHIN:
         break;
@@ -119,6 +118,6 @@ json_t *json_load_limited(const char *text, size_t size, const json_limits *l, c
     json_error_t je;
     json_t *j = json_loadb(text, size, JSON_REJECT_DUPLICATES, &je);
     if (!j)
-        swkdd_error_at(e, code, je.line, je.position, "%s is malformed: %s", what, je.text);
+        app_error_at(e, code, je.line, je.position, "%s is malformed: %s", what, je.text);
     return j;
 }

@@ -11,7 +11,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "record.h"
+#include "ids_time.h"
 
 struct logger {
     log_level min;

@@ -11,7 +11,6 @@
 #include <string.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 #define MANIFEST_MAX_ROWS 100000
 #define CSV_MAX_COLUMNS 16
@@ -30,17 +29,17 @@ void manifest_free(manifest *m)
 static manifest_row *add_row(manifest *m, const char *file, swkdd_error *e)
 {
     if (m->count >= MANIFEST_MAX_ROWS) {
-        swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest: more than %d rows", MANIFEST_MAX_ROWS);
+        app_error_set(e, SWKDD_ERR_PARSE, "manifest: more than %d rows", MANIFEST_MAX_ROWS);
         return NULL;
     }
     for (int i = 0; i < m->count; i++)
         if (!strcmp(m->rows[i].file, file)) {
-            swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest: \"%.100s\" appears twice", file);
+            app_error_set(e, SWKDD_ERR_PARSE, "manifest: \"%.100s\" appears twice", file);
             return NULL;
         }
     manifest_row *rows = realloc(m->rows, (size_t)(m->count + 1) * sizeof *rows);
     if (!rows) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     m->rows = rows;
@@ -48,7 +47,7 @@ static manifest_row *add_row(manifest *m, const char *file, swkdd_error *e)
     memset(r, 0, sizeof *r);
     meta_init(&r->meta);
     if (!(r->file = strdup(file))) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     m->count++;
@@ -67,7 +66,7 @@ static int csv_field(csv *c, char **out, int *last, swkdd_error *e)
     size_t cap = 64, n = 0;
     char *buf = malloc(cap);
     if (!buf)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     int quoted = c->p < c->end && *c->p == '"';
     if (quoted)
         c->p++;
@@ -75,8 +74,8 @@ static int csv_field(csv *c, char **out, int *last, swkdd_error *e)
         if (c->p >= c->end) {
             if (quoted) {
                 free(buf);
-                return swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: unclosed quote",
-                                       c->line);
+                return app_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: unclosed quote",
+                                     c->line);
             }
             *last = 1;
             break;
@@ -106,7 +105,7 @@ static int csv_field(csv *c, char **out, int *last, swkdd_error *e)
                 c->line++;
             if (ch == 0) {
                 free(buf);
-                return swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: NUL byte", c->line);
+                return app_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: NUL byte", c->line);
             }
             c->p++;
         }
@@ -114,7 +113,7 @@ static int csv_field(csv *c, char **out, int *last, swkdd_error *e)
             char *b = realloc(buf, cap *= 2);
             if (!b) {
                 free(buf);
-                return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+                return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
             }
             buf = b;
         }
@@ -134,8 +133,8 @@ static int csv_record(csv *c, char **fields, int *n, swkdd_error *e)
         if (*n == CSV_MAX_COLUMNS) {
             for (int i = 0; i < *n; i++)
                 free(fields[i]);
-            return swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: more than %d columns",
-                                   c->line, CSV_MAX_COLUMNS);
+            return app_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: more than %d columns",
+                                 c->line, CSV_MAX_COLUMNS);
         }
         if (csv_field(c, &fields[*n], &last, e) < 0) {
             for (int i = 0; i < *n; i++)
@@ -176,7 +175,7 @@ int manifest_parse_csv(const char *text, size_t size, manifest *m, swkdd_error *
             continue;
         }
         if (meta_set_text(&probe, head[i], "", e) != 1) {
-            swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.csv: unknown column \"%.60s\"", head[i]);
+            app_error_set(e, SWKDD_ERR_PARSE, "manifest.csv: unknown column \"%.60s\"", head[i]);
             meta_free(&probe);
             free_fields(head, nh);
             return -1;
@@ -185,7 +184,7 @@ int manifest_parse_csv(const char *text, size_t size, manifest *m, swkdd_error *
     meta_free(&probe);
     if (file_col < 0) {
         free_fields(head, nh);
-        return swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.csv: no \"file\" column in the header");
+        return app_error_set(e, SWKDD_ERR_PARSE, "manifest.csv: no \"file\" column in the header");
     }
     int rc = 0;
     while (rc == 0 && c.p < c.end) {
@@ -194,15 +193,15 @@ int manifest_parse_csv(const char *text, size_t size, manifest *m, swkdd_error *
         if ((rc = csv_record(&c, f, &n, e)) < 0 || n == 0)
             continue;
         if (n != nh) {
-            rc = swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: %d fields, the header has %d",
-                                 line, n, nh);
+            rc = app_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: %d fields, the header has %d",
+                               line, n, nh);
         } else {
             manifest_row *r = add_row(m, f[file_col], e);
             for (int i = 0; r && i < n && rc == 0; i++)
                 if (i != file_col && f[i][0] && meta_set_text(&r->meta, head[i], f[i], e) < 0) {
                     char text2[SWKDD_ERROR_TEXT_LENGTH];
                     snprintf(text2, sizeof text2, "%s", e ? e->text : "");
-                    rc = swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: %.180s", line, text2);
+                    rc = app_error_set(e, SWKDD_ERR_PARSE, "manifest.csv line %ld: %.180s", line, text2);
                 }
             if (!r)
                 rc = -1;
@@ -220,7 +219,7 @@ static int json_row(manifest *m, const char *file, const json_t *obj, int with_f
 {
     json_t *copy = json_deep_copy(obj);
     if (!copy)
-        return swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.json: an entry is not an object");
+        return app_error_set(e, SWKDD_ERR_PARSE, "manifest.json: an entry is not an object");
     if (with_file)
         json_object_del(copy, "file");
     manifest_row *r = add_row(m, file, e);
@@ -228,7 +227,7 @@ static int json_row(manifest *m, const char *file, const json_t *obj, int with_f
     if (rc < 0 && r) {
         char text[SWKDD_ERROR_TEXT_LENGTH];
         snprintf(text, sizeof text, "%s", e ? e->text : "");
-        swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.json, %.60s: %.160s", file, text);
+        app_error_set(e, SWKDD_ERR_PARSE, "manifest.json, %.60s: %.160s", file, text);
     }
     json_decref(copy);
     return rc;
@@ -248,7 +247,7 @@ int manifest_parse_json(const char *text, size_t size, const json_limits *limits
         json_array_foreach(j, i, v) {
             const char *file = json_string_value(json_object_get(v, "file"));
             if (!json_is_object(v) || !file) {
-                rc = swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.json[%zu]: an object with \"file\"", i);
+                rc = app_error_set(e, SWKDD_ERR_PARSE, "manifest.json[%zu]: an object with \"file\"", i);
                 break;
             }
             if ((rc = json_row(m, file, v, 1, e)) < 0)
@@ -261,7 +260,7 @@ int manifest_parse_json(const char *text, size_t size, const json_limits *limits
             if ((rc = json_row(m, file, v, 0, e)) < 0)
                 break;
     } else {
-        rc = swkdd_error_set(e, SWKDD_ERR_PARSE, "manifest.json: an array or an object");
+        rc = app_error_set(e, SWKDD_ERR_PARSE, "manifest.json: an array or an object");
     }
     json_decref(j);
     if (rc < 0)

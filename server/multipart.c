@@ -13,14 +13,13 @@
 #include <strings.h>
 
 #include "apperr.h"
-#include "internal.h"
-#include "record.h"
+#include "text_check.h"
 
 #define HEADER_LINE_MAX 1024
 
 static int bad(swkdd_error *e, const char *what)
 {
-    return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "multipart body: %s", what);
+    return app_error_set(e, APP_ERR_BAD_REQUEST, "multipart body: %s", what);
 }
 
 /* Reads a parameter value (token or quoted-string) at p; advances *pp. */

@@ -12,8 +12,7 @@
 #include <stdlib.h>
 
 #include "apperr.h"
-#include "internal.h"
-#include "record.h"
+#include "ids_time.h"
 #include "threads.h"
 
 typedef struct task {
@@ -96,7 +95,7 @@ compute_pool *pool_new(int workers, int capacity, swkdd_error *e)
     compute_pool *p = calloc(1, sizeof *p);
     if (!p || workers < 1 || capacity < 1 || !(p->threads = calloc((size_t)workers, sizeof *p->threads))) {
         free(p);
-        swkdd_error_set(e, SWKDD_ERR_USAGE, "pool: %d workers, queue %d", workers, capacity);
+        app_error_set(e, SWKDD_ERR_USAGE, "pool: %d workers, queue %d", workers, capacity);
         return NULL;
     }
     pthread_mutex_init(&p->lock, NULL);
@@ -107,7 +106,7 @@ compute_pool *pool_new(int workers, int capacity, swkdd_error *e)
     compute_threads_configure(workers);
     for (; p->started < workers; p->started++)
         if (pthread_create(&p->threads[p->started], NULL, worker, p)) {
-            swkdd_error_set(e, SWKDD_ERR_NOMEM, "pool: cannot start worker thread");
+            app_error_set(e, SWKDD_ERR_NOMEM, "pool: cannot start worker thread");
             pool_free(p);
             return NULL;
         }
@@ -136,16 +135,16 @@ int pool_submit(compute_pool *p, pool_fn fn, void *arg, swkdd_error *e)
 {
     task *t = malloc(sizeof *t);
     if (!t)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     *t = (task){fn, arg, 0, NULL};
     pthread_mutex_lock(&p->lock);
     int rc = 0;
     if (p->stopping)
-        rc = swkdd_error_set(e, APP_ERR_UNAVAILABLE, "the server is shutting down");
+        rc = app_error_set(e, APP_ERR_UNAVAILABLE, "the server is shutting down");
     else if (p->fg.n >= p->capacity)
-        rc = swkdd_error_set(e, APP_ERR_BUSY,
-                             "the descriptor queue is full (%d waiting, %d workers busy)",
-                             p->fg.n, p->running);
+        rc = app_error_set(e, APP_ERR_BUSY,
+                           "the descriptor queue is full (%d waiting, %d workers busy)",
+                           p->fg.n, p->running);
     else {
         push(&p->fg, t);
         pthread_cond_signal(&p->work);

@@ -4,30 +4,20 @@
  * software z-buffer render of that copy), never the original, which may be 256 MB.
  *
  * preview.c builds both from mesh bytes with core's cleaning and swkdd_mesh_simplify;
- * thumbnail.c renders; store_previews.c keeps an enrolled record's pair in the
- * skull_previews table (schema/004_previews.sql), made once, on the first request.
+ * thumbnail.c renders; store/store_previews.c keeps an enrolled record's pair in the
+ * skull_previews table (schema/005_previews.sql), made once, on the first request.
  */
 #ifndef SWKDD_PREVIEW_H
 #define SWKDD_PREVIEW_H
 
 #include <stddef.h>
 
-#include "store.h"
+#include "store_previews.h"
 #include "swkdd.h"
 
-#define PREVIEW_DEFAULT_FACES 30000 /* an enrolled record's cached preview */
 #define PREVIEW_MIN_FACES 100
 #define PREVIEW_MAX_FACES 60000
 #define THUMBNAIL_SIZE 160          /* pixels, square */
-
-typedef struct {
-    char *ply;          /* binary little-endian PLY (malloc'ed) */
-    size_t ply_size;
-    unsigned char *png; /* THUMBNAIL_SIZE² PNG (malloc'ed); NULL when not asked for */
-    size_t png_size;
-    size_t vertices, faces;        /* of the preview */
-    size_t source_vertices, source_faces; /* of the mesh as read */
-} preview;
 
 /* Reads, cleans (every component kept: the page shows the whole scan) and simplifies the
  * mesh to at most max_faces triangles; with_png also renders the thumbnail. */
@@ -40,13 +30,5 @@ void preview_free(preview *p);
  * seen along its bounding box's shortest axis); *png malloc'ed. */
 int thumbnail_png(const swkdd_mesh *mesh, int size, unsigned char **png, size_t *png_size,
                   swkdd_error *e);
-
-/* store_previews.c. get: 1 found (the blob asked for, malloc'ed), 0 not cached. */
-enum { PREVIEW_PLY = 0, PREVIEW_PNG = 1 };
-int store_preview_get(store_conn *c, const char *id, int which, void **bytes, size_t *size,
-                      swkdd_error *e);
-/* Stores the pair for the record id (inside a transaction; nothing when the record is
- * gone or the pair is there already). */
-int store_preview_put(store_conn *c, const char *id, const preview *p, swkdd_error *e);
 
 #endif

@@ -12,7 +12,6 @@
 
 #include "alignment_out.h"
 #include "apperr.h"
-#include "internal.h"
 #include "json_build.h"
 
 int align_flag_text(const char *key, const char *v, int *out, swkdd_error *e)
@@ -22,7 +21,7 @@ int align_flag_text(const char *key, const char *v, int *out, swkdd_error *e)
     else if (!strcmp(v, "false") || !strcmp(v, "0"))
         *out = 0;
     else
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not true or false", key, v);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not true or false", key, v);
     return 1;
 }
 
@@ -35,8 +34,8 @@ int align_deviations_text(const char *v, align_deviations *out, swkdd_error *e)
     else if (!strcmp(v, "ply"))
         *out = DEVIATIONS_PLY;
     else
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                               "deviations=%.40s: not one of array, none, ply", v);
+        return app_error_set(e, APP_ERR_BAD_REQUEST,
+                             "deviations=%.40s: not one of array, none, ply", v);
     return 1;
 }
 
@@ -168,6 +167,6 @@ int verify_results(server *s, json_t *res, const swkdd_mesh *query, int verify, 
     jb_set(res, "verified", json_integer((json_int_t)n), &bad);
     jb_set(res, "rank_by", json_string(by_verified ? "verified" : "similarity"), &bad);
     if (bad)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (verification)");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (verification)");
     return 0;
 }

@@ -14,7 +14,6 @@
 
 #include "apperr.h"
 #include "auth.h"
-#include "internal.h"
 
 static http_result fail(http_request *r, const swkdd_error *e)
 {
@@ -44,8 +43,8 @@ static int int_param(http_request *r, const char *key, long long lo, long long h
     char *end;
     long long x = strtoll(v, &end, 10);
     if (end == v || *end || x < lo || x > hi)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not an integer in [%lld, %lld]",
-                               key, v, lo, hi);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not an integer in [%lld, %lld]",
+                             key, v, lo, hi);
     *out = x;
     return 0;
 }
@@ -71,7 +70,7 @@ http_result route_audit_list(void *ctx, http_request *r)
     a.f.after = cursor;
     a.f.limit = (int)limit;
     if (a.f.action && !audit_action_valid(a.f.action)) {
-        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "action=%.40s is not an audited action", a.f.action);
+        app_error_set(&e, APP_ERR_BAD_REQUEST, "action=%.40s is not an audited action", a.f.action);
         return fail(r, &e);
     }
     if (registry_read(s->reg, read_audit, &a, &e) < 0)
@@ -101,7 +100,7 @@ http_result route_keys_create(void *ctx, http_request *r)
     json_t *v;
     json_object_foreach(u.json, key_name, v)
         if (strcmp(key_name, "name") && strcmp(key_name, "role")) {
-            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key_name);
+            app_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key_name);
             upload_free(&u);
             return fail(r, &e);
         }
@@ -109,8 +108,8 @@ http_result route_keys_create(void *ctx, http_request *r)
     role_name = json_string_value(json_object_get(u.json, "role"));
     int role = api_role_from_name(role_name);
     if (!name || !role) {
-        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "give {\"name\": NAME, \"role\": \"reader\", "
-                        "\"writer\" or \"admin\"}");
+        app_error_set(&e, APP_ERR_BAD_REQUEST, "give {\"name\": NAME, \"role\": \"reader\", "
+                      "\"writer\" or \"admin\"}");
         upload_free(&u);
         return fail(r, &e);
     }

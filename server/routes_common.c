@@ -14,7 +14,6 @@
 #include <strings.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 static const struct {
     const char *type;
@@ -62,7 +61,7 @@ static int read_json(const server *s, const char *body, size_t size, upload *u, 
     if (!u->json)
         return -1;
     if (!json_is_object(u->json))
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the JSON body must be an object");
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "the JSON body must be an object");
     u->kind = UPLOAD_JSON;
     return 0;
 }
@@ -71,7 +70,7 @@ static int read_multipart(const char *body, size_t size, const char *boundary,
                           const char *mesh_part, upload *u, swkdd_error *e)
 {
     if (!*boundary)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "multipart/form-data without a boundary");
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "multipart/form-data without a boundary");
     if (multipart_parse(body, size, boundary, u->parts, &u->nparts, e) < 0)
         return -1;
     u->kind = UPLOAD_MULTIPART;
@@ -79,8 +78,8 @@ static int read_multipart(const char *body, size_t size, const char *boundary,
         return 0;
     const multipart_part *p = multipart_find(u->parts, u->nparts, mesh_part);
     if (!p || !p->has_filename)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                               "the form has no file part named \"%s\"", mesh_part);
+        return app_error_set(e, APP_ERR_BAD_REQUEST,
+                             "the form has no file part named \"%s\"", mesh_part);
     u->data = p->data;
     u->size = p->size;
     snprintf(u->name, sizeof u->name, "%s", p->filename);
@@ -99,20 +98,20 @@ int upload_read(http_request *r, unsigned accept, const char *mesh_part, upload 
     if (!ct)
         ct = "application/octet-stream";
     if (content_type_parse(ct, type, sizeof type, boundary, sizeof boundary) < 0)
-        return swkdd_error_set(e, APP_ERR_MEDIA_TYPE, "malformed Content-Type \"%.80s\"", ct);
+        return app_error_set(e, APP_ERR_MEDIA_TYPE, "malformed Content-Type \"%.80s\"", ct);
     swkdd_format f = SWKDD_FORMAT_UNKNOWN;
     if (!strcmp(type, "application/json") && (accept & ACCEPT_JSON))
         return read_json(http_context(r), body, size, u, e);
     if (!strcmp(type, "multipart/form-data") && (accept & ACCEPT_MULTIPART))
         return read_multipart(body, size, boundary, mesh_part, u, e);
     if (!(accept & ACCEPT_MESH) || !mesh_type(type, &f))
-        return swkdd_error_set(e, APP_ERR_MEDIA_TYPE,
-                               "Content-Type %.80s is not accepted here (send a mesh as "
-                               "application/octet-stream or model/*%s%s)", type,
-                               (accept & ACCEPT_MULTIPART) ? ", multipart/form-data" : "",
-                               (accept & ACCEPT_JSON) ? " or application/json" : "");
+        return app_error_set(e, APP_ERR_MEDIA_TYPE,
+                             "Content-Type %.80s is not accepted here (send a mesh as "
+                             "application/octet-stream or model/*%s%s)", type,
+                             (accept & ACCEPT_MULTIPART) ? ", multipart/form-data" : "",
+                             (accept & ACCEPT_JSON) ? " or application/json" : "");
     if (!size)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the request body is empty");
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "the request body is empty");
     u->kind = UPLOAD_MESH;
     u->data = body;
     u->size = size;
@@ -121,8 +120,8 @@ int upload_read(http_request *r, unsigned accept, const char *mesh_part, upload 
         snprintf(u->name, sizeof u->name, "%s", name);
     if (fmt) {
         if ((u->hint = swkdd_format_from_name(fmt)) == SWKDD_FORMAT_UNKNOWN)
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                   "format=%.40s: not one of obj, ply, stl, off", fmt);
+            return app_error_set(e, APP_ERR_BAD_REQUEST,
+                                 "format=%.40s: not one of obj, ply, stl, off", fmt);
     } else {
         u->hint = f != SWKDD_FORMAT_UNKNOWN ? f : format_hint(u->name, NULL);
     }
@@ -142,7 +141,7 @@ int query_check(http_request *r, const char *const *allowed, skull_meta *meta, s
         if (m < 0)
             return -1;
         if (m == 0)
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "unknown query parameter \"%.60s\"", k);
+            return app_error_set(e, APP_ERR_BAD_REQUEST, "unknown query parameter \"%.60s\"", k);
     }
     return 0;
 }

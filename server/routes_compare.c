@@ -20,7 +20,6 @@
 #include "audit.h"
 #include "calibration.h"
 #include "descriptor_json.h"
-#include "internal.h"
 #include "json_build.h"
 #include "sha256.h"
 
@@ -242,20 +241,20 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
         json_t *v;
         json_object_foreach(t->u.json, key, v) {
             if (!strcmp(key, "align") && !json_is_boolean(v))
-                return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "\"align\" must be true or false");
+                return app_error_set(e, APP_ERR_BAD_REQUEST, "\"align\" must be true or false");
             if (!strcmp(key, "align"))
                 t->align = json_is_true(v);
             else if (!strcmp(key, "deviations") && !json_is_string(v))
-                return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                       "\"deviations\" must be array, none or ply");
+                return app_error_set(e, APP_ERR_BAD_REQUEST,
+                                     "\"deviations\" must be array, none or ply");
             else if (!strcmp(key, "deviations") &&
                      align_deviations_text(json_string_value(v), &t->deviations, e) < 0)
                 return -1;
             else if (strcmp(key, "a") && strcmp(key, "b") && strcmp(key, "deviations"))
-                return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key);
+                return app_error_set(e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key);
         }
     } else if (t->u.nparts != 2) {
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the compare form takes two parts, a and b");
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "the compare form takes two parts, a and b");
     }
     int meshes = 0;
     for (int i = 0; i < 2; i++) {
@@ -263,12 +262,12 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
         if (t->u.kind == UPLOAD_JSON) {
             const char *id = json_string_value(json_object_get(t->u.json, names[i]));
             if (!id)
-                return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "\"%s\" must be a skull id", names[i]);
+                return app_error_set(e, APP_ERR_BAD_REQUEST, "\"%s\" must be a skull id", names[i]);
             snprintf(d->id, sizeof d->id, "%s", strlen(id) < sizeof d->id ? id : "");
         } else {
             const multipart_part *p = multipart_find(t->u.parts, t->u.nparts, names[i]);
             if (!p)
-                return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the form has no part \"%s\"", names[i]);
+                return app_error_set(e, APP_ERR_BAD_REQUEST, "the form has no part \"%s\"", names[i]);
             if (p->has_filename) {
                 d->mesh = p;
                 meshes++;
@@ -282,7 +281,7 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
         }
     }
     if (t->deviations != DEVIATIONS_ARRAY && !t->align)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "deviations needs align=true");
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "deviations needs align=true");
     return meshes || t->align ? 2 : 1;
 }
 
@@ -308,7 +307,7 @@ http_result route_compare(void *ctx, http_request *r)
     swkdd_error e = {0};
     compare_task *t = calloc(1, sizeof *t);
     if (!t) {
-        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }

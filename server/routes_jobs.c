@@ -14,7 +14,6 @@
 
 #include "apperr.h"
 #include "auth.h"
-#include "internal.h"
 
 static const char *const ARCHIVE_TYPES[] = {
     "application/x-tar", "application/tar", "application/gzip", "application/x-gzip",
@@ -79,13 +78,13 @@ static int archive_body(http_request *r, create_task *t, swkdd_error *e)
     const char *ct = http_header(r, "Content-Type");
     char type[128], boundary[128];
     if (!ct || content_type_parse(ct, type, sizeof type, boundary, sizeof boundary) < 0)
-        return swkdd_error_set(e, APP_ERR_MEDIA_TYPE, "send the archive with its Content-Type "
-                               "(application/x-tar, application/gzip, application/zip)");
+        return app_error_set(e, APP_ERR_MEDIA_TYPE, "send the archive with its Content-Type "
+                             "(application/x-tar, application/gzip, application/zip)");
     if (!strcmp(type, "multipart/form-data")) {
         if (upload_read(r, ACCEPT_MULTIPART, "archive", &t->u, e) < 0)
             return -1;
         if (t->u.nparts != 1)
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the form takes one part, \"archive\"");
+            return app_error_set(e, APP_ERR_BAD_REQUEST, "the form takes one part, \"archive\"");
         t->data = t->u.data;
         t->size = t->u.size;
         snprintf(t->name, sizeof t->name, "%s", t->u.name);
@@ -95,10 +94,10 @@ static int archive_body(http_request *r, create_task *t, swkdd_error *e)
     for (const char *const *a = ARCHIVE_TYPES; *a && !ok; a++)
         ok = !strcmp(type, *a);
     if (!ok)
-        return swkdd_error_set(e, APP_ERR_MEDIA_TYPE, "Content-Type %.80s is not an archive type", type);
+        return app_error_set(e, APP_ERR_MEDIA_TYPE, "Content-Type %.80s is not an archive type", type);
     t->data = http_body(r, &t->size);
     if (!t->size)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "the request body is empty");
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "the request body is empty");
     const char *name = http_query(r, "name");
     if (name)
         snprintf(t->name, sizeof t->name, "%s", name);
@@ -111,7 +110,7 @@ http_result route_jobs_create(void *ctx, http_request *r)
     swkdd_error e = {0};
     create_task *t = calloc(1, sizeof *t);
     if (!t) {
-        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }
@@ -137,12 +136,12 @@ http_result route_jobs_get(void *ctx, http_request *r)
     const char *entries = http_query(r, "entries");
     if (query_check(r, allowed, NULL, &e) < 0 || (entries && strcmp(entries, "all"))) {
         if (!e.code)
-            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "entries=%.40s: only \"all\"", entries);
+            app_error_set(&e, APP_ERR_BAD_REQUEST, "entries=%.40s: only \"all\"", entries);
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }
     json_t *o = id_valid(http_param(r)) ? jobs_status(s->jobs, http_param(r), entries != NULL, &e)
-                                        : (swkdd_error_set(&e, APP_ERR_NOT_FOUND, "no job with this id"), NULL);
+                                        : (app_error_set(&e, APP_ERR_NOT_FOUND, "no job with this id"), NULL);
     if (o)
         http_json(r, 200, o);
     else
@@ -162,7 +161,7 @@ http_result route_jobs_list(void *ctx, http_request *r)
         limit = (int)strtol(v, &end, 10);
     if (query_check(r, allowed, NULL, &e) < 0 || (v && (*end || limit < 1 || limit > 1000))) {
         if (!e.code)
-            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "limit=%.40s: an integer in [1, 1000]", v);
+            app_error_set(&e, APP_ERR_BAD_REQUEST, "limit=%.40s: an integer in [1, 1000]", v);
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }
@@ -183,7 +182,7 @@ http_result route_jobs_delete(void *ctx, http_request *r)
     if (query_check(r, NULL, NULL, &e) < 0 || !id_valid(http_param(r)) ||
         jobs_cancel(s->jobs, http_param(r), audit_hook, &ra.a, &e) < 0) {
         if (!e.code)
-            swkdd_error_set(&e, APP_ERR_NOT_FOUND, "no job with this id");
+            app_error_set(&e, APP_ERR_NOT_FOUND, "no job with this id");
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }

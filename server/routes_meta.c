@@ -12,7 +12,7 @@
 #include <string.h>
 
 #include "embed.h"
-#include "internal.h"
+#include "apperr.h"
 #include "jobs.h"
 
 EMBED(swkdd_openapi_json, "docs/openapi.json");

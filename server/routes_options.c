@@ -13,7 +13,6 @@
 #include "descriptor_json.h"
 #include "json_build.h"
 #include "calibration.h"
-#include "internal.h"
 
 const char *const SEARCH_QUERY_KEYS[] = {"k", "variant", "min_similarity", "sex", "tag",
                                          "label_prefix", "population", "case_number",
@@ -31,7 +30,7 @@ static int set_text(char *dst, size_t size, const char **slot, const char *key, 
                     swkdd_error *e)
 {
     if (strlen(v) >= size)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: longer than %zu bytes", key, size - 1);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "%s: longer than %zu bytes", key, size - 1);
     snprintf(dst, size, "%s", v);
     *slot = *v ? dst : NULL;
     return 1;
@@ -44,8 +43,8 @@ static int number(const char *key, const char *v, double lo, double hi, double *
     /* decimal only: strtod would also take hex ("0x10"), "inf" and leading spaces */
     double x = v[strspn(v, "+-.0123456789eE")] ? NAN : strtod(v, &end);
     if (isnan(x) || end == v || *end || !isfinite(x) || x < lo || x > hi)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not a number in [%g, %g]", key,
-                               v, lo, hi);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not a number in [%g, %g]", key,
+                             v, lo, hi);
     *out = x;
     return 1;
 }
@@ -56,30 +55,30 @@ int search_option_text(search_options *o, const char *key, const char *v, int ma
     double x;
     if (!strcmp(key, "k")) {
         if (number(key, v, 1, max_k, &x, e) < 0 || x != floor(x))
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "k=%.40s: not an integer in [1, %d]",
-                                   v, max_k);
+            return app_error_set(e, APP_ERR_BAD_REQUEST, "k=%.40s: not an integer in [1, %d]",
+                                 v, max_k);
         o->k = (int)x;
         return 1;
     }
     if (!strcmp(key, "variant")) {
         if (swkdd_variant_from_name(v, &o->variant) < 0)
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                   "variant=%.40s: not one of spectrum, swkdd, wkdd_cdf, wkdd_svd", v);
+            return app_error_set(e, APP_ERR_BAD_REQUEST,
+                                 "variant=%.40s: not one of spectrum, swkdd, wkdd_cdf, wkdd_svd", v);
         return 1;
     }
     if (!strcmp(key, "min_similarity"))
         return number(key, v, 0, 1, &o->min_similarity, e);
     if (!strcmp(key, "verify")) {
         if (number(key, v, 0, VERIFY_MAX, &x, e) < 0 || x != floor(x))
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                   "verify=%.40s: not an integer in [0, %d]", v, VERIFY_MAX);
+            return app_error_set(e, APP_ERR_BAD_REQUEST,
+                                 "verify=%.40s: not an integer in [0, %d]", v, VERIFY_MAX);
         o->verify = (int)x;
         return 1;
     }
     if (!strcmp(key, "rank_by")) {
         if (strcmp(v, "similarity") && strcmp(v, "verified"))
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                                   "rank_by=%.40s: not one of similarity, verified", v);
+            return app_error_set(e, APP_ERR_BAD_REQUEST,
+                                 "rank_by=%.40s: not one of similarity, verified", v);
         o->rank_verified = !strcmp(v, "verified");
         return 1;
     }
@@ -123,9 +122,9 @@ int search_option_json(search_options *o, const char *key, const json_t *v, int 
     else if (json_is_real(v))
         snprintf(text, sizeof text, "%.17g", json_real_value(v));
     else
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: must be a string or a number", key);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "%s: must be a string or a number", key);
     if (json_is_string(v) && strlen(json_string_value(v)) >= sizeof text)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s: too long", key);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "%s: too long", key);
     return search_option_text(o, key, text, max_k, e);
 }
 
@@ -157,7 +156,7 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
 {
     index_hit *hits = calloc((size_t)o->k, sizeof *hits);
     if (!hits) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     int n = 0;
@@ -179,7 +178,7 @@ json_t *search_run(server *s, const search_options *o, const double *query, swkd
     index_hits_free(hits, n);
     free(hits);
     if (!(results = jb_done(results, bad))) {
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search results)");
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search results)");
         return NULL;
     }
     return json_pack("{s:o, s:s, s:i, s:I, s:I, s:f}", "results", results, "variant",

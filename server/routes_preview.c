@@ -20,7 +20,6 @@
 #include <string.h>
 
 #include "apperr.h"
-#include "internal.h"
 #include "preview.h"
 
 typedef struct {
@@ -197,8 +196,8 @@ static int max_faces_of(http_request *r, size_t *out, swkdd_error *e)
     errno = 0;
     long long x = strtoll(v, &end, 10);
     if (end == v || *end || errno == ERANGE || x < PREVIEW_MIN_FACES || x > PREVIEW_MAX_FACES)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "max_faces=%.40s: not an integer in "
-                               "[%d, %d]", v, PREVIEW_MIN_FACES, PREVIEW_MAX_FACES);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "max_faces=%.40s: not an integer in "
+                             "[%d, %d]", v, PREVIEW_MIN_FACES, PREVIEW_MAX_FACES);
     *out = (size_t)x;
     return 0;
 }

@@ -17,7 +17,6 @@
 #include "apperr.h"
 #include "audit.h"
 #include "descriptor_json.h"
-#include "internal.h"
 #include "json_build.h"
 #include "sha256.h"
 
@@ -75,8 +74,8 @@ static json_t *query_warnings(http_request *r, json_t *list)
 static int check_verify_options(const search_options *o, swkdd_error *e)
 {
     if (o->rank_verified && o->verify < 1)
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST,
-                               "rank_by=verified needs verify=N (N from 1 to %d)", VERIFY_MAX);
+        return app_error_set(e, APP_ERR_BAD_REQUEST,
+                             "rank_by=verified needs verify=N (N from 1 to %d)", VERIFY_MAX);
     return 0;
 }
 
@@ -176,7 +175,7 @@ static http_result defer_verify(server *s, http_request *r, const search_task *s
     swkdd_error e = {0};
     verify_task *t = calloc(1, sizeof *t);
     if (!t) {
-        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
         json_decref(res);
         json_decref(query);
         return fail(r, &e);
@@ -209,20 +208,20 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         if (rc < 0)
             return fail(r, &e);
         if (rc == 0) {
-            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key);
+            app_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\"", key);
             return fail(r, &e);
         }
     }
     const json_t *id = json_object_get(o, "id"), *desc = json_object_get(o, "descriptor");
     if (!!id == !!desc) {
-        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "give exactly one of \"id\" and \"descriptor\"");
+        app_error_set(&e, APP_ERR_BAD_REQUEST, "give exactly one of \"id\" and \"descriptor\"");
         return fail(r, &e);
     }
     if (check_verify_options(&t->opt, &e) < 0)
         return fail(r, &e);
     if (desc && t->opt.verify > 0) {
-        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "verify: a descriptor query has no mesh to "
-                        "align; search with the mesh or with an enrolled id instead");
+        app_error_set(&e, APP_ERR_BAD_REQUEST, "verify: a descriptor query has no mesh to "
+                      "align; search with the mesh or with an enrolled id instead");
         return fail(r, &e);
     }
     double q[INDEX_MAX_BINS];
@@ -230,7 +229,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
     if (id) {
         const char *sid = json_string_value(id);
         if (!sid) {
-            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "\"id\" must be a string");
+            app_error_set(&e, APP_ERR_BAD_REQUEST, "\"id\" must be a string");
             return fail(r, &e);
         }
         if (!id_valid(sid) || !skull_index_vector(registry_index(s->reg), sid, t->opt.variant, q)) {
@@ -270,7 +269,7 @@ http_result route_search(void *ctx, http_request *r)
     swkdd_error e = {0};
     search_task *t = calloc(1, sizeof *t);
     if (!t) {
-        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
         return fail(r, &e);
     }
     t->srv = s;
@@ -285,7 +284,7 @@ http_result route_search(void *ctx, http_request *r)
             continue;
         int rc = search_option_text(&t->opt, k, http_query_value(r, i), s->cfg.max_k, &e);
         if (rc == 0)
-            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown query parameter \"%.60s\"", k);
+            app_error_set(&e, APP_ERR_BAD_REQUEST, "unknown query parameter \"%.60s\"", k);
         bad = rc <= 0;
     }
     if (bad || upload_read(r, ACCEPT_MESH | ACCEPT_MULTIPART | ACCEPT_JSON, "mesh", &t->u, &e) < 0 ||

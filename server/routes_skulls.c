@@ -16,7 +16,6 @@
 #include "apperr.h"
 #include "auth.h"
 #include "descriptor_json.h"
-#include "internal.h"
 #include "json_build.h"
 #include "sha256.h"
 
@@ -169,7 +168,7 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
     const char *key;
     json_object_foreach(o, key, v)
         if (!known_key(DESCRIPTOR_KEYS, key)) {
-            swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\" in a descriptor", key);
+            app_error_set(&e, APP_ERR_BAD_REQUEST, "unknown field \"%.60s\" in a descriptor", key);
             return fail(r, &e, NULL);
         }
     const json_t *fmt = json_object_get(o, "format");
@@ -177,8 +176,8 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
                                          strcmp(json_string_value(fmt), "ply") &&
                                          strcmp(json_string_value(fmt), "stl") &&
                                          strcmp(json_string_value(fmt), "off")))) {
-        swkdd_error_set(&e, APP_ERR_BAD_REQUEST, "\"format\" of a descriptor: one of \"obj\", "
-                        "\"ply\", \"stl\", \"off\"");
+        app_error_set(&e, APP_ERR_BAD_REQUEST, "\"format\" of a descriptor: one of \"obj\", "
+                      "\"ply\", \"stl\", \"off\"");
         return fail(r, &e, NULL);
     }
     skull_meta m;
@@ -239,7 +238,7 @@ static int form_metadata(enrol_task *t, swkdd_error *e)
         if (!strcmp(p->name, "mesh"))
             continue;
         if (strcmp(p->name, "metadata"))
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "unknown form part \"%.60s\"", p->name);
+            return app_error_set(e, APP_ERR_BAD_REQUEST, "unknown form part \"%.60s\"", p->name);
         json_t *j = json_load_limited(p->data, p->size, &t->srv->cfg.json, "the metadata part",
                                       APP_ERR_BAD_REQUEST, e);
         if (!j)
@@ -262,7 +261,7 @@ http_result route_skulls_create(void *ctx, http_request *r)
     swkdd_error e = {0};
     enrol_task *t = calloc(1, sizeof *t);
     if (!t) {
-        swkdd_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+        app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
         return fail(r, &e, NULL);
     }
     t->srv = s;

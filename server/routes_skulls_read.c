@@ -10,7 +10,6 @@
 #include <string.h>
 
 #include "apperr.h"
-#include "internal.h"
 
 #define LIST_DEFAULT 50
 #define LIST_MAX 1000
@@ -39,8 +38,8 @@ static int parse_int(const char *key, const char *v, long long lo, long long hi,
     errno = 0;
     long long x = strtoll(v, &end, 10);
     if (end == v || *end || errno == ERANGE || x < lo || x > hi) /* no clamped overflow */
-        return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not an integer in [%lld, %lld]",
-                               key, v, lo, hi);
+        return app_error_set(e, APP_ERR_BAD_REQUEST, "%s=%.40s: not an integer in [%lld, %lld]",
+                             key, v, lo, hi);
     *out = x;
     return 0;
 }
@@ -71,7 +70,7 @@ static int list_query(http_request *r, list_ctx *l, swkdd_error *e)
             if (!strcmp(v, sexes[i]))
                 l->f.sex = sexes[i];
         if (!l->f.sex)
-            return swkdd_error_set(e, APP_ERR_BAD_REQUEST, "sex=%.40s: not female, male or unknown", v);
+            return app_error_set(e, APP_ERR_BAD_REQUEST, "sex=%.40s: not female, male or unknown", v);
     }
     l->f.tag = http_query(r, "tag");
     l->f.label_prefix = http_query(r, "label_prefix");

@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "internal.h"
+#include "apperr.h"
 
 #define SUPERSAMPLE 2
 
@@ -214,7 +214,7 @@ int thumbnail_png(const swkdd_mesh *mesh, int size, unsigned char **png, size_t 
     free(small);
     if (rc < 0) {
         free(b.data);
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory rendering the thumbnail");
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory rendering the thumbnail");
     }
     *png = b.data;
     *png_size = b.size;

@@ -1,0 +1,443 @@
+/*
+ * cmd_enroll.c — `swkdd enroll FILES|DIRS... (--server URL | --db PATH) [--manifest F]`.
+ *
+ * With --server each file is uploaded to a running daemon (a few at a time, so that
+ * its workers stay busy; 503 answers are retried after their Retry-After). With --db
+ * the descriptors are computed here, on all cores, and stored directly; the database
+ * must not be in use by a daemon (its in-memory index would miss the new records), which
+ * the lock file enforces. Directories are searched recursively for .obj .ply .stl .off.
+ */
+#include <dirent.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "apperr.h"
+#include "audit.h"
+#include "client.h"
+#include "commands.h"
+#include "dblock.h"
+#include "descriptor_json.h"
+#include "manifest.h"
+#include "options.h"
+#include "progress.h"
+#include "registry.h"
+#include "sha256.h"
+#include "threads.h"
+#include "load.h"
+
+#define RETRIES 30
+
+static const char USAGE[] =
+    "usage: swkdd enroll FILES|DIRS... (--server URL | --db PATH) [options]\n"
+    "  --server URL      a running daemon, e.g. http://127.0.0.1:8080\n"
+    "                    (API key from $SWKDD_API_KEY; $SWKDD_CA_CERT: CA file for https)\n"
+    "  --db PATH         enrol straight into a database (no daemon may be using it)\n"
+    "  --manifest F      metadata per file: manifest.csv or manifest.json (see docs/api.md)\n"
+    "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n";
+
+typedef struct {
+    char *path;
+    skull_meta meta;
+} item;
+
+typedef struct {
+    item *items;
+    int n, cap;
+    atomic_int next;
+    const char *server;
+    registry *reg;
+    progress prog;
+    atomic_int ok, duplicate, rejected, failed;
+    atomic_int warned; /* enrolled, with warnings (swkdd.h "Warnings") */
+} enroll;
+
+static int is_mesh_name(const char *name)
+{
+    const char *dot = strrchr(name, '.');
+    return dot && (!strcasecmp(dot, ".obj") || !strcasecmp(dot, ".ply") ||
+                   !strcasecmp(dot, ".stl") || !strcasecmp(dot, ".off"));
+}
+
+static int add_item(enroll *en, const char *path)
+{
+    if (en->n == en->cap) {
+        int cap = en->cap ? 2 * en->cap : 64;
+        item *it = realloc(en->items, (size_t)cap * sizeof *it);
+        if (!it)
+            return -1;
+        en->items = it;
+        en->cap = cap;
+    }
+    item *it = &en->items[en->n++];
+    meta_init(&it->meta);
+    return (it->path = strdup(path)) ? 0 : -1;
+}
+
+static int cmp_names(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* Files under a directory, sorted, recursively. */
+static int add_dir(enroll *en, const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) {
+        fprintf(stderr, "swkdd: %s: cannot read the directory\n", dir);
+        return -1;
+    }
+    char **names = NULL;
+    int n = 0, rc = 0;
+    struct dirent *de;
+    while ((de = readdir(d)))
+        if (de->d_name[0] != '.') {
+            char **p = realloc(names, (size_t)(n + 1) * sizeof *p);
+            if (!p)
+                break;
+            names = p;
+            names[n++] = strdup(de->d_name);
+        }
+    closedir(d);
+    qsort(names, (size_t)n, sizeof *names, cmp_names);
+    for (int i = 0; i < n && rc == 0; i++) {
+        char path[4096];
+        struct stat st;
+        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+        if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
+            rc = add_dir(en, path);
+        else if (is_mesh_name(names[i]))
+            rc = add_item(en, path);
+    }
+    for (int i = 0; i < n; i++)
+        free(names[i]);
+    free(names);
+    return rc;
+}
+
+static int apply_manifest(enroll *en, const char *file)
+{
+    size_t size = 0;
+    FILE *f = fopen(file, "rb");
+    char *text = NULL;
+    if (f) {
+        fseek(f, 0, SEEK_END);
+        long n = ftell(f);
+        fseek(f, 0, SEEK_SET);
+        text = n >= 0 ? malloc((size_t)n + 1) : NULL;
+        if (text && fread(text, 1, (size_t)n, f) == (size_t)n)
+            size = (size_t)n;
+        fclose(f);
+    }
+    if (!text) {
+        fprintf(stderr, "swkdd: %s: cannot read the manifest\n", file);
+        return EXIT_BADINPUT;
+    }
+    manifest m;
+    swkdd_error e = {0};
+    const char *dot = strrchr(file, '.');
+    int rc = dot && !strcasecmp(dot, ".json") ? manifest_parse_json(text, size, NULL, &m, &e)
+                                              : manifest_parse_csv(text, size, &m, &e);
+    free(text);
+    if (rc < 0) {
+        fprintf(stderr, "swkdd: %s: %s\n", file, e.text);
+        return EXIT_BADINPUT;
+    }
+    for (int i = 0; i < en->n; i++) {
+        manifest_row *row = manifest_find(&m, en->items[i].path);
+        if (row && row->used) { /* one row, two files: which skull is it? */
+            fprintf(stderr, "swkdd: %s: the row \"%s\" matches both %s and %s by base name; "
+                    "name each by its path\n", file, row->file, en->items[row->used - 1].path,
+                    en->items[i].path);
+            manifest_free(&m);
+            return EXIT_BADINPUT;
+        }
+        if (row && meta_apply(&en->items[i].meta, &row->meta, &e) == 0)
+            row->used = i + 1;
+    }
+    for (int i = 0; i < m.count; i++)
+        if (!m.rows[i].used)
+            fprintf(stderr, "swkdd: %s: warning: \"%s\" matches none of the files\n", file, m.rows[i].file);
+    manifest_free(&m);
+    return 0;
+}
+
+static const char *base_name(const char *path)
+{
+    const char *s = strrchr(path, '/');
+    return s ? s + 1 : path;
+}
+
+/* Label from the file name when none was given. */
+static void default_label(item *it)
+{
+    if (it->meta.set & META_LABEL)
+        return;
+    char label[256];
+    snprintf(label, sizeof label, "%s", base_name(it->path));
+    char *dot = strrchr(label, '.');
+    if (dot && dot != label)
+        *dot = 0;
+    meta_set_text(&it->meta, "label", label, NULL);
+}
+
+/* The whole file, or NULL: cli_read_file (cli/load.c) without its error details. */
+static char *read_all(const char *path, size_t *size)
+{
+    char *data = NULL;
+    return cli_read_file(path, &data, size, NULL) == 0 ? data : NULL;
+}
+
+static void append_param(char *q, size_t size, const char *key, const char *value)
+{
+    char *v = client_escape(value);
+    size_t len = strlen(q);
+    if (v)
+        snprintf(q + len, size - len, "&%s=%s", key, v);
+    free(v);
+}
+
+/* The metadata as query parameters after "?name=...". */
+static void meta_query(const item *it, char *q, size_t size)
+{
+    const skull_meta *m = &it->meta;
+    char *v = client_escape(base_name(it->path));
+    snprintf(q, size, "/v1/skulls?name=%s", v ? v : "");
+    free(v);
+    if (m->label) append_param(q, size, "label", m->label);
+    if (m->case_number) append_param(q, size, "case_number", m->case_number);
+    if (m->sex) append_param(q, size, "sex", m->sex);
+    if (m->population) append_param(q, size, "population", m->population);
+    if (m->notes) append_param(q, size, "notes", m->notes);
+    if (m->has_age) {
+        char age[32];
+        snprintf(age, sizeof age, "%g", m->age);
+        append_param(q, size, "age", age);
+    }
+    if (m->tags && json_array_size(m->tags)) {
+        char tags[4096] = "";
+        size_t i;
+        json_t *t;
+        json_array_foreach(m->tags, i, t)
+            snprintf(tags + strlen(tags), sizeof tags - strlen(tags), "%s%s", i ? "," : "",
+                     json_string_value(t));
+        append_param(q, size, "tags", tags);
+    }
+}
+
+/* One enrolled file: its line names the record and, when the descriptor carries
+ * warnings, the first of them, so a collection's coarse meshes stand out in the log. */
+static void report_enrolled(enroll *en, const item *it, const char *id, const json_t *warnings)
+{
+    atomic_fetch_add(&en->ok, 1);
+    const json_t *w = json_array_get(warnings, 0);
+    if (!w) {
+        progress_file(&en->prog, "enrolled %s as %s", it->path, id ? id : "?");
+        return;
+    }
+    atomic_fetch_add(&en->warned, 1);
+    progress_file(&en->prog, "enrolled %s as %s, warning: %s: %s", it->path, id ? id : "?",
+                  json_string_value(json_object_get(w, "code")) ?: "?",
+                  json_string_value(json_object_get(w, "message")) ?: "");
+}
+
+static void via_server(enroll *en, item *it, const char *bytes, size_t size)
+{
+    char *path = malloc(200000), msg[300];
+    meta_query(it, path, 200000);
+    swkdd_error e = {0};
+    for (int attempt = 0;; attempt++) {
+        client_response r;
+        if (client_post(en->server, path, "application/octet-stream", bytes, size, &r, &e) < 0) {
+            atomic_fetch_add(&en->failed, 1);
+            progress_file(&en->prog, "failed %s: %s", it->path, e.text);
+            break;
+        }
+        if (r.status == 503 && attempt < RETRIES) {
+            sleep((unsigned)(r.retry_after > 0 ? r.retry_after : 1));
+            client_response_free(&r);
+            continue;
+        }
+        const char *id = json_string_value(json_object_get(r.body, "id"));
+        if (r.status == 201) {
+            report_enrolled(en, it, id, json_object_get(r.body, "warnings"));
+        } else if (r.status == 409) {
+            atomic_fetch_add(&en->duplicate, 1);
+            id = json_string_value(json_object_get(json_object_get(json_object_get(r.body, "error"), "detail"), "id"));
+            progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, id ? id : "?");
+        } else {
+            client_error_text(&r, msg, sizeof msg);
+            atomic_fetch_add(r.status >= 400 && r.status < 500 ? &en->rejected : &en->failed, 1);
+            progress_file(&en->prog, "rejected %s: %s", it->path, msg);
+        }
+        client_response_free(&r);
+        break;
+    }
+    free(path);
+}
+
+static void via_db(enroll *en, item *it, const char *bytes, size_t size)
+{
+    swkdd_error e = {0};
+    char sha[65], existing[SKULL_ID_SIZE] = "";
+    sha256_hex(bytes, size, sha);
+    if (registry_find_mesh(en->reg, sha, existing, &e) == 1) {
+        atomic_fetch_add(&en->duplicate, 1);
+        progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, existing);
+        return;
+    }
+    swkdd_format hint = swkdd_format_from_name(it->path);
+    swkdd_descriptor *d = swkdd_describe_bytes(bytes, size, hint, NULL, registry_params(en->reg), &e);
+    if (!d) {
+        atomic_fetch_add(&en->rejected, 1);
+        progress_file(&en->prog, "rejected %s: %s", it->path, e.text);
+        return;
+    }
+    skull_new n;
+    memset(&n, 0, sizeof n);
+    make_id("sk_", n.id, sizeof n.id);
+    n.source = "cli";
+    n.meta = it->meta;
+    n.mesh_bytes = bytes;
+    n.mesh_size = size;
+    memcpy(n.mesh_sha256, sha, sizeof sha);
+    n.mesh_name = base_name(it->path);
+    swkdd_format f = swkdd_detect_format(bytes, size);
+    n.mesh_format = swkdd_format_name(f != SWKDD_FORMAT_UNKNOWN ? f : hint);
+    n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
+    const swkdd_timings *t = swkdd_descriptor_timings(d);
+    n.timings = json_pack("{s:f}", "total", t->total_ms);
+    n.descriptor = d;
+    now_iso8601(n.created_at);
+    char who[64]; /* enrolments on the file are audited too, as local:USER */
+    audit_local_name(who);
+    json_t *w = descriptor_warnings_json(d);
+    json_t *warned = NULL;
+    audit_add_warnings(&warned, "record", w);
+    audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
+                     .case_number = it->meta.case_number, .status = 201, .mesh_sha256 = sha,
+                     .warnings = warned};
+    if (registry_enrol(en->reg, &n, audit_hook, &a, existing, &e) == 0) {
+        report_enrolled(en, it, n.id, w);
+    } else if (e.code == APP_ERR_CONFLICT) {
+        atomic_fetch_add(&en->duplicate, 1);
+        progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, existing);
+    } else {
+        atomic_fetch_add(&en->failed, 1);
+        progress_file(&en->prog, "failed %s: %s", it->path, e.text);
+    }
+    json_decref(w);
+    json_decref(warned);
+    json_decref(n.stats);
+    json_decref(n.timings);
+    swkdd_descriptor_free(d);
+}
+
+static void *worker(void *arg)
+{
+    enroll *en = arg;
+    compute_thread_init();
+    for (;;) {
+        int i = atomic_fetch_add(&en->next, 1);
+        if (i >= en->n)
+            return NULL;
+        item *it = &en->items[i];
+        size_t size;
+        char *bytes = read_all(it->path, &size);
+        if (!bytes) {
+            atomic_fetch_add(&en->rejected, 1);
+            progress_file(&en->prog, "rejected %s: cannot read the file", it->path);
+            continue;
+        }
+        if (en->server)
+            via_server(en, it, bytes, size);
+        else
+            via_db(en, it, bytes, size);
+        free(bytes);
+    }
+}
+
+static int run(enroll *en, int jobs)
+{
+    pthread_t t[64];
+    int started = 0;
+    if (!en->server)
+        compute_threads_configure(jobs);
+    progress_init(&en->prog, en->n);
+    for (; started < jobs && started < 64; started++)
+        if (pthread_create(&t[started], NULL, worker, en))
+            break;
+    if (!started)
+        worker(en);
+    for (int i = 0; i < started; i++)
+        pthread_join(t[i], NULL);
+    progress_done(&en->prog);
+    fprintf(stderr, "swkdd: %d enrolled (%d with warnings), %d duplicates, %d rejected, %d failed\n",
+            atomic_load(&en->ok), atomic_load(&en->warned), atomic_load(&en->duplicate),
+            atomic_load(&en->rejected), atomic_load(&en->failed));
+    return atomic_load(&en->failed) ? EXIT_FAIL : atomic_load(&en->rejected) ? EXIT_BADINPUT : EXIT_OK;
+}
+
+int cmd_enroll(int argc, char **argv)
+{
+    const char *server = NULL, *db = NULL, *manifest_file = NULL;
+    int jobs = 0;
+    cli_option opts[] = {{"server", OPT_STRING, &server, 0, 0}, {"db", OPT_STRING, &db, 0, 0},
+                         {"manifest", OPT_STRING, &manifest_file, 0, 0},
+                         {"jobs", OPT_INT, &jobs, 1, 64}, {0}};
+    char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    int npos = 0, rc = pos ? cli_parse(argc, argv, opts, pos, &npos, USAGE) : EXIT_FAIL;
+    if (rc == 0 && (!npos || !!server == !!db)) {
+        fprintf(stderr, "swkdd enroll: give files or directories and exactly one of --server, --db\n%s", USAGE);
+        rc = EXIT_USAGE;
+    }
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    int threads = jobs ? jobs : server ? 4 : (int)(ncpu > 0 ? ncpu : 2);
+    if (rc == 0 && db) /* computing here: as serve does (threads.h) */
+        compute_threads_exec_limited(threads, argv - 1);
+    enroll en;
+    memset(&en, 0, sizeof en);
+    en.server = server;
+    for (int i = 0; rc == 0 && i < npos; i++) {
+        struct stat st;
+        if (stat(pos[i], &st) < 0) {
+            fprintf(stderr, "swkdd: %s: no such file or directory\n", pos[i]);
+            rc = EXIT_BADINPUT;
+        } else if (S_ISDIR(st.st_mode) ? add_dir(&en, pos[i]) < 0 : add_item(&en, pos[i]) < 0) {
+            rc = EXIT_FAIL;
+        }
+    }
+    if (rc == 0 && !en.n) {
+        fprintf(stderr, "swkdd enroll: no mesh files (.obj .ply .stl .off) found\n");
+        rc = EXIT_BADINPUT;
+    }
+    if (rc == 0 && manifest_file)
+        rc = apply_manifest(&en, manifest_file);
+    for (int i = 0; i < en.n; i++)
+        default_label(&en.items[i]);
+    int lock = -1;
+    if (rc == 0 && db) {
+        swkdd_error e = {0};
+        if ((lock = dblock_acquire(db, &e)) < 0 || !(en.reg = registry_open(db, STORE_CREATE, NULL, &e))) {
+            fprintf(stderr, "swkdd: %s\n", e.text);
+            rc = EXIT_FAIL;
+        }
+    }
+    if (rc == 0) {
+        client_global_init();
+        rc = run(&en, threads);
+    }
+    registry_close(en.reg);
+    dblock_release(lock);
+    for (int i = 0; i < en.n; i++) {
+        free(en.items[i].path);
+        meta_free(&en.items[i].meta);
+    }
+    free(en.items);
+    free(pos);
+    return rc < 0 ? EXIT_OK : rc;
+}

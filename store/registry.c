@@ -1,0 +1,319 @@
+/*
+ * registry.c — writes that keep the store and the index in step (see registry.h).
+ *
+ * The index is updated after COMMIT and before the writer lock is released: a search
+ * may briefly miss a record that was just committed, but never sees one that was rolled
+ * back, and two writes to the same id reach the index in the order they were committed.
+ * What the index update allocates is done before COMMIT (skull_index_prepare), so a
+ * write that fails for want of memory is rolled back whole instead of being committed
+ * and then reported as failed.
+ */
+#include "registry.h"
+
+#include <pthread.h>
+#include <stdio.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "apperr.h"
+
+struct registry {
+    store *st;
+    skull_index *ix;
+    swkdd_params params;
+    int version;
+};
+
+/* Format 1 -> 2: every record gains its spectrum (store_upgrade.c) and the database's
+ * parameters then say format 2, in one transaction: a crash leaves format 1 whole. */
+static int upgrade_from_format_1(registry *g, store_conn *w, swkdd_error *e)
+{
+    if (store_begin(w, e) < 0)
+        return -1;
+    int64_t rows = store_spectrum_backfill(w, g->params.bins, e);
+    json_t *j = rows < 0 ? NULL : params_to_json_obj(&g->params, SWKDD_FORMAT_VERSION);
+    char *text = j ? json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
+    json_decref(j);
+    int rc = rows < 0 ? -1
+             : !text  ? app_error_set(e, SWKDD_ERR_NOMEM, "out of memory")
+                      : store_meta_set(w, "params", text, e);
+    free(text);
+    if (rc == 0 && store_commit(w, e) == 0) {
+        fprintf(stderr, "swkdd: upgraded the database from descriptor format 1 to %d: "
+                        "%lld records gained the spectrum ranking\n",
+                SWKDD_FORMAT_VERSION, (long long)rows);
+        g->version = SWKDD_FORMAT_VERSION;
+        return 0;
+    }
+    store_exec(w, "ROLLBACK", NULL);
+    return -1;
+}
+
+static int establish_params(registry *g, const swkdd_params *want, swkdd_error *e)
+{
+    store_conn *w = store_writer_lock(g->st);
+    char *text = NULL;
+    int rc = store_meta_get(w, "params", &text, e);
+    if (rc == 1) {
+        json_t *j = json_loads(text, 0, NULL);
+        rc = j ? params_from_json_obj(j, &g->params, &g->version, e)
+               : app_error_set(e, APP_ERR_STORAGE, "stored parameters are not JSON");
+        json_decref(j);
+        if (rc == 0 && g->version == 1 && SWKDD_FORMAT_VERSION == 2)
+            rc = upgrade_from_format_1(g, w, e);
+        if (rc == 0 && g->version != SWKDD_FORMAT_VERSION)
+            rc = app_error_set(e, SWKDD_ERR_MISMATCH,
+                               "the database holds descriptor format version %d, this build "
+                               "computes version %d", g->version, SWKDD_FORMAT_VERSION);
+    } else if (rc == 0) {
+        if (want)
+            g->params = *want;
+        else
+            swkdd_params_init(&g->params);
+        g->version = SWKDD_FORMAT_VERSION;
+        json_t *j = params_to_json_obj(&g->params, g->version);
+        text = json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS);
+        json_decref(j);
+        rc = swkdd_params_check(&g->params, e);
+        if (rc == 0)
+            rc = store_meta_set(w, "params", text, e);
+    }
+    free(text);
+    store_writer_unlock(g->st);
+    return rc < 0 ? -1 : 0;
+}
+
+registry *registry_open(const char *path, int flags, const swkdd_params *params,
+                        swkdd_error *e)
+{
+    registry *g = calloc(1, sizeof *g);
+    if (!g) {
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    if (!(g->st = store_open(path, flags, e)) || establish_params(g, params, e) < 0 ||
+        !(g->ix = skull_index_new(g->params.bins, e))) {
+        registry_close(g);
+        return NULL;
+    }
+    return g;
+}
+
+void registry_close(registry *g)
+{
+    if (!g)
+        return;
+    skull_index_free(g->ix);
+    store_close(g->st);
+    free(g);
+}
+
+store *registry_store(registry *g) { return g->st; }
+skull_index *registry_index(registry *g) { return g->ix; }
+const swkdd_params *registry_params(const registry *g) { return &g->params; }
+
+/* One loader thread: a pk range into batches of the index. */
+typedef struct {
+    registry *g;
+    int64_t lo, hi, rows;
+    index_batch *batch;
+    swkdd_error e;
+} loader;
+
+static int load_row(void *ctx, int64_t pk, const char *id, const skull_meta *meta,
+                    size_t vertices, const void *v[SWKDD_VARIANT_COUNT], int bins,
+                    swkdd_error *e)
+{
+    loader *l = ctx;
+    if (bins != l->g->params.bins)
+        return app_error_set(e, APP_ERR_STORAGE, "record %s has %d bins, the database %d", id,
+                             bins, l->g->params.bins);
+    return index_batch_add_le(l->batch, pk, id, meta, vertices, v, e);
+}
+
+static void *load_range(void *arg)
+{
+    loader *l = arg;
+    store_conn *r = store_reader(l->g->st, &l->e);
+    l->rows = -1;
+    if (r && (l->batch = index_batch_new(l->g->ix, 4096, &l->e))) {
+        l->rows = store_skull_scan_range(r, l->lo, l->hi, load_row, l, &l->e);
+        if (l->rows >= 0 && index_batch_commit(l->batch, &l->e) < 0)
+            l->rows = -1;
+    }
+    index_batch_free(l->batch);
+    store_release(l->g->st, r);
+    return NULL;
+}
+
+int64_t registry_load(registry *g, swkdd_error *e)
+{
+    enum { MAX_LOADERS = 8 };
+    store_conn *r = store_reader(g->st, e);
+    if (!r)
+        return -1;
+    int64_t top = 0;
+    int rc = store_skull_max_pk(r, &top, e) == 0 && skull_index_reserve(g->ix, (size_t)top, e) == 0;
+    store_release(g->st, r);
+    if (!rc)
+        return -1;
+    /* one loader per core for large databases; ranges of pk, which is dense */
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    int n = top < 20000 ? 1 : (int)(ncpu < 1 ? 1 : ncpu > MAX_LOADERS ? MAX_LOADERS : ncpu);
+    loader l[MAX_LOADERS];
+    pthread_t t[MAX_LOADERS];
+    int started[MAX_LOADERS] = {0};
+    for (int i = 0; i < n; i++) {
+        memset(&l[i], 0, sizeof l[i]);
+        l[i].g = g;
+        l[i].lo = i == 0 ? INT64_MIN : top * i / n + 1;
+        l[i].hi = i == n - 1 ? INT64_MAX : top * (i + 1) / n + 1;
+        started[i] = n > 1 && pthread_create(&t[i], NULL, load_range, &l[i]) == 0;
+        if (!started[i])
+            load_range(&l[i]);
+    }
+    int64_t total = 0;
+    for (int i = 0; i < n; i++) {
+        if (started[i])
+            pthread_join(t[i], NULL);
+        if (l[i].rows < 0 && total >= 0) {
+            if (e)
+                *e = l[i].e;
+            total = -1;
+        } else if (total >= 0) {
+            total += l[i].rows;
+        }
+    }
+    return total;
+}
+
+int registry_read(registry *g, int (*fn)(store_conn *c, void *ctx, swkdd_error *e), void *ctx,
+                  swkdd_error *e)
+{
+    store_conn *r = store_reader(g->st, e);
+    if (!r)
+        return -1;
+    int rc = fn(r, ctx, e);
+    store_release(g->st, r);
+    return rc;
+}
+
+int registry_check_descriptor(const registry *g, const swkdd_descriptor *d, swkdd_error *e)
+{
+    if (swkdd_descriptor_version(d) != g->version)
+        return app_error_set(e, SWKDD_ERR_MISMATCH,
+                             "descriptor format version %d, the database holds version %d",
+                             swkdd_descriptor_version(d), g->version);
+    if (swkdd_descriptor_bins(d) != g->params.bins)
+        return app_error_set(e, SWKDD_ERR_MISMATCH, "descriptor has %d bins, the database %d",
+                             swkdd_descriptor_bins(d), g->params.bins);
+    return params_equal(swkdd_descriptor_params(d), &g->params, e);
+}
+
+int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *hook_ctx,
+                   char existing[SKULL_ID_SIZE], swkdd_error *e)
+{
+    const swkdd_descriptor *d = r->descriptor;
+    index_prepared ip;
+    if (registry_check_descriptor(g, d, e) < 0 ||
+        skull_index_prepare(g->ix, r->id, &r->meta, swkdd_descriptor_bins(d), &ip, e) < 0)
+        return -1;
+    store_conn *w = store_writer_lock(g->st);
+    int64_t pk = 0;
+    int rc = store_begin(w, e);
+    if (rc == 0)
+        rc = store_skull_insert(w, r, &pk, existing, e);
+    if (rc == 0 && hook)
+        rc = hook(w, hook_ctx, r->id, e);
+    if (rc == 0)
+        rc = store_commit(w, e);
+    if (rc < 0) {
+        store_rollback(w);
+        skull_index_drop(g->ix, &ip);
+    } else {
+        skull_index_publish_descriptor(g->ix, &ip, pk, r->id, d);
+    }
+    store_writer_unlock(g->st);
+    return rc;
+}
+
+int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_record *out,
+                   registry_hook hook, void *hook_ctx, swkdd_error *e)
+{
+    skull_record rec;
+    memset(&rec, 0, sizeof rec);
+    index_prepared ip;
+    meta_init(&ip.meta);
+    ip.holds_row = 0;
+    store_conn *w = store_writer_lock(g->st);
+    int rc = store_begin(w, e);
+    if (rc == 0)
+        rc = store_skull_patch(w, id, patch, &rec, e);
+    if (rc == 1 && skull_index_prepare_meta(&rec.meta, &ip, e) < 0)
+        rc = -1;
+    if (rc == 1 && hook && hook(w, hook_ctx, id, e) < 0)
+        rc = -1;
+    if (rc == 1 && store_commit(w, e) < 0)
+        rc = -1;
+    if (rc != 1) {
+        store_rollback(w);
+        skull_index_drop(g->ix, &ip);
+    } else {
+        skull_index_publish_meta(g->ix, &ip, id);
+    }
+    store_writer_unlock(g->st);
+    if (rc == 1 && out)
+        *out = rec;
+    else
+        record_free(&rec);
+    return rc;
+}
+
+int registry_delete(registry *g, const char *id, registry_hook hook, void *hook_ctx,
+                    swkdd_error *e)
+{
+    store_conn *w = store_writer_lock(g->st);
+    int rc = store_begin(w, e);
+    if (rc == 0)
+        rc = store_skull_delete(w, id, e);
+    if (rc == 1 && hook && hook(w, hook_ctx, id, e) < 0)
+        rc = -1;
+    if (rc == 1 && store_commit(w, e) < 0)
+        rc = -1;
+    if (rc != 1)
+        store_rollback(w);
+    else
+        skull_index_remove(g->ix, id);
+    store_writer_unlock(g->st);
+    return rc;
+}
+
+typedef struct {
+    const char *sha;
+    char *id;
+    int by_descriptor;
+} find_ctx;
+
+static int find(store_conn *c, void *ctx, swkdd_error *e)
+{
+    find_ctx *f = ctx;
+    return f->by_descriptor ? store_skull_by_descriptor_sha(c, f->sha, f->id, e)
+                            : store_skull_by_mesh_sha(c, f->sha, f->id, e);
+}
+
+int registry_find_mesh(registry *g, const char *sha, char id[SKULL_ID_SIZE], swkdd_error *e)
+{
+    find_ctx f = {sha, id, 0};
+    return registry_read(g, find, &f, e);
+}
+
+int registry_find_descriptor(registry *g, const swkdd_descriptor *d, char id[SKULL_ID_SIZE],
+                             swkdd_error *e)
+{
+    char sha[65];
+    descriptor_sha256(d, sha);
+    find_ctx f = {sha, id, 1};
+    return registry_read(g, find, &f, e);
+}
