@@ -9,6 +9,15 @@
 
 #include "internal.h"
 
+/* The object files call these by swkdd_-prefixed names, so that libswkdd.a exports
+ * nothing outside its prefix (tests/boundaries.test.sh checks); the source keeps the
+ * short names of the alignment. */
+#define align_apply swkdd_align_apply
+#define align_cube_rotation swkdd_align_cube_rotation
+#define align_frame_of swkdd_align_frame_of
+#define align_point_triangle swkdd_align_point_triangle
+#define align_umeyama swkdd_align_umeyama
+
 /* x -> s R x + t, R row-major with det +1. */
 typedef struct {
     double R[9];

@@ -13,6 +13,29 @@
 
 #include "internal.h"
 
+/* The object files call these by swkdd_-prefixed names, so that libswkdd.a exports
+ * nothing outside its prefix (tests/boundaries.test.sh checks); the source keeps the
+ * short names of the readers. */
+#define rd_error swkdd_rd_error
+#define rd_error_byte swkdd_rd_error_byte
+#define rd_looks_like_text swkdd_rd_looks_like_text
+#define rd_mesh_free swkdd_rd_mesh_free
+#define rd_mesh_grow_faces swkdd_rd_mesh_grow_faces
+#define rd_mesh_grow_vertices swkdd_rd_mesh_grow_vertices
+#define rd_mesh_init swkdd_rd_mesh_init
+#define rd_mesh_reserve_faces swkdd_rd_mesh_reserve_faces
+#define rd_mesh_reserve_vertices swkdd_rd_mesh_reserve_vertices
+#define rd_next_line swkdd_rd_next_line
+#define rd_number_error swkdd_rd_number_error
+#define rd_parse_double swkdd_rd_parse_double
+#define rd_parse_double_range swkdd_rd_parse_double_range
+#define rd_parse_int swkdd_rd_parse_int
+#define rd_skip_space swkdd_rd_skip_space
+#define rd_text_done swkdd_rd_text_done
+#define rd_text_init swkdd_rd_text_init
+#define rd_token_is swkdd_rd_token_is
+#define rd_token_preview swkdd_rd_token_preview
+
 #include <locale.h>
 
 /* The mesh a reader builds: vertex records as they appear (before welding) and
