@@ -21,12 +21,11 @@
 #include "client.h"
 #include "commands.h"
 #include "dblock.h"
-#include "descriptor_json.h"
+#include "enrol.h"
 #include "manifest.h"
 #include "options.h"
 #include "progress.h"
 #include "registry.h"
-#include "sha256.h"
 #include "threads.h"
 #include "load.h"
 
@@ -280,61 +279,48 @@ static void via_server(enroll *en, item *it, const char *bytes, size_t size)
     free(path);
 }
 
+/* Enrolments on the file are audited too, as local:USER. */
+typedef struct {
+    const item *it;
+    json_t *warned;
+} local_audit;
+
+static int local_audit_hook(store_conn *c, void *ctx, const char *id, const enrol_facts *f,
+                            swkdd_error *e)
+{
+    local_audit *l = ctx;
+    char who[64];
+    audit_local_name(who);
+    json_decref(l->warned);
+    l->warned = NULL;
+    audit_add_warnings(&l->warned, "record", f->warnings);
+    audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
+                     .case_number = l->it->meta.case_number, .status = 201,
+                     .mesh_sha256 = f->sha, .warnings = l->warned};
+    return audit_hook(c, &a, id, e);
+}
+
 static void via_db(enroll *en, item *it, const char *bytes, size_t size)
 {
-    swkdd_error e = {0};
-    char sha[65], existing[SKULL_ID_SIZE] = "";
-    sha256_hex(bytes, size, sha);
-    if (registry_find_mesh(en->reg, sha, existing, &e) == 1) {
+    local_audit audit = {it, NULL};
+    enrol_request rq = {"cli", bytes, size, base_name(it->path), swkdd_format_from_name(it->path),
+                        NULL, &it->meta, NULL, local_audit_hook, &audit};
+    enrol_result res;
+    enrol_mesh(en->reg, &rq, &res);
+    if (res.outcome == ENROL_STORED) {
+        report_enrolled(en, it, res.id, res.warnings);
+    } else if (res.outcome == ENROL_DUPLICATE) {
         atomic_fetch_add(&en->duplicate, 1);
-        progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, existing);
-        return;
-    }
-    swkdd_format hint = swkdd_format_from_name(it->path);
-    swkdd_descriptor *d = swkdd_describe_bytes(bytes, size, hint, NULL, registry_params(en->reg), &e);
-    if (!d) {
+        progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, res.id);
+    } else if (res.outcome == ENROL_REJECTED) {
         atomic_fetch_add(&en->rejected, 1);
-        progress_file(&en->prog, "rejected %s: %s", it->path, e.text);
-        return;
-    }
-    skull_new n;
-    memset(&n, 0, sizeof n);
-    make_id("sk_", n.id, sizeof n.id);
-    n.source = "cli";
-    n.meta = it->meta;
-    n.mesh_bytes = bytes;
-    n.mesh_size = size;
-    memcpy(n.mesh_sha256, sha, sizeof sha);
-    n.mesh_name = base_name(it->path);
-    swkdd_format f = swkdd_detect_format(bytes, size);
-    n.mesh_format = swkdd_format_name(f != SWKDD_FORMAT_UNKNOWN ? f : hint);
-    n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
-    const swkdd_timings *t = swkdd_descriptor_timings(d);
-    n.timings = json_pack("{s:f}", "total", t->total_ms);
-    n.descriptor = d;
-    now_iso8601(n.created_at);
-    char who[64]; /* enrolments on the file are audited too, as local:USER */
-    audit_local_name(who);
-    json_t *w = descriptor_warnings_json(d);
-    json_t *warned = NULL;
-    audit_add_warnings(&warned, "record", w);
-    audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
-                     .case_number = it->meta.case_number, .status = 201, .mesh_sha256 = sha,
-                     .warnings = warned};
-    if (registry_enrol(en->reg, &n, audit_hook, &a, existing, &e) == 0) {
-        report_enrolled(en, it, n.id, w);
-    } else if (e.code == APP_ERR_CONFLICT) {
-        atomic_fetch_add(&en->duplicate, 1);
-        progress_file(&en->prog, "duplicate %s: already enrolled as %s", it->path, existing);
+        progress_file(&en->prog, "rejected %s: %s", it->path, res.error.text);
     } else {
         atomic_fetch_add(&en->failed, 1);
-        progress_file(&en->prog, "failed %s: %s", it->path, e.text);
+        progress_file(&en->prog, "failed %s: %s", it->path, res.error.text);
     }
-    json_decref(w);
-    json_decref(warned);
-    json_decref(n.stats);
-    json_decref(n.timings);
-    swkdd_descriptor_free(d);
+    json_decref(audit.warned);
+    enrol_result_free(&res);
 }
 
 static void *worker(void *arg)

@@ -5,7 +5,6 @@
  * here and the database's records are ranked with the same index code the daemon uses
  * (reading is safe while a daemon runs: WAL readers do not block it).
  */
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,7 +14,7 @@
 #include "commands.h"
 #include "options.h"
 #include "registry.h"
-#include "routes.h"
+#include "search.h"
 #include "load.h"
 
 static const char USAGE[] =
@@ -101,33 +100,29 @@ static int via_db(const char *db, const char *file, const char *bytes, size_t si
     int rc = EXIT_OK;
     swkdd_descriptor *d = swkdd_describe_bytes(bytes, size, swkdd_format_from_name(file), NULL,
                                                registry_params(g), &e);
-    index_hit *hits = calloc((size_t)k, sizeof *hits);
-    int n = 0;
     double *q = malloc(INDEX_MAX_BINS * sizeof *q);
     if (!d) {
         fprintf(stderr, "swkdd: %s: %s\n", file, e.text);
         rc = EXIT_BADINPUT;
-    } else if (!hits || !q) {
+    } else if (!q) {
         rc = EXIT_FAIL;
     } else {
         index_filter f;
         index_filter_init(&f);
         swkdd_descriptor_comparable(d, v, q);
-        index_search_stats st = {0};
-        if (skull_index_search(registry_index(g), v, q, k, NAN, &f, hits, &n, &st, &e) < 0) {
+        json_t *found = search_ranked(g, v, k, 0, &f, q, &e);
+        if (!found) {
             fprintf(stderr, "swkdd: %s\n", e.text);
             rc = EXIT_FAIL;
         }
         cli_print_warnings(file, d);
-        json_t *results = json_array();
-        for (int i = 0; i < n; i++)
-            json_array_append_new(results, index_hit_json(&hits[i], i + 1, st.rows, v,
-                                                          registry_params(g)));
-        *out = json_pack("{s:o, s:s, s:i}", "results", results, "variant", swkdd_variant_name(v), "k", k);
-        index_hits_free(hits, n);
+        /* the command line's JSON is the ranking alone: results, variant, k */
+        if (found)
+            *out = json_pack("{s:O, s:s, s:i}", "results", json_object_get(found, "results"),
+                             "variant", swkdd_variant_name(v), "k", k);
+        json_decref(found);
     }
     free(q);
-    free(hits);
     swkdd_descriptor_free(d);
     registry_close(g);
     return rc;

@@ -106,6 +106,13 @@ static json_t *params_to_json(const swkdd_params *p, int version)
                      "max_vertices", (json_int_t)p->max_vertices);
 }
 
+json_t *timings_json(const swkdd_timings *t)
+{
+    return json_pack("{s:f, s:f, s:f, s:f, s:f, s:f, s:f}", "parse", t->parse_ms, "clean",
+                     t->clean_ms, "simplify", t->simplify_ms, "laplacian", t->laplacian_ms,
+                     "eigs", t->eigs_ms, "descriptor", t->descriptor_ms, "total", t->total_ms);
+}
+
 json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const char *format,
                            double read_ms)
 {

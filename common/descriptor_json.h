@@ -33,6 +33,9 @@ json_t *descriptor_warnings_json(const swkdd_descriptor *d);
 json_t *warnings_of_counts(size_t vertices, int samples);
 /* Appends d's warnings to list, each with "file" added when file is not NULL. */
 int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d); /* -1: out of memory */
+/* Every stage's timings as {"parse", "clean", ..., "total"} milliseconds: what a record
+ * stores. New reference. */
+json_t *timings_json(const swkdd_timings *t);
 /* Only the stats as the "mesh" object. New reference. */
 json_t *mesh_stats_to_json(const swkdd_mesh_stats *s);
 /* Parses the object back; checks version, parameters and vector lengths, and rejects

@@ -102,6 +102,7 @@ const swkdd_params *swkdd_descriptor_params(const swkdd_descriptor *d) { return 
 int swkdd_descriptor_version(const swkdd_descriptor *d) { return d->version; }
 const swkdd_mesh_stats *swkdd_descriptor_stats(const swkdd_descriptor *d) { return &d->stats; }
 const swkdd_timings *swkdd_descriptor_timings(const swkdd_descriptor *d) { return &d->timings; }
+swkdd_format swkdd_descriptor_source_format(const swkdd_descriptor *d) { return d->source_format; }
 int swkdd_descriptor_bins(const swkdd_descriptor *d) { return d->bins; }
 
 const double *swkdd_descriptor_vector(const swkdd_descriptor *d, swkdd_variant v)

@@ -16,6 +16,7 @@ struct swkdd_descriptor {
     double *eigenvalues;              /* k, ascending, including the zero mode(s) */
     int bins;
     double *vec[SWKDD_VARIANT_COUNT]; /* bins each */
+    swkdd_format source_format;       /* of the bytes described; UNKNOWN otherwise */
 };
 
 /* Allocates an empty descriptor with room for k eigenvalues and bins-long vectors. */

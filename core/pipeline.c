@@ -162,10 +162,11 @@ swkdd_descriptor *swkdd_describe_bytes(const void *data, size_t size, swkdd_form
         return NULL;
     double parsed = swkdd_now_ms();
     swkdd_descriptor *d = swkdd_describe(m, params, e);
-    swkdd_mesh_free(m);
     if (d) {
         d->timings.parse_ms = parsed - start;
         d->timings.total_ms += parsed - start;
+        d->source_format = swkdd_mesh_source_format(m);
     }
+    swkdd_mesh_free(m);
     return d;
 }

@@ -275,6 +275,9 @@ const swkdd_params *swkdd_descriptor_params(const swkdd_descriptor *d);
 int swkdd_descriptor_version(const swkdd_descriptor *d);
 const swkdd_mesh_stats *swkdd_descriptor_stats(const swkdd_descriptor *d);
 const swkdd_timings *swkdd_descriptor_timings(const swkdd_descriptor *d);
+/* The format of the bytes swkdd_describe_bytes read (detected from the content, else the
+ * hint); SWKDD_FORMAT_UNKNOWN for a descriptor made from a mesh or from parts. */
+swkdd_format swkdd_descriptor_source_format(const swkdd_descriptor *d);
 /* The raw vector of a variant (length = bins): SWKDD, wkdd_cdf or wkdd_svd. */
 const double *swkdd_descriptor_vector(const swkdd_descriptor *d, swkdd_variant v);
 int swkdd_descriptor_bins(const swkdd_descriptor *d);

@@ -26,10 +26,9 @@
 
 #include "apperr.h"
 #include "audit.h"
-#include "descriptor_json.h"
+#include "enrol.h"
 #include "jobarchive.h"
 #include "routes.h"
-#include "sha256.h"
 #include "store_jobs.h"
 
 #define JOB_RETRY_SECONDS 5
@@ -137,67 +136,41 @@ static int finish_entry(job_runner *j, int64_t pk, int seq, const char *status, 
 typedef struct {
     int64_t pk;
     int seq;
-    double ms;
-    const char *sha;
-    const json_t *warnings; /* the descriptor's, for the audit row */
 } done_hook_ctx;
 
-static int done_hook(store_conn *c, void *ctx, const char *id, swkdd_error *e)
+static int done_hook(store_conn *c, void *ctx, const char *id, const enrol_facts *f,
+                     swkdd_error *e)
 {
     done_hook_ctx *h = ctx;
-    if (store_job_entry_finish(c, h->pk, h->seq, "done", id, NULL, NULL, h->ms, e) < 0)
+    if (store_job_entry_finish(c, h->pk, h->seq, "done", id, NULL, NULL, f->compute_ms, e) < 0)
         return -1;
     /* attributed to the job's creator */
-    return audit_write_job_entry(c, h->pk, id, h->sha, h->warnings, e);
+    return audit_write_job_entry(c, h->pk, id, f->sha, f->warnings, e);
 }
 
 /* 1 when the entry's outcome is stored, 0 when it stays pending (a full disk). */
 static int enrol_entry(entry_task *t)
 {
     server *s = t->j->srv;
-    swkdd_error e = {0};
-    char sha[65], existing[SKULL_ID_SIZE] = "";
-    sha256_hex(t->bytes, t->size, sha);
-    if (registry_find_mesh(s->reg, sha, existing, &e) == 1)
-        return finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, -1) == 0;
-    double start = wall_ms();
-    swkdd_descriptor *d = swkdd_describe_bytes(t->bytes, t->size, format_hint(t->name, NULL),
-                                               &s->cfg.limits, registry_params(s->reg), &e);
-    double ms = wall_ms() - start;
-    metrics_compute(s->metrics, 1, ms / 1000.0, d != NULL);
-    if (!d)
-        return finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms) == 0;
-    skull_new n;
-    memset(&n, 0, sizeof n);
-    make_id("sk_", n.id, sizeof n.id);
-    n.source = "job";
-    n.meta = t->meta;
-    n.mesh_bytes = t->bytes;
-    n.mesh_size = t->size;
-    memcpy(n.mesh_sha256, sha, sizeof sha);
-    n.mesh_name = t->name;
-    swkdd_format f = swkdd_detect_format(t->bytes, t->size);
-    n.mesh_format = swkdd_format_name(f != SWKDD_FORMAT_UNKNOWN ? f : format_hint(t->name, NULL));
-    n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
-    n.timings = timings_json(swkdd_descriptor_timings(d));
-    n.descriptor = d;
-    now_iso8601(n.created_at);
-    json_t *warnings = descriptor_warnings_json(d);
-    done_hook_ctx h = {t->pk, t->seq, ms, sha, warnings};
+    done_hook_ctx h = {t->pk, t->seq};
+    enrol_request rq = {"job", t->bytes, t->size, t->name, format_hint(t->name, NULL),
+                        &s->cfg.limits, &t->meta, NULL, done_hook, &h};
+    enrol_result res;
+    enrol_mesh(s->reg, &rq, &res);
+    double ms = res.described ? res.compute_ms : -1;
+    if (res.described)
+        metrics_compute(s->metrics, 1, res.compute_ms / 1000.0, res.outcome != ENROL_REJECTED);
     int recorded = 1;
-    if (registry_enrol(s->reg, &n, done_hook, &h, existing, &e) == 0)
+    if (res.outcome == ENROL_STORED)
         entry_recorded(t->j);
-    else if (e.code == APP_ERR_CONFLICT)
-        recorded = finish_entry(t->j, t->pk, t->seq, "duplicate", existing, NULL, ms) == 0;
-    else if (e.code == APP_ERR_DISK_FULL) {
+    else if (res.outcome == ENROL_DUPLICATE)
+        recorded = finish_entry(t->j, t->pk, t->seq, "duplicate", res.id, NULL, ms) == 0;
+    else if (res.outcome == ENROL_FAILED && res.error.code == APP_ERR_DISK_FULL) {
         pause_for_space(t->j);
         recorded = 0;
     } else
-        recorded = finish_entry(t->j, t->pk, t->seq, "failed", NULL, &e, ms) == 0;
-    json_decref(warnings);
-    json_decref(n.stats);
-    json_decref(n.timings);
-    swkdd_descriptor_free(d);
+        recorded = finish_entry(t->j, t->pk, t->seq, "failed", NULL, &res.error, ms) == 0;
+    enrol_result_free(&res);
     return recorded;
 }
 

@@ -9,6 +9,7 @@
 
 #include "index.h"
 #include "multipart.h"
+#include "search.h"
 #include "server.h"
 
 /* What a request body turned out to be. */
@@ -58,15 +59,6 @@ int search_option_json(search_options *o, const char *key, const json_t *value, 
                        swkdd_error *e);
 extern const char *const SEARCH_QUERY_KEYS[];
 
-/* Runs the search and builds the response object (results + stats). */
-json_t *search_run(server *s, const search_options *o, const double *query, swkdd_error *e);
-/* One result row as the API gives it: rank, id, similarity, distance, the metadata but
- * notes, and the warnings of the record (from the vertex count the index keeps and the
- * database's parameters p). Shared with `swkdd search --db`. */
-/* One result row: rank, id, similarity, distance, its percentile among the `enrolled`
- * skulls, the calibration of its similarity (calibration.h), metadata, warnings. */
-json_t *index_hit_json(const index_hit *h, int rank, size_t enrolled, swkdd_variant v,
-                       const swkdd_params *p);
 /* An enrolled record's warnings from what the index keeps ([] when the id is gone). */
 json_t *index_record_warnings(server *s, const char *id);
 
@@ -93,9 +85,6 @@ int verify_results(server *s, json_t *res, const swkdd_mesh *query, int verify, 
 /* Hands a task to the compute pool; on a full queue answers 503 with Retry-After and
  * returns -1 (the caller frees its task). */
 int defer_compute(server *s, http_request *r, pool_fn fn, void *task);
-
-/* Descriptor timings as {"parse", "clean", ...} milliseconds. */
-json_t *timings_json(const swkdd_timings *t);
 /* An id from the path or a body, checked for shape (404 material when bad). */
 int id_valid(const char *id);
 

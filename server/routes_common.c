@@ -158,13 +158,6 @@ int id_valid(const char *id)
     return 1;
 }
 
-json_t *timings_json(const swkdd_timings *t)
-{
-    return json_pack("{s:f, s:f, s:f, s:f, s:f, s:f, s:f}", "parse", t->parse_ms, "clean",
-                     t->clean_ms, "simplify", t->simplify_ms, "laplacian", t->laplacian_ms,
-                     "eigs", t->eigs_ms, "descriptor", t->descriptor_ms, "total", t->total_ms);
-}
-
 int defer_compute(server *s, http_request *r, pool_fn fn, void *task)
 {
     swkdd_error e = {0};

@@ -1,9 +1,9 @@
 /*
- * routes_search.c — POST /v1/search and POST /v1/compare.
+ * routes_search.c — POST /v1/search (POST /v1/compare is routes_compare.c).
  *
  * The query skull is a mesh (raw or the "mesh" form part; its descriptor is computed on
  * the pool, so the request is deferred), an enrolled id, or a descriptor object; the
- * ranking itself is the index's exact scan. Options come from query parameters and, for
+ * ranking itself is the search service's (search.h: the index's exact scan). Options come from query parameters and, for
  * JSON bodies, from fields of the body (the body wins). With verify=N the top N are then
  * aligned to the query's mesh on the pool (routes_align.c).
  */
@@ -27,6 +27,12 @@ typedef struct {
     search_options opt;
     double queued_ms;
 } search_task;
+
+/* The search service (search.h) with a request's options. */
+static json_t *ranked(server *s, const search_options *o, const double *q, swkdd_error *e)
+{
+    return search_ranked(s->reg, o->variant, o->k, o->min_similarity, &o->filter, q, e);
+}
 
 static http_result fail(http_request *r, const swkdd_error *e)
 {
@@ -116,7 +122,7 @@ static void search_mesh_run(void *arg)
                                   query_warnings(t->req, descriptor_warnings_json(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
-        json_t *res = search_run(s, &t->opt, q, &e);
+        json_t *res = ranked(s, &t->opt, q, &e);
         swkdd_mesh *m = NULL;
         if (res && t->opt.verify > 0 &&
             !(m = swkdd_mesh_read(t->u.data, t->u.size, t->u.hint, &s->cfg.limits, &e))) {
@@ -241,7 +247,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         query = json_pack("{s:s, s:o}", "id", sid, "warnings",
                           query_warnings(r, index_record_warnings(s, sid)));
         if (t->opt.verify > 0) {
-            json_t *res = search_run(s, &t->opt, q, &e);
+            json_t *res = ranked(s, &t->opt, q, &e);
             if (!res) {
                 json_decref(query);
                 return fail(r, &e);
@@ -259,7 +265,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
                           query_warnings(r, descriptor_warnings_json(d)));
         swkdd_descriptor_free(d);
     }
-    finish(r, search_run(s, &t->opt, q, &e), query, &e);
+    finish(r, ranked(s, &t->opt, q, &e), query, &e);
     return HTTP_DONE;
 }
 

@@ -16,6 +16,7 @@
 #include "apperr.h"
 #include "auth.h"
 #include "descriptor_json.h"
+#include "enrol.h"
 #include "json_build.h"
 #include "sha256.h"
 
@@ -97,52 +98,47 @@ static json_t *record_warnings_audit(const swkdd_descriptor *d)
     return obj;
 }
 
+/* The request's audit row, with the enrolment's SHA-256 and warnings, in the record's
+ * transaction. */
+typedef struct {
+    request_audit ra;
+    json_t *warned;
+} upload_audit;
+
+static int upload_audit_hook(store_conn *c, void *ctx, const char *id, const enrol_facts *f,
+                             swkdd_error *e)
+{
+    upload_audit *u = ctx;
+    json_decref(u->warned);
+    u->warned = NULL;
+    audit_add_warnings(&u->warned, "record", f->warnings);
+    u->ra.a.mesh_sha256 = f->sha;
+    u->ra.a.warnings = u->warned;
+    return audit_hook(c, &u->ra.a, id, e);
+}
+
 static void enrol_run(void *arg)
 {
     enrol_task *t = arg;
     server *s = t->srv;
-    swkdd_error e = {0};
-    double start = wall_ms();
-    swkdd_descriptor *d = swkdd_describe_bytes(t->u.data, t->u.size, t->u.hint, &s->cfg.limits,
-                                               registry_params(s->reg), &e);
-    metrics_compute(s->metrics, 0, (wall_ms() - start) / 1000.0, d != NULL);
-    if (!d) {
-        http_error(t->req, &e, NULL);
+    upload_audit audit = {0};
+    request_audit_init(&audit.ra, t->req, "enrol", 201, t->meta.case_number);
+    enrol_request rq = {"upload", t->u.data, t->u.size, t->u.name[0] ? t->u.name : NULL,
+                        t->u.hint, &s->cfg.limits, &t->meta, t->sha, upload_audit_hook, &audit};
+    enrol_result res;
+    enrol_mesh(s->reg, &rq, &res);
+    if (res.described)
+        metrics_compute(s->metrics, 0, res.compute_ms / 1000.0, res.outcome != ENROL_REJECTED);
+    if (res.outcome == ENROL_STORED) {
+        request_audit_written(t->req);
+        created(s, t->req, res.id, json_incref(res.timings), res.started_ms - t->queued_ms);
+    } else if (res.outcome == ENROL_DUPLICATE) {
+        conflict(t->req, res.id);
     } else {
-        skull_new n;
-        memset(&n, 0, sizeof n);
-        make_id("sk_", n.id, sizeof n.id);
-        n.source = "upload";
-        n.meta = t->meta;
-        n.mesh_bytes = t->u.data;
-        n.mesh_size = t->u.size;
-        memcpy(n.mesh_sha256, t->sha, sizeof n.mesh_sha256);
-        n.mesh_name = t->u.name[0] ? t->u.name : NULL;
-        swkdd_format f = swkdd_detect_format(t->u.data, t->u.size);
-        n.mesh_format = swkdd_format_name(f != SWKDD_FORMAT_UNKNOWN ? f : t->u.hint);
-        n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
-        n.timings = timings_json(swkdd_descriptor_timings(d));
-        n.descriptor = d;
-        now_iso8601(n.created_at);
-        char existing[SKULL_ID_SIZE] = "";
-        request_audit ra; /* the audit row commits with the record */
-        request_audit_init(&ra, t->req, "enrol", 201, t->meta.case_number);
-        ra.a.mesh_sha256 = t->sha;
-        json_t *warned = record_warnings_audit(d);
-        ra.a.warnings = warned;
-        if (registry_enrol(s->reg, &n, audit_hook, &ra.a, existing, &e) == 0) {
-            request_audit_written(t->req);
-            created(s, t->req, n.id, json_incref(n.timings), start - t->queued_ms);
-        }
-        else if (e.code == APP_ERR_CONFLICT)
-            conflict(t->req, existing);
-        else
-            http_error(t->req, &e, NULL);
-        json_decref(warned);
-        json_decref(n.stats);
-        json_decref(n.timings);
-        swkdd_descriptor_free(d);
+        http_error(t->req, &res.error, NULL);
     }
+    json_decref(audit.warned);
+    enrol_result_free(&res);
     http_request *r = t->req;
     task_free(t);
     http_complete(r); /* last: the request may be freed right after */

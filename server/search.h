@@ -1,0 +1,27 @@
+/*
+ * search.h — the one ranked search: a query vector against the index, the rows as the
+ * API gives them, for POST /v1/search (server/routes_search.c) and `swkdd search --db`
+ * (cli/cmd_search.c).
+ */
+#ifndef SWKDD_SEARCH_H
+#define SWKDD_SEARCH_H
+
+#include <jansson.h>
+
+#include "registry.h"
+#include "swkdd.h"
+
+/* The k nearest records to query (the variant's comparable vector, swkdd.h) that pass
+ * filter and, when min_similarity > 0, are at least that similar, as {"results": [rows,
+ * nearest first], "variant", "k", "enrolled", "evaluated", "scan_ms"}: all the rows or,
+ * out of memory, NULL with e filled, never a shortened ranking. */
+json_t *search_ranked(registry *reg, swkdd_variant variant, int k, double min_similarity,
+                      const index_filter *filter, const double *query, swkdd_error *e);
+/* One result row: rank, id, similarity, distance, its percentile among the `enrolled`
+ * skulls, the calibration of its similarity (calibration.h), the metadata but notes, and
+ * the record's warnings (from the vertex count the index keeps and the database's
+ * parameters p). */
+json_t *index_hit_json(const index_hit *h, int rank, size_t enrolled, swkdd_variant v,
+                       const swkdd_params *p);
+
+#endif
