@@ -36,7 +36,7 @@ INC_common   := -Icommon $(INC_core)
 INC_store    := -Istore $(INC_common)
 INC_server   := -Iserver $(INC_store)
 INC_cli      := -Icli $(INC_server)
-INC_ALL      := $(INC_cli) -Itests
+INC_ALL      := $(INC_cli) -Itests/support
 
 CORE_SRC   := $(wildcard core/*.c)
 TEST_SRC   := $(wildcard tests/test_*.c)
@@ -88,7 +88,7 @@ $(B)/tests/%: tests/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
 	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
 
-# The OOM tests make our own allocations fail one by one (tests/alloc_faults.h).
+# The OOM tests make our own allocations fail one by one (tests/support/alloc_faults.h).
 OOM_WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
 $(B)/tests/test_registry_oom $(B)/tests/test_core_oom: LDFLAGS += $(OOM_WRAP)
 
@@ -131,7 +131,7 @@ calibrate: deps all
 	bench/calibrate.sh $(B)/bench-pairs.tsv > bench/calibration.tsv
 	$(MAKE) all
 
-# The load test (tests/soak.h) for SOAK_SECONDS (default 120), then the kill -9 fault test
+# The load test (tests/support/soak.h) for SOAK_SECONDS (default 120), then the kill -9 fault test
 # with more rounds (FAULT_ROUNDS) than `make test` runs.
 SOAK_SECONDS ?= 120
 FAULT_ROUNDS ?= 40

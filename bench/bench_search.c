@@ -1,7 +1,7 @@
 /*
  * bench_search.c — the search-speed part of `make bench`.
  *
- * Enrols synthetic descriptors (tests/synth_descriptor.h: smooth curves of the shape of
+ * Enrols synthetic descriptors (tests/support/synth_descriptor.h: smooth curves of the shape of
  * real SWKDD vectors) directly into a database, starts the real daemon on a loopback
  * port and measures: the server-side median of search by id over 100,000 records (the
  * response's took_ms: request parsing, the exact scan, the JSON answer), requests per

@@ -1,8 +1,8 @@
 /*
  * soak.c — `make soak`: the daemon under 32 concurrent loopback clients for
- * SOAK_SECONDS (default 120), beside the hostile clients of tests/hostile_mix.h and a
+ * SOAK_SECONDS (default 120), beside the hostile clients of tests/support/hostile_mix.h and a
  * well-behaved probe whose search latency (p50/p99) is reported, then the end checks
- * and the figures table (tests/soak.h).
+ * and the figures table (tests/support/soak.h).
  *
  * Usage: build/bench/soak [SECONDS]   (SWKDD_BIN names the daemon, default build/swkdd;
  * SOAK_SEED changes the mix; SOAK_HOSTILE=0 runs the probe without the attackers, for

@@ -30,7 +30,7 @@
 #include <strings.h>
 #include <unistd.h>
 
-#include "../tests/meshgen.h"
+#include "../tests/support/meshgen.h"
 #include "apperr.h"
 #include "auth.h"
 #include "internal.h"

@@ -18,7 +18,7 @@ SECONDS_EACH=${1:-30}
 [ -n "$SECONDS_EACH" ] || SECONDS_EACH=30
 B=build-fuzz
 CC=${FUZZ_CC:-clang}
-CFLAGS="-std=c11 -g -O1 -fno-omit-frame-pointer -D_GNU_SOURCE -Icore -Icommon -Istore -Iserver -Icli -Itests -I/usr/include/suitesparse"
+CFLAGS="-std=c11 -g -O1 -fno-omit-frame-pointer -D_GNU_SOURCE -Icore -Icommon -Istore -Iserver -Icli -Itests/support -I/usr/include/suitesparse"
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=undefined"
 LIBS="-lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread"
 APP_LIBS="-lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl"

@@ -1,7 +1,7 @@
 /*
  * test_clean.c — swkdd_mesh_clean and the topology statistics (SPEC §2).
  *
- * Each pathology is built in code (tests/meshgen.h) with a known answer: degenerate and
+ * Each pathology is built in code (tests/support/meshgen.h) with a known answer: degenerate and
  * duplicate faces, stray and non-finite vertices, components of known area, holes,
  * pinched boundaries and non-manifold edges and vertices.
  */

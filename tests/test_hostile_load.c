@@ -1,7 +1,7 @@
 /*
  * test_hostile_load.c — the daemon under a mix of hostile clients at once (slowloris,
  * slow bodies, oversized bodies at full speed, floods of half-open connections; see
- * tests/hostile_mix.h) for LOAD_SECONDS (default 20), while a well-behaved client on
+ * tests/support/hostile_mix.h) for LOAD_SECONDS (default 20), while a well-behaved client on
  * another loopback address searches every 50 ms. Every one of its searches must be
  * answered (200) within 1 s (3 s under the sanitizers, where each request costs several
  * times more), and afterwards the daemon's RSS must come back to within 50 MB of where

@@ -1,7 +1,7 @@
 /*
  * test_index.c — the in-memory search index against a brute-force reference.
  *
- * Random plausible descriptors (tests/synth_descriptor.h), some exactly duplicated so
+ * Random plausible descriptors (tests/support/synth_descriptor.h), some exactly duplicated so
  * that ties occur; for every variant, several k and filters, the index's answer must be
  * the brute-force ranking (swkdd_vector_distance over comparable vectors, ties by id).
  * Also: replace, remove (the moved last row stays findable), metadata updates.

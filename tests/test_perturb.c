@@ -1,5 +1,5 @@
 /*
- * test_perturb.c — the damage and resampling perturbations of tests/perturb.h that the
+ * test_perturb.c — the damage and resampling perturbations of tests/support/perturb.h that the
  * accuracy benchmark relies on do what their names say, measured on a geodesic sphere and
  * on a real skull: the area a cut or fragment removes, a split-off piece as a separate
  * component of the same total area (or absent), resampling to a vertex count, and a

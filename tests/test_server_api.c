@@ -2,7 +2,7 @@
  * test_server_api.c — every route of the real daemon over real HTTP, success and error
  * cases, and hostile requests; the daemon must keep serving throughout.
  *
- * Meshes are small jittered icospheres (tests/meshgen.h), so descriptors take
+ * Meshes are small jittered icospheres (tests/support/meshgen.h), so descriptors take
  * milliseconds; the sample skulls are exercised by test_server_search.
  */
 #include <math.h>

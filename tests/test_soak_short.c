@@ -1,6 +1,6 @@
 /*
  * test_soak_short.c — the short form of `make soak` that `make test` runs: the same 32
- * clients and end checks (tests/soak.h) for SOAK_SECONDS (default 20; 10 under ASan,
+ * clients and end checks (tests/support/soak.h) for SOAK_SECONDS (default 20; 10 under ASan,
  * where every request costs several times more and RSS is not checked).
  */
 #include "check.h"

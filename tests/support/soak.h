@@ -7,7 +7,7 @@
  * Each client owns its records: it is the only one that patches or deletes them, so it
  * knows exactly what each one must look like at the end (label of its last acknowledged
  * PATCH, present or deleted). A record is regenerated from its seed for the final checks:
- * synthetic descriptors (tests/synth_descriptor.h) for speed, plus some small real meshes
+ * synthetic descriptors (tests/support/synth_descriptor.h) for speed, plus some small real meshes
  * (jittered icospheres and a sample skull with a distinct STL header) whose originals are
  * compared byte for byte. Each client keeps about `per_client` live records (it enrols
  * below, deletes above), so the database and the index stay the same size and a growing
@@ -35,7 +35,7 @@ typedef struct {
     uint64_t seed;
     int check_rss;           /* 0 under ASan: its quarantine keeps freed memory resident */
     const char *skull_path;  /* a small sample skull (binary STL), NULL = none */
-    int hostile;             /* a timed well-behaved probe; 2: with tests/hostile_mix.h's
+    int hostile;             /* a timed well-behaved probe; 2: with tests/support/hostile_mix.h's
                                 attackers */
 } soak_config;
 
