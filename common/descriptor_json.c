@@ -95,7 +95,7 @@ int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
     return bad ? -1 : 0;
 }
 
-static json_t *params_to_json(const swkdd_params *p, int version)
+json_t *params_to_json(const swkdd_params *p, int version)
 {
     return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I}", "version", version,
                      "k", p->k, "energies", p->energies, "wks_variance", p->wks_variance,

@@ -36,6 +36,9 @@ int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d); 
 /* Every stage's timings as {"parse", "clean", ..., "total"} milliseconds: what a record
  * stores. New reference. */
 json_t *timings_json(const swkdd_timings *t);
+/* The "params" object (with the format version): also the form in which the database
+ * keeps its parameters and every record's. New reference. */
+json_t *params_to_json(const swkdd_params *p, int version);
 /* Only the stats as the "mesh" object. New reference. */
 json_t *mesh_stats_to_json(const swkdd_mesh_stats *s);
 /* Parses the object back; checks version, parameters and vector lengths, and rejects

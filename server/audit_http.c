@@ -1,5 +1,6 @@
 /*
- * audit_http.c — the audit rows of HTTP requests (see auth.h).
+ * audit_http.c — the audit row of every audited HTTP request (the routes of AUDITED
+ * below), declared in auth.h beside the access control.
  *
  * A change (enrol, patch, delete, job create/cancel, key change) writes its row inside
  * its own transaction and marks the request; the answering callback then makes a row

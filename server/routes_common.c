@@ -1,6 +1,7 @@
 /*
- * routes_common.c — upload parsing, query checks, search options and the search itself,
- * shared by the route files (see routes.h).
+ * routes_common.c — upload parsing, query checks, id checks and the hand-off to the
+ * compute pool, shared by the route files (see routes.h; search options are
+ * routes_options.c, the search itself search.c).
  *
  * Strictness is deliberate: an unknown query parameter or JSON field is a 400 that names
  * it, because a misspelt filter silently ignored would give a lab a wrong ranking.

@@ -1,6 +1,7 @@
 /*
  * routes_options.c — search options (k, variant, min_similarity, metadata filters) from
- * query parameters or JSON fields, and the search response (see routes.h).
+ * query parameters or JSON fields, and a record's warnings from the index (see routes.h);
+ * the search itself is search.c.
  */
 #include "routes.h"
 
@@ -11,8 +12,6 @@
 
 #include "apperr.h"
 #include "descriptor_json.h"
-#include "json_build.h"
-#include "calibration.h"
 
 const char *const SEARCH_QUERY_KEYS[] = {"k", "variant", "min_similarity", "sex", "tag",
                                          "label_prefix", "population", "case_number",

@@ -194,27 +194,6 @@ void index_hash_insert(skull_index *ix, size_t r)
     slot_put_new(ix->slots, ix->nslots - 1, slot_make(r, hash_id(ix->ids[r])));
 }
 
-INDEX_CLONES
-void index_zscore(double *x, int n)
-{
-    if (n <= 0)
-        return;
-    double mean = 0.0;
-    for (int i = 0; i < n; i++)
-        mean += x[i];
-    mean /= n;
-    double var = 0.0;
-    for (int i = 0; i < n; i++)
-        var += (x[i] - mean) * (x[i] - mean);
-    double sd = sqrt(var / n);
-    if (sd > 0.0)
-        for (int i = 0; i < n; i++)
-            x[i] = (x[i] - mean) / sd;
-    else
-        for (int i = 0; i < n; i++)
-            x[i] = 0.0;
-}
-
 /* Two vectors at once: the same operations in the same order for each, interleaved so
  * that the two sequential sums overlap in the pipeline (a sum is latency-bound). */
 INDEX_CLONES
@@ -245,7 +224,7 @@ void index_comparable(swkdd_variant v, const double *raw, int bins, double *out)
 {
     memcpy(out, raw, (size_t)bins * sizeof *out);
     if (!swkdd_variant_is_comparable(v)) /* as swkdd_descriptor_comparable */
-        index_zscore(out, bins);
+        swkdd_zscore(out, bins);
 }
 
 static void fill_row(skull_index *ix, size_t r, const double *raw[SWKDD_VARIANT_COUNT])

@@ -115,9 +115,11 @@ void index_hits_free(index_hit *hits, int count);
 /* The comparable form of a raw vector, exactly as swkdd_descriptor_comparable makes
  * it (SWKDD as is, the other variants z-scored), bit for bit. */
 void index_comparable(swkdd_variant v, const double *raw, int bins, double *out);
-/* swkdd_zscore's arithmetic, operation for operation (so bit-identical; -std=c11 keeps
- * GCC from contracting into FMAs), with the division loop vectorised. */
-void index_zscore(double *x, int n);
-void index_zscore2(double *x, double *y, int n); /* both, bit-identical, faster */
+/* The index z-scores with the core's one definition (swkdd.h). */
+static inline void index_zscore(double *x, int n) { swkdd_zscore(x, n); }
+/* Two vectors at once for the bulk load: swkdd_zscore's arithmetic, operation for
+ * operation (so bit-identical; -std=c11 keeps GCC from contracting into FMAs), with the
+ * two sums interleaved, which is what makes it faster. */
+void index_zscore2(double *x, double *y, int n);
 
 #endif

@@ -98,8 +98,7 @@ void record_free(skull_record *r);
  * object) when with_descriptor and r->descriptor is set. New reference. */
 json_t *record_to_json(const skull_record *r, int with_descriptor);
 
-/* Parameters as stored in the database (the keys of descriptor_json's "params"). */
-json_t *params_to_json_obj(const swkdd_params *p, int version);
+/* Parameters as stored in the database: descriptor_json.h's params_to_json, read back. */
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e);
 /* Whether two parameter sets give comparable descriptors: the fields
  * swkdd_check_comparable compares (the vertex budget and component mode only change

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "apperr.h"
+#include "descriptor_json.h"
 
 struct registry {
     store *st;
@@ -33,7 +34,7 @@ static int upgrade_from_format_1(registry *g, store_conn *w, swkdd_error *e)
     if (store_begin(w, e) < 0)
         return -1;
     int64_t rows = store_spectrum_backfill(w, g->params.bins, e);
-    json_t *j = rows < 0 ? NULL : params_to_json_obj(&g->params, SWKDD_FORMAT_VERSION);
+    json_t *j = rows < 0 ? NULL : params_to_json(&g->params, SWKDD_FORMAT_VERSION);
     char *text = j ? json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
     json_decref(j);
     int rc = rows < 0 ? -1
@@ -73,7 +74,7 @@ static int establish_params(registry *g, const swkdd_params *want, swkdd_error *
         else
             swkdd_params_init(&g->params);
         g->version = SWKDD_FORMAT_VERSION;
-        json_t *j = params_to_json_obj(&g->params, g->version);
+        json_t *j = params_to_json(&g->params, g->version);
         text = json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS);
         json_decref(j);
         rc = swkdd_params_check(&g->params, e);

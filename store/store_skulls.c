@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "descriptor_json.h"
 
 enum {
     SLOT_INSERT = 8, SLOT_INSERT_VEC, SLOT_INSERT_MESH, SLOT_BY_SHA, SLOT_BY_DSHA, SLOT_GET,
@@ -114,7 +115,7 @@ int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
     const skull_meta *m = &r->meta;
     const swkdd_descriptor *d = r->descriptor;
     char *tags = meta_tags_text(m), *stats, *params_text, *timings, dsha[65];
-    json_t *params = params_to_json_obj(swkdd_descriptor_params(d), swkdd_descriptor_version(d));
+    json_t *params = params_to_json(swkdd_descriptor_params(d), swkdd_descriptor_version(d));
     descriptor_sha256(d, dsha);
     int has_original = r->mesh_bytes != NULL;
     sqlite3_bind_text(st, 1, r->id, -1, SQLITE_STATIC);

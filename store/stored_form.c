@@ -11,17 +11,6 @@
 #include "apperr.h"
 #include "sha256.h"
 
-json_t *params_to_json_obj(const swkdd_params *p, int version)
-{
-    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I}", "version", version,
-                     "k", p->k, "energies", p->energies, "wks_variance", p->wks_variance,
-                     "samples", p->samples, "bins", p->bins,
-                     "laplacian", swkdd_laplacian_name(p->laplacian),
-                     "cdf_range", swkdd_cdf_range_name(p->cdf_range),
-                     "components", swkdd_components_name(p->components),
-                     "max_vertices", (json_int_t)p->max_vertices);
-}
-
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e)
 {
     json_int_t k, energies, samples, bins, max_vertices, v;
