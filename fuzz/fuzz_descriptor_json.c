@@ -1,6 +1,6 @@
 /*
  * fuzz_descriptor_json.c — libFuzzer target: the descriptor JSON reader
- * (descriptor_from_json, cli/descriptor_json.c). It parses what `swkdd describe --json`
+ * (descriptor_from_json, common/descriptor_json.c). It parses what `swkdd describe --json`
  * wrote, and the daemon enrols and searches with it without recomputing anything, so it
  * is the gate that keeps implausible vectors out of a database.
  *

@@ -2,7 +2,7 @@
  * routes_align.c — verification by alignment for POST /v1/compare (align=true) and
  * POST /v1/search (verify=N, rank_by=verified): the options, an enrolled record's
  * original read back as a mesh, and the `alignment` / `verification` objects
- * (core/align.c through cli/alignment_out.c). Runs on the compute pool only.
+ * (core/align.c through common/alignment_out.c). Runs on the compute pool only.
  */
 #include "routes.h"
 

@@ -1,7 +1,7 @@
 /*
  * migrations.h — the schema migrations compiled into the binary.
  *
- * schema/NNN_name.sql are embedded at build time (server/migrations.c), so the daemon
+ * schema/NNN_name.sql are embedded at build time (store/migrations.c), so the daemon
  * works from any directory and can never run with a schema that does not match it.
  */
 #ifndef SWKDD_MIGRATIONS_H
