@@ -9,32 +9,17 @@
 #include <stdarg.h>
 #include <stdio.h>
 
-static void error_vset(swkdd_error *error, int code, long line, long long offset,
-                       const char *fmt, va_list ap)
-{
-    if (!error)
-        return;
-    error->code = code;
-    error->line = line;
-    error->offset = offset;
-    vsnprintf(error->text, sizeof error->text, fmt, ap);
-}
-
-int app_error_set(swkdd_error *error, int code, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    error_vset(error, code, 0, -1, fmt, ap);
-    va_end(ap);
-    return -1;
-}
-
 int app_error_at(swkdd_error *error, int code, long line, long long offset, const char *fmt, ...)
 {
-    va_list ap;
-    va_start(ap, fmt);
-    error_vset(error, code, line, offset, fmt, ap);
-    va_end(ap);
+    if (error) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(error->text, sizeof error->text, fmt, ap);
+        va_end(ap);
+        error->code = code;
+        error->line = line;
+        error->offset = offset;
+    }
     return -1;
 }
 

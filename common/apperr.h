@@ -23,13 +23,13 @@
 #define APP_ERR_UNAVAILABLE 71  /* shutting down / not ready */
 #define APP_ERR_DISK_FULL   72  /* SQLITE_FULL */
 
-/* Fills the public swkdd_error (swkdd.h) with a core or app code and a message, as the
- * core does for its own errors; returns -1 so that `return app_error_set(...)` fails. */
-int app_error_set(swkdd_error *error, int code, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-/* The same with the text line and byte offset of a parse error. */
+/* Fills the public swkdd_error (swkdd.h) with a core or app code, the text line and byte
+ * offset of a parse error, and a message, as the core does for its own errors; returns
+ * -1 so that `return app_error_at(...)` fails. */
 int app_error_at(swkdd_error *error, int code, long line, long long offset, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));
+/* The same without a place in a text. */
+#define app_error_set(error, code, ...) app_error_at((error), (code), 0, -1, __VA_ARGS__)
 
 /* A stable name for core and app codes alike ("not_found", "parse", ...). */
 const char *app_error_code_name(int code);
