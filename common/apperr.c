@@ -35,6 +35,14 @@ const char *app_error_code_name(int code)
     case APP_ERR_BAD_REQUEST: return "bad_request";
     case APP_ERR_UNAVAILABLE: return "unavailable";
     case APP_ERR_DISK_FULL: return "disk_full";
+    case APP_ERR_NO_ORIGINAL: return "no_original";
+    case APP_ERR_NO_MESH: return "no_mesh";
+    case APP_ERR_ARCHIVE: return "archive_rejected";
+    case APP_ERR_UNAUTHORIZED: return "unauthorized";
+    case APP_ERR_FORBIDDEN: return "forbidden";
+    case APP_ERR_METHOD: return "method_not_allowed";
+    case APP_ERR_HEADERS_TOO_LARGE: return "headers_too_large";
+    case APP_ERR_INTERNAL: return "internal";
     case SWKDD_ERR_FORMAT: return "unknown_format";
     case SWKDD_ERR_PARSE: return "parse";
     case SWKDD_ERR_MESH: return "mesh_rejected";
@@ -43,7 +51,7 @@ const char *app_error_code_name(int code)
     case SWKDD_ERR_MISMATCH: return "descriptor_mismatch";
     case SWKDD_ERR_USAGE: return "bad_request";
     case SWKDD_ERR_NOMEM: return "out_of_memory";
-    default: return swkdd_error_code_name((swkdd_error_code)code);
+    default: return code >= 0 && code < 64 ? swkdd_error_code_name(code) : "unknown";
     }
 }
 
@@ -53,7 +61,11 @@ int app_error_http_status(int code)
     case SWKDD_OK: return 200;
     case SWKDD_ERR_USAGE: return 400;
     case APP_ERR_BAD_REQUEST: return 400;
+    case APP_ERR_UNAUTHORIZED: return 401;
+    case APP_ERR_FORBIDDEN: return 403;
     case APP_ERR_NOT_FOUND: return 404;
+    case APP_ERR_NO_ORIGINAL: return 404;
+    case APP_ERR_METHOD: return 405;
     case APP_ERR_CONFLICT: return 409;
     case APP_ERR_TOO_LARGE: return 413;
     case SWKDD_ERR_LIMIT: return 413;
@@ -63,6 +75,9 @@ int app_error_http_status(int code)
     case SWKDD_ERR_MESH: return 422;
     case SWKDD_ERR_NUMERIC: return 422;
     case SWKDD_ERR_MISMATCH: return 422;
+    case APP_ERR_NO_MESH: return 422;
+    case APP_ERR_ARCHIVE: return 422;
+    case APP_ERR_HEADERS_TOO_LARGE: return 431;
     case APP_ERR_BUSY: return 503;
     case APP_ERR_UNAVAILABLE: return 503;
     case SWKDD_ERR_NOMEM: return 503;

@@ -22,6 +22,14 @@
 #define APP_ERR_BAD_REQUEST 70  /* malformed request (query, JSON, form) */
 #define APP_ERR_UNAVAILABLE 71  /* shutting down / not ready */
 #define APP_ERR_DISK_FULL   72  /* SQLITE_FULL */
+#define APP_ERR_NO_ORIGINAL 73  /* the record was enrolled from a descriptor: no mesh stored */
+#define APP_ERR_NO_MESH     74  /* the same, where a mesh is needed to compute on */
+#define APP_ERR_ARCHIVE     75  /* a bulk-job archive libarchive cannot read */
+#define APP_ERR_UNAUTHORIZED 76 /* no key, or an unknown or revoked one */
+#define APP_ERR_FORBIDDEN   77  /* the key's role may not do this */
+#define APP_ERR_METHOD      78  /* the path does not take this method */
+#define APP_ERR_HEADERS_TOO_LARGE 79 /* header fields over the limits */
+#define APP_ERR_INTERNAL    80  /* a handler set no response: our bug */
 
 /* Fills the public swkdd_error (swkdd.h) with a core or app code, the text line and byte
  * offset of a parse error, and a message, as the core does for its own errors; returns

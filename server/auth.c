@@ -17,11 +17,11 @@
 
 #include "apperr.h"
 
-static int unauthorized(http_request *r, const char *code, const char *message, int invalid)
+static int unauthorized(http_request *r, const char *message, int invalid)
 {
     http_add_header(r, "WWW-Authenticate", invalid ? "Bearer realm=\"swkdd\", error=\"invalid_token\""
                                                    : "Bearer realm=\"swkdd\"");
-    http_fail(r, 401, code, message, NULL);
+    http_fail(r, APP_ERR_UNAUTHORIZED, message, NULL);
     return 1;
 }
 
@@ -30,7 +30,7 @@ static int forbidden(http_request *r, const api_key_info *k, int role)
     char msg[160];
     snprintf(msg, sizeof msg, "this needs the %s role; key \"%s\" has the %s role",
              api_role_name(role), k->name, api_role_name(k->role));
-    http_fail(r, 403, "forbidden", msg,
+    http_fail(r, APP_ERR_FORBIDDEN, msg,
               json_pack("{s:s, s:s}", "required_role", api_role_name(role), "role",
                         api_role_name(k->role)));
     return 1;
@@ -78,15 +78,14 @@ int auth_authorize(void *srv, http_request *r, int role)
             http_set_principal(r, "anonymous", ROLE_ADMIN);
             return 0;
         }
-        return unauthorized(r, "unauthorized",
-                            "this needs an API key: send \"Authorization: Bearer KEY\" (keys come "
-                            "from `swkdd keys create`)", 0);
+        return unauthorized(r, "this needs an API key: send \"Authorization: Bearer KEY\" "
+                               "(keys come from `swkdd keys create`)", 0);
     }
     verify_ctx v;
     memset(&v, 0, sizeof v);
     char key[API_KEY_SIZE];
     if (!bearer_token(h, key))
-        return unauthorized(r, "unauthorized", "the Authorization header must be \"Bearer KEY\"", 1);
+        return unauthorized(r, "the Authorization header must be \"Bearer KEY\"", 1);
     v.key = key;
     swkdd_error e = {0};
     int ok = registry_read(s->reg, verify, &v, &e);
@@ -96,7 +95,7 @@ int auth_authorize(void *srv, http_request *r, int role)
         return 1;
     }
     if (!ok)
-        return unauthorized(r, "unauthorized", "unknown or revoked API key", 1);
+        return unauthorized(r, "unknown or revoked API key", 1);
     http_set_principal(r, v.info.name, v.info.role);
     http_log_field(r, "key", json_string(v.info.name));
     return v.info.role < role ? forbidden(r, &v.info, role) : 0;

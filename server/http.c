@@ -35,7 +35,7 @@
 void http_answering(http_server *hs, http_request *r)
 {
     if (!r->status)
-        http_fail(r, 500, "internal", "the handler set no response", NULL);
+        http_fail(r, APP_ERR_INTERNAL, "the handler set no response", NULL);
     if (hs->opt.answering)
         hs->opt.answering(hs->opt.ctx, r);
 }
@@ -252,7 +252,7 @@ void http_over_budget(http_server *hs, http_request *r)
     snprintf(msg, sizeof msg, "the uploads in progress fill the daemon's body budget of %zu MB "
              "(--body-budget-mb); retry shortly", hs->opt.body_budget >> 20);
     http_add_header(r, "Retry-After", "2");
-    http_fail(r, 503, "busy", msg,
+    http_fail(r, APP_ERR_BUSY, msg,
               json_pack("{s:s, s:I, s:i}", "limit", "body-budget-mb", "value",
                         (json_int_t)(hs->opt.body_budget >> 20), "retry_after", 2));
 }
@@ -273,7 +273,7 @@ static int body_checks(http_server *hs, http_request *r)
     if (hs->opt.routes[r->route].needs_ready && hs->opt.is_ready &&
         !hs->opt.is_ready(hs->opt.ctx)) {
         http_add_header(r, "Retry-After", "1");
-        http_fail(r, 503, "unavailable", "the server is starting or stopping", NULL);
+        http_fail(r, APP_ERR_UNAVAILABLE, "the server is starting or stopping", NULL);
         return 1;
     }
     if (n && !budget_take(hs, r, (size_t)n)) {
@@ -291,7 +291,7 @@ static int query_checks(http_server *hs, http_request *r)
     http_conn_flags *f = http_guard_flags(r->cs);
     if (r->query_overflow || (f && f->query_params > QUERY_MAX)) {
         snprintf(msg, sizeof msg, "too many query parameters (more than %d)", QUERY_MAX);
-        http_fail(r, 400, "bad_request", msg, NULL);
+        http_fail(r, APP_ERR_BAD_REQUEST, msg, NULL);
         return 1;
     }
     for (int i = 0; i < r->nquery; i++)
@@ -299,7 +299,7 @@ static int query_checks(http_server *hs, http_request *r)
             if (!strcmp(r->qk[i], r->qk[k])) {
                 snprintf(msg, sizeof msg, "query parameter \"%.60s\" is given more than once",
                          r->qk[i]);
-                http_fail(r, 400, "bad_request", msg, NULL);
+                http_fail(r, APP_ERR_BAD_REQUEST, msg, NULL);
                 return 1;
             }
     (void)hs;
@@ -313,7 +313,7 @@ int http_early_checks(http_server *hs, http_request *r)
         return 1;
     http_conn_flags *f = http_guard_flags(r->cs);
     if (f && f->path_nul) {
-        http_fail(r, 400, "bad_request", "the path contains a NUL byte (%00)", NULL);
+        http_fail(r, APP_ERR_BAD_REQUEST, "the path contains a NUL byte (%00)", NULL);
         return 1;
     }
     int known;
@@ -321,9 +321,9 @@ int http_early_checks(http_server *hs, http_request *r)
     if (r->route == hs->opt.nroutes) {
         if (known) {
             allow_header(hs, r);
-            http_fail(r, 405, "method_not_allowed", "this path does not accept this method", NULL);
+            http_fail(r, APP_ERR_METHOD, "this path does not accept this method", NULL);
         } else {
-            http_fail(r, 404, "not_found", "no such route", NULL);
+            http_fail(r, APP_ERR_NOT_FOUND, "no such route", NULL);
         }
         return 1;
     }
@@ -345,7 +345,7 @@ void http_too_large(http_server *hs, http_request *r)
     char msg[160];
     snprintf(msg, sizeof msg, "the %s exceeds the limit of %zu bytes (--%s %zu)", what, max, flag,
              max >> shift);
-    http_fail(r, 413, "too_large", msg,
+    http_fail(r, APP_ERR_TOO_LARGE, msg,
               json_pack("{s:s, s:I, s:I}", "limit", flag, "value", (json_int_t)(max >> shift),
                         "max_bytes", (json_int_t)max));
 }

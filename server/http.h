@@ -145,10 +145,15 @@ void http_bytes(http_request *r, int status, const char *content_type, void *byt
 void http_text(http_request *r, int status, const char *content_type, const char *text,
                size_t size); /* static text, not copied */
 void http_add_header(http_request *r, const char *name, const char *value);
-void http_fail(http_request *r, int status, const char *code, const char *message,
-               json_t *detail);
-/* From an error code: status by app_error_http_status; detail stolen (NULL = null or
- * the parse position when the error has one). */
+/* The error answer {"error": {code, message, detail}} for a core or app code (apperr.h):
+ * its status and name come from apperr.c's one table. detail stolen (NULL = null). */
+void http_fail(http_request *r, int code, const char *message, json_t *detail);
+/* The same with a status the caller decides: only for an alignment that could not be
+ * made, which POST /v1/compare answers 422 whatever kept it from being made. */
+void http_fail_status(http_request *r, int status, int code, const char *message,
+                      json_t *detail);
+/* http_fail from an error: detail stolen (NULL = null or the parse position when the
+ * error has one). */
 void http_error(http_request *r, const swkdd_error *e, json_t *detail);
 /* A deferred handler's task calls this once the response is set; it must not touch the
  * request afterwards. */

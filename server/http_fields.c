@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "apperr.h"
 #include "text_check.h"
 
 int http_request_add_query(http_request *r, const char *key, size_t key_size,
@@ -56,7 +57,7 @@ int http_query_text(http_request *r)
 {
     char msg[160];
     if (r->query_nul) {
-        http_fail(r, 400, "bad_request", "a query parameter contains a NUL byte (%00)", NULL);
+        http_fail(r, APP_ERR_BAD_REQUEST, "a query parameter contains a NUL byte (%00)", NULL);
         return 1;
     }
     for (int i = 0; i < r->nquery; i++) {
@@ -69,7 +70,7 @@ int http_query_text(http_request *r)
                  bad == r->qk[i] ? "(its name)" : r->qk[i],
                  text_check(bad, strlen(bad), &at) == -1 ? "not valid UTF-8" : "a control character",
                  at);
-        http_fail(r, 400, "bad_request", msg, NULL);
+        http_fail(r, APP_ERR_BAD_REQUEST, msg, NULL);
         return 1;
     }
     return 0;
@@ -96,7 +97,7 @@ int http_header_limits(http_server *hs, http_request *r)
     if (r->header_overflow) {
         snprintf(msg, sizeof msg, "the request has more than %u header fields (--max-headers %u)",
                  hs->opt.max_headers, hs->opt.max_headers);
-        http_fail(r, 431, "headers_too_large", msg,
+        http_fail(r, APP_ERR_HEADERS_TOO_LARGE, msg,
                   json_pack("{s:s, s:I}", "limit", "max-headers", "value",
                             (json_int_t)hs->opt.max_headers));
         return 1;
@@ -104,7 +105,7 @@ int http_header_limits(http_server *hs, http_request *r)
     if (r->header_bytes > hs->opt.max_header_bytes) {
         snprintf(msg, sizeof msg, "the request line and header fields exceed %zu bytes "
                  "(--max-header-kb %zu)", hs->opt.max_header_bytes, hs->opt.max_header_bytes >> 10);
-        http_fail(r, 431, "headers_too_large", msg,
+        http_fail(r, APP_ERR_HEADERS_TOO_LARGE, msg,
                   json_pack("{s:s, s:I}", "limit", "max-header-kb", "value",
                             (json_int_t)(hs->opt.max_header_bytes >> 10)));
         return 1;

@@ -52,7 +52,7 @@ static void run(http_server *hs, http_request *r, const void *body, size_t size)
         return;
     }
     if (size && http_append_body(hs, r, body, size) < 0) {
-        http_fail(r, 503, "out_of_memory", "out of memory", NULL);
+        http_fail(r, SWKDD_ERR_NOMEM, "out of memory", NULL);
         return;
     }
     if (r->too_large || r->over_budget) {

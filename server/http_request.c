@@ -139,13 +139,19 @@ void http_add_header(http_request *r, const char *name, const char *value)
     r->nheaders++;
 }
 
-void http_fail(http_request *r, int status, const char *code, const char *message,
-               json_t *detail)
+void http_fail_status(http_request *r, int status, int code, const char *message,
+                      json_t *detail)
 {
+    const char *name = app_error_code_name(code);
     http_json(r, status,
-              json_pack("{s:{s:s, s:s, s:o}}", "error", "code", code, "message", message,
+              json_pack("{s:{s:s, s:s, s:o}}", "error", "code", name, "message", message,
                         "detail", detail ? detail : json_null()));
-    http_log_field(r, "error", json_string(code));
+    http_log_field(r, "error", json_string(name));
+}
+
+void http_fail(http_request *r, int code, const char *message, json_t *detail)
+{
+    http_fail_status(r, app_error_http_status(code), code, message, detail);
 }
 
 void http_error(http_request *r, const swkdd_error *e, json_t *detail)
@@ -156,8 +162,7 @@ void http_error(http_request *r, const swkdd_error *e, json_t *detail)
     if (!detail && (e->line > 0 || e->offset >= 0))
         detail = json_pack("{s:I, s:I}", "line", (json_int_t)e->line, "offset",
                            (json_int_t)e->offset);
-    http_fail(r, app_error_http_status(e->code), app_error_code_name(e->code),
-              e->text[0] ? e->text : "failed", detail);
+    http_fail(r, e->code, e->text[0] ? e->text : "failed", detail);
 }
 
 void http_complete(http_request *r)

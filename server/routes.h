@@ -71,9 +71,11 @@ int align_deviations_text(const char *v, align_deviations *out, swkdd_error *e);
 /* An enrolled record's original as a mesh: 1 (*out set), 0 no such id, 2 the record has
  * no original (enrolled from a descriptor), -1 error (it could not be read or parsed). */
 int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e);
-/* {"error": code, "message"} objects in place of an alignment. */
-json_t *align_error_json(const char *code, const char *fmt, const char *arg);
-json_t *align_no_mesh_json(const char *id);
+/* Why a record's alignment cannot be made: it has no mesh (APP_ERR_NO_MESH), it is gone
+ * (APP_ERR_NOT_FOUND); -1. */
+int align_no_mesh_error(swkdd_error *e, const char *id);
+int align_gone_error(swkdd_error *e, const char *id);
+/* The {"error": code, "message"} object that stands in for an alignment. */
 json_t *align_failed_json(const swkdd_error *e);
 /* Adds "verification" (the query aligned onto each record's original; or an error object
  * such as no_mesh) to the first `verify` results, "descriptor_rank" to every result,

@@ -75,24 +75,20 @@ int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e)
     return *out ? 1 : -1;
 }
 
-json_t *align_error_json(const char *code, const char *fmt, const char *arg)
+int align_no_mesh_error(swkdd_error *e, const char *id)
 {
-    char message[SWKDD_ERROR_TEXT_LENGTH + 80];
-    snprintf(message, sizeof message, fmt, arg);
-    return json_pack("{s:s, s:s}", "error", code, "message", message);
+    return app_error_set(e, APP_ERR_NO_MESH,
+                         "%s was enrolled from a descriptor alone: no mesh is stored to align", id);
 }
 
-json_t *align_no_mesh_json(const char *id)
+int align_gone_error(swkdd_error *e, const char *id)
 {
-    return align_error_json("no_mesh",
-                            "%s was enrolled from a descriptor alone: no mesh is stored to "
-                            "align",
-                            id);
+    return app_error_set(e, APP_ERR_NOT_FOUND, "%s is no longer enrolled", id);
 }
 
 json_t *align_failed_json(const swkdd_error *e)
 {
-    return align_error_json(app_error_code_name(e->code), "%s", e->text);
+    return json_pack("{s:s, s:s}", "error", app_error_code_name(e->code), "message", e->text);
 }
 
 /* The verification of one result: the query aligned onto the record's original. */
@@ -103,10 +99,10 @@ static json_t *verify_one(server *s, const char *id, const swkdd_mesh *query, do
     *score = -1.0;
     int found = enrolled_mesh(s, id, &m, &e);
     if (found == 0)
-        return align_error_json("not_found", "%s is no longer enrolled", id);
-    if (found == 2)
-        return align_no_mesh_json(id);
-    if (found < 0)
+        align_gone_error(&e, id);
+    else if (found == 2)
+        align_no_mesh_error(&e, id);
+    if (found != 1)
         return align_failed_json(&e);
     swkdd_alignment *a = swkdd_align_meshes(query, m, NULL, &e);
     swkdd_mesh_free(m);

@@ -121,7 +121,7 @@ http_result route_keys_create(void *ctx, http_request *r)
     upload_free(&u);
     if (rc < 0) {
         if (e.code == APP_ERR_CONFLICT)
-            http_fail(r, 409, "duplicate", e.text, NULL);
+            http_fail(r, APP_ERR_CONFLICT, e.text, NULL);
         else
             http_error(r, &e, NULL);
         return HTTP_DONE;
@@ -177,7 +177,7 @@ http_result route_keys_revoke(void *ctx, http_request *r)
     if (rc < 0)
         return fail(r, &e);
     if (rc == 0) {
-        http_fail(r, 404, "not_found", "no key with this name", NULL);
+        http_fail(r, APP_ERR_NOT_FOUND, "no key with this name", NULL);
         return HTTP_DONE;
     }
     if (rc == 1)

@@ -126,39 +126,31 @@ static void answer(server *s, http_request *r, side sides[2], json_t *alignment)
 }
 
 /* A side's mesh for the alignment: the uploaded part parsed again, or the record's
- * original. NULL with *error set to the object that stands in for the alignment. */
-static swkdd_mesh *side_mesh(server *s, const side *d, json_t **error)
+ * original. NULL with why filled. */
+static swkdd_mesh *side_mesh(server *s, const side *d, swkdd_error *why)
 {
-    swkdd_error e = {0};
     swkdd_mesh *m = NULL;
-    if (d->mesh) {
-        m = swkdd_mesh_read(d->mesh->data, d->mesh->size,
-                            format_hint(d->mesh->filename, d->mesh->content_type),
-                            &s->cfg.limits, &e);
-        if (!m)
-            *error = align_failed_json(&e);
-        return m;
-    }
-    int found = enrolled_mesh(s, d->id, &m, &e);
+    if (d->mesh)
+        return swkdd_mesh_read(d->mesh->data, d->mesh->size,
+                               format_hint(d->mesh->filename, d->mesh->content_type),
+                               &s->cfg.limits, why);
+    int found = enrolled_mesh(s, d->id, &m, why);
     if (found == 2)
-        *error = align_no_mesh_json(d->id);
+        align_no_mesh_error(why, d->id);
     else if (found == 0)
-        *error = align_error_json("not_found", "%s is no longer enrolled", d->id);
-    else if (found < 0)
-        *error = align_failed_json(&e);
+        align_gone_error(why, d->id);
     return m;
 }
 
 /* a onto b; the PLY answer when deviations=ply asked for it (1: answered). */
 static int align_sides(compare_task *t, json_t **out)
 {
-    json_t *error = NULL;
-    swkdd_mesh *a = side_mesh(t->srv, &t->s[0], &error);
-    swkdd_mesh *b = a ? side_mesh(t->srv, &t->s[1], &error) : NULL;
+    swkdd_error why = {0};
+    swkdd_mesh *a = side_mesh(t->srv, &t->s[0], &why);
+    swkdd_mesh *b = a ? side_mesh(t->srv, &t->s[1], &why) : NULL;
     swkdd_alignment *al = NULL;
-    swkdd_error e = {0};
-    if (b && !(al = swkdd_align_meshes(a, b, NULL, &e)))
-        error = align_failed_json(&e);
+    if (b)
+        al = swkdd_align_meshes(a, b, NULL, &why);
     int answered = 0;
     if (al && t->deviations == DEVIATIONS_PLY) {
         char *ply = NULL;
@@ -187,14 +179,13 @@ static int align_sides(compare_task *t, json_t **out)
             answered = 1;
         }
     } else if (t->deviations == DEVIATIONS_PLY) {
-        http_fail(t->req, 422, json_string_value(json_object_get(error, "error")) ?: "no_mesh",
-                  json_string_value(json_object_get(error, "message")) ?: "no alignment", NULL);
+        /* 422 whatever kept the alignment from being made: the request was well formed */
+        http_fail_status(t->req, 422, why.code ? why.code : APP_ERR_NO_MESH,
+                         why.code ? why.text : "no alignment", NULL);
         answered = 1;
     } else {
-        *out = error;
-        error = NULL;
+        *out = align_failed_json(&why);
     }
-    json_decref(error);
     swkdd_alignment_free(al);
     swkdd_mesh_free(a);
     swkdd_mesh_free(b);
@@ -276,7 +267,7 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
             snprintf(d->id, sizeof d->id, "%.*s", (int)(p->size < sizeof d->id ? p->size : 0), p->data);
         }
         if (!side_from_id(s, d)) {
-            http_fail(r, 404, "not_found", i ? "no skull with id b" : "no skull with id a", NULL);
+            http_fail(r, APP_ERR_NOT_FOUND, i ? "no skull with id b" : "no skull with id a", NULL);
             return 0;
         }
     }

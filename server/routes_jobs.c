@@ -32,10 +32,8 @@ typedef struct {
 
 static void job_error(http_request *r, const swkdd_error *e)
 {
-    if (e->code == SWKDD_ERR_PARSE)
-        http_fail(r, 422, "archive_rejected", e->text, NULL);
-    else if (e->code == SWKDD_ERR_FORMAT)
-        http_fail(r, 415, "unknown_format", e->text, NULL);
+    if (e->code == SWKDD_ERR_PARSE) /* the archive, not a mesh in it */
+        http_fail(r, APP_ERR_ARCHIVE, e->text, NULL);
     else
         http_error(r, e, NULL);
 }

@@ -66,7 +66,7 @@ http_result route_metrics(void *ctx, http_request *r)
     };
     char *text = metrics_render(s->metrics, names, g, (int)(sizeof g / sizeof g[0]));
     if (!text) {
-        http_fail(r, 503, "out_of_memory", "out of memory", NULL);
+        http_fail(r, SWKDD_ERR_NOMEM, "out of memory", NULL);
         return HTTP_DONE;
     }
     http_bytes(r, 200, "text/plain; version=0.0.4", text, strlen(text));

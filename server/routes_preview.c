@@ -91,9 +91,9 @@ static void record_preview_run(void *arg)
     if (found < 0)
         http_error(r, &e, NULL);
     else if (!found)
-        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
     else if (!p.bytes)
-        http_fail(r, 404, "no_original",
+        http_fail(r, APP_ERR_NO_ORIGINAL,
                   "this record was enrolled from a descriptor; there is no mesh to preview", NULL);
     else if (preview_build(p.bytes, p.size, swkdd_format_from_name(p.rec.mesh_format),
                            &t->srv->cfg.limits, PREVIEW_DEFAULT_FACES, 1, &pv, &e) < 0)
@@ -126,7 +126,7 @@ static http_result record_preview(server *s, http_request *r, int which)
         return HTTP_DONE;
     }
     if (!id_valid(p.id)) {
-        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
         return HTTP_DONE;
     }
     if (found) {
@@ -135,7 +135,7 @@ static http_result record_preview(server *s, http_request *r, int which)
     }
     preview_task *t = calloc(1, sizeof *t);
     if (!t) {
-        http_fail(r, 503, "out_of_memory", "out of memory", NULL);
+        http_fail(r, SWKDD_ERR_NOMEM, "out of memory", NULL);
         return HTTP_DONE;
     }
     *t = (preview_task){.srv = s, .req = r, .which = which};
@@ -209,7 +209,7 @@ http_result route_preview(void *ctx, http_request *r)
     swkdd_error e = {0};
     preview_task *t = calloc(1, sizeof *t);
     if (!t) {
-        http_fail(r, 503, "out_of_memory", "out of memory", NULL);
+        http_fail(r, SWKDD_ERR_NOMEM, "out of memory", NULL);
         return HTTP_DONE;
     }
     t->srv = s;

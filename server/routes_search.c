@@ -161,11 +161,11 @@ static void verify_id_run(void *arg)
         json_decref(t->res);
         json_decref(t->query);
         if (found == 2)
-            http_fail(t->req, 422, "no_mesh",
+            http_fail(t->req, APP_ERR_NO_MESH,
                       "the query record was enrolled from a descriptor alone: no mesh is "
                       "stored to align (verify needs one)", NULL);
         else if (found == 0)
-            http_fail(t->req, 404, "not_found", "no skull with this id", NULL);
+            http_fail(t->req, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
         else
             http_error(t->req, &e, NULL);
     }
@@ -239,7 +239,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
             return fail(r, &e);
         }
         if (!id_valid(sid) || !skull_index_vector(registry_index(s->reg), sid, t->opt.variant, q)) {
-            http_fail(r, 404, "not_found", "no skull with this id", NULL);
+            http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
             return HTTP_DONE;
         }
         t->opt.filter.exclude_id = sid; /* the record itself is not a result */
@@ -299,7 +299,7 @@ http_result route_search(void *ctx, http_request *r)
     else if (t->u.kind == UPLOAD_JSON)
         res = search_json(s, r, t);
     else if (t->u.kind == UPLOAD_MULTIPART && t->u.nparts != 1)
-        http_fail(r, 400, "bad_request", "the search form takes one part, \"mesh\"", NULL);
+        http_fail(r, APP_ERR_BAD_REQUEST, "the search form takes one part, \"mesh\"", NULL);
     else if (defer_compute(s, r, search_mesh_run, t) == 0)
         return HTTP_DEFERRED;
     upload_free(&t->u);

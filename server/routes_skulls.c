@@ -46,7 +46,7 @@ static void conflict(http_request *r, const char *existing)
 {
     char msg[96];
     snprintf(msg, sizeof msg, "already enrolled as %s", existing);
-    http_fail(r, 409, "duplicate", msg, json_pack("{s:s}", "id", existing));
+    http_fail(r, APP_ERR_CONFLICT, msg, json_pack("{s:s}", "id", existing));
     http_log_field(r, "skull", json_string(existing));
     http_audit_set(r, "targets", json_pack("[s]", existing));
 }
@@ -298,7 +298,7 @@ http_result route_skulls_get(void *ctx, http_request *r)
     if (found < 0)
         return fail(r, &e, NULL);
     if (!found) {
-        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
         return HTTP_DONE;
     }
     http_json(r, 200, record_to_json(&g.rec, 1));
@@ -330,7 +330,7 @@ http_result route_skulls_patch(void *ctx, http_request *r)
     if (rc < 0)
         return fail(r, &e, NULL);
     if (!rc) {
-        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
         return HTTP_DONE;
     }
     http_log_field(r, "skull", json_string(rec.id));
@@ -353,7 +353,7 @@ http_result route_skulls_delete(void *ctx, http_request *r)
     if (rc < 0)
         return fail(r, &e, NULL);
     if (!rc) {
-        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
         return HTTP_DONE;
     }
     http_log_field(r, "skull", json_string(http_param(r)));

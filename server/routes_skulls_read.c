@@ -161,11 +161,11 @@ http_result route_skulls_mesh(void *ctx, http_request *r)
         return HTTP_DONE;
     }
     if (!found) {
-        http_fail(r, 404, "not_found", "no skull with this id", NULL);
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
         return HTTP_DONE;
     }
     if (!m.bytes) {
-        http_fail(r, 404, "no_original",
+        http_fail(r, APP_ERR_NO_ORIGINAL,
                   "this record was enrolled from a descriptor; no original mesh is stored", NULL);
     } else {
         char name[200], disposition[256];

@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "apperr.h"
 #include "embed.h"
 #include "sha256.h"
 
@@ -106,6 +107,6 @@ http_result route_web(void *ctx, http_request *r)
             http_text(r, 200, a->type, a->start, (size_t)(a->end - a->start));
         return HTTP_DONE;
     }
-    http_fail(r, 404, "not_found", "no such file of the page", NULL);
+    http_fail(r, APP_ERR_NOT_FOUND, "no such file of the page", NULL);
     return HTTP_DONE;
 }
