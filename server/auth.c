@@ -41,12 +41,6 @@ typedef struct {
     api_key_info info;
 } verify_ctx;
 
-static int verify(store_conn *c, void *ctx, swkdd_error *e)
-{
-    verify_ctx *v = ctx;
-    return apikey_verify(c, v->key, &v->info, e);
-}
-
 /* The token of "Bearer TOKEN" (scheme case-insensitive); 0 when malformed. */
 static int bearer_token(const char *h, char key[API_KEY_SIZE])
 {
@@ -88,7 +82,7 @@ int auth_authorize(void *srv, http_request *r, int role)
         return unauthorized(r, "the Authorization header must be \"Bearer KEY\"", 1);
     v.key = key;
     swkdd_error e = {0};
-    int ok = registry_read(s->reg, verify, &v, &e);
+    int ok = registry_verify_key(s->reg, v.key, &v.info, &e);
     memset(key, 0, sizeof key);
     if (ok < 0) {
         http_error(r, &e, NULL);
@@ -132,15 +126,10 @@ int auth_host_is_loopback(const char *host)
     return all;
 }
 
-static int count_keys(store_conn *c, void *ctx, swkdd_error *e)
-{
-    return apikey_count_valid(c, ctx, e);
-}
-
 int auth_startup_check(server *s, swkdd_error *e)
 {
     int64_t keys = 0;
-    if (registry_read(s->reg, count_keys, &keys, e) < 0)
+    if (registry_count_keys(s->reg, &keys, e) < 0)
         return -1;
     int loopback = auth_host_is_loopback(s->cfg.host);
     if (!loopback && s->cfg.allow_anonymous)

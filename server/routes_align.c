@@ -39,40 +39,23 @@ int align_deviations_text(const char *v, align_deviations *out, swkdd_error *e)
     return 1;
 }
 
-typedef struct {
-    const char *id;
-    void *bytes;
-    size_t size;
-    char format[16];
-} original_ctx;
-
-static int read_original(store_conn *c, void *ctx, swkdd_error *e)
-{
-    original_ctx *o = ctx;
-    skull_record rec;
-    int found = store_skull_get(c, o->id, 0, &rec, e);
-    if (found <= 0)
-        return found;
-    snprintf(o->format, sizeof o->format, "%s", rec.mesh_format ? rec.mesh_format : "");
-    record_free(&rec);
-    found = store_skull_mesh(c, o->id, &o->bytes, &o->size, e);
-    return found;
-}
-
 int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e)
 {
     *out = NULL;
-    original_ctx o = {id, NULL, 0, ""};
     if (!id_valid(id))
         return 0;
-    int found = registry_read(s->reg, read_original, &o, e);
+    skull_record rec;
+    void *bytes;
+    size_t size;
+    int found = registry_get_original(s->reg, id, &rec, &bytes, &size, e);
     if (found <= 0)
         return found;
-    if (!o.bytes)
-        return 2;
-    *out = swkdd_mesh_read(o.bytes, o.size, swkdd_format_from_name(o.format), &s->cfg.limits, e);
-    free(o.bytes);
-    return *out ? 1 : -1;
+    if (bytes)
+        *out = swkdd_mesh_read(bytes, size, swkdd_format_from_name(rec.mesh_format),
+                               &s->cfg.limits, e);
+    free(bytes);
+    record_free(&rec);
+    return !bytes ? 2 : *out ? 1 : -1;
 }
 
 int align_no_mesh_error(swkdd_error *e, const char *id)

@@ -27,13 +27,6 @@ typedef struct {
     json_t *rows;
 } audit_ctx;
 
-static int read_audit(store_conn *c, void *ctx, swkdd_error *e)
-{
-    audit_ctx *a = ctx;
-    a->rows = audit_query(c, &a->f, &a->next, e);
-    return a->rows ? 0 : -1;
-}
-
 static int int_param(http_request *r, const char *key, long long lo, long long hi,
                      long long *out, swkdd_error *e)
 {
@@ -73,7 +66,7 @@ http_result route_audit_list(void *ctx, http_request *r)
         app_error_set(&e, APP_ERR_BAD_REQUEST, "action=%.40s is not an audited action", a.f.action);
         return fail(r, &e);
     }
-    if (registry_read(s->reg, read_audit, &a, &e) < 0)
+    if (!(a.rows = registry_audit_query(s->reg, &a.f, &a.next, &e)))
         return fail(r, &e);
     char next[32];
     snprintf(next, sizeof next, "%lld", (long long)a.next);
@@ -140,18 +133,12 @@ typedef struct {
     int n;
 } list_ctx;
 
-static int list_keys(store_conn *c, void *ctx, swkdd_error *e)
-{
-    list_ctx *l = ctx;
-    return apikey_list(c, &l->keys, &l->n, e);
-}
-
 http_result route_keys_list(void *ctx, http_request *r)
 {
     server *s = ctx;
     swkdd_error e = {0};
     list_ctx l = {NULL, 0};
-    if (query_check(r, NULL, NULL, &e) < 0 || registry_read(s->reg, list_keys, &l, &e) < 0)
+    if (query_check(r, NULL, NULL, &e) < 0 || registry_list_keys(s->reg, &l.keys, &l.n, &e) < 0)
         return fail(r, &e);
     json_t *arr = json_array();
     for (int i = 0; i < l.n; i++)

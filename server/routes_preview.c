@@ -37,30 +37,12 @@ typedef struct {
     void *bytes;
     size_t size;
     skull_record rec;
-    int has_rec;
 } preview_read;
 
 static void answer_blob(http_request *r, int which, void *bytes, size_t size)
 {
     http_add_header(r, "Cache-Control", "private, max-age=86400");
     http_bytes(r, 200, which == PREVIEW_PNG ? "image/png" : "model/ply", bytes, size);
-}
-
-static int read_cached(store_conn *c, void *ctx, swkdd_error *e)
-{
-    preview_read *p = ctx;
-    return store_preview_get(c, p->id, p->which, &p->bytes, &p->size, e);
-}
-
-/* The record and its original bytes: 1 found (bytes NULL without an original), 0 none. */
-static int read_original(store_conn *c, void *ctx, swkdd_error *e)
-{
-    preview_read *p = ctx;
-    int found = store_skull_get(c, p->id, 0, &p->rec, e);
-    if (found <= 0)
-        return found;
-    p->has_rec = 1;
-    return store_skull_mesh(c, p->id, &p->bytes, &p->size, e);
 }
 
 /* Keeps the pair; a failure (a full disk) only costs making it again next time. */
@@ -87,7 +69,7 @@ static void record_preview_run(void *arg)
     swkdd_error e = {0};
     preview_read p = {.id = t->id};
     preview pv = {0};
-    int found = registry_read(t->srv->reg, read_original, &p, &e);
+    int found = registry_get_original(t->srv->reg, p.id, &p.rec, &p.bytes, &p.size, &e);
     if (found < 0)
         http_error(r, &e, NULL);
     else if (!found)
@@ -109,7 +91,7 @@ static void record_preview_run(void *arg)
     }
     preview_free(&pv);
     free(p.bytes);
-    if (p.has_rec)
+    if (found > 0)
         record_free(&p.rec);
     free(t);
     http_complete(r);
@@ -121,7 +103,8 @@ static http_result record_preview(server *s, http_request *r, int which)
     preview_read p = {.id = http_param(r), .which = which};
     int found = 0;
     if (query_check(r, NULL, NULL, &e) < 0 ||
-        (id_valid(p.id) && (found = registry_read(s->reg, read_cached, &p, &e)) < 0)) {
+        (id_valid(p.id) &&
+         (found = registry_get_preview(s->reg, p.id, p.which, &p.bytes, &p.size, &e)) < 0)) {
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }

@@ -51,30 +51,18 @@ static void conflict(http_request *r, const char *existing)
     http_audit_set(r, "targets", json_pack("[s]", existing));
 }
 
-typedef struct {
-    const char *id;
-    skull_record rec;
-    unsigned flags;
-} get_ctx;
-
-static int get_record(store_conn *c, void *ctx, swkdd_error *e)
-{
-    get_ctx *g = ctx;
-    return store_skull_get(c, g->id, g->flags, &g->rec, e);
-}
-
 /* Answers 201 with the stored record plus how long things took. */
 static void created(server *s, http_request *r, const char *id, json_t *timings, double queue_ms)
 {
     swkdd_error e = {0};
-    get_ctx g = {id, {0}, 0};
-    if (registry_read(s->reg, get_record, &g, &e) != 1) {
+    skull_record rec;
+    if (registry_get_record(s->reg, id, 0, &rec, &e) != 1) {
         json_decref(timings);
         http_error(r, &e, NULL);
         return;
     }
-    json_t *o = record_to_json(&g.rec, 0);
-    record_free(&g.rec);
+    json_t *o = record_to_json(&rec, 0);
+    record_free(&rec);
     int bad = 0;
     if (timings)
         jb_set(o, "timings_ms", timings, &bad);
@@ -293,16 +281,18 @@ http_result route_skulls_get(void *ctx, http_request *r)
     swkdd_error e = {0};
     if (query_check(r, NULL, NULL, &e) < 0)
         return fail(r, &e, NULL);
-    get_ctx g = {http_param(r), {0}, STORE_WITH_DESCRIPTOR};
-    int found = id_valid(g.id) ? registry_read(s->reg, get_record, &g, &e) : 0;
+    skull_record rec;
+    int found = id_valid(http_param(r))
+                    ? registry_get_record(s->reg, http_param(r), STORE_WITH_DESCRIPTOR, &rec, &e)
+                    : 0;
     if (found < 0)
         return fail(r, &e, NULL);
     if (!found) {
         http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
         return HTTP_DONE;
     }
-    http_json(r, 200, record_to_json(&g.rec, 1));
-    record_free(&g.rec);
+    http_json(r, 200, record_to_json(&rec, 1));
+    record_free(&rec);
     return HTTP_DONE;
 }
 

@@ -23,14 +23,6 @@ typedef struct {
     int64_t next, total;
 } list_ctx;
 
-static int list_rows(store_conn *c, void *ctx, swkdd_error *e)
-{
-    list_ctx *l = ctx;
-    if (store_skull_count(c, &l->f, &l->total, e) < 0)
-        return -1;
-    return store_skull_list(c, &l->f, l->after, l->limit, &l->rows, &l->count, &l->next, e);
-}
-
 static int parse_int(const char *key, const char *v, long long lo, long long hi, long long *out,
                      swkdd_error *e)
 {
@@ -85,7 +77,9 @@ http_result route_skulls_list(void *ctx, http_request *r)
     swkdd_error e = {0};
     list_ctx l;
     memset(&l, 0, sizeof l);
-    if (list_query(r, &l, &e) < 0 || registry_read(s->reg, list_rows, &l, &e) < 0) {
+    if (list_query(r, &l, &e) < 0 ||
+        registry_list(s->reg, &l.f, l.after, l.limit, &l.rows, &l.count, &l.next, &l.total,
+                      &e) < 0) {
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }
@@ -109,18 +103,6 @@ typedef struct {
     size_t size;
     skull_record rec;
 } mesh_ctx;
-
-static int mesh_bytes(store_conn *c, void *ctx, swkdd_error *e)
-{
-    mesh_ctx *m = ctx;
-    int found = store_skull_get(c, m->id, 0, &m->rec, e);
-    if (found <= 0)
-        return found;
-    found = store_skull_mesh(c, m->id, &m->bytes, &m->size, e);
-    if (found <= 0)
-        record_free(&m->rec);
-    return found;
-}
 
 static const char *mesh_content_type(const char *format)
 {
@@ -156,7 +138,8 @@ http_result route_skulls_mesh(void *ctx, http_request *r)
     m.id = http_param(r);
     int found = 0;
     if (query_check(r, NULL, NULL, &e) < 0 ||
-        (id_valid(m.id) && (found = registry_read(s->reg, mesh_bytes, &m, &e)) < 0)) {
+        (id_valid(m.id) &&
+         (found = registry_get_original(s->reg, m.id, &m.rec, &m.bytes, &m.size, &e)) < 0)) {
         http_error(r, &e, NULL);
         return HTTP_DONE;
     }

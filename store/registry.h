@@ -10,9 +10,12 @@
 #ifndef SWKDD_REGISTRY_H
 #define SWKDD_REGISTRY_H
 
+#include "apikeys.h"
+#include "audit.h"
 #include "index.h"
 #include "record.h"
 #include "store.h"
+#include "store_previews.h"
 
 typedef struct registry registry;
 
@@ -48,8 +51,28 @@ int registry_delete(registry *g, const char *id, registry_hook hook, void *hook_
 int registry_find_mesh(registry *g, const char *sha, char id[SKULL_ID_SIZE], swkdd_error *e);
 int registry_find_descriptor(registry *g, const swkdd_descriptor *d, char id[SKULL_ID_SIZE],
                              swkdd_error *e);
-/* Runs a function with a reader connection. */
+/* Runs a function with a reader connection: for reads of several statements that must
+ * see one state (a job with its entries); one read is one of the typed reads below. */
 int registry_read(registry *g, int (*fn)(store_conn *c, void *ctx, swkdd_error *e), void *ctx,
                   swkdd_error *e);
+
+/* ---- typed reads (registry_reads.c), each on a reader connection of its own ---- */
+/* 1 found (out filled; free with record_free), 0 no such id. */
+int registry_get_record(registry *g, const char *id, unsigned flags, skull_record *out,
+                        swkdd_error *e);
+/* A record with its original: 1 found (rec filled, *bytes malloc'ed, NULL when it was
+ * enrolled from a descriptor), 0 no such id (rec not filled). */
+int registry_get_original(registry *g, const char *id, skull_record *rec, void **bytes,
+                          size_t *size, swkdd_error *e);
+/* A page of records (store_skull_list) and how many pass the filter in all. */
+int registry_list(registry *g, const skull_filter *f, int64_t after, int limit,
+                  skull_record **out, int *count, int64_t *next, int64_t *total, swkdd_error *e);
+/* A cached preview blob (store_preview_get): 1 found, 0 not cached. */
+int registry_get_preview(registry *g, const char *id, int which, void **bytes, size_t *size,
+                         swkdd_error *e);
+int registry_verify_key(registry *g, const char *key, api_key_info *out, swkdd_error *e);
+int registry_count_keys(registry *g, int64_t *n, swkdd_error *e);
+int registry_list_keys(registry *g, api_key_info **out, int *n, swkdd_error *e);
+json_t *registry_audit_query(registry *g, const audit_filter *f, int64_t *next, swkdd_error *e);
 
 #endif
