@@ -33,13 +33,8 @@ double swkdd_vector_distance(const double *a, const double *b, int n)
     return n > 0 ? s / n : 0.0;
 }
 
-int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
-                           swkdd_error *e)
+int swkdd_params_comparable(const swkdd_params *p, const swkdd_params *q, swkdd_error *e)
 {
-    const swkdd_params *p = &a->params, *q = &b->params;
-    if (a->version != b->version)
-        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "format versions differ (%d vs %d)",
-                               a->version, b->version);
     if (p->k != q->k)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "k differs (%d vs %d)", p->k, q->k);
     if (p->energies != q->energies)
@@ -51,7 +46,7 @@ int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
     if (p->samples != q->samples)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "samples differ (%d vs %d)", p->samples,
                                q->samples);
-    if (p->bins != q->bins || a->bins != b->bins)
+    if (p->bins != q->bins)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "bins differ (%d vs %d)", p->bins,
                                q->bins);
     if (p->cdf_range != q->cdf_range)
@@ -62,6 +57,19 @@ int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "laplacian differs (%s vs %s)",
                                swkdd_laplacian_name(p->laplacian),
                                swkdd_laplacian_name(q->laplacian));
+    return 0;
+}
+
+int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
+                           swkdd_error *e)
+{
+    if (a->version != b->version)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "format versions differ (%d vs %d)",
+                               a->version, b->version);
+    if (swkdd_params_comparable(&a->params, &b->params, e) < 0)
+        return -1;
+    if (a->bins != b->bins)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "bins differ (%d vs %d)", a->bins, b->bins);
     return 0;
 }
 

@@ -316,6 +316,9 @@ const char *swkdd_warning_message(swkdd_warning w, const swkdd_mesh_stats *stats
  * SWKDD_ERR_MISMATCH naming the first difference. */
 int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
                            swkdd_error *error);
+/* The parameters' part of that rule: the fields that change what a descriptor means (the
+ * vertex budget and component mode only change the preprocessing). */
+int swkdd_params_comparable(const swkdd_params *a, const swkdd_params *b, swkdd_error *error);
 /* Distance d = mean |a_j - b_j| over comparable vectors and similarity exp(-d). */
 int swkdd_compare(const swkdd_descriptor *a, const swkdd_descriptor *b, swkdd_variant v,
                   double *distance, double *similarity, swkdd_error *error);

@@ -100,10 +100,6 @@ json_t *record_to_json(const skull_record *r, int with_descriptor);
 
 /* Parameters as stored in the database: descriptor_json.h's params_to_json, read back. */
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e);
-/* Whether two parameter sets give comparable descriptors: the fields
- * swkdd_check_comparable compares (the vertex budget and component mode only change
- * the preprocessing). Fills e naming the first difference. */
-int params_equal(const swkdd_params *a, const swkdd_params *b, swkdd_error *e);
 
 /* Vectors as little-endian IEEE doubles (the BLOB form); sizes in doubles. */
 void doubles_to_le(const double *x, size_t n, unsigned char *out);

@@ -210,7 +210,11 @@ int registry_check_descriptor(const registry *g, const swkdd_descriptor *d, swkd
     if (swkdd_descriptor_bins(d) != g->params.bins)
         return app_error_set(e, SWKDD_ERR_MISMATCH, "descriptor has %d bins, the database %d",
                              swkdd_descriptor_bins(d), g->params.bins);
-    return params_equal(swkdd_descriptor_params(d), &g->params, e);
+    swkdd_error why = {0}; /* the core's rule for comparable descriptors */
+    if (swkdd_params_comparable(swkdd_descriptor_params(d), &g->params, &why) < 0)
+        return app_error_set(e, SWKDD_ERR_MISMATCH, "descriptor against this database: %s",
+                             why.text);
+    return 0;
 }
 
 int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *hook_ctx,

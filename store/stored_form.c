@@ -42,22 +42,6 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
     return swkdd_params_check(p, e);
 }
 
-int params_equal(const swkdd_params *a, const swkdd_params *b, swkdd_error *e)
-{
-    const char *what = a->k != b->k                         ? "k"
-                       : a->energies != b->energies         ? "energies"
-                       : a->wks_variance != b->wks_variance ? "wks_variance"
-                       : a->samples != b->samples           ? "samples"
-                       : a->bins != b->bins                 ? "bins"
-                       : a->laplacian != b->laplacian       ? "laplacian"
-                       : a->cdf_range != b->cdf_range       ? "cdf_range"
-                                                            : NULL;
-    if (what)
-        return app_error_set(e, SWKDD_ERR_MISMATCH,
-                             "descriptor parameter %s differs from this database's", what);
-    return 0;
-}
-
 void doubles_to_le(const double *x, size_t n, unsigned char *out)
 {
     for (size_t i = 0; i < n; i++) {
