@@ -391,21 +391,14 @@ static int run_job(job_runner *j, int64_t pk)
     return paused;
 }
 
-static int active_jobs(store_conn *c, void *ctx, swkdd_error *e)
-{
-    void **p = ctx;
-    return store_job_active(c, (int64_t **)p[0], (int *)p[1], e);
-}
-
 static void *runner(void *arg)
 {
     job_runner *j = arg;
     for (;;) {
         int64_t *pks = NULL;
         int n = 0;
-        void *ctx[2] = {&pks, &n};
         swkdd_error e = {0};
-        if (registry_read(j->srv->reg, active_jobs, ctx, &e) < 0)
+        if (registry_active_jobs(j->srv->reg, &pks, &n, &e) < 0)
             log_event(j->srv->log, LOG_ERROR, "jobs: cannot list", json_pack("{s:s}", "detail", e.text));
         atomic_store(&j->active, n);
         int retry = 0;

@@ -289,35 +289,24 @@ json_t *jobs_status(job_runner *j, const char *id, int all, swkdd_error *e)
     return o;
 }
 
-typedef struct {
-    int limit;
-    json_t *list;
-} list_ctx;
-
-static int read_list(store_conn *c, void *ctx, swkdd_error *e)
-{
-    list_ctx *l = ctx;
-    return (l->list = store_job_list_json(c, l->limit, e)) ? 0 : -1;
-}
-
 json_t *jobs_list(job_runner *j, int limit, swkdd_error *e)
 {
-    list_ctx l = {limit, NULL};
-    if (registry_read(jobs_server(j)->reg, read_list, &l, e) < 0)
+    json_t *list = registry_job_list(jobs_server(j)->reg, limit, e);
+    if (!list)
         return NULL;
     size_t i;
     json_t *row;
     int bad = 0;
-    json_array_foreach(l.list, i, row) {
+    json_array_foreach(list, i, row) {
         const char *id = json_string_value(json_object_get(row, "id"));
         const char *status = json_string_value(json_object_get(row, "status"));
         char stored[16]; /* a copy: setting "status" frees the old string */
         snprintf(stored, sizeof stored, "%s", status ? status : "");
         pause_fields(j, row, id ? id : "", stored, &bad);
     }
-    if (!(l.list = jb_done(l.list, bad)))
+    if (!(list = jb_done(list, bad)))
         app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job list)");
-    return l.list;
+    return list;
 }
 
 int jobs_cancel(job_runner *j, const char *id, registry_hook hook, void *hook_ctx,

@@ -15,6 +15,7 @@
 #include "index.h"
 #include "record.h"
 #include "store.h"
+#include "store_jobs.h"
 #include "store_previews.h"
 
 typedef struct registry registry;
@@ -74,5 +75,9 @@ int registry_verify_key(registry *g, const char *key, api_key_info *out, swkdd_e
 int registry_count_keys(registry *g, int64_t *n, swkdd_error *e);
 int registry_list_keys(registry *g, api_key_info **out, int *n, swkdd_error *e);
 json_t *registry_audit_query(registry *g, const audit_filter *f, int64_t *next, swkdd_error *e);
+/* The newest jobs (store_job_list_json) and the pks of the unfinished ones, oldest first
+ * (store_job_active). */
+json_t *registry_job_list(registry *g, int limit, swkdd_error *e);
+int registry_active_jobs(registry *g, int64_t **pks, int *n, swkdd_error *e);
 
 #endif

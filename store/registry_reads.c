@@ -68,10 +68,27 @@ int registry_list_keys(registry *g, api_key_info **out, int *n, swkdd_error *e)
     return released(g, c, c ? apikey_list(c, out, n, e) : -1);
 }
 
+/* For the reads that answer JSON (NULL on error). */
+static json_t *released_json(registry *g, store_conn *c, json_t *rows)
+{
+    released(g, c, 0);
+    return rows;
+}
+
 json_t *registry_audit_query(registry *g, const audit_filter *f, int64_t *next, swkdd_error *e)
 {
     store_conn *c = store_reader(registry_store(g), e);
-    json_t *rows = c ? audit_query(c, f, next, e) : NULL;
-    released(g, c, 0);
-    return rows;
+    return released_json(g, c, c ? audit_query(c, f, next, e) : NULL);
+}
+
+json_t *registry_job_list(registry *g, int limit, swkdd_error *e)
+{
+    store_conn *c = store_reader(registry_store(g), e);
+    return released_json(g, c, c ? store_job_list_json(c, limit, e) : NULL);
+}
+
+int registry_active_jobs(registry *g, int64_t **pks, int *n, swkdd_error *e)
+{
+    store_conn *c = store_reader(registry_store(g), e);
+    return released(g, c, c ? store_job_active(c, pks, n, e) : -1);
 }
