@@ -97,13 +97,14 @@ int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
 
 static json_t *params_to_json(const swkdd_params *p, int version)
 {
-    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I}", "version", version,
-                     "k", p->k, "energies", p->energies, "wks_variance", p->wks_variance,
-                     "samples", p->samples, "bins", p->bins,
+    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I, s:s}", "version",
+                     version, "k", p->k, "energies", p->energies, "wks_variance",
+                     p->wks_variance, "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
                      "cdf_range", swkdd_cdf_range_name(p->cdf_range),
                      "components", swkdd_components_name(p->components),
-                     "max_vertices", (json_int_t)p->max_vertices);
+                     "max_vertices", (json_int_t)p->max_vertices,
+                     "spectrum_mass", swkdd_spectrum_mass_name(p->spectrum_mass));
 }
 
 json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const char *format,
@@ -180,6 +181,12 @@ static int parse_params(const json_t *o, swkdd_params *p, int *version, swkdd_er
     const json_t *mv = json_object_get(o, "max_vertices");
     if (json_is_integer(mv) && json_integer_value(mv) >= 0)
         p->max_vertices = (size_t)json_integer_value(mv);
+    /* Absent in files written before the mixed mass existed: their spectra are lumped. */
+    const json_t *mass = json_object_get(o, "spectrum_mass");
+    p->spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    if (mass && swkdd_spectrum_mass_from_name(json_string_value(mass), &p->spectrum_mass) < 0)
+        return swkdd_error_set(e, SWKDD_ERR_PARSE,
+                               "params.spectrum_mass: not \"mixed\"/\"lumped\"");
     return 0;
 }
 
@@ -228,27 +235,6 @@ static int check_plausible(const double *sw, const double *cdf, const double *sv
         return swkdd_error_set(e, SWKDD_ERR_PARSE,
                                "swkdd: mean %g, variance %g; a descriptor is z-scored", mean, var);
     return 0;
-}
-
-/* The spectrum is recomputed from the eigenvalues; one given beside them must agree
- * (17 significant digits in, so 1e-9 is slack for the text round trip only). */
-static int check_spectrum(const json_t *obj, const swkdd_descriptor *d, swkdd_error *e)
-{
-    if (!json_object_get(obj, "spectrum"))
-        return 0;
-    int bins = swkdd_descriptor_bins(d);
-    double *given = malloc((size_t)bins * sizeof *given);
-    if (!given)
-        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
-    int rc = get_vector(obj, "spectrum", bins, given, e);
-    const double *want = swkdd_descriptor_vector(d, SWKDD_VARIANT_SPECTRUM);
-    for (int j = 0; rc == 0 && j < bins; j++)
-        if (fabs(given[j] - want[j]) > 1e-9 * (1.0 + fabs(want[j])))
-            rc = swkdd_error_set(e, SWKDD_ERR_PARSE,
-                                 "spectrum[%d] = %.17g: the eigenvalues give %.17g", j,
-                                 given[j], want[j]);
-    free(given);
-    return rc;
 }
 
 static size_t stat_size(const json_t *mesh, const char *key)
@@ -341,25 +327,26 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
         return NULL;
     }
     swkdd_descriptor *d = NULL;
-    double *buf = malloc(((size_t)p.k + 3 * (size_t)p.bins) * sizeof *buf);
+    double *buf = malloc(((size_t)p.k + 4 * (size_t)p.bins) * sizeof *buf);
     if (!buf) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
     double *ev = buf, *sw = buf + p.k, *cdf = sw + p.bins, *svd = cdf + p.bins;
+    /* The spectrum: a part with the mixed mass; with the lumped one it is recomputed from
+     * the eigenvalues and a given one must agree (swkdd_descriptor_from_parts). */
+    double *spectrum = json_object_get(obj, "spectrum") ? svd + p.bins : NULL;
     if (get_vector(obj, "eigenvalues", p.k, ev, e) == 0 && check_eigenvalues(ev, p.k, e) == 0 &&
         check_stats_keys(json_object_get(obj, "mesh"), e) == 0 &&
         get_vector(obj, "swkdd", p.bins, sw, e) == 0 &&
         get_vector(obj, "wkdd_cdf", p.bins, cdf, e) == 0 &&
         get_vector(obj, "wkdd_svd", p.bins, svd, e) == 0 &&
+        (!spectrum || get_vector(obj, "spectrum", p.bins, spectrum, e) == 0) &&
         check_plausible(sw, cdf, svd, p.bins, e) == 0) {
         swkdd_mesh_stats stats;
         parse_stats(json_object_get(obj, "mesh"), &stats);
-        d = swkdd_descriptor_from_parts(&p, version, ev, p.k, sw, cdf, svd, p.bins, &stats, e);
-    }
-    if (d && check_spectrum(obj, d, e) < 0) {
-        swkdd_descriptor_free(d);
-        d = NULL;
+        d = swkdd_descriptor_from_parts(&p, version, ev, p.k, sw, cdf, svd, spectrum, p.bins,
+                                        &stats, e);
     }
     free(buf);
     return d;

@@ -102,6 +102,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
     po->components = NULL;
     po->laplacian = NULL;
     po->cdf_range = NULL;
+    po->spectrum_mass = NULL;
     swkdd_params *p = &po->params;
     cli_option add[] = {
         {"k", OPT_INT, &p->k, 3, 2000},
@@ -113,6 +114,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
         {"laplacian", OPT_STRING, &po->laplacian, 0, 0},
         {"cdf-range", OPT_STRING, &po->cdf_range, 0, 0},
         {"max-vertices", OPT_SIZE, &p->max_vertices, 0, 1e9},
+        {"spectrum-mass", OPT_STRING, &po->spectrum_mass, 0, 0},
     };
     for (size_t i = 0; i < sizeof add / sizeof add[0]; i++)
         opts[(*n)++] = add[i];
@@ -134,6 +136,12 @@ int cli_param_options_finish(cli_param_options *po)
     }
     if (po->cdf_range && swkdd_cdf_range_from_name(po->cdf_range, &po->params.cdf_range) < 0) {
         fprintf(stderr, "swkdd: --cdf-range: '%s' is not 'zero' or 'min'\n", po->cdf_range);
+        return EXIT_USAGE;
+    }
+    if (po->spectrum_mass &&
+        swkdd_spectrum_mass_from_name(po->spectrum_mass, &po->params.spectrum_mass) < 0) {
+        fprintf(stderr, "swkdd: --spectrum-mass: '%s' is not 'mixed' or 'lumped'\n",
+                po->spectrum_mass);
         return EXIT_USAGE;
     }
     swkdd_error err;

@@ -32,6 +32,7 @@ typedef struct {
     const char *components;
     const char *laplacian;
     const char *cdf_range;
+    const char *spectrum_mass;
 } cli_param_options;
 
 /* Appends the shared parameter options to `opts` at index *n (room for 10 more). */
@@ -50,6 +51,8 @@ int cli_param_options_finish(cli_param_options *po);
     "  --laplacian cotan|intrinsic   the operator (default: see README)\n"                  \
     "  --cdf-range zero|min   wkdd_cdf thresholds start at distance 0 (default) or at\n"   \
     "                     the closest pair of samples (SPEC 7 literally)\n"             \
-    "  --max-vertices N   simplify meshes above N vertices first (0 = never)\n"
+    "  --max-vertices N   simplify meshes above N vertices first (0 = never)\n"           \
+    "  --spectrum-mass mixed|lumped   the spectrum's eigenvalues under the mixed mass\n"  \
+    "                     (default) or the lumped one as solved (docs/method.md)\n"
 
 #endif

@@ -48,11 +48,47 @@ static int all_finite(const double *x, int n)
     return 1;
 }
 
+/* The spectrum of a rebuilt descriptor: recomputed from the eigenvalues (lumped; a given
+ * one must agree), or the given one, which must look like what swkdd_spectrum_vector
+ * leaves (mixed): finite, mean 0 and standard deviation SWKDD_SPECTRUM_SCALE. */
+static int rebuilt_spectrum(swkdd_descriptor *d, const double *given, swkdd_error *e)
+{
+    double *out = d->vec[SWKDD_VARIANT_SPECTRUM];
+    int bins = d->bins;
+    if (d->params.spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED) {
+        if (swkdd_spectrum_vector(d->eigenvalues, d->k, bins, out, e) < 0)
+            return -1;
+        for (int j = 0; given && j < bins; j++)
+            if (!(fabs(given[j] - out[j]) <= 1e-9 * (1.0 + fabs(out[j]))))
+                return swkdd_error_set(e, SWKDD_ERR_USAGE,
+                                       "spectrum[%d] = %.17g: the eigenvalues give %.17g", j,
+                                       given[j], out[j]);
+        return 0;
+    }
+    if (!given || !all_finite(given, bins))
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "spectrum is missing or not finite (with "
+                                                   "spectrum_mass mixed it is a stored part)");
+    double mean = 0.0, var = 0.0;
+    for (int j = 0; j < bins; j++)
+        mean += given[j] / bins;
+    for (int j = 0; j < bins; j++)
+        var += (given[j] - mean) * (given[j] - mean) / bins;
+    double sd = sqrt(var);
+    if (!(fabs(mean) <= 1e-6 * SWKDD_SPECTRUM_SCALE) ||
+        !(fabs(sd - SWKDD_SPECTRUM_SCALE) <= 1e-6 * SWKDD_SPECTRUM_SCALE))
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "spectrum has mean %.3g and standard "
+                               "deviation %.6g: a spectrum has 0 and %g", mean, sd,
+                               SWKDD_SPECTRUM_SCALE);
+    memcpy(out, given, (size_t)bins * sizeof *out);
+    return 0;
+}
+
 swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int version,
                                               const double *eigenvalues, int k,
                                               const double *swkdd, const double *wkdd_cdf,
-                                              const double *wkdd_svd, int bins,
-                                              const swkdd_mesh_stats *stats, swkdd_error *e)
+                                              const double *wkdd_svd, const double *spectrum,
+                                              int bins, const swkdd_mesh_stats *stats,
+                                              swkdd_error *e)
 {
     if (version != SWKDD_FORMAT_VERSION) {
         swkdd_error_set(e, SWKDD_ERR_MISMATCH,
@@ -68,7 +104,6 @@ swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int ve
                         bins, params->k, params->bins);
         return NULL;
     }
-    /* The spectrum is not a stored part: it is a function of the eigenvalues. */
     const double *src[SWKDD_VARIANT_SPECTRUM] = {swkdd, wkdd_cdf, wkdd_svd};
     for (int v = 0; v < SWKDD_VARIANT_SPECTRUM; v++) {
         if (!src[v] || !all_finite(src[v], bins)) {
@@ -89,7 +124,7 @@ swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int ve
     memcpy(d->eigenvalues, eigenvalues, (size_t)k * sizeof(double));
     for (int v = 0; v < SWKDD_VARIANT_SPECTRUM; v++)
         memcpy(d->vec[v], src[v], (size_t)bins * sizeof(double));
-    if (swkdd_spectrum_vector(eigenvalues, k, bins, d->vec[SWKDD_VARIANT_SPECTRUM], e) < 0) {
+    if (rebuilt_spectrum(d, spectrum, e) < 0) {
         swkdd_descriptor_free(d);
         return NULL;
     }

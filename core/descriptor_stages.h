@@ -1,6 +1,6 @@
 /*
- * descriptor_stages.h — the stages between eigenpairs and the SWKDD vector (SPEC §5–7),
- * shared by pipeline.c and the tests that check each stage on its own.
+ * descriptor_stages.h — the stages between eigenpairs and the descriptor's vectors (SPEC
+ * §5–7, and the spectrum), shared by pipeline.c and the tests that check each stage.
  */
 #ifndef SWKDD_DESCRIPTOR_STAGES_H
 #define SWKDD_DESCRIPTOR_STAGES_H
@@ -40,5 +40,12 @@ int swkdd_sample_farthest(const double *xyz, const double *mass, int n, int requ
 int swkdd_wkdd_vectors(const double *psi, int m, int kdim, const double *mu, int bins,
                        swkdd_cdf_range range, double *swkdd, double *cdf, double *svd,
                        swkdd_error *error);
+
+/* The spectrum's mixed-mass eigenvalues (spectrum.c): for each of the k M-orthonormal
+ * eigenvectors (evecs, k columns of n = m->nv) of the lumped problem with mass `mass`,
+ * its Rayleigh quotient under (M_lumped + M_consistent) / 2 on the triangles of m (the
+ * area-1 mesh the operator was built on), ascending, into out (k). */
+int swkdd_mixed_mass_eigenvalues(const swkdd_mesh *m, const double *mass, const double *evals,
+                                 const double *evecs, int k, double *out, swkdd_error *error);
 
 #endif

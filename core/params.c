@@ -1,8 +1,9 @@
 /*
  * params.c — descriptor parameters: defaults, validation and the names of enums.
  *
- * The defaults are SPEC §4–7's. The laplacian, cdf_range and max_vertices defaults were chosen by
- * `make bench-accuracy` and `make bench`; README.md records the figures behind them.
+ * The defaults are SPEC §4–7's. The laplacian, cdf_range, max_vertices and spectrum_mass
+ * defaults were chosen by `make bench-accuracy` and `make bench`; README.md records the
+ * figures behind them.
  */
 #include "internal.h"
 
@@ -24,6 +25,7 @@ void swkdd_params_init(swkdd_params *p)
     p->cdf_range = SWKDD_CDF_RANGE_ZERO;
     p->components = SWKDD_COMPONENTS_GLUED;
     p->max_vertices = DEFAULT_MAX_VERTICES;
+    p->spectrum_mass = SWKDD_SPECTRUM_MASS_MIXED;
 }
 
 int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
@@ -51,6 +53,10 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
     if ((unsigned)p->components > SWKDD_COMPONENTS_GLUED)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown components mode %d",
                                (int)p->components);
+    if (p->spectrum_mass != SWKDD_SPECTRUM_MASS_MIXED &&
+        p->spectrum_mass != SWKDD_SPECTRUM_MASS_LUMPED)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown spectrum_mass %d",
+                               (int)p->spectrum_mass);
     if (p->max_vertices && p->max_vertices < (size_t)p->k + 2)
         return swkdd_error_set(e, SWKDD_ERR_USAGE,
                                "max_vertices = %zu: must be 0 (no budget) or at least k + 2",
@@ -58,10 +64,11 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
     return 0;
 }
 
-/* The enums' names, indexed by value: one lookup serves all three. */
+/* The enums' names, indexed by value: one lookup serves them all. */
 static const char *const laplacian_names[] = {"cotan", "intrinsic"};
 static const char *const cdf_range_names[] = {"zero", "min"};
 static const char *const components_names[] = {"largest", "all", "glued"};
+static const char *const spectrum_mass_names[] = {"mixed", "lumped"};
 static const char *const variant_names[SWKDD_VARIANT_COUNT] = {"swkdd", "wkdd_cdf",
                                                                "wkdd_svd", "spectrum"};
 #define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
@@ -99,6 +106,21 @@ int swkdd_components_from_name(const char *name, swkdd_components *out)
     if (i < 0)
         return -1;
     *out = (swkdd_components)i;
+    return 0;
+}
+
+const char *swkdd_spectrum_mass_name(swkdd_spectrum_mass m)
+{
+    return (unsigned)m < (unsigned)COUNT(spectrum_mass_names) ? spectrum_mass_names[m]
+                                                               : "unknown";
+}
+
+int swkdd_spectrum_mass_from_name(const char *name, swkdd_spectrum_mass *out)
+{
+    int i = index_of_name(spectrum_mass_names, COUNT(spectrum_mass_names), name);
+    if (i < 0)
+        return -1;
+    *out = (swkdd_spectrum_mass)i;
     return 0;
 }
 

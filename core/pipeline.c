@@ -3,7 +3,7 @@
  *
  * clean -> simplify to the vertex budget -> glue the pieces -> scale to area 1 ->
  * Laplacian (with the glue's bridges) -> eigenpairs -> WKS weights -> samples and
- * measure -> wkdd vectors, and the spectrum from the eigenvalues. The caller's mesh is never
+ * measure -> wkdd vectors, and the spectrum from the eigenpairs. The caller's mesh is never
  * modified; all work happens on a copy.
  */
 #include "descriptor_stages.h"
@@ -46,6 +46,25 @@ static void scale_to_unit_area(swkdd_mesh *m)
     double s = area > 0.0 ? 1.0 / sqrt(area) : 1.0;
     for (size_t i = 0; i < 3 * m->nv; i++)
         m->xyz[i] *= s;
+}
+
+/* The spectrum variant from the eigenpairs: the eigenvalues as solved (lumped) or their
+ * mixed-mass Rayleigh quotients (spectrum.c). */
+static int spectrum_of(const swkdd_mesh *m, const double *mass, const double *evecs,
+                       swkdd_descriptor *d, swkdd_error *e)
+{
+    const swkdd_params *p = &d->params;
+    double *out = d->vec[SWKDD_VARIANT_SPECTRUM];
+    if (p->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED)
+        return swkdd_spectrum_vector(d->eigenvalues, p->k, p->bins, out, e);
+    double *mixed = swkdd_alloc_array((size_t)p->k, sizeof *mixed);
+    if (!mixed)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+    int rc = swkdd_mixed_mass_eigenvalues(m, mass, d->eigenvalues, evecs, p->k, mixed, e);
+    if (rc == 0)
+        rc = swkdd_spectrum_vector(mixed, p->k, p->bins, out, e);
+    free(mixed);
+    return rc;
 }
 
 /* Eigenpairs through the descriptor vectors, on a cleaned area-1 mesh whose glued pieces
@@ -96,7 +115,7 @@ static int spectral_descriptor(const swkdd_mesh *m, const swkdd_bridges *glue,
                 sqrt(w[i]) * evecs[(size_t)(first + i) * n + samples[a]];
     if (swkdd_wkdd_vectors(psi, ms, kept, mu, p->bins, p->cdf_range, d->vec[SWKDD_VARIANT_SWKDD],
                            d->vec[SWKDD_VARIANT_CDF], d->vec[SWKDD_VARIANT_SVD], e) < 0 ||
-        swkdd_spectrum_vector(d->eigenvalues, k, p->bins, d->vec[SWKDD_VARIANT_SPECTRUM], e) < 0)
+        spectrum_of(m, mass, evecs, d, e) < 0)
         goto done;
     d->timings.laplacian_ms = t1 - t0;
     d->timings.eigs_ms = t2 - t1;

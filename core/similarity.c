@@ -62,6 +62,10 @@ int swkdd_check_comparable(const swkdd_descriptor *a, const swkdd_descriptor *b,
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "laplacian differs (%s vs %s)",
                                swkdd_laplacian_name(p->laplacian),
                                swkdd_laplacian_name(q->laplacian));
+    if (p->spectrum_mass != q->spectrum_mass)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "spectrum_mass differs (%s vs %s)",
+                               swkdd_spectrum_mass_name(p->spectrum_mass),
+                               swkdd_spectrum_mass_name(q->spectrum_mass));
     return 0;
 }
 

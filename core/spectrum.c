@@ -10,12 +10,29 @@
  * 1 (lambda_i ~ 4 pi i), so what is left is how this shape's spectrum departs from it.
  * Eigenvalues barely move under cuts, holes, noise and remeshing (README, "Choosing the
  * defaults"), where the wave-kernel distance distribution follows its most extreme
- * pairs; that is why this vector ranks by shape. A function of the eigenvalues alone:
- * a stored descriptor's spectrum is recomputed from its eigenvalues, bit for bit.
+ * pairs; that is why this vector ranks by shape.
+ *
+ * Which eigenvalues (params->spectrum_mass): LUMPED reads the eigenvalues as solved, so
+ * the vector is a function of the stored eigenvalues and is recomputed from them, bit for
+ * bit. MIXED (the default) reads, for each eigenpair, its Rayleigh quotient under the
+ * mixed mass matrix M_x = (M_l + M_c) / 2, the average of the lumped mass M_l the solver
+ * used (SPEC §3) and the consistent linear-element mass M_c (per triangle of area A,
+ * A/12 [2 1 1; 1 2 1; 1 1 2]): lambda_x = x'L x / x'M_x x = lambda x'M_l x / x'M_x x.
+ * Why: linear elements with M_c overestimate an eigenvalue and with M_l underestimate it,
+ * by errors of the same leading order O(lambda^2 h^2) and opposite sign, which the
+ * average cancels (Marfurt 1984, Geophysics 49(5); checked in tests/test_spectrum_mass.c
+ * against the sphere's l(l+1) and the square's pi^2 (a^2 + b^2)). The top of a 100-mode
+ * spectrum has lambda h^2 of order 1 on a mesh of a few thousand vertices, so with M_l
+ * alone a decimated copy of a skull drifts away from its source; with M_x it does not
+ * (README "The mass of the spectrum"). The quotient with the lumped eigenvector is the
+ * mixed problem's eigenvalue to second order in the eigenvector's change (a Rayleigh
+ * quotient), so no second solve is needed: one pass over the triangles per eigenpair.
+ * Units: eigenvalues of the area-1 surface, as SPEC §2-4 has them.
  */
 #include "descriptor_stages.h"
 
 #include <math.h>
+#include <stdlib.h>
 
 int swkdd_spectrum_vector(const double *evals, int k, int bins, double *out, swkdd_error *e)
 {
@@ -40,5 +57,46 @@ int swkdd_spectrum_vector(const double *evals, int k, int bins, double *out, swk
     swkdd_zscore(out, bins);
     for (int j = 0; j < bins; j++)
         out[j] *= SWKDD_SPECTRUM_SCALE;
+    return 0;
+}
+
+/* x'M_c x over the triangles, for the consistent mass A/12 [2 1 1; 1 2 1; 1 1 2]. */
+static double consistent_norm(const swkdd_mesh *m, const double *area, const double *x)
+{
+    double s = 0.0;
+    for (size_t t = 0; t < m->nf; t++) {
+        const uint32_t *f = m->tri + 3 * t;
+        double a = x[f[0]], b = x[f[1]], c = x[f[2]];
+        s += area[t] / 6.0 * (a * a + b * b + c * c + a * b + b * c + c * a);
+    }
+    return s;
+}
+
+int swkdd_mixed_mass_eigenvalues(const swkdd_mesh *m, const double *mass, const double *evals,
+                                 const double *evecs, int k, double *out, swkdd_error *e)
+{
+    size_t n = m->nv;
+    double *area = swkdd_alloc_array(m->nf > 0 ? m->nf : 1, sizeof *area);
+    if (!area)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for %zu faces", m->nf);
+    swkdd_mesh_area(m, area);
+    for (int i = 0; i < k; i++) {
+        const double *x = evecs + (size_t)i * n;
+        double lumped = 0.0;
+        for (size_t v = 0; v < n; v++)
+            lumped += mass[v] * x[v] * x[v];
+        double mixed = 0.5 * (lumped + consistent_norm(m, area, x));
+        out[i] = mixed > 0.0 ? evals[i] * lumped / mixed : evals[i];
+    }
+    free(area);
+    /* The quotients are estimates of ascending eigenvalues, not always in order where two
+     * are close: sort them (insertion sort, k is small and nearly sorted). */
+    for (int i = 1; i < k; i++) {
+        double v = out[i];
+        int j = i - 1;
+        for (; j >= 0 && out[j] > v; j--)
+            out[j + 1] = out[j];
+        out[j + 1] = v;
+    }
     return 0;
 }

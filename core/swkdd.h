@@ -190,6 +190,18 @@ typedef enum {
     SWKDD_CDF_RANGE_MIN = 1
 } swkdd_cdf_range;
 
+/* Which mass matrix the spectrum variant reads its eigenvalues with (docs/method.md
+ * "The mass of the spectrum"). MIXED, the default: each eigenpair's Rayleigh quotient
+ * under the average of the lumped (SPEC §3) and the consistent linear-element mass
+ * matrices (Marfurt 1984), whose discretisation errors are of opposite sign, so a coarse
+ * and a fine mesh of one skull give nearly the same spectrum. LUMPED: the eigenvalues as
+ * solved, as every descriptor made before this parameter existed (and a stored
+ * descriptor without it) reads. SWKDD, wkdd_cdf and wkdd_svd do not depend on it. */
+typedef enum {
+    SWKDD_SPECTRUM_MASS_MIXED = 0,
+    SWKDD_SPECTRUM_MASS_LUMPED = 1
+} swkdd_spectrum_mass;
+
 typedef struct {
     int k;                 /* eigenpairs, default 100 */
     int energies;          /* WKS energies E, default 100 */
@@ -200,6 +212,7 @@ typedef struct {
     swkdd_cdf_range cdf_range;
     swkdd_components components;
     size_t max_vertices;   /* vertex budget before simplification; 0 = no budget */
+    swkdd_spectrum_mass spectrum_mass;
 } swkdd_params;
 
 void swkdd_params_init(swkdd_params *params);
@@ -208,6 +221,8 @@ const char *swkdd_laplacian_name(swkdd_laplacian laplacian); /* "cotan", "intrin
 int swkdd_laplacian_from_name(const char *name, swkdd_laplacian *out);
 const char *swkdd_cdf_range_name(swkdd_cdf_range range); /* "zero", "min" */
 int swkdd_cdf_range_from_name(const char *name, swkdd_cdf_range *out);
+const char *swkdd_spectrum_mass_name(swkdd_spectrum_mass mass); /* "mixed", "lumped" */
+int swkdd_spectrum_mass_from_name(const char *name, swkdd_spectrum_mass *out);
 
 /* ---------------------------------------------------------------------------------
  * Descriptors
@@ -237,10 +252,11 @@ int swkdd_variant_from_name(const char *name, swkdd_variant *out);
  * spectrum), 0 if it is z-scored first (wkdd_cdf, wkdd_svd). */
 int swkdd_variant_is_comparable(swkdd_variant v);
 
-/* The spectrum variant's vector from a descriptor's k eigenvalues (ascending, zero modes
- * included), written to out (bins): what every descriptor of format 2 holds, and how a
- * database of format 1 gains it on upgrade. Fails on fewer than 2 non-zero eigenvalues
- * or on non-positive or descending ones. */
+/* The spectrum variant's vector from k eigenvalues (ascending, zero modes included),
+ * written to out (bins): the lumped-mass spectrum from a descriptor's eigenvalues (how a
+ * database of format 1 gains it on upgrade), or the mixed-mass one from the Rayleigh
+ * quotients the pipeline computes. Fails on fewer than 2 non-zero eigenvalues or on
+ * non-positive or descending ones. */
 int swkdd_spectrum_vector(const double *evals, int k, int bins, double *out,
                           swkdd_error *error);
 
@@ -261,13 +277,17 @@ swkdd_descriptor *swkdd_describe_bytes(const void *data, size_t size, swkdd_form
                                        const swkdd_params *params, swkdd_error *error);
 
 /* Rebuilds a descriptor from stored parts (e.g. JSON or a database row); the arrays are
- * copied. `version` must equal SWKDD_FORMAT_VERSION. stats may be NULL. The spectrum
- * variant is not a part: it is recomputed from the eigenvalues. */
+ * copied. `version` must equal SWKDD_FORMAT_VERSION. stats may be NULL. The spectrum:
+ * with params->spectrum_mass LUMPED it is a function of the eigenvalues and is recomputed
+ * from them (a spectrum given beside them must agree with it to 1e-9 (1 + |value|), slack
+ * for a 17-digit text round trip only); with MIXED it
+ * depends on the eigenvectors, which are not stored, so it is a part and must be given
+ * (finite, z-scored and scaled as swkdd_spectrum_vector leaves it). */
 swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int version,
                                               const double *eigenvalues, int k,
                                               const double *swkdd, const double *wkdd_cdf,
-                                              const double *wkdd_svd, int bins,
-                                              const swkdd_mesh_stats *stats,
+                                              const double *wkdd_svd, const double *spectrum,
+                                              int bins, const swkdd_mesh_stats *stats,
                                               swkdd_error *error);
 void swkdd_descriptor_free(swkdd_descriptor *d);
 

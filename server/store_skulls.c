@@ -250,7 +250,8 @@ static int load_descriptor(store_conn *c, skull_record *r, swkdd_error *e)
     if (params_from_json_obj(r->params, &p, &version, e) < 0)
         return -1;
     sqlite3_stmt *st = store_stmt(c, SLOT_GET_VEC,
-                                  "SELECT v.bins, v.swkdd, v.wkdd_cdf, v.wkdd_svd, s.eigenvalues "
+                                  "SELECT v.bins, v.swkdd, v.wkdd_cdf, v.wkdd_svd, s.eigenvalues, "
+                                  "v.spectrum "
                                   "FROM skull_vectors v JOIN skull_spectra s ON s.skull = v.skull "
                                   "WHERE v.skull = ?", e);
     if (!st)
@@ -262,7 +263,7 @@ static int load_descriptor(store_conn *c, skull_record *r, swkdd_error *e)
     }
     int bins = sqlite3_column_int(st, 0);
     int k = sqlite3_column_bytes(st, 4) / 8;
-    double *x = malloc(((size_t)bins * 3 + (size_t)k + 1) * sizeof *x);
+    double *x = malloc(((size_t)bins * 4 + (size_t)k + 1) * sizeof *x);
     if (!x) {
         sqlite3_reset(st);
         return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
@@ -270,9 +271,17 @@ static int load_descriptor(store_conn *c, skull_record *r, swkdd_error *e)
     for (int v = 0; v < 3; v++)
         doubles_from_le(sqlite3_column_blob(st, 1 + v), (size_t)bins, x + (size_t)v * bins);
     doubles_from_le(sqlite3_column_blob(st, 4), (size_t)k, x + 3 * (size_t)bins);
+    /* The stored spectrum: a part with the mixed mass (from_parts checks it); with the
+     * lumped mass it is recomputed from the eigenvalues and checked against this. */
+    double *spectrum = NULL;
+    if (sqlite3_column_bytes(st, 5) == 8 * bins) {
+        spectrum = x + 3 * (size_t)bins + (size_t)k;
+        doubles_from_le(sqlite3_column_blob(st, 5), (size_t)bins, spectrum);
+    }
     sqlite3_reset(st);
     r->descriptor = swkdd_descriptor_from_parts(&p, version, x + 3 * (size_t)bins, k, x,
-                                                x + bins, x + 2 * (size_t)bins, bins, NULL, e);
+                                                x + bins, x + 2 * (size_t)bins, spectrum, bins,
+                                                NULL, e);
     free(x);
     return r->descriptor ? 0 : -1;
 }

@@ -52,27 +52,29 @@ double wall_ms(void)
 
 json_t *params_to_json_obj(const swkdd_params *p, int version)
 {
-    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I}", "version", version,
-                     "k", p->k, "energies", p->energies, "wks_variance", p->wks_variance,
-                     "samples", p->samples, "bins", p->bins,
+    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I, s:s}", "version",
+                     version, "k", p->k, "energies", p->energies, "wks_variance",
+                     p->wks_variance, "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
                      "cdf_range", swkdd_cdf_range_name(p->cdf_range),
                      "components", swkdd_components_name(p->components),
-                     "max_vertices", (json_int_t)p->max_vertices);
+                     "max_vertices", (json_int_t)p->max_vertices,
+                     "spectrum_mass", swkdd_spectrum_mass_name(p->spectrum_mass));
 }
 
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e)
 {
     json_int_t k, energies, samples, bins, max_vertices, v;
     double variance;
-    const char *lap, *comp, *range = NULL;
+    const char *lap, *comp, *range = NULL, *mass = NULL;
     json_error_t je;
     swkdd_params_init(p);
-    if (json_unpack_ex((json_t *)o, &je, 0, "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s?s, s:s, s:I}",
-                       "version", &v, "k", &k, "energies", &energies, "wks_variance",
-                       &variance, "samples", &samples, "bins", &bins, "laplacian", &lap,
-                       "cdf_range", &range, "components", &comp, "max_vertices",
-                       &max_vertices) < 0)
+    if (json_unpack_ex((json_t *)o, &je, 0,
+                       "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s?s, s:s, s:I, s?s}", "version", &v,
+                       "k", &k, "energies", &energies, "wks_variance", &variance, "samples",
+                       &samples, "bins", &bins, "laplacian", &lap, "cdf_range", &range,
+                       "components", &comp, "max_vertices", &max_vertices, "spectrum_mass",
+                       &mass) < 0)
         return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: %s", je.text);
     p->k = (int)k;
     p->energies = (int)energies;
@@ -89,6 +91,11 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
     p->cdf_range = SWKDD_CDF_RANGE_MIN;
     if (range && swkdd_cdf_range_from_name(range, &p->cdf_range) < 0)
         return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: cdf_range \"%s\"", range);
+    /* Databases created before the mixed mass existed hold lumped spectra. */
+    p->spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    if (mass && swkdd_spectrum_mass_from_name(mass, &p->spectrum_mass) < 0)
+        return swkdd_error_set(e, APP_ERR_STORAGE, "stored parameters: spectrum_mass \"%s\"",
+                               mass);
     return swkdd_params_check(p, e);
 }
 
@@ -101,6 +108,7 @@ int params_equal(const swkdd_params *a, const swkdd_params *b, swkdd_error *e)
                        : a->bins != b->bins                 ? "bins"
                        : a->laplacian != b->laplacian       ? "laplacian"
                        : a->cdf_range != b->cdf_range       ? "cdf_range"
+                       : a->spectrum_mass != b->spectrum_mass ? "spectrum_mass"
                                                             : NULL;
     if (what)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH,

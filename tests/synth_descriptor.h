@@ -67,15 +67,17 @@ static inline void synth_vectors4(uint64_t *seed, int k, int bins, double *ev,
     swkdd_spectrum_vector(ev, k, bins, raw[SWKDD_VARIANT_SPECTRUM], NULL);
 }
 
-/* A descriptor with the default parameters. */
+/* A descriptor with the default parameters. Its spectrum (a stored part with the default
+ * mixed mass) is the one its eigenvalues give, which is a well-formed spectrum. */
 static inline swkdd_descriptor *synth_descriptor(uint64_t *seed)
 {
     swkdd_params p;
     swkdd_params_init(&p);
-    double ev[2048], sw[4096], cdf[4096], svd[4096];
+    double ev[2048], sw[4096], cdf[4096], svd[4096], spectrum[4096];
     synth_vectors(seed, p.k, p.bins, ev, sw, cdf, svd);
-    return swkdd_descriptor_from_parts(&p, SWKDD_FORMAT_VERSION, ev, p.k, sw, cdf, svd, p.bins,
-                                       NULL, NULL);
+    swkdd_spectrum_vector(ev, p.k, p.bins, spectrum, NULL);
+    return swkdd_descriptor_from_parts(&p, SWKDD_FORMAT_VERSION, ev, p.k, sw, cdf, svd, spectrum,
+                                       p.bins, NULL, NULL);
 }
 
 /* The synthetic descriptor of a seed: distinct seeds give distinct descriptors. */

@@ -217,9 +217,10 @@ static void test_wkdd_against_reference(void)
 
 static swkdd_descriptor *fake_descriptor(const swkdd_params *p, double shift)
 {
-    double ev[100], sw[64], cdf[64], svd[64];
+    double ev[100], sw[64], cdf[64], svd[64], spectrum[64];
     for (int i = 0; i < p->k; i++)
         ev[i] = i ? 10.0 * i : 0.0;
+    swkdd_spectrum_vector(ev, p->k, p->bins, spectrum, NULL);
     for (int j = 0; j < p->bins; j++) {
         cdf[j] = (j + 1.0) / p->bins;
         svd[j] = exp(0.9 * exp(-0.1 * j - shift));
@@ -227,7 +228,7 @@ static swkdd_descriptor *fake_descriptor(const swkdd_params *p, double shift)
     }
     swkdd_zscore(sw, p->bins);
     return swkdd_descriptor_from_parts(p, SWKDD_FORMAT_VERSION, ev, p->k, sw, cdf, svd,
-                                       p->bins, NULL, NULL);
+                                       spectrum, p->bins, NULL, NULL);
 }
 
 static void test_similarity_rules(void)
@@ -254,7 +255,7 @@ static void test_similarity_rules(void)
               err.code == SWKDD_ERR_MISMATCH && strstr(err.text, "samples"),
           "different parameters refuse to compare: %s", err.text);
     CHECK(swkdd_descriptor_from_parts(&p, SWKDD_FORMAT_VERSION + 1, NULL, p.k, NULL, NULL, NULL,
-                                      p.bins, NULL, &err) == NULL &&
+                                      NULL, p.bins, NULL, &err) == NULL &&
               err.code == SWKDD_ERR_MISMATCH,
           "another format version is refused");
     swkdd_descriptor_free(a);

@@ -286,11 +286,13 @@ static void test_coarse_warning(void)
                                            swkdd_descriptor_vector(d, SWKDD_VARIANT_SWKDD),
                                            swkdd_descriptor_vector(d, SWKDD_VARIANT_CDF),
                                            swkdd_descriptor_vector(d, SWKDD_VARIANT_SVD),
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_SPECTRUM),
                                            dp->bins, swkdd_descriptor_stats(d), NULL);
         bare = swkdd_descriptor_from_parts(dp, SWKDD_FORMAT_VERSION, ev, k,
                                            swkdd_descriptor_vector(d, SWKDD_VARIANT_SWKDD),
                                            swkdd_descriptor_vector(d, SWKDD_VARIANT_CDF),
                                            swkdd_descriptor_vector(d, SWKDD_VARIANT_SVD),
+                                           swkdd_descriptor_vector(d, SWKDD_VARIANT_SPECTRUM),
                                            dp->bins, NULL, NULL);
     }
     CHECK(back && swkdd_descriptor_warnings(back) == SWKDD_WARNING_COARSE_MESH,

@@ -283,7 +283,8 @@ static void test_store(void)
 
 /* A database created before cdf_range existed stores parameters without it; its
  * descriptors were computed with SPEC's reading, so it must open as cdf_range = min and
- * refuse default (zero) descriptors by name rather than mix the two readings. */
+ * refuse default (zero) descriptors by name rather than mix the two readings; one made
+ * before the mixed mass holds lumped spectra and refuses mixed descriptors the same way. */
 static void test_legacy_params(void)
 {
     char legacy[300];
@@ -296,10 +297,10 @@ static void test_legacy_params(void)
     sqlite3 *db;
     sqlite3_open(legacy, &db);
     CHECK(sqlite3_exec(db,
-                       "UPDATE meta SET value = json_remove(value, '$.cdf_range') "
-                       "WHERE key = 'params'",
+                       "UPDATE meta SET value = json_remove(value, '$.cdf_range', "
+                       "'$.spectrum_mass') WHERE key = 'params'",
                        NULL, NULL, NULL) == SQLITE_OK && sqlite3_changes(db) == 1,
-          "stored parameters rewritten without cdf_range");
+          "stored parameters rewritten without cdf_range and spectrum_mass");
     sqlite3_close(db);
     g = registry_open(legacy, 0, NULL, &e);
     CHECK(g && registry_params(g)->cdf_range == SWKDD_CDF_RANGE_MIN,
@@ -308,17 +309,29 @@ static void test_legacy_params(void)
     swkdd_descriptor *zero = synth_descriptor(&seed);
     CHECK(g && zero && registry_check_descriptor(g, zero, &e) < 0 && strstr(e.text, "cdf_range"),
           "a zero descriptor is refused, naming cdf_range: %s", e.text);
+    CHECK(g && registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED,
+          "a database without spectrum_mass opens as lumped");
     swkdd_params p = *swkdd_descriptor_params(zero);
     p.cdf_range = SWKDD_CDF_RANGE_MIN;
     int k = 0;
     const double *ev = swkdd_descriptor_eigenvalues(zero, &k);
+    swkdd_descriptor *mixed = swkdd_descriptor_from_parts(
+        &p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(zero, SWKDD_VARIANT_SWKDD),
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD),
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SPECTRUM), p.bins, NULL, &e);
+    CHECK(g && mixed && registry_check_descriptor(g, mixed, &e) < 0 &&
+              strstr(e.text, "spectrum_mass"),
+          "a min descriptor with the mixed mass is refused, naming spectrum_mass: %s", e.text);
+    p.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
     swkdd_descriptor *min = swkdd_descriptor_from_parts(
         &p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(zero, SWKDD_VARIANT_SWKDD),
         swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD), p.bins, NULL, &e);
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD), NULL, p.bins, NULL, &e);
     CHECK(g && min && registry_check_descriptor(g, min, &e) == 0,
-          "a min descriptor is accepted: %s", e.text);
+          "a min, lumped descriptor is accepted: %s", e.text);
     swkdd_descriptor_free(zero);
+    swkdd_descriptor_free(mixed);
     swkdd_descriptor_free(min);
     registry_close(g);
 }
