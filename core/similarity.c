@@ -57,6 +57,10 @@ int swkdd_params_comparable(const swkdd_params *p, const swkdd_params *q, swkdd_
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "laplacian differs (%s vs %s)",
                                swkdd_laplacian_name(p->laplacian),
                                swkdd_laplacian_name(q->laplacian));
+    if (p->spectrum_mass != q->spectrum_mass)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "spectrum_mass differs (%s vs %s)",
+                               swkdd_spectrum_mass_name(p->spectrum_mass),
+                               swkdd_spectrum_mass_name(q->spectrum_mass));
     return 0;
 }
 

@@ -15,14 +15,15 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
 {
     json_int_t k, energies, samples, bins, max_vertices, v;
     double variance;
-    const char *lap, *comp, *range = NULL;
+    const char *lap, *comp, *range = NULL, *mass = NULL;
     json_error_t je;
     swkdd_params_init(p);
-    if (json_unpack_ex((json_t *)o, &je, 0, "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s?s, s:s, s:I}",
-                       "version", &v, "k", &k, "energies", &energies, "wks_variance",
-                       &variance, "samples", &samples, "bins", &bins, "laplacian", &lap,
-                       "cdf_range", &range, "components", &comp, "max_vertices",
-                       &max_vertices) < 0)
+    if (json_unpack_ex((json_t *)o, &je, 0,
+                       "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s?s, s:s, s:I, s?s}", "version", &v,
+                       "k", &k, "energies", &energies, "wks_variance", &variance, "samples",
+                       &samples, "bins", &bins, "laplacian", &lap, "cdf_range", &range,
+                       "components", &comp, "max_vertices", &max_vertices, "spectrum_mass",
+                       &mass) < 0)
         return app_error_set(e, APP_ERR_STORAGE, "stored parameters: %s", je.text);
     p->k = (int)k;
     p->energies = (int)energies;
@@ -39,6 +40,11 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
     p->cdf_range = SWKDD_CDF_RANGE_MIN;
     if (range && swkdd_cdf_range_from_name(range, &p->cdf_range) < 0)
         return app_error_set(e, APP_ERR_STORAGE, "stored parameters: cdf_range \"%s\"", range);
+    /* Databases created before the mixed mass existed hold lumped spectra. */
+    p->spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    if (mass && swkdd_spectrum_mass_from_name(mass, &p->spectrum_mass) < 0)
+        return app_error_set(e, APP_ERR_STORAGE, "stored parameters: spectrum_mass \"%s\"",
+                             mass);
     return swkdd_params_check(p, e);
 }
 
