@@ -15,6 +15,7 @@ EMBED(swkdd_schema_002, "schema/002_auth_audit.sql");
 EMBED(swkdd_schema_003, "schema/003_audit_detail.sql");
 EMBED(swkdd_schema_004, "schema/004_spectrum.sql");
 EMBED(swkdd_schema_005, "schema/005_previews.sql");
+EMBED(swkdd_schema_006, "schema/006_record_versions.sql");
 
 static const migration MIGRATIONS[] = {
     {1, "001_init.sql", swkdd_schema_001},
@@ -22,6 +23,7 @@ static const migration MIGRATIONS[] = {
     {3, "003_audit_detail.sql", swkdd_schema_003},
     {4, "004_spectrum.sql", swkdd_schema_004},
     {5, "005_previews.sql", swkdd_schema_005},
+    {6, "006_record_versions.sql", swkdd_schema_006},
 };
 
 const migration *migrations_list(int *count)

@@ -27,13 +27,16 @@ struct registry {
     int version;
 };
 
-/* Format 1 -> 2: every record gains its spectrum (store_upgrade.c) and the database's
- * parameters then say format 2, in one transaction: a crash leaves format 1 whole. */
+/* Format 1 -> 2: every record gains its spectrum and says format 2 (store_upgrade.c), and
+ * the database's parameters then say format 2, in one transaction: a crash leaves format
+ * 1 whole. */
 static int upgrade_from_format_1(registry *g, store_conn *w, swkdd_error *e)
 {
     if (store_begin(w, e) < 0)
         return -1;
     int64_t rows = store_spectrum_backfill(w, g->params.bins, e);
+    if (rows >= 0 && store_record_versions_set(w, SWKDD_FORMAT_VERSION, e) < 0)
+        rows = -1;
     json_t *j = rows < 0 ? NULL : params_to_json(&g->params, SWKDD_FORMAT_VERSION);
     char *text = j ? json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
     json_decref(j);

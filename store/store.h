@@ -113,6 +113,10 @@ int64_t store_skull_scan_range(store_conn *c, int64_t lo, int64_t hi, store_scan
  * transaction; returns the number of rows filled or -1 (a row whose eigenvalues cannot
  * give a spectrum fails the upgrade, naming the record). */
 int64_t store_spectrum_backfill(store_conn *c, int bins, swkdd_error *e);
+/* The same upgrade's second half: every record says `version` (skulls.descriptor_version
+ * and params.version), which reading its descriptor back checks. Inside the caller's
+ * transaction; 0 or -1. */
+int store_record_versions_set(store_conn *c, int version, swkdd_error *e);
 
 /* ---- internals shared by the store_*.c files ------------------------------------- */
 typedef struct sqlite3_stmt sqlite3_stmt;

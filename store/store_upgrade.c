@@ -4,7 +4,9 @@
  * Format 1 -> 2 added the spectrum variant (schema/004_spectrum.sql). It is a function of
  * the eigenvalues every record already stores, so the upgrade computes it for every row,
  * including records enrolled from a descriptor alone (no original to re-describe), and
- * the result is bit for bit what a fresh enrolment of the same descriptor stores.
+ * the result is bit for bit what a fresh enrolment of the same descriptor stores; then
+ * every record says format 2 (schema/006_record_versions.sql mends the databases that a
+ * session-5 binary upgraded without that step).
  */
 #include "store.h"
 
@@ -71,4 +73,20 @@ done:
     sqlite3_finalize(get);
     sqlite3_finalize(put);
     return rows;
+}
+
+int store_record_versions_set(store_conn *c, int version, swkdd_error *e)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(store_sqlite_db(c),
+                           "UPDATE skulls SET descriptor_version = ?1, "
+                           "params = json_set(params, '$.version', ?1) "
+                           "WHERE descriptor_version <> ?1",
+                           -1, &st, NULL) != SQLITE_OK)
+        return store_sqlite_error(c, "prepare the records' version upgrade", e);
+    sqlite3_bind_int(st, 1, version);
+    int rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, "set the records' "
+                                                                         "version", e);
+    sqlite3_finalize(st);
+    return rc;
 }

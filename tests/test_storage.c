@@ -354,8 +354,66 @@ static int db_exec(const char *file, const char *sql)
     return rc;
 }
 
-/* A database of descriptor format 1 (records without the spectrum, parameters saying
- * version 1, as 004_spectrum.sql leaves one) opens upgraded: every row gains exactly the
+/* Every record's descriptor reads back whole (GET /v1/skulls/ID does this). */
+static void check_descriptors_read_back(registry *g, const char *file, const char *when)
+{
+    sqlite3 *db;
+    sqlite3_stmt *st;
+    int rows = 0, read = 0;
+    swkdd_error e = {0};
+    if (g && sqlite3_open(file, &db) == SQLITE_OK &&
+        sqlite3_prepare_v2(db, "SELECT id FROM skulls", -1, &st, NULL) == SQLITE_OK) {
+        while (sqlite3_step(st) == SQLITE_ROW) {
+            skull_record r;
+            rows++;
+            if (registry_get_record(g, (const char *)sqlite3_column_text(st, 0),
+                                    STORE_WITH_DESCRIPTOR, &r, &e) == 1) {
+                read += r.descriptor != NULL;
+                record_free(&r);
+            }
+        }
+        sqlite3_finalize(st);
+        sqlite3_close(db);
+    }
+    CHECK(rows > 0 && read == rows, "%s: %d of %d descriptors read back (%s)", when, read, rows,
+          e.text);
+}
+
+/* A database that a session-5 binary upgraded: parameters and spectra of format 2, records
+ * still saying 1. Migration 006 mends it, and every descriptor reads back. */
+static void test_session5_upgraded(void)
+{
+    char file[300];
+    snprintf(file, sizeof file, "%s/session5.db", dir);
+    swkdd_error e = {0};
+    registry *g = registry_open(file, STORE_CREATE, NULL, &e);
+    uint64_t seed = 9;
+    for (int i = 0; g && i < 2; i++) {
+        swkdd_descriptor *d = synth_descriptor(&seed);
+        skull_new r;
+        fill_new(&r, d, NULL, "s5", NULL, NULL);
+        r.source = "descriptor";
+        char existing[SKULL_ID_SIZE];
+        CHECK(insert(registry_store(g), &r, existing, &e) == 0, "insert: %s", e.text);
+        meta_free(&r.meta);
+        json_decref(r.stats);
+        swkdd_descriptor_free(d);
+    }
+    registry_close(g);
+    CHECK(db_exec(file, "UPDATE skulls SET descriptor_version = 1, params = json_set(params, "
+                        "'$.version', 1); PRAGMA user_version = 5") == SQLITE_OK,
+          "made a session-5 upgraded database");
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g != NULL, "opens: %s", e.text);
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 2 AND "
+                         "json_extract(params, '$.version') = 2") == 2,
+          "migration 006 set the records to format 2");
+    check_descriptors_read_back(g, file, "session-5 database");
+    registry_close(g);
+}
+
+/* A database of descriptor format 1 (records without the spectrum, parameters and records
+ * saying version 1, as 004_spectrum.sql leaves one) opens upgraded: every row gains exactly the
  * spectrum its eigenvalues give and the parameters say format 2; a row whose eigenvalues
  * cannot give one fails the upgrade by name and leaves the database at format 1. */
 static void test_format_upgrade(void)
@@ -378,7 +436,8 @@ static void test_format_upgrade(void)
     }
     registry_close(g);
     const char *to_v1 = "UPDATE skull_vectors SET spectrum = NULL; UPDATE meta SET value = "
-                        "json_set(value, '$.version', 1) WHERE key = 'params'";
+                        "json_set(value, '$.version', 1) WHERE key = 'params'; UPDATE skulls "
+                        "SET descriptor_version = 1, params = json_set(params, '$.version', 1)";
     CHECK(db_exec(file, to_v1) == SQLITE_OK, "made format 1");
     CHECK(db_exec(file, "UPDATE skull_spectra SET eigenvalues = zeroblob(800) WHERE skull = "
                         "(SELECT min(skull) FROM skull_spectra)") == SQLITE_OK,
@@ -400,6 +459,10 @@ static void test_format_upgrade(void)
                              "'params'") == 2,
           "every row has its spectrum and the parameters say format 2");
     CHECK(g && registry_load(g, &e) == 2, "the upgraded records load: %s", e.text);
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 2 AND "
+                         "json_extract(params, '$.version') = 2") == 2,
+          "every record says format 2");
+    check_descriptors_read_back(g, file, "after the upgrade");
     sqlite3 *db;
     sqlite3_stmt *st;
     int same = 0, rows = 0;
@@ -432,6 +495,7 @@ int main(void)
     test_store();
     test_legacy_params();
     test_format_upgrade();
+    test_session5_upgraded();
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)
