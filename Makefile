@@ -75,6 +75,9 @@ $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
+# The rooms' objects are named only through this pattern, so make would take them for
+# intermediates and delete them after linking, and every `make` would rebuild the house.
+.SECONDARY:
 .SECONDEXPANSION:
 $(B)/libswkdd_%.a: $$(call room_obj,$$*)
 	@rm -f $@
