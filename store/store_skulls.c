@@ -100,6 +100,20 @@ static int insert_mesh(store_conn *c, int64_t pk, const void *bytes, size_t size
     return rc;
 }
 
+/* The editable metadata, bound to ?2 ... ?8 in the one order the insert and the patch share
+ * (label, case_number, sex, age, population, notes, tags); age stays NULL when not given. */
+static void bind_meta(sqlite3_stmt *st, const skull_meta *m, const char *tags)
+{
+    bind_text_or_null(st, 2, m->label);
+    bind_text_or_null(st, 3, m->case_number);
+    bind_text_or_null(st, 4, m->sex);
+    if (m->has_age)
+        sqlite3_bind_double(st, 5, m->age);
+    bind_text_or_null(st, 6, m->population);
+    bind_text_or_null(st, 7, m->notes);
+    bind_text_or_null(st, 8, tags);
+}
+
 int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
                        char existing[SKULL_ID_SIZE], swkdd_error *e)
 {
@@ -119,14 +133,7 @@ int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
     descriptor_sha256(d, dsha);
     int has_original = r->mesh_bytes != NULL;
     sqlite3_bind_text(st, 1, r->id, -1, SQLITE_STATIC);
-    bind_text_or_null(st, 2, m->label);
-    bind_text_or_null(st, 3, m->case_number);
-    bind_text_or_null(st, 4, m->sex);
-    if (m->has_age)
-        sqlite3_bind_double(st, 5, m->age);
-    bind_text_or_null(st, 6, m->population);
-    bind_text_or_null(st, 7, m->notes);
-    bind_text_or_null(st, 8, tags);
+    bind_meta(st, m, tags);
     sqlite3_bind_text(st, 9, r->created_at, -1, SQLITE_STATIC);
     sqlite3_bind_text(st, 10, r->source, -1, SQLITE_STATIC);
     bind_text_or_null(st, 11, r->mesh_sha256[0] ? r->mesh_sha256 : NULL);
@@ -429,16 +436,8 @@ int store_skull_patch(store_conn *c, const char *id, const skull_meta *patch,
     if (st && !tags)
         rc = app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (patching record %s)", id);
     else if (st) {
-        const skull_meta *m = &r.meta;
         sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-        bind_text_or_null(st, 2, m->label);
-        bind_text_or_null(st, 3, m->case_number);
-        bind_text_or_null(st, 4, m->sex);
-        if (m->has_age)
-            sqlite3_bind_double(st, 5, m->age);
-        bind_text_or_null(st, 6, m->population);
-        bind_text_or_null(st, 7, m->notes);
-        bind_text_or_null(st, 8, tags);
+        bind_meta(st, &r.meta, tags);
         sqlite3_bind_text(st, 9, r.updated_at, -1, SQLITE_STATIC);
         rc = sqlite3_step(st) == SQLITE_DONE ? 1 : store_sqlite_error(c, "update skull", e);
         sqlite3_reset(st);

@@ -379,19 +379,17 @@ static void check_descriptors_read_back(registry *g, const char *file, const cha
           e.text);
 }
 
-/* A database that a session-5 binary upgraded: parameters and spectra of format 2, records
- * still saying 1. Migration 006 mends it, and every descriptor reads back. */
-static void test_session5_upgraded(void)
+/* A new database FILE holding N records enrolled from synthetic descriptors (seeded by
+ * SEED, labelled LABEL), closed again. */
+static void make_descriptor_records(const char *file, int n, uint64_t seed, const char *label)
 {
-    char file[300];
-    snprintf(file, sizeof file, "%s/session5.db", dir);
     swkdd_error e = {0};
     registry *g = registry_open(file, STORE_CREATE, NULL, &e);
-    uint64_t seed = 9;
-    for (int i = 0; g && i < 2; i++) {
+    CHECK(g != NULL, "create %s: %s", file, e.text);
+    for (int i = 0; g && i < n; i++) {
         swkdd_descriptor *d = synth_descriptor(&seed);
         skull_new r;
-        fill_new(&r, d, NULL, "s5", NULL, NULL);
+        fill_new(&r, d, NULL, label, NULL, NULL);
         r.source = "descriptor";
         char existing[SKULL_ID_SIZE];
         CHECK(insert(registry_store(g), &r, existing, &e) == 0, "insert: %s", e.text);
@@ -400,10 +398,20 @@ static void test_session5_upgraded(void)
         swkdd_descriptor_free(d);
     }
     registry_close(g);
+}
+
+/* A database that a session-5 binary upgraded: parameters and spectra of format 2, records
+ * still saying 1. Migration 006 mends it, and every descriptor reads back. */
+static void test_session5_upgraded(void)
+{
+    char file[300];
+    snprintf(file, sizeof file, "%s/session5.db", dir);
+    swkdd_error e = {0};
+    make_descriptor_records(file, 2, 9, "s5");
     CHECK(db_exec(file, "UPDATE skulls SET descriptor_version = 1, params = json_set(params, "
                         "'$.version', 1); PRAGMA user_version = 5") == SQLITE_OK,
           "made a session-5 upgraded database");
-    g = registry_open(file, 0, NULL, &e);
+    registry *g = registry_open(file, 0, NULL, &e);
     CHECK(g != NULL, "opens: %s", e.text);
     CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 2 AND "
                          "json_extract(params, '$.version') = 2") == 2,
@@ -421,20 +429,7 @@ static void test_format_upgrade(void)
     char file[300];
     snprintf(file, sizeof file, "%s/upgrade.db", dir);
     swkdd_error e = {0};
-    registry *g = registry_open(file, STORE_CREATE, NULL, &e);
-    uint64_t seed = 5;
-    for (int i = 0; g && i < 3; i++) {
-        swkdd_descriptor *d = synth_descriptor(&seed);
-        skull_new r;
-        fill_new(&r, d, NULL, "old", NULL, NULL);
-        r.source = "descriptor";
-        char existing[SKULL_ID_SIZE];
-        CHECK(insert(registry_store(g), &r, existing, &e) == 0, "insert: %s", e.text);
-        meta_free(&r.meta);
-        json_decref(r.stats);
-        swkdd_descriptor_free(d);
-    }
-    registry_close(g);
+    make_descriptor_records(file, 3, 5, "old");
     const char *to_v1 = "UPDATE skull_vectors SET spectrum = NULL; UPDATE meta SET value = "
                         "json_set(value, '$.version', 1) WHERE key = 'params'; UPDATE skulls "
                         "SET descriptor_version = 1, params = json_set(params, '$.version', 1)";
@@ -442,7 +437,7 @@ static void test_format_upgrade(void)
     CHECK(db_exec(file, "UPDATE skull_spectra SET eigenvalues = zeroblob(800) WHERE skull = "
                         "(SELECT min(skull) FROM skull_spectra)") == SQLITE_OK,
           "one record's eigenvalues broken");
-    g = registry_open(file, 0, NULL, &e);
+    registry *g = registry_open(file, 0, NULL, &e);
     CHECK(!g && strstr(e.text, "pk 1") && strstr(e.text, "spectrum"),
           "a broken row fails the upgrade by name: %s", e.text);
     registry_close(g);
