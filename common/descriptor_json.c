@@ -26,8 +26,8 @@ static json_t *array_of(const double *x, int n)
 
 json_t *mesh_stats_to_json(const swkdd_mesh_stats *s)
 {
-    return json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:f, s:f,"
-                     " s:{s:[f,f,f], s:[f,f,f]}, s:b, s:I}",
+    return json_pack("{s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:I, s:f, s:I, s:f,"
+                     " s:f, s:{s:[f,f,f], s:[f,f,f]}, s:b, s:I}",
                      "vertices_read", (json_int_t)s->vertices_read,
                      "vertices_in", (json_int_t)s->vertices_in,
                      "vertices", (json_int_t)s->vertices,
@@ -39,6 +39,7 @@ json_t *mesh_stats_to_json(const swkdd_mesh_stats *s)
                      "components", (json_int_t)s->components,
                      "components_kept", (json_int_t)s->components_kept,
                      "boundary_loops", (json_int_t)s->boundary_loops,
+                     "boundary_length", s->boundary_length,
                      "nonmanifold_edges", (json_int_t)s->nonmanifold_edges,
                      "kept_area_fraction", s->kept_area_fraction,
                      "area", s->area,
@@ -56,7 +57,7 @@ json_t *warnings_to_json(const swkdd_mesh_stats *stats, const swkdd_params *para
     for (unsigned bit = 1; a && bit && bit <= w; bit <<= 1) {
         if (!(w & bit))
             continue;
-        char text[320];
+        char text[SWKDD_WARNING_TEXT_LENGTH];
         swkdd_warning_message((swkdd_warning)bit, stats, params, text, sizeof text);
         jb_append(a, json_pack("{s:s, s:s}", "code", swkdd_warning_name((swkdd_warning)bit),
                                "message", text), &bad);
@@ -257,7 +258,8 @@ static int check_stats_keys(const json_t *mesh, swkdd_error *e)
     static const char *const keys[] = {
         "vertices_read", "vertices_in", "vertices", "faces_in", "faces", "faces_degenerate",
         "faces_duplicate", "vertices_unreferenced", "components", "components_kept",
-        "boundary_loops", "nonmanifold_edges", "kept_area_fraction", "area", "bbox",
+        "boundary_loops", "boundary_length", "nonmanifold_edges", "kept_area_fraction", "area",
+        "bbox",
         "simplified", "vertices_before_simplify", NULL};
     const char *key;
     const json_t *v;
@@ -309,12 +311,24 @@ static void parse_stats(const json_t *mesh, swkdd_mesh_stats *s)
     s->vertices_before_simplify = stat_size(mesh, "vertices_before_simplify");
     s->kept_area_fraction = json_number_value(json_object_get(mesh, "kept_area_fraction"));
     s->area = json_number_value(json_object_get(mesh, "area"));
+    /* Absent before session 7: 0, "not known", raises no open_border warning. */
+    s->boundary_length = json_number_value(json_object_get(mesh, "boundary_length"));
     s->simplified = json_is_true(json_object_get(mesh, "simplified"));
     const json_t *bbox = json_object_get(mesh, "bbox");
     for (int d = 0; d < 3; d++) {
         s->bbox_min[d] = json_number_value(json_array_get(json_object_get(bbox, "min"), d));
         s->bbox_max[d] = json_number_value(json_array_get(json_object_get(bbox, "max"), d));
     }
+}
+
+json_t *warnings_of_stats(const json_t *mesh_stats, int samples)
+{
+    swkdd_mesh_stats stats;
+    parse_stats(mesh_stats, &stats);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.samples = samples;
+    return warnings_to_json(&stats, &p);
 }
 
 swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)

@@ -27,9 +27,11 @@ json_t *descriptor_to_json(const swkdd_descriptor *d, const char *file, const ch
 json_t *warnings_to_json(const swkdd_mesh_stats *stats, const swkdd_params *params);
 /* warnings_to_json for a descriptor's own stats and parameters. */
 json_t *descriptor_warnings_json(const swkdd_descriptor *d);
+/* The same for a descriptor known by its stats as mesh_stats_to_json wrote them (a
+ * stored record's; fields it lacks are unknown and raise nothing) and its sample count. */
+json_t *warnings_of_stats(const json_t *mesh_stats, int samples);
 /* The same for a descriptor known only by the vertices its spectral step used and its
- * sample count (0 = unknown, which raises nothing): what records, job entries and index
- * rows keep. */
+ * sample count (0 = unknown, which raises nothing): what job entries and index rows keep. */
 json_t *warnings_of_counts(size_t vertices, int samples);
 /* Appends d's warnings to list, each with "file" added when file is not NULL. */
 int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d); /* -1: out of memory */

@@ -227,6 +227,7 @@ static int fill_surface_stats(const swkdd_mesh *m, swkdd_mesh_stats *s, swkdd_er
     if (swkdd_topology_compute(m, &t, error) < 0)
         return -1;
     s->boundary_loops = t.boundary_loops;
+    s->boundary_length = t.boundary_length;
     s->nonmanifold_edges = t.nonmanifold_edges;
     s->nonmanifold_vertices = t.nonmanifold_vertices;
     s->vertices = m->nv;

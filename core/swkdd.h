@@ -146,6 +146,7 @@ typedef struct {
     size_t components;           /* connected components after cleaning */
     size_t components_kept;
     size_t boundary_loops;       /* of the kept surface */
+    double boundary_length;      /* of those loops, input units (0: closed, or not known) */
     size_t nonmanifold_edges;    /* edges with more than two faces (kept surface) */
     size_t nonmanifold_vertices; /* vertices whose faces do not form one fan */
     double kept_area_fraction;   /* kept area / cleaned area, in [0, 1] */
@@ -315,9 +316,18 @@ typedef enum {
     /* The spectral step used fewer vertices than the m sample points, so every vertex is
      * a sample and the descriptor drifts with the mesh's resolution (make bench-accuracy,
      * "resolution sweep"). Not raised when the stats do not say (vertices = 0). */
-    SWKDD_WARNING_COARSE_MESH = 1u << 0
+    SWKDD_WARNING_COARSE_MESH = 1u << 0,
+    /* The kept surface's open border is longer than SWKDD_OPEN_BORDER_RATIO sqrt(area):
+     * longer than the rim of a round hole a quarter of the surface in size, so this is a
+     * fragment, has a large part cut away, or is broken into pieces with open fracture
+     * surfaces, and a global descriptor ranks a fragment far less reliably (make
+     * bench-accuracy: a quarter missing, 31 % found first); verify by alignment, widely.
+     * Not raised when the stats do not say (boundary_length or area 0). */
+    SWKDD_WARNING_OPEN_BORDER = 1u << 1
 } swkdd_warning;
-#define SWKDD_WARNING_COUNT 1
+#define SWKDD_WARNING_COUNT 2
+/* 2 sqrt(pi / 4) = sqrt(pi): the rim of a round hole of area A/4, over sqrt(A). */
+#define SWKDD_OPEN_BORDER_RATIO 1.7724538509055159
 
 /* The warnings (a bit set of swkdd_warning) for what the spectral step used. */
 unsigned swkdd_warnings(const swkdd_mesh_stats *stats, const swkdd_params *params);
@@ -325,7 +335,9 @@ unsigned swkdd_descriptor_warnings(const swkdd_descriptor *d);
 /* The stable code of one warning ("coarse_mesh"); NULL for a value that is not one. */
 const char *swkdd_warning_name(swkdd_warning w);
 /* One sentence with the figures, e.g. "931 vertices used, fewer than the 1000 sample
- * points: ...", written to buf (always terminated); returns buf. */
+ * points: ...", written to buf (always terminated); returns buf. A buffer of
+ * SWKDD_WARNING_TEXT_LENGTH holds every message whole. */
+#define SWKDD_WARNING_TEXT_LENGTH 512
 const char *swkdd_warning_message(swkdd_warning w, const swkdd_mesh_stats *stats,
                                   const swkdd_params *params, char *buf, size_t size);
 

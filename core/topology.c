@@ -8,6 +8,7 @@
  */
 #include "topology.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -337,6 +338,13 @@ int swkdd_topology_compute(const swkdd_mesh *m, swkdd_topology *t, swkdd_error *
         uint32_t k = swkdd_edge_faces(&e, edge);
         t->boundary_edges += k == 1;
         t->nonmanifold_edges += k > 2;
+        if (k == 1) {
+            const double *a = m->xyz + 3 * (size_t)e.edge_v[2 * edge];
+            const double *b = m->xyz + 3 * (size_t)e.edge_v[2 * edge + 1];
+            t->boundary_length += sqrt((a[0] - b[0]) * (a[0] - b[0]) +
+                                       (a[1] - b[1]) * (a[1] - b[1]) +
+                                       (a[2] - b[2]) * (a[2] - b[2]));
+        }
     }
     if (swkdd_boundary_loops(m, &e, &t->boundary_loops, error) < 0 ||
         swkdd_vertex_fans(m, &e, work, error) < 0)

@@ -60,6 +60,7 @@ typedef struct {
     size_t faces;
     size_t boundary_edges;
     size_t boundary_loops;
+    double boundary_length;      /* total length of the boundary edges, mesh units */
     size_t nonmanifold_edges;    /* more than two faces */
     size_t nonmanifold_vertices; /* more than one fan */
     size_t components;

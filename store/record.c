@@ -318,18 +318,15 @@ static json_t *descriptor_json(const skull_record *r)
     return jb_done(d, bad);
 }
 
-/* Derived as the command line derives them (swkdd.h "Warnings"): from what the spectral
- * step used, as the stored stats say, and the record's own parameters. */
+/* Derived as the command line derives them (swkdd.h "Warnings"): from the stored stats
+ * (what the spectral step used, the open border) and the record's own parameters. */
 static json_t *record_warnings(const skull_record *r)
 {
-    const json_t *v = json_object_get(r->stats, "vertices");
     const json_t *m = json_object_get(r->params, "samples");
-    size_t vertices = json_is_integer(v) && json_integer_value(v) > 0
-                          ? (size_t)json_integer_value(v) : 0;
     int samples = json_is_integer(m) && json_integer_value(m) > 0 &&
                           json_integer_value(m) <= INT32_MAX
                       ? (int)json_integer_value(m) : 0;
-    return warnings_of_counts(vertices, samples);
+    return warnings_of_stats(r->stats, samples);
 }
 
 json_t *record_to_json(const skull_record *r, int with_descriptor)

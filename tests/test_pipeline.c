@@ -6,6 +6,7 @@
  * determinism (bit-identical), thread safety (two threads give the sequential result),
  * and the refusal of meshes too small for k eigenpairs.
  */
+#include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -270,7 +271,7 @@ static void test_coarse_warning(void)
     swkdd_mesh *m = meshgen_icosphere(3); /* 642 vertices */
     swkdd_error err;
     swkdd_descriptor *d = swkdd_describe(m, NULL, &err);
-    char text[320] = "";
+    char text[SWKDD_WARNING_TEXT_LENGTH] = "";
     if (d)
         swkdd_warning_message(SWKDD_WARNING_COARSE_MESH, swkdd_descriptor_stats(d),
                               swkdd_descriptor_params(d), text, sizeof text);
@@ -308,10 +309,56 @@ static void test_coarse_warning(void)
     swkdd_mesh_free(m);
 }
 
+/* open_border: raised when the open border is longer than sqrt(pi) sqrt(area), the rim of
+ * a round hole of a quarter of the area. Unit sphere (area 4 pi): a cap cut at z = 0.9
+ * (rim 2 pi sqrt(0.19) = 2.74 over sqrt(11.9) = 0.79) is not flagged; cut at z = 0 (a
+ * hemisphere: rim 2 pi over sqrt(2 pi) = 2.51, more where the triangles make it jagged)
+ * is. */
+static void test_open_border_warning(void)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.samples = 500;
+    struct { double z; unsigned want; const char *what; } cases[] = {
+        {2.0, 0, "whole sphere"},
+        {0.9, 0, "sphere with a small cap cut away"},
+        {0.0, SWKDD_WARNING_OPEN_BORDER, "hemisphere"},
+    };
+    for (int i = 0; i < 3; i++) {
+        swkdd_mesh *m = meshgen_cut_sphere(4, cases[i].z);
+        swkdd_error e;
+        swkdd_descriptor *d = m ? swkdd_describe(m, &p, &e) : NULL;
+        const swkdd_mesh_stats *st = d ? swkdd_descriptor_stats(d) : NULL;
+        double ratio = st && st->area > 0 ? st->boundary_length / sqrt(st->area) : -1;
+        CHECK(d && swkdd_descriptor_warnings(d) == cases[i].want,
+              "%s: border %.3f sqrt(area), warnings %u (want %u)", cases[i].what, ratio,
+              d ? swkdd_descriptor_warnings(d) : 99u, cases[i].want);
+        if (d && cases[i].want) {
+            char text[SWKDD_WARNING_TEXT_LENGTH];
+            swkdd_warning_message(SWKDD_WARNING_OPEN_BORDER, st, &p, text, sizeof text);
+            char want[32];
+            snprintf(want, sizeof want, "%.2f times", ratio);
+            CHECK(ratio > 2.5 && ratio < 3.0 && strstr(text, want) &&
+                      strstr(text, "verify by alignment") && strlen(text) + 1 < sizeof text,
+                  "the message gives the ratio (a jagged rim: %.3f) and says to verify: %s",
+                  ratio, text);
+            CHECK(!strcmp(swkdd_warning_name(SWKDD_WARNING_OPEN_BORDER) ?: "", "open_border"),
+                  "its name");
+        }
+        swkdd_descriptor_free(d);
+        swkdd_mesh_free(m);
+    }
+    swkdd_mesh_stats st;
+    memset(&st, 0, sizeof st);
+    st.boundary_length = 10.0;
+    CHECK(swkdd_warnings(&st, &p) == 0, "area unknown: no open_border");
+}
+
 int main(void)
 {
     test_too_small();
     test_coarse_warning();
+    test_open_border_warning();
     test_decimated_needles();
     test_rigid_motion_and_scale();
     test_determinism_and_threads();

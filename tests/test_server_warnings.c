@@ -4,7 +4,8 @@
  * search's query and on a comparison's mesh side; and never for a mesh fine enough.
  *
  * A coarse mesh is a jittered icosphere of 162 vertices (under the 1000 sample points);
- * a fine one has 2562. Both run through the real daemon over loopback HTTP, one at a time
+ * a fine one has 2562. A hemisphere of the fine sphere is a "fragment": its open border
+ * (2 pi against sqrt(2 pi) of area) raises open_border. Both run through the real daemon over loopback HTTP, one at a time
  * and as a bulk job, whose report counts and lists the enrolled entries with warnings.
  */
 #include "archive_builder.h"
@@ -196,6 +197,48 @@ static void test_search_and_compare(void)
     free(obj);
 }
 
+/* A hemisphere: open_border on its enrolment, on every read of the record and on a search
+ * it is the query of, with a message that says to verify by alignment; never coarse_mesh
+ * (its 1000-odd vertices are about the sample count, so it uses samples = 500). */
+static int has_open_border(const json_t *warnings)
+{
+    size_t i;
+    const json_t *w;
+    json_array_foreach(warnings, i, w) {
+        const char *code = json_string_value(json_object_get(w, "code"));
+        const char *msg = json_string_value(json_object_get(w, "message"));
+        if (code && !strcmp(code, "open_border"))
+            return json_array_size(warnings) == 1 && msg && strstr(msg, "times the square root") &&
+                   strstr(msg, "verify by alignment");
+    }
+    return 0;
+}
+
+static void test_open_border(void)
+{
+    size_t n;
+    char *obj = meshgen_obj_text(meshgen_cut_sphere(FINE, 0.0), &n);
+    http_resp r;
+    http_do(&D, "POST", "/v1/skulls", "model/obj", obj, n, &r);
+    json_t *rec = resp_json(&r);
+    CHECK(r.status == 201 && has_open_border(json_object_get(rec, "warnings")),
+          "a hemisphere's enrolment carries open_border: %ld %.400s", r.status,
+          r.body ? r.body : "");
+    http_resp_free(&r);
+    json_t *again = rec ? get_record(rec) : NULL;
+    CHECK(has_open_border(json_object_get(again, "warnings")), "GET of it: the same warning");
+    http_do(&D, "POST", "/v1/search?k=3", "application/octet-stream", obj, n, &r);
+    json_t *j = resp_json(&r);
+    CHECK(r.status == 200 &&
+              has_open_border(json_object_get(json_object_get(j, "query"), "warnings")),
+          "a hemisphere as the query of a search is flagged: %.300s", r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    json_decref(again);
+    json_decref(rec);
+    free(obj);
+}
+
 static json_t *job_report(const char *id, int all)
 {
     char path[200];
@@ -272,6 +315,7 @@ int main(void)
     if (D.pid) {
         test_records();
         test_search_and_compare();
+        test_open_border();
         test_bulk_job();
         CHECK(daemon_stop(&D) == 0, "SIGTERM: clean exit");
         CHECK(daemon_start(&D, args) == 0, "daemon restarts on the same database");

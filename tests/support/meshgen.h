@@ -302,6 +302,28 @@ static inline swkdd_mesh *meshgen_bowtie(void)
     return swkdd_mesh_new(&v[0][0], 5, &f[0][0], 2, NULL);
 }
 
+/* The unit icosphere without its vertices above z = z_cut (and their faces): a cap cut
+ * away, an open border round it (z_cut 0: a hemisphere). */
+static inline swkdd_mesh *meshgen_cut_sphere(int subdivisions, double z_cut)
+{
+    swkdd_mesh *m = meshgen_icosphere(subdivisions);
+    size_t nv = swkdd_mesh_vertex_count(m), nf = swkdd_mesh_face_count(m), kept = 0;
+    const double *x = swkdd_mesh_vertices(m);
+    const uint32_t *f = swkdd_mesh_faces(m);
+    uint32_t *tri = malloc(3 * nf * sizeof *tri);
+    for (size_t t = 0; t < nf; t++) {
+        int keep = 1;
+        for (int c = 0; c < 3; c++)
+            keep &= x[3 * f[3 * t + c] + 2] <= z_cut;
+        if (keep)
+            memcpy(tri + 3 * kept++, f + 3 * t, 3 * sizeof *tri);
+    }
+    swkdd_mesh *out = swkdd_mesh_new(x, nv, tri, kept, NULL);
+    free(tri);
+    swkdd_mesh_free(m);
+    return out;
+}
+
 /* Deterministic pseudo-random numbers in [0, 1) for jitter (xorshift64*). */
 static inline double meshgen_random(uint64_t *state)
 {
