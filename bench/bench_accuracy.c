@@ -32,10 +32,13 @@
  *
  * Usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME]
  *        [--perturbation NAME] [--dump FILE] [--threads 1|2] [--laplacian L]
- *        [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K] [--verbose]
+ *        [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K] [--verify N]
+ *        [--verbose]
  * --only and --perturbation keep the queries whose file / perturbation name contains NAME
  * (the gallery stays whole). --dump writes one TSV row per (ranking, query, perturbation,
  * candidate): genuine 0/1, similarity, rank, seed — the genuine and impostor distributions.
+ * --verify N (1 to 20, default 10): how many of the default ranking's top the verified
+ * ranking aligns, as the daemon's verify=N.
  */
 #include <dirent.h>
 #include <math.h>
@@ -54,22 +57,27 @@
 
 enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 2,
        REFERENCE = SWKDD_VARIANT_COUNT, VERIFIED = SWKDD_VARIANT_COUNT + 1, LOO = -1,
-       VERIFY_TOP = 10 };
+       VERIFY_DEFAULT = 10, VERIFY_MOST = 20 /* the daemon's VERIFY_MAX */ };
+
+/* How many candidates the verified ranking aligns (--verify N, default 10), and that
+ * ranking's names; set once by parse_options, before any thread starts. */
+static int verify_top = VERIFY_DEFAULT;
+static char verified_name[32] = "verified top 10", verified_id[32] = "verified10";
 
 /* The name in the tables, and in the dump (no spaces). VERIFIED is the daemon's
- * verify=10 with rank_by=verified: the default ranking's top 10 aligned to the query
+ * verify=N with rank_by=verified: the default ranking's top N aligned to the query
  * (core/align.c) and reordered by the median surface distance, the rest as they were. */
 static const char *ranking_name(int r)
 {
     return r == REFERENCE  ? "logeig_z (ref)"
-           : r == VERIFIED ? "verified top 10"
+           : r == VERIFIED ? verified_name
                            : swkdd_variant_name((swkdd_variant)r);
 }
 
 static const char *ranking_id(int r)
 {
     return r == REFERENCE  ? "logeig_z"
-           : r == VERIFIED ? "verified10"
+           : r == VERIFIED ? verified_id
                            : swkdd_variant_name((swkdd_variant)r);
 }
 
@@ -140,7 +148,8 @@ typedef struct {
     int pert; /* index into perturbations, or LOO */
     int seed, source;
     int failed;
-    int recall10;   /* the default ranking's top 10 holds a gallery skull of the identity */
+    int recall10;   /* the default ranking's top verify_top (10) holds the identity's skull */
+    unsigned warnings; /* the copy's descriptor's (swkdd_descriptor_warnings) */
     double seconds; /* perturbing and describing */
     double *sim; /* RANKINGS x gallery similarities (LOO: the source's own entry unused) */
 } query;
@@ -308,7 +317,7 @@ static void run_parallel(bench *b, int count, void (*fn)(bench *, int), const ch
         pthread_join(helper, NULL);
 }
 
-/* The verified ranking's scores: the default ranking's top VERIFY_TOP aligned to the
+/* The verified ranking's scores: the default ranking's top verify_top aligned to the
  * query and scored 1 + 1 / (1 + 100 median_rel), in (1, 2], above every unverified
  * candidate, which keeps its similarity in [0, 1]. An alignment that fails counts as
  * unverified. */
@@ -330,7 +339,7 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
         }
     swkdd_align_params ap;
     swkdd_align_params_init(&ap);
-    for (int k = 0; k < n && k < VERIFY_TOP; k++) {
+    for (int k = 0; k < n && k < verify_top; k++) {
         int c = order[k];
         q->recall10 |= b->g[c].identity == b->g[q->source].identity;
         swkdd_alignment *al = b->g[c].target ? swkdd_align(b->g[c].target, m, &ap, NULL) : NULL;
@@ -358,6 +367,7 @@ static void run_query(bench *b, int i)
                     perturbations[q->pert].name, q->seed, m ? err.text : "perturbation failed");
     }
     q->seconds = now_s() - t0;
+    q->warnings = q->failed ? 0 : swkdd_descriptor_warnings(d.desc);
     for (int r = 0; r < VERIFIED && !q->failed; r++)
         for (int c = 0; c < b->n; c++) {
             double s = similarity(&d, &b->g[c].d, r);
@@ -490,7 +500,8 @@ static int wanted(const perturbation *pt, const options *o)
 static void add_query(bench *b, int pert, int seed, int source)
 {
     query *q = &b->q[b->nq++];
-    *q = (query){pert, seed, source, 0, 0, 0, calloc((size_t)RANKINGS * b->n, sizeof(double))};
+    *q = (query){.pert = pert, .seed = seed, .source = source,
+                 .sim = calloc((size_t)RANKINGS * b->n, sizeof(double))};
 }
 
 static void make_queries(bench *b)
@@ -796,8 +807,8 @@ static void print_misses(const bench *b)
 static void print_recall(const bench *b)
 {
     printf("\nrecall@%d of the default ranking (%s): the right skull among the %d that "
-           "verify=%d aligns\n", VERIFY_TOP, swkdd_variant_name(SWKDD_VARIANT_DEFAULT),
-           VERIFY_TOP, VERIFY_TOP);
+           "verify=%d aligns\n", verify_top, swkdd_variant_name(SWKDD_VARIANT_DEFAULT),
+           verify_top, verify_top);
     int all = 0, all_hit = 0;
     for (int p = -1; p < PERTURBATIONS; p++) {
         int n = 0, hit = 0;
@@ -820,6 +831,29 @@ static void print_recall(const bench *b)
     }
     if (all)
         printf("  %-24s %4d / %-4d %6.1f%%\n", "all perturbed", all_hit, all, 100.0 * all_hit / all);
+}
+
+/* How often each warning is raised on the copies of each perturbation: open_border should
+ * mark the fragments and spare the whole skulls (core/warnings.c). */
+static void print_warnings(const bench *b)
+{
+    printf("\nwarnings raised on the perturbed copies (of those described)\n");
+    printf("  %-24s %12s %12s\n", "perturbation", "coarse_mesh", "open_border");
+    for (int p = LOO; p < PERTURBATIONS; p++) {
+        int n = 0, coarse = 0, open = 0;
+        for (int i = 0; i < b->nq; i++) {
+            const query *q = &b->q[i];
+            if (q->pert != p || q->failed)
+                continue;
+            n++;
+            coarse += !!(q->warnings & SWKDD_WARNING_COARSE_MESH);
+            open += !!(q->warnings & SWKDD_WARNING_OPEN_BORDER);
+        }
+        if (n)
+            printf("  %-24s %5d / %-4d %5d / %-4d\n",
+                   p == LOO ? "gallery (leave-one-out)" : perturbations[p].name, coarse, n,
+                   open, n);
+    }
 }
 
 /* --verbose: where the time goes, per perturbation, and the slowest copy of each. */
@@ -898,6 +932,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->params.samples = atoi(v);
         else if (!strcmp(a, "--k"))
             o->params.k = atoi(v);
+        else if (!strcmp(a, "--verify"))
+            ok = (verify_top = atoi(v)) >= 1 && verify_top <= VERIFY_MOST;
         else if (!strcmp(a, "--threads"))
             ok = (o->threads = atoi(v)) == 1 || o->threads == 2;
         else if (!strcmp(a, "--identities"))
@@ -916,6 +952,8 @@ static int parse_options(int argc, char **argv, options *o)
         }
         i += ok == 1;
     }
+    snprintf(verified_name, sizeof verified_name, "verified top %d", verify_top);
+    snprintf(verified_id, sizeof verified_id, "verified%d", verify_top);
     swkdd_error err;
     if (swkdd_params_check(&o->params, &err) < 0) {
         fprintf(stderr, "bench_accuracy: %s\n", err.text);
@@ -953,7 +991,7 @@ static void print_header(const bench *b, double gallery_s)
 static const char usage[] =
     "usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME] "
     "[--perturbation NAME] [--dump FILE] [--threads 1|2] [--laplacian L] [--cdf-range R] "
-    "[--max-vertices N] [--samples M] [--k K] [--verbose]\n";
+    "[--max-vertices N] [--samples M] [--k K] [--verify N] [--verbose]\n";
 
 int main(int argc, char **argv)
 {
@@ -982,6 +1020,7 @@ int main(int argc, char **argv)
         if (which != 1 || opt.verbose)
             print_per_perturbation(t, which);
     print_recall(&b);
+    print_warnings(&b);
     print_partner_table(&b);
     print_named_checks(&b);
     if (opt.verbose)
