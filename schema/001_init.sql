@@ -1,6 +1,6 @@
 -- 001_init.sql — skull records, their descriptors and original uploads, bulk jobs.
 --
--- Applied once by server/store.c when PRAGMA user_version < 1, inside one transaction
+-- Applied once by store/store.c when PRAGMA user_version < 1, inside one transaction
 -- together with setting user_version = 1. Later changes go into 002_*.sql and so on;
 -- never edit a migration that has shipped.
 

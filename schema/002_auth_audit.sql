@@ -1,13 +1,13 @@
 -- 002_auth_audit.sql — API keys (who may do what) and the audit log (who did what).
 --
--- Applied by server/store.c when PRAGMA user_version < 2, in one transaction with the
+-- Applied by store/store.c when PRAGMA user_version < 2, in one transaction with the
 -- user_version bump, like 001. The audit tables are append-only: triggers refuse every
 -- UPDATE and DELETE, so neither the API nor a stray `sqlite3` session can rewrite the
 -- chain of custody (dropping the table needs deliberate DDL on the file, which an
 -- operator's file permissions and backups guard). Audit rows name skulls by id only and
 -- have no foreign key to them: a deleted skull keeps its trail.
 
--- One API key. Only a salted hash of the key is stored (see server/apikeys.c); `prefix`
+-- One API key. Only a salted hash of the key is stored (see store/apikeys.c); `prefix`
 -- is the key's first characters after "swk_", random and not secret, so a request's key
 -- is found with one indexed lookup. Keys are revoked, never deleted, and names are never
 -- reused, so every audit row's key name stays unambiguous.

@@ -1,6 +1,6 @@
 -- 003_audit_detail.sql — the audit log records restores, and each row may carry a detail.
 --
--- Applied by server/store.c when PRAGMA user_version < 3, in one transaction with the
+-- Applied by store/store.c when PRAGMA user_version < 3, in one transaction with the
 -- user_version bump, like 001 and 002. New: the action 'restore' (written by
 -- `swkdd restore` into the database it puts in place) and the column `detail`, a JSON
 -- object or NULL: for a restore the backup's path, size, SHA-256 and audit head and the

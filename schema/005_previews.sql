@@ -1,6 +1,6 @@
 -- 005_previews.sql — the intranet page's previews of enrolled skulls (server/preview.h).
 --
--- Applied by server/store.c when PRAGMA user_version < 5, in one transaction with the
+-- Applied by store/store.c when PRAGMA user_version < 5, in one transaction with the
 -- user_version bump. A cache, not evidence: one row per record, made on the first
 -- request for the record's preview or thumbnail from its stored original (so never for
 -- a descriptor-only record), and removed with the record (ON DELETE CASCADE). Deleting
