@@ -37,6 +37,10 @@ async function shot(page, name) {
   await page.screenshot({path: path.join(SHOTS, name + '.png'), fullPage: true});
 }
 
+// Searches with the file through the page and waits for its answer. Returns {sawComputing},
+// a promise of whether the "computing descriptor" state was shown, wrapped so that awaiting
+// this function does not also wait for it (a fast query may never show it: that wait would
+// last the whole timeout).
 async function searchWithFile(page, file, k) {
   await page.goto(page.url().split('#')[0] + '#/search');
   await page.waitForSelector('#mesh-file', {state: 'attached'});
@@ -44,7 +48,7 @@ async function searchWithFile(page, file, k) {
   const sawComputing = page.waitForSelector('#search-phase.busy', {timeout: T}).then(() => true, () => false);
   await page.setInputFiles('#mesh-file', file);
   await page.waitForSelector('#results-table tbody tr, #search-status .error', {timeout: 3 * T});
-  return sawComputing;
+  return {sawComputing};
 }
 
 async function setup() {
@@ -137,7 +141,7 @@ test('search by upload: the low-resolution odedstein skull finds the full one fi
   const page = await newPage(env);
   await signIn(env, page, 'lab-reader');
   const file = path.join(DATA, 'odedstein_skull_low.obj');
-  const sawComputing = await searchWithFile(page, file);
+  const {sawComputing} = await searchWithFile(page, file);
   const api = await env.d.call('lab-reader', 'POST', '/v1/search?name=odedstein_skull_low.obj', {body: fs.readFileSync(file), headers: {'Content-Type': 'application/octet-stream'}});
   const first = page.locator('#results-table tbody tr').first();
   assert(await first.getAttribute('data-id') === env.ids.full, 'first row is odedstein_skull.obj');
