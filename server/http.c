@@ -70,6 +70,7 @@ static enum MHD_Result send_response(http_request *r)
     if (r->ctype)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, r->ctype);
     MHD_add_response_header(resp, "X-Request-Id", r->id);
+    MHD_add_response_header(resp, "Keep-Alive", r->hs->keep_alive);
     for (size_t i = 0; i < sizeof SECURITY_HEADERS / sizeof SECURITY_HEADERS[0]; i++)
         MHD_add_response_header(resp, SECURITY_HEADERS[i][0], SECURITY_HEADERS[i][1]);
     for (int i = 0; i < r->nheaders; i++)
@@ -571,6 +572,9 @@ http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
     }
     hs->opt = *opt;
     make_id("rq", hs->boot, sizeof hs->boot); /* rq + six random characters */
+    unsigned idle_s = hs->opt.header_timeout_s ? hs->opt.header_timeout_s
+                                               : HTTP_DEFAULT_HEADER_TIMEOUT_S;
+    snprintf(hs->keep_alive, sizeof hs->keep_alive, "timeout=%u", idle_s > 1 ? idle_s - 1 : 1);
     if (!hs->opt.max_header_bytes)
         hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;
     if (!hs->opt.max_headers)

@@ -41,6 +41,12 @@ struct http_server {
      * BOOT-SEQ, so an id in the audit log or the request log names one request even
      * across restarts, when SEQ starts again at 0 */
     char boot[9];
+    /* "timeout=N" for the Keep-Alive header of every answer: one second less than the
+     * guard gives a kept-alive connection to send its next request's headers
+     * (header_timeout_s), so that a client that honours it (Node's fetch, Python's
+     * urllib3, ...) closes an idle connection before the guard drops it, instead of
+     * sending its next request into a socket that is being shut. */
+    char keep_alive[24];
     int port;
     http_guard *guard;
     http_acceptor *acceptor; /* our accept thread (NULL offline) */

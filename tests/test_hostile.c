@@ -764,6 +764,50 @@ static int enrol_two(void)
     return ids[0] && ids[1] ? 0 : -1;
 }
 
+/* One answer on a kept-alive connection: reads until its headers and Content-Length bytes
+ * of body are in (or wait_ms pass); 1 when complete. */
+static int read_answer(int fd, char *buf, size_t cap, int wait_ms)
+{
+    size_t len = 0;
+    double end = harness_now_ms() + wait_ms;
+    buf[0] = 0;
+    for (;;) {
+        const char *eoh = strstr(buf, "\r\n\r\n"), *cl = strcasestr(buf, "Content-Length:");
+        if (eoh && cl && len >= (size_t)(eoh + 4 - buf) + strtoul(cl + 15, NULL, 10))
+            return 1;
+        int left = (int)(end - harness_now_ms());
+        struct pollfd p = {fd, POLLIN, 0};
+        if (left <= 0 || poll(&p, 1, left) <= 0 || len + 1 >= cap)
+            return 0;
+        ssize_t k = recv(fd, buf + len, cap - 1 - len, 0);
+        if (k <= 0)
+            return 0;
+        len += (size_t)k;
+        buf[len] = 0;
+    }
+}
+
+/* Every answer says how long a kept-alive connection may stay idle: one second less than
+ * the header timeout (2 s here). A client that waits that long and sends its next request
+ * is served on the same connection; one that stays idle past the header timeout is
+ * dropped. */
+static void test_keep_alive_hint(void)
+{
+    const char *req = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n";
+    char buf[8192];
+    int fd = raw_connect(D.port, NULL);
+    CHECK(fd >= 0 && raw_send(fd, req, strlen(req)) == 0 && read_answer(fd, buf, sizeof buf, 5000) &&
+              strstr(buf, "HTTP/1.1 200") && strstr(buf, "\r\nKeep-Alive: timeout=1\r\n"),
+          "the answer carries Keep-Alive: timeout=1: %.400s", buf);
+    usleep(1000 * 1000);
+    CHECK(raw_send(fd, req, strlen(req)) == 0 && read_answer(fd, buf, sizeof buf, 5000) &&
+              strstr(buf, "HTTP/1.1 200"),
+          "after the hinted second of idleness the same connection is served: %.200s", buf);
+    CHECK(raw_closed(fd, 4000 * TIMEOUT_S, NULL, 0),
+          "idle past the header timeout, the connection is dropped");
+    close(fd);
+}
+
 int main(void)
 {
     signal(SIGPIPE, SIG_IGN);
@@ -793,6 +837,7 @@ int main(void)
         test_body_budget();
         test_json_limit();
         test_request_line();
+        test_keep_alive_hint();
         test_descriptor_json();
         CHECK(daemon_stop(&D) == 0, "SIGTERM after the attacks: clean exit");
     }
