@@ -103,6 +103,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
     po->laplacian = NULL;
     po->cdf_range = NULL;
     po->spectrum_mass = NULL;
+    po->holes = NULL;
     swkdd_params *p = &po->params;
     cli_option add[] = {
         {"k", OPT_INT, &p->k, 3, 2000},
@@ -115,6 +116,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
         {"cdf-range", OPT_STRING, &po->cdf_range, 0, 0},
         {"max-vertices", OPT_SIZE, &p->max_vertices, 0, 1e9},
         {"spectrum-mass", OPT_STRING, &po->spectrum_mass, 0, 0},
+        {"holes", OPT_STRING, &po->holes, 0, 0},
     };
     for (size_t i = 0; i < sizeof add / sizeof add[0]; i++)
         opts[(*n)++] = add[i];
@@ -142,6 +144,10 @@ int cli_param_options_finish(cli_param_options *po)
         swkdd_spectrum_mass_from_name(po->spectrum_mass, &po->params.spectrum_mass) < 0) {
         fprintf(stderr, "swkdd: --spectrum-mass: '%s' is not 'mixed' or 'lumped'\n",
                 po->spectrum_mass);
+        return EXIT_USAGE;
+    }
+    if (po->holes && swkdd_holes_from_name(po->holes, &po->params.holes) < 0) {
+        fprintf(stderr, "swkdd: --holes: '%s' is not 'capped' or 'open'\n", po->holes);
         return EXIT_USAGE;
     }
     swkdd_error err;

@@ -33,9 +33,11 @@ typedef struct {
     const char *laplacian;
     const char *cdf_range;
     const char *spectrum_mass;
+    const char *holes;
 } cli_param_options;
 
-/* Appends the shared parameter options to `opts` at index *n (room for 10 more). */
+/* Appends the shared parameter options to `opts` at index *n (room for 11 more and the
+ * terminator). */
 void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n);
 /* Resolves the string options into params; EXIT_USAGE on a bad value. */
 int cli_param_options_finish(cli_param_options *po);
@@ -53,6 +55,8 @@ int cli_param_options_finish(cli_param_options *po);
     "                     the closest pair of samples (SPEC 7 literally)\n"             \
     "  --max-vertices N   simplify meshes above N vertices first (0 = never)\n"           \
     "  --spectrum-mass mixed|lumped   the spectrum's eigenvalues under the mixed mass\n"  \
-    "                     (default) or the lumped one as solved (docs/method.md)\n"
+    "                     (default) or the lumped one as solved (docs/method.md)\n"  \
+    "  --holes capped|open   close the open borders before the spectrum (default) or\n" \
+    "                     leave them open (docs/method.md \"Capped holes\")\n"
 
 #endif

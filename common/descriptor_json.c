@@ -98,14 +98,15 @@ int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
 
 json_t *params_to_json(const swkdd_params *p, int version)
 {
-    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I, s:s}", "version",
+    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I, s:s, s:s}", "version",
                      version, "k", p->k, "energies", p->energies, "wks_variance",
                      p->wks_variance, "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
                      "cdf_range", swkdd_cdf_range_name(p->cdf_range),
                      "components", swkdd_components_name(p->components),
                      "max_vertices", (json_int_t)p->max_vertices,
-                     "spectrum_mass", swkdd_spectrum_mass_name(p->spectrum_mass));
+                     "spectrum_mass", swkdd_spectrum_mass_name(p->spectrum_mass),
+                     "holes", swkdd_holes_name(p->holes));
 }
 
 json_t *timings_json(const swkdd_timings *t)
@@ -195,6 +196,11 @@ static int parse_params(const json_t *o, swkdd_params *p, int *version, swkdd_er
     if (mass && swkdd_spectrum_mass_from_name(json_string_value(mass), &p->spectrum_mass) < 0)
         return app_error_set(e, SWKDD_ERR_PARSE,
                              "params.spectrum_mass: not \"mixed\"/\"lumped\"");
+    /* Absent in files written before capped holes existed: their borders were open. */
+    const json_t *holes = json_object_get(o, "holes");
+    p->holes = SWKDD_HOLES_OPEN;
+    if (holes && swkdd_holes_from_name(json_string_value(holes), &p->holes) < 0)
+        return app_error_set(e, SWKDD_ERR_PARSE, "params.holes: not \"capped\"/\"open\"");
     return 0;
 }
 

@@ -26,6 +26,7 @@ void swkdd_params_init(swkdd_params *p)
     p->components = SWKDD_COMPONENTS_GLUED;
     p->max_vertices = DEFAULT_MAX_VERTICES;
     p->spectrum_mass = SWKDD_SPECTRUM_MASS_MIXED;
+    p->holes = SWKDD_HOLES_CAPPED;
 }
 
 int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
@@ -57,6 +58,8 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
         p->spectrum_mass != SWKDD_SPECTRUM_MASS_LUMPED)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown spectrum_mass %d",
                                (int)p->spectrum_mass);
+    if (p->holes != SWKDD_HOLES_OPEN && p->holes != SWKDD_HOLES_CAPPED)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown holes mode %d", (int)p->holes);
     if (p->max_vertices && p->max_vertices < (size_t)p->k + 2)
         return swkdd_error_set(e, SWKDD_ERR_USAGE,
                                "max_vertices = %zu: must be 0 (no budget) or at least k + 2",
@@ -69,6 +72,7 @@ static const char *const laplacian_names[] = {"cotan", "intrinsic"};
 static const char *const cdf_range_names[] = {"zero", "min"};
 static const char *const components_names[] = {"largest", "all", "glued"};
 static const char *const spectrum_mass_names[] = {"mixed", "lumped"};
+static const char *const holes_names[] = {"open", "capped"};
 static const char *const variant_names[SWKDD_VARIANT_COUNT] = {"swkdd", "wkdd_cdf",
                                                                "wkdd_svd", "spectrum"};
 #define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
@@ -154,5 +158,19 @@ int swkdd_variant_from_name(const char *name, swkdd_variant *out)
     if (i < 0)
         return -1;
     *out = (swkdd_variant)i;
+    return 0;
+}
+
+const char *swkdd_holes_name(swkdd_holes h)
+{
+    return (unsigned)h < (unsigned)COUNT(holes_names) ? holes_names[h] : "unknown";
+}
+
+int swkdd_holes_from_name(const char *name, swkdd_holes *out)
+{
+    int i = index_of_name(holes_names, COUNT(holes_names), name);
+    if (i < 0)
+        return -1;
+    *out = (swkdd_holes)i;
     return 0;
 }

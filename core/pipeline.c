@@ -34,6 +34,9 @@ static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *
     if (p->components == SWKDD_COMPONENTS_GLUED &&
         swkdd_mesh_glue(m, glue, st, e) < 0)
         return -1;
+    size_t capped = 0;
+    if (p->holes == SWKDD_HOLES_CAPPED && swkdd_mesh_cap_holes(m, glue, &capped, e) < 0)
+        return -1;
     t->simplify_ms = swkdd_now_ms() - t1;
     st->vertices = m->nv;
     st->faces = m->nf;

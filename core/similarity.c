@@ -57,6 +57,9 @@ int swkdd_params_comparable(const swkdd_params *p, const swkdd_params *q, swkdd_
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "laplacian differs (%s vs %s)",
                                swkdd_laplacian_name(p->laplacian),
                                swkdd_laplacian_name(q->laplacian));
+    if (p->holes != q->holes)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "holes differ (%s vs %s)",
+                               swkdd_holes_name(p->holes), swkdd_holes_name(q->holes));
     if (p->spectrum_mass != q->spectrum_mass)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "spectrum_mass differs (%s vs %s)",
                                swkdd_spectrum_mass_name(p->spectrum_mass),

@@ -203,6 +203,17 @@ typedef enum {
     SWKDD_SPECTRUM_MASS_LUMPED = 1
 } swkdd_spectrum_mass;
 
+/* What the spectral step does with the open borders of the kept surface (core/holes.c,
+ * docs/method.md "Capped holes"). CAPPED, the default: each simple border loop that is
+ * not a glued seam is first closed by a cone of the mesh's own resolution, so that a cut's
+ * or a fragment's border does not become part of its shape. OPEN: nothing, the
+ * Laplacian's natural boundary condition, as every descriptor made before this parameter
+ * existed (and a stored descriptor without it) reads. Every variant depends on it. */
+typedef enum {
+    SWKDD_HOLES_OPEN = 0,
+    SWKDD_HOLES_CAPPED = 1
+} swkdd_holes;
+
 typedef struct {
     int k;                 /* eigenpairs, default 100 */
     int energies;          /* WKS energies E, default 100 */
@@ -214,6 +225,7 @@ typedef struct {
     swkdd_components components;
     size_t max_vertices;   /* vertex budget before simplification; 0 = no budget */
     swkdd_spectrum_mass spectrum_mass;
+    swkdd_holes holes;
 } swkdd_params;
 
 void swkdd_params_init(swkdd_params *params);
@@ -224,6 +236,8 @@ const char *swkdd_cdf_range_name(swkdd_cdf_range range); /* "zero", "min" */
 int swkdd_cdf_range_from_name(const char *name, swkdd_cdf_range *out);
 const char *swkdd_spectrum_mass_name(swkdd_spectrum_mass mass); /* "mixed", "lumped" */
 int swkdd_spectrum_mass_from_name(const char *name, swkdd_spectrum_mass *out);
+const char *swkdd_holes_name(swkdd_holes holes); /* "open", "capped" ("unknown") */
+int swkdd_holes_from_name(const char *name, swkdd_holes *out);
 
 /* ---------------------------------------------------------------------------------
  * Descriptors

@@ -9,7 +9,8 @@
  * was to fail. Two
  * inputs: a 2,562-vertex sphere over a 2,000-vertex budget, so the reader, welding,
  * cleaning, simplification, the sparse eigensolver (CHOLMOD + block Lanczos) and the
- * descriptor all run; and a 162-vertex sphere, which takes the dense LAPACK path. Then
+ * descriptor all run; a 162-vertex sphere, which takes the dense LAPACK path; and a
+ * sphere with its top quarter cut away, whose border is capped (core/holes.c). Then
  * swkdd_mesh_read alone on every format and encoding: the mesh whole, or the error.
  */
 #include <stdio.h>
@@ -148,6 +149,8 @@ int main(void)
     sweep("sparse path, 2,562 vertices over a 2,000 budget", meshgen_icosphere(4), &p);
     swkdd_params_init(&p);
     sweep("dense path, 162 vertices", meshgen_icosphere(2), &p);
+    sweep("an open border capped (holes = capped): a sphere without its top quarter",
+          meshgen_cut_sphere(3, 0.5), &p);
     sweep_readers();
     return check_report("test_core_oom");
 }

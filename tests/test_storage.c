@@ -298,9 +298,9 @@ static void test_legacy_params(void)
     sqlite3_open(legacy, &db);
     CHECK(sqlite3_exec(db,
                        "UPDATE meta SET value = json_remove(value, '$.cdf_range', "
-                       "'$.spectrum_mass') WHERE key = 'params'",
+                       "'$.spectrum_mass', '$.holes') WHERE key = 'params'",
                        NULL, NULL, NULL) == SQLITE_OK && sqlite3_changes(db) == 1,
-          "stored parameters rewritten without cdf_range and spectrum_mass");
+          "stored parameters rewritten without cdf_range, spectrum_mass and holes");
     sqlite3_close(db);
     g = registry_open(legacy, 0, NULL, &e);
     CHECK(g && registry_params(g)->cdf_range == SWKDD_CDF_RANGE_MIN,
@@ -311,8 +311,11 @@ static void test_legacy_params(void)
           "a zero descriptor is refused, naming cdf_range: %s", e.text);
     CHECK(g && registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED,
           "a database without spectrum_mass opens as lumped");
+    CHECK(g && registry_params(g)->holes == SWKDD_HOLES_OPEN,
+          "a database without holes opens as open");
     swkdd_params p = *swkdd_descriptor_params(zero);
     p.cdf_range = SWKDD_CDF_RANGE_MIN;
+    p.holes = SWKDD_HOLES_OPEN;
     int k = 0;
     const double *ev = swkdd_descriptor_eigenvalues(zero, &k);
     swkdd_descriptor *mixed = swkdd_descriptor_from_parts(
@@ -329,7 +332,15 @@ static void test_legacy_params(void)
         swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
         swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD), NULL, p.bins, NULL, &e);
     CHECK(g && min && registry_check_descriptor(g, min, &e) == 0,
-          "a min, lumped descriptor is accepted: %s", e.text);
+          "a min, lumped, open descriptor is accepted: %s", e.text);
+    p.holes = SWKDD_HOLES_CAPPED;
+    swkdd_descriptor *capped = swkdd_descriptor_from_parts(
+        &p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(zero, SWKDD_VARIANT_SWKDD),
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
+        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD), NULL, p.bins, NULL, &e);
+    CHECK(g && capped && registry_check_descriptor(g, capped, &e) < 0 && strstr(e.text, "holes"),
+          "a capped one is refused, naming holes: %s", e.text);
+    swkdd_descriptor_free(capped);
     swkdd_descriptor_free(zero);
     swkdd_descriptor_free(mixed);
     swkdd_descriptor_free(min);

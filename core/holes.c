@@ -1,0 +1,243 @@
+/*
+ * holes.c — capping the open borders of a mesh before its spectrum is taken
+ * (params.holes = capped; docs/method.md "Capped holes").
+ *
+ * A skull with a part cut away, a fragment, or pieces split off with open fracture faces
+ * has long open borders, and the Laplacian's natural (Neumann) boundary condition makes
+ * its spectrum that of another shape: the border itself carries a term of the eigenvalue
+ * asymptotics (Weyl's second term, proportional to the border's length). Closing each
+ * border with a cap of about the mesh's own resolution removes that term and leaves the
+ * shape of what is there.
+ *
+ * Each simple boundary loop p_0 .. p_{n-1} (walked in the direction its faces give it)
+ * gets a cone towards c, the arc-length centroid of the loop: R = round(rho / h) rings,
+ * rho the loop's mean distance from c, h its mean edge length; ring k (t = k / R) holds
+ * max(3, round(n (1 - t))) points spread by arc length along the loop and pulled towards c
+ * by t, so the cap's triangles are about h wide everywhere; consecutive rings are zipped
+ * by arc-length parameter and the last ring is fanned to c. The cap's faces run against
+ * the loop, so a consistently oriented mesh stays so. Loops through a vertex with more than
+ * one outgoing border edge (pinched, non-manifold) are left open: there the loop is not
+ * well defined. So are seams: loops at least half of whose vertices the glue has bridged
+ * to another piece (a fracture with its counterpart lying beside it, glue.c), which the
+ * bridges already close. Only vertices and faces are added; the mesh's own are not moved,
+ * so the bridges' vertex numbers stay valid.
+ */
+#include "topology.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { MAX_RINGS = 4096 };
+
+typedef struct {
+    double *xyz;
+    size_t nv, cap_v;
+    uint32_t *tri;
+    size_t nf, cap_f;
+} grow_mesh;
+
+static int grow_vertex(grow_mesh *g, const double p[3], uint32_t *id)
+{
+    if (g->nv == g->cap_v) {
+        size_t c = g->cap_v * 2 + 64;
+        double *x = realloc(g->xyz, c * 3 * sizeof *x);
+        if (!x)
+            return -1;
+        g->xyz = x;
+        g->cap_v = c;
+    }
+    memcpy(g->xyz + 3 * g->nv, p, 3 * sizeof *p);
+    *id = (uint32_t)g->nv++;
+    return 0;
+}
+
+static int grow_face(grow_mesh *g, uint32_t a, uint32_t b, uint32_t c)
+{
+    if (g->nf == g->cap_f) {
+        size_t n = g->cap_f * 2 + 64;
+        uint32_t *t = realloc(g->tri, n * 3 * sizeof *t);
+        if (!t)
+            return -1;
+        g->tri = t;
+        g->cap_f = n;
+    }
+    uint32_t *f = g->tri + 3 * g->nf++;
+    f[0] = a, f[1] = b, f[2] = c;
+    return 0;
+}
+
+static double dist3(const double *a, const double *b)
+{
+    double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    return sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/* The point at arc-length parameter u in [0, 1) of the loop (s: cumulative lengths, s[n]
+ * the total), found from *seg onwards (u only grows along a ring). */
+static void loop_point(const double *xyz, const uint32_t *loop, size_t n, const double *s,
+                       double u, size_t *seg, double out[3])
+{
+    double target = u * s[n];
+    while (*seg + 1 < n && s[*seg + 1] <= target)
+        (*seg)++;
+    const double *a = xyz + 3 * (size_t)loop[*seg], *b = xyz + 3 * (size_t)loop[(*seg + 1) % n];
+    double len = s[*seg + 1] - s[*seg], w = len > 0 ? (target - s[*seg]) / len : 0.0;
+    for (int d = 0; d < 3; d++)
+        out[d] = a[d] + w * (b[d] - a[d]);
+}
+
+/* Zips ring A (ids a, parameters ua, na points) to the inner ring B: na + nb triangles,
+ * each step advancing the ring whose next point comes first by parameter. */
+static int zip_rings(grow_mesh *g, const uint32_t *a, const double *ua, size_t na,
+                     const uint32_t *b, const double *ub, size_t nb)
+{
+    size_t i = 0, j = 0;
+    while (i < na || j < nb) {
+        double next_a = i + 1 < na ? ua[i + 1] : 1.0, next_b = j + 1 < nb ? ub[j + 1] : 1.0;
+        int rc;
+        if (i < na && (j == nb || next_a <= next_b)) {
+            rc = grow_face(g, a[(i + 1) % na], a[i], b[j % nb]);
+            i++;
+        } else {
+            rc = grow_face(g, a[i % na], b[j], b[(j + 1) % nb]);
+            j++;
+        }
+        if (rc < 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* Caps one loop (n >= 3 vertex ids in border order). work: 4 (n + 1) doubles and 2 n ids. */
+static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double *s, double *ua,
+                    double *ub, uint32_t *ring_a, uint32_t *ring_b)
+{
+    double c[3] = {0, 0, 0};
+    s[0] = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const double *p = g->xyz + 3 * (size_t)loop[i], *q = g->xyz + 3 * (size_t)loop[(i + 1) % n];
+        double len = dist3(p, q);
+        s[i + 1] = s[i] + len;
+        for (int d = 0; d < 3; d++)
+            c[d] += 0.5 * len * (p[d] + q[d]);
+    }
+    if (!(s[n] > 0.0))
+        return 0;
+    for (int d = 0; d < 3; d++)
+        c[d] /= s[n];
+    double rho = 0.0;
+    for (size_t i = 0; i < n; i++)
+        rho += dist3(g->xyz + 3 * (size_t)loop[i], c) / (double)n;
+    double h = s[n] / (double)n, r = rho / h;
+    int rings = r < 1.0 ? 1 : r > MAX_RINGS ? MAX_RINGS : (int)lround(r);
+    size_t na = n;
+    for (size_t i = 0; i < n; i++) {
+        ring_a[i] = loop[i];
+        ua[i] = s[i] / s[n];
+    }
+    for (int k = 1; k < rings; k++) {
+        double t = (double)k / rings;
+        size_t nb = (size_t)lround((double)n * (1.0 - t)), seg = 0;
+        nb = nb < 3 ? 3 : nb;
+        for (size_t j = 0; j < nb; j++) {
+            double p[3];
+            ub[j] = (double)j / (double)nb;
+            loop_point(g->xyz, loop, n, s, ub[j], &seg, p);
+            for (int d = 0; d < 3; d++)
+                p[d] += t * (c[d] - p[d]);
+            if (grow_vertex(g, p, &ring_b[j]) < 0)
+                return -1;
+        }
+        if (zip_rings(g, ring_a, ua, na, ring_b, ub, nb) < 0)
+            return -1;
+        memcpy(ring_a, ring_b, nb * sizeof *ring_a);
+        memcpy(ua, ub, nb * sizeof *ua);
+        na = nb;
+    }
+    uint32_t centre;
+    if (grow_vertex(g, c, &centre) < 0)
+        return -1;
+    for (size_t i = 0; i < na; i++)
+        if (grow_face(g, ring_a[(i + 1) % na], ring_a[i], centre) < 0)
+            return -1;
+    return 1;
+}
+
+/* next[v]: the head of v's one outgoing border half-edge; UINT32_MAX for none, and
+ * UINT32_MAX - 1 for several (a pinched or non-manifold place). */
+static uint32_t *border_successors(const swkdd_mesh *m, const swkdd_edges *e)
+{
+    uint32_t *next = swkdd_alloc_array(m->nv ? m->nv : 1, sizeof *next);
+    if (!next)
+        return NULL;
+    for (size_t v = 0; v < m->nv; v++)
+        next[v] = UINT32_MAX;
+    for (size_t edge = 0; edge < e->ne; edge++) {
+        if (swkdd_edge_faces(e, edge) != 1)
+            continue;
+        uint32_t h = e->he[e->edge_start[edge]], a = swkdd_he_from(m, h);
+        next[a] = next[a] == UINT32_MAX ? swkdd_he_to(m, h) : UINT32_MAX - 1;
+    }
+    return next;
+}
+
+/* Walks the loop from v0; its length, or 0 when it is not a simple loop of >= 3. */
+static size_t walk_loop(const uint32_t *next, uint8_t *seen, uint32_t v0, uint32_t *loop,
+                        size_t nv)
+{
+    size_t n = 0;
+    uint32_t v = v0;
+    int simple = 1;
+    do {
+        if (v >= nv || seen[v]) {
+            simple = 0;
+            break;
+        }
+        seen[v] = 1;
+        loop[n++] = v;
+        v = next[v];
+    } while (v != v0);
+    return simple && n >= 3 ? n : 0;
+}
+
+int swkdd_mesh_cap_holes(swkdd_mesh *m, const swkdd_bridges *seams, size_t *capped,
+                         swkdd_error *error)
+{
+    *capped = 0;
+    swkdd_edges e;
+    if (swkdd_edges_build(m, &e, error) < 0)
+        return -1;
+    size_t nv0 = m->nv;
+    uint32_t *next = border_successors(m, &e);
+    uint8_t *seen = swkdd_calloc_array(nv0 ? nv0 : 1, 1);
+    uint32_t *ids = swkdd_alloc_array(3 * (nv0 + 1), sizeof *ids);
+    double *work = swkdd_alloc_array(3 * (nv0 + 1), sizeof *work);
+    grow_mesh g = {m->xyz, m->nv, m->nv, m->tri, m->nf, m->nf};
+    uint8_t *seam = swkdd_calloc_array(nv0 ? nv0 : 1, 1);
+    int rc = next && seen && ids && work && seam ? 0 : -1;
+    for (long b = 0; rc == 0 && seams && b < seams->count; b++)
+        seam[seams->pairs[2 * b]] = seam[seams->pairs[2 * b + 1]] = 1;
+    for (uint32_t v = 0; rc == 0 && v < nv0; v++) {
+        if (next[v] >= UINT32_MAX - 1 || seen[v])
+            continue;
+        size_t n = walk_loop(next, seen, v, ids, nv0), on_seam = 0;
+        for (size_t i = 0; i < n; i++)
+            on_seam += seam[ids[i]];
+        if (n == 0 || 2 * on_seam >= n)
+            continue; /* not a simple loop, or a seam the glue's bridges join */
+        /* s: n + 1, ua and ub: n each; ring ids after the loop's */
+        int r = cap_loop(&g, ids, n, work, work + n + 1, work + 2 * n + 1, ids + n, ids + 2 * n);
+        if (r < 0)
+            rc = -1;
+        *capped += r > 0;
+    }
+    m->xyz = g.xyz, m->nv = g.nv, m->tri = g.tri, m->nf = g.nf;
+    free(next);
+    free(seam);
+    free(seen);
+    free(ids);
+    free(work);
+    swkdd_edges_free(&e);
+    return rc < 0 ? swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory capping holes") : 0;
+}
