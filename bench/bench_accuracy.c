@@ -932,6 +932,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->params.samples = atoi(v);
         else if (!strcmp(a, "--k"))
             o->params.k = atoi(v);
+        else if (!strcmp(a, "--holes"))
+            ok = swkdd_holes_from_name(v, &o->params.holes) == 0;
         else if (!strcmp(a, "--verify"))
             ok = (verify_top = atoi(v)) >= 1 && verify_top <= VERIFY_MOST;
         else if (!strcmp(a, "--threads"))
@@ -965,9 +967,9 @@ static int parse_options(int argc, char **argv, options *o)
 static void print_header(const bench *b, double gallery_s)
 {
     const swkdd_params *p = &b->opt->params;
-    printf("params: k=%d samples=%d bins=%d laplacian=%s cdf_range=%s max_vertices=%zu\n",
-           p->k, p->samples, p->bins, swkdd_laplacian_name(p->laplacian),
-           swkdd_cdf_range_name(p->cdf_range), p->max_vertices);
+    printf("params: k=%d samples=%d bins=%d laplacian=%s cdf_range=%s max_vertices=%zu "
+           "holes=%s\n", p->k, p->samples, p->bins, swkdd_laplacian_name(p->laplacian),
+           swkdd_cdf_range_name(p->cdf_range), p->max_vertices, swkdd_holes_name(p->holes));
     printf("gallery: %d skulls, %d identities (from %s), described in %.1f s\n", b->n,
            b->identities, b->opt->identities, gallery_s);
     for (int id = 0; id < b->identities; id++) {
