@@ -13,7 +13,9 @@
  * gets a cone towards c, the arc-length centroid of the loop: R = round(rho / h) rings,
  * rho the loop's mean distance from c, h its mean edge length; ring k (t = k / R) holds
  * max(3, round(n (1 - t))) points spread by arc length along the loop and pulled towards c
- * by t, so the cap's triangles are about h wide everywhere; consecutive rings are zipped
+ * by t, so the cap's triangles are about h wide everywhere (wider where that would take
+ * more than half of what is left of a budget of the mesh's own vertex count: caps can at
+ * most double a mesh, whatever its borders); consecutive rings are zipped
  * by arc-length parameter and the last ring is fanned to c. The cap's faces run against
  * the loop, so a consistently oriented mesh stays so. Loops through a vertex with more than
  * one outgoing border edge (pinched, non-manifold) are left open: there the loop is not
@@ -109,9 +111,10 @@ static int zip_rings(grow_mesh *g, const uint32_t *a, const double *ua, size_t n
     return 0;
 }
 
-/* Caps one loop (n >= 3 vertex ids in border order). work: 4 (n + 1) doubles and 2 n ids. */
-static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double *s, double *ua,
-                    double *ub, uint32_t *ring_a, uint32_t *ring_b)
+/* Caps one loop (n >= 3 vertex ids in border order) with at most about `allow` new
+ * vertices. work: 3 n + 1 doubles and 2 n ids. */
+static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double allow, double *s,
+                    double *ua, double *ub, uint32_t *ring_a, uint32_t *ring_b)
 {
     double c[3] = {0, 0, 0};
     s[0] = 0.0;
@@ -129,7 +132,11 @@ static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double *s, dou
     double rho = 0.0;
     for (size_t i = 0; i < n; i++)
         rho += dist3(g->xyz + 3 * (size_t)loop[i], c) / (double)n;
-    double h = s[n] / (double)n, r = rho / h;
+    /* At the rim's spacing h the cap takes about n R / 2 = n rho / 2h vertices; a wider
+     * spacing f h (f >= 1, fewer rings of fewer points) keeps it within allow. */
+    double h = s[n] / (double)n, f = sqrt((double)n * rho / (2.0 * h * fmax(allow, 1.0)));
+    f = f > 1.0 ? f : 1.0;
+    double r = rho / (f * h);
     int rings = r < 1.0 ? 1 : r > MAX_RINGS ? MAX_RINGS : (int)lround(r);
     size_t na = n;
     for (size_t i = 0; i < n; i++) {
@@ -138,7 +145,7 @@ static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double *s, dou
     }
     for (int k = 1; k < rings; k++) {
         double t = (double)k / rings;
-        size_t nb = (size_t)lround((double)n * (1.0 - t)), seg = 0;
+        size_t nb = (size_t)lround((double)n / f * (1.0 - t)), seg = 0;
         nb = nb < 3 ? 3 : nb;
         for (size_t j = 0; j < nb; j++) {
             double p[3];
@@ -226,8 +233,11 @@ int swkdd_mesh_cap_holes(swkdd_mesh *m, const swkdd_bridges *seams, size_t *capp
             on_seam += seam[ids[i]];
         if (n == 0 || 2 * on_seam >= n)
             continue; /* not a simple loop, or a seam the glue's bridges join */
-        /* s: n + 1, ua and ub: n each; ring ids after the loop's */
-        int r = cap_loop(&g, ids, n, work, work + n + 1, work + 2 * n + 1, ids + n, ids + 2 * n);
+        /* s: n + 1, ua and ub: n each; ring ids after the loop's. A cap may take half of
+         * what is left of a budget of the mesh's own vertex count. */
+        double allow = 0.5 * ((double)nv0 - (double)(g.nv - nv0));
+        int r = cap_loop(&g, ids, n, allow, work, work + n + 1, work + 2 * n + 1, ids + n,
+                         ids + 2 * n);
         if (r < 0)
             rc = -1;
         *capped += r > 0;

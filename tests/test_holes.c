@@ -89,24 +89,31 @@ static void test_cap_cut_sphere(void)
     }
 }
 
-/* A flat unit square (20 x 20 cells): its border is planar and convex, so the cap lies
- * in its plane and adds exactly its area (to rounding), closing it into a flat pillow. */
-static void test_cap_square(void)
+/* A flat unit square: its border is planar and convex, so the cap lies in its plane and
+ * adds exactly its area (to rounding), closing it into a flat pillow. A cap as large as
+ * the mesh would take as many vertices as the mesh at the rim's spacing (about 1.15
+ * cells^2); it is coarsened to about half the mesh's count instead. */
+static void test_cap_square(int cells)
 {
-    swkdd_mesh *m = meshgen_grid(20, 20);
+    swkdd_mesh *m = meshgen_grid(cells, cells);
     double area0 = swkdd_mesh_area(m, NULL);
+    size_t nv0 = m->nv;
     size_t capped = 0;
     swkdd_error e;
     swkdd_topology t;
     CHECK(swkdd_mesh_cap_holes(m, NULL, &capped, &e) == 0 && capped == 1 &&
               swkdd_topology_compute(m, &t, &e) == 0 && t.boundary_loops == 0 && t.euler == 2 &&
               closed_and_oriented(m),
-          "the square's border capped: closed, oriented, Euler 2");
+          "the %dx%d square's border capped: closed, oriented, Euler 2", cells, cells);
     double added = swkdd_mesh_area(m, NULL) - area0, zmax = 0;
     for (size_t v = 0; v < m->nv; v++)
         zmax = fmax(zmax, fabs(m->xyz[3 * v + 2]));
     CHECK(fabs(added - area0) < 1e-9 && zmax == 0.0,
           "the cap is flat and adds the square's area: %.12f of %.12f", added, area0);
+    size_t cap_vertices = m->nv - nv0, spacing_would = (size_t)(1.15 * cells * cells);
+    CHECK(cap_vertices <= nv0 / 2 + nv0 / 20 && cap_vertices > nv0 / 4,
+          "%d cells: %zu cap vertices, at most about half the mesh's %zu (the rim's spacing "
+          "would take about %zu)", cells, cap_vertices, nv0, spacing_would);
     swkdd_mesh_free(m);
 }
 
@@ -224,7 +231,8 @@ static void test_parameter(void)
 int main(void)
 {
     test_cap_cut_sphere();
-    test_cap_square();
+    test_cap_square(20);
+    test_cap_square(80);
     test_left_open();
     test_spectrum_of_a_cut();
     test_parameter();
