@@ -335,7 +335,7 @@ typedef enum {
      * longer than the rim of a round hole a quarter of the surface in size, so this is a
      * fragment, has a large part cut away, or is broken into pieces with open fracture
      * surfaces, and a global descriptor ranks a fragment far less reliably (make
-     * bench-accuracy: a quarter missing, 31 % found first); verify by alignment, widely.
+     * bench-accuracy: a quarter missing, 56 % found first); verify by alignment, widely.
      * Not raised when the stats do not say (boundary_length or area 0). */
     SWKDD_WARNING_OPEN_BORDER = 1u << 1
 } swkdd_warning;

@@ -15,7 +15,7 @@
  * open_border: the kept surface's open border L is longer than sqrt(pi) sqrt(A), the rim
  * of a round hole of a quarter of its area A: the mesh is a fragment or a large part of
  * it is cut away. Every global reading describes such a part as another shape (make
- * bench-accuracy: a skull with a quarter gone behind a plane is found first 31 % of the
+ * bench-accuracy: a skull with a quarter gone behind a plane is found first 56 % of the
  * time, against 100 % for a 3 % cut) and may leave the right skull outside the top 10,
  * while alignment of the whole shortlist finds every one (--verify 20: 32 of 32), so the
  * message says to verify, and more widely. Whole skulls of the benchmark have L / sqrt(A)
