@@ -39,32 +39,37 @@ typedef struct {
     size_t nf, cap_f;
 } grow_mesh;
 
+/* array with room for one more item of `size` bytes (count used, *cap held; doubled when
+ * full), or NULL with array untouched when it cannot grow. */
+static void *reserve_one(void *array, size_t count, size_t *cap, size_t size)
+{
+    if (count < *cap)
+        return array;
+    size_t c = *cap * 2 + 64;
+    void *a = realloc(array, c * size);
+    if (a)
+        *cap = c;
+    return a;
+}
+
 static int grow_vertex(grow_mesh *g, const double p[3], uint32_t *id)
 {
-    if (g->nv == g->cap_v) {
-        size_t c = g->cap_v * 2 + 64;
-        double *x = realloc(g->xyz, c * 3 * sizeof *x);
-        if (!x)
-            return -1;
-        g->xyz = x;
-        g->cap_v = c;
-    }
-    memcpy(g->xyz + 3 * g->nv, p, 3 * sizeof *p);
+    double *x = reserve_one(g->xyz, g->nv, &g->cap_v, 3 * sizeof *x);
+    if (!x)
+        return -1;
+    g->xyz = x;
+    memcpy(x + 3 * g->nv, p, 3 * sizeof *p);
     *id = (uint32_t)g->nv++;
     return 0;
 }
 
 static int grow_face(grow_mesh *g, uint32_t a, uint32_t b, uint32_t c)
 {
-    if (g->nf == g->cap_f) {
-        size_t n = g->cap_f * 2 + 64;
-        uint32_t *t = realloc(g->tri, n * 3 * sizeof *t);
-        if (!t)
-            return -1;
-        g->tri = t;
-        g->cap_f = n;
-    }
-    uint32_t *f = g->tri + 3 * g->nf++;
+    uint32_t *t = reserve_one(g->tri, g->nf, &g->cap_f, 3 * sizeof *t);
+    if (!t)
+        return -1;
+    g->tri = t;
+    uint32_t *f = t + 3 * g->nf++;
     f[0] = a, f[1] = b, f[2] = c;
     return 0;
 }
