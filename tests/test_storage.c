@@ -285,6 +285,20 @@ static void test_store(void)
  * descriptors were computed with SPEC's reading, so it must open as cdf_range = min and
  * refuse default (zero) descriptors by name rather than mix the two readings; one made
  * before the mixed mass holds lumped spectra and refuses mixed descriptors the same way. */
+/* d's eigenvalues and vectors under the parameters p (its spectrum too when
+ * with_spectrum; the lumped mass recomputes it from the eigenvalues). */
+static swkdd_descriptor *with_params(const swkdd_descriptor *d, const swkdd_params *p,
+                                     int with_spectrum)
+{
+    int k = 0;
+    const double *ev = swkdd_descriptor_eigenvalues(d, &k);
+    return swkdd_descriptor_from_parts(
+        p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(d, SWKDD_VARIANT_SWKDD),
+        swkdd_descriptor_vector(d, SWKDD_VARIANT_CDF), swkdd_descriptor_vector(d, SWKDD_VARIANT_SVD),
+        with_spectrum ? swkdd_descriptor_vector(d, SWKDD_VARIANT_SPECTRUM) : NULL, p->bins, NULL,
+        NULL);
+}
+
 static void test_legacy_params(void)
 {
     char legacy[300];
@@ -316,28 +330,16 @@ static void test_legacy_params(void)
     swkdd_params p = *swkdd_descriptor_params(zero);
     p.cdf_range = SWKDD_CDF_RANGE_MIN;
     p.holes = SWKDD_HOLES_OPEN;
-    int k = 0;
-    const double *ev = swkdd_descriptor_eigenvalues(zero, &k);
-    swkdd_descriptor *mixed = swkdd_descriptor_from_parts(
-        &p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(zero, SWKDD_VARIANT_SWKDD),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SPECTRUM), p.bins, NULL, &e);
+    swkdd_descriptor *mixed = with_params(zero, &p, 1);
     CHECK(g && mixed && registry_check_descriptor(g, mixed, &e) < 0 &&
               strstr(e.text, "spectrum_mass"),
           "a min descriptor with the mixed mass is refused, naming spectrum_mass: %s", e.text);
     p.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
-    swkdd_descriptor *min = swkdd_descriptor_from_parts(
-        &p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(zero, SWKDD_VARIANT_SWKDD),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD), NULL, p.bins, NULL, &e);
+    swkdd_descriptor *min = with_params(zero, &p, 0);
     CHECK(g && min && registry_check_descriptor(g, min, &e) == 0,
           "a min, lumped, open descriptor is accepted: %s", e.text);
     p.holes = SWKDD_HOLES_CAPPED;
-    swkdd_descriptor *capped = swkdd_descriptor_from_parts(
-        &p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(zero, SWKDD_VARIANT_SWKDD),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_CDF),
-        swkdd_descriptor_vector(zero, SWKDD_VARIANT_SVD), NULL, p.bins, NULL, &e);
+    swkdd_descriptor *capped = with_params(zero, &p, 0);
     CHECK(g && capped && registry_check_descriptor(g, capped, &e) < 0 && strstr(e.text, "holes"),
           "a capped one is refused, naming holes: %s", e.text);
     swkdd_descriptor_free(capped);
