@@ -74,12 +74,6 @@ static int grow_face(grow_mesh *g, uint32_t a, uint32_t b, uint32_t c)
     return 0;
 }
 
-static double dist3(const double *a, const double *b)
-{
-    double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-    return sqrt(dx * dx + dy * dy + dz * dz);
-}
-
 /* The point at arc-length parameter u in [0, 1) of the loop (s: cumulative lengths, s[n]
  * the total), found from *seg onwards (u only grows along a ring). */
 static void loop_point(const double *xyz, const uint32_t *loop, size_t n, const double *s,
@@ -125,7 +119,7 @@ static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double allow, 
     s[0] = 0.0;
     for (size_t i = 0; i < n; i++) {
         const double *p = g->xyz + 3 * (size_t)loop[i], *q = g->xyz + 3 * (size_t)loop[(i + 1) % n];
-        double len = dist3(p, q);
+        double len = swkdd_dist3(p, q);
         s[i + 1] = s[i] + len;
         for (int d = 0; d < 3; d++)
             c[d] += 0.5 * len * (p[d] + q[d]);
@@ -136,7 +130,7 @@ static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double allow, 
         c[d] /= s[n];
     double rho = 0.0;
     for (size_t i = 0; i < n; i++)
-        rho += dist3(g->xyz + 3 * (size_t)loop[i], c) / (double)n;
+        rho += swkdd_dist3(g->xyz + 3 * (size_t)loop[i], c) / (double)n;
     /* At the rim's spacing h the cap takes about n R / 2 = n rho / 2h vertices; a wider
      * spacing f h (f >= 1, fewer rings of fewer points) keeps it within allow. */
     double h = s[n] / (double)n, f = sqrt((double)n * rho / (2.0 * h * fmax(allow, 1.0)));
@@ -216,7 +210,7 @@ static size_t walk_loop(const uint32_t *next, uint8_t *seen, uint32_t v0, uint32
 int swkdd_mesh_cap_holes(swkdd_mesh *m, const swkdd_bridges *seams, size_t *capped,
                          swkdd_error *error)
 {
-    *capped = 0;
+    size_t closed = 0;
     swkdd_edges e;
     if (swkdd_edges_build(m, &e, error) < 0)
         return -1;
@@ -245,8 +239,10 @@ int swkdd_mesh_cap_holes(swkdd_mesh *m, const swkdd_bridges *seams, size_t *capp
                          ids + 2 * n);
         if (r < 0)
             rc = -1;
-        *capped += r > 0;
+        closed += r > 0;
     }
+    if (capped)
+        *capped = closed;
     m->xyz = g.xyz, m->nv = g.nv, m->tri = g.tri, m->nf = g.nf;
     free(next);
     free(seam);

@@ -10,6 +10,7 @@
 
 #include "swkdd.h"
 
+#include <math.h>
 #include <stdarg.h>
 
 struct swkdd_mesh {
@@ -67,7 +68,7 @@ long swkdd_mesh_glue(swkdd_mesh *mesh, swkdd_bridges *bridges, swkdd_mesh_stats 
 void swkdd_bridges_free(swkdd_bridges *bridges);
 /* Closes every simple boundary loop of the mesh with a cone of about its own resolution
  * (holes.c), except the seams that seams' bridges (may be NULL) join to another piece;
- * *capped receives the number of loops closed. 0 or -1 (out of memory). */
+ * *capped (when not NULL) receives the number of loops closed. 0 or -1 (out of memory). */
 int swkdd_mesh_cap_holes(swkdd_mesh *mesh, const swkdd_bridges *seams, size_t *capped,
                          swkdd_error *error);
 /* Adds each bridge as an edge of its stiffness to L (upper CSC with zero row sums, as
@@ -101,6 +102,13 @@ int swkdd_error_set(swkdd_error *error, swkdd_error_code code, const char *fmt, 
 int swkdd_error_at(swkdd_error *error, swkdd_error_code code, long line, long long offset,
                    const char *fmt, ...) __attribute__((format(printf, 5, 6)));
 void swkdd_error_clear(swkdd_error *error);
+
+/* Euclidean distance of two points of 3 coordinates. */
+static inline double swkdd_dist3(const double *a, const double *b)
+{
+    double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    return sqrt(dx * dx + dy * dy + dz * dz);
+}
 
 /* Monotonic clock in milliseconds. */
 double swkdd_now_ms(void);

@@ -8,7 +8,6 @@
  */
 #include "topology.h"
 
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -341,9 +340,7 @@ int swkdd_topology_compute(const swkdd_mesh *m, swkdd_topology *t, swkdd_error *
         if (k == 1) {
             const double *a = m->xyz + 3 * (size_t)e.edge_v[2 * edge];
             const double *b = m->xyz + 3 * (size_t)e.edge_v[2 * edge + 1];
-            t->boundary_length += sqrt((a[0] - b[0]) * (a[0] - b[0]) +
-                                       (a[1] - b[1]) * (a[1] - b[1]) +
-                                       (a[2] - b[2]) * (a[2] - b[2]));
+            t->boundary_length += swkdd_dist3(a, b);
         }
     }
     if (swkdd_boundary_loops(m, &e, &t->boundary_loops, error) < 0 ||

@@ -58,9 +58,7 @@ static double longest_edge_from(const swkdd_mesh *m, size_t first_face)
         for (int i = 0; i < 3; i++) {
             const double *a = m->xyz + 3 * (size_t)m->tri[3 * f + i];
             const double *b = m->xyz + 3 * (size_t)m->tri[3 * f + (i + 1) % 3];
-            double d = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                            (a[2] - b[2]) * (a[2] - b[2]));
-            longest = d > longest ? d : longest;
+            longest = fmax(longest, swkdd_dist3(a, b));
         }
     return longest;
 }
