@@ -1,7 +1,8 @@
 /*
  * pipeline.c — swkdd_describe: mesh in, descriptor out, each stage timed.
  *
- * clean -> simplify to the vertex budget -> glue the pieces -> scale to area 1 ->
+ * clean -> simplify to the vertex budget -> glue the pieces -> cap the open borders
+ * (holes = capped) -> scale to area 1 ->
  * Laplacian (with the glue's bridges) -> eigenpairs -> WKS weights -> samples and
  * measure -> wkdd vectors, and the spectrum from the eigenpairs. The caller's mesh is never
  * modified; all work happens on a copy.
@@ -12,8 +13,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Cleaning, the vertex budget and (components = glued) the gluing of the pieces; fills
- * the stats and the two timings, and hands back the bridges between the glued pieces. */
+/* Cleaning, the vertex budget, (components = glued) the gluing of the pieces and (holes =
+ * capped) the caps on their open borders; fills the stats (of the mesh before its caps,
+ * but for the vertex and face counts the spectral step uses) and the two timings, and
+ * hands back the bridges between the glued pieces. */
 static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *st,
                         swkdd_timings *t, swkdd_bridges *glue, swkdd_error *e)
 {
@@ -34,8 +37,7 @@ static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *
     if (p->components == SWKDD_COMPONENTS_GLUED &&
         swkdd_mesh_glue(m, glue, st, e) < 0)
         return -1;
-    size_t capped = 0;
-    if (p->holes == SWKDD_HOLES_CAPPED && swkdd_mesh_cap_holes(m, glue, &capped, e) < 0)
+    if (p->holes == SWKDD_HOLES_CAPPED && swkdd_mesh_cap_holes(m, glue, NULL, e) < 0)
         return -1;
     t->simplify_ms = swkdd_now_ms() - t1;
     st->vertices = m->nv;
