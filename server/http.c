@@ -572,8 +572,9 @@ http_server *http_server_alloc(const http_options *opt, swkdd_error *e)
     }
     hs->opt = *opt;
     make_id("rq", hs->boot, sizeof hs->boot); /* rq + six random characters */
-    unsigned idle_s = hs->opt.header_timeout_s ? hs->opt.header_timeout_s
-                                               : HTTP_DEFAULT_HEADER_TIMEOUT_S;
+    if (!hs->opt.header_timeout_s)
+        hs->opt.header_timeout_s = HTTP_DEFAULT_HEADER_TIMEOUT_S;
+    unsigned idle_s = hs->opt.header_timeout_s;
     snprintf(hs->keep_alive, sizeof hs->keep_alive, "timeout=%u", idle_s > 1 ? idle_s - 1 : 1);
     if (!hs->opt.max_header_bytes)
         hs->opt.max_header_bytes = HTTP_DEFAULT_MAX_HEADER_BYTES;

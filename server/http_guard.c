@@ -405,8 +405,7 @@ http_guard *http_guard_start(http_server *hs)
     g->hs = hs;
     g->timeout_ms = 1000.0 * (hs->opt.request_timeout_s ? hs->opt.request_timeout_s
                                                         : HTTP_DEFAULT_REQUEST_TIMEOUT_S);
-    g->header_ms = 1000.0 * (hs->opt.header_timeout_s ? hs->opt.header_timeout_s
-                                                      : HTTP_DEFAULT_HEADER_TIMEOUT_S);
+    g->header_ms = 1000.0 * hs->opt.header_timeout_s; /* its default set by http_server_alloc */
     g->rate = (double)(hs->opt.min_upload_rate ? hs->opt.min_upload_rate
                                                : HTTP_DEFAULT_MIN_UPLOAD_RATE) / 1000.0;
     g->limit = hs->opt.connection_limit ? hs->opt.connection_limit
