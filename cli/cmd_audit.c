@@ -21,7 +21,7 @@ static const char USAGE[] =
     "  --until TIME     rows before TIME\n"
     "  --key NAME       rows of this API key (\"anonymous\", \"local:USER\" for the CLI)\n"
     "  --action A       enrol, patch, delete, search, compare, export, job_create,\n"
-    "                   job_cancel, key_create, key_revoke, restore\n"
+    "                   job_cancel, key_create, key_revoke, restore, redescribe\n"
     "  --target ID      rows about this skull / job id (or key:NAME)\n"
     "  --after N        rows with an id above N (paging)\n"
     "  --limit N        at most N rows (default: all)\n"

@@ -368,6 +368,33 @@ static int run(enroll *en, int jobs)
     return atomic_load(&en->failed) ? EXIT_FAIL : atomic_load(&en->rejected) ? EXIT_BADINPUT : EXIT_OK;
 }
 
+static void upgrade_progress(void *ctx, int64_t done, int64_t total)
+{
+    (void)ctx;
+    fprintf(stderr, "\rswkdd: described %lld of %lld records again", (long long)done,
+            (long long)total);
+}
+
+/* A database of an older descriptor format is described again from its originals before
+ * anything joins it (registry.h), as the daemon does; a record that blocks it leaves the
+ * database on its reading, and the enrolment then goes on in that reading. */
+static int upgrade_database(registry *g, const char *db, int threads, swkdd_error *e)
+{
+    if (!registry_upgrade_pending(g))
+        return 0;
+    char who[64];
+    audit_local_name(who);
+    fprintf(stderr, "swkdd: %s: moving the database to descriptor format %d\n", db,
+            SWKDD_FORMAT_VERSION);
+    registry_upgrade_opts o = {.threads = threads, .who = who, .progress = upgrade_progress};
+    registry_upgrade_result res;
+    if (registry_upgrade(g, &o, &res, e) < 0)
+        return -1;
+    fprintf(stderr, "%sswkdd: %s: %s%s\n", res.redescribed ? "\n" : "", db,
+            res.blocked ? "warning: " : "", res.message);
+    return 0;
+}
+
 int cmd_enroll(int argc, char **argv)
 {
     const char *server = NULL, *db = NULL, *manifest_file = NULL;
@@ -408,7 +435,8 @@ int cmd_enroll(int argc, char **argv)
     int lock = -1;
     if (rc == 0 && db) {
         swkdd_error e = {0};
-        if ((lock = dblock_acquire(db, &e)) < 0 || !(en.reg = registry_open(db, STORE_CREATE, NULL, &e))) {
+        if ((lock = dblock_acquire(db, &e)) < 0 || !(en.reg = registry_open(db, STORE_CREATE, NULL, &e)) ||
+            upgrade_database(en.reg, db, threads, &e) < 0) {
             fprintf(stderr, "swkdd: %s\n", e.text);
             rc = EXIT_FAIL;
         }

@@ -332,6 +332,40 @@ static void free_pem(char *p)
     free(p);
 }
 
+static void upgrade_progress(void *ctx, int64_t done, int64_t total)
+{
+    server *s = ctx;
+    atomic_store(&s->redescribe_total, total);
+    long long before = atomic_exchange(&s->redescribed, done);
+    if (total > 0 && before * 10 / total != done * 10 / total) /* every tenth */
+        log_event(s->log, LOG_INFO, "redescribing",
+                  json_pack("{s:I, s:I}", "described", (json_int_t)done, "records",
+                            (json_int_t)total));
+}
+
+/* A database of an older descriptor format is described again from its originals before
+ * it is loaded (registry.h); /readyz says "upgrading" meanwhile. A record that blocks it
+ * leaves the database on its reading, which is logged as a warning at every start. */
+static int upgrade(server *s, swkdd_error *e)
+{
+    char who[64];
+    audit_local_name(who);
+    registry_upgrade_opts o = {.threads = s->cfg.workers, .limits = &s->cfg.limits,
+                               .who = who, .progress = upgrade_progress, .progress_ctx = s};
+    registry_upgrade_result res;
+    atomic_store(&s->redescribe_total, 1); /* "upgrading" before the count is known */
+    log_event(s->log, LOG_INFO, "upgrading", json_pack("{s:i}", "to_format", SWKDD_FORMAT_VERSION));
+    int rc = registry_upgrade(s->reg, &o, &res, e);
+    atomic_store(&s->redescribe_total, 0);
+    if (rc < 0)
+        return -1;
+    log_event(s->log, res.blocked ? LOG_WARN : LOG_INFO, res.blocked ? "upgrade_blocked" : "upgraded",
+              json_pack("{s:s, s:I, s:I, s:I}", "message", res.message, "records",
+                        (json_int_t)res.records, "redescribed", (json_int_t)res.redescribed,
+                        "blocked", (json_int_t)res.blocked));
+    return 0;
+}
+
 static int start(server *s, swkdd_error *e)
 {
     if (s->cfg.tls_cert[0] &&
@@ -370,6 +404,8 @@ static int start(server *s, swkdd_error *e)
                         http_port(s->http), "db", s->cfg.db, "workers", s->cfg.workers,
                         "http_threads", s->cfg.http_threads, "tls", s->tls_cert_pem != NULL,
                         "anonymous", s->cfg.allow_anonymous));
+    if (registry_upgrade_pending(s->reg) && upgrade(s, e) < 0)
+        return -1;
     double t0 = wall_ms();
     int64_t n = registry_load(s->reg, e);
     if (n < 0)

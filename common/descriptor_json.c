@@ -347,6 +347,10 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
     int version = 0;
     if (parse_params(json_object_get(obj, "params"), &p, &version, e) < 0)
         return NULL;
+    /* Format 3 only changed defaults (swkdd.h): a format-2 descriptor is read with the
+     * parameters it states, absent ones as format 2's defaults (parse_params). */
+    if (version == 2)
+        version = SWKDD_FORMAT_VERSION;
     if (version != SWKDD_FORMAT_VERSION) {
         app_error_set(e, SWKDD_ERR_MISMATCH,
                       "descriptor format version %d; this build reads version %d", version,

@@ -28,8 +28,13 @@ extern "C" {
 
 /* Bumped whenever a change alters descriptor values: descriptors of different versions
  * are never compared. */
-/* 2: the spectrum variant (session 5) is part of every descriptor. */
-#define SWKDD_FORMAT_VERSION 2
+/* 2: the spectrum variant (session 5) is part of every descriptor.
+ * 3: the defaults holes = capped and spectrum_mass = mixed (sessions 6 and 7); the vectors
+ *    of a mesh change with them. Both are parameters every descriptor carries, so a
+ *    format-2 descriptor reads as format 3 with the values it states (absent: open and
+ *    lumped, format 2's defaults); a database of format 2 is described again from its
+ *    originals when it is opened for writing (docs/operations.md). */
+#define SWKDD_FORMAT_VERSION 3
 
 /* ---------------------------------------------------------------------------------
  * Errors

@@ -28,6 +28,15 @@ http_result route_healthz(void *ctx, http_request *r)
 http_result route_readyz(void *ctx, http_request *r)
 {
     server *s = ctx;
+    long long total = atomic_load(&s->redescribe_total);
+    if (!atomic_load(&s->stopping) && !atomic_load(&s->ready) && total > 0) {
+        /* a format upgrade describing every record again: minutes for a large collection */
+        http_add_header(r, "Retry-After", "10");
+        http_json(r, 503, json_pack("{s:s, s:I, s:I}", "status", "upgrading", "described",
+                                    (json_int_t)atomic_load(&s->redescribed), "records",
+                                    (json_int_t)total));
+        return HTTP_DONE;
+    }
     if (atomic_load(&s->stopping) || !atomic_load(&s->ready)) {
         http_add_header(r, "Retry-After", "1");
         http_json(r, 503, json_pack("{s:s}", "status",

@@ -68,6 +68,8 @@ typedef struct server {
     logger *log;
     http_server *http;
     atomic_int ready;    /* index loaded */
+    atomic_llong redescribed, redescribe_total; /* a format upgrade in progress (registry.h);
+                                                   total 0 when none */
     atomic_int stopping; /* SIGTERM received */
     double started_ms;
     char *tls_cert_pem, *tls_key_pem; /* the files' text, alive while HTTP runs */

@@ -23,7 +23,8 @@ typedef struct {
     const char *client;     /* the client's address; "local" for the command line */
     const char *request_id; /* NULL outside the daemon */
     const char *action;     /* enrol, patch, delete, search, compare, export, job_create,
-                               job_cancel, key_create, key_revoke, restore */
+                               job_cancel, key_create, key_revoke, restore,
+                               redescribe */
     const char *case_number; /* the case/reference number given, NULL = none */
     int status;             /* the HTTP status of the answer */
     const char *targets[AUDIT_TARGETS_MAX];

@@ -16,6 +16,8 @@ EMBED(swkdd_schema_003, "schema/003_audit_detail.sql");
 EMBED(swkdd_schema_004, "schema/004_spectrum.sql");
 EMBED(swkdd_schema_005, "schema/005_previews.sql");
 EMBED(swkdd_schema_006, "schema/006_record_versions.sql");
+EMBED(swkdd_schema_007, "schema/007_redescribe.sql");
+EMBED(swkdd_schema_008, "schema/008_audit_redescribe.sql");
 
 static const migration MIGRATIONS[] = {
     {1, "001_init.sql", swkdd_schema_001},
@@ -24,6 +26,8 @@ static const migration MIGRATIONS[] = {
     {4, "004_spectrum.sql", swkdd_schema_004},
     {5, "005_previews.sql", swkdd_schema_005},
     {6, "006_record_versions.sql", swkdd_schema_006},
+    {7, "007_redescribe.sql", swkdd_schema_007},
+    {8, "008_audit_redescribe.sql", swkdd_schema_008},
 };
 
 const migration *migrations_list(int *count)

@@ -100,10 +100,19 @@ json_t *record_to_json(const skull_record *r, int with_descriptor);
 
 /* Parameters as stored in the database: descriptor_json.h's params_to_json, read back. */
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e);
+/* The same object as compact JSON text with sorted keys: the form of the database's own
+ * parameters (meta) and of a re-description's target and staged rows, so that equal
+ * parameters give equal text. malloc'ed; NULL when out of memory. */
+char *params_text(const swkdd_params *p, int version);
 
 /* Vectors as little-endian IEEE doubles (the BLOB form); sizes in doubles. */
 void doubles_to_le(const double *x, size_t n, unsigned char *out);
 void doubles_from_le(const unsigned char *in, size_t n, double *x);
+/* A descriptor as its stored BLOBs in one malloc'ed buffer: the SWKDD_VARIANT_COUNT vectors
+ * (*bins doubles each, in swkdd_variant order), then the *k eigenvalues, all little-endian.
+ * NULL when out of memory. What skull_vectors, skull_spectra and the re-description's
+ * staging rows hold. */
+unsigned char *descriptor_blobs(const swkdd_descriptor *d, int *bins, int *k);
 /* SHA-256 over the little-endian bytes of the three vectors: the identity of a
  * descriptor-only record. */
 void descriptor_sha256(const swkdd_descriptor *d, char hex[65]);

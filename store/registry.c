@@ -8,7 +8,7 @@
  * write that fails for want of memory is rolled back whole instead of being committed
  * and then reported as failed.
  */
-#include "registry.h"
+#include "registry_internal.h"
 
 #include <pthread.h>
 #include <stdio.h>
@@ -20,42 +20,108 @@
 #include "apperr.h"
 #include "descriptor_json.h"
 
-struct registry {
-    store *st;
-    skull_index *ix;
-    swkdd_params params;
-    int version;
-};
+int registry_write_format(store_conn *w, const swkdd_params *p, const swkdd_params *want,
+                          swkdd_error *e)
+{
+    char *text = params_text(p, SWKDD_FORMAT_VERSION);
+    char *wanted = want ? params_text(want, SWKDD_FORMAT_VERSION) : NULL;
+    int rc = !text || (want && !wanted) ? app_error_set(e, SWKDD_ERR_NOMEM, "out of memory")
+                                        : store_record_versions_set(w, SWKDD_FORMAT_VERSION, e);
+    if (rc == 0)
+        rc = store_meta_set(w, "params", text, e);
+    if (rc == 0)
+        rc = wanted ? store_meta_set(w, REGISTRY_REDESCRIBE_KEY, wanted, e)
+                    : store_exec(w, "DELETE FROM meta WHERE key = '" REGISTRY_REDESCRIBE_KEY "'", e);
+    free(text);
+    free(wanted);
+    return rc;
+}
+
+int registry_set_format(registry *g, store_conn *w, const swkdd_params *p,
+                        const swkdd_params *want, swkdd_error *e)
+{
+    int rc = store_begin(w, e);
+    if (rc == 0 && (rc = registry_write_format(w, p, want, e)) == 0)
+        rc = store_commit(w, e);
+    if (rc < 0) {
+        store_rollback(w);
+        return -1;
+    }
+    g->params = *p;
+    g->version = SWKDD_FORMAT_VERSION;
+    return 0;
+}
 
 /* Format 1 -> 2: every record gains its spectrum and says format 2 (store_upgrade.c), and
  * the database's parameters then say format 2, in one transaction: a crash leaves format
- * 1 whole. */
+ * 1 whole. Format 2 -> 3 follows at once. */
 static int upgrade_from_format_1(registry *g, store_conn *w, swkdd_error *e)
 {
     if (store_begin(w, e) < 0)
         return -1;
     int64_t rows = store_spectrum_backfill(w, g->params.bins, e);
-    if (rows >= 0 && store_record_versions_set(w, SWKDD_FORMAT_VERSION, e) < 0)
+    if (rows >= 0 && store_record_versions_set(w, 2, e) < 0)
         rows = -1;
-    json_t *j = rows < 0 ? NULL : params_to_json(&g->params, SWKDD_FORMAT_VERSION);
-    char *text = j ? json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
-    json_decref(j);
+    char *text = rows < 0 ? NULL : params_text(&g->params, 2);
     int rc = rows < 0 ? -1
              : !text  ? app_error_set(e, SWKDD_ERR_NOMEM, "out of memory")
                       : store_meta_set(w, "params", text, e);
     free(text);
     if (rc == 0 && store_commit(w, e) == 0) {
-        fprintf(stderr, "swkdd: upgraded the database from descriptor format 1 to %d: "
-                        "%lld records gained the spectrum ranking\n",
-                SWKDD_FORMAT_VERSION, (long long)rows);
-        g->version = SWKDD_FORMAT_VERSION;
+        fprintf(stderr, "swkdd: upgraded the database from descriptor format 1 to 2: "
+                        "%lld records gained the spectrum ranking\n", (long long)rows);
+        g->version = 2;
         return 0;
     }
-    store_exec(w, "ROLLBACK", NULL);
+    store_rollback(w);
     return -1;
 }
 
-static int establish_params(registry *g, const swkdd_params *want, swkdd_error *e)
+/* Format 2 -> 3 changed the defaults holes (open -> capped) and spectrum_mass (lumped ->
+ * mixed). A database always takes its build's defaults when it is created (no path makes
+ * one with others), so a format-2 database's values of the two are format 2's defaults
+ * (or what the format-1 upgrade wrote), never a choice: it moves to the new ones, which
+ * needs every record described again (registry_upgrade). When it already has them (made
+ * by a session-7 build) only the version numbers change. */
+static int from_format_2(registry *g, store_conn *w, int readonly, swkdd_error *e)
+{
+    swkdd_params defaults;
+    swkdd_params_init(&defaults);
+    g->target = g->params;
+    g->target.holes = defaults.holes;
+    g->target.spectrum_mass = defaults.spectrum_mass;
+    if (readonly)
+        return app_error_set(e, SWKDD_ERR_MISMATCH,
+                             "the database holds descriptor format 2 and this build reads "
+                             "format %d: open it once for writing (swkdd serve, or swkdd "
+                             "enroll --db), which moves it over", SWKDD_FORMAT_VERSION);
+    if (g->target.holes == g->params.holes && g->target.spectrum_mass == g->params.spectrum_mass)
+        return registry_set_format(g, w, &g->params, NULL, e);
+    g->pending = 1;
+    return 0;
+}
+
+/* A format-3 database may still wait for a re-description that could not be done when
+ * it was upgraded (records without an original; registry_upgrade says which). Read-only
+ * openers use it as it is: it is consistent on its own parameters. */
+static int pending_redescription(registry *g, store_conn *w, int readonly, swkdd_error *e)
+{
+    char *text = NULL;
+    int rc = readonly ? 0 : store_meta_get(w, REGISTRY_REDESCRIBE_KEY, &text, e);
+    if (rc == 1) {
+        json_t *j = json_loads(text, 0, NULL);
+        int version = 0;
+        rc = j ? params_from_json_obj(j, &g->target, &version, e)
+               : app_error_set(e, APP_ERR_STORAGE, "the stored re-description target is not "
+                                                   "JSON");
+        json_decref(j);
+        g->pending = rc == 0;
+    }
+    free(text);
+    return rc < 0 ? -1 : 0;
+}
+
+static int establish_params(registry *g, const swkdd_params *want, int readonly, swkdd_error *e)
 {
     store_conn *w = store_writer_lock(g->st);
     char *text = NULL;
@@ -65,9 +131,13 @@ static int establish_params(registry *g, const swkdd_params *want, swkdd_error *
         rc = j ? params_from_json_obj(j, &g->params, &g->version, e)
                : app_error_set(e, APP_ERR_STORAGE, "stored parameters are not JSON");
         json_decref(j);
-        if (rc == 0 && g->version == 1 && SWKDD_FORMAT_VERSION == 2)
+        if (rc == 0 && g->version == 1)
             rc = upgrade_from_format_1(g, w, e);
-        if (rc == 0 && g->version != SWKDD_FORMAT_VERSION)
+        if (rc == 0 && g->version == 2)
+            rc = from_format_2(g, w, readonly, e);
+        else if (rc == 0 && g->version == SWKDD_FORMAT_VERSION)
+            rc = pending_redescription(g, w, readonly, e);
+        if (rc == 0 && g->version != SWKDD_FORMAT_VERSION && !g->pending)
             rc = app_error_set(e, SWKDD_ERR_MISMATCH,
                                "the database holds descriptor format version %d, this build "
                                "computes version %d", g->version, SWKDD_FORMAT_VERSION);
@@ -77,12 +147,12 @@ static int establish_params(registry *g, const swkdd_params *want, swkdd_error *
         else
             swkdd_params_init(&g->params);
         g->version = SWKDD_FORMAT_VERSION;
-        json_t *j = params_to_json(&g->params, g->version);
-        text = json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS);
-        json_decref(j);
+        free(text);
+        text = params_text(&g->params, g->version);
         rc = swkdd_params_check(&g->params, e);
         if (rc == 0)
-            rc = store_meta_set(w, "params", text, e);
+            rc = text ? store_meta_set(w, "params", text, e)
+                      : app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     }
     free(text);
     store_writer_unlock(g->st);
@@ -97,7 +167,8 @@ registry *registry_open(const char *path, int flags, const swkdd_params *params,
         app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         return NULL;
     }
-    if (!(g->st = store_open(path, flags, e)) || establish_params(g, params, e) < 0 ||
+    if (!(g->st = store_open(path, flags, e)) ||
+        establish_params(g, params, (flags & STORE_READONLY) != 0, e) < 0 ||
         !(g->ix = skull_index_new(g->params.bins, e))) {
         registry_close(g);
         return NULL;
@@ -155,6 +226,9 @@ static void *load_range(void *arg)
 int64_t registry_load(registry *g, swkdd_error *e)
 {
     enum { MAX_LOADERS = 8 };
+    if (g->pending)
+        return app_error_set(e, APP_ERR_STORAGE, "the database waits for its records to be "
+                                                 "described again (registry_upgrade)");
     store_conn *r = store_reader(g->st, e);
     if (!r)
         return -1;

@@ -25,8 +25,41 @@ typedef struct registry registry;
 registry *registry_open(const char *path, int store_flags, const swkdd_params *params,
                         swkdd_error *e);
 void registry_close(registry *g);
-/* Loads every record into the index; returns the count. */
+/* Loads every record into the index; returns the count. Refused while a re-description
+ * is pending (registry_upgrade first). */
 int64_t registry_load(registry *g, swkdd_error *e);
+
+/* ---- moving a database to a new descriptor format (registry_upgrade.c) ----
+ * A database of an older format whose defaults changed (format 2 -> 3) needs every record
+ * described again from its original. registry_open notices (and, read-only, refuses);
+ * registry_upgrade does it: it describes each record into a staging table (resumable: a
+ * stopped upgrade goes on where it was), then moves them all in, with the new parameters
+ * and an audit row, in one transaction. Until then the live records are untouched. When
+ * a record cannot be described again (enrolled from a descriptor alone, or its original
+ * no longer reads) nothing moves: the database stays on its parameters, consistent, the
+ * result names the records, and the next registry_upgrade tries again. */
+typedef struct {
+    int threads;                     /* describing in parallel (>= 1) */
+    const swkdd_read_limits *limits; /* for reading the originals; NULL = defaults */
+    const char *who;                 /* the audit row's key_name */
+    void (*progress)(void *ctx, int64_t done, int64_t total); /* may be NULL */
+    void *progress_ctx;
+} registry_upgrade_opts;
+
+typedef struct {
+    int64_t records;      /* the database's records */
+    int64_t redescribed;  /* moved onto new descriptors (all of them, or 0) */
+    int64_t blocked;      /* records that could not be described again */
+    char from[160], to[160]; /* the parameters that differ, old and new ("holes=open ...") */
+    char message[1024];   /* what happened, naming up to 8 blocking records */
+} registry_upgrade_result;
+
+/* 1 when registry_upgrade has work to do. */
+int registry_upgrade_pending(const registry *g);
+/* Does the pending re-description (nothing when none): 0 done or blocked (see result),
+ * -1 on a storage failure (nothing moved; the staged rows stay for the next attempt). */
+int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgrade_result *out,
+                     swkdd_error *e);
 
 store *registry_store(registry *g);
 skull_index *registry_index(registry *g);

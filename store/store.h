@@ -118,6 +118,31 @@ int64_t store_spectrum_backfill(store_conn *c, int bins, swkdd_error *e);
  * transaction; 0 or -1. */
 int store_record_versions_set(store_conn *c, int version, swkdd_error *e);
 
+/* ---- a re-description (format 2 -> 3, schema 007; store_upgrade.c) -----------------
+ * Every record is described again from its original into redescribe_staging, one row per
+ * record in a statement of its own, then all rows move into the live tables in the
+ * caller's transaction. `target` is the new parameters as every staged row's params
+ * column holds them (params_to_json, compact). */
+typedef struct {
+    int64_t pk;
+    char id[SKULL_ID_SIZE];
+    int has_original;
+    char *mesh_format; /* NULL when none */
+} redescribe_todo;
+/* Drops the staged rows made for other parameters than target, then lists the records
+ * without a staged row (pk order) in *out (free with redescribe_todo_free), *n of them,
+ * and *records, how many the database holds. 0 or -1. */
+int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **out, int64_t *n,
+                          int64_t *records, swkdd_error *e);
+void redescribe_todo_free(redescribe_todo *t, int64_t n);
+/* Stages record pk's new descriptor, its mesh stats (mesh_stats_to_json) and timings. */
+int store_redescribe_stage(store_conn *c, int64_t pk, const swkdd_descriptor *d,
+                           const json_t *stats, const json_t *timings, swkdd_error *e);
+/* Inside the caller's transaction: moves every staged row into its record (descriptor
+ * columns, vectors, eigenvalues) and empties the staging table. Fails, naming one, if a
+ * record has no staged row. Returns the number of records moved or -1. */
+int64_t store_redescribe_move(store_conn *c, swkdd_error *e);
+
 /* ---- internals shared by the store_*.c files ------------------------------------- */
 typedef struct sqlite3_stmt sqlite3_stmt;
 /* A cached prepared statement of the connection (reset, bindings cleared). */

@@ -49,9 +49,8 @@ static int bind_json(sqlite3_stmt *st, int i, const json_t *j, char **keep)
 
 static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, swkdd_error *e)
 {
-    int bins = swkdd_descriptor_bins(d), k = 0;
-    const double *ev = swkdd_descriptor_eigenvalues(d, &k);
-    unsigned char *buf = malloc(8 * (SWKDD_VARIANT_COUNT * (size_t)bins + (size_t)k));
+    int bins, k;
+    unsigned char *buf = descriptor_blobs(d, &bins, &k);
     if (!buf)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     sqlite3_stmt *st = store_stmt(c, SLOT_INSERT_VEC,
@@ -61,11 +60,9 @@ static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, 
     if (st) {
         sqlite3_bind_int64(st, 1, pk);
         sqlite3_bind_int(st, 2, bins);
-        for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
-            unsigned char *p = buf + 8 * (size_t)bins * (size_t)v;
-            doubles_to_le(swkdd_descriptor_vector(d, (swkdd_variant)v), (size_t)bins, p);
-            sqlite3_bind_blob(st, 3 + v, p, 8 * bins, SQLITE_STATIC);
-        }
+        for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+            sqlite3_bind_blob(st, 3 + v, buf + 8 * (size_t)bins * (size_t)v, 8 * bins,
+                              SQLITE_STATIC);
         rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, "insert vectors", e);
         sqlite3_reset(st);
     }
@@ -73,10 +70,9 @@ static int insert_vectors(store_conn *c, int64_t pk, const swkdd_descriptor *d, 
                               "INSERT INTO skull_spectra (skull, eigenvalues) VALUES (?, ?)", e)
                  : NULL;
     if (st) {
-        unsigned char *p = buf + 8 * SWKDD_VARIANT_COUNT * (size_t)bins;
-        doubles_to_le(ev, (size_t)k, p);
         sqlite3_bind_int64(st, 1, pk);
-        sqlite3_bind_blob(st, 2, p, 8 * k, SQLITE_STATIC);
+        sqlite3_bind_blob(st, 2, buf + 8 * SWKDD_VARIANT_COUNT * (size_t)bins, 8 * k,
+                          SQLITE_STATIC);
         rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, "insert eigenvalues", e);
         sqlite3_reset(st);
     } else {

@@ -6,9 +6,11 @@
  */
 #include "record.h"
 
+#include <stdlib.h>
 #include <string.h>
 
 #include "apperr.h"
+#include "descriptor_json.h"
 #include "sha256.h"
 
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e)
@@ -52,6 +54,14 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
     return swkdd_params_check(p, e);
 }
 
+char *params_text(const swkdd_params *p, int version)
+{
+    json_t *j = params_to_json(p, version);
+    char *text = j ? json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
+    json_decref(j);
+    return text;
+}
+
 void doubles_to_le(const double *x, size_t n, unsigned char *out)
 {
     for (size_t i = 0; i < n; i++) {
@@ -74,6 +84,21 @@ void doubles_from_le(const unsigned char *in, size_t n, double *x)
         memcpy(&x[i], &u, 8);
     }
 #endif
+}
+
+unsigned char *descriptor_blobs(const swkdd_descriptor *d, int *bins, int *k)
+{
+    *bins = swkdd_descriptor_bins(d);
+    const double *ev = swkdd_descriptor_eigenvalues(d, k);
+    size_t vectors = SWKDD_VARIANT_COUNT * (size_t)*bins;
+    unsigned char *buf = malloc(8 * (vectors + (size_t)*k));
+    if (!buf)
+        return NULL;
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        doubles_to_le(swkdd_descriptor_vector(d, (swkdd_variant)v), (size_t)*bins,
+                      buf + 8 * (size_t)*bins * (size_t)v);
+    doubles_to_le(ev, (size_t)*k, buf + 8 * vectors);
+    return buf;
 }
 
 void descriptor_sha256(const swkdd_descriptor *d, char hex[65])

@@ -301,8 +301,22 @@ static void test_json_codec(void)
     CHECK(c && !memcmp(swkdd_descriptor_vector(a, 0), swkdd_descriptor_vector(c, 0),
                        64 * sizeof(double)),
           "17-digit text round trip is bit-identical");
-    CHECK(accepts_edited(text, "\"version\": 2", "\"version\": 3") == 0, "version 3 rejected");
-    CHECK(accepts_edited(text, "\"version\": 2", "\"version\": 1") == 0, "version 1 rejected");
+    CHECK(accepts_edited(text, "\"version\": 3", "\"version\": 4") == 0, "version 4 rejected");
+    CHECK(accepts_edited(text, "\"version\": 3", "\"version\": 1") == 0, "version 1 rejected");
+    CHECK(accepts_edited(text, "\"version\": 3", "\"version\": 2") == 1,
+          "version 2 read (format 3 changed only defaults)");
+    {   /* a format-2 file without `holes`: read as format 3 with format 2's default, open */
+        json_t *v2 = json_loads(text, 0, NULL);
+        json_t *pj = json_object_get(v2, "params");
+        json_object_set_new(pj, "version", json_integer(2));
+        json_object_del(pj, "holes");
+        swkdd_descriptor *old = descriptor_from_json(v2, &err);
+        CHECK(old && swkdd_descriptor_version(old) == SWKDD_FORMAT_VERSION &&
+                  swkdd_descriptor_params(old)->holes == SWKDD_HOLES_OPEN,
+              "a format-2 descriptor without holes reads as format 3, holes open");
+        swkdd_descriptor_free(old);
+        json_decref(v2);
+    }
     CHECK(accepts_edited(text, "\"bins\": 64", "\"bins\": 63") == 0, "length mismatch rejected");
     CHECK(accepts_edited(text, "\"laplacian\": \"cotan\"", "\"laplacian\": \"x\"") == 0,
           "unknown laplacian rejected");

@@ -422,13 +422,17 @@ static void test_session5_upgraded(void)
     swkdd_error e = {0};
     make_descriptor_records(file, 2, 9, "s5");
     CHECK(db_exec(file, "UPDATE skulls SET descriptor_version = 1, params = json_set(params, "
-                        "'$.version', 1); PRAGMA user_version = 5") == SQLITE_OK,
+                        "'$.version', 1); UPDATE meta SET value = json_set(value, '$.version', 2) "
+                        "WHERE key = 'params'; PRAGMA user_version = 5") == SQLITE_OK,
           "made a session-5 upgraded database");
+    CHECK(db_exec(file, "DROP TABLE redescribe_staging") == SQLITE_OK, "without schema 007");
     registry *g = registry_open(file, 0, NULL, &e);
     CHECK(g != NULL, "opens: %s", e.text);
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 2 AND "
-                         "json_extract(params, '$.version') = 2") == 2,
-          "migration 006 set the records to format 2");
+    /* 006 says 2; these synthetic records have format 3's defaults, so format 3 follows
+     * without describing anything (test_redescribe.c has the records that need it) */
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 AND "
+                         "json_extract(params, '$.version') = 3") == 2,
+          "migration 006 and the format-3 step set the records to format 3");
     check_descriptors_read_back(g, file, "session-5 database");
     registry_close(g);
 }
@@ -464,12 +468,13 @@ static void test_format_upgrade(void)
     CHECK(g != NULL, "format 1 opens upgraded: %s", e.text);
     CHECK(db_count(file, "SELECT count(*) FROM skull_vectors WHERE spectrum IS NULL") == 0 &&
               db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
-                             "'params'") == 2,
-          "every row has its spectrum and the parameters say format 2");
+                             "'params'") == 3,
+          "every row has its spectrum and the parameters say format 3 (2, then 3: these "
+          "synthetic records have format 3's defaults)");
     CHECK(g && registry_load(g, &e) == 2, "the upgraded records load: %s", e.text);
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 2 AND "
-                         "json_extract(params, '$.version') = 2") == 2,
-          "every record says format 2");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 AND "
+                         "json_extract(params, '$.version') = 3") == 2,
+          "every record says format 3");
     check_descriptors_read_back(g, file, "after the upgrade");
     sqlite3 *db;
     sqlite3_stmt *st;

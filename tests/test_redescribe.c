@@ -1,0 +1,374 @@
+/*
+ * test_redescribe.c — moving a database of descriptor format 2 to format 3 (store/
+ * registry_upgrade.c): every record described again from its original, all or nothing.
+ *
+ * The databases are what a session-6 build left: parameters holes absent (format 2's
+ * default, open) and spectrum_mass lumped, format 2 everywhere, records enrolled from cut
+ * spheres (so capping changes their vectors) and, where a test wants one, a record enrolled
+ * from a descriptor alone. The reference for "described again" is a fresh
+ * swkdd_describe_bytes of the same original with the new parameters: equal to the bit.
+ * The last test runs the real daemon on such a database.
+ */
+#include <sqlite3.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "apperr.h"
+#include "check.h"
+#include "descriptor_json.h"
+#include "meshgen.h"
+#include "record.h"
+#include "registry.h"
+#include "server_harness.h"
+#include "sha256.h"
+#include "store.h"
+
+static char dir[] = "/tmp/swkdd-test-redescribe-XXXXXX";
+
+static swkdd_params old_params(void)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.holes = SWKDD_HOLES_OPEN;
+    p.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    return p;
+}
+
+/* A sphere cut open at height z, jittered by seed: a distinct mesh with one border. */
+static char *cut_obj(int i, size_t *size)
+{
+    swkdd_mesh *m = meshgen_cut_sphere(3, 0.2 + 0.15 * i);
+    meshgen_jitter(m, 0.005, 100 + (uint64_t)i);
+    return meshgen_obj_text(m, size);
+}
+
+static long long db_count(const char *file, const char *sql)
+{
+    sqlite3 *db;
+    sqlite3_stmt *st;
+    long long n = -1;
+    if (sqlite3_open(file, &db) == SQLITE_OK &&
+        sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK) {
+        if (sqlite3_step(st) == SQLITE_ROW)
+            n = sqlite3_column_int64(st, 0);
+        sqlite3_finalize(st);
+    }
+    sqlite3_close(db);
+    return n;
+}
+
+static char *db_text(const char *file, const char *sql)
+{
+    sqlite3 *db;
+    sqlite3_stmt *st;
+    char *out = NULL;
+    if (sqlite3_open(file, &db) == SQLITE_OK &&
+        sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK) {
+        if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_text(st, 0))
+            out = strdup((const char *)sqlite3_column_text(st, 0));
+        sqlite3_finalize(st);
+    }
+    sqlite3_close(db);
+    return out;
+}
+
+static int db_exec(const char *file, const char *sql)
+{
+    sqlite3 *db;
+    int rc = sqlite3_open(file, &db) == SQLITE_OK ? sqlite3_exec(db, sql, NULL, NULL, NULL) : -1;
+    sqlite3_close(db);
+    return rc;
+}
+
+/* Enrols mesh i under p, with its original or (with_mesh 0) from the descriptor alone. */
+static void enrol(registry *g, int i, int with_mesh, const swkdd_params *p, char id[SKULL_ID_SIZE])
+{
+    size_t size = 0;
+    char *bytes = cut_obj(i, &size);
+    swkdd_error e = {0};
+    swkdd_descriptor *d = bytes ? swkdd_describe_bytes(bytes, size, SWKDD_FORMAT_OBJ, NULL, p, &e)
+                                : NULL;
+    skull_new r;
+    memset(&r, 0, sizeof r);
+    make_id("sk_", r.id, sizeof r.id);
+    r.source = with_mesh ? "upload" : "descriptor";
+    meta_init(&r.meta);
+    if (with_mesh) {
+        r.mesh_bytes = bytes;
+        r.mesh_size = size;
+        sha256_hex(bytes, size, r.mesh_sha256);
+        r.mesh_format = "obj";
+        r.mesh_name = "cut.obj";
+    }
+    r.stats = d ? mesh_stats_to_json(swkdd_descriptor_stats(d)) : NULL;
+    r.descriptor = d;
+    now_iso8601(r.created_at);
+    char existing[SKULL_ID_SIZE];
+    CHECK(d && registry_enrol(g, &r, NULL, NULL, existing, &e) == 0, "enrol %d: %s", i, e.text);
+    snprintf(id, SKULL_ID_SIZE, "%s", r.id);
+    json_decref(r.stats);
+    swkdd_descriptor_free(d);
+    free(bytes);
+}
+
+/* FILE as a session-6 build left it: `meshes` records from meshes 0.., then `bare` from
+ * descriptors alone (meshes after those); ids in order. */
+static void make_format_2(const char *file, int meshes, int bare, char ids[][SKULL_ID_SIZE])
+{
+    swkdd_params p = old_params();
+    swkdd_error e = {0};
+    registry *g = registry_open(file, STORE_CREATE, &p, &e);
+    CHECK(g != NULL, "create %s: %s", file, e.text);
+    for (int i = 0; g && i < meshes + bare; i++)
+        enrol(g, i, i < meshes, &p, ids[i]);
+    registry_close(g);
+    CHECK(db_exec(file, "UPDATE meta SET value = json_remove(json_set(value, '$.version', 2), "
+                        "'$.holes') WHERE key = 'params'; UPDATE skulls SET "
+                        "descriptor_version = 2, params = json_remove(json_set(params, "
+                        "'$.version', 2), '$.holes')") == SQLITE_OK,
+          "made %s format 2", file);
+}
+
+/* Record id's stored descriptor equals a fresh description of mesh i under the defaults. */
+static int matches_fresh(registry *g, const char *file, const char *id, int i)
+{
+    size_t size = 0;
+    char *bytes = cut_obj(i, &size);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_error e = {0};
+    swkdd_descriptor *want = swkdd_describe_bytes(bytes, size, SWKDD_FORMAT_OBJ, NULL, &p, &e);
+    free(bytes);
+    skull_record r;
+    int same = want && registry_get_record(g, id, STORE_WITH_DESCRIPTOR, &r, &e) == 1;
+    if (same) {
+        int bins = swkdd_descriptor_bins(want), k1, k2;
+        for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+            same &= !memcmp(swkdd_descriptor_vector(want, (swkdd_variant)v),
+                            swkdd_descriptor_vector(r.descriptor, (swkdd_variant)v),
+                            (size_t)bins * sizeof(double));
+        const double *a = swkdd_descriptor_eigenvalues(want, &k1);
+        const double *b = swkdd_descriptor_eigenvalues(r.descriptor, &k2);
+        same &= k1 == k2 && !memcmp(a, b, (size_t)k1 * sizeof *a);
+        same &= swkdd_descriptor_version(r.descriptor) == SWKDD_FORMAT_VERSION;
+        char sql[200], sha[65];
+        descriptor_sha256(want, sha);
+        snprintf(sql, sizeof sql, "SELECT descriptor_sha256 = '%s' FROM skulls WHERE id = '%s'",
+                 sha, id);
+        same &= db_count(file, sql) == 1;
+        record_free(&r);
+    }
+    swkdd_descriptor_free(want);
+    return same;
+}
+
+static int upgrade(registry *g, registry_upgrade_result *res, swkdd_error *e)
+{
+    registry_upgrade_opts o = {.threads = 2, .who = "local:test"};
+    return registry_upgrade(g, &o, res, e);
+}
+
+/* A record from a descriptor alone blocks the move and is named; once it is gone, the next
+ * opening moves every record, bit for bit what a fresh enrolment would store. */
+static void test_blocked_then_moved(void)
+{
+    char file[300], ids[3][SKULL_ID_SIZE];
+    snprintf(file, sizeof file, "%s/blocked.db", dir);
+    make_format_2(file, 2, 1, ids);
+    swkdd_error e = {0};
+    registry *g = registry_open(file, STORE_READONLY, NULL, &e);
+    CHECK(!g && strstr(e.text, "format 2") && strstr(e.text, "for writing"),
+          "read-only, a format-2 database is refused with what to do: %s", e.text);
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g && registry_upgrade_pending(g), "opened for writing, it waits for the move: %s",
+          e.text);
+    CHECK(g && registry_load(g, &e) < 0 && strstr(e.text, "described again"),
+          "loading before the move is refused: %s", e.text);
+    registry_upgrade_result res;
+    CHECK(g && upgrade(g, &res, &e) == 0, "upgrade: %s", e.text);
+    CHECK(res.blocked == 1 && res.redescribed == 0 && res.records == 3 &&
+              strstr(res.message, ids[2]) && strstr(res.message, "holes=open") &&
+              strstr(res.message, "holes=capped") && !strstr(res.message, ids[0]),
+          "blocked by the descriptor-only record, named: %s", res.message);
+    CHECK(g && registry_params(g)->holes == SWKDD_HOLES_OPEN &&
+              registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED,
+          "the database stays on its parameters");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 AND "
+                         "json_extract(params, '$.version') = 3") == 3 &&
+              db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
+                             "'params'") == 3 &&
+              db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 1 &&
+              db_count(file, "SELECT count(*) FROM redescribe_staging") == 0,
+          "it says format 3 on them, and still wants the move");
+    CHECK(g && registry_load(g, &e) == 3, "all three records load: %s", e.text);
+    registry_close(g);
+    g = registry_open(file, STORE_READONLY, NULL, &e);
+    CHECK(g && !registry_upgrade_pending(g), "read-only, it opens as it is: %s", e.text);
+    registry_close(g);
+
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g && registry_upgrade_pending(g) && upgrade(g, &res, &e) == 0 && res.blocked == 1,
+          "the next opening tries again, still blocked: %s", res.message);
+    CHECK(g && registry_delete(g, ids[2], NULL, NULL, &e) == 1, "delete the blocker: %s", e.text);
+    registry_close(g);
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == 0 && res.redescribed == 2,
+          "then both records are described again: %s (%s)", res.message, e.text);
+    CHECK(g && registry_params(g)->holes == SWKDD_HOLES_CAPPED &&
+              registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_MIXED,
+          "the database now has format 3's defaults");
+    CHECK(g && matches_fresh(g, file, ids[0], 0) && matches_fresh(g, file, ids[1], 1),
+          "each record is what a fresh description of its original gives, to the bit");
+    CHECK(db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 0 &&
+              db_count(file, "SELECT count(*) FROM redescribe_staging") == 0 &&
+              db_count(file, "SELECT count(*) FROM skulls WHERE json_extract(params, '$.holes') "
+                             "= 'capped' AND descriptor_version = 3") == 2,
+          "nothing is left waiting");
+    CHECK(db_count(file, "SELECT count(*) FROM audit WHERE action = 'redescribe' AND key_name = "
+                         "'local:test' AND json_extract(detail, '$.records') = 2 AND "
+                         "json_extract(detail, '$.from_format') = 3 AND "
+                         "json_extract(detail, '$.to_params.holes') = 'capped' AND "
+                         "json_extract(detail, '$.from_params.holes') = 'open'") == 1,
+          "one audit row says what moved");
+    CHECK(g && registry_load(g, &e) == 2, "the records load: %s", e.text);
+    registry_close(g);
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g && !registry_upgrade_pending(g), "reopened, nothing is pending: %s", e.text);
+    registry_close(g);
+}
+
+/* An original that no longer describes blocks the move by name, and the live records
+ * are untouched. */
+static void test_unreadable_original(void)
+{
+    char file[300], ids[2][SKULL_ID_SIZE];
+    snprintf(file, sizeof file, "%s/broken.db", dir);
+    make_format_2(file, 2, 0, ids);
+    const char *vectors = "SELECT group_concat(hex(swkdd) || hex(spectrum) || hex(eigenvalues), "
+                          "',') FROM skull_vectors JOIN skull_spectra USING (skull)";
+    char *before = db_text(file, vectors);
+    CHECK(db_exec(file, "UPDATE skull_meshes SET bytes = CAST('v 0 0 0' AS BLOB) WHERE skull = "
+                        "(SELECT max(skull) FROM skull_meshes)") == SQLITE_OK,
+          "second original broken");
+    swkdd_error e = {0};
+    registry *g = registry_open(file, 0, NULL, &e);
+    registry_upgrade_result res;
+    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == 1 && strstr(res.message, ids[1]) &&
+              strstr(res.message, "cannot be described"),
+          "the broken original blocks the move by name: %s (%s)", res.message, e.text);
+    char *after = db_text(file, vectors);
+    CHECK(before && after && !strcmp(before, after), "the live vectors are untouched");
+    CHECK(g && registry_params(g)->holes == SWKDD_HOLES_OPEN && registry_load(g, &e) == 2,
+          "the database stays on its parameters and loads: %s", e.text);
+    free(before);
+    free(after);
+    registry_close(g);
+}
+
+typedef struct {
+    int calls;
+    int64_t first_done, total;
+} progress_seen;
+
+static void seen(void *ctx, int64_t done, int64_t total)
+{
+    progress_seen *p = ctx;
+    if (!p->calls++)
+        p->first_done = done;
+    p->total = total;
+}
+
+/* A stopped move goes on where it was: a row staged for the target is kept, one staged
+ * for other parameters is made again. */
+static void test_resume(void)
+{
+    char file[300], ids[3][SKULL_ID_SIZE];
+    snprintf(file, sizeof file, "%s/resume.db", dir);
+    make_format_2(file, 3, 0, ids);
+    swkdd_error e = {0};
+    registry *g = registry_open(file, 0, NULL, &e);
+    swkdd_params now, old = old_params();
+    swkdd_params_init(&now);
+    size_t size;
+    char *m0 = cut_obj(0, &size);
+    swkdd_descriptor *fresh = swkdd_describe_bytes(m0, size, SWKDD_FORMAT_OBJ, NULL, &now, &e);
+    free(m0);
+    char *m1 = cut_obj(1, &size);
+    swkdd_descriptor *stale = swkdd_describe_bytes(m1, size, SWKDD_FORMAT_OBJ, NULL, &old, &e);
+    free(m1);
+    json_t *stats = json_object();
+    store_conn *w = g ? store_writer_lock(registry_store(g)) : NULL;
+    CHECK(w && fresh && stale && store_redescribe_stage(w, 1, fresh, stats, NULL, &e) == 0 &&
+              store_redescribe_stage(w, 2, stale, stats, NULL, &e) == 0,
+          "staged one row for the target and one for other parameters: %s", e.text);
+    if (w)
+        store_writer_unlock(registry_store(g));
+    progress_seen p = {0};
+    registry_upgrade_opts o = {.threads = 1, .progress = seen, .progress_ctx = &p};
+    registry_upgrade_result res;
+    CHECK(g && registry_upgrade(g, &o, &res, &e) == 0 && res.redescribed == 3,
+          "the move completes: %s (%s)", res.message, e.text);
+    CHECK(p.calls == 2 && p.first_done == 2 && p.total == 3,
+          "only the two records without a valid staged row were described (%d calls, first at "
+          "%lld of %lld)", p.calls, (long long)p.first_done, (long long)p.total);
+    CHECK(g && matches_fresh(g, file, ids[1], 1) && matches_fresh(g, file, ids[2], 2),
+          "the stale row was made again");
+    CHECK(db_count(file, "SELECT count(*) FROM audit WHERE action = 'redescribe' AND key_name = "
+                         "'swkdd' AND json_extract(detail, '$.from_format') = 2") == 1,
+          "the audit row names format 2 and the default actor");
+    json_decref(stats);
+    swkdd_descriptor_free(fresh);
+    swkdd_descriptor_free(stale);
+    registry_close(g);
+}
+
+/* The real daemon on a format-2 database: it moves it before it says ready, and the
+ * records it serves are format 3 with capped holes. */
+static void test_daemon(void)
+{
+    daemon_t d;
+    CHECK(daemon_init(&d, "redescribe") == 0, "daemon dir");
+    char ids[2][SKULL_ID_SIZE];
+    make_format_2(d.db, 2, 0, ids);
+    CHECK(daemon_start(&d, NULL) == 0, "the daemon starts on a format-2 database");
+    char path[128];
+    snprintf(path, sizeof path, "/v1/skulls/%s", ids[0]);
+    json_t *rec = http_get_json(&d, path);
+    json_t *params = json_object_get(rec, "params");
+    CHECK(params && !strcmp(json_string_value(json_object_get(params, "holes")) ?: "", "capped") &&
+              json_integer_value(json_object_get(params, "version")) == SWKDD_FORMAT_VERSION,
+          "the record it serves is format 3 with capped holes");
+    json_decref(rec);
+    json_t *audit = http_get_json(&d, "/v1/audit?action=redescribe");
+    json_t *row = json_array_get(json_object_get(audit, "audit"), 0);
+    CHECK(json_array_size(json_object_get(audit, "audit")) == 1 &&
+              json_integer_value(json_object_get(json_object_get(row, "detail"), "records")) == 2,
+          "GET /v1/audit shows the move");
+    json_decref(audit);
+    size_t log_size = 0;
+    char *log = read_file(d.log, &log_size);
+    CHECK(log && strstr(log, "\"upgraded\"") && strstr(log, "described 2 records again"),
+          "the log says what it did");
+    free(log);
+    if (check_failed)
+        daemon_dump_log(&d);
+    CHECK(daemon_stop(&d) == 0, "stops cleanly");
+    daemon_cleanup(&d);
+}
+
+int main(void)
+{
+    if (!mkdtemp(dir))
+        return 1;
+    test_blocked_then_moved();
+    test_unreadable_original();
+    test_resume();
+    test_daemon();
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "could not remove %s\n", dir);
+    return check_report("test_redescribe");
+}
