@@ -359,6 +359,9 @@ static int upgrade(server *s, swkdd_error *e)
     atomic_store(&s->redescribe_total, 0);
     if (rc < 0)
         return -1;
+    s->redescribe_blocked = res.blocked;
+    if (res.blocked)
+        snprintf(s->redescribe_message, sizeof s->redescribe_message, "%s", res.message);
     log_event(s->log, res.blocked ? LOG_WARN : LOG_INFO, res.blocked ? "upgrade_blocked" : "upgraded",
               json_pack("{s:s, s:I, s:I, s:I}", "message", res.message, "records",
                         (json_int_t)res.records, "redescribed", (json_int_t)res.redescribed,

@@ -43,8 +43,13 @@ http_result route_readyz(void *ctx, http_request *r)
                                     atomic_load(&s->stopping) ? "stopping" : "loading"));
         return HTTP_DONE;
     }
-    http_json(r, 200, json_pack("{s:s, s:I}", "status", "ready", "enrolled",
-                                (json_int_t)skull_index_count(registry_index(s->reg))));
+    json_t *body = json_pack("{s:s, s:I}", "status", "ready", "enrolled",
+                             (json_int_t)skull_index_count(registry_index(s->reg)));
+    if (body && s->redescribe_blocked) /* ready, on the old reading: say so on every probe */
+        json_object_set_new(body, "upgrade_blocked",
+                            json_pack("{s:I, s:s}", "records", (json_int_t)s->redescribe_blocked,
+                                      "message", s->redescribe_message));
+    http_json(r, 200, body);
     return HTTP_DONE;
 }
 
@@ -71,6 +76,9 @@ http_result route_metrics(void *ctx, http_request *r)
         {"swkdd_http_inflight_requests", "Requests being handled.",
          (double)http_inflight(s->http)},
         {"swkdd_ready", "1 once the index is loaded.", (double)atomic_load(&s->ready)},
+        {"swkdd_upgrade_blocked_records",
+         "Records that keep a descriptor format upgrade from moving the database (0: none).",
+         (double)s->redescribe_blocked},
         {"swkdd_uptime_seconds", "Seconds since start.", (wall_ms() - s->started_ms) / 1000.0},
     };
     char *text = metrics_render(s->metrics, names, g, (int)(sizeof g / sizeof g[0]));

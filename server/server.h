@@ -70,6 +70,9 @@ typedef struct server {
     atomic_int ready;    /* index loaded */
     atomic_llong redescribed, redescribe_total; /* a format upgrade in progress (registry.h);
                                                    total 0 when none */
+    int64_t redescribe_blocked;    /* records that kept the upgrade from moving the database
+                                      (set before ready, read-only after) */
+    char redescribe_message[1024]; /* what it said then ("" when nothing was blocked) */
     atomic_int stopping; /* SIGTERM received */
     double started_ms;
     char *tls_cert_pem, *tls_key_pem; /* the files' text, alive while HTTP runs */

@@ -358,6 +358,46 @@ static void test_daemon(void)
     daemon_cleanup(&d);
 }
 
+/* The real daemon on a format-2 database it cannot move: it serves the old reading and says
+ * why on every probe, in the log and in the metrics. */
+static void test_daemon_blocked(void)
+{
+    daemon_t d;
+    CHECK(daemon_init(&d, "redescribe-blocked") == 0, "daemon dir");
+    char ids[2][SKULL_ID_SIZE];
+    make_format_2(d.db, 1, 1, ids);
+    CHECK(daemon_start(&d, NULL) == 0, "the daemon starts on a format-2 database it cannot move");
+    json_t *ready = http_get_json(&d, "/readyz");
+    json_t *blocked = json_object_get(ready, "upgrade_blocked");
+    const char *msg = json_string_value(json_object_get(blocked, "message"));
+    CHECK(json_integer_value(json_object_get(blocked, "records")) == 1 && msg &&
+              strstr(msg, ids[1]) && json_integer_value(json_object_get(ready, "enrolled")) == 2,
+          "/readyz is ready, serves both records, and names the one that blocks");
+    json_decref(ready);
+    http_resp m;
+    CHECK(http_do(&d, "GET", "/metrics", NULL, NULL, 0, &m) == 200 && m.body &&
+              strstr(m.body, "swkdd_upgrade_blocked_records 1"),
+          "the metric counts it");
+    http_resp_free(&m);
+    char path[128];
+    snprintf(path, sizeof path, "/v1/skulls/%s", ids[0]);
+    json_t *rec = http_get_json(&d, path);
+    json_t *params = json_object_get(rec, "params");
+    CHECK(params && !json_object_get(params, "holes") &&
+              json_integer_value(json_object_get(params, "version")) == SWKDD_FORMAT_VERSION,
+          "the record keeps its reading (no holes: open) and says format 3");
+    json_decref(rec);
+    size_t log_size = 0;
+    char *log = read_file(d.log, &log_size);
+    CHECK(log && strstr(log, "\"upgrade_blocked\"") && strstr(log, "\"warn\""),
+          "the log warns");
+    free(log);
+    if (check_failed)
+        daemon_dump_log(&d);
+    CHECK(daemon_stop(&d) == 0, "stops cleanly");
+    daemon_cleanup(&d);
+}
+
 int main(void)
 {
     if (!mkdtemp(dir))
@@ -366,6 +406,7 @@ int main(void)
     test_unreadable_original();
     test_resume();
     test_daemon();
+    test_daemon_blocked();
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     if (system(cmd) != 0)
