@@ -28,6 +28,8 @@ int registry_write_format(store_conn *w, const swkdd_params *p, const swkdd_para
     int rc = !text || (want && !wanted) ? app_error_set(e, SWKDD_ERR_NOMEM, "out of memory")
                                         : store_record_versions_set(w, SWKDD_FORMAT_VERSION, e);
     if (rc == 0)
+        rc = store_record_params_spell_out(w, e);
+    if (rc == 0)
         rc = store_meta_set(w, "params", text, e);
     if (rc == 0)
         rc = wanted ? store_meta_set(w, REGISTRY_REDESCRIBE_KEY, wanted, e)

@@ -22,7 +22,7 @@ struct registry {
 #define REGISTRY_REDESCRIBE_KEY "redescribe_to"
 
 /* Inside the caller's transaction on the writer (held): the records say the current format
- * version, the database's parameters become p at it, and the re-description key is set to
+ * version and state every parameter (store_record_params_spell_out), the database's parameters become p at it, and the re-description key is set to
  * want's text (want not NULL) or removed. */
 int registry_write_format(store_conn *w, const swkdd_params *p, const swkdd_params *want,
                           swkdd_error *e);

@@ -118,6 +118,11 @@ int64_t store_spectrum_backfill(store_conn *c, int bins, swkdd_error *e);
  * transaction; 0 or -1. */
 int store_record_versions_set(store_conn *c, int version, swkdd_error *e);
 
+/* Every record's params state holes and spectrum_mass, writing format 2's defaults (open,
+ * lumped: what a record without them holds) where they are absent, so that a record read
+ * back says its reading whatever the defaults are now. Inside the caller's transaction. */
+int store_record_params_spell_out(store_conn *c, swkdd_error *e);
+
 /* ---- a re-description (format 2 -> 3, schema 007; store_upgrade.c) -----------------
  * Every record is described again from its original into redescribe_staging, one row per
  * record in a statement of its own, then all rows move into the live tables in the

@@ -93,6 +93,26 @@ int store_record_versions_set(store_conn *c, int version, swkdd_error *e)
     return rc;
 }
 
+int store_record_params_spell_out(store_conn *c, swkdd_error *e)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(store_sqlite_db(c),
+                           "UPDATE skulls SET params = json_set(params, '$.holes', "
+                           "coalesce(json_extract(params, '$.holes'), ?1), '$.spectrum_mass', "
+                           "coalesce(json_extract(params, '$.spectrum_mass'), ?2)) WHERE "
+                           "json_extract(params, '$.holes') IS NULL OR "
+                           "json_extract(params, '$.spectrum_mass') IS NULL",
+                           -1, &st, NULL) != SQLITE_OK)
+        return store_sqlite_error(c, "prepare the records' parameters", e);
+    sqlite3_bind_text(st, 1, swkdd_holes_name(SWKDD_HOLES_OPEN), -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, swkdd_spectrum_mass_name(SWKDD_SPECTRUM_MASS_LUMPED), -1,
+                      SQLITE_STATIC);
+    int rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, "spell out the "
+                                                                         "records' parameters", e);
+    sqlite3_finalize(st);
+    return rc;
+}
+
 /* Runs one statement with the text ?1 bound (or none); 0 or -1. */
 static int exec_bound(store_conn *c, const char *sql, const char *text, const char *what,
                       swkdd_error *e)

@@ -17,6 +17,7 @@
 
 #include "apperr.h"
 #include "check.h"
+#include "db_verify.h"
 #include "descriptor_json.h"
 #include "meshgen.h"
 #include "record.h"
@@ -46,15 +47,17 @@ static char *cut_obj(int i, size_t *size)
 
 static long long db_count(const char *file, const char *sql)
 {
-    sqlite3 *db;
-    sqlite3_stmt *st;
-    long long n = -1;
-    if (sqlite3_open(file, &db) == SQLITE_OK &&
-        sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK) {
-        if (sqlite3_step(st) == SQLITE_ROW)
-            n = sqlite3_column_int64(st, 0);
-        sqlite3_finalize(st);
-    }
+    sqlite3 *db = dbv_open(file);
+    long long n = db ? dbv_scalar(db, sql) : -1;
+    sqlite3_close(db);
+    return n;
+}
+
+/* db_verify.h's whole-database checks; the record count. */
+static long long db_consistent(const char *file, const char *what)
+{
+    sqlite3 *db = dbv_open(file);
+    long long n = db ? dbv_check_all(db, what) : -1;
     sqlite3_close(db);
     return n;
 }
@@ -202,6 +205,7 @@ static void test_blocked_then_moved(void)
               db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 1 &&
               db_count(file, "SELECT count(*) FROM redescribe_staging") == 0,
           "it says format 3 on them, and still wants the move");
+    CHECK(db_consistent(file, "blocked") == 3, "the database is whole");
     CHECK(g && registry_load(g, &e) == 3, "all three records load: %s", e.text);
     registry_close(g);
     g = registry_open(file, STORE_READONLY, NULL, &e);
@@ -232,6 +236,7 @@ static void test_blocked_then_moved(void)
                          "json_extract(detail, '$.to_params.holes') = 'capped' AND "
                          "json_extract(detail, '$.from_params.holes') = 'open'") == 1,
           "one audit row says what moved");
+    CHECK(db_consistent(file, "moved") == 2, "the database is whole (hashes match the vectors)");
     CHECK(g && registry_load(g, &e) == 2, "the records load: %s", e.text);
     registry_close(g);
     g = registry_open(file, 0, NULL, &e);
@@ -324,6 +329,21 @@ static void test_resume(void)
     registry_close(g);
 }
 
+/* The daemon's log holds both texts; then it stops cleanly and leaves a whole database of
+ * two records. */
+static void stop_checked(daemon_t *d, const char *said, const char *also)
+{
+    size_t size = 0;
+    char *log = read_file(d->log, &size);
+    CHECK(log && strstr(log, said) && strstr(log, also), "the log says %s, %s", said, also);
+    free(log);
+    if (check_failed)
+        daemon_dump_log(d);
+    CHECK(daemon_stop(d) == 0, "stops cleanly");
+    CHECK(db_consistent(d->db, "after the daemon") == 2, "the database it left is whole");
+    daemon_cleanup(d);
+}
+
 /* The real daemon on a format-2 database: it moves it before it says ready, and the
  * records it serves are format 3 with capped holes. */
 static void test_daemon(void)
@@ -347,15 +367,7 @@ static void test_daemon(void)
               json_integer_value(json_object_get(json_object_get(row, "detail"), "records")) == 2,
           "GET /v1/audit shows the move");
     json_decref(audit);
-    size_t log_size = 0;
-    char *log = read_file(d.log, &log_size);
-    CHECK(log && strstr(log, "\"upgraded\"") && strstr(log, "described 2 records again"),
-          "the log says what it did");
-    free(log);
-    if (check_failed)
-        daemon_dump_log(&d);
-    CHECK(daemon_stop(&d) == 0, "stops cleanly");
-    daemon_cleanup(&d);
+    stop_checked(&d, "\"upgraded\"", "described 2 records again");
 }
 
 /* The real daemon on a format-2 database it cannot move: it serves the old reading and says
@@ -383,19 +395,12 @@ static void test_daemon_blocked(void)
     snprintf(path, sizeof path, "/v1/skulls/%s", ids[0]);
     json_t *rec = http_get_json(&d, path);
     json_t *params = json_object_get(rec, "params");
-    CHECK(params && !json_object_get(params, "holes") &&
+    CHECK(params && !strcmp(json_string_value(json_object_get(params, "holes")) ?: "", "open") &&
+              !strcmp(json_string_value(json_object_get(params, "spectrum_mass")) ?: "", "lumped") &&
               json_integer_value(json_object_get(params, "version")) == SWKDD_FORMAT_VERSION,
-          "the record keeps its reading (no holes: open) and says format 3");
+          "the record keeps its reading, now spelt out (open, lumped), and says format 3");
     json_decref(rec);
-    size_t log_size = 0;
-    char *log = read_file(d.log, &log_size);
-    CHECK(log && strstr(log, "\"upgrade_blocked\"") && strstr(log, "\"warn\""),
-          "the log warns");
-    free(log);
-    if (check_failed)
-        daemon_dump_log(&d);
-    CHECK(daemon_stop(&d) == 0, "stops cleanly");
-    daemon_cleanup(&d);
+    stop_checked(&d, "\"upgrade_blocked\"", "\"warn\"");
 }
 
 int main(void)
