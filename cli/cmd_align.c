@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "load.h"
 #include "options.h"
+#include "json_build.h"
 
 static const char usage[] =
     "usage: swkdd align A B [options]\n"
@@ -87,7 +88,7 @@ static int print_json(const char *a, const char *b, const swkdd_alignment *al, i
         json_decref(o);
         o = NULL;
     }
-    char *text = o ? json_dumps(o, JSON_REAL_PRECISION(17)) : NULL;
+    char *text = o ? jb_dumps(o, JSON_REAL_PRECISION(17)) : NULL;
     json_decref(o);
     if (!text) {
         fprintf(stderr, "swkdd: out of memory\n");

@@ -12,6 +12,7 @@
 #include "audit.h"
 #include "commands.h"
 #include "options.h"
+#include "json_build.h"
 
 static const char USAGE[] =
     "usage: swkdd audit [--db PATH] [filters] [--json]\n"
@@ -34,7 +35,7 @@ typedef struct {
 
 static void print_row(const json_t *r)
 {
-    char *targets = json_dumps(json_object_get(r, "targets"), JSON_COMPACT);
+    char *targets = jb_dumps(json_object_get(r, "targets"), JSON_COMPACT);
     const char *cn = json_string_value(json_object_get(r, "case_number"));
     printf("%6lld  %-24s  %-16s  %-15s  %-10s  %3d  %-9s  %s",
            (long long)json_integer_value(json_object_get(r, "id")),
@@ -46,7 +47,7 @@ static void print_row(const json_t *r)
            targets ? targets : "[]");
     const char *q = json_string_value(json_object_get(r, "query_sha256"));
     if (q) {
-        char *top = json_dumps(json_object_get(r, "top_ids"), JSON_COMPACT);
+        char *top = jb_dumps(json_object_get(r, "top_ids"), JSON_COMPACT);
         printf("  query %.16s… top %s", q, top ? top : "[]");
         free(top);
     }
@@ -127,7 +128,7 @@ int cmd_audit(int argc, char **argv)
     rc = c ? run(c, &a, out, &e) : -1;
     if (rc == 0 && out) {
         json_t *doc = json_pack("{s:O}", "audit", out);
-        char *text = json_dumps(doc, JSON_INDENT(2));
+        char *text = jb_dumps(doc, JSON_INDENT(2));
         printf("%s\n", text ? text : "{}");
         free(text);
         json_decref(doc);

@@ -9,6 +9,7 @@
 #include "descriptor_json.h"
 #include "load.h"
 #include "options.h"
+#include "json_build.h"
 
 static const char usage[] =
     "usage: swkdd compare A B [options]\n"
@@ -78,7 +79,7 @@ int cmd_compare(int argc, char **argv)
                               "variant", swkdd_variant_name(variant), "similarity",
                               sim[variant], "distance", dist[variant], "variants", variants,
                               "warnings", warnings);
-        char *text = o ? json_dumps(o, JSON_REAL_PRECISION(17)) : NULL;
+        char *text = o ? jb_dumps(o, JSON_REAL_PRECISION(17)) : NULL;
         if (text) {
             printf("%s\n", text);
         } else {

@@ -9,6 +9,7 @@
 #include "descriptor_json.h"
 #include "load.h"
 #include "options.h"
+#include "json_build.h"
 
 static const char usage[] =
     "usage: swkdd describe MESH [options]\n"
@@ -88,7 +89,7 @@ int cmd_describe(int argc, char **argv)
         json_t *o = descriptor_to_json(d, path, format, read_ms);
         if (no_timings)
             json_object_del(o, "timings_ms");
-        char *text = o ? json_dumps(o, JSON_REAL_PRECISION(17)) : NULL;
+        char *text = o ? jb_dumps(o, JSON_REAL_PRECISION(17)) : NULL;
         if (text)
             printf("%s\n", text);
         else

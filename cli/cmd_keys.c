@@ -18,6 +18,7 @@
 #include "audit.h"
 #include "commands.h"
 #include "options.h"
+#include "json_build.h"
 
 static const char USAGE[] =
     "usage: swkdd keys create --name NAME --role reader|writer|admin [--db PATH]\n"
@@ -160,7 +161,7 @@ static int list_rows(store_conn *c, void *ctx, swkdd_error *e)
                                                  k[i].revoked_at[0] ? json_string(k[i].revoked_at)
                                                                     : json_null()));
         json_t *doc = json_pack("{s:o}", "keys", arr);
-        char *text = json_dumps(doc, JSON_INDENT(2));
+        char *text = jb_dumps(doc, JSON_INDENT(2));
         printf("%s\n", text ? text : "{}");
         free(text);
         json_decref(doc);

@@ -13,6 +13,7 @@
 #include "heatmap.h"
 #include "load.h"
 #include "options.h"
+#include "json_build.h"
 
 static const char usage[] =
     "usage: swkdd matrix FILE... [options]\n"
@@ -78,7 +79,7 @@ static void print_json(char **paths, const double *s, int n, const char *variant
     }
     json_t *o = json_pack("{s:s, s:o, s:o, s:O}", "variant", variant, "files", files,
                           "similarity", rows, "warnings", warnings);
-    char *text = json_dumps(o, JSON_REAL_PRECISION(17));
+    char *text = jb_dumps(o, JSON_REAL_PRECISION(17));
     printf("%s\n", text);
     free(text);
     json_decref(o);

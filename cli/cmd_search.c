@@ -16,6 +16,7 @@
 #include "registry.h"
 #include "search.h"
 #include "load.h"
+#include "json_build.h"
 
 static const char USAGE[] =
     "usage: swkdd search MESH (--server URL | --db PATH) [options]\n"
@@ -164,7 +165,7 @@ int cmd_search(int argc, char **argv)
                     : via_db(db, pos[0], bytes, size, k, v, &answer);
     if (rc == 0 && answer) {
         if (as_json) {
-            char *text = json_dumps(answer, JSON_INDENT(2));
+            char *text = jb_dumps(answer, JSON_INDENT(2));
             puts(text ? text : "null");
             free(text);
         } else {

@@ -8,11 +8,18 @@
  * every builder of an answer or of stored JSON sets and appends through these, which
  * remember the failure, and returns jb_done()'s result: NULL when anything was lost (the
  * daemon then answers 503 out_of_memory), the whole value otherwise.
+ *
+ * Writing JSON out has the same hole: jansson 2.14 (Debian bookworm) ignores the failure
+ * of an allocation while it writes an object's key and carries on, so json_dumps can
+ * return a text with a key missing, e.g. {"bins":64,":"zero",...} (found by
+ * tests/test_registry_oom.c, whose sweep fails each allocation in turn). Every text that is
+ * stored or sent is therefore written with jb_dumps.
  */
 #ifndef SWKDD_JSON_BUILD_H
 #define SWKDD_JSON_BUILD_H
 
 #include <jansson.h>
+#include <stdlib.h>
 
 /* Steals v, as json_object_set_new does (also when o is NULL). */
 static inline void jb_set(json_t *o, const char *key, json_t *v, int *bad)
@@ -42,6 +49,23 @@ static inline json_t *jb_done(json_t *v, int bad)
         return NULL;
     }
     return v;
+}
+
+/* json_dumps that never returns a damaged text: the text is parsed back and must give v
+ * again (json_equal), else it is freed and NULL returned, as for any failed allocation.
+ * Exact for reals: jansson writes them with 17 significant digits unless flags ask for
+ * fewer, which callers of this do not. */
+static inline char *jb_dumps(const json_t *v, size_t flags)
+{
+    char *text = v ? json_dumps(v, flags) : NULL;
+    json_t *back = text ? json_loads(text, JSON_DECODE_ANY | JSON_ALLOW_NUL, NULL) : NULL;
+    int same = back && json_equal(v, back);
+    json_decref(back);
+    if (!same) {
+        free(text);
+        return NULL;
+    }
+    return text;
 }
 
 #endif

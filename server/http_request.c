@@ -12,6 +12,7 @@
 #include <strings.h>
 
 #include "apperr.h"
+#include "json_build.h"
 
 /* ---- request accessors ---- */
 const char *http_method(const http_request *r) { return r->method; }
@@ -99,7 +100,7 @@ void http_json(http_request *r, int status, json_t *body)
     r->status = status;
     r->ctype = "application/json";
     r->resp_static = 0;
-    r->resp = body ? json_dumps(body, JSON_COMPACT) : NULL;
+    r->resp = body ? jb_dumps(body, JSON_COMPACT) : NULL;
     json_decref(body);
     if (!r->resp) { /* out of memory while answering: a fixed body */
         r->status = 503;

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "ids_time.h"
+#include "json_build.h"
 
 struct logger {
     log_level min;
@@ -64,12 +65,12 @@ void log_event(logger *l, log_level level, const char *msg, json_t *fields)
     if (o && json_is_object(fields))
         json_object_update(o, fields);
     json_decref(fields);
-    char *line = o ? json_dumps(o, JSON_COMPACT | JSON_ENSURE_ASCII) : NULL;
+    char *line = o ? jb_dumps(o, JSON_COMPACT | JSON_ENSURE_ASCII) : NULL;
     json_decref(o);
     if (!line)
         return;
     size_t n = strlen(line);
-    line[n] = '\n'; /* json_dumps leaves room: n + 1 bytes, the NUL becomes the newline */
+    line[n] = '\n'; /* jb_dumps (json_dumps) leaves room: n + 1 bytes, the NUL becomes the newline */
     if (l)
         pthread_mutex_lock(&l->lock);
     for (size_t off = 0; off < n + 1;) {

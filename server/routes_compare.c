@@ -156,7 +156,7 @@ static int align_sides(compare_task *t, json_t **out)
         char *ply = NULL;
         size_t size = 0;
         json_t *fig = alignment_to_json(al, 0);
-        char *header = fig ? json_dumps(fig, JSON_COMPACT) : NULL;
+        char *header = fig ? jb_dumps(fig, JSON_COMPACT) : NULL;
         if (header && alignment_ply(a, al, &ply, &size) == 0) {
             http_add_header(t->req, "Content-Disposition", "attachment; filename=\"alignment.ply\"");
             http_add_header(t->req, "X-Swkdd-Alignment", header);

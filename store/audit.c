@@ -81,7 +81,7 @@ static char *detail_text(const audit_entry *a, int *failed)
     if (a->warnings)
         jb_set(d, "warnings", json_deep_copy(a->warnings), &bad);
     d = jb_done(d, bad);
-    char *text = d ? json_dumps(d, JSON_COMPACT) : NULL;
+    char *text = d ? jb_dumps(d, JSON_COMPACT) : NULL;
     json_decref(d);
     *failed = !text;
     return text;
@@ -101,8 +101,8 @@ int audit_write(store_conn *w, const audit_entry *a, const char *first_target, s
     for (int i = 0; i < n; i++)
         jb_append(tj, json_string(targets[i]), &lost);
     tj = jb_done(tj, lost);
-    char *ttext = tj ? json_dumps(tj, JSON_COMPACT) : NULL;
-    char *top = a->top_ids ? json_dumps(a->top_ids, JSON_COMPACT) : NULL;
+    char *ttext = tj ? jb_dumps(tj, JSON_COMPACT) : NULL;
+    char *top = a->top_ids ? jb_dumps(a->top_ids, JSON_COMPACT) : NULL;
     int no_detail;
     char *detail = detail_text(a, &no_detail);
     json_decref(tj);

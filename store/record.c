@@ -267,7 +267,7 @@ char *meta_tags_text(const skull_meta *m)
 {
     if (!m->tags || !json_array_size(m->tags))
         return strdup("[]");
-    return json_dumps(m->tags, JSON_COMPACT);
+    return jb_dumps(m->tags, JSON_COMPACT);
 }
 
 static json_t *text_or_null(const char *s)

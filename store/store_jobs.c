@@ -56,7 +56,7 @@ static int insert_entries(store_conn *c, int64_t pk, const job_entry_new *en, in
                                       "status, error_code, error_message) VALUES (?,?,?,?,?,?,?,?)", e);
         if (!st)
             return -1;
-        char *meta = en[i].metadata ? json_dumps(en[i].metadata, JSON_COMPACT) : NULL;
+        char *meta = en[i].metadata ? jb_dumps(en[i].metadata, JSON_COMPACT) : NULL;
         if (en[i].metadata && !meta) /* never an entry silently without its manifest fields */
             return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (job entry %d)", en[i].seq);
         sqlite3_bind_int64(st, 1, pk);

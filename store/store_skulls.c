@@ -14,6 +14,7 @@
 
 #include "apperr.h"
 #include "descriptor_json.h"
+#include "json_build.h"
 
 enum {
     SLOT_INSERT = 8, SLOT_INSERT_VEC, SLOT_INSERT_MESH, SLOT_BY_SHA, SLOT_BY_DSHA, SLOT_GET,
@@ -42,7 +43,7 @@ static void bind_text_or_null(sqlite3_stmt *st, int i, const char *s)
 /* 0, or -1 when j could not be written out (out of memory): never a silent NULL. */
 static int bind_json(sqlite3_stmt *st, int i, const json_t *j, char **keep)
 {
-    *keep = j ? json_dumps(j, JSON_COMPACT) : NULL;
+    *keep = j ? jb_dumps(j, JSON_COMPACT) : NULL;
     bind_text_or_null(st, i, *keep);
     return j && !*keep ? -1 : 0;
 }

@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "apperr.h"
+#include "json_build.h"
 
 static int fill_row(store_conn *c, sqlite3_stmt *put, sqlite3_int64 pk, const void *blob, int bytes,
                     int bins, swkdd_error *e)
@@ -195,8 +196,8 @@ int store_redescribe_stage(store_conn *c, int64_t pk, const swkdd_descriptor *d,
     int bins, k;
     unsigned char *blobs = descriptor_blobs(d, &bins, &k);
     char *p = params_text(swkdd_descriptor_params(d), swkdd_descriptor_version(d));
-    char *s = stats ? json_dumps(stats, JSON_COMPACT) : NULL;
-    char *t = timings ? json_dumps(timings, JSON_COMPACT) : NULL;
+    char *s = stats ? jb_dumps(stats, JSON_COMPACT) : NULL;
+    char *t = timings ? jb_dumps(timings, JSON_COMPACT) : NULL;
     char dsha[65];
     descriptor_sha256(d, dsha);
     sqlite3_stmt *st = NULL;

@@ -12,6 +12,7 @@
 #include "apperr.h"
 #include "descriptor_json.h"
 #include "sha256.h"
+#include "json_build.h"
 
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e)
 {
@@ -57,7 +58,7 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
 char *params_text(const swkdd_params *p, int version)
 {
     json_t *j = params_to_json(p, version);
-    char *text = j ? json_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
+    char *text = j ? jb_dumps(j, JSON_COMPACT | JSON_SORT_KEYS) : NULL;
     json_decref(j);
     return text;
 }

@@ -9,11 +9,13 @@
  * (alloc_faults.h); SQLite's are its own business. Writes covered: the first enrolment
  * (the index grows from nothing), an enrolment that fills a tile and grows the index's
  * arrays, a metadata patch, a bulk job's creation and its read-back as the runner reads
- * it, and the start-up load (every record indexed with its tags, or an error). A real
- * SQLite file; a reopened registry must load exactly what was acknowledged.
+ * it, the start-up load (every record indexed with its tags, or an error), and the move of
+ * a format upgrade (all records onto their new descriptors, or none). A real SQLite file; a
+ * reopened registry must load exactly what was acknowledged.
  */
 #include <jansson.h>
 #include <math.h>
+#include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,6 +26,7 @@
 #include "audit.h"
 #include "descriptor_json.h"
 #include "check.h"
+#include "json_build.h"
 #include "record.h"
 #include "registry.h"
 #include "sha256.h"
@@ -503,6 +506,177 @@ static void test_jobs(void)
     registry_close(g);
 }
 
+/* jb_dumps under every allocation failure: NULL, or a text that gives the value back. Plain
+ * json_dumps does not always (json_build.h), which is what this guards. */
+static void test_dumps_under_faults(void)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    json_t *v = params_to_json(&p, SWKDD_FORMAT_VERSION);
+    int refused = 0, whole = 0;
+    long n = 1;
+    for (; v && n < 100000; n++) {
+        alloc_faults_arm(n);
+        char *text = jb_dumps(v, JSON_COMPACT | JSON_SORT_KEYS);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        json_t *back = text ? json_loads(text, 0, NULL) : NULL;
+        refused += !text;
+        whole += text && back && json_equal(v, back);
+        CHECK(!text || (back && json_equal(v, back)), "allocation %ld: a damaged text: %s", n,
+              text);
+        json_decref(back);
+        free(text);
+        if (!reached)
+            break;
+    }
+    CHECK(refused > 0 && whole > 0, "the dump sweep refused %d and wrote %d", refused, whole);
+    json_decref(v);
+}
+
+/* d's vectors under parameters p (the spectrum recomputed when p is lumped). */
+static swkdd_descriptor *under(const swkdd_descriptor *d, const swkdd_params *p)
+{
+    int k = 0;
+    const double *ev = swkdd_descriptor_eigenvalues(d, &k);
+    int lumped = p->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED;
+    return swkdd_descriptor_from_parts(
+        p, SWKDD_FORMAT_VERSION, ev, k, swkdd_descriptor_vector(d, SWKDD_VARIANT_SWKDD),
+        swkdd_descriptor_vector(d, SWKDD_VARIANT_CDF), swkdd_descriptor_vector(d, SWKDD_VARIANT_SVD),
+        lumped ? NULL : swkdd_descriptor_vector(d, SWKDD_VARIANT_SPECTRUM), p->bins, NULL, NULL);
+}
+
+/* FILE: a format-2 database of `count` records (open holes, lumped mass) whose new
+ * descriptors are all staged already, so that registry_upgrade only moves them. */
+static void make_staged_format_2(const char *file, int count)
+{
+    swkdd_params old;
+    swkdd_params_init(&old);
+    old.holes = SWKDD_HOLES_OPEN;
+    old.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    swkdd_error e = {0};
+    registry *g = registry_open(file, STORE_CREATE, &old, &e);
+    CHECK(g != NULL, "template: %s", e.text);
+    json_t *stats = json_pack("{s:i}", "vertices", 4242);
+    for (int i = 0; g && i < count; i++) {
+        swkdd_descriptor *now = synth_descriptor_of(900 + (uint64_t)i), *d = under(now, &old);
+        char bytes[64], existing[SKULL_ID_SIZE];
+        snprintf(bytes, sizeof bytes, "v 0 0 %d\n", i);
+        skull_new r;
+        fill_new(&r, d, bytes, "upgrade");
+        int64_t pk = 0;
+        CHECK(registry_enrol(g, &r, NULL, NULL, existing, &e) == 0 &&
+                  registry_find_mesh(g, r.mesh_sha256, existing, &e) == 1,
+              "template record %d: %s", i, e.text);
+        store_conn *w = store_writer_lock(registry_store(g));
+        pk = i + 1;
+        CHECK(store_redescribe_stage(w, pk, now, stats, NULL, &e) == 0, "staged %d: %s", i,
+              e.text);
+        store_writer_unlock(registry_store(g));
+        free_new(&r);
+        swkdd_descriptor_free(d);
+        swkdd_descriptor_free(now);
+    }
+    json_decref(stats);
+    registry_close(g);
+    sqlite3 *db = NULL;
+    CHECK(sqlite3_open(file, &db) == SQLITE_OK &&
+              sqlite3_exec(db, "UPDATE meta SET value = json_remove(json_set(value, '$.version', "
+                               "2), '$.holes') WHERE key = 'params'; UPDATE skulls SET "
+                               "descriptor_version = 2, params = json_set(params, '$.version', 2)",
+                           NULL, NULL, NULL) == SQLITE_OK,
+          "template made format 2");
+    sqlite3_close(db);
+}
+
+static long long scalar(const char *file, const char *sql)
+{
+    sqlite3 *db = NULL;
+    sqlite3_stmt *st = NULL;
+    long long v = -1;
+    if (sqlite3_open(file, &db) == SQLITE_OK &&
+        sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
+        v = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    sqlite3_close(db);
+    return v;
+}
+
+/* Copies a closed database file (its WAL folded in by registry_close) over another,
+ * removing the other's WAL and shared-memory files, which would belong to the old one. */
+static int copy_file(const char *from, const char *to)
+{
+    char side[260];
+    snprintf(side, sizeof side, "%s-wal", to);
+    unlink(side);
+    snprintf(side, sizeof side, "%s-shm", to);
+    unlink(side);
+    FILE *in = fopen(from, "rb"), *out = in ? fopen(to, "wb") : NULL;
+    char buf[65536];
+    size_t n;
+    int ok = in && out;
+    while (ok && (n = fread(buf, 1, sizeof buf, in)) > 0)
+        ok = fwrite(buf, 1, n, out) == n;
+    if (in)
+        fclose(in);
+    if (out && fclose(out) != 0)
+        ok = 0;
+    return ok ? 0 : -1;
+}
+
+/* The move under every allocation failure: after a failed try the database is as it was
+ * (format 2, its staged rows, no audit row) and a retry can move it; after a successful
+ * one it is format 3 with capped holes, nothing staged and one audit row. */
+static void test_upgrade_move(void)
+{
+    enum { RECORDS = 3 };
+    char tmpl[200], file[200];
+    snprintf(tmpl, sizeof tmpl, "%s/upgrade-template.db", dir);
+    snprintf(file, sizeof file, "%s/upgrade.db", dir);
+    make_staged_format_2(tmpl, RECORDS);
+    int fresh = 1, failed = 0;
+    long n = 1;
+    for (; n < 1000000; n++) {
+        if (fresh && copy_file(tmpl, file) < 0)
+            break;
+        swkdd_error e = {0};
+        registry *g = registry_open(file, 0, NULL, &e);
+        CHECK(g && registry_upgrade_pending(g), "allocation %ld: pending (%s)", n, e.text);
+        if (!g)
+            break;
+        registry_upgrade_opts o = {.threads = 1, .who = "local:oom"};
+        registry_upgrade_result res;
+        alloc_faults_arm(n);
+        int rc = registry_upgrade(g, &o, &res, &e);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        registry_close(g);
+        long long version = scalar(file, "SELECT json_extract(value, '$.version') FROM meta "
+                                         "WHERE key = 'params'");
+        long long staged = scalar(file, "SELECT count(*) FROM redescribe_staging");
+        long long audited = scalar(file, "SELECT count(*) FROM audit WHERE action = 'redescribe'");
+        long long capped = scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 "
+                                        "AND json_extract(params, '$.holes') = 'capped'");
+        if (rc < 0) {
+            failed++;
+            CHECK(e.text[0] && version == 2 && staged == RECORDS && audited == 0 && capped == 0,
+                  "allocation %ld: a failed move left the database as it was (version %lld, "
+                  "%lld staged, %lld audited, %lld capped: %s)", n, version, staged, audited,
+                  capped, e.text);
+        } else {
+            CHECK(res.redescribed == RECORDS && version == 3 && staged == 0 && audited == 1 &&
+                      capped == RECORDS,
+                  "allocation %ld: a move done is whole (%lld moved, version %lld, %lld staged, "
+                  "%lld audited, %lld capped: %s)", n, (long long)res.redescribed, version, staged,
+                  audited, capped, res.message);
+        }
+        fresh = rc == 0;
+        if (!reached)
+            break;
+    }
+    CHECK(failed > 0 && n < 1000000, "the move sweep failed %d of %ld tries", failed, n);
+}
+
 int main(void)
 {
     alloc_faults_route_jansson();
@@ -512,6 +686,8 @@ int main(void)
     test_enrol_and_patch();
     test_jobs();
     test_audit_marker();
+    test_dumps_under_faults();
+    test_upgrade_move();
     char cmd[200];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)
