@@ -874,7 +874,9 @@ static void print_times(const bench *b)
     }
 }
 
-/* --dump: ranking, query, perturbation, candidate, genuine, similarity, rank, seed. */
+/* --dump: ranking, query, perturbation, candidate, genuine, similarity, rank, seed, and
+ * the query's warnings (swkdd_warnings bits: which copies a warning-gated rule would
+ * treat apart can be read off the dump). */
 static int write_dump(const bench *b, const char *path)
 {
     FILE *f = fopen(path, "w");
@@ -882,7 +884,8 @@ static int write_dump(const bench *b, const char *path)
         fprintf(stderr, "bench_accuracy: %s: cannot write the dump\n", path);
         return -1;
     }
-    fprintf(f, "ranking\tquery\tperturbation\tcandidate\tgenuine\tsimilarity\trank\tseed\n");
+    fprintf(f, "ranking\tquery\tperturbation\tcandidate\tgenuine\tsimilarity\trank\tseed\t"
+               "warnings\n");
     double sim[MAX_SKULLS];
     unsigned char genuine[MAX_SKULLS];
     int index[MAX_SKULLS];
@@ -895,9 +898,9 @@ static int write_dump(const bench *b, const char *path)
             size_t n = candidates(b, q, r, sim, genuine, index);
             retrieval_rank(sim, genuine, n, order, rank);
             for (size_t k = 0; k < n; k++)
-                fprintf(f, "%s\t%s\t%s\t%s\t%d\t%.8f\t%zu\t%d\n", ranking_id(r),
+                fprintf(f, "%s\t%s\t%s\t%s\t%d\t%.8f\t%zu\t%d\t%u\n", ranking_id(r),
                         b->g[q->source].name, query_pert_name(q), b->g[index[k]].name,
-                        genuine[k], sim[k], rank[k] + 1, q->seed);
+                        genuine[k], sim[k], rank[k] + 1, q->seed, q->warnings);
         }
     return fclose(f) == 0 ? 0 : -1;
 }
