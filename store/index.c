@@ -394,6 +394,15 @@ int skull_index_remove(skull_index *ix, const char *id)
     return 1;
 }
 
+int index_find_row(const skull_index *ix, const char *id, size_t *row)
+{
+    size_t slot = find_slot(ix, id);
+    if (!ix->slots[slot])
+        return 0;
+    *row = slot_row(ix->slots[slot]);
+    return 1;
+}
+
 int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out)
 {
     pthread_rwlock_rdlock(&ix->lock);

@@ -111,6 +111,13 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
                        double max_distance, const index_filter *f, index_hit *hits,
                        int *count, index_search_stats *stats, swkdd_error *e);
 void index_hits_free(index_hit *hits, int count);
+/* One row as skull_index_search would give it (distance to the comparable query under v,
+ * similarity, metadata, vertices) and its place in that search's order among the rows f
+ * lets through: *rank = 1 + the rows nearer (ties by id). For the verification shortlist,
+ * whose candidates from another ranking may lie below a search's k (store/shortlist.h).
+ * Scores every row (a few ms for 100,000): 1 found and passing f, 0 not, -1 error. */
+int skull_index_hit(skull_index *ix, swkdd_variant v, const double *query, const char *id,
+                    const index_filter *f, index_hit *hit, size_t *rank, swkdd_error *e);
 
 /* The comparable form of a raw vector, exactly as swkdd_descriptor_comparable makes
  * it (SWKDD as is, the other variants z-scored), bit for bit. */

@@ -45,6 +45,8 @@ int index_grow(skull_index *ix, size_t cap, swkdd_error *e);
 /* Room for `rows` rows, growing by at least doubling (so appends stay amortised O(1)). */
 int index_room_for(skull_index *ix, size_t rows, swkdd_error *e);
 void index_hash_insert(skull_index *ix, size_t r);
+/* The row of id, with a lock held: 1 found, 0 not. */
+int index_find_row(const skull_index *ix, const char *id, size_t *row);
 /* A vertex count as a row stores it (saturated at UINT32_MAX). */
 uint32_t index_vertex_count(size_t vertices);
 

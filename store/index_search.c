@@ -225,6 +225,35 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
     return 0;
 }
 
+int skull_index_hit(skull_index *ix, swkdd_variant v, const double *query, const char *id,
+                    const index_filter *f, index_hit *hit, size_t *rank, swkdd_error *e)
+{
+    if ((int)v < 0 || v >= SWKDD_VARIANT_COUNT)
+        return app_error_set(e, SWKDD_ERR_USAGE, "hit: variant %d", (int)v);
+    pthread_rwlock_rdlock(&ix->lock);
+    const double *vec = ix->vec[v];
+    size_t row = 0, nearer = 0;
+    int found = index_find_row(ix, id, &row) && (!has_filter(f) || filter_match(ix, row, f));
+    double d = found ? l1(vec + row * (size_t)ix->bins, query, ix->bins) : 0.0;
+    for (size_t r = 0; found && r < ix->rows; r++) {
+        if (r == row || (has_filter(f) && !filter_match(ix, r, f)))
+            continue;
+        double x = l1(vec + r * (size_t)ix->bins, query, ix->bins);
+        nearer += x < d || (x == d && strcmp(ix->ids[r], ix->ids[row]) < 0);
+    }
+    int ok = 1;
+    if (found) {
+        snprintf(hit->id, SKULL_ID_SIZE, "%s", ix->ids[row]);
+        hit->distance = d / ix->bins;
+        hit->similarity = exp(-hit->distance);
+        hit->vertices = ix->vertices[row];
+        ok = meta_copy(&hit->meta, &ix->meta[row], e) == 0;
+        *rank = nearer + 1;
+    }
+    pthread_rwlock_unlock(&ix->lock);
+    return !ok ? -1 : found;
+}
+
 void index_hits_free(index_hit *hits, int count)
 {
     for (int i = 0; i < count; i++)

@@ -4,7 +4,9 @@
  * Random plausible descriptors (tests/support/synth_descriptor.h), some exactly duplicated so
  * that ties occur; for every variant, several k and filters, the index's answer must be
  * the brute-force ranking (swkdd_vector_distance over comparable vectors, ties by id).
- * Also: replace, remove (the moved last row stays findable), metadata updates.
+ * Also: replace, remove (the moved last row stays findable), metadata updates; one row
+ * as a hit with its rank (skull_index_hit) against the same reference; and the
+ * verification shortlist's interleaving rule (store/shortlist.h).
  */
 #include <math.h>
 #include <stdio.h>
@@ -14,10 +16,13 @@
 #include "check.h"
 #include "index.h"
 #include "record.h"
+#include "shortlist.h"
 #include "synth_descriptor.h"
 
 #define N 3000
 #define BINS 64
+/* Each row's vertex count, distinct so that a row moved by a removal is caught. */
+#define VERTICES(i) ((size_t)(700 + 3 * (i)))
 
 typedef struct {
     char id[SKULL_ID_SIZE];
@@ -85,8 +90,51 @@ static void compare(skull_index *ix, int v, int qi, int k, const char *sex, int 
     free(hits);
 }
 
-/* Each row's vertex count, distinct so that a row moved by a removal is caught. */
-#define VERTICES(i) ((size_t)(700 + 3 * (i)))
+/* Row `target` as a hit for the query of row qi: its distance and its place in the
+ * brute-force order (1 + the rows before it), with and without a filter. */
+static void check_hit(skull_index *ix, int v, int qi, int target, const char *sex)
+{
+    static ref want[N];
+    double q[BINS];
+    index_comparable(v, rows[qi].raw[v], BINS, q);
+    int nw = brute(v, q, sex, 0, INFINITY, want), at = 0;
+    while (at < nw && strcmp(want[at].id, rows[target].id))
+        at++;
+    index_filter f;
+    index_filter_init(&f);
+    f.sex = sex;
+    index_hit h;
+    size_t rank = 0;
+    swkdd_error e = {0};
+    int rc = skull_index_hit(ix, v, q, rows[target].id, &f, &h, &rank, &e);
+    if (at == nw) {
+        CHECK(rc == 0, "hit: a row the filter (%s) leaves out is not found", sex ? sex : "none");
+        return;
+    }
+    CHECK(rc == 1 && !strcmp(h.id, rows[target].id) && rank == (size_t)at + 1 &&
+              fabs(h.distance - want[at].d) < 1e-12 && h.vertices == VERTICES(target),
+          "hit: variant %d query %d row %d: rc %d rank %zu (want %d), distance %g (want %g)", v,
+          qi, target, rc, rank, at + 1, rc == 1 ? h.distance : NAN, want[at].d);
+    if (rc == 1)
+        index_hits_free(&h, 1);
+}
+
+/* The interleaving rule: a, b, a, b, ..., repeats skipped, n or the lists' end. */
+static void test_shortlist_interleave(void)
+{
+    const char *a[] = {"p", "q", "r", "s"}, *b[] = {"q", "x", "p", "y"}, *out[8];
+    int n = shortlist_interleave(a, 4, b, 4, 4, out);
+    CHECK(n == 4 && !strcmp(out[0], "p") && !strcmp(out[1], "q") && !strcmp(out[2], "x") &&
+              !strcmp(out[3], "r"),
+          "interleave: p q x r (the repeat q taken once, at a's turn)");
+    n = shortlist_interleave(a, 4, b, 4, 8, out);
+    CHECK(n == 6 && !strcmp(out[4], "s") && !strcmp(out[5], "y"), "interleave: 6 distinct of 8");
+    n = shortlist_interleave(a, 2, b, 0, 5, out);
+    CHECK(n == 2 && !strcmp(out[1], "q"), "interleave: an empty partner leaves a's order");
+    n = shortlist_interleave(a, 0, b, 3, 1, out);
+    CHECK(n == 1 && !strcmp(out[0], "q"), "interleave: an empty first list leaves b's order");
+}
+
 
 /* Every live row reports its own vertex count, and every hit carries its row's. */
 static void check_vertices(skull_index *ix, const char *what)
@@ -169,6 +217,7 @@ static void test_zscore_identity(void)
 int main(void)
 {
     test_zscore_identity();
+    test_shortlist_interleave();
     uint64_t seed = 12345;
     double ev[100];
     for (int i = 0; i < N; i++) {
@@ -238,6 +287,13 @@ int main(void)
     CHECK(skull_index_set_meta(ix, "sk_none", &m, &e) == 0, "set meta on a missing id");
     meta_free(&m);
     compare(ix, 0, 1, 40, "female", 0, INFINITY, "after a metadata change");
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        for (int t = 2; t < N; t += 701) {
+            check_hit(ix, v, 7, t, NULL);
+            check_hit(ix, v, 7, t, "female");
+        }
+    check_hit(ix, 0, 19, 18, NULL); /* 19 duplicates 18: a tie, broken by id */
+    check_hit(ix, 0, 19, 19, NULL);
     index_filter f;
     index_filter_init(&f);
     f.exclude_id = rows[4].id;
