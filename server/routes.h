@@ -63,7 +63,6 @@ extern const char *const SEARCH_QUERY_KEYS[];
 json_t *index_record_warnings(server *s, const char *id);
 
 /* ---- verification by alignment (routes_align.c) ---- */
-#define VERIFY_MAX 20 /* verify=N: at most this many alignments per search */
 typedef enum { DEVIATIONS_ARRAY = 0, DEVIATIONS_NONE, DEVIATIONS_PLY } align_deviations;
 /* align=true|false|1|0 and deviations=array|none|ply; 1, or -1 with a 400 naming key. */
 int align_flag_text(const char *key, const char *v, int *out, swkdd_error *e);
@@ -78,10 +77,13 @@ int align_gone_error(swkdd_error *e, const char *id);
 /* The {"error": code, "message"} object that stands in for an alignment. */
 json_t *align_failed_json(const swkdd_error *e);
 /* Adds "verification" (the query aligned onto each record's original; or an error object
- * such as no_mesh) to the first `verify` results, "descriptor_rank" to every result,
- * "verified" and "rank_by" to res; with by_verified reorders those rows by their median
- * distance (verified ones first) and renumbers "rank". On the compute pool only. */
-int verify_results(server *s, json_t *res, const swkdd_mesh *query, int verify, int by_verified,
+ * such as no_mesh) to the results that res's "shortlist" names (search_shortlist, which
+ * made them all rows), "descriptor_rank" (the row's rank before any reordering) to every
+ * result, "verified" (how many rows were aligned or tried) and "rank_by" to res; with
+ * by_verified reorders the rows (verified ones first, by median distance; then the rest
+ * of the shortlist, then the others, in descriptor order) and renumbers "rank". On the
+ * compute pool only. */
+int verify_results(server *s, json_t *res, const swkdd_mesh *query, int by_verified,
                    swkdd_error *e);
 
 /* Hands a task to the compute pool; on a full queue answers 503 with Retry-After and

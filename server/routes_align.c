@@ -100,40 +100,53 @@ static json_t *verify_one(server *s, const char *id, const swkdd_mesh *query, do
 typedef struct {
     json_t *row;
     double score; /* < 0: not verified */
-    int rank;
+    int listed;   /* one of the shortlist's (verified, or its alignment failed) */
+    int rank;     /* in the descriptor's order */
 } verified_row;
 
+/* Verified rows first by their median distance, then the rest of the shortlist (whose
+ * alignment could not be made), then the others, each in the descriptor's order. */
 static int by_verification(const void *a, const void *b)
 {
     const verified_row *x = a, *y = b;
     int xs = x->score >= 0, ys = y->score >= 0;
     if (xs != ys)
-        return ys - xs; /* verified rows first */
+        return ys - xs;
     if (xs && x->score != y->score)
         return x->score < y->score ? -1 : 1;
+    if (x->listed != y->listed)
+        return y->listed - x->listed;
     return x->rank - y->rank;
 }
 
-int verify_results(server *s, json_t *res, const swkdd_mesh *query, int verify, int by_verified,
+static int shortlisted(const json_t *list, const char *id)
+{
+    size_t i;
+    json_t *v;
+    json_array_foreach(list, i, v)
+        if (!strcmp(json_string_value(v) ?: "", id))
+            return 1;
+    return 0;
+}
+
+int verify_results(server *s, json_t *res, const swkdd_mesh *query, int by_verified,
                    swkdd_error *e)
 {
-    json_t *results = json_object_get(res, "results");
-    size_t n = json_array_size(results);
-    if ((size_t)verify < n)
-        n = (size_t)verify;
-    verified_row rows[VERIFY_MAX];
-    size_t filled = 0;
-    int bad = 0;
+    json_t *results = json_object_get(res, "results"), *list = json_object_get(res, "shortlist");
+    size_t n = json_array_size(results), filled = 0;
+    verified_row *rows = calloc(n ? n : 1, sizeof *rows);
+    int bad = !rows, verified = 0;
     for (; filled < n && !bad; filled++) {
         json_t *row = json_array_get(results, filled);
         const char *id = json_string_value(json_object_get(row, "id"));
-        rows[filled] = (verified_row){json_incref(row), -1.0, (int)filled + 1};
-        jb_set(row, "verification", verify_one(s, id ? id : "", query, &rows[filled].score),
-               &bad);
+        int rank = (int)json_integer_value(json_object_get(row, "rank"));
+        rows[filled] = (verified_row){json_incref(row), -1.0, id && shortlisted(list, id), rank};
+        jb_set(row, "descriptor_rank", json_integer(rank), &bad);
+        if (rows[filled].listed) {
+            jb_set(row, "verification", verify_one(s, id, query, &rows[filled].score), &bad);
+            verified++;
+        }
     }
-    for (size_t i = 0; i < json_array_size(results) && !bad; i++)
-        jb_set(json_array_get(results, i), "descriptor_rank", json_integer((json_int_t)i + 1),
-               &bad);
     if (by_verified && !bad) {
         qsort(rows, n, sizeof *rows, by_verification);
         for (size_t i = 0; i < n && !bad; i++) {
@@ -141,9 +154,10 @@ int verify_results(server *s, json_t *res, const swkdd_mesh *query, int verify, 
             jb_set(rows[i].row, "rank", json_integer((json_int_t)i + 1), &bad);
         }
     }
-    for (size_t i = 0; i < filled; i++)
+    for (size_t i = 0; rows && i < filled; i++)
         json_decref(rows[i].row);
-    jb_set(res, "verified", json_integer((json_int_t)n), &bad);
+    free(rows);
+    jb_set(res, "verified", json_integer(verified), &bad);
     jb_set(res, "rank_by", json_string(by_verified ? "verified" : "similarity"), &bad);
     if (bad)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (verification)");

@@ -4,8 +4,9 @@
  * The query skull is a mesh (raw or the "mesh" form part; its descriptor is computed on
  * the pool, so the request is deferred), an enrolled id, or a descriptor object; the
  * ranking itself is the search service's (search.h: the index's exact scan). Options come from query parameters and, for
- * JSON bodies, from fields of the body (the body wins). With verify=N the top N are then
- * aligned to the query's mesh on the pool (routes_align.c).
+ * JSON bodies, from fields of the body (the body wins). With verify=N the shortlist of N
+ * (search.h, search_shortlist) is then aligned to the query's mesh on the pool
+ * (routes_align.c).
  */
 #include "routes.h"
 
@@ -19,6 +20,7 @@
 #include "descriptor_json.h"
 #include "json_build.h"
 #include "sha256.h"
+#include "shortlist.h"
 
 typedef struct {
     server *srv;
@@ -28,10 +30,20 @@ typedef struct {
     double queued_ms;
 } search_task;
 
-/* The search service (search.h) with a request's options. */
-static json_t *ranked(server *s, const search_options *o, const double *q, swkdd_error *e)
+/* The search service (search.h) with a request's options and, with verify=N, the
+ * shortlist that verification will align (search_shortlist: partner is the query's vector
+ * under SHORTLIST_PARTNER). */
+static json_t *ranked(server *s, const search_options *o, const double *q, const double *partner,
+                      swkdd_error *e)
 {
-    return search_ranked(s->reg, o->variant, o->k, o->min_similarity, &o->filter, q, e);
+    json_t *res = search_ranked(s->reg, o->variant, o->k, o->min_similarity, &o->filter, q, e);
+    if (res && o->verify > 0 &&
+        search_shortlist(s->reg, res, o->variant, o->verify, o->min_similarity, &o->filter, q,
+                         partner, e) < 0) {
+        json_decref(res);
+        return NULL;
+    }
+    return res;
 }
 
 static http_result fail(http_request *r, const swkdd_error *e)
@@ -93,7 +105,7 @@ static json_t *verify_search(server *s, int verify, int by_verified, json_t *res
 {
     if (!res || verify < 1)
         return res;
-    if (verify_results(s, res, query, verify, by_verified, e) < 0) {
+    if (verify_results(s, res, query, by_verified, e) < 0) {
         json_decref(res);
         return NULL;
     }
@@ -115,14 +127,15 @@ static void search_mesh_run(void *arg)
     if (!d) {
         http_error(t->req, &e, NULL);
     } else {
-        double q[INDEX_MAX_BINS];
+        double q[INDEX_MAX_BINS], partner[INDEX_MAX_BINS];
         swkdd_descriptor_comparable(d, t->opt.variant, q);
+        swkdd_descriptor_comparable(d, SHORTLIST_PARTNER, partner);
         json_t *query = json_pack("{s:s, s:o, s:o, s:o, s:f}", "sha256", sha, "mesh",
                                   mesh_stats_to_json(swkdd_descriptor_stats(d)), "warnings",
                                   query_warnings(t->req, descriptor_warnings_json(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
-        json_t *res = ranked(s, &t->opt, q, &e);
+        json_t *res = ranked(s, &t->opt, q, partner, &e);
         swkdd_mesh *m = NULL;
         if (res && t->opt.verify > 0 &&
             !(m = swkdd_mesh_read(t->u.data, t->u.size, t->u.hint, &s->cfg.limits, &e))) {
@@ -247,7 +260,12 @@ static http_result search_json(server *s, http_request *r, search_task *t)
         query = json_pack("{s:s, s:o}", "id", sid, "warnings",
                           query_warnings(r, index_record_warnings(s, sid)));
         if (t->opt.verify > 0) {
-            json_t *res = ranked(s, &t->opt, q, &e);
+            double partner[INDEX_MAX_BINS];
+            json_t *res = skull_index_vector(registry_index(s->reg), sid, SHORTLIST_PARTNER, partner)
+                              ? ranked(s, &t->opt, q, partner, &e)
+                              : NULL;
+            if (!res && !e.code)
+                app_error_set(&e, APP_ERR_NOT_FOUND, "no skull with this id");
             if (!res) {
                 json_decref(query);
                 return fail(r, &e);
@@ -265,7 +283,7 @@ static http_result search_json(server *s, http_request *r, search_task *t)
                           query_warnings(r, descriptor_warnings_json(d)));
         swkdd_descriptor_free(d);
     }
-    finish(r, ranked(s, &t->opt, q, &e), query, &e);
+    finish(r, ranked(s, &t->opt, q, NULL, &e), query, &e);
     return HTTP_DONE;
 }
 

@@ -2,9 +2,10 @@
  * test_server_align.c — verification by alignment on the real daemon (loopback port, a
  * real SQLite file): POST /v1/compare align=true between enrolled ids and with an
  * uploaded mesh, the vertex-coloured PLY, a record enrolled from a descriptor alone
- * (no_mesh), POST /v1/search verify=3 with rank_by=verified by mesh and by id, and 400s
- * naming the parameter for bad and hostile values of align, deviations, verify and
- * rank_by.
+ * (no_mesh), POST /v1/search verify=3 with rank_by=verified by mesh and by id, the
+ * verification shortlist (the spectrum's top interleaved with wkdd_svd's, store/shortlist.h:
+ * a candidate below the spectrum's k is aligned and answered as a row), and 400s naming the
+ * parameter for bad and hostile values of align, deviations, verify and rank_by.
  */
 #include <math.h>
 
@@ -275,6 +276,75 @@ static void expect_400(daemon_t *d, const char *path, const char *type, const ch
     http_resp_free(&r);
 }
 
+/* The ids of a search by id under a variant, best first (the record itself excluded). */
+static int ranking_of(daemon_t *d, const char *id, const char *variant, char out[][64], int max)
+{
+    char body[256];
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": %d, \"variant\": \"%s\"}", id, max,
+             variant);
+    http_resp r;
+    http_do(d, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    json_t *j = resp_json(&r), *results = json_object_get(j, "results");
+    int n = 0;
+    for (; n < max && n < (int)json_array_size(results); n++)
+        snprintf(out[n], 64, "%s",
+                 json_string_value(json_object_get(json_array_get(results, (size_t)n), "id")) ?: "");
+    json_decref(j);
+    http_resp_free(&r);
+    return n;
+}
+
+/* verify=2 with k=2 on a query whose best by wkdd_svd is not in the spectrum's top 2: the
+ * shortlist is the spectrum's first and wkdd_svd's first, so that one is aligned and
+ * answered as a third row at its spectrum rank; the spectrum's second is a row, unaligned.
+ * Before the shortlist, verify=2 aligned the spectrum's top 2. */
+static void check_shortlist(daemon_t *d, char *const *ids, int count)
+{
+    char spec[8][64], svd[8][64];
+    const char *query = NULL;
+    for (int i = 0; i < count && !query; i++) {
+        int ns = ranking_of(d, ids[i], "spectrum", spec, 8), nv = ranking_of(d, ids[i], "wkdd_svd", svd, 8);
+        if (ns >= 3 && nv >= 1 && strcmp(svd[0], spec[0]) && strcmp(svd[0], spec[1]))
+            query = ids[i];
+    }
+    CHECK(query != NULL, "a query whose wkdd_svd nearest is outside the spectrum's top 2 (c, e, d, low)");
+    if (!query)
+        return;
+    char body[256];
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": 2, \"verify\": 2}", query);
+    http_resp r;
+    http_do(d, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    json_t *j = resp_json(&r), *results = json_object_get(j, "results"), *list = json_object_get(j, "shortlist");
+    CHECK(r.status == 200 && json_integer_value(json_object_get(j, "verified")) == 2 &&
+              json_array_size(list) == 2 &&
+              !strcmp(json_string_value(json_array_get(list, 0)) ?: "", spec[0]) &&
+              !strcmp(json_string_value(json_array_get(list, 1)) ?: "", svd[0]),
+          "shortlist: the spectrum's first, then wkdd_svd's: %ld %.400s", r.status, r.body ? r.body : "");
+    const json_t *third = json_array_get(results, 2);
+    json_int_t at = json_integer_value(json_object_get(third, "rank"));
+    CHECK(json_array_size(results) == 3 && json_object_get(json_array_get(results, 0), "verification") &&
+              !json_object_get(json_array_get(results, 1), "verification") &&
+              !strcmp(json_string_value(json_object_get(third, "id")) ?: "", svd[0]) &&
+              json_object_get(third, "verification") && at >= 3 &&
+              json_integer_value(json_object_get(third, "descriptor_rank")) == at &&
+              !strcmp(json_string_value(json_object_get(json_array_get(results, 1), "id")) ?: "", spec[1]),
+          "wkdd_svd's pick is a third row at its spectrum rank (%lld), verified; the spectrum's "
+          "second is not", (long long)at);
+    json_decref(j);
+    http_resp_free(&r);
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": 2, \"verify\": 2, \"rank_by\": \"verified\"}",
+             query);
+    http_do(d, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    j = resp_json(&r);
+    results = json_object_get(j, "results");
+    CHECK(r.status == 200 && json_array_size(results) == 3, "rank_by=verified: %ld", r.status);
+    check_verified_order(results, 2, "shortlist");
+    CHECK(!json_object_get(json_array_get(results, 2), "verification"),
+          "rank_by=verified: the unaligned row comes last");
+    json_decref(j);
+    http_resp_free(&r);
+}
+
 static void check_bad_values(daemon_t *d, const char *c)
 {
     char ids[200], big[5000];
@@ -343,6 +413,8 @@ int main(void)
         check_compare(&d, c, e, dd, desc_only);
         check_ply_download(&d, c);
         check_search(&d, c, e, desc_only);
+        char *ids[] = {c, e, dd, low};
+        check_shortlist(&d, ids, 4);
         check_bad_values(&d, c);
     }
     CHECK(daemon_stop(&d) == 0, "graceful stop");

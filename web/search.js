@@ -85,7 +85,7 @@ function optionsForm(onSubmit) {
         field('Case number', txt('case_number')),
         field('Age from', num('age_min', {min: 0, max: 150, step: 'any'})),
         field('Age to', num('age_max', {min: 0, max: 150, step: 'any'})),
-        field('Verify top N by alignment', verify),
+        field('Verify a shortlist of N by alignment', verify),
         h('div.field.check', {}, h('label', {for: 'opt-rank_by'}, 'Rank by verified'),
           h('span', {}, rankBy, ' median distance, smallest first')))));
   return form;
@@ -176,7 +176,7 @@ function queryLine(res) {
     h('div', {}, h('strong', {}, 'Query: '), q.kind === 'mesh' ? q.file.name : `record ${q.label}`,
       m.vertices ? ` · ${m.vertices} vertices used` : '',
       ` · ${res.results.length} of ${res.enrolled} enrolled · variant ${res.variant}`,
-      res.verified ? ` · top ${res.verified} verified by alignment, ranked by ${res.rank_by === 'verified' ? 'median distance' : 'similarity'}` : '',
+      res.verified ? ` · a shortlist of ${res.verified} verified by alignment, ranked by ${res.rank_by === 'verified' ? 'median distance' : 'similarity'}` : '',
       typeof res.took_ms === 'number' ? ` · ${fmtNumber(res.took_ms / 1000, 2)} s` : ''),
     warningBadges(res.query && res.query.warnings));
 }
