@@ -84,27 +84,45 @@ static int in_results(const json_t *results, const char *id)
     return 0;
 }
 
-/* The partner ranking's top n, each as a row of the variant's own ranking (its distance
- * and rank there), less those below min_similarity by that ranking: the partner only
- * chooses which rows to align, never which similarity a row shows. */
+/* The index of id among c[0..n), or -1. */
+static int among(const candidate *c, int n, const char *id)
+{
+    for (int i = 0; i < n; i++)
+        if (!strcmp(c[i].hit.id, id))
+            return i;
+    return -1;
+}
+
+/* The partner ranking's top n as the list b (*nb ids, its order) that the rule
+ * interleaves, less those below min_similarity by the variant's own ranking: the partner
+ * only chooses which rows to align, never which similarity a row shows. An id among the
+ * variant's own top (own, nown) points at that candidate; any other gets its row of the
+ * variant's ranking (distance and rank there) in out (*count). */
 static int partner_candidates(skull_index *ix, swkdd_variant variant, int n, double min_similarity,
                               const index_filter *filter, const double *query,
-                              const double *partner, candidate *out, int *count, swkdd_error *e)
+                              const double *partner, const candidate *own, int nown,
+                              candidate *out, int *count, const char **b, int *nb, swkdd_error *e)
 {
     index_hit hits[VERIFY_MAX];
     int nh = 0;
-    *count = 0;
+    *count = *nb = 0;
     if (skull_index_search(ix, SHORTLIST_PARTNER, partner, n, NAN, filter, hits, &nh, NULL, e) < 0)
         return -1;
     int rc = 0;
     for (int i = 0; i < nh && rc >= 0; i++) {
+        int j = among(own, nown, hits[i].id);
+        if (j >= 0) { /* a repeat, kept in its place: the interleave skips it if taken */
+            b[(*nb)++] = own[j].hit.id;
+            continue;
+        }
         candidate *c = &out[*count];
         rc = skull_index_hit(ix, variant, query, hits[i].id, filter, &c->hit, &c->rank, e);
         if (rc == 1 && !(c->hit.similarity >= min_similarity)) {
             index_hits_free(&c->hit, 1);
             rc = 0;
         }
-        *count += rc == 1;
+        if (rc == 1)
+            b[(*nb)++] = out[(*count)++].hit.id;
     }
     index_hits_free(hits, nh);
     return rc < 0 ? -1 : 0;
@@ -144,27 +162,25 @@ int search_shortlist(registry *reg, json_t *res, swkdd_variant variant, int n,
     skull_index *ix = registry_index(reg);
     candidate c[2 * VERIFY_MAX];
     index_hit own[VERIFY_MAX];
-    int no = 0, np = 0;
+    int no = 0, np = 0, nb = 0;
     n = n < 1 ? 1 : n > VERIFY_MAX ? VERIFY_MAX : n;
     double maxd = min_similarity > 0 ? -log(min_similarity) : NAN;
     if (skull_index_search(ix, variant, query, n, maxd, filter, own, &no, NULL, e) < 0)
         return -1;
     for (int i = 0; i < no; i++)
         c[i] = (candidate){own[i], (size_t)i + 1}; /* the copies of the metadata move */
-    /* the rule of store/shortlist.h for the default ranking; any other keeps its top n */
-    if (variant == SWKDD_VARIANT_DEFAULT && partner &&
-        partner_candidates(ix, variant, n, min_similarity, filter, query, partner, c + no, &np,
-                           e) < 0) {
-        for (int i = 0; i < no; i++)
-            index_hits_free(&c[i].hit, 1);
-        return -1;
-    }
     const char *a[VERIFY_MAX], *b[VERIFY_MAX], *ids[VERIFY_MAX];
     for (int i = 0; i < no; i++)
         a[i] = c[i].hit.id;
-    for (int i = 0; i < np; i++)
-        b[i] = c[no + i].hit.id;
-    int count = shortlist_interleave(a, no, b, np, n, ids);
+    /* the rule of store/shortlist.h for the default ranking; any other keeps its top n */
+    if (variant == SWKDD_VARIANT_DEFAULT && partner &&
+        partner_candidates(ix, variant, n, min_similarity, filter, query, partner, c, no, c + no,
+                           &np, b, &nb, e) < 0) {
+        for (int i = 0; i < no + np; i++)
+            index_hits_free(&c[i].hit, 1);
+        return -1;
+    }
+    int count = shortlist_interleave(a, no, b, nb, n, ids);
     json_t *list = json_array();
     int bad = append_missing(json_object_get(res, "results"), ids, count, c, no + np,
                              (size_t)json_integer_value(json_object_get(res, "enrolled")),
