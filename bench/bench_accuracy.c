@@ -37,8 +37,8 @@
  * --only and --perturbation keep the queries whose file / perturbation name contains NAME
  * (the gallery stays whole). --dump writes one TSV row per (ranking, query, perturbation,
  * candidate): genuine 0/1, similarity, rank, seed — the genuine and impostor distributions.
- * --verify N (1 to 20, default 10): how many of the default ranking's top the verified
- * ranking aligns, as the daemon's verify=N.
+ * --verify N (1 to 20, default 10): how many candidates the verified ranking aligns, as
+ * the daemon's verify=N: the shortlist of store/shortlist.h, the same function.
  */
 #include <dirent.h>
 #include <math.h>
@@ -52,6 +52,7 @@
 #include "load.h"
 #include "perturb.h"
 #include "retrieval_metrics.h"
+#include "shortlist.h"
 #include "swkdd.h"
 #include "threads.h"
 
@@ -65,7 +66,7 @@ static int verify_top = VERIFY_DEFAULT;
 static char verified_name[32] = "verified top 10", verified_id[32] = "verified10";
 
 /* The name in the tables, and in the dump (no spaces). VERIFIED is the daemon's
- * verify=N with rank_by=verified: the default ranking's top N aligned to the query
+ * verify=N with rank_by=verified: the shortlist of N (store/shortlist.h) aligned to the query
  * (core/align.c) and reordered by the median surface distance, the rest as they were. */
 static const char *ranking_name(int r)
 {
@@ -148,7 +149,7 @@ typedef struct {
     int pert; /* index into perturbations, or LOO */
     int seed, source;
     int failed;
-    int recall10;   /* the default ranking's top verify_top (10) holds the identity's skull */
+    int recall10;   /* the shortlist of verify_top (10) holds the identity's skull */
     unsigned warnings; /* the copy's descriptor's (swkdd_descriptor_warnings) */
     double seconds; /* perturbing and describing */
     double *sim; /* RANKINGS x gallery similarities (LOO: the source's own entry unused) */
@@ -317,30 +318,48 @@ static void run_parallel(bench *b, int count, void (*fn)(bench *, int), const ch
         pthread_join(helper, NULL);
 }
 
-/* The verified ranking's scores: the default ranking's top verify_top aligned to the
- * query and scored 1 + 1 / (1 + 100 median_rel), in (1, 2], above every unverified
+/* The gallery in descending similarity under ranking r (ties by index), without the
+ * query itself for a leave-one-out query; returns the count. */
+static int ranked_by(const bench *b, const query *q, int r, int *order)
+{
+    const double *s = q->sim + r * b->n;
+    int n = 0;
+    for (int c = 0; c < b->n; c++)
+        if (!(q->pert == LOO && c == q->source))
+            order[n++] = c;
+    for (int a = 1; a < n; a++)
+        for (int k = a; k > 0 && s[order[k]] > s[order[k - 1]]; k--) {
+            int t = order[k];
+            order[k] = order[k - 1];
+            order[k - 1] = t;
+        }
+    return n;
+}
+
+/* The verified ranking's scores: the shortlist of verify_top that the daemon's verify=N
+ * aligns (store/shortlist.h: the default ranking interleaved with its partner) aligned to
+ * the query and scored 1 + 1 / (1 + 100 median_rel), in (1, 2], above every unverified
  * candidate, which keeps its similarity in [0, 1]. An alignment that fails counts as
  * unverified. */
 static void verify_query(bench *b, query *q, const swkdd_mesh *m)
 {
     const double *def = q->sim + SWKDD_VARIANT_DEFAULT * b->n;
     double *ver = q->sim + VERIFIED * b->n;
-    int order[MAX_SKULLS], n = 0;
-    for (int c = 0; c < b->n; c++) {
+    int by_def[MAX_SKULLS], by_partner[MAX_SKULLS];
+    const char *a[MAX_SKULLS], *p[MAX_SKULLS], *shortlist[VERIFY_MOST];
+    int n = ranked_by(b, q, SWKDD_VARIANT_DEFAULT, by_def);
+    ranked_by(b, q, SHORTLIST_PARTNER, by_partner);
+    for (int k = 0; k < n; k++)
+        a[k] = b->g[by_def[k]].name, p[k] = b->g[by_partner[k]].name;
+    int listed = shortlist_interleave(a, n, p, n, verify_top, shortlist);
+    for (int c = 0; c < b->n; c++)
         ver[c] = def[c];
-        if (!(q->pert == LOO && c == q->source))
-            order[n++] = c;
-    }
-    for (int a = 1; a < n; a++) /* by descending default similarity, ties by index */
-        for (int k = a; k > 0 && def[order[k]] > def[order[k - 1]]; k--) {
-            int t = order[k];
-            order[k] = order[k - 1];
-            order[k - 1] = t;
-        }
     swkdd_align_params ap;
     swkdd_align_params_init(&ap);
-    for (int k = 0; k < n && k < verify_top; k++) {
-        int c = order[k];
+    for (int k = 0; k < listed; k++) {
+        int c = 0;
+        while (b->g[c].name != shortlist[k]) /* the list points at the gallery's names */
+            c++;
         q->recall10 |= b->g[c].identity == b->g[q->source].identity;
         swkdd_alignment *al = b->g[c].target ? swkdd_align(b->g[c].target, m, &ap, NULL) : NULL;
         if (al)
@@ -802,12 +821,13 @@ static void print_misses(const bench *b)
         }
 }
 
-/* How often the default ranking's top 10 (what verify=10 aligns) holds the right skull:
- * the verified ranking can find no more than this. Queries with a partner only. */
+/* How often the shortlist of 10 that verify=10 aligns (store/shortlist.h) holds the right
+ * skull: the verified ranking can find no more than this. Queries with a partner only. */
 static void print_recall(const bench *b)
 {
-    printf("\nrecall@%d of the default ranking (%s): the right skull among the %d that "
-           "verify=%d aligns\n", verify_top, swkdd_variant_name(SWKDD_VARIANT_DEFAULT),
+    printf("\nrecall@%d of the verification shortlist (%s interleaved with %s): the right "
+           "skull among the %d that verify=%d aligns\n", verify_top,
+           swkdd_variant_name(SWKDD_VARIANT_DEFAULT), swkdd_variant_name(SHORTLIST_PARTNER),
            verify_top, verify_top);
     int all = 0, all_hit = 0;
     for (int p = -1; p < PERTURBATIONS; p++) {
