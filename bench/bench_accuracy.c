@@ -36,7 +36,8 @@
  *        [--verbose]
  * --only and --perturbation keep the queries whose file / perturbation name contains NAME
  * (the gallery stays whole). --dump writes one TSV row per (ranking, query, perturbation,
- * candidate): genuine 0/1, similarity, rank, seed — the genuine and impostor distributions.
+ * candidate): genuine 0/1, similarity, rank, seed, the query's warnings (bits) — the genuine
+ * and impostor distributions.
  * --verify N (1 to 20, default 10): how many candidates the verified ranking aligns, as
  * the daemon's verify=N: the shortlist of store/shortlist.h, the same function.
  */
