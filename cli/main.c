@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "swkdd.h"
+#include "json_build.h"
 
 typedef struct {
     const char *name;
@@ -37,6 +38,7 @@ static void print_usage(FILE *out)
 
 int main(int argc, char **argv)
 {
+    json_alloc_install(); /* before any thread and any JSON: jb_dumps's check (json_build.h) */
     if (argc < 2) {
         print_usage(stderr);
         return EXIT_USAGE;

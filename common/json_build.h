@@ -13,7 +13,7 @@
  * of an allocation while it writes an object's key and carries on, so json_dumps can
  * return a text with a key missing, e.g. {"bins":64,":"zero",...} (found by
  * tests/test_registry_oom.c, whose sweep fails each allocation in turn). Every text that is
- * stored or sent is therefore written with jb_dumps.
+ * stored or sent is therefore written with jb_dumps (json_alloc.c lets it check cheaply).
  */
 #ifndef SWKDD_JSON_BUILD_H
 #define SWKDD_JSON_BUILD_H
@@ -51,13 +51,31 @@ static inline json_t *jb_done(json_t *v, int bad)
     return v;
 }
 
-/* json_dumps that never returns a damaged text: the text is parsed back and must give v
- * again (json_equal), else it is freed and NULL returned, as for any failed allocation.
- * Exact for reals: jansson writes them with 17 significant digits unless flags ask for
- * fewer, which callers of this do not. */
+/* jansson's allocator that counts failed allocations (json_alloc.c): installed once at
+ * start-up, before threads; json_alloc_failures is the calling thread's count. */
+void json_alloc_install(void);
+int json_alloc_installed(void);
+unsigned long json_alloc_failures(void);
+
+/* json_dumps that never returns a damaged text, NULL instead, as for any failed
+ * allocation. With json_alloc.c's allocator installed: NULL when an allocation failed
+ * while it wrote. Without it: the text is parsed back and must give v again (json_equal),
+ * exact for reals, which jansson writes with 17 significant digits unless flags ask for
+ * fewer (callers of this do not). */
 static inline char *jb_dumps(const json_t *v, size_t flags)
 {
-    char *text = v ? json_dumps(v, flags) : NULL;
+    if (!v)
+        return NULL;
+    if (json_alloc_installed()) {
+        unsigned long before = json_alloc_failures();
+        char *text = json_dumps(v, flags);
+        if (text && json_alloc_failures() != before) {
+            free(text);
+            return NULL;
+        }
+        return text;
+    }
+    char *text = json_dumps(v, flags);
     json_t *back = text ? json_loads(text, JSON_DECODE_ANY | JSON_ALLOW_NUL, NULL) : NULL;
     int same = back && json_equal(v, back);
     json_decref(back);

@@ -507,9 +507,12 @@ static void test_jobs(void)
 }
 
 /* jb_dumps under every allocation failure: NULL, or a text that gives the value back. Plain
- * json_dumps does not always (json_build.h), which is what this guards. */
-static void test_dumps_under_faults(void)
+ * json_dumps does not always (json_build.h), which is what this guards, with the program's
+ * allocator installed (plain 0: the daemon's case) and without it (1: the read-back). */
+static void dumps_under_faults(int plain)
 {
+    if (plain)
+        alloc_faults_route_jansson_plain();
     swkdd_params p;
     swkdd_params_init(&p);
     json_t *v = params_to_json(&p, SWKDD_FORMAT_VERSION);
@@ -530,8 +533,16 @@ static void test_dumps_under_faults(void)
         if (!reached)
             break;
     }
-    CHECK(refused > 0 && whole > 0, "the dump sweep refused %d and wrote %d", refused, whole);
+    CHECK(refused > 0 && whole > 0, "the dump sweep (plain %d) refused %d and wrote %d", plain,
+          refused, whole);
     json_decref(v);
+    alloc_faults_route_jansson();
+}
+
+static void test_dumps_under_faults(void)
+{
+    dumps_under_faults(0);
+    dumps_under_faults(1);
 }
 
 /* d's vectors under parameters p (the spectrum recomputed when p is lumped). */

@@ -6,7 +6,9 @@
  * strndup (Makefile: OOM_WRAP), so every such call in our own code (the test, core/,
  * cli/, server/) goes through the wrappers below; the shared libraries (SQLite, CHOLMOD,
  * OpenBLAS, libc itself) keep their own allocator. jansson's allocations are routed here
- * by alloc_faults_route_jansson(). After alloc_faults_arm(n) the n-th allocation fails;
+ * by alloc_faults_route_jansson(), through the program's own jansson allocator
+ * (common/json_alloc.c, which counts failures for jb_dumps), or with
+ * alloc_faults_route_jansson_plain() straight, as in a program that never installed it. After alloc_faults_arm(n) the n-th allocation fails;
  * counts are atomic because the eigensolver allocates in a helper thread.
  */
 #ifndef SWKDD_ALLOC_FAULTS_H
@@ -17,6 +19,8 @@
 #include <stdio.h>
 #include <stddef.h>
 #include <stdlib.h>
+
+#include "json_build.h"
 
 static long alloc_fault_at, alloc_fault_seen; /* fail the fault_at-th; 0 = none */
 
@@ -56,7 +60,11 @@ char *__wrap_strndup(const char *s, size_t n)
 }
 
 static void *alloc_faults_json_malloc(size_t n) { return alloc_fault_now() ? NULL : __real_malloc(n); }
-static inline void alloc_faults_route_jansson(void) { json_set_alloc_funcs(alloc_faults_json_malloc, free); }
+static inline void alloc_faults_route_jansson(void) { json_alloc_install(); }
+static inline void alloc_faults_route_jansson_plain(void)
+{
+    json_set_alloc_funcs(alloc_faults_json_malloc, free);
+}
 
 /* From now on the n-th allocation fails (n = 0: none does). */
 static inline void alloc_faults_arm(long n)
