@@ -25,6 +25,35 @@ static inline double synth_uniform(uint64_t *s)
     return (double)((*s * 2685821657736338717ULL) >> 11) / 9007199254740992.0;
 }
 
+/* ev[k], ascending as an eigensolver gives them: a zero mode, then Weyl's law of an area-1
+ * surface (4 pi i) bent by a smooth random shape term, exp(sum_m c_m sin(m pi t) / m) with
+ * t = i / k and c_m uniform in +-SYNTH_SPECTRUM_SHAPE, and 1 % noise per eigenvalue. Why the
+ * shape term: without it every synthetic record has nearly the same spectrum (median
+ * pair 0.94 by the spectrum ranking), which no gallery of real skulls does, and the
+ * search benchmark then measured a scan in which no row can be skipped. With 0.1 the
+ * median pair of 200 synthetic records scores 0.52 (5-95 %: 0.30-0.75), against 0.54
+ * (0.34-0.66) for the benchmark's different-skull pairs (bench/calibration.tsv). */
+#define SYNTH_SPECTRUM_SHAPE 0.1
+static inline void synth_eigenvalues(uint64_t *seed, int k, double *ev)
+{
+    double c[4];
+    for (int m = 0; m < 4; m++)
+        c[m] = SYNTH_SPECTRUM_SHAPE * (2.0 * synth_uniform(seed) - 1.0);
+    ev[0] = 1e-12;
+    for (int i = 1; i < k; i++) {
+        double t = (double)i / k, bend = 0.0;
+        for (int m = 0; m < 4; m++)
+            bend += c[m] * sin((m + 1) * 3.14159265358979323846 * t) / (m + 1);
+        ev[i] = 4.0 * 3.14159265358979323846 * i * exp(bend) *
+                (1.0 + 0.01 * (2.0 * synth_uniform(seed) - 1.0));
+        for (int j = i; j > 1 && ev[j] < ev[j - 1]; j--) { /* the noise may swap neighbours */
+            double x = ev[j];
+            ev[j] = ev[j - 1];
+            ev[j - 1] = x;
+        }
+    }
+}
+
 /* Fills ev[k], sw[bins], cdf[bins], svd[bins]. */
 static inline void synth_vectors(uint64_t *seed, int k, int bins, double *ev, double *sw,
                                  double *cdf, double *svd)
@@ -54,8 +83,7 @@ static inline void synth_vectors(uint64_t *seed, int k, int bins, double *ev, do
     double sd = sqrt(var / bins);
     for (int j = 0; j < bins; j++)
         sw[j] = sd > 0 ? (sw[j] - mean) / sd : 0.0;
-    for (int i = 0; i < k; i++) /* ascending, as an eigensolver gives them */
-        ev[i] = i == 0 ? 1e-12 : (i == 1 ? 0.0 : ev[i - 1]) + 10.0 + synth_uniform(seed);
+    synth_eigenvalues(seed, k, ev);
 }
 
 /* The same plus the spectrum variant's vector (what a descriptor derives from ev). */
