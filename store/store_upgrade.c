@@ -94,38 +94,33 @@ int store_record_versions_set(store_conn *c, int version, swkdd_error *e)
     return rc;
 }
 
-int store_record_params_spell_out(store_conn *c, swkdd_error *e)
-{
-    sqlite3_stmt *st = NULL;
-    if (sqlite3_prepare_v2(store_sqlite_db(c),
-                           "UPDATE skulls SET params = json_set(params, '$.holes', "
-                           "coalesce(json_extract(params, '$.holes'), ?1), '$.spectrum_mass', "
-                           "coalesce(json_extract(params, '$.spectrum_mass'), ?2)) WHERE "
-                           "json_extract(params, '$.holes') IS NULL OR "
-                           "json_extract(params, '$.spectrum_mass') IS NULL",
-                           -1, &st, NULL) != SQLITE_OK)
-        return store_sqlite_error(c, "prepare the records' parameters", e);
-    sqlite3_bind_text(st, 1, swkdd_holes_name(SWKDD_HOLES_OPEN), -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 2, swkdd_spectrum_mass_name(SWKDD_SPECTRUM_MASS_LUMPED), -1,
-                      SQLITE_STATIC);
-    int rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, "spell out the "
-                                                                         "records' parameters", e);
-    sqlite3_finalize(st);
-    return rc;
-}
-
-/* Runs one statement with the text ?1 bound (or none); 0 or -1. */
-static int exec_bound(store_conn *c, const char *sql, const char *text, const char *what,
-                      swkdd_error *e)
+/* Runs one statement with the texts ?1 and ?2 bound where not NULL; 0 or -1. */
+static int exec_bound(store_conn *c, const char *sql, const char *t1, const char *t2,
+                      const char *what, swkdd_error *e)
 {
     sqlite3_stmt *st = NULL;
     if (sqlite3_prepare_v2(store_sqlite_db(c), sql, -1, &st, NULL) != SQLITE_OK)
         return store_sqlite_error(c, what, e);
-    if (text)
-        sqlite3_bind_text(st, 1, text, -1, SQLITE_STATIC);
+    if (t1)
+        sqlite3_bind_text(st, 1, t1, -1, SQLITE_STATIC);
+    if (t2)
+        sqlite3_bind_text(st, 2, t2, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st) == SQLITE_DONE ? 0 : store_sqlite_error(c, what, e);
     sqlite3_finalize(st);
     return rc;
+}
+
+int store_record_params_spell_out(store_conn *c, swkdd_error *e)
+{
+    return exec_bound(c,
+                      "UPDATE skulls SET params = json_set(params, '$.holes', "
+                      "coalesce(json_extract(params, '$.holes'), ?1), '$.spectrum_mass', "
+                      "coalesce(json_extract(params, '$.spectrum_mass'), ?2)) WHERE "
+                      "json_extract(params, '$.holes') IS NULL OR "
+                      "json_extract(params, '$.spectrum_mass') IS NULL",
+                      swkdd_holes_name(SWKDD_HOLES_OPEN),
+                      swkdd_spectrum_mass_name(SWKDD_SPECTRUM_MASS_LUMPED),
+                      "spell out the records' parameters", e);
 }
 
 void redescribe_todo_free(redescribe_todo *t, int64_t n)
@@ -152,7 +147,7 @@ int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **o
 {
     *out = NULL;
     *n = 0;
-    if (exec_bound(c, "DELETE FROM redescribe_staging WHERE params <> ?1", target,
+    if (exec_bound(c, "DELETE FROM redescribe_staging WHERE params <> ?1", target, NULL,
                    "drop stale staged descriptors", e) < 0 ||
         count_records(c, records, e) < 0)
         return -1;
@@ -255,15 +250,16 @@ int64_t store_redescribe_move(store_conn *c, swkdd_error *e)
         exec_bound(c, "UPDATE skulls SET mesh_stats = r.mesh_stats, params = r.params, "
                       "descriptor_version = r.descriptor_version, descriptor_sha256 = "
                       "r.descriptor_sha256, timings = r.timings FROM redescribe_staging r "
-                      "WHERE skulls.pk = r.skull", NULL, "move the staged records", e) < 0 ||
+                      "WHERE skulls.pk = r.skull", NULL, NULL, "move the staged records", e) < 0 ||
         exec_bound(c, "UPDATE skull_vectors SET bins = r.bins, swkdd = r.swkdd, wkdd_cdf = "
                       "r.wkdd_cdf, wkdd_svd = r.wkdd_svd, spectrum = r.spectrum FROM "
-                      "redescribe_staging r WHERE skull_vectors.skull = r.skull", NULL,
+                      "redescribe_staging r WHERE skull_vectors.skull = r.skull", NULL, NULL,
                    "move the staged vectors", e) < 0 ||
         exec_bound(c, "UPDATE skull_spectra SET eigenvalues = r.eigenvalues FROM "
-                      "redescribe_staging r WHERE skull_spectra.skull = r.skull", NULL,
+                      "redescribe_staging r WHERE skull_spectra.skull = r.skull", NULL, NULL,
                    "move the staged eigenvalues", e) < 0 ||
-        exec_bound(c, "DELETE FROM redescribe_staging", NULL, "empty the staging table", e) < 0)
+        exec_bound(c, "DELETE FROM redescribe_staging", NULL, NULL, "empty the staging table",
+                   e) < 0)
         return -1;
     return moved;
 }
