@@ -31,8 +31,8 @@
  * per perturbation, every ranking side by side; then the named checks on openforge c, d, e.
  *
  * Usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME]
- *        [--perturbation NAME] [--dump FILE] [--threads 1|2] [--laplacian L]
- *        [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K] [--verify N]
+ *        [--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2]
+ *        [--laplacian L] [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K] [--verify N]
  *        [--verbose]
  * --only and --perturbation keep the queries whose file / perturbation name contains NAME
  * (the gallery stays whole). --dump writes one TSV row per (ranking, query, perturbation,
@@ -157,7 +157,7 @@ typedef struct {
 } query;
 
 typedef struct {
-    const char *data_dir, *identities, *only, *only_perturbation, *dump;
+    const char *data_dir, *identities, *only, *only_perturbation, *dump, *dump_vectors;
     swkdd_params params;
     int quick, verbose, threads;
 } options;
@@ -369,6 +369,38 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
     }
 }
 
+/* --dump-vectors: one TSV row per described mesh and reading: gallery or query, the
+ * source file, the perturbation, the seed, the reading (a variant's name, eigenvalues, or
+ * stats: vertices, faces, boundary loops and length, area, components and kept, warnings)
+ * and its values, for studying readings offline. Rows from the query threads, one lock. */
+static pthread_mutex_t vectors_lock = PTHREAD_MUTEX_INITIALIZER;
+static FILE *vectors_out;
+
+static void dump_vectors(const char *role, const char *source, const char *pert, int seed,
+                         const swkdd_descriptor *d)
+{
+    if (!vectors_out || !d)
+        return;
+    pthread_mutex_lock(&vectors_lock);
+    int bins = swkdd_descriptor_bins(d), k;
+    const double *ev = swkdd_descriptor_eigenvalues(d, &k);
+    for (int v = 0; v <= SWKDD_VARIANT_COUNT; v++) {
+        int n = v < SWKDD_VARIANT_COUNT ? bins : k;
+        const double *x = v < SWKDD_VARIANT_COUNT ? swkdd_descriptor_vector(d, (swkdd_variant)v) : ev;
+        fprintf(vectors_out, "%s\t%s\t%s\t%d\t%s", role, source, pert, seed,
+                v < SWKDD_VARIANT_COUNT ? swkdd_variant_name((swkdd_variant)v) : "eigenvalues");
+        for (int j = 0; j < n; j++)
+            fprintf(vectors_out, "\t%.9g", x[j]);
+        fputc('\n', vectors_out);
+    }
+    const swkdd_mesh_stats *st = swkdd_descriptor_stats(d);
+    fprintf(vectors_out, "%s\t%s\t%s\t%d\tstats\t%zu\t%zu\t%zu\t%.9g\t%.9g\t%zu\t%zu\t%u\n",
+            role, source, pert, seed, st->vertices, st->faces, st->boundary_loops,
+            st->boundary_length, st->area, st->components, st->components_kept,
+            swkdd_descriptor_warnings(d));
+    pthread_mutex_unlock(&vectors_lock);
+}
+
 static void run_query(bench *b, int i)
 {
     query *q = &b->q[i];
@@ -387,6 +419,8 @@ static void run_query(bench *b, int i)
                     perturbations[q->pert].name, q->seed, m ? err.text : "perturbation failed");
     }
     q->seconds = now_s() - t0;
+    if (q->pert != LOO && !q->failed)
+        dump_vectors("query", src->name, perturbations[q->pert].name, q->seed, d.desc);
     q->warnings = q->failed ? 0 : swkdd_descriptor_warnings(d.desc);
     for (int r = 0; r < VERIFIED && !q->failed; r++)
         for (int c = 0; c < b->n; c++) {
@@ -526,8 +560,8 @@ static void add_query(bench *b, int pert, int seed, int source)
 
 static void make_queries(bench *b)
 {
-    int cap = b->n * (1 + 2 * PERTURBATIONS);
-    b->q = calloc((size_t)cap, sizeof *b->q);
+    size_t cap = (size_t)b->n * (1 + 2 * PERTURBATIONS); /* b->n is at most MAX_SKULLS */
+    b->q = calloc(cap, sizeof *b->q);
     for (int i = 0; i < b->n; i++)
         if (!b->opt->only || strstr(b->g[i].name, b->opt->only))
             add_query(b, LOO, 0, i);
@@ -970,6 +1004,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->only_perturbation = v;
         else if (!strcmp(a, "--dump"))
             o->dump = v;
+        else if (!strcmp(a, "--dump-vectors"))
+            o->dump_vectors = v;
         else
             ok = 0;
         if (!ok) {
@@ -1016,7 +1052,7 @@ static void print_header(const bench *b, double gallery_s)
 
 static const char usage[] =
     "usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME] "
-    "[--perturbation NAME] [--dump FILE] [--threads 1|2] [--laplacian L] [--cdf-range R] "
+    "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] [--laplacian L] [--cdf-range R] "
     "[--max-vertices N] [--samples M] [--k K] [--verify N] [--verbose]\n";
 
 int main(int argc, char **argv)
@@ -1036,6 +1072,14 @@ int main(int argc, char **argv)
         describe_gallery(&b) < 0)
         return 1;
     double t1 = now_s();
+    if (opt.dump_vectors) {
+        if (!(vectors_out = fopen(opt.dump_vectors, "w"))) {
+            fprintf(stderr, "bench_accuracy: %s: cannot write\n", opt.dump_vectors);
+            return 1;
+        }
+        for (int i = 0; i < b.n; i++)
+            dump_vectors("gallery", b.g[i].name, "-", 0, b.g[i].d.desc);
+    }
     make_queries(&b);
     print_header(&b, t1 - t0);
     fflush(stdout);
@@ -1052,6 +1096,8 @@ int main(int argc, char **argv)
     if (opt.verbose)
         print_misses(&b), print_times(&b);
     int rc = opt.dump ? write_dump(&b, opt.dump) : 0;
+    if (vectors_out && fclose(vectors_out) != 0)
+        rc = -1;
     printf("\ntime: %.1f s (gallery %.1f s, %d queries %.1f s, %d thread%s; %.1f s of CPU)\n",
            now_s() - t0, t1 - t0, b.nq, now_s() - t1, opt.threads, opt.threads > 1 ? "s" : "",
            (double)clock() / CLOCKS_PER_SEC);
