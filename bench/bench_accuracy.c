@@ -32,12 +32,14 @@
  *
  * Usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME]
  *        [--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2]
- *        [--laplacian L] [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K] [--verify N]
- *        [--verbose]
+ *        [--laplacian L] [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K]
+ *        [--verify N] [--views] [--verbose]
  * --only and --perturbation keep the queries whose file / perturbation name contains NAME
  * (the gallery stays whole). --dump writes one TSV row per (ranking, query, perturbation,
  * candidate): genuine 0/1, similarity, rank, seed, the query's warnings (bits) — the genuine
  * and impostor distributions.
+ * --views adds a bench-only reference ranking for partial queries, "views (ref)": each
+ * gallery skull also described as 28 partial views (below, "the views reference").
  * --verify N (1 to 20, default 10): how many candidates the verified ranking aligns, as
  * the daemon's verify=N: the shortlist of store/shortlist.h, the same function.
  */
@@ -57,13 +59,16 @@
 #include "swkdd.h"
 #include "threads.h"
 
-enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 2,
-       REFERENCE = SWKDD_VARIANT_COUNT, VERIFIED = SWKDD_VARIANT_COUNT + 1, LOO = -1,
+enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 3,
+       REFERENCE = SWKDD_VARIANT_COUNT, VERIFIED = SWKDD_VARIANT_COUNT + 1,
+       VIEWS = SWKDD_VARIANT_COUNT + 2, LOO = -1,
        VERIFY_DEFAULT = 10, VERIFY_MOST = 20 /* the daemon's VERIFY_MAX */ };
 
 /* How many candidates the verified ranking aligns (--verify N, default 10), and that
  * ranking's names; set once by parse_options, before any thread starts. */
 static int verify_top = VERIFY_DEFAULT;
+/* How many rankings the tables show: VIEWS only with --views. */
+static int rankings = RANKINGS - 1;
 static char verified_name[32] = "verified top 10", verified_id[32] = "verified10";
 
 /* The name in the tables, and in the dump (no spaces). VERIFIED is the daemon's
@@ -72,6 +77,7 @@ static char verified_name[32] = "verified top 10", verified_id[32] = "verified10
 static const char *ranking_name(int r)
 {
     return r == REFERENCE  ? "logeig_z (ref)"
+           : r == VIEWS    ? "views (ref)"
            : r == VERIFIED ? verified_name
                            : swkdd_variant_name((swkdd_variant)r);
 }
@@ -79,6 +85,7 @@ static const char *ranking_name(int r)
 static const char *ranking_id(int r)
 {
     return r == REFERENCE  ? "logeig_z"
+           : r == VIEWS    ? "views"
            : r == VERIFIED ? verified_id
                            : swkdd_variant_name((swkdd_variant)r);
 }
@@ -144,6 +151,7 @@ typedef struct {
     described d;
     int identity;
     swkdd_align_target *target; /* for the verified ranking */
+    double *views; /* --views: VIEW_COUNT spectrum vectors of partial views, or NULL */
 } skull;
 
 typedef struct {
@@ -159,7 +167,7 @@ typedef struct {
 typedef struct {
     const char *data_dir, *identities, *only, *only_perturbation, *dump, *dump_vectors;
     swkdd_params params;
-    int quick, verbose, threads;
+    int quick, verbose, threads, views;
 } options;
 
 typedef struct {
@@ -369,6 +377,83 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
     }
 }
 
+/* ---- the views reference (--views) ------------------------------------------------ */
+
+/* A bench-only reading measured for partial queries (README "Partial views"): every
+ * gallery skull is also described as VIEW_COUNT partial views, the part in front of a
+ * plane removed (15 % and 30 % of the area) for normals along the three principal axes,
+ * both ways, and the eight diagonals of the principal frame; a query whose open border is
+ * long (length / sqrt(area) >= VIEW_GATE, dimensionless: a fragment, a missing piece,
+ * a long cut) takes the nearest of the whole skull and its views by the spectrum; any
+ * other query the whole skull alone. */
+enum { VIEW_DIRECTIONS = 14, VIEW_COUNT = 2 * VIEW_DIRECTIONS };
+static const double view_fractions[2] = {0.15, 0.30};
+static const double VIEW_GATE = 0.5;
+
+static void view_normal(const swkdd_mesh *m, int direction, double n[3])
+{
+    size_t nf = swkdd_mesh_face_count(m);
+    double *area = malloc(nf * sizeof *area), *cent = malloc(3 * nf * sizeof *cent);
+    double axes[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, mean[3];
+    if (area && cent)
+        perturb_principal_frame(area, cent, nf, perturb_face_geometry(m, area, cent), axes,
+                                mean);
+    free(area);
+    free(cent);
+    for (int a = 0; a < 3; a++)
+        if (direction < 6)
+            n[a] = (direction % 2 ? -1 : 1) * axes[direction / 2][a];
+        else {
+            int c = direction - 6;
+            n[a] = ((c & 1) ? 1 : -1) * axes[0][a] + ((c & 2) ? 1 : -1) * axes[1][a] +
+                   ((c & 4) ? 1 : -1) * axes[2][a];
+        }
+}
+
+static void describe_view(bench *b, int job)
+{
+    skull *g = &b->g[job / VIEW_COUNT];
+    int v = job % VIEW_COUNT;
+    double n[3];
+    view_normal(g->mesh, v % VIEW_DIRECTIONS, n);
+    swkdd_mesh *cut = perturb_plane_cut_along(g->mesh, n, view_fractions[v / VIEW_DIRECTIONS]);
+    swkdd_error err = {0};
+    swkdd_descriptor *d = cut ? swkdd_describe(cut, &b->opt->params, &err) : NULL;
+    int bins = b->opt->params.bins;
+    for (int j = 0; j < bins; j++) /* a view that cannot be described never wins */
+        g->views[v * bins + j] = d ? swkdd_descriptor_vector(d, SWKDD_VARIANT_SPECTRUM)[j]
+                                   : INFINITY;
+    if (!d)
+        fprintf(stderr, "bench_accuracy: %s, view %d: %s\n", g->name, v,
+                cut ? err.text : "cut failed");
+    swkdd_descriptor_free(d);
+    swkdd_mesh_free(cut);
+}
+
+static int describe_views(bench *b)
+{
+    for (int i = 0; i < b->n; i++)
+        if (!(b->g[i].views = malloc((size_t)VIEW_COUNT * b->opt->params.bins * sizeof(double))))
+            return -1;
+    run_parallel(b, b->n * VIEW_COUNT, describe_view, "views");
+    return 0;
+}
+
+static double views_similarity(const described *q, const skull *g)
+{
+    const swkdd_mesh_stats *st = swkdd_descriptor_stats(q->desc);
+    int bins = swkdd_descriptor_bins(q->desc);
+    const double *x = swkdd_descriptor_vector(q->desc, SWKDD_VARIANT_SPECTRUM);
+    double d = swkdd_vector_distance(x, swkdd_descriptor_vector(g->d.desc, SWKDD_VARIANT_SPECTRUM),
+                                     bins);
+    if (st->area > 0 && st->boundary_length / sqrt(st->area) >= VIEW_GATE)
+        for (int v = 0; v < VIEW_COUNT; v++) {
+            double dv = swkdd_vector_distance(x, g->views + (size_t)v * bins, bins);
+            d = dv < d ? dv : d;
+        }
+    return exp(-d);
+}
+
 /* --dump-vectors: one TSV row per described mesh and reading: gallery or query, the
  * source file, the perturbation, the seed, the reading (a variant's name, eigenvalues, or
  * stats: vertices, faces, boundary loops and length, area, components and kept, warnings)
@@ -428,6 +513,8 @@ static void run_query(bench *b, int i)
             q->sim[r * b->n + c] = s;
             q->failed |= isnan(s) && !(q->pert == LOO && c == q->source);
         }
+    for (int c = 0; c < b->n && b->opt->views && !q->failed; c++)
+        q->sim[VIEWS * b->n + c] = views_similarity(&d, &b->g[c]);
     if (!q->failed)
         verify_query(b, q, q->pert == LOO ? src->mesh : m);
     swkdd_mesh_free(m);
@@ -518,7 +605,7 @@ static int load_gallery(bench *b, const char *dirpath)
             fprintf(stderr, "bench_accuracy: %s: %s\n", names[i], err.text);
             return -1;
         }
-        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL};
+        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL, NULL};
     }
     if (!b->n)
         fprintf(stderr, "bench_accuracy: %s: no mesh files\n", dirpath);
@@ -635,7 +722,7 @@ static void score_all(const bench *b, tally t[RANKINGS][SLOTS])
     double *sim = malloc((size_t)b->n * sizeof *sim);
     unsigned char *genuine = malloc((size_t)b->n);
     int *index = malloc((size_t)b->n * sizeof *index);
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         for (int i = 0; i < b->nq; i++) {
             const query *q = &b->q[i];
             size_t n = candidates(b, q, r, sim, genuine, index);
@@ -672,7 +759,7 @@ static void print_summary(tally t[RANKINGS][SLOTS])
            "leave-one-out on the gallery\n");
     printf("%-15s %7s %7s %7s %7s %7s %9s | %7s %7s %7s %5s\n", "ranking", "NN", "FT", "ST",
            "mAP", "AUC", "queries", "NN", "mAP", "AUC", "n");
-    for (int r = 0; r < RANKINGS; r++) {
+    for (int r = 0; r < rankings; r++) {
         tally *a = &t[r][ALL_PERTURBED], *l = &t[r][0];
         printf("%-15s", ranking_name(r));
         print_pct(tally_mean(a, a->nn));
@@ -700,14 +787,14 @@ static void print_per_perturbation(tally t[RANKINGS][SLOTS], int which)
     static const char *const titles[] = {"nearest neighbour (top-1) and mAP",
                                          "first tier and second tier", "ROC AUC"};
     printf("\nper perturbation: %s\n%-22s %5s", titles[which], "perturbation", "n");
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         printf(" %15.15s", ranking_name(r));
     printf("\n");
     for (int slot = 0; slot < SLOTS; slot++) {
         if (!t[0][slot].defined && !t[0][slot].impostor.n)
             continue;
         printf("%-22s %5d", slot_name(slot), t[0][slot].defined);
-        for (int r = 0; r < RANKINGS; r++) {
+        for (int r = 0; r < rankings; r++) {
             tally *x = &t[r][slot];
             if (which == 2) {
                 printf("        ");
@@ -775,7 +862,7 @@ static void print_partner_table(const bench *b)
 {
     printf("\nleave-one-out, the files with a partner: nearest neighbour (* = right)\n%-24s",
            "query");
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         printf(" %-27.27s", ranking_name(r));
     printf("\n");
     for (int i = 0; i < b->nq; i++) {
@@ -787,7 +874,7 @@ static void print_partner_table(const bench *b)
             continue;
         char name[64];
         printf("%-24.24s", stem(b->g[q->source].name, name, sizeof name));
-        for (int r = 0; r < RANKINGS; r++) {
+        for (int r = 0; r < rankings; r++) {
             int c = nearest(b, q, r);
             char cell[96], name[64];
             snprintf(cell, sizeof cell, "%s%s %.3f",
@@ -811,19 +898,19 @@ static void print_named_checks(const bench *b)
         return;
     }
     printf("\nnamed checks (leave-one-out)\n%-24s", "check");
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         printf(" %15.15s", ranking_name(r));
     printf("\n%-24s", "c's nearest is e");
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         printf(" %15s", nearest(b, qc, r) == e ? "yes" : "NO");
     printf("\n%-24s", "e's nearest is c");
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         printf(" %15s", nearest(b, qe, r) == c ? "yes" : "NO");
     printf("\n%-24s", "for c, d above e");
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         printf(" %15s", rank_of(b, qc, r, d) < rank_of(b, qc, r, e) ? "YES (wrong)" : "no");
     printf("\n%-24s", "for c, rank of e / d");
-    for (int r = 0; r < RANKINGS; r++) {
+    for (int r = 0; r < rankings; r++) {
         char cell[32];
         snprintf(cell, sizeof cell, "%zu / %zu", rank_of(b, qc, r, e), rank_of(b, qc, r, d));
         printf(" %15s", cell);
@@ -840,7 +927,7 @@ static const char *query_pert_name(const query *q)
 static void print_misses(const bench *b)
 {
     printf("\nmisses (nearest neighbour of another identity)\n");
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         for (int i = 0; i < b->nq; i++) {
             const query *q = &b->q[i];
             int c = q->failed ? -1 : nearest(b, q, r);
@@ -945,7 +1032,7 @@ static int write_dump(const bench *b, const char *path)
     unsigned char genuine[MAX_SKULLS];
     int index[MAX_SKULLS];
     size_t order[MAX_SKULLS], rank[MAX_SKULLS];
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         for (int i = 0; i < b->nq; i++) {
             const query *q = &b->q[i];
             if (q->failed)
@@ -976,6 +1063,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->quick = 1, ok = 2;
         else if (!strcmp(a, "--verbose"))
             o->verbose = 1, ok = 2;
+        else if (!strcmp(a, "--views"))
+            o->views = 1, rankings = RANKINGS, ok = 2;
         else if (!v) {
             fprintf(stderr, "bench_accuracy: %s: not understood, or its value is missing\n", a);
             return -1;
@@ -1053,7 +1142,7 @@ static void print_header(const bench *b, double gallery_s)
 static const char usage[] =
     "usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME] "
     "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] [--laplacian L] [--cdf-range R] "
-    "[--max-vertices N] [--samples M] [--k K] [--verify N] [--verbose]\n";
+    "[--max-vertices N] [--samples M] [--k K] [--verify N] [--views] [--verbose]\n";
 
 int main(int argc, char **argv)
 {
@@ -1080,6 +1169,8 @@ int main(int argc, char **argv)
         for (int i = 0; i < b.n; i++)
             dump_vectors("gallery", b.g[i].name, "-", 0, b.g[i].d.desc);
     }
+    if (opt.views && describe_views(&b) < 0)
+        return 1;
     make_queries(&b);
     print_header(&b, t1 - t0);
     fflush(stdout);
@@ -1101,7 +1192,7 @@ int main(int argc, char **argv)
     printf("\ntime: %.1f s (gallery %.1f s, %d queries %.1f s, %d thread%s; %.1f s of CPU)\n",
            now_s() - t0, t1 - t0, b.nq, now_s() - t1, opt.threads, opt.threads > 1 ? "s" : "",
            (double)clock() / CLOCKS_PER_SEC);
-    for (int r = 0; r < RANKINGS; r++)
+    for (int r = 0; r < rankings; r++)
         for (int s = 0; s < SLOTS; s++)
             retrieval_list_free(&t[r][s].genuine), retrieval_list_free(&t[r][s].impostor);
     for (int i = 0; i < b.nq; i++)
@@ -1109,7 +1200,7 @@ int main(int argc, char **argv)
     free(b.q);
     for (int i = 0; i < b.n; i++)
         described_free(&b.g[i].d), swkdd_mesh_free(b.g[i].mesh), free(b.g[i].name),
-            swkdd_align_target_free(b.g[i].target);
+            swkdd_align_target_free(b.g[i].target), free(b.g[i].views);
     for (int i = 0; i < b.identities; i++)
         free(b.identity_names[i]);
     return rc ? 1 : 0;

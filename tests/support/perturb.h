@@ -343,13 +343,11 @@ static inline swkdd_mesh *perturb_without(const swkdd_mesh *m, const unsigned ch
     return out;
 }
 
-/* A fragment: everything behind a random plane removed, the plane placed so that about
- * `fraction` of the area is gone (a skull found incomplete, one side broken away). */
-static inline swkdd_mesh *perturb_plane_cut(const swkdd_mesh *m, double fraction,
-                                            uint64_t seed)
+/* Everything in front of a plane with normal n removed, the plane placed so that about
+ * `fraction` of the area is gone. */
+static inline swkdd_mesh *perturb_plane_cut_along(const swkdd_mesh *m, const double n[3],
+                                                  double fraction)
 {
-    perturb_rng r = {seed * 134775813u + 13};
-    double n[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
     size_t nf = swkdd_mesh_face_count(m);
     double *area = malloc(nf * sizeof *area), *cent = malloc(3 * nf * sizeof *cent);
     double *height = malloc(nf * sizeof *height);
@@ -369,10 +367,21 @@ static inline swkdd_mesh *perturb_plane_cut(const swkdd_mesh *m, double fraction
     return out;
 }
 
-/* The first principal axis of the surface (area-weighted face centroids; power
- * iteration), signed so that its largest component is positive: deterministic. */
-static inline void perturb_principal_axis(const double *area, const double *cent, size_t nf,
-                                          double total, double axis[3], double mean[3])
+/* A fragment: everything behind a random plane removed, the plane placed so that about
+ * `fraction` of the area is gone (a skull found incomplete, one side broken away). */
+static inline swkdd_mesh *perturb_plane_cut(const swkdd_mesh *m, double fraction,
+                                            uint64_t seed)
+{
+    perturb_rng r = {seed * 134775813u + 13};
+    double n[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
+    return perturb_plane_cut_along(m, n, fraction);
+}
+
+/* The principal axes of the surface (area-weighted face centroids; power iteration, each
+ * axis after the first with the ones before projected out), largest spread first, each
+ * signed so that its largest component is positive: deterministic. */
+static inline void perturb_principal_frame(const double *area, const double *cent, size_t nf,
+                                           double total, double axes[3][3], double mean[3])
 {
     double cov[3][3] = {{0}};
     for (int d = 0; d < 3; d++) {
@@ -384,22 +393,39 @@ static inline void perturb_principal_axis(const double *area, const double *cent
         for (int a = 0; a < 3; a++)
             for (int b = 0; b < 3; b++)
                 cov[a][b] += area[i] * (cent[3 * i + a] - mean[a]) * (cent[3 * i + b] - mean[b]);
-    double v[3] = {1, 0.7, 0.4};
-    for (int it = 0; it < 200; it++) {
-        double w[3], len = 0;
-        for (int a = 0; a < 3; a++) {
-            w[a] = cov[a][0] * v[0] + cov[a][1] * v[1] + cov[a][2] * v[2];
-            len += w[a] * w[a];
+    for (int k = 0; k < 3; k++) {
+        double v[3] = {1, 0.7, 0.4};
+        for (int it = 0; it < 200; it++) {
+            for (int j = 0; j < k; j++) {
+                double dot = v[0] * axes[j][0] + v[1] * axes[j][1] + v[2] * axes[j][2];
+                for (int a = 0; a < 3; a++)
+                    v[a] -= dot * axes[j][a];
+            }
+            double w[3], len = 0;
+            for (int a = 0; a < 3; a++) {
+                w[a] = cov[a][0] * v[0] + cov[a][1] * v[1] + cov[a][2] * v[2];
+                len += w[a] * w[a];
+            }
+            len = sqrt(len);
+            for (int a = 0; a < 3 && len > 0; a++)
+                v[a] = w[a] / len;
         }
-        len = sqrt(len);
-        for (int a = 0; a < 3 && len > 0; a++)
-            v[a] = w[a] / len;
+        int big = 0;
+        for (int a = 1; a < 3; a++)
+            big = fabs(v[a]) > fabs(v[big]) ? a : big;
+        for (int a = 0; a < 3; a++)
+            axes[k][a] = v[big] < 0 ? -v[a] : v[a];
     }
-    int big = 0;
-    for (int a = 1; a < 3; a++)
-        big = fabs(v[a]) > fabs(v[big]) ? a : big;
+}
+
+/* The first of those axes. */
+static inline void perturb_principal_axis(const double *area, const double *cent, size_t nf,
+                                          double total, double axis[3], double mean[3])
+{
+    double axes[3][3];
+    perturb_principal_frame(area, cent, nf, total, axes, mean);
     for (int a = 0; a < 3; a++)
-        axis[a] = v[big] < 0 ? -v[a] : v[a];
+        axis[a] = axes[0][a];
 }
 
 /* A piece split off: the `fraction` of the area at the low end of the first principal
