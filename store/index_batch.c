@@ -9,8 +9,11 @@
 #include "index_internal.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include "apperr.h"
 
@@ -125,11 +128,47 @@ int index_batch_add_le(index_batch *b, int64_t pk, const char *id, const skull_m
     return add(b, pk, id, meta, vertices, le, 1, e);
 }
 
+/* Asks the kernel to back [p, p + size) with pages now, in one call, instead of one page
+ * fault at a time at first touch. Only a hint: without MADV_POPULATE_WRITE (before Linux
+ * 5.14) or where the kernel refuses, the pages come at first touch as before. */
+static void populate(void *p, size_t size)
+{
+#ifdef MADV_POPULATE_WRITE
+    uintptr_t page = (uintptr_t)sysconf(_SC_PAGESIZE), a = (uintptr_t)p;
+    uintptr_t start = (a + page - 1) / page * page, end = (a + size) / page * page;
+    if (end > start)
+        (void)madvise((void *)start, end - start, MADV_POPULATE_WRITE);
+#else
+    (void)p, (void)size;
+#endif
+}
+
+/* The pages of the vector rows the next commits will fill, brought in before the write
+ * lock, by this loader in parallel with the others. Why: at start-up the first touch of
+ * the index's vectors (2 GB for a million records) happened in the copy below, under the
+ * write lock, one page fault at a time. On this project's VM (2 cores, idle) writing 2 GB
+ * of fresh memory took 5.0 s fault by fault, and 0.33 s to populate plus 2.4 s to write
+ * populated; start-up with a million records went from 8.9-10.6 s to 6.4-6.7 s, old and
+ * new builds alternately (README "Search"). Rows from the end of the index to two batches
+ * past it: this batch's and one other loader's that may commit first (more loaders only
+ * fault more pages the old way). The read lock keeps the arrays from moving. */
+static void populate_next_rows(skull_index *ix, size_t n)
+{
+    pthread_rwlock_rdlock(&ix->lock);
+    size_t from = ix->rows + ix->reserved, upto = from + 2 * n;
+    upto = upto < ix->cap ? upto : ix->cap;
+    for (int v = 0; from < upto && v < SWKDD_VARIANT_COUNT; v++)
+        populate(ix->vec[v] + from * (size_t)ix->bins,
+                 (upto - from) * (size_t)ix->bins * sizeof(double));
+    pthread_rwlock_unlock(&ix->lock);
+}
+
 int index_batch_commit(index_batch *b, swkdd_error *e)
 {
     skull_index *ix = b->ix;
     if (!b->n)
         return 0;
+    populate_next_rows(ix, (size_t)b->n);
     pthread_rwlock_wrlock(&ix->lock);
     /* prepared puts keep their rows */
     int rc = index_room_for(ix, ix->rows + ix->reserved + (size_t)b->n, e);
