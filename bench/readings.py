@@ -18,6 +18,9 @@ The readings, all of the stored 64-bin spectrum vector unless named:
 - hubness-corrected (CSLS, Lample et al. 2018) and locally scaled distances (Zelnik-Manor
   and Perona 2004): each gallery skull's distance less half, or over, the mean distance to
   its K nearest other gallery skulls.
+- for a query with a long open border only (length / sqrt(area) >= 0.5, as
+  `bench_accuracy --views` gates): the stored (lumped) log eigenvalues without the zero
+  mode, centred but not divided by their spread, mean L1; every other query the default.
 Pure Python 3, no numpy.
 """
 import collections, math, sys
@@ -85,6 +88,23 @@ def resolution_aware(c, bins, modes):
     return dist
 
 
+def long_border(q):
+    st = q['stats']  # vertices, faces, loops, border length, area, ...
+    return st[4] > 0 and st[3] / math.sqrt(st[4]) >= 0.5
+
+
+def centred_log(v):
+    logs = [math.log(x) for x in v[1:]]
+    m = sum(logs) / len(logs)
+    return [x - m for x in logs]
+
+
+def centred_for_partial(q, g, name):
+    if not long_border(q):
+        return l1(q[S], g[S])
+    return l1(centred_log(q['eigenvalues']), centred_log(g['eigenvalues']))
+
+
 def top1(gallery, queries, ids, dist):
     names = sorted(gallery)
     per = collections.defaultdict(lambda: [0, 0])
@@ -116,6 +136,7 @@ def main():
         r = {a: sum(near[a][:k]) / k for a in names}
         readings.append(('CSLS, K = %d' % k, lambda q, g, n, r=r: l1(q[S], g[S]) - 0.5 * r[n]))
         readings.append(('local scaling, K = %d' % k, lambda q, g, n, r=r: l1(q[S], g[S]) / r[n]))
+    readings.append(('partial queries: centred log eigenvalues', centred_for_partial))
     base = None
     for label, dist in readings:
         per = top1(gallery, queries, ids, dist)
