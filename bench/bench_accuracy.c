@@ -152,6 +152,7 @@ typedef struct {
     int identity;
     swkdd_align_target *target; /* for the verified ranking */
     double *views; /* --views: VIEW_COUNT spectrum vectors of partial views, or NULL */
+    double axes[3][3]; /* --views: the principal frame the views' planes are set in */
 } skull;
 
 typedef struct {
@@ -390,16 +391,23 @@ enum { VIEW_DIRECTIONS = 14, VIEW_COUNT = 2 * VIEW_DIRECTIONS };
 static const double view_fractions[2] = {0.15, 0.30};
 static const double VIEW_GATE = 0.5;
 
-static void view_normal(const swkdd_mesh *m, int direction, double n[3])
+/* The principal frame of the skull's surface, once per skull; -1 when out of memory. */
+static int principal_frame(const swkdd_mesh *m, double axes[3][3])
 {
     size_t nf = swkdd_mesh_face_count(m);
-    double *area = malloc(nf * sizeof *area), *cent = malloc(3 * nf * sizeof *cent);
-    double axes[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, mean[3];
+    double *area = malloc(nf * sizeof *area), *cent = malloc(3 * nf * sizeof *cent), mean[3];
     if (area && cent)
         perturb_principal_frame(area, cent, nf, perturb_face_geometry(m, area, cent), axes,
                                 mean);
+    int rc = area && cent ? 0 : -1;
     free(area);
     free(cent);
+    return rc;
+}
+
+/* The normal of view direction 0..13 in the frame: an axis either way, or a diagonal. */
+static void view_normal(const double axes[3][3], int direction, double n[3])
+{
     for (int a = 0; a < 3; a++)
         if (direction < 6)
             n[a] = (direction % 2 ? -1 : 1) * axes[direction / 2][a];
@@ -415,7 +423,7 @@ static void describe_view(bench *b, int job)
     skull *g = &b->g[job / VIEW_COUNT];
     int v = job % VIEW_COUNT;
     double n[3];
-    view_normal(g->mesh, v % VIEW_DIRECTIONS, n);
+    view_normal(g->axes, v % VIEW_DIRECTIONS, n);
     swkdd_mesh *cut = perturb_plane_cut_along(g->mesh, n, view_fractions[v / VIEW_DIRECTIONS]);
     swkdd_error err = {0};
     swkdd_descriptor *d = cut ? swkdd_describe(cut, &b->opt->params, &err) : NULL;
@@ -433,7 +441,8 @@ static void describe_view(bench *b, int job)
 static int describe_views(bench *b)
 {
     for (int i = 0; i < b->n; i++)
-        if (!(b->g[i].views = malloc((size_t)VIEW_COUNT * b->opt->params.bins * sizeof(double))))
+        if (!(b->g[i].views = malloc((size_t)VIEW_COUNT * b->opt->params.bins * sizeof(double))) ||
+            principal_frame(b->g[i].mesh, b->g[i].axes) < 0)
             return -1;
     run_parallel(b, b->n * VIEW_COUNT, describe_view, "views");
     return 0;
@@ -605,7 +614,7 @@ static int load_gallery(bench *b, const char *dirpath)
             fprintf(stderr, "bench_accuracy: %s: %s\n", names[i], err.text);
             return -1;
         }
-        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL, NULL};
+        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL, NULL, {{0}}};
     }
     if (!b->n)
         fprintf(stderr, "bench_accuracy: %s: no mesh files\n", dirpath);
