@@ -20,6 +20,7 @@
 #include <stdatomic.h>
 
 #include "check.h"
+#include "db_verify.h"
 #include "descriptor_json.h"
 #include "migrations.h"
 #include "registry.h"
@@ -100,21 +101,6 @@ static int file_exists(const char *path)
     return stat(path, &st) == 0;
 }
 
-/* One integer from an SQL query on a database opened read-only; -1 on error. */
-static long long query(const char *db, const char *sql)
-{
-    sqlite3 *c;
-    long long v = -1;
-    if (sqlite3_open_v2(db, &c, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK) {
-        sqlite3_stmt *st;
-        if (sqlite3_prepare_v2(c, sql, -1, &st, NULL) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
-            v = sqlite3_column_int64(st, 0);
-        sqlite3_finalize(st);
-    }
-    sqlite3_close(c);
-    return v;
-}
-
 static int integrity_ok(const char *db)
 {
     sqlite3 *c;
@@ -134,7 +120,7 @@ static int has_id(const char *db, const char *id)
 {
     char sql[200];
     snprintf(sql, sizeof sql, "SELECT count(*) FROM skulls WHERE id = '%s'", id);
-    return query(db, sql) == 1;
+    return dbv_file_scalar(db, sql) == 1;
 }
 
 static void copy_file(const char *from, const char *to)
@@ -156,7 +142,7 @@ static long long queryf(const char *db, const char *fmt, ...)
     va_start(ap, fmt);
     char *sql = sqlite3_vmprintf(fmt, ap);
     va_end(ap);
-    long long v = sql ? query(db, sql) : -1;
+    long long v = sql ? dbv_file_scalar(db, sql) : -1;
     sqlite3_free(sql);
     return v;
 }
@@ -193,8 +179,8 @@ static void check_restore_row(const char *db, const char *backup, const char *ke
     char sha[65];
     long long size;
     file_sha256(backup, sha, &size);
-    long long last = query(backup, "SELECT coalesce(max(id), 0) FROM audit");
-    long long rows = query(backup, "SELECT count(*) FROM audit");
+    long long last = dbv_file_scalar(backup, "SELECT coalesce(max(id), 0) FROM audit");
+    long long rows = dbv_file_scalar(backup, "SELECT count(*) FROM audit");
     const char *row = "(SELECT detail FROM audit WHERE id = (SELECT max(id) FROM audit) "
                       "AND action = 'restore' AND key_name LIKE 'local:%%' AND client = 'local')";
     CHECK(queryf(db, "SELECT json_extract(%s, '$.backup.sha256') = %Q", row, sha) == 1,
@@ -204,13 +190,13 @@ static void check_restore_row(const char *db, const char *backup, const char *ke
     CHECK(queryf(db, "SELECT json_extract(%s, '$.backup.audit.audit_last_id')", row) == last &&
               queryf(db, "SELECT json_extract(%s, '$.backup.audit.audit_rows')", row) == rows,
           "the restore row gives the backup's audit head: %lld rows, last id %lld", rows, last);
-    CHECK(query(db, "SELECT max(id) FROM audit") == last + 1 &&
-              query(db, "SELECT count(*) FROM audit") == rows + 1,
+    CHECK(dbv_file_scalar(db, "SELECT max(id) FROM audit") == last + 1 &&
+              dbv_file_scalar(db, "SELECT count(*) FROM audit") == rows + 1,
           "the restored log is the backup's, then the restore row");
     if (kept) {
         CHECK(queryf(db, "SELECT json_extract(%s, '$.replaced.kept_as') = %Q", row, kept) == 1 &&
                   queryf(db, "SELECT json_extract(%s, '$.replaced.audit.audit_last_id')", row) ==
-                      query(kept, "SELECT max(id) FROM audit"),
+                      dbv_file_scalar(kept, "SELECT max(id) FROM audit"),
               "the restore row gives the replaced database's audit head and where it is kept");
     } else {
         CHECK(queryf(db, "SELECT json_type(%s, '$.replaced') = 'null'", row) == 1,
@@ -221,7 +207,7 @@ static void check_restore_row(const char *db, const char *backup, const char *ke
     for (int i = 0; i < 4; i++)
         CHECK(strstr(exec_error(db, sqls[i]), "append-only"), "after a restore, %s is refused: %s",
               sqls[i], exec_error(db, sqls[i]));
-    CHECK(query(db, "SELECT count(*) FROM pragma_foreign_key_check") == 0, "no dangling audit target");
+    CHECK(dbv_file_scalar(db, "SELECT count(*) FROM pragma_foreign_key_check") == 0, "no dangling audit target");
 }
 
 /* ---- the database before the daemon starts -------------------------------------- */
@@ -336,10 +322,10 @@ static void *enroller(void *arg)
 /* Records with their vectors, eigenvalues and intact originals. */
 static void check_records_whole(const char *db, const char *what)
 {
-    CHECK(query(db, "SELECT count(*) FROM skulls WHERE pk NOT IN (SELECT skull FROM skull_vectors)") == 0 &&
-              query(db, "SELECT count(*) FROM skulls WHERE pk NOT IN (SELECT skull FROM skull_spectra)") == 0,
+    CHECK(dbv_file_scalar(db, "SELECT count(*) FROM skulls WHERE pk NOT IN (SELECT skull FROM skull_vectors)") == 0 &&
+              dbv_file_scalar(db, "SELECT count(*) FROM skulls WHERE pk NOT IN (SELECT skull FROM skull_spectra)") == 0,
           "%s: every record has its descriptor", what);
-    CHECK(query(db, "SELECT count(*) FROM skulls WHERE has_original = 1 AND pk NOT IN "
+    CHECK(dbv_file_scalar(db, "SELECT count(*) FROM skulls WHERE has_original = 1 AND pk NOT IN "
                     "(SELECT skull FROM skull_meshes)") == 0,
           "%s: every original is there", what);
     sqlite3 *c;
@@ -393,8 +379,8 @@ static void test_backup_while_enrolling(const char *copy)
     CHECK(integrity_ok(copy), "the copy passes integrity_check");
     int count;
     const migration *m = migrations_list(&count);
-    CHECK(query(copy, "PRAGMA user_version") == m[count - 1].version, "schema version of the copy");
-    CHECK(query(copy, "SELECT count(*) FROM skulls WHERE label LIKE 'prefill-%'") == PREFILL,
+    CHECK(dbv_file_scalar(copy, "PRAGMA user_version") == m[count - 1].version, "schema version of the copy");
+    CHECK(dbv_file_scalar(copy, "SELECT count(*) FROM skulls WHERE label LIKE 'prefill-%'") == PREFILL,
           "every prefilled record is in the copy");
     int prefix = 0, holes = 0;
     for (int i = 0; i < W.acked; i++) {
@@ -406,7 +392,7 @@ static void test_backup_while_enrolling(const char *copy)
     }
     CHECK(prefix >= before, "every record acknowledged before the backup is in it: %d of %d", prefix, before);
     CHECK(holes == 0, "the copy is a snapshot: its enrolled records are a prefix of the acknowledged ones");
-    CHECK(query(copy, "SELECT count(*) FROM skulls") == PREFILL + prefix,
+    CHECK(dbv_file_scalar(copy, "SELECT count(*) FROM skulls") == PREFILL + prefix,
           "no record in the copy that was not acknowledged");
     check_records_whole(copy, "backup");
     CHECK(http_get_status(&D, "/readyz") == 200, "the daemon still answers");
@@ -436,8 +422,8 @@ static void test_restore(const char *backup)
     char side[420];
     snprintf(side, sizeof side, "%s-wal", backup);
     CHECK(!file_exists(side), "the backup stays one file: reading it left no %s", side);
-    long long count = query(backup, "SELECT count(*) FROM skulls");
-    CHECK(integrity_ok(db) && query(db, "SELECT count(*) FROM skulls") == count,
+    long long count = dbv_file_scalar(backup, "SELECT count(*) FROM skulls");
+    CHECK(integrity_ok(db) && dbv_file_scalar(db, "SELECT count(*) FROM skulls") == count,
           "the restored database holds the backup's %lld records", count);
 
     daemon_t R = D;
@@ -477,7 +463,7 @@ static void test_restore(const char *backup)
 
     rc = run((const char *[]){"restore", "--db", db, "--from", backup, "--force", NULL});
     CHECK(rc == 0 && strstr(output("out"), "kept as"), "forced restore: %d %s %s", rc, output("out"), output("err"));
-    CHECK(integrity_ok(db) && !has_id(db, extra) && query(db, "SELECT count(*) FROM skulls") == count,
+    CHECK(integrity_ok(db) && !has_id(db, extra) && dbv_file_scalar(db, "SELECT count(*) FROM skulls") == count,
           "the forced restore holds the backup, not the old WAL's changes");
     const char *k = strstr(output("out"), "kept as ");
     char kept[420] = "";
@@ -486,9 +472,9 @@ static void test_restore(const char *backup)
     CHECK(kept[0] && integrity_ok(kept) && has_id(kept, extra),
           "the replaced database is kept whole, with the change from its WAL: %s", kept);
     check_restore_row(db, backup, kept);
-    CHECK(query(kept, "SELECT count(*) FROM audit WHERE action = 'restore'") == 1 &&
-              query(kept, "SELECT count(*) FROM audit WHERE action = 'enrol'") >
-                  query(db, "SELECT count(*) FROM audit WHERE action = 'enrol'"),
+    CHECK(dbv_file_scalar(kept, "SELECT count(*) FROM audit WHERE action = 'restore'") == 1 &&
+              dbv_file_scalar(kept, "SELECT count(*) FROM audit WHERE action = 'enrol'") >
+                  dbv_file_scalar(db, "SELECT count(*) FROM audit WHERE action = 'enrol'"),
           "the kept database has the first restore's row and the enrolment rolled back");
     R.port = 0;
     if (daemon_start(&R, (const char *[]){"--quiet", NULL}) == 0) {
@@ -521,9 +507,9 @@ static void test_restore_old_schema(void)
     int rc = run((const char *[]){"restore", "--db", db, "--from", old, NULL});
     CHECK(rc == 0 && strstr(output("out"), "migrated from schema version 2"), "restore of schema 002: %d %s %s",
           rc, output("out"), output("err"));
-    CHECK(query(db, "PRAGMA user_version") == m[count - 1].version, "the restored copy is migrated");
-    CHECK(query(db, "SELECT count(*) FROM audit WHERE id = 1 AND action = 'delete' AND client = '10.0.0.9'") == 1 &&
-              query(db, "SELECT count(*) FROM audit_targets WHERE target = 'sk_old' AND audit = 1") == 1,
+    CHECK(dbv_file_scalar(db, "PRAGMA user_version") == m[count - 1].version, "the restored copy is migrated");
+    CHECK(dbv_file_scalar(db, "SELECT count(*) FROM audit WHERE id = 1 AND action = 'delete' AND client = '10.0.0.9'") == 1 &&
+              dbv_file_scalar(db, "SELECT count(*) FROM audit_targets WHERE target = 'sk_old' AND audit = 1") == 1,
           "the migration keeps the old audit row and its target");
     check_restore_row(db, old, NULL);
 }
@@ -595,7 +581,7 @@ static void test_errors(const char *good)
 
     /* a damaged backup: a page in the middle overwritten */
     copy_file(good, bad);
-    long long pages = query(bad, "PRAGMA page_count"), size = query(bad, "PRAGMA page_size");
+    long long pages = dbv_file_scalar(bad, "PRAGMA page_count"), size = dbv_file_scalar(bad, "PRAGMA page_size");
     f = fopen(bad, "r+b");
     if (f && pages > 4) {
         unsigned char junk[65536];

@@ -26,6 +26,7 @@
 #include "audit.h"
 #include "descriptor_json.h"
 #include "check.h"
+#include "db_verify.h"
 #include "json_build.h"
 #include "record.h"
 #include "registry.h"
@@ -600,18 +601,6 @@ static void make_staged_format_2(const char *file, int count)
     sqlite3_close(db);
 }
 
-static long long scalar(const char *file, const char *sql)
-{
-    sqlite3 *db = NULL;
-    sqlite3_stmt *st = NULL;
-    long long v = -1;
-    if (sqlite3_open(file, &db) == SQLITE_OK &&
-        sqlite3_prepare_v2(db, sql, -1, &st, NULL) == SQLITE_OK && sqlite3_step(st) == SQLITE_ROW)
-        v = sqlite3_column_int64(st, 0);
-    sqlite3_finalize(st);
-    sqlite3_close(db);
-    return v;
-}
 
 /* Copies a closed database file (its WAL folded in by registry_close) over another,
  * removing the other's WAL and shared-memory files, which would belong to the old one. */
@@ -662,11 +651,11 @@ static void test_upgrade_move(void)
         int reached = alloc_faults_reached(n);
         alloc_faults_arm(0);
         registry_close(g);
-        long long version = scalar(file, "SELECT json_extract(value, '$.version') FROM meta "
+        long long version = dbv_file_scalar(file, "SELECT json_extract(value, '$.version') FROM meta "
                                          "WHERE key = 'params'");
-        long long staged = scalar(file, "SELECT count(*) FROM redescribe_staging");
-        long long audited = scalar(file, "SELECT count(*) FROM audit WHERE action = 'redescribe'");
-        long long capped = scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 "
+        long long staged = dbv_file_scalar(file, "SELECT count(*) FROM redescribe_staging");
+        long long audited = dbv_file_scalar(file, "SELECT count(*) FROM audit WHERE action = 'redescribe'");
+        long long capped = dbv_file_scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 "
                                         "AND json_extract(params, '$.holes') = 'capped'");
         if (rc < 0) {
             failed++;

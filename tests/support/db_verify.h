@@ -48,6 +48,18 @@ static inline long long dbv_scalar(sqlite3 *db, const char *sql)
     return v;
 }
 
+/* dbv_scalar on the file at path, opened read-only for this one query (a closed
+ * database, or one another process holds); -1 when it cannot be opened or gives no row. */
+static inline long long dbv_file_scalar(const char *path, const char *sql)
+{
+    sqlite3 *db = NULL;
+    long long v = sqlite3_open_v2(path, &db, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK
+                      ? dbv_scalar(db, sql)
+                      : -1;
+    sqlite3_close(db);
+    return v;
+}
+
 static inline void dbv_hex(const unsigned char d[32], char hex[65])
 {
     static const char digits[] = "0123456789abcdef";
