@@ -104,6 +104,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
     po->cdf_range = NULL;
     po->spectrum_mass = NULL;
     po->holes = NULL;
+    po->fairing = NULL;
     swkdd_params *p = &po->params;
     cli_option add[] = {
         {"k", OPT_INT, &p->k, 3, 2000},
@@ -117,6 +118,7 @@ void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n)
         {"max-vertices", OPT_SIZE, &p->max_vertices, 0, 1e9},
         {"spectrum-mass", OPT_STRING, &po->spectrum_mass, 0, 0},
         {"holes", OPT_STRING, &po->holes, 0, 0},
+        {"fairing", OPT_STRING, &po->fairing, 0, 0},
     };
     for (size_t i = 0; i < sizeof add / sizeof add[0]; i++)
         opts[(*n)++] = add[i];
@@ -148,6 +150,10 @@ int cli_param_options_finish(cli_param_options *po)
     }
     if (po->holes && swkdd_holes_from_name(po->holes, &po->params.holes) < 0) {
         fprintf(stderr, "swkdd: --holes: '%s' is not 'capped' or 'open'\n", po->holes);
+        return EXIT_USAGE;
+    }
+    if (po->fairing && swkdd_fairing_from_name(po->fairing, &po->params.fairing) < 0) {
+        fprintf(stderr, "swkdd: --fairing: '%s' is not 'implicit' or 'none'\n", po->fairing);
         return EXIT_USAGE;
     }
     swkdd_error err;

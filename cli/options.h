@@ -34,9 +34,10 @@ typedef struct {
     const char *cdf_range;
     const char *spectrum_mass;
     const char *holes;
+    const char *fairing;
 } cli_param_options;
 
-/* Appends the shared parameter options to `opts` at index *n (room for 11 more and the
+/* Appends the shared parameter options to `opts` at index *n (room for 12 more and the
  * terminator). */
 void cli_param_options_add(cli_param_options *po, cli_option *opts, int *n);
 /* Resolves the string options into params; EXIT_USAGE on a bad value. */
@@ -57,6 +58,8 @@ int cli_param_options_finish(cli_param_options *po);
     "  --spectrum-mass mixed|lumped   the spectrum's eigenvalues under the mixed mass\n"  \
     "                     (default) or the lumped one as solved (docs/method.md)\n"  \
     "  --holes capped|open   close the open borders before the spectrum (default) or\n" \
-    "                     leave them open (docs/method.md \"Capped holes\")\n"
+    "                     leave them open (docs/method.md \"Capped holes\")\n" \
+    "  --fairing implicit|none   fair the surface before the spectrum (default) or\n"  \
+    "                     take its vertices as they are (docs/method.md \"Fairing\")\n"
 
 #endif

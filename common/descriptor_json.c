@@ -98,7 +98,8 @@ int warnings_append(json_t *list, const char *file, const swkdd_descriptor *d)
 
 json_t *params_to_json(const swkdd_params *p, int version)
 {
-    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I, s:s, s:s}", "version",
+    return json_pack("{s:i, s:i, s:i, s:f, s:i, s:i, s:s, s:s, s:s, s:I, s:s, s:s, s:s}",
+                     "version",
                      version, "k", p->k, "energies", p->energies, "wks_variance",
                      p->wks_variance, "samples", p->samples, "bins", p->bins,
                      "laplacian", swkdd_laplacian_name(p->laplacian),
@@ -106,7 +107,8 @@ json_t *params_to_json(const swkdd_params *p, int version)
                      "components", swkdd_components_name(p->components),
                      "max_vertices", (json_int_t)p->max_vertices,
                      "spectrum_mass", swkdd_spectrum_mass_name(p->spectrum_mass),
-                     "holes", swkdd_holes_name(p->holes));
+                     "holes", swkdd_holes_name(p->holes),
+                     "fairing", swkdd_fairing_name(p->fairing));
 }
 
 json_t *timings_json(const swkdd_timings *t)
@@ -201,6 +203,11 @@ static int parse_params(const json_t *o, swkdd_params *p, int *version, swkdd_er
     p->holes = SWKDD_HOLES_OPEN;
     if (holes && swkdd_holes_from_name(json_string_value(holes), &p->holes) < 0)
         return app_error_set(e, SWKDD_ERR_PARSE, "params.holes: not \"capped\"/\"open\"");
+    /* Absent in files written before fairing existed: their vertices were not faired. */
+    const json_t *fairing = json_object_get(o, "fairing");
+    p->fairing = SWKDD_FAIRING_NONE;
+    if (fairing && swkdd_fairing_from_name(json_string_value(fairing), &p->fairing) < 0)
+        return app_error_set(e, SWKDD_ERR_PARSE, "params.fairing: not \"implicit\"/\"none\"");
     return 0;
 }
 
@@ -347,9 +354,9 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
     int version = 0;
     if (parse_params(json_object_get(obj, "params"), &p, &version, e) < 0)
         return NULL;
-    /* Format 3 only changed defaults (swkdd.h): a format-2 descriptor is read with the
-     * parameters it states, absent ones as format 2's defaults (parse_params). */
-    if (version == 2)
+    /* Formats 3 and 4 only changed defaults (swkdd.h): a format-2 or -3 descriptor is read
+     * with the parameters it states, absent ones as its format's defaults (parse_params). */
+    if (version == 2 || version == 3)
         version = SWKDD_FORMAT_VERSION;
     if (version != SWKDD_FORMAT_VERSION) {
         app_error_set(e, SWKDD_ERR_MISMATCH,

@@ -51,6 +51,11 @@ void swkdd_csc_symv(const swkdd_csc *a, const double *x, double *y);
 int swkdd_laplacian_build(const swkdd_mesh *mesh, swkdd_laplacian kind, swkdd_csc *L,
                           double *mass, swkdd_error *error);
 
+/* Implicit fairing of the area-1 surface (fairing.c, params.fairing = implicit): one
+ * backward-Euler step of the mean-curvature flow, (M + t L) x' = M x with L of `kind` and
+ * t = 1 / (32 pi k). Moves vertices only; the caller scales the result back to area 1. */
+int swkdd_mesh_fair(swkdd_mesh *mesh, swkdd_laplacian kind, int k, swkdd_error *error);
+
 /* Pieces glued into one surface (glue.c, components = glued): keeps the pieces in
  * contact with the largest (a vertex within SWKDD_GLUE_GAP median edge lengths of
  * another piece), drops the rest, updates components_kept, kept_area_fraction and area

@@ -1,8 +1,8 @@
 /*
  * params.c — descriptor parameters: defaults, validation and the names of enums.
  *
- * The defaults are SPEC §4–7's. The laplacian, cdf_range, max_vertices and spectrum_mass
- * defaults were chosen by `make bench-accuracy` and `make bench`; README.md records the
+ * The defaults are SPEC §4–7's. The laplacian, cdf_range, max_vertices, spectrum_mass,
+ * holes and fairing defaults were chosen by `make bench-accuracy` and `make bench`; README.md records the
  * figures behind them.
  */
 #include "internal.h"
@@ -27,6 +27,7 @@ void swkdd_params_init(swkdd_params *p)
     p->max_vertices = DEFAULT_MAX_VERTICES;
     p->spectrum_mass = SWKDD_SPECTRUM_MASS_MIXED;
     p->holes = SWKDD_HOLES_CAPPED;
+    p->fairing = SWKDD_FAIRING_IMPLICIT;
 }
 
 int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
@@ -60,6 +61,8 @@ int swkdd_params_check(const swkdd_params *p, swkdd_error *e)
                                (int)p->spectrum_mass);
     if (p->holes != SWKDD_HOLES_OPEN && p->holes != SWKDD_HOLES_CAPPED)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown holes mode %d", (int)p->holes);
+    if (p->fairing != SWKDD_FAIRING_NONE && p->fairing != SWKDD_FAIRING_IMPLICIT)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "unknown fairing %d", (int)p->fairing);
     if (p->max_vertices && p->max_vertices < (size_t)p->k + 2)
         return swkdd_error_set(e, SWKDD_ERR_USAGE,
                                "max_vertices = %zu: must be 0 (no budget) or at least k + 2",
@@ -73,6 +76,7 @@ static const char *const cdf_range_names[] = {"zero", "min"};
 static const char *const components_names[] = {"largest", "all", "glued"};
 static const char *const spectrum_mass_names[] = {"mixed", "lumped"};
 static const char *const holes_names[] = {"open", "capped"};
+static const char *const fairing_names[] = {"none", "implicit"};
 static const char *const variant_names[SWKDD_VARIANT_COUNT] = {"swkdd", "wkdd_cdf",
                                                                "wkdd_svd", "spectrum"};
 #define COUNT(a) ((int)(sizeof(a) / sizeof((a)[0])))
@@ -172,5 +176,19 @@ int swkdd_holes_from_name(const char *name, swkdd_holes *out)
     if (i < 0)
         return -1;
     *out = (swkdd_holes)i;
+    return 0;
+}
+
+const char *swkdd_fairing_name(swkdd_fairing f)
+{
+    return (unsigned)f < (unsigned)COUNT(fairing_names) ? fairing_names[f] : "unknown";
+}
+
+int swkdd_fairing_from_name(const char *name, swkdd_fairing *out)
+{
+    int i = index_of_name(fairing_names, COUNT(fairing_names), name);
+    if (i < 0)
+        return -1;
+    *out = (swkdd_fairing)i;
     return 0;
 }

@@ -2,7 +2,8 @@
  * pipeline.c — swkdd_describe: mesh in, descriptor out, each stage timed.
  *
  * clean -> simplify to the vertex budget -> glue the pieces -> cap the open borders
- * (holes = capped) -> scale to area 1 ->
+ * (holes = capped) -> scale to area 1 -> fair the surface (fairing = implicit) and scale it
+ * to area 1 again ->
  * Laplacian (with the glue's bridges) -> eigenpairs -> WKS weights -> samples and
  * measure -> wkdd vectors, and the spectrum from the eigenpairs. The caller's mesh is never
  * modified; all work happens on a copy.
@@ -163,6 +164,13 @@ swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *par
     if (prepare_mesh(m, params, &d->stats, &d->timings, &glue, e) < 0)
         goto fail;
     scale_to_unit_area(m);
+    if (params->fairing == SWKDD_FAIRING_IMPLICIT) {
+        double t0 = swkdd_now_ms();
+        if (swkdd_mesh_fair(m, params->laplacian, params->k, e) < 0)
+            goto fail;
+        scale_to_unit_area(m);
+        d->timings.simplify_ms += swkdd_now_ms() - t0; /* the mesh's preparation */
+    }
     if (spectral_descriptor(m, &glue, d, e) < 0)
         goto fail;
     swkdd_bridges_free(&glue);

@@ -60,6 +60,9 @@ int swkdd_params_comparable(const swkdd_params *p, const swkdd_params *q, swkdd_
     if (p->holes != q->holes)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "holes differ (%s vs %s)",
                                swkdd_holes_name(p->holes), swkdd_holes_name(q->holes));
+    if (p->fairing != q->fairing)
+        return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "fairing differs (%s vs %s)",
+                               swkdd_fairing_name(p->fairing), swkdd_fairing_name(q->fairing));
     if (p->spectrum_mass != q->spectrum_mass)
         return swkdd_error_set(e, SWKDD_ERR_MISMATCH, "spectrum_mass differs (%s vs %s)",
                                swkdd_spectrum_mass_name(p->spectrum_mass),

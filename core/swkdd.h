@@ -34,7 +34,12 @@ extern "C" {
  *    format-2 descriptor reads as format 3 with the values it states (absent: open and
  *    lumped, format 2's defaults); a database of format 2 is described again from its
  *    originals when it is opened for writing (docs/operations.md). */
-#define SWKDD_FORMAT_VERSION 3
+/* 4: the default fairing = implicit (session 10): the surface is faired before its
+ *    spectrum is taken, so every vector of a mesh changes. A parameter every descriptor
+ *    carries, read as none where absent: a format-2 or -3 descriptor reads as format 4 with
+ *    the values it states, and a database of format 2 or 3 is described again from its
+ *    originals as in 3. */
+#define SWKDD_FORMAT_VERSION 4
 
 /* ---------------------------------------------------------------------------------
  * Errors
@@ -219,6 +224,18 @@ typedef enum {
     SWKDD_HOLES_CAPPED = 1
 } swkdd_holes;
 
+/* What the spectral step does to the positions of the prepared, area-1 surface first
+ * (core/fairing.c, docs/method.md "Fairing"). IMPLICIT, the default: one backward-Euler
+ * step of the mean-curvature flow, (M + t L) x' = M x, with t = 1 / (32 pi k), so that
+ * geometry at the scale of the k-th mode is kept to within 11 % and vertex noise, far
+ * finer, is removed. NONE: the positions as cleaned (SPEC §2), as every descriptor made
+ * before this parameter existed (and a stored descriptor without it) reads. Every variant
+ * depends on it. */
+typedef enum {
+    SWKDD_FAIRING_NONE = 0,
+    SWKDD_FAIRING_IMPLICIT = 1
+} swkdd_fairing;
+
 typedef struct {
     int k;                 /* eigenpairs, default 100 */
     int energies;          /* WKS energies E, default 100 */
@@ -231,6 +248,7 @@ typedef struct {
     size_t max_vertices;   /* vertex budget before simplification; 0 = no budget */
     swkdd_spectrum_mass spectrum_mass;
     swkdd_holes holes;
+    swkdd_fairing fairing;
 } swkdd_params;
 
 void swkdd_params_init(swkdd_params *params);
@@ -243,6 +261,8 @@ const char *swkdd_spectrum_mass_name(swkdd_spectrum_mass mass); /* "mixed", "lum
 int swkdd_spectrum_mass_from_name(const char *name, swkdd_spectrum_mass *out);
 const char *swkdd_holes_name(swkdd_holes holes); /* "open", "capped" ("unknown") */
 int swkdd_holes_from_name(const char *name, swkdd_holes *out);
+const char *swkdd_fairing_name(swkdd_fairing fairing); /* "none", "implicit" ("unknown") */
+int swkdd_fairing_from_name(const char *name, swkdd_fairing *out);
 
 /* ---------------------------------------------------------------------------------
  * Descriptors

@@ -2,10 +2,11 @@
  * registry_upgrade.c — describing every record of a database again when a new descriptor
  * format changed the defaults (see registry.h, "moving a database").
  *
- * Format 3 made holes = capped and spectrum_mass = mixed the defaults. A record's vectors
- * depend on both, and the eigenvalues a record stores are not enough to recompute them
- * (the capped mesh has other eigenpairs), so each record is described again from the
- * original the database keeps, with the database's parameters and the two new values.
+ * Format 3 made holes = capped and spectrum_mass = mixed the defaults, format 4 fairing =
+ * implicit. A record's vectors depend on all three, and the eigenvalues a record stores are
+ * not enough to recompute them (the capped or faired mesh has other eigenpairs), so each
+ * record is described again from the original the database keeps, with the database's
+ * parameters and the new values.
  *
  * Why all or nothing: a database is one reading, every record comparable with every other
  * (registry.h). A half-moved one would rank some skulls by one reading and the rest by
@@ -35,10 +36,12 @@ int registry_upgrade_pending(const registry *g) { return g->pending; }
 static void describe_change(const swkdd_params *a, const swkdd_params *b,
                             registry_upgrade_result *out)
 {
-    snprintf(out->from, sizeof out->from, "holes=%s spectrum_mass=%s", swkdd_holes_name(a->holes),
-             swkdd_spectrum_mass_name(a->spectrum_mass));
-    snprintf(out->to, sizeof out->to, "holes=%s spectrum_mass=%s", swkdd_holes_name(b->holes),
-             swkdd_spectrum_mass_name(b->spectrum_mass));
+    snprintf(out->from, sizeof out->from, "holes=%s spectrum_mass=%s fairing=%s",
+             swkdd_holes_name(a->holes), swkdd_spectrum_mass_name(a->spectrum_mass),
+             swkdd_fairing_name(a->fairing));
+    snprintf(out->to, sizeof out->to, "holes=%s spectrum_mass=%s fairing=%s",
+             swkdd_holes_name(b->holes), swkdd_spectrum_mass_name(b->spectrum_mass),
+             swkdd_fairing_name(b->fairing));
 }
 
 /* The work shared by the describing threads. */

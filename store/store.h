@@ -118,8 +118,8 @@ int64_t store_spectrum_backfill(store_conn *c, int bins, swkdd_error *e);
  * transaction; 0 or -1. */
 int store_record_versions_set(store_conn *c, int version, swkdd_error *e);
 
-/* Every record's params state holes and spectrum_mass, writing format 2's defaults (open,
- * lumped: what a record without them holds) where they are absent, so that a record read
+/* Every record's params state holes, spectrum_mass and fairing, writing the values a record
+ * without them holds (open, lumped: format 2's defaults; none: format 3's) where absent, so that a record read
  * back says its reading whatever the defaults are now. Inside the caller's transaction. */
 int store_record_params_spell_out(store_conn *c, swkdd_error *e);
 

@@ -120,7 +120,14 @@ int store_record_params_spell_out(store_conn *c, swkdd_error *e)
                       "json_extract(params, '$.spectrum_mass') IS NULL",
                       swkdd_holes_name(SWKDD_HOLES_OPEN),
                       swkdd_spectrum_mass_name(SWKDD_SPECTRUM_MASS_LUMPED),
-                      "spell out the records' parameters", e);
+                      "spell out the records' parameters", e) < 0 ||
+                   exec_bound(c,
+                      "UPDATE skulls SET params = json_set(params, '$.fairing', ?1) WHERE "
+                      "json_extract(params, '$.fairing') IS NULL",
+                      swkdd_fairing_name(SWKDD_FAIRING_NONE), NULL,
+                      "spell out the records' parameters", e) < 0
+               ? -1
+               : 0;
 }
 
 void redescribe_todo_free(redescribe_todo *t, int64_t n)

@@ -18,15 +18,16 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
 {
     json_int_t k, energies, samples, bins, max_vertices, v;
     double variance;
-    const char *lap, *comp, *range = NULL, *mass = NULL, *holes = NULL;
+    const char *lap, *comp, *range = NULL, *mass = NULL, *holes = NULL, *fairing = NULL;
     json_error_t je;
     swkdd_params_init(p);
     if (json_unpack_ex((json_t *)o, &je, 0,
-                       "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s?s, s:s, s:I, s?s, s?s}", "version", &v,
+                       "{s:I, s:I, s:I, s:F, s:I, s:I, s:s, s?s, s:s, s:I, s?s, s?s, s?s}",
+                       "version", &v,
                        "k", &k, "energies", &energies, "wks_variance", &variance, "samples",
                        &samples, "bins", &bins, "laplacian", &lap, "cdf_range", &range,
                        "components", &comp, "max_vertices", &max_vertices, "spectrum_mass",
-                       &mass, "holes", &holes) < 0)
+                       &mass, "holes", &holes, "fairing", &fairing) < 0)
         return app_error_set(e, APP_ERR_STORAGE, "stored parameters: %s", je.text);
     p->k = (int)k;
     p->energies = (int)energies;
@@ -52,6 +53,11 @@ int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_e
     p->holes = SWKDD_HOLES_OPEN;
     if (holes && swkdd_holes_from_name(holes, &p->holes) < 0)
         return app_error_set(e, APP_ERR_STORAGE, "stored parameters: holes \"%s\"", holes);
+    /* Databases created before fairing existed describe the vertices as they are. */
+    p->fairing = SWKDD_FAIRING_NONE;
+    if (fairing && swkdd_fairing_from_name(fairing, &p->fairing) < 0)
+        return app_error_set(e, APP_ERR_STORAGE, "stored parameters: fairing \"%s\"",
+                             fairing);
     return swkdd_params_check(p, e);
 }
 

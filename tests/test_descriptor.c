@@ -301,10 +301,11 @@ static void test_json_codec(void)
     CHECK(c && !memcmp(swkdd_descriptor_vector(a, 0), swkdd_descriptor_vector(c, 0),
                        64 * sizeof(double)),
           "17-digit text round trip is bit-identical");
-    CHECK(accepts_edited(text, "\"version\": 3", "\"version\": 4") == 0, "version 4 rejected");
-    CHECK(accepts_edited(text, "\"version\": 3", "\"version\": 1") == 0, "version 1 rejected");
-    CHECK(accepts_edited(text, "\"version\": 3", "\"version\": 2") == 1,
-          "version 2 read (format 3 changed only defaults)");
+    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 5") == 0, "version 5 rejected");
+    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 1") == 0, "version 1 rejected");
+    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 2") == 1,
+          "version 2 read (formats 3 and 4 changed only defaults)");
+    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 3") == 1, "version 3 read");
     {   /* a format-2 file without `holes`: read as format 3 with format 2's default, open */
         json_t *v2 = json_loads(text, 0, NULL);
         json_t *pj = json_object_get(v2, "params");

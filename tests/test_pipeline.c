@@ -1,7 +1,8 @@
 /*
  * test_pipeline.c — the whole descriptor on the repo's real skulls (SPEC §9):
  * invariance to rigid motion and scale (similarity >= 0.999), resolution independence
- * (the same skull at 50k and 5k vertices is closer than any other skull), the vertex-
+ * (the same skull at 50k and 5k vertices is closer than any other skull), openforge c
+ * and e found as one skull (closer than c and any other, d included), the vertex-
  * budget path (>= 0.95 to the unsimplified descriptor), small border holes (>= 0.98),
  * determinism (bit-identical), thread safety (two threads give the sequential result),
  * and the refusal of meshes too small for k eigenpairs.
@@ -99,13 +100,16 @@ static void test_resolution_pair_and_gallery(void)
               "odedstein pair (%.4f) closer than odedstein vs %s (%.4f, %.4f)", pair,
               all_skulls[j], s0, s1);
     }
-    double cd = similarity(d[4], d[5]);
+    /* openforge c and e are one skull model, d another (bench/identities.tsv, set by
+     * alignment): SWKDD puts e first for c. Without fairing (format 3) it did not: c vs e
+     * 0.50, c vs d 0.97 (issue 10). */
+    double ce = similarity(d[4], d[6]);
     for (int j = 0; j < SKULLS; j++) {
-        if (j == 4 || j == 5)
+        if (j == 4 || j == 6)
             continue;
         double sc = similarity(d[4], d[j]);
-        CHECK(cd > sc, "near-duplicates c~d (%.4f) closer than c vs %s (%.4f)", cd,
-              all_skulls[j], sc);
+        CHECK(ce > sc, "one skull c~e (%.4f) closer than c vs %s (%.4f)", ce, all_skulls[j],
+              sc);
     }
     for (int i = 0; i < SKULLS; i++)
         swkdd_descriptor_free(d[i]);

@@ -34,6 +34,7 @@ static swkdd_params old_params(void)
     swkdd_params_init(&p);
     p.holes = SWKDD_HOLES_OPEN;
     p.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    p.fairing = SWKDD_FAIRING_NONE; /* format 2 and 3 had no fairing */
     return p;
 }
 
@@ -193,18 +194,19 @@ static void test_blocked_then_moved(void)
     CHECK(g && upgrade(g, &res, &e) == 0, "upgrade: %s", e.text);
     CHECK(res.blocked == 1 && res.redescribed == 0 && res.records == 3 &&
               strstr(res.message, ids[2]) && strstr(res.message, "holes=open") &&
-              strstr(res.message, "holes=capped") && !strstr(res.message, ids[0]),
+              strstr(res.message, "holes=capped") && strstr(res.message, "fairing=none") &&
+              strstr(res.message, "fairing=implicit") && !strstr(res.message, ids[0]),
           "blocked by the descriptor-only record, named: %s", res.message);
     CHECK(g && registry_params(g)->holes == SWKDD_HOLES_OPEN &&
               registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED,
           "the database stays on its parameters");
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 AND "
-                         "json_extract(params, '$.version') = 3") == 3 &&
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 AND "
+                         "json_extract(params, '$.version') = 4") == 3 &&
               db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
-                             "'params'") == 3 &&
+                             "'params'") == 4 &&
               db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 1 &&
               db_count(file, "SELECT count(*) FROM redescribe_staging") == 0,
-          "it says format 3 on them, and still wants the move");
+          "it says format 4 on them, and still wants the move");
     CHECK(db_consistent(file, "blocked") == 3, "the database is whole");
     CHECK(g && registry_load(g, &e) == 3, "all three records load: %s", e.text);
     registry_close(g);
@@ -222,17 +224,17 @@ static void test_blocked_then_moved(void)
           "then both records are described again: %s (%s)", res.message, e.text);
     CHECK(g && registry_params(g)->holes == SWKDD_HOLES_CAPPED &&
               registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_MIXED,
-          "the database now has format 3's defaults");
+          "the database now has format 4's defaults");
     CHECK(g && matches_fresh(g, file, ids[0], 0) && matches_fresh(g, file, ids[1], 1),
           "each record is what a fresh description of its original gives, to the bit");
     CHECK(db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 0 &&
               db_count(file, "SELECT count(*) FROM redescribe_staging") == 0 &&
               db_count(file, "SELECT count(*) FROM skulls WHERE json_extract(params, '$.holes') "
-                             "= 'capped' AND descriptor_version = 3") == 2,
+                             "= 'capped' AND descriptor_version = 4") == 2,
           "nothing is left waiting");
     CHECK(db_count(file, "SELECT count(*) FROM audit WHERE action = 'redescribe' AND key_name = "
                          "'local:test' AND json_extract(detail, '$.records') = 2 AND "
-                         "json_extract(detail, '$.from_format') = 3 AND "
+                         "json_extract(detail, '$.from_format') = 4 AND "
                          "json_extract(detail, '$.to_params.holes') = 'capped' AND "
                          "json_extract(detail, '$.from_params.holes') = 'open'") == 1,
           "one audit row says what moved");

@@ -566,6 +566,7 @@ static void make_staged_format_2(const char *file, int count)
     swkdd_params_init(&old);
     old.holes = SWKDD_HOLES_OPEN;
     old.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    old.fairing = SWKDD_FAIRING_NONE;
     swkdd_error e = {0};
     registry *g = registry_open(file, STORE_CREATE, &old, &e);
     CHECK(g != NULL, "template: %s", e.text);
@@ -655,7 +656,7 @@ static void test_upgrade_move(void)
                                          "WHERE key = 'params'");
         long long staged = dbv_file_scalar(file, "SELECT count(*) FROM redescribe_staging");
         long long audited = dbv_file_scalar(file, "SELECT count(*) FROM audit WHERE action = 'redescribe'");
-        long long capped = dbv_file_scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 "
+        long long capped = dbv_file_scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 "
                                         "AND json_extract(params, '$.holes') = 'capped'");
         if (rc < 0) {
             failed++;
@@ -664,7 +665,7 @@ static void test_upgrade_move(void)
                   "%lld staged, %lld audited, %lld capped: %s)", n, version, staged, audited,
                   capped, e.text);
         } else {
-            CHECK(res.redescribed == RECORDS && version == 3 && staged == 0 && audited == 1 &&
+            CHECK(res.redescribed == RECORDS && version == 4 && staged == 0 && audited == 1 &&
                       capped == RECORDS,
                   "allocation %ld: a move done is whole (%lld moved, version %lld, %lld staged, "
                   "%lld audited, %lld capped: %s)", n, (long long)res.redescribed, version, staged,

@@ -307,7 +307,7 @@ static void check_shortlist(daemon_t *d, char *const *ids, int count)
         if (ns >= 3 && nv >= 1 && strcmp(svd[0], spec[0]) && strcmp(svd[0], spec[1]))
             query = ids[i];
     }
-    CHECK(query != NULL, "a query whose wkdd_svd nearest is outside the spectrum's top 2 (c, e, d, low)");
+    CHECK(query != NULL, "a query whose wkdd_svd nearest is outside the spectrum's top 2 (c, e, d, low, f)");
     if (!query)
         return;
     char body[256];
@@ -407,14 +407,16 @@ int main(void)
     }
     char *c = enrol(&d, "openforge_skull_c.stl", "c"), *e = enrol(&d, "openforge_skull_e.stl", "e");
     char *dd = enrol(&d, "openforge_skull_d.stl", "d");
-    char *low = enrol(&d, "odedstein_skull_low.obj", "low");
+    char *low = enrol(&d, "odedstein_skull_low.obj", "low"), *f = NULL;
     char *desc_only = enrol_descriptor(&d, "openforge_skull_b.stl");
     if (c && e && dd && low && desc_only) {
         check_compare(&d, c, e, dd, desc_only);
         check_ply_download(&d, c);
         check_search(&d, c, e, desc_only);
-        char *ids[] = {c, e, dd, low};
-        check_shortlist(&d, ids, 4);
+        /* with f too, wkdd_svd's nearest for one of them is outside the spectrum's top 2 */
+        f = enrol(&d, "openforge_skull_f.stl", "f");
+        char *ids[] = {c, e, dd, low, f};
+        check_shortlist(&d, ids, f ? 5 : 4);
         check_bad_values(&d, c);
     }
     CHECK(daemon_stop(&d) == 0, "graceful stop");
@@ -424,6 +426,7 @@ int main(void)
     free(e);
     free(dd);
     free(low);
+    free(f);
     free(desc_only);
     daemon_cleanup(&d);
     return check_report("test_server_align");

@@ -8,7 +8,8 @@
  * daemon down the first time a worker factorised under memory pressure). Then the same
  * 164k-vertex sphere is enrolled under soft RLIMIT_AS limits from the daemon's size at
  * start-up upwards (prlimit on its pid), so that the failure lands in a different stage
- * each time: reading, simplification, the eigensolver, the store, the answer. After
+ * each time: reading, simplification, fairing, the eigensolver, the store, the answer;
+ * a try that stored it is deleted, so that the next one enrols it again. After
  * every try the daemon must be alive and answer; the answer must be 201, 409 (an
  * earlier try stored it but its answer was lost), 503 out_of_memory, or none within 20 s
  * (OpenBLAS retries its buffer allocation rather than failing, so such a try waits for
@@ -101,6 +102,24 @@ static json_int_t total_enrolled(void)
     return j ? n : -1;
 }
 
+/* Deletes the stored sphere (1 if there was one), so that the next limit enrols it afresh:
+ * otherwise every try after the first stored one is a 409 and tests nothing. */
+static int forget_enrolled(void)
+{
+    json_t *j = http_get_json(&D, "/v1/skulls?limit=10");
+    const char *id =
+        json_string_value(json_object_get(json_array_get(json_object_get(j, "skulls"), 0), "id"));
+    char path[128];
+    snprintf(path, sizeof path, "/v1/skulls/%s", id ? id : "");
+    http_resp r;
+    long status = id ? http_do(&D, "DELETE", path, NULL, NULL, 0, &r) : 0;
+    if (id)
+        http_resp_free(&r);
+    json_decref(j);
+    CHECK(!id || status == 204 || status == 200, "delete the stored sphere: %ld", status);
+    return id != NULL;
+}
+
 static void sweep(const char *body, size_t size)
 {
     long base_kb = vm_size_kb(D.pid);
@@ -128,6 +147,8 @@ static void sweep(const char *body, size_t size)
         json_int_t n = total_enrolled();
         CHECK(n == 0 || n == 1, "+%ld MB: %lld records of one mesh", extra_mb, (long long)n);
         http_resp_free(&r);
+        if (n == 1 && extra_mb + 40 <= 640)
+            forget_enrolled();
     }
     printf("test_server_oom: base %ld MB, %d tries refused, %d stored\n", base_kb / 1024,
            refused, stored);

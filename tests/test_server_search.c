@@ -18,6 +18,15 @@ static const char *const SKULLS[] = {
 };
 #define NSKULLS (int)(sizeof SKULLS / sizeof SKULLS[0])
 
+/* The other file of the same skull in SKULLS (bench/identities.tsv, set by alignment): the
+ * two odedstein files are one skull at 50k and 5k vertices, openforge c and e one model;
+ * -1 for the rest. A half-resolution copy of the 5k file may find the 50k one first. */
+static int same_skull(int i)
+{
+    static const int partner[] = {1, 0, -1, -1, 6, -1, 4, -1, -1};
+    return partner[i];
+}
+
 /* The half-resolution copy as binary PLY (malloc'ed), NULL on failure. */
 static char *simplified(const char *bytes, size_t size, size_t *out_size)
 {
@@ -83,9 +92,11 @@ int main(void)
         const char *top = json_string_value(json_object_get(first, "id"));
         double s1 = json_number_value(json_object_get(first, "similarity"));
         double s2 = json_number_value(json_object_get(json_array_get(results, 1), "similarity"));
-        CHECK(resp[i].status == 200 && top && ids[i] && !strcmp(top, ids[i]),
-              "%s: the source at rank 1 (got %s, similarity %.4f; status %ld)", SKULLS[i],
-              top ? top : "-", s1, resp[i].status);
+        int partner = same_skull(i);
+        CHECK(resp[i].status == 200 && top && ids[i] &&
+                  (!strcmp(top, ids[i]) || (partner >= 0 && ids[partner] && !strcmp(top, ids[partner]))),
+              "%s: the source, or the other file of its skull, at rank 1 (got %s, similarity "
+              "%.4f; status %ld)", SKULLS[i], top ? top : "-", s1, resp[i].status);
         CHECK(json_array_size(results) == 3 && s1 >= s2, "%s: results best first", SKULLS[i]);
         CHECK(!strcmp(json_string_value(json_object_get(j, "variant")) ?: "", "spectrum"),
               "%s: the default ranking is the spectrum", SKULLS[i]);

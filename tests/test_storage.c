@@ -428,11 +428,11 @@ static void test_session5_upgraded(void)
     CHECK(db_exec(file, "DROP TABLE redescribe_staging") == SQLITE_OK, "without schema 007");
     registry *g = registry_open(file, 0, NULL, &e);
     CHECK(g != NULL, "opens: %s", e.text);
-    /* 006 says 2; these synthetic records have format 3's defaults, so format 3 follows
+    /* 006 says 2; these synthetic records have format 4's defaults, so format 4 follows
      * without describing anything (test_redescribe.c has the records that need it) */
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 AND "
-                         "json_extract(params, '$.version') = 3") == 2,
-          "migration 006 and the format-3 step set the records to format 3");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 AND "
+                         "json_extract(params, '$.version') = 4") == 2,
+          "migration 006 and the format-4 step set the records to format 4");
     check_descriptors_read_back(g, file, "session-5 database");
     registry_close(g);
 }
@@ -468,13 +468,13 @@ static void test_format_upgrade(void)
     CHECK(g != NULL, "format 1 opens upgraded: %s", e.text);
     CHECK(db_count(file, "SELECT count(*) FROM skull_vectors WHERE spectrum IS NULL") == 0 &&
               db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
-                             "'params'") == 3,
-          "every row has its spectrum and the parameters say format 3 (2, then 3: these "
-          "synthetic records have format 3's defaults)");
+                             "'params'") == 4,
+          "every row has its spectrum and the parameters say format 4 (2, then 4: these "
+          "synthetic records have format 4's defaults)");
     CHECK(g && registry_load(g, &e) == 2, "the upgraded records load: %s", e.text);
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 3 AND "
-                         "json_extract(params, '$.version') = 3") == 2,
-          "every record says format 3");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 AND "
+                         "json_extract(params, '$.version') = 4") == 2,
+          "every record says format 4");
     check_descriptors_read_back(g, file, "after the upgrade");
     sqlite3 *db;
     sqlite3_stmt *st;

@@ -1,0 +1,203 @@
+/*
+ * test_fairing.c — implicit fairing before the spectrum (core/fairing.c, fairing = implicit).
+ *
+ * On icospheres scaled to area 1 (radius 0.282):
+ * - one fairing step keeps the mass-weighted centroid (M of the mesh before the step) to
+ *   1e-12, since 1'L = 0: the flow moves no mass (4 subdivisions, 2,562 vertices);
+ * - a sphere only shrinks under the mean-curvature flow: scaled back to area 1, every vertex
+ *   stays within 1e-3 of the exact sphere's radius (measured 1.7e-4);
+ * - vertex noise of 0.5 mean edge (5 subdivisions, 10,242 vertices): the spread of the radii
+ *   falls to under a half (2.8e-3 -> 1.05e-3; on 2,562 vertices, 25 per mode read, the
+ *   filter cannot part noise from shape as well: 5.7e-3 -> 3.8e-3);
+ * - through the pipeline, that sphere with noise of 1.0 mean edge is described closer to
+ *   the clean sphere by the spectrum with fairing than without (0.125 against 0.494; the
+ *   test asks for under half), and fairing leaves the clean sphere's own spectrum where it
+ *   is (under 0.06, a tenth of what separates different skulls; measured 0.0000: a sphere
+ *   only shrinks);
+ * - the parameter: implicit by default, named, checked, compared (a faired and an unfaired
+ *   descriptor refuse to compare, naming fairing); a descriptor JSON or stored parameters
+ *   without it read as none, what everything before it computed.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "descriptor_json.h"
+#include "internal.h"
+#include "meshgen.h"
+#include "perturb.h"
+
+static void scale_to_area_1(swkdd_mesh *m)
+{
+    double s = 1.0 / sqrt(swkdd_mesh_area(m, NULL));
+    for (size_t i = 0; i < 3 * m->nv; i++)
+        m->xyz[i] *= s;
+}
+
+/* The mass-weighted centroid with the mesh's lumped mass; 0 or -1. */
+static int centroid(const swkdd_mesh *m, double c[3])
+{
+    swkdd_csc L = {0};
+    double *mass = malloc(m->nv * sizeof *mass), total = 0;
+    swkdd_error e;
+    int rc = swkdd_laplacian_build(m, SWKDD_LAPLACIAN_COTAN, &L, mass, &e);
+    for (int d = 0; d < 3; d++)
+        c[d] = 0;
+    for (size_t i = 0; rc == 0 && i < m->nv; i++) {
+        total += mass[i];
+        for (int d = 0; d < 3; d++)
+            c[d] += mass[i] * m->xyz[3 * i + d];
+    }
+    for (int d = 0; d < 3; d++)
+        c[d] /= total;
+    swkdd_csc_free(&L);
+    free(mass);
+    return rc;
+}
+
+/* The mean and the standard deviation of the vertices' distances from the origin. */
+static void radii(const swkdd_mesh *m, double *mean, double *spread)
+{
+    double s = 0, s2 = 0;
+    for (size_t i = 0; i < m->nv; i++) {
+        const double *x = m->xyz + 3 * i;
+        double r = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+        s += r;
+        s2 += r * r;
+    }
+    *mean = s / (double)m->nv;
+    *spread = sqrt(fmax(0.0, s2 / (double)m->nv - *mean * *mean));
+}
+
+static void test_sphere(void)
+{
+    swkdd_mesh *m = meshgen_icosphere(4);
+    scale_to_area_1(m);
+    double before[3], after[3], r0, spread0, r1, spread1;
+    CHECK(centroid(m, before) == 0, "centroid");
+    radii(m, &r0, &spread0);
+    swkdd_error e;
+    CHECK(swkdd_mesh_fair(m, SWKDD_LAPLACIAN_COTAN, 100, &e) == 0, "faired: %s", e.text);
+    CHECK(centroid(m, after) == 0, "centroid after");
+    double moved = 0;
+    for (int d = 0; d < 3; d++)
+        moved = fmax(moved, fabs(before[d] - after[d]));
+    CHECK(moved < 1e-12, "the mass-weighted centroid stays (moved %.3g)", moved);
+    radii(m, &r1, &spread1);
+    CHECK(r1 < r0, "the sphere shrinks (radius %.6f -> %.6f)", r0, r1);
+    scale_to_area_1(m);
+    double worst = 0, r = 1.0 / sqrt(4.0 * M_PI);
+    for (size_t i = 0; i < m->nv; i++) {
+        const double *x = m->xyz + 3 * i;
+        worst = fmax(worst, fabs(sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) - r));
+    }
+    CHECK(worst < 1e-3, "and back at area 1 it is the sphere: worst radial error %.2e (radius "
+                        "%.4f)", worst, r);
+    swkdd_mesh_free(m);
+}
+
+static void test_noise(void)
+{
+    swkdd_mesh *clean = meshgen_icosphere(5);
+    swkdd_mesh *m = perturb_noise(clean, 0.5, 1);
+    scale_to_area_1(m);
+    double r0, spread0, r1, spread1;
+    radii(m, &r0, &spread0);
+    swkdd_error e;
+    CHECK(swkdd_mesh_fair(m, SWKDD_LAPLACIAN_COTAN, 100, &e) == 0, "faired: %s", e.text);
+    scale_to_area_1(m);
+    radii(m, &r1, &spread1);
+    CHECK(spread1 < spread0 / 2, "noise of 0.5 mean edge: the radii spread %.2e before, %.2e "
+                                 "after", spread0, spread1);
+    swkdd_mesh_free(m);
+    swkdd_mesh_free(clean);
+}
+
+static double spectrum_distance(const swkdd_descriptor *a, const swkdd_descriptor *b)
+{
+    double d = 9;
+    swkdd_error e;
+    return a && b && swkdd_compare(a, b, SWKDD_VARIANT_SPECTRUM, &d, NULL, &e) == 0 ? d : 9;
+}
+
+static void test_spectrum_of_noise(void)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    CHECK(p.fairing == SWKDD_FAIRING_IMPLICIT, "implicit is the default");
+    p.samples = 500;
+    swkdd_mesh *clean = meshgen_icosphere(5), *noisy = perturb_noise(clean, 1.0, 2);
+    swkdd_error e;
+    swkdd_descriptor *cf = swkdd_describe(clean, &p, &e), *nf = swkdd_describe(noisy, &p, &e);
+    p.fairing = SWKDD_FAIRING_NONE;
+    swkdd_descriptor *c0 = swkdd_describe(clean, &p, &e), *n0 = swkdd_describe(noisy, &p, &e);
+    double faired = spectrum_distance(nf, cf), unfaired = spectrum_distance(n0, c0);
+    CHECK(faired < 0.5 * unfaired, "noise of 1.0 mean edge: spectrum distance to the clean "
+                                   "sphere %.4f faired, %.4f not", faired, unfaired);
+    double own = cf && c0 ? swkdd_vector_distance(swkdd_descriptor_vector(cf, SWKDD_VARIANT_SPECTRUM),
+                                                  swkdd_descriptor_vector(c0, SWKDD_VARIANT_SPECTRUM),
+                                                  p.bins)
+                          : 9;
+    CHECK(own < 0.06, "the clean sphere's own spectrum moves %.4f", own);
+    CHECK(cf && c0 && swkdd_compare(cf, c0, SWKDD_VARIANT_SPECTRUM, NULL, NULL, &e) < 0 &&
+              e.code == SWKDD_ERR_MISMATCH && strstr(e.text, "fairing"),
+          "faired vs not refused, naming fairing: %s", e.text);
+    swkdd_descriptor_free(cf);
+    swkdd_descriptor_free(nf);
+    swkdd_descriptor_free(c0);
+    swkdd_descriptor_free(n0);
+    swkdd_mesh_free(clean);
+    swkdd_mesh_free(noisy);
+}
+
+static void test_parameter(void)
+{
+    swkdd_fairing f = SWKDD_FAIRING_NONE;
+    CHECK(!strcmp(swkdd_fairing_name(SWKDD_FAIRING_IMPLICIT), "implicit") &&
+              !strcmp(swkdd_fairing_name(SWKDD_FAIRING_NONE), "none") &&
+              !strcmp(swkdd_fairing_name((swkdd_fairing)7), "unknown") &&
+              swkdd_fairing_from_name("implicit", &f) == 0 && f == SWKDD_FAIRING_IMPLICIT &&
+              swkdd_fairing_from_name("taubin", &f) < 0,
+          "names");
+    swkdd_params p;
+    swkdd_params_init(&p);
+    p.fairing = (swkdd_fairing)7;
+    swkdd_error e;
+    CHECK(swkdd_params_check(&p, &e) < 0 && strstr(e.text, "fairing"), "7 refused: %s", e.text);
+
+    swkdd_params_init(&p);
+    p.samples = 500;
+    swkdd_mesh *m = meshgen_icosphere(3);
+    swkdd_descriptor *d = swkdd_describe(m, &p, &e);
+    json_t *j = d ? descriptor_to_json(d, "s.obj", "obj", 0) : NULL;
+    json_t *params = json_object_get(j, "params");
+    CHECK(!strcmp(json_string_value(json_object_get(params, "fairing")) ?: "", "implicit"),
+          "the JSON names fairing");
+    swkdd_descriptor *back = j ? descriptor_from_json(j, &e) : NULL;
+    CHECK(back && swkdd_descriptor_params(back)->fairing == SWKDD_FAIRING_IMPLICIT,
+          "and reads it back");
+    swkdd_descriptor_free(back);
+    json_object_set_new(params, "fairing", json_string("taubin"));
+    back = descriptor_from_json(j, &e);
+    CHECK(!back && strstr(e.text, "params.fairing"), "an unknown value refused: %s", e.text);
+    json_object_del(params, "fairing");
+    json_object_set_new(params, "version", json_integer(3));
+    back = descriptor_from_json(j, &e);
+    CHECK(back && swkdd_descriptor_params(back)->fairing == SWKDD_FAIRING_NONE &&
+              swkdd_descriptor_version(back) == SWKDD_FORMAT_VERSION,
+          "a format-3 file without it reads as none: %s", e.text);
+    swkdd_descriptor_free(back);
+    json_decref(j);
+    swkdd_descriptor_free(d);
+    swkdd_mesh_free(m);
+}
+
+int main(void)
+{
+    test_sphere();
+    test_noise();
+    test_spectrum_of_noise();
+    test_parameter();
+    return check_report("test_fairing");
+}
