@@ -12,7 +12,8 @@
  *    tiers and AP; the others still give impostor similarities to the AUC.
  *  - perturbed copies of every gallery skull against the whole gallery: quadric
  *    decimation to 50/25/12.5/6.5 % of the faces, rigid motion with scale, vertex noise
- *    of 0.1 mean edge, five small holes; damage: cuts of 1, 3 and 10 % of the area around a
+ *    of 0.1, 0.6 and 1.0 mean edge (the last two as heavy as CT or scanner noise, session
+ *    10), five small holes; damage: cuts of 1, 3 and 10 % of the area around a
  *    random point, a fragment with 25 % of the area missing behind a random plane, a piece
  *    of 12 % of the area at the low end of the first principal axis split off with a gap
  *    (kept as its own component, and absent); resampling of the meshes over 20k vertices
@@ -33,7 +34,7 @@
  * Usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME]
  *        [--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2]
  *        [--laplacian L] [--cdf-range zero|min] [--max-vertices N] [--samples M] [--k K]
- *        [--verify N] [--views] [--verbose]
+ *        [--holes capped|open] [--fairing implicit|none] [--verify N] [--views] [--verbose]
  * --only and --perturbation keep the queries whose file / perturbation name contains NAME
  * (the gallery stays whole). --dump writes one TSV row per (ranking, query, perturbation,
  * candidate): genuine 0/1, similarity, rank, seed, the query's warnings (bits) — the genuine
@@ -112,6 +113,8 @@ static const perturbation perturbations[] = {
     {"decimate 6.5%", P_DECIMATE, 0.065, 1, 0, 0, 0},
     {"rigid+scale", P_RIGID, 1.7, 2, 0, 0, 0},
     {"noise 0.1 edge", P_NOISE, 0.1, 2, 0, 0, 0},
+    {"noise 0.6 edge", P_NOISE, 0.6, 2, 0, 0, 0},
+    {"noise 1.0 edge", P_NOISE, 1.0, 2, 0, 0, 0},
     {"5 small holes", P_HOLES, 5, 2, 0, 0, 0},
     {"cut 1% area", P_CUT, 0.01, 2, 0, 0, 0},
     {"cut 3% area", P_CUT, 0.03, 2, 0, 0, 0},
@@ -1090,6 +1093,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->params.k = atoi(v);
         else if (!strcmp(a, "--holes"))
             ok = swkdd_holes_from_name(v, &o->params.holes) == 0;
+        else if (!strcmp(a, "--fairing"))
+            ok = swkdd_fairing_from_name(v, &o->params.fairing) == 0;
         else if (!strcmp(a, "--verify"))
             ok = (verify_top = atoi(v)) >= 1 && verify_top <= VERIFY_MOST;
         else if (!strcmp(a, "--threads"))
@@ -1126,8 +1131,9 @@ static void print_header(const bench *b, double gallery_s)
 {
     const swkdd_params *p = &b->opt->params;
     printf("params: k=%d samples=%d bins=%d laplacian=%s cdf_range=%s max_vertices=%zu "
-           "holes=%s\n", p->k, p->samples, p->bins, swkdd_laplacian_name(p->laplacian),
-           swkdd_cdf_range_name(p->cdf_range), p->max_vertices, swkdd_holes_name(p->holes));
+           "holes=%s fairing=%s\n", p->k, p->samples, p->bins,
+           swkdd_laplacian_name(p->laplacian), swkdd_cdf_range_name(p->cdf_range),
+           p->max_vertices, swkdd_holes_name(p->holes), swkdd_fairing_name(p->fairing));
     printf("gallery: %d skulls, %d identities (from %s), described in %.1f s\n", b->n,
            b->identities, b->opt->identities, gallery_s);
     for (int id = 0; id < b->identities; id++) {
@@ -1151,7 +1157,8 @@ static void print_header(const bench *b, double gallery_s)
 static const char usage[] =
     "usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME] "
     "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] [--laplacian L] [--cdf-range R] "
-    "[--max-vertices N] [--samples M] [--k K] [--verify N] [--views] [--verbose]\n";
+    "[--max-vertices N] [--samples M] [--k K] [--holes capped|open] "
+    "[--fairing implicit|none] [--verify N] [--views] [--verbose]\n";
 
 int main(int argc, char **argv)
 {
