@@ -7,13 +7,13 @@
  * intrinsic geometry: its area, its geodesics and so the whole spectrum move, by an amount
  * that depends on the noise, not on the skull. On the benchmark the default ranking found
  * 69 % of the copies with noise of 0.6 mean edge and 56 % at 1.0 before this step, and
- * 100 % and 94 % after it (README "Fairing").
+ * 100 % and 91 % after it (README "Fairing").
  *
  * What: one backward-Euler step of the mean-curvature flow (Desbrun, Meyer, Schroeder and
  * Barr 1999, "Implicit fairing of irregular meshes using diffusion and curvature flow",
  * SIGGRAPH), (M + t L) x' = M x for each coordinate, with the cotangent stiffness L and the
  * lumped mass M of the surface as it is (the Laplacian the parameters name), the vertices
- * of open borders and non-manifold edges pinned (pin_borders). It is a
+ * of open borders, of non-manifold edges and of the caps pinned (pin_borders). It is a
  * low-pass filter: geometry of spatial frequency w (L's eigenvalue w^2) is multiplied by
  * 1 / (1 + t w^2). On the area-1 surface Weyl's law puts the k-th eigenvalue at about
  * 4 pi k, and t = 1 / (32 pi k) = 1 / (8 * 4 pi k): geometry at the scale of the highest
@@ -40,13 +40,19 @@
 #define PIN_WEIGHT 1e6
 
 /* Vertices on an edge of one face (an open border the caps left: a glued seam, a loop
- * through a pinched vertex) or of more than two (non-manifold) are pinned, by a mass
- * PIN_WEIGHT times theirs. Why: under the flow a free border shrinks along its own
- * curvature, so two halves glued along a seam would pull apart from each other (a sphere
- * cut in two and glued: eigenvalues 3.4 % off the whole sphere's, free, where
+ * through a pinched vertex) or of more than two (non-manifold), and the vertices of the
+ * caps' faces (from first_cap_face on: the cap and its rim) are pinned, by a mass
+ * PIN_WEIGHT times theirs. Why the borders: under the flow a free border shrinks along its
+ * own curvature, so two halves glued along a seam would pull apart from each other (a
+ * sphere cut in two and glued: eigenvalues 3.4 % off the whole sphere's, free, where
  * tests/test_glue.c asks for 0.5 %, which pinned they are within); pinned, the border is
- * the boundary condition of the flow. */
-static int pin_borders(const swkdd_mesh *m, double *mass, swkdd_error *e)
+ * the boundary condition of the flow. Why the caps: a cap is a construction (a cone of the
+ * rim's resolution, core/holes.c), not a scanned surface with noise, and the flow would
+ * round the crease between cap and rim, a shape no skull has: with the caps free, the
+ * copies with 10 % of their area cut away were found 87.5 % of the time, with them pinned
+ * 90.6 % (full bench, session 10). */
+static int pin_borders(const swkdd_mesh *m, size_t first_cap_face, double *mass,
+                       swkdd_error *e)
 {
     swkdd_edges edges;
     if (swkdd_edges_build(m, &edges, e) < 0)
@@ -59,6 +65,8 @@ static int pin_borders(const swkdd_mesh *m, double *mass, swkdd_error *e)
     for (size_t i = 0; i < edges.ne; i++)
         if (swkdd_edge_faces(&edges, i) != 2)
             pinned[edges.edge_v[2 * i]] = pinned[edges.edge_v[2 * i + 1]] = 1;
+    for (size_t t = first_cap_face; t < m->nf; t++)
+        pinned[m->tri[3 * t]] = pinned[m->tri[3 * t + 1]] = pinned[m->tri[3 * t + 2]] = 1;
     for (size_t v = 0; v < m->nv; v++)
         if (pinned[v])
             mass[v] *= PIN_WEIGHT;
@@ -96,7 +104,8 @@ static int solve_coordinates(swkdd_mesh *m, const swkdd_csc *L, const double *ma
     return rc;
 }
 
-int swkdd_mesh_fair(swkdd_mesh *m, swkdd_laplacian kind, int k, swkdd_error *e)
+int swkdd_mesh_fair(swkdd_mesh *m, swkdd_laplacian kind, int k, size_t first_cap_face,
+                    swkdd_error *e)
 {
     if (m->nv == 0)
         return 0;
@@ -107,7 +116,7 @@ int swkdd_mesh_fair(swkdd_mesh *m, swkdd_laplacian kind, int k, swkdd_error *e)
                                m->nv);
     int rc = swkdd_laplacian_build(m, kind, &L, mass, e);
     if (rc == 0)
-        rc = pin_borders(m, mass, e);
+        rc = pin_borders(m, first_cap_face, mass, e);
     if (rc == 0)
         rc = solve_coordinates(m, &L, mass, fairing_time(k), e);
     swkdd_csc_free(&L);

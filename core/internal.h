@@ -53,8 +53,10 @@ int swkdd_laplacian_build(const swkdd_mesh *mesh, swkdd_laplacian kind, swkdd_cs
 
 /* Implicit fairing of the area-1 surface (fairing.c, params.fairing = implicit): one
  * backward-Euler step of the mean-curvature flow, (M + t L) x' = M x with L of `kind` and
- * t = 1 / (32 pi k). Moves vertices only; the caller scales the result back to area 1. */
-int swkdd_mesh_fair(swkdd_mesh *mesh, swkdd_laplacian kind, int k, swkdd_error *error);
+ * t = 1 / (32 pi k); the vertices of faces first_cap_face.. (the caps) and of open borders
+ * stay. Moves vertices only; the caller scales the result back to area 1. */
+int swkdd_mesh_fair(swkdd_mesh *mesh, swkdd_laplacian kind, int k, size_t first_cap_face,
+                    swkdd_error *error);
 
 /* Pieces glued into one surface (glue.c, components = glued): keeps the pieces in
  * contact with the largest (a vertex within SWKDD_GLUE_GAP median edge lengths of

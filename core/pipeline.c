@@ -19,7 +19,8 @@
  * but for the vertex and face counts the spectral step uses) and the two timings, and
  * hands back the bridges between the glued pieces. */
 static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *st,
-                        swkdd_timings *t, swkdd_bridges *glue, swkdd_error *e)
+                        swkdd_timings *t, swkdd_bridges *glue, size_t *first_cap_face,
+                        swkdd_error *e)
 {
     double t0 = swkdd_now_ms();
     if (swkdd_mesh_clean(m, p->components, st, e) < 0)
@@ -38,6 +39,7 @@ static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *
     if (p->components == SWKDD_COMPONENTS_GLUED &&
         swkdd_mesh_glue(m, glue, st, e) < 0)
         return -1;
+    *first_cap_face = m->nf; /* the caps' faces come after the mesh's own */
     if (p->holes == SWKDD_HOLES_CAPPED && swkdd_mesh_cap_holes(m, glue, NULL, e) < 0)
         return -1;
     t->simplify_ms = swkdd_now_ms() - t1;
@@ -161,12 +163,13 @@ swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *par
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         goto fail;
     }
-    if (prepare_mesh(m, params, &d->stats, &d->timings, &glue, e) < 0)
+    size_t first_cap_face = 0;
+    if (prepare_mesh(m, params, &d->stats, &d->timings, &glue, &first_cap_face, e) < 0)
         goto fail;
     scale_to_unit_area(m);
     if (params->fairing == SWKDD_FAIRING_IMPLICIT) {
         double t0 = swkdd_now_ms();
-        if (swkdd_mesh_fair(m, params->laplacian, params->k, e) < 0)
+        if (swkdd_mesh_fair(m, params->laplacian, params->k, first_cap_face, e) < 0)
             goto fail;
         scale_to_unit_area(m);
         d->timings.simplify_ms += swkdd_now_ms() - t0; /* the mesh's preparation */

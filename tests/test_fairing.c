@@ -78,7 +78,7 @@ static void test_sphere(void)
     CHECK(centroid(m, before) == 0, "centroid");
     radii(m, &r0, &spread0);
     swkdd_error e;
-    CHECK(swkdd_mesh_fair(m, SWKDD_LAPLACIAN_COTAN, 100, &e) == 0, "faired: %s", e.text);
+    CHECK(swkdd_mesh_fair(m, SWKDD_LAPLACIAN_COTAN, 100, m->nf, &e) == 0, "faired: %s", e.text);
     CHECK(centroid(m, after) == 0, "centroid after");
     double moved = 0;
     for (int d = 0; d < 3; d++)
@@ -105,7 +105,7 @@ static void test_noise(void)
     double r0, spread0, r1, spread1;
     radii(m, &r0, &spread0);
     swkdd_error e;
-    CHECK(swkdd_mesh_fair(m, SWKDD_LAPLACIAN_COTAN, 100, &e) == 0, "faired: %s", e.text);
+    CHECK(swkdd_mesh_fair(m, SWKDD_LAPLACIAN_COTAN, 100, m->nf, &e) == 0, "faired: %s", e.text);
     scale_to_area_1(m);
     radii(m, &r1, &spread1);
     CHECK(spread1 < spread0 / 2, "noise of 0.5 mean edge: the radii spread %.2e before, %.2e "
