@@ -13,7 +13,8 @@
  * Barr 1999, "Implicit fairing of irregular meshes using diffusion and curvature flow",
  * SIGGRAPH), (M + t L) x' = M x for each coordinate, with the cotangent stiffness L and the
  * lumped mass M of the surface as it is (the Laplacian the parameters name), the vertices
- * of open borders, of non-manifold edges and of the caps pinned (pin_borders). It is a
+ * of open borders, of non-manifold edges and of the caps pinned (pin_borders), solved by
+ * conjugate gradients (cg_solve). It is a
  * low-pass filter: geometry of spatial frequency w (L's eigenvalue w^2) is multiplied by
  * 1 / (1 + t w^2). On the area-1 surface Weyl's law puts the k-th eigenvalue at about
  * 4 pi k, and t = 1 / (32 pi k) = 1 / (8 * 4 pi k): geometry at the scale of the highest
@@ -26,15 +27,13 @@
  * with pinned vertices, the centroid under their heavier mass);
  * a sphere only shrinks, which the rescaling to area 1 undoes; pieces are faired each on
  * its own (the glue's bridges are not part of L here), so none is pulled towards another.
- * Cost: one Cholesky factorisation and three solves on the (at most budget-sized) mesh.
+ * Cost: about 75 conjugate-gradient iterations on the (at most budget-sized) mesh.
  * Units: the mesh is the area-1 surface; t is in its units of area.
  */
 #include "topology.h"
 
 #include <math.h>
 #include <stdlib.h>
-
-#include "spectral.h"
 
 /* How much heavier a pinned vertex is in M: it moves 1e-6 of what it would free. */
 #define PIN_WEIGHT 1e6
@@ -78,29 +77,132 @@ static int pin_borders(const swkdd_mesh *m, size_t first_cap_face, double *mass,
 /* t = 1 / (8 * 4 pi k): see above. */
 static double fairing_time(int k) { return 1.0 / (8.0 * 4.0 * M_PI * (double)k); }
 
-/* x' = (M + t L)^-1 M x for the three coordinates; through the shifted factorisation
- * the eigensolver uses, K = L - sigma M with sigma = -1 / t, so x' = K^-1 (M x / t). */
+/* y = (M + t L) x for the three coordinates at once, x and y interleaved (n x 3, as the
+ * mesh holds them); L is stored as its upper triangle (laplacian.c). One pass over L serves
+ * all three. */
+static void apply3(const swkdd_csc *L, const double *mass, double t, const double *x,
+                   double *y)
+{
+    int n = L->n;
+    for (size_t i = 0; i < 3 * (size_t)n; i++)
+        y[i] = 0.0;
+    for (int j = 0; j < n; j++) {
+        const double *xj = x + 3 * (size_t)j;
+        double acc[3] = {0.0, 0.0, 0.0};
+        for (int p = L->colptr[j]; p < L->colptr[j + 1]; p++) {
+            int i = L->rowind[p];
+            double v = L->val[p];
+            for (int d = 0; d < 3; d++)
+                acc[d] += v * x[3 * (size_t)i + d];
+            if (i != j)
+                for (int d = 0; d < 3; d++)
+                    y[3 * (size_t)i + d] += v * xj[d]; /* the mirrored lower entry */
+        }
+        for (int d = 0; d < 3; d++)
+            y[3 * (size_t)j + d] += acc[d];
+    }
+    for (int i = 0; i < n; i++)
+        for (int d = 0; d < 3; d++)
+            y[3 * (size_t)i + d] = mass[i] * x[3 * (size_t)i + d] + t * y[3 * (size_t)i + d];
+}
+
+/* Solves (M + t L) x' = M x for the three coordinates by conjugate gradients with the
+ * diagonal as preconditioner, from x' = x, each coordinate until its residual is under
+ * CG_TOLERANCE of its right-hand side. Why not the eigensolver's Cholesky: its
+ * factorisation took 60-80 ms of the 50k skull's describe (its target is 1 s), CG 17-45 ms
+ * on the bench's 20,000-vertex skulls: the diagonal M dominates tL but at the finest
+ * scales, so the system is well conditioned (about 75 iterations per coordinate), and one
+ * pass over L per iteration serves the three coordinates. Deterministic: a fixed sequence
+ * of floating-point operations. Checked against the Cholesky solution of the same system:
+ * within 7e-10 on the bench's skulls (coordinates ~0.3; the tolerance is relative to M x). */
+#define CG_TOLERANCE 1e-10
+#define CG_MOST 2000
+
+typedef struct {
+    double *r, *z, *p, *q, *diag;
+} cg_work;
+
+static double dot3(const double *a, const double *b, int n, int d)
+{
+    double s = 0.0;
+    for (int i = 0; i < n; i++)
+        s += a[3 * (size_t)i + d] * b[3 * (size_t)i + d];
+    return s;
+}
+
+static int cg_solve(const swkdd_csc *L, const double *mass, double t, double *x, cg_work *w,
+                    swkdd_error *e)
+{
+    int n = L->n, active[3] = {1, 1, 1};
+    double rz[3], bnorm[3];
+    apply3(L, mass, t, x, w->q);
+    for (size_t i = 0; i < 3 * (size_t)n; i++) {
+        double b = mass[i / 3] * x[i];
+        w->r[i] = b - w->q[i];
+        w->z[i] = w->r[i] / w->diag[i / 3];
+        w->p[i] = w->z[i];
+        w->q[i] = b; /* for the norms of b below */
+    }
+    for (int d = 0; d < 3; d++) {
+        rz[d] = dot3(w->r, w->z, n, d);
+        bnorm[d] = sqrt(dot3(w->q, w->q, n, d));
+        active[d] = sqrt(dot3(w->r, w->r, n, d)) > CG_TOLERANCE * bnorm[d];
+    }
+    for (int it = 0; it < CG_MOST && (active[0] || active[1] || active[2]); it++) {
+        apply3(L, mass, t, w->p, w->q);
+        for (int d = 0; d < 3; d++) {
+            if (!active[d])
+                continue;
+            double alpha = rz[d] / dot3(w->p, w->q, n, d), rr = 0.0, rz_new = 0.0;
+            for (int i = 0; i < n; i++) {
+                size_t k = 3 * (size_t)i + d;
+                x[k] += alpha * w->p[k];
+                w->r[k] -= alpha * w->q[k];
+                w->z[k] = w->r[k] / w->diag[i];
+                rr += w->r[k] * w->r[k];
+                rz_new += w->r[k] * w->z[k];
+            }
+            active[d] = sqrt(rr) > CG_TOLERANCE * bnorm[d];
+            double beta = rz_new / rz[d];
+            rz[d] = rz_new;
+            for (int i = 0; active[d] && i < n; i++)
+                w->p[3 * (size_t)i + d] = w->z[3 * (size_t)i + d] + beta * w->p[3 * (size_t)i + d];
+        }
+    }
+    if (active[0] || active[1] || active[2])
+        return swkdd_error_set(e, SWKDD_ERR_NUMERIC,
+                               "fairing: conjugate gradients did not converge in %d iterations",
+                               CG_MOST);
+    return 0;
+}
+
+/* x' = (M + t L)^-1 M x for the three coordinates, in place. */
 static int solve_coordinates(swkdd_mesh *m, const swkdd_csc *L, const double *mass, double t,
                              swkdd_error *e)
 {
-    int n = (int)m->nv;
-    double sigma = -1.0 / t;
-    swkdd_chol *c = swkdd_chol_factor(L, mass, &sigma, e);
-    double *b = swkdd_alloc_array((size_t)n, sizeof *b);
-    double *x = swkdd_alloc_array((size_t)n, sizeof *x);
-    int rc = c && b && x ? 0 : -1;
-    if (c && (!b || !x))
-        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for fairing %d vertices", n);
-    for (int d = 0; rc == 0 && d < 3; d++) {
-        for (int i = 0; i < n; i++)
-            b[i] = -sigma * mass[i] * m->xyz[3 * (size_t)i + d];
-        rc = swkdd_chol_solve_one(c, b, x, e);
-        for (int i = 0; rc == 0 && i < n; i++)
-            m->xyz[3 * (size_t)i + d] = x[i];
+    size_t n = m->nv;
+    cg_work w = {swkdd_alloc_array(3 * n, sizeof(double)), swkdd_alloc_array(3 * n, sizeof(double)),
+                 swkdd_alloc_array(3 * n, sizeof(double)), swkdd_alloc_array(3 * n, sizeof(double)),
+                 swkdd_alloc_array(n, sizeof(double))};
+    int rc = w.r && w.z && w.p && w.q && w.diag
+                 ? 0
+                 : swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for fairing %zu vertices", n);
+    for (size_t j = 0; rc == 0 && j < n; j++) {
+        double lj = 0.0; /* the diagonal entry of column j, the last of its upper part */
+        for (int p = L->colptr[j]; p < L->colptr[j + 1]; p++)
+            if (L->rowind[p] == (int)j)
+                lj = L->val[p];
+        w.diag[j] = mass[j] + t * lj;
+        if (!(w.diag[j] > 0.0))
+            rc = swkdd_error_set(e, SWKDD_ERR_NUMERIC, "fairing: vertex %zu has no mass", j);
     }
-    swkdd_chol_free(c);
-    free(b);
-    free(x);
+    if (rc == 0)
+        rc = cg_solve(L, mass, t, m->xyz, &w, e);
+    free(w.r);
+    free(w.z);
+    free(w.p);
+    free(w.q);
+    free(w.diag);
     return rc;
 }
 
