@@ -25,9 +25,11 @@
  *
  * Properties (tests/test_fairing.c): the mass-weighted centroid does not move (1'L = 0;
  * with pinned vertices, the centroid under their heavier mass);
- * a sphere only shrinks, which the rescaling to area 1 undoes; pieces are faired each on
+ * a sphere only shrinks, which the rescaling to area 1 undoes; a turned and shifted mesh
+ * is faired into the turned and shifted result (solved about its centroid, by block CG:
+ * solve_coordinates, cg_solve); pieces are faired each on
  * its own (the glue's bridges are not part of L here), so none is pulled towards another.
- * Cost: about 75 conjugate-gradient iterations on the (at most budget-sized) mesh.
+ * Cost: 11 to 58 conjugate-gradient iterations on the bench's budget-sized skulls.
  * Units: the mesh is the area-1 surface; t is in its units of area.
  */
 #include "topology.h"
@@ -107,69 +109,69 @@ static void apply3(const swkdd_csc *L, const double *mass, double t, const doubl
 }
 
 /* Solves (M + t L) x' = M x for the three coordinates by conjugate gradients with the
- * diagonal as preconditioner, from x' = x, each coordinate until its residual is under
- * CG_TOLERANCE of its right-hand side. Why not the eigensolver's Cholesky: its
- * factorisation took 60-80 ms of the 50k skull's describe (its target is 1 s), CG 17-45 ms
+ * diagonal as preconditioner, from x' = x, until the residual is under CG_TOLERANCE of
+ * the right-hand side (norms over the three coordinates). Why not the eigensolver's Cholesky: its
+ * factorisation took 60-80 ms of the 50k skull's describe (its target is 1 s), CG 10-38 ms
  * on the bench's 20,000-vertex skulls: the diagonal M dominates tL but at the finest
- * scales, so the system is well conditioned (about 75 iterations per coordinate), and one
- * pass over L per iteration serves the three coordinates. Deterministic: a fixed sequence
- * of floating-point operations. Checked against the Cholesky solution of the same system:
- * within 7e-10 on the bench's skulls (coordinates ~0.3; the tolerance is relative to M x). */
-#define CG_TOLERANCE 1e-10
+ * scales, so the system is well conditioned (11 to 58 iterations), and one pass over L per
+ * iteration serves the three coordinates. Deterministic: a fixed sequence of
+ * floating-point operations. Checked against the Cholesky solution of the same system:
+ * within 1.1e-7 on the bench's skulls (coordinates ~0.3), far inside what the eigensolver
+ * resolves (residual 1e-5, SWKDD_BLOCK_TOL). */
+#define CG_TOLERANCE 1e-8
 #define CG_MOST 2000
 
 typedef struct {
     double *r, *z, *p, *q, *diag;
 } cg_work;
 
-static double dot3(const double *a, const double *b, int n, int d)
+static double dot(const double *a, const double *b, size_t n)
 {
     double s = 0.0;
-    for (int i = 0; i < n; i++)
-        s += a[3 * (size_t)i + d] * b[3 * (size_t)i + d];
+    for (size_t i = 0; i < n; i++)
+        s += a[i] * b[i];
     return s;
 }
 
+/* Global CG: the three coordinates as one n x 3 block X with one step length and one
+ * direction update for all three, from inner products over the whole block. Why not three
+ * separate runs: those stop at different iterations and take different steps when the mesh
+ * is turned, so the faired skull would depend on its orientation (by ~1e-8, enough to move
+ * a farthest-point sample and SWKDD with it: test_pipeline's rigid motion). Block inner
+ * products do not change when X turns (X R, R orthogonal), so neither does any step:
+ * fairing a turned mesh gives the turned faired mesh, up to rounding. A shift of X changes
+ * no residual (L 1 = 0). */
 static int cg_solve(const swkdd_csc *L, const double *mass, double t, double *x, cg_work *w,
                     swkdd_error *e)
 {
-    int n = L->n, active[3] = {1, 1, 1};
-    double rz[3], bnorm[3];
+    size_t n3 = 3 * (size_t)L->n;
     apply3(L, mass, t, x, w->q);
-    for (size_t i = 0; i < 3 * (size_t)n; i++) {
+    for (size_t i = 0; i < n3; i++) {
         double b = mass[i / 3] * x[i];
         w->r[i] = b - w->q[i];
         w->z[i] = w->r[i] / w->diag[i / 3];
         w->p[i] = w->z[i];
-        w->q[i] = b; /* for the norms of b below */
+        w->q[i] = b; /* for the norm of b below */
     }
-    for (int d = 0; d < 3; d++) {
-        rz[d] = dot3(w->r, w->z, n, d);
-        bnorm[d] = sqrt(dot3(w->q, w->q, n, d));
-        active[d] = sqrt(dot3(w->r, w->r, n, d)) > CG_TOLERANCE * bnorm[d];
-    }
-    for (int it = 0; it < CG_MOST && (active[0] || active[1] || active[2]); it++) {
+    double rz = dot(w->r, w->z, n3), goal = CG_TOLERANCE * sqrt(dot(w->q, w->q, n3));
+    int done = sqrt(dot(w->r, w->r, n3)) <= goal;
+    for (int it = 0; it < CG_MOST && !done; it++) {
         apply3(L, mass, t, w->p, w->q);
-        for (int d = 0; d < 3; d++) {
-            if (!active[d])
-                continue;
-            double alpha = rz[d] / dot3(w->p, w->q, n, d), rr = 0.0, rz_new = 0.0;
-            for (int i = 0; i < n; i++) {
-                size_t k = 3 * (size_t)i + d;
-                x[k] += alpha * w->p[k];
-                w->r[k] -= alpha * w->q[k];
-                w->z[k] = w->r[k] / w->diag[i];
-                rr += w->r[k] * w->r[k];
-                rz_new += w->r[k] * w->z[k];
-            }
-            active[d] = sqrt(rr) > CG_TOLERANCE * bnorm[d];
-            double beta = rz_new / rz[d];
-            rz[d] = rz_new;
-            for (int i = 0; active[d] && i < n; i++)
-                w->p[3 * (size_t)i + d] = w->z[3 * (size_t)i + d] + beta * w->p[3 * (size_t)i + d];
+        double alpha = rz / dot(w->p, w->q, n3), rr = 0.0, rz_new = 0.0;
+        for (size_t i = 0; i < n3; i++) {
+            x[i] += alpha * w->p[i];
+            w->r[i] -= alpha * w->q[i];
+            w->z[i] = w->r[i] / w->diag[i / 3];
+            rr += w->r[i] * w->r[i];
+            rz_new += w->r[i] * w->z[i];
         }
+        done = sqrt(rr) <= goal;
+        double beta = rz_new / rz;
+        rz = rz_new;
+        for (size_t i = 0; !done && i < n3; i++)
+            w->p[i] = w->z[i] + beta * w->p[i];
     }
-    if (active[0] || active[1] || active[2])
+    if (!done)
         return swkdd_error_set(e, SWKDD_ERR_NUMERIC,
                                "fairing: conjugate gradients did not converge in %d iterations",
                                CG_MOST);
@@ -196,8 +198,24 @@ static int solve_coordinates(swkdd_mesh *m, const swkdd_csc *L, const double *ma
         if (!(w.diag[j] > 0.0))
             rc = swkdd_error_set(e, SWKDD_ERR_NUMERIC, "fairing: vertex %zu has no mass", j);
     }
+    /* Solved about the mass-weighted centroid c, which (M + t L)(x' - c) = M (x - c) allows
+     * (L 1 = 0): the residual's goal, relative to |M x|, must not depend on where the mesh
+     * lies, or a shifted skull would be faired less closely than the same skull at 0. */
+    double c[3] = {0.0, 0.0, 0.0}, total = 0.0;
+    for (size_t i = 0; rc == 0 && i < n; i++) {
+        total += mass[i];
+        for (int d = 0; d < 3; d++)
+            c[d] += mass[i] * m->xyz[3 * i + d];
+    }
+    int centred = rc == 0;
+    for (size_t i = 0; centred && i < n; i++)
+        for (int d = 0; d < 3; d++)
+            m->xyz[3 * i + d] -= c[d] / total;
     if (rc == 0)
         rc = cg_solve(L, mass, t, m->xyz, &w, e);
+    for (size_t i = 0; centred && i < n; i++)
+        for (int d = 0; d < 3; d++)
+            m->xyz[3 * i + d] += c[d] / total;
     free(w.r);
     free(w.z);
     free(w.p);

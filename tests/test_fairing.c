@@ -9,6 +9,9 @@
  * - vertex noise of 0.5 mean edge (5 subdivisions, 10,242 vertices): the spread of the radii
  *   falls to under a half (2.8e-3 -> 1.05e-3; on 2,562 vertices, 25 per mode read, the
  *   filter cannot part noise from shape as well: 5.7e-3 -> 3.8e-3);
+ * - a turned and shifted (by 11 radii) noisy sphere is faired into the turned and shifted
+ *   faired sphere, to 1e-12: the solve's steps and its stopping point do not depend on the
+ *   mesh's orientation or place;
  * - through the pipeline, that sphere with noise of 1.0 mean edge is described closer to
  *   the clean sphere by the spectrum with fairing than without (0.125 against 0.494; the
  *   test asks for under half), and fairing leaves the clean sphere's own spectrum where it
@@ -114,6 +117,40 @@ static void test_noise(void)
     swkdd_mesh_free(clean);
 }
 
+/* Fairing a turned and shifted mesh gives the turned and shifted faired mesh. */
+static void test_equivariance(void)
+{
+    swkdd_mesh *clean = meshgen_icosphere(4);
+    swkdd_mesh *a = perturb_noise(clean, 0.5, 3), *b = perturb_noise(clean, 0.5, 3);
+    scale_to_area_1(a);
+    scale_to_area_1(b);
+    const double c = cos(0.7), s = sin(0.7), shift[3] = {5.0, -3.0, 11.0};
+    for (size_t i = 0; i < b->nv; i++) { /* b = R a + shift, R a turn about (1, 1, 0) / sqrt 2 */
+        double *x = b->xyz + 3 * i, u = x[0], v = x[1], w = x[2], k = (u + v) / 2;
+        x[0] = k + (u - k) * c + w * s / sqrt(2.0) + shift[0];
+        x[1] = k + (v - k) * c - w * s / sqrt(2.0) + shift[1];
+        x[2] = w * c - (u - v) * s / sqrt(2.0) + shift[2];
+    }
+    swkdd_error e;
+    CHECK(swkdd_mesh_fair(a, SWKDD_LAPLACIAN_COTAN, 100, a->nf, &e) == 0 &&
+              swkdd_mesh_fair(b, SWKDD_LAPLACIAN_COTAN, 100, b->nf, &e) == 0,
+          "faired: %s", e.text);
+    double worst = 0;
+    for (size_t i = 0; i < a->nv; i++) {
+        const double *x = a->xyz + 3 * i, *y = b->xyz + 3 * i;
+        double u = x[0], v = x[1], w = x[2], k = (u + v) / 2;
+        double r[3] = {k + (u - k) * c + w * s / sqrt(2.0) + shift[0],
+                       k + (v - k) * c - w * s / sqrt(2.0) + shift[1],
+                       w * c - (u - v) * s / sqrt(2.0) + shift[2]};
+        for (int d = 0; d < 3; d++)
+            worst = fmax(worst, fabs(r[d] - y[d]));
+    }
+    CHECK(worst < 1e-12, "turned and shifted by 11 radii: the same faired mesh to %.2e", worst);
+    swkdd_mesh_free(a);
+    swkdd_mesh_free(b);
+    swkdd_mesh_free(clean);
+}
+
 static double spectrum_distance(const swkdd_descriptor *a, const swkdd_descriptor *b)
 {
     double d = 9;
@@ -197,6 +234,7 @@ int main(void)
 {
     test_sphere();
     test_noise();
+    test_equivariance();
     test_spectrum_of_noise();
     test_parameter();
     return check_report("test_fairing");
