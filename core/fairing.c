@@ -116,7 +116,7 @@ static void apply3(const swkdd_csc *L, const double *mass, double t, const doubl
  * scales, so the system is well conditioned (11 to 58 iterations), and one pass over L per
  * iteration serves the three coordinates. Deterministic: a fixed sequence of
  * floating-point operations. Checked against the Cholesky solution of the same system:
- * within 1.1e-7 on the bench's skulls (coordinates ~0.3), far inside what the eigensolver
+ * within 3.1e-7 on closed bench skulls (coordinates ~0.3), far inside what the eigensolver
  * resolves (residual 1e-5, SWKDD_BLOCK_TOL). */
 #define CG_TOLERANCE 1e-8
 #define CG_MOST 2000
