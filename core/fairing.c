@@ -14,7 +14,8 @@
  * SIGGRAPH), (M + t L) x' = M x for each coordinate, with the cotangent stiffness L and the
  * lumped mass M of the surface as it is (the Laplacian the parameters name), the vertices
  * of open borders, of non-manifold edges and of the caps pinned (pin_borders), solved by
- * conjugate gradients (cg_solve). It is a
+ * conjugate gradients (cg_solve), or where those do not converge (slivers) by a Cholesky
+ * factorisation (cholesky_solve). It is a
  * low-pass filter: geometry of spatial frequency w (L's eigenvalue w^2) is multiplied by
  * 1 / (1 + t w^2). On the area-1 surface Weyl's law puts the k-th eigenvalue at about
  * 4 pi k, and t = 1 / (32 pi k) = 1 / (8 * 4 pi k): geometry at the scale of the highest
@@ -29,9 +30,12 @@
  * is faired into the turned and shifted result (solved about its centroid, by block CG:
  * solve_coordinates, cg_solve); pieces are faired each on
  * its own (the glue's bridges are not part of L here), so none is pulled towards another.
- * Cost: 11 to 58 conjugate-gradient iterations on the bench's budget-sized skulls.
+ * Cost: 13 to 135 conjugate-gradient iterations on the bench's 16 skulls (13 to 76 on the six
+ * of 20,000 vertices), 10-40 ms; a skull full of slivers, CG_MOST of them and a Cholesky
+ * factorisation (0.43 s in all for the 6,103-vertex test_sliver_skull).
  * Units: the mesh is the area-1 surface; t is in its units of area.
  */
+#include "spectral.h"
 #include "topology.h"
 
 #include <math.h>
@@ -110,19 +114,20 @@ static void apply3(const swkdd_csc *L, const double *mass, double t, const doubl
 
 /* Solves (M + t L) x' = M x for the three coordinates by conjugate gradients with the
  * diagonal as preconditioner, from x' = x, until the residual is under CG_TOLERANCE of
- * the right-hand side (norms over the three coordinates). Why not the eigensolver's Cholesky: its
+ * the right-hand side (norms over the three coordinates): 0, or 1 if it is not within
+ * CG_MOST iterations (cholesky_solve then takes over). Why not the eigensolver's Cholesky: its
  * factorisation took 60-80 ms of the 50k skull's describe (its target is 1 s), CG 10-38 ms
  * on the bench's 20,000-vertex skulls: the diagonal M dominates tL but at the finest
- * scales, so the system is well conditioned (11 to 58 iterations), and one pass over L per
+ * scales, so the system is well conditioned (13 to 135 iterations), and one pass over L per
  * iteration serves the three coordinates. Deterministic: a fixed sequence of
  * floating-point operations. Checked against the Cholesky solution of the same system:
  * within 3.1e-7 on closed bench skulls (coordinates ~0.3), far inside what the eigensolver
  * resolves (residual 1e-5, SWKDD_BLOCK_TOL). */
 #define CG_TOLERANCE 1e-8
-#define CG_MOST 2000
+#define CG_MOST 400
 
 typedef struct {
-    double *r, *z, *p, *q, *diag;
+    double *r, *z, *p, *q, *diag, *start;
 } cg_work;
 
 static double dot(const double *a, const double *b, size_t n)
@@ -141,8 +146,7 @@ static double dot(const double *a, const double *b, size_t n)
  * products do not change when X turns (X R, R orthogonal), so neither does any step:
  * fairing a turned mesh gives the turned faired mesh, up to rounding. A shift of X changes
  * no residual (L 1 = 0). */
-static int cg_solve(const swkdd_csc *L, const double *mass, double t, double *x, cg_work *w,
-                    swkdd_error *e)
+static int cg_solve(const swkdd_csc *L, const double *mass, double t, double *x, cg_work *w)
 {
     size_t n3 = 3 * (size_t)L->n;
     apply3(L, mass, t, x, w->q);
@@ -171,11 +175,42 @@ static int cg_solve(const swkdd_csc *L, const double *mass, double t, double *x,
         for (size_t i = 0; !done && i < n3; i++)
             w->p[i] = w->z[i] + beta * w->p[i];
     }
-    if (!done)
-        return swkdd_error_set(e, SWKDD_ERR_NUMERIC,
-                               "fairing: conjugate gradients did not converge in %d iterations",
-                               CG_MOST);
-    return 0;
+    return done ? 0 : 1;
+}
+
+/* The fallback when CG has not converged in CG_MOST iterations (3 times the most the
+ * bench's skulls take, 135): the same system as (L - sigma M) x' = M x / t, sigma = -1 / t, by
+ * the eigensolver's Cholesky factorisation (cholesky.c), one coordinate at a time. Why:
+ * sliver triangles, which marching cubes and STL exports leave by the thousand, put
+ * cotangent weights of 1 / (their thinness) into L. M + t L stays positive definite, but
+ * its condition grows with them and the diagonal preconditioner cannot follow: a skull
+ * with a third of its faces split by a vertex 1e-6 of an edge from it took more than 2,000
+ * iterations (tests/test_fairing.c, test_sliver_skull), and could not be described. A direct solve does not care; it costs
+ * 60-80 ms on 20,000 vertices, only for such meshes. A solve is linear in x, so a turned
+ * mesh is still faired alike. */
+static int cholesky_solve(const swkdd_csc *L, const double *mass, double t, double *x,
+                          double *scratch, swkdd_error *e)
+{
+    size_t n = (size_t)L->n;
+    double sigma = -1.0 / t;
+    swkdd_chol *c = swkdd_chol_factor(L, mass, &sigma, e);
+    if (!c)
+        return -1;
+    int rc = 0;
+    if (sigma != -1.0 / t) /* the factorisation had to enlarge the shift: another system */
+        rc = swkdd_error_set(e, SWKDD_ERR_NUMERIC,
+                             "fairing: M + t L is not positive definite (the Laplacian is "
+                             "broken)");
+    double *b = scratch, *y = scratch + n;
+    for (int d = 0; rc == 0 && d < 3; d++) {
+        for (size_t i = 0; i < n; i++)
+            b[i] = mass[i] * x[3 * i + d] / t;
+        rc = swkdd_chol_solve_one(c, b, y, e);
+        for (size_t i = 0; rc == 0 && i < n; i++)
+            x[3 * i + d] = y[i];
+    }
+    swkdd_chol_free(c);
+    return rc;
 }
 
 /* x' = (M + t L)^-1 M x for the three coordinates, in place. */
@@ -185,8 +220,8 @@ static int solve_coordinates(swkdd_mesh *m, const swkdd_csc *L, const double *ma
     size_t n = m->nv;
     cg_work w = {swkdd_alloc_array(3 * n, sizeof(double)), swkdd_alloc_array(3 * n, sizeof(double)),
                  swkdd_alloc_array(3 * n, sizeof(double)), swkdd_alloc_array(3 * n, sizeof(double)),
-                 swkdd_alloc_array(n, sizeof(double))};
-    int rc = w.r && w.z && w.p && w.q && w.diag
+                 swkdd_alloc_array(n, sizeof(double)), swkdd_alloc_array(3 * n, sizeof(double))};
+    int rc = w.r && w.z && w.p && w.q && w.diag && w.start
                  ? 0
                  : swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for fairing %zu vertices", n);
     for (size_t j = 0; rc == 0 && j < n; j++) {
@@ -211,8 +246,13 @@ static int solve_coordinates(swkdd_mesh *m, const swkdd_csc *L, const double *ma
     for (size_t i = 0; centred && i < n; i++)
         for (int d = 0; d < 3; d++)
             m->xyz[3 * i + d] -= c[d] / total;
-    if (rc == 0)
-        rc = cg_solve(L, mass, t, m->xyz, &w, e);
+    for (size_t i = 0; centred && i < 3 * n; i++)
+        w.start[i] = m->xyz[i];
+    if (rc == 0 && (rc = cg_solve(L, mass, t, m->xyz, &w)) == 1) {
+        for (size_t i = 0; i < 3 * n; i++)
+            m->xyz[i] = w.start[i];
+        rc = cholesky_solve(L, mass, t, m->xyz, w.r, e);
+    }
     for (size_t i = 0; centred && i < n; i++)
         for (int d = 0; d < 3; d++)
             m->xyz[3 * i + d] += c[d] / total;
@@ -221,6 +261,7 @@ static int solve_coordinates(swkdd_mesh *m, const swkdd_csc *L, const double *ma
     free(w.p);
     free(w.q);
     free(w.diag);
+    free(w.start);
     return rc;
 }
 

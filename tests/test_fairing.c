@@ -17,6 +17,11 @@
  *   test asks for under half), and fairing leaves the clean sphere's own spectrum where it
  *   is (under 0.06, a tenth of what separates different skulls; measured 0.0000: a sphere
  *   only shrinks);
+ * - slivers: an icosphere with a third of its faces split by a vertex 1e-6 or 1e-9 (in
+ *   barycentric terms) from an edge is faired and still the sphere (within 1e-3); the
+ *   clayscan skull split so is described (CG does not converge on it, the Cholesky
+ *   fallback solves it; before the fallback the describe failed) and its spectrum is 0.866
+ *   like the clean skull's (the test asks over 0.8);
  * - the parameter: implicit by default, named, checked, compared (a faired and an unfaired
  *   descriptor refuse to compare, naming fairing); a descriptor JSON or stored parameters
  *   without it read as none, what everything before it computed.
@@ -27,6 +32,7 @@
 
 #include "check.h"
 #include "descriptor_json.h"
+#include "load.h"
 #include "internal.h"
 #include "meshgen.h"
 #include "perturb.h"
@@ -114,6 +120,93 @@ static void test_noise(void)
     CHECK(spread1 < spread0 / 2, "noise of 0.5 mean edge: the radii spread %.2e before, %.2e "
                                  "after", spread0, spread1);
     swkdd_mesh_free(m);
+    swkdd_mesh_free(clean);
+}
+
+/* m with every third face split in three by a vertex eps (in barycentric terms) from its
+ * first edge: two slivers and a half each, the surface itself unchanged. */
+static swkdd_mesh *with_slivers(const swkdd_mesh *m, double eps)
+{
+    meshgen_buf b = {0};
+    for (size_t i = 0; i < m->nv; i++)
+        meshgen_vertex(&b, m->xyz[3 * i], m->xyz[3 * i + 1], m->xyz[3 * i + 2]);
+    for (size_t f = 0; f < m->nf; f++) {
+        const uint32_t *t = m->tri + 3 * f;
+        if (f % 3) {
+            meshgen_face(&b, t[0], t[1], t[2]);
+            continue;
+        }
+        double w[3] = {0.5 - eps, 0.5 - eps, 2.0 * eps}, x[3] = {0, 0, 0};
+        for (int c = 0; c < 3; c++)
+            for (int d = 0; d < 3; d++)
+                x[d] += w[c] * m->xyz[3 * t[c] + d];
+        uint32_t n = meshgen_vertex(&b, x[0], x[1], x[2]);
+        meshgen_face(&b, t[0], t[1], n);
+        meshgen_face(&b, t[1], t[2], n);
+        meshgen_face(&b, t[2], t[0], n);
+    }
+    return meshgen_finish(&b);
+}
+
+/* Slivers (marching cubes and STL exports leave them by the thousand) make M + t L so ill
+ * conditioned that the diagonally preconditioned CG does not converge: before the Cholesky
+ * fallback, such a mesh could not be described at all. Faired, it is still the sphere. */
+static void test_slivers(void)
+{
+    swkdd_mesh *sphere = meshgen_icosphere(4);
+    for (int i = 0; i < 2; i++) {
+        double eps = i ? 1e-9 : 1e-6;
+        swkdd_mesh *m = with_slivers(sphere, eps);
+        scale_to_area_1(m);
+        swkdd_error e;
+        CHECK(swkdd_mesh_fair(m, SWKDD_LAPLACIAN_COTAN, 100, m->nf, &e) == 0,
+              "%zu faces, a third split by a vertex %.0e from an edge: faired (%s)", m->nf,
+              eps, e.text);
+        scale_to_area_1(m);
+        double worst = 0, r = 1.0 / sqrt(4.0 * M_PI);
+        for (size_t v = 0; v < m->nv; v++) {
+            const double *x = m->xyz + 3 * v;
+            worst = fmax(worst, fabs(sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) - r));
+        }
+        CHECK(worst < 1e-3, "and still the sphere: worst radial error %.2e", worst);
+        swkdd_mesh_free(m);
+    }
+    swkdd_mesh_free(sphere);
+}
+
+/* A real skull (clayscan, 3,814 vertices, under the budget: described as it is) with a
+ * third of its faces split by a vertex 1e-6 from an edge. The diagonally preconditioned CG
+ * does not converge on it, even in 2,000 iterations (what the fairing allowed before its
+ * Cholesky fallback, when such a skull could not be described at all: "conjugate gradients
+ * did not converge"). Described, its spectrum is as near the clean skull's as a
+ * re-triangulation's (0.866 measured; the bench's re-triangulated clayscan scores 0.91, its
+ * anisotropic split 0.76). */
+static void test_sliver_skull(void)
+{
+    char path[1024], *data = NULL;
+    size_t size = 0;
+    swkdd_error e;
+    snprintf(path, sizeof path, "%s/clayscan_skull.obj", check_data_dir());
+    CHECK(cli_read_file(path, &data, &size, &e) == 0, "%s: %s", path, e.text);
+    swkdd_mesh *clean = data ? swkdd_mesh_read(data, size, SWKDD_FORMAT_OBJ, NULL, &e) : NULL;
+    free(data);
+    CHECK(clean != NULL, "clayscan read");
+    if (!clean)
+        return;
+    swkdd_mesh *slivers = with_slivers(clean, 1e-6);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_descriptor *a = swkdd_describe(clean, &p, &e);
+    CHECK(a != NULL, "the clean skull described: %s", e.text);
+    swkdd_descriptor *b = swkdd_describe(slivers, &p, &e);
+    CHECK(b != NULL, "the skull with %zu slivers described: %s", 2 * (clean->nf + 2) / 3, e.text);
+    double sim = 0;
+    CHECK(a && b && swkdd_compare(a, b, SWKDD_VARIANT_SPECTRUM, NULL, &sim, &e) == 0 &&
+              sim > 0.8,
+          "and its spectrum near the clean one's: similarity %.3f", sim);
+    swkdd_descriptor_free(a);
+    swkdd_descriptor_free(b);
+    swkdd_mesh_free(slivers);
     swkdd_mesh_free(clean);
 }
 
@@ -235,6 +328,8 @@ int main(void)
     test_sphere();
     test_noise();
     test_equivariance();
+    test_slivers();
+    test_sliver_skull();
     test_spectrum_of_noise();
     test_parameter();
     return check_report("test_fairing");
