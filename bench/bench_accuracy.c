@@ -93,7 +93,7 @@ static const char *ranking_id(int r)
 
 typedef enum {
     P_DECIMATE, P_RIGID, P_NOISE, P_HOLES, P_CUT, P_FRAGMENT, P_SPLIT_KEPT, P_SPLIT_ABSENT,
-    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE
+    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE, P_DEBRIS
 } perturbation_kind;
 
 typedef struct {
@@ -122,6 +122,7 @@ static const perturbation perturbations[] = {
     {"fragment -25% plane", P_FRAGMENT, 0.25, 2, 0, 0, 0},
     {"split-off 12% kept", P_SPLIT_KEPT, 0.12, 1, 0, 0, 0},
     {"split-off 12% absent", P_SPLIT_ABSENT, 0.12, 1, 0, 0, 0},
+    {"debris: 30 chips of 2%", P_DEBRIS, 30, 2, 0, 0, 0},
     {"resample 20k", P_RESAMPLE, 20000, 1, 0, 0, 0},
     {"resample 10k", P_RESAMPLE, 10000, 1, 0, 0, 0},
     {"resample 5k", P_RESAMPLE, 5000, 1, 0, 0, 0},
@@ -294,6 +295,8 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, const perturbation *pt,
         return perturb_anisotropic(src, (int)pt->amount, seed);
     case P_ENCODE:
         return reencoded(src, pt);
+    case P_DEBRIS: /* tetrahedra of 2 % of the bounding box's diagonal */
+        return perturb_debris(src, (int)pt->amount, 0.02, seed);
     }
     return NULL;
 }

@@ -2,10 +2,12 @@
  * test_perturb.c — the damage and resampling perturbations of tests/support/perturb.h that the
  * accuracy benchmark relies on do what their names say, measured on a geodesic sphere and
  * on a real skull: the area a cut or fragment removes, a split-off piece as a separate
- * component of the same total area (or absent), resampling to a vertex count, and a
- * re-triangulation that keeps the vertex count and the surface but moves the vertices.
+ * component of the same total area (or absent), resampling to a vertex count, a
+ * re-triangulation that keeps the vertex count and the surface but moves the vertices, and
+ * debris: that many closed chips of the size asked, near the surface, the mesh untouched.
  */
 #include <math.h>
+#include <string.h>
 
 #include "check.h"
 #include "load.h"
@@ -69,6 +71,36 @@ static void test_split_off(const swkdd_mesh *m, const char *what)
     swkdd_mesh_free(absent);
 }
 
+static void test_debris(const swkdd_mesh *m, const char *what)
+{
+    swkdd_mesh_stats whole = cleaned(m);
+    swkdd_mesh *d = perturb_debris(m, 30, 0.02, 1), *again = perturb_debris(m, 30, 0.02, 1);
+    swkdd_mesh_stats st = cleaned(d);
+    double diag = 0;
+    for (int i = 0; i < 3; i++)
+        diag += (whole.bbox_max[i] - whole.bbox_min[i]) * (whole.bbox_max[i] - whole.bbox_min[i]);
+    diag = sqrt(diag);
+    /* a regular-ish tetrahedron of edges e, e sqrt(2), e sqrt(16/9 + ...): its area is
+     * between 4 x (sqrt(3)/4) e^2 and 4 e^2, e = 2 % of the diagonal */
+    double e = 0.02 * diag, chips = st.area - whole.area;
+    CHECK(d && st.components == whole.components + 30, "%s: 30 chips, each its own piece (%zu, "
+          "source %zu)", what, st.components, whole.components);
+    CHECK(chips > 30 * sqrt(3.0) * e * e && chips < 30 * 4 * e * e,
+          "%s: of the size asked (%.4g of area for 30 chips of edge %.3g)", what, chips, e);
+    int far = 0; /* every chip within 5 % of the diagonal (per axis) of the mesh's box */
+    const double *x = d ? swkdd_mesh_vertices(d) : NULL;
+    for (size_t v = swkdd_mesh_vertex_count(m); x && v < swkdd_mesh_vertex_count(d); v++)
+        for (int i = 0; i < 3; i++)
+            far += x[3 * v + i] < whole.bbox_min[i] - 0.08 * diag ||
+                   x[3 * v + i] > whole.bbox_max[i] + 0.08 * diag;
+    CHECK(far == 0, "%s: the chips lie near the surface (%d corners far)", what, far);
+    CHECK(d && again && !memcmp(swkdd_mesh_vertices(d), swkdd_mesh_vertices(again),
+                                3 * swkdd_mesh_vertex_count(d) * sizeof(double)),
+          "%s: a seed gives the same debris", what);
+    swkdd_mesh_free(d);
+    swkdd_mesh_free(again);
+}
+
 static void test_resampling(const swkdd_mesh *m, const char *what)
 {
     swkdd_mesh_stats whole = cleaned(m);
@@ -121,6 +153,8 @@ int main(void)
         test_split_off(skull, "skull c");
         test_resampling(sphere, "sphere");
         test_resampling(skull, "skull c");
+        test_debris(sphere, "sphere");
+        test_debris(skull, "skull c");
     }
     swkdd_mesh_free(sphere);
     swkdd_mesh_free(skull);

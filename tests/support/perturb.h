@@ -3,7 +3,8 @@
  * to real skulls: rigid motion with uniform scale, vertex noise, small border holes, flat
  * 1->4 subdivision, one cropped region, anisotropic edge splits, a fragment behind a plane,
  * a piece split off (kept as its own component or absent), resampling to a vertex count,
- * a re-triangulation, and a geodesic sphere of any resolution. Header-only so tests and benches share one copy.
+ * a re-triangulation, loose debris around the skull, and a geodesic sphere of any
+ * resolution. Header-only so tests and benches share one copy.
  * All randomness comes from a seeded xorshift generator: runs are repeatable.
  */
 #ifndef SWKDD_PERTURB_H
@@ -340,6 +341,55 @@ static inline swkdd_mesh *perturb_without(const swkdd_mesh *m, const unsigned ch
     swkdd_mesh *out = kept ? swkdd_mesh_new(swkdd_mesh_vertices(m), swkdd_mesh_vertex_count(m),
                                             kept, nk, NULL) : NULL;
     free(kept);
+    return out;
+}
+
+/* Debris, as a CT segmentation leaves it: `chips` small closed tetrahedra (edge `size` x
+ * the bounding box's diagonal D), each near a random vertex (offset uniformly within
+ * 5 % of D along each axis), so that some touch the skull and some float apart. */
+static inline swkdd_mesh *perturb_debris(const swkdd_mesh *m, int chips, double size,
+                                         uint64_t seed)
+{
+    size_t nv = swkdd_mesh_vertex_count(m), nf = swkdd_mesh_face_count(m);
+    const double *x = swkdd_mesh_vertices(m);
+    double *xyz = malloc(3 * (nv + 4 * (size_t)chips) * sizeof *xyz), lo[3], hi[3];
+    uint32_t *tri = malloc(3 * (nf + 4 * (size_t)chips) * sizeof *tri);
+    if (!xyz || !tri || nv == 0) {
+        free(xyz);
+        free(tri);
+        return NULL;
+    }
+    memcpy(xyz, x, 3 * nv * sizeof *xyz);
+    memcpy(tri, swkdd_mesh_faces(m), 3 * nf * sizeof *tri);
+    for (int d = 0; d < 3; d++)
+        lo[d] = hi[d] = x[d];
+    for (size_t i = 0; i < nv; i++)
+        for (int d = 0; d < 3; d++) {
+            lo[d] = fmin(lo[d], x[3 * i + d]);
+            hi[d] = fmax(hi[d], x[3 * i + d]);
+        }
+    double diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                       (hi[2] - lo[2]) * (hi[2] - lo[2])), e = size * diag;
+    static const double corner[4][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {-1.0 / 3, -1.0 / 3, -1.0 / 3}};
+    static const uint32_t face[4][3] = {{0, 1, 2}, {0, 3, 1}, {1, 3, 2}, {2, 3, 0}};
+    perturb_rng r = {seed * 2654435761u + 7};
+    size_t v = nv, f = nf;
+    for (int c = 0; c < chips; c++) {
+        size_t at = (size_t)(perturb_uniform(&r) * (double)nv) % nv;
+        double centre[3];
+        for (int d = 0; d < 3; d++)
+            centre[d] = x[3 * at + d] + (2.0 * perturb_uniform(&r) - 1.0) * 0.05 * diag;
+        for (int k = 0; k < 4; k++)
+            for (int d = 0; d < 3; d++)
+                xyz[3 * (v + (size_t)k) + d] = centre[d] + e * corner[k][d];
+        for (int k = 0; k < 4; k++, f++)
+            for (int d = 0; d < 3; d++)
+                tri[3 * f + (size_t)d] = (uint32_t)v + face[k][d];
+        v += 4;
+    }
+    swkdd_mesh *out = swkdd_mesh_new(xyz, v, tri, f, NULL);
+    free(xyz);
+    free(tri);
     return out;
 }
 
