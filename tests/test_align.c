@@ -15,19 +15,7 @@
 #include "check.h"
 #include "mesh_io_util.h"
 
-static swkdd_mesh *read_skull(const char *name)
-{
-    char path[1024];
-    snprintf(path, sizeof path, "%s/%s", check_data_dir(), name);
-    size_t size = 0;
-    char *data = io_slurp(path, &size);
-    swkdd_error err;
-    swkdd_mesh *m = data ? swkdd_mesh_read(data, size, swkdd_format_from_name(name), NULL, &err)
-                         : NULL;
-    free(data);
-    CHECK(m != NULL, "cannot read %s", path);
-    return m;
-}
+static swkdd_mesh *read_skull(const char *name) { return io_read_skull(name); }
 
 /* x -> s R x + t with R the rotation by `angle` about `axis`, as an affine[12]. */
 static void similarity_affine(const double axis[3], double angle, double s, const double t[3],

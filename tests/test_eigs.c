@@ -10,7 +10,7 @@
 #include "check.h"
 #include "chol_internal.h"
 #include "internal.h"
-#include "load.h"
+#include "mesh_io_util.h"
 #include "meshgen.h"
 #include "spectral.h"
 
@@ -543,16 +543,10 @@ static void test_needle_vertices(void)
      * solver alone, without the dispatcher's ARPACK fallback, must meet the residual
      * bound (SWKDD_RESIDUAL_MAX) for both operators; eigenvalues agree with ARPACK to
      * 1e-8 and the contract holds. */
-    char path[1024], *data = NULL;
-    size_t size = 0;
-    swkdd_error e;
-    snprintf(path, sizeof path, "%s/openforge_skull_a.stl", check_data_dir());
-    if (cli_read_file(path, &data, &size, &e) < 0) {
-        CHECK(0, "%s: %s", path, e.text);
+    swkdd_error e = {0};
+    swkdd_mesh *m = io_read_skull("openforge_skull_a.stl");
+    if (!m)
         return;
-    }
-    swkdd_mesh *m = swkdd_mesh_read(data, size, SWKDD_FORMAT_UNKNOWN, NULL, &e);
-    free(data);
     swkdd_mesh_stats st;
     if (!m || swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, &st, &e) < 0 ||
         swkdd_mesh_simplify(m, (size_t)(0.065 * swkdd_mesh_face_count(m)), &e) < 0 ||

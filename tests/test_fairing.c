@@ -32,7 +32,7 @@
 
 #include "check.h"
 #include "descriptor_json.h"
-#include "load.h"
+#include "mesh_io_util.h"
 #include "internal.h"
 #include "meshgen.h"
 #include "perturb.h"
@@ -183,14 +183,8 @@ static void test_slivers(void)
  * anisotropic split 0.76). */
 static void test_sliver_skull(void)
 {
-    char path[1024], *data = NULL;
-    size_t size = 0;
     swkdd_error e;
-    snprintf(path, sizeof path, "%s/clayscan_skull.obj", check_data_dir());
-    CHECK(cli_read_file(path, &data, &size, &e) == 0, "%s: %s", path, e.text);
-    swkdd_mesh *clean = data ? swkdd_mesh_read(data, size, SWKDD_FORMAT_OBJ, NULL, &e) : NULL;
-    free(data);
-    CHECK(clean != NULL, "clayscan read");
+    swkdd_mesh *clean = io_read_skull("clayscan_skull.obj");
     if (!clean)
         return;
     swkdd_mesh *slivers = with_slivers(clean, 1e-6);

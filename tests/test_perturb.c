@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "check.h"
-#include "load.h"
+#include "mesh_io_util.h"
 #include "perturb.h"
 
 static swkdd_mesh_stats cleaned(const swkdd_mesh *m)
@@ -129,22 +129,10 @@ static void test_resampling(const swkdd_mesh *m, const char *what)
     swkdd_mesh_free(t);
 }
 
-static swkdd_mesh *load_skull(const char *name)
-{
-    char path[1024], *data = NULL;
-    size_t size = 0;
-    snprintf(path, sizeof path, "%s/%s", check_data_dir(), name);
-    swkdd_mesh *m = NULL;
-    if (cli_read_file(path, &data, &size, NULL) == 0)
-        m = swkdd_mesh_read(data, size, swkdd_format_from_name(name), NULL, NULL);
-    free(data);
-    return m;
-}
-
 int main(void)
 {
     swkdd_mesh *sphere = perturb_geodesic_sphere(20);
-    swkdd_mesh *skull = load_skull("openforge_skull_c.stl");
+    swkdd_mesh *skull = io_read_skull("openforge_skull_c.stl");
     CHECK(sphere && skull, "the sphere and openforge_skull_c load");
     if (sphere && skull) {
         test_removals(sphere, "sphere");

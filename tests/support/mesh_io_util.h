@@ -1,7 +1,8 @@
 /*
  * mesh_io_util.h — helpers the reader and writer tests share: reading a file into
- * memory, parsing a string or exact-size copy (so ASan sees any read past the end), and
- * checking that a read fails with a given code, message part and position.
+ * memory, reading a sample skull of the data directory, parsing a string or exact-size
+ * copy (so ASan sees any read past the end), and checking that a read fails with a given
+ * code, message part and position.
  */
 #ifndef SWKDD_MESH_IO_UTIL_H
 #define SWKDD_MESH_IO_UTIL_H
@@ -88,5 +89,21 @@ static inline int io_error_is_clean(const swkdd_error *e)
 
 #define EXPECT_TEXT_ERROR(text, hint, code_, part, line_)                                     \
     EXPECT_READ_ERROR((text), strlen(text), (hint), (code_), (part), (line_), -1)
+
+/* The sample skull `name` of the data directory (check_data_dir), read; NULL, and a failed
+ * check naming the file and the reader's error, if it does not read. */
+static inline swkdd_mesh *io_read_skull(const char *name)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s", check_data_dir(), name);
+    size_t size = 0;
+    char *data = io_slurp(path, &size);
+    swkdd_error err = {0};
+    swkdd_mesh *m = data ? swkdd_mesh_read(data, size, swkdd_format_from_name(name), NULL, &err)
+                         : NULL;
+    free(data);
+    CHECK(m != NULL, "cannot read %s: %s", path, data ? err.text : "no such file");
+    return m;
+}
 
 #endif
