@@ -355,9 +355,21 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
     if (parse_params(json_object_get(obj, "params"), &p, &version, e) < 0)
         return NULL;
     /* Formats 3 and 4 only changed defaults (swkdd.h): a format-2 or -3 descriptor is read
-     * with the parameters it states, absent ones as its format's defaults (parse_params). */
-    if (version == 2 || version == 3)
+     * with the parameters it states, absent ones as its format's defaults (parse_params).
+     * Format 5 only stopped gluing loose pieces: an older descriptor of a mesh of which one
+     * piece was kept is what format 5 computes; of several, it may not be. */
+    if (version >= 2 && version <= 4) {
+        swkdd_mesh_stats kept;
+        parse_stats(json_object_get(obj, "mesh"), &kept);
+        if (p.components == SWKDD_COMPONENTS_GLUED && kept.components_kept > 1) {
+            app_error_set(e, SWKDD_ERR_MISMATCH,
+                          "descriptor format version %d of a mesh glued from %zu pieces; "
+                          "format %d no longer glues loose pieces, so describe the mesh "
+                          "again", version, kept.components_kept, SWKDD_FORMAT_VERSION);
+            return NULL;
+        }
         version = SWKDD_FORMAT_VERSION;
+    }
     if (version != SWKDD_FORMAT_VERSION) {
         app_error_set(e, SWKDD_ERR_MISMATCH,
                       "descriptor format version %d; this build reads version %d", version,

@@ -22,6 +22,10 @@
  * sphere split into two hemispheres along a seam keeps its spectrum. Mass is unchanged
  * (the lumped vertex areas): bridges add no surface.
  *
+ * Loose pieces (descriptor format 5) are not glued: a piece in contact but held by a bridge
+ * or two would vibrate on its own among the modes the descriptor reads (mark_loose), so it
+ * is dropped as a far piece is; tests/test_glue.c puts debris around a real skull.
+ *
  * Nearest neighbours come from FLANN's exact single k-d tree (no hand-written tree).
  * Deterministic: contacts are sorted before use, so the bridge list does not depend on
  * the tree's traversal order.
@@ -131,6 +135,79 @@ static long find_contacts(const swkdd_mesh *m, const uint32_t *label, double gap
     return u;
 }
 
+/* Stiffness h / d of each bridge (see the file's top), capped. */
+static double *bridge_weights(const swkdd_mesh *m, const uint32_t *pairs, long n, double h)
+{
+    double *w = swkdd_alloc_array(n > 0 ? (size_t)n : 1, sizeof *w);
+    for (long i = 0; w && i < n; i++) {
+        const double *p = m->xyz + 3 * (size_t)pairs[2 * i], *q = m->xyz + 3 * (size_t)pairs[2 * i + 1];
+        double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                        (p[2] - q[2]) * (p[2] - q[2]));
+        w[i] = d * SWKDD_GLUE_MAX_WEIGHT > h ? h / d : SWKDD_GLUE_MAX_WEIGHT;
+    }
+    return w;
+}
+
+/* Marks the loose pieces: those (never the largest) whose bridges hold them so weakly that
+ * they would vibrate on their own among the k modes the descriptor reads. The trial
+ * function 1 on a piece P and 0 elsewhere has Rayleigh quotient S_P / a_P, S_P the sum of
+ * P's bridge stiffnesses and a_P its area; on the area-1 surface that is S_P A / a_P (A the
+ * whole mesh's area, which errs towards keeping). Weyl's law puts the k-th eigenvalue at
+ * about 4 pi k there. A piece with S_P A / a_P < SWKDD_GLUE_LOOSE * 4 pi k adds a mode of
+ * the glue, not of the skull, to the spectrum (the quotient bounds that mode from above,
+ * hence the margin), and every mode after it moves up one place. Debris of a CT
+ * segmentation does that: 30 chips of 2 % of the skull's diagonal within 5 % of the
+ * clayscan skull, 15 of them in contact, took its spectrum to 0.698 against the clean
+ * one's, an impostor's score; dropped as loose, 0.966 (with a margin of 1, 0.873;
+ * tests/test_glue.c). The bench's skulls' own pieces (teeth, mandibles, myohub's bones)
+ * have quotients of 1.3 to 470 times 4 pi k; the margin drops openforge b's two loosest
+ * teeth (1.29, 1.40).
+ * Only a piece under SWKDD_GLUE_LOOSE_AREA (1 %) of the surface can be loose: dropping it
+ * moves the area, and so every eigenvalue, by under 1 % (what a 50 % decimation does),
+ * while its mode would cost a whole place in the spectrum. A larger piece (a bone, a
+ * mandible, a piece split off) shapes the low modes and is kept, held or not: without that
+ * bound the bench's decimated and split copies lost pieces their gallery skulls keep (the
+ * glue's stiffness h / d follows the resolution: myohub decimated to 6.5 % kept 15 of its
+ * 304 vertices and could not be described). Returns 0 or -1 (OOM). */
+static int mark_loose(const swkdd_mesh *m, const uint32_t *label, size_t ncomp,
+                      const double *carea, size_t largest, double total, const uint32_t *pairs,
+                      long npairs, double h, int k, unsigned char *loose)
+{
+    double *w = bridge_weights(m, pairs, npairs, h);
+    double *stiffness = swkdd_calloc_array(ncomp, sizeof *stiffness);
+    if (!w || !stiffness) {
+        free(w);
+        free(stiffness);
+        return -1;
+    }
+    for (long i = 0; i < npairs; i++) {
+        stiffness[label[pairs[2 * i]]] += w[i];
+        stiffness[label[pairs[2 * i + 1]]] += w[i];
+    }
+    double top = SWKDD_GLUE_LOOSE * 4.0 * M_PI * (double)k;
+    for (size_t c = 0; c < ncomp; c++)
+        loose[c] = c != largest && carea[c] > 0.0 && carea[c] < SWKDD_GLUE_LOOSE_AREA * total &&
+                   stiffness[c] * total / carea[c] < top;
+    free(w);
+    free(stiffness);
+    return 0;
+}
+
+/* Joins the pieces in contact (union-find in parent) but for loose ones: a loose piece
+ * joins nothing, so it is dropped, and so is what hangs on it alone. */
+static void join_held(const uint32_t *label, const unsigned char *loose, const uint32_t *pairs,
+                      long npairs, uint32_t *parent)
+{
+    for (long i = 0; i < npairs; i++) {
+        if (loose[label[pairs[2 * i]]] || loose[label[pairs[2 * i + 1]]])
+            continue;
+        uint32_t a = find_root(parent, label[pairs[2 * i]]);
+        uint32_t b = find_root(parent, label[pairs[2 * i + 1]]);
+        if (a != b)
+            parent[a > b ? a : b] = a > b ? b : a;
+    }
+}
+
 /* Keeps the faces of the pieces whose root is `keep_root`, renumbering vertices; the
  * bridges are renumbered with them (both ends are kept pieces). */
 static int keep_cluster(swkdd_mesh *m, const uint32_t *label, uint32_t *parent,
@@ -171,20 +248,8 @@ void swkdd_bridges_free(swkdd_bridges *b)
     b->count = 0;
 }
 
-/* Stiffness h / d of each bridge (see the file's top), capped. */
-static double *bridge_weights(const swkdd_mesh *m, const uint32_t *pairs, long n, double h)
-{
-    double *w = swkdd_alloc_array(n > 0 ? (size_t)n : 1, sizeof *w);
-    for (long i = 0; w && i < n; i++) {
-        const double *p = m->xyz + 3 * (size_t)pairs[2 * i], *q = m->xyz + 3 * (size_t)pairs[2 * i + 1];
-        double d = sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                        (p[2] - q[2]) * (p[2] - q[2]));
-        w[i] = d * SWKDD_GLUE_MAX_WEIGHT > h ? h / d : SWKDD_GLUE_MAX_WEIGHT;
-    }
-    return w;
-}
 
-long swkdd_mesh_glue(swkdd_mesh *m, swkdd_bridges *bridges, swkdd_mesh_stats *st,
+long swkdd_mesh_glue(swkdd_mesh *m, int k, swkdd_bridges *bridges, swkdd_mesh_stats *st,
                      swkdd_error *e)
 {
     bridges->pairs = NULL;
@@ -194,6 +259,7 @@ long swkdd_mesh_glue(swkdd_mesh *m, swkdd_bridges *bridges, swkdd_mesh_stats *st
     uint32_t *label = swkdd_alloc_array(m->nv, sizeof *label);
     uint32_t *parent = NULL, *pairs = NULL;
     double *farea = swkdd_alloc_array(m->nf, sizeof *farea), *carea = NULL;
+    unsigned char *loose = NULL;
     long rc = -1, npairs = 0;
     if (!label || !farea) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
@@ -208,7 +274,8 @@ long swkdd_mesh_glue(swkdd_mesh *m, swkdd_bridges *bridges, swkdd_mesh_stats *st
     double total = swkdd_mesh_area(m, farea), h = median_edge(m), gap = SWKDD_GLUE_GAP * h;
     parent = swkdd_alloc_array(ncomp, sizeof *parent);
     carea = swkdd_calloc_array(ncomp, sizeof *carea);
-    if (!parent || !carea || !(gap >= 0.0)) {
+    loose = swkdd_calloc_array(ncomp, 1);
+    if (!parent || !carea || !loose || !(gap >= 0.0)) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
         goto done;
     }
@@ -222,12 +289,11 @@ long swkdd_mesh_glue(swkdd_mesh *m, swkdd_bridges *bridges, swkdd_mesh_stats *st
         if (carea[c] > carea[largest])
             largest = c;
     }
-    for (long i = 0; i < npairs; i++) {
-        uint32_t a = find_root(parent, label[pairs[2 * i]]);
-        uint32_t b = find_root(parent, label[pairs[2 * i + 1]]);
-        if (a != b)
-            parent[a > b ? a : b] = a > b ? b : a;
+    if (mark_loose(m, label, ncomp, carea, largest, total, pairs, npairs, h, k, loose) < 0) {
+        swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
+        goto done;
     }
+    join_held(label, loose, pairs, npairs, parent);
     uint32_t root = find_root(parent, (uint32_t)largest);
     double kept = 0.0;
     size_t pieces = 0;
@@ -236,9 +302,11 @@ long swkdd_mesh_glue(swkdd_mesh *m, swkdd_bridges *bridges, swkdd_mesh_stats *st
             kept += carea[c];
             pieces++;
         }
-    long nb = 0; /* contacts between two kept pieces: all of them, as contacts join */
+    long nb = 0; /* contacts between two kept pieces (a kept piece's contact with a loose one
+                  * is not a bridge) */
     for (long i = 0; i < npairs; i++)
-        if (find_root(parent, label[pairs[2 * i]]) == root) {
+        if (find_root(parent, label[pairs[2 * i]]) == root &&
+            find_root(parent, label[pairs[2 * i + 1]]) == root) {
             pairs[2 * nb] = pairs[2 * i];
             pairs[2 * nb + 1] = pairs[2 * i + 1];
             nb++;
@@ -264,5 +332,6 @@ done:
     free(pairs);
     free(farea);
     free(carea);
+    free(loose);
     return rc;
 }

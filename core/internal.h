@@ -60,7 +60,8 @@ int swkdd_mesh_fair(swkdd_mesh *mesh, swkdd_laplacian kind, int k, size_t first_
 
 /* Pieces glued into one surface (glue.c, components = glued): keeps the pieces in
  * contact with the largest (a vertex within SWKDD_GLUE_GAP median edge lengths of
- * another piece), drops the rest, updates components_kept, kept_area_fraction and area
+ * another piece) but for loose ones (held so weakly that they would vibrate on their own
+ * below SWKDD_GLUE_LOOSE times the k-th eigenvalue), drops the rest, updates components_kept, kept_area_fraction and area
  * in st, and fills the bridges (vertex pairs of the kept mesh and their stiffness,
  * malloc'ed, NULL when there are none). Returns the count or -1. */
 typedef struct {
@@ -70,7 +71,9 @@ typedef struct {
 } swkdd_bridges;
 #define SWKDD_GLUE_GAP 2.0
 #define SWKDD_GLUE_MAX_WEIGHT 100.0
-long swkdd_mesh_glue(swkdd_mesh *mesh, swkdd_bridges *bridges, swkdd_mesh_stats *st,
+#define SWKDD_GLUE_LOOSE 2.0       /* loose: a mode under 2 x 4 pi k (glue.c, mark_loose) */
+#define SWKDD_GLUE_LOOSE_AREA 0.01 /* and a piece under 1 % of the surface */
+long swkdd_mesh_glue(swkdd_mesh *mesh, int k, swkdd_bridges *bridges, swkdd_mesh_stats *st,
                      swkdd_error *error);
 void swkdd_bridges_free(swkdd_bridges *bridges);
 /* Closes every simple boundary loop of the mesh with a cone of about its own resolution

@@ -37,7 +37,7 @@ static int prepare_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *
         st->simplified = 1;
     }
     if (p->components == SWKDD_COMPONENTS_GLUED &&
-        swkdd_mesh_glue(m, glue, st, e) < 0)
+        swkdd_mesh_glue(m, p->k, glue, st, e) < 0)
         return -1;
     *first_cap_face = m->nf; /* the caps' faces come after the mesh's own */
     if (p->holes == SWKDD_HOLES_CAPPED && swkdd_mesh_cap_holes(m, glue, NULL, e) < 0)

@@ -39,7 +39,15 @@ extern "C" {
  *    carries, read as none where absent: a format-2 or -3 descriptor reads as format 4 with
  *    the values it states, and a database of format 2 or 3 is described again from its
  *    originals as in 3. */
-#define SWKDD_FORMAT_VERSION 4
+/* 5: loose pieces are not glued (session 11, core/glue.c): a piece in contact with the
+ *    skull but held so weakly by its bridges that it would vibrate on its own among the
+ *    modes read (debris of a CT segmentation, a bone chip) is dropped, where format 4
+ *    glued it and its mode moved the spectrum. No parameter changed, and a mesh whose
+ *    pieces are all held (or that is in one piece) is described exactly as in format 4: a
+ *    format-4 descriptor of one kept piece reads as format 5; one of several kept pieces
+ *    is refused (it may hold a loose one: describe the mesh again). A database of format 2,
+ *    3 or 4 is described again from its originals as in 3. */
+#define SWKDD_FORMAT_VERSION 5
 
 /* ---------------------------------------------------------------------------------
  * Errors

@@ -80,12 +80,13 @@ static int upgrade_from_format_1(registry *g, store_conn *w, swkdd_error *e)
 }
 
 /* Format 2 -> 3 changed the defaults holes (open -> capped) and spectrum_mass (lumped ->
- * mixed), and 3 -> 4 fairing (none -> implicit). A database always takes its build's
+ * mixed), 3 -> 4 fairing (none -> implicit), and 4 -> 5 no parameter but the gluing of
+ * pieces (loose ones are dropped, core/glue.c). A database always takes its build's
  * defaults when it is created (no path makes one with others), so an older database's
  * values of the three are its format's defaults (or what the format-1 upgrade wrote), never
- * a choice: it moves to the new ones, which needs every record described again
- * (registry_upgrade). When it already has them only the version numbers change. */
-static int from_older_format(registry *g, store_conn *w, int readonly, swkdd_error *e)
+ * a choice: it moves to the new ones, and since format 5's glue every record of an older
+ * format is described again (registry_upgrade), even where the parameters stay. */
+static int from_older_format(registry *g, int readonly, swkdd_error *e)
 {
     swkdd_params defaults;
     swkdd_params_init(&defaults);
@@ -99,10 +100,6 @@ static int from_older_format(registry *g, store_conn *w, int readonly, swkdd_err
                              "format %d: open it once for writing (swkdd serve, or swkdd "
                              "enroll --db), which moves it over", g->version,
                              SWKDD_FORMAT_VERSION);
-    if (g->target.holes == g->params.holes &&
-        g->target.spectrum_mass == g->params.spectrum_mass &&
-        g->target.fairing == g->params.fairing)
-        return registry_set_format(g, w, &g->params, NULL, e);
     g->pending = 1;
     return 0;
 }
@@ -139,8 +136,8 @@ static int establish_params(registry *g, const swkdd_params *want, int readonly,
         json_decref(j);
         if (rc == 0 && g->version == 1)
             rc = upgrade_from_format_1(g, w, e);
-        if (rc == 0 && (g->version == 2 || g->version == 3))
-            rc = from_older_format(g, w, readonly, e);
+        if (rc == 0 && g->version >= 2 && g->version < SWKDD_FORMAT_VERSION)
+            rc = from_older_format(g, readonly, e);
         else if (rc == 0 && g->version == SWKDD_FORMAT_VERSION)
             rc = pending_redescription(g, w, readonly, e);
         if (rc == 0 && g->version != SWKDD_FORMAT_VERSION && !g->pending)

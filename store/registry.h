@@ -50,7 +50,7 @@ typedef struct {
     int64_t records;      /* the database's records */
     int64_t redescribed;  /* moved onto new descriptors (all of them, or 0) */
     int64_t blocked;      /* records that could not be described again */
-    char from[160], to[160]; /* the parameters that differ, old and new ("holes=open ...") */
+    char from[160], to[160]; /* the formats, old and new ("format 4: holes=capped ...") */
     char message[1024];   /* what happened, naming up to 8 blocking records */
 } registry_upgrade_result;
 

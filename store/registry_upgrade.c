@@ -3,10 +3,11 @@
  * format changed the defaults (see registry.h, "moving a database").
  *
  * Format 3 made holes = capped and spectrum_mass = mixed the defaults, format 4 fairing =
- * implicit. A record's vectors depend on all three, and the eigenvalues a record stores are
- * not enough to recompute them (the capped or faired mesh has other eigenpairs), so each
- * record is described again from the original the database keeps, with the database's
- * parameters and the new values.
+ * implicit, format 5 dropped loose pieces from the glue. A record's vectors depend on all
+ * of them, and the eigenvalues a record stores are not enough to recompute them (the
+ * capped, faired or unglued mesh has other eigenpairs), so each record is described again
+ * from the original the database keeps, with the database's parameters and the new
+ * values.
  *
  * Why all or nothing: a database is one reading, every record comparable with every other
  * (registry.h). A half-moved one would rank some skulls by one reading and the rest by
@@ -32,16 +33,17 @@ enum { NAMED_BLOCKERS = 8 };
 
 int registry_upgrade_pending(const registry *g) { return g->pending; }
 
-/* The parameters that differ between a and b as "name=value ..." in from and to. */
-static void describe_change(const swkdd_params *a, const swkdd_params *b,
+/* The formats and the parameters that formats changed, of a (format version) and b (this
+ * build's), as "format N: name=value ..." in from and to. */
+static void describe_change(const swkdd_params *a, int version, const swkdd_params *b,
                             registry_upgrade_result *out)
 {
-    snprintf(out->from, sizeof out->from, "holes=%s spectrum_mass=%s fairing=%s",
-             swkdd_holes_name(a->holes), swkdd_spectrum_mass_name(a->spectrum_mass),
+    snprintf(out->from, sizeof out->from, "format %d: holes=%s spectrum_mass=%s fairing=%s",
+             version, swkdd_holes_name(a->holes), swkdd_spectrum_mass_name(a->spectrum_mass),
              swkdd_fairing_name(a->fairing));
-    snprintf(out->to, sizeof out->to, "holes=%s spectrum_mass=%s fairing=%s",
-             swkdd_holes_name(b->holes), swkdd_spectrum_mass_name(b->spectrum_mass),
-             swkdd_fairing_name(b->fairing));
+    snprintf(out->to, sizeof out->to, "format %d: holes=%s spectrum_mass=%s fairing=%s",
+             SWKDD_FORMAT_VERSION, swkdd_holes_name(b->holes),
+             swkdd_spectrum_mass_name(b->spectrum_mass), swkdd_fairing_name(b->fairing));
 }
 
 /* The work shared by the describing threads. */
@@ -171,9 +173,8 @@ static int64_t name_descriptor_only(const redescribe_todo *t, int64_t n,
                  "the database stays on %s: %lld of its %lld records were enrolled from a "
                  "descriptor alone and have no original to describe again (%s). Enrol them "
                  "again from their meshes, or delete them, and restart to move the database "
-                 "to %s (descriptor format %d).",
-                 out->from, (long long)blocked, (long long)out->records, names, out->to,
-                 SWKDD_FORMAT_VERSION);
+                 "to %s.",
+                 out->from, (long long)blocked, (long long)out->records, names, out->to);
     return blocked;
 }
 
@@ -213,8 +214,8 @@ static int finish(registry *g, const registry_upgrade_opts *o, registry_upgrade_
     g->version = SWKDD_FORMAT_VERSION;
     g->pending = 0;
     snprintf(out->message, sizeof out->message,
-             "described %lld records again from their originals: descriptor format %d, %s "
-             "(was %s)", (long long)moved, SWKDD_FORMAT_VERSION, out->to, out->from);
+             "described %lld records again from their originals: descriptor %s (was %s)",
+             (long long)moved, out->to, out->from);
     return 0;
 }
 
@@ -224,7 +225,7 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
     memset(out, 0, sizeof *out);
     if (!g->pending)
         return 0;
-    describe_change(&g->params, &g->target, out);
+    describe_change(&g->params, g->version, &g->target, out);
     char *target = params_text(&g->target, SWKDD_FORMAT_VERSION);
     if (!target)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");

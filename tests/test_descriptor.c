@@ -301,11 +301,33 @@ static void test_json_codec(void)
     CHECK(c && !memcmp(swkdd_descriptor_vector(a, 0), swkdd_descriptor_vector(c, 0),
                        64 * sizeof(double)),
           "17-digit text round trip is bit-identical");
-    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 5") == 0, "version 5 rejected");
-    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 1") == 0, "version 1 rejected");
-    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 2") == 1,
+    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 6") == 0, "version 6 rejected");
+    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 1") == 0, "version 1 rejected");
+    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 2") == 1,
           "version 2 read (formats 3 and 4 changed only defaults)");
-    CHECK(accepts_edited(text, "\"version\": 4", "\"version\": 3") == 1, "version 3 read");
+    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 3") == 1, "version 3 read");
+    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 4") == 1,
+          "version 4 of a mesh in one piece read (format 5 changed only the glue)");
+    {   /* format 4 of a mesh glued from pieces: format 5 may describe it otherwise */
+        json_t *v4 = json_loads(text, 0, NULL);
+        json_object_set_new(json_object_get(v4, "params"), "version", json_integer(4));
+        json_t *mesh = json_object_get(v4, "mesh");
+        if (!json_is_object(mesh))
+            json_object_set_new(v4, "mesh", mesh = json_object());
+        json_object_set_new(mesh, "components", json_integer(5));
+        json_object_set_new(mesh, "components_kept", json_integer(3));
+        swkdd_descriptor *glued = descriptor_from_json(v4, &err);
+        CHECK(!glued && err.code == SWKDD_ERR_MISMATCH &&
+                  strstr(err.text, "3 pieces") && strstr(err.text, "describe the mesh again"),
+              "a format-4 descriptor glued from 3 pieces refused: %s", err.text);
+        json_object_set_new(mesh, "components_kept", json_integer(1));
+        swkdd_descriptor *one = descriptor_from_json(v4, &err);
+        CHECK(one && swkdd_descriptor_version(one) == SWKDD_FORMAT_VERSION,
+              "and read when one piece was kept: %s", one ? "" : err.text);
+        swkdd_descriptor_free(glued);
+        swkdd_descriptor_free(one);
+        json_decref(v4);
+    }
     {   /* a format-2 file without `holes`: read as format 3 with format 2's default, open */
         json_t *v2 = json_loads(text, 0, NULL);
         json_t *pj = json_object_get(v2, "params");

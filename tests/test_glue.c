@@ -7,7 +7,8 @@
  * 0.5 % of the unsplit sphere's (the seam's coincident vertices are bridged at the cap
  * weight, which makes them one vertex to within ~0.05 % on this mesh; the reference is
  * the unsplit mesh's own cotan spectrum). A far piece (moved 10 radii away) is dropped, and a
- * mesh in one piece is left exactly as it was.
+ * mesh in one piece is left exactly as it was. Loose debris around a real skull is dropped
+ * (test_debris).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -15,6 +16,7 @@
 
 #include "check.h"
 #include "internal.h"
+#include "mesh_io_util.h"
 #include "perturb.h"
 
 /* The sphere with every face of z-centroid > 0 given its own copies of its vertices: two
@@ -43,11 +45,11 @@ static swkdd_mesh *split_sphere(const swkdd_mesh *s, double offset)
     return m;
 }
 
-static swkdd_descriptor *describe(const swkdd_mesh *m, swkdd_components mode)
+static swkdd_descriptor *describe_k(const swkdd_mesh *m, swkdd_components mode, int k)
 {
     swkdd_params p;
     swkdd_params_init(&p);
-    p.k = 20;
+    p.k = k;
     p.components = mode;
     swkdd_error e = {0};
     swkdd_descriptor *d = swkdd_describe(m, &p, &e);
@@ -55,8 +57,43 @@ static swkdd_descriptor *describe(const swkdd_mesh *m, swkdd_components mode)
     return d;
 }
 
+static swkdd_descriptor *describe(const swkdd_mesh *m, swkdd_components mode)
+{
+    return describe_k(m, mode, 20);
+}
+
+/* Debris around a real skull: 30 chips (tetrahedra of 2 % of the clayscan skull's
+ * diagonal) scattered within 5 % of its surface, as a CT segmentation leaves bone chips
+ * and noise; 15 of them touch it. Those held by a bridge or two are loose (glue.c,
+ * mark_loose): kept, each would add a mode of its own to the spectrum (k = 100, the
+ * default: the loose modes lie high). Format 4 glued them and scored 0.698 against the
+ * clean skull, an impostor's score; format 5 keeps 2 well-held chips and scores 0.966. */
+static void test_debris(void)
+{
+    swkdd_error e;
+    swkdd_mesh *clean = io_read_skull("clayscan_skull.obj");
+    if (!clean)
+        return;
+    swkdd_mesh *dirty = perturb_debris(clean, 30, 0.02, 1);
+    swkdd_descriptor *a = describe_k(clean, SWKDD_COMPONENTS_GLUED, 100);
+    swkdd_descriptor *b = dirty ? describe_k(dirty, SWKDD_COMPONENTS_GLUED, 100) : NULL;
+    double sim = 0.0, dist;
+    CHECK(a && b && swkdd_compare(a, b, SWKDD_VARIANT_DEFAULT, &dist, &sim, &e) == 0 &&
+              sim > 0.9,
+          "30 chips of debris: the spectrum stays the clean skull's (similarity %.3f)", sim);
+    const swkdd_mesh_stats *st = b ? swkdd_descriptor_stats(b) : NULL;
+    CHECK(st && st->components == 31 && st->components_kept <= 4,
+          "the loose chips are dropped: %zu of %zu pieces kept (format 4: 15)",
+          st ? st->components_kept : 0, st ? st->components : 0);
+    swkdd_descriptor_free(a);
+    swkdd_descriptor_free(b);
+    swkdd_mesh_free(dirty);
+    swkdd_mesh_free(clean);
+}
+
 int main(void)
 {
+    test_debris();
     swkdd_mesh *sphere = perturb_geodesic_sphere(20); /* 4,002 vertices */
     swkdd_mesh *split = split_sphere(sphere, 0.0), *far = split_sphere(sphere, 10.0);
     swkdd_descriptor *whole = describe(sphere, SWKDD_COMPONENTS_GLUED);

@@ -1,6 +1,8 @@
 /*
- * test_redescribe.c — moving a database of descriptor format 2 to format 3 (store/
- * registry_upgrade.c): every record described again from its original, all or nothing.
+ * test_redescribe.c — moving a database of an older descriptor format to this build's
+ * (store/registry_upgrade.c): every record described again from its original, all or
+ * nothing. Most tests start from format 2 (other parameters); test_format_4 from format 4,
+ * whose parameters are today's (format 5 changed the glue only).
  *
  * The databases are what a session-6 build left: parameters holes absent (format 2's
  * default, open) and spectrum_mass lumped, format 2 everywhere, records enrolled from cut
@@ -200,13 +202,13 @@ static void test_blocked_then_moved(void)
     CHECK(g && registry_params(g)->holes == SWKDD_HOLES_OPEN &&
               registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED,
           "the database stays on its parameters");
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 AND "
-                         "json_extract(params, '$.version') = 4") == 3 &&
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 5 AND "
+                         "json_extract(params, '$.version') = 5") == 3 &&
               db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
-                             "'params'") == 4 &&
+                             "'params'") == 5 &&
               db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 1 &&
               db_count(file, "SELECT count(*) FROM redescribe_staging") == 0,
-          "it says format 4 on them, and still wants the move");
+          "it says format 5 on them, and still wants the move");
     CHECK(db_consistent(file, "blocked") == 3, "the database is whole");
     CHECK(g && registry_load(g, &e) == 3, "all three records load: %s", e.text);
     registry_close(g);
@@ -224,17 +226,17 @@ static void test_blocked_then_moved(void)
           "then both records are described again: %s (%s)", res.message, e.text);
     CHECK(g && registry_params(g)->holes == SWKDD_HOLES_CAPPED &&
               registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_MIXED,
-          "the database now has format 4's defaults");
+          "the database now has format 5's defaults");
     CHECK(g && matches_fresh(g, file, ids[0], 0) && matches_fresh(g, file, ids[1], 1),
           "each record is what a fresh description of its original gives, to the bit");
     CHECK(db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 0 &&
               db_count(file, "SELECT count(*) FROM redescribe_staging") == 0 &&
               db_count(file, "SELECT count(*) FROM skulls WHERE json_extract(params, '$.holes') "
-                             "= 'capped' AND descriptor_version = 4") == 2,
+                             "= 'capped' AND descriptor_version = 5") == 2,
           "nothing is left waiting");
     CHECK(db_count(file, "SELECT count(*) FROM audit WHERE action = 'redescribe' AND key_name = "
                          "'local:test' AND json_extract(detail, '$.records') = 2 AND "
-                         "json_extract(detail, '$.from_format') = 4 AND "
+                         "json_extract(detail, '$.from_format') = 5 AND "
                          "json_extract(detail, '$.to_params.holes') = 'capped' AND "
                          "json_extract(detail, '$.from_params.holes') = 'open'") == 1,
           "one audit row says what moved");
@@ -248,6 +250,45 @@ static void test_blocked_then_moved(void)
 
 /* An original that no longer describes blocks the move by name, and the live records
  * are untouched. */
+/* A database as session 10 left it, format 4 with today's parameters: format 5 changed the
+ * glue and no parameter, and every record is still described again. Record 0's stored
+ * vectors are made stale (mesh 1's spectrum) so that the move shows. */
+static void test_format_4(void)
+{
+    char file[300], ids[2][SKULL_ID_SIZE], sql[600];
+    snprintf(file, sizeof file, "%s/format4.db", dir);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_error e = {0};
+    registry *g = registry_open(file, STORE_CREATE, &p, &e);
+    CHECK(g != NULL, "create %s: %s", file, e.text);
+    for (int i = 0; g && i < 2; i++)
+        enrol(g, i, 1, &p, ids[i]);
+    registry_close(g);
+    snprintf(sql, sizeof sql,
+             "UPDATE meta SET value = json_set(value, '$.version', 4) WHERE key = 'params'; "
+             "UPDATE skulls SET descriptor_version = 4, params = json_set(params, '$.version', "
+             "4); UPDATE skull_vectors SET spectrum = (SELECT spectrum FROM skull_vectors WHERE "
+             "skull = (SELECT pk FROM skulls WHERE id = '%s')) WHERE skull = (SELECT pk FROM "
+             "skulls WHERE id = '%s')", ids[1], ids[0]);
+    CHECK(db_exec(file, sql) == SQLITE_OK, "made %s format 4, record 0 stale", file);
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g && registry_upgrade_pending(g),
+          "a format-4 database waits for the move though its parameters are today's: %s",
+          e.text);
+    registry_upgrade_result res;
+    CHECK(g && upgrade(g, &res, &e) == 0 && res.redescribed == 2 && res.blocked == 0 &&
+              strstr(res.message, "format 4") && strstr(res.message, "format 5"),
+          "both records described again: %s (%s)", res.message, e.text);
+    CHECK(g && matches_fresh(g, file, ids[0], 0) && matches_fresh(g, file, ids[1], 1),
+          "each record is a fresh format-5 description of its original, the stale one too");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 5") == 2 &&
+              db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 0,
+          "every record says format 5, nothing waits");
+    CHECK(db_consistent(file, "format 4 moved") == 2, "the database is whole");
+    registry_close(g);
+}
+
 static void test_unreadable_original(void)
 {
     char file[300], ids[2][SKULL_ID_SIZE];
@@ -410,6 +451,7 @@ int main(void)
     if (!mkdtemp(dir))
         return 1;
     test_blocked_then_moved();
+    test_format_4();
     test_unreadable_original();
     test_resume();
     test_daemon();

@@ -656,7 +656,7 @@ static void test_upgrade_move(void)
                                          "WHERE key = 'params'");
         long long staged = dbv_file_scalar(file, "SELECT count(*) FROM redescribe_staging");
         long long audited = dbv_file_scalar(file, "SELECT count(*) FROM audit WHERE action = 'redescribe'");
-        long long capped = dbv_file_scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 "
+        long long capped = dbv_file_scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 5 "
                                         "AND json_extract(params, '$.holes') = 'capped'");
         if (rc < 0) {
             failed++;
@@ -665,7 +665,7 @@ static void test_upgrade_move(void)
                   "%lld staged, %lld audited, %lld capped: %s)", n, version, staged, audited,
                   capped, e.text);
         } else {
-            CHECK(res.redescribed == RECORDS && version == 4 && staged == 0 && audited == 1 &&
+            CHECK(res.redescribed == RECORDS && version == SWKDD_FORMAT_VERSION && staged == 0 && audited == 1 &&
                       capped == RECORDS,
                   "allocation %ld: a move done is whole (%lld moved, version %lld, %lld staged, "
                   "%lld audited, %lld capped: %s)", n, (long long)res.redescribed, version, staged,

@@ -367,6 +367,21 @@ static int db_exec(const char *file, const char *sql)
     return rc;
 }
 
+/* The pending re-description of g is blocked by its `records` records enrolled from a
+ * descriptor alone, and the message names them; 1 if so. */
+static int upgrade_blocked(registry *g, int64_t records)
+{
+    registry_upgrade_opts o = {.threads = 1, .who = "local:test"};
+    registry_upgrade_result res;
+    swkdd_error e = {0};
+    int ok = g && registry_upgrade_pending(g) && registry_upgrade(g, &o, &res, &e) == 0 &&
+             res.blocked == records && res.redescribed == 0 &&
+             strstr(res.message, "descriptor alone") && strstr(res.message, "format 5");
+    if (!ok)
+        fprintf(stderr, "upgrade: %s (%s)\n", g ? res.message : "no registry", e.text);
+    return ok;
+}
+
 /* Every record's descriptor reads back whole (GET /v1/skulls/ID does this). */
 static void check_descriptors_read_back(registry *g, const char *file, const char *when)
 {
@@ -428,11 +443,14 @@ static void test_session5_upgraded(void)
     CHECK(db_exec(file, "DROP TABLE redescribe_staging") == SQLITE_OK, "without schema 007");
     registry *g = registry_open(file, 0, NULL, &e);
     CHECK(g != NULL, "opens: %s", e.text);
-    /* 006 says 2; these synthetic records have format 4's defaults, so format 4 follows
-     * without describing anything (test_redescribe.c has the records that need it) */
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 AND "
-                         "json_extract(params, '$.version') = 4") == 2,
-          "migration 006 and the format-4 step set the records to format 4");
+    /* 006 says 2; a database of an older format is described again (since format 5's glue,
+     * even with its parameters unchanged), and these synthetic records have no originals:
+     * the move is blocked and names them (test_redescribe.c has records that move), and
+     * the database says format 5, waiting */
+    CHECK(upgrade_blocked(g, 2), "the re-description waits for records with originals");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 5 AND "
+                         "json_extract(params, '$.version') = 5") == 2,
+          "migration 006 and the format-5 step set the records to format 5");
     check_descriptors_read_back(g, file, "session-5 database");
     registry_close(g);
 }
@@ -468,13 +486,18 @@ static void test_format_upgrade(void)
     CHECK(g != NULL, "format 1 opens upgraded: %s", e.text);
     CHECK(db_count(file, "SELECT count(*) FROM skull_vectors WHERE spectrum IS NULL") == 0 &&
               db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
-                             "'params'") == 4,
-          "every row has its spectrum and the parameters say format 4 (2, then 4: these "
-          "synthetic records have format 4's defaults)");
+                             "'params'") == 2,
+          "every row has its spectrum and the parameters say format 2 (then 5 waits for a "
+          "re-description)");
+    CHECK(upgrade_blocked(g, 2), "these synthetic records have no originals: blocked, named");
+    CHECK(db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
+                         "'params'") == 5 &&
+              db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 1,
+          "the parameters say format 5, and the database still wants the move");
     CHECK(g && registry_load(g, &e) == 2, "the upgraded records load: %s", e.text);
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 4 AND "
-                         "json_extract(params, '$.version') = 4") == 2,
-          "every record says format 4");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 5 AND "
+                         "json_extract(params, '$.version') = 5") == 2,
+          "every record says format 5");
     check_descriptors_read_back(g, file, "after the upgrade");
     sqlite3 *db;
     sqlite3_stmt *st;
