@@ -50,6 +50,7 @@ static void describe_change(const swkdd_params *a, int version, const swkdd_para
 typedef struct {
     registry *g;
     const registry_upgrade_opts *o;
+    const char *keep; /* the target's text when a record of one piece keeps its numbers */
     redescribe_todo *todo;
     int64_t n, next, done, already, records;
     pthread_mutex_t mu;
@@ -61,11 +62,20 @@ typedef struct {
     swkdd_error e;
 } batch;
 
-/* Describes one record and stages it; 1 staged, 0 its mesh did not describe (e filled,
- * the record blocks the upgrade), -1 a storage or memory failure. */
-static int redescribe_one(registry *g, const registry_upgrade_opts *o, const redescribe_todo *t,
-                          swkdd_error *e)
+/* Describes one record and stages it (or, when b->keep allows it, stages the descriptor of a
+ * record of one piece enrolled without an original as it is: records with one are always
+ * described again); 1 staged, 0 its mesh did not describe (e filled, the record blocks the
+ * upgrade), -1 a storage or memory failure. */
+static int redescribe_one(const batch *b, const redescribe_todo *t, swkdd_error *e)
 {
+    registry *g = b->g;
+    const registry_upgrade_opts *o = b->o;
+    if (b->keep && t->one_piece && !t->has_original) {
+        store_conn *w = store_writer_lock(g->st);
+        int rc = store_redescribe_keep(w, t->pk, b->keep, e);
+        store_writer_unlock(g->st);
+        return rc < 0 ? -1 : 1;
+    }
     store_conn *r = store_reader(g->st, e);
     void *bytes = NULL;
     size_t size = 0;
@@ -104,7 +114,7 @@ static void *describe_worker(void *arg)
         if (i >= b->n)
             return NULL;
         swkdd_error e = {0};
-        int rc = redescribe_one(b->g, b->o, &b->todo[i], &e);
+        int rc = redescribe_one(b, &b->todo[i], &e);
         pthread_mutex_lock(&b->mu);
         if (rc <= 0 && !b->stop) {
             b->stop = 1;
@@ -151,14 +161,15 @@ static int stay(registry *g, swkdd_error *e)
     return rc;
 }
 
-/* The records enrolled from a descriptor alone, named in the message; their count. */
-static int64_t name_descriptor_only(const redescribe_todo *t, int64_t n,
+/* The records enrolled from a descriptor alone that cannot keep theirs (keep: records of
+ * one piece can), named in the message; their count. */
+static int64_t name_descriptor_only(const redescribe_todo *t, int64_t n, int keep,
                                     registry_upgrade_result *out)
 {
     int64_t blocked = 0;
     char names[NAMED_BLOCKERS * (SKULL_ID_SIZE + 2) + 8] = "";
     for (int64_t i = 0; i < n; i++) {
-        if (t[i].has_original)
+        if (t[i].has_original || (keep && t[i].one_piece))
             continue;
         if (blocked < NAMED_BLOCKERS) {
             strcat(names, blocked ? ", " : "");
@@ -227,18 +238,27 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
         return 0;
     describe_change(&g->params, g->version, &g->target, out);
     char *target = params_text(&g->target, SWKDD_FORMAT_VERSION);
-    if (!target)
+    char *now = params_text(&g->params, SWKDD_FORMAT_VERSION);
+    if (!target || !now) {
+        free(target);
+        free(now);
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
-    batch b = {.g = g, .o = o};
+    }
+    /* Format 5 changed only the glue (loose pieces): when no parameter moves, a record of
+     * one piece is what format 5 computes. One enrolled from a descriptor alone then keeps
+     * it instead of blocking the move; only such records glued from pieces block. */
+    batch b = {.g = g, .o = o, .keep = strcmp(target, now) ? NULL : target};
+    free(now);
     store_conn *w = store_writer_lock(g->st);
     int rc = store_redescribe_todo(w, target, &b.todo, &b.n, &out->records, e);
     store_writer_unlock(g->st);
-    free(target);
-    if (rc < 0)
+    if (rc < 0) {
+        free(target);
         return -1;
+    }
     b.records = out->records;
     b.already = out->records - b.n;
-    if ((out->blocked = name_descriptor_only(b.todo, b.n, out)) > 0) {
+    if ((out->blocked = name_descriptor_only(b.todo, b.n, b.keep != NULL, out)) > 0) {
         rc = stay(g, e);
     } else if ((rc = describe_all(&b)) == 1) {
         out->blocked = 1;
@@ -254,5 +274,6 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
         rc = finish(g, o, out, e);
     }
     redescribe_todo_free(b.todo, b.n);
+    free(target);
     return rc < 0 ? -1 : 0;
 }

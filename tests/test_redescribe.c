@@ -289,6 +289,52 @@ static void test_format_4(void)
     registry_close(g);
 }
 
+/* A format-4 database with records from descriptors alone: one of a mesh in one piece keeps
+ * its descriptor (format 5 computes the same), one glued from pieces blocks the move, named,
+ * until it is deleted. */
+static void test_format_4_descriptors(void)
+{
+    char file[300], ids[3][SKULL_ID_SIZE], sql[600];
+    snprintf(file, sizeof file, "%s/format4d.db", dir);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_error e = {0};
+    registry *g = registry_open(file, STORE_CREATE, &p, &e);
+    CHECK(g != NULL, "create %s: %s", file, e.text);
+    for (int i = 0; g && i < 3; i++)
+        enrol(g, i, i == 0, &p, ids[i]);
+    registry_close(g);
+    snprintf(sql, sizeof sql,
+             "UPDATE meta SET value = json_set(value, '$.version', 4) WHERE key = 'params'; "
+             "UPDATE skulls SET descriptor_version = 4, params = json_set(params, '$.version', "
+             "4); UPDATE skulls SET mesh_stats = json_set(mesh_stats, '$.components', 2, "
+             "'$.components_kept', 2) WHERE id = '%s'", ids[2]);
+    CHECK(db_exec(file, sql) == SQLITE_OK, "made %s format 4, record 2 of two pieces", file);
+    snprintf(sql, sizeof sql, "SELECT descriptor_sha256 FROM skulls WHERE id = '%s'", ids[1]);
+    char *before = db_text(file, sql);
+    g = registry_open(file, 0, NULL, &e);
+    registry_upgrade_result res;
+    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == 1 && strstr(res.message, ids[2]) &&
+              !strstr(res.message, ids[1]),
+          "only the record of two pieces blocks, named: %s (%s)", res.message, e.text);
+    CHECK(g && registry_delete(g, ids[2], NULL, NULL, &e) == 1, "delete it: %s", e.text);
+    registry_close(g);
+    g = registry_open(file, 0, NULL, &e);
+    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == 0 && res.redescribed == 2,
+          "then the move completes: %s (%s)", res.message, e.text);
+    char *after = db_text(file, sql);
+    CHECK(before && after && !strcmp(before, after) &&
+              db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 5 AND "
+                             "json_extract(params, '$.version') = 5") == 2,
+          "the one-piece record kept its descriptor (%s) and says format 5", after);
+    CHECK(g && matches_fresh(g, file, ids[0], 0), "the record with its original described again");
+    CHECK(g && registry_load(g, &e) == 2, "both load: %s", e.text);
+    CHECK(db_consistent(file, "format 4 descriptors moved") == 2, "the database is whole");
+    free(before);
+    free(after);
+    registry_close(g);
+}
+
 static void test_unreadable_original(void)
 {
     char file[300], ids[2][SKULL_ID_SIZE];
@@ -452,6 +498,7 @@ int main(void)
         return 1;
     test_blocked_then_moved();
     test_format_4();
+    test_format_4_descriptors();
     test_unreadable_original();
     test_resume();
     test_daemon();
