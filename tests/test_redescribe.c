@@ -248,31 +248,42 @@ static void test_blocked_then_moved(void)
     registry_close(g);
 }
 
-/* An original that no longer describes blocks the move by name, and the live records
- * are untouched. */
-/* A database as session 10 left it, format 4 with today's parameters: format 5 changed the
- * glue and no parameter, and every record is still described again. Record 0's stored
- * vectors are made stale (mesh 1's spectrum) so that the move shows. */
-static void test_format_4(void)
+/* FILE as session 10 left it: format 4 with today's parameters, records from meshes 0..
+ * (with their originals where i < meshes, from the descriptor alone after), ids in order,
+ * then `extra` SQL (a stale vector, edited stats) run on it. */
+static void make_format_4(const char *file, int meshes, int records, char ids[][SKULL_ID_SIZE],
+                          const char *extra)
 {
-    char file[300], ids[2][SKULL_ID_SIZE], sql[600];
-    snprintf(file, sizeof file, "%s/format4.db", dir);
     swkdd_params p;
     swkdd_params_init(&p);
     swkdd_error e = {0};
     registry *g = registry_open(file, STORE_CREATE, &p, &e);
     CHECK(g != NULL, "create %s: %s", file, e.text);
-    for (int i = 0; g && i < 2; i++)
-        enrol(g, i, 1, &p, ids[i]);
+    for (int i = 0; g && i < records; i++)
+        enrol(g, i, i < meshes, &p, ids[i]);
     registry_close(g);
-    snprintf(sql, sizeof sql,
-             "UPDATE meta SET value = json_set(value, '$.version', 4) WHERE key = 'params'; "
-             "UPDATE skulls SET descriptor_version = 4, params = json_set(params, '$.version', "
-             "4); UPDATE skull_vectors SET spectrum = (SELECT spectrum FROM skull_vectors WHERE "
-             "skull = (SELECT pk FROM skulls WHERE id = '%s')) WHERE skull = (SELECT pk FROM "
-             "skulls WHERE id = '%s')", ids[1], ids[0]);
-    CHECK(db_exec(file, sql) == SQLITE_OK, "made %s format 4, record 0 stale", file);
-    g = registry_open(file, 0, NULL, &e);
+    CHECK(db_exec(file, "UPDATE meta SET value = json_set(value, '$.version', 4) WHERE key = "
+                        "'params'; UPDATE skulls SET descriptor_version = 4, params = "
+                        "json_set(params, '$.version', 4)") == SQLITE_OK &&
+              db_exec(file, extra) == SQLITE_OK,
+          "made %s format 4", file);
+}
+
+/* A database as session 10 left it, format 4 with today's parameters: format 5 changed the
+ * glue and no parameter, and every record is still described again. Record 0's stored
+ * vectors are made stale (mesh 1's spectrum) so that the move shows. */
+static void test_format_4(void)
+{
+    char file[300], ids[2][SKULL_ID_SIZE];
+    snprintf(file, sizeof file, "%s/format4.db", dir);
+    swkdd_error e = {0};
+    make_format_4(file, 2, 2, ids, /* record 0 (pk 1) stale: record 1's spectrum */
+                  "UPDATE skull_vectors SET spectrum = (SELECT spectrum FROM skull_vectors "
+                  "WHERE skull = 2) WHERE skull = 1");
+    CHECK(db_count(file, "SELECT count(*) FROM skull_vectors a JOIN skull_vectors b ON "
+                         "a.skull = 1 AND b.skull = 2 WHERE a.spectrum = b.spectrum") == 1,
+          "a record is stale: both hold one spectrum");
+    registry *g = registry_open(file, 0, NULL, &e);
     CHECK(g && registry_upgrade_pending(g),
           "a format-4 database waits for the move though its parameters are today's: %s",
           e.text);
@@ -294,25 +305,15 @@ static void test_format_4(void)
  * until it is deleted. */
 static void test_format_4_descriptors(void)
 {
-    char file[300], ids[3][SKULL_ID_SIZE], sql[600];
+    char file[300], ids[3][SKULL_ID_SIZE], sql[200];
     snprintf(file, sizeof file, "%s/format4d.db", dir);
-    swkdd_params p;
-    swkdd_params_init(&p);
     swkdd_error e = {0};
-    registry *g = registry_open(file, STORE_CREATE, &p, &e);
-    CHECK(g != NULL, "create %s: %s", file, e.text);
-    for (int i = 0; g && i < 3; i++)
-        enrol(g, i, i == 0, &p, ids[i]);
-    registry_close(g);
-    snprintf(sql, sizeof sql,
-             "UPDATE meta SET value = json_set(value, '$.version', 4) WHERE key = 'params'; "
-             "UPDATE skulls SET descriptor_version = 4, params = json_set(params, '$.version', "
-             "4); UPDATE skulls SET mesh_stats = json_set(mesh_stats, '$.components', 2, "
-             "'$.components_kept', 2) WHERE id = '%s'", ids[2]);
-    CHECK(db_exec(file, sql) == SQLITE_OK, "made %s format 4, record 2 of two pieces", file);
+    make_format_4(file, 1, 3, ids, /* record 2 (pk 3) of two pieces */
+                  "UPDATE skulls SET mesh_stats = json_set(mesh_stats, '$.components', 2, "
+                  "'$.components_kept', 2) WHERE pk = 3");
     snprintf(sql, sizeof sql, "SELECT descriptor_sha256 FROM skulls WHERE id = '%s'", ids[1]);
     char *before = db_text(file, sql);
-    g = registry_open(file, 0, NULL, &e);
+    registry *g = registry_open(file, 0, NULL, &e);
     registry_upgrade_result res;
     CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == 1 && strstr(res.message, ids[2]) &&
               !strstr(res.message, ids[1]),
@@ -335,6 +336,8 @@ static void test_format_4_descriptors(void)
     registry_close(g);
 }
 
+/* An original that no longer describes blocks the move by name, and the live records
+ * are untouched. */
 static void test_unreadable_original(void)
 {
     char file[300], ids[2][SKULL_ID_SIZE];
