@@ -179,15 +179,15 @@ static int cg_solve(const swkdd_csc *L, const double *mass, double t, double *x,
 }
 
 /* The fallback when CG has not converged in CG_MOST iterations (3 times the most the
- * bench's skulls take, 135): the same system as (L - sigma M) x' = M x / t, sigma = -1 / t, by
- * the eigensolver's Cholesky factorisation (cholesky.c), one coordinate at a time. Why:
- * sliver triangles, which marching cubes and STL exports leave by the thousand, put
+ * bench's skulls take, 135): the same system as (L - sigma M) x' = M x / t, sigma = -1 / t,
+ * by the eigensolver's Cholesky factorisation (cholesky.c), one coordinate at a time.
+ * Why: sliver triangles, which marching cubes and STL exports leave by the thousand, put
  * cotangent weights of 1 / (their thinness) into L. M + t L stays positive definite, but
  * its condition grows with them and the diagonal preconditioner cannot follow: a skull
  * with a third of its faces split by a vertex 1e-6 of an edge from it took more than 2,000
- * iterations (tests/test_fairing.c, test_sliver_skull), and could not be described. A direct solve does not care; it costs
- * 60-80 ms on 20,000 vertices, only for such meshes. A solve is linear in x, so a turned
- * mesh is still faired alike. */
+ * iterations (tests/test_fairing.c, test_sliver_skull), and could not be described. A
+ * direct solve does not care; it costs 60-80 ms on 20,000 vertices, only for such meshes.
+ * A solve is linear in x, so a turned mesh is still faired alike. */
 static int cholesky_solve(const swkdd_csc *L, const double *mass, double t, double *x,
                           double *scratch, swkdd_error *e)
 {
