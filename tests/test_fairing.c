@@ -35,6 +35,7 @@
 #include "mesh_io_util.h"
 #include "internal.h"
 #include "meshgen.h"
+#include "param_json.h"
 #include "perturb.h"
 
 static void scale_to_area_1(swkdd_mesh *m)
@@ -290,31 +291,7 @@ static void test_parameter(void)
     swkdd_error e;
     CHECK(swkdd_params_check(&p, &e) < 0 && strstr(e.text, "fairing"), "7 refused: %s", e.text);
 
-    swkdd_params_init(&p);
-    p.samples = 500;
-    swkdd_mesh *m = meshgen_icosphere(3);
-    swkdd_descriptor *d = swkdd_describe(m, &p, &e);
-    json_t *j = d ? descriptor_to_json(d, "s.obj", "obj", 0) : NULL;
-    json_t *params = json_object_get(j, "params");
-    CHECK(!strcmp(json_string_value(json_object_get(params, "fairing")) ?: "", "implicit"),
-          "the JSON names fairing");
-    swkdd_descriptor *back = j ? descriptor_from_json(j, &e) : NULL;
-    CHECK(back && swkdd_descriptor_params(back)->fairing == SWKDD_FAIRING_IMPLICIT,
-          "and reads it back");
-    swkdd_descriptor_free(back);
-    json_object_set_new(params, "fairing", json_string("taubin"));
-    back = descriptor_from_json(j, &e);
-    CHECK(!back && strstr(e.text, "params.fairing"), "an unknown value refused: %s", e.text);
-    json_object_del(params, "fairing");
-    json_object_set_new(params, "version", json_integer(3));
-    back = descriptor_from_json(j, &e);
-    CHECK(back && swkdd_descriptor_params(back)->fairing == SWKDD_FAIRING_NONE &&
-              swkdd_descriptor_version(back) == SWKDD_FORMAT_VERSION,
-          "a format-3 file without it reads as none: %s", e.text);
-    swkdd_descriptor_free(back);
-    json_decref(j);
-    swkdd_descriptor_free(d);
-    swkdd_mesh_free(m);
+    param_json_check("fairing", "implicit", "taubin", 3, "none");
 }
 
 int main(void)

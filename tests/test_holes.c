@@ -25,6 +25,7 @@
 #include "check.h"
 #include "descriptor_json.h"
 #include "meshgen.h"
+#include "param_json.h"
 #include "topology.h"
 
 static int compare_u64(const void *a, const void *b)
@@ -202,28 +203,7 @@ static void test_parameter(void)
     swkdd_error e;
     CHECK(swkdd_params_check(&p, &e) < 0 && strstr(e.text, "holes"), "7 refused: %s", e.text);
 
-    swkdd_params_init(&p);
-    p.samples = 500;
-    swkdd_mesh *m = meshgen_icosphere(3);
-    swkdd_descriptor *d = swkdd_describe(m, &p, &e);
-    json_t *j = d ? descriptor_to_json(d, "s.obj", "obj", 0) : NULL;
-    json_t *params = json_object_get(j, "params");
-    CHECK(!strcmp(json_string_value(json_object_get(params, "holes")) ?: "", "capped"),
-          "the JSON names holes");
-    swkdd_descriptor *back = j ? descriptor_from_json(j, &e) : NULL;
-    CHECK(back && swkdd_descriptor_params(back)->holes == SWKDD_HOLES_CAPPED, "and reads it back");
-    swkdd_descriptor_free(back);
-    json_object_set_new(params, "holes", json_string("closed"));
-    back = descriptor_from_json(j, &e);
-    CHECK(!back && strstr(e.text, "params.holes"), "an unknown value refused: %s", e.text);
-    json_object_del(params, "holes");
-    back = descriptor_from_json(j, &e);
-    CHECK(back && swkdd_descriptor_params(back)->holes == SWKDD_HOLES_OPEN,
-          "a file without it (written before it existed) reads as open: %s", e.text);
-    swkdd_descriptor_free(back);
-    json_decref(j);
-    swkdd_descriptor_free(d);
-    swkdd_mesh_free(m);
+    param_json_check("holes", "capped", "closed", 0, "open");
 }
 
 int main(void)
