@@ -357,15 +357,33 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
     /* Formats 3 and 4 only changed defaults (swkdd.h): a format-2 or -3 descriptor is read
      * with the parameters it states, absent ones as its format's defaults (parse_params).
      * Format 5 only stopped gluing loose pieces: an older descriptor of a mesh of which one
-     * piece was kept is what format 5 computes; of several, it may not be. */
-    if (version >= 2 && version <= 4) {
+     * piece was kept is what format 5 computes; of several, it may not be. Format 6 only
+     * changed the caps: an older descriptor of a mesh without open borders, or with its
+     * holes left open, is what format 6 computes. */
+    if (version >= 2 && version < SWKDD_FORMAT_VERSION) {
         swkdd_mesh_stats kept;
         parse_stats(json_object_get(obj, "mesh"), &kept);
-        if (p.components == SWKDD_COMPONENTS_GLUED && kept.components_kept > 1) {
+        if (version <= 4 && p.components == SWKDD_COMPONENTS_GLUED && kept.components_kept > 1) {
             app_error_set(e, SWKDD_ERR_MISMATCH,
                           "descriptor format version %d of a mesh glued from %zu pieces; "
                           "format %d no longer glues loose pieces, so describe the mesh "
                           "again", version, kept.components_kept, SWKDD_FORMAT_VERSION);
+            return NULL;
+        }
+        const json_t *loops = json_object_get(json_object_get(obj, "mesh"), "boundary_loops");
+        if (p.holes == SWKDD_HOLES_CAPPED &&
+            !(json_is_integer(loops) && json_integer_value(loops) == 0)) {
+            if (json_is_integer(loops))
+                app_error_set(e, SWKDD_ERR_MISMATCH,
+                              "descriptor format version %d of a mesh with %zu open borders; "
+                              "format %d caps them otherwise, so describe the mesh again",
+                              version, kept.boundary_loops, SWKDD_FORMAT_VERSION);
+            else
+                app_error_set(e, SWKDD_ERR_MISMATCH,
+                              "descriptor format version %d that does not say whether its "
+                              "mesh had open borders (mesh.boundary_loops); format %d caps "
+                              "them otherwise, so describe the mesh again",
+                              version, SWKDD_FORMAT_VERSION);
             return NULL;
         }
         version = SWKDD_FORMAT_VERSION;

@@ -9,20 +9,27 @@
  * border with a cap of about the mesh's own resolution removes that term and leaves the
  * shape of what is there.
  *
- * Each simple boundary loop p_0 .. p_{n-1} (walked in the direction its faces give it)
- * gets a cone towards c, the arc-length centroid of the loop: R = round(rho / h) rings,
+ * Each boundary loop p_0 .. p_{n-1} (walked in the direction its faces give it, turning
+ * about each vertex through the fan the loop arrives in: walk_loop) gets a cone towards c,
+ * the arc-length centroid of the loop: R = round(rho / h) rings,
  * rho the loop's mean distance from c, h its mean edge length; ring k (t = k / R) holds
  * max(3, round(n (1 - t))) points spread by arc length along the loop and pulled towards c
  * by t, so the cap's triangles are about h wide everywhere (wider where that would take
  * more than half of what is left of a budget of the mesh's own vertex count: caps can at
  * most double a mesh, whatever its borders); consecutive rings are zipped
- * by arc-length parameter and the last ring is fanned to c. The cap's faces run against
- * the loop, so a consistently oriented mesh stays so. Loops through a vertex with more than
- * one outgoing border edge (pinched, non-manifold) are left open: there the loop is not
- * well defined. So are seams: loops at least half of whose vertices the glue has bridged
- * to another piece (a fracture with its counterpart lying beside it, glue.c), which the
- * bridges already close. Only vertices and faces are added; the mesh's own are not moved,
- * so the bridges' vertex numbers stay valid.
+ * by arc-length parameter and the last ring is fanned to c. The cone only lays the cap's
+ * vertices out: cap_fill.c then bends every cap into the thin-plate fill of its hole. The
+ * cap's faces run against the loop, so a consistently oriented mesh stays so.
+ *
+ * A loop pinched at a vertex, where two fans of faces meet (a plane cut through a thin
+ * wall leaves them, and a segmentation's fracture border has them), is capped like any
+ * other: it passes that vertex once per fan. Format 5 left such a loop open, and a quarter
+ * cut away then kept its whole open border. A loop whose walk reaches a non-manifold edge
+ * (more than two faces) is left open: there the loop is not well defined. So are seams:
+ * loops at least half of whose vertices the glue has bridged to another piece (a fracture
+ * with its counterpart lying beside it, glue.c), which the bridges already close. Only
+ * vertices and faces are added, after the mesh's own, which the caps do not move, so the
+ * bridges' vertex numbers stay valid.
  */
 #include "topology.h"
 
@@ -170,73 +177,88 @@ static int cap_loop(grow_mesh *g, const uint32_t *loop, size_t n, double allow, 
     return 1;
 }
 
-/* next[v]: the head of v's one outgoing border half-edge; UINT32_MAX for none, and
- * UINT32_MAX - 1 for several (a pinched or non-manifold place). */
-static uint32_t *border_successors(const swkdd_mesh *m, const swkdd_edges *e)
+/* The loop through border edge e0, in the direction of its half-edge: its vertex ids in
+ * border order (at most `most`), turning about each vertex through the fan the loop
+ * arrives in (swkdd_border_after). So a loop pinched at a vertex, where two fans meet as a
+ * plane cut through a thin wall leaves them, is walked like any other and passes that
+ * vertex once per fan. Marks its edges in seen. Its length, or 0 when the walk meets a
+ * non-manifold edge (there the loop is not well defined), runs into another loop, or
+ * closes with fewer than 3. */
+static size_t walk_loop(const swkdd_mesh *m, const swkdd_edges *e, uint8_t *seen,
+                        uint32_t e0, uint32_t *loop, size_t most)
 {
-    uint32_t *next = swkdd_alloc_array(m->nv ? m->nv : 1, sizeof *next);
-    if (!next)
-        return NULL;
-    for (size_t v = 0; v < m->nv; v++)
-        next[v] = UINT32_MAX;
-    for (size_t edge = 0; edge < e->ne; edge++) {
-        if (swkdd_edge_faces(e, edge) != 1)
-            continue;
-        uint32_t h = e->he[e->edge_start[edge]], a = swkdd_he_from(m, h);
-        next[a] = next[a] == UINT32_MAX ? swkdd_he_to(m, h) : UINT32_MAX - 1;
+    uint32_t h = e->he[e->edge_start[e0]], x = swkdd_he_to(m, h), edge = e0;
+    size_t n = 0;
+    seen[e0] = 1;
+    loop[n++] = swkdd_he_from(m, h);
+    for (;;) {
+        uint32_t next = swkdd_border_after(m, e, edge, x);
+        if (next == e0)
+            return n >= 3 ? n : 0;
+        if (next == UINT32_MAX || seen[next] || n == most)
+            return 0;
+        seen[next] = 1;
+        loop[n++] = x;
+        edge = next;
+        x = e->edge_v[2 * edge] == x ? e->edge_v[2 * edge + 1] : e->edge_v[2 * edge];
     }
-    return next;
 }
 
-/* Walks the loop from v0; its length, or 0 when it is not a simple loop of >= 3. */
-static size_t walk_loop(const uint32_t *next, uint8_t *seen, uint32_t v0, uint32_t *loop,
-                        size_t nv)
+/* Every loop to cap, walked (walk_loop), the seams left out: loops that the glue's bridges
+ * join to another piece at half their vertices or more. Loop i is ids[start[i] ..
+ * start[i + 1]); ids has room for nb (the border edges), start for nb / 3 + 1 loops. Their
+ * count, or -1 when out of memory. */
+static long find_loops(const swkdd_mesh *m, const swkdd_edges *e, const swkdd_bridges *seams,
+                       size_t nb, uint32_t *ids, size_t *start)
 {
-    size_t n = 0;
-    uint32_t v = v0;
-    int simple = 1;
-    do {
-        if (v >= nv || seen[v]) {
-            simple = 0;
-            break;
+    uint8_t *seen = swkdd_calloc_array(e->ne ? e->ne : 1, 1);
+    uint8_t *seam = swkdd_calloc_array(m->nv ? m->nv : 1, 1);
+    long count = -1;
+    if (seen && seam) {
+        for (long b = 0; seams && b < seams->count; b++)
+            seam[seams->pairs[2 * b]] = seam[seams->pairs[2 * b + 1]] = 1;
+        count = 0;
+        start[0] = 0;
+        for (uint32_t edge = 0; edge < e->ne; edge++) {
+            if (swkdd_edge_faces(e, edge) != 1 || seen[edge])
+                continue;
+            size_t first = start[count], n = walk_loop(m, e, seen, edge, ids + first, nb - first);
+            size_t on_seam = 0;
+            for (size_t i = 0; i < n; i++)
+                on_seam += seam[ids[first + i]];
+            if (n > 0 && 2 * on_seam < n)
+                start[++count] = first + n;
         }
-        seen[v] = 1;
-        loop[n++] = v;
-        v = next[v];
-    } while (v != v0);
-    return simple && n >= 3 ? n : 0;
+    }
+    free(seen);
+    free(seam);
+    return count;
 }
 
 int swkdd_mesh_cap_holes(swkdd_mesh *m, const swkdd_bridges *seams, size_t *capped,
                          swkdd_error *error)
 {
-    size_t closed = 0;
     swkdd_edges e;
     if (swkdd_edges_build(m, &e, error) < 0)
         return -1;
-    size_t nv0 = m->nv;
-    uint32_t *next = border_successors(m, &e);
-    uint8_t *seen = swkdd_calloc_array(nv0 ? nv0 : 1, 1);
-    uint32_t *ids = swkdd_alloc_array(3 * (nv0 + 1), sizeof *ids);
-    double *work = swkdd_alloc_array(3 * (nv0 + 1), sizeof *work);
+    size_t nv0 = m->nv, nb = 0; /* nb: border edges, the most the loops hold */
+    for (size_t edge = 0; edge < e.ne; edge++)
+        nb += swkdd_edge_faces(&e, edge) == 1;
+    uint32_t *ids = swkdd_alloc_array(3 * (nb + 1), sizeof *ids), *ring = ids + nb + 1;
+    size_t *start = swkdd_alloc_array(nb / 3 + 2, sizeof *start);
+    double *work = swkdd_alloc_array(3 * (nb + 1), sizeof *work);
+    long loops = ids && start && work ? find_loops(m, &e, seams, nb, ids, start) : -1;
+    swkdd_edges_free(&e);
     grow_mesh g = {m->xyz, m->nv, m->nv, m->tri, m->nf, m->nf};
-    uint8_t *seam = swkdd_calloc_array(nv0 ? nv0 : 1, 1);
-    int rc = next && seen && ids && work && seam ? 0 : -1;
-    for (long b = 0; rc == 0 && seams && b < seams->count; b++)
-        seam[seams->pairs[2 * b]] = seam[seams->pairs[2 * b + 1]] = 1;
-    for (uint32_t v = 0; rc == 0 && v < nv0; v++) {
-        if (next[v] >= UINT32_MAX - 1 || seen[v])
-            continue;
-        size_t n = walk_loop(next, seen, v, ids, nv0), on_seam = 0;
-        for (size_t i = 0; i < n; i++)
-            on_seam += seam[ids[i]];
-        if (n == 0 || 2 * on_seam >= n)
-            continue; /* not a simple loop, or a seam the glue's bridges join */
-        /* s: n + 1, ua and ub: n each; ring ids after the loop's. A cap may take half of
-         * what is left of a budget of the mesh's own vertex count. */
+    size_t closed = 0;
+    int rc = loops < 0 ? -1 : 0;
+    for (long i = 0; rc == 0 && i < loops; i++) {
+        size_t n = start[i + 1] - start[i];
+        /* s: n + 1, ua and ub: n each; the rings' ids n each. A cap may take half of what
+         * is left of a budget of the mesh's own vertex count. */
         double allow = 0.5 * ((double)nv0 - (double)(g.nv - nv0));
-        int r = cap_loop(&g, ids, n, allow, work, work + n + 1, work + 2 * n + 1, ids + n,
-                         ids + 2 * n);
+        int r = cap_loop(&g, ids + start[i], n, allow, work, work + n + 1, work + 2 * n + 1,
+                         ring, ring + n);
         if (r < 0)
             rc = -1;
         closed += r > 0;
@@ -244,11 +266,10 @@ int swkdd_mesh_cap_holes(swkdd_mesh *m, const swkdd_bridges *seams, size_t *capp
     if (capped)
         *capped = closed;
     m->xyz = g.xyz, m->nv = g.nv, m->tri = g.tri, m->nf = g.nf;
-    free(next);
-    free(seam);
-    free(seen);
     free(ids);
+    free(start);
     free(work);
-    swkdd_edges_free(&e);
-    return rc < 0 ? swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory capping holes") : 0;
+    if (rc < 0)
+        return swkdd_error_set(error, SWKDD_ERR_NOMEM, "out of memory capping holes");
+    return closed ? swkdd_mesh_fill_caps(m, nv0, error) : 0;
 }

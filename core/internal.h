@@ -76,11 +76,16 @@ typedef struct {
 long swkdd_mesh_glue(swkdd_mesh *mesh, int k, swkdd_bridges *bridges, swkdd_mesh_stats *st,
                      swkdd_error *error);
 void swkdd_bridges_free(swkdd_bridges *bridges);
-/* Closes every simple boundary loop of the mesh with a cone of about its own resolution
- * (holes.c), except the seams that seams' bridges (may be NULL) join to another piece;
- * *capped (when not NULL) receives the number of loops closed. 0 or -1 (out of memory). */
+/* Closes every boundary loop of the mesh (pinched ones too, not those through a
+ * non-manifold edge) with a cap of about its own resolution, bent into the thin-plate
+ * fill of its hole (holes.c, cap_fill.c), except the seams that seams' bridges (may be
+ * NULL) join to another piece; *capped (when not NULL) receives the number of loops
+ * closed. 0 or -1 (out of memory, a failed fill). */
 int swkdd_mesh_cap_holes(swkdd_mesh *mesh, const swkdd_bridges *seams, size_t *capped,
                          swkdd_error *error);
+/* Moves the vertices from first on (the caps) to the thin-plate fill of their holes, the
+ * rest of the mesh held (cap_fill.c). 0, or -1 (out of memory, a failed factorisation). */
+int swkdd_mesh_fill_caps(swkdd_mesh *mesh, size_t first, swkdd_error *error);
 /* Adds each bridge as an edge of its stiffness to L (upper CSC with zero row sums, as
  * swkdd_laplacian_build makes it), keeping the row sums zero. */
 int swkdd_laplacian_add_bridges(swkdd_csc *L, const swkdd_bridges *bridges,

@@ -47,7 +47,15 @@ extern "C" {
  *    format-4 descriptor of one kept piece reads as format 5; one of several kept pieces
  *    is refused (it may hold a loose one: describe the mesh again). A database of format 2,
  *    3 or 4 is described again from its originals as in 3. */
-#define SWKDD_FORMAT_VERSION 5
+/* 6: caps of another shape (session 12, core/holes.c and cap_fill.c): a cap is bent into
+ *    the thin-plate fill of its hole, leaving the border with the surface's slope, where
+ *    format 5 spanned it with a cone (flat across a planar cut); and a loop pinched at a
+ *    vertex or running through a non-manifold edge is capped too, where format 5 left it
+ *    open. No parameter changed, and a mesh with no open border (or described with holes =
+ *    open) is described exactly as in format 5: such a format-5 descriptor reads as format
+ *    6; one of a mesh with open borders and capped holes is refused (describe the mesh
+ *    again). A database of an older format is described again from its originals as in 3. */
+#define SWKDD_FORMAT_VERSION 6
 
 /* ---------------------------------------------------------------------------------
  * Errors

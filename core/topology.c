@@ -227,6 +227,13 @@ static uint32_t next_boundary_edge(const swkdd_mesh *m, const swkdd_edges *e, ui
     return UINT32_MAX;
 }
 
+uint32_t swkdd_border_after(const swkdd_mesh *m, const swkdd_edges *e, uint32_t edge,
+                            uint32_t x)
+{
+    uint32_t h = e->he[e->edge_start[edge]];
+    return next_boundary_edge(m, e, h / 3, (int)(h % 3), x);
+}
+
 /* Boundary edges at each vertex, as a CSR (start has nv + 1 entries). */
 static int boundary_at_vertices(const swkdd_mesh *m, const swkdd_edges *e, uint32_t **start,
                                 uint32_t **list)

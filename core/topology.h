@@ -49,6 +49,12 @@ int swkdd_mesh_components(const swkdd_mesh *mesh, uint32_t *label, size_t *count
 int swkdd_vertex_fans(const swkdd_mesh *mesh, const swkdd_edges *edges, uint32_t *fans,
                       swkdd_error *error);
 
+/* The boundary edge that follows boundary edge `edge` at its end x: the one reached by
+ * turning about x from the edge's face through edges of two faces (so at a pinched
+ * vertex, the one in the same fan); UINT32_MAX where the fan ends at a non-manifold edge. */
+uint32_t swkdd_border_after(const swkdd_mesh *mesh, const swkdd_edges *edges, uint32_t edge,
+                            uint32_t x);
+
 /* Loops of boundary edges (edges with exactly one face), walked around each vertex's fan
  * so that loops pinched at a vertex are counted apart. */
 int swkdd_boundary_loops(const swkdd_mesh *mesh, const swkdd_edges *edges, size_t *loops,

@@ -3,9 +3,10 @@
  * format changed the defaults (see registry.h, "moving a database").
  *
  * Format 3 made holes = capped and spectrum_mass = mixed the defaults, format 4 fairing =
- * implicit, format 5 dropped loose pieces from the glue. A record's vectors depend on all
- * of them, and the eigenvalues a record stores are not enough to recompute them (the
- * capped, faired or unglued mesh has other eigenpairs), so each record is described again
+ * implicit, format 5 dropped loose pieces from the glue, format 6 reshaped the caps. A
+ * record's vectors depend on all of them, and the eigenvalues a record stores are not
+ * enough to recompute them (the capped, faired or unglued mesh has other eigenpairs), so
+ * each record is described again
  * from the original the database keeps, with the database's parameters and the new
  * values.
  *
@@ -70,7 +71,7 @@ static int redescribe_one(const batch *b, const redescribe_todo *t, swkdd_error 
 {
     registry *g = b->g;
     const registry_upgrade_opts *o = b->o;
-    if (b->keep && t->one_piece && !t->has_original) {
+    if (b->keep && t->unchanged && !t->has_original) {
         store_conn *w = store_writer_lock(g->st);
         int rc = store_redescribe_keep(w, t->pk, b->keep, e);
         store_writer_unlock(g->st);
@@ -161,15 +162,15 @@ static int stay(registry *g, swkdd_error *e)
     return rc;
 }
 
-/* The records enrolled from a descriptor alone that cannot keep theirs (keep: records of
- * one piece can), named in the message; their count. */
+/* The records enrolled from a descriptor alone that cannot keep theirs (keep: records
+ * `unchanged` can), named in the message; their count. */
 static int64_t name_descriptor_only(const redescribe_todo *t, int64_t n, int keep,
                                     registry_upgrade_result *out)
 {
     int64_t blocked = 0;
     char names[NAMED_BLOCKERS * (SKULL_ID_SIZE + 2) + 8] = "";
     for (int64_t i = 0; i < n; i++) {
-        if (t[i].has_original || (keep && t[i].one_piece))
+        if (t[i].has_original || (keep && t[i].unchanged))
             continue;
         if (blocked < NAMED_BLOCKERS) {
             strcat(names, blocked ? ", " : "");
@@ -244,13 +245,14 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
         free(now);
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     }
-    /* Format 5 changed only the glue (loose pieces): when no parameter moves, a record of
-     * one piece is what format 5 computes. One enrolled from a descriptor alone then keeps
-     * it instead of blocking the move; only such records glued from pieces block. */
+    /* Formats 5 and 6 changed only the glue (loose pieces) and the caps: when no parameter
+     * moves, a record of one piece (or from format 5 on, of any) without open borders is
+     * what this build computes (redescribe_todo.unchanged). One enrolled from a descriptor
+     * alone then keeps it instead of blocking the move; only the others block. */
     batch b = {.g = g, .o = o, .keep = strcmp(target, now) ? NULL : target};
     free(now);
     store_conn *w = store_writer_lock(g->st);
-    int rc = store_redescribe_todo(w, target, &b.todo, &b.n, &out->records, e);
+    int rc = store_redescribe_todo(w, target, g->version, &b.todo, &b.n, &out->records, e);
     store_writer_unlock(g->st);
     if (rc < 0) {
         free(target);

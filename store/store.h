@@ -132,13 +132,18 @@ typedef struct {
     int64_t pk;
     char id[SKULL_ID_SIZE];
     int has_original;
-    int one_piece;     /* its stats say one piece was kept, or its pieces were not glued */
+    int unchanged;     /* its stats say this build computes the same descriptor from it:
+                        * from format 4 or older, one piece was kept or the pieces were not
+                        * glued (format 5's change); and it had no open border, or its holes
+                        * were left open (format 6's) */
     char *mesh_format; /* NULL when none */
 } redescribe_todo;
 /* Drops the staged rows made for other parameters than target, then lists the records
  * without a staged row (pk order) in *out (free with redescribe_todo_free), *n of them,
- * and *records, how many the database holds. 0 or -1. */
-int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **out, int64_t *n,
+ * and *records, how many the database holds; from_version is the database's format (for
+ * `unchanged`). 0 or -1. */
+int store_redescribe_todo(store_conn *c, const char *target, int from_version,
+                          redescribe_todo **out, int64_t *n,
                           int64_t *records, swkdd_error *e);
 void redescribe_todo_free(redescribe_todo *t, int64_t n);
 /* Stages record pk's new descriptor, its mesh stats (mesh_stats_to_json) and timings. */

@@ -149,7 +149,8 @@ static int count_records(store_conn *c, int64_t *records, swkdd_error *e)
     return rc;
 }
 
-int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **out, int64_t *n,
+int store_redescribe_todo(store_conn *c, const char *target, int from_version,
+                          redescribe_todo **out, int64_t *n,
                           int64_t *records, swkdd_error *e)
 {
     *out = NULL;
@@ -164,10 +165,15 @@ int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **o
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     if (sqlite3_prepare_v2(store_sqlite_db(c),
                            "SELECT pk, id, has_original, mesh_format, "
-                           "coalesce(json_extract(mesh_stats, '$.components_kept') <= 1 OR "
-                           "json_extract(params, '$.components') <> 'glued', 0) FROM skulls "
+                           "coalesce((?1 >= 5 OR "
+                           "json_extract(mesh_stats, '$.components_kept') <= 1 OR "
+                           "json_extract(params, '$.components') <> 'glued') AND "
+                           "(json_extract(params, '$.holes') <> 'capped' OR "
+                           "json_extract(mesh_stats, '$.boundary_loops') = 0), 0) FROM skulls "
                            "WHERE pk NOT IN (SELECT skull FROM redescribe_staging) ORDER BY pk",
-                           -1, &st, NULL) != SQLITE_OK) {
+                           -1, &st, NULL) != SQLITE_OK ||
+        sqlite3_bind_int(st, 1, from_version) != SQLITE_OK) {
+        sqlite3_finalize(st);
         free(t);
         return store_sqlite_error(c, "list the records to describe", e);
     }
@@ -177,7 +183,7 @@ int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **o
         t[i].pk = sqlite3_column_int64(st, 0);
         snprintf(t[i].id, sizeof t[i].id, "%s", (const char *)sqlite3_column_text(st, 1));
         t[i].has_original = sqlite3_column_int(st, 2);
-        t[i].one_piece = sqlite3_column_int(st, 4);
+        t[i].unchanged = sqlite3_column_int(st, 4);
         const unsigned char *fmt = sqlite3_column_text(st, 3);
         if (fmt && !(t[i].mesh_format = strdup((const char *)fmt)))
             rc = app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");

@@ -281,6 +281,19 @@ static int accepts_edited(const char *text, const char *from, const char *to)
     return ok;
 }
 
+
+/* The descriptor JSON `text` relabelled as format `version`, and (*mesh) its mesh stats
+ * object, added when absent, for a test to edit. */
+static json_t *older_format(const char *text, int version, json_t **mesh)
+{
+    json_t *j = json_loads(text, 0, NULL);
+    json_object_set_new(json_object_get(j, "params"), "version", json_integer(version));
+    *mesh = json_object_get(j, "mesh");
+    if (!json_is_object(*mesh))
+        json_object_set_new(j, "mesh", *mesh = json_object());
+    return j;
+}
+
 static void test_json_codec(void)
 {
     swkdd_params p;
@@ -301,19 +314,39 @@ static void test_json_codec(void)
     CHECK(c && !memcmp(swkdd_descriptor_vector(a, 0), swkdd_descriptor_vector(c, 0),
                        64 * sizeof(double)),
           "17-digit text round trip is bit-identical");
-    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 6") == 0, "version 6 rejected");
-    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 1") == 0, "version 1 rejected");
-    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 2") == 1,
+    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 7") == 0, "version 7 rejected");
+    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 1") == 0, "version 1 rejected");
+    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 2") == 1,
           "version 2 read (formats 3 and 4 changed only defaults)");
-    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 3") == 1, "version 3 read");
-    CHECK(accepts_edited(text, "\"version\": 5", "\"version\": 4") == 1,
-          "version 4 of a mesh in one piece read (format 5 changed only the glue)");
+    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 3") == 1, "version 3 read");
+    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 4") == 1,
+          "version 4 of a closed mesh in one piece read (format 5 changed only the glue)");
+    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 5") == 1,
+          "version 5 of a closed mesh read (format 6 changed only the caps)");
+    {   /* format 5 of a mesh with open borders: format 6 caps them otherwise */
+        json_t *mesh, *v5 = older_format(text, 5, &mesh);
+        json_object_set_new(mesh, "boundary_loops", json_integer(3));
+        swkdd_descriptor *open = descriptor_from_json(v5, &err);
+        CHECK(!open && err.code == SWKDD_ERR_MISMATCH && strstr(err.text, "3 open borders") &&
+                  strstr(err.text, "describe the mesh again"),
+              "a format-5 descriptor of a mesh with 3 open borders, capped, refused: %s",
+              err.text);
+        json_object_del(mesh, "boundary_loops");
+        swkdd_descriptor *unknown = descriptor_from_json(v5, &err);
+        CHECK(!unknown && err.code == SWKDD_ERR_MISMATCH && strstr(err.text, "boundary_loops"),
+              "and one that does not say: %s", err.text);
+        json_object_set_new(mesh, "boundary_loops", json_integer(3));
+        json_object_set_new(json_object_get(v5, "params"), "holes", json_string("open"));
+        swkdd_descriptor *left = descriptor_from_json(v5, &err);
+        CHECK(left && swkdd_descriptor_version(left) == SWKDD_FORMAT_VERSION,
+              "read when its holes were left open: %s", left ? "" : err.text);
+        swkdd_descriptor_free(open);
+        swkdd_descriptor_free(unknown);
+        swkdd_descriptor_free(left);
+        json_decref(v5);
+    }
     {   /* format 4 of a mesh glued from pieces: format 5 may describe it otherwise */
-        json_t *v4 = json_loads(text, 0, NULL);
-        json_object_set_new(json_object_get(v4, "params"), "version", json_integer(4));
-        json_t *mesh = json_object_get(v4, "mesh");
-        if (!json_is_object(mesh))
-            json_object_set_new(v4, "mesh", mesh = json_object());
+        json_t *mesh, *v4 = older_format(text, 4, &mesh);
         json_object_set_new(mesh, "components", json_integer(5));
         json_object_set_new(mesh, "components_kept", json_integer(3));
         swkdd_descriptor *glued = descriptor_from_json(v4, &err);
