@@ -16,7 +16,8 @@
  * Its terms at the loop involve the mesh's vertices next to it, so the fill leaves the
  * border with the surface's own slope (a harmonic fill, the cap's terms alone, would stay
  * flat across a planar cut). On the benchmark the default ranking found 19 of 32
- * fragments with the cones and 22 with the fill (README "Thin-plate caps").
+ * fragments with the cones, 22 with the fill, 24 with the fill and the pinched loops that
+ * holes.c now caps too (README "Thin-plate caps").
  *
  * Why uniform weights: the energy also places the cap's vertices along the surface, and
  * with the umbrella they stay evenly spread as holes.c laid them out; cotangent weights
@@ -28,7 +29,14 @@
  * solves A_c' A_c x_c = -A_c' A_f x_f, for the three coordinates at once. A_c' A_c is
  * positive definite (every cap touches its loop, so A_c has full column rank); CHOLMOD
  * factorises it given B = A_c' (its unsymmetric mode factorises B B'). Exact to rounding,
- * no iteration to converge; a few milliseconds for a cap of a thousand vertices.
+ * no iteration to converge: 5-15 ms on the bench's pieced and holed skulls, about 60 ms for
+ * the 6,560 cap vertices of a quarter cut from the 50k skull (README "Benchmarks").
+ *
+ * Units: the mesh's own. Checked against (tests/test_holes.c): the sphere a cap was cut
+ * from (the fill bulges towards it, its apex at 0.815 for a quarter cut away where the
+ * cone's is at 0.5 and the pole at 1, and stays inside it to 1e-3); a scaled and shifted
+ * copy (the scaled and shifted fill, to 1e-9 of the coordinates); a flat square (its cap
+ * stays in the plane exactly).
  */
 #include "internal.h"
 
