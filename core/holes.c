@@ -244,7 +244,8 @@ int swkdd_mesh_cap_holes(swkdd_mesh *m, const swkdd_bridges *seams, size_t *capp
     size_t nv0 = m->nv, nb = 0; /* nb: border edges, the most the loops hold */
     for (size_t edge = 0; edge < e.ne; edge++)
         nb += swkdd_edge_faces(&e, edge) == 1;
-    uint32_t *ids = swkdd_alloc_array(3 * (nb + 1), sizeof *ids), *ring = ids + nb + 1;
+    uint32_t *ids = swkdd_alloc_array(3 * (nb + 1), sizeof *ids);
+    uint32_t *ring = ids ? ids + nb + 1 : NULL; /* the cap's rings, after the loops */
     size_t *start = swkdd_alloc_array(nb / 3 + 2, sizeof *start);
     double *work = swkdd_alloc_array(3 * (nb + 1), sizeof *work);
     long loops = ids && start && work ? find_loops(m, &e, seams, nb, ids, start) : -1;
