@@ -38,13 +38,12 @@
  * copy (the scaled and shifted fill, to 1e-9 of the coordinates); a flat square (its cap
  * stays in the plane exactly).
  */
-#include "internal.h"
+#include "topology.h"
 
 #include <cholmod.h>
 #include <stdlib.h>
-#include <string.h>
 
-/* Each vertex's distinct neighbours (start: nv + 1, nb: as many as start[nv] says). */
+/* Each vertex's distinct neighbours, ascending: v's are nb[start[v] .. start[v + 1]). */
 typedef struct {
     size_t *start;
     uint32_t *nb;
@@ -56,45 +55,28 @@ static void neighbours_free(neighbours *a)
     free(a->nb);
 }
 
-static int sort_u32(const void *a, const void *b)
-{
-    uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
-    return (x > y) - (x < y);
-}
-
-/* Every vertex's neighbours, listed twice per face corner, then sorted and made distinct. */
+/* Every vertex's neighbours, from the edge table (topology.h): the edges are distinct and
+ * numbered in (lo, hi) order, so each vertex's list comes out ascending. */
 static int neighbours_build(const swkdd_mesh *m, neighbours *a)
 {
-    a->start = swkdd_calloc_array(m->nv + 1, sizeof *a->start);
-    a->nb = swkdd_alloc_array(6 * m->nf + 1, sizeof *a->nb);
-    size_t *fill = swkdd_alloc_array(m->nv + 1, sizeof *fill);
-    if (!a->start || !a->nb || !fill) {
-        free(fill);
+    swkdd_edges e;
+    if (swkdd_edges_build(m, &e, NULL) < 0)
         return -1;
-    }
-    for (size_t t = 0; t < 3 * m->nf; t++)
-        a->start[m->tri[t] + 1] += 2;
-    for (size_t v = 0; v < m->nv; v++)
-        a->start[v + 1] += a->start[v];
-    memcpy(fill, a->start, m->nv * sizeof *fill);
-    for (size_t t = 0; t < m->nf; t++)
-        for (int k = 0; k < 3; k++) {
-            const uint32_t *f = m->tri + 3 * t;
-            a->nb[fill[f[k]]++] = f[(k + 1) % 3];
-            a->nb[fill[f[k]]++] = f[(k + 2) % 3];
+    a->start = swkdd_calloc_array(m->nv + 2, sizeof *a->start);
+    a->nb = swkdd_alloc_array(2 * e.ne + 1, sizeof *a->nb);
+    if (a->start && a->nb) {
+        for (size_t edge = 0; edge < e.ne; edge++)
+            a->start[e.edge_v[2 * edge] + 2]++, a->start[e.edge_v[2 * edge + 1] + 2]++;
+        for (size_t v = 0; v < m->nv; v++)
+            a->start[v + 2] += a->start[v + 1];
+        for (size_t edge = 0; edge < e.ne; edge++) { /* start[v + 1]: v's next free slot */
+            uint32_t lo = e.edge_v[2 * edge], hi = e.edge_v[2 * edge + 1];
+            a->nb[a->start[lo + 1]++] = hi;
+            a->nb[a->start[hi + 1]++] = lo;
         }
-    size_t out = 0; /* compact each vertex's list in place, in order */
-    for (size_t v = 0; v < m->nv; v++) {
-        size_t s = a->start[v], e = a->start[v + 1];
-        qsort(a->nb + s, e - s, sizeof *a->nb, sort_u32);
-        a->start[v] = out;
-        for (size_t j = s; j < e; j++)
-            if (j == s || a->nb[j] != a->nb[j - 1])
-                a->nb[out++] = a->nb[j];
     }
-    a->start[m->nv] = out;
-    free(fill);
-    return 0;
+    swkdd_edges_free(&e);
+    return a->start && a->nb ? 0 : -1;
 }
 
 /* A' (nv x nv, column v = row v of the umbrella operator A: 1 at v, -1/deg(v) at each
