@@ -359,8 +359,19 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
      * Format 5 only stopped gluing loose pieces: an older descriptor of a mesh of which one
      * piece was kept is what format 5 computes; of several, it may not be. Format 6 only
      * changed the caps: an older descriptor of a mesh without open borders, or with its
-     * holes left open, is what format 6 computes. */
-    if (version >= 2 && version < SWKDD_FORMAT_VERSION) {
+     * holes left open, is what format 6 computes. Format 7 reads the spectrum otherwise:
+     * a lumped one is computed again from the eigenvalues (below), a mixed one cannot be
+     * (it needs the eigenvectors). */
+    int older = version >= 2 && version < SWKDD_FORMAT_VERSION;
+    if (older && p.spectrum_mass == SWKDD_SPECTRUM_MASS_MIXED) {
+        app_error_set(e, SWKDD_ERR_MISMATCH,
+                      "descriptor format version %d with spectrum_mass = mixed; format %d "
+                      "reads the spectrum one mode per entry, which needs the mesh's "
+                      "eigenvectors, so describe the mesh again",
+                      version, SWKDD_FORMAT_VERSION);
+        return NULL;
+    }
+    if (older) {
         swkdd_mesh_stats kept;
         parse_stats(json_object_get(obj, "mesh"), &kept);
         if (version <= 4 && p.components == SWKDD_COMPONENTS_GLUED && kept.components_kept > 1) {
@@ -402,8 +413,9 @@ swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)
     }
     double *ev = buf, *sw = buf + p.k, *cdf = sw + p.bins, *svd = cdf + p.bins;
     /* The spectrum: a part with the mixed mass; with the lumped one it is recomputed from
-     * the eigenvalues and a given one must agree (swkdd_descriptor_from_parts). */
-    double *spectrum = json_object_get(obj, "spectrum") ? svd + p.bins : NULL;
+     * the eigenvalues and a given one must agree (swkdd_descriptor_from_parts), unless it
+     * is an older format's, which is read otherwise and so left out. */
+    double *spectrum = json_object_get(obj, "spectrum") && !older ? svd + p.bins : NULL;
     if (get_vector(obj, "eigenvalues", p.k, ev, e) == 0 && check_eigenvalues(ev, p.k, e) == 0 &&
         check_stats_keys(json_object_get(obj, "mesh"), e) == 0 &&
         get_vector(obj, "swkdd", p.bins, sw, e) == 0 &&

@@ -3,9 +3,21 @@
  * bins-long vector (ShapeDNA, Reuter et al. 2006, read the way SPEC §8 reads vectors).
  *
  * From the k eigenvalues of the area-1 surface (SPEC §2-4): drop the zero mode(s) as
- * SPEC §5 does, take l_i = log lambda_i over the K kept ones, resample l at bins evenly
- * spaced mode positions t_j = j (K - 1) / (bins - 1) by linear interpolation, z-score
- * (population std), and multiply by SWKDD_SPECTRUM_SCALE. The z-score removes the level
+ * SPEC §5 does and take l_i = log lambda_i over the K kept ones. Entry j is l_j, one mode
+ * per entry, for the first bins modes (j = 0 .. bins - 1; format 7). Only when fewer than
+ * bins modes are kept is l resampled, at t_j = j (K - 1) / (bins - 1) by linear
+ * interpolation, so that every mode is still read. Then z-score (population std) and
+ * multiply by SWKDD_SPECTRUM_SCALE.
+ *
+ * Why one mode per entry: formats 2 to 6 resampled the K = 99 kept modes of k = 100 at 64
+ * points. Points 1.55 modes apart read a mode that falls on one fully and the modes between
+ * two by interpolation, so the distance weighed the modes unevenly, by where they fell
+ * on the grid, and a mode half-way between two points lost most of its weight (aliasing).
+ * The modes are what the eigensolver measures; the vector should read each as it is. On
+ * make bench-accuracy any vector of the first N modes, N = 40 to 99, scores 598-600 of 616
+ * copies first (the 64 interpolated points 595), the one of the first 64 599, with ROC
+ * AUC 0.985 against 0.981; the modes above 64 are the ones a coarse mesh resolves least
+ * (README "One mode per entry: descriptor format 7"). The z-score removes the level
  * and the spread of the log spectrum, which Weyl's law fixes for every surface of area
  * 1 (lambda_i ~ 4 pi i), so what is left is how this shape's spectrum departs from it.
  * Eigenvalues barely move under cuts, holes, noise and remeshing (README, "Choosing the
@@ -46,8 +58,9 @@ int swkdd_spectrum_vector(const double *evals, int k, int bins, double *out, swk
                                    "eigenvalue %d (%g) is not positive and ascending", i + 1,
                                    evals[i]);
     const double *l = evals + first;
+    int read = kept < bins ? kept : bins; /* the modes the vector reads */
     for (int j = 0; j < bins; j++) {
-        double t = (double)j * (kept - 1) / (bins - 1);
+        double t = (double)j * (read - 1) / (bins - 1); /* = j when read = bins */
         int i = (int)t;
         if (i >= kept - 1)
             i = kept - 2;

@@ -50,12 +50,21 @@ extern "C" {
 /* 6: caps of another shape (session 12, core/holes.c and cap_fill.c): a cap is bent into
  *    the thin-plate fill of its hole, leaving the border with the surface's slope, where
  *    format 5 spanned it with a cone (flat across a planar cut); and a loop pinched at a
- *    vertex or running through a non-manifold edge is capped too, where format 5 left it
- *    open. No parameter changed, and a mesh with no open border (or described with holes =
+ *    vertex is capped too, where format 5 left it open (a loop through a non-manifold edge
+ *    stays open). No parameter changed, and a mesh with no open border (or described with holes =
  *    open) is described exactly as in format 5: such a format-5 descriptor reads as format
  *    6; one of a mesh with open borders and capped holes is refused (describe the mesh
  *    again). A database of an older format is described again from its originals as in 3. */
-#define SWKDD_FORMAT_VERSION 6
+/* 7: the spectrum reads one mode per entry (session 13, core/spectrum.c): the first bins
+ *    non-zero modes, where formats 2 to 6 resampled all K of them at bins points and so
+ *    weighed them unevenly. Every spectrum changes; SWKDD, wkdd_cdf, wkdd_svd and the
+ *    eigenvalues do not. A lumped spectrum is a function of the eigenvalues: an older
+ *    descriptor with spectrum_mass = lumped reads as format 7 with its spectrum computed
+ *    again (under the conditions of 5 and 6). A mixed one needs the eigenvectors, which
+ *    are not stored: such an older descriptor is refused (describe the mesh again). A
+ *    database of an older format is described again from its originals as in 3; records
+ *    enrolled from a descriptor alone block the move and are named. */
+#define SWKDD_FORMAT_VERSION 7
 
 /* ---------------------------------------------------------------------------------
  * Errors
@@ -299,7 +308,8 @@ typedef enum {
 #define SWKDD_VARIANT_DEFAULT SWKDD_VARIANT_SPECTRUM
 /* The z-scored log spectrum is multiplied by this so that exp(-d) spreads like SWKDD's:
  * without it the median different-skull pair of the benchmark gallery has d = 0.032
- * (similarity 0.97); with it d = 0.63 (0.53). A fixed constant of the format. */
+ * (similarity 0.97; session 5); with it d = 0.85 (0.43) in format 7, 0.58 (0.56) in
+ * format 6. A fixed constant of the format. */
 #define SWKDD_SPECTRUM_SCALE 20.0
 /* "swkdd", "wkdd_cdf", "wkdd_svd", "spectrum" */
 const char *swkdd_variant_name(swkdd_variant v);

@@ -3,7 +3,8 @@
  * format changed the defaults (see registry.h, "moving a database").
  *
  * Format 3 made holes = capped and spectrum_mass = mixed the defaults, format 4 fairing =
- * implicit, format 5 dropped loose pieces from the glue, format 6 reshaped the caps. A
+ * implicit, format 5 dropped loose pieces from the glue, format 6 reshaped the caps,
+ * format 7 read the spectrum one mode per entry. A
  * record's vectors depend on all of them, and the eigenvalues a record stores are not
  * enough to recompute them (the capped, faired or unglued mesh has other eigenpairs), so
  * each record is described again
@@ -245,10 +246,11 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
         free(now);
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     }
-    /* Formats 5 and 6 changed only the glue (loose pieces) and the caps: when no parameter
-     * moves, a record of one piece (or from format 5 on, of any) without open borders is
-     * what this build computes (redescribe_todo.unchanged). One enrolled from a descriptor
-     * alone then keeps it instead of blocking the move; only the others block. */
+    /* When no parameter moves, a record whose format computes what this build does
+     * (redescribe_todo.unchanged) and that was enrolled from a descriptor alone keeps it
+     * instead of blocking the move; only the others block. Formats 5 and 6 kept records of
+     * one piece without open borders; format 7 read every spectrum otherwise, so from an
+     * older format none is unchanged. */
     batch b = {.g = g, .o = o, .keep = strcmp(target, now) ? NULL : target};
     free(now);
     store_conn *w = store_writer_lock(g->st);

@@ -132,10 +132,10 @@ typedef struct {
     int64_t pk;
     char id[SKULL_ID_SIZE];
     int has_original;
-    int unchanged;     /* its stats say this build computes the same descriptor from it:
-                        * from format 4 or older, one piece was kept or the pieces were not
-                        * glued (format 5's change); and it had no open border, or its holes
-                        * were left open (format 6's) */
+    int unchanged;     /* this build computes the same descriptor from it: never from a
+                        * format before 7, which read every spectrum otherwise (formats 5
+                        * and 6 kept records of one piece without open borders; format 7's
+                        * spectrum changed for all) */
     char *mesh_format; /* NULL when none */
 } redescribe_todo;
 /* Drops the staged rows made for other parameters than target, then lists the records

@@ -164,12 +164,7 @@ int store_redescribe_todo(store_conn *c, const char *target, int from_version,
     if (!t)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     if (sqlite3_prepare_v2(store_sqlite_db(c),
-                           "SELECT pk, id, has_original, mesh_format, "
-                           "coalesce((?1 >= 5 OR "
-                           "json_extract(mesh_stats, '$.components_kept') <= 1 OR "
-                           "json_extract(params, '$.components') <> 'glued') AND "
-                           "(json_extract(params, '$.holes') <> 'capped' OR "
-                           "json_extract(mesh_stats, '$.boundary_loops') = 0), 0) FROM skulls "
+                           "SELECT pk, id, has_original, mesh_format, ?1 >= 7 FROM skulls "
                            "WHERE pk NOT IN (SELECT skull FROM redescribe_staging) ORDER BY pk",
                            -1, &st, NULL) != SQLITE_OK ||
         sqlite3_bind_int(st, 1, from_version) != SQLITE_OK) {

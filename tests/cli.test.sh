@@ -36,7 +36,7 @@ for f in "$DATA"/*.obj "$DATA"/*.stl; do
     for key in '"file"' '"format"' '"vertices_in"' '"vertices"' '"faces"' '"components"' \
                '"boundary_loops"' '"nonmanifold_edges"' '"kept_area_fraction"' '"simplified"' \
                '"k": 100' '"energies": 100' '"wks_variance"' '"samples": 1000' '"bins": 64' \
-               '"version": 6' '"eigenvalues"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"' '"spectrum"' \
+               '"version": 7' '"eigenvalues"' '"swkdd"' '"wkdd_cdf"' '"wkdd_svd"' '"spectrum"' \
                '"timings_ms"' '"read"' '"laplacian"' '"eigs"' '"descriptor"' '"total"'; do
         expect_grep "$key" "$T/$b.json" "$b JSON has $key"
     done
@@ -74,9 +74,9 @@ expect_exit 3 "compare descriptors with different cdf_range" "$BIN" compare "$T/
 expect_grep "cdf_range differs" "$T/err" "the cdf_range mismatch is named"
 expect_exit 0 "compare a mesh with a min descriptor under --cdf-range min" "$BIN" compare --cdf-range min "$T/min.json" "$DATA/openforge_skull_b.stl"
 expect_grep "^1.000000$" "$T/out" "the same reading on both sides gives 1"
-sed 's/"version": 6/"version": 7/' "$T/openforge_skull_b.stl.json" >"$T/v7.json"
+sed 's/"version": 7/"version": 8/' "$T/openforge_skull_b.stl.json" >"$T/v7.json"
 expect_exit 3 "compare a descriptor of another version" "$BIN" compare "$T/v7.json" "$T/openforge_skull_b.stl.json"
-expect_grep "version 7" "$T/err" "the version is named"
+expect_grep "version 8" "$T/err" "the version is named"
 printf '{"params": ' >"$T/trunc.json"
 expect_exit 3 "compare truncated JSON" "$BIN" compare "$T/trunc.json" "$f"
 expect_grep "^swkdd: $T/trunc.json:" "$T/err" "truncated JSON message names the file"

@@ -314,15 +314,51 @@ static void test_json_codec(void)
     CHECK(c && !memcmp(swkdd_descriptor_vector(a, 0), swkdd_descriptor_vector(c, 0),
                        64 * sizeof(double)),
           "17-digit text round trip is bit-identical");
-    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 7") == 0, "version 7 rejected");
-    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 1") == 0, "version 1 rejected");
-    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 2") == 1,
+    CHECK(accepts_edited(text, "\"version\": 7", "\"version\": 8") == 0, "version 8 rejected");
+    CHECK(accepts_edited(text, "\"version\": 7", "\"version\": 1") == 0, "version 1 rejected");
+    for (int v = 2; v < SWKDD_FORMAT_VERSION; v++) { /* format 7 reads the spectrum otherwise */
+        json_t *mesh, *old = older_format(text, v, &mesh);
+        swkdd_descriptor *mixed = descriptor_from_json(old, &err);
+        CHECK(!mixed && err.code == SWKDD_ERR_MISMATCH && strstr(err.text, "mixed") &&
+                  strstr(err.text, "describe the mesh again"),
+              "a format-%d descriptor with the mixed spectrum refused: %s", v, err.text);
+        swkdd_descriptor_free(mixed);
+        json_decref(old);
+    }
+    /* With the lumped mass the spectrum is a function of the eigenvalues: an older
+     * descriptor reads with its spectrum computed again, whatever it held. */
+    swkdd_params lp = p;
+    lp.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
+    swkdd_descriptor *lumped = fake_descriptor(&lp, 0.1);
+    json_t *lo = descriptor_to_json(lumped, "x.obj", "obj", 1.0);
+    free(text);
+    text = json_dumps(lo, JSON_REAL_PRECISION(17));
+    json_array_set_new(json_object_get(lo, "spectrum"), 5, json_real(123.0));
+    char *disagrees = json_dumps(lo, JSON_REAL_PRECISION(17));
+    CHECK(accepts_edited(disagrees, "\"version\": 7", "\"version\": 7") == 0,
+          "a format-7 lumped spectrum that disagrees with its eigenvalues refused");
+    CHECK(accepts_edited(text, "\"version\": 7", "\"version\": 2") == 1,
           "version 2 read (formats 3 and 4 changed only defaults)");
-    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 3") == 1, "version 3 read");
-    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 4") == 1,
+    CHECK(accepts_edited(text, "\"version\": 7", "\"version\": 3") == 1, "version 3 read");
+    CHECK(accepts_edited(text, "\"version\": 7", "\"version\": 4") == 1,
           "version 4 of a closed mesh in one piece read (format 5 changed only the glue)");
-    CHECK(accepts_edited(text, "\"version\": 6", "\"version\": 5") == 1,
-          "version 5 of a closed mesh read (format 6 changed only the caps)");
+    {
+        json_t *mesh, *v6 = older_format(disagrees, 6, &mesh);
+        swkdd_descriptor *six = descriptor_from_json(v6, &err);
+        double want[64];
+        int k = 0;
+        const double *ev = swkdd_descriptor_eigenvalues(lumped, &k);
+        swkdd_spectrum_vector(ev, k, 64, want, NULL);
+        CHECK(six && swkdd_descriptor_version(six) == SWKDD_FORMAT_VERSION &&
+                  !memcmp(swkdd_descriptor_vector(six, SWKDD_VARIANT_SPECTRUM), want,
+                          sizeof want) &&
+                  swkdd_descriptor_vector(six, SWKDD_VARIANT_SPECTRUM)[5] != 123.0,
+              "version 6 lumped read with its spectrum computed again: %s",
+              six ? "" : err.text);
+        swkdd_descriptor_free(six);
+        json_decref(v6);
+        free(disagrees);
+    }
     {   /* format 5 of a mesh with open borders: format 6 caps them otherwise */
         json_t *mesh, *v5 = older_format(text, 5, &mesh);
         json_object_set_new(mesh, "boundary_loops", json_integer(3));
@@ -410,9 +446,52 @@ static void test_json_codec(void)
     swkdd_descriptor_free(a);
     swkdd_descriptor_free(b);
     swkdd_descriptor_free(c);
+    swkdd_descriptor_free(lumped);
     json_decref(o);
+    json_decref(lo);
     json_decref(again);
     free(text);
+}
+
+/* The spectrum reads one mode per entry (format 7, core/spectrum.c): entry j is the z-scored
+ * log of the j-th non-zero eigenvalue, for the first bins of them; modes above are not
+ * read; with fewer modes than bins every mode is read, by interpolation. Reference: the
+ * definition computed here directly; tolerance 1e-12 (the same sums in another order). */
+static void test_spectrum_reading(void)
+{
+    double ev[103], out[64], want[64];
+    for (int i = 0; i < 103; i++) /* three zero modes (three pieces), then a rough Weyl law */
+        ev[i] = i < 3 ? 0.0 : 4.0 * M_PI * (i - 2) * (1.0 + 0.2 * sin(0.7 * i));
+    for (int i = 4; i < 103; i++) /* ascending */
+        ev[i] = ev[i] > ev[i - 1] ? ev[i] : ev[i - 1] * 1.01;
+    for (int j = 0; j < 64; j++)
+        want[j] = log(ev[3 + j]);
+    swkdd_zscore(want, 64);
+    double worst = 0.0;
+    CHECK(swkdd_spectrum_vector(ev, 103, 64, out, NULL) == 0, "a spectrum of 100 modes");
+    for (int j = 0; j < 64; j++)
+        worst = fmax(worst, fabs(out[j] - SWKDD_SPECTRUM_SCALE * want[j]));
+    CHECK(worst < 1e-12, "entry j is the z-scored log of non-zero mode j (worst %.3g)", worst);
+    double moved[103], again[64];
+    memcpy(moved, ev, sizeof ev);
+    moved[90] = 0.5 * (moved[89] + moved[90]); /* a mode above the 64th moves */
+    swkdd_spectrum_vector(moved, 103, 64, again, NULL);
+    CHECK(!memcmp(out, again, sizeof out), "modes above the 64th are not read");
+    /* 20 modes into 64 entries: the first and last entries are the first and last modes,
+     * and moving any one mode moves the vector */
+    double few[21];
+    for (int i = 0; i < 21; i++)
+        few[i] = i ? 4.0 * M_PI * i * (1.0 + 0.05 * cos(i)) : 0.0; /* ascending */
+    int every = swkdd_spectrum_vector(few, 21, 64, out, NULL) == 0;
+    for (int i = 1; i <= 20; i++) {
+        double keep = few[i];
+        few[i] = i < 20 ? 0.5 * (few[i] + few[i + 1]) : few[i] * 1.1;
+        every &= swkdd_spectrum_vector(few, 21, 64, again, NULL) == 0 &&
+                 memcmp(out, again, sizeof out) != 0;
+        few[i] = keep;
+    }
+    CHECK(every, "with 20 modes for 64 entries every mode is read");
+    CHECK(out[0] < out[1] && out[62] < out[63], "and the vector rises from the first to the last");
 }
 
 int main(void)
@@ -422,5 +501,6 @@ int main(void)
     test_wkdd_against_reference();
     test_similarity_rules();
     test_json_codec();
+    test_spectrum_reading();
     return check_report("test_descriptor");
 }

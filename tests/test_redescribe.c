@@ -2,8 +2,8 @@
  * test_redescribe.c — moving a database of an older descriptor format to this build's
  * (store/registry_upgrade.c): every record described again from its original, all or
  * nothing. Most tests start from format 2 (other parameters); test_format_4 from format 4
- * and test_format_5_descriptors from format 5, whose parameters are today's (format 5
- * changed the glue only, format 6 the caps).
+ * and test_descriptors_only from formats 5 and 6, whose parameters are today's (format 5
+ * changed the glue only, format 6 the caps, format 7 the spectrum's reading).
  *
  * The databases are what a session-6 build left: parameters holes absent (format 2's
  * default, open) and spectrum_mass lumped, format 2 everywhere, records enrolled from cut
@@ -203,13 +203,13 @@ static void test_blocked_then_moved(void)
     CHECK(g && registry_params(g)->holes == SWKDD_HOLES_OPEN &&
               registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED,
           "the database stays on its parameters");
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 6 AND "
-                         "json_extract(params, '$.version') = 6") == 3 &&
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7 AND "
+                         "json_extract(params, '$.version') = 7") == 3 &&
               db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
-                             "'params'") == 6 &&
+                             "'params'") == 7 &&
               db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 1 &&
               db_count(file, "SELECT count(*) FROM redescribe_staging") == 0,
-          "it says format 6 on them, and still wants the move");
+          "it says format 7 on them, and still wants the move");
     CHECK(db_consistent(file, "blocked") == 3, "the database is whole");
     CHECK(g && registry_load(g, &e) == 3, "all three records load: %s", e.text);
     registry_close(g);
@@ -227,17 +227,17 @@ static void test_blocked_then_moved(void)
           "then both records are described again: %s (%s)", res.message, e.text);
     CHECK(g && registry_params(g)->holes == SWKDD_HOLES_CAPPED &&
               registry_params(g)->spectrum_mass == SWKDD_SPECTRUM_MASS_MIXED,
-          "the database now has format 6's defaults");
+          "the database now has format 7's defaults");
     CHECK(g && matches_fresh(g, file, ids[0], 0) && matches_fresh(g, file, ids[1], 1),
           "each record is what a fresh description of its original gives, to the bit");
     CHECK(db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 0 &&
               db_count(file, "SELECT count(*) FROM redescribe_staging") == 0 &&
               db_count(file, "SELECT count(*) FROM skulls WHERE json_extract(params, '$.holes') "
-                             "= 'capped' AND descriptor_version = 6") == 2,
+                             "= 'capped' AND descriptor_version = 7") == 2,
           "nothing is left waiting");
     CHECK(db_count(file, "SELECT count(*) FROM audit WHERE action = 'redescribe' AND key_name = "
                          "'local:test' AND json_extract(detail, '$.records') = 2 AND "
-                         "json_extract(detail, '$.from_format') = 6 AND "
+                         "json_extract(detail, '$.from_format') = 7 AND "
                          "json_extract(detail, '$.to_params.holes') = 'capped' AND "
                          "json_extract(detail, '$.from_params.holes') = 'open'") == 1,
           "one audit row says what moved");
@@ -273,8 +273,9 @@ static void make_format(const char *file, int version, int meshes, int records,
           "made %s format %d", file, version);
 }
 
-/* A database as session 10 left it, format 4 with today's parameters: formats 5 and 6
- * changed the glue and the caps and no parameter, and every record is still described again. Record 0's stored
+/* A database as session 10 left it, format 4 with today's parameters: formats 5 to 7
+ * changed the glue, the caps and the spectrum's reading and no parameter, and every record
+ * is described again. Record 0's stored
  * vectors are made stale (mesh 1's spectrum) so that the move shows. */
 static void test_format_4(void)
 {
@@ -293,75 +294,62 @@ static void test_format_4(void)
           e.text);
     registry_upgrade_result res;
     CHECK(g && upgrade(g, &res, &e) == 0 && res.redescribed == 2 && res.blocked == 0 &&
-              strstr(res.message, "format 4") && strstr(res.message, "format 6"),
+              strstr(res.message, "format 4") && strstr(res.message, "format 7"),
           "both records described again: %s (%s)", res.message, e.text);
     CHECK(g && matches_fresh(g, file, ids[0], 0) && matches_fresh(g, file, ids[1], 1),
-          "each record is a fresh format-6 description of its original, the stale one too");
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 6") == 2 &&
+          "each record is a fresh format-7 description of its original, the stale one too");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7") == 2 &&
               db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 0,
-          "every record says format 6, nothing waits");
+          "every record says format 7, nothing waits");
     CHECK(db_consistent(file, "format 4 moved") == 2, "the database is whole");
     registry_close(g);
 }
 
-/* A database of `version` with records from descriptors alone: a record this build would
- * describe the same keeps its descriptor, the others block the move, named, until they are
- * deleted. records: 0 with its original, then descriptor-only ones; extra marks which are
- * which by their stats (the meshes are cut spheres: open borders, one piece). */
-static void descriptors_only(const char *name, int version, int records, const char *extra,
-                             int keeps, const int *blocks, int nblocks)
+/* A database of `version` with records from descriptors alone: format 7 read every
+ * spectrum otherwise, and a mixed spectrum needs the mesh, so each of them blocks the
+ * move, named, until it is deleted, even one that formats 5 and 6 kept (closed, in one
+ * piece: `extra` says so in its stats). records: 0 with its original, then
+ * descriptor-only ones. */
+static void descriptors_only(const char *name, int version, int records, const char *extra)
 {
-    char file[300], ids[4][SKULL_ID_SIZE], sql[200];
+    char file[300], ids[4][SKULL_ID_SIZE];
     snprintf(file, sizeof file, "%s/%s.db", dir, name);
     swkdd_error e = {0};
     make_format(file, version, 1, records, ids, extra);
-    snprintf(sql, sizeof sql, "SELECT descriptor_sha256 FROM skulls WHERE id = '%s'", ids[keeps]);
-    char *before = db_text(file, sql);
     registry *g = registry_open(file, 0, NULL, &e);
     registry_upgrade_result res;
-    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == nblocks &&
-              !strstr(res.message, ids[keeps]),
-          "format %d: %d records block, the one that keeps does not: %s (%s)", version, nblocks,
-          res.message, e.text);
+    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == records - 1 &&
+              res.redescribed == 0 && !strstr(res.message, ids[0]),
+          "format %d: the %d descriptor-only records block, the one with its original does "
+          "not: %s (%s)", version, records - 1, res.message, e.text);
     int named = 1;
-    for (int i = 0; i < nblocks; i++)
-        named &= strstr(res.message, ids[blocks[i]]) != NULL;
+    for (int i = 1; i < records; i++)
+        named &= strstr(res.message, ids[i]) != NULL;
     CHECK(named, "format %d: each blocker is named: %s", version, res.message);
-    for (int i = 0; g && i < nblocks; i++)
-        CHECK(registry_delete(g, ids[blocks[i]], NULL, NULL, &e) == 1, "delete it: %s", e.text);
+    for (int i = 1; g && i < records; i++)
+        CHECK(registry_delete(g, ids[i], NULL, NULL, &e) == 1, "delete it: %s", e.text);
     registry_close(g);
     g = registry_open(file, 0, NULL, &e);
-    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == 0 && res.redescribed == 2,
+    CHECK(g && upgrade(g, &res, &e) == 0 && res.blocked == 0 && res.redescribed == 1,
           "format %d: then the move completes: %s (%s)", version, res.message, e.text);
-    char *after = db_text(file, sql);
-    CHECK(before && after && !strcmp(before, after) &&
-              db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 6 AND "
-                             "json_extract(params, '$.version') = 6") == 2,
-          "format %d: the record kept its descriptor (%s) and says format 6", version, after);
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7 AND "
+                         "json_extract(params, '$.version') = 7") == 1,
+          "format %d: the record says format 7", version);
     CHECK(g && matches_fresh(g, file, ids[0], 0), "the record with its original described again");
-    CHECK(g && registry_load(g, &e) == 2, "both load: %s", e.text);
-    CHECK(db_consistent(file, name) == 2, "the database is whole");
-    free(before);
-    free(after);
+    CHECK(g && registry_load(g, &e) == 1, "it loads: %s", e.text);
+    CHECK(db_consistent(file, name) == 1, "the database is whole");
     registry_close(g);
 }
 
-/* From format 4: a closed mesh in one piece keeps its descriptor (formats 5 and 6 compute
- * the same); one glued from two pieces, and one with open borders (format 6 caps them
- * otherwise), block. From format 5: a closed mesh of two pieces keeps (format 5 already
- * dropped loose ones); one with open borders blocks. */
+/* From formats 5 and 6: a closed mesh in one piece, which those formats kept, now blocks
+ * like any other descriptor-only record. */
 static void test_descriptors_only(void)
 {
-    static const int four[] = {2, 3}, five[] = {2};
-    descriptors_only("format4d", 4, 4,
-                     "UPDATE skulls SET mesh_stats = json_set(mesh_stats, '$.boundary_loops', 0) "
-                     "WHERE pk IN (2, 3); UPDATE skulls SET mesh_stats = json_set(mesh_stats, "
-                     "'$.components', 2, '$.components_kept', 2) WHERE pk = 3",
-                     1, four, 2);
-    descriptors_only("format5d", 5, 3,
-                     "UPDATE skulls SET mesh_stats = json_set(mesh_stats, '$.boundary_loops', 0, "
-                     "'$.components', 2, '$.components_kept', 2) WHERE pk = 2",
-                     1, five, 1);
+    const char *closed = "UPDATE skulls SET mesh_stats = json_set(mesh_stats, "
+                         "'$.boundary_loops', 0, '$.components', 1, '$.components_kept', 1) "
+                         "WHERE pk = 2";
+    descriptors_only("format5d", 5, 3, closed);
+    descriptors_only("format6d", 6, 2, closed);
 }
 
 /* An original that no longer describes blocks the move by name, and the live records

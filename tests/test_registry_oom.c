@@ -656,7 +656,7 @@ static void test_upgrade_move(void)
                                          "WHERE key = 'params'");
         long long staged = dbv_file_scalar(file, "SELECT count(*) FROM redescribe_staging");
         long long audited = dbv_file_scalar(file, "SELECT count(*) FROM audit WHERE action = 'redescribe'");
-        long long capped = dbv_file_scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 6 "
+        long long capped = dbv_file_scalar(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7 "
                                         "AND json_extract(params, '$.holes') = 'capped'");
         if (rc < 0) {
             failed++;

@@ -376,7 +376,7 @@ static int upgrade_blocked(registry *g, int64_t records)
     swkdd_error e = {0};
     int ok = g && registry_upgrade_pending(g) && registry_upgrade(g, &o, &res, &e) == 0 &&
              res.blocked == records && res.redescribed == 0 &&
-             strstr(res.message, "descriptor alone") && strstr(res.message, "format 6");
+             strstr(res.message, "descriptor alone") && strstr(res.message, "format 7");
     if (!ok)
         fprintf(stderr, "upgrade: %s (%s)\n", g ? res.message : "no registry", e.text);
     return ok;
@@ -446,11 +446,11 @@ static void test_session5_upgraded(void)
     /* 006 says 2; a database of an older format is described again (since format 5's glue,
      * even with its parameters unchanged), and these synthetic records have no originals:
      * the move is blocked and names them (test_redescribe.c has records that move), and
-     * the database says format 6, waiting */
+     * the database says format 7, waiting */
     CHECK(upgrade_blocked(g, 2), "the re-description waits for records with originals");
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 6 AND "
-                         "json_extract(params, '$.version') = 6") == 2,
-          "migration 006 and the format-6 step set the records to format 6");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7 AND "
+                         "json_extract(params, '$.version') = 7") == 2,
+          "migration 006 and the format-7 step set the records to format 7");
     check_descriptors_read_back(g, file, "session-5 database");
     registry_close(g);
 }
@@ -487,17 +487,17 @@ static void test_format_upgrade(void)
     CHECK(db_count(file, "SELECT count(*) FROM skull_vectors WHERE spectrum IS NULL") == 0 &&
               db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
                              "'params'") == 2,
-          "every row has its spectrum and the parameters say format 2 (then 6 waits for a "
+          "every row has its spectrum and the parameters say format 2 (then 7 waits for a "
           "re-description)");
     CHECK(upgrade_blocked(g, 2), "these synthetic records have no originals: blocked, named");
     CHECK(db_count(file, "SELECT json_extract(value, '$.version') FROM meta WHERE key = "
-                         "'params'") == 6 &&
+                         "'params'") == 7 &&
               db_count(file, "SELECT count(*) FROM meta WHERE key = 'redescribe_to'") == 1,
-          "the parameters say format 6, and the database still wants the move");
+          "the parameters say format 7, and the database still wants the move");
     CHECK(g && registry_load(g, &e) == 2, "the upgraded records load: %s", e.text);
-    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 6 AND "
-                         "json_extract(params, '$.version') = 6") == 2,
-          "every record says format 6");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7 AND "
+                         "json_extract(params, '$.version') = 7") == 2,
+          "every record says format 7");
     check_descriptors_read_back(g, file, "after the upgrade");
     sqlite3 *db;
     sqlite3_stmt *st;

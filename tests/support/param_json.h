@@ -3,7 +3,8 @@
  * fairing, ...), checked the same way for each: the JSON names the value, reads back with
  * it, refuses an unknown value naming `params.KEY`, and a file without the key (written
  * before the parameter existed, at an older format if one is given) reads back as the
- * value older builds computed, at this build's format. The values are compared by their
+ * value older builds computed, at this build's format (with the lumped spectrum, the one an
+ * older format's file can carry into format 7). The values are compared by their
  * names, as the JSON writes them (params_to_json), so one helper serves every parameter.
  */
 #ifndef SWKDD_PARAM_JSON_H
@@ -35,6 +36,8 @@ static inline void param_json_check(const char *key, const char *want, const cha
     swkdd_params p;
     swkdd_params_init(&p);
     p.samples = 500;
+    if (old_version > 0) /* an older format's mixed spectrum does not read (format 7) */
+        p.spectrum_mass = SWKDD_SPECTRUM_MASS_LUMPED;
     swkdd_error e = {0};
     swkdd_mesh *m = meshgen_icosphere(3);
     swkdd_descriptor *d = swkdd_describe(m, &p, &e);
