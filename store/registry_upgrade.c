@@ -52,7 +52,6 @@ static void describe_change(const swkdd_params *a, int version, const swkdd_para
 typedef struct {
     registry *g;
     const registry_upgrade_opts *o;
-    const char *keep; /* the target's text when a record of one piece keeps its numbers */
     redescribe_todo *todo;
     int64_t n, next, done, already, records;
     pthread_mutex_t mu;
@@ -64,20 +63,12 @@ typedef struct {
     swkdd_error e;
 } batch;
 
-/* Describes one record and stages it (or, when b->keep allows it, stages the descriptor of a
- * record of one piece enrolled without an original as it is: records with one are always
- * described again); 1 staged, 0 its mesh did not describe (e filled, the record blocks the
- * upgrade), -1 a storage or memory failure. */
+/* Describes one record from its original and stages it; 1 staged, 0 its mesh did not
+ * describe (e filled, the record blocks the upgrade), -1 a storage or memory failure. */
 static int redescribe_one(const batch *b, const redescribe_todo *t, swkdd_error *e)
 {
     registry *g = b->g;
     const registry_upgrade_opts *o = b->o;
-    if (b->keep && t->unchanged && !t->has_original) {
-        store_conn *w = store_writer_lock(g->st);
-        int rc = store_redescribe_keep(w, t->pk, b->keep, e);
-        store_writer_unlock(g->st);
-        return rc < 0 ? -1 : 1;
-    }
     store_conn *r = store_reader(g->st, e);
     void *bytes = NULL;
     size_t size = 0;
@@ -163,15 +154,20 @@ static int stay(registry *g, swkdd_error *e)
     return rc;
 }
 
-/* The records enrolled from a descriptor alone that cannot keep theirs (keep: records
- * `unchanged` can), named in the message; their count. */
-static int64_t name_descriptor_only(const redescribe_todo *t, int64_t n, int keep,
+/* The records enrolled from a descriptor alone, named in the message; their count. Each
+ * blocks the move. Formats 5 and 6 let records of one piece without open borders keep
+ * theirs; format 7 changed every spectrum, and the default (mixed) one needs the mesh's
+ * eigenvectors, which no record holds. A lumped spectrum could be recomputed from the
+ * stored eigenvalues, but only a database that chose the lumped mass has one, and it
+ * blocks too rather than have a path of its own (a descriptor file of it still reads,
+ * descriptor_json.c). */
+static int64_t name_descriptor_only(const redescribe_todo *t, int64_t n,
                                     registry_upgrade_result *out)
 {
     int64_t blocked = 0;
     char names[NAMED_BLOCKERS * (SKULL_ID_SIZE + 2) + 8] = "";
     for (int64_t i = 0; i < n; i++) {
-        if (t[i].has_original || (keep && t[i].unchanged))
+        if (t[i].has_original)
             continue;
         if (blocked < NAMED_BLOCKERS) {
             strcat(names, blocked ? ", " : "");
@@ -240,21 +236,11 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
         return 0;
     describe_change(&g->params, g->version, &g->target, out);
     char *target = params_text(&g->target, SWKDD_FORMAT_VERSION);
-    char *now = params_text(&g->params, SWKDD_FORMAT_VERSION);
-    if (!target || !now) {
-        free(target);
-        free(now);
+    if (!target)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
-    }
-    /* When no parameter moves, a record whose format computes what this build does
-     * (redescribe_todo.unchanged) and that was enrolled from a descriptor alone keeps it
-     * instead of blocking the move; only the others block. Formats 5 and 6 kept records of
-     * one piece without open borders; format 7 read every spectrum otherwise, so from an
-     * older format none is unchanged. */
-    batch b = {.g = g, .o = o, .keep = strcmp(target, now) ? NULL : target};
-    free(now);
+    batch b = {.g = g, .o = o};
     store_conn *w = store_writer_lock(g->st);
-    int rc = store_redescribe_todo(w, target, g->version, &b.todo, &b.n, &out->records, e);
+    int rc = store_redescribe_todo(w, target, &b.todo, &b.n, &out->records, e);
     store_writer_unlock(g->st);
     if (rc < 0) {
         free(target);
@@ -262,7 +248,7 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
     }
     b.records = out->records;
     b.already = out->records - b.n;
-    if ((out->blocked = name_descriptor_only(b.todo, b.n, b.keep != NULL, out)) > 0) {
+    if ((out->blocked = name_descriptor_only(b.todo, b.n, out)) > 0) {
         rc = stay(g, e);
     } else if ((rc = describe_all(&b)) == 1) {
         out->blocked = 1;

@@ -132,27 +132,17 @@ typedef struct {
     int64_t pk;
     char id[SKULL_ID_SIZE];
     int has_original;
-    int unchanged;     /* this build computes the same descriptor from it: never from a
-                        * format before 7, which read every spectrum otherwise (formats 5
-                        * and 6 kept records of one piece without open borders; format 7's
-                        * spectrum changed for all) */
     char *mesh_format; /* NULL when none */
 } redescribe_todo;
 /* Drops the staged rows made for other parameters than target, then lists the records
  * without a staged row (pk order) in *out (free with redescribe_todo_free), *n of them,
- * and *records, how many the database holds; from_version is the database's format (for
- * `unchanged`). 0 or -1. */
-int store_redescribe_todo(store_conn *c, const char *target, int from_version,
-                          redescribe_todo **out, int64_t *n,
+ * and *records, how many the database holds. 0 or -1. */
+int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **out, int64_t *n,
                           int64_t *records, swkdd_error *e);
 void redescribe_todo_free(redescribe_todo *t, int64_t n);
 /* Stages record pk's new descriptor, its mesh stats (mesh_stats_to_json) and timings. */
 int store_redescribe_stage(store_conn *c, int64_t pk, const swkdd_descriptor *d,
                            const json_t *stats, const json_t *timings, swkdd_error *e);
-/* Stages record pk's own descriptor as it is, saying `target` (the new parameters' text)
- * and this build's format: for a change that leaves the record's numbers as they are
- * (format 5's glue and a record of one piece). 0 or -1. */
-int store_redescribe_keep(store_conn *c, int64_t pk, const char *target, swkdd_error *e);
 /* Inside the caller's transaction: moves every staged row into its record (descriptor
  * columns, vectors, eigenvalues) and empties the staging table. Fails, naming one, if a
  * record has no staged row. Returns the number of records moved or -1. */

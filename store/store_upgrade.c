@@ -149,8 +149,7 @@ static int count_records(store_conn *c, int64_t *records, swkdd_error *e)
     return rc;
 }
 
-int store_redescribe_todo(store_conn *c, const char *target, int from_version,
-                          redescribe_todo **out, int64_t *n,
+int store_redescribe_todo(store_conn *c, const char *target, redescribe_todo **out, int64_t *n,
                           int64_t *records, swkdd_error *e)
 {
     *out = NULL;
@@ -164,10 +163,9 @@ int store_redescribe_todo(store_conn *c, const char *target, int from_version,
     if (!t)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     if (sqlite3_prepare_v2(store_sqlite_db(c),
-                           "SELECT pk, id, has_original, mesh_format, ?1 >= 7 FROM skulls "
-                           "WHERE pk NOT IN (SELECT skull FROM redescribe_staging) ORDER BY pk",
-                           -1, &st, NULL) != SQLITE_OK ||
-        sqlite3_bind_int(st, 1, from_version) != SQLITE_OK) {
+                           "SELECT pk, id, has_original, mesh_format FROM skulls WHERE pk "
+                           "NOT IN (SELECT skull FROM redescribe_staging) ORDER BY pk",
+                           -1, &st, NULL) != SQLITE_OK) {
         sqlite3_finalize(st);
         free(t);
         return store_sqlite_error(c, "list the records to describe", e);
@@ -178,7 +176,6 @@ int store_redescribe_todo(store_conn *c, const char *target, int from_version,
         t[i].pk = sqlite3_column_int64(st, 0);
         snprintf(t[i].id, sizeof t[i].id, "%s", (const char *)sqlite3_column_text(st, 1));
         t[i].has_original = sqlite3_column_int(st, 2);
-        t[i].unchanged = sqlite3_column_int(st, 4);
         const unsigned char *fmt = sqlite3_column_text(st, 3);
         if (fmt && !(t[i].mesh_format = strdup((const char *)fmt)))
             rc = app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
@@ -236,31 +233,6 @@ int store_redescribe_stage(store_conn *c, int64_t pk, const swkdd_descriptor *d,
     free(p);
     free(s);
     free(t);
-    return rc;
-}
-
-int store_redescribe_keep(store_conn *c, int64_t pk, const char *target, swkdd_error *e)
-{
-    sqlite3_stmt *st = NULL;
-    if (sqlite3_prepare_v2(store_sqlite_db(c),
-                           "INSERT OR REPLACE INTO redescribe_staging (skull, mesh_stats, params, "
-                           "descriptor_version, descriptor_sha256, timings, bins, swkdd, "
-                           "wkdd_cdf, wkdd_svd, spectrum, eigenvalues) SELECT s.pk, "
-                           "s.mesh_stats, ?2, ?3, s.descriptor_sha256, s.timings, v.bins, "
-                           "v.swkdd, v.wkdd_cdf, v.wkdd_svd, v.spectrum, p.eigenvalues FROM "
-                           "skulls s JOIN skull_vectors v ON v.skull = s.pk JOIN skull_spectra p "
-                           "ON p.skull = s.pk WHERE s.pk = ?1",
-                           -1, &st, NULL) != SQLITE_OK)
-        return store_sqlite_error(c, "prepare a kept descriptor", e);
-    sqlite3_bind_int64(st, 1, pk);
-    sqlite3_bind_text(st, 2, target, -1, SQLITE_STATIC);
-    sqlite3_bind_int(st, 3, SWKDD_FORMAT_VERSION);
-    int rc = sqlite3_step(st) != SQLITE_DONE ? store_sqlite_error(c, "stage a kept descriptor", e)
-             : sqlite3_changes(store_sqlite_db(c)) != 1
-                 ? app_error_set(e, APP_ERR_STORAGE, "record pk %lld has no descriptor to keep",
-                                 (long long)pk)
-                 : 0;
-    sqlite3_finalize(st);
     return rc;
 }
 
