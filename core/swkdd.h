@@ -294,7 +294,8 @@ int swkdd_fairing_from_name(const char *name, swkdd_fairing *out);
  * ------------------------------------------------------------------------------- */
 /* The rankings a descriptor offers. SWKDD, wkdd_cdf and wkdd_svd are SPEC §7. SPECTRUM
  * is the normalised Laplace-Beltrami spectrum (ShapeDNA-style: the log of the non-zero
- * eigenvalues of the area-1 surface, resampled to `bins` points, z-scored, times
+ * eigenvalues of the area-1 surface, the first `bins` of them one per entry (fewer:
+ * interpolated to `bins` points), z-scored, times
  * SWKDD_SPECTRUM_SCALE); it ranks by shape far more reliably than the distance
  * distribution on damaged, cut and resampled skulls (docs/method.md "The default
  * ranking", `make bench-accuracy`), so it is the default. */
@@ -319,7 +320,7 @@ int swkdd_variant_from_name(const char *name, swkdd_variant *out);
 int swkdd_variant_is_comparable(swkdd_variant v);
 
 /* The spectrum variant's vector from k eigenvalues (ascending, zero modes included),
- * written to out (bins): the lumped-mass spectrum from a descriptor's eigenvalues (how a
+ * written to out (bins; the first bins non-zero modes, one per entry): the lumped-mass spectrum from a descriptor's eigenvalues (how a
  * database of format 1 gains it on upgrade), or the mixed-mass one from the Rayleigh
  * quotients the pipeline computes. Fails on fewer than 2 non-zero eigenvalues or on
  * non-positive or descending ones. */
