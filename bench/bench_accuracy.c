@@ -470,7 +470,8 @@ static double views_similarity(const described *q, const skull *g)
 }
 
 /* --dump-vectors: one TSV row per described mesh and reading: gallery or query, the
- * source file, the perturbation, the seed, the reading (a variant's name, eigenvalues, or
+ * source file, the perturbation, the seed, the reading (a variant's name, eigenvalues,
+ * spectrum_modes: the values the spectrum read, swkdd_descriptor_spectrum_modes, or
  * stats: vertices, faces, boundary loops and length, area, components and kept, warnings)
  * and its values, for studying readings offline. Rows from the query threads, one lock. */
 static pthread_mutex_t vectors_lock = PTHREAD_MUTEX_INITIALIZER;
@@ -493,6 +494,12 @@ static void dump_vectors(const char *role, const char *source, const char *pert,
             fprintf(vectors_out, "\t%.9g", x[j]);
         fputc('\n', vectors_out);
     }
+    int km = 0;
+    const double *modes = swkdd_descriptor_spectrum_modes(d, &km);
+    fprintf(vectors_out, "%s\t%s\t%s\t%d\tspectrum_modes", role, source, pert, seed);
+    for (int j = 0; j < km; j++)
+        fprintf(vectors_out, "\t%.9g", modes[j]);
+    fputc('\n', vectors_out);
     const swkdd_mesh_stats *st = swkdd_descriptor_stats(d);
     fprintf(vectors_out, "%s\t%s\t%s\t%d\tstats\t%zu\t%zu\t%zu\t%.9g\t%.9g\t%zu\t%zu\t%u\n",
             role, source, pert, seed, st->vertices, st->faces, st->boundary_loops,

@@ -35,6 +35,7 @@ void swkdd_descriptor_free(swkdd_descriptor *d)
     if (!d)
         return;
     free(d->eigenvalues);
+    free(d->mixed_modes);
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
         free(d->vec[v]);
     free(d);
@@ -150,6 +151,15 @@ const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count
     if (count)
         *count = d->k;
     return d->eigenvalues;
+}
+
+const double *swkdd_descriptor_spectrum_modes(const swkdd_descriptor *d, int *count)
+{
+    const double *modes =
+        d->params.spectrum_mass == SWKDD_SPECTRUM_MASS_LUMPED ? d->eigenvalues : d->mixed_modes;
+    if (count)
+        *count = modes ? d->k : 0;
+    return modes;
 }
 
 void swkdd_descriptor_comparable(const swkdd_descriptor *d, swkdd_variant v, double *out)

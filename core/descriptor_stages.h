@@ -14,6 +14,9 @@ struct swkdd_descriptor {
     swkdd_timings timings;
     int k;
     double *eigenvalues;              /* k, ascending, including the zero mode(s) */
+    /* k, with spectrum_mass = mixed: the mixed-mass quotients the spectrum read; NULL when
+     * rebuilt from parts (they are not stored) and with the lumped mass (the eigenvalues) */
+    double *mixed_modes;
     int bins;
     double *vec[SWKDD_VARIANT_COUNT]; /* bins each */
     swkdd_format source_format;       /* of the bytes described; UNKNOWN otherwise */

@@ -71,7 +71,8 @@ static int spectrum_of(const swkdd_mesh *m, const double *mass, const double *ev
     int rc = swkdd_mixed_mass_eigenvalues(m, mass, d->eigenvalues, evecs, p->k, mixed, e);
     if (rc == 0)
         rc = swkdd_spectrum_vector(mixed, p->k, p->bins, out, e);
-    free(mixed);
+    free(d->mixed_modes);
+    d->mixed_modes = mixed; /* kept for swkdd_descriptor_spectrum_modes */
     return rc;
 }
 

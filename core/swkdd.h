@@ -369,6 +369,12 @@ swkdd_format swkdd_descriptor_source_format(const swkdd_descriptor *d);
 const double *swkdd_descriptor_vector(const swkdd_descriptor *d, swkdd_variant v);
 int swkdd_descriptor_bins(const swkdd_descriptor *d);
 const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count);
+/* The k values the spectrum vector was read from (zero modes included, ascending): with
+ * spectrum_mass = lumped the eigenvalues; with mixed their mixed-mass Rayleigh quotients,
+ * which only a descriptor computed from a mesh holds (NULL and *count = 0 for one rebuilt
+ * from parts: they are not stored). For studying readings of the spectrum offline
+ * (bench_accuracy --dump-vectors, bench/spectrum_readings.py). */
+const double *swkdd_descriptor_spectrum_modes(const swkdd_descriptor *d, int *count);
 
 /* The vector that distances are taken on: the variant's vector z-scored (SPEC §8).
  * `out` has room for bins doubles. */

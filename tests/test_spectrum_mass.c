@@ -225,6 +225,19 @@ static void test_parameter(void)
         CHECK(back && swkdd_compare(back, mixed, SWKDD_VARIANT_SPECTRUM, &dist, NULL, &e) == 0 &&
                   dist == 0,
               "mixed rebuilt from its parts is the same descriptor: %s", e.text);
+        /* The modes the spectrum read: the quotients while the descriptor holds them */
+        int km = -1, kl = -1, kb = -1;
+        const double *qm = swkdd_descriptor_spectrum_modes(mixed, &km);
+        double from_modes[64];
+        CHECK(qm && km == k && swkdd_spectrum_vector(qm, km, 64, from_modes, NULL) == 0 &&
+                  !memcmp(from_modes, swkdd_descriptor_vector(mixed, SWKDD_VARIANT_SPECTRUM),
+                          sizeof from_modes) &&
+                  memcmp(qm, ev, (size_t)k * sizeof *qm) != 0,
+              "mixed: the spectrum is its modes', bit for bit, and they are not the eigenvalues");
+        CHECK(swkdd_descriptor_spectrum_modes(lumped, &kl) == ev && kl == k,
+              "lumped: its modes are the eigenvalues");
+        CHECK(back && swkdd_descriptor_spectrum_modes(back, &kb) == NULL && kb == 0,
+              "rebuilt from parts, a mixed descriptor has no modes (they are not stored)");
         swkdd_descriptor_free(back);
         bad[3] -= 5.0;
         bad[0] += 1e-3;
