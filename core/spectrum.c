@@ -14,11 +14,12 @@
  * two by interpolation, so the distance weighed the modes unevenly, by where they fell
  * on the grid, and a mode half-way between two points lost most of its weight (aliasing).
  * The modes are what the eigensolver measures; the vector should read each as it is. On
- * make bench-accuracy any vector of the first N modes, N = 40 to 99, scores 598-600 of 616
- * copies first (the 64 interpolated points 595), the one of the first 64 599, with ROC
- * AUC 0.985 against 0.981; the modes above 64 are the ones a coarse mesh resolves least
- * (README "One mode per entry: descriptor format 7"). The z-score removes the level
- * and the spread of the log spectrum, which Weyl's law fixes for every surface of area
+ * make bench-accuracy any vector of the first N modes, N = 40 to 99, finds 598-600 of 616
+ * copies first, where the 64 interpolated points found 595; this one (N = 64) finds 599,
+ * with ROC AUC 0.985 against 0.981. The modes above 64 are the ones a coarse mesh resolves
+ * least (README "One mode per entry: descriptor format 7").
+ *
+ * The z-score removes the level and the spread of the log spectrum, which Weyl's law fixes for every surface of area
  * 1 (lambda_i ~ 4 pi i), so what is left is how this shape's spectrum departs from it.
  * Eigenvalues barely move under cuts, holes, noise and remeshing (README, "Choosing the
  * defaults"), where the wave-kernel distance distribution follows its most extreme

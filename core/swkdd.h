@@ -51,10 +51,11 @@ extern "C" {
  *    the thin-plate fill of its hole, leaving the border with the surface's slope, where
  *    format 5 spanned it with a cone (flat across a planar cut); and a loop pinched at a
  *    vertex is capped too, where format 5 left it open (a loop through a non-manifold edge
- *    stays open). No parameter changed, and a mesh with no open border (or described with holes =
- *    open) is described exactly as in format 5: such a format-5 descriptor reads as format
- *    6; one of a mesh with open borders and capped holes is refused (describe the mesh
- *    again). A database of an older format is described again from its originals as in 3. */
+ *    stays open). No parameter changed, and a mesh with no open border (or described with
+ *    holes = open) is described exactly as in format 5: such a format-5 descriptor reads
+ *    as format 6; one of a mesh with open borders and capped holes is refused (describe
+ *    the mesh again). A database of an older format is described again from its
+ *    originals as in 3. */
 /* 7: the spectrum reads one mode per entry (session 13, core/spectrum.c): the first bins
  *    non-zero modes, where formats 2 to 6 resampled all K of them at bins points and so
  *    weighed them unevenly. Every spectrum changes; SWKDD, wkdd_cdf, wkdd_svd and the
@@ -320,10 +321,10 @@ int swkdd_variant_from_name(const char *name, swkdd_variant *out);
 int swkdd_variant_is_comparable(swkdd_variant v);
 
 /* The spectrum variant's vector from k eigenvalues (ascending, zero modes included),
- * written to out (bins; the first bins non-zero modes, one per entry): the lumped-mass spectrum from a descriptor's eigenvalues (how a
- * database of format 1 gains it on upgrade), or the mixed-mass one from the Rayleigh
- * quotients the pipeline computes. Fails on fewer than 2 non-zero eigenvalues or on
- * non-positive or descending ones. */
+ * written to out (bins; the first bins non-zero modes, one per entry): the lumped-mass
+ * spectrum from a descriptor's eigenvalues (how a database of format 1 gains it on
+ * upgrade), or the mixed-mass one from the Rayleigh quotients the pipeline computes.
+ * Fails on fewer than 2 non-zero eigenvalues or on non-positive or descending ones. */
 int swkdd_spectrum_vector(const double *evals, int k, int bins, double *out,
                           swkdd_error *error);
 
