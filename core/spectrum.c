@@ -12,15 +12,17 @@
  * Why one mode per entry: formats 2 to 6 resampled the K = 99 kept modes of k = 100 at 64
  * points. Points 1.55 modes apart read a mode that falls on one fully and the modes between
  * two by interpolation, so the distance weighed the modes unevenly, by where they fell
- * on the grid, and a mode half-way between two points lost most of its weight (aliasing).
+ * on the grid: a mode half-way between two points weighed 0.45 of one on a point
+ * (aliasing).
  * The modes are what the eigensolver measures; the vector should read each as it is. On
  * make bench-accuracy any vector of the first N modes, N = 40 to 99, finds 598-600 of 616
  * copies first, where the 64 interpolated points found 595; this one (N = 64) finds 599,
  * with ROC AUC 0.985 against 0.981. The modes above 64 are the ones a coarse mesh resolves
  * least (README "One mode per entry: descriptor format 7").
  *
- * The z-score removes the level and the spread of the log spectrum, which Weyl's law fixes for every surface of area
- * 1 (lambda_i ~ 4 pi i), so what is left is how this shape's spectrum departs from it.
+ * The z-score removes the level and the spread of the log spectrum, which Weyl's law fixes
+ * for every surface of area 1 (lambda_i ~ 4 pi i), so what is left is how this shape's
+ * spectrum departs from it.
  * Eigenvalues barely move under cuts, holes, noise and remeshing (README, "Choosing the
  * defaults"), where the wave-kernel distance distribution follows its most extreme
  * pairs; that is why this vector ranks by shape.
