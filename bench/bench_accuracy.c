@@ -173,6 +173,7 @@ typedef struct {
     const char *data_dir, *identities, *only, *only_perturbation, *dump, *dump_vectors;
     swkdd_params params;
     int quick, verbose, threads, views;
+    int seed_base; /* --seeds-from: the random copies' seeds start this many sets later */
 } options;
 
 typedef struct {
@@ -659,7 +660,8 @@ static int wanted(const perturbation *pt, const options *o)
 }
 
 /* Seed of copy s of skull i: the skull's index + 1 for the first, as the bench always
- * used, then 1000 apart. */
+ * used, then 1000 apart; --seeds-from B starts at set B (fresh random copies of the same
+ * kinds, for a check on copies no reading was chosen on). */
 static void add_query(bench *b, int pert, int seed, int source)
 {
     query *q = &b->q[b->nq++];
@@ -681,7 +683,7 @@ static void make_queries(bench *b)
             for (int i = 0; i < b->n; i++)
                 if ((!b->opt->only || strstr(b->g[i].name, b->opt->only)) &&
                     applies(&perturbations[p], &b->g[i]))
-                    add_query(b, p, i + 1 + 1000 * s, i);
+                    add_query(b, p, i + 1 + 1000 * (s + b->opt->seed_base), i);
     }
 }
 
@@ -1109,6 +1111,8 @@ static int parse_options(int argc, char **argv, options *o)
             ok = (verify_top = atoi(v)) >= 1 && verify_top <= VERIFY_MOST;
         else if (!strcmp(a, "--threads"))
             ok = (o->threads = atoi(v)) == 1 || o->threads == 2;
+        else if (!strcmp(a, "--seeds-from"))
+            ok = (o->seed_base = atoi(v)) >= 0 && o->seed_base <= 1000;
         else if (!strcmp(a, "--identities"))
             o->identities = v;
         else if (!strcmp(a, "--only"))
@@ -1162,11 +1166,15 @@ static void print_header(const bench *b, double gallery_s)
            b->nq - loo, b->opt->quick ? "quick" : "full",
            b->opt->quick ? "one seed, no re-encodings" : "2 seeds where random, re-encodings",
            loo);
+    if (b->opt->seed_base)
+        printf("random copies from seed set %d on (--seeds-from): not the copies the defaults "
+               "were chosen on\n", b->opt->seed_base);
 }
 
 static const char usage[] =
     "usage: bench_accuracy DATA_DIR [--identities FILE] [--quick] [--only NAME] "
-    "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] [--laplacian L] [--cdf-range R] "
+    "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] "
+    "[--seeds-from B] [--laplacian L] [--cdf-range R] "
     "[--max-vertices N] [--samples M] [--k K] [--holes capped|open] "
     "[--fairing implicit|none] [--verify N] [--views] [--verbose]\n";
 
