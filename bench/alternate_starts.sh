@@ -1,6 +1,6 @@
 #!/bin/bash
 # alternate_starts.sh DB ROUNDS BINARY... — start-up of two or more builds on one database,
-# alternately (the machine's speed drifts; README "Benchmarks"): for each round and each
+# alternately (the machine's speed drifts; docs/benchmarks.md): for each round and each
 # binary, `swkdd serve` on DB, timed from spawn to the first /readyz = 200, then its VmRSS,
 # then SIGTERM. DB is e.g. the large.db that `BENCH_KEEP=1 build/bench/bench_search` keeps.
 set -eu

@@ -12,8 +12,8 @@
  *    tiers and AP; the others still give impostor similarities to the AUC.
  *  - perturbed copies of every gallery skull against the whole gallery: quadric
  *    decimation to 50/25/12.5/6.5 % of the faces, rigid motion with scale, vertex noise
- *    of 0.1, 0.6 and 1.0 mean edge (the last two as heavy as CT or scanner noise, session
- *    10), five small holes; damage: cuts of 1, 3 and 10 % of the area around a
+ *    of 0.1, 0.6 and 1.0 mean edge (the last two as heavy as CT or scanner noise, since
+ *    format 4), five small holes; damage: cuts of 1, 3 and 10 % of the area around a
  *    random point, a fragment with 25 % of the area missing behind a random plane, a piece
  *    of 12 % of the area at the low end of the first principal axis split off with a gap
  *    (kept as its own component, and absent); resampling of the meshes over 20k vertices
@@ -387,7 +387,7 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
 
 /* ---- the views reference (--views) ------------------------------------------------ */
 
-/* A bench-only reading measured for partial queries (README "Partial views"): every
+/* A bench-only reading measured for partial queries (docs/benchmarks.md "Partial views"): every
  * gallery skull is also described as VIEW_COUNT partial views, the part in front of a
  * plane removed (15 % and 30 % of the area) for normals along the three principal axes,
  * both ways, and the eight diagonals of the principal frame; a query whose open border is
@@ -911,7 +911,7 @@ static void print_partner_table(const bench *b)
     }
 }
 
-/* The checks: c and e one skull (each the other's nearest), d never above e. */
+/* The named checks: c and e one skull (each the other's nearest), d never above e. */
 static void print_named_checks(const bench *b)
 {
     int c = gallery_index(b, "openforge_skull_c"), d = gallery_index(b, "openforge_skull_d"),

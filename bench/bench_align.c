@@ -3,7 +3,7 @@
  * simplified to 20,000 vertices) aligned onto 10 candidates of the data directory, as
  * POST /v1/search with verify=10 does: each candidate's tree built once, the query
  * aligned onto it. Prints each alignment's time and figures, the total, the time per
- * alignment and the peak RSS of the process. The target is <= 1.0 s in all (issue 10).
+ * alignment and the peak RSS of the process. The target is <= 1.0 s in all.
  * The CPU time of the process is printed beside the wall time: on a machine shared with
  * other work the wall time is the CPU time plus the waiting.
  * Usage: bench_align DATA_DIR

@@ -7,7 +7,7 @@
  * response's took_ms: request parsing, the exact scan, the JSON answer), requests per
  * second with 8 concurrent keep-alive clients, and the start-up time (spawn to /readyz
  * = 200) with 1,000,000 records, the median of three starts. Prints a table against the
- * targets of issue 3.
+ * targets (search <= 5 ms, >= 3,000 requests/s, start-up <= 5 s; docs/benchmarks.md).
  *
  * usage: bench_search [SWKDD_BINARY]   (default $SWKDD_BIN or build/swkdd)
  * BENCH_QUICK=1 skips the million-record start-up (it needs ~2 GB of disk and a minute

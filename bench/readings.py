@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """readings.py VECTORS [IDENTITIES] — other readings of the stored spectrum, measured offline
-(README "Other readings of the spectrum"; session 9).
+(docs/benchmarks.md, "Partial views and other readings", format 3).
 
 VECTORS is `bench_accuracy data/skulls --dump-vectors VECTORS`: every gallery skull's and
 every perturbed copy's readings and statistics. IDENTITIES defaults to bench/identities.tsv.

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """shortlist_rules.py DUMP [N] — the verification shortlist's candidate rules, measured
-offline (README "The shortlist"; session 8).
+offline (docs/benchmarks.md, "The verification shortlist", format 3).
 
 DUMP is `bench_accuracy data/skulls --verify 20 --dump DUMP`: with 20 every gallery skull is
 aligned to every copy, so its verified20 rows hold each (query, candidate)'s alignment score

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """spectrum_readings.py VECTORS [IDENTITIES] — how the spectrum vector reads its modes,
-measured offline (README "One mode per entry: descriptor format 7"; session 13).
+measured offline (docs/benchmarks.md, "Why one mode per entry", format 7).
 
 VECTORS is `bench_accuracy data/skulls --dump-vectors VECTORS`: its `spectrum_modes` rows
 hold the values each descriptor's spectrum read (the mixed-mass quotients by default,
@@ -88,7 +88,7 @@ def main():
     ids = identities(sys.argv[2] if len(sys.argv) > 2 else 'bench/identities.tsv')
     everything = list(gallery.values()) + [q for _, _, q in queries]
     if any('spectrum_modes' not in r or not r['spectrum_modes'] for r in everything):
-        sys.exit('%s: no spectrum_modes rows (a bench_accuracy from before session 13?)'
+        sys.exit('%s: no spectrum_modes rows (a bench_accuracy from before format 7?)'
                  % sys.argv[1])
     worst = max(max(abs(a - b) for a, b in zip(zscore(log_modes(r['spectrum_modes'])[:64]),
                                                   r['spectrum']))

@@ -51,7 +51,7 @@ int cli_param_options_finish(cli_param_options *po);
     "  --wks-variance V   WKS variance factor (default 6)\n"                                \
     "  --components glued|largest|all   pieces: glued where they touch (default),\n"   \
     "                     the largest only, or all apart\n"  \
-    "  --laplacian cotan|intrinsic   the operator (default: see README)\n"                  \
+    "  --laplacian cotan|intrinsic   the operator (default: cotan)\n"                       \
     "  --cdf-range zero|min   wkdd_cdf thresholds start at distance 0 (default) or at\n"   \
     "                     the closest pair of samples (SPEC 7 literally)\n"             \
     "  --max-vertices N   simplify meshes above N vertices first (0 = never)\n"           \

@@ -324,7 +324,7 @@ static void parse_stats(const json_t *mesh, swkdd_mesh_stats *s)
     s->vertices_before_simplify = stat_size(mesh, "vertices_before_simplify");
     s->kept_area_fraction = json_number_value(json_object_get(mesh, "kept_area_fraction"));
     s->area = json_number_value(json_object_get(mesh, "area"));
-    /* Absent before session 7: 0, "not known", raises no open_border warning. */
+    /* Absent in stats written before the open_border warning: 0, "not known", raises none. */
     s->boundary_length = json_number_value(json_object_get(mesh, "boundary_length"));
     s->simplified = json_is_true(json_object_get(mesh, "simplified"));
     const json_t *bbox = json_object_get(mesh, "bbox");

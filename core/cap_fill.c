@@ -17,7 +17,7 @@
  * border with the surface's own slope (a harmonic fill, the cap's terms alone, would stay
  * flat across a planar cut). On the benchmark the default ranking found 19 of 32
  * fragments with the cones, 22 with the fill, 24 with the fill and the pinched loops that
- * holes.c now caps too (README "Thin-plate caps").
+ * holes.c now caps too (docs/benchmarks.md, format 6).
  *
  * Why uniform weights: the energy also places the cap's vertices along the surface, and
  * with the umbrella they stay evenly spread as holes.c laid them out; cotangent weights
@@ -30,7 +30,7 @@
  * positive definite (every cap touches its loop, so A_c has full column rank); CHOLMOD
  * factorises it given B = A_c' (its unsymmetric mode factorises B B'). Exact to rounding,
  * no iteration to converge: 5-15 ms on the bench's pieced and holed skulls, about 60 ms for
- * the 6,560 cap vertices of a quarter cut from the 50k skull (README "Benchmarks").
+ * the 6,560 cap vertices of a quarter cut from the 50k skull (docs/benchmarks.md).
  *
  * Units: the mesh's own. Checked against (tests/test_holes.c): the sphere a cap was cut
  * from (the fill bulges towards it, its apex at 0.815 for a quarter cut away where the

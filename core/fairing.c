@@ -7,7 +7,7 @@
  * intrinsic geometry: its area, its geodesics and so the whole spectrum move, by an amount
  * that depends on the noise, not on the skull. On the benchmark the default ranking found
  * 69 % of the copies with noise of 0.6 mean edge and 56 % at 1.0 before this step, and
- * 100 % and 91 % after it (README "Fairing").
+ * 100 % and 91 % after it (docs/benchmarks.md, format 4).
  *
  * What: one backward-Euler step of the mean-curvature flow (Desbrun, Meyer, Schroeder and
  * Barr 1999, "Implicit fairing of irregular meshes using diffusion and curvature flow",
@@ -55,7 +55,7 @@
  * rim's resolution, core/holes.c), not a scanned surface with noise, and the flow would
  * round the crease between cap and rim, a shape no skull has: with the caps free, the
  * copies with 10 % of their area cut away were found 87.5 % of the time, with them pinned
- * 90.6 % (full bench, session 10). */
+ * 90.6 % (full bench, format 4). */
 static int pin_borders(const swkdd_mesh *m, size_t first_cap_face, double *mass,
                        swkdd_error *e)
 {

@@ -2,7 +2,7 @@
  * params.c — descriptor parameters: defaults, validation and the names of enums.
  *
  * The defaults are SPEC §4–7's. The laplacian, cdf_range, max_vertices, spectrum_mass,
- * holes and fairing defaults were chosen by `make bench-accuracy` and `make bench`; README.md records the
+ * holes and fairing defaults were chosen by `make bench-accuracy` and `make bench`; docs/benchmarks.md records the
  * figures behind them.
  */
 #include "internal.h"
@@ -11,7 +11,7 @@
 #include <string.h>
 #include <strings.h>
 
-/* Chosen from measurement, see README "Choosing the defaults". */
+/* Chosen from measurement, see docs/benchmarks.md. */
 #define DEFAULT_MAX_VERTICES 20000
 
 void swkdd_params_init(swkdd_params *p)

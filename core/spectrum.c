@@ -18,13 +18,13 @@
  * make bench-accuracy any vector of the first N modes, N = 40 to 99, finds 598-600 of 616
  * copies first, where the 64 interpolated points found 595; this one (N = 64) finds 599,
  * with ROC AUC 0.985 against 0.981. The modes above 64 are the ones a coarse mesh resolves
- * least (README "One mode per entry: descriptor format 7").
+ * least (docs/benchmarks.md "Why one mode per entry").
  *
  * The z-score removes the level and the spread of the log spectrum, which Weyl's law fixes
  * for every surface of area 1 (lambda_i ~ 4 pi i), so what is left is how this shape's
  * spectrum departs from it.
- * Eigenvalues barely move under cuts, holes, noise and remeshing (README, "Choosing the
- * defaults"), where the wave-kernel distance distribution follows its most extreme
+ * Eigenvalues barely move under cuts, holes, noise and remeshing (docs/benchmarks.md,
+ * format 2), where the wave-kernel distance distribution follows its most extreme
  * pairs; that is why this vector ranks by shape.
  *
  * Which eigenvalues (params->spectrum_mass): LUMPED reads the eigenvalues as solved, so
@@ -39,7 +39,7 @@
  * against the sphere's l(l+1) and the square's pi^2 (a^2 + b^2)). The top of a 100-mode
  * spectrum has lambda h^2 of order 1 on a mesh of a few thousand vertices, so with M_l
  * alone a decimated copy of a skull drifts away from its source; with M_x it does not
- * (README "The mass of the spectrum"). The quotient with the lumped eigenvector is the
+ * (docs/benchmarks.md "The mass of the spectrum"). The quotient with the lumped eigenvector is the
  * mixed problem's eigenvalue to second order in the eigenvector's change (a Rayleigh
  * quotient), so no second solve is needed: one pass over the triangles per eigenpair.
  * Units: eigenvalues of the area-1 surface, as SPEC §2-4 has them.

@@ -10,7 +10,7 @@
  * longer averages over the surface and the descriptor follows the triangulation.
  * `make bench-accuracy` (resolution sweep) measures the effect: copies of the sample
  * skulls simplified below m = 1000 vertices score clearly lower against their source
- * than copies at or above it (README, "Identification").
+ * than copies at or above it (docs/benchmarks.md, "Resolution sweep").
  *
  * open_border: the kept surface's open border L is longer than sqrt(pi) sqrt(A), the rim
  * of a round hole of a quarter of its area A: the mesh is a fragment or a large part of

@@ -8,7 +8,7 @@
  * the measure-weighted CDF of the off-diagonal distances. The CDF's thresholds start at
  * distance 0 by default rather than at the closest pair of samples (SPEC's reading, kept
  * as SWKDD_CDF_RANGE_MIN): the closest pair shrinks as samples get denser, so it tied
- * every bin to the mesh's resolution (docs/method.md, README "Choosing the defaults"). Because sum mu_a mu_b Dz_ab^2
+ * every bin to the mesh's resolution (docs/method.md, docs/benchmarks.md format 1). Because sum mu_a mu_b Dz_ab^2
  * = 1, the singular values lie in [0, 1] and exp() of them cannot overflow.
  */
 #include "descriptor_stages.h"

@@ -12,9 +12,9 @@
 # The `keys` service stores a salted hash of each key file in the database
 # (docker/keys-from-secrets.sh) and exits; the daemon starts when it has succeeded.
 # The daemon listens on all interfaces inside the container, which it only does with
-# keys (issue 4: no --allow-anonymous here). The flags --tls-cert, --tls-key and
-# `swkdd keys create --key-file` are those of issue 4 (docs/operations.md, "Flags this
-# deployment relies on").
+# keys (no --allow-anonymous here). The flags --tls-cert, --tls-key and
+# `swkdd keys create --key-file` are listed in docs/operations.md, "Flags this
+# deployment relies on".
 name: swkdd
 
 x-image: &image

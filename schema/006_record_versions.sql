@@ -4,7 +4,7 @@
 -- Applied by store/store.c when PRAGMA user_version < 6, in one transaction with the
 -- user_version bump, like the others. Each record keeps its descriptor's format version
 -- (skulls.descriptor_version and params.version), which reading its descriptor checks.
--- The format 1 -> 2 upgrade of session 5 filled in every record's spectrum and set the
+-- The format 1 -> 2 upgrade of the first format-2 binaries filled in every record's spectrum and set the
 -- database's parameters to format 2 but left the records saying 1, so reading one back
 -- (GET /v1/skulls/ID) failed with "descriptor format version 1". A record is format 2
 -- exactly when the database is and its spectrum is filled in, which is what this sets;

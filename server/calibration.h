@@ -1,6 +1,6 @@
 /*
- * calibration.h — what a similarity means against the benchmark (README "Similarities
- * that mean something").
+ * calibration.h — what a similarity means against the benchmark (docs/benchmarks.md
+ * "Similarities that mean something").
  *
  * bench/calibration.tsv is written by `make calibrate` from `make bench-accuracy`'s
  * genuine and impostor pairs (a query against a gallery skull of the same identity, as

@@ -5,7 +5,7 @@
  * a password a person chose, so there is no dictionary to slow down; brute force of a
  * 256-bit secret is out of reach at any hash speed, and a fast hash keeps the per-request
  * check in microseconds. The salt makes equal keys (there are none in practice) and
- * precomputed tables useless, as the issue asks. The prefix stored in clear is random
+ * precomputed tables useless. The prefix stored in clear is random
  * too and carries none of the secret's 256 bits.
  */
 #include "apikeys.h"

@@ -149,7 +149,7 @@ static void populate(void *p, size_t size)
  * write lock, one page fault at a time. On this project's VM (2 cores, idle) writing 2 GB
  * of fresh memory took 5.0 s fault by fault, and 0.33 s to populate plus 2.4 s to write
  * populated; start-up with a million records went from 8.9-10.6 s to 6.4-6.7 s, old and
- * new builds alternately (README "Search"). Rows from the end of the index to two batches
+ * new builds alternately (docs/benchmarks.md). Rows from the end of the index to two batches
  * past it: this batch's and one other loader's that may commit first (more loaders only
  * fault more pages the old way). The read lock keeps the arrays from moving. */
 static void populate_next_rows(skull_index *ix, size_t n)

@@ -9,7 +9,7 @@
  * moves the spectrum enough to push its skull out of the spectrum's top 10 (3 of 32 on
  * `make bench-accuracy`), where wkdd_svd still has it, and the other way round; taking
  * the two rankings in turn keeps the spectrum's first half of the shortlist and adds
- * wkdd_svd's best. Measured in README "Verification by alignment" (fragments verified
+ * wkdd_svd's best. Measured in docs/benchmarks.md "The verification shortlist" (fragments verified
  * 29 -> 31 of 32, recall@10 516 -> 519 of 520, no perturbation worse).
  */
 #ifndef SWKDD_SHORTLIST_H

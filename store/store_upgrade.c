@@ -6,7 +6,7 @@
  * including records enrolled from a descriptor alone (no original to re-describe), and
  * the result is bit for bit what a fresh enrolment of the same descriptor stores; then
  * every record says format 2 (schema/006_record_versions.sql mends the databases that a
- * session-5 binary upgraded without that step).
+ * first format-2 binary upgraded without that step).
  */
 #include "store.h"
 

@@ -180,12 +180,9 @@ sed -n 's/^ *- \(--[a-z-]*\).*/\1/p' docker/compose.yaml >"$T/compose.flags"
 while read -r flag; do
     check "compose.yaml passes $flag, which swkdd serve knows" grep -q -- "$flag " "$T/serve.help"
 done <"$T/compose.flags"
-if "$S" keys create --help >"$T/keys.help" 2>&1; then
-    if grep -q -- "--key-file" "$T/keys.help"; then ok; else
-        echo "release_build: note: swkdd keys create has no --key-file yet (keys-from-secrets.sh needs it)"; fi
-else
-    echo "release_build: note: no swkdd keys command yet (issue 4); keys-from-secrets.sh needs it"
-fi
+"$S" keys create --help >"$T/keys.help" 2>&1
+check "swkdd keys create knows --key-file, which keys-from-secrets.sh uses" \
+    grep -q -- "--key-file" "$T/keys.help"
 
 # ---- keys-from-secrets.sh, with a stand-in for swkdd ----------------------------------
 mkdir -p "$T/secrets" "$T/empty" "$T/badrole"
@@ -213,11 +210,7 @@ SWKDD="$T/fake-swkdd" sh docker/keys-from-secrets.sh /d.db "$T/empty" >/dev/null
 check "keys-from-secrets: no key files is an error" test $? -eq 1
 SWKDD="$S" sh docker/keys-from-secrets.sh "$T/var/swkdd.db" "$T/secrets" >"$T/out" 2>&1
 rc=$?
-if grep -q -- "--key-file" "$T/keys.help" 2>/dev/null; then
-    check "keys-from-secrets with the real swkdd (exit $rc): $(cat "$T/out")" test "$rc" -eq 0
-else
-    check "keys-from-secrets explains a swkdd without --key-file: $(cat "$T/out")" grep -q "keys create --name" "$T/out"
-fi
+check "keys-from-secrets with the real swkdd (exit $rc): $(cat "$T/out")" test "$rc" -eq 0
 
 echo "release_build: $(grep -o 'done in [0-9]* s' "$T/build.log")"
 echo "release_build: $pass passed, $fail failed"

@@ -102,7 +102,7 @@ static void test_resolution_pair_and_gallery(void)
     }
     /* openforge c and e are one skull model, d another (bench/identities.tsv, set by
      * alignment): SWKDD puts e first for c. Without fairing (format 3) it did not: c vs e
-     * 0.50, c vs d 0.97 (issue 10). */
+     * 0.50, c vs d 0.97. */
     double ce = similarity(d[4], d[6]);
     for (int j = 0; j < SKULLS; j++) {
         if (j == 4 || j == 6)

@@ -5,7 +5,7 @@
  * and test_descriptors_only from formats 5 and 6, whose parameters are today's (format 5
  * changed the glue only, format 6 the caps, format 7 the spectrum's reading).
  *
- * The databases are what a session-6 build left: parameters holes absent (format 2's
+ * The databases are format 2's as its last builds left them: parameters holes absent (format 2's
  * default, open) and spectrum_mass lumped, format 2 everywhere, records enrolled from cut
  * spheres (so capping changes their vectors) and, where a test wants one, a record enrolled
  * from a descriptor alone. The reference for "described again" is a fresh
@@ -120,7 +120,7 @@ static void enrol(registry *g, int i, int with_mesh, const swkdd_params *p, char
     free(bytes);
 }
 
-/* FILE as a session-6 build left it: `meshes` records from meshes 0.., then `bare` from
+/* FILE as the last format-2 builds left it: `meshes` records from meshes 0.., then `bare` from
  * descriptors alone (meshes after those); ids in order. */
 static void make_format_2(const char *file, int meshes, int bare, char ids[][SKULL_ID_SIZE])
 {
@@ -249,7 +249,7 @@ static void test_blocked_then_moved(void)
     registry_close(g);
 }
 
-/* FILE as session 10 (version 4) or 11 (version 5) left it: that format with today's
+/* FILE as a format-4 or format-5 build left it (version 4 or 5): that format with today's
  * parameters, records from meshes 0.. (with their originals where i < meshes, from the
  * descriptor alone after), ids in order, then `extra` SQL (a stale vector, edited stats)
  * run on it. */
@@ -273,7 +273,7 @@ static void make_format(const char *file, int version, int meshes, int records,
           "made %s format %d", file, version);
 }
 
-/* A database as session 10 left it, format 4 with today's parameters: formats 5 to 7
+/* A database as a format-4 build left it, with today's parameters: formats 5 to 7
  * changed the glue, the caps and the spectrum's reading and no parameter, and every record
  * is described again. Record 0's stored
  * vectors are made stale (mesh 1's spectrum) so that the move shows. */

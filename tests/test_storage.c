@@ -428,18 +428,18 @@ static void make_descriptor_records(const char *file, int n, uint64_t seed, cons
     registry_close(g);
 }
 
-/* A database that a session-5 binary upgraded: parameters and spectra of format 2, records
+/* A database that the first format-2 binaries upgraded: parameters and spectra of format 2, records
  * still saying 1. Migration 006 mends it, and every descriptor reads back. */
-static void test_session5_upgraded(void)
+static void test_format2_records_saying_1(void)
 {
     char file[300];
-    snprintf(file, sizeof file, "%s/session5.db", dir);
+    snprintf(file, sizeof file, "%s/format2-records-1.db", dir);
     swkdd_error e = {0};
-    make_descriptor_records(file, 2, 9, "s5");
+    make_descriptor_records(file, 2, 9, "f2");
     CHECK(db_exec(file, "UPDATE skulls SET descriptor_version = 1, params = json_set(params, "
                         "'$.version', 1); UPDATE meta SET value = json_set(value, '$.version', 2) "
                         "WHERE key = 'params'; PRAGMA user_version = 5") == SQLITE_OK,
-          "made a session-5 upgraded database");
+          "made an upgraded format-2 database whose records say 1");
     CHECK(db_exec(file, "DROP TABLE redescribe_staging") == SQLITE_OK, "without schema 007");
     registry *g = registry_open(file, 0, NULL, &e);
     CHECK(g != NULL, "opens: %s", e.text);
@@ -451,7 +451,7 @@ static void test_session5_upgraded(void)
     CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7 AND "
                          "json_extract(params, '$.version') = 7") == 2,
           "migration 006 and the format-7 step set the records to format 7");
-    check_descriptors_read_back(g, file, "session-5 database");
+    check_descriptors_read_back(g, file, "format-2 database with records saying 1");
     registry_close(g);
 }
 
@@ -531,7 +531,7 @@ int main(void)
     test_store();
     test_legacy_params();
     test_format_upgrade();
-    test_session5_upgraded();
+    test_format2_records_saying_1();
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     if (system(cmd) != 0)
