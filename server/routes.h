@@ -33,6 +33,9 @@ enum { ACCEPT_MESH = 1, ACCEPT_MULTIPART = 2, ACCEPT_JSON = 4 };
 int upload_read(http_request *r, unsigned accept, const char *mesh_part, upload *u,
                 swkdd_error *e);
 void upload_free(upload *u);
+/* The one error for an empty file, whichever route and body form brought it: 400
+ * bad_request "the uploaded file is empty (0 bytes)". Returns -1. */
+int upload_empty(swkdd_error *e);
 /* The format hint of a file name / Content-Type / ?format= value. */
 swkdd_format format_hint(const char *name, const char *content_type);
 

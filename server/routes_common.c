@@ -56,6 +56,11 @@ void upload_free(upload *u)
     memset(u, 0, sizeof *u);
 }
 
+int upload_empty(swkdd_error *e)
+{
+    return app_error_set(e, APP_ERR_BAD_REQUEST, "the uploaded file is empty (0 bytes)");
+}
+
 static int read_json(const server *s, const char *body, size_t size, upload *u, swkdd_error *e)
 {
     u->json = json_load_limited(body, size, &s->cfg.json, "the JSON body", APP_ERR_BAD_REQUEST, e);
@@ -81,6 +86,8 @@ static int read_multipart(const char *body, size_t size, const char *boundary,
     if (!p || !p->has_filename)
         return app_error_set(e, APP_ERR_BAD_REQUEST,
                              "the form has no file part named \"%s\"", mesh_part);
+    if (!p->size)
+        return upload_empty(e);
     u->data = p->data;
     u->size = p->size;
     snprintf(u->name, sizeof u->name, "%s", p->filename);
@@ -112,7 +119,7 @@ int upload_read(http_request *r, unsigned accept, const char *mesh_part, upload 
                              (accept & ACCEPT_MULTIPART) ? ", multipart/form-data" : "",
                              (accept & ACCEPT_JSON) ? " or application/json" : "");
     if (!size)
-        return app_error_set(e, APP_ERR_BAD_REQUEST, "the request body is empty");
+        return upload_empty(e);
     u->kind = UPLOAD_MESH;
     u->data = body;
     u->size = size;

@@ -260,6 +260,8 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
             if (!p)
                 return app_error_set(e, APP_ERR_BAD_REQUEST, "the form has no part \"%s\"", names[i]);
             if (p->has_filename) {
+                if (!p->size)
+                    return upload_empty(e);
                 d->mesh = p;
                 meshes++;
                 continue;

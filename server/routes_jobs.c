@@ -95,7 +95,7 @@ static int archive_body(http_request *r, create_task *t, swkdd_error *e)
         return app_error_set(e, APP_ERR_MEDIA_TYPE, "Content-Type %.80s is not an archive type", type);
     t->data = http_body(r, &t->size);
     if (!t->size)
-        return app_error_set(e, APP_ERR_BAD_REQUEST, "the request body is empty");
+        return upload_empty(e);
     const char *name = http_query(r, "name");
     if (name)
         snprintf(t->name, sizeof t->name, "%s", name);

@@ -385,8 +385,6 @@ static void test_hostile(void)
     http_resp_free(&r);
     http_do(&D, "POST", "/v1/skulls", "text/html", "<html>", 6, &r);
     EXPECT(r, 415, "unsupported_media_type", "wrong content type");
-    http_do(&D, "POST", "/v1/skulls", "application/octet-stream", "", 0, &r);
-    EXPECT(r, 400, "bad_request", "empty body");
     const char junk[] = "\x89PNG\r\n\x1a\n not a mesh at all, just bytes \x01\x02\x03";
     http_do(&D, "POST", "/v1/skulls", "application/octet-stream", junk, sizeof junk, &r);
     CHECK(r.status == 415 || r.status == 422, "junk bytes: %ld %.200s", r.status, r.body ? r.body : "");
@@ -433,6 +431,40 @@ static void test_hostile(void)
     json_decref(j);
     http_resp_free(&r);
     CHECK(http_get_status(&D, "/healthz") == 200, "still serving after the hostile requests");
+}
+
+/* An empty file is one error wherever a file is taken: the same status, code and message
+ * for a raw body and a form's file part, in enrolment, search, preview, compare and jobs. */
+static void expect_empty(http_resp *r, const char *what)
+{
+    json_t *j = resp_json(r);
+    const char *msg = json_string_value(json_object_get(json_object_get(j, "error"), "message"));
+    CHECK(r->status == 400 && !strcmp(code_of(r), "bad_request") && msg &&
+              !strcmp(msg, "the uploaded file is empty (0 bytes)"),
+          "%s: status %ld, body %.300s", what, r->status, r->body ? r->body : "");
+    json_decref(j);
+    http_resp_free(r);
+}
+
+static void test_empty_file(const char *id)
+{
+    http_resp r;
+    static const char *const raw[] = {"/v1/skulls", "/v1/search", "/v1/preview"};
+    for (int i = 0; i < 3; i++) {
+        http_do(&D, "POST", raw[i], "application/octet-stream", "", 0, &r);
+        expect_empty(&r, raw[i]);
+        form_part mesh[] = {{"mesh", "empty.stl", NULL, "", 0}};
+        http_form(&D, raw[i], mesh, 1, &r);
+        expect_empty(&r, raw[i]);
+    }
+    form_part pair[] = {{"a", "empty.obj", NULL, "", 0}, {"b", NULL, NULL, id, strlen(id)}};
+    http_form(&D, "/v1/compare", pair, 2, &r);
+    expect_empty(&r, "compare, an empty file as a");
+    http_do(&D, "POST", "/v1/jobs", "application/gzip", "", 0, &r);
+    expect_empty(&r, "jobs, raw");
+    form_part archive[] = {{"archive", "empty.tar.gz", NULL, "", 0}};
+    http_form(&D, "/v1/jobs", archive, 1, &r);
+    expect_empty(&r, "jobs, form");
 }
 
 /* A one-worker, one-slot daemon refuses the third concurrent upload with 503. */
@@ -493,6 +525,7 @@ int main(void)
         test_enrol_and_read(ids);
         test_descriptor_enrol();
         test_search_and_compare(ids);
+        test_empty_file(ids[0] ? ids[0] : "sk_none");
         test_patch_delete(ids);
         test_hostile();
         http_resp r;
