@@ -68,8 +68,15 @@ $(B)/%.o: %.c
 $(B)/store/migrations.o: $(wildcard schema/*.sql)
 $(B)/server/routes_meta.o: docs/openapi.json
 $(B)/server/calibration.o: bench/calibration.tsv
-# server/routes_web.c embeds the intranet page (web/): rebuild it when a file changes.
-$(B)/server/routes_web.o: $(wildcard web/*.html web/*.css web/*.js web/vendor/three/*)
+# server/routes_web.c embeds the intranet page (web/) and a gzip copy of each of its files,
+# made here (-n: no name or time stamp, so the bytes depend on the file alone) under
+# $(B)/web/, where the assembler's include path finds them: rebuild it when a file changes.
+WEB_GZ := $(patsubst %,$(B)/%.gz,$(wildcard web/*.html web/*.css web/*.js web/vendor/three/*.js))
+$(B)/web/%.gz: web/%
+	@mkdir -p $(dir $@)
+	gzip -9nc $< > $@.tmp && mv $@.tmp $@
+$(B)/server/routes_web.o: $(wildcard web/*.html web/*.css web/*.js web/vendor/three/*) $(WEB_GZ)
+$(B)/server/routes_web.o: CFLAGS += -Wa,-I$(B)
 
 $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@

@@ -4,11 +4,12 @@
  * within the face budget), its thumbnail (a PNG that shows something), both made once and
  * kept in skull_previews until the record is deleted; the query preview (POST /v1/preview)
  * with its face budget and errors; descriptor-only and unknown records; GET /v1/whoami;
- * and the page itself with its security headers and ETag revalidation.
+ * and the page itself with its security headers, ETag revalidation and its gzip copies.
  */
 #include <math.h>
 #include <png.h>
 #include <sqlite3.h>
+#include <zlib.h>
 
 #include "check.h"
 #include "server_harness.h"
@@ -253,6 +254,110 @@ static void test_page(void)
     json_decref(who);
 }
 
+/* GET path with one more request header (or none); the status, the header lines in h and
+ * the body in body (freed by the caller). */
+static long get_with(const char *path, const char *header, header_dump *h, http_resp *body)
+{
+    struct curl_slist *hl = NULL;
+    CURL *c = harness_handle(&D, "GET", path, body, &hl);
+    if (header)
+        hl = curl_slist_append(hl, header);
+    memset(h, 0, sizeof *h);
+    curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
+    curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, dump_header);
+    curl_easy_setopt(c, CURLOPT_HEADERDATA, h);
+    if (curl_easy_perform(c) == CURLE_OK)
+        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &body->status);
+    curl_easy_cleanup(c);
+    curl_slist_free_all(hl);
+    return body->status;
+}
+
+/* The value of header name in h ("" when absent). */
+static const char *header_value(const header_dump *h, const char *name, char *out, size_t size)
+{
+    out[0] = 0;
+    for (const char *line = h->all; line && *line; line = strchr(line, '\n'), line = line ? line + 1 : NULL) {
+        size_t k = strlen(name);
+        if (!strncasecmp(line, name, k) && line[k] == ':') {
+            const char *v = line + k + 1 + strspn(line + k + 1, " ");
+            size_t n = strcspn(v, "\r\n");
+            snprintf(out, size, "%.*s", (int)n, v);
+            break;
+        }
+    }
+    return out;
+}
+
+/* gunzip: 1 when gz inflates to exactly want[0..n). */
+static int gunzips_to(const char *gz, size_t gzn, const char *want, size_t n)
+{
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (inflateInit2(&z, 16 + MAX_WBITS) != Z_OK)
+        return 0;
+    char *out = malloc(n + 1);
+    z.next_in = (unsigned char *)gz;
+    z.avail_in = (unsigned)gzn;
+    z.next_out = (unsigned char *)out;
+    z.avail_out = (unsigned)(n + 1);
+    int rc = inflate(&z, Z_FINISH);
+    int ok = out && rc == Z_STREAM_END && z.total_out == n && !memcmp(out, want, n);
+    inflateEnd(&z);
+    free(out);
+    return ok;
+}
+
+/* Every asset of the page is also sent gzip-compressed to a client that accepts it, with
+ * Content-Encoding and Vary, and an ETag of its own; a client that does not accept gzip
+ * gets the bytes as they are. */
+static void test_page_gzip(void)
+{
+    static const char *const paths[] = {"/", "/web/app.js", "/web/app.css",
+                                        "/web/vendor/three/three.module.js"};
+    for (int i = 0; i < 4; i++) {
+        header_dump h;
+        http_resp plain, gz, again;
+        char enc[64], vary[64], etag_plain[64], etag_gz[64], line[128];
+        get_with(paths[i], NULL, &h, &plain);
+        CHECK(plain.status == 200 && !*header_value(&h, "Content-Encoding", enc, sizeof enc) &&
+                  strstr(header_value(&h, "Vary", vary, sizeof vary), "Accept-Encoding"),
+              "%s without Accept-Encoding: %ld, plain, Vary: %s", paths[i], plain.status, vary);
+        header_value(&h, "ETag", etag_plain, sizeof etag_plain);
+        get_with(paths[i], "Accept-Encoding: gzip, deflate, br", &h, &gz);
+        header_value(&h, "ETag", etag_gz, sizeof etag_gz);
+        CHECK(gz.status == 200 && !strcmp(header_value(&h, "Content-Encoding", enc, sizeof enc), "gzip") &&
+                  strstr(header_value(&h, "Vary", vary, sizeof vary), "Accept-Encoding"),
+              "%s with Accept-Encoding: gzip: %ld, Content-Encoding \"%s\"", paths[i], gz.status, enc);
+        CHECK(gz.len < plain.len && gunzips_to(gz.body, gz.len, plain.body, plain.len),
+              "%s: the gzip body (%zu bytes) is the file (%zu bytes) compressed", paths[i], gz.len, plain.len);
+        CHECK(etag_gz[0] == '"' && etag_plain[0] == '"' && strcmp(etag_gz, etag_plain),
+              "%s: each encoding its own ETag (%s, %s)", paths[i], etag_plain, etag_gz);
+        snprintf(line, sizeof line, "If-None-Match: %s", etag_gz);
+        struct curl_slist *hl = NULL;
+        CURL *c = harness_handle(&D, "GET", paths[i], &again, &hl);
+        hl = curl_slist_append(hl, line);
+        hl = curl_slist_append(hl, "Accept-Encoding: gzip");
+        curl_easy_setopt(c, CURLOPT_HTTPHEADER, hl);
+        if (curl_easy_perform(c) == CURLE_OK)
+            curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &again.status);
+        curl_easy_cleanup(c);
+        curl_slist_free_all(hl);
+        CHECK(again.status == 304, "%s: the gzip ETag revalidates the gzip copy: %ld", paths[i], again.status);
+        http_resp_free(&again);
+        get_with(paths[i], line, &h, &again);
+        CHECK(again.status == 200 && again.len == plain.len,
+              "%s: the gzip ETag does not stand for the plain bytes: %ld", paths[i], again.status);
+        http_resp_free(&again);
+        get_with(paths[i], "Accept-Encoding: gzip;q=0, identity", &h, &again);
+        CHECK(again.status == 200 && again.len == plain.len && !*header_value(&h, "Content-Encoding", enc, sizeof enc),
+              "%s: gzip;q=0 is refused gzip", paths[i]);
+        http_resp_free(&again);
+        http_resp_free(&plain);
+        http_resp_free(&gz);
+    }
+}
+
 int main(void)
 {
     if (daemon_init(&D, "preview") < 0 || daemon_start(&D, NULL) < 0) {
@@ -262,6 +367,7 @@ int main(void)
         return check_report("test_server_preview");
     }
     test_page();
+    test_page_gzip();
     test_record_preview();
     test_no_preview();
     test_query_preview();
