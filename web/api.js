@@ -91,14 +91,16 @@ function sendOnce(method, path, opts) {
 }
 
 // api(method, path, {json, body, headers, as: 'json'|'arraybuffer'|'blob'|'xhr',
-// onUpload(loaded, total), onUploaded(), signal}) → the parsed answer.
+// onUpload(loaded, total), onUploaded(), signal, signingIn}) → the parsed answer.
+// signingIn: a 401 is the answer to a key being tried, not a session ending, so it is
+// thrown to the caller without signing out.
 export async function api(method, path, opts = {}) {
   for (let attempt = 0; ; attempt++) {
     const xhr = await sendOnce(method, path, opts);
     if (xhr.status === 401) {
       const err = xhr.responseType === 'text' ? errorOf(xhr) : await binaryError(xhr);
       setKey('');
-      handlers.unauthorized(err);
+      if (!opts.signingIn) handlers.unauthorized(err);
       throw err;
     }
     if (xhr.status === 503 && attempt < MAX_BUSY_RETRIES) {
@@ -127,7 +129,6 @@ export function advice(err) {
   if (d.limit) return `This is the daemon's limit --${d.limit} (${d.value}); whoever runs it can raise it.`;
   switch (err.code) {
     case 'forbidden': return `Your key's role (${d.role || '?'}) may not do this; it needs ${d.required_role || 'another role'}.`;
-    case 'unknown_format': return 'Send an OBJ, PLY, STL or OFF file.';
     case 'parse': return d.line ? `The file is broken near line ${d.line}.` : 'The file could not be read.';
     case 'duplicate': return 'This exact file is enrolled already.';
     case 'too_large': case 'mesh_too_large': return 'The file is over the daemon\'s limits.';

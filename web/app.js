@@ -51,7 +51,10 @@ on('idle', () => { banner.hidden = true; put(banner); });
 
 function renderHeader() {
   const may = (who && who.may) || {};
-  const link = (hash, label) => h('a', {href: hash, class: location.hash.startsWith(hash) ? 'active' : ''}, label);
+  // a link to the view on screen shows it afresh (a selection's matrix has no address of
+  // its own: "Browse" from it must still return to the list)
+  const link = (hash, label) => h('a', {href: hash, class: location.hash.startsWith(hash) ? 'active' : '',
+    onclick: (ev) => { if (location.hash === hash) { ev.preventDefault(); route(); } }}, label);
   put(header,
     h('div.brand', {}, h('span.logo', {'aria-hidden': 'true'}, '◎'), ' swkdd ', h('span.sub', {}, 'skull similarity')),
     who ? h('nav', {'aria-label': 'main'},
@@ -80,13 +83,18 @@ function renderSignIn() {
   const form = h('form.card.signin', {id: 'signin', onsubmit: async (ev) => {
     ev.preventDefault();
     setKey(input.value.trim());
+    put(out);
     try {
-      who = await api('GET', '/v1/whoami');
+      who = await api('GET', '/v1/whoami', {signingIn: true});
       signInNote = '';
       go('#/search');
     } catch (err) {
       setKey('');
-      showError(out, err);
+      if (err.status !== 401) return showError(out, err);
+      put(out, h('div.error', {role: 'alert'}, h('strong', {}, 'This key was not accepted.'),
+        h('div', {}, `The daemon says: ${err.message}. Check that it was pasted whole.`),
+        h('div.error-meta', {}, `code ${err.code} · HTTP 401`, err.requestId ? ` · request ${err.requestId}` : '')));
+      input.select();
     }
   }},
   h('h1', {}, 'Sign in'),

@@ -52,7 +52,7 @@ function showPage(out, res, ctx) {
     const box = h('input', {type: 'checkbox', checked: sel.has(s.id), 'aria-label': `select ${text(s.label, s.id)}`,
       onchange: (ev) => { if (ev.target.checked) sel.set(s.id, text(s.label, s.id)); else sel.delete(s.id); put(selCount, `${sel.size} selected`); }});
     return h('tr', {dataset: {id: s.id}},
-      h('td', {}, box), h('td', {}, thumbnail(s.id)),
+      h('td', {}, box), h('td', {}, thumbnail(s.id, !!(s.mesh && s.mesh.has_original))),
       h('td', {}, h('a.label', {href: `#/skull/${encodeURIComponent(s.id)}`}, text(s.label, s.id))),
       h('td', {}, text(s.case_number)), h('td', {}, text(s.sex)),
       h('td.num', {}, s.age === null ? '—' : String(s.age)), h('td', {}, text(s.population)),
@@ -107,7 +107,7 @@ export async function renderRecord(main, ctx) {
       may.delete ? button('Delete…', () => confirmDelete(rec, ctx), 'danger delete') : null),
     warningBadges(rec.warnings),
     h('div.record', {},
-      h('div', {}, thumbnail(rec.id), side),
+      h('div', {}, thumbnail(rec.id, !!m.has_original), side),
       h('div', {}, h('h2', {}, 'Metadata'), dl([
         ['Id', h('code', {}, rec.id)], ['Label', text(rec.label)], ['Case number', text(rec.case_number)],
         ['Sex', text(rec.sex)], ['Age', rec.age === null ? '—' : String(rec.age)],
@@ -177,15 +177,16 @@ function confirmDelete(rec, ctx) {
       ', its descriptor and its original mesh. It cannot be undone; the audit trail keeps its id.'),
     out,
     h('div.actions', {},
-      button('Cancel', () => { dialog.close(); dialog.remove(); }, 'secondary'),
+      button('Cancel', () => dialog.close(), 'secondary'),
       button(`Delete ${text(rec.label, rec.id)}`, async () => {
         try {
           await api('DELETE', `/v1/skulls/${encodeURIComponent(rec.id)}`);
           dialog.close();
-          dialog.remove();
           ctx.go('#/browse');
         } catch (err) { put(out, ctx.errorBox(err)); }
       }, 'danger confirm-delete')));
+  // however it closes (Cancel, Esc, the deletion), it leaves the page
+  dialog.addEventListener('close', () => dialog.remove());
   document.body.appendChild(dialog);
   dialog.showModal();
   dialog.querySelector('button').focus();

@@ -48,6 +48,15 @@ export function fmtNumber(v, digits = 1) {
   return typeof v === 'number' && isFinite(v) ? v.toFixed(digits) : '—';
 }
 
+// A percentage: three significant digits; below 0.001 % (an identical copy aligns to
+// rounding error, 1e-14 %) "< 0.001 %", which says as much and no more.
+export function fmtPercent(v) {
+  if (typeof v !== 'number' || !isFinite(v)) return '—';
+  if (v === 0) return '0 %';
+  if (Math.abs(v) < 0.001) return '< 0.001 %';
+  return `${Number(v.toPrecision(3))} %`;
+}
+
 export function fmtSeconds(s) {
   if (typeof s !== 'number' || !isFinite(s)) return '—';
   if (s < 90) return `${Math.round(s)} s`;

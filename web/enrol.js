@@ -11,6 +11,13 @@ export async function render(main, ctx) {
   put(main, h('h1', {}, 'Enrol'), h('div.columns', {}, singleForm(ctx), bulkForm(ctx)));
 }
 
+// A submit the browser refuses (a required file missing, a number out of range) fires
+// "invalid" on the refused fields and no submit: the last answer's message goes then
+// too, so that nothing on screen speaks of a submit that was not made.
+function clearOnBlockedSubmit(form, out) {
+  form.addEventListener('invalid', () => put(out), true);
+}
+
 function singleForm(ctx) {
   const file = h('input', {type: 'file', id: 'enrol-file', name: 'mesh', accept: '.obj,.ply,.stl,.off', required: true});
   const inp = (name, attrs = {}) => h('input', {type: 'text', name, id: 'enrol-' + name, ...attrs});
@@ -53,6 +60,7 @@ function singleForm(ctx) {
     field('Age (years)', f.age), field('Population', f.population), field('Tags', f.tags)),
   field('Notes', f.notes),
   h('button', {type: 'submit'}, 'Enrol'), bar, out);
+  clearOnBlockedSubmit(form, out);
   return form;
 }
 
@@ -78,6 +86,7 @@ function bulkForm(ctx) {
   h('h2', {}, 'A bulk archive'),
   h('p', {}, 'A tar, tar.gz or zip of meshes, with an optional top-level manifest.csv or manifest.json giving each file\'s metadata (columns file, label, case_number, sex, age, population, tags). Everything is checked before the job starts.'),
   field('Archive', file), h('button', {type: 'submit'}, 'Start the job'), bar, out);
+  clearOnBlockedSubmit(form, out);
   return form;
 }
 
@@ -102,11 +111,20 @@ export async function renderJobs(main, ctx) {
 function jobPage(main, ctx, id) {
   const out = h('div', {id: 'job-out'});
   put(main, h('div.view-head', {}, button('← Jobs', () => ctx.go('#/jobs'), 'secondary'), h('h1', {}, 'Job ', h('code', {}, id))), out);
+  let duplicates = [], named = 0, ticks = 0;
   const tick = async () => {
     if (!document.body.contains(out)) return;
     try {
       const job = await api('GET', `/v1/jobs/${encodeURIComponent(id)}`);
-      showJob(out, job, ctx);
+      const active = ['queued', 'running', 'paused'].includes(job.status);
+      // the duplicates by name (?entries=all): when their count changed, and while the
+      // job runs at most every tenth tick (the list grows with the archive)
+      if (job.duplicates !== named && (!active || ticks++ % 10 === 0)) {
+        const all = await api('GET', `/v1/jobs/${encodeURIComponent(id)}?entries=all`);
+        duplicates = (all.entries || []).filter((e) => e.status === 'duplicate');
+        named = job.duplicates;
+      }
+      showJob(out, job, ctx, duplicates);
       if (['queued', 'running', 'paused'].includes(job.status)) polling = setTimeout(tick, 1000);
     } catch (err) {
       put(out, ctx.errorBox(err));
@@ -115,7 +133,7 @@ function jobPage(main, ctx, id) {
   tick();
 }
 
-function showJob(out, job, ctx) {
+function showJob(out, job, ctx, duplicates) {
   const processed = job.done + job.duplicates + job.failed + job.cancelled;
   const active = ['queued', 'running', 'paused'].includes(job.status);
   put(out,
@@ -141,6 +159,13 @@ function showJob(out, job, ctx) {
         h('tbody', {}, job.errors.map((e) => h('tr', {},
           h('td.num', {}, String(e.seq)), h('td', {}, text(e.file)),
           h('td', {}, h('code', {}, text(e.error && e.error.code))), h('td', {}, text(e.error && e.error.message)))))))
+      : null,
+    duplicates.length ? h('section', {}, h('h2', {}, 'Duplicates (enrolled already, not again)'),
+      h('table.results', {id: 'job-duplicates'},
+        h('thead', {}, h('tr', {}, ['#', 'File', 'Enrolled as'].map((t) => h('th', {scope: 'col'}, t)))),
+        h('tbody', {}, duplicates.map((e) => h('tr', {},
+          h('td.num', {}, String(e.seq)), h('td', {}, text(e.file)),
+          h('td', {}, e.id ? h('a', {href: `#/skull/${encodeURIComponent(e.id)}`}, e.id) : '—'))))))
       : null,
     job.warnings && job.warnings.length ? h('section', {}, h('h2', {}, 'Enrolled with warnings'),
       h('ul', {}, job.warnings.map((w) => h('li', {}, h('a', {href: `#/skull/${encodeURIComponent(w.id)}`}, text(w.file)), warningBadges(w.warnings)))))

@@ -4,6 +4,10 @@
 // search used; the diagonal is a skull with itself (distance 0, similarity 1). A query
 // mesh is sent once per pair it is in (the daemon keeps nothing of a query), so its row
 // costs one descriptor computation per column; pairs of records cost no computation.
+//
+// The colour scale is fixed: similarity 0 to 1, the same in every matrix, so that a colour
+// means one similarity wherever it is seen (a scale stretched over each matrix's own range
+// would paint its largest value like the diagonal's 1). The legend says so.
 import {api} from './api.js';
 import {button, h, put} from './dom.js';
 
@@ -60,8 +64,6 @@ export async function matrixView(main, ctx, items, variant, back) {
 }
 
 function heatmap(items, values) {
-  const off = values.flatMap((row, i) => row.filter((v, j) => i !== j && v !== null));
-  const lo = off.length ? Math.min(...off) : 0, hi = off.length ? Math.max(...off) : 1;
   const readout = h('div.readout', {id: 'matrix-readout', 'aria-live': 'polite'}, 'Point at a cell to read its value.');
   const say = (i, j) => put(readout, `${items[i].label} × ${items[j].label}: `,
     h('strong', {}, values[i][j] === null ? 'not computed' : values[i][j].toFixed(4)));
@@ -71,18 +73,18 @@ function heatmap(items, values) {
       h('th.row', {scope: 'row', title: row.label}, row.label),
       items.map((col, j) => {
         const v = values[i][j];
-        const t = hi > lo ? (v - lo) / (hi - lo) : 1;
-        const [r, g, b] = v === null ? [200, 200, 200] : colour(i === j ? 1 : t);
+        const t = v === null ? 0 : v;
+        const [r, g, b] = v === null ? [200, 200, 200] : colour(t);
         const cell = h('td.cell', {tabindex: 0, title: `${row.label} × ${col.label}: ${v === null ? '—' : v.toFixed(4)}`,
           dataset: {i, j, value: v === null ? '' : String(v)},
           'aria-label': `${row.label} and ${col.label}: ${v === null ? 'not computed' : v.toFixed(4)}`,
-          style: {backgroundColor: `rgb(${r}, ${g}, ${b})`, color: t > 0.6 || i === j ? '#111' : '#fff'},
+          style: {backgroundColor: `rgb(${r}, ${g}, ${b})`, color: v !== null && t > 0.6 ? '#111' : '#fff'},
           onmouseenter: () => say(i, j), onfocus: () => say(i, j)},
         v === null ? '—' : v.toFixed(2));
         return cell;
       })))));
-  const legend = h('div.legend', {},
-    h('span', {}, lo.toFixed(3)), h('span.ramp', {'aria-hidden': 'true'}), h('span', {}, hi.toFixed(3)),
-    h('span.hint', {}, ' colours span the off-diagonal values; the diagonal is 1'));
+  const legend = h('div.legend', {id: 'heatmap-legend'},
+    h('span.legend-min', {}, '0'), h('span.ramp', {'aria-hidden': 'true'}), h('span.legend-max', {}, '1'),
+    h('span.hint', {}, ' similarity, on one fixed scale for every matrix (a skull with itself is 1)'));
   return h('div.heatmap-wrap', {}, readout, h('div.table-wrap', {}, table), legend);
 }

@@ -5,7 +5,7 @@
 // browser File is a handle, not a copy) or the record's id, the options and the last
 // answer, so that going to the 3D view and back does not search again.
 import {api, queryString} from './api.js';
-import {button, field, fmtNumber, h, put, similarityCell, tagChips, text, warningBadges} from './dom.js';
+import {button, field, fmtNumber, fmtPercent, h, put, similarityCell, tagChips, text, warningBadges} from './dom.js';
 import {openViewer} from './viewer.js';
 import {matrixView} from './matrix.js';
 
@@ -22,12 +22,25 @@ const state = {
   result: null,
 };
 const thumbs = new Map(); // id → object URL (or null: no preview)
+const meshes = new Map(); // id → promise of whether the record has a stored mesh
 
 export function forget() {
   state.query = null;
   state.result = null;
   for (const url of thumbs.values()) if (url) URL.revokeObjectURL(url);
   thumbs.clear();
+  meshes.clear();
+}
+
+// Whether record id has a stored mesh (its record's mesh.has_original), so that nothing is
+// asked of a record enrolled from a descriptor alone: `known` when the caller has the
+// record (a list row, a record page, a verification's no_mesh), else its record is read.
+export function hasMesh(id, known) {
+  if (typeof known === 'boolean') meshes.set(id, Promise.resolve(known));
+  if (!meshes.has(id))
+    meshes.set(id, api('GET', `/v1/skulls/${encodeURIComponent(id)}`)
+      .then((rec) => !!(rec.mesh && rec.mesh.has_original), () => { meshes.delete(id); return false; }));
+  return meshes.get(id);
 }
 
 export const currentQuery = () => state.query;
@@ -36,12 +49,16 @@ export const currentQuery = () => state.query;
 const thumbQueue = [];
 let thumbActive = 0;
 
-export function thumbnail(id) {
+// thumbnail(id, known): known is the record's mesh.has_original when the caller has it.
+export function thumbnail(id, known) {
   const box = h('div.thumb', {'aria-hidden': 'true'}, h('span.thumb-wait', {}, '…'));
   const show = (url) => put(box, url ? h('img', {src: url, alt: '', width: 64, height: 64})
-    : h('span.thumb-none', {title: 'no preview: no stored mesh, or it cannot be read'}, 'no preview'));
-  if (thumbs.has(id)) show(thumbs.get(id));
-  else { thumbQueue.push({id, show}); pumpThumbs(); }
+    : h('span.thumb-none', {title: 'no preview: the stored mesh cannot be read'}, 'no preview'));
+  hasMesh(id, known).then((has) => {
+    if (!has) put(box, h('span.thumb-none', {title: 'enrolled from a descriptor alone: no mesh is stored'}, 'no mesh'));
+    else if (thumbs.has(id)) show(thumbs.get(id));
+    else { thumbQueue.push({id, show}); pumpThumbs(); }
+  });
   return box;
 }
 
@@ -58,7 +75,7 @@ function pumpThumbs() {
 }
 
 // ---- the form ----
-function optionsForm(onSubmit) {
+function optionsForm(onSubmit, submitLabel) {
   const o = state.options;
   const num = (name, attrs) => h('input', {type: 'number', name, id: 'opt-' + name, value: o[name] ?? '', ...attrs});
   const txt = (name) => h('input', {type: 'text', name, id: 'opt-' + name, value: o[name] ?? ''});
@@ -87,7 +104,9 @@ function optionsForm(onSubmit) {
         field('Age to', num('age_max', {min: 0, max: 150, step: 'any'})),
         field('Verify a shortlist of N by alignment', verify),
         h('div.field.check', {}, h('label', {for: 'opt-rank_by'}, 'Rank by verified'),
-          h('span', {}, rankBy, ' median distance, smallest first')))));
+          h('span', {}, rankBy, ' median distance, smallest first')))),
+    // a submit button in the form: Enter in any of its fields searches
+    h('div.actions', {}, h('button', {type: 'submit', id: 'search-submit'}, submitLabel)));
   return form;
 }
 
@@ -115,7 +134,10 @@ export async function render(main, ctx) {
   const run = () => {
     const opts = readOptions(form);
     if (!state.query) return put(status, h('div.error', {role: 'alert'}, 'Choose a mesh file first.'));
-    doSearch(opts, status, results, ctx);
+    doSearch(opts, status, results, ctx).then(() => {
+      const b = form.querySelector('#search-submit');
+      if (b && state.result) b.textContent = 'Search again';
+    });
   };
   const pick = (file) => {
     if (!file) return;
@@ -127,10 +149,13 @@ export async function render(main, ctx) {
   for (const ev of ['dragenter', 'dragover']) drop.addEventListener(ev, (e) => { e.preventDefault(); drop.classList.add('over'); });
   for (const ev of ['dragleave', 'drop']) drop.addEventListener(ev, () => drop.classList.remove('over'));
   drop.addEventListener('drop', (e) => { e.preventDefault(); pick(e.dataTransfer.files[0]); });
-  form = optionsForm(run);
+  form = optionsForm(run, state.result ? 'Search again' : 'Search');
+  // a field the browser refuses (out of range) blocks the submit: the old answer's
+  // messages go, so that nothing on screen speaks of a search that was not made
+  form.addEventListener('invalid', () => put(status), true);
   put(main,
     h('h1', {}, 'Search'),
-    h('div.search-top', {}, drop, h('div', {}, form, h('div.actions', {}, button('Search again', run)))),
+    h('div.search-top', {}, drop, form),
     status, results);
   if (recordId) {
     const rec = await api('GET', `/v1/skulls/${encodeURIComponent(recordId)}`);
@@ -184,7 +209,6 @@ function queryLine(res) {
 // A result's verification (POST /v1/search?verify=N): the median distance of the aligned
 // query to the record's surface as % of its RMS radius, and the overlap; or why not, in
 // the API's words (no_mesh: enrolled from a descriptor alone).
-const sig3 = (v) => Number(v.toPrecision(3)).toString();
 const rankNote = (r) => (typeof r.descriptor_rank === 'number' && r.descriptor_rank !== r.rank
   ? h('span.hint.ver-rank', {}, ` (descriptor rank ${r.descriptor_rank})`) : null);
 function verificationCell(r) {
@@ -192,15 +216,25 @@ function verificationCell(r) {
   if (!v) return h('span.hint', {}, 'not verified');
   if (v.error) return h('span.verification-none', {dataset: {error: v.error}}, text(v.message));
   return h('span.verification', {dataset: {median: 100 * v.relative.median, overlap: 100 * v.overlap}},
-    h('span.ver-median', {}, `median ${sig3(100 * v.relative.median)} %`), ' · ',
-    h('span.ver-overlap', {}, `overlap ${sig3(100 * v.overlap)} %`),
+    h('span.ver-median', {}, `median ${fmtPercent(100 * v.relative.median)}`), ' · ',
+    h('span.ver-overlap', {}, `overlap ${fmtPercent(100 * v.overlap)}`),
     rankNote(r));
+}
+
+// The 3D button of a row, once the record is known to have a mesh to draw.
+function viewCell(r, ctx) {
+  const td = h('td.view-cell', {});
+  const known = r.verification && r.verification.error === 'no_mesh' ? false : undefined;
+  hasMesh(r.id, known).then((has) => put(td, has
+    ? button('3D', () => ctx.go(`#/view/${encodeURIComponent(r.id)}`), 'small view3d')
+    : h('span.hint', {title: 'enrolled from a descriptor alone: no mesh to draw'}, 'no mesh')));
+  return td;
 }
 
 function showResults(el, res, ctx) {
   const rows = res.results.map((r) => h('tr', {dataset: {id: r.id}},
     h('td.num', {}, String(r.rank)),
-    h('td', {}, thumbnail(r.id)),
+    h('td', {}, thumbnail(r.id, r.verification && r.verification.error === 'no_mesh' ? false : undefined)),
     h('td', {}, h('a.label', {href: `#/skull/${encodeURIComponent(r.id)}`}, text(r.label, r.id))),
     h('td', {}, text(r.case_number)),
     h('td', {}, text(r.sex)),
@@ -210,7 +244,7 @@ function showResults(el, res, ctx) {
     h('td.similarity', {}, similarityCell(r.similarity)),
     h('td', {}, warningBadges(r.warnings) || ''),
     res.verified ? h('td.verification-cell', {}, verificationCell(r)) : null,
-    h('td', {}, button('3D', () => ctx.go(`#/view/${encodeURIComponent(r.id)}`), 'small view3d'))));
+    viewCell(r, ctx)));
   put(el,
     queryLine(res),
     h('div.actions', {}, res.results.length

@@ -10,6 +10,11 @@
 //
 // Structure: a LinkedViews holds any number of Panes sharing one camera pose. The
 // "Aligned" pane is one more Pane holding both meshes in the fixed one's frame (below).
+// A focused pane also moves by keyboard: arrow keys turn it, + and - zoom, 0 or Home
+// resets (LinkedViews.key).
+//
+// three.js (1.3 MB) is loaded by loadThree() when a 3D view first opens, not with the
+// page: most visits never draw one.
 //
 // The aligned overlay. POST /v1/compare?align=true aligns a (moving: the query, or the
 // left record) onto b (fixed: the candidate) and gives one deviation per vertex of a *as
@@ -20,11 +25,20 @@
 // painted (the mesh is drawn plain, with a note). The figures shown are that alignment's;
 // the download (deviations=ply) aligns the originals as sent (the query file, or the
 // record's stored original).
-import * as THREE from './vendor/three/three.module.js';
-import {OrbitControls} from './vendor/three/OrbitControls.js';
-import {PLYLoader} from './vendor/three/PLYLoader.js';
 import {api} from './api.js';
-import {button, h, put, text, warningBadges} from './dom.js';
+import {button, fmtPercent, h, put, text, warningBadges} from './dom.js';
+
+let THREE = null, OrbitControls = null, PLYLoader = null;
+
+// Loads three.js and its two add-ons once; every function below that draws needs it.
+export async function loadThree() {
+  if (THREE) return;
+  const [three, orbit, ply] = await Promise.all([import('./vendor/three/three.module.js'),
+    import('./vendor/three/OrbitControls.js'), import('./vendor/three/PLYLoader.js')]);
+  ({OrbitControls} = orbit);
+  ({PLYLoader} = ply);
+  THREE = three;
+}
 
 const BONE = 0xe2d6be, OTHER = 0xb9c9e0;
 const previews = new Map(); // 'id:ID' → ArrayBuffer; File → ArrayBuffer
@@ -103,6 +117,9 @@ export class LinkedViews {
   addPane(pane) {
     this.panes.push(pane);
     pane.controls.addEventListener('change', () => this.follow(pane));
+    pane.canvas.addEventListener('keydown', (ev) => {
+      if (!ev.altKey && !ev.ctrlKey && !ev.metaKey && this.key(pane, ev)) ev.preventDefault();
+    });
     return pane;
   }
   // Every other pane takes the moved pane's camera pose and target.
@@ -120,6 +137,42 @@ export class LinkedViews {
     }
     this.syncing = false;
     this.renderAll();
+  }
+  // The keyboard of a focused pane: true when the key moved the views.
+  key(pane, ev) {
+    const step = Math.PI / 18; // 10 degrees a press
+    switch (ev.key) {
+      case 'ArrowLeft': this.turn(pane, -step, 0); return true;
+      case 'ArrowRight': this.turn(pane, step, 0); return true;
+      case 'ArrowUp': this.turn(pane, 0, -step); return true;
+      case 'ArrowDown': this.turn(pane, 0, step); return true;
+      case '+': case '=': this.zoom(pane, 1 / 1.2); return true;
+      case '-': case '_': this.zoom(pane, 1.2); return true;
+      case '0': case 'Home': this.reset(); return true;
+      default: return false;
+    }
+  }
+  // Orbits the pane's camera about its target: theta around the camera's up, phi towards it.
+  turn(pane, theta, phi) {
+    const cam = pane.camera, target = pane.controls.target;
+    const toUp = new THREE.Quaternion().setFromUnitVectors(cam.up, new THREE.Vector3(0, 1, 0));
+    const offset = cam.position.clone().sub(target).applyQuaternion(toUp);
+    const s = new THREE.Spherical().setFromVector3(offset);
+    s.theta += theta;
+    s.phi = Math.max(0.01, Math.min(Math.PI - 0.01, s.phi + phi));
+    offset.setFromSpherical(s).applyQuaternion(toUp.invert());
+    cam.position.copy(target).add(offset);
+    cam.lookAt(target);
+    pane.controls.update();
+    this.follow(pane);
+  }
+  zoom(pane, factor) {
+    const cam = pane.camera, target = pane.controls.target, c = pane.controls;
+    const offset = cam.position.clone().sub(target);
+    const d = Math.max(c.minDistance, Math.min(c.maxDistance, offset.length() * factor));
+    cam.position.copy(target).add(offset.setLength(d));
+    pane.controls.update();
+    this.follow(pane);
   }
   reset() {
     for (const p of this.panes) {
@@ -164,12 +217,15 @@ function compareTable(res) {
 // Fills main with the 3D view: left and right are {kind: 'id', id, label} or
 // {kind: 'mesh', file, label}; right may be null (one skull alone).
 export async function openViewer(main, ctx, left, right, back) {
+  if (current) { current.dispose(); current = null; }
+  put(main, h('p.loading', {id: 'viewer-loading'}, 'Loading the 3D viewer…'));
+  await loadThree();
   if (current) current.dispose();
   const views = current = new LinkedViews();
   const sides = right ? [left, right] : [left];
   const cells = sides.map((s, i) => {
     const canvas = h('canvas.view3d-canvas', {id: i ? 'canvas-right' : 'canvas-left', tabindex: 0,
-      'aria-label': `3D view of ${s.label}: drag to rotate, wheel to zoom, right-drag to pan`});
+      'aria-label': `3D view of ${s.label}: drag or arrow keys to rotate, wheel or + and - to zoom, right-drag to pan, 0 to reset`});
     const status = h('div.pane-status', {}, 'loading preview…');
     return {side: s, canvas, status, el: h('figure.pane', {}, h('figcaption', {}, s.label), canvas, status)};
   });
@@ -188,7 +244,8 @@ export async function openViewer(main, ctx, left, right, back) {
       h('h1', {}, right ? 'Side by side' : '3D view'),
       button('Reset view', () => views.reset(), 'reset-view'),
       alignButton,
-      h('span.hint', {}, 'Drag to rotate · wheel to zoom · right-drag to pan · the views move together')),
+      h('span.hint', {}, 'Drag or arrow keys to rotate · wheel or + / − to zoom · right-drag to pan · 0 resets',
+        right ? ' · the views move together' : '')),
     h('div.panes' + (right ? '.two' : ''), {}, cells.map((c) => c.el)),
     alignedSection,
     right ? h('section.compare-panel', {}, h('h2', {}, 'Similarity (POST /v1/compare)'), compareOut) : null);
@@ -248,13 +305,13 @@ function legend(al) {
 function figuresTable(al) {
   const row = (name, key) => h('tr', {dataset: {figure: key}}, h('th', {scope: 'row'}, name),
     h('td.num.fig-abs', {dataset: {value: al.distances[key]}}, sig3(al.distances[key])),
-    h('td.num.fig-rel', {dataset: {value: 100 * al.relative[key]}}, sig3(100 * al.relative[key])));
+    h('td.num.fig-rel', {dataset: {value: 100 * al.relative[key]}}, fmtPercent(100 * al.relative[key]).replace(/ %$/, '')));
   const one = (name, id, v, shown) => h('tr', {}, h('th', {scope: 'row'}, name),
     h('td.num', {id, dataset: {value: v}, colspan: 2}, shown));
   return h('table.compare.figures', {id: 'aligned-figures'},
     h('thead', {}, h('tr', {}, h('th', {scope: 'col'}, 'Distance'), h('th', {scope: 'col'}, 'skull units'), h('th', {scope: 'col'}, '% of RMS radius'))),
     h('tbody', {}, row('RMS', 'rms'), row('Trimmed RMS', 'rms_trimmed'), row('Median', 'median'), row('90th percentile', 'p90'),
-      one('Overlap', 'fig-overlap', 100 * al.overlap, `${sig3(100 * al.overlap)} %`),
+      one('Overlap', 'fig-overlap', 100 * al.overlap, fmtPercent(100 * al.overlap)),
       one('Scale', 'fig-scale', al.transform.scale, sig3(al.transform.scale)),
       one('Moving vertices', 'fig-vertices', al.vertices, String(al.vertices))));
 }
@@ -300,7 +357,7 @@ async function noOverlay(left, right, err, out, ctx) {
 // deviation, with the figures, the legend and the PLY download.
 async function openAligned(section, views, ctx, left, right) {
   const canvas = h('canvas.view3d-canvas', {id: 'canvas-aligned', tabindex: 0,
-    'aria-label': `Aligned overlay of ${left.label} onto ${right.label}: drag to rotate, wheel to zoom, right-drag to pan`});
+    'aria-label': `Aligned overlay of ${left.label} onto ${right.label}: drag or arrow keys to rotate, wheel or + and - to zoom, right-drag to pan, 0 to reset`});
   const status = h('div.pane-status', {}, 'aligning…');
   const fig = h('figure.pane', {id: 'aligned-pane'}, h('figcaption', {}, `${left.label} (moving, coloured) onto ${right.label} (fixed, translucent)`), canvas, status);
   const out = h('div.aligned-out', {id: 'aligned-out'}), dl = h('div.aligned-download', {'aria-live': 'polite'});

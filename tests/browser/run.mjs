@@ -32,23 +32,55 @@ async function signIn(env, page, keyName, daemon = env.d) {
   await page.waitForSelector('#who-name', {timeout: T});
 }
 
+// Polls fn() until it gives a truthy value (returned), or throws `what` at the deadline.
+async function until(fn, what, ms = T) {
+  const end = Date.now() + ms;
+  for (;;) {
+    const v = await fn();
+    if (v) return v;
+    if (Date.now() > end) throw new Error(`not within ${ms} ms: ${what}`);
+    await sleep(50);
+  }
+}
+
+// A canvas's screenshot once it shows something other than the pane's background.
+async function drawnShot(locator, what) {
+  return until(async () => {
+    const img = decodePng(await locator.screenshot());
+    return countUnlike(img, PANE_BG) > img.width * img.height * 0.03 ? img : null;
+  }, what + ' draws a skull');
+}
+
+// A percentage as the page shows it: three significant digits, and below 0.001 % (an
+// identical copy aligns to rounding error, e.g. 2e-14 %) "< 0.001 %".
+const pct = (v) => (v === 0 ? '0 %' : v < 0.001 ? '< 0.001 %' : `${Number(v.toPrecision(3))} %`);
+
 async function shot(page, name) {
   fs.mkdirSync(SHOTS, {recursive: true});
   await page.screenshot({path: path.join(SHOTS, name + '.png'), fullPage: true});
 }
 
-// Searches with the file through the page and waits for its answer. Returns {sawComputing},
-// a promise of whether the "computing descriptor" state was shown, wrapped so that awaiting
-// this function does not also wait for it (a fast query may never show it: that wait would
-// last the whole timeout).
+// Searches with the file through the page and waits for its answer. Returns {sawComputing}:
+// whether the "computing descriptor" state was shown. A fast query shows it for less than
+// a frame, so it is not waited for: a MutationObserver, set up before the upload, records
+// every change of the phase line, and the state is read from that record.
 async function searchWithFile(page, file, k) {
   await page.goto(page.url().split('#')[0] + '#/search');
   await page.waitForSelector('#mesh-file', {state: 'attached'});
   if (k) await page.fill('#opt-k', String(k));
-  const sawComputing = page.waitForSelector('#search-phase.busy', {timeout: T}).then(() => true, () => false);
+  await page.evaluate(() => {
+    window.sawComputing = false;
+    new MutationObserver((records) => {
+      for (const r of records) {
+        const el = r.target.nodeType === 1 ? r.target : r.target.parentElement;
+        if (el && el.id === 'search-phase' && el.classList.contains('busy') && /computing/.test(el.textContent))
+          window.sawComputing = true;
+      }
+    }).observe(document.body, {subtree: true, childList: true, attributes: true, characterData: true});
+  });
   await page.setInputFiles('#mesh-file', file);
   await page.waitForSelector('#results-table tbody tr, #search-status .error', {timeout: 3 * T});
-  return {sawComputing};
+  return {sawComputing: await page.evaluate(() => window.sawComputing)};
 }
 
 async function setup() {
@@ -181,12 +213,9 @@ test('3D view: both canvases draw a skull, rotating one turns the other; /v1/com
   await page.waitForSelector('.pane.drawn >> nth=1', {timeout: 2 * T});
   await page.waitForSelector('#compare-result', {timeout: 2 * T});
   if (process.env.BROWSER_TIMING) console.log(`3D view drawn in ${Date.now() - t0} ms`);
-  await sleep(300);
   const left = page.locator('#canvas-left'), right = page.locator('#canvas-right');
-  const l0 = decodePng(await left.screenshot()), r0 = decodePng(await right.screenshot());
+  const l0 = await drawnShot(left, 'the left canvas'), r0 = await drawnShot(right, 'the right canvas');
   const area = l0.width * l0.height;
-  assert(countUnlike(l0, PANE_BG) > area * 0.03, `left canvas drew something: ${countUnlike(l0, PANE_BG)} of ${area}`);
-  assert(countUnlike(r0, PANE_BG) > area * 0.03, `right canvas drew something: ${countUnlike(r0, PANE_BG)} of ${area}`);
   await shot(page, 'view3d');
   const box = await left.boundingBox();
   await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
@@ -194,10 +223,8 @@ test('3D view: both canvases draw a skull, rotating one turns the other; /v1/com
   for (let i = 1; i <= 3; i++) await page.mouse.move(box.x + box.width / 2 + 60 * i, box.y + box.height / 2 + 12 * i);
   await page.mouse.up();
   if (process.env.BROWSER_TIMING) console.log(`dragged at ${Date.now() - t0} ms`);
-  await sleep(200);
-  const l1 = decodePng(await left.screenshot()), r1 = decodePng(await right.screenshot());
-  assert(countChanged(l0, l1) > area * 0.01, 'the dragged view turned');
-  assert(countChanged(r0, r1) > area * 0.01, `the other view followed: ${countChanged(r0, r1)} pixels changed`);
+  await until(async () => countChanged(l0, decodePng(await left.screenshot())) > area * 0.01, 'the dragged view turned');
+  await until(async () => countChanged(r0, decodePng(await right.screenshot())) > area * 0.01, 'the other view followed');
   const form = new FormData();
   form.append('a', new Blob([fs.readFileSync(file)]), 'odedstein_skull_low.obj');
   form.append('b', env.ids.full);
@@ -219,9 +246,7 @@ test('aligned overlay: the moving preview painted on the fixed skull, figures as
   await page.waitForSelector('#aligned-pane.drawn, #aligned-out .error', {timeout: 3 * T});
   assert(await page.locator('#aligned-out .error').count() === 0, 'aligned: ' + await page.textContent('#aligned-out'));
   assert((await page.textContent('#aligned-pane .pane-status')) === '', 'painted: ' + await page.textContent('#aligned-pane .pane-status'));
-  await sleep(300);
-  const img = decodePng(await page.locator('#canvas-aligned').screenshot());
-  assert(countUnlike(img, PANE_BG) > img.width * img.height * 0.03, `the aligned canvas drew: ${countUnlike(img, PANE_BG)}`);
+  await drawnShot(page.locator('#canvas-aligned'), 'the aligned canvas');
   // the same request from node: the query's preview (what the page draws) onto the record
   const preview = await env.d.call('lab-reader', 'POST', '/v1/preview?name=odedstein_skull_low.obj', {body: fs.readFileSync(file), headers: {'Content-Type': 'application/octet-stream'}});
   const form = new FormData();
@@ -268,15 +293,14 @@ test('verify top 3 in the search form: the verification column and rank by verif
         id: tr.dataset.id, rank: tr.cells[0].textContent, cell: tr.querySelector('.verification-cell')?.textContent,
         median: tr.querySelector('.ver-median')?.textContent, overlap: tr.querySelector('.ver-overlap')?.textContent})));
       assert(JSON.stringify(rows.map((r) => r.id)) === JSON.stringify(res.results.map((r) => r.id)), `${what}: the API's order ${JSON.stringify(res.results.map((r) => [r.id, r.similarity]))}, the page's ${JSON.stringify(rows)}`);
-      const s3 = (v) => Number(v.toPrecision(3)).toString();
       res.results.forEach((r, i) => {
         assert(rows[i].rank === String(r.rank), `${what}: rank of row ${i}`);
         const v = r.verification;
         if (!v) assert(rows[i].cell === 'not verified', `${what}: row ${i} unverified`);
         else if (v.error) assert(rows[i].cell === v.message, `${what}: row ${i} says ${rows[i].cell}, the API ${v.message}`);
         else {
-          assert(rows[i].median === `median ${s3(100 * v.relative.median)} %`, `${what}: row ${i} median ${rows[i].median}`);
-          assert(rows[i].overlap === `overlap ${s3(100 * v.overlap)} %`, `${what}: row ${i} overlap ${rows[i].overlap}`);
+          assert(rows[i].median === `median ${pct(100 * v.relative.median)}`, `${what}: row ${i} median ${rows[i].median}`);
+          assert(rows[i].overlap === `overlap ${pct(100 * v.overlap)}`, `${what}: row ${i} overlap ${rows[i].overlap}`);
         }
       });
     };
@@ -294,8 +318,9 @@ test('verify top 3 in the search form: the verification column and rank by verif
     assert(JSON.stringify(ranked.results.map((r) => r.id)) !== JSON.stringify(plain.results.map((r) => r.id)), 'the API reorders (no_mesh goes after the verified)');
     await check(ranked, 'rank_by=verified');
     await shot(page, 'search-verified');
-    // the aligned view of a record with no mesh says so as the API does
-    await page.locator(`#results-table tbody tr[data-id="${only}"] button.view3d`).click();
+    // the aligned view of a record with no mesh (its row offers no 3D view; its address
+    // still opens one) says so as the API does
+    await page.evaluate((id) => { location.hash = '#/view/' + encodeURIComponent(id); }, only);
     await page.click('button.align-view');
     await page.waitForSelector('#aligned-out .error', {timeout: 3 * T});
     const form = new FormData();
@@ -353,6 +378,7 @@ test('a bulk archive through the page reaches done, with the right counts and th
   fs.copyFileSync(path.join(DATA, 'myohub_skull.stl'), path.join(dir, 'skulls/myohub.stl'));
   fs.copyFileSync(path.join(DATA, 'clayscan_skull.obj'), path.join(dir, 'skulls/clayscan.obj'));
   fs.writeFileSync(path.join(dir, 'skulls/broken.obj'), 'v 0 0 0\nv 1 0 0\nf 1 2 7\nthis is not obj\n');
+  fs.copyFileSync(path.join(DATA, 'openforge_skull_b.stl'), path.join(dir, 'skulls/again.stl')); // enrolled already
   fs.writeFileSync(path.join(dir, 'manifest.csv'), 'file,label,sex\nskulls/myohub.stl,Myohub bulk,male\nskulls/clayscan.obj,Clayscan bulk,female\n');
   const archive = path.join(env.tmp, 'batch.tar.gz');
   execFileSync('tar', ['-czf', archive, '-C', dir, 'manifest.csv', 'skulls']);
@@ -366,13 +392,21 @@ test('a bulk archive through the page reaches done, with the right counts and th
   await page.waitForFunction(() => ['done', 'failed', 'cancelled'].includes(document.querySelector('#job-status')?.textContent), null, {timeout: 5 * T});
   const job = await env.d.call('lab-writer', 'GET', `/v1/jobs/${jobId}`);
   assert(await page.textContent('#job-status') === 'done' && job.status === 'done', `status ${job.status}`);
-  assert(job.total === 3 && job.done === 2 && job.failed === 1, 'the API counts 2 done, 1 failed: ' + JSON.stringify(job));
+  assert(job.total === 4 && job.done === 2 && job.failed === 1 && job.duplicates === 1, 'the API counts 2 done, 1 failed, 1 duplicate: ' + JSON.stringify(job));
   for (const k of ['total', 'done', 'failed', 'duplicates', 'pending'])
     assert(await page.textContent('#job-' + k) === String(job[k]), `${k} shown as the API gives it`);
   const row = page.locator('#job-errors tbody tr');
   assert(await row.count() === 1, 'one failed entry listed');
   assert((await row.locator('td').nth(1).textContent()) === 'skulls/broken.obj', 'the broken file named');
   assert((await row.locator('td').nth(3).textContent()) === job.errors[0].error.message, 'with the API\'s error message');
+  // the duplicate named, with the record it duplicates, as ?entries=all gives them
+  const dup = (await env.d.call('lab-writer', 'GET', `/v1/jobs/${jobId}?entries=all`)).entries.find((e) => e.status === 'duplicate');
+  assert(dup && dup.file === 'skulls/again.stl' && dup.id === env.ids['openforge_skull_b.stl'], 'the API: ' + JSON.stringify(dup));
+  const dupRow = page.locator('#job-duplicates tbody tr');
+  await dupRow.first().waitFor({timeout: T});
+  assert(await dupRow.count() === 1, 'one duplicate listed');
+  assert((await dupRow.locator('td').nth(1).textContent()) === dup.file, 'the duplicate file named');
+  assert((await dupRow.locator('a').getAttribute('href')) === `#/skull/${encodeURIComponent(dup.id)}`, 'with a link to the record it duplicates');
   await shot(page, 'bulk-job');
   await page.close();
 });
@@ -453,7 +487,7 @@ test('the XSS label renders as text everywhere and no dialog opens', async (env)
   assert((await page.textContent('#delete-name')).includes(XSS), 'the delete confirmation names the record, literally');
   await page.click('#delete-dialog button.secondary');
   await page.waitForSelector('#audit-table', {timeout: T});
-  await sleep(300);
+  await page.waitForFunction(() => !document.querySelector('.thumb-wait'), null, {timeout: T});
   assert(await page.locator('img[src="x"]').count() === 0, 'no <img src=x> was made');
   assert(page.dialogs.length === 0, 'no dialog opened: ' + page.dialogs.join(', '));
   assert(page.cspErrors.length === 0, 'no CSP violation: ' + page.cspErrors.join(' | '));
@@ -488,13 +522,10 @@ test('a 503 busy is shown, then the request is retried and answered', async (env
   const big = fs.readFileSync(path.join(DATA, 'rat_skull.ply'));
   // one at a time: the second sent while the first still waits in the queue would be a 503
   const blockers = [];
-  const waitFor = async (res) => {
-    for (let i = 0; i < 400; i++) {
-      const m = (await b.call('lab-admin', 'GET', '/metrics')).toString();
-      if (res.every((r) => r.test(m))) return;
-      await sleep(10);
-    }
-  };
+  const waitFor = (res) => until(async () => {
+    const m = (await b.call('lab-admin', 'GET', '/metrics')).toString();
+    return res.every((r) => r.test(m));
+  }, 'the daemon reports ' + res.join(' and '));
   blockers.push(b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
   await waitFor([/swkdd_compute_running 1\b/]);
   blockers.push(b.call('lab-admin', 'POST', '/v1/search', {body: big, headers: {'Content-Type': 'application/octet-stream'}}));
@@ -506,6 +537,274 @@ test('a 503 busy is shown, then the request is retried and answered', async (env
   await page.waitForSelector('#results-table tbody tr', {timeout: 3 * T});
   assert(await page.isHidden('#banner'), 'the banner goes once answered');
   await Promise.all(blockers);
+  await page.close();
+});
+
+// ---- the page as a lab user meets it --------------------------------------------------
+
+test('first load: the sign-in and search pages come gzip-compressed and without three.js, which loads with the first 3D view', async (env) => {
+  const page = await newPage(env);
+  const cdp = await page.context().newCDPSession(page);
+  await cdp.send('Network.enable');
+  await cdp.send('Network.setCacheDisabled', {cacheDisabled: true});
+  const urls = new Map(), seen = [];
+  cdp.on('Network.responseReceived', (ev) => urls.set(ev.requestId, {url: ev.response.url,
+    encoding: (ev.response.headers['content-encoding'] || ev.response.headers['Content-Encoding'] || '')}));
+  cdp.on('Network.loadingFinished', (ev) => { if (urls.has(ev.requestId)) seen.push({...urls.get(ev.requestId), bytes: ev.encodedDataLength}); });
+  const total = () => seen.reduce((n, r) => n + r.bytes, 0);
+  const three = () => seen.filter((r) => /three\.module\.js$/.test(r.url));
+  await page.goto(env.d.url + '/');
+  await page.waitForSelector('#signin');
+  await page.waitForLoadState('networkidle');
+  const atSignIn = total();
+  await page.fill('#key', env.d.keys['lab-reader']);
+  await page.click('#signin button[type=submit]');
+  await page.waitForSelector('#who-name', {timeout: T});
+  await page.waitForSelector('#mesh-file', {state: 'attached'});
+  await page.waitForLoadState('networkidle');
+  const atSearch = total();
+  console.log(`     first load: ${atSignIn} bytes transferred for the sign-in page, ${atSearch} with the search page`);
+  const assets = seen.filter((r) => /\/(web\/.*|)$/.test(new URL(r.url).pathname) && !/LICENSE$/.test(r.url));
+  assert(assets.length >= 3 && assets.every((r) => r.encoding === 'gzip'), 'every asset sent gzip: ' + JSON.stringify(assets.map((r) => [r.url, r.encoding])));
+  assert(three().length === 0, 'three.js is not loaded for the sign-in or the search page');
+  assert(atSearch < 150000, `the page until the search form is under 150 KB: ${atSearch} bytes`);
+  await page.goto(env.d.url + '/#/skull/' + env.ids.full);
+  await page.click('text=3D view');
+  await page.waitForSelector('.pane.drawn', {timeout: 2 * T});
+  assert(three().length === 1 && three()[0].encoding === 'gzip', 'three.js loads, gzip, with the 3D view: ' + JSON.stringify(three()));
+  assert(!/move together/.test(await page.textContent('.view-head')), 'one view alone is not said to move with another');
+  await page.close();
+});
+
+test('Enter in a search option searches; the button reads "Search" until a search was made', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  await page.goto(env.d.url + '/#/search');
+  await page.waitForSelector('#search-options');
+  assert(await page.locator('button:has-text("Search again")').count() === 0, '"Search again" before any search');
+  await page.setInputFiles('#mesh-file', path.join(DATA, 'openforge_skull_c.stl'));
+  await page.waitForSelector('#results-table tbody tr', {timeout: 3 * T});
+  assert(await page.locator('#results-table tbody tr').count() > 2, 'more than two rows at the default k');
+  assert(await page.locator('button:has-text("Search again")').count() === 1, '"Search again" once searched');
+  await page.fill('#opt-k', '2');
+  await page.focus('#opt-k');
+  await page.keyboard.press('Enter');
+  await page.waitForFunction(() => document.querySelectorAll('#results-table tbody tr').length === 2, null, {timeout: 3 * T});
+  await page.fill('#opt-tag', 'museum'); // only the full odedstein skull carries it
+  await page.focus('#opt-tag');
+  await page.keyboard.press('Enter');
+  await page.waitForFunction((id) => {
+    const rows = document.querySelectorAll('#results-table tbody tr');
+    return rows.length === 1 && rows[0].dataset.id === id;
+  }, env.ids.full, {timeout: 3 * T});
+  await page.close();
+});
+
+test('verify=5, rank by verified: the table fits at 1280 and 1400 px; tiny medians readable; a descriptor-only row asks for no picture or 3D view', async (env) => {
+  const low = path.join(DATA, 'odedstein_skull_low.obj');
+  const desc = JSON.parse(execFileSync(BIN, ['describe', low, '--json']).toString());
+  const only = (await env.d.call('lab-admin', 'POST', '/v1/skulls', {json: {...desc, metadata: {label: 'descriptor only, from the query'}}})).id;
+  const twin = (await env.d.enrol('lab-admin', low, {label: 'odedstein low, the query itself'})).id;
+  try {
+    const page = await newPage(env);
+    const asked = [];
+    page.on('request', (r) => asked.push(r.url()));
+    await signIn(env, page, 'lab-reader');
+    await page.goto(env.d.url + '/#/search');
+    await page.fill('#opt-verify', '5');
+    await page.check('#opt-rank_by');
+    await page.setInputFiles('#mesh-file', low);
+    await page.waitForFunction(() => /ranked by median distance/.test(document.querySelector('#query-summary')?.textContent || ''), null, {timeout: 3 * T});
+    await page.waitForFunction(() => !document.querySelector('.thumb-wait'), null, {timeout: 3 * T});
+    const same = `verify=5&rank_by=verified&variant=${await page.inputValue('#opt-variant')}&k=${await page.inputValue('#opt-k')}&name=odedstein_skull_low.obj`;
+    const res = await env.d.call('lab-reader', 'POST', '/v1/search?' + same, {body: fs.readFileSync(low), headers: {'Content-Type': 'application/octet-stream'}});
+    const t = res.results.find((r) => r.id === twin), o = res.results.find((r) => r.id === only);
+    assert(t && t.verification && 100 * t.verification.relative.median < 0.001, 'the API: the identical copy aligns to rounding error: ' + JSON.stringify(t && t.verification));
+    assert(o && o.verification && o.verification.error === 'no_mesh', 'the API: the descriptor-only record is verified as no_mesh');
+    const twinMedian = await page.textContent(`#results-table tr[data-id="${twin}"] .ver-median`);
+    assert(twinMedian === `median ${pct(100 * t.verification.relative.median)}` && twinMedian === 'median < 0.001 %', 'the identical copy reads ' + twinMedian);
+    // the descriptor-only row: no 3D view, no thumbnail asked for
+    assert(await page.locator(`#results-table tr[data-id="${only}"] button.view3d`).count() === 0, 'no 3D button for a record without a mesh');
+    assert(await page.locator('#results-table tbody tr button.view3d').count() === res.results.length - 1, 'a 3D button for every other row');
+    assert(await page.textContent(`#results-table tr[data-id="${only}"] .thumb`) === 'no mesh', 'its picture cell says why there is none');
+    for (const [w, h] of [[1280, 800], [1400, 900]]) {
+      await page.setViewportSize({width: w, height: h});
+      const m = await page.evaluate(() => {
+        const wrap = document.querySelector('#results-table').closest('.table-wrap');
+        const cut = [...document.querySelectorAll('#results-table .verification-cell, #results-table .ver-rank')]
+          .filter((el) => el.scrollWidth > el.clientWidth + 1 || el.getBoundingClientRect().right > wrap.getBoundingClientRect().right + 0.5)
+          .map((el) => el.textContent);
+        const buttons = [...document.querySelectorAll('#results-table button.view3d')].map((b) => b.getBoundingClientRect());
+        return {scroll: wrap.scrollWidth, client: wrap.clientWidth, cut, vw: document.documentElement.clientWidth,
+          outside: buttons.filter((r) => r.left < 0 || r.right > document.documentElement.clientWidth).length};
+      });
+      await shot(page, `search-verified-${w}`);
+      assert(m.scroll <= m.client, `at ${w} px the table is ${m.scroll} px wide in a ${m.client} px box`);
+      assert(m.outside === 0, `at ${w} px ${m.outside} 3D buttons lie outside the ${m.vw} px viewport`);
+      assert(m.cut.length === 0, `at ${w} px cut off: ${JSON.stringify(m.cut)}`);
+    }
+    await page.setViewportSize({width: 1440, height: 900});
+    // nor on its record page, nor in the list
+    await page.goto(env.d.url + '/#/skull/' + only);
+    await page.waitForSelector('#record-title');
+    assert(await page.locator('text=3D view').count() === 0, 'no 3D view on its page');
+    await page.goto(env.d.url + '/#/browse');
+    await page.waitForSelector(`#browse-table tr[data-id="${only}"]`);
+    await page.waitForFunction(() => !document.querySelector('.thumb-wait'), null, {timeout: 3 * T});
+    const wrong = asked.filter((u) => u.includes(`/v1/skulls/${only}/`));
+    assert(wrong.length === 0, 'nothing asked of a record that has no mesh: ' + wrong.join(', '));
+    assert(asked.some((u) => u.includes(`/v1/skulls/${twin}/thumbnail`)), 'the thumbnail of a record with a mesh is asked for');
+    await page.close();
+  } finally {
+    await env.d.call('lab-admin', 'DELETE', `/v1/skulls/${only}`);
+    await env.d.call('lab-admin', 'DELETE', `/v1/skulls/${twin}`);
+  }
+});
+
+test('Esc closes the delete dialog and removes it: opening it again makes one dialog', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-admin');
+  await page.goto(env.d.url + '/#/skull/' + env.ids.full);
+  await page.click('button.delete');
+  await page.waitForSelector('#delete-dialog[open]');
+  await page.keyboard.press('Escape');
+  await page.waitForFunction(() => document.querySelectorAll('dialog#delete-dialog').length === 0, null, {timeout: T});
+  await page.click('button.delete');
+  await page.waitForSelector('#delete-dialog[open]');
+  assert(await page.locator('dialog#delete-dialog').count() === 1, 'one dialog after opening it again');
+  await page.click('#delete-dialog button.secondary');
+  await page.waitForFunction(() => document.querySelectorAll('dialog#delete-dialog').length === 0, null, {timeout: T});
+  assert((await env.d.call('lab-reader', 'GET', `/v1/skulls/${env.ids.full}`)).id === env.ids.full, 'nothing was deleted');
+  await page.close();
+});
+
+test('a text file sent as a bulk archive gets one message, the API\'s, and no advice about meshes', async (env) => {
+  const file = path.join(env.tmp, 'notes.txt');
+  fs.writeFileSync(file, 'these are my notes, not an archive\n');
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-writer');
+  await page.goto(env.d.url + '/#/enrol');
+  await page.setInputFiles('#bulk-file', file);
+  await page.click('#bulk-form button[type=submit]');
+  await page.waitForSelector('#bulk-out .error', {timeout: T});
+  const form = new FormData();
+  form.append('archive', new Blob([fs.readFileSync(file)]), 'notes.txt');
+  const res = await fetch(env.d.url + '/v1/jobs', {method: 'POST', body: form, headers: {Authorization: `Bearer ${env.d.keys['lab-writer']}`}});
+  const err = (await res.json()).error;
+  assert(/not a tar, tar.gz or zip archive/.test(err.message), 'the API: ' + err.message);
+  assert(await page.textContent('#bulk-out .error strong') === err.message, 'the API\'s message shown');
+  const all = await page.textContent('#bulk-out .error');
+  assert(!/OBJ|PLY|STL/.test(all), 'no advice that contradicts it: ' + all);
+  await page.close();
+});
+
+test('the heat map colours a similarity the same in every matrix, on the fixed 0–1 scale of its legend', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  await page.goto(env.d.url + '/#/browse');
+  const matrix = async (names) => {
+    await page.click('nav a[href="#/browse"]'); // from the matrix too, back to the list
+    await page.waitForSelector('#browse-table tbody tr');
+    if (await page.textContent('#selected-count') !== '0 selected') await page.click('text=Clear selection');
+    for (const n of names) await page.check(`#browse-table tr[data-id="${env.ids[n]}"] input[type=checkbox]`);
+    await page.click('button.matrix-selection');
+    await page.waitForSelector('#heatmap', {timeout: 3 * T});
+    return page.locator('#heatmap td.cell').evaluateAll((c) => c.map((x) => ({i: +x.dataset.i, j: +x.dataset.j,
+      v: Number(x.dataset.value), bg: getComputedStyle(x).backgroundColor})));
+  };
+  const a = await matrix(['openforge_skull_b.stl', 'openforge_skull_c.stl', 'openforge_skull_d.stl']);
+  const diag = a.find((c) => c.i === 0 && c.j === 0).bg;
+  const off = a.filter((c) => c.i !== c.j).sort((x, y) => y.v - x.v);
+  assert(off[0].v < 0.95, 'the records are not near-identical: ' + off[0].v);
+  assert(off[0].bg !== diag, `the largest off-diagonal similarity ${off[0].v.toFixed(3)} is not painted as 1.00 (${off[0].bg})`);
+  assert(await page.textContent('#heatmap-legend .legend-min') === '0' && await page.textContent('#heatmap-legend .legend-max') === '1',
+    'the legend spans 0 to 1: ' + await page.textContent('#heatmap-legend'));
+  await shot(page, 'matrix-fixed-scale');
+  const b = await matrix(['openforge_skull_b.stl', 'openforge_skull_c.stl', 'full']);
+  const bc = (m) => m.find((c) => c.i === 0 && c.j === 1);
+  near(bc(a).v, bc(b).v, 1e-12, 'the same pair in both');
+  assert(bc(a).bg === bc(b).bg, `the same similarity, the same colour in both matrices: ${bc(a).bg} vs ${bc(b).bg}`);
+  await page.close();
+});
+
+test('a wrong key at sign-in is "not accepted", not "signed out"', async (env) => {
+  const page = await newPage(env);
+  await page.goto(env.d.url + '/');
+  await page.fill('#key', 'swk_this_is_not_a_key_of_this_daemon');
+  await page.click('#signin button[type=submit]');
+  await page.waitForSelector('#signin-error .error', {timeout: T});
+  const text = await page.textContent('#signin');
+  assert(/not accepted/.test(await page.textContent('#signin-error')), 'says the key was not accepted: ' + text);
+  assert(!/Signed out/.test(text), 'does not say signed out: ' + text);
+  assert(await page.evaluate(() => sessionStorage.length === 0), 'the wrong key is not kept');
+  await page.close();
+});
+
+test('the 3D panes move by keyboard (arrows turn, + and - zoom, 0 resets) and show their focus ring whole', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-reader');
+  await searchWithFile(page, path.join(DATA, 'odedstein_skull_low.obj'));
+  await page.locator(`#results-table tbody tr[data-id="${env.ids.full}"] button.view3d`).click();
+  await page.waitForSelector('.pane.drawn >> nth=1', {timeout: 2 * T});
+  const left = page.locator('#canvas-left'), right = page.locator('#canvas-right');
+  const start = await drawnShot(left, 'the left canvas'), rstart = await drawnShot(right, 'the right canvas');
+  const area = start.width * start.height;
+  let reached = false;
+  for (let i = 0; i < 15 && !reached; i++) {
+    await page.keyboard.press('Tab');
+    reached = await page.evaluate(() => document.activeElement && document.activeElement.id === 'canvas-left');
+  }
+  assert(reached, 'Tab reaches the left pane');
+  // the focus ring: the outline colour along the pane's left and bottom edges, inside the pane
+  const ring = await until(async () => {
+    const img = decodePng(await page.locator('#canvas-left').locator('xpath=..').screenshot());
+    let leftEdge = 0, bottomEdge = 0;
+    for (let y = 0; y < img.height; y++) for (let x = 0; x < 6; x++) {
+      const k = (y * img.width + x) * img.channels;
+      if (Math.abs(img.px[k] - 0xf0) + Math.abs(img.px[k + 1] - 0xa5) + Math.abs(img.px[k + 2]) < 60) leftEdge++;
+    }
+    for (let y = img.height - 6; y < img.height; y++) for (let x = 0; x < img.width; x++) {
+      const k = (y * img.width + x) * img.channels;
+      if (Math.abs(img.px[k] - 0xf0) + Math.abs(img.px[k + 1] - 0xa5) + Math.abs(img.px[k + 2]) < 60) bottomEdge++;
+    }
+    return leftEdge > img.height && bottomEdge > img.width ? {leftEdge, bottomEdge} : null;
+  }, 'the focus ring shows along the pane\'s left and bottom edges', 10000);
+  assert(ring, 'focus ring');
+  // the left pane now shows its ring: compare it with itself so ringed; the right has none
+  const unringed = async (loc) => decodePng(await loc.screenshot());
+  const ringed = await unringed(left);
+  const scrolled = await page.evaluate(() => window.scrollY);
+  await page.keyboard.press('ArrowLeft');
+  await until(async () => countChanged(ringed, await unringed(left)) > area * 0.01, 'ArrowLeft turns the focused view');
+  await until(async () => countChanged(rstart, await unringed(right)) > area * 0.01, 'and the other follows');
+  assert(await page.evaluate(() => window.scrollY) === scrolled, 'the arrow key does not scroll the page');
+  await page.keyboard.press('0');
+  const back = await until(async () => { const img = await unringed(right); return countChanged(rstart, img) < area * 0.002 ? img : null; }, '0 resets the views');
+  assert(back, 'reset');
+  const before = await unringed(right);
+  await page.keyboard.press('+');
+  await until(async () => countChanged(before, await unringed(right)) > area * 0.01, '+ zooms in');
+  const zoomed = await unringed(right);
+  await page.keyboard.press('-');
+  await page.keyboard.press('-');
+  await until(async () => countChanged(zoomed, await unringed(right)) > area * 0.01, '- zooms out');
+  await page.keyboard.press('Home');
+  await until(async () => countChanged(rstart, await unringed(right)) < area * 0.002, 'Home resets the views too');
+  await page.close();
+});
+
+test('a message stays only until the next submit: a 409, then a submit the browser blocks, clears it', async (env) => {
+  const page = await newPage(env);
+  await signIn(env, page, 'lab-writer');
+  await page.goto(env.d.url + '/#/enrol');
+  await page.setInputFiles('#enrol-file', path.join(DATA, 'openforge_skull_b.stl'));
+  await page.click('#enrol-form button[type=submit]');
+  await page.waitForSelector('#enrol-out .error', {timeout: T});
+  assert(/duplicate/.test(await page.textContent('#enrol-out .error-meta')), '409 duplicate shown: ' + await page.textContent('#enrol-out'));
+  await page.setInputFiles('#enrol-file', []);
+  await page.click('#enrol-form button[type=submit]');
+  assert(await page.evaluate(() => !document.querySelector('#enrol-file').checkValidity()), 'the browser blocks the submit (no file)');
+  await until(async () => (await page.locator('#enrol-out .error').count()) === 0, 'the old 409 goes when the blocked submit is tried', 10000);
   await page.close();
 });
 
