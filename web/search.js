@@ -39,7 +39,9 @@ export function hasMesh(id, known) {
   if (typeof known === 'boolean') meshes.set(id, Promise.resolve(known));
   if (!meshes.has(id))
     meshes.set(id, api('GET', `/v1/skulls/${encodeURIComponent(id)}`)
-      .then((rec) => !!(rec.mesh && rec.mesh.has_original), () => { meshes.delete(id); return false; }));
+      // unreadable now (busy, gone): ask again next time, and offer what the row would
+      // offer, so that the thumbnail or the 3D view says what went wrong in its own words
+      .then((rec) => !!(rec.mesh && rec.mesh.has_original), () => { meshes.delete(id); return true; }));
   return meshes.get(id);
 }
 
