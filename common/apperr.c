@@ -43,6 +43,7 @@ const char *app_error_code_name(int code)
     case APP_ERR_METHOD: return "method_not_allowed";
     case APP_ERR_HEADERS_TOO_LARGE: return "headers_too_large";
     case APP_ERR_INTERNAL: return "internal";
+    case SWKDD_OK: return "internal"; /* a failure that set no error: our bug, never "ok" */
     case SWKDD_ERR_FORMAT: return "unknown_format";
     case SWKDD_ERR_PARSE: return "parse";
     case SWKDD_ERR_MESH: return "mesh_rejected";
@@ -57,8 +58,7 @@ const char *app_error_code_name(int code)
 
 int app_error_http_status(int code)
 {
-    switch (code) {
-    case SWKDD_OK: return 200;
+    switch (code) { /* SWKDD_OK too is a 500: only a failure is given a status here */
     case SWKDD_ERR_USAGE: return 400;
     case APP_ERR_BAD_REQUEST: return 400;
     case APP_ERR_UNAUTHORIZED: return 401;

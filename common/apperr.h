@@ -41,7 +41,7 @@ int app_error_at(swkdd_error *error, int code, long line, long long offset, cons
 
 /* A stable name for core and app codes alike ("not_found", "parse", ...). */
 const char *app_error_code_name(int code);
-/* The HTTP status for an error code. */
+/* The HTTP status for an error code; SWKDD_OK (a failure that set no code) is a 500. */
 int app_error_http_status(int code);
 
 #endif

@@ -61,9 +61,13 @@ json_t *search_ranked(registry *reg, swkdd_variant variant, int k, double min_si
         app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search results)");
         return NULL;
     }
-    return json_pack("{s:o, s:s, s:i, s:I, s:I, s:f}", "results", results, "variant",
-                     swkdd_variant_name(variant), "k", k, "enrolled", (json_int_t)st.rows,
-                     "evaluated", (json_int_t)st.evaluated, "scan_ms", scan_ms);
+    json_t *answer = json_pack("{s:o, s:s, s:i, s:I, s:I, s:f}", "results", results, "variant",
+                               swkdd_variant_name(variant), "k", k, "enrolled",
+                               (json_int_t)st.rows, "evaluated", (json_int_t)st.evaluated,
+                               "scan_ms", scan_ms);
+    if (!answer)
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search answer)");
+    return answer;
 }
 
 /* ---- the verification shortlist ---------------------------------------------------- */

@@ -11,7 +11,8 @@
  * arrays, a metadata patch, a bulk job's creation and its read-back as the runner reads
  * it, the start-up load (every record indexed with its tags, or an error), and the move of
  * a format upgrade (all records onto their new descriptors, or none). A real SQLite file; a
- * reopened registry must load exactly what was acknowledged.
+ * reopened registry must load exactly what was acknowledged. A read too: the ranked search
+ * gives its whole answer or an error that is a 503 out_of_memory, never NULL without a code.
  */
 #include <jansson.h>
 #include <math.h>
@@ -30,6 +31,7 @@
 #include "json_build.h"
 #include "record.h"
 #include "registry.h"
+#include "search.h"
 #include "sha256.h"
 #include "store.h"
 #include "store_jobs.h"
@@ -308,6 +310,47 @@ static void load_under_faults(int count)
     CHECK(refused > 0 && n < 1000000, "the load sweep refused %d of %ld tries", refused, n);
 }
 
+/* The ranked search (search.h, as POST /v1/search runs it) with its 1st, 2nd, ...
+ * allocation failing: the whole answer, as without a fault, or NULL with an error whose
+ * status is 503 out_of_memory; never NULL without an error, which the route would send
+ * as a success status with an error body. */
+static void search_under_faults(registry *g)
+{
+    double q[4096];
+    swkdd_error e = {0};
+    index_filter f;
+    index_filter_init(&f);
+    swkdd_descriptor *d = synth_descriptor_of(123);
+    swkdd_descriptor_comparable(d, SWKDD_VARIANT_SWKDD, q);
+    swkdd_descriptor_free(d);
+    json_t *want = search_ranked(g, SWKDD_VARIANT_SWKDD, 5, 0.0, &f, q, &e);
+    CHECK(json_array_size(json_object_get(want, "results")) == 5, "a search: %s", e.text);
+    json_object_del(want, "scan_ms");
+    long n = 1;
+    int refused = 0;
+    for (; want && n < 100000; n++) {
+        swkdd_error fe = {0};
+        alloc_faults_arm(n);
+        json_t *got = search_ranked(g, SWKDD_VARIANT_SWKDD, 5, 0.0, &f, q, &fe);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        json_object_del(got, "scan_ms");
+        if (got)
+            CHECK(json_equal(got, want), "allocation %ld: an answer that is not the whole one", n);
+        else
+            CHECK(app_error_http_status(fe.code) == 503 && !strcmp(app_error_code_name(fe.code),
+                                                                  "out_of_memory"),
+                  "allocation %ld: no answer, error code %d (HTTP %d) \"%s\"", n, fe.code,
+                  app_error_http_status(fe.code), fe.text);
+        refused += got == NULL;
+        json_decref(got);
+        if (!reached)
+            break;
+    }
+    CHECK(refused > 0 && n < 100000, "the search sweep refused %d of %ld tries", refused, n);
+    json_decref(want);
+}
+
 static void test_enrol_and_patch(void)
 {
     swkdd_error e = {0};
@@ -349,6 +392,8 @@ static void test_enrol_and_patch(void)
     int64_t loaded = g ? registry_load(g, &e) : -1;
     CHECK(loaded == count && count == (int)acknowledged, "a reopened registry loads what was "
           "acknowledged: %lld of %d (%zu acknowledged)", (long long)loaded, count, acknowledged);
+    if (loaded > 0)
+        search_under_faults(g);
     registry_close(g);
     load_under_faults(count);
 }
