@@ -94,10 +94,13 @@ static void slot_delete(skull_index *ix, size_t i)
 
 skull_index *skull_index_new(int bins, swkdd_error *e)
 {
+    if (bins < 1 || bins > INDEX_MAX_BINS) {
+        app_error_set(e, SWKDD_ERR_USAGE, "index: %d bins (1 to %d)", bins, INDEX_MAX_BINS);
+        return NULL;
+    }
     skull_index *ix = calloc(1, sizeof *ix);
-    if (!ix || bins < 1 || bins > INDEX_MAX_BINS) {
-        free(ix);
-        app_error_set(e, ix ? SWKDD_ERR_USAGE : SWKDD_ERR_NOMEM, "index: %d bins", bins);
+    if (!ix) {
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (index)");
         return NULL;
     }
     pthread_rwlockattr_t attr;

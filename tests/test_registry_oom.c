@@ -351,6 +351,29 @@ static void search_under_faults(registry *g)
     json_decref(want);
 }
 
+/* A new index with each allocation failing in turn says it ran out of memory; a bad bin
+ * count is the caller's error, and says which. */
+static void test_index_new(void)
+{
+    long n = 1;
+    for (; n < 1000; n++) {
+        swkdd_error e = {0};
+        alloc_faults_arm(n);
+        skull_index *ix = skull_index_new(64, &e);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        CHECK(ix || (e.code == SWKDD_ERR_NOMEM && strstr(e.text, "out of memory")),
+              "allocation %ld: a new index failed with code %d \"%s\"", n, e.code, e.text);
+        skull_index_free(ix);
+        if (!reached)
+            break;
+    }
+    CHECK(n > 1 && n < 1000, "the new-index sweep ended (%ld tries)", n);
+    swkdd_error e = {0};
+    CHECK(!skull_index_new(0, &e) && e.code == SWKDD_ERR_USAGE && strstr(e.text, "0 bins"),
+          "0 bins: code %d \"%s\"", e.code, e.text);
+}
+
 static void test_enrol_and_patch(void)
 {
     swkdd_error e = {0};
@@ -729,6 +752,7 @@ int main(void)
     if (!mkdtemp(dir))
         return 1;
     snprintf(path, sizeof path, "%s/swkdd.db", dir);
+    test_index_new();
     test_enrol_and_patch();
     test_jobs();
     test_audit_marker();
