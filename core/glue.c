@@ -61,13 +61,14 @@ static int compare_pair(const void *a, const void *b)
     return x[0] != y[0] ? (x[0] > y[0]) - (x[0] < y[0]) : (x[1] > y[1]) - (x[1] < y[1]);
 }
 
-/* Median length of the faces' edges (each interior edge counted twice: same median). */
+/* Median length of the faces' edges (each interior edge counted twice: same median);
+ * -1 when out of memory. */
 static double median_edge(const swkdd_mesh *m)
 {
     size_t n = 3 * m->nf;
     double *len = swkdd_alloc_array(n, sizeof *len);
     if (!len)
-        return NAN;
+        return -1.0;
     for (size_t f = 0; f < m->nf; f++)
         for (int c = 0; c < 3; c++) {
             const double *p = m->xyz + 3 * (size_t)m->tri[3 * f + c];
@@ -275,8 +276,13 @@ long swkdd_mesh_glue(swkdd_mesh *m, int k, swkdd_bridges *bridges, swkdd_mesh_st
     parent = swkdd_alloc_array(ncomp, sizeof *parent);
     carea = swkdd_calloc_array(ncomp, sizeof *carea);
     loose = swkdd_calloc_array(ncomp, 1);
-    if (!parent || !carea || !loose || !(gap >= 0.0)) {
+    if (!parent || !carea || !loose || h < 0.0) {
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory while gluing pieces");
+        goto done;
+    }
+    if (!isfinite(gap)) { /* coordinates that are not finite, or whose differences overflow */
+        swkdd_error_set(e, SWKDD_ERR_MESH, "the median edge length is %g: no gap to glue the "
+                        "pieces across", h);
         goto done;
     }
     if ((npairs = find_contacts(m, label, gap, &pairs, e)) < 0)

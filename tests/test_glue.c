@@ -62,6 +62,28 @@ static swkdd_descriptor *describe(const swkdd_mesh *m, swkdd_components mode)
     return describe_k(m, mode, 20);
 }
 
+/* Pieces whose edge lengths are not finite (a coordinate not finite, or differences that
+ * overflow) have no gap to glue across: a mesh error, not an out-of-memory one. */
+static void test_gap_not_finite(const swkdd_mesh *sphere)
+{
+    const double bad[] = {NAN, 1e307};
+    for (int i = 0; i < 2; i++) {
+        swkdd_mesh *m = split_sphere(sphere, 0.0);
+        for (size_t v = 0; m && v < 3 * m->nv; v++)
+            m->xyz[v] = isnan(bad[i]) ? bad[i] : m->xyz[v] * bad[i];
+        swkdd_bridges b;
+        swkdd_mesh_stats st;
+        memset(&st, 0, sizeof st);
+        swkdd_error e = {0};
+        long rc = m ? swkdd_mesh_glue(m, 20, &b, &st, &e) : 0;
+        CHECK(rc < 0 && e.code == SWKDD_ERR_MESH && strstr(e.text, "median edge"),
+              "coordinates times %g: glue gave %ld, code %d \"%s\"", bad[i], rc, e.code, e.text);
+        if (rc >= 0)
+            swkdd_bridges_free(&b);
+        swkdd_mesh_free(m);
+    }
+}
+
 /* Debris around a real skull: 30 chips (tetrahedra of 2 % of the clayscan skull's
  * diagonal) scattered within 5 % of its surface, as a CT segmentation leaves bone chips
  * and noise; 15 of them touch it. Those held by a bridge or two are loose (glue.c,
@@ -95,6 +117,7 @@ int main(void)
 {
     test_debris();
     swkdd_mesh *sphere = perturb_geodesic_sphere(20); /* 4,002 vertices */
+    test_gap_not_finite(sphere);
     swkdd_mesh *split = split_sphere(sphere, 0.0), *far = split_sphere(sphere, 10.0);
     swkdd_descriptor *whole = describe(sphere, SWKDD_COMPONENTS_GLUED);
     swkdd_descriptor *glued = describe(split, SWKDD_COMPONENTS_GLUED);
