@@ -183,14 +183,6 @@ void pool_wake_background(compute_pool *p)
     pthread_mutex_unlock(&p->lock);
 }
 
-void pool_drain_background(compute_pool *p)
-{
-    pthread_mutex_lock(&p->lock);
-    while (p->bg_inflight > 0)
-        pthread_cond_wait(&p->room, &p->lock);
-    pthread_mutex_unlock(&p->lock);
-}
-
 int pool_workers(const compute_pool *p) { return p->workers; }
 
 int pool_queued(compute_pool *p)

@@ -29,8 +29,6 @@ int pool_submit(compute_pool *p, pool_fn fn, void *arg, swkdd_error *e);
 int pool_submit_background(compute_pool *p, pool_fn fn, void *arg, const atomic_int *cancel);
 /* Wakes background submitters so they re-check their cancel flag. */
 void pool_wake_background(compute_pool *p);
-/* Waits until no background task is queued or running. */
-void pool_drain_background(compute_pool *p);
 
 int pool_workers(const compute_pool *p);
 int pool_queued(compute_pool *p);  /* waiting, both lanes */
