@@ -36,6 +36,8 @@ void http_answering(http_server *hs, http_request *r)
 {
     if (!r->status)
         http_fail(r, APP_ERR_INTERNAL, "the handler set no response", NULL);
+    if (r->audit_lost)
+        http_fail(r, SWKDD_ERR_NOMEM, "out of memory (the request's audit facts)", NULL);
     if (hs->opt.answering)
         hs->opt.answering(hs->opt.ctx, r);
 }

@@ -133,8 +133,10 @@ void http_set_principal(http_request *r, const char *name, int role);
 const char *http_principal(const http_request *r);
 int http_principal_role(const http_request *r);
 /* Audit facts a handler leaves for the answering callback (value stolen); get returns
- * a borrowed reference or NULL. */
-void http_audit_set(http_request *r, const char *key, json_t *value);
+ * a borrowed reference or NULL. A fact that cannot be kept (value NULL, out of memory)
+ * makes set return -1 and the request's answer a 503 out_of_memory: nothing is answered
+ * with a trail that lacks part of it. */
+int http_audit_set(http_request *r, const char *key, json_t *value);
 json_t *http_audit_get(const http_request *r, const char *key);
 /* Extra fields for this request's log line (value stolen). */
 void http_log_field(http_request *r, const char *key, json_t *value);

@@ -87,6 +87,7 @@ struct http_request {
     int nheaders;
     json_t *log_fields;
     json_t *audit;       /* http_audit_set */
+    int audit_lost;      /* a fact of it could not be kept: the answer is refused */
     char principal[64];  /* http_set_principal */
     int principal_role;
     /* deferral */

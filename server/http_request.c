@@ -66,11 +66,14 @@ void http_set_principal(http_request *r, const char *name, int role)
 const char *http_principal(const http_request *r) { return r->principal[0] ? r->principal : NULL; }
 int http_principal_role(const http_request *r) { return r->principal_role; }
 
-void http_audit_set(http_request *r, const char *key, json_t *value)
+int http_audit_set(http_request *r, const char *key, json_t *value)
 {
+    int lost = 0;
     if (!r->audit)
         r->audit = json_object();
-    json_object_set_new(r->audit, key, value);
+    jb_set(r->audit, key, value, &lost);
+    r->audit_lost |= lost;
+    return lost ? -1 : 0;
 }
 
 json_t *http_audit_get(const http_request *r, const char *key)

@@ -57,9 +57,10 @@ static void audit_results(http_request *r, const json_t *res)
 {
     json_t *ids = json_array(), *row;
     size_t i;
+    int bad = 0;
     json_array_foreach(json_object_get(res, "results"), i, row)
-        json_array_append(ids, json_object_get(row, "id"));
-    http_audit_set(r, "top_ids", ids);
+        jb_append(ids, json_incref(json_object_get(row, "id")), &bad);
+    http_audit_set(r, "top_ids", jb_done(ids, bad));
 }
 
 static void finish(http_request *r, json_t *res, json_t *query, const swkdd_error *e)

@@ -12,7 +12,8 @@
  * it, the start-up load (every record indexed with its tags, or an error), and the move of
  * a format upgrade (all records onto their new descriptors, or none). A real SQLite file; a
  * reopened registry must load exactly what was acknowledged. A read too: the ranked search
- * gives its whole answer or an error that is a 503 out_of_memory, never NULL without a code.
+ * gives its whole answer or an error that is a 503 out_of_memory, never NULL without a code,
+ * and an answer through the HTTP layer goes out with its audit facts whole or is a 503.
  */
 #include <jansson.h>
 #include <math.h>
@@ -26,6 +27,8 @@
 #include "apperr.h"
 #include "audit.h"
 #include "descriptor_json.h"
+#include "http.h"
+#include "log.h"
 #include "check.h"
 #include "db_verify.h"
 #include "json_build.h"
@@ -372,6 +375,62 @@ static void test_index_new(void)
     swkdd_error e = {0};
     CHECK(!skull_index_new(0, &e) && e.code == SWKDD_ERR_USAGE && strstr(e.text, "0 bins"),
           "0 bins: code %d \"%s\"", e.code, e.text);
+}
+
+/* A read's audit facts through the HTTP layer (http_offline_handle, the daemon's own
+ * routing and answering): the answer goes out with its whole trail, or is a 503
+ * out_of_memory; a 200 whose audit row would lack the ids it showed is the failure. */
+static int audit_seen_status, audit_seen_whole;
+
+static http_result read_with_audit(void *ctx, http_request *r)
+{
+    (void)ctx;
+    http_audit_set(r, "top_ids", json_pack("[s, s]", "sk_first", "sk_second"));
+    http_audit_set(r, "query_sha256", json_string("0123"));
+    http_json(r, 200, json_pack("{s:[s, s]}", "results", "sk_first", "sk_second"));
+    return HTTP_DONE;
+}
+
+static void audit_answering(void *ctx, http_request *r)
+{
+    (void)ctx;
+    json_t *top = http_audit_get(r, "top_ids");
+    audit_seen_status = http_status(r);
+    audit_seen_whole = json_array_size(top) == 2 &&
+                       json_string_value(http_audit_get(r, "query_sha256")) != NULL;
+}
+
+static void test_audit_facts(void)
+{
+    static const http_route routes[] = {{"POST", "/read", "read", read_with_audit, 0, 0}};
+    logger *log = logger_new(LOG_ERROR, 0);
+    http_options opt = {.routes = routes, .nroutes = 1, .log = log, .answering = audit_answering};
+    swkdd_error e = {0};
+    http_server *hs = http_offline_start(&opt, &e);
+    CHECK(hs != NULL, "offline HTTP: %s", e.text);
+    long n = 1;
+    int refused = 0;
+    for (; hs && n < 10000; n++) {
+        http_answer a;
+        audit_seen_status = -1;
+        alloc_faults_arm(n);
+        int rc = http_offline_handle(hs, "POST", "/read", NULL, 0, "", 0, &a);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        if (rc == 0 || audit_seen_status >= 0) {
+            CHECK((audit_seen_status == 200 && audit_seen_whole) ||
+                      (audit_seen_status == 503 && (rc < 0 || strstr(a.body, "out_of_memory"))),
+                  "allocation %ld: answered %d with the audit facts %s", n, audit_seen_status,
+                  audit_seen_whole ? "whole" : "incomplete");
+            refused += audit_seen_status == 503;
+        }
+        http_answer_free(&a);
+        if (!reached)
+            break;
+    }
+    CHECK(refused > 0 && n < 10000, "the audit-facts sweep refused %d of %ld tries", refused, n);
+    http_stop(hs);
+    logger_free(log);
 }
 
 static void test_enrol_and_patch(void)
@@ -753,6 +812,7 @@ int main(void)
         return 1;
     snprintf(path, sizeof path, "%s/swkdd.db", dir);
     test_index_new();
+    test_audit_facts();
     test_enrol_and_patch();
     test_jobs();
     test_audit_marker();
