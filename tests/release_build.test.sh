@@ -14,8 +14,8 @@
 # binary, so running it once is enough.
 BIN=${SWKDD_BIN:-build/swkdd}
 if [ "${SAN:-0}" = 1 ]; then
-    echo "release_build: skipped in the sanitizer build (it builds its own release binary)"
-    echo "release_build: 0 passed, 0 failed"
+    echo "skip: release_build.san: not in the sanitizer build (it builds its own release binary)"
+    echo "release_build: 0 passed, 0 failed, 1 skipped"
     exit 0
 fi
 T=$(mktemp -d)

@@ -438,7 +438,8 @@ static void test_sample_skulls(void)
 {
     DIR *dir = opendir(check_data_dir());
     if (!dir) {
-        fprintf(stderr, "note: %s missing, sample skulls skipped\n", check_data_dir());
+        check_skip("test_clean.samples", "%s missing: the sample skulls are not cleaned",
+                   check_data_dir());
         return;
     }
     int files = 0;

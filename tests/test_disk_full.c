@@ -374,11 +374,10 @@ int main(void)
     signal(SIGTERM, on_signal);
     int how = mount_small_fs();
     if (!how) {
-        printf("  cannot mount a small filesystem here (needs root for tmpfs, or loop "
-               "devices): full-disk behaviour NOT tested\n");
+        check_skip("test_disk_full.mount", "cannot mount a small filesystem here (needs root "
+                   "for tmpfs, or loop devices): full-disk behaviour NOT tested");
         daemon_cleanup(&D);
-        printf("test_disk_full: 0 passed, 0 failed, 1 skipped\n");
-        return 0;
+        return check_report("test_disk_full");
     }
     printf("  database on a %s of %ld KB\n", how == 1 ? "tmpfs" : "loop-mounted ext4", free_bytes() / 1024);
     snprintf(D.db, sizeof D.db, "%s/swkdd.db", mnt);

@@ -586,7 +586,7 @@ static void test_half_open(void)
             open_++;
     }
     if (open_ == 0) {
-        printf("test_hostile: 127.0.0.x sources not usable; half-open test skipped\n");
+        check_skip("test_hostile.half_open", "127.0.0.x source addresses not usable here");
         return;
     }
     harness_sleep_ms(300);

@@ -77,7 +77,7 @@ int main(void)
     char *search = d.pid ? enrol(&d) : NULL;
     hostile_mix m;
     if (search && hostile_mix_start(&m, d.port, search, 1) < 0) {
-        printf("test_hostile_load: 127.0.0.x source addresses not usable here; skipped\n");
+        check_skip("test_hostile_load.sources", "127.0.0.x source addresses not usable here");
         hostile_mix_stop(&m);
         hostile_mix_free(&m);
     } else if (search) {

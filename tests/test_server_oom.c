@@ -27,8 +27,8 @@
 #if defined(__SANITIZE_ADDRESS__)
 int main(void)
 {
-    printf("test_server_oom: skipped under AddressSanitizer (it needs an unlimited "
-           "address space)\n");
+    check_skip("test_server_oom.asan", "not under AddressSanitizer (it needs an unlimited "
+               "address space)");
     return check_report("test_server_oom");
 }
 #else

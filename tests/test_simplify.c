@@ -409,7 +409,7 @@ static swkdd_mesh *read_sample(const char *name)
     snprintf(path, sizeof path, "%s/%s", check_data_dir(), name);
     FILE *f = fopen(path, "rb");
     if (!f) {
-        fprintf(stderr, "note: %s not found, skipped\n", path);
+        check_skip("test_simplify.samples", "%s not found", path);
         return NULL;
     }
     fseek(f, 0, SEEK_END);

@@ -2,15 +2,19 @@
  * check.h — the tiny assertion harness every test program uses.
  *
  * CHECK counts and reports; a test program ends with `return check_report("name")`, which
- * prints "name: N passed, N failed" (the line tests/run.sh adds up) and the exit code.
+ * prints "name: N passed, N failed, N skipped" (the line tests/run.sh adds up) and the exit
+ * code. A part that cannot run here calls check_skip, which prints "skip: NAME: reason":
+ * tests/run.sh lists those, and in CI fails on one that tests/expected-skips.txt does not
+ * expect.
  */
 #ifndef SWKDD_CHECK_H
 #define SWKDD_CHECK_H
 
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
-static int check_passed, check_failed;
+static int check_passed, check_failed, check_skipped;
 
 #define CHECK(cond, ...)                                                        \
     do {                                                                        \
@@ -24,9 +28,26 @@ static int check_passed, check_failed;
         }                                                                       \
     } while (0)
 
+/* what: a stable name for the part skipped ("test_hostile.half_open"), as
+ * tests/expected-skips.txt names it; the reason follows. */
+static inline void check_skip(const char *what, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+static inline void check_skip(const char *what, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    printf("skip: %s: ", what);
+    vprintf(fmt, ap);
+    putchar('\n');
+    va_end(ap);
+    fflush(stdout);
+    check_skipped++;
+}
+
 static inline int check_report(const char *name)
 {
-    printf("%s: %d passed, %d failed\n", name, check_passed, check_failed);
+    printf("%s: %d passed, %d failed, %d skipped\n", name, check_passed, check_failed,
+           check_skipped);
     return check_failed ? 1 : 0;
 }
 
