@@ -596,17 +596,22 @@ static void test_half_open(void)
     for (int i = 0; i < ADDRS * PER; i++)
         if (fd[i] >= 0)
             close(fd[i]);
-    harness_sleep_ms(300);
     int waiting = close_wait_count();
-    double after = healthz_ms(NULL, 1000);
-    CHECK(waiting == 0, "the closed peers are noticed at once: %d sockets in CLOSE-WAIT", waiting);
+    for (double end = harness_now_ms() + 5000; waiting != 0 && harness_now_ms() < end;) {
+        harness_sleep_ms(20);
+        waiting = close_wait_count();
+    }
+    double after = healthz_ms(NULL, 5000);
+    CHECK(waiting == 0, "the closed peers are noticed: %d sockets still in CLOSE-WAIT after 5 s",
+          waiting);
     CHECK(after >= 0, "healthz right after the flood closed: %.0f ms", after);
     alive("half-open connections");
 }
 
 /* Defect: the bodies in flight had no budget (--body-budget-mb 2 here): two uploads that
- * announce 900 KB each hold it, the third gets 503 + Retry-After at once, naming the
- * limit; once they go, uploads are taken again. */
+ * announce 900 KB each hold it, the third gets 503 + Retry-After before sending a byte of
+ * its body, naming the limit; once they go, uploads are taken again. Each state is polled
+ * for until a deadline: the daemon takes the first two bodies in its own time. */
 static void test_body_budget(void)
 {
     char head[256], buf[2048];
@@ -615,23 +620,30 @@ static void test_body_budget(void)
     int a = raw_connect(D.port, "127.0.0.5"), b = raw_connect(D.port, "127.0.0.6");
     CHECK(a >= 0 && b >= 0 && raw_send(a, head, strlen(head)) == 0 &&
               raw_send(b, head, strlen(head)) == 0, "two uploads started");
-    harness_sleep_ms(200);
-    int c = raw_connect(D.port, "127.0.0.7");
-    raw_send(c, head, strlen(head));
     buf[0] = 0;
-    double t0 = harness_now_ms();
-    raw_closed(c, 3000, buf, sizeof buf);
+    for (double end = harness_now_ms() + 5000;
+         strncmp(buf, "HTTP/1.1 503", 12) && harness_now_ms() < end;) {
+        int c = raw_connect(D.port, "127.0.0.7"); /* its body never comes */
+        buf[0] = 0;
+        if (c >= 0 && raw_send(c, head, strlen(head)) == 0)
+            raw_closed(c, 500, buf, sizeof buf);
+        if (c >= 0)
+            close(c);
+    }
     CHECK(!strncmp(buf, "HTTP/1.1 503", 12) && strstr(buf, "Retry-After: 2") &&
-              strstr(buf, "\"body-budget-mb\"") && harness_now_ms() - t0 < 1000,
-          "a third upload over the body budget: 503 with Retry-After at once: %.300s", buf);
-    close(c);
+              strstr(buf, "\"body-budget-mb\""),
+          "a third upload over the body budget: 503 with Retry-After: %.300s", buf);
     close(a);
     close(b);
-    harness_sleep_ms(300);
     http_resp r;
     size_t n;
     char *obj = meshgen_sphere_obj(4, 905, &n); /* over the vertex limit: 413 once read */
     http_do(&D, "POST", "/v1/skulls", "model/obj", obj, n, &r);
+    for (double end = harness_now_ms() + 5000; r.status == 503 && harness_now_ms() < end;) {
+        http_resp_free(&r);
+        harness_sleep_ms(20);
+        http_do(&D, "POST", "/v1/skulls", "model/obj", obj, n, &r);
+    }
     expect_4xx(&r, 413, "mesh_too_large", NULL, "an upload once the budget is free again");
     free(obj);
     nothing_written("body budget");

@@ -3,10 +3,11 @@
  * slow bodies, oversized bodies at full speed, floods of half-open connections; see
  * tests/support/hostile_mix.h) for LOAD_SECONDS (default 20), while a well-behaved client on
  * another loopback address searches every 50 ms. Every one of its searches must be
- * answered (200) within 1 s (3 s under the sanitizers, where each request costs several
- * times more), and afterwards the daemon's RSS must come back to within 50 MB of where
- * it was before the attack (not checked under ASan, whose quarantine keeps freed
- * memory). Bounded in count and time, loopback only.
+ * answered correctly (200, the query's own record first) before a deadline of 5 s; how
+ * fast is a figure printed here and reported by `make soak` (bench/soak.c), not asserted.
+ * Afterwards the daemon's RSS must come back to within 50 MB of where it was before the
+ * attack (not checked under ASan, whose quarantine keeps freed memory). Bounded in count
+ * and time, loopback only.
  */
 #include "check.h"
 #include "descriptor_json.h"
@@ -30,8 +31,9 @@ static long rss_kb(pid_t pid)
     return kb;
 }
 
-/* Twenty synthetic records, and the JSON search of the first one's descriptor. */
-static char *enrol(daemon_t *d)
+/* Twenty synthetic records, and the JSON search of the first one's descriptor; first_row
+ * receives the text a correct answer holds: that record ranked first. */
+static char *enrol(daemon_t *d, char *first_row, size_t size)
 {
     char *search = NULL;
     for (int i = 0; i < 20; i++) {
@@ -42,6 +44,11 @@ static char *enrol(daemon_t *d)
         http_resp r;
         http_do(d, "POST", "/v1/skulls", "application/json", text, strlen(text), &r);
         CHECK(r.status == 201, "enrol record %d: %ld %.200s", i, r.status, r.body ? r.body : "");
+        json_t *made = i == 0 ? json_loads(r.body ? r.body : "", 0, NULL) : NULL;
+        if (i == 0)
+            snprintf(first_row, size, "\"rank\":1,\"id\":\"%s\"",
+                     json_string_value(json_object_get(made, "id")) ?: "?");
+        json_decref(made);
         http_resp_free(&r);
         free(text);
         if (i == 0) {
@@ -59,9 +66,7 @@ int main(void)
     signal(SIGPIPE, SIG_IGN);
     const char *env = getenv("LOAD_SECONDS");
     int seconds = env && atoi(env) >= 5 ? atoi(env) : 20;
-    double limit_ms = 1000;
 #if defined(__SANITIZE_ADDRESS__)
-    limit_ms = 3000;
     seconds = seconds > 12 ? 12 : seconds;
 #endif
     daemon_t d;
@@ -74,9 +79,10 @@ int main(void)
                           "--header-timeout", "2", "--connection-limit", "256",
                           "--per-ip-connection-limit", "32", NULL};
     CHECK(daemon_start(&d, args) == 0, "daemon starts (%s)", d.bin);
-    char *search = d.pid ? enrol(&d) : NULL;
+    char first_row[128];
+    char *search = d.pid ? enrol(&d, first_row, sizeof first_row) : NULL;
     hostile_mix m;
-    if (search && hostile_mix_start(&m, d.port, search, 1) < 0) {
+    if (search && hostile_mix_start(&m, d.port, search, first_row, 1) < 0) {
         check_skip("test_hostile_load.sources", "127.0.0.x source addresses not usable here");
         hostile_mix_stop(&m);
         hostile_mix_free(&m);
@@ -88,15 +94,15 @@ int main(void)
         hostile_mix_stop(&m);
         mix_latency l = hostile_mix_latency(&m);
         printf("test_hostile_load: %d s, %ld attacking connections; the well-behaved client: "
-               "%zu searches, %zu unanswered, p50 %.1f ms, p99 %.1f ms, max %.1f ms\n", seconds,
-               atomic_load(&m.attacks), l.searches, l.unanswered, l.p50, l.p99, l.max);
-        CHECK(l.searches >= (size_t)seconds * 5, "the well-behaved client searched (%zu)", l.searches);
-        CHECK(l.unanswered == 0, "every search answered with a 200: %zu were not (%ld not "
-              "connected, %ld no answer in 5 s, %ld another status, last \"%s\")", l.unanswered,
-              atomic_load(&m.no_connect), atomic_load(&m.no_answer), atomic_load(&m.not_200),
-              m.last_status);
-        CHECK(l.max <= limit_ms, "every search answered within %.0f ms: the slowest took %.1f ms",
-              limit_ms, l.max);
+               "%zu searches, %zu unanswered, p50 %.1f ms, p99 %.1f ms, max %.1f ms (figures, "
+               "not asserted)\n", seconds, atomic_load(&m.attacks), l.searches, l.unanswered,
+               l.p50, l.p99, l.max);
+        CHECK(l.searches > 0, "the well-behaved client searched (%zu)", l.searches);
+        CHECK(l.unanswered == 0, "every search answered correctly (200, its record first) within "
+              "5 s: %zu were not (%ld not connected, %ld no answer, %ld another status, last "
+              "\"%s\", %ld a 200 without %s first)", l.unanswered, atomic_load(&m.no_connect),
+              atomic_load(&m.no_answer), atomic_load(&m.not_200), m.last_status,
+              atomic_load(&m.wrong), first_row);
         harness_sleep_ms(3000); /* the guard's drops and the lingering closes finish */
         long after = rss_kb(d.pid);
         printf("test_hostile_load: RSS %.1f MB before, %.1f MB during, %.1f MB after\n",

@@ -10,8 +10,10 @@
  * beyond the connection limit (127.0.0.6-13), and 7 MB uploads held open but for their
  * last byte (127.0.0.14). The well-behaved client
  * (127.0.0.20) sends one search every 50 ms on a fresh connection and records how long
- * each took to be answered (0 when it was not: closed, refused or not a 200). Every
- * loop is bounded by the stop flag; only loopback addresses are used.
+ * each took to be answered (-1 when it was not within 5 s: closed, refused, not a 200, or
+ * a 200 without the expected text). Every loop is bounded by the stop flag; only loopback
+ * addresses are used. How many took longer than MIX_SEARCH_BUDGET_MS is a figure that
+ * `make soak` reports; the test asserts only that each was answered, correctly.
  *
  * Include server_harness.h and raw_client.h first.
  */
@@ -28,6 +30,7 @@
 typedef struct {
     int port;
     const char *search; /* the well-behaved client's JSON body */
+    const char *expect; /* text every answer must hold (NULL: any 200) */
     atomic_int stop;
     pthread_t t[6];
     int nthreads;
@@ -36,8 +39,9 @@ typedef struct {
     size_t n, cap;
     pthread_mutex_t mu;
     atomic_long attacks; /* attacking connections opened */
-    /* why searches went unanswered: no connection, no answer in 5 s, another status */
-    atomic_long no_connect, no_answer, not_200;
+    /* why searches went unanswered: no connection, no answer in 5 s, another status, a
+     * 200 without the expected text */
+    atomic_long no_connect, no_answer, not_200, wrong;
     char last_status[64];
 } hostile_mix;
 
@@ -246,8 +250,12 @@ static inline double mix_search_once(hostile_mix *m)
     if (raw_send(fd, head, (size_t)n) == 0 && raw_send(fd, m->search, strlen(m->search)) == 0)
         raw_closed(fd, 5000, resp, sizeof resp);
     close(fd);
-    if (!strncmp(resp, "HTTP/1.1 200", 12))
+    if (!strncmp(resp, "HTTP/1.1 200", 12) && (!m->expect || strstr(resp, m->expect)))
         return harness_now_ms() - t0;
+    if (!strncmp(resp, "HTTP/1.1 200", 12)) {
+        atomic_fetch_add(&m->wrong, 1);
+        return -1;
+    }
     atomic_fetch_add(resp[0] ? &m->not_200 : &m->no_answer, 1);
     if (resp[0]) {
         pthread_mutex_lock(&m->mu);
@@ -280,12 +288,14 @@ static inline void *mix_good_client(void *arg)
 }
 
 /* 0 when every thread started (the 127.0.0.x sources must be bindable); attackers 0:
- * the well-behaved client alone (the figures to compare with). */
-static inline int hostile_mix_start(hostile_mix *m, int port, const char *search, int attackers)
+ * the well-behaved client alone (the figures to compare with). expect: see hostile_mix. */
+static inline int hostile_mix_start(hostile_mix *m, int port, const char *search,
+                                    const char *expect, int attackers)
 {
     memset(m, 0, sizeof *m);
     m->port = port;
     m->search = search;
+    m->expect = expect;
     pthread_mutex_init(&m->mu, NULL);
     int probe = mix_connect(port, "127.0.0.20", 1000);
     if (probe < 0)
@@ -314,22 +324,30 @@ static inline int mix_cmp(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-/* The well-behaved client's figures: searches, unanswered, p50, p99, max (ms). */
+/* The well-behaved client's latency budget: a benchmark's figure (`make soak` reports the
+ * searches over it), never a test's assertion. */
+#define MIX_SEARCH_BUDGET_MS 1000.0
+
+/* The well-behaved client's figures: searches, unanswered, p50, p99, max (ms), and the
+ * answered searches that took longer than MIX_SEARCH_BUDGET_MS. */
 typedef struct {
     size_t searches, unanswered;
     double p50, p99, max;
+    size_t over_budget;
 } mix_latency;
 
 static inline mix_latency hostile_mix_latency(hostile_mix *m)
 {
-    mix_latency l = {m->n, 0, 0, 0, 0};
+    mix_latency l = {m->n, 0, 0, 0, 0, 0};
     double *ok = malloc((m->n + 1) * sizeof *ok);
     size_t k = 0;
     for (size_t i = 0; ok && i < m->n; i++) {
         if (m->ms[i] < 0)
             l.unanswered++;
-        else
+        else {
+            l.over_budget += m->ms[i] > MIX_SEARCH_BUDGET_MS;
             ok[k++] = m->ms[i];
+        }
     }
     if (ok && k) {
         qsort(ok, k, sizeof *ok, mix_cmp);

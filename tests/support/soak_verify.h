@@ -270,10 +270,12 @@ static inline void soak_mix_report(hostile_mix *m)
     mix_latency l = hostile_mix_latency(m);
     printf("soak: beside the clients, hostile clients opened %ld connections (slowloris, slow "
            "and oversized bodies, held uploads, floods); the well-behaved probe (127.0.0.20, a "
-           "descriptor search every 50 ms): %zu searches, p50 %.1f ms, p99 %.1f ms, max %.1f ms; "
-           "%zu unanswered (%ld not connected, %ld no answer in 5 s, %ld another status)\n",
-           atomic_load(&m->attacks), l.searches, l.p50, l.p99, l.max, l.unanswered,
-           atomic_load(&m->no_connect), atomic_load(&m->no_answer), atomic_load(&m->not_200));
+           "descriptor search every 50 ms): %zu searches, p50 %.1f ms, p99 %.1f ms, max %.1f ms, "
+           "%zu over the %.0f ms budget; %zu unanswered (%ld not connected, %ld no answer in "
+           "5 s, %ld another status)\n",
+           atomic_load(&m->attacks), l.searches, l.p50, l.p99, l.max, l.over_budget,
+           MIX_SEARCH_BUDGET_MS, l.unanswered, atomic_load(&m->no_connect),
+           atomic_load(&m->no_answer), atomic_load(&m->not_200));
 }
 
 static inline void soak_run(const soak_config *cfg, daemon_t *d)
@@ -312,7 +314,7 @@ static inline void soak_run(const soak_config *cfg, daemon_t *d)
     pthread_create(&sampler, NULL, soak_sampler, &s);
     hostile_mix mix;
     char *probe = cfg->hostile ? soak_probe_search() : NULL;
-    int mixing = probe && hostile_mix_start(&mix, d->port, probe, cfg->hostile > 1) == 0;
+    int mixing = probe && hostile_mix_start(&mix, d->port, probe, NULL, cfg->hostile > 1) == 0;
     if (probe && !mixing)
         printf("soak: 127.0.0.x source addresses not usable here: no attackers\n");
     soak_client *burst = &s.cl[cfg->clients];
