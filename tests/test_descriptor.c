@@ -414,9 +414,16 @@ static void test_json_codec(void)
           "unknown laplacian rejected");
     CHECK(accepts_edited(text, "\"wkdd_cdf\": [", "\"wkdd_cdf\": [\"a\", ") == 0,
           "non-number rejected");
-    CHECK(accepts_edited(text, "\"wkdd_cdf\": [", "\"wkdd_cdf\": [2.0, ") == 0 ||
-              accepts_edited(text, "\"wkdd_cdf\": [", "\"wkdd_cdf\": [2.0, ") == -1,
-          "cdf above 1 rejected");
+    {   /* a CDF that ends above 1, its length and order kept: only the bound is broken */
+        json_t *o2 = json_loads(text, 0, NULL), *cdf = json_object_get(o2, "wkdd_cdf");
+        int set = json_array_set_new(cdf, json_array_size(cdf) - 1, json_real(1.5)) == 0;
+        swkdd_error ce = {0};
+        swkdd_descriptor *above = set ? descriptor_from_json(o2, &ce) : NULL;
+        CHECK(set && !above && strstr(ce.text, "wkdd_cdf["), "cdf above 1 rejected: %s",
+              above ? "accepted" : ce.text);
+        swkdd_descriptor_free(above);
+        json_decref(o2);
+    }
     CHECK(accepts_edited(text, "\"swkdd\": [", "\"swkdd\": [5.0, ") == 0,
           "swkdd that is not z-scored (or the wrong length) rejected");
     CHECK(accepts_edited(text, "\"file\"", "\"unknown_extra\": 1, \"file\"") == 1,

@@ -70,6 +70,27 @@ static void test_meta_routes(void)
     http_resp_free(&r);
 }
 
+/* The library's own similarity, by variant v, of the meshes enrol_raw sends for two seeds
+ * (default parameters, as the daemon's database has them); NAN when one fails. */
+static double library_similarity(uint64_t seed_a, uint64_t seed_b, swkdd_variant v)
+{
+    swkdd_descriptor *d[2] = {NULL, NULL};
+    swkdd_params p;
+    swkdd_params_init(&p);
+    for (int i = 0; i < 2; i++) {
+        size_t n;
+        char *obj = meshgen_sphere_obj(2, i ? seed_b : seed_a, &n);
+        d[i] = swkdd_describe_bytes(obj, n, SWKDD_FORMAT_UNKNOWN, NULL, &p, NULL);
+        free(obj);
+    }
+    double s = NAN, dist;
+    if (d[0] && d[1] && swkdd_compare(d[0], d[1], v, &dist, &s, NULL) < 0)
+        s = NAN;
+    swkdd_descriptor_free(d[0]);
+    swkdd_descriptor_free(d[1]);
+    return s;
+}
+
 static char *enrol_raw(uint64_t seed, const char *query, long want)
 {
     size_t n;
@@ -311,9 +332,16 @@ static void test_search_and_compare(char **ids)
     http_do(&D, "POST", "/v1/compare", "application/json", body, strlen(body), &r);
     j = resp_json(&r);
     json_t *v = json_object_get(j, "variants");
-    double s1 = json_number_value(json_object_get(json_object_get(v, "swkdd"), "similarity"));
-    CHECK(r.status == 200 && s1 > 0 && s1 < 1 && json_object_get(v, "wkdd_cdf") && json_object_get(v, "wkdd_svd"),
-          "compare two ids: %.300s", r.body ? r.body : "");
+    CHECK(r.status == 200 && json_object_size(v) == SWKDD_VARIANT_COUNT, "compare two ids: %.300s",
+          r.body ? r.body : "");
+    for (int i = 0; i < SWKDD_VARIANT_COUNT; i++) { /* the records of seeds 1 and 2 */
+        const char *name = swkdd_variant_name((swkdd_variant)i);
+        json_t *sv = json_object_get(json_object_get(v, name), "similarity");
+        double want = library_similarity(1, 2, (swkdd_variant)i);
+        CHECK(json_is_number(sv) && fabs(json_number_value(sv) - want) < 1e-9 && want < 1,
+              "compare two ids, %s: %.12g, the library gives %.12g", name,
+              json_number_value(sv), want);
+    }
     json_decref(j);
     http_resp_free(&r);
     form_part cmp[] = {{"a", "a.obj", NULL, obj, n}, {"b", NULL, NULL, ids[1] ?: "", strlen(ids[1] ?: "")}};
