@@ -30,35 +30,37 @@
 
 #define DRAIN_SECONDS 60
 
-static const char USAGE[] =
+/* The usage text; usage() fills in the defaults from server_config_init, the one place
+ * that states them. */
+static const char USAGE_FORMAT[] =
     "usage: swkdd serve [options]\n"
-    "  --listen HOST:PORT      address to listen on (default 127.0.0.1:8080; port 0 = any)\n"
-    "  --db PATH               SQLite database (default ./var/swkdd.db, created if missing)\n"
+    "  --listen HOST:PORT      address to listen on (default %s:%d; port 0 = any)\n"
+    "  --db PATH               SQLite database (default %s, created if missing)\n"
     "  --workers N             descriptor worker threads (default: CPU count)\n"
     "  --queue N               requests waiting for a worker before 503 (default 4 x workers)\n"
     "  --http-threads N        HTTP threads (default: CPU count, at least 2)\n"
-    "  --max-upload-mb N       largest request body (default 256)\n"
-    "  --max-vertices-read N   largest mesh accepted, vertex records (default 20000000)\n"
-    "  --max-faces-read N      largest mesh accepted, triangles (default 40000000)\n"
-    "  --archive-max-entries N bulk job archive entries (default 10000)\n"
-    "  --archive-max-mb N      bulk job archive, uncompressed total (default 4096)\n"
-    "  --connection-limit N    simultaneous connections (default 1024)\n"
-    "  --connection-timeout S  idle connection timeout in seconds (default 60)\n"
-    "  --per-ip-connection-limit N  simultaneous connections from one address (default 64, 0 = none)\n"
+    "  --max-upload-mb N       largest request body (default %zu)\n"
+    "  --max-vertices-read N   largest mesh accepted, vertex records (default %zu)\n"
+    "  --max-faces-read N      largest mesh accepted, triangles (default %zu)\n"
+    "  --archive-max-entries N bulk job archive entries (default %zu)\n"
+    "  --archive-max-mb N      bulk job archive, uncompressed total (default %zu)\n"
+    "  --connection-limit N    simultaneous connections (default %u)\n"
+    "  --connection-timeout S  idle connection timeout in seconds (default %u)\n"
+    "  --per-ip-connection-limit N  simultaneous connections from one address (default %u, 0 = none)\n"
     "  --request-timeout S     headers within S seconds, the body (and the response) within S\n"
     "                          plus its size at --min-upload-rate-kb, or the connection is\n"
-    "                          dropped (default 60)\n"
-    "  --min-upload-rate-kb N  slowest accepted body or response, KB per second (default 64)\n"
+    "                          dropped (default %u)\n"
+    "  --min-upload-rate-kb N  slowest accepted body or response, KB per second (default %zu)\n"
     "  --header-timeout S      the request line and header fields within S seconds of the\n"
-    "                          connection's start or the previous answer (default 5)\n"
+    "                          connection's start or the previous answer (default %u)\n"
     "  --body-budget-mb N      request bodies held at once, all connections together; an\n"
-    "                          upload beyond it gets 503 with Retry-After (default 1024)\n"
-    "  --json-max-kb N         largest application/json request body (default 256)\n"
-    "  --max-header-kb N       request line + header fields (default 16)\n"
-    "  --max-headers N         header fields per request (default 100)\n"
-    "  --json-max-depth N      nesting of any JSON body (default 32)\n"
-    "  --json-max-string-kb N  longest string in any JSON body (default 64)\n"
-    "  --max-k N               largest k a search may ask for (default 1000)\n"
+    "                          upload beyond it gets 503 with Retry-After (default %zu)\n"
+    "  --json-max-kb N         largest application/json request body (default %zu)\n"
+    "  --max-header-kb N       request line + header fields (default %zu)\n"
+    "  --max-headers N         header fields per request (default %u)\n"
+    "  --json-max-depth N      nesting of any JSON body (default %d)\n"
+    "  --json-max-string-kb N  longest string in any JSON body (default %zu)\n"
+    "  --max-k N               largest k a search may ask for (default %d)\n"
     "  --port-file PATH        write the bound port there once listening\n"
     "  --log-level L           debug, info, warn, error (default info)\n"
     "  --quiet                 no per-request log lines\n"
@@ -81,6 +83,25 @@ static const char USAGE[] =
     "Access: every /v1 route needs \"Authorization: Bearer KEY\" (swkdd keys create) unless\n"
     "--allow-anonymous, which only a loopback --listen accepts; off loopback the database must\n"
     "hold a key. /healthz and /readyz are always open.\n";
+
+
+static const char *usage(void)
+{
+    /* filled once, at start-up, before any thread; room for the longest host and path */
+    static char text[sizeof USAGE_FORMAT + sizeof ((server_config *)0)->host + PATH_MAX + 480];
+    if (!text[0]) {
+        server_config d;
+        server_config_init(&d);
+        snprintf(text, sizeof text, USAGE_FORMAT, d.host, d.port, d.db, d.max_upload >> 20,
+                 d.limits.max_vertices, d.limits.max_faces, d.archive_max_entries,
+                 d.archive_max_bytes >> 20, d.connection_limit, d.connection_timeout_s,
+                 d.per_ip_connection_limit, d.request_timeout_s, d.min_upload_rate >> 10,
+                 d.header_timeout_s, d.body_budget >> 20, d.max_json_body >> 10,
+                 d.max_header_bytes >> 10, d.max_headers, d.json.max_depth,
+                 d.json.max_string >> 10, d.max_k);
+    }
+    return text;
+}
 
 void server_config_init(server_config *c)
 {
@@ -160,7 +181,7 @@ static int trusted_proxies(int argc, char **argv, const cli_option *opts, server
         if (!strcmp(o->name, "trusted-proxy") &&
             http_trusted_parse(&c->trusted_proxies, value, bad, sizeof bad) < 0) {
             fprintf(stderr, "swkdd serve: --trusted-proxy '%.200s': %s\n%s", value,
-                    c->trusted_proxies.n == HTTP_TRUSTED_MAX ? "more than 32 proxies" : bad, USAGE);
+                    c->trusted_proxies.n == HTTP_TRUSTED_MAX ? "more than 32 proxies" : bad, usage());
             return EXIT_USAGE;
         }
     }
@@ -172,7 +193,8 @@ static int parse_args(int argc, char **argv, server_config *c)
     const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
     const char *tls_cert = NULL, *tls_key = NULL, *proxy = NULL, *tls_priorities = NULL;
     int quiet = 0, queue = 0, threads = 0;
-    size_t upload_mb = 256, archive_mb = 4096, header_kb = c->max_header_bytes >> 10;
+    size_t upload_mb = c->max_upload >> 20, archive_mb = c->archive_max_bytes >> 20;
+    size_t header_kb = c->max_header_bytes >> 10;
     size_t rate_kb = c->min_upload_rate >> 10, json_string_kb = c->json.max_string >> 10;
     int per_ip = (int)c->per_ip_connection_limit, request_timeout = (int)c->request_timeout_s;
     int max_headers = (int)c->max_headers, header_timeout = (int)c->header_timeout_s;
@@ -216,28 +238,28 @@ static int parse_args(int argc, char **argv, server_config *c)
     char *pos[64];
     int npos = 0;
     if (argc > 64) {
-        fprintf(stderr, "swkdd serve: too many arguments\n%s", USAGE);
+        fprintf(stderr, "swkdd serve: too many arguments\n%s", usage());
         return EXIT_USAGE;
     }
-    int rc = cli_parse(argc, argv, opts, pos, &npos, USAGE);
+    int rc = cli_parse(argc, argv, opts, pos, &npos, usage());
     if (rc)
         return rc;
     if (npos) {
-        fprintf(stderr, "swkdd serve: unexpected argument '%s'\n%s", pos[0], USAGE);
+        fprintf(stderr, "swkdd serve: unexpected argument '%s'\n%s", pos[0], usage());
         return EXIT_USAGE;
     }
     if (proxy && (rc = trusted_proxies(argc, argv, opts, c)))
         return rc;
     if (listen && parse_listen(listen, c) < 0) {
-        fprintf(stderr, "swkdd serve: --listen '%s' is not HOST:PORT\n%s", listen, USAGE);
+        fprintf(stderr, "swkdd serve: --listen '%s' is not HOST:PORT\n%s", listen, usage());
         return EXIT_USAGE;
     }
     if (level && log_level_from_name(level, &c->level) < 0) {
-        fprintf(stderr, "swkdd serve: --log-level '%s': debug, info, warn or error\n%s", level, USAGE);
+        fprintf(stderr, "swkdd serve: --log-level '%s': debug, info, warn or error\n%s", level, usage());
         return EXIT_USAGE;
     }
     if (!tls_cert != !tls_key) {
-        fprintf(stderr, "swkdd serve: HTTPS needs both --tls-cert and --tls-key\n%s", USAGE);
+        fprintf(stderr, "swkdd serve: HTTPS needs both --tls-cert and --tls-key\n%s", usage());
         return EXIT_USAGE;
     }
     if (tls_cert) {
@@ -246,7 +268,7 @@ static int parse_args(int argc, char **argv, server_config *c)
     }
     if (tls_priorities && strlen(tls_priorities) >= sizeof c->tls_priorities) {
         fprintf(stderr, "swkdd serve: --tls-priorities is longer than %zu bytes\n%s",
-                sizeof c->tls_priorities - 1, USAGE);
+                sizeof c->tls_priorities - 1, usage());
         return EXIT_USAGE;
     }
     if (tls_priorities)
