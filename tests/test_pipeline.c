@@ -3,7 +3,7 @@
  * invariance to rigid motion and scale (similarity >= 0.999), resolution independence
  * (the same skull at 50k and 5k vertices is closer than any other skull), openforge c
  * and e found as one skull (closer than c and any other, d included), the vertex-
- * budget path (>= 0.95 to the unsimplified descriptor), small border holes (>= 0.98),
+ * budget path (>= 0.995 to the unsimplified descriptor), small border holes (>= 0.98),
  * determinism (bit-identical), thread safety (two threads give the sequential result),
  * and the refusal of meshes too small for k eigenpairs.
  */
@@ -69,6 +69,7 @@ static void test_rigid_motion_and_scale(void)
         perturb_rigid(moved, 3.5, (uint64_t)i + 11);
         swkdd_descriptor *a = describe(m, 0), *b = describe(moved, 0);
         double s = similarity(a, b);
+        printf("test_pipeline: %s moved and scaled: similarity %.6f\n", names[i], s);
         CHECK(s >= 0.999, "%s: rigid motion + scale 3.5 similarity %.6f >= 0.999", names[i], s);
         swkdd_descriptor_free(a);
         swkdd_descriptor_free(b);
@@ -92,8 +93,15 @@ static void test_resolution_pair_and_gallery(void)
         CHECK(d[i] != NULL, "%s describes", all_skulls[i]);
         swkdd_mesh_free(m);
     }
+    /* Measured 0.9511 (2026-12-24). The floor is half a step of bench/calibration.tsv
+     * (0.01) below it, rounded down: numerical noise is far smaller (a rigid motion with
+     * scale moves a similarity by under 1e-6, printed above), so a drop to the floor is a
+     * change of method. It cannot be higher: different skulls reach 0.945 in about 3 % of
+     * pairs (3.7 % at 0.94, 2.8 % at 0.95), so the ranking below, not this floor, is what
+     * tells the pair apart. */
     double pair = similarity(d[0], d[1]);
-    CHECK(pair >= 0.9, "odedstein 50k vs 5k similarity %.4f >= 0.9", pair);
+    printf("test_pipeline: odedstein 50k vs 5k: similarity %.4f\n", pair);
+    CHECK(pair >= 0.945, "odedstein 50k vs 5k similarity %.4f >= 0.945", pair);
     for (int j = 2; j < SKULLS; j++) {
         double s0 = similarity(d[0], d[j]), s1 = similarity(d[1], d[j]);
         CHECK(pair > s0 && pair > s1,
@@ -129,15 +137,23 @@ static void test_vertex_budget(void)
               swkdd_descriptor_stats(budget)->vertices >= 9000,
           "budget 10000: simplified to %zu vertices",
           budget ? swkdd_descriptor_stats(budget)->vertices : 0);
+    /* Measured 0.9980 at 10k and 0.9983 at the default budget (2026-12-24). The floors,
+     * 0.995, are half a step of bench/calibration.tsv (0.01) below, far above numerical
+     * noise (under 1e-6: the rigid motion above), where different skulls almost never are
+     * (0.02 % of pairs reach 0.99, none 1.00). The old 0.95 and 0.97 let through a
+     * simplification as poor as 2.8 % and 0.6 % of different-skull pairs score. */
     double s = similarity(full, budget);
-    CHECK(s >= 0.95, "simplified to 10k vertices: similarity %.4f >= 0.95", s);
+    printf("test_pipeline: odedstein 50k vs simplified to 10k: similarity %.4f\n", s);
+    CHECK(s >= 0.995, "simplified to 10k vertices: similarity %.4f >= 0.995", s);
     swkdd_params defaults;
     swkdd_params_init(&defaults);
     swkdd_descriptor *dflt = describe(m, defaults.max_vertices);
     double s2 = similarity(full, dflt);
+    printf("test_pipeline: odedstein 50k vs simplified to the default budget: similarity %.4f\n",
+           s2);
     CHECK(dflt && swkdd_descriptor_stats(dflt)->simplified,
           "the default budget (%zu) simplifies the 50k skull", defaults.max_vertices);
-    CHECK(s2 >= 0.97, "simplified to the default budget (%zu): similarity %.4f >= 0.97",
+    CHECK(s2 >= 0.995, "simplified to the default budget (%zu): similarity %.4f >= 0.995",
           defaults.max_vertices, s2);
     swkdd_descriptor_free(full);
     swkdd_descriptor_free(budget);
