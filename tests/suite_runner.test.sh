@@ -18,9 +18,10 @@ printf '#!/bin/sh\necho "skip: b.part: no widget here"\necho "b: 1 passed, 0 fai
 printf '#!/bin/sh\necho "c: 4 passed, 0 failed"\n' >"$T/tests/c.test.sh"
 chmod +x "$T/b/tests/test_a" "$T/b/tests/test_b" "$T/tests/c.test.sh"
 
-run() { # EXPECTED-SKIPS-LINES, then env assignments: runs the suite, sets out and rc
+run() { # EXPECTED-SKIPS-LINES, then env assignments (over a plain build outside CI, whatever
+         # pass of the suite this is): runs the stand-in suite, sets out and rc
     printf '# comment\n%s\n' "$1" >"$T/tests/expected-skips.txt"; shift
-    out=$(cd "$T" && env "$@" sh "$REPO/tests/run.sh" "$T/b" 2>&1); rc=$?
+    out=$(cd "$T" && env SAN=0 CI= "$@" sh "$REPO/tests/run.sh" "$T/b" 2>&1); rc=$?
 }
 
 run "b.part  plain  no widget on this machine" CI=true
