@@ -11,7 +11,9 @@
  * arrays, a metadata patch, a bulk job's creation and its read-back as the runner reads
  * it, the start-up load (every record indexed with its tags, or an error), and the move of
  * a format upgrade (all records onto their new descriptors, or none). A real SQLite file; a
- * reopened registry must load exactly what was acknowledged.
+ * reopened registry must load exactly what was acknowledged. A read too: the ranked search
+ * gives its whole answer or an error that is a 503 out_of_memory, never NULL without a code,
+ * and an answer through the HTTP layer goes out with its audit facts whole or is a 503.
  */
 #include <jansson.h>
 #include <math.h>
@@ -25,11 +27,14 @@
 #include "apperr.h"
 #include "audit.h"
 #include "descriptor_json.h"
+#include "http.h"
+#include "log.h"
 #include "check.h"
 #include "db_verify.h"
 #include "json_build.h"
 #include "record.h"
 #include "registry.h"
+#include "search.h"
 #include "sha256.h"
 #include "store.h"
 #include "store_jobs.h"
@@ -308,6 +313,126 @@ static void load_under_faults(int count)
     CHECK(refused > 0 && n < 1000000, "the load sweep refused %d of %ld tries", refused, n);
 }
 
+/* The ranked search (search.h, as POST /v1/search runs it) with its 1st, 2nd, ...
+ * allocation failing: the whole answer, as without a fault, or NULL with an error whose
+ * status is 503 out_of_memory; never NULL without an error, which the route would send
+ * as a success status with an error body. */
+static void search_under_faults(registry *g)
+{
+    double q[4096];
+    swkdd_error e = {0};
+    index_filter f;
+    index_filter_init(&f);
+    swkdd_descriptor *d = synth_descriptor_of(123);
+    swkdd_descriptor_comparable(d, SWKDD_VARIANT_SWKDD, q);
+    swkdd_descriptor_free(d);
+    json_t *want = search_ranked(g, SWKDD_VARIANT_SWKDD, 5, 0.0, &f, q, &e);
+    CHECK(json_array_size(json_object_get(want, "results")) == 5, "a search: %s", e.text);
+    json_object_del(want, "scan_ms");
+    long n = 1;
+    int refused = 0;
+    for (; want && n < 100000; n++) {
+        swkdd_error fe = {0};
+        alloc_faults_arm(n);
+        json_t *got = search_ranked(g, SWKDD_VARIANT_SWKDD, 5, 0.0, &f, q, &fe);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        json_object_del(got, "scan_ms");
+        if (got)
+            CHECK(json_equal(got, want), "allocation %ld: an answer that is not the whole one", n);
+        else
+            CHECK(app_error_http_status(fe.code) == 503 && !strcmp(app_error_code_name(fe.code),
+                                                                  "out_of_memory"),
+                  "allocation %ld: no answer, error code %d (HTTP %d) \"%s\"", n, fe.code,
+                  app_error_http_status(fe.code), fe.text);
+        refused += got == NULL;
+        json_decref(got);
+        if (!reached)
+            break;
+    }
+    CHECK(refused > 0 && n < 100000, "the search sweep refused %d of %ld tries", refused, n);
+    json_decref(want);
+}
+
+/* A new index with each allocation failing in turn says it ran out of memory; a bad bin
+ * count is the caller's error, and says which. */
+static void test_index_new(void)
+{
+    long n = 1;
+    for (; n < 1000; n++) {
+        swkdd_error e = {0};
+        alloc_faults_arm(n);
+        skull_index *ix = skull_index_new(64, &e);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        CHECK(ix || (e.code == SWKDD_ERR_NOMEM && strstr(e.text, "out of memory")),
+              "allocation %ld: a new index failed with code %d \"%s\"", n, e.code, e.text);
+        skull_index_free(ix);
+        if (!reached)
+            break;
+    }
+    CHECK(n > 1 && n < 1000, "the new-index sweep ended (%ld tries)", n);
+    swkdd_error e = {0};
+    CHECK(!skull_index_new(0, &e) && e.code == SWKDD_ERR_USAGE && strstr(e.text, "0 bins"),
+          "0 bins: code %d \"%s\"", e.code, e.text);
+}
+
+/* A read's audit facts through the HTTP layer (http_offline_handle, the daemon's own
+ * routing and answering): the answer goes out with its whole trail, or is a 503
+ * out_of_memory; a 200 whose audit row would lack the ids it showed is the failure. */
+static int audit_seen_status, audit_seen_whole;
+
+static http_result read_with_audit(void *ctx, http_request *r)
+{
+    (void)ctx;
+    http_audit_set(r, "top_ids", json_pack("[s, s]", "sk_first", "sk_second"));
+    http_audit_set(r, "query_sha256", json_string("0123"));
+    http_json(r, 200, json_pack("{s:[s, s]}", "results", "sk_first", "sk_second"));
+    return HTTP_DONE;
+}
+
+static void audit_answering(void *ctx, http_request *r)
+{
+    (void)ctx;
+    json_t *top = http_audit_get(r, "top_ids");
+    audit_seen_status = http_status(r);
+    audit_seen_whole = json_array_size(top) == 2 &&
+                       json_string_value(http_audit_get(r, "query_sha256")) != NULL;
+}
+
+static void test_audit_facts(void)
+{
+    static const http_route routes[] = {{"POST", "/read", "read", read_with_audit, 0, 0}};
+    logger *log = logger_new(LOG_ERROR, 0);
+    http_options opt = {.routes = routes, .nroutes = 1, .log = log, .answering = audit_answering};
+    swkdd_error e = {0};
+    http_server *hs = http_offline_start(&opt, &e);
+    CHECK(hs != NULL, "offline HTTP: %s", e.text);
+    long n = 1;
+    int refused = 0;
+    for (; hs && n < 10000; n++) {
+        http_answer a;
+        audit_seen_status = -1;
+        alloc_faults_arm(n);
+        int rc = http_offline_handle(hs, "POST", "/read", NULL, 0, "", 0, &a);
+        int reached = alloc_faults_reached(n);
+        alloc_faults_arm(0);
+        if (rc == 0 || audit_seen_status >= 0) {
+            CHECK((audit_seen_status == 200 && audit_seen_whole) ||
+                      (audit_seen_status == 503 && (rc < 0 || strstr(a.body, "out_of_memory"))),
+                  "allocation %ld: answered %d with the audit facts %s", n, audit_seen_status,
+                  audit_seen_whole ? "whole" : "incomplete");
+            refused += audit_seen_status == 503;
+        }
+        http_answer_free(&a);
+        if (!reached)
+            break;
+    }
+    CHECK(refused > 0 && n < 10000, "the audit-facts sweep refused %d of %ld tries", refused, n);
+    http_stop(hs);
+    logger_free(log);
+}
+
 static void test_enrol_and_patch(void)
 {
     swkdd_error e = {0};
@@ -349,6 +474,8 @@ static void test_enrol_and_patch(void)
     int64_t loaded = g ? registry_load(g, &e) : -1;
     CHECK(loaded == count && count == (int)acknowledged, "a reopened registry loads what was "
           "acknowledged: %lld of %d (%zu acknowledged)", (long long)loaded, count, acknowledged);
+    if (loaded > 0)
+        search_under_faults(g);
     registry_close(g);
     load_under_faults(count);
 }
@@ -684,6 +811,8 @@ int main(void)
     if (!mkdtemp(dir))
         return 1;
     snprintf(path, sizeof path, "%s/swkdd.db", dir);
+    test_index_new();
+    test_audit_facts();
     test_enrol_and_patch();
     test_jobs();
     test_audit_marker();
