@@ -122,6 +122,7 @@ test-sanitize:
 bench: deps all
 	$(B)/bench/bench_speed data/skulls
 	$(B)/bench/bench_search $(B)/swkdd
+	$(B)/bench/bench_million $(B)/swkdd
 	$(B)/bench/bench_align data/skulls
 
 bench-accuracy: deps all
