@@ -52,7 +52,7 @@ BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 APP_LIBS   := $(B)/libswkdd_cli.a $(B)/libswkdd_server.a $(B)/libswkdd_store.a $(B)/libswkdd_common.a
 ALL_LIBS   := $(APP_LIBS) $(B)/libswkdd.a
 
-.PHONY: all deps run test test-run test-sanitize bench bench-accuracy calibrate soak fuzz clean browser-deps
+.PHONY: all deps run test test-run test-sanitize bench bench-scipy bench-accuracy calibrate soak fuzz clean browser-deps
 
 all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
 
@@ -124,6 +124,11 @@ bench: deps all
 	$(B)/bench/bench_search $(B)/swkdd
 	$(B)/bench/bench_million $(B)/swkdd
 	$(B)/bench/bench_align data/skulls
+
+# The describe time of the 50k skull against SciPy's eigen step alone on the same operator
+# (bench/eigs_scipy.py; Debian's python3-scipy), side by side.
+bench-scipy: deps $(B)/swkdd $(B)/bench/write_operator
+	/usr/bin/python3 bench/eigs_scipy.py --bin $(B) --full
 
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls

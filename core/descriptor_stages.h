@@ -52,4 +52,15 @@ int swkdd_wkdd_vectors(const double *psi, int m, int kdim, const double *mu, int
 int swkdd_mixed_mass_eigenvalues(const swkdd_mesh *m, const double *mass, const double *evals,
                                  const double *evecs, int k, double *out, swkdd_error *error);
 
+/* The mesh the spectral step works on (pipeline.c): m (modified in place) cleaned,
+ * simplified to the budget, glued (the bridges into glue), capped, scaled to area 1 and
+ * faired, as swkdd_describe prepares it; st and t as the descriptor's stats and timings. */
+int swkdd_spectral_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *st,
+                        swkdd_timings *t, swkdd_bridges *glue, swkdd_error *error);
+/* The operator swkdd_describe solves for a mesh: stiffness L (upper CSC, with the glue's
+ * bridges) and lumped mass (n entries, malloc'ed) of swkdd_spectral_mesh's mesh; for
+ * comparing eigensolvers on exactly that problem (bench/write_operator.c). */
+int swkdd_spectral_operator(const swkdd_mesh *mesh, const swkdd_params *p, swkdd_csc *L,
+                            double **mass, swkdd_error *error);
+
 #endif

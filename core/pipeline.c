@@ -141,6 +141,50 @@ done:
     return rc;
 }
 
+int swkdd_spectral_mesh(swkdd_mesh *m, const swkdd_params *p, swkdd_mesh_stats *st,
+                        swkdd_timings *t, swkdd_bridges *glue, swkdd_error *e)
+{
+    size_t first_cap_face = 0;
+    if (prepare_mesh(m, p, st, t, glue, &first_cap_face, e) < 0)
+        return -1;
+    scale_to_unit_area(m);
+    if (p->fairing == SWKDD_FAIRING_IMPLICIT) {
+        double t0 = swkdd_now_ms();
+        if (swkdd_mesh_fair(m, p->laplacian, p->k, first_cap_face, e) < 0)
+            return -1;
+        scale_to_unit_area(m);
+        t->simplify_ms += swkdd_now_ms() - t0; /* the mesh's preparation */
+    }
+    return 0;
+}
+
+int swkdd_spectral_operator(const swkdd_mesh *mesh, const swkdd_params *p, swkdd_csc *L,
+                            double **mass, swkdd_error *e)
+{
+    swkdd_mesh_stats st;
+    swkdd_timings t;
+    memset(&st, 0, sizeof st);
+    memset(&t, 0, sizeof t);
+    swkdd_bridges glue = {NULL, NULL, 0};
+    swkdd_mesh *m = swkdd_mesh_copy(mesh);
+    int rc = m ? swkdd_spectral_mesh(m, p, &st, &t, &glue, e)
+               : swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+    *mass = rc == 0 ? swkdd_alloc_array(m->nv, sizeof **mass) : NULL;
+    if (rc == 0 && !*mass)
+        rc = swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
+    if (rc == 0 && (swkdd_laplacian_build(m, p->laplacian, L, *mass, e) < 0 ||
+                    (glue.count > 0 && swkdd_laplacian_add_bridges(L, &glue, e) < 0)))
+        rc = -1;
+    if (rc < 0) {
+        free(*mass);
+        *mass = NULL;
+        swkdd_csc_free(L);
+    }
+    swkdd_bridges_free(&glue);
+    swkdd_mesh_free(m);
+    return rc;
+}
+
 swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *params,
                                  swkdd_error *e)
 {
@@ -164,18 +208,8 @@ swkdd_descriptor *swkdd_describe(const swkdd_mesh *mesh, const swkdd_params *par
         swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
         goto fail;
     }
-    size_t first_cap_face = 0;
-    if (prepare_mesh(m, params, &d->stats, &d->timings, &glue, &first_cap_face, e) < 0)
-        goto fail;
-    scale_to_unit_area(m);
-    if (params->fairing == SWKDD_FAIRING_IMPLICIT) {
-        double t0 = swkdd_now_ms();
-        if (swkdd_mesh_fair(m, params->laplacian, params->k, first_cap_face, e) < 0)
-            goto fail;
-        scale_to_unit_area(m);
-        d->timings.simplify_ms += swkdd_now_ms() - t0; /* the mesh's preparation */
-    }
-    if (spectral_descriptor(m, &glue, d, e) < 0)
+    if (swkdd_spectral_mesh(m, params, &d->stats, &d->timings, &glue, e) < 0 ||
+        spectral_descriptor(m, &glue, d, e) < 0)
         goto fail;
     swkdd_bridges_free(&glue);
     swkdd_mesh_free(m);

@@ -8,6 +8,9 @@ set -eu
 PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev liblapacke-dev
 libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
 libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl libflann-dev chromium nodejs"
+# python3-scipy: `make bench-scipy` (bench/eigs_scipy.py) times SciPy's eigsh on the operator
+# the pipeline solves, the reference the describing speed is read against.
+PKGS="$PKGS python3-scipy"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
