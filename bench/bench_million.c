@@ -290,7 +290,7 @@ static char **id_bodies(const char *db, int n)
 }
 
 typedef struct {
-    double start_ms, rss_ready, rss_after, hwm;
+    double start_ms, start_cpu, rss_ready, rss_after, hwm, anon;
     double desc_p50, desc_p99, desc_rtt50, id_p50, id_p99, id_rtt50, rps, enrol;
     int errors;
 } round_result;
@@ -310,7 +310,8 @@ static int measure(const char *bin, const char *db, char **qdesc, char **qid, ch
         fprintf(stderr, "bench_million: %s did not start (see %s/daemon.log)\n", bin, dir);
         return -1;
     }
-    md_rss(&d, &r->rss_ready, &r->hwm);
+    r->start_cpu = md_cpu_seconds(&d);
+    md_rss(&d, &r->rss_ready, &r->hwm, &r->anon);
     static double took[QUERIES], rtt[QUERIES];
     r->errors += md_latency(d.port, qdesc, QUERIES, QUERIES, took, rtt);
     r->desc_p50 = quantile(took, QUERIES, 0.5);
@@ -325,7 +326,8 @@ static int measure(const char *bin, const char *db, char **qdesc, char **qid, ch
     r->errors += err;
     r->enrol = md_enrol(d.port, enrols, ENROLS, &err);
     r->errors += err;
-    md_rss(&d, &r->rss_after, &r->hwm);
+    double anon_after;
+    md_rss(&d, &r->rss_after, &r->hwm, &anon_after);
     md_stop(&d);
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
@@ -336,9 +338,10 @@ static int measure(const char *bin, const char *db, char **qdesc, char **qid, ch
 
 static void print_round(const char *bin, int round, const round_result *r)
 {
-    printf("  %-28s round %d: start %5.2f s  RSS %4.0f/%4.0f MB (HWM %4.0f)  desc %6.2f/%6.2f ms"
-           "  id %6.2f/%6.2f ms  %5.0f req/s  enrol %5.1f/s  errors %d\n",
-           bin, round + 1, r->start_ms / 1000, r->rss_ready, r->rss_after, r->hwm, r->desc_p50,
+    printf("  %-20s round %d: start %5.2f s (CPU %5.2f s)  RSS %4.0f/%4.0f MB (anon %4.0f, HWM %4.0f)"
+           "  desc %6.2f/%6.2f ms  id %6.2f/%6.2f ms  %5.0f req/s  enrol %5.1f/s  errors %d\n",
+           bin, round + 1, r->start_ms / 1000, r->start_cpu, r->rss_ready, r->rss_after, r->anon,
+           r->hwm, r->desc_p50,
            r->desc_p99, r->id_p50, r->id_p99, r->rps, r->enrol, r->errors);
     fflush(stdout);
 }
@@ -358,8 +361,10 @@ static void print_summary(const options *o, const char *bin, const round_result 
     printf("\n  %s, %d records, median of %d rounds          measured      goal\n", bin,
            o->records, n);
     printf("    start-up (spawn to /readyz)                 %8.2f s     <= 10 s\n", MED(start_ms) / 1000);
+    printf("      its CPU time (user + system)              %8.2f s\n", MED(start_cpu));
     printf("    RSS ready / after the load                  %5.0f / %4.0f MB  <= 2000 MB\n",
            MED(rss_ready), MED(rss_after));
+    printf("      of it anonymous (not mapped file pages)   %8.0f MB\n", MED(anon));
     printf("    search by descriptor, server p50 / p99      %6.2f / %6.2f ms  p50 <= 10 ms\n",
            MED(desc_p50), MED(desc_p99));
     printf("      client round trip p50                     %8.2f ms\n", MED(desc_rtt50));

@@ -153,12 +153,13 @@ static void md_stop(md_daemon *d)
     waitpid(d->pid, NULL, 0);
 }
 
-/* VmRSS and VmHWM of the daemon in MB (10^6 bytes). */
-static void md_rss(const md_daemon *d, double *rss, double *hwm)
+/* VmRSS, VmHWM and RssAnon (the process's own memory, without the mapped database pages
+ * that VmRSS also counts) of the daemon in MB (10^6 bytes). */
+static void md_rss(const md_daemon *d, double *rss, double *hwm, double *anon)
 {
     char path[64], line[256];
     snprintf(path, sizeof path, "/proc/%d/status", (int)d->pid);
-    *rss = *hwm = NAN;
+    *rss = *hwm = *anon = NAN;
     FILE *f = fopen(path, "r");
     while (f && fgets(line, sizeof line, f)) {
         long kb;
@@ -166,9 +167,29 @@ static void md_rss(const md_daemon *d, double *rss, double *hwm)
             *rss = kb * 1024 / 1e6;
         else if (sscanf(line, "VmHWM: %ld kB", &kb) == 1)
             *hwm = kb * 1024 / 1e6;
+        else if (sscanf(line, "RssAnon: %ld kB", &kb) == 1)
+            *anon = kb * 1024 / 1e6;
     }
     if (f)
         fclose(f);
+}
+
+/* The daemon's CPU time so far (user + system, all threads) in seconds: what start-up
+ * costs whatever else the machine is doing. */
+static double md_cpu_seconds(const md_daemon *d)
+{
+    char path[64], buf[2048];
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)d->pid);
+    FILE *f = fopen(path, "r");
+    size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+    if (f)
+        fclose(f);
+    buf[n] = 0;
+    const char *p = strrchr(buf, ')'); /* the command name may hold spaces */
+    unsigned long long ut = 0, st = 0;
+    if (!p || sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &ut, &st) != 2)
+        return NAN;
+    return (double)(ut + st) / (double)sysconf(_SC_CLK_TCK);
 }
 
 /* The server's took_ms of an answer, NaN when absent. */
