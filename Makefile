@@ -122,7 +122,7 @@ test-sanitize:
 bench: deps all
 	$(B)/bench/bench_speed data/skulls
 	$(B)/bench/bench_search $(B)/swkdd
-	$(B)/bench/bench_million $(B)/swkdd
+	$(B)/bench/bench_million --cache $(B)/bench-million $(B)/swkdd
 	$(B)/bench/bench_align data/skulls
 
 # The describe time of the 50k skull against SciPy's eigen step alone on the same operator
