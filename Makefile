@@ -1,12 +1,13 @@
 # swkdd — top-level build. `make run` and `make test` are the two commands of the README.
 #
-# Layout (README "Layout"): five rooms, each a static library, each compiled with the
+# Layout (README "Layout"): six rooms, each a static library, each compiled with the
 # include paths of only the rooms it may use, so that the arrows point one way:
 #
-#   cli/ -> server/ -> store/ -> common/ -> core/      (cli/ may also use store/, common/,
-#                                                       core/ directly; and so on down)
+#   cli/ -> server/ -> store/ -> model/ -> common/ -> core/   (cli/ may also use store/,
+#                                                 model/, common/, core/ directly; and so on)
 #
-# core/ -> libswkdd.a (the descriptor library), common/ -> libswkdd_common.a, store/ ->
+# core/ -> libswkdd.a (the descriptor library), common/ -> libswkdd_common.a, model/ ->
+# libswkdd_model.a (the estimator: LIBSVM training and cross-validation), store/ ->
 # libswkdd_store.a, server/ -> libswkdd_server.a, cli/ -> libswkdd_cli.a + cli/main.c =
 # the one binary `swkdd`. tests/test_*.c -> one test program each, fuzz/fuzz_*.c ->
 # libFuzzer targets (scripts/fuzz.sh), bench/*.c -> benchmark programs; these three may
@@ -21,7 +22,7 @@ OPT      ?= -O2
 CPPFLAGS += -I/usr/include/suitesparse -D_GNU_SOURCE
 CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
 LDLIBS_CORE = -lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
-LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl
+LDLIBS_APP  = -lsvm -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl
 LDLIBS   = $(LDLIBS_APP) $(LDLIBS_CORE)
 
 ifeq ($(SAN),1)
@@ -30,10 +31,11 @@ LDFLAGS += -fsanitize=address,undefined
 endif
 
 # The rooms, lowest first, and the include path of each: its own folder and those below.
-ROOMS        := core common store server cli
+ROOMS        := core common model store server cli
 INC_core     := -Icore
 INC_common   := -Icommon $(INC_core)
-INC_store    := -Istore $(INC_common)
+INC_model    := -Imodel $(INC_common)
+INC_store    := -Istore $(INC_model)
 INC_server   := -Iserver $(INC_store)
 INC_cli      := -Icli $(INC_server)
 INC_ALL      := $(INC_cli) -Itests/support
@@ -49,7 +51,7 @@ TEST_BIN   := $(TEST_SRC:tests/%.c=$(B)/tests/%)
 BENCH_BIN  := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 
 # Link order: a library before the ones it uses.
-APP_LIBS   := $(B)/libswkdd_cli.a $(B)/libswkdd_server.a $(B)/libswkdd_store.a $(B)/libswkdd_common.a
+APP_LIBS   := $(B)/libswkdd_cli.a $(B)/libswkdd_server.a $(B)/libswkdd_store.a $(B)/libswkdd_model.a $(B)/libswkdd_common.a
 ALL_LIBS   := $(APP_LIBS) $(B)/libswkdd.a
 
 .PHONY: all deps run test test-run test-sanitize bench bench-accuracy calibrate soak fuzz clean browser-deps

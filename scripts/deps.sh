@@ -4,10 +4,11 @@
 set -eu
 # openssl: tests/test_auth.c makes a self-signed certificate for its HTTPS round trip.
 # libflann-dev: exact nearest neighbours for the alignment (core/align.c) and the pieces.
+# libsvm-dev: the sex estimator's classifier (model/), LIBSVM's C-SVC as the paper used it.
 # chromium, nodejs: tests/browser.test.sh drives Debian's chromium with playwright-core (npm).
 PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev liblapacke-dev
 libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
-libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl libflann-dev chromium nodejs"
+libcurl4-openssl-dev curl libsvm-dev clang libclang-rt-14-dev openssl libflann-dev chromium nodejs"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -1,9 +1,9 @@
 #!/bin/sh
 # boundaries.test.sh — the house's arrows (README "Layout") and the library's exports.
 #
-#   cli/ -> server/ -> store/ -> common/ -> core/
+#   cli/ -> server/ -> store/ -> model/ -> common/ -> core/
 #
-# 1. Every #include "..." of a room's file (core/, common/, store/, server/, cli/) is
+# 1. Every #include "..." of a room's file (core/, common/, model/, store/, server/, cli/) is
 #    resolved as the compiler would (the file's own folder, then the rooms below it); the
 #    header found must lie in the file's room or one it may use, and outside core/ the only
 #    core header allowed is the public core/swkdd.h. A header that exists only in a room the
@@ -24,12 +24,13 @@ uses() {
     case $1 in
     core) echo core ;;
     common) echo common core ;;
-    store) echo store common core ;;
-    server) echo server store common core ;;
-    cli) echo cli server store common core ;;
+    model) echo model common core ;;
+    store) echo store model common core ;;
+    server) echo server store model common core ;;
+    cli) echo cli server store model common core ;;
     esac
 }
-ROOMS="core common store server cli"
+ROOMS="core common model store server cli"
 
 # resolve FILE NAME: the path the compiler takes for #include "NAME" in FILE (its folder
 # first, then the include path of FILE's room); empty when none holds it.
