@@ -22,6 +22,7 @@
 #include "auth.h"
 #include "commands.h"
 #include "dblock.h"
+#include "estimator.h"
 #include "jobs.h"
 #include "limit_detail.h"
 #include "options.h"
@@ -64,6 +65,8 @@ static const char USAGE[] =
     "  --quiet                 no per-request log lines\n"
     "  --allow-anonymous       /v1 routes without an API key (loopback only)\n"
     "  --metrics-public        /metrics without an API key\n"
+    "  --estimate-min-per-class N  labelled records of each class a sex (or population)\n"
+    "                          model needs (default 20)\n"
     "  --audit-sync            write a read's audit row before answering it (default:\n"
     "                          batched just after; changes are always audited in their\n"
     "                          own transaction)\n"
@@ -96,6 +99,7 @@ void server_config_init(server_config *c)
     c->connection_limit = 1024;
     c->connection_timeout_s = 60;
     c->max_k = 1000;
+    c->estimate_min_per_class = 20;
     c->log_requests = 1;
     c->level = LOG_INFO;
     c->archive_max_entries = 10000;
@@ -208,6 +212,7 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"allow-anonymous", OPT_FLAG, &c->allow_anonymous, 0, 1},
         {"metrics-public", OPT_FLAG, &c->metrics_public, 0, 1},
         {"audit-sync", OPT_FLAG, &c->audit_sync, 0, 1},
+        {"estimate-min-per-class", OPT_INT, &c->estimate_min_per_class, 2, 1000000},
         {"tls-cert", OPT_STRING, &tls_cert, 0, 0},
         {"tls-key", OPT_STRING, &tls_key, 0, 0},
         {"trusted-proxy", OPT_STRING, &proxy, 0, 0},
@@ -416,6 +421,8 @@ static int start(server *s, swkdd_error *e)
     /* the job runner before "ready": a /v1/jobs request must find it */
     if (!(s->jobs = jobs_start(s, e)) && e->code)
         return -1;
+    if (!(s->est = estimator_start(s, s->cfg.estimate_min_per_class, e)))
+        return -1;
     atomic_store(&s->ready, 1);
     log_event(s->log, LOG_INFO, "ready",
               json_pack("{s:I, s:f, s:f}", "enrolled", (json_int_t)n, "load_ms", wall_ms() - t0,
@@ -439,6 +446,8 @@ static int stop(server *s, int sig)
     int drained = drain(s); /* before the runner goes: a job upload in flight uses it */
     jobs_stop(s->jobs);
     s->jobs = NULL;
+    estimator_stop(s->est); /* a training in progress is finished and stored first */
+    s->est = NULL;
     if (drained < 0) {
         log_event(s->log, LOG_ERROR, "requests still running after the drain timeout; exiting "
                   "without a checkpoint (the WAL is replayed at the next start)", NULL);
@@ -487,6 +496,7 @@ int cmd_serve(int argc, char **argv)
             drain(&s);
         }
         jobs_stop(s.jobs);
+        estimator_stop(s.est);
         http_stop(s.http);
         audit_queue_stop(s.audit);
         pool_free(s.pool);

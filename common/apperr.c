@@ -43,6 +43,8 @@ const char *app_error_code_name(int code)
     case APP_ERR_METHOD: return "method_not_allowed";
     case APP_ERR_HEADERS_TOO_LARGE: return "headers_too_large";
     case APP_ERR_INTERNAL: return "internal";
+    case APP_ERR_NO_MODEL: return "no_model";
+    case APP_ERR_UNKNOWN_ATTRIBUTE: return "unknown_attribute";
     case SWKDD_ERR_FORMAT: return "unknown_format";
     case SWKDD_ERR_PARSE: return "parse";
     case SWKDD_ERR_MESH: return "mesh_rejected";
@@ -67,6 +69,8 @@ int app_error_http_status(int code)
     case APP_ERR_NO_ORIGINAL: return 404;
     case APP_ERR_METHOD: return 405;
     case APP_ERR_CONFLICT: return 409;
+    case APP_ERR_NO_MODEL: return 409;
+    case APP_ERR_UNKNOWN_ATTRIBUTE: return 422;
     case APP_ERR_TOO_LARGE: return 413;
     case SWKDD_ERR_LIMIT: return 413;
     case APP_ERR_MEDIA_TYPE: return 415;

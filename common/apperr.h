@@ -30,6 +30,8 @@
 #define APP_ERR_METHOD      78  /* the path does not take this method */
 #define APP_ERR_HEADERS_TOO_LARGE 79 /* header fields over the limits */
 #define APP_ERR_INTERNAL    80  /* a handler set no response: our bug */
+#define APP_ERR_NO_MODEL    90  /* too few labelled records for an estimator model */
+#define APP_ERR_UNKNOWN_ATTRIBUTE 91 /* an attribute no model can be trained for */
 
 /* Fills the public swkdd_error (swkdd.h) with a core or app code, the text line and byte
  * offset of a parse error, and a message, as the core does for its own errors; returns

@@ -33,6 +33,9 @@ int model_reading_from_name(const char *name, model_reading *out);
 int model_reading_dim(model_reading r, int bins);
 /* Writes the reading's raw vector (model_reading_dim values) of d to out. */
 void model_reading_vector(const swkdd_descriptor *d, model_reading r, double *out);
+/* The same from the four comparable vectors (indexed by swkdd_variant), bins each. */
+void model_reading_from_comparable(const double *const comparable[SWKDD_VARIANT_COUNT],
+                                   model_reading r, int bins, double *out);
 
 typedef enum {
     MODEL_OK = 0,

@@ -3,6 +3,7 @@
  * vector (the one distances are taken on, swkdd_descriptor_comparable) and the four
  * concatenated, spectrum first.
  */
+#include <stdlib.h>
 #include <string.h>
 
 #include "model.h"
@@ -32,13 +33,28 @@ int model_reading_dim(model_reading r, int bins)
     return r == MODEL_READING_CONCAT ? 4 * bins : bins;
 }
 
-void model_reading_vector(const swkdd_descriptor *d, model_reading r, double *out)
+void model_reading_from_comparable(const double *const comparable[SWKDD_VARIANT_COUNT],
+                                   model_reading r, int bins, double *out)
 {
-    int bins = swkdd_descriptor_bins(d);
     if (r != MODEL_READING_CONCAT) {
-        swkdd_descriptor_comparable(d, variants[r], out);
+        memcpy(out, comparable[variants[r]], (size_t)bins * sizeof *out);
         return;
     }
     for (int i = 0; i < 4; i++)
-        swkdd_descriptor_comparable(d, variants[i], out + (size_t)i * bins);
+        memcpy(out + (size_t)i * bins, comparable[variants[i]], (size_t)bins * sizeof *out);
+}
+
+void model_reading_vector(const swkdd_descriptor *d, model_reading r, double *out)
+{
+    int bins = swkdd_descriptor_bins(d);
+    double *buf = malloc((size_t)SWKDD_VARIANT_COUNT * bins * sizeof *buf);
+    if (!buf)
+        return;
+    const double *comp[SWKDD_VARIANT_COUNT];
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        swkdd_descriptor_comparable(d, (swkdd_variant)v, buf + (size_t)v * bins);
+        comp[v] = buf + (size_t)v * bins;
+    }
+    model_reading_from_comparable(comp, r, bins, out);
+    free(buf);
 }

@@ -35,7 +35,7 @@ static const struct {
     {"skulls_create", "enrol"},   {"skulls_patch", "patch"},   {"skulls_delete", "delete"},
     {"search", "search"},         {"compare", "compare"},      {"skulls_mesh", "export"},
     {"jobs_create", "job_create"}, {"jobs_delete", "job_cancel"}, {"keys_create", "key_create"},
-    {"keys_revoke", "key_revoke"},
+    {"keys_revoke", "key_revoke"}, {"estimate", "estimate"}, {"models_train", "model_train"},
 };
 
 static const char *action_of(const char *route)
@@ -126,6 +126,7 @@ void auth_answering(void *srv, http_request *r)
     ra.a.top_ids = http_audit_get(r, "top_ids");
     ra.a.mesh_sha256 = json_string_value(http_audit_get(r, "mesh_sha256"));
     ra.a.warnings = http_audit_get(r, "warnings");
+    ra.a.detail = http_audit_get(r, "detail");
     swkdd_error e = {0};
     if (s->audit)
         audit_queue_push(s->audit, &ra.a);

@@ -35,6 +35,9 @@ static const http_route ROUTES[] = {
     {"GET", "/v1/skulls/{id}/thumbnail", "skulls_thumbnail", route_skull_thumbnail, 1,
      ROLE_READER},
     {"POST", "/v1/preview", "preview", route_preview, 1, ROLE_READER},
+    {"POST", "/v1/estimate", "estimate", route_estimate, 1, ROLE_READER},
+    {"GET", "/v1/models/{id}", "models_get", route_model_get, 0, ROLE_READER},
+    {"POST", "/v1/models/{id}/train", "models_train", route_model_train, 0, ROLE_WRITER},
     /* the intranet page (routes_web.c): open, it holds no data */
     {"GET", "/", "web_index", route_web, 0, ROLE_OPEN},
     {"GET", "/web/{id}", "web_asset", route_web, 0, ROLE_OPEN},

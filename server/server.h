@@ -21,6 +21,7 @@
 
 typedef struct job_runner job_runner;
 typedef struct audit_queue audit_queue;
+typedef struct estimator estimator;
 
 typedef struct {
     char host[256];
@@ -54,6 +55,7 @@ typedef struct {
     char tls_cert[PATH_MAX];  /* PEM files for HTTPS ("" = plain HTTP) */
     char tls_key[PATH_MAX];
     http_trusted trusted_proxies; /* whose X-Forwarded-For names the client */
+    int estimate_min_per_class; /* labelled records of each class a model needs */
 } server_config;
 
 void server_config_init(server_config *c);
@@ -63,6 +65,7 @@ typedef struct server {
     registry *reg;
     compute_pool *pool;
     job_runner *jobs;
+    estimator *est;     /* the trained models and their trainer (estimator.h) */
     audit_queue *audit; /* rows of reads and refused attempts (NULL with --audit-sync) */
     metrics *metrics;
     logger *log;
@@ -106,5 +109,8 @@ http_result route_skull_preview(void *srv, http_request *r);   /* routes_preview
 http_result route_skull_thumbnail(void *srv, http_request *r);
 http_result route_preview(void *srv, http_request *r);
 http_result route_web(void *srv, http_request *r);             /* routes_web.c */
+http_result route_estimate(void *srv, http_request *r);        /* routes_estimate.c */
+http_result route_model_get(void *srv, http_request *r);       /* routes_models.c */
+http_result route_model_train(void *srv, http_request *r);
 
 #endif

@@ -25,7 +25,8 @@ enum { SLOT_AUDIT_INSERT = 6, SLOT_AUDIT_TARGET = 7, SLOT_AUDIT_JOB = 22 };
 
 const char *const AUDIT_ACTIONS[] = {"enrol", "patch", "delete", "search", "compare",
                                      "export", "job_create", "job_cancel", "key_create",
-                                     "key_revoke", "restore", "redescribe", NULL};
+                                     "key_revoke", "restore", "redescribe", "model_train",
+                                     "estimate", NULL};
 
 int audit_action_valid(const char *action)
 {
