@@ -23,6 +23,8 @@ int cmd_backup(int argc, char **argv);   /* cli/cmd_backup.c */
 int cmd_restore(int argc, char **argv);  /* cli/cmd_restore.c */
 int cmd_keys(int argc, char **argv);     /* cli/cmd_keys.c */
 int cmd_audit(int argc, char **argv);    /* cli/cmd_audit.c */
+int cmd_estimate(int argc, char **argv); /* cli/cmd_estimate.c */
+int cmd_roc(int argc, char **argv);      /* cli/cmd_roc.c */
 
 /* The exit status for an error of store/dbcopy.h (backup, restore): 3 bad input, 1
  * failure (cli/cmd_backup.c). */

@@ -22,6 +22,8 @@ static const command commands[] = {
     {"serve", cmd_serve, "run the similarity search daemon"},
     {"enroll", cmd_enroll, "enrol meshes into a daemon or a database"},
     {"search", cmd_search, "rank the enrolled skulls by similarity to a mesh"},
+    {"estimate", cmd_estimate, "estimate the sex of a skull from the labelled records"},
+    {"roc", cmd_roc, "the sex model's cross-validated ROC curves (PNG)"},
     {"backup", cmd_backup, "a consistent copy of a database, while the daemon runs"},
     {"restore", cmd_restore, "put a backup back in place of a database"},
     {"keys", cmd_keys, "create, list and revoke API keys"},

@@ -44,6 +44,9 @@ static const route_case ROUTES[] = {
     {"GET", "/v1/skulls/sk_none/preview", NULL, NULL, READER},
     {"GET", "/v1/skulls/sk_none/thumbnail", NULL, NULL, READER},
     {"POST", "/v1/preview", "application/octet-stream", "not a mesh", READER},
+    {"POST", "/v1/estimate", "application/json", "{\"id\": \"sk_none\"}", READER},
+    {"GET", "/v1/models/sex", NULL, NULL, READER},
+    {"POST", "/v1/models/sex/train", NULL, NULL, WRITER},
 };
 
 static const char *code_of(const http_resp *r)

@@ -12,7 +12,9 @@
  * trains version 2 and an on-demand request version 3; the audit log holds the training
  * and estimate rows naming the model version.
  */
+#include <math.h>
 #include <string.h>
+#include <sys/wait.h>
 
 #include "check.h"
 #include "descriptor_json.h"
@@ -165,6 +167,70 @@ static void check_model_json(json_t *m, const model_training *t)
           "counts per class");
 }
 
+/* Runs the swkdd binary with args; its stdout parsed as JSON when json_out, exit code. */
+static int run_cli(daemon_t *d, const char *args, json_t **json_out)
+{
+    char cmd[1400], out[400];
+    snprintf(out, sizeof out, "%s/cli.out", d->dir);
+    snprintf(cmd, sizeof cmd, "%s %s > %s 2>> %s/cli.err", d->bin, args, out, d->dir);
+    int rc = system(cmd);
+    if (json_out)
+        *json_out = json_load_file(out, 0, NULL);
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+static int png_file(const char *path)
+{
+    unsigned char head[8] = {0};
+    FILE *f = fopen(path, "rb");
+    size_t n = f ? fread(head, 1, 8, f) : 0;
+    if (f)
+        fclose(f);
+    return n == 8 && !memcmp(head, "\x89PNG\r\n\x1a\n", 8);
+}
+
+/* swkdd estimate and swkdd roc, first through the daemon; db_too: then on the file. */
+static void check_cli(daemon_t *d, const lc_base *bases, json_t **server_answer, int db_side)
+{
+    char mesh[400], png[400], args[1200];
+    snprintf(mesh, sizeof mesh, "%s/query.obj", d->dir);
+    snprintf(png, sizeof png, "%s/roc-%d.png", d->dir, db_side);
+    if (!db_side) {
+        size_t size = 0;
+        char *obj = meshgen_obj_text(lc_individual(&bases[1], 1, LC_STRONG, 424242), &size);
+        FILE *f = fopen(mesh, "wb");
+        if (f && obj)
+            fwrite(obj, 1, size, f);
+        if (f)
+            fclose(f);
+        free(obj);
+        snprintf(args, sizeof args, "estimate %s --server http://127.0.0.1:%d --json", mesh, d->port);
+    } else {
+        snprintf(args, sizeof args, "estimate %s --db %s --json", mesh, d->db);
+    }
+    json_t *o = NULL;
+    CHECK(run_cli(d, args, &o) == 0 && o, "swkdd %s", args);
+    const char *cls = json_string_value(json_object_get(o, "class"));
+    CHECK(cls && !strcmp(cls, "male"), "estimate of a new male individual: %s", cls ? cls : "?");
+    if (db_side && *server_answer)
+        CHECK(fabs(json_real_value(json_object_get(o, "probability")) -
+                   json_real_value(json_object_get(*server_answer, "probability"))) < 1e-6,
+              "estimate --db answers as the daemon did (to the mesh's description, which "
+              "threads may round differently): %.17g, %.17g",
+              json_real_value(json_object_get(o, "probability")),
+              json_real_value(json_object_get(*server_answer, "probability")));
+    if (!db_side)
+        *server_answer = json_incref(o);
+    json_decref(o);
+    if (!db_side)
+        snprintf(args, sizeof args, "roc --server http://127.0.0.1:%d --png %s", d->port, png);
+    else
+        snprintf(args, sizeof args, "roc --db %s --png %s", d->db, png);
+    CHECK(run_cli(d, args, NULL) == 0 && png_file(png), "swkdd %s", args);
+    snprintf(args, sizeof args, "estimate %s --db %s --attribute eye_colour", mesh, d->db);
+    CHECK(run_cli(d, args, NULL) == 2, "estimate: unknown attribute is a usage error");
+}
+
 static void check_audit(daemon_t *d)
 {
     json_t *a = http_get_json(d, "/v1/audit?action=model_train");
@@ -190,8 +256,11 @@ int main(void)
     int nbases = lc_bases_load(check_data_dir(), bases);
     swkdd_params p;
     lc_params(&p);
-    lc_collection c;
-    CHECK(nbases && lc_build(bases, nbases, PER_CLASS + 2, LC_STRONG, 7, &p, &c) == 0, "collection");
+    lc_collection c = {0};
+    int built = nbases && lc_build(bases, nbases, PER_CLASS + 2, LC_STRONG, 7, &p, &c) == 0;
+    CHECK(built, "collection");
+    if (!built)
+        return check_report("server_estimate");
     daemon_t d;
     daemon_init(&d, "estimate");
     swkdd_error e = {0};
@@ -235,9 +304,13 @@ int main(void)
     CHECK(m3 != NULL, "version 3 after the request");
     json_decref(m3);
     check_audit(&d);
+    json_t *server_answer = NULL;
+    check_cli(&d, bases, &server_answer, 0);
     if (check_failed)
         daemon_dump_log(&d);
     CHECK(daemon_stop(&d) == 0, "clean stop");
+    check_cli(&d, bases, &server_answer, 1);
+    json_decref(server_answer);
     daemon_cleanup(&d);
     model_training_free(&t);
     swkdd_descriptor_free(ds);
