@@ -23,6 +23,7 @@
 
 EMBED(web_index_html, "web/index.html");
 EMBED(web_app_css, "web/app.css");
+EMBED(web_estimate_css, "web/estimate.css");
 EMBED(web_app_js, "web/app.js");
 EMBED(web_api_js, "web/api.js");
 EMBED(web_dom_js, "web/dom.js");
@@ -31,6 +32,8 @@ EMBED(web_viewer_js, "web/viewer.js");
 EMBED(web_matrix_js, "web/matrix.js");
 EMBED(web_browse_js, "web/browse.js");
 EMBED(web_enrol_js, "web/enrol.js");
+EMBED(web_estimate_js, "web/estimate.js");
+EMBED(web_models_js, "web/models.js");
 EMBED(web_three_js, "web/vendor/three/three.module.js");
 EMBED(web_orbit_js, "web/vendor/three/OrbitControls.js");
 EMBED(web_ply_js, "web/vendor/three/PLYLoader.js");
@@ -48,6 +51,7 @@ typedef struct {
 static web_asset ASSETS[] = {
     {"/", "text/html; charset=utf-8", web_index_html, web_index_html_end, ""},
     {"/web/app.css", "text/css; charset=utf-8", web_app_css, web_app_css_end, ""},
+    {"/web/estimate.css", "text/css; charset=utf-8", web_estimate_css, web_estimate_css_end, ""},
     {"/web/app.js", JS, web_app_js, web_app_js_end, ""},
     {"/web/api.js", JS, web_api_js, web_api_js_end, ""},
     {"/web/dom.js", JS, web_dom_js, web_dom_js_end, ""},
@@ -56,6 +60,8 @@ static web_asset ASSETS[] = {
     {"/web/matrix.js", JS, web_matrix_js, web_matrix_js_end, ""},
     {"/web/browse.js", JS, web_browse_js, web_browse_js_end, ""},
     {"/web/enrol.js", JS, web_enrol_js, web_enrol_js_end, ""},
+    {"/web/estimate.js", JS, web_estimate_js, web_estimate_js_end, ""},
+    {"/web/models.js", JS, web_models_js, web_models_js_end, ""},
     {"/web/vendor/three/three.module.js", JS, web_three_js, web_three_js_end, ""},
     {"/web/vendor/three/OrbitControls.js", JS, web_orbit_js, web_orbit_js_end, ""},
     {"/web/vendor/three/PLYLoader.js", JS, web_ply_js, web_ply_js_end, ""},

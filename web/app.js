@@ -1,7 +1,7 @@
 // app.js — the page's shell: sign-in with an API key, the header (key name, role, sign
 // out), role-aware navigation, hash routes, and how errors and back-pressure are shown.
 //
-// Routes: #/search, #/browse, #/skull/ID, #/enrol, #/jobs, #/jobs/ID, #/view (the 3D
+// Routes: #/search, #/browse, #/models (the sex model's ROC), #/skull/ID, #/enrol, #/jobs, #/jobs/ID, #/view (the 3D
 // comparison of the current search), #/matrix. Each view module exports
 // render(main, ctx) with ctx = {who, params, go, showError}.
 import {api, advice, hasKey, on, setKey} from './api.js';
@@ -9,6 +9,7 @@ import {button, field, h, put} from './dom.js';
 import * as search from './search.js';
 import * as browse from './browse.js';
 import * as enrol from './enrol.js';
+import * as models from './models.js';
 
 const main = document.getElementById('main');
 const header = document.getElementById('top');
@@ -57,6 +58,7 @@ function renderHeader() {
     who ? h('nav', {'aria-label': 'main'},
       link('#/search', 'Search'),
       link('#/browse', 'Browse'),
+      link('#/models', 'Sex model'),
       may.enrol ? link('#/enrol', 'Enrol') : null,
       may.jobs ? link('#/jobs', 'Bulk jobs') : null) : null,
     who ? h('div.who', {},
@@ -107,6 +109,7 @@ const VIEWS = {
   skull: (p) => browse.renderRecord(main, ctx(p)),
   enrol: (p) => enrol.render(main, ctx(p)),
   jobs: (p) => enrol.renderJobs(main, ctx(p)),
+  models: () => models.render(main),
 };
 
 function ctx(params) {

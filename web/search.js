@@ -8,6 +8,7 @@ import {api, queryString} from './api.js';
 import {button, field, fmtNumber, h, put, similarityCell, tagChips, text, warningBadges} from './dom.js';
 import {openViewer} from './viewer.js';
 import {matrixView} from './matrix.js';
+import {estimateSection} from './estimate.js';
 
 // the API's default first (docs/api.md: spectrum), so the form asks what the API would
 const VARIANTS = ['spectrum', 'swkdd', 'wkdd_cdf', 'wkdd_svd'];
@@ -213,6 +214,7 @@ function showResults(el, res, ctx) {
     h('td', {}, button('3D', () => ctx.go(`#/view/${encodeURIComponent(r.id)}`), 'small view3d'))));
   put(el,
     queryLine(res),
+    estimateSection(state.query),
     h('div.actions', {}, res.results.length
       ? button(`Similarity matrix: query + top ${res.results.length}`, () => ctx.go('#/matrix'), 'matrix-button') : null),
     res.results.length ? h('div.table-wrap', {}, h('table.results', {id: 'results-table'},
