@@ -14,9 +14,10 @@
 --     'estimate' (every estimate, naming the model version that answered).
 -- The audit table is rebuilt for the reason 003 gives (SQLite cannot change a CHECK
 -- constraint in place), as 008 did: rows copied with their ids, triggers and indexes made
--- again unchanged.
+-- again unchanged. The models table is made only where absent, so that the migrations can
+-- run again over a database whose user_version was set back (tests/test_storage.c does).
 
-CREATE TABLE models (
+CREATE TABLE IF NOT EXISTS models (
     attribute   TEXT NOT NULL,
     version     INTEGER NOT NULL CHECK (version >= 1),
     reading     TEXT NOT NULL,
