@@ -194,6 +194,7 @@ static void count_classes(estimator *est, int i, const labelled_set *ls, int *la
                  est->min_per_class);
     pthread_mutex_lock(&est->mu);
     st.training = est->state[i].training;
+    memcpy(st.train_error, est->state[i].train_error, sizeof st.train_error);
     est->state[i] = st;
     pthread_mutex_unlock(&est->mu);
 }
@@ -288,12 +289,13 @@ static int store_row(estimator *est, model_row *row, const char *trigger, swkdd_
     return rc;
 }
 
-static void set_training(estimator *est, int i, int on, const char *message)
+static void set_training(estimator *est, int i, int on, const char *error)
 {
     pthread_mutex_lock(&est->mu);
     est->state[i].training = on;
-    if (message)
-        snprintf(est->state[i].message, sizeof est->state[i].message, "%s", message);
+    if (!on)
+        snprintf(est->state[i].train_error, sizeof est->state[i].train_error, "%s",
+                 error ? error : "");
     pthread_mutex_unlock(&est->mu);
 }
 

@@ -48,6 +48,8 @@ typedef struct {
     char names[2][64];
     int counts[2];        /* of the first two classes (sorted by name) */
     char message[256];    /* why no model can exist, "" when one can */
+    char train_error[256]; /* why the last training failed ("" when it did not); the
+                              previous model, if any, keeps answering */
 } estimator_state;
 void estimator_state_get(estimator *est, const char *attribute, estimator_state *out);
 int estimator_min_per_class(const estimator *est);

@@ -69,6 +69,12 @@ static int pick_model(server *s, http_request *r, estimate_task *t)
         return 0;
     }
     t->model = estimator_current(s->est, t->attribute);
+    if (!t->model && st.train_error[0]) {
+        app_error_set(&e, APP_ERR_NO_MODEL, "no %s model: training failed: %.200s", t->attribute,
+                      st.train_error);
+        http_error(r, &e, NULL);
+        return 0;
+    }
     if (!t->model) {
         http_add_header(r, "Retry-After", "2");
         app_error_set(&e, APP_ERR_UNAVAILABLE, "the first %s model is being trained: try again "

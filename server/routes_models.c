@@ -19,9 +19,10 @@ json_t *estimate_model_json(const estimator_model *m);
 
 static json_t *state_json(const estimator_state *st, int min_per_class)
 {
-    return json_pack("{s:{s:i, s:i}, s:i, s:b, s:s?}", "counts", st->names[0], st->counts[0],
-                     st->names[1], st->counts[1], "min_per_class", min_per_class, "training",
-                     st->training, "message", st->message[0] ? st->message : NULL);
+    return json_pack("{s:{s:i, s:i}, s:i, s:b, s:s?, s:s?}", "counts", st->names[0],
+                     st->counts[0], st->names[1], st->counts[1], "min_per_class", min_per_class,
+                     "training", st->training, "message", st->message[0] ? st->message : NULL,
+                     "training_error", st->train_error[0] ? st->train_error : NULL);
 }
 
 static int attribute_ok(http_request *r, const char *attribute)
@@ -47,7 +48,8 @@ http_result route_model_get(void *ctx, http_request *r)
     if (!m) {
         char text[400];
         snprintf(text, sizeof text, "no %s model yet: %s", attribute,
-                 st.message[0] ? st.message : "the first one is being trained");
+                 st.message[0] ? st.message : st.train_error[0] ? st.train_error
+                                                                 : "the first one is being trained");
         http_fail(r, APP_ERR_NOT_FOUND, text, state_json(&st, estimator_min_per_class(s->est)));
         return HTTP_DONE;
     }
