@@ -60,6 +60,9 @@ EMBED(web_viewer_js_gz, "web/viewer.js.gz");
 EMBED(web_matrix_js_gz, "web/matrix.js.gz");
 EMBED(web_browse_js_gz, "web/browse.js.gz");
 EMBED(web_enrol_js_gz, "web/enrol.js.gz");
+EMBED(web_estimate_css_gz, "web/estimate.css.gz");
+EMBED(web_estimate_js_gz, "web/estimate.js.gz");
+EMBED(web_models_js_gz, "web/models.js.gz");
 EMBED(web_three_js_gz, "web/vendor/three/three.module.js.gz");
 EMBED(web_orbit_js_gz, "web/vendor/three/OrbitControls.js.gz");
 EMBED(web_ply_js_gz, "web/vendor/three/PLYLoader.js.gz");
@@ -107,6 +110,9 @@ static web_asset GZIPPED[] = {
     {"/web/matrix.js", NULL, web_matrix_js_gz, web_matrix_js_gz_end, ""},
     {"/web/browse.js", NULL, web_browse_js_gz, web_browse_js_gz_end, ""},
     {"/web/enrol.js", NULL, web_enrol_js_gz, web_enrol_js_gz_end, ""},
+    {"/web/estimate.css", NULL, web_estimate_css_gz, web_estimate_css_gz_end, ""},
+    {"/web/estimate.js", NULL, web_estimate_js_gz, web_estimate_js_gz_end, ""},
+    {"/web/models.js", NULL, web_models_js_gz, web_models_js_gz_end, ""},
     {"/web/vendor/three/three.module.js", NULL, web_three_js_gz, web_three_js_gz_end, ""},
     {"/web/vendor/three/OrbitControls.js", NULL, web_orbit_js_gz, web_orbit_js_gz_end, ""},
     {"/web/vendor/three/PLYLoader.js", NULL, web_ply_js_gz, web_ply_js_gz_end, ""},
