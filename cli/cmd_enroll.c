@@ -7,13 +7,11 @@
  * must not be in use by a daemon (its in-memory index would miss the new records), which
  * the lock file enforces. Directories are searched recursively for .obj .ply .stl .off.
  */
-#include <dirent.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "apperr.h"
@@ -23,6 +21,7 @@
 #include "dblock.h"
 #include "enrol.h"
 #include "manifest.h"
+#include "mesh_list.h"
 #include "options.h"
 #include "progress.h"
 #include "registry.h"
@@ -46,7 +45,7 @@ typedef struct {
 
 typedef struct {
     item *items;
-    int n, cap;
+    int n;
     atomic_int next;
     const char *server;
     registry *reg;
@@ -55,89 +54,33 @@ typedef struct {
     atomic_int warned; /* enrolled, with warnings (swkdd.h "Warnings") */
 } enroll;
 
-static int is_mesh_name(const char *name)
+/* The items of the listed files, each with empty metadata (the list's paths move in). */
+static int take_items(enroll *en, mesh_list *l)
 {
-    const char *dot = strrchr(name, '.');
-    return dot && (!strcasecmp(dot, ".obj") || !strcasecmp(dot, ".ply") ||
-                   !strcasecmp(dot, ".stl") || !strcasecmp(dot, ".off"));
-}
-
-static int add_item(enroll *en, const char *path)
-{
-    if (en->n == en->cap) {
-        int cap = en->cap ? 2 * en->cap : 64;
-        item *it = realloc(en->items, (size_t)cap * sizeof *it);
-        if (!it)
-            return -1;
-        en->items = it;
-        en->cap = cap;
+    en->items = calloc(l->n ? (size_t)l->n : 1, sizeof *en->items);
+    if (!en->items) {
+        fprintf(stderr, "swkdd: out of memory listing the mesh files\n");
+        return EXIT_FAIL;
     }
-    item *it = &en->items[en->n++];
-    meta_init(&it->meta);
-    return (it->path = strdup(path)) ? 0 : -1;
-}
-
-static int cmp_names(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
-/* Files under a directory, sorted, recursively. */
-static int add_dir(enroll *en, const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d) {
-        fprintf(stderr, "swkdd: %s: cannot read the directory\n", dir);
-        return -1;
+    for (int i = 0; i < l->n; i++) {
+        en->items[i].path = l->paths[i];
+        meta_init(&en->items[i].meta);
     }
-    char **names = NULL;
-    int n = 0, rc = 0;
-    struct dirent *de;
-    while ((de = readdir(d)))
-        if (de->d_name[0] != '.') {
-            char **p = realloc(names, (size_t)(n + 1) * sizeof *p);
-            if (!p)
-                break;
-            names = p;
-            names[n++] = strdup(de->d_name);
-        }
-    closedir(d);
-    qsort(names, (size_t)n, sizeof *names, cmp_names);
-    for (int i = 0; i < n && rc == 0; i++) {
-        char path[4096];
-        struct stat st;
-        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
-        if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-            rc = add_dir(en, path);
-        else if (is_mesh_name(names[i]))
-            rc = add_item(en, path);
-    }
-    for (int i = 0; i < n; i++)
-        free(names[i]);
-    free(names);
-    return rc;
+    en->n = l->n;
+    l->n = 0;
+    return 0;
 }
 
 static int apply_manifest(enroll *en, const char *file)
 {
     size_t size = 0;
-    FILE *f = fopen(file, "rb");
     char *text = NULL;
-    if (f) {
-        fseek(f, 0, SEEK_END);
-        long n = ftell(f);
-        fseek(f, 0, SEEK_SET);
-        text = n >= 0 ? malloc((size_t)n + 1) : NULL;
-        if (text && fread(text, 1, (size_t)n, f) == (size_t)n)
-            size = (size_t)n;
-        fclose(f);
-    }
-    if (!text) {
-        fprintf(stderr, "swkdd: %s: cannot read the manifest\n", file);
+    swkdd_error e = {0};
+    if (cli_read_file(file, &text, &size, &e) < 0) {
+        fprintf(stderr, "swkdd: %s: cannot read the manifest: %s\n", file, e.text);
         return EXIT_BADINPUT;
     }
     manifest m;
-    swkdd_error e = {0};
     const char *dot = strrchr(file, '.');
     int rc = dot && !strcasecmp(dot, ".json") ? manifest_parse_json(text, size, NULL, &m, &e)
                                               : manifest_parse_csv(text, size, &m, &e);
@@ -246,8 +189,14 @@ static void report_enrolled(enroll *en, const item *it, const char *id, const js
 
 static void via_server(enroll *en, item *it, const char *bytes, size_t size)
 {
-    char *path = malloc(200000), msg[300];
-    meta_query(it, path, 200000);
+    enum { QUERY_MAX = 200000 }; /* the metadata's longest query (notes up to 64 KiB, escaped) */
+    char *path = malloc(QUERY_MAX), msg[300];
+    if (!path) {
+        atomic_fetch_add(&en->failed, 1);
+        progress_file(&en->prog, "failed %s: out of memory", it->path);
+        return;
+    }
+    meta_query(it, path, QUERY_MAX);
     swkdd_error e = {0};
     for (int attempt = 0;; attempt++) {
         client_response r;
@@ -415,15 +364,17 @@ int cmd_enroll(int argc, char **argv)
     enroll en;
     memset(&en, 0, sizeof en);
     en.server = server;
+    mesh_list files = {0};
     for (int i = 0; rc == 0 && i < npos; i++) {
-        struct stat st;
-        if (stat(pos[i], &st) < 0) {
-            fprintf(stderr, "swkdd: %s: no such file or directory\n", pos[i]);
-            rc = EXIT_BADINPUT;
-        } else if (S_ISDIR(st.st_mode) ? add_dir(&en, pos[i]) < 0 : add_item(&en, pos[i]) < 0) {
-            rc = EXIT_FAIL;
+        swkdd_error e = {0};
+        if (mesh_list_add_arg(&files, pos[i], &e) < 0) {
+            fprintf(stderr, "swkdd: %s\n", e.text);
+            rc = e.code == SWKDD_ERR_NOMEM ? EXIT_FAIL : EXIT_BADINPUT;
         }
     }
+    if (rc == 0)
+        rc = take_items(&en, &files);
+    mesh_list_free(&files);
     if (rc == 0 && !en.n) {
         fprintf(stderr, "swkdd enroll: no mesh files (.obj .ply .stl .off) found\n");
         rc = EXIT_BADINPUT;
