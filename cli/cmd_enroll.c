@@ -22,6 +22,9 @@
 #include "enrol.h"
 #include "manifest.h"
 #include "mesh_list.h"
+#include "enroll_pairs.h"
+#include "enrol_import.h"
+#include "sha256.h"
 #include "options.h"
 #include "progress.h"
 #include "registry.h"
@@ -36,11 +39,18 @@ static const char USAGE[] =
     "                    (API key from $SWKDD_API_KEY; $SWKDD_CA_CERT: CA file for https)\n"
     "  --db PATH         enrol straight into a database (no daemon may be using it)\n"
     "  --manifest F      metadata per file: manifest.csv or manifest.json (see docs/api.md)\n"
-    "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n";
+    "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n"
+    "  --descriptors DIR take each mesh's descriptor from DIR/<mesh sha256>.json (made by\n"
+    "                    swkdd describe --out DIR) instead of describing it; no FILES:\n"
+    "                    the meshes those descriptors name (--db only)\n"
+    "  --verify-sample R share of them described again and compared (default 0.02, at\n"
+    "                    least one; 1 = all)\n"
+    "  --verify-seed N   the sample's seed (default: random, printed)\n";
 
 typedef struct {
     char *path;
     skull_meta meta;
+    unsigned char verify; /* --descriptors: in the sample described again */
 } item;
 
 typedef struct {
@@ -48,6 +58,9 @@ typedef struct {
     int n;
     atomic_int next;
     const char *server;
+    const char *descriptors; /* --descriptors DIR, or NULL */
+    uint64_t verify_seed;
+    double verify_sample;
     registry *reg;
     progress prog;
     atomic_int ok, duplicate, rejected, failed;
@@ -231,8 +244,20 @@ static void via_server(enroll *en, item *it, const char *bytes, size_t size)
 /* Enrolments on the file are audited too, as local:USER. */
 typedef struct {
     const item *it;
-    json_t *warned;
+    const enroll *en;
+    json_t *warned, *detail;
 } local_audit;
+
+/* The audit row's detail: how the descriptor was made and, for an imported one, the
+ * sample it was or was not drawn in (the seed repeats the draw). */
+static json_t *origin_detail(const enroll *en, const char *origin)
+{
+    char seed[24];
+    snprintf(seed, sizeof seed, "%llu", (unsigned long long)en->verify_seed);
+    return en->descriptors ? json_pack("{s:s, s:f, s:s}", "descriptor", origin,
+                                       "verify_sample", en->verify_sample, "verify_seed", seed)
+                           : json_pack("{s:s}", "descriptor", origin);
+}
 
 static int local_audit_hook(store_conn *c, void *ctx, const char *id, const enrol_facts *f,
                             swkdd_error *e)
@@ -243,19 +268,45 @@ static int local_audit_hook(store_conn *c, void *ctx, const char *id, const enro
     json_decref(l->warned);
     l->warned = NULL;
     audit_add_warnings(&l->warned, "record", f->warnings);
+    json_decref(l->detail);
+    if (!(l->detail = origin_detail(l->en, f->origin)))
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the audit row)");
     audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
                      .case_number = l->it->meta.case_number, .status = 201,
-                     .mesh_sha256 = f->sha, .warnings = l->warned};
+                     .mesh_sha256 = f->sha, .warnings = l->warned, .detail = l->detail};
     return audit_hook(c, &a, id, e);
+}
+
+/* --descriptors: the mesh's checked descriptor into pair, or the entry rejected (1). */
+static int load_pair(enroll *en, item *it, const char *bytes, size_t size, char sha[65],
+                     enroll_pair *pair)
+{
+    sha256_hex(bytes, size, sha);
+    char id[SKULL_ID_SIZE];
+    swkdd_error e = {0};
+    if (registry_find_mesh(en->reg, sha, id, &e) == 1)
+        return 0; /* enrol_mesh reports the duplicate; nothing to check */
+    if (enroll_pairs_load(en->reg, en->descriptors, it->path, bytes, size, sha, it->verify,
+                          ENROL_IMPORT_TOLERANCE, pair, &e) == 0)
+        return 0;
+    atomic_fetch_add(&en->rejected, 1);
+    progress_file(&en->prog, "rejected %s: %s", it->path, e.text);
+    return 1;
 }
 
 static void via_db(enroll *en, item *it, const char *bytes, size_t size)
 {
-    local_audit audit = {it, NULL};
+    local_audit audit = {it, en, NULL, NULL};
+    char sha[65];
+    enroll_pair pair = {NULL, NULL};
+    if (en->descriptors && load_pair(en, it, bytes, size, sha, &pair))
+        return;
     enrol_request rq = {"cli", bytes, size, base_name(it->path), swkdd_format_from_name(it->path),
-                        NULL, &it->meta, NULL, local_audit_hook, &audit};
+                        NULL, &it->meta, en->descriptors ? sha : NULL, local_audit_hook, &audit,
+                        pair.descriptor, pair.origin};
     enrol_result res;
     enrol_mesh(en->reg, &rq, &res);
+    swkdd_descriptor_free(pair.descriptor);
     if (res.outcome == ENROL_STORED) {
         report_enrolled(en, it, res.id, res.warnings);
     } else if (res.outcome == ENROL_DUPLICATE) {
@@ -269,6 +320,7 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
         progress_file(&en->prog, "failed %s: %s", it->path, res.error.text);
     }
     json_decref(audit.warned);
+    json_decref(audit.detail);
     enrol_result_free(&res);
 }
 
@@ -344,54 +396,109 @@ static int upgrade_database(registry *g, const char *db, int threads, swkdd_erro
     return 0;
 }
 
+/* The files named (or, with --descriptors and none named, those its descriptors name). */
+static int collect_items(enroll *en, char **pos, int npos)
+{
+    mesh_list files = {0};
+    swkdd_error e = {0};
+    int rc = 0;
+    for (int i = 0; rc == 0 && i < npos; i++)
+        if (mesh_list_add_arg(&files, pos[i], &e) < 0)
+            rc = -1;
+    if (rc == 0 && !npos && en->descriptors && enroll_pairs_list(en->descriptors, &files, &e) < 0)
+        rc = -1;
+    if (rc < 0)
+        fprintf(stderr, "swkdd: %s\n", e.text);
+    rc = rc < 0 ? (e.code == SWKDD_ERR_NOMEM ? EXIT_FAIL : EXIT_BADINPUT) : take_items(en, &files);
+    mesh_list_free(&files);
+    if (rc == 0 && !en->n) {
+        fprintf(stderr, "swkdd enroll: no mesh files (.obj .ply .stl .off) found\n");
+        rc = EXIT_BADINPUT;
+    }
+    return rc;
+}
+
+/* --descriptors: which files are described again (enrol_import.h), said on stderr. */
+static int draw_sample(enroll *en, const char *seed_text)
+{
+    char *end = NULL;
+    en->verify_seed = seed_text ? strtoull(seed_text, &end, 10) : enrol_import_seed();
+    if (seed_text && (!*seed_text || *end)) {
+        fprintf(stderr, "swkdd enroll: --verify-seed %s: not a whole number\n", seed_text);
+        return EXIT_USAGE;
+    }
+    const char **keys = calloc((size_t)en->n, sizeof *keys);
+    unsigned char *picked = calloc((size_t)en->n, 1);
+    if (!keys || !picked) {
+        free(keys);
+        free(picked);
+        fprintf(stderr, "swkdd: out of memory\n");
+        return EXIT_FAIL;
+    }
+    for (int i = 0; i < en->n; i++)
+        keys[i] = en->items[i].path;
+    int count = enrol_import_sample(en->verify_seed, en->verify_sample, keys, en->n, picked);
+    for (int i = 0; i < en->n; i++)
+        en->items[i].verify = picked[i];
+    free(keys);
+    free(picked);
+    fprintf(stderr, "swkdd: %d of %d descriptors will be checked by describing their meshes "
+            "again (--verify-sample %g --verify-seed %llu)\n", count, en->n, en->verify_sample,
+            (unsigned long long)en->verify_seed);
+    return 0;
+}
+
+static int open_database(enroll *en, const char *db, int threads, int *lock)
+{
+    swkdd_error e = {0};
+    if ((*lock = dblock_acquire(db, &e)) < 0 ||
+        !(en->reg = registry_open(db, STORE_CREATE, NULL, &e)) ||
+        upgrade_database(en->reg, db, threads, &e) < 0) {
+        fprintf(stderr, "swkdd: %s\n", e.text);
+        return EXIT_FAIL;
+    }
+    return 0;
+}
+
 int cmd_enroll(int argc, char **argv)
 {
-    const char *server = NULL, *db = NULL, *manifest_file = NULL;
+    const char *server = NULL, *db = NULL, *manifest_file = NULL, *seed = NULL;
+    enroll en;
+    memset(&en, 0, sizeof en);
+    en.verify_sample = ENROL_IMPORT_SAMPLE;
     int jobs = 0;
     cli_option opts[] = {{"server", OPT_STRING, &server, 0, 0}, {"db", OPT_STRING, &db, 0, 0},
                          {"manifest", OPT_STRING, &manifest_file, 0, 0},
-                         {"jobs", OPT_INT, &jobs, 1, 64}, {0}};
+                         {"jobs", OPT_INT, &jobs, 1, 64},
+                         {"descriptors", OPT_STRING, &en.descriptors, 0, 0},
+                         {"verify-sample", OPT_DOUBLE, &en.verify_sample, 0, 1},
+                         {"verify-seed", OPT_STRING, &seed, 0, 0}, {0}};
     char **pos = calloc((size_t)argc + 1, sizeof *pos);
     int npos = 0, rc = pos ? cli_parse(argc, argv, opts, pos, &npos, USAGE) : EXIT_FAIL;
-    if (rc == 0 && (!npos || !!server == !!db)) {
+    if (rc == 0 && ((!npos && !en.descriptors) || !!server == !!db)) {
         fprintf(stderr, "swkdd enroll: give files or directories and exactly one of --server, --db\n%s", USAGE);
+        rc = EXIT_USAGE;
+    }
+    if (rc == 0 && en.descriptors && server) {
+        fprintf(stderr, "swkdd enroll: --descriptors goes with --db\n");
         rc = EXIT_USAGE;
     }
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     int threads = jobs ? jobs : server ? 4 : (int)(ncpu > 0 ? ncpu : 2);
     if (rc == 0 && db) /* computing here: as serve does (threads.h) */
         compute_threads_exec_limited(threads, argv - 1);
-    enroll en;
-    memset(&en, 0, sizeof en);
     en.server = server;
-    mesh_list files = {0};
-    for (int i = 0; rc == 0 && i < npos; i++) {
-        swkdd_error e = {0};
-        if (mesh_list_add_arg(&files, pos[i], &e) < 0) {
-            fprintf(stderr, "swkdd: %s\n", e.text);
-            rc = e.code == SWKDD_ERR_NOMEM ? EXIT_FAIL : EXIT_BADINPUT;
-        }
-    }
     if (rc == 0)
-        rc = take_items(&en, &files);
-    mesh_list_free(&files);
-    if (rc == 0 && !en.n) {
-        fprintf(stderr, "swkdd enroll: no mesh files (.obj .ply .stl .off) found\n");
-        rc = EXIT_BADINPUT;
-    }
+        rc = collect_items(&en, pos, npos);
     if (rc == 0 && manifest_file)
         rc = apply_manifest(&en, manifest_file);
+    if (rc == 0 && en.descriptors)
+        rc = draw_sample(&en, seed);
     for (int i = 0; i < en.n; i++)
         default_label(&en.items[i]);
     int lock = -1;
-    if (rc == 0 && db) {
-        swkdd_error e = {0};
-        if ((lock = dblock_acquire(db, &e)) < 0 || !(en.reg = registry_open(db, STORE_CREATE, NULL, &e)) ||
-            upgrade_database(en.reg, db, threads, &e) < 0) {
-            fprintf(stderr, "swkdd: %s\n", e.text);
-            rc = EXIT_FAIL;
-        }
-    }
+    if (rc == 0 && db)
+        rc = open_database(&en, db, threads, &lock);
     if (rc == 0) {
         client_global_init();
         rc = run(&en, threads);

@@ -2,7 +2,9 @@
  * enrol.c — enrolling one mesh (see enrol.h).
  *
  * The duplicate check before describing only saves the computation; the UNIQUE
- * constraint on the mesh's SHA-256 decides, race-free, when the record is stored.
+ * constraint on the mesh's SHA-256 decides, race-free, when the record is stored. A
+ * descriptor computed elsewhere (rq->descriptor) replaces the describing step only: the
+ * bytes are stored and hashed as for any other enrolment.
  */
 #include "enrol.h"
 
@@ -36,12 +38,14 @@ static void store_record(registry *reg, const enrol_request *rq, const swkdd_des
     n.mesh_size = rq->size;
     memcpy(n.mesh_sha256, out->sha, sizeof n.mesh_sha256);
     n.mesh_name = rq->name;
-    n.mesh_format = swkdd_format_name(swkdd_descriptor_source_format(d));
+    swkdd_format format = swkdd_descriptor_source_format(d); /* unknown: made elsewhere */
+    n.mesh_format = swkdd_format_name(format == SWKDD_FORMAT_UNKNOWN ? rq->hint : format);
     n.stats = mesh_stats_to_json(swkdd_descriptor_stats(d));
     n.timings = out->timings;
     n.descriptor = d;
+    n.descriptor_origin = rq->descriptor ? rq->descriptor_origin : "computed";
     now_iso8601(n.created_at);
-    enrol_facts facts = {out->sha, out->warnings, out->compute_ms};
+    enrol_facts facts = {out->sha, out->warnings, out->compute_ms, n.descriptor_origin};
     hook_call h = {rq, &facts};
     char existing[SKULL_ID_SIZE] = "";
     if (registry_enrol(reg, &n, run_hook, &h, existing, &out->error) == 0) {
@@ -68,19 +72,26 @@ void enrol_mesh(registry *reg, const enrol_request *rq, enrol_result *out)
         out->outcome = ENROL_DUPLICATE;
         return;
     }
-    out->described = 1;
-    out->started_ms = wall_ms();
-    swkdd_descriptor *d = swkdd_describe_bytes(rq->bytes, rq->size, rq->hint, rq->limits,
-                                               registry_params(reg), &out->error);
-    out->compute_ms = wall_ms() - out->started_ms;
-    if (!d) {
+    swkdd_descriptor *mine = NULL;
+    if (!rq->descriptor) {
+        out->described = 1;
+        out->started_ms = wall_ms();
+        mine = swkdd_describe_bytes(rq->bytes, rq->size, rq->hint, rq->limits,
+                                    registry_params(reg), &out->error);
+        out->compute_ms = wall_ms() - out->started_ms;
+        if (!mine) {
+            out->outcome = ENROL_REJECTED;
+            return;
+        }
+        out->timings = timings_json(swkdd_descriptor_timings(mine));
+    } else if (registry_check_descriptor(reg, rq->descriptor, &out->error) < 0) {
         out->outcome = ENROL_REJECTED;
         return;
     }
-    out->timings = timings_json(swkdd_descriptor_timings(d));
+    const swkdd_descriptor *d = mine ? mine : rq->descriptor;
     out->warnings = descriptor_warnings_json(d);
     store_record(reg, rq, d, out);
-    swkdd_descriptor_free(d);
+    swkdd_descriptor_free(mine);
     if (out->outcome != ENROL_STORED) {
         json_decref(out->timings);
         json_decref(out->warnings);

@@ -22,6 +22,8 @@ typedef struct {
     const char *sha;        /* the mesh's SHA-256, hex */
     const json_t *warnings; /* the descriptor's warnings, [{code, message}] */
     double compute_ms;      /* how long describing took */
+    const char *origin;     /* how the descriptor was made: "computed", "imported_checked",
+                               "imported_unchecked" (record.h) */
 } enrol_facts;
 
 /* Runs inside the record's transaction after it is written; a failure rolls it back. */
@@ -39,6 +41,10 @@ typedef struct {
     const char *sha;                 /* the bytes' SHA-256 when the caller has it, else NULL */
     enrol_hook hook;                 /* may be NULL */
     void *hook_ctx;
+    /* A descriptor computed elsewhere for these bytes (borrowed; NULL = describe here),
+     * already checked by the caller (enrol_import.h), and what the record says of it. */
+    const swkdd_descriptor *descriptor;
+    const char *descriptor_origin;   /* "imported_checked" or "imported_unchecked" */
 } enrol_request;
 
 typedef enum {

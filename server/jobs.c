@@ -154,7 +154,7 @@ static int enrol_entry(entry_task *t)
     server *s = t->j->srv;
     done_hook_ctx h = {t->pk, t->seq};
     enrol_request rq = {"job", t->bytes, t->size, t->name, format_hint(t->name, NULL),
-                        &s->cfg.limits, &t->meta, NULL, done_hook, &h};
+                        &s->cfg.limits, &t->meta, NULL, done_hook, &h, NULL, NULL};
     enrol_result res;
     enrol_mesh(s->reg, &rq, &res);
     double ms = res.described ? res.compute_ms : -1;

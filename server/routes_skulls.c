@@ -112,7 +112,8 @@ static void enrol_run(void *arg)
     upload_audit audit = {0};
     request_audit_init(&audit.ra, t->req, "enrol", 201, t->meta.case_number);
     enrol_request rq = {"upload", t->u.data, t->u.size, t->u.name[0] ? t->u.name : NULL,
-                        t->u.hint, &s->cfg.limits, &t->meta, t->sha, upload_audit_hook, &audit};
+                        t->u.hint, &s->cfg.limits, &t->meta, t->sha, upload_audit_hook, &audit,
+                        NULL, NULL};
     enrol_result res;
     enrol_mesh(s->reg, &rq, &res);
     if (res.described)
@@ -191,6 +192,7 @@ static http_result enrol_descriptor(server *s, http_request *r, enrol_task *t)
     memset(&n, 0, sizeof n);
     make_id("sk_", n.id, sizeof n.id);
     n.source = "descriptor";
+    n.descriptor_origin = "imported_unchecked";
     n.meta = t->meta;
     n.mesh_name = json_string_value(json_object_get(o, "file"));
     n.mesh_format = json_string_value(json_object_get(o, "format"));

@@ -18,6 +18,7 @@ EMBED(swkdd_schema_005, "schema/005_previews.sql");
 EMBED(swkdd_schema_006, "schema/006_record_versions.sql");
 EMBED(swkdd_schema_007, "schema/007_redescribe.sql");
 EMBED(swkdd_schema_008, "schema/008_audit_redescribe.sql");
+EMBED(swkdd_schema_009, "schema/009_descriptor_origin.sql");
 
 static const migration MIGRATIONS[] = {
     {1, "001_init.sql", swkdd_schema_001},
@@ -28,6 +29,7 @@ static const migration MIGRATIONS[] = {
     {6, "006_record_versions.sql", swkdd_schema_006},
     {7, "007_redescribe.sql", swkdd_schema_007},
     {8, "008_audit_redescribe.sql", swkdd_schema_008},
+    {9, "009_descriptor_origin.sql", swkdd_schema_009},
 };
 
 const migration *migrations_list(int *count)

@@ -294,6 +294,7 @@ void record_free(skull_record *r)
 {
     meta_free(&r->meta);
     free(r->source);
+    free(r->descriptor_origin);
     free(r->mesh_sha256);
     free(r->mesh_name);
     free(r->mesh_format);
@@ -348,6 +349,7 @@ json_t *record_to_json(const skull_record *r, int with_descriptor)
                                   "stats", r->stats), &bad);
     jb_set(o, "warnings", record_warnings(r), &bad);
     jb_set(o, "descriptor_version", json_integer(r->version), &bad);
+    jb_set(o, "descriptor_origin", text_or_null(r->descriptor_origin), &bad);
     if (r->params)
         jb_set_copy(o, "params", r->params, &bad);
     if (r->timings)

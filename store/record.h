@@ -75,6 +75,8 @@ typedef struct {
     json_t *stats;            /* mesh stats object (borrowed; required: NULL fails the insert) */
     json_t *timings;          /* may be NULL (borrowed) */
     const swkdd_descriptor *descriptor;
+    const char *descriptor_origin; /* "computed" (NULL), "imported_checked",
+                                      "imported_unchecked" (schema/009) */
     char created_at[TIME_SIZE];
 } skull_new;
 
@@ -85,6 +87,7 @@ typedef struct {
     skull_meta meta;
     char created_at[TIME_SIZE], updated_at[TIME_SIZE];
     char *source, *mesh_sha256, *mesh_name, *mesh_format;
+    char *descriptor_origin; /* how the descriptor was made (skull_new) */
     int64_t mesh_size;
     int has_original;
     json_t *stats, *params, *timings;

@@ -25,7 +25,7 @@ enum {
 #define RECORD_COLUMNS                                                                  \
     "pk, id, label, case_number, sex, age, population, notes, tags, created_at, "       \
     "updated_at, source, mesh_sha256, mesh_name, mesh_format, mesh_size, has_original, " \
-    "mesh_stats, params, descriptor_version, descriptor_sha256, timings"
+    "mesh_stats, params, descriptor_version, descriptor_sha256, timings, descriptor_origin"
 
 #define FILTER_SQL                                                                      \
     " (?2 IS NULL OR sex = ?2) AND (?4 IS NULL OR substr(label, 1, length(?4)) = ?4)"   \
@@ -118,9 +118,10 @@ int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
         c, SLOT_INSERT,
         "INSERT INTO skulls (id, label, case_number, sex, age, population, notes, tags, "
         "created_at, updated_at, source, mesh_sha256, mesh_name, mesh_format, mesh_size, "
-        "has_original, mesh_stats, params, descriptor_version, descriptor_sha256, timings) "
+        "has_original, mesh_stats, params, descriptor_version, descriptor_sha256, timings, "
+        "descriptor_origin) "
         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, "
-        "?17, ?18, ?19, ?20)", e);
+        "?17, ?18, ?19, ?20, ?21)", e);
     if (!st)
         return -1;
     const skull_meta *m = &r->meta;
@@ -145,6 +146,8 @@ int store_skull_insert(store_conn *c, const skull_new *r, int64_t *pk_out,
     sqlite3_bind_int(st, 18, swkdd_descriptor_version(d));
     sqlite3_bind_text(st, 19, dsha, -1, SQLITE_STATIC);
     lost |= bind_json(st, 20, r->timings, &timings) < 0;
+    sqlite3_bind_text(st, 21, r->descriptor_origin ? r->descriptor_origin : "computed", -1,
+                      SQLITE_STATIC);
     /* a field that could not be written out fails the insert rather than going in empty */
     int rc = lost ? SQLITE_ABORT : sqlite3_step(st);
     int ext = sqlite3_extended_errcode(sqlite3_db_handle(st));
@@ -239,6 +242,7 @@ static int read_record(sqlite3_stmt *st, skull_record *r, swkdd_error *e)
     snprintf(r->descriptor_sha256, sizeof r->descriptor_sha256, "%s",
              (const char *)sqlite3_column_text(st, 20));
     r->timings = store_column_json(st, 21, &bad);
+    r->descriptor_origin = store_column_dup(st, 22, &bad);
     if (!bad)
         return 0;
     app_error_set(e, SWKDD_ERR_NOMEM, "record %s could not be read whole (out of memory, or a "
