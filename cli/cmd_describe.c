@@ -15,6 +15,7 @@
 #include "describe_batch.h"
 #include "mesh_list.h"
 #include "registry.h"
+#include "threads.h"
 
 static const char usage[] =
     "usage: swkdd describe MESH [options]\n"
@@ -157,6 +158,9 @@ int cmd_describe(int argc, char **argv)
     if (rc == 0)
         rc = cli_param_options_finish(&po);
     if (rc == 0 && out) {
+        int workers = jobs ? jobs : default_jobs();
+        if (workers > 1) /* as enroll --db does (threads.h) */
+            compute_threads_exec_limited(workers, argv - 1);
         rc = describe_many(&po, out, manifest, shard, db, jobs, pos, npos);
         free(pos);
         return rc;

@@ -190,12 +190,14 @@ static void report_enrolled(enroll *en, const item *it, const char *id, const js
 {
     atomic_fetch_add(&en->ok, 1);
     const json_t *w = json_array_get(warnings, 0);
+    const char *how = !en->descriptors ? "" : it->verify ? " (descriptor imported and checked)"
+                                                         : " (descriptor imported unchecked)";
     if (!w) {
-        progress_file(&en->prog, "enrolled %s as %s", it->path, id ? id : "?");
+        progress_file(&en->prog, "enrolled %s as %s%s", it->path, id ? id : "?", how);
         return;
     }
     atomic_fetch_add(&en->warned, 1);
-    progress_file(&en->prog, "enrolled %s as %s, warning: %s: %s", it->path, id ? id : "?",
+    progress_file(&en->prog, "enrolled %s as %s%s, warning: %s: %s", it->path, id ? id : "?", how,
                   json_string_value(json_object_get(w, "code")) ?: "?",
                   json_string_value(json_object_get(w, "message")) ?: "");
 }
