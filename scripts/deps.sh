@@ -5,9 +5,12 @@ set -eu
 # openssl: tests/test_auth.c makes a self-signed certificate for its HTTPS round trip.
 # libflann-dev: exact nearest neighbours for the alignment (core/align.c) and the pieces.
 # chromium, nodejs: tests/browser.test.sh drives Debian's chromium with playwright-core (npm).
+# slurm-wlm, munge: tests/slurm.test.sh starts a one-node Slurm cluster (slurmctld + slurmd
+# on localhost, munged with a throw-away key) to run describe --out as a real array job.
 PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev liblapacke-dev
 libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
-libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl libflann-dev chromium nodejs"
+libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl libflann-dev chromium nodejs
+slurm-wlm munge"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
