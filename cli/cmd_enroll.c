@@ -93,6 +93,12 @@ static int apply_manifest(enroll *en, const char *file)
         fprintf(stderr, "swkdd: %s: cannot read the manifest: %s\n", file, e.text);
         return EXIT_BADINPUT;
     }
+    if (!size) {
+        free(text);
+        fprintf(stderr, "swkdd: %s: the manifest is empty (a header row naming a \"file\" "
+                "column, then one row per file)\n", file);
+        return EXIT_BADINPUT;
+    }
     manifest m;
     const char *dot = strrchr(file, '.');
     int rc = dot && !strcasecmp(dot, ".json") ? manifest_parse_json(text, size, NULL, &m, &e)

@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "apperr.h"
@@ -312,7 +313,10 @@ int describe_batch_run(const describe_batch_opts *o, const mesh_list *all)
             mine, all->n, o->out_dir);
     swkdd_error e = {0};
     int rc = EXIT_OK;
-    if (!b.params_text) {
+    if (mkdir(o->out_dir, 0755) < 0 && errno != EEXIST) {
+        fprintf(stderr, "swkdd: %s: cannot make the folder: %s\n", o->out_dir, strerror(errno));
+        rc = EXIT_FAIL;
+    } else if (!b.params_text) {
         fprintf(stderr, "swkdd: out of memory\n");
         rc = EXIT_FAIL;
     } else {

@@ -149,6 +149,11 @@ int mesh_list_add_manifest(mesh_list *l, const char *manifest_file, swkdd_error 
     if (cli_read_file(manifest_file, &text, &size, &why) < 0)
         return app_error_set(e, why.code, "%s: cannot read the manifest: %s", manifest_file,
                              why.text);
+    if (!size) {
+        free(text);
+        return app_error_set(e, SWKDD_ERR_PARSE, "%s: the manifest is empty (a header row "
+                             "naming a \"file\" column, then one row per file)", manifest_file);
+    }
     manifest m;
     const char *dot = strrchr(manifest_file, '.');
     int rc = dot && !strcasecmp(dot, ".json") ? manifest_parse_json(text, size, NULL, &m, &why)

@@ -1,0 +1,109 @@
+#!/bin/sh
+# describe_out.test.sh — `swkdd describe --out DIR` and `swkdd enroll --descriptors DIR`
+# as a contract, without a cluster (tests/slurm.test.sh runs them on one): the shard split
+# (--shard and the Slurm array variables), one <sha256>.json per mesh, finished ones skipped,
+# the failure list, --params-from-db; the checks before a descriptor is taken (missing, of
+# another mesh, other parameters naming the parameter, a forgery at 100 %); and the mesh
+# file list enroll and describe share: a symbolic link looping back up a folder is not
+# followed, an empty manifest is an error that says so.
+# Runs from the repo root; SWKDD_BIN names the binary (tests/run.sh sets it).
+BIN=${SWKDD_BIN:-build/swkdd}
+DATA=${SWKDD_DATA:-data/skulls}
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+. tests/contract.sh
+export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
+
+M="$T/m"
+mkdir -p "$M/sub"
+cp "$DATA/openforge_skull_a.stl" "$DATA/openforge_skull_b.stl" "$M/"
+cp "$DATA/openforge_skull_c.stl" "$M/sub/"
+printf 'v 0 0 0\nv 1 0 0\nf 1 2 9\n' >"$M/zz_broken.obj"
+
+# ---- shards ----
+expect_exit 2 "--shard 4/4" "$BIN" describe --out "$T/o" --shard 4/4 "$M"
+expect_grep "0 <= I < N" "$T/err" "--shard out of range names the rule"
+expect_exit 2 "--shard x" "$BIN" describe --out "$T/o" --shard x "$M"
+expect_exit 2 "--shard without --out" "$BIN" describe --shard 0/2 "$M/openforge_skull_a.stl"
+SLURM_ARRAY_TASK_ID=9 SLURM_ARRAY_TASK_COUNT=2 SLURM_ARRAY_TASK_MIN=0 \
+    expect_exit 2 "an array index outside the array" "$BIN" describe --out "$T/o" "$M"
+expect_grep "is not one of 2 tasks" "$T/err" "the array mismatch is named"
+mkdir -p "$T/o"
+# An array that starts at 5: task 6 is shard 1 of 2; together they cover all 4 meshes.
+SLURM_ARRAY_TASK_ID=6 SLURM_ARRAY_TASK_COUNT=2 SLURM_ARRAY_TASK_MIN=5 \
+    expect_exit 3 "shard 1 of 2 from the array variables (the broken mesh is in it)" \
+    "$BIN" describe --out "$T/o" "$M"
+expect_grep "shard 1 of 2: 2 of 4 meshes" "$T/err" "SLURM_ARRAY_TASK_MIN honoured"
+grep '^described ' "$T/out" >"$T/s1"
+expect_exit 0 "shard 0 of 2" "$BIN" describe --out "$T/o" --shard 0/2 "$M"
+grep '^described ' "$T/out" >"$T/s0"
+[ "$(cat "$T/s0" "$T/s1" | wc -l)" -eq 3 ] && ok || bad "3 good meshes over both shards"
+[ "$(ls "$T/o" | grep -c '^[0-9a-f]\{64\}\.json$')" -eq 3 ] && ok || bad "3 descriptor files"
+sha=$(sha256sum "$M/openforge_skull_a.stl" | cut -d' ' -f1)
+expect_grep "\"mesh_sha256\": \"$sha\"" "$T/o/$sha.json" "the file is named by and names its mesh's SHA-256"
+expect_grep "\"file\": \"$M/openforge_skull_a.stl\"" "$T/o/$sha.json" "the file names its source"
+expect_grep "^$M/zz_broken.obj	parse	line 3: face index 9" "$T/o/failures-1.tsv" "the failure list row"
+[ "$(wc -l <"$T/o/failures-0.tsv")" -eq 1 ] && ok || bad "shard 0's failure list is its header alone"
+[ -z "$(ls -A "$T/o" | grep '\.tmp$')" ] && ok || bad "no temporary files"
+# Run again: all skipped; a damaged output is redone.
+expect_exit 0 "shard 0 again" "$BIN" describe --out "$T/o" --shard 0/2 "$M"
+[ "$(grep -c '^skipped ' "$T/out")" -eq 2 ] && ! grep -q '^described ' "$T/out" && ok ||
+    bad "a finished shard skips everything: $(cat "$T/out")"
+head -c 100 "$T/o/$sha.json" >"$T/cut" && mv "$T/cut" "$T/o/$sha.json"
+expect_exit 0 "shard 0 after a cut file" "$BIN" describe --out "$T/o" --shard 0/2 "$M"
+expect_grep "^described $M/openforge_skull_a.stl" "$T/out" "a cut output is described again"
+# Other parameters: nothing counts as finished.
+expect_exit 0 "shard 0 with --k 50" "$BIN" describe --out "$T/o" --shard 0/2 --k 50 "$M"
+[ "$(grep -c '^described ' "$T/out")" -eq 2 ] && ok || bad "other parameters redo the shard"
+expect_exit 0 "shard 0 back to the defaults" "$BIN" describe --out "$T/o" --shard 0/2 "$M"
+
+# ---- enrolling them ----
+expect_exit 3 "enroll --descriptors: one broken mesh without a descriptor" \
+    "$BIN" enroll --descriptors "$T/o" --db "$T/a.db" "$M"
+expect_grep "rejected $M/zz_broken.obj: no descriptor $T/o/.*json for it" "$T/out" "a missing descriptor is named"
+expect_grep "^swkdd: 3 enrolled" "$T/err" "the three pairs are enrolled"
+expect_grep "1 of 4 descriptors will be checked" "$T/err" "at least one is checked"
+[ "$(sqlite3 "$T/a.db" "SELECT count(*) FROM skulls WHERE descriptor_origin LIKE 'imported_%'")" -eq 3 ] &&
+    ok || bad "the records say imported"
+expect_exit 0 "describe --params-from-db" "$BIN" describe --out "$T/o2" --params-from-db "$T/a.db" "$M/sub"
+expect_exit 2 "--params-from-db with a parameter" "$BIN" describe --out "$T/o2" --params-from-db "$T/a.db" --k 50 "$M/sub"
+# A descriptor of other parameters, named by the parameter.
+mkdir -p "$T/o50" && "$BIN" describe --out "$T/o50" --samples 500 "$M/sub" >/dev/null 2>&1
+expect_exit 3 "enroll a descriptor of other parameters" "$BIN" enroll --descriptors "$T/o50" --db "$T/b.db"
+expect_grep "rejected .*samples" "$T/out" "the differing parameter is named"
+# Another mesh's descriptor under this mesh's name.
+mkdir -p "$T/swap"
+shb=$(sha256sum "$M/openforge_skull_b.stl" | cut -d' ' -f1)
+cp "$T/o/$shb.json" "$T/swap/$sha.json"
+expect_exit 3 "enroll another mesh's descriptor" "$BIN" enroll --descriptors "$T/swap" --db "$T/c.db" "$M/openforge_skull_a.stl"
+expect_grep "the descriptor is of the mesh with SHA-256 $shb" "$T/out" "the wrong pairing is named"
+# A forgery: an eigenvalue changed, caught at 100 %.
+mkdir -p "$T/forged" && cp "$T/o"/*.json "$T/forged/"
+awk '{ k = index($0, "\"eigenvalues\": ["); s = k + 16; rest = substr($0, s);
+       c1 = index(rest, ", "); tail = substr(rest, c1 + 2); c2 = index(tail, ",");
+       printf "%s%s, %.17g%s\n", substr($0, 1, s - 1), substr(rest, 1, c1 - 1),
+              substr(tail, 1, c2 - 1) * 1.01, substr(tail, c2) }' \
+    "$T/o/$sha.json" >"$T/forged/$sha.json"
+cmp -s "$T/o/$sha.json" "$T/forged/$sha.json" && bad "the forgery changed nothing" || ok
+expect_exit 3 "enroll a forgery at 100 %" "$BIN" enroll --descriptors "$T/forged" --db "$T/d.db" --verify-sample 1
+expect_grep "rejected $M/openforge_skull_a.stl: its descriptor (sampled) differs .*largest difference at eigenvalues\[1\]" \
+    "$T/out" "the forgery is named with its largest difference"
+expect_exit 2 "--descriptors with --server" "$BIN" enroll --descriptors "$T/o" --server http://127.0.0.1:1
+
+# ---- the file list ----
+mkdir -p "$T/loop/sub"
+ln -s .. "$T/loop/sub/up"
+cp "$DATA/openforge_skull_a.stl" "$T/loop/sub/a.stl"
+expect_exit 0 "enroll a folder with a link back up" timeout 120 "$BIN" enroll --db "$T/e.db" "$T/loop"
+expect_grep "^swkdd: 1 enrolled (0 with warnings), 0 duplicates" "$T/err" "the linked folder is not followed"
+: >"$T/empty.csv"
+expect_exit 3 "enroll with an empty manifest" "$BIN" enroll --manifest "$T/empty.csv" --db "$T/f.db" "$M/sub"
+expect_grep "^swkdd: $T/empty.csv: the manifest is empty" "$T/err" "the empty manifest is named"
+expect_exit 3 "describe --out with an empty manifest" "$BIN" describe --out "$T/o" --manifest "$T/empty.csv"
+expect_grep "the manifest is empty" "$T/err" "describe names it too"
+printf 'file,label\nsub/openforge_skull_c.stl,c\n' >"$M/manifest.csv"
+expect_exit 0 "describe --out --manifest (paths from the manifest's folder)" \
+    "$BIN" describe --out "$T/o3" --manifest "$M/manifest.csv"
+expect_grep "^described $M/sub/openforge_skull_c.stl" "$T/out" "the manifest's row is found"
+
+echo "describe_out.test.sh: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
