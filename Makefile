@@ -93,7 +93,7 @@ $(B)/tests/%: tests/%.c $(ALL_LIBS)
 
 # The OOM tests make our own allocations fail one by one (tests/support/alloc_faults.h).
 OOM_WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
-$(B)/tests/test_registry_oom $(B)/tests/test_core_oom: LDFLAGS += $(OOM_WRAP)
+$(B)/tests/test_registry_oom $(B)/tests/test_core_oom $(B)/tests/test_mesh_list_oom: LDFLAGS += $(OOM_WRAP)
 
 $(B)/bench/%: bench/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
