@@ -123,6 +123,7 @@ bench: deps all
 	$(B)/bench/bench_speed data/skulls
 	$(B)/bench/bench_search $(B)/swkdd
 	$(B)/bench/bench_align data/skulls
+	$(B)/bench/bench_enrol_pairs $(B)/swkdd data/skulls
 
 bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls
