@@ -265,7 +265,8 @@ static int write_failures(batch *b, swkdd_error *e)
     FILE *f = open_memstream(&text, &len);
     if (!f)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory writing the failure list");
-    qsort(b->failures, (size_t)b->nfailures, sizeof *b->failures, cmp_failures);
+    if (b->nfailures)
+        qsort(b->failures, (size_t)b->nfailures, sizeof *b->failures, cmp_failures);
     fputs("file\terror\tmessage\n", f);
     for (int i = 0; i < b->nfailures; i++) {
         tsv_field(f, b->failures[i].file);
