@@ -136,6 +136,8 @@ static void test_enrol_and_read(char **ids)
               json_real_value(json_object_get(j, "age")) == 31 &&
               json_array_size(json_object_get(j, "tags")) == 2,
           "metadata from query parameters stored");
+    CHECK(!strcmp(json_string_value(json_object_get(j, "descriptor_origin")) ?: "", "computed"),
+          "an uploaded mesh's descriptor is computed here");
     swkdd_descriptor_free(d);
     json_decref(j);
     http_resp_free(&r);
@@ -209,6 +211,15 @@ static void test_descriptor_enrol(void)
               !strcmp(json_string_value(json_object_get(rec, "source")) ?: "", "descriptor"),
           "descriptor enrol: %ld %.300s", r.status, r.body ? r.body : "");
     char path[200];
+    snprintf(path, sizeof path, "/v1/skulls/%s", json_string_value(json_object_get(rec, "id")) ?: "x");
+    http_resp got;
+    http_do(&D, "GET", path, NULL, NULL, 0, &got);
+    json_t *shown = resp_json(&got);
+    CHECK(got.status == 200 && !strcmp(json_string_value(json_object_get(shown, "descriptor_origin")) ?: "",
+                                       "imported_unchecked"),
+          "a descriptor-only record shows its descriptor as imported unchecked: %.300s", got.body);
+    json_decref(shown);
+    http_resp_free(&got);
     snprintf(path, sizeof path, "/v1/skulls/%s/mesh", json_string_value(json_object_get(rec, "id")) ?: "x");
     json_decref(rec);
     http_resp_free(&r);
