@@ -48,7 +48,7 @@ stop_cluster() {
     done
     for p in "$T/slurmd.pid" "$T/slurmctld.pid" "$T/munge/munged.pid"; do
         i=0
-        while [ -s "$p" ] && kill -0 "$(cat "$p")" 2>/dev/null && [ $i -lt 100 ]; do
+        while [ -s "$p" ] && kill -0 "$(cat "$p" 2>/dev/null)" 2>/dev/null && [ $i -lt 100 ]; do
             sleep 0.1; i=$((i + 1))
         done
     done

@@ -441,6 +441,8 @@ static void test_session5_upgraded(void)
                         "WHERE key = 'params'; PRAGMA user_version = 5") == SQLITE_OK,
           "made a session-5 upgraded database");
     CHECK(db_exec(file, "DROP TABLE redescribe_staging") == SQLITE_OK, "without schema 007");
+    CHECK(db_exec(file, "ALTER TABLE skulls DROP COLUMN descriptor_origin") == SQLITE_OK,
+          "without schema 009");
     registry *g = registry_open(file, 0, NULL, &e);
     CHECK(g != NULL, "opens: %s", e.text);
     /* 006 says 2; a database of an older format is described again (since format 5's glue,
@@ -451,6 +453,9 @@ static void test_session5_upgraded(void)
     CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_version = 7 AND "
                          "json_extract(params, '$.version') = 7") == 2,
           "migration 006 and the format-7 step set the records to format 7");
+    CHECK(db_count(file, "SELECT count(*) FROM skulls WHERE descriptor_origin = "
+                         "'imported_unchecked'") == 2,
+          "migration 009 says the descriptor-only records' descriptors were imported unchecked");
     check_descriptors_read_back(g, file, "session-5 database");
     registry_close(g);
 }
