@@ -15,7 +15,7 @@ typedef struct {
 } command;
 
 static const command commands[] = {
-    {"describe", cmd_describe, "the SWKDD descriptor of a mesh"},
+    {"describe", cmd_describe, "the SWKDD descriptor of a mesh, or of a collection (--out)"},
     {"compare", cmd_compare, "the similarity of two skulls"},
     {"matrix", cmd_matrix, "the similarity matrix of many skulls (table, TSV, JSON, PNG)"},
     {"align", cmd_align, "superimpose two skulls and measure their surface distances"},
