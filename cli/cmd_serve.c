@@ -22,6 +22,7 @@
 #include "auth.h"
 #include "commands.h"
 #include "dblock.h"
+#include "enrol_import.h"
 #include "jobs.h"
 #include "limit_detail.h"
 #include "options.h"
@@ -42,6 +43,8 @@ static const char USAGE[] =
     "  --max-faces-read N      largest mesh accepted, triangles (default 40000000)\n"
     "  --archive-max-entries N bulk job archive entries (default 10000)\n"
     "  --archive-max-mb N      bulk job archive, uncompressed total (default 4096)\n"
+    "  --verify-sample R       share of a job's imported descriptors (<sha256>.json entries\n"
+    "                          beside their meshes) described again (default 0.02, >= 1)\n"
     "  --connection-limit N    simultaneous connections (default 1024)\n"
     "  --connection-timeout S  idle connection timeout in seconds (default 60)\n"
     "  --per-ip-connection-limit N  simultaneous connections from one address (default 64, 0 = none)\n"
@@ -100,6 +103,7 @@ void server_config_init(server_config *c)
     c->level = LOG_INFO;
     c->archive_max_entries = 10000;
     c->archive_max_bytes = (size_t)4096 << 20;
+    c->verify_sample = ENROL_IMPORT_SAMPLE;
     swkdd_read_limits_init(&c->limits);
     json_limits_init(&c->json);
     c->max_header_bytes = (size_t)16 << 10;
@@ -188,6 +192,7 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"max-faces-read", OPT_SIZE, &c->limits.max_faces, 1, 2e9},
         {"archive-max-entries", OPT_SIZE, &c->archive_max_entries, 1, 1e7},
         {"archive-max-mb", OPT_SIZE, &archive_mb, 1, 1e6},
+        {"verify-sample", OPT_DOUBLE, &c->verify_sample, 0, 1},
         {"connection-limit", OPT_INT, &c->connection_limit, 1, 100000},
         {"connection-timeout", OPT_INT, &c->connection_timeout_s, 1, 86400},
         {"per-ip-connection-limit", OPT_INT, &per_ip, 0, 100000},

@@ -27,6 +27,8 @@
 #include "apperr.h"
 #include "audit.h"
 #include "enrol.h"
+#include "jobs_pairs.h"
+#include "sha256.h"
 #include "jobarchive.h"
 #include "routes.h"
 #include "store_jobs.h"
@@ -57,6 +59,7 @@ typedef struct {
     char *name, *bytes;
     size_t size;
     skull_meta meta;
+    const job_pairs *pairs; /* the archive's descriptors, or NULL */
 } entry_task;
 
 static void mark_paused(job_runner *j, const char *id, swkdd_error_code code, const char *why)
@@ -145,7 +148,7 @@ static int done_hook(store_conn *c, void *ctx, const char *id, const enrol_facts
     if (store_job_entry_finish(c, h->pk, h->seq, "done", id, NULL, NULL, f->compute_ms, e) < 0)
         return -1;
     /* attributed to the job's creator */
-    return audit_write_job_entry(c, h->pk, id, f->sha, f->warnings, e);
+    return audit_write_job_entry(c, h->pk, id, f->sha, f->warnings, f->origin, e);
 }
 
 /* 1 when the entry's outcome is stored, 0 when it stays pending (a full disk). */
@@ -153,10 +156,22 @@ static int enrol_entry(entry_task *t)
 {
     server *s = t->j->srv;
     done_hook_ctx h = {t->pk, t->seq};
-    enrol_request rq = {"job", t->bytes, t->size, t->name, format_hint(t->name, NULL),
-                        &s->cfg.limits, &t->meta, NULL, done_hook, &h, NULL, NULL};
+    char sha[65];
+    swkdd_descriptor *given = NULL;
+    const char *origin = NULL;
+    swkdd_format hint = format_hint(t->name, NULL);
+    if (t->pairs) {
+        swkdd_error why = {0};
+        sha256_hex(t->bytes, t->size, sha);
+        if (job_pairs_take(t->pairs, s->reg, t->seq, t->bytes, t->size, sha, hint,
+                           &s->cfg.limits, &given, &origin, &why) < 0)
+            return finish_entry(t->j, t->pk, t->seq, "failed", NULL, &why, -1) == 0;
+    }
+    enrol_request rq = {"job", t->bytes, t->size, t->name, hint, &s->cfg.limits, &t->meta,
+                        t->pairs ? sha : NULL, done_hook, &h, given, origin};
     enrol_result res;
     enrol_mesh(s->reg, &rq, &res);
+    swkdd_descriptor_free(given);
     double ms = res.described ? res.compute_ms : -1;
     if (res.described)
         metrics_compute(s->metrics, 1, res.compute_ms / 1000.0, res.outcome != ENROL_REJECTED);
@@ -195,6 +210,7 @@ typedef struct {
     int64_t pk;
     job_entry_row *rows;
     int nrows;
+    const job_pairs *pairs;
 } walk_ctx;
 
 static int submit_entry(void *ctx, archive_item *it, swkdd_error *e)
@@ -207,7 +223,7 @@ static int submit_entry(void *ctx, archive_item *it, swkdd_error *e)
     entry_task *t = calloc(1, sizeof *t);
     if (!t)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
-    *t = (entry_task){w->j, w->pk, it->seq, strdup(it->name), NULL, 0, {0}};
+    *t = (entry_task){w->j, w->pk, it->seq, strdup(it->name), NULL, 0, {0}, w->pairs};
     swkdd_error re = {0};
     meta_init(&t->meta);
     if (w->rows[it->seq].metadata)
@@ -376,10 +392,15 @@ static int run_job(job_runner *j, int64_t pk)
     }
     log_event(s->log, LOG_INFO, "job running", json_pack("{s:s, s:i}", "job", job.id, "total", job.total));
     archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
-    walk_ctx w = {j, pk, rows, nrows};
-    int rc = archive ? archive_walk(archive, size, &lim, submit_entry, &w, NULL, &e)
+    job_pairs *pairs = NULL;
+    int rc = archive ? job_pairs_load(archive, size, &lim, rows, nrows, job.id,
+                                      s->cfg.verify_sample, &pairs, &e)
                      : app_error_set(&e, APP_ERR_STORAGE, "the job's archive is missing");
+    walk_ctx w = {j, pk, rows, nrows, pairs};
+    if (rc == 0)
+        rc = archive_walk(archive, size, &lim, submit_entry, &w, NULL, &e);
     wait_inflight(j);
+    job_pairs_free(pairs);
     pthread_mutex_lock(&j->lock);
     int stopping = j->stopping;
     pthread_mutex_unlock(&j->lock);

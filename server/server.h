@@ -37,6 +37,7 @@ typedef struct {
     log_level level;
     size_t archive_max_entries;
     size_t archive_max_bytes; /* uncompressed, whole archive */
+    double verify_sample;     /* share of a job's imported descriptors described again */
     swkdd_read_limits limits;
     json_limits json;         /* depth and string length of every JSON body */
     size_t max_header_bytes;  /* request line + headers; more is 431 */

@@ -166,7 +166,8 @@ void audit_add_warnings(json_t **obj, const char *what, const json_t *warnings)
 }
 
 int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
-                          const char *mesh_sha256, const json_t *warnings, swkdd_error *e)
+                          const char *mesh_sha256, const json_t *warnings,
+                          const char *descriptor_origin, swkdd_error *e)
 {
     sqlite3_stmt *st = store_stmt(
         w, SLOT_AUDIT_JOB,
@@ -194,6 +195,14 @@ int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
     sqlite3_reset(st);
     if (dt && !detail) /* the creator's detail (its proxy) must not vanish from the entries */
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the job's audit detail)");
+    if (descriptor_origin && strcmp(descriptor_origin, "computed")) { /* an imported one */
+        if (!detail)
+            detail = json_object();
+        if (!detail || json_object_set_new(detail, "descriptor", json_string(descriptor_origin))) {
+            json_decref(detail);
+            return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the job's audit detail)");
+        }
+    }
     audit_entry a = {.key_name = key, .client = client, .action = "enrol",
                      .case_number = case_number, .status = 201, .targets = {job}, .ntargets = 1,
                      .mesh_sha256 = mesh_sha256, .detail = detail};

@@ -53,9 +53,12 @@ void audit_add_warnings(json_t **obj, const char *what, const json_t *warnings);
 /* audit_write as a registry_hook: ctx is the audit_entry, id the record's id. */
 int audit_hook(store_conn *w, void *entry, const char *id, swkdd_error *e);
 /* The enrolment of a bulk-job entry, attributed to whoever created the job (from the
- * job_create row); inside the entry's transaction. */
+ * job_create row); inside the entry's transaction. An imported descriptor's origin
+ * ("imported_checked", "imported_unchecked") goes into detail "descriptor"; "computed" or
+ * NULL adds nothing. */
 int audit_write_job_entry(store_conn *w, int64_t job_pk, const char *skull_id,
-                          const char *mesh_sha256, const json_t *warnings, swkdd_error *e);
+                          const char *mesh_sha256, const json_t *warnings,
+                          const char *descriptor_origin, swkdd_error *e);
 /* The row in a transaction of its own. Reads take synchronous=NORMAL for it: in WAL mode
  * a committed row survives a crash of the process, and the next change's fsync makes it
  * survive power loss too, without an fsync on every search. */

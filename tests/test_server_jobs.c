@@ -3,12 +3,17 @@
  * manifest, a broken mesh and a duplicate; progress observed to advance; a daemon
  * restart in the middle (the job resumes, nothing is enrolled twice); cancel; and
  * archives that must be refused (path tricks, links, bombs, bad manifests) with nothing
- * written.
+ * written. Meshes with the descriptors `describe --out` made for them (<sha256>.json
+ * entries): taken without describing, and with --verify-sample 1 a forged one (two
+ * entries swapped, which every format check accepts) fails its entry, naming the
+ * difference, while the others are stored as imported and checked.
  */
 #include <math.h>
 
 #include "archive_builder.h"
 #include "check.h"
+#include "descriptor_json.h"
+#include "sha256.h"
 #include "meshgen.h"
 #include "server_harness.h"
 #include "swkdd.h"
@@ -297,6 +302,98 @@ static void test_cancel(void)
         free(bufs[i]);
 }
 
+
+/* describe --out's file for a mesh: the descriptor JSON with mesh_sha256; forged swaps the
+ * first and last swkdd entries. */
+static char *pair_json(const char *mesh, size_t n, int forged, char sha[65], size_t *len)
+{
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_error e = {0};
+    swkdd_descriptor *d = swkdd_describe_bytes(mesh, n, SWKDD_FORMAT_STL, NULL, &p, &e);
+    CHECK(d != NULL, "describe: %s", e.text);
+    if (!d)
+        return NULL;
+    sha256_hex(mesh, n, sha);
+    json_t *o = descriptor_to_json(d, "x.stl", "stl", 0);
+    swkdd_descriptor_free(d);
+    json_object_set_new(o, "mesh_sha256", json_string(sha));
+    json_t *sw = json_object_get(o, "swkdd");
+    if (forged) {
+        json_t *first = json_incref(json_array_get(sw, 0));
+        size_t last = json_array_size(sw) - 1;
+        json_array_set(sw, 0, json_array_get(sw, last));
+        json_array_set_new(sw, last, first);
+    }
+    char *text = json_dumps(o, JSON_REAL_PRECISION(17));
+    json_decref(o);
+    *len = text ? strlen(text) : 0;
+    return text;
+}
+
+static void test_job_pairs(void)
+{
+    enum { PAIRS = 3 };
+    char *meshes[PAIRS], *descs[PAIRS], names[2 * PAIRS][256], sha[PAIRS][65];
+    size_t msize[PAIRS], dsize[PAIRS];
+    arc_entry en[2 * PAIRS];
+    for (int i = 0; i < PAIRS; i++) {
+        meshes[i] = sphere(5000 + (uint64_t)i, 2, &msize[i]);
+        descs[i] = pair_json(meshes[i], msize[i], i == PAIRS - 1, sha[i], &dsize[i]);
+        snprintf(names[i], sizeof names[i], "pairs/p%d.stl", i);
+        snprintf(names[PAIRS + i], sizeof names[PAIRS + i], "descriptors/%s.json", sha[i]);
+        en[i] = (arc_entry){names[i], meshes[i], msize[i], 0};
+        en[PAIRS + i] = (arc_entry){names[PAIRS + i], descs[i] ? descs[i] : "", dsize[i], 0};
+    }
+    size_t size;
+    char *archive = arc_build(en, 2 * PAIRS, 0, &size);
+    http_resp r;
+    post_archive(archive, size, "?name=pairs.tar.gz", &r);
+    json_t *j = resp_json(&r);
+    char id[64] = "";
+    snprintf(id, sizeof id, "%s", json_string_value(json_object_get(j, "id")) ?: "");
+    CHECK(r.status == 202 && jint(j, "total") == PAIRS, "pairs job accepted: %ld %.300s", r.status,
+          r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    free(archive);
+    json_t *s = NULL;
+    double t0 = harness_now_ms();
+    while (*id && harness_now_ms() - t0 < 120000) {
+        json_decref(s);
+        s = job_status(id, 1);
+        if (s && !strcmp(json_string_value(json_object_get(s, "status")) ?: "", "done"))
+            break;
+        harness_sleep_ms(100);
+    }
+    CHECK(s && jint(s, "done") == PAIRS - 1 && jint(s, "failed") == 1,
+          "pairs: done %d, failed %d", s ? jint(s, "done") : -1, s ? jint(s, "failed") : -1);
+    json_t *entries = json_object_get(s, "entries");
+    int checked = 0, forgery_named = 0;
+    for (size_t i = 0; i < json_array_size(entries); i++) {
+        json_t *e = json_array_get(entries, i);
+        const char *msg = json_string_value(json_object_get(json_object_get(e, "error"), "message"));
+        const char *rid = json_string_value(json_object_get(e, "id"));
+        if (msg && strstr(msg, "its descriptor (sampled) differs") && strstr(msg, "swkdd["))
+            forgery_named = !strcmp(json_string_value(json_object_get(e, "file")) ?: "", names[PAIRS - 1]);
+        if (rid) {
+            char path[128];
+            snprintf(path, sizeof path, "/v1/skulls/%s", rid);
+            json_t *rec = http_get_json(&D, path);
+            checked += !strcmp(json_string_value(json_object_get(rec, "descriptor_origin")) ?: "",
+                               "imported_checked");
+            json_decref(rec);
+        }
+    }
+    CHECK(forgery_named, "the forged descriptor fails its entry, naming the largest difference");
+    CHECK(checked == PAIRS - 1, "the others are stored as imported and checked (%d)", checked);
+    json_decref(s);
+    for (int i = 0; i < PAIRS; i++) {
+        free(meshes[i]);
+        free(descs[i]);
+    }
+}
+
 int main(void)
 {
     if (daemon_init(&D, "jobs") < 0)
@@ -307,6 +404,11 @@ int main(void)
         test_refused();
         test_job_with_restart();
         test_cancel();
+        CHECK(daemon_stop(&D) == 0, "graceful stop");
+        const char *all[] = {"--archive-max-mb", "8", "--archive-max-entries", "30", "--quiet",
+                             "--verify-sample", "1", NULL};
+        CHECK(daemon_start(&D, all) == 0, "daemon starts with --verify-sample 1");
+        test_job_pairs();
         CHECK(daemon_stop(&D) == 0, "graceful stop");
     }
     if (check_failed)
