@@ -47,8 +47,9 @@ void client_global_init(void)
     curl_global_init(CURL_GLOBAL_DEFAULT);
 }
 
-int client_post(const char *base, const char *path, const char *content_type, const void *body,
-                size_t size, client_response *out, swkdd_error *e)
+/* One request: POST with the body when content_type is set, else GET. */
+static int request(const char *base, const char *path, const char *content_type,
+                   const void *body, size_t size, client_response *out, swkdd_error *e)
 {
     memset(out, 0, sizeof *out);
     CURL *c = curl_easy_init();
@@ -64,8 +65,8 @@ int client_post(const char *base, const char *path, const char *content_type, co
     }
     memcpy(url, base, blen);
     strcpy(url + blen, path);
-    snprintf(ct, sizeof ct, "Content-Type: %s", content_type);
-    struct curl_slist *h = curl_slist_append(NULL, ct);
+    snprintf(ct, sizeof ct, "Content-Type: %s", content_type ? content_type : "text/plain");
+    struct curl_slist *h = content_type ? curl_slist_append(NULL, ct) : NULL;
     h = curl_slist_append(h, "Expect:");
     const char *key = getenv("SWKDD_API_KEY"), *ca = getenv("SWKDD_CA_CERT");
     char auth[160];
@@ -78,9 +79,11 @@ int client_post(const char *base, const char *path, const char *content_type, co
         curl_easy_setopt(c, CURLOPT_CAINFO, ca);
     sink s = {0};
     curl_easy_setopt(c, CURLOPT_URL, url);
-    curl_easy_setopt(c, CURLOPT_POST, 1L);
-    curl_easy_setopt(c, CURLOPT_POSTFIELDS, body);
-    curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)size);
+    if (content_type) {
+        curl_easy_setopt(c, CURLOPT_POST, 1L);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDS, body);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)size);
+    }
     curl_easy_setopt(c, CURLOPT_HTTPHEADER, h);
     curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, on_body);
     curl_easy_setopt(c, CURLOPT_WRITEDATA, &s);
@@ -102,6 +105,17 @@ int client_post(const char *base, const char *path, const char *content_type, co
     curl_slist_free_all(h);
     curl_easy_cleanup(c);
     return result;
+}
+
+int client_post(const char *base, const char *path, const char *content_type, const void *body,
+                size_t size, client_response *out, swkdd_error *e)
+{
+    return request(base, path, content_type, body, size, out, e);
+}
+
+int client_get(const char *base, const char *path, client_response *out, swkdd_error *e)
+{
+    return request(base, path, NULL, NULL, 0, out, e);
 }
 
 void client_response_free(client_response *r)

@@ -24,6 +24,8 @@ void client_global_init(void);
  * (free with client_response_free) unless the request could not be made (-1). */
 int client_post(const char *base, const char *path, const char *content_type, const void *body,
                 size_t size, client_response *out, swkdd_error *e);
+/* GET base + path, the same way. */
+int client_get(const char *base, const char *path, client_response *out, swkdd_error *e);
 void client_response_free(client_response *r);
 /* URL-encodes a query value (malloc'ed). */
 char *client_escape(const char *value);

@@ -22,6 +22,7 @@
 #include "enrol.h"
 #include "manifest.h"
 #include "mesh_list.h"
+#include "enroll_jobs.h"
 #include "enroll_pairs.h"
 #include "enrol_import.h"
 #include "sha256.h"
@@ -42,10 +43,11 @@ static const char USAGE[] =
     "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n"
     "  --descriptors DIR take each mesh's descriptor from DIR/<mesh sha256>.json (made by\n"
     "                    swkdd describe --out DIR) instead of describing it; no FILES:\n"
-    "                    the meshes those descriptors name (--db only)\n"
-    "  --verify-sample R share of them described again and compared (default 0.02, at\n"
-    "                    least one; 1 = all)\n"
-    "  --verify-seed N   the sample's seed (default: random, printed)\n";
+    "                    the meshes those descriptors name; with --server sent as bulk\n"
+    "                    jobs, the daemon drawing its own sample (serve --verify-sample)\n"
+    "  --verify-sample R --db: share of them described again and compared (default\n"
+    "                    0.02, at least one; 1 = all)\n"
+    "  --verify-seed N   --db: the sample's seed (default: random, printed)\n";
 
 typedef struct {
     char *path;
@@ -404,6 +406,29 @@ static int upgrade_database(registry *g, const char *db, int threads, swkdd_erro
     return 0;
 }
 
+/* --descriptors with --server: the pairs as bulk jobs (cli/enroll_jobs.h). */
+static int run_jobs(enroll *en)
+{
+    enroll_job_file *files = calloc((size_t)en->n, sizeof *files);
+    if (!files) {
+        fprintf(stderr, "swkdd: out of memory\n");
+        return EXIT_FAIL;
+    }
+    for (int i = 0; i < en->n; i++)
+        files[i] = (enroll_job_file){en->items[i].path, &en->items[i].meta};
+    enroll_job_counts c = {0, 0, 0, 0};
+    swkdd_error e = {0};
+    progress_init(&en->prog, en->n);
+    int rc = enroll_jobs_run(en->server, en->descriptors, files, en->n, &en->prog, &c, &e);
+    progress_done(&en->prog);
+    free(files);
+    if (rc < 0)
+        fprintf(stderr, "swkdd: %s\n", e.text);
+    fprintf(stderr, "swkdd: %d enrolled, %d duplicates, %d rejected, %d failed\n", c.ok,
+            c.duplicate, c.rejected, c.failed + (rc < 0));
+    return rc < 0 ? EXIT_FAIL : c.rejected ? EXIT_BADINPUT : EXIT_OK;
+}
+
 /* The files named (or, with --descriptors and none named, those its descriptors name). */
 static int collect_items(enroll *en, char **pos, int npos)
 {
@@ -487,8 +512,9 @@ int cmd_enroll(int argc, char **argv)
         fprintf(stderr, "swkdd enroll: give files or directories and exactly one of --server, --db\n%s", USAGE);
         rc = EXIT_USAGE;
     }
-    if (rc == 0 && en.descriptors && server) {
-        fprintf(stderr, "swkdd enroll: --descriptors goes with --db\n");
+    if (rc == 0 && server && (seed || en.verify_sample != ENROL_IMPORT_SAMPLE)) {
+        fprintf(stderr, "swkdd enroll: with --server the daemon draws the sample (serve "
+                "--verify-sample); --verify-sample and --verify-seed go with --db\n");
         rc = EXIT_USAGE;
     }
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
@@ -500,7 +526,7 @@ int cmd_enroll(int argc, char **argv)
         rc = collect_items(&en, pos, npos);
     if (rc == 0 && manifest_file)
         rc = apply_manifest(&en, manifest_file);
-    if (rc == 0 && en.descriptors)
+    if (rc == 0 && en.descriptors && db)
         rc = draw_sample(&en, seed);
     for (int i = 0; i < en.n; i++)
         default_label(&en.items[i]);
@@ -509,7 +535,7 @@ int cmd_enroll(int argc, char **argv)
         rc = open_database(&en, db, threads, &lock);
     if (rc == 0) {
         client_global_init();
-        rc = run(&en, threads);
+        rc = server && en.descriptors ? run_jobs(&en) : run(&en, threads);
     }
     registry_close(en.reg);
     dblock_release(lock);

@@ -9,7 +9,10 @@
 # Runs from the repo root; SWKDD_BIN names the binary (tests/run.sh sets it).
 BIN=${SWKDD_BIN:-build/swkdd}
 DATA=${SWKDD_DATA:-data/skulls}
-T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+T=$(mktemp -d)
+pid=""
+cleanup() { [ -n "$pid" ] && kill "$pid" 2>/dev/null && wait "$pid" 2>/dev/null; rm -rf "$T"; }
+trap cleanup EXIT
 . tests/contract.sh
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
 
@@ -87,7 +90,23 @@ cmp -s "$T/o/$sha.json" "$T/forged/$sha.json" && bad "the forgery changed nothin
 expect_exit 3 "enroll a forgery at 100 %" "$BIN" enroll --descriptors "$T/forged" --db "$T/d.db" --verify-sample 1
 expect_grep "rejected $M/openforge_skull_a.stl: its descriptor (sampled) differs .*largest difference at eigenvalues\[1\]" \
     "$T/out" "the forgery is named with its largest difference"
-expect_exit 2 "--descriptors with --server" "$BIN" enroll --descriptors "$T/o" --server http://127.0.0.1:1
+expect_exit 2 "--verify-sample with --server" "$BIN" enroll --descriptors "$T/o" --server http://127.0.0.1:1 --verify-sample 1
+
+# ---- to a daemon, as bulk jobs it checks itself (serve --verify-sample 1: all) ----
+"$BIN" serve --listen 127.0.0.1:0 --db "$T/served.db" --port-file "$T/port" --quiet \
+    --allow-anonymous --verify-sample 1 2>"$T/daemon.log" &
+pid=$!
+i=0; while [ ! -s "$T/port" ] && [ $i -lt 600 ]; do sleep 0.1; i=$((i + 1)); done
+URL="http://127.0.0.1:$(cat "$T/port" 2>/dev/null)"
+i=0; until curl -sf "$URL/readyz" >/dev/null 2>&1 || [ $i -ge 600 ]; do sleep 0.1; i=$((i + 1)); done
+expect_exit 3 "enroll --descriptors --server with a forgery" "$BIN" enroll --descriptors "$T/forged" --server "$URL"
+expect_grep "rejected $M/openforge_skull_a.stl: its descriptor (sampled) differs .*eigenvalues\[1\]" \
+    "$T/out" "the daemon rejects the forgery, naming its largest difference"
+expect_grep "^swkdd: 2 enrolled, 0 duplicates, 1 rejected" "$T/err" "the daemon takes the other two"
+id=$(sed -n 's/^.*enrolled .* as \(sk_[A-Za-z0-9]*\) .*/\1/p' "$T/out" | head -n 1)
+expect_exit 0 "GET the record" curl -sf "$URL/v1/skulls/$id"
+expect_grep '"descriptor_origin": *"imported_checked"' "$T/out" "the record says imported and checked"
+kill "$pid"; wait "$pid" 2>/dev/null; pid=""
 
 # ---- the file list ----
 mkdir -p "$T/loop/sub"
