@@ -102,7 +102,7 @@ $(B)/tests/%: tests/%.c $(ALL_LIBS)
 
 # The OOM tests make our own allocations fail one by one (tests/support/alloc_faults.h).
 OOM_WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
-$(B)/tests/test_registry_oom $(B)/tests/test_core_oom: LDFLAGS += $(OOM_WRAP)
+$(B)/tests/test_registry_oom $(B)/tests/test_core_oom $(B)/tests/test_mesh_list_oom: LDFLAGS += $(OOM_WRAP)
 
 $(B)/bench/%: bench/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
@@ -133,6 +133,7 @@ bench: deps all
 	$(B)/bench/bench_search $(B)/swkdd
 	$(B)/bench/bench_million --cache $(B)/bench-million $(B)/swkdd
 	$(B)/bench/bench_align data/skulls
+	$(B)/bench/bench_enrol_pairs $(B)/swkdd data/skulls
 
 # The describe time of the 50k skull against SciPy's eigen step alone on the same operator
 # (bench/eigs_scipy.py; Debian's python3-scipy), side by side.

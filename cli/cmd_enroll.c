@@ -7,13 +7,11 @@
  * must not be in use by a daemon (its in-memory index would miss the new records), which
  * the lock file enforces. Directories are searched recursively for .obj .ply .stl .off.
  */
-#include <dirent.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "apperr.h"
@@ -23,6 +21,11 @@
 #include "dblock.h"
 #include "enrol.h"
 #include "manifest.h"
+#include "mesh_list.h"
+#include "enroll_jobs.h"
+#include "enroll_pairs.h"
+#include "enrol_import.h"
+#include "sha256.h"
 #include "options.h"
 #include "progress.h"
 #include "registry.h"
@@ -37,107 +40,68 @@ static const char USAGE[] =
     "                    (API key from $SWKDD_API_KEY; $SWKDD_CA_CERT: CA file for https)\n"
     "  --db PATH         enrol straight into a database (no daemon may be using it)\n"
     "  --manifest F      metadata per file: manifest.csv or manifest.json (see docs/api.md)\n"
-    "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n";
+    "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n"
+    "  --descriptors DIR take each mesh's descriptor from DIR/<mesh sha256>.json (made by\n"
+    "                    swkdd describe --out DIR) instead of describing it; no FILES:\n"
+    "                    the meshes those descriptors name; with --server sent as bulk\n"
+    "                    jobs, the daemon drawing its own sample (serve --verify-sample)\n"
+    "  --verify-sample R --db: share of them described again and compared (default\n"
+    "                    0.02, at least one; 1 = all)\n"
+    "  --verify-seed N   --db: the sample's seed (default: random, printed)\n";
 
 typedef struct {
     char *path;
     skull_meta meta;
+    unsigned char verify; /* --descriptors: in the sample described again */
 } item;
 
 typedef struct {
     item *items;
-    int n, cap;
+    int n;
     atomic_int next;
     const char *server;
+    const char *descriptors; /* --descriptors DIR, or NULL */
+    uint64_t verify_seed;
+    double verify_sample;
     registry *reg;
     progress prog;
     atomic_int ok, duplicate, rejected, failed;
     atomic_int warned; /* enrolled, with warnings (swkdd.h "Warnings") */
 } enroll;
 
-static int is_mesh_name(const char *name)
+/* The items of the listed files, each with empty metadata (the list's paths move in). */
+static int take_items(enroll *en, mesh_list *l)
 {
-    const char *dot = strrchr(name, '.');
-    return dot && (!strcasecmp(dot, ".obj") || !strcasecmp(dot, ".ply") ||
-                   !strcasecmp(dot, ".stl") || !strcasecmp(dot, ".off"));
-}
-
-static int add_item(enroll *en, const char *path)
-{
-    if (en->n == en->cap) {
-        int cap = en->cap ? 2 * en->cap : 64;
-        item *it = realloc(en->items, (size_t)cap * sizeof *it);
-        if (!it)
-            return -1;
-        en->items = it;
-        en->cap = cap;
+    en->items = calloc(l->n ? (size_t)l->n : 1, sizeof *en->items);
+    if (!en->items) {
+        fprintf(stderr, "swkdd: out of memory listing the mesh files\n");
+        return EXIT_FAIL;
     }
-    item *it = &en->items[en->n++];
-    meta_init(&it->meta);
-    return (it->path = strdup(path)) ? 0 : -1;
-}
-
-static int cmp_names(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
-/* Files under a directory, sorted, recursively. */
-static int add_dir(enroll *en, const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d) {
-        fprintf(stderr, "swkdd: %s: cannot read the directory\n", dir);
-        return -1;
+    for (int i = 0; i < l->n; i++) {
+        en->items[i].path = l->paths[i];
+        meta_init(&en->items[i].meta);
     }
-    char **names = NULL;
-    int n = 0, rc = 0;
-    struct dirent *de;
-    while ((de = readdir(d)))
-        if (de->d_name[0] != '.') {
-            char **p = realloc(names, (size_t)(n + 1) * sizeof *p);
-            if (!p)
-                break;
-            names = p;
-            names[n++] = strdup(de->d_name);
-        }
-    closedir(d);
-    qsort(names, (size_t)n, sizeof *names, cmp_names);
-    for (int i = 0; i < n && rc == 0; i++) {
-        char path[4096];
-        struct stat st;
-        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
-        if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-            rc = add_dir(en, path);
-        else if (is_mesh_name(names[i]))
-            rc = add_item(en, path);
-    }
-    for (int i = 0; i < n; i++)
-        free(names[i]);
-    free(names);
-    return rc;
+    en->n = l->n;
+    l->n = 0;
+    return 0;
 }
 
 static int apply_manifest(enroll *en, const char *file)
 {
     size_t size = 0;
-    FILE *f = fopen(file, "rb");
     char *text = NULL;
-    if (f) {
-        fseek(f, 0, SEEK_END);
-        long n = ftell(f);
-        fseek(f, 0, SEEK_SET);
-        text = n >= 0 ? malloc((size_t)n + 1) : NULL;
-        if (text && fread(text, 1, (size_t)n, f) == (size_t)n)
-            size = (size_t)n;
-        fclose(f);
+    swkdd_error e = {0};
+    if (cli_read_file(file, &text, &size, &e) < 0) {
+        fprintf(stderr, "swkdd: %s: cannot read the manifest: %s\n", file, e.text);
+        return EXIT_BADINPUT;
     }
-    if (!text) {
-        fprintf(stderr, "swkdd: %s: cannot read the manifest\n", file);
+    if (!size) {
+        free(text);
+        fprintf(stderr, "swkdd: %s: the manifest is empty (a header row naming a \"file\" "
+                "column, then one row per file)\n", file);
         return EXIT_BADINPUT;
     }
     manifest m;
-    swkdd_error e = {0};
     const char *dot = strrchr(file, '.');
     int rc = dot && !strcasecmp(dot, ".json") ? manifest_parse_json(text, size, NULL, &m, &e)
                                               : manifest_parse_csv(text, size, &m, &e);
@@ -234,20 +198,28 @@ static void report_enrolled(enroll *en, const item *it, const char *id, const js
 {
     atomic_fetch_add(&en->ok, 1);
     const json_t *w = json_array_get(warnings, 0);
+    const char *how = !en->descriptors ? "" : it->verify ? " (descriptor imported and checked)"
+                                                         : " (descriptor imported unchecked)";
     if (!w) {
-        progress_file(&en->prog, "enrolled %s as %s", it->path, id ? id : "?");
+        progress_file(&en->prog, "enrolled %s as %s%s", it->path, id ? id : "?", how);
         return;
     }
     atomic_fetch_add(&en->warned, 1);
-    progress_file(&en->prog, "enrolled %s as %s, warning: %s: %s", it->path, id ? id : "?",
+    progress_file(&en->prog, "enrolled %s as %s%s, warning: %s: %s", it->path, id ? id : "?", how,
                   json_string_value(json_object_get(w, "code")) ?: "?",
                   json_string_value(json_object_get(w, "message")) ?: "");
 }
 
 static void via_server(enroll *en, item *it, const char *bytes, size_t size)
 {
-    char *path = malloc(200000), msg[300];
-    meta_query(it, path, 200000);
+    enum { QUERY_MAX = 200000 }; /* the metadata's longest query (notes up to 64 KiB, escaped) */
+    char *path = malloc(QUERY_MAX), msg[300];
+    if (!path) {
+        atomic_fetch_add(&en->failed, 1);
+        progress_file(&en->prog, "failed %s: out of memory", it->path);
+        return;
+    }
+    meta_query(it, path, QUERY_MAX);
     swkdd_error e = {0};
     for (int attempt = 0;; attempt++) {
         client_response r;
@@ -282,8 +254,20 @@ static void via_server(enroll *en, item *it, const char *bytes, size_t size)
 /* Enrolments on the file are audited too, as local:USER. */
 typedef struct {
     const item *it;
-    json_t *warned;
+    const enroll *en;
+    json_t *warned, *detail;
 } local_audit;
+
+/* The audit row's detail: how the descriptor was made and, for an imported one, the
+ * sample it was or was not drawn in (the seed repeats the draw). */
+static json_t *origin_detail(const enroll *en, const char *origin)
+{
+    char seed[24];
+    snprintf(seed, sizeof seed, "%llu", (unsigned long long)en->verify_seed);
+    return en->descriptors ? json_pack("{s:s, s:f, s:s}", "descriptor", origin,
+                                       "verify_sample", en->verify_sample, "verify_seed", seed)
+                           : json_pack("{s:s}", "descriptor", origin);
+}
 
 static int local_audit_hook(store_conn *c, void *ctx, const char *id, const enrol_facts *f,
                             swkdd_error *e)
@@ -294,19 +278,45 @@ static int local_audit_hook(store_conn *c, void *ctx, const char *id, const enro
     json_decref(l->warned);
     l->warned = NULL;
     audit_add_warnings(&l->warned, "record", f->warnings);
+    json_decref(l->detail);
+    if (!(l->detail = origin_detail(l->en, f->origin)))
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the audit row)");
     audit_entry a = {.key_name = who, .client = "local", .action = "enrol",
                      .case_number = l->it->meta.case_number, .status = 201,
-                     .mesh_sha256 = f->sha, .warnings = l->warned};
+                     .mesh_sha256 = f->sha, .warnings = l->warned, .detail = l->detail};
     return audit_hook(c, &a, id, e);
+}
+
+/* --descriptors: the mesh's checked descriptor into pair, or the entry rejected (1). */
+static int load_pair(enroll *en, item *it, const char *bytes, size_t size, char sha[65],
+                     enroll_pair *pair)
+{
+    sha256_hex(bytes, size, sha);
+    char id[SKULL_ID_SIZE];
+    swkdd_error e = {0};
+    if (registry_find_mesh(en->reg, sha, id, &e) == 1)
+        return 0; /* enrol_mesh reports the duplicate; nothing to check */
+    if (enroll_pairs_load(en->reg, en->descriptors, it->path, bytes, size, sha, it->verify,
+                          ENROL_IMPORT_TOLERANCE, pair, &e) == 0)
+        return 0;
+    atomic_fetch_add(&en->rejected, 1);
+    progress_file(&en->prog, "rejected %s: %s", it->path, e.text);
+    return 1;
 }
 
 static void via_db(enroll *en, item *it, const char *bytes, size_t size)
 {
-    local_audit audit = {it, NULL};
+    local_audit audit = {it, en, NULL, NULL};
+    char sha[65];
+    enroll_pair pair = {NULL, NULL};
+    if (en->descriptors && load_pair(en, it, bytes, size, sha, &pair))
+        return;
     enrol_request rq = {"cli", bytes, size, base_name(it->path), swkdd_format_from_name(it->path),
-                        NULL, &it->meta, NULL, local_audit_hook, &audit};
+                        NULL, &it->meta, en->descriptors ? sha : NULL, local_audit_hook, &audit,
+                        pair.descriptor, pair.origin};
     enrol_result res;
     enrol_mesh(en->reg, &rq, &res);
+    swkdd_descriptor_free(pair.descriptor);
     if (res.outcome == ENROL_STORED) {
         report_enrolled(en, it, res.id, res.warnings);
     } else if (res.outcome == ENROL_DUPLICATE) {
@@ -320,6 +330,7 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
         progress_file(&en->prog, "failed %s: %s", it->path, res.error.text);
     }
     json_decref(audit.warned);
+    json_decref(audit.detail);
     enrol_result_free(&res);
 }
 
@@ -395,55 +406,136 @@ static int upgrade_database(registry *g, const char *db, int threads, swkdd_erro
     return 0;
 }
 
+/* --descriptors with --server: the pairs as bulk jobs (cli/enroll_jobs.h). */
+static int run_jobs(enroll *en)
+{
+    enroll_job_file *files = calloc((size_t)en->n, sizeof *files);
+    if (!files) {
+        fprintf(stderr, "swkdd: out of memory\n");
+        return EXIT_FAIL;
+    }
+    for (int i = 0; i < en->n; i++)
+        files[i] = (enroll_job_file){en->items[i].path, &en->items[i].meta};
+    enroll_job_counts c = {0, 0, 0, 0};
+    swkdd_error e = {0};
+    progress_init(&en->prog, en->n);
+    int rc = enroll_jobs_run(en->server, en->descriptors, files, en->n, &en->prog, &c, &e);
+    progress_done(&en->prog);
+    free(files);
+    if (rc < 0)
+        fprintf(stderr, "swkdd: %s\n", e.text);
+    fprintf(stderr, "swkdd: %d enrolled, %d duplicates, %d rejected, %d failed\n", c.ok,
+            c.duplicate, c.rejected, c.failed + (rc < 0));
+    return rc < 0 ? EXIT_FAIL : c.rejected ? EXIT_BADINPUT : EXIT_OK;
+}
+
+/* The files named (or, with --descriptors and none named, those its descriptors name). */
+static int collect_items(enroll *en, char **pos, int npos)
+{
+    mesh_list files = {0};
+    swkdd_error e = {0};
+    int rc = 0;
+    for (int i = 0; rc == 0 && i < npos; i++)
+        if (mesh_list_add_arg(&files, pos[i], &e) < 0)
+            rc = -1;
+    if (rc == 0 && !npos && en->descriptors && enroll_pairs_list(en->descriptors, &files, &e) < 0)
+        rc = -1;
+    if (rc < 0)
+        fprintf(stderr, "swkdd: %s\n", e.text);
+    rc = rc < 0 ? (e.code == SWKDD_ERR_NOMEM ? EXIT_FAIL : EXIT_BADINPUT) : take_items(en, &files);
+    mesh_list_free(&files);
+    if (rc == 0 && !en->n) {
+        fprintf(stderr, "swkdd enroll: no mesh files (.obj .ply .stl .off) found\n");
+        rc = EXIT_BADINPUT;
+    }
+    return rc;
+}
+
+/* --descriptors: which files are described again (enrol_import.h), said on stderr. */
+static int draw_sample(enroll *en, const char *seed_text)
+{
+    char *end = NULL;
+    en->verify_seed = seed_text ? strtoull(seed_text, &end, 10) : enrol_import_seed();
+    if (seed_text && (!*seed_text || *end)) {
+        fprintf(stderr, "swkdd enroll: --verify-seed %s: not a whole number\n", seed_text);
+        return EXIT_USAGE;
+    }
+    const char **keys = calloc((size_t)en->n, sizeof *keys);
+    unsigned char *picked = calloc((size_t)en->n, 1);
+    if (!keys || !picked) {
+        free(keys);
+        free(picked);
+        fprintf(stderr, "swkdd: out of memory\n");
+        return EXIT_FAIL;
+    }
+    for (int i = 0; i < en->n; i++)
+        keys[i] = en->items[i].path;
+    int count = enrol_import_sample(en->verify_seed, en->verify_sample, keys, en->n, picked);
+    for (int i = 0; i < en->n; i++)
+        en->items[i].verify = picked[i];
+    free(keys);
+    free(picked);
+    fprintf(stderr, "swkdd: %d of %d descriptors will be checked by describing their meshes "
+            "again (--verify-sample %g --verify-seed %llu)\n", count, en->n, en->verify_sample,
+            (unsigned long long)en->verify_seed);
+    return 0;
+}
+
+static int open_database(enroll *en, const char *db, int threads, int *lock)
+{
+    swkdd_error e = {0};
+    if ((*lock = dblock_acquire(db, &e)) < 0 ||
+        !(en->reg = registry_open(db, STORE_CREATE, NULL, &e)) ||
+        upgrade_database(en->reg, db, threads, &e) < 0) {
+        fprintf(stderr, "swkdd: %s\n", e.text);
+        return EXIT_FAIL;
+    }
+    return 0;
+}
+
 int cmd_enroll(int argc, char **argv)
 {
-    const char *server = NULL, *db = NULL, *manifest_file = NULL;
+    const char *server = NULL, *db = NULL, *manifest_file = NULL, *seed = NULL;
+    enroll en;
+    memset(&en, 0, sizeof en);
+    en.verify_sample = ENROL_IMPORT_SAMPLE;
     int jobs = 0;
     cli_option opts[] = {{"server", OPT_STRING, &server, 0, 0}, {"db", OPT_STRING, &db, 0, 0},
                          {"manifest", OPT_STRING, &manifest_file, 0, 0},
-                         {"jobs", OPT_INT, &jobs, 1, 64}, {0}};
+                         {"jobs", OPT_INT, &jobs, 1, 64},
+                         {"descriptors", OPT_STRING, &en.descriptors, 0, 0},
+                         {"verify-sample", OPT_DOUBLE, &en.verify_sample, 0, 1},
+                         {"verify-seed", OPT_STRING, &seed, 0, 0}, {0}};
     char **pos = calloc((size_t)argc + 1, sizeof *pos);
     int npos = 0, rc = pos ? cli_parse(argc, argv, opts, pos, &npos, USAGE) : EXIT_FAIL;
-    if (rc == 0 && (!npos || !!server == !!db)) {
+    if (rc == 0 && ((!npos && !en.descriptors) || !!server == !!db)) {
         fprintf(stderr, "swkdd enroll: give files or directories and exactly one of --server, --db\n%s", USAGE);
+        rc = EXIT_USAGE;
+    }
+    if (rc == 0 && server && (seed || en.verify_sample != ENROL_IMPORT_SAMPLE)) {
+        fprintf(stderr, "swkdd enroll: with --server the daemon draws the sample (serve "
+                "--verify-sample); --verify-sample and --verify-seed go with --db\n");
         rc = EXIT_USAGE;
     }
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     int threads = jobs ? jobs : server ? 4 : (int)(ncpu > 0 ? ncpu : 2);
     if (rc == 0 && db) /* computing here: as serve does (threads.h) */
         compute_threads_exec_limited(threads, argv - 1);
-    enroll en;
-    memset(&en, 0, sizeof en);
     en.server = server;
-    for (int i = 0; rc == 0 && i < npos; i++) {
-        struct stat st;
-        if (stat(pos[i], &st) < 0) {
-            fprintf(stderr, "swkdd: %s: no such file or directory\n", pos[i]);
-            rc = EXIT_BADINPUT;
-        } else if (S_ISDIR(st.st_mode) ? add_dir(&en, pos[i]) < 0 : add_item(&en, pos[i]) < 0) {
-            rc = EXIT_FAIL;
-        }
-    }
-    if (rc == 0 && !en.n) {
-        fprintf(stderr, "swkdd enroll: no mesh files (.obj .ply .stl .off) found\n");
-        rc = EXIT_BADINPUT;
-    }
+    if (rc == 0)
+        rc = collect_items(&en, pos, npos);
     if (rc == 0 && manifest_file)
         rc = apply_manifest(&en, manifest_file);
+    if (rc == 0 && en.descriptors && db)
+        rc = draw_sample(&en, seed);
     for (int i = 0; i < en.n; i++)
         default_label(&en.items[i]);
     int lock = -1;
-    if (rc == 0 && db) {
-        swkdd_error e = {0};
-        if ((lock = dblock_acquire(db, &e)) < 0 || !(en.reg = registry_open(db, STORE_CREATE, NULL, &e)) ||
-            upgrade_database(en.reg, db, threads, &e) < 0) {
-            fprintf(stderr, "swkdd: %s\n", e.text);
-            rc = EXIT_FAIL;
-        }
-    }
+    if (rc == 0 && db)
+        rc = open_database(&en, db, threads, &lock);
     if (rc == 0) {
         client_global_init();
-        rc = run(&en, threads);
+        rc = server && en.descriptors ? run_jobs(&en) : run(&en, threads);
     }
     registry_close(en.reg);
     dblock_release(lock);

@@ -23,6 +23,7 @@
 #include "commands.h"
 #include "dblock.h"
 #include "estimator.h"
+#include "enrol_import.h"
 #include "jobs.h"
 #include "limit_detail.h"
 #include "options.h"
@@ -45,6 +46,9 @@ static const char USAGE_FORMAT[] =
     "  --max-faces-read N      largest mesh accepted, triangles (default %zu)\n"
     "  --archive-max-entries N bulk job archive entries (default %zu)\n"
     "  --archive-max-mb N      bulk job archive, uncompressed total (default %zu)\n"
+    "  --verify-sample R       share of a job's imported descriptors (<sha256>.json entries\n"
+    "                          beside their meshes) described again, at least one\n"
+    "                          (default %g)\n"
     "  --connection-limit N    simultaneous connections (default %u)\n"
     "  --connection-timeout S  idle connection timeout in seconds (default %u)\n"
     "  --per-ip-connection-limit N  simultaneous connections from one address (default %u, 0 = none)\n"
@@ -68,7 +72,7 @@ static const char USAGE_FORMAT[] =
     "  --allow-anonymous       /v1 routes without an API key (loopback only)\n"
     "  --metrics-public        /metrics without an API key\n"
     "  --estimate-min-per-class N  labelled records of each class a sex (or population)\n"
-    "                          model needs (default 20)\n"
+    "                          model needs (default %d)\n"
     "  --audit-sync            write a read's audit row before answering it (default:\n"
     "                          batched just after; changes are always audited in their\n"
     "                          own transaction)\n"
@@ -97,11 +101,11 @@ static const char *usage(void)
         server_config_init(&d);
         snprintf(text, sizeof text, USAGE_FORMAT, d.host, d.port, d.db, d.max_upload >> 20,
                  d.limits.max_vertices, d.limits.max_faces, d.archive_max_entries,
-                 d.archive_max_bytes >> 20, d.connection_limit, d.connection_timeout_s,
+                 d.archive_max_bytes >> 20, d.verify_sample, d.connection_limit, d.connection_timeout_s,
                  d.per_ip_connection_limit, d.request_timeout_s, d.min_upload_rate >> 10,
                  d.header_timeout_s, d.body_budget >> 20, d.max_json_body >> 10,
                  d.max_header_bytes >> 10, d.max_headers, d.json.max_depth,
-                 d.json.max_string >> 10, d.max_k);
+                 d.json.max_string >> 10, d.max_k, d.estimate_min_per_class);
     }
     return text;
 }
@@ -125,6 +129,7 @@ void server_config_init(server_config *c)
     c->level = LOG_INFO;
     c->archive_max_entries = 10000;
     c->archive_max_bytes = (size_t)4096 << 20;
+    c->verify_sample = ENROL_IMPORT_SAMPLE;
     swkdd_read_limits_init(&c->limits);
     json_limits_init(&c->json);
     c->max_header_bytes = (size_t)16 << 10;
@@ -214,6 +219,7 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"max-faces-read", OPT_SIZE, &c->limits.max_faces, 1, 2e9},
         {"archive-max-entries", OPT_SIZE, &c->archive_max_entries, 1, 1e7},
         {"archive-max-mb", OPT_SIZE, &archive_mb, 1, 1e6},
+        {"verify-sample", OPT_DOUBLE, &c->verify_sample, 0, 1},
         {"connection-limit", OPT_INT, &c->connection_limit, 1, 100000},
         {"connection-timeout", OPT_INT, &c->connection_timeout_s, 1, 86400},
         {"per-ip-connection-limit", OPT_INT, &per_ip, 0, 100000},

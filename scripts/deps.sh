@@ -6,9 +6,12 @@ set -eu
 # libflann-dev: exact nearest neighbours for the alignment (core/align.c) and the pieces.
 # libsvm-dev: the sex estimator's classifier (model/), LIBSVM's C-SVC as the paper used it.
 # chromium, nodejs: tests/browser.test.sh drives Debian's chromium with playwright-core (npm).
+# slurm-wlm, munge: tests/slurm.test.sh starts a one-node Slurm cluster (slurmctld + slurmd
+# on localhost, munged with a throw-away key) to run describe --out as a real array job.
 PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev liblapacke-dev
 libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
-libcurl4-openssl-dev curl libsvm-dev clang libclang-rt-14-dev openssl libflann-dev chromium nodejs"
+libcurl4-openssl-dev curl libsvm-dev clang libclang-rt-14-dev openssl libflann-dev chromium nodejs
+slurm-wlm munge"
 # Further packages a target of its own needs, named on the command line:
 # `make bench-scipy` asks for python3-scipy (bench/eigs_scipy.py times SciPy's eigsh on the
 # operator the pipeline solves, the reference the describing speed is read against).

@@ -5,6 +5,7 @@
  */
 #include <stdio.h>
 #include <stdlib.h>
+#include <ctype.h>
 #include <string.h>
 
 #include "check.h"
@@ -12,7 +13,7 @@
 
 typedef struct {
     const char *option;
-    unsigned long long want;
+    double want;
     int seen;
 } stated_default;
 
@@ -25,13 +26,14 @@ static void read_help(FILE *help, stated_default *d, int n, int *others)
         if (!strncmp(line, "  --", 4))
             sscanf(line + 4, "%63[a-z-]", option);
         const char *at = strstr(line, "(default ");
-        unsigned long long v;
-        if (!at || !strcmp(option, "listen") || sscanf(at + 9, "%llu", &v) != 1)
+        double v;
+        if (!at || !strcmp(option, "listen") || !isdigit((unsigned char)at[9]) ||
+            sscanf(at + 9, "%lf", &v) != 1)
             continue; /* --listen's HOST:PORT is checked on its own */
         int found = 0;
         for (int i = 0; i < n; i++)
             if (!strcmp(d[i].option, option)) {
-                CHECK(v == d[i].want, "--%s: the help says default %llu, the daemon uses %llu",
+                CHECK(v == d[i].want, "--%s: the help says default %g, the daemon uses %g",
                       option, v, d[i].want);
                 d[i].seen++;
                 found = 1;
@@ -47,25 +49,27 @@ int main(void)
     server_config c;
     server_config_init(&c);
     stated_default d[] = {
-        {"queue", (unsigned long long)(c.queue / c.workers), 0}, /* "4 x workers" */
-        {"max-upload-mb", c.max_upload >> 20, 0},
+        {"queue", (double)(c.queue / c.workers), 0}, /* "4 x workers" */
+        {"max-upload-mb", (double)(c.max_upload >> 20), 0},
         {"max-vertices-read", c.limits.max_vertices, 0},
         {"max-faces-read", c.limits.max_faces, 0},
         {"archive-max-entries", c.archive_max_entries, 0},
-        {"archive-max-mb", c.archive_max_bytes >> 20, 0},
+        {"archive-max-mb", (double)(c.archive_max_bytes >> 20), 0},
         {"connection-limit", c.connection_limit, 0},
         {"connection-timeout", c.connection_timeout_s, 0},
         {"per-ip-connection-limit", c.per_ip_connection_limit, 0},
         {"request-timeout", c.request_timeout_s, 0},
-        {"min-upload-rate-kb", c.min_upload_rate >> 10, 0},
+        {"min-upload-rate-kb", (double)(c.min_upload_rate >> 10), 0},
         {"header-timeout", c.header_timeout_s, 0},
-        {"body-budget-mb", c.body_budget >> 20, 0},
-        {"json-max-kb", c.max_json_body >> 10, 0},
-        {"max-header-kb", c.max_header_bytes >> 10, 0},
+        {"body-budget-mb", (double)(c.body_budget >> 20), 0},
+        {"json-max-kb", (double)(c.max_json_body >> 10), 0},
+        {"max-header-kb", (double)(c.max_header_bytes >> 10), 0},
         {"max-headers", c.max_headers, 0},
-        {"json-max-depth", (unsigned long long)c.json.max_depth, 0},
-        {"json-max-string-kb", c.json.max_string >> 10, 0},
-        {"max-k", (unsigned long long)c.max_k, 0},
+        {"json-max-depth", c.json.max_depth, 0},
+        {"json-max-string-kb", (double)(c.json.max_string >> 10), 0},
+        {"max-k", c.max_k, 0},
+        {"verify-sample", c.verify_sample, 0},
+        {"estimate-min-per-class", c.estimate_min_per_class, 0},
     };
     int n = (int)(sizeof d / sizeof d[0]), others = 0;
     const char *bin = getenv("SWKDD_BIN") && *getenv("SWKDD_BIN") ? getenv("SWKDD_BIN")
