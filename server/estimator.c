@@ -37,6 +37,10 @@ struct estimator {
     estimator_model *current[ESTIMATOR_ATTRIBUTES];
     estimator_state state[ESTIMATOR_ATTRIBUTES];
     char seen[ESTIMATOR_ATTRIBUTES][65]; /* signature last counted ("" = never) */
+    /* registry_changes at the last full check: reading every labelled record's signature
+     * costs a scan of the records table, so it is done only when a write committed since */
+    unsigned long changes_checked;
+    int checked;
 };
 
 static int attribute_index(const char *a)
@@ -408,8 +412,15 @@ static void *trainer_main(void *arg)
         est->wake = 0;
         est->force = 0;
         pthread_mutex_unlock(&est->mu);
+        unsigned long changes = registry_changes(est->srv->reg);
+        int all = !est->checked || changes != est->changes_checked;
         for (int i = 0; i < ESTIMATOR_ATTRIBUTES; i++)
-            check_attribute(est, i, (force >> i) & 1);
+            if (all || ((force >> i) & 1))
+                check_attribute(est, i, (force >> i) & 1);
+        if (all) {
+            est->checked = 1;
+            est->changes_checked = changes;
+        }
         pthread_mutex_lock(&est->mu);
         if (est->stop || est->wake)
             continue;

@@ -192,6 +192,8 @@ store *registry_store(registry *g) { return g->st; }
 skull_index *registry_index(registry *g) { return g->ix; }
 const swkdd_params *registry_params(const registry *g) { return &g->params; }
 
+unsigned long registry_changes(registry *g) { return atomic_load(&g->changes); }
+
 /* One loader thread: a pk range into batches of the index. */
 typedef struct {
     registry *g;
@@ -319,6 +321,7 @@ int registry_enrol(registry *g, const skull_new *r, registry_hook hook, void *ho
         skull_index_drop(g->ix, &ip);
     } else {
         skull_index_publish_descriptor(g->ix, &ip, pk, r->id, d);
+        atomic_fetch_add(&g->changes, 1);
     }
     store_writer_unlock(g->st);
     return rc;
@@ -347,6 +350,7 @@ int registry_patch(registry *g, const char *id, const skull_meta *patch, skull_r
         skull_index_drop(g->ix, &ip);
     } else {
         skull_index_publish_meta(g->ix, &ip, id);
+        atomic_fetch_add(&g->changes, 1);
     }
     store_writer_unlock(g->st);
     if (rc == 1 && out)
@@ -367,10 +371,12 @@ int registry_delete(registry *g, const char *id, registry_hook hook, void *hook_
         rc = -1;
     if (rc == 1 && store_commit(w, e) < 0)
         rc = -1;
-    if (rc != 1)
+    if (rc != 1) {
         store_rollback(w);
-    else
+    } else {
         skull_index_remove(g->ix, id);
+        atomic_fetch_add(&g->changes, 1);
+    }
     store_writer_unlock(g->st);
     return rc;
 }

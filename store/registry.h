@@ -64,6 +64,10 @@ int registry_upgrade(registry *g, const registry_upgrade_opts *o, registry_upgra
 store *registry_store(registry *g);
 skull_index *registry_index(registry *g);
 const swkdd_params *registry_params(const registry *g);
+/* How many record writes (enrolments, patches, deletions, re-descriptions) have committed
+ * since the registry was opened: a reader that saw the same number saw the same records,
+ * so a watcher can skip reading them again. */
+unsigned long registry_changes(registry *g);
 
 /* Whether a descriptor can join this database (format version and parameters). */
 int registry_check_descriptor(const registry *g, const swkdd_descriptor *d, swkdd_error *e);

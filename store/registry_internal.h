@@ -6,10 +6,13 @@
 #ifndef SWKDD_REGISTRY_INTERNAL_H
 #define SWKDD_REGISTRY_INTERNAL_H
 
+#include <stdatomic.h>
+
 #include "registry.h"
 
 struct registry {
     store *st;
+    atomic_ulong changes; /* committed record writes since opening (registry_changes) */
     skull_index *ix;
     swkdd_params params; /* what every record of the database was described with */
     int version;         /* their descriptor format version */

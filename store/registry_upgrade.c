@@ -219,6 +219,7 @@ static int finish(registry *g, const registry_upgrade_opts *o, registry_upgrade_
     if (rc < 0)
         return -1;
     out->redescribed = moved;
+    atomic_fetch_add(&g->changes, 1);
     g->params = g->target;
     g->version = SWKDD_FORMAT_VERSION;
     g->pending = 0;
