@@ -145,6 +145,13 @@ soak: deps all
 fuzz: deps
 	scripts/fuzz.sh $(FUZZ_SECONDS)
 
+# The paper's experiments on the repo's skulls (docs/paper.md): PAPER/REPORT.md and its PNG
+# figures (the raw tables in $(B)/paper-work); the ROC section needs $(B)/bench/bench_roc.
+PAPER ?= paper
+.PHONY: paper
+paper: deps all
+	bench/paper.sh $(B) data/skulls $(PAPER)
+
 clean:
 	rm -rf build build-san build-fuzz
 

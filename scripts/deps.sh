@@ -9,6 +9,8 @@ PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev libl
 libmicrohttpd-dev libjansson-dev libsqlite3-dev sqlite3 libarchive-dev libpng-dev zlib1g-dev
 libcurl4-openssl-dev curl clang libclang-rt-14-dev openssl libflann-dev chromium nodejs"
 missing=""
+# python3 (standard library only): bench/paper_report.py writes `make paper`'s report.
+PKGS="$PKGS python3"
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
