@@ -1,6 +1,7 @@
 #!/bin/sh
 # paper.sh BUILD_DIR DATA_DIR OUT_DIR — `make paper`: the paper's experiments on the repo's
-# skulls (docs/paper.md). Runs the resampling (Table 3) and morphing (Tables 1-2) programs,
+# skulls (docs/paper.md). Runs the resampling (Table 3) and morphing (Tables 1-2) programs
+# (the morphs twice: R2 sized on SWKDD's S(R1, R2) as the paper, and on the spectrum's),
 # describes every skull once and draws its similarity heat map under each reading with
 # `swkdd matrix` (Figs 7-8), runs the ROC program (Fig 10) when this build has it, and
 # writes OUT_DIR/REPORT.md from what they printed (bench/paper_report.py). The raw tables
@@ -29,6 +30,10 @@ echo "paper: resampling (Table 3)"
 echo "paper: morphing (Tables 1-2)"
 # shellcheck disable=SC2086
 "$B/bench/paper_morph" "$DATA" ${PAPER_MORPH_ARGS:-} >"$WORK/morph.tsv"
+echo "paper: morphing, the control sized on the spectrum"
+# shellcheck disable=SC2086
+"$B/bench/paper_morph" "$DATA" --size-on spectrum ${PAPER_MORPH_ARGS:-} \
+    >"$WORK/morph_spectrum.tsv"
 
 echo "paper: heat maps (Figs 7-8)"
 for f in "$DATA"/*; do

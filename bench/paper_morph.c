@@ -13,17 +13,19 @@
  * moves both faces of a thin wall alike, so the surface does not fold where a normal
  * field would, and never pushes a vertex through the centroid.
  * The amplitude A is found by bisection so that the SWKDD similarity S(R1, R2) is within
- * --tolerance (default 0.01) of --target (default 0.82, the paper's male S(R1, R2)).
+ * --tolerance (default 0.01) of --target (default 0.82, the paper's male S(R1, R2));
+ * --size-on READING aims at another reading's S(R1, R2) instead (the report's control:
+ * R2 sized on the spectrum, a far smaller deformation).
  *
  * Prints TSV: a header, then one row per skull, seed, reading and matrix cell: skull,
  * seed, vertices of R1, amplitude A (the log stretch at phi's peak), target, tolerance,
- * the reached SWKDD S(R1, R2), whether it is within the tolerance (on_target; 0 when S
- * jumps across the target, find_amplitude), S at the final bracket's two ends, the
- * describes the bisection took, reading, row and column (0..5), their a (0 = R1, 1 = R2)
- * and the similarity. Deterministic: seeded, no timings.
+ * the reached S(R1, R2) (of the reading sized on), whether it is within the tolerance
+ * (on_target; 0 when S jumps across the target, find_amplitude), S at the final bracket's
+ * two ends, the describes the bisection took, reading, row and column (0..5), their a (0 = R1, 1 = R2),
+ * the similarity and the reading R2 was sized on. Deterministic: seeded, no timings.
  *
  * Usage: paper_morph DATA_DIR [--skulls A,B,...] [--seeds N] [--vertices N]
- *        [--target S] [--tolerance T] [--threads 1|2] [--trace]
+ *        [--target S] [--tolerance T] [--size-on READING] [--threads 1|2] [--trace]
  * --trace prints every amplitude the bisection tries, and its S(R1, R2), on stderr.
  */
 #include <math.h>
@@ -35,7 +37,8 @@
 #include "perturb.h"
 
 enum { MORPHS = 6, BUMPS = 6, MAX_CONFIGS = 256, MAX_SKULLS = 32, BISECTIONS = 24 };
-/* The bracket's first amplitude and the largest one tried (exp(4): 55 times the radius). */
+/* The bracket's first amplitude, and the one past which it stops doubling (exp(4): 55
+ * times the radius; the last doubling may go up to twice that). */
 static const double FIRST_AMPLITUDE = 0.1, MAX_AMPLITUDE = 4.0;
 static const double morph_a[MORPHS] = {0.0, 0.2, 0.4, 0.6, 0.8, 1.0};
 static const char default_skulls[] =
@@ -45,6 +48,7 @@ typedef struct {
     const char *dir;
     char *skulls; /* comma-separated, owned */
     int seeds, threads, trace;
+    swkdd_variant sized_on; /* the reading whose S(R1, R2) the bisection aims at */
     size_t vertices;
     double target, tolerance;
 } options;
@@ -125,7 +129,8 @@ static swkdd_mesh *morph(const swkdd_mesh *r1, const double *phi, const double c
     return m;
 }
 
-/* The SWKDD similarity of R2 at this amplitude to R1 (d[0]); NAN on failure. */
+/* The similarity of R2 at this amplitude to R1 (d[0]) under the reading R2 is sized on;
+ * NAN on failure. */
 static double similarity_at(run *r, config *c, const swkdd_mesh *r1, const double *phi,
                             const double centroid[3], double amplitude)
 {
@@ -133,7 +138,7 @@ static double similarity_at(run *r, config *c, const swkdd_mesh *r1, const doubl
     swkdd_mesh *m = morph(r1, phi, centroid, amplitude, 1.0, &err);
     swkdd_descriptor *d = m ? swkdd_describe(m, &r->params, &err) : NULL;
     c->describes++;
-    double s = paper_similarity(c->d[0], d, SWKDD_VARIANT_SWKDD);
+    double s = paper_similarity(c->d[0], d, r->o->sized_on);
     if (r->o->trace)
         fprintf(stderr, "paper_morph: %s seed %d: A = %.6f, S(R1, R2) = %.6f\n", c->name,
                 c->seed, amplitude, s);
@@ -219,18 +224,19 @@ static void morph_job(void *ctx, int job)
 static void print_tsv(const run *r)
 {
     printf("skull\tseed\tvertices\tamplitude\ttarget\ttolerance\treached\ton_target\ts_lo\t"
-           "s_hi\tdescribes\treading\trow\tcol\ta_row\ta_col\tsimilarity\n");
+           "s_hi\tdescribes\treading\trow\tcol\ta_row\ta_col\tsimilarity\tsized_on\n");
     for (int n = 0; n < r->n; n++) {
         const config *c = &r->c[n];
         for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
             for (int i = 0; i < MORPHS; i++)
                 for (int j = 0; j < MORPHS; j++)
                     printf("%s\t%d\t%zu\t%.6f\t%g\t%g\t%.6f\t%d\t%.6f\t%.6f\t%d\t%s\t%d\t%d\t"
-                           "%.1f\t%.1f\t%.6f\n", c->name, c->seed, c->vertices, c->amplitude,
+                           "%.1f\t%.1f\t%.6f\t%s\n", c->name, c->seed, c->vertices, c->amplitude,
                            r->o->target, r->o->tolerance, c->reached, c->on_target, c->s_lo,
                            c->s_hi, c->describes,
                            swkdd_variant_name(paper_readings[v]), i, j, morph_a[i], morph_a[j],
-                           paper_similarity(c->d[i], c->d[j], paper_readings[v]));
+                           paper_similarity(c->d[i], c->d[j], paper_readings[v]),
+                           swkdd_variant_name(r->o->sized_on));
     }
 }
 
@@ -256,7 +262,7 @@ static int load(run *r, swkdd_mesh **raw, int *nraw)
 static int parse_options(int argc, char **argv, options *o)
 {
     *o = (options){.seeds = 3, .threads = 2, .vertices = 10000, .target = 0.82,
-                   .tolerance = 0.01};
+                   .tolerance = 0.01, .sized_on = SWKDD_VARIANT_SWKDD};
     if (argc < 2 || argv[1][0] == '-')
         return -1;
     o->dir = argv[1];
@@ -282,6 +288,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->tolerance = x;
         else if (number && (x == 1 || x == 2) && !strcmp(a, "--threads"))
             o->threads = (int)x;
+        else if (v && !strcmp(a, "--size-on") && swkdd_variant_from_name(v, &o->sized_on) == 0)
+            ;
         else {
             fprintf(stderr, "paper_morph: %s%s%s: not understood\n", a, v ? " " : "",
                     v ? v : "");
@@ -299,7 +307,8 @@ int main(int argc, char **argv)
     int nraw = 0;
     if (parse_options(argc, argv, &o) < 0) {
         fputs("usage: paper_morph DATA_DIR [--skulls A,B,...] [--seeds N] [--vertices N] "
-              "[--target S] [--tolerance T] [--threads 1|2] [--trace]\n", stderr);
+              "[--target S] [--tolerance T] [--size-on READING] [--threads 1|2] [--trace]\n",
+              stderr);
         return 2;
     }
     paper_threads_setup(argv);

@@ -157,8 +157,8 @@ def resampling(work):
 
 def resampling_summary(skulls, mats):
     lines = ['What the rows say, reading by reading (the paper: every resampled mesh above 0.8 '
-             'to its original, falling with the vertex count; SPEC §9\'s target: at least 0.95 at '
-             'every level):\n']
+             'to its original, falling with the vertex count; SPEC §9\'s target for quadric '
+             'decimation: at least 0.95 at every level):\n']
     for v in READINGS:
         firsts = [mats[(s, v)][0][1:] for s in skulls]
         above08 = sum(all(x > 0.8 for x in r) for r in firsts)
@@ -179,16 +179,22 @@ def resampling_summary(skulls, mats):
 
 # ---- 2. morphing -----------------------------------------------------------------------
 
-def morphing(work):
-    rows = read_tsv(os.path.join(work, 'morph.tsv'))
-    configs = []
-    info = {}
+def morph_set(work, name):
+    """(configs, info, mats) of one morph TSV; configs in the program's order."""
+    rows = read_tsv(os.path.join(work, name))
+    configs, info = [], {}
     for r in rows:
         c = (r['skull'], int(r['seed']))
         if c not in info:
             configs.append(c)
             info[c] = r
-    mats = matrices(rows, lambda r: (r['skull'], int(r['seed'])), len(MORPH_LABELS))
+    return configs, info, matrices(rows, lambda r: (r['skull'], int(r['seed'])), 6)
+
+
+def morphing(work):
+    main = morph_set(work, 'morph.tsv')
+    control = morph_set(work, 'morph_spectrum.tsv')
+    configs, info, mats = main
     first = info[configs[0]]
     skulls = sorted({c[0] for c in configs}, key=[c[0] for c in configs].index)
     seeds = sorted({c[1] for c in configs})
@@ -204,90 +210,137 @@ def morphing(work):
            'through the centroid). A is found by bisection so that the **SWKDD** similarity '
            'S(R1, R2) is within {} of {} (the paper\'s male S(R1, R2) = 0.819). The morphs are '
            'M_a = (1 − a) R1 + a R2 at a = 0.2, 0.4, 0.6, 0.8, all described with the default '
-           'parameters. {} skulls × {} seeds = {} morph sequences. Program: '
-           '`bench/paper_morph.c`.\n'.format(max(int(info[c]['vertices']) for c in configs),
-                                              first['tolerance'], first['target'],
-                                              len(skulls), len(seeds), len(configs))]
+           'parameters: {} skulls × {} seeds = {} morph sequences. As a control the same '
+           'sequences are made again with R2 sized on the **spectrum**\'s S(R1, R2) = {} '
+           'instead. Program: `bench/paper_morph.c`.\n'.format(
+               max(int(info[c]['vertices']) for c in configs), first['tolerance'],
+               first['target'], len(skulls), len(seeds), len(configs), first['target'])]
+    out.append('A row is **monotone** when the similarity falls off on both sides of its '
+               'diagonal: a morph nearer in a is at least as similar. The paper\'s male R2 '
+               'row (0.819, 0.826, 0.843, 0.749, 0.690 from R1 to M0.8) is not: it should rise '
+               'towards R2.\n')
+    out.append(monotone_table(main, control))
+    out.append(morph_findings(main, control))
+    out.append('### R2 sized on SWKDD (the paper\'s design)\n')
+    out.append(morph_configs(main, 'swkdd'))
+    out.append(mean_matrices(main))
+    out += ['**paper, Table 1 (female)**\n', matrix_table(MORPH_LABELS, PAPER_T1, 3),
+            '**paper, Table 2 (male)**\n', matrix_table(MORPH_LABELS, PAPER_T2, 3)]
+    out.append('### Control: R2 sized on the spectrum\n')
+    out.append(morph_configs(control, 'spectrum'))
+    out.append(mean_matrices(control))
+    for title, (cs, _, ms) in (('sized on SWKDD', main), ('sized on the spectrum', control)):
+        out.append('<details><summary>Every sequence\'s matrices, %s</summary>\n' % title)
+        for c in cs:
+            for v in READINGS:
+                out += ['**%s seed %d, %s**\n' % (stem(c[0]), c[1], SHOWN[v]),
+                        matrix_table(MORPH_LABELS, ms[c + (v,)])]
+        out.append('</details>\n')
+    return '\n'.join(out)
+
+
+def morph_configs(mset, sized_on):
+    configs, info, mats = mset
     body = []
     for c in configs:
         a = float(info[c]['amplitude'])
-        body.append([stem(c[0]), c[1], '{:,}'.format(int(info[c]['vertices'])), '%.3f' % a,
-                     '×%.2f' % math.exp(a)] +
-                    [f3(mats[c + (v,)][0][5]) for v in READINGS] + [info[c]['describes']])
-    out += ['The deformation each sequence needed, and S(R1, R2) under every reading:\n',
+        on = info[c]['on_target'] == '1'
+        body.append([stem(c[0]), c[1], '{:,}'.format(int(info[c]['vertices'])), '%.4f' % a,
+                     '×%.3f' % math.exp(a)] +
+                    [f3(mats[c + (v,)][0][5]) for v in READINGS] +
+                    ['yes' if on else 'no: jumps %s → %s' % (f3(float(info[c]['s_lo'])),
+                                                             f3(float(info[c]['s_hi'])))])
+    return ('The deformation each sequence needed (A, and the peak stretch exp(A) at φ\'s '
+            'largest bump) and S(R1, R2) under every reading:\n\n' +
             table(['skull', 'seed', 'vertices', 'A', 'peak stretch', 'S spectrum', 'S SWKDD',
-                   'S wkdd_cdf', 'S wkdd_svd', 'describes'], body)]
-    out.append(monotone_section(configs, mats, info))
-    out.append('The mean matrix over the %d sequences, per reading (the paper\'s Tables 1–2 '
-               'are one sequence each):\n' % len(configs))
+                   'S wkdd_cdf', 'S wkdd_svd', '%s on target' % SHOWN[sized_on]], body))
+
+
+def mean_matrices(mset):
+    configs, _, mats = mset
+    out = ['The mean matrix over the %d sequences, per reading (the paper\'s Tables 1–2 are '
+           'one sequence each):\n' % len(configs)]
     for v in READINGS:
         mean = [[statistics.mean(mats[c + (v,)][i][j] for c in configs) for j in range(6)]
                 for i in range(6)]
         out += ['**%s**\n' % SHOWN[v], matrix_table(MORPH_LABELS, mean, 3)]
-    out += ['**paper, Table 1 (female)**\n', matrix_table(MORPH_LABELS, PAPER_T1, 3),
-            '**paper, Table 2 (male)**\n', matrix_table(MORPH_LABELS, PAPER_T2, 3)]
-    out.append('<details><summary>Every sequence\'s matrices</summary>\n')
-    for c in configs:
-        for v in READINGS:
-            out += ['**%s seed %d, %s**\n' % (stem(c[0]), c[1], SHOWN[v]),
-                    matrix_table(MORPH_LABELS, mats[c + (v,)])]
-    out.append('</details>\n')
     return '\n'.join(out)
 
 
-def monotone_section(configs, mats, info):
+def monotone_counts(mset, v):
+    configs, _, mats = mset
+    ms = [mats[c + (v,)] for c in configs]
+    return (sum(monotone_row(m, i) for m in ms for i in range(6)), 6 * len(ms),
+            sum(monotone_row(m, 0) for m in ms), sum(monotone_row(m, 5) for m in ms),
+            sum(all(monotone_row(m, i) for i in range(6)) for m in ms), len(ms))
+
+
+def monotone_table(main, control):
     body = []
-    for v in READINGS:
-        ms = [mats[c + (v,)] for c in configs]
-        rows = sum(monotone_row(m, i) for m in ms for i in range(6))
-        r1 = sum(monotone_row(m, 0) for m in ms)
-        r2 = sum(monotone_row(m, 5) for m in ms)
-        seq = sum(all(monotone_row(m, i) for i in range(6)) for m in ms)
-        body.append([SHOWN[v], '%d / %d' % (rows, 6 * len(ms)), '%d / %d' % (r1, len(ms)),
-                     '%d / %d' % (r2, len(ms)), '%d / %d' % (seq, len(ms))])
-    for name, m in (('paper Table 1 (female, SWKDD)', PAPER_T1),
-                    ('paper Table 2 (male, SWKDD)', PAPER_T2)):
-        body.append([name, '%d / 6' % sum(monotone_row(m, i) for i in range(6)),
+    for title, mset in (('sized on SWKDD', main), ('sized on the spectrum', control)):
+        for v in READINGS:
+            rows, total, r1, r2, whole, n = monotone_counts(mset, v)
+            body.append([title, SHOWN[v], '%d / %d' % (rows, total), '%d / %d' % (r1, n),
+                         '%d / %d' % (r2, n), '%d / %d' % (whole, n)])
+    for name, m in (('paper Table 1 (female)', PAPER_T1), ('paper Table 2 (male)', PAPER_T2)):
+        body.append([name, 'SWKDD', '%d / 6' % sum(monotone_row(m, i) for i in range(6)),
                      '%d / 1' % monotone_row(m, 0), '%d / 1' % monotone_row(m, 5),
                      '%d / 1' % all(monotone_row(m, i) for i in range(6))])
-    text = ['A row is **monotone** when the similarity falls off on both sides of its '
-            'diagonal: a morph nearer in a is at least as similar (the paper\'s male R2 row, '
-            '0.819, 0.826, 0.843, 0.749, 0.690 from R1 to M0.8, is not: it should rise '
-            'towards R2). Monotone rows:\n',
-            table(['reading', 'all rows', 'R1 rows', 'R2 rows', 'whole matrix'], body)]
-    text.append(morph_findings(configs, mats, info))
-    return '\n'.join(text)
+    return 'Monotone rows:\n\n' + table(['R2', 'reading', 'all rows', 'R1 rows', 'R2 rows',
+                                         'whole matrix'], body)
 
 
-def morph_findings(configs, mats, info):
+def morph_findings(main, control):
     """The sentences that say what the counts show, from the numbers."""
-    n = len(configs)
-    stretch = [math.exp(float(info[c]['amplitude'])) for c in configs]
-    s_spec = [mats[c + ('spectrum',)][0][5] for c in configs]
-    rows = {v: sum(monotone_row(mats[c + (v,)], i) for c in configs for i in range(6))
-            for v in READINGS}
-    best = max(READINGS, key=lambda v: rows[v])
-    first_step = {v: statistics.median(mats[c + (v,)][0][1] for c in configs) for v in READINGS}
+    configs, info, mats = main
+    on = [c for c in configs if info[c]['on_target'] == '1']
+    off = [c for c in configs if info[c]['on_target'] != '1']
+    stretch = [math.exp(float(info[c]['amplitude'])) for c in on] or [float('nan')]
+    s_spec = [mats[c + ('spectrum',)][0][5] for c in on] or [float('nan')]
+    cc, ci, cm = control
+    c_stretch = [math.exp(float(ci[c]['amplitude'])) for c in cc]
+    c_swkdd = [cm[c + ('swkdd',)][0][5] for c in cc]
+    count = {v: monotone_counts(main, v)[0] for v in READINGS}
+    c_count = {v: monotone_counts(control, v)[0] for v in READINGS}
+    total = 6 * len(configs)
     lines = ['What this shows:\n',
-             '- Bringing SWKDD\'s S(R1, R2) down to the target took a peak radial stretch of '
-             '×%.2f to ×%.2f (median ×%.2f): at the bumps\' centres the skull is swollen or '
-             'flattened by that factor. The spectrum puts the same R2 at a median S(R1, R2) of '
-             '%s (range %s–%s). SWKDD reads the z-scored distribution of wave-kernel distances, '
-             'which a smooth change of shape moves little, so its 0.82 stands for a far larger '
-             'change of shape than the spectrum\'s 0.82 would.' % (
+             '- SWKDD needs a large deformation to fall to 0.82: the sequences on target took a '
+             'peak stretch of ×%.2f to ×%.2f (median ×%.2f), and the spectrum puts the same R2 '
+             'at a median S(R1, R2) of %s (range %s–%s). Sized on the spectrum instead, R2 '
+             'needs a peak stretch of only ×%.3f to ×%.3f, and SWKDD then gives S(R1, R2) = %s '
+             'to %s. SWKDD reads the z-scored distribution of wave-kernel distances, which a '
+             'smooth change of shape moves little, so its 0.82 stands for a far larger change '
+             'than the spectrum\'s 0.82.' % (
                  min(stretch), max(stretch), statistics.median(stretch),
-                 f3(statistics.median(s_spec)), f3(min(s_spec)), f3(max(s_spec))),
-             '- The most monotone reading is %s (%d of %d rows); SWKDD has %d, wkdd_cdf %d, '
-             'wkdd_svd %d, the spectrum %d. Along a morph that is linear in the vertex '
-             'positions every row should be monotone; a reading whose rows are not is ordering '
-             'near-identical shapes by noise of its own (sampling, the CDF\'s thresholds, the '
-             'exponent of the singular values), which is what the paper\'s own male R2 row '
-             'shows too.' % (SHOWN[best], rows[best], 6 * n, rows['swkdd'], rows['wkdd_cdf'],
-                             rows['wkdd_svd'], rows['spectrum']),
-             '- The first step (R1 to M0.2, a fifth of the deformation) keeps a median '
-             'similarity of %s under SWKDD and %s under the spectrum: how much of its range each '
-             'reading spends on the first fifth.' % (f3(first_step['swkdd']),
-                                                      f3(first_step['spectrum']))]
+                 f3(statistics.median(s_spec)), f3(min(s_spec)), f3(max(s_spec)),
+                 min(c_stretch), max(c_stretch), f3(min(c_swkdd)), f3(max(c_swkdd))),
+             '- Monotone rows, R2 sized on SWKDD: spectrum %d, SWKDD %d, wkdd_cdf %d, wkdd_svd '
+             '%d of %d; sized on the spectrum: %d, %d, %d, %d of %d. Along a morph linear in '
+             'the vertex positions every row should be monotone; a reading whose rows are not '
+             'orders near-identical shapes by noise of its own (which sample points are '
+             'drawn, where the CDF\'s thresholds fall), as the paper\'s own tables do (%d and %d '
+             'of 6 rows monotone).' % (
+                 count['spectrum'], count['swkdd'], count['wkdd_cdf'], count['wkdd_svd'], total,
+                 c_count['spectrum'], c_count['swkdd'], c_count['wkdd_cdf'],
+                 c_count['wkdd_svd'], 6 * len(cc),
+                 sum(monotone_row(PAPER_T1, i) for i in range(6)),
+                 sum(monotone_row(PAPER_T2, i) for i in range(6)))]
+    r1 = {v: monotone_counts(main, v)[2] for v in READINGS}
+    c_r1 = {v: monotone_counts(control, v)[2] for v in READINGS}
+    lines.append('- The paper\'s claim, that S(R1, ·) falls along the morph (its R1 rows are '
+                 'monotone in both tables), holds for SWKDD in %d of our %d sequences sized on '
+                 'SWKDD and %d of %d sized on the spectrum; for the spectrum in %d and %d.' % (
+                     r1['swkdd'], len(configs), c_r1['swkdd'], len(cc), r1['spectrum'],
+                     c_r1['spectrum']))
+    for c in off:
+        lines.append('- %s seed %d did not reach the target: SWKDD\'s S(R1, R2) jumps from %s '
+                     'to %s within a change of A below 0.01 %% (A = %s). wkdd_cdf jumps with '
+                     'it while the spectrum does not; the likely cause is that the CDF\'s '
+                     'thresholds run up to the largest distance between sample points, an '
+                     'extreme value that moves when farthest-point sampling picks another '
+                     'point. The sequence is kept at the end nearer the target and counted '
+                     'above.' % (stem(c[0]), c[1], f3(float(info[c]['s_lo'])),
+                                 f3(float(info[c]['s_hi'])), info[c]['amplitude']))
     return '\n'.join(lines) + '\n'
 
 
@@ -352,26 +405,23 @@ def heat_maps(work, data):
 
 
 def heat_summary(work, ids):
-    body = []
+    pairs, body = None, []
     for v in READINGS:
         labels, m = read_matrix(os.path.join(work, 'matrix_%s.tsv' % v))
         n = len(labels)
-        same, diff, ranks = [], [], []
-        for i in range(n):
-            for j in range(i + 1, n):
-                one = ids.get(labels[i]) is not None and ids.get(labels[i]) == ids.get(labels[j])
-                (same if one else diff).append(m[i][j])
-            partners = [j for j in range(n) if j != i and ids.get(labels[i]) is not None and
-                        ids.get(labels[j]) == ids.get(labels[i])]
-            for j in partners:
-                ranks.append(1 + sum(m[i][k] > m[i][j] for k in range(n) if k not in (i, j)))
-        body.append([SHOWN[v], ', '.join(f3(x) for x in same) or '—',
-                     ', '.join(str(r) for r in ranks) or '—',
-                     f3(statistics.median(diff)), '%s–%s' % (f3(min(diff)), f3(max(diff)))])
-    return ('The one-skull pairs (odedstein_skull and its 5k remesh; openforge c and e) '
-            'against every pair of different skulls:\n\n' +
-            table(['reading', 'one-skull pairs: S', 'their partner\'s rank in the row',
-                   'different skulls: median S', 'range'], body))
+        one = [(i, j) for i in range(n) for j in range(i + 1, n)
+               if ids.get(labels[i]) is not None and ids.get(labels[i]) == ids.get(labels[j])]
+        diff = [m[i][j] for i in range(n) for j in range(i + 1, n) if (i, j) not in one]
+        rank = lambda i, j: 1 + sum(m[i][k] > m[i][j] for k in range(n) if k not in (i, j))
+        pairs = [(labels[i], labels[j]) for i, j in one]
+        body.append([SHOWN[v]] + ['%s (rank %d, %d)' % (f3(m[i][j]), rank(i, j), rank(j, i))
+                                  for i, j in one] +
+                    [f3(statistics.median(diff)), '%s–%s' % (f3(min(diff)), f3(max(diff)))])
+    return ('The pairs of files that show one skull (by geometry), with the rank of each one '
+            'in the other\'s row (1: the most similar of the other %d skulls), against every '
+            'pair of different skulls:\n\n' % (len(labels) - 1) +
+            table(['reading'] + ['%s / %s' % p for p in pairs] +
+                  ['different skulls: median S', 'range'], body))
 
 
 # ---- 4. ROC ----------------------------------------------------------------------------
@@ -422,20 +472,29 @@ def roc(work, program):
 
 # ---- the report ------------------------------------------------------------------------
 
-def limits():
+def limits(work):
+    descs = []
+    ddir = os.path.join(work, 'descriptors')
+    for name in sorted(os.listdir(ddir)):
+        with open(os.path.join(ddir, name)) as f:
+            descs.append(json.load(f)['mesh']['vertices_in'])
+    resampled = []
+    for r in read_tsv(os.path.join(work, 'resample.tsv')):
+        if stem(r['skull']) not in resampled:
+            resampled.append(stem(r['skull']))
     return '\n'.join([
         '## What the public-skull figures do and do not show\n',
-        '- The paper\'s data are private: CT scans of 140 volunteers (70 male, 70 female, Han '
-        'Chinese, Xianyang Hospital), registered and hole-filled into one coordinate frame and '
-        'scale. Ours are the 16 public meshes of `data/skulls`: human skulls and models, a '
+        '- The paper\'s data are private: CT scans of 140 volunteers (70 male, 70 female, mostly '
+        'Han Chinese, Xianyang Hospital), registered and hole-filled into one coordinate frame and '
+        'scale. Ours are the %d public meshes of `data/skulls`: human skulls and models, a '
         'chimpanzee, a howler monkey and a rat, from CT, 3D scans, photogrammetry and '
-        'modelling tools, at 2,800 to 130,000 vertices, some in many pieces or with open '
+        'modelling tools, at {:,} to {:,} vertices, some in many pieces or with open '
         'borders. No figure here is a re-measurement of the paper\'s; each is the paper\'s '
-        'design run on different data.',
+        'design run on different data.'.format(min(descs), max(descs)) % len(descs),
         '- Resampling shows how each reading holds up when the same surface is given with '
         'fewer vertices, on real meshes of many kinds; it does not show the paper\'s value for '
         'a registered CT skull, and the skulls that qualify (20,000 vertices or more) are '
-        'only six, three of them not human.',
+        'only %d (%s), not all of them human.' % (len(resampled), ', '.join(resampled)),
         '- Morphing shows whether a reading orders a known, smooth, one-parameter family of '
         'shapes; our R2 is a synthetic deformation of R1, not another person, so it does not '
         'show how similar two people\'s skulls are, and the amplitude that gives 0.82 says '
@@ -460,8 +519,10 @@ def header(work):
     return '\n'.join([
         '# The paper\'s experiments on public skulls\n',
         'Written by `make paper` (bench/paper.sh; the design of each experiment: '
-        '[docs/paper.md](../docs/paper.md)). The paper is Zhang et al., "SWKDD" (Mathematical '
-        'Problems in Engineering); its data are private, so each experiment is its design '
+        '[docs/paper.md](../docs/paper.md)). The paper is Wang et al., "Synthetic wave kernel '
+        'distance distribution for 3D skull similarity measurement" (Mathematical Problems in '
+        'Engineering; [docs/method.md](../docs/method.md)); its data are private, so each '
+        'experiment is its design '
         'run on the repo\'s public skulls, with the paper\'s figures beside ours. Descriptor '
         'format %s; default parameters: %s. Every step is seeded or free of randomness: the '
         'same commit writes the same report.\n' % (params.get('version', '?'), shown)])
@@ -472,7 +533,7 @@ def main():
         sys.exit('usage: paper_report.py WORK OUT ROC_PROGRAM DATA')
     work, out, program, data = sys.argv[1:]
     text = '\n'.join([header(work), resampling(work), morphing(work), heat_maps(work, data),
-                      roc(work, program), limits()])
+                      roc(work, program), limits(work)])
     tmp = os.path.join(out, 'REPORT.md.tmp')
     with open(tmp, 'w') as f:
         f.write(text)
