@@ -47,13 +47,28 @@ for r in $READINGS; do
         --png "$OUT/heatmap_$r.png" >"$WORK/matrix_$r.tsv" 2>>"$WORK/matrix.log"
 done
 
+# The ROC program writes roc.png, roc_points.tsv and roc_summary.tsv into its folder. A
+# failure is written into the report (roc_status) and fails the command after the report.
+mkdir -p "$WORK/roc"
+roc_rc=0
 if [ -x "$ROC" ]; then
-    echo "paper: ROC (Fig 10)"
-    "$ROC" "$DATA" "$WORK/roc"
-    cp "$WORK/roc/roc.png" "$OUT/roc.png"
+    echo "paper: ROC (Fig 10), output in $WORK/roc.log"
+    "$ROC" "$DATA" "$WORK/roc" >"$WORK/roc.log" 2>&1 || roc_rc=$?
+    if [ "$roc_rc" -eq 0 ] && [ -s "$WORK/roc/roc_summary.tsv" ] && [ -s "$WORK/roc/roc.png" ]; then
+        cp "$WORK/roc/roc.png" "$OUT/roc.png"
+        echo ok >"$WORK/roc_status"
+    else
+        [ "$roc_rc" -ne 0 ] || roc_rc=1
+        echo "paper: $ROC failed or wrote no roc_summary.tsv and roc.png:" >&2
+        tail -n 5 "$WORK/roc.log" >&2
+        rm -f "$WORK/roc/roc_summary.tsv"
+        echo "failed (exit status $roc_rc, or no roc_summary.tsv and roc.png)" >"$WORK/roc_status"
+    fi
 else
     echo "paper: no $ROC in this build: the report says the ROC is missing"
+    echo absent >"$WORK/roc_status"
 fi
 
 python3 bench/paper_report.py "$WORK" "$OUT" "$ROC" "$DATA"
 echo "paper: wrote $OUT/REPORT.md"
+exit "$roc_rc"

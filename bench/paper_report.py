@@ -141,6 +141,12 @@ def resampling(work):
             first = mats[(s, v)][0]
             body.append([stem(s)] + [f3(x) for x in first[1:]] +
                         ['yes' if monotone_row(mats[(s, v)], 0) else 'no'])
+        columns = [[mats[(s, v)][0][j] for s in skulls] for j in range(1, len(FRACTIONS))]
+        falls = sum(monotone_row(mats[(s, v)], 0) for s in skulls)
+        body.append(['*median of %d*' % len(skulls)] +
+                    ['*%s*' % f3(statistics.median(c)) for c in columns] +
+                    ['%d of %d' % (falls, len(skulls))])
+        body.append(['*lowest*'] + ['*%s*' % f3(min(c)) for c in columns] + [''])
         out += ['**%s**\n' % SHOWN[v], table(head, body)]
     out.append(resampling_summary(skulls, mats))
     out.append('<details><summary>The full 5 x 5 matrices</summary>\n')
@@ -432,6 +438,12 @@ def roc(work, program):
            'The paper trains LIBSVM on the descriptors of its 70 male and 70 female subjects '
            'and reports that SWKDD\'s AUC is above wkdd_cdf\'s and wkdd_svd\'s, for faces and '
            'skulls (curves only, no AUC figures in the text).\n']
+    status_path = os.path.join(work, 'roc_status')
+    status = open(status_path).read().strip() if os.path.exists(status_path) else 'absent'
+    if not os.path.exists(path) and status.startswith('failed'):
+        out.append('**Not produced**: `%s` ran and %s (its output: `roc.log` in the work '
+                   'folder), so there is no ROC figure or table here.\n' % (program, status))
+        return '\n'.join(out)
     if not os.path.exists(path):
         out.append('**Not produced in this build**: `%s` does not exist, so the ROC program '
                    'could not run and there is no ROC figure or table here. A build that has '

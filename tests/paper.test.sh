@@ -4,8 +4,9 @@
 # spectrum), run twice. Checks the
 # matrices (symmetric, ones on the diagonal, similarities in (0, 1]), the resampled vertex
 # counts, the morph's S(R1, R2) within its tolerance of the target, the two runs equal
-# byte for byte (tables, report, heat maps), the report's sections and its ROC section both
-# without the ROC program and from a summary table, and the programs' usage errors.
+# byte for byte (tables, report, heat maps), the report's sections and its ROC section
+# without the ROC program, with one that fails and from a summary table, and the programs'
+# usage errors.
 # Runs from the repo root; SWKDD_BIN names the binary (tests/run.sh sets it), whose folder
 # holds bench/paper_resample and bench/paper_morph.
 BIN=${SWKDD_BIN:-build/swkdd}
@@ -121,6 +122,15 @@ wkdd_cdf\." \
     "$T/gen/REPORT.md" "the paper's claim is checked against the intervals"
 if grep -q "Not produced" "$T/gen/REPORT.md"; then bad "ROC said missing with a summary"
 else ok; fi
+
+# A ROC program that fails: the report says so, and the command fails after writing it.
+printf '#!/bin/sh\necho "bench_roc: cannot train" >&2\nexit 3\n' >"$T/failing_roc"
+chmod +x "$T/failing_roc"
+if PAPER_ROC_PROGRAM="$T/failing_roc" paper_run 3; then bad "paper.sh ignored a failed ROC program"
+else ok; fi
+expect_grep "ran and failed (exit status 3" "$T/out3/REPORT.md" "the report names the ROC failure"
+expect_grep "bench_roc: cannot train" "$T/log3" "the ROC program's message is shown"
+if [ -e "$T/out3/roc.png" ]; then bad "a roc.png from a failed ROC program"; else ok; fi
 
 # Usage and input errors.
 expect_exit 2 "paper_resample without a folder" "$B/bench/paper_resample"
