@@ -180,6 +180,17 @@ def resampling_summary(skulls, mats):
                      'figure is %s (%s).' % (SHOWN[v], above08, len(skulls), above095,
                                              at_least_paper, falls,
                                              f3(statistics.median(at005)), f3(lowest), stem(worst)))
+    worst = {}
+    for v in READINGS:
+        lows = [min(mats[(s, v)][0][1:]) for s in skulls]
+        worst.setdefault(skulls[lows.index(min(lows))], []).append(SHOWN[v])
+    lines.append('\nWhy ours differ from the paper\'s row: its skull is a registered, '
+                 'hole-filled CT surface resampled by a method the paper does not name; ours are '
+                 'public meshes as published, simplified by quadric edge collapse, so each row '
+                 'measures that skull\'s mesh as much as the descriptor. The lowest figure of '
+                 'each reading belongs to %s.' % '; '.join(
+                     '%s (%s) under %s' % (stem(k), WHAT.get(stem(k), 'see ATTRIBUTION.md'),
+                                           ', '.join(vs)) for k, vs in worst.items()))
     return '\n'.join(lines) + '\n'
 
 
