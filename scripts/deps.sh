@@ -17,6 +17,8 @@ slurm-wlm munge"
 # operator the pipeline solves, the reference the describing speed is read against).
 PKGS="$PKGS $*"
 missing=""
+# python3 (standard library only): bench/paper_report.py writes `make paper`'s report.
+PKGS="$PKGS python3"
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
 done
