@@ -480,13 +480,19 @@ def roc(work, program):
         if not all(k in auc for k in ('swkdd', 'wkdd_cdf', 'wkdd_svd')):
             continue
         s = auc['swkdd']
-        above = [k for k in ('wkdd_cdf', 'wkdd_svd') if float(s['auc']) > float(auc[k]['auc'])]
-        apart = [k for k in above if float(s['auc_lo']) > float(auc[k]['auc_hi'])]
-        claims.append('- %s: SWKDD\'s AUC %s is above %s; %s.' % (
-            strength, f3(float(s['auc'])),
-            ' and '.join(above) if above else 'neither wkdd_cdf\'s nor wkdd_svd\'s',
-            ('its interval clears ' + ' and '.join(apart)) if apart else
-            'the intervals overlap, so the order is not established'))
+        parts = []
+        for k in ('wkdd_cdf', 'wkdd_svd'):
+            o = auc[k]
+            if float(s['auc_lo']) > float(o['auc_hi']):
+                parts.append('above %s %s, its interval clear of it' % (k, f3(float(o['auc']))))
+            elif float(s['auc_hi']) < float(o['auc_lo']):
+                parts.append('below %s %s, its interval clear of it' % (k, f3(float(o['auc']))))
+            else:
+                parts.append('%s %s %s, the intervals overlapping (no order established)' % (
+                    'above' if float(s['auc']) > float(o['auc']) else 'not above', k,
+                    f3(float(o['auc']))))
+        claims.append('- %s: SWKDD\'s AUC %s is %s.' % (strength, f3(float(s['auc'])),
+                                                     '; '.join(parts)))
     if claims:
         out += ['The paper\'s claim (SWKDD above wkdd_cdf and wkdd_svd), on our collection:\n',
                 '\n'.join(claims) + '\n']
