@@ -18,10 +18,24 @@ B        ?= build
 SAN      ?= 0
 CC       ?= cc
 OPT      ?= -O2
-CPPFLAGS += -I/usr/include/suitesparse -D_GNU_SOURCE
 CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
-LDLIBS_CORE = -lflann -lcholmod -larpack -llapacke -llapack -lopenblas -lm -lpthread
-LDLIBS_APP  = -lmicrohttpd -ljansson -lsqlite3 -larchive -lpng -lz -lcurl
+
+# Libraries: through pkg-config where Debian ships a .pc file. Not for CHOLMOD (bookworm
+# has no cholmod.pc) nor FLANN (its flann.pc requires hdf5 and openmpi, for FLANN's C++
+# HDF5 I/O, which swkdd does not use: they would become needed libraries of the binary).
+# pkg_memo runs pkg-config once, the first time a recipe needs the flags, so that `make run`
+# on a fresh machine asks only after `deps` installed the packages.
+PKGS_CORE  := arpack lapacke lapack openblas
+PKGS_APP   := libmicrohttpd jansson sqlite3 libarchive libpng zlib libcurl
+NOPC_CORE  := -lflann -lcholmod
+NOPC_SYS   := -lm -lpthread
+pkg_memo    = $(eval $(1) := $$(shell pkg-config $(2)))$($(1))
+PC_CFLAGS   = $(call pkg_memo,PC_CFLAGS,--cflags $(PKGS_APP) $(PKGS_CORE))
+PC_LIBS_CORE = $(call pkg_memo,PC_LIBS_CORE,--libs $(PKGS_CORE))
+PC_LIBS_APP  = $(call pkg_memo,PC_LIBS_APP,--libs $(PKGS_APP))
+CPPFLAGS += -I/usr/include/suitesparse $(PC_CFLAGS) -D_GNU_SOURCE
+LDLIBS_CORE = $(NOPC_CORE) $(PC_LIBS_CORE) $(NOPC_SYS)
+LDLIBS_APP  = $(PC_LIBS_APP)
 LDLIBS   = $(LDLIBS_APP) $(LDLIBS_CORE)
 
 ifeq ($(SAN),1)
@@ -54,7 +68,7 @@ ALL_LIBS   := $(APP_LIBS) $(B)/libswkdd.a
 
 .PHONY: all deps run test test-run test-sanitize bench bench-accuracy calibrate soak fuzz clean browser-deps
 
-all: $(B)/swkdd $(TEST_BIN) $(BENCH_BIN)
+all: $(B)/swkdd $(B)/libswkdd.so $(TEST_BIN) $(BENCH_BIN)
 
 deps:
 	@scripts/deps.sh
@@ -75,6 +89,8 @@ $(B)/libswkdd.a: $(CORE_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
+include mk/library.mk
+
 # The rooms' objects are named only through this pattern, so make would take them for
 # intermediates and delete them after linking, and every `make` would rebuild the house.
 .SECONDARY:
@@ -89,7 +105,7 @@ $(B)/swkdd: $(B)/cli/main.o $(ALL_LIBS)
 # Only $< is compiled: a test may #include another .c (test_fuzz_regress the fuzz targets).
 $(B)/tests/%: tests/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
-	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -lcurl -o $@
+	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $< $(filter %.a,$^) $(LDLIBS) -o $@
 
 # The OOM tests make our own allocations fail one by one (tests/support/alloc_faults.h).
 OOM_WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
@@ -97,7 +113,7 @@ $(B)/tests/test_registry_oom $(B)/tests/test_core_oom: LDFLAGS += $(OOM_WRAP)
 
 $(B)/bench/%: bench/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
-	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -lcurl -o $@
+	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -o $@
 
 run: deps $(B)/swkdd
 	scripts/run.sh $(B)/swkdd

@@ -378,7 +378,7 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
         while (b->g[c].name != shortlist[k]) /* the list points at the gallery's names */
             c++;
         q->recall10 |= b->g[c].identity == b->g[q->source].identity;
-        swkdd_alignment *al = b->g[c].target ? swkdd_align(b->g[c].target, m, &ap, NULL) : NULL;
+        swkdd_alignment *al = b->g[c].target ? swkdd_align(m, b->g[c].target, &ap, NULL) : NULL;
         if (al)
             ver[c] = 1.0 + 1.0 / (1.0 + 100.0 * swkdd_alignment_figures(al)->median_rel);
         swkdd_alignment_free(al);

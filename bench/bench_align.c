@@ -84,7 +84,7 @@ int main(int argc, char **argv)
         double t0 = swkdd_now_ms();
         swkdd_align_target *t = swkdd_align_target_new(fixed[i], &err);
         double t1 = swkdd_now_ms();
-        swkdd_alignment *a = t ? swkdd_align(t, query, &p, &err) : NULL;
+        swkdd_alignment *a = t ? swkdd_align(query, t, &p, &err) : NULL;
         double t2 = swkdd_now_ms();
         if (!a) {
             fprintf(stderr, "bench_align: %s: %s\n", candidates[i], err.text);

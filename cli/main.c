@@ -49,6 +49,7 @@ int main(int argc, char **argv)
     }
     if (!strcmp(argv[1], "--version")) {
         printf("swkdd descriptor format %d\n", SWKDD_FORMAT_VERSION);
+        printf("libswkdd %s\n", swkdd_version());
         return EXIT_OK;
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)

@@ -692,7 +692,7 @@ static void fill_transform(const align_similarity *T, swkdd_align_figures *f)
     memcpy(f->transform + 9, T->t, 3 * sizeof *f->transform);
 }
 
-swkdd_alignment *swkdd_align(const swkdd_align_target *fixed, const swkdd_mesh *moving,
+swkdd_alignment *swkdd_align(const swkdd_mesh *moving, const swkdd_align_target *fixed,
                              const swkdd_align_params *params, swkdd_error *e)
 {
     swkdd_align_params defaults;
@@ -729,7 +729,7 @@ swkdd_alignment *swkdd_align_meshes(const swkdd_mesh *moving, const swkdd_mesh *
     swkdd_align_target *t = swkdd_align_target_new(fixed, e);
     if (!t)
         return NULL;
-    swkdd_alignment *a = swkdd_align(t, moving, params, e);
+    swkdd_alignment *a = swkdd_align(moving, t, params, e);
     swkdd_align_target_free(t);
     return a;
 }

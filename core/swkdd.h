@@ -15,6 +15,22 @@
  *     problem and, for parse errors, the line and byte offset;
  *   - no I/O: the library reads only the bytes it is handed, keeps no global state and
  *     may be called from several threads at once on different objects.
+ *
+ * Ownership and lifetimes:
+ *   - a function that returns a new object (swkdd_mesh_read, swkdd_describe, swkdd_align,
+ *     ...) gives it to the caller, who frees it with its *_free; nothing else frees it;
+ *   - arguments are borrowed for the call only: the library copies what it keeps (a mesh
+ *     given to swkdd_align_target_new, the arrays given to swkdd_mesh_new or
+ *     swkdd_descriptor_from_parts) and keeps no pointer to the caller's memory after it
+ *     returns;
+ *   - a pointer returned by an accessor of an object (swkdd_mesh_vertices,
+ *     swkdd_descriptor_vector, swkdd_descriptor_params, swkdd_alignment_figures, ...)
+ *     points into that object: it is read-only and valid until the object is freed (or, for
+ *     a mesh, until it is changed in place by swkdd_mesh_clean, swkdd_mesh_simplify*);
+ *   - names (swkdd_error_code_name, swkdd_format_name, swkdd_version, ...) are static
+ *     strings, valid for the life of the program;
+ *   - memory the library hands over as bytes (swkdd_mesh_write's *out) is malloc'ed and the
+ *     caller frees it with free().
  */
 #ifndef SWKDD_H
 #define SWKDD_H
@@ -26,45 +42,19 @@
 extern "C" {
 #endif
 
-/* Bumped whenever a change alters descriptor values: descriptors of different versions
- * are never compared. */
-/* 2: the spectrum variant (session 5) is part of every descriptor.
- * 3: the defaults holes = capped and spectrum_mass = mixed (sessions 6 and 7); the vectors
- *    of a mesh change with them. Both are parameters every descriptor carries, so a
- *    format-2 descriptor reads as format 3 with the values it states (absent: open and
- *    lumped, format 2's defaults); a database of format 2 is described again from its
- *    originals when it is opened for writing (docs/operations.md). */
-/* 4: the default fairing = implicit (session 10): the surface is faired before its
- *    spectrum is taken, so every vector of a mesh changes. A parameter every descriptor
- *    carries, read as none where absent: a format-2 or -3 descriptor reads as format 4 with
- *    the values it states, and a database of format 2 or 3 is described again from its
- *    originals as in 3. */
-/* 5: loose pieces are not glued (session 11, core/glue.c): a piece in contact with the
- *    skull but held so weakly by its bridges that it would vibrate on its own among the
- *    modes read (debris of a CT segmentation, a bone chip) is dropped, where format 4
- *    glued it and its mode moved the spectrum. No parameter changed, and a mesh whose
- *    pieces are all held (or that is in one piece) is described exactly as in format 4: a
- *    format-4 descriptor of one kept piece reads as format 5; one of several kept pieces
- *    is refused (it may hold a loose one: describe the mesh again). A database of format 2,
- *    3 or 4 is described again from its originals as in 3. */
-/* 6: caps of another shape (session 12, core/holes.c and cap_fill.c): a cap is bent into
- *    the thin-plate fill of its hole, leaving the border with the surface's slope, where
- *    format 5 spanned it with a cone (flat across a planar cut); and a loop pinched at a
- *    vertex is capped too, where format 5 left it open (a loop through a non-manifold edge
- *    stays open). No parameter changed, and a mesh with no open border (or described with
- *    holes = open) is described exactly as in format 5: such a format-5 descriptor reads
- *    as format 6; one of a mesh with open borders and capped holes is refused (describe
- *    the mesh again). A database of an older format is described again from its
- *    originals as in 3. */
-/* 7: the spectrum reads one mode per entry (session 13, core/spectrum.c): the first bins
- *    non-zero modes, where formats 2 to 6 resampled all K of them at bins points and so
- *    weighed them unevenly. Every spectrum changes; SWKDD, wkdd_cdf, wkdd_svd and the
- *    eigenvalues do not. A lumped spectrum is a function of the eigenvalues: an older
- *    descriptor with spectrum_mass = lumped reads as format 7 with its spectrum computed
- *    again (under the conditions of 5 and 6). A mixed one needs the eigenvectors, which
- *    are not stored: such an older descriptor is refused (describe the mesh again). A
- *    database of an older format is described again from its originals as in 3; records
- *    enrolled from a descriptor alone block the move and are named. */
+/* The library's release, MAJOR.MINOR.PATCH (semantic versioning: MAJOR changes when a
+ * program built against an older release may no longer build or link; it is the shared
+ * library's soname, libswkdd.so.MAJOR). The Makefile reads these three lines. */
+#define SWKDD_VERSION_MAJOR 1
+#define SWKDD_VERSION_MINOR 0
+#define SWKDD_VERSION_PATCH 0
+/* "MAJOR.MINOR.PATCH" of the library the program runs with (which may be newer than the
+ * header it was built with); a static string. */
+const char *swkdd_version(void);
+
+/* The descriptor format, bumped whenever a change alters descriptor values: descriptors
+ * of different formats are never compared. What each format changed and how an older
+ * descriptor or database is read: docs/descriptor-formats.md. */
 #define SWKDD_FORMAT_VERSION 7
 
 /* ---------------------------------------------------------------------------------
@@ -91,7 +81,7 @@ typedef struct {
     char text[SWKDD_ERROR_TEXT_LENGTH];
 } swkdd_error;
 
-/* A stable lower-case name for an error code ("parse", "limit", ...). */
+/* A stable lower-case name for an error code ("parse", "limit", ...); a static string. */
 const char *swkdd_error_code_name(swkdd_error_code code);
 
 /* ---------------------------------------------------------------------------------
@@ -143,8 +133,10 @@ void swkdd_mesh_free(swkdd_mesh *mesh);
 
 size_t swkdd_mesh_vertex_count(const swkdd_mesh *mesh);
 size_t swkdd_mesh_face_count(const swkdd_mesh *mesh);
-const double *swkdd_mesh_vertices(const swkdd_mesh *mesh); /* 3 per vertex */
-const uint32_t *swkdd_mesh_faces(const swkdd_mesh *mesh);  /* 3 per triangle */
+/* The mesh's own arrays (3 doubles per vertex, 3 indices per triangle): valid until the
+ * mesh is freed or changed in place (cleaned, simplified, transformed). */
+const double *swkdd_mesh_vertices(const swkdd_mesh *mesh);
+const uint32_t *swkdd_mesh_faces(const swkdd_mesh *mesh);
 swkdd_format swkdd_mesh_source_format(const swkdd_mesh *mesh);
 /* Vertex records in the source file before welding (0 for swkdd_mesh_new). */
 size_t swkdd_mesh_vertices_read(const swkdd_mesh *mesh);
@@ -152,7 +144,8 @@ size_t swkdd_mesh_vertices_read(const swkdd_mesh *mesh);
 /* x' = A x + t with A the row-major 3x3 in affine[0..8] and t in affine[9..11]. */
 void swkdd_mesh_transform(swkdd_mesh *mesh, const double affine[12]);
 
-/* Serialises a mesh; *out is malloc'ed and owned by the caller. STL and OBJ ignore
+/* Serialises a mesh; *out is malloc'ed and owned by the caller (free()); on failure *out
+ * and *out_size are left as they were. STL and OBJ ignore
  * the byte order of BINARY_BE (STL is little-endian only; OBJ and OFF are text). */
 int swkdd_mesh_write(const swkdd_mesh *mesh, swkdd_format format, swkdd_encoding encoding,
                      char **out, size_t *out_size, swkdd_error *error);
@@ -308,10 +301,8 @@ typedef enum {
 } swkdd_variant;
 #define SWKDD_VARIANT_COUNT 4
 #define SWKDD_VARIANT_DEFAULT SWKDD_VARIANT_SPECTRUM
-/* The z-scored log spectrum is multiplied by this so that exp(-d) spreads like SWKDD's:
- * without it the median different-skull pair of the benchmark gallery has d = 0.032
- * (similarity 0.97; session 5); with it d = 0.85 (0.43) in format 7, 0.58 (0.56) in
- * format 6. A fixed constant of the format. */
+/* The z-scored log spectrum is multiplied by this so that exp(-d) spreads like SWKDD's
+ * (docs/descriptor-formats.md "The spectrum's scale"). A fixed constant of the format. */
 #define SWKDD_SPECTRUM_SCALE 20.0
 /* "swkdd", "wkdd_cdf", "wkdd_svd", "spectrum" */
 const char *swkdd_variant_name(swkdd_variant v);
@@ -344,8 +335,8 @@ swkdd_descriptor *swkdd_describe_bytes(const void *data, size_t size, swkdd_form
                                        const swkdd_read_limits *limits,
                                        const swkdd_params *params, swkdd_error *error);
 
-/* Rebuilds a descriptor from stored parts (e.g. JSON or a database row); the arrays are
- * copied. `version` must equal SWKDD_FORMAT_VERSION. stats may be NULL. The spectrum:
+/* Rebuilds a descriptor from stored parts (e.g. JSON or a database row); the arrays and
+ * params are copied, so the caller may free them as soon as this returns. `version` must equal SWKDD_FORMAT_VERSION. stats may be NULL. The spectrum:
  * with params->spectrum_mass LUMPED it is a function of the eigenvalues and is recomputed
  * from them (a spectrum given beside them must agree with it to 1e-9 (1 + |value|), slack
  * for a 17-digit text round trip only); with MIXED it
@@ -359,6 +350,8 @@ swkdd_descriptor *swkdd_descriptor_from_parts(const swkdd_params *params, int ve
                                               swkdd_error *error);
 void swkdd_descriptor_free(swkdd_descriptor *d);
 
+/* The accessors below return pointers into the descriptor: read-only, valid until
+ * swkdd_descriptor_free(d). */
 const swkdd_params *swkdd_descriptor_params(const swkdd_descriptor *d);
 int swkdd_descriptor_version(const swkdd_descriptor *d);
 const swkdd_mesh_stats *swkdd_descriptor_stats(const swkdd_descriptor *d);
@@ -366,7 +359,7 @@ const swkdd_timings *swkdd_descriptor_timings(const swkdd_descriptor *d);
 /* The format of the bytes swkdd_describe_bytes read (detected from the content, else the
  * hint); SWKDD_FORMAT_UNKNOWN for a descriptor made from a mesh or from parts. */
 swkdd_format swkdd_descriptor_source_format(const swkdd_descriptor *d);
-/* The raw vector of a variant (length = bins): SWKDD, wkdd_cdf or wkdd_svd. */
+/* The raw vector of a variant (length = bins): SWKDD, wkdd_cdf, wkdd_svd or spectrum. */
 const double *swkdd_descriptor_vector(const swkdd_descriptor *d, swkdd_variant v);
 int swkdd_descriptor_bins(const swkdd_descriptor *d);
 const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count);
@@ -377,8 +370,8 @@ const double *swkdd_descriptor_eigenvalues(const swkdd_descriptor *d, int *count
  * (bench_accuracy --dump-vectors, bench/spectrum_readings.py). */
 const double *swkdd_descriptor_spectrum_modes(const swkdd_descriptor *d, int *count);
 
-/* The vector that distances are taken on: the variant's vector z-scored (SPEC §8).
- * `out` has room for bins doubles. */
+/* The vector that distances are taken on: the variant's vector z-scored (SPEC §8),
+ * written to the caller's `out`, which has room for bins doubles. */
 void swkdd_descriptor_comparable(const swkdd_descriptor *d, swkdd_variant v, double *out);
 
 /* ---------------------------------------------------------------------------------
@@ -405,7 +398,8 @@ typedef enum {
 /* The warnings (a bit set of swkdd_warning) for what the spectral step used. */
 unsigned swkdd_warnings(const swkdd_mesh_stats *stats, const swkdd_params *params);
 unsigned swkdd_descriptor_warnings(const swkdd_descriptor *d);
-/* The stable code of one warning ("coarse_mesh"); NULL for a value that is not one. */
+/* The stable code of one warning ("coarse_mesh"), a static string; NULL for a value that
+ * is not one. */
 const char *swkdd_warning_name(swkdd_warning w);
 /* One sentence with the figures, e.g. "931 vertices used, fewer than the 1000 sample
  * points: ...", written to buf (always terminated); returns buf. A buffer of
@@ -458,7 +452,8 @@ int swkdd_align_params_check(const swkdd_align_params *params, swkdd_error *erro
 
 /* A fixed mesh made ready for many alignments (its nearest-neighbour tree, its frame);
  * read-only once built, so several threads may align onto one target at once. The mesh
- * is copied. Fails with SWKDD_ERR_MESH for fewer than 4 vertices, no triangle, a
+ * is copied: the caller may free `fixed` as soon as this returns. Free the target only
+ * after every swkdd_align onto it has returned; the alignments it gave stay valid. Fails with SWKDD_ERR_MESH for fewer than 4 vertices, no triangle, a
  * non-finite coordinate or all vertices at one point. */
 typedef struct swkdd_align_target swkdd_align_target;
 swkdd_align_target *swkdd_align_target_new(const swkdd_mesh *fixed, swkdd_error *error);
@@ -486,17 +481,26 @@ typedef struct {
 
 typedef struct swkdd_alignment swkdd_alignment;
 
-/* Aligns `moving` onto the target. Fails with SWKDD_ERR_MESH on an unusable moving mesh
- * (as for the target, but triangles are not needed), SWKDD_ERR_USAGE on bad params. */
-swkdd_alignment *swkdd_align(const swkdd_align_target *fixed, const swkdd_mesh *moving,
+/* The argument order of both: the mesh that moves first, what it is brought onto second,
+ * as the command line's `swkdd align A B` puts A onto B. The two arguments of
+ * swkdd_align are of different types, so a call written for the other order does not
+ * compile; swkdd_align_meshes, whose two are both meshes, follows the same order.
+ *
+ * Aligns `moving` onto the target. Fails with SWKDD_ERR_MESH on an unusable moving mesh
+ * (as for the target, but triangles are not needed), SWKDD_ERR_USAGE on bad params or a
+ * NULL target. `params` may be NULL for the defaults. The result owns its figures and
+ * deviations; it keeps no pointer to `moving` or to the target. */
+swkdd_alignment *swkdd_align(const swkdd_mesh *moving, const swkdd_align_target *fixed,
                              const swkdd_align_params *params, swkdd_error *error);
 /* The same for one pair: builds the target from `fixed` and frees it. */
 swkdd_alignment *swkdd_align_meshes(const swkdd_mesh *moving, const swkdd_mesh *fixed,
                                     const swkdd_align_params *params, swkdd_error *error);
 void swkdd_alignment_free(swkdd_alignment *alignment);
+/* Both point into the alignment: read-only, valid until swkdd_alignment_free. */
 const swkdd_align_figures *swkdd_alignment_figures(const swkdd_alignment *alignment);
 /* Distance of every moving vertex (in the moving mesh's order, after the transform) to
- * the fixed surface, fixed units; *count = the moving mesh's vertex count. */
+ * the fixed surface, fixed units; *count = the moving mesh's vertex count (count may be
+ * NULL). */
 const double *swkdd_alignment_deviations(const swkdd_alignment *alignment, size_t *count);
 
 #ifdef __cplusplus

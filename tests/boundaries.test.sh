@@ -11,10 +11,13 @@
 #    server/) is a failure: the Makefile's per-room include paths stop the first at compile
 #    time, this test stops both.
 # 2. In the style of jansson's check-exports: libswkdd.a (core) defines no global symbol
-#    that does not start with swkdd_, so that linking it never takes a name from its user.
-# Runs from the repo root; the library is the one beside $SWKDD_BIN (build/ by default).
+#    that does not start with swkdd_, so that linking it never takes a name from its user;
+#    and the shared library libswkdd.so exports exactly the functions swkdd.h declares
+#    (mk/library.mk makes its version script from the header).
+# Runs from the repo root; the libraries are those beside $SWKDD_BIN (build/ by default).
 BIN=${SWKDD_BIN:-build/swkdd}
 LIB=$(dirname "$BIN")/libswkdd.a
+SO=$(dirname "$BIN")/libswkdd.so
 pass=0; fail=0
 ok()  { pass=$((pass + 1)); }
 bad() { fail=$((fail + 1)); echo "FAIL: $*" >&2; }
@@ -90,6 +93,41 @@ else
     else
         ok
     fi
+fi
+
+if [ ! -f "$SO" ]; then
+    bad "no $SO to check the exports of (build it first)"
+else
+    nm -D --defined-only "$SO" 2>/dev/null | awk 'NF == 3 { print $3 }' | sed 's/@.*//' |
+        sort -u >"${TMPDIR:-/tmp}/boundaries.$$"
+    foreign=$(grep -v '^swkdd_' "${TMPDIR:-/tmp}/boundaries.$$")
+    if [ -n "$foreign" ]; then
+        bad "$SO exports names without the swkdd_ prefix: $(echo $foreign | head -c 400)"
+    else
+        ok
+    fi
+    # every function of the public header is there (a name the version script dropped
+    # would link against libswkdd.a and fail against the shared library), and no other:
+    # the core's internal swkdd_ helpers are not part of the ABI
+    declared=$(grep -o 'swkdd_[a-z0-9_]*(' core/swkdd.h | tr -d '(' | sort -u)
+    missing=""; extra=""
+    for f in $declared; do
+        grep -qx "$f" "${TMPDIR:-/tmp}/boundaries.$$" || missing="$missing $f"
+    done
+    for f in $(grep '^swkdd_' "${TMPDIR:-/tmp}/boundaries.$$"); do
+        echo "$declared" | grep -qx "$f" || extra="$extra $f"
+    done
+    if [ -z "$declared" ] || [ -n "$missing" ]; then
+        bad "$SO lacks functions swkdd.h declares:${missing:- (none found in the header)}"
+    else
+        ok
+    fi
+    if [ -n "$extra" ]; then
+        bad "$SO exports names swkdd.h does not declare: $(echo $extra | head -c 400)"
+    else
+        ok
+    fi
+    rm -f "${TMPDIR:-/tmp}/boundaries.$$"
 fi
 
 echo "boundaries: $pass passed, $fail failed"

@@ -154,7 +154,7 @@ static void check_fragment(double q, const double dir[3], double angle)
     swkdd_error err;
     swkdd_align_target *target = swkdd_align_target_new(whole, &err);
     CHECK(target != NULL, "target: %s", err.text);
-    swkdd_alignment *a = target ? swkdd_align(target, frag, NULL, &err) : NULL;
+    swkdd_alignment *a = target ? swkdd_align(frag, target, NULL, &err) : NULL;
     CHECK(a != NULL, "fragment: %s", err.text);
     if (a) {
         const swkdd_align_figures *f = swkdd_alignment_figures(a);
@@ -249,7 +249,7 @@ static void check_bad_input(void)
     swkdd_mesh *cloud = swkdd_mesh_new(swkdd_mesh_vertices(good), swkdd_mesh_vertex_count(good),
                                        NULL, 0, &e);
     check_error(swkdd_align_meshes(good, cloud, NULL, &e), &e, SWKDD_ERR_MESH, "no triangles");
-    check_error(swkdd_align(NULL, good, NULL, &e), &e, SWKDD_ERR_USAGE, "target missing");
+    check_error(swkdd_align(good, NULL, NULL, &e), &e, SWKDD_ERR_USAGE, "target missing");
     swkdd_align_params p;
     swkdd_align_params_init(&p);
     p.tolerance = 0.0;
@@ -277,7 +277,7 @@ static void *align_job(void *arg)
 {
     job *j = arg;
     swkdd_error e;
-    j->a = swkdd_align(j->t, j->m, NULL, &e);
+    j->a = swkdd_align(j->m, j->t, NULL, &e);
     return NULL;
 }
 
