@@ -11,8 +11,9 @@
 # the one binary `swkdd`. tests/test_*.c -> one test program each, fuzz/fuzz_*.c ->
 # libFuzzer targets (scripts/fuzz.sh), bench/*.c -> benchmark programs; these three may
 # use every room (tests/support/ holds their shared header-only helpers).
-# tests/boundaries.test.sh checks the arrows and libswkdd.a's exports. B selects the
-# build directory so that the sanitizer build (build-san) lives beside the normal one.
+# tests/boundaries.test.sh checks the arrows and the exports of libswkdd.a and libswkdd.so.
+# mk/library.mk makes the shared library and `make install`. B selects the build
+# directory so that the sanitizer build (build-san) lives beside the normal one.
 
 B        ?= build
 SAN      ?= 0
@@ -160,6 +161,12 @@ soak: deps all
 
 fuzz: deps
 	scripts/fuzz.sh $(FUZZ_SECONDS)
+
+# docker/Dockerfile built with podman and run for real (as root; its bases made with
+# mmdebstrap). Not part of `make test`: docs/operations.md "The Docker image" says why.
+.PHONY: image-test
+image-test:
+	scripts/image-test.sh
 
 clean:
 	rm -rf build build-san build-fuzz

@@ -26,7 +26,8 @@
  *   - a pointer returned by an accessor of an object (swkdd_mesh_vertices,
  *     swkdd_descriptor_vector, swkdd_descriptor_params, swkdd_alignment_figures, ...)
  *     points into that object: it is read-only and valid until the object is freed (or, for
- *     a mesh, until it is changed in place by swkdd_mesh_clean, swkdd_mesh_simplify*);
+ *     a mesh, until it is changed in place: swkdd_mesh_clean, swkdd_mesh_simplify*,
+ *     swkdd_mesh_transform);
  *   - names (swkdd_error_code_name, swkdd_format_name, swkdd_version, ...) are static
  *     strings, valid for the life of the program;
  *   - memory the library hands over as bytes (swkdd_mesh_write's *out) is malloc'ed and the
@@ -43,8 +44,8 @@ extern "C" {
 #endif
 
 /* The library's release, MAJOR.MINOR.PATCH (semantic versioning: MAJOR changes when a
- * program built against an older release may no longer build or link; it is the shared
- * library's soname, libswkdd.so.MAJOR). The Makefile reads these three lines. */
+ * program built against an older release may no longer build, link or work the same; it
+ * is the shared library's soname, libswkdd.so.MAJOR). The Makefile reads these three lines. */
 #define SWKDD_VERSION_MAJOR 1
 #define SWKDD_VERSION_MINOR 0
 #define SWKDD_VERSION_PATCH 0

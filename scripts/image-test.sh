@@ -22,7 +22,8 @@
 #
 # podman runs with runc (`--runtime runc`) and docker/podman-containers.conf
 # (CONTAINERS_CONF): crun, podman's default, refuses this kind of VM's cgroup setup, and
-# runc refuses the default ulimits podman would set. Needs root. Installs podman, runc and
+# runc refuses the default ulimits podman would set. `--format docker`: an OCI image (podman's
+# default) has no HEALTHCHECK, and podman would drop the Dockerfile's. Needs root. Installs podman, runc and
 # mmdebstrap when they are missing, as scripts/deps.sh installs build dependencies.
 # Not part of `make test`: a cold run takes far longer than the suite allows (see
 # docs/operations.md "The Docker image").
@@ -107,8 +108,8 @@ check "podman resolves the Dockerfile's FROM debian:bookworm" pm image exists de
 
 # ---- the build ---------------------------------------------------------------------------
 start=$(date +%s)
-echo "image-test: podman build -f docker/Dockerfile -t $IMAGE ."
-if ! pm build -f docker/Dockerfile -t "$IMAGE" . >"$T/build.log" 2>&1; then
+echo "image-test: podman build --format docker -f docker/Dockerfile -t $IMAGE ."
+if ! pm build --format docker -f docker/Dockerfile -t "$IMAGE" . >"$T/build.log" 2>&1; then
     bad "podman build: $(tail -n 30 "$T/build.log")"
     finish
 fi
