@@ -21,8 +21,8 @@
 # Prints the build times and the image's size, and a final "N passed, N failed".
 #
 # podman runs with runc (`--runtime runc`) and docker/podman-containers.conf
-# (CONTAINERS_CONF): crun, podman's default, refuses this kind of VM's cgroup setup, and
-# runc refuses the default ulimits podman would set. `--format docker`: an OCI image (podman's
+# (CONTAINERS_CONF): crun, podman's preferred runtime, refuses this kind of VM's cgroup
+# setup, and the open-files limit podman sets by default is above the VM's hard limit. `--format docker`: an OCI image (podman's
 # default) has no HEALTHCHECK, and podman would drop the Dockerfile's. Needs root. Installs podman, runc and
 # mmdebstrap when they are missing, as scripts/deps.sh installs build dependencies.
 # Not part of `make test`: a cold run takes far longer than the suite allows (see
