@@ -188,7 +188,7 @@ paper: deps all
 	bench/paper.sh $(B) data/skulls $(PAPER)
 
 # docker/Dockerfile built with podman and run for real (as root; its bases made with
-# mmdebstrap). Not part of `make test`: docs/operations.md "The Docker image" says why.
+# mmdebstrap); `make test` runs it too, as tests/image.test.sh.
 .PHONY: image-test
 image-test:
 	scripts/image-test.sh

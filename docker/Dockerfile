@@ -14,7 +14,7 @@ FROM debian:bookworm AS build
 WORKDIR /src
 # Dependencies first, in their own layer: a source change does not reinstall them.
 COPY scripts/deps.sh scripts/deps.sh
-RUN scripts/deps.sh && rm -rf /var/lib/apt/lists/*
+RUN scripts/deps.sh --build && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN JOBS="$(nproc)" scripts/build-release.sh /out
 

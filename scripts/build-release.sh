@@ -5,7 +5,7 @@
 # runs the very same steps on this machine (tests/release_build.test.sh): no Docker
 # engine is needed to know that the image builds and that its runtime stage has every
 # library the binary loads.
-#   1. build dependencies: scripts/deps.sh (installs only what is missing)
+#   1. build dependencies: scripts/deps.sh --build (installs only what is missing)
 #   2. a clean out-of-tree build in a fresh directory: nothing from build/ is reused
 #   3. staging: PREFIX/usr/local/bin/swkdd (debug info stripped, symbols kept for
 #      backtraces), PREFIX/usr/local/bin/swkdd-keys-from-secrets, and
@@ -35,7 +35,7 @@ case $BUILD in /*) ;; *) BUILD=$(pwd)/$BUILD ;; esac
 start=$(date +%s)
 
 echo "build-release: dependencies"
-"$ROOT/scripts/deps.sh"
+"$ROOT/scripts/deps.sh" --build
 
 echo "build-release: compiling in $BUILD"
 make -C "$ROOT" --no-print-directory -j"$JOBS" B="$BUILD" SAN=0 OPT=-O2 "$BUILD/swkdd"

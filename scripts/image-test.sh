@@ -25,8 +25,7 @@
 # setup, and the open-files limit podman sets by default is above the VM's hard limit. `--format docker`: an OCI image (podman's
 # default) has no HEALTHCHECK, and podman would drop the Dockerfile's. Needs root. Installs podman, runc and
 # mmdebstrap when they are missing, as scripts/deps.sh installs build dependencies.
-# Not part of `make test`: a cold run takes far longer than the suite allows (see
-# docs/operations.md "The Docker image").
+# `make test` runs it once, through tests/image.test.sh (docs/operations.md "The Docker image").
 set -u
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT" || exit 2
