@@ -111,15 +111,21 @@ mkdir -p "$T/work1/roc"
 printf '%s\n' "strength	reading	auc	auc_lo	auc_hi	n_female	n_male	chosen_C	chosen_gamma" \
     "strong	swkdd	0.97	0.94	0.99	40	40	1	0.5" \
     "strong	wkdd_cdf	0.90	0.85	0.93	40	40	4	0.25" \
-    "strong	wkdd_svd	0.96	0.92	0.98	40	40	2	1" >"$T/work1/roc/roc_summary.tsv"
+    "strong	wkdd_svd	0.96	0.92	0.98	40	40	2	1" \
+    "weak	swkdd	0.40	0.30	0.50	40	40	1	0.5" \
+    "weak	wkdd_cdf	0.41	0.31	0.51	40	40	4	0.25" \
+    "weak	wkdd_svd	0.73	0.64	0.82	40	40	2	1" >"$T/work1/roc/roc_summary.tsv"
 mkdir -p "$T/gen"
 if python3 bench/paper_report.py "$T/work1" "$T/gen" "$T/bench_roc" "$T/data" 2>"$T/err"; then ok
 else bad "paper_report.py with a ROC summary: $(head -c 400 "$T/err")"; fi
 expect_grep "| strong | swkdd | 0.970 | 0.940–0.990 | 40 | 40 | 1 | 0.5 |" "$T/gen/REPORT.md" \
     "the ROC table row"
-expect_grep "strong: SWKDD's AUC 0.970 is above wkdd_cdf and wkdd_svd; its interval clears \
-wkdd_cdf\." \
-    "$T/gen/REPORT.md" "the paper's claim is checked against the intervals"
+expect_grep "strong: SWKDD's AUC 0.970 is above wkdd_cdf 0.900, its interval clear of it; above \
+wkdd_svd 0.960, the intervals overlapping (no order established)\." \
+    "$T/gen/REPORT.md" "the paper's claim is checked against each reading's interval"
+expect_grep "weak: SWKDD's AUC 0.400 is not above wkdd_cdf 0.410, the intervals overlapping \
+(no order established); below wkdd_svd 0.730, its interval clear of it\." \
+    "$T/gen/REPORT.md" "a reading whose interval clears SWKDD's from above is named"
 if grep -q "Not produced" "$T/gen/REPORT.md"; then bad "ROC said missing with a summary"
 else ok; fi
 
