@@ -192,8 +192,11 @@ static int database(const options *o, const synth_parts *real, int nreal,
              "real=%d:%016llx\n", o->records, DB_SEED, GENERATOR, SWKDD_FORMAT_VERSION,
              s->amp[SWKDD_VARIANT_CDF], s->amp[SWKDD_VARIANT_SVD], s->amp[SWKDD_VARIANT_SPECTRUM],
              nreal, (unsigned long long)h);
-    snprintf(path, size, "%s/records-%d.db", o->cache, o->records);
-    snprintf(keyfile, sizeof keyfile, "%s.key", path);
+    if ((size_t)snprintf(path, size, "%s/records-%d.db", o->cache, o->records) >= size ||
+        (size_t)snprintf(keyfile, sizeof keyfile, "%s.key", path) >= sizeof keyfile) {
+        fprintf(stderr, "bench_million: the cache path %s is too long\n", o->cache);
+        return -1;
+    }
     FILE *f = fopen(keyfile, "r");
     if (f) {
         if (!fgets(old, sizeof old, f))
@@ -208,8 +211,8 @@ static int database(const options *o, const synth_parts *real, int nreal,
     unlink(keyfile);
     char side[1100];
     for (const char *suffix = ""; suffix; suffix = !*suffix ? "-wal" : !strcmp(suffix, "-wal") ? "-shm" : NULL) {
-        snprintf(side, sizeof side, "%s%s", path, suffix);
-        unlink(side);
+        if ((size_t)snprintf(side, sizeof side, "%s%s", path, suffix) < sizeof side)
+            unlink(side);
     }
     double t0 = now_ms();
     if (fill_db(path, o->records, real, nreal, s) < 0)
