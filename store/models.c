@@ -31,11 +31,22 @@ static int labelled_sql(const char *attribute, const char *columns, char *sql, s
 {
     if (!models_attribute_valid(attribute))
         return app_error_set(e, APP_ERR_BAD_REQUEST, "unknown attribute \"%.40s\"", attribute);
+    if (!*columns) {
+        snprintf(sql, size,
+                 "SELECT s.id, s.updated_at, s.%s FROM skulls s WHERE s.%s IS NOT NULL AND "
+                 "s.%s <> '' AND s.%s <> 'unknown' ORDER BY s.pk",
+                 attribute, attribute, attribute, attribute);
+        return 0;
+    }
+    /* At most MODELS_MAX_PER_CLASS records of each class: the first by id, and ids are
+     * random, so a deterministic random sample of the same records every time. */
     snprintf(sql, size,
-             "SELECT s.id, s.updated_at, s.%s%s FROM skulls s%s WHERE s.%s IS NOT NULL AND "
-             "s.%s <> '' AND s.%s <> 'unknown' ORDER BY s.pk",
-             attribute, columns, *columns ? " JOIN skull_vectors v ON v.skull = s.pk" : "",
-             attribute, attribute, attribute);
+             "SELECT * FROM (SELECT s.id, s.updated_at, s.%s%s, s.pk AS pk_, row_number() OVER "
+             "(PARTITION BY s.%s ORDER BY s.id) AS nth_ FROM skulls s JOIN skull_vectors v ON "
+             "v.skull = s.pk WHERE s.%s IS NOT NULL AND s.%s <> '' AND s.%s <> 'unknown') "
+             "WHERE nth_ <= %d ORDER BY pk_",
+             attribute, columns, attribute, attribute, attribute, attribute,
+             MODELS_MAX_PER_CLASS);
     return 0;
 }
 
@@ -113,7 +124,7 @@ static int labelled_row(sqlite3_stmt *st, labelled_set *out, int *cap, swkdd_err
 int models_labelled(store_conn *c, const char *attribute, labelled_set *out, swkdd_error *e)
 {
     memset(out, 0, sizeof *out);
-    char sql[512];
+    char sql[1024];
     if (labelled_sql(attribute, VECTOR_COLUMNS, sql, sizeof sql, e) < 0)
         return -1;
     sqlite3_stmt *st = NULL;

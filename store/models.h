@@ -23,6 +23,12 @@ typedef struct {
 
 /* The records whose attribute is set (for sex: female or male, not unknown), in pk order,
  * with their raw vectors. 0 or -1. */
+/* The records a model of the attribute is trained on: every labelled one, up to
+ * MODELS_MAX_PER_CLASS of each class (beyond that the first by id, which being random is a
+ * sample that stays the same for the same records): the nested cross-validation of an SVM
+ * costs more than the square of its records, and a million labelled records would keep
+ * the trainer busy for days. */
+#define MODELS_MAX_PER_CLASS 500
 int models_labelled(store_conn *c, const char *attribute, labelled_set *out, swkdd_error *e);
 void labelled_set_free(labelled_set *s);
 /* The SHA-256 of the ids, versions and values of those records (the set a model is
