@@ -59,6 +59,7 @@
 #include "shortlist.h"
 #include "swkdd.h"
 #include "threads.h"
+#include "verification_score.h"
 
 enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 3,
        REFERENCE = SWKDD_VARIANT_COUNT, VERIFIED = SWKDD_VARIANT_COUNT + 1,
@@ -355,7 +356,8 @@ static int ranked_by(const bench *b, const query *q, int r, int *order)
 
 /* The verified ranking's scores: the shortlist of verify_top that the daemon's verify=N
  * aligns (store/shortlist.h: the default ranking interleaved with its partner) aligned to
- * the query and scored 1 + 1 / (1 + 100 median_rel), in (1, 2], above every unverified
+ * the query and scored 1 + 1 / (1 + 100 score), in (1, 2], by store/verification_score.h's
+ * score (the daemon's), above every unverified
  * candidate, which keeps its similarity in [0, 1]. An alignment that fails counts as
  * unverified. */
 static void verify_query(bench *b, query *q, const swkdd_mesh *m)
@@ -379,8 +381,9 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
             c++;
         q->recall10 |= b->g[c].identity == b->g[q->source].identity;
         swkdd_alignment *al = b->g[c].target ? swkdd_align(m, b->g[c].target, &ap, NULL) : NULL;
-        if (al)
-            ver[c] = 1.0 + 1.0 / (1.0 + 100.0 * swkdd_alignment_figures(al)->median_rel);
+        double score = al ? verification_score(al, m, b->g[c].mesh) : -1.0;
+        if (score >= 0)
+            ver[c] = 1.0 + 1.0 / (1.0 + 100.0 * score);
         swkdd_alignment_free(al);
     }
 }

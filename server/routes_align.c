@@ -13,6 +13,7 @@
 #include "alignment_out.h"
 #include "apperr.h"
 #include "json_build.h"
+#include "verification_score.h"
 
 int align_flag_text(const char *key, const char *v, int *out, swkdd_error *e)
 {
@@ -88,10 +89,11 @@ static json_t *verify_one(server *s, const char *id, const swkdd_mesh *query, do
     if (found != 1)
         return align_failed_json(&e);
     swkdd_alignment *a = swkdd_align_meshes(query, m, NULL, &e);
+    if (a)
+        *score = verification_score(a, query, m);
     swkdd_mesh_free(m);
     if (!a)
         return align_failed_json(&e);
-    *score = swkdd_alignment_figures(a)->median_rel;
     json_t *o = alignment_to_json(a, 0);
     swkdd_alignment_free(a);
     return o;
