@@ -86,6 +86,7 @@ $(B)/%.o: %.c
 $(B)/store/migrations.o: $(wildcard schema/*.sql)
 $(B)/server/routes_meta.o: docs/openapi.json
 $(B)/server/calibration.o: bench/calibration.tsv
+$(B)/server/open_set.o: bench/open_set.tsv
 # server/routes_web.c embeds the intranet page (web/) and a gzip copy of each of its files,
 # made here (-n: no name or time stamp, so the bytes depend on the file alone) under
 # $(B)/web/, where the assembler's include path finds them: rebuild it when a file changes.

@@ -29,6 +29,7 @@
 #include "options.h"
 #include "server.h"
 #include "threads.h"
+#include "verification_score.h"
 
 #define DRAIN_SECONDS 60
 
@@ -73,6 +74,8 @@ static const char USAGE_FORMAT[] =
     "  --metrics-public        /metrics without an API key\n"
     "  --estimate-min-per-class N  labelled records of each class a sex (or population)\n"
     "                          model needs (default %d)\n"
+    "  --open-set-calibration FILE  the thresholds of the open-set decision on verified\n"
+    "                          searches (default: the table built in, %s)\n"
     "  --audit-sync            write a read's audit row before answering it (default:\n"
     "                          batched just after; changes are always audited in their\n"
     "                          own transaction)\n"
@@ -105,7 +108,8 @@ static const char *usage(void)
                  d.per_ip_connection_limit, d.request_timeout_s, d.min_upload_rate >> 10,
                  d.header_timeout_s, d.body_budget >> 20, d.max_json_body >> 10,
                  d.max_header_bytes >> 10, d.max_headers, d.json.max_depth,
-                 d.json.max_string >> 10, d.max_k, d.estimate_min_per_class);
+                 d.json.max_string >> 10, d.max_k, d.estimate_min_per_class,
+                 OPEN_SET_EMBEDDED_PATH);
     }
     return text;
 }
@@ -201,6 +205,7 @@ static int parse_args(int argc, char **argv, server_config *c)
 {
     const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
     const char *tls_cert = NULL, *tls_key = NULL, *proxy = NULL, *tls_priorities = NULL;
+    const char *open_set = NULL;
     int quiet = 0, queue = 0, threads = 0;
     size_t upload_mb = c->max_upload >> 20, archive_mb = c->archive_max_bytes >> 20;
     size_t header_kb = c->max_header_bytes >> 10;
@@ -244,6 +249,7 @@ static int parse_args(int argc, char **argv, server_config *c)
         {"tls-cert", OPT_STRING, &tls_cert, 0, 0},
         {"tls-key", OPT_STRING, &tls_key, 0, 0},
         {"trusted-proxy", OPT_STRING, &proxy, 0, 0},
+        {"open-set-calibration", OPT_STRING, &open_set, 0, 0},
         {0},
     };
     char *pos[64];
@@ -286,6 +292,13 @@ static int parse_args(int argc, char **argv, server_config *c)
         snprintf(c->tls_priorities, sizeof c->tls_priorities, "%s", tls_priorities);
     if (db)
         snprintf(c->db, sizeof c->db, "%s", db);
+    if (open_set && (!*open_set || strlen(open_set) >= sizeof c->open_set_file)) {
+        fprintf(stderr, "swkdd serve: --open-set-calibration needs a file name (under %zu "
+                        "bytes)\n%s", sizeof c->open_set_file, usage());
+        return EXIT_USAGE;
+    }
+    if (open_set)
+        snprintf(c->open_set_file, sizeof c->open_set_file, "%s", open_set);
     if (port_file)
         snprintf(c->port_file, sizeof c->port_file, "%s", port_file);
     c->queue = queue ? queue : 4 * c->workers;
@@ -402,6 +415,24 @@ static int upgrade(server *s, swkdd_error *e)
     return 0;
 }
 
+/* The open-set calibration, checked whole before anything listens: a file that is not
+ * what the decision needs refuses the start, naming its line. */
+static int load_open_set(server *s, swkdd_error *e)
+{
+    if (open_set_load(s->cfg.open_set_file, verification_score_name(), &s->open_set, e) < 0)
+        return -1;
+    open_set_point match = open_set_operating_point(&s->open_set, OPEN_SET_MATCH_FPIR);
+    open_set_point possible = open_set_operating_point(&s->open_set, OPEN_SET_POSSIBLE_FPIR);
+    log_event(s->log, possible.found ? LOG_INFO : LOG_WARN, "open_set_calibration",
+              json_pack("{s:s, s:s, s:s, s:i, s:i, s:I, s:I, s:b, s:b}", "source",
+                        s->open_set.source, "sha256", s->open_set.sha256, "score",
+                        s->open_set.score, "verify", s->open_set.verify, "rows",
+                        s->open_set.rows, "mated", (json_int_t)s->open_set.mated, "nonmated",
+                        (json_int_t)s->open_set.nonmated, "match_level", match.found,
+                        "possible_level", possible.found));
+    return 0;
+}
+
 static int start(server *s, swkdd_error *e)
 {
     if (s->cfg.tls_cert[0] &&
@@ -515,7 +546,7 @@ int cmd_serve(int argc, char **argv)
         return EXIT_FAIL;
     }
     rc = EXIT_FAIL;
-    if (!(s.reg = registry_open(s.cfg.db, STORE_CREATE, NULL, &e)) ||
+    if (load_open_set(&s, &e) < 0 || !(s.reg = registry_open(s.cfg.db, STORE_CREATE, NULL, &e)) ||
         auth_startup_check(&s, &e) < 0 || start(&s, &e) < 0) {
         fatal(&s, "cannot start", &e);
         atomic_store(&s.stopping, 1);
@@ -544,6 +575,7 @@ int cmd_serve(int argc, char **argv)
     logger_free(s.log);
     free_pem(s.tls_cert_pem);
     free_pem(s.tls_key_pem);
+    open_set_free(&s.open_set);
     dblock_release(lock);
     return rc;
 }

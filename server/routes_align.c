@@ -2,7 +2,8 @@
  * routes_align.c — verification by alignment for POST /v1/compare (align=true) and
  * POST /v1/search (verify=N, rank_by=verified): the options, an enrolled record's
  * original read back as a mesh, and the `alignment` / `verification` objects
- * (core/align.c through common/alignment_out.c). Runs on the compute pool only.
+ * (core/align.c through common/alignment_out.c) with each verified row's open-set
+ * decision (open_set_json.h). Runs on the compute pool only.
  */
 #include "routes.h"
 
@@ -13,6 +14,7 @@
 #include "alignment_out.h"
 #include "apperr.h"
 #include "json_build.h"
+#include "open_set_json.h"
 #include "verification_score.h"
 
 int align_flag_text(const char *key, const char *v, int *out, swkdd_error *e)
@@ -145,7 +147,10 @@ int verify_results(server *s, json_t *res, const swkdd_mesh *query, int by_verif
         rows[filled] = (verified_row){json_incref(row), -1.0, id && shortlisted(list, id), rank};
         jb_set(row, "descriptor_rank", json_integer(rank), &bad);
         if (rows[filled].listed) {
-            jb_set(row, "verification", verify_one(s, id, query, &rows[filled].score), &bad);
+            json_t *v = verify_one(s, id, query, &rows[filled].score);
+            if (v)
+                open_set_row_fields(&s->open_set, rows[filled].score, v, &bad);
+            jb_set(row, "verification", v, &bad);
             verified++;
         }
     }
@@ -161,6 +166,7 @@ int verify_results(server *s, json_t *res, const swkdd_mesh *query, int by_verif
     free(rows);
     jb_set(res, "verified", json_integer(verified), &bad);
     jb_set(res, "rank_by", json_string(by_verified ? "verified" : "similarity"), &bad);
+    jb_set(res, "open_set", open_set_answer_json(&s->open_set, verified), &bad);
     if (bad)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (verification)");
     return 0;

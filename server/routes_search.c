@@ -19,6 +19,7 @@
 #include "audit.h"
 #include "descriptor_json.h"
 #include "json_build.h"
+#include "open_set_json.h"
 #include "sha256.h"
 #include "shortlist.h"
 
@@ -73,6 +74,8 @@ static void finish(http_request *r, json_t *res, json_t *query, const swkdd_erro
         return;
     }
     int bad = 0;
+    if (!json_object_get(res, "open_set")) /* not verified: no decision, and why */
+        open_set_mark_unverified(res, &bad);
     jb_set(res, "query", query, &bad);
     jb_set(res, "took_ms", json_real(http_elapsed_ms(r)), &bad);
     http_json(r, 200, jb_done(res, bad)); /* NULL: 503 out_of_memory */

@@ -16,6 +16,7 @@
 #include "json_limits.h"
 #include "log.h"
 #include "metrics.h"
+#include "open_set.h"
 #include "pool.h"
 #include "registry.h"
 
@@ -57,6 +58,7 @@ typedef struct {
     char tls_key[PATH_MAX];
     http_trusted trusted_proxies; /* whose X-Forwarded-For names the client */
     int estimate_min_per_class; /* labelled records of each class a model needs */
+    char open_set_file[PATH_MAX]; /* the open-set calibration ("" = the one built in) */
 } server_config;
 
 void server_config_init(server_config *c);
@@ -80,6 +82,7 @@ typedef struct server {
     atomic_int stopping; /* SIGTERM received */
     double started_ms;
     char *tls_cert_pem, *tls_key_pem; /* the files' text, alive while HTTP runs */
+    open_set_calibration open_set; /* loaded before HTTP starts, read-only after */
 } server;
 
 /* The routing table (routes.c) and the route handlers (routes_*.c). */
