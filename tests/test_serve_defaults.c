@@ -1,7 +1,9 @@
 /*
  * test_serve_defaults.c — `swkdd serve --help` states the defaults the daemon starts with:
  * every "(default N)" of an option is the value server_config_init gives it, so that the
- * help cannot drift from the code when a default changes.
+ * help cannot drift from the code when a default changes. The open-set calibration's
+ * default is the table built in (server_config_init leaves the file name empty), which
+ * the help names by its path in the repository.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,6 +11,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "open_set.h"
 #include "server.h"
 
 typedef struct {
@@ -42,6 +45,26 @@ static void read_help(FILE *help, stated_default *d, int n, int *others)
         if (!found)
             fprintf(stderr, "--%s states a numeric default this test does not know\n", option);
     }
+}
+
+/* "--open-set-calibration FILE ... (default: the table built in, bench/open_set.tsv)",
+ * over the option's line and the one after it. */
+static void check_open_set_default(const char *cmd, const server_config *c)
+{
+    FILE *help = popen(cmd, "r");
+    char line[512], entry[1024] = "";
+    while (help && fgets(line, sizeof line, help) && !strstr(line, "--open-set-calibration"))
+        ;
+    if (help && strstr(line, "--open-set-calibration")) {
+        snprintf(entry, sizeof entry, "%s", line);
+        if (fgets(line, sizeof line, help))
+            strncat(entry, line, sizeof entry - strlen(entry) - 1);
+    }
+    if (help)
+        pclose(help);
+    CHECK(c->open_set_file[0] == 0, "the daemon's default open-set calibration is the built-in one");
+    CHECK(strstr(entry, "(default: the table built in, " OPEN_SET_EMBEDDED_PATH ")") != NULL,
+          "--open-set-calibration: the help says %.300s", entry);
 }
 
 int main(void)
@@ -90,6 +113,7 @@ int main(void)
         snprintf(listen, sizeof listen, "(default %s:%d;", c.host, c.port);
         CHECK(strstr(first, listen) != NULL, "--listen: the help says %.200s, the daemon uses %s",
               first, listen);
+        check_open_set_default(cmd, &c);
     }
     for (int i = 0; i < n; i++)
         CHECK(d[i].seen == 1, "--%s: its default is stated %d times in the help", d[i].option,
