@@ -219,9 +219,45 @@ function verificationCell(r) {
   if (!v) return h('span.hint', {}, 'not verified');
   if (v.error) return h('span.verification-none', {dataset: {error: v.error}}, text(v.message));
   return h('span.verification', {dataset: {median: 100 * v.relative.median, overlap: 100 * v.overlap}},
+    decisionBadge(v),
     h('span.ver-median', {}, `median ${fmtPercent(100 * v.relative.median)}`), ' · ',
     h('span.ver-overlap', {}, `overlap ${fmtPercent(100 * v.overlap)}`),
     rankNote(r));
+}
+
+// The open-set decision of a verified row (docs/api.md "Open-set decisions") as a badge:
+// the word itself is visible (never colour alone), its meaning with the threshold's rates
+// is the badge's tooltip and, for screen readers, its accessible name.
+const pctRate = (x) => fmtPercent(100 * x);
+const DECISIONS = {
+  match: {label: 'match', meaning: (v) => 'Match: the alignment passes the strict threshold, at which at most 0.1 % of ' +
+    `searches for a skull that is not in the database are wrongly accepted (FPIR ${pctRate(v.decision_fpir)}; ` +
+    `FNIR ${pctRate(v.decision_fnir)}). Strong support for identity, for the examiner to confirm.`},
+  possible: {label: 'possible', meaning: (v) => 'Possible: closer than nearly all strangers (FPIR at most 1 %, here ' +
+    `${pctRate(v.decision_fpir)}; FNIR ${pctRate(v.decision_fnir)}) but not close enough for a match. Worth examining.`},
+  no_match: {label: 'no match', meaning: (v) => 'No match: fails even the looser threshold (FPIR ' +
+    `${pctRate(v.decision_fpir)}, where FNIR is ${pctRate(v.decision_fnir)}). Not evidence of identity.`},
+};
+function decisionBadge(v) {
+  if (!('decision' in v)) return null; // a daemon without open-set decisions
+  const d = DECISIONS[v.decision];
+  const uncalibrated = !d && /calibration/.test(v.decision_reason || '');
+  const label = d ? d.label : uncalibrated ? 'no decision (uncalibrated)' : 'no decision';
+  const meaning = d ? d.meaning(v) : `No decision: ${v.decision_reason || 'none was made'}.`;
+  return h('span.decision', {class: `decision-${v.decision || 'none'}`, title: meaning, 'aria-label': `${label}. ${meaning}`,
+    role: 'img', dataset: {decision: v.decision || 'none'}}, label);
+}
+
+// Why the answer's decisions hold only approximately, or why none could be made; and, for
+// an answer without verification, that none was made.
+function decisionNote(res) {
+  if (res.open_set && res.open_set.note)
+    return h('p.decision-note', {id: 'decision-note', dataset: {kind: 'open-set'}}, `Decisions: ${res.open_set.note}.`);
+  if (res.decision === null)
+    return h('p.decision-note', {id: 'decision-note', dataset: {kind: 'unverified'}},
+      'No open-set decision was made: a ranking alone cannot say that a skull is absent from the database. ' +
+      'Verify a shortlist of N by alignment for a decision on each verified row.');
+  return null;
 }
 
 // The 3D button of a row, once the record is known to have a mesh to draw.
@@ -250,6 +286,7 @@ function showResults(el, res, ctx) {
     viewCell(r, ctx)));
   put(el,
     queryLine(res),
+    decisionNote(res),
     estimateSection(state.query),
     h('div.actions', {}, res.results.length
       ? button(`Similarity matrix: query + top ${res.results.length}`, () => ctx.go('#/matrix'), 'matrix-button') : null),
