@@ -125,6 +125,20 @@ function checkBadges(rows, api, what) {
   }
 }
 
+// At 1280 px the table still fits its box and no verification cell is cut (the badge wraps).
+async function checkFits(page, what) {
+  await page.setViewportSize({width: 1280, height: 800});
+  const m = await page.evaluate(() => {
+    const wrap = document.querySelector('#results-table').closest('.table-wrap');
+    const cut = [...document.querySelectorAll('#results-table .verification-cell, #results-table .decision')]
+      .filter((el) => el.scrollWidth > el.clientWidth + 1 || el.getBoundingClientRect().right > wrap.getBoundingClientRect().right + 0.5)
+      .map((el) => el.textContent);
+    return {scroll: wrap.scrollWidth, client: wrap.clientWidth, cut};
+  });
+  assert(m.scroll <= m.client && m.cut.length === 0, `${what}: at 1280 px ${JSON.stringify(m)}`);
+  await page.setViewportSize({width: 1440, height: 900});
+}
+
 const pct = (v) => (v === 0 ? '0 %' : v < 0.001 ? '< 0.001 %' : `${Number(v.toPrecision(3))} %`);
 
 test('a verified search shows match for a second file of an enrolled skull and no match for the others', async (env) => {
@@ -138,6 +152,7 @@ test('a verified search shows match for a second file of an enrolled skull and n
   assert(badge('c').text === 'match' && badge('d').text === 'no match' && badge('f').text === 'no match', 'match, no match, no match');
   assert(badge('c').colour !== badge('d').colour, 'match and no match look different (besides their words)');
   assert(note === null, 'no note when the search verified as many as the calibration: ' + JSON.stringify(note));
+  await checkFits(page, 'calibrated');
   await shot(page, 'search-decision');
   await page.close();
 });
@@ -165,6 +180,7 @@ test('the built-in calibration: each badge says what the API says ("no decision 
     assert(rows.filter((r) => r.badge).every((r) => r.badge.text === 'no decision (uncalibrated)'), 'uncalibrated badges');
     assert(note && note.text.includes(api.open_set.note), 'the note says why nothing is decided: ' + JSON.stringify(note));
   }
+  await checkFits(page, 'built in');
   await shot(page, 'search-decision-builtin');
   await page.close();
 });
