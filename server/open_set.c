@@ -156,6 +156,8 @@ static int one_line(parse_state *p, const char *s, size_t n)
     char line[LINE_MAX_BYTES];
     if (n && s[n - 1] == '\r')
         n--;
+    if (n >= sizeof line && s[0] == '#')
+        return 0; /* a long comment: prose, not a header line */
     if (n >= sizeof line)
         return fail(p, "a line longer than %s bytes", "511");
     memcpy(line, s, n);

@@ -142,6 +142,23 @@ static void check_refusals(void)
         CHECK(c.rows == 0 && c.row == NULL, "table %zu: a refused table keeps no row", i);
         open_set_free(&c);
     }
+    /* a long comment is prose and kept out of the way; a long data line is refused */
+    {
+        char text[2048];
+        memset(text, 0, sizeof text);
+        char pad[700];
+        memset(pad, 'x', sizeof pad - 1);
+        pad[sizeof pad - 1] = 0;
+        open_set_calibration c;
+        swkdd_error e;
+        snprintf(text, sizeof text, "# %s\n" HEAD "0.01\t0\t0.1\n", pad);
+        CHECK(parse(text, &c, &e) == 0 && c.rows == 1, "a 700-byte comment line: %s", e.text);
+        open_set_free(&c);
+        snprintf(text, sizeof text, HEAD "0.01\t0\t0.1%s\n", pad);
+        CHECK(parse(text, &c, &e) < 0 && strstr(e.text, "line 6: a line longer than 511 bytes"),
+              "a 700-byte data line: %s", e.text);
+        open_set_free(&c);
+    }
     /* a NUL byte in a line */
     open_set_calibration c;
     swkdd_error e = {0};
