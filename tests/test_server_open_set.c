@@ -266,7 +266,7 @@ static void check_unverified(env *t)
 /* A header-only table: every verified row says there is no threshold to decide by. */
 static void check_header_only(env *t)
 {
-    daemon_stop(&t->d);
+    CHECK(daemon_stop(&t->d) == 0, "the calibrated daemon stops cleanly");
     write_table(t, "empty.tsv", verification_score_name(), "");
     const char *args[] = {"--quiet", "--open-set-calibration", t->cal, NULL};
     t->d.port = 0;
@@ -292,7 +292,7 @@ static void check_header_only(env *t)
               strstr(str(o, "note"), "holds no threshold") && !strcmp(str(o, "sha256"), t->sha),
           "open_set says why: %s", str(o, "note"));
     json_decref(res);
-    daemon_stop(&t->d);
+    CHECK(daemon_stop(&t->d) == 0, "the header-only daemon stops cleanly");
 }
 
 /* Each bad table keeps the daemon from starting, and its log names the problem. */
