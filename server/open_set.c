@@ -182,11 +182,10 @@ static int check_whole(parse_state *p, const char *score_name)
         return fail(p, "%s", "rates given but \"# searches\" counts no mated or no non-mated "
                              "search");
     if (strcmp(c->score, score_name)) {
-        app_error_set(p->e, SWKDD_ERR_PARSE,
-                        "open-set calibration %s was made for the score \"%s\", but this "
-                        "daemon verifies with \"%s\": regenerate it (make calibrate-open-set)",
-                        p->source, c->score, score_name);
-        return -1;
+        return app_error_set(p->e, SWKDD_ERR_PARSE,
+                             "open-set calibration %s was made for the score \"%s\", but this "
+                             "daemon verifies with \"%s\": regenerate it (make calibrate-open-set)",
+                             p->source, c->score, score_name);
     }
     return 0;
 }
@@ -239,15 +238,15 @@ int open_set_load(const char *path, const char *score_name, open_set_calibration
     int rc = -1;
     if (!f)
         app_error_set(e, SWKDD_ERR_USAGE, "cannot read the open-set calibration %s: %s", path,
-                        strerror(saved));
+                      strerror(saved));
     else if (!buf)
         app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (open-set calibration)");
     else if (err)
         app_error_set(e, SWKDD_ERR_USAGE, "cannot read the open-set calibration %s: %s", path,
-                        strerror(saved));
+                      strerror(saved));
     else if (n > FILE_MAX_BYTES)
         app_error_set(e, SWKDD_ERR_LIMIT, "the open-set calibration %s is over %d MB", path,
-                        FILE_MAX_BYTES >> 20);
+                      FILE_MAX_BYTES >> 20);
     else
         rc = open_set_parse(buf, n, path, score_name, c, e);
     free(buf);
