@@ -55,7 +55,9 @@
 
 #include "load.h"
 #include "perturb.h"
+#include "perturb_partial.h"
 #include "retrieval_metrics.h"
+#include "screen.h"
 #include "shortlist.h"
 #include "swkdd.h"
 #include "threads.h"
@@ -94,7 +96,7 @@ static const char *ranking_id(int r)
 
 typedef enum {
     P_DECIMATE, P_RIGID, P_NOISE, P_HOLES, P_CUT, P_FRAGMENT, P_SPLIT_KEPT, P_SPLIT_ABSENT,
-    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE, P_DEBRIS
+    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE, P_DEBRIS, P_HALF
 } perturbation_kind;
 
 typedef struct {
@@ -121,6 +123,7 @@ static const perturbation perturbations[] = {
     {"cut 3% area", P_CUT, 0.03, 2, 0, 0, 0},
     {"cut 10% area", P_CUT, 0.10, 2, 0, 0, 0},
     {"fragment -25% plane", P_FRAGMENT, 0.25, 2, 0, 0, 0},
+    {"half -50% plane, posed", P_HALF, 0.5, 2, 0, 0, 0},
     {"split-off 12% kept", P_SPLIT_KEPT, 0.12, 1, 0, 0, 0},
     {"split-off 12% absent", P_SPLIT_ABSENT, 0.12, 1, 0, 0, 0},
     {"debris: 30 chips of 2%", P_DEBRIS, 30, 2, 0, 0, 0},
@@ -167,6 +170,8 @@ typedef struct {
     int recall10;   /* the shortlist of verify_top (10) holds the identity's skull */
     unsigned warnings; /* the copy's descriptor's (swkdd_descriptor_warnings) */
     double seconds; /* perturbing and describing */
+    int screened;   /* candidates the wider search screened (0: the shortlist alone) */
+    double screen_seconds;
     double *sim; /* RANKINGS x gallery similarities (LOO: the source's own entry unused) */
 } query;
 
@@ -299,6 +304,8 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, const perturbation *pt,
         return reencoded(src, pt);
     case P_DEBRIS: /* tetrahedra of 2 % of the bounding box's diagonal */
         return perturb_debris(src, (int)pt->amount, 0.02, seed);
+    case P_HALF:
+        return perturb_half_fragment(src, seed);
     }
     return NULL;
 }
@@ -354,6 +361,32 @@ static int ranked_by(const bench *b, const query *q, int r, int *order)
     return n;
 }
 
+/* The wider search (store/screen.h) for a query with an open border, as the daemon's:
+ * the gallery in the default ranking's order (at most SCREEN_MAX) screened by a coarse
+ * alignment, the verify_top best as the shortlist; the time goes to the query's
+ * screen_seconds. --no-screen: the two rankings' shortlist for every query. */
+static int screen_on = 1;
+
+static int screened_shortlist(bench *b, query *q, const swkdd_mesh *m, const int *by_def, int n,
+                              const char **shortlist)
+{
+    double t0 = now_s(), score[MAX_SKULLS];
+    int best[VERIFY_MOST];
+    swkdd_mesh *coarse = screen_query(m, NULL);
+    n = n < SCREEN_MAX ? n : SCREEN_MAX;
+    for (int k = 0; k < n; k++)
+        score[k] = coarse && b->g[by_def[k]].target
+                       ? screen_score(coarse, b->g[by_def[k]].target, b->g[by_def[k]].mesh)
+                       : -1.0;
+    swkdd_mesh_free(coarse);
+    int kept = screen_best(score, n, verify_top, best);
+    for (int k = 0; k < kept; k++)
+        shortlist[k] = b->g[by_def[best[k]]].name;
+    q->screened = n;
+    q->screen_seconds = now_s() - t0;
+    return kept;
+}
+
 /* The verified ranking's scores: the shortlist of verify_top that the daemon's verify=N
  * aligns (store/shortlist.h: the default ranking interleaved with its partner) aligned to
  * the query and scored 1 + 1 / (1 + 100 score), in (1, 2], by store/verification_score.h's
@@ -371,6 +404,8 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
     for (int k = 0; k < n; k++)
         a[k] = b->g[by_def[k]].name, p[k] = b->g[by_partner[k]].name;
     int listed = shortlist_interleave(a, n, p, n, verify_top, shortlist);
+    if (screen_on && screen_wanted(q->warnings))
+        listed = screened_shortlist(b, q, m, by_def, n, shortlist);
     for (int c = 0; c < b->n; c++)
         ver[c] = def[c];
     swkdd_align_params ap;
@@ -1002,6 +1037,22 @@ static void print_recall(const bench *b)
         printf("  %-24s %4d / %-4d %6.1f%%\n", "all perturbed", all_hit, all, 100.0 * all_hit / all);
 }
 
+/* The wider search's cost: how many queries it took, the candidates screened, and the
+ * time per candidate (one thread's, the gallery's targets made beforehand). */
+static void print_screen_cost(const bench *b)
+{
+    int queries = 0;
+    long screened = 0;
+    double seconds = 0;
+    for (int i = 0; i < b->nq; i++)
+        if (b->q[i].screened)
+            queries++, screened += b->q[i].screened, seconds += b->q[i].screen_seconds;
+    printf("\nwider search (open_border queries, store/screen.h): %d queries, %ld candidates "
+           "screened, %.1f ms per candidate, %.0f ms per query%s\n", queries, screened,
+           screened ? 1000 * seconds / screened : 0.0, queries ? 1000 * seconds / queries : 0.0,
+           screen_on ? "" : " (--no-screen)");
+}
+
 /* How often each warning is raised on the copies of each perturbation: open_border should
  * mark the fragments and spare the whole skulls (core/warnings.c). */
 static void print_warnings(const bench *b)
@@ -1090,6 +1141,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->quick = 1, ok = 2;
         else if (!strcmp(a, "--verbose"))
             o->verbose = 1, ok = 2;
+        else if (!strcmp(a, "--no-screen"))
+            screen_on = 0, ok = 2;
         else if (!strcmp(a, "--views"))
             o->views = 1, rankings = RANKINGS, ok = 2;
         else if (!v) {
@@ -1179,7 +1232,7 @@ static const char usage[] =
     "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] "
     "[--seeds-from B] [--laplacian L] [--cdf-range R] "
     "[--max-vertices N] [--samples M] [--k K] [--holes capped|open] "
-    "[--fairing implicit|none] [--verify N] [--views] [--verbose]\n";
+    "[--fairing implicit|none] [--verify N] [--no-screen] [--views] [--verbose]\n";
 
 int main(int argc, char **argv)
 {
@@ -1218,6 +1271,7 @@ int main(int argc, char **argv)
         if (which != 1 || opt.verbose)
             print_per_perturbation(t, which);
     print_recall(&b);
+    print_screen_cost(&b);
     print_warnings(&b);
     print_partner_table(&b);
     print_named_checks(&b);
