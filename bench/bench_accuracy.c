@@ -56,6 +56,7 @@
 #include "load.h"
 #include "perturb.h"
 #include "perturb_partial.h"
+#include "rescan_copies.h"
 #include "retrieval_metrics.h"
 #include "screen.h"
 #include "shortlist.h"
@@ -96,7 +97,7 @@ static const char *ranking_id(int r)
 
 typedef enum {
     P_DECIMATE, P_RIGID, P_NOISE, P_HOLES, P_CUT, P_FRAGMENT, P_SPLIT_KEPT, P_SPLIT_ABSENT,
-    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE, P_DEBRIS, P_HALF
+    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE, P_DEBRIS, P_HALF, P_RESCAN
 } perturbation_kind;
 
 typedef struct {
@@ -127,6 +128,7 @@ static const perturbation perturbations[] = {
     {"split-off 12% kept", P_SPLIT_KEPT, 0.12, 1, 0, 0, 0},
     {"split-off 12% absent", P_SPLIT_ABSENT, 0.12, 1, 0, 0, 0},
     {"debris: 30 chips of 2%", P_DEBRIS, 30, 2, 0, 0, 0},
+    {"rescan (screened Poisson)", P_RESCAN, 0, 2, 0, 0, 0},
     {"resample 20k", P_RESAMPLE, 20000, 1, 0, 0, 0},
     {"resample 10k", P_RESAMPLE, 10000, 1, 0, 0, 0},
     {"resample 5k", P_RESAMPLE, 5000, 1, 0, 0, 0},
@@ -161,6 +163,7 @@ typedef struct {
     swkdd_align_target *target; /* for the verified ranking */
     double *views; /* --views: VIEW_COUNT spectrum vectors of partial views, or NULL */
     double axes[3][3]; /* --views: the principal frame the views' planes are set in */
+    int derived; /* an extent cut from a data file at start-up (add_extents) */
 } skull;
 
 typedef struct {
@@ -241,8 +244,15 @@ static double similarity(const described *a, const described *b, int r)
 
 /* ---- the perturbed copies ----------------------------------------------------------- */
 
+/* --rescan DIR: bench/rescan.py's output; without it the rescan perturbation is left out. */
+static const char *rescan_dir;
+
 static int applies(const perturbation *pt, const skull *s)
 {
+    if (s->derived) /* the extents are gallery files and leave-one-out queries only */
+        return 0;
+    if (pt->kind == P_RESCAN)
+        return rescan_dir != NULL;
     return pt->kind != P_RESAMPLE || swkdd_mesh_vertex_count(s->mesh) > RESAMPLE_ABOVE;
 }
 
@@ -306,6 +316,8 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, const perturbation *pt,
         return perturb_debris(src, (int)pt->amount, 0.02, seed);
     case P_HALF:
         return perturb_half_fragment(src, seed);
+    case P_RESCAN: /* read from bench/rescan.py's files (run_query) */
+        return NULL;
     }
     return NULL;
 }
@@ -558,11 +570,14 @@ static void run_query(bench *b, int i)
     if (q->pert == LOO)
         d = src->d;
     else {
-        m = make_perturbed(src->mesh, &perturbations[q->pert], (uint64_t)q->seed);
+        m = perturbations[q->pert].kind == P_RESCAN
+                ? rescan_copy(rescan_dir, src->name, 1 + (q->seed / 1000) % RESCAN_SEEDS, &err)
+                : make_perturbed(src->mesh, &perturbations[q->pert], (uint64_t)q->seed);
         q->failed = describe(m, &b->opt->params, &d, &err) < 0;
         if (q->failed)
             fprintf(stderr, "bench_accuracy: %s, %s seed %d: %s\n", src->name,
-                    perturbations[q->pert].name, q->seed, m ? err.text : "perturbation failed");
+                    perturbations[q->pert].name, q->seed,
+                    m || err.text[0] ? err.text : "perturbation failed");
     }
     q->seconds = now_s() - t0;
     if (q->pert != LOO && !q->failed)
@@ -584,6 +599,8 @@ static void run_query(bench *b, int i)
 }
 
 /* ---- the gallery and its identities ---------------------------------------------- */
+
+static const char *stem(const char *name, char *buf, size_t size);
 
 static int identity_index(bench *b, const char *name)
 {
@@ -666,11 +683,43 @@ static int load_gallery(bench *b, const char *dirpath)
             fprintf(stderr, "bench_accuracy: %s: %s\n", names[i], err.text);
             return -1;
         }
-        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL, NULL, {{0}}};
+        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL, NULL, {{0}}, 0};
     }
     if (!b->n)
         fprintf(stderr, "bench_accuracy: %s: no mesh files\n", dirpath);
     return b->n ? 0 : -1;
+}
+
+/* One skull published at other extents, as one identity with its source (the mAP counts
+ * every file of an identity): each of these data files is also cut two ways into gallery
+ * files of its own identity, "~end" (EXTENT_END of the area at one end of the long axis
+ * removed behind a plane: the face, as a cranium-only file lacks it, or the occiput) and
+ * "~outer" (the inner surface removed: perturb_partial.h). --no-extents leaves them out. */
+static const char *const extent_sources[] = {"ct_human_skull", "odedstein_skull.",
+                                             "openforge_skull_a"};
+static const double EXTENT_END = 0.25, EXTENT_DEPTH = 0.10;
+static int extents_on = 1;
+
+static int add_extents(bench *b)
+{
+    int files = b->n;
+    for (int i = 0; i < files && extents_on; i++)
+        for (size_t s = 0; s < sizeof extent_sources / sizeof *extent_sources; s++)
+            for (int k = 0; k < 2 && strstr(b->g[i].name, extent_sources[s]) == b->g[i].name; k++) {
+                char name[256], base[200];
+                swkdd_mesh *m = k ? perturb_extent_outer(b->g[i].mesh, EXTENT_DEPTH)
+                                  : perturb_extent_end(b->g[i].mesh, EXTENT_END);
+                snprintf(name, sizeof name, "%s~%s", stem(b->g[i].name, base, sizeof base),
+                         k ? "outer" : "end");
+                if (!m || b->n == MAX_SKULLS) {
+                    swkdd_mesh_free(m);
+                    fprintf(stderr, "bench_accuracy: %s: cannot add it\n", name);
+                    return -1;
+                }
+                b->g[b->n++] = (skull){strdup(name), m, {0}, b->g[i].identity, NULL, NULL,
+                                       {{0}}, 1};
+            }
+    return 0;
 }
 
 /* Describes the gallery; a skull that cannot be described makes the bench meaningless. */
@@ -1141,6 +1190,8 @@ static int parse_options(int argc, char **argv, options *o)
             o->quick = 1, ok = 2;
         else if (!strcmp(a, "--verbose"))
             o->verbose = 1, ok = 2;
+        else if (!strcmp(a, "--no-extents"))
+            extents_on = 0, ok = 2;
         else if (!strcmp(a, "--no-screen"))
             screen_on = 0, ok = 2;
         else if (!strcmp(a, "--views"))
@@ -1169,6 +1220,8 @@ static int parse_options(int argc, char **argv, options *o)
             ok = (o->threads = atoi(v)) == 1 || o->threads == 2;
         else if (!strcmp(a, "--seeds-from"))
             ok = (o->seed_base = atoi(v)) >= 0 && o->seed_base <= 1000;
+        else if (!strcmp(a, "--rescan"))
+            rescan_dir = v;
         else if (!strcmp(a, "--identities"))
             o->identities = v;
         else if (!strcmp(a, "--only"))
@@ -1232,7 +1285,7 @@ static const char usage[] =
     "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] "
     "[--seeds-from B] [--laplacian L] [--cdf-range R] "
     "[--max-vertices N] [--samples M] [--k K] [--holes capped|open] "
-    "[--fairing implicit|none] [--verify N] [--no-screen] [--views] [--verbose]\n";
+    "[--fairing implicit|none] [--verify N] [--no-screen] [--no-extents] [--rescan DIR] [--views] [--verbose]\n";
 
 int main(int argc, char **argv)
 {
@@ -1248,7 +1301,7 @@ int main(int argc, char **argv)
     b.opt = &opt;
     double t0 = now_s();
     if (load_gallery(&b, opt.data_dir) < 0 || read_identities(&b, opt.identities) < 0 ||
-        describe_gallery(&b) < 0)
+        add_extents(&b) < 0 || describe_gallery(&b) < 0)
         return 1;
     double t1 = now_s();
     if (opt.dump_vectors) {
