@@ -19,6 +19,8 @@
 #include "audit.h"
 #include "descriptor_json.h"
 #include "json_build.h"
+#include "screen.h"
+#include "screen_search.h"
 #include "sha256.h"
 #include "shortlist.h"
 
@@ -106,7 +108,12 @@ static json_t *verify_search(server *s, int verify, int by_verified, json_t *res
 {
     if (!res || verify < 1)
         return res;
-    if (verify_results(s, res, query, by_verified, e) < 0) {
+    int bad = 0; /* the wider search (screen_search.h) says how many it screened */
+    if (!json_object_get(res, "screened"))
+        jb_set(res, "screened", json_integer(0), &bad);
+    if (bad || verify_results(s, res, query, by_verified, e) < 0) {
+        if (bad)
+            app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (verification)");
         json_decref(res);
         return NULL;
     }
@@ -136,10 +143,15 @@ static void search_mesh_run(void *arg)
                                   query_warnings(t->req, descriptor_warnings_json(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
-        json_t *res = ranked(s, &t->opt, q, partner, &e);
+        /* an open border: the wider search's shortlist instead of the two rankings' */
+        int wide = t->opt.verify > 0 && screen_wanted(swkdd_descriptor_warnings(d));
+        json_t *res = wide ? search_ranked(s->reg, t->opt.variant, t->opt.k, t->opt.min_similarity,
+                                           &t->opt.filter, q, &e)
+                           : ranked(s, &t->opt, q, partner, &e);
         swkdd_mesh *m = NULL;
         if (res && t->opt.verify > 0 &&
-            !(m = swkdd_mesh_read(t->u.data, t->u.size, t->u.hint, &s->cfg.limits, &e))) {
+            (!(m = swkdd_mesh_read(t->u.data, t->u.size, t->u.hint, &s->cfg.limits, &e)) ||
+             (wide && search_screen(s, res, &t->opt, q, m, &e) < 0))) {
             json_decref(res);
             res = NULL;
         }

@@ -25,11 +25,11 @@ swkdd_mesh *screen_query(const swkdd_mesh *query, swkdd_error *e)
 double screen_score(const swkdd_mesh *coarse_query, const swkdd_align_target *target,
                     const swkdd_mesh *candidate)
 {
+    /* the verification's own alignment (its defaults) on the coarse copy: shorter
+     * refinements (200 / 400 points, 10 iterations) found the right skull among the
+     * screen's best 3 of 16 for 13 of 16 half skulls, these for 14, at twice the cost */
     swkdd_align_params p;
     swkdd_align_params_init(&p);
-    p.coarse_points = 200; /* the full verification's 600, 1000 and 25 */
-    p.fine_points = 400;
-    p.max_iterations = 10;
     swkdd_alignment *a = swkdd_align(coarse_query, target, &p, NULL);
     double score = a ? verification_score(a, coarse_query, candidate) : -1.0;
     swkdd_alignment_free(a);

@@ -8,8 +8,8 @@
  * half skull's own skull first 12.5 % (the spectrum) to 37.5 % (wkdd_svd) of the time, so
  * the shortlist of two rankings misses it as soon as the collection outgrows the
  * shortlist; an alignment finds it where it is aligned. The screen aligns a coarse copy
- * of the query (SCREEN_VERTICES vertices) with short refinements: a few milliseconds per
- * candidate instead of a full verification's hundreds (docs/method.md "The wider search").
+ * of the query (SCREEN_VERTICES vertices) onto each candidate, the full verification's
+ * search over starts at a fraction of its cost (docs/method.md "The wider search").
  */
 #ifndef SWKDD_SCREEN_H
 #define SWKDD_SCREEN_H
@@ -18,7 +18,7 @@
 
 /* Most candidates one search screens (the time budget: SCREEN_MAX x the cost of one,
  * docs/api.md); a larger collection screens the default ranking's first SCREEN_MAX. */
-#define SCREEN_MAX 500
+#define SCREEN_MAX 200
 /* The coarse query's vertex count. */
 #define SCREEN_VERTICES 1500
 

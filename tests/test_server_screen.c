@@ -1,0 +1,153 @@
+/*
+ * test_server_screen.c — the wider search of open-border queries on the real daemon
+ * (loopback port, a real SQLite file; server/screen_search.c, store/screen.c): half of
+ * an enrolled skull in another pose, searched with verify=2, is screened against every
+ * enrolled record (`screened` = their count), its shortlist is the screen's best two, each
+ * a row of the answer, and its own skull (c, or e, the same skull) comes first once
+ * verified; the whole skull,
+ * without an open border, gets the two rankings' shortlist (`screened` 0, no screen_ms).
+ */
+#include <string.h>
+
+#include "check.h"
+#include "perturb_partial.h"
+#include "server_harness.h"
+#include "swkdd.h"
+
+static char *enrol(daemon_t *d, const char *file, const char *label)
+{
+    char path[600], url[300];
+    snprintf(path, sizeof path, "%s/%s", check_data_dir(), file);
+    size_t size = 0;
+    char *bytes = read_file(path, &size);
+    CHECK(bytes != NULL, "read %s", path);
+    snprintf(url, sizeof url, "/v1/skulls?label=%s", label);
+    http_resp r;
+    http_do(d, "POST", url, "application/octet-stream", bytes, bytes ? size : 0, &r);
+    json_t *j = resp_json(&r);
+    const char *id = json_string_value(json_object_get(j, "id"));
+    char *out = id ? strdup(id) : NULL;
+    CHECK(r.status == 201 && out, "enrol %s: %ld %.200s", file, r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    free(bytes);
+    return out;
+}
+
+/* Whether list holds the string s, or an object whose "code" is s (a warning). */
+static int has_string(const json_t *list, const char *s)
+{
+    size_t i;
+    json_t *v;
+    json_array_foreach(list, i, v)
+        if (!strcmp(json_string_value(json_is_object(v) ? json_object_get(v, "code") : v) ?: "", s))
+            return 1;
+    return 0;
+}
+
+static int row_of(const json_t *results, const char *id)
+{
+    size_t i;
+    json_t *row;
+    json_array_foreach(results, i, row)
+        if (!strcmp(json_string_value(json_object_get(row, "id")) ?: "", id))
+            return (int)i;
+    return -1;
+}
+
+/* POST /v1/search?k=2&verify=2&rank_by=verified with the mesh as binary PLY. */
+static json_t *search(daemon_t *d, const swkdd_mesh *m, const char *what)
+{
+    char *buf = NULL;
+    size_t size = 0;
+    CHECK(swkdd_mesh_write(m, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE, &buf, &size, NULL) == 0,
+          "%s: written as PLY", what);
+    http_resp r;
+    http_do(d, "POST", "/v1/search?k=2&verify=2&rank_by=verified", "application/octet-stream",
+            buf, size, &r);
+    json_t *j = resp_json(&r);
+    CHECK(r.status == 200 && j, "%s: search %ld %.300s", what, r.status, r.body ? r.body : "");
+    http_resp_free(&r);
+    free(buf);
+    return j;
+}
+
+static void check_open(daemon_t *d, const swkdd_mesh *whole, const char *c, const char *e,
+                       int enrolled)
+{
+    swkdd_mesh *half = perturb_half_fragment(whole, 1);
+    json_t *j = half ? search(d, half, "half of c") : NULL;
+    const json_t *list = json_object_get(j, "shortlist"), *results = json_object_get(j, "results");
+    CHECK(has_string(json_object_get(json_object_get(j, "query"), "warnings"), "open_border"),
+          "half of c is flagged open_border");
+    CHECK(json_integer_value(json_object_get(j, "screened")) == enrolled &&
+              json_is_number(json_object_get(j, "screen_ms")),
+          "half of c: every one of the %d enrolled screened (screened %lld)", enrolled,
+          (long long)json_integer_value(json_object_get(j, "screened")));
+    CHECK(json_array_size(list) == 2 && json_integer_value(json_object_get(j, "verified")) == 2,
+          "half of c: the screen's best 2 shortlisted and verified");
+    for (size_t i = 0; i < json_array_size(list); i++)
+        CHECK(row_of(results, json_string_value(json_array_get(list, i))) >= 0,
+              "half of c: shortlisted %zu is a row of the answer", i);
+    const char *first = json_string_value(json_object_get(json_array_get(results, 0), "id")) ?: "";
+    CHECK(!strcmp(first, c) || !strcmp(first, e), "half of c: its skull (c or e) first, verified");
+    printf("  half of c: %lld screened in %.0f ms\n",
+           (long long)json_integer_value(json_object_get(j, "screened")),
+           json_number_value(json_object_get(j, "screen_ms")));
+    json_decref(j);
+    swkdd_mesh_free(half);
+}
+
+static void check_closed(daemon_t *d, const swkdd_mesh *whole)
+{
+    json_t *j = search(d, whole, "whole c");
+    CHECK(j && !has_string(json_object_get(json_object_get(j, "query"), "warnings"), "open_border"),
+          "the whole skull has no open border");
+    CHECK(json_integer_value(json_object_get(j, "screened")) == 0 &&
+              json_object_get(j, "screened") && !json_object_get(j, "screen_ms"),
+          "the whole skull: nothing screened, the two rankings' shortlist");
+    CHECK(json_array_size(json_object_get(j, "shortlist")) == 2 &&
+              json_integer_value(json_object_get(j, "verified")) == 2,
+          "the whole skull: 2 shortlisted and verified");
+    json_decref(j);
+}
+
+int main(void)
+{
+    daemon_t d;
+    if (daemon_init(&d, "screen") < 0)
+        return 1;
+    const char *args[] = {"--queue", "32", "--quiet", NULL};
+    CHECK(daemon_start(&d, args) == 0, "daemon starts (%s)", d.bin);
+    if (!d.pid) {
+        daemon_dump_log(&d);
+        daemon_cleanup(&d);
+        return check_report("test_server_screen");
+    }
+    static const char *const files[] = {"openforge_skull_c.stl", "openforge_skull_e.stl",
+                                        "openforge_skull_d.stl", "openforge_skull_b.stl",
+                                        "odedstein_skull_low.obj"};
+    char *ids[5];
+    int ok = 1;
+    for (int i = 0; i < 5; i++)
+        ok &= (ids[i] = enrol(&d, files[i], files[i] + 10)) != NULL;
+    char path[600];
+    snprintf(path, sizeof path, "%s/openforge_skull_c.stl", check_data_dir());
+    size_t size = 0;
+    char *bytes = read_file(path, &size);
+    swkdd_mesh *whole = bytes ? swkdd_mesh_read(bytes, size, SWKDD_FORMAT_STL, NULL, NULL) : NULL;
+    CHECK(whole != NULL, "read %s", path);
+    if (ok && whole) {
+        check_open(&d, whole, ids[0], ids[1], 5);
+        check_closed(&d, whole);
+    }
+    CHECK(daemon_stop(&d) == 0, "graceful stop");
+    if (check_failed)
+        daemon_dump_log(&d);
+    swkdd_mesh_free(whole);
+    free(bytes);
+    for (int i = 0; i < 5; i++)
+        free(ids[i]);
+    daemon_cleanup(&d);
+    return check_report("test_server_screen");
+}
