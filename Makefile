@@ -159,8 +159,12 @@ bench-scipy: $(B)/swkdd $(B)/bench/write_operator
 	scripts/deps.sh python3-scipy
 	/usr/bin/python3 bench/eigs_scipy.py --bin $(B) --full
 
+# The re-scans (bench/rescan.py: screened Poisson reconstructions, Debian's python3-open3d,
+# installed here only; cached in $(B)/rescan) are the `rescan` perturbation.
 bench-accuracy: deps all
-	$(B)/bench/bench_accuracy data/skulls
+	scripts/deps.sh python3-open3d
+	/usr/bin/python3 bench/rescan.py data/skulls $(B)/rescan
+	$(B)/bench/bench_accuracy data/skulls --rescan $(B)/rescan
 
 # The calibration table the daemon embeds (server/calibration.h), from the benchmark's
 # genuine and impostor pairs; rebuilds the binary with it.

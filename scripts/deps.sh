@@ -4,7 +4,10 @@
 # present. --build: only what compiling the binary needs (scripts/build-release.sh, and so
 # the Docker image's build stage, which has no use for the test tools). Further PACKAGEs
 # are those a target of its own needs: `make bench-scipy` names python3-scipy
-# (bench/eigs_scipy.py times SciPy's eigsh on the operator the pipeline solves).
+# (bench/eigs_scipy.py times SciPy's eigsh on the operator the pipeline solves), `make
+# bench-accuracy` python3-open3d (bench/rescan.py rebuilds each skull as another scanner's
+# pipeline would, by Kazhdan's screened Poisson reconstruction, which Debian packages only
+# there; neither is needed to build or to run `make test`).
 set -eu
 # libflann-dev: exact nearest neighbours for the alignment (core/align.c) and the pieces.
 # libsvm-dev: the sex estimator's classifier (model/), LIBSVM's C-SVC as the paper used it.
