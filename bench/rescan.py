@@ -6,10 +6,12 @@ A re-scan: points sampled uniformly over the surface (area-weighted, seeded), ea
 along its face's normal by Gaussian noise (RMS = NOISE x the mean edge of the source), the
 surface rebuilt from the oriented points by screened Poisson reconstruction (Kazhdan and
 Hoppe 2013, Open3D's create_from_point_cloud_poisson: Debian's python3-open3d), and the
-reconstruction's low-density part (the surface Poisson extrapolates far from any sample: a
-balloon over a large opening) trimmed at the DENSITY_QUANTILE quantile of the vertex
-densities. Openings and holes come back closed where the samples surround them, the
-triangulation is Poisson's (marching cubes on an octree), with many more vertices.
+reconstruction's extrapolated part trimmed: a vertex goes when its density is below the
+DENSITY_QUANTILE quantile of the vertex densities and it lies farther than FAR x the mean
+sample spacing from every sample (a balloon over a large opening; the density alone, at a
+3 % quantile, also cut thousands of small holes into well-sampled surface). Small holes
+and openings come back closed, the triangulation is Poisson's (marching cubes on an
+octree), with many more vertices.
 
 Files: OUT_DIR/<stem>.s<seed>.ply (binary PLY) and OUT_DIR/index.tsv (file, seed, path,
 key), the cache: a row is made again only when its key changes (sha256 of the source
@@ -26,11 +28,12 @@ import sys
 import numpy as np
 import open3d as o3d
 
-VERSION = "1"  # part of the cache key: change it when the method below changes
+VERSION = "2"  # part of the cache key: change it when the method below changes
 SAMPLES = 200000
 NOISE = 0.25  # RMS displacement along the normal, x the source's mean edge
 DEPTH = 8  # Poisson octree depth: 2^8 cells across the bounding cube
-DENSITY_QUANTILE = 0.03
+DENSITY_QUANTILE = 0.05
+FAR = 4.0  # x the mean sample spacing: farther from every sample is extrapolated
 EXTENSIONS = (".ply", ".obj", ".stl", ".off")
 
 
@@ -77,7 +80,11 @@ def rescan(path, seed):
     mesh, density = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
         pcd, depth=DEPTH, n_threads=1)
     density = np.asarray(density)
-    mesh.remove_vertices_by_mask(density < np.quantile(density, DENSITY_QUANTILE))
+    spacing = np.sqrt(src.get_surface_area() / SAMPLES)
+    verts = o3d.geometry.PointCloud()
+    verts.points = mesh.vertices
+    far = np.asarray(verts.compute_point_cloud_distance(pcd)) > FAR * spacing
+    mesh.remove_vertices_by_mask((density < np.quantile(density, DENSITY_QUANTILE)) & far)
     mesh.remove_unreferenced_vertices()
     return mesh
 
