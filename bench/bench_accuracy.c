@@ -20,6 +20,9 @@
  *    to 20k, 10k, 5k and 2k; a re-triangulation (1->4 subdivision, quadric back to the
  *    vertex count: not an isotropic remesher). The full run adds flat 1->4 subdivision,
  *    anisotropic edge splits, noise of 0.3 mean edge and re-encoding in every format.
+ *    Also half a skull (half the area gone behind a random plane, then a random pose;
+ *    tests/support/perturb_partial.h) and, with --rescan DIR, the re-scans of
+ *    bench/rescan.py (screened Poisson reconstructions; bench/rescan_copies.h).
  *    Random ones use 2 seeds in the full run, 1 with --quick; all are deterministic.
  *    A copy that cannot be described counts as a miss (and is named on stderr).
  *
@@ -42,7 +45,10 @@
  * --views adds a bench-only reference ranking for partial queries, "views (ref)": each
  * gallery skull also described as 28 partial views (below, "the views reference").
  * --verify N (1 to 20, default 10): how many candidates the verified ranking aligns, as
- * the daemon's verify=N: the shortlist of store/shortlist.h, the same function.
+ * the daemon's verify=N: the shortlist of store/shortlist.h, the same function, or for a
+ * query flagged open_border the wider search of store/screen.h (--no-screen: never).
+ * The gallery also holds extents of three skulls cut at start-up (add_extents;
+ * --no-extents leaves them out).
  */
 #include <dirent.h>
 #include <math.h>
@@ -1275,6 +1281,8 @@ static void print_header(const bench *b, double gallery_s)
            b->nq - loo, b->opt->quick ? "quick" : "full",
            b->opt->quick ? "one seed, no re-encodings" : "2 seeds where random, re-encodings",
            loo);
+    if (!rescan_dir)
+        printf("re-scans: none (no --rescan DIR; make bench-accuracy makes them)\n");
     if (b->opt->seed_base)
         printf("random copies from seed set %d on (--seeds-from): not the copies the defaults "
                "were chosen on\n", b->opt->seed_base);
