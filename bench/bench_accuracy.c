@@ -20,6 +20,9 @@
  *    to 20k, 10k, 5k and 2k; a re-triangulation (1->4 subdivision, quadric back to the
  *    vertex count: not an isotropic remesher). The full run adds flat 1->4 subdivision,
  *    anisotropic edge splits, noise of 0.3 mean edge and re-encoding in every format.
+ *    Also half a skull (half the area gone behind a random plane, then a random pose;
+ *    tests/support/perturb_partial.h) and, with --rescan DIR, the re-scans of
+ *    bench/rescan.py (screened Poisson reconstructions; bench/rescan_copies.h).
  *    Random ones use 2 seeds in the full run, 1 with --quick; all are deterministic.
  *    A copy that cannot be described counts as a miss (and is named on stderr).
  *
@@ -42,7 +45,10 @@
  * --views adds a bench-only reference ranking for partial queries, "views (ref)": each
  * gallery skull also described as 28 partial views (below, "the views reference").
  * --verify N (1 to 20, default 10): how many candidates the verified ranking aligns, as
- * the daemon's verify=N: the shortlist of store/shortlist.h, the same function.
+ * the daemon's verify=N: the shortlist of store/shortlist.h, the same function, or for a
+ * query flagged open_border the wider search of store/screen.h (--no-screen: never).
+ * The gallery also holds extents of three skulls cut at start-up (add_extents;
+ * --no-extents leaves them out).
  */
 #include <dirent.h>
 #include <math.h>
@@ -55,7 +61,10 @@
 
 #include "load.h"
 #include "perturb.h"
+#include "perturb_partial.h"
+#include "rescan_copies.h"
 #include "retrieval_metrics.h"
+#include "screen.h"
 #include "shortlist.h"
 #include "swkdd.h"
 #include "threads.h"
@@ -94,7 +103,7 @@ static const char *ranking_id(int r)
 
 typedef enum {
     P_DECIMATE, P_RIGID, P_NOISE, P_HOLES, P_CUT, P_FRAGMENT, P_SPLIT_KEPT, P_SPLIT_ABSENT,
-    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE, P_DEBRIS
+    P_RESAMPLE, P_RETRIANGULATE, P_SUBDIVIDE, P_ANISOTROPIC, P_ENCODE, P_DEBRIS, P_HALF, P_RESCAN
 } perturbation_kind;
 
 typedef struct {
@@ -121,9 +130,11 @@ static const perturbation perturbations[] = {
     {"cut 3% area", P_CUT, 0.03, 2, 0, 0, 0},
     {"cut 10% area", P_CUT, 0.10, 2, 0, 0, 0},
     {"fragment -25% plane", P_FRAGMENT, 0.25, 2, 0, 0, 0},
+    {"half -50% plane, posed", P_HALF, 0.5, 2, 0, 0, 0},
     {"split-off 12% kept", P_SPLIT_KEPT, 0.12, 1, 0, 0, 0},
     {"split-off 12% absent", P_SPLIT_ABSENT, 0.12, 1, 0, 0, 0},
     {"debris: 30 chips of 2%", P_DEBRIS, 30, 2, 0, 0, 0},
+    {"rescan (screened Poisson)", P_RESCAN, 0, 2, 0, 0, 0},
     {"resample 20k", P_RESAMPLE, 20000, 1, 0, 0, 0},
     {"resample 10k", P_RESAMPLE, 10000, 1, 0, 0, 0},
     {"resample 5k", P_RESAMPLE, 5000, 1, 0, 0, 0},
@@ -158,6 +169,7 @@ typedef struct {
     swkdd_align_target *target; /* for the verified ranking */
     double *views; /* --views: VIEW_COUNT spectrum vectors of partial views, or NULL */
     double axes[3][3]; /* --views: the principal frame the views' planes are set in */
+    int derived; /* an extent cut from a data file at start-up (add_extents) */
 } skull;
 
 typedef struct {
@@ -167,6 +179,8 @@ typedef struct {
     int recall10;   /* the shortlist of verify_top (10) holds the identity's skull */
     unsigned warnings; /* the copy's descriptor's (swkdd_descriptor_warnings) */
     double seconds; /* perturbing and describing */
+    int screened;   /* candidates the wider search screened (0: the shortlist alone) */
+    double screen_seconds;
     double *sim; /* RANKINGS x gallery similarities (LOO: the source's own entry unused) */
 } query;
 
@@ -236,8 +250,15 @@ static double similarity(const described *a, const described *b, int r)
 
 /* ---- the perturbed copies ----------------------------------------------------------- */
 
+/* --rescan DIR: bench/rescan.py's output; without it the rescan perturbation is left out. */
+static const char *rescan_dir;
+
 static int applies(const perturbation *pt, const skull *s)
 {
+    if (s->derived) /* the extents are gallery files and leave-one-out queries only */
+        return 0;
+    if (pt->kind == P_RESCAN)
+        return rescan_dir != NULL;
     return pt->kind != P_RESAMPLE || swkdd_mesh_vertex_count(s->mesh) > RESAMPLE_ABOVE;
 }
 
@@ -299,6 +320,10 @@ static swkdd_mesh *make_perturbed(const swkdd_mesh *src, const perturbation *pt,
         return reencoded(src, pt);
     case P_DEBRIS: /* tetrahedra of 2 % of the bounding box's diagonal */
         return perturb_debris(src, (int)pt->amount, 0.02, seed);
+    case P_HALF:
+        return perturb_half_fragment(src, seed);
+    case P_RESCAN: /* read from bench/rescan.py's files (run_query) */
+        return NULL;
     }
     return NULL;
 }
@@ -354,6 +379,32 @@ static int ranked_by(const bench *b, const query *q, int r, int *order)
     return n;
 }
 
+/* The wider search (store/screen.h) for a query with an open border, as the daemon's:
+ * the gallery in the default ranking's order (at most SCREEN_MAX) screened by a coarse
+ * alignment, the verify_top best as the shortlist; the time goes to the query's
+ * screen_seconds. --no-screen: the two rankings' shortlist for every query. */
+static int screen_on = 1;
+
+static int screened_shortlist(bench *b, query *q, const swkdd_mesh *m, const int *by_def, int n,
+                              const char **shortlist)
+{
+    double t0 = now_s(), score[MAX_SKULLS];
+    int best[VERIFY_MOST];
+    swkdd_mesh *coarse = screen_query(m, NULL);
+    n = n < SCREEN_MAX ? n : SCREEN_MAX;
+    for (int k = 0; k < n; k++)
+        score[k] = coarse && b->g[by_def[k]].target
+                       ? screen_score(coarse, b->g[by_def[k]].target, b->g[by_def[k]].mesh)
+                       : -1.0;
+    swkdd_mesh_free(coarse);
+    int kept = screen_best(score, n, verify_top, best);
+    for (int k = 0; k < kept; k++)
+        shortlist[k] = b->g[by_def[best[k]]].name;
+    q->screened = n;
+    q->screen_seconds = now_s() - t0;
+    return kept;
+}
+
 /* The verified ranking's scores: the shortlist of verify_top that the daemon's verify=N
  * aligns (store/shortlist.h: the default ranking interleaved with its partner) aligned to
  * the query and scored 1 + 1 / (1 + 100 score), in (1, 2], by store/verification_score.h's
@@ -371,6 +422,8 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
     for (int k = 0; k < n; k++)
         a[k] = b->g[by_def[k]].name, p[k] = b->g[by_partner[k]].name;
     int listed = shortlist_interleave(a, n, p, n, verify_top, shortlist);
+    if (screen_on && screen_wanted(q->warnings))
+        listed = screened_shortlist(b, q, m, by_def, n, shortlist);
     for (int c = 0; c < b->n; c++)
         ver[c] = def[c];
     swkdd_align_params ap;
@@ -523,11 +576,14 @@ static void run_query(bench *b, int i)
     if (q->pert == LOO)
         d = src->d;
     else {
-        m = make_perturbed(src->mesh, &perturbations[q->pert], (uint64_t)q->seed);
+        m = perturbations[q->pert].kind == P_RESCAN
+                ? rescan_copy(rescan_dir, src->name, 1 + (q->seed / 1000) % RESCAN_SEEDS, &err)
+                : make_perturbed(src->mesh, &perturbations[q->pert], (uint64_t)q->seed);
         q->failed = describe(m, &b->opt->params, &d, &err) < 0;
         if (q->failed)
             fprintf(stderr, "bench_accuracy: %s, %s seed %d: %s\n", src->name,
-                    perturbations[q->pert].name, q->seed, m ? err.text : "perturbation failed");
+                    perturbations[q->pert].name, q->seed,
+                    m || err.text[0] ? err.text : "perturbation failed");
     }
     q->seconds = now_s() - t0;
     if (q->pert != LOO && !q->failed)
@@ -549,6 +605,8 @@ static void run_query(bench *b, int i)
 }
 
 /* ---- the gallery and its identities ---------------------------------------------- */
+
+static const char *stem(const char *name, char *buf, size_t size);
 
 static int identity_index(bench *b, const char *name)
 {
@@ -631,11 +689,43 @@ static int load_gallery(bench *b, const char *dirpath)
             fprintf(stderr, "bench_accuracy: %s: %s\n", names[i], err.text);
             return -1;
         }
-        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL, NULL, {{0}}};
+        b->g[b->n++] = (skull){names[i], m, {0}, -1, NULL, NULL, {{0}}, 0};
     }
     if (!b->n)
         fprintf(stderr, "bench_accuracy: %s: no mesh files\n", dirpath);
     return b->n ? 0 : -1;
+}
+
+/* One skull published at other extents, as one identity with its source (the mAP counts
+ * every file of an identity): each of these data files is also cut two ways into gallery
+ * files of its own identity, "~end" (EXTENT_END of the area at one end of the long axis
+ * removed behind a plane: the face, as a cranium-only file lacks it, or the occiput) and
+ * "~outer" (the inner surface removed: perturb_partial.h). --no-extents leaves them out. */
+static const char *const extent_sources[] = {"ct_human_skull", "odedstein_skull.",
+                                             "openforge_skull_a"};
+static const double EXTENT_END = 0.25, EXTENT_DEPTH = 0.10;
+static int extents_on = 1;
+
+static int add_extents(bench *b)
+{
+    int files = b->n;
+    for (int i = 0; i < files && extents_on; i++)
+        for (size_t s = 0; s < sizeof extent_sources / sizeof *extent_sources; s++)
+            for (int k = 0; k < 2 && strstr(b->g[i].name, extent_sources[s]) == b->g[i].name; k++) {
+                char name[256], base[200];
+                swkdd_mesh *m = k ? perturb_extent_outer(b->g[i].mesh, EXTENT_DEPTH)
+                                  : perturb_extent_end(b->g[i].mesh, EXTENT_END);
+                snprintf(name, sizeof name, "%s~%s", stem(b->g[i].name, base, sizeof base),
+                         k ? "outer" : "end");
+                if (!m || b->n == MAX_SKULLS) {
+                    swkdd_mesh_free(m);
+                    fprintf(stderr, "bench_accuracy: %s: cannot add it\n", name);
+                    return -1;
+                }
+                b->g[b->n++] = (skull){strdup(name), m, {0}, b->g[i].identity, NULL, NULL,
+                                       {{0}}, 1};
+            }
+    return 0;
 }
 
 /* Describes the gallery; a skull that cannot be described makes the bench meaningless. */
@@ -1002,6 +1092,22 @@ static void print_recall(const bench *b)
         printf("  %-24s %4d / %-4d %6.1f%%\n", "all perturbed", all_hit, all, 100.0 * all_hit / all);
 }
 
+/* The wider search's cost: how many queries it took, the candidates screened, and the
+ * time per candidate (one thread's, the gallery's targets made beforehand). */
+static void print_screen_cost(const bench *b)
+{
+    int queries = 0;
+    long screened = 0;
+    double seconds = 0;
+    for (int i = 0; i < b->nq; i++)
+        if (b->q[i].screened)
+            queries++, screened += b->q[i].screened, seconds += b->q[i].screen_seconds;
+    printf("\nwider search (open_border queries, store/screen.h): %d queries, %ld candidates "
+           "screened, %.1f ms per candidate, %.0f ms per query%s\n", queries, screened,
+           screened ? 1000 * seconds / screened : 0.0, queries ? 1000 * seconds / queries : 0.0,
+           screen_on ? "" : " (--no-screen)");
+}
+
 /* How often each warning is raised on the copies of each perturbation: open_border should
  * mark the fragments and spare the whole skulls (core/warnings.c). */
 static void print_warnings(const bench *b)
@@ -1090,6 +1196,10 @@ static int parse_options(int argc, char **argv, options *o)
             o->quick = 1, ok = 2;
         else if (!strcmp(a, "--verbose"))
             o->verbose = 1, ok = 2;
+        else if (!strcmp(a, "--no-extents"))
+            extents_on = 0, ok = 2;
+        else if (!strcmp(a, "--no-screen"))
+            screen_on = 0, ok = 2;
         else if (!strcmp(a, "--views"))
             o->views = 1, rankings = RANKINGS, ok = 2;
         else if (!v) {
@@ -1116,6 +1226,8 @@ static int parse_options(int argc, char **argv, options *o)
             ok = (o->threads = atoi(v)) == 1 || o->threads == 2;
         else if (!strcmp(a, "--seeds-from"))
             ok = (o->seed_base = atoi(v)) >= 0 && o->seed_base <= 1000;
+        else if (!strcmp(a, "--rescan"))
+            rescan_dir = v;
         else if (!strcmp(a, "--identities"))
             o->identities = v;
         else if (!strcmp(a, "--only"))
@@ -1169,6 +1281,8 @@ static void print_header(const bench *b, double gallery_s)
            b->nq - loo, b->opt->quick ? "quick" : "full",
            b->opt->quick ? "one seed, no re-encodings" : "2 seeds where random, re-encodings",
            loo);
+    if (!rescan_dir)
+        printf("re-scans: none (no --rescan DIR; make bench-accuracy makes them)\n");
     if (b->opt->seed_base)
         printf("random copies from seed set %d on (--seeds-from): not the copies the defaults "
                "were chosen on\n", b->opt->seed_base);
@@ -1179,7 +1293,7 @@ static const char usage[] =
     "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] "
     "[--seeds-from B] [--laplacian L] [--cdf-range R] "
     "[--max-vertices N] [--samples M] [--k K] [--holes capped|open] "
-    "[--fairing implicit|none] [--verify N] [--views] [--verbose]\n";
+    "[--fairing implicit|none] [--verify N] [--no-screen] [--no-extents] [--rescan DIR] [--views] [--verbose]\n";
 
 int main(int argc, char **argv)
 {
@@ -1195,7 +1309,7 @@ int main(int argc, char **argv)
     b.opt = &opt;
     double t0 = now_s();
     if (load_gallery(&b, opt.data_dir) < 0 || read_identities(&b, opt.identities) < 0 ||
-        describe_gallery(&b) < 0)
+        add_extents(&b) < 0 || describe_gallery(&b) < 0)
         return 1;
     double t1 = now_s();
     if (opt.dump_vectors) {
@@ -1218,6 +1332,7 @@ int main(int argc, char **argv)
         if (which != 1 || opt.verbose)
             print_per_perturbation(t, which);
     print_recall(&b);
+    print_screen_cost(&b);
     print_warnings(&b);
     print_partner_table(&b);
     print_named_checks(&b);
