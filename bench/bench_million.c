@@ -292,9 +292,15 @@ static char **id_bodies(const char *db, int n)
     return b;
 }
 
+/* The moments the daemon's memory is read: once ready, then after each load. */
+enum { AT_READY, AT_DESC, AT_ID, AT_CLIENTS, AT_ENROL, AT_COUNT };
+static const char *const at_name[AT_COUNT] = {"ready", "desc", "id", "8 clients", "enrol"};
+
 typedef struct {
     double start_ms, start_cpu, rss_ready, rss_after, hwm, anon;
     double desc_p50, desc_p99, desc_rtt50, id_p50, id_p99, id_rtt50, rps, enrol;
+    double rss_at[AT_COUNT], anon_at[AT_COUNT]; /* VmRSS and RssAnon, MB */
+    uint64_t prints[2 * QUERIES]; /* md_fingerprint of the descriptor, then the id queries */
     int errors;
 } round_result;
 
@@ -315,22 +321,28 @@ static int measure(const char *bin, const char *db, char **qdesc, char **qid, ch
     }
     r->start_cpu = md_cpu_seconds(&d);
     md_rss(&d, &r->rss_ready, &r->hwm, &r->anon);
+    double hwm;
+    r->rss_at[AT_READY] = r->rss_ready;
+    r->anon_at[AT_READY] = r->anon;
     static double took[QUERIES], rtt[QUERIES];
-    r->errors += md_latency(d.port, qdesc, QUERIES, QUERIES, took, rtt);
+    r->errors += md_latency(d.port, qdesc, QUERIES, QUERIES, took, rtt, r->prints);
+    md_rss(&d, &r->rss_at[AT_DESC], &hwm, &r->anon_at[AT_DESC]);
     r->desc_p50 = quantile(took, QUERIES, 0.5);
     r->desc_p99 = quantile(took, QUERIES, 0.99);
     r->desc_rtt50 = quantile(rtt, QUERIES, 0.5);
-    r->errors += md_latency(d.port, qid, ID_SAMPLE, QUERIES, took, rtt);
+    r->errors += md_latency(d.port, qid, ID_SAMPLE, QUERIES, took, rtt, r->prints + QUERIES);
+    md_rss(&d, &r->rss_at[AT_ID], &hwm, &r->anon_at[AT_ID]);
     r->id_p50 = quantile(took, QUERIES, 0.5);
     r->id_p99 = quantile(took, QUERIES, 0.99);
     r->id_rtt50 = quantile(rtt, QUERIES, 0.5);
     int err = 0;
     r->rps = md_throughput(d.port, qid, ID_SAMPLE, THROUGHPUT_SECONDS, &err);
     r->errors += err;
+    md_rss(&d, &r->rss_at[AT_CLIENTS], &hwm, &r->anon_at[AT_CLIENTS]);
     r->enrol = md_enrol(d.port, enrols, ENROLS, &err);
     r->errors += err;
-    double anon_after;
-    md_rss(&d, &r->rss_after, &r->hwm, &anon_after);
+    md_rss(&d, &r->rss_after, &r->hwm, &r->anon_at[AT_ENROL]);
+    r->rss_at[AT_ENROL] = r->rss_after;
     md_stop(&d);
     char cmd[400];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
@@ -346,6 +358,10 @@ static void print_round(const char *bin, int round, const round_result *r)
            bin, round + 1, r->start_ms / 1000, r->start_cpu, r->rss_ready, r->rss_after, r->anon,
            r->hwm, r->desc_p50,
            r->desc_p99, r->id_p50, r->id_p99, r->rps, r->enrol, r->errors);
+    printf("  %-20s   VmRSS / RssAnon MB after each step:", "");
+    for (int a = 0; a < AT_COUNT; a++)
+        printf(" %s %.0f/%.0f", at_name[a], r->rss_at[a], r->anon_at[a]);
+    printf("\n");
     fflush(stdout);
 }
 
@@ -379,6 +395,28 @@ static void print_summary(const options *o, const char *bin, const round_result 
 #undef MED
 }
 
+/* Every round's answers against the first binary's first round: the same ids, ranks,
+ * similarities and distances to the last bit for each of the 2 x QUERIES queries (the
+ * queries are the same in every round). The number of rounds that differ. */
+static int compare_answers(const options *o, round_result res[][64], int rounds)
+{
+    int differing = 0;
+    printf("\n  answers (ids, ranks, similarities, distances to the last bit) against %s round 1:\n",
+           o->bins[0]);
+    for (int b = 0; b < o->nbins; b++)
+        for (int i = 0; i < rounds; i++) {
+            int same = 0, empty = 0;
+            for (int q = 0; q < 2 * QUERIES; q++) {
+                same += res[b][i].prints[q] == res[0][0].prints[q];
+                empty += res[b][i].prints[q] == 0;
+            }
+            printf("    %-20s round %d: %d of %d identical%s\n", o->bins[b], i + 1, same,
+                   2 * QUERIES, empty ? " (some answers without results)" : "");
+            differing += same != 2 * QUERIES || empty;
+        }
+    return differing;
+}
+
 /* Alternating rounds over the binaries; a summary per binary. */
 static int run_rounds(const options *o, const char *db, const synth_parts *real, int nreal,
                       const synth_scales *s)
@@ -398,6 +436,7 @@ static int run_rounds(const options *o, const char *db, const synth_parts *real,
         }
     for (int b = 0; b < o->nbins; b++)
         print_summary(o, o->bins[b], res[b], rounds);
+    errors += compare_answers(o, res, rounds);
     printf("  errors: %d (machine: %ld cores; shared machines make these figures noisy)\n",
            errors, sysconf(_SC_NPROCESSORS_ONLN));
     return errors ? 1 : 0;

@@ -7,7 +7,9 @@
 #define SWKDD_MILLION_DAEMON_H
 
 #include <curl/curl.h>
+#include <jansson.h>
 #include <math.h>
+#include <stdint.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -199,9 +201,37 @@ static double md_took(const char *answer)
     return p ? atof(p + 10) : NAN;
 }
 
-/* n sequential searches cycling through bodies; took[] and rtt[] get n values each. The
- * number of failed requests. */
-static int md_latency(int port, char **bodies, int nbodies, int n, double *took, double *rtt)
+/* What a search answered, as one number: FNV-1a over each result's id, rank, similarity
+ * and distance, the reals at 17 significant digits (which tell every double apart), so
+ * two builds' answers to the same query are equal to the last bit exactly when their
+ * fingerprints are (barring a 64-bit collision). 0 for an answer without results. */
+static uint64_t md_fingerprint(const char *answer)
+{
+    json_t *j = answer ? json_loads(answer, 0, NULL) : NULL, *row;
+    json_t *results = json_object_get(j, "results");
+    uint64_t h = 0;
+    size_t i;
+    if (json_is_array(results)) {
+        h = 1469598103934665603ULL;
+        json_array_foreach(results, i, row) {
+            char text[256];
+            int n = snprintf(text, sizeof text, "%s|%lld|%.17g|%.17g;",
+                             json_string_value(json_object_get(row, "id")) ?: "",
+                             (long long)json_integer_value(json_object_get(row, "rank")),
+                             json_real_value(json_object_get(row, "similarity")),
+                             json_real_value(json_object_get(row, "distance")));
+            for (int k = 0; k < n && k < (int)sizeof text; k++)
+                h = (h ^ (unsigned char)text[k]) * 1099511628211ULL;
+        }
+    }
+    json_decref(j);
+    return h;
+}
+
+/* n sequential searches cycling through bodies; took[] and rtt[] get n values each, and
+ * prints[] (when not NULL) each answer's md_fingerprint. The number of failed requests. */
+static int md_latency(int port, char **bodies, int nbodies, int n, double *took, double *rtt,
+                      uint64_t *prints)
 {
     struct curl_slist *h;
     CURL *c = md_handle(port, "POST", "/v1/search", &h);
@@ -212,6 +242,8 @@ static int md_latency(int port, char **bodies, int nbodies, int n, double *took,
         char *answer = NULL;
         errors += md_request(c, bodies[i % nbodies], &answer, &rtt[i]) != 200;
         took[i] = md_took(answer);
+        if (prints)
+            prints[i] = md_fingerprint(answer);
         free(answer);
     }
     curl_easy_cleanup(c);

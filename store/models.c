@@ -39,13 +39,18 @@ static int labelled_sql(const char *attribute, const char *columns, char *sql, s
         return 0;
     }
     /* At most MODELS_MAX_PER_CLASS records of each class: the first by id, and ids are
-     * random, so a deterministic random sample of the same records every time. */
+     * random, so a deterministic random sample of the same records every time. The
+     * numbering sorts every labelled record, so it sees only the short columns and the
+     * vectors are joined to the chosen few: with the vectors inside, SQLite's in-memory
+     * sort held 2 KB a record (temp_store=MEMORY), and the daemon of a million records
+     * kept some 700 MB more after training than before it. */
     snprintf(sql, size,
-             "SELECT * FROM (SELECT s.id, s.updated_at, s.%s%s, s.pk AS pk_, row_number() OVER "
-             "(PARTITION BY s.%s ORDER BY s.id) AS nth_ FROM skulls s JOIN skull_vectors v ON "
-             "v.skull = s.pk WHERE s.%s IS NOT NULL AND s.%s <> '' AND s.%s <> 'unknown') "
-             "WHERE nth_ <= %d ORDER BY pk_",
-             attribute, columns, attribute, attribute, attribute, attribute,
+             "SELECT f.id, f.updated_at, f.%s%s FROM (SELECT s.id, s.updated_at, s.%s, s.pk AS "
+             "pk_, row_number() OVER (PARTITION BY s.%s ORDER BY s.id) AS nth_ FROM skulls s "
+             "JOIN skull_vectors w ON w.skull = s.pk WHERE s.%s IS NOT NULL AND s.%s <> '' AND "
+             "s.%s <> 'unknown') f JOIN skull_vectors v ON v.skull = f.pk_ WHERE f.nth_ <= %d "
+             "ORDER BY f.pk_",
+             attribute, columns, attribute, attribute, attribute, attribute, attribute,
              MODELS_MAX_PER_CLASS);
     return 0;
 }
@@ -143,7 +148,7 @@ int models_labelled(store_conn *c, const char *attribute, labelled_set *out, swk
 
 int models_labelled_signature(store_conn *c, const char *attribute, char out[65], swkdd_error *e)
 {
-    char sql[512];
+    char sql[1024];
     if (labelled_sql(attribute, "", sql, sizeof sql, e) < 0)
         return -1;
     sqlite3_stmt *st = NULL;
