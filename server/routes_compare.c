@@ -47,12 +47,15 @@ static void task_free(compare_task *t)
     free(t);
 }
 
-/* Fills the comparable vectors of an id side; 0 when the id is unknown. */
-static int side_from_id(server *s, side *d)
+/* Fills the comparable vectors of an id side; 0 when the id is unknown, -1 error. */
+static int side_from_id(server *s, side *d, swkdd_error *e)
 {
-    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
-        if (!id_valid(d->id) || !skull_index_vector(registry_index(s->reg), d->id, v, d->vec[v]))
-            return 0;
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
+        int rc = id_valid(d->id) ? skull_index_vector(registry_index(s->reg), d->id, v, d->vec[v], e)
+                                 : 0;
+        if (rc <= 0)
+            return rc;
+    }
     d->about = json_pack("{s:s, s:o}", "id", d->id, "warnings",
                          index_record_warnings(s, d->id));
     return 1;
@@ -268,7 +271,10 @@ static int read_sides(server *s, http_request *r, compare_task *t, swkdd_error *
             }
             snprintf(d->id, sizeof d->id, "%.*s", (int)(p->size < sizeof d->id ? p->size : 0), p->data);
         }
-        if (!side_from_id(s, d)) {
+        int found = side_from_id(s, d, e);
+        if (found < 0)
+            return -1;
+        if (!found) {
             http_fail(r, APP_ERR_NOT_FOUND, i ? "no skull with id b" : "no skull with id a", NULL);
             return 0;
         }

@@ -224,11 +224,18 @@ static void estimate_vectors(server *s, http_request *r, estimate_task *t, const
     swkdd_error e = {0};
     if (id) {
         const char *sid = json_string_value(id);
-        for (int k = 0; k < SWKDD_VARIANT_COUNT; k++)
-            if (!id_valid(sid) || !skull_index_vector(registry_index(s->reg), sid, k, buf[k])) {
+        for (int k = 0; k < SWKDD_VARIANT_COUNT; k++) {
+            int found = id_valid(sid) ? skull_index_vector(registry_index(s->reg), sid, k, buf[k], &e)
+                                      : 0;
+            if (found < 0) {
+                http_error(r, &e, NULL);
+                return;
+            }
+            if (!found) {
                 http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
                 return;
             }
+        }
         http_audit_set(r, "targets", json_pack("[s]", sid));
         answer(s, r, t->model, cv, sid, json_pack("{s:s}", "id", sid));
         return;

@@ -252,7 +252,12 @@ static http_result search_json(server *s, http_request *r, search_task *t)
             app_error_set(&e, APP_ERR_BAD_REQUEST, "\"id\" must be a string");
             return fail(r, &e);
         }
-        if (!id_valid(sid) || !skull_index_vector(registry_index(s->reg), sid, t->opt.variant, q)) {
+        int found = id_valid(sid) ? skull_index_vector(registry_index(s->reg), sid,
+                                                       t->opt.variant, q, &e)
+                                  : 0;
+        if (found < 0)
+            return fail(r, &e);
+        if (!found) {
             http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
             return HTTP_DONE;
         }
@@ -262,7 +267,8 @@ static http_result search_json(server *s, http_request *r, search_task *t)
                           query_warnings(r, index_record_warnings(s, sid)));
         if (t->opt.verify > 0) {
             double partner[INDEX_MAX_BINS];
-            json_t *res = skull_index_vector(registry_index(s->reg), sid, SHORTLIST_PARTNER, partner)
+            json_t *res = skull_index_vector(registry_index(s->reg), sid, SHORTLIST_PARTNER,
+                                             partner, &e) == 1
                               ? ranked(s, &t->opt, q, partner, &e)
                               : NULL;
             if (!res && !e.code)

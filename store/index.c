@@ -92,6 +92,14 @@ static void slot_delete(skull_index *ix, size_t i)
     }
 }
 
+skull_index *skull_index_new_compact(int bins, const index_source *src, swkdd_error *e)
+{
+    skull_index *ix = skull_index_new(bins, e);
+    if (ix)
+        ix->src = *src;
+    return ix;
+}
+
 skull_index *skull_index_new(int bins, swkdd_error *e)
 {
     if (bins < 1 || bins > INDEX_MAX_BINS) {
@@ -125,6 +133,7 @@ void skull_index_free(skull_index *ix)
         meta_free(&ix->meta[r]);
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
         free(ix->vec[v]);
+        free(ix->vecf[v]);
         free(ix->blk[v]);
     }
     free(ix->pk);
@@ -165,11 +174,11 @@ int index_grow(skull_index *ix, size_t cap, swkdd_error *e)
     REGROW(ix->meta, 1);
     REGROW(ix->vertices, 1);
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
-        REGROW(ix->vec[v], (size_t)ix->bins);
-        REGROW(ix->blk[v], (size_t)ix->blocks);
-        /* the bound kernel reads whole tiles: keep the unused tail defined */
-        memset(ix->blk[v] + ix->cap * (size_t)ix->blocks, 0,
-               (cap - ix->cap) * (size_t)ix->blocks * sizeof(float));
+        if (index_is_compact(ix))
+            REGROW(ix->vecf[v], (size_t)ix->bins);
+        else
+            REGROW(ix->vec[v], (size_t)ix->bins);
+        REGROW(ix->blk[v], (size_t)ix->blocks); /* defined tile by tile: index_tile_start */
     }
 #undef REGROW
     ix->cap = cap;
@@ -177,6 +186,15 @@ int index_grow(skull_index *ix, size_t cap, swkdd_error *e)
     while (want < 2 * cap)
         want *= 2;
     return want > ix->nslots ? rehash(ix, want, e) : 0;
+}
+
+void index_tile_start(skull_index *ix, size_t r)
+{
+    if (r % INDEX_TILE)
+        return;
+    for (int v = 0; v < SWKDD_VARIANT_COUNT; v++)
+        memset(ix->blk[v] + r * (size_t)ix->blocks, 0,
+               INDEX_TILE * (size_t)ix->blocks * sizeof(float));
 }
 
 int index_room_for(skull_index *ix, size_t rows, swkdd_error *e)
@@ -232,9 +250,11 @@ void index_comparable(swkdd_variant v, const double *raw, int bins, double *out)
 
 static void fill_row(skull_index *ix, size_t r, const double *raw[SWKDD_VARIANT_COUNT])
 {
+    double x[INDEX_MAX_BINS];
     for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
-        double *x = ix->vec[v] + r * (size_t)ix->bins, total = 0.0;
+        double total = 0.0;
         index_comparable((swkdd_variant)v, raw[v], ix->bins, x);
+        index_store_row(ix, r, v, x);
         for (int k = 0; k < ix->blocks; k++) {
             double s = 0.0;
             for (int j = k * INDEX_BLOCK; j < ix->bins && j < (k + 1) * INDEX_BLOCK; j++)
@@ -301,6 +321,7 @@ void skull_index_publish(skull_index *ix, index_prepared *p, int64_t pk, const c
         meta_free(&ix->meta[r]);
     } else { /* rows < cap and the hash has room: index_grow keeps nslots >= 2 cap */
         r = ix->rows++;
+        index_tile_start(ix, r);
         snprintf(ix->ids[r], SKULL_ID_SIZE, "%s", id);
         ix->slots[slot] = slot_make(r, hash_id(id));
     }
@@ -384,8 +405,12 @@ int skull_index_remove(skull_index *ix, const char *id)
         ix->meta[r] = ix->meta[last];
         ix->vertices[r] = ix->vertices[last];
         for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
-            memcpy(ix->vec[v] + r * (size_t)ix->bins, ix->vec[v] + last * (size_t)ix->bins,
-                   (size_t)ix->bins * sizeof(double));
+            if (index_is_compact(ix))
+                memcpy(ix->vecf[v] + r * (size_t)ix->bins, ix->vecf[v] + last * (size_t)ix->bins,
+                       (size_t)ix->bins * sizeof(float));
+            else
+                memcpy(ix->vec[v] + r * (size_t)ix->bins, ix->vec[v] + last * (size_t)ix->bins,
+                       (size_t)ix->bins * sizeof(double));
             for (int k = 0; k < ix->blocks; k++)
                 ix->blk[v][index_blk_at(r, ix->blocks, k)] =
                     ix->blk[v][index_blk_at(last, ix->blocks, k)];
@@ -406,8 +431,40 @@ int index_find_row(const skull_index *ix, const char *id, size_t *row)
     return 1;
 }
 
-int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out)
+/* skull_index_vector of a compact index: the exact row from the source, waiting for a
+ * record that changes meanwhile to reach the index (index_compact.c). */
+static int compact_vector(skull_index *ix, const char *id, swkdd_variant v, double *out,
+                          swkdd_error *e)
 {
+    void *session = index_session_open(ix, e);
+    if (!session)
+        return -1;
+    int rc;
+    for (int attempt = 0;; attempt++) {
+        size_t row;
+        pthread_rwlock_rdlock(&ix->lock);
+        int found = index_find_row(ix, id, &row);
+        rc = found ? index_exact_row(ix, session, (int)v, row, out, e) : 0;
+        pthread_rwlock_unlock(&ix->lock);
+        if (!found || rc != 0)
+            break;
+        if (index_retry_wait(attempt, e) < 0) {
+            rc = -1;
+            break;
+        }
+    }
+    index_session_close(ix, session);
+    return rc;
+}
+
+static int compact_vector(skull_index *ix, const char *id, swkdd_variant v, double *out,
+                          swkdd_error *e);
+
+int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out,
+                       swkdd_error *e)
+{
+    if (index_is_compact(ix))
+        return compact_vector(ix, id, v, out, e);
     pthread_rwlock_rdlock(&ix->lock);
     size_t slot = find_slot(ix, id);
     int found = ix->slots[slot] != 0;

@@ -26,7 +26,25 @@
 
 typedef struct skull_index skull_index;
 
+/* Where a compact index reads a row's exact vector: the raw vector of variant v (bins
+ * doubles, as put was given them) of the record pk, e.g. from the database. open gives a
+ * session for one call of the index (NULL with *e set when it cannot), taken before the
+ * index's lock is; fetch: 1 read, 0 no such record, -1 error; close ends the session. */
+typedef struct {
+    void *(*open)(void *ctx, swkdd_error *e);
+    int (*fetch)(void *session, int64_t pk, swkdd_variant v, int bins, double *raw,
+                 swkdd_error *e);
+    void (*close)(void *ctx, void *session);
+    void *ctx;
+} index_source;
+
+/* An index holding the comparable vectors as doubles (2 KB a row for 64 bins). */
 skull_index *skull_index_new(int bins, swkdd_error *e);
+/* An index holding them rounded to float (half the memory), which reads the exact rows
+ * from src only for the few rows whose float distance, widened by its proven rounding
+ * bound, could reach an answer: every answer is bit for bit skull_index_new's
+ * (index_compact.c derives the bound). src must outlive the index. */
+skull_index *skull_index_new_compact(int bins, const index_source *src, swkdd_error *e);
 void skull_index_free(skull_index *ix);
 int skull_index_bins(const skull_index *ix);
 size_t skull_index_count(skull_index *ix);
@@ -79,8 +97,10 @@ void index_batch_free(index_batch *b);
 int skull_index_set_meta(skull_index *ix, const char *id, const skull_meta *meta,
                          swkdd_error *e);
 int skull_index_remove(skull_index *ix, const char *id);
-/* Copies the row's comparable vector of variant v: 1 found, 0 no such id. */
-int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out);
+/* Copies the row's comparable vector of variant v: 1 found, 0 no such id, -1 error (a
+ * compact index could not read it from its source). */
+int skull_index_vector(skull_index *ix, const char *id, swkdd_variant v, double *out,
+                       swkdd_error *e);
 /* The row's vertex count as given to put (0 unknown): 1 found, 0 no such id. */
 int skull_index_vertices(skull_index *ix, const char *id, size_t *out);
 
@@ -102,7 +122,8 @@ typedef struct {
 
 typedef struct {
     size_t rows;      /* rows in the index */
-    size_t evaluated; /* rows whose full distance was computed */
+    size_t evaluated; /* rows whose full distance was computed (a compact index: in float) */
+    size_t exact;     /* rows whose exact vector a compact index read (0 for the other) */
 } index_search_stats;
 
 /* The k nearest rows to the comparable query vector, best first, ties by id; only rows

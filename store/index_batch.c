@@ -157,9 +157,14 @@ static void populate_next_rows(skull_index *ix, size_t n)
     pthread_rwlock_rdlock(&ix->lock);
     size_t from = ix->rows + ix->reserved, upto = from + 2 * n;
     upto = upto < ix->cap ? upto : ix->cap;
-    for (int v = 0; from < upto && v < SWKDD_VARIANT_COUNT; v++)
-        populate(ix->vec[v] + from * (size_t)ix->bins,
-                 (upto - from) * (size_t)ix->bins * sizeof(double));
+    for (int v = 0; from < upto && v < SWKDD_VARIANT_COUNT; v++) {
+        if (index_is_compact(ix))
+            populate(ix->vecf[v] + from * (size_t)ix->bins,
+                     (upto - from) * (size_t)ix->bins * sizeof(float));
+        else
+            populate(ix->vec[v] + from * (size_t)ix->bins,
+                     (upto - from) * (size_t)ix->bins * sizeof(double));
+    }
     pthread_rwlock_unlock(&ix->lock);
 }
 
@@ -174,14 +179,14 @@ int index_batch_commit(index_batch *b, swkdd_error *e)
     int rc = index_room_for(ix, ix->rows + ix->reserved + (size_t)b->n, e);
     for (int i = 0; rc == 0 && i < b->n; i++) {
         size_t r = ix->rows++;
+        index_tile_start(ix, r);
         ix->pk[r] = b->pk[i];
         memcpy(ix->ids[r], b->ids[i], SKULL_ID_SIZE);
         ix->meta[r] = b->meta[i]; /* moved */
         ix->vertices[r] = b->vertices[i];
         meta_init(&b->meta[i]);
         for (int v = 0; v < SWKDD_VARIANT_COUNT; v++) {
-            memcpy(ix->vec[v] + r * (size_t)ix->bins, b->vec[v] + (size_t)i * (size_t)ix->bins,
-                   (size_t)ix->bins * sizeof(double));
+            index_store_row(ix, r, v, b->vec[v] + (size_t)i * (size_t)ix->bins);
             for (int k = 0; k < ix->blocks; k++)
                 ix->blk[v][index_blk_at(r, ix->blocks, k)] =
                     (float)b->sums[v][(size_t)i * (size_t)ix->blocks + (size_t)k];

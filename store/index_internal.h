@@ -31,7 +31,11 @@ struct skull_index {
     char (*ids)[SKULL_ID_SIZE];
     skull_meta *meta;
     uint32_t *vertices;   /* what each row's descriptor was computed from (its warnings) */
-    double *vec[SWKDD_VARIANT_COUNT]; /* rows x bins, comparable */
+    /* rows x bins, comparable: as doubles, or in a compact index (src.fetch set) as
+     * floats, the doubles then read from src (index_compact.c) */
+    double *vec[SWKDD_VARIANT_COUNT];
+    float *vecf[SWKDD_VARIANT_COUNT];
+    index_source src;
     float *blk[SWKDD_VARIANT_COUNT];  /* block sums of vec, tiled (index_blk_at) */
     double blk_abs_max[SWKDD_VARIANT_COUNT]; /* max over rows of sum |block sum| */
     /* id -> row, open addressing with linear probing (see index.c) */
@@ -45,9 +49,38 @@ int index_grow(skull_index *ix, size_t cap, swkdd_error *e);
 /* Room for `rows` rows, growing by at least doubling (so appends stay amortised O(1)). */
 int index_room_for(skull_index *ix, size_t rows, swkdd_error *e);
 void index_hash_insert(skull_index *ix, size_t r);
+/* Row r is about to be appended: when it opens a tile, the tile's block sums are zeroed
+ * first, since the bound kernel reads whole tiles (the rows past the last are then
+ * defined). Done here rather than when growing, which doubles the room: zeroing all of
+ * it touched 128 MB more at a million rows than the rows use. */
+void index_tile_start(skull_index *ix, size_t r);
 /* The row of id, with a lock held: 1 found, 0 not. */
 int index_find_row(const skull_index *ix, const char *id, size_t *row);
 /* A vertex count as a row stores it (saturated at UINT32_MAX). */
 uint32_t index_vertex_count(size_t vertices);
+
+/* ---- a compact index's rows (index_compact.c) ---- */
+static inline int index_is_compact(const skull_index *ix) { return ix->src.fetch != NULL; }
+/* Stores the comparable vector v (bins doubles) as row r holds it: as it is, or in a
+ * compact index rounded to float. */
+void index_store_row(skull_index *ix, size_t r, int v, const double *comparable);
+/* Bounds of the exact distance sum (l1 of index_search.c) of compact row r to the query,
+ * qabs = sum |query_j| (computed in double): *lo <= l1(exact row, query) <= *hi; lo is
+ * -INFINITY and hi INFINITY when the float row cannot bound it (a value beyond float's
+ * range, a NaN). Returns the float distance. */
+double index_float_bounds(const skull_index *ix, int v, size_t r, const double *query,
+                          double qabs, double *lo, double *hi);
+/* Compact row r's exact comparable vector v from the session: 1 read, 0 the store no
+ * longer holds what the index does (the record changed since, and the index is about
+ * to follow: try again after releasing the lock), -1 error. */
+int index_exact_row(const skull_index *ix, void *session, int v, size_t r, double *out,
+                    swkdd_error *e);
+/* The session of one call: NULL and *e set when the source cannot give one; a
+ * non-compact index gets a dummy that index_session_close ignores. */
+void *index_session_open(const skull_index *ix, swkdd_error *e);
+void index_session_close(const skull_index *ix, void *session);
+/* Waits a little before a call tries again (index_exact_row said 0); 0 while it may,
+ * -1 with *e set after too many tries. */
+int index_retry_wait(int attempt, swkdd_error *e);
 
 #endif

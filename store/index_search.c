@@ -9,10 +9,18 @@
  *      (plus a rounding margin for the float bounds, derived below), kept in a heap.
  * The answer is the one of scoring every row in full, only cheaper: a row is skipped
  * only when its true distance provably exceeds the k-th best. Ties are broken by id.
+ *
+ * A compact index (float rows, index_compact.c) scores in two passes instead: the scan
+ * computes each row's float distance, which bounds the exact one (lo <= d <= hi), keeps
+ * the k smallest hi and the rows whose lo does not exceed the k-th of them; then it reads
+ * the exact rows of those candidates and ranks them as above. Every row of the exact
+ * answer is a candidate (its d is at most the k-th best d, which is at most the k-th
+ * smallest hi), so the answer is the same to the last bit.
  */
 #include "index_internal.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -56,10 +64,19 @@ static float tile_bounds(const float *restrict tile, int blocks, const float *re
     return m;
 }
 
-static int filter_match(const skull_index *ix, size_t r, const index_filter *f)
+/* The row of f's exclude_id, found once per call (comparing ids row by row cost a fifth
+ * of a search by id), or SIZE_MAX. With the lock held. */
+static size_t excluded_row(const skull_index *ix, const index_filter *f)
+{
+    size_t row;
+    return f && f->exclude_id && index_find_row(ix, f->exclude_id, &row) ? row : SIZE_MAX;
+}
+
+/* excluded: excluded_row(ix, f). */
+static int filter_match(const skull_index *ix, size_t r, const index_filter *f, size_t excluded)
 {
     const skull_meta *m = &ix->meta[r];
-    if (f->exclude_id && !strcmp(ix->ids[r], f->exclude_id))
+    if (r == excluded)
         return 0;
     if (f->sex && (!m->sex || strcmp(m->sex, f->sex)))
         return 0;
@@ -147,10 +164,217 @@ static int cmp_entries(const void *a, const void *b, void *ctx)
  * of the running sum, which is at most margin_base = sum|query sums| + max_row sum|row
  * sums|. 4 (blocks + 2) 2^-24 margin_base covers both with a factor of two to spare;
  * the relative 1e-12 covers the double rounding of the exact distances. */
+static double cutoff_at(double t, double margin) { return t + margin + 1e-12 * (1.0 + t); }
+
 static double cutoff(const heap *h, double max_sum, double margin)
 {
-    double t = h->n == h->k && h->e[0].d < max_sum ? h->e[0].d : max_sum;
-    return t + margin + 1e-12 * (1.0 + t);
+    return cutoff_at(h->n == h->k && h->e[0].d < max_sum ? h->e[0].d : max_sum, margin);
+}
+
+/* ---- a compact index's first pass: the bounds and the candidates ---- */
+typedef struct {
+    size_t row;
+    double lo;
+} candidate;
+
+typedef struct {
+    double *hi;        /* max-heap of the k smallest upper bounds of eligible rows */
+    int nhi, k;
+    double max_sum;
+    candidate *c;      /* rows whose lower bound did not exceed limit() when seen */
+    size_t n, cap;
+} bounds;
+
+/* Whatever the exact k-th best distance is, it is at most this. */
+static double limit(const bounds *b)
+{
+    return b->nhi == b->k && b->hi[0] < b->max_sum ? b->hi[0] : b->max_sum;
+}
+
+/* A row with d <= hi <= max_sum for sure (so an eligible one). */
+static void offer_hi(bounds *b, double hi)
+{
+    if (b->nhi < b->k) {
+        int i = b->nhi++;
+        for (; i && b->hi[(i - 1) / 2] < hi; i = (i - 1) / 2)
+            b->hi[i] = b->hi[(i - 1) / 2];
+        b->hi[i] = hi;
+        return;
+    }
+    if (!(hi < b->hi[0]))
+        return;
+    int i = 0; /* sift the new top down */
+    for (;;) {
+        int l = 2 * i + 1, r = l + 1, m = l;
+        if (l >= b->nhi)
+            break;
+        if (r < b->nhi && b->hi[r] > b->hi[l])
+            m = r;
+        if (!(b->hi[m] > hi))
+            break;
+        b->hi[i] = b->hi[m];
+        i = m;
+    }
+    b->hi[i] = hi;
+}
+
+/* Keeps row as a candidate; when the list is full, first drops those the limit has
+ * since excluded (it only falls). -1 out of memory. */
+static int add_candidate(bounds *b, size_t row, double lo)
+{
+    if (b->n == b->cap) {
+        size_t kept = 0;
+        double t = limit(b);
+        for (size_t i = 0; i < b->n; i++)
+            if (b->c[i].lo <= t)
+                b->c[kept++] = b->c[i];
+        b->n = kept;
+    }
+    if (b->n >= b->cap / 2) { /* room to spare, so compaction stays amortised */
+        size_t cap = b->cap ? 2 * b->cap : 256;
+        candidate *c = realloc(b->c, cap * sizeof *c);
+        if (!c)
+            return -1;
+        b->c = c;
+        b->cap = cap;
+    }
+    b->c[b->n++] = (candidate){row, lo};
+    return 0;
+}
+
+/* The first pass over a compact index, with its read lock held: 0, or -1 out of memory. */
+static int scan_compact(const skull_index *ix, swkdd_variant v, const double *query,
+                        const float *qb, double margin, const index_filter *f, bounds *b,
+                        index_search_stats *st)
+{
+    float lb[INDEX_TILE];
+    int filtered = has_filter(f);
+    size_t excluded = excluded_row(ix, f);
+    double qabs = 0.0;
+    for (int j = 0; j < ix->bins; j++)
+        qabs += fabs(query[j]);
+    double t = cutoff_at(limit(b), margin);
+    for (size_t base = 0; base < ix->rows; base += INDEX_TILE) {
+        float least = tile_bounds(ix->blk[v] + base * (size_t)ix->blocks, ix->blocks, qb, lb);
+        if (!(least <= t))
+            continue;
+        size_t end = ix->rows - base < INDEX_TILE ? ix->rows - base : INDEX_TILE;
+        for (size_t i = 0; i < end; i++) {
+            if (!(lb[i] <= t))
+                continue;
+            size_t r = base + i;
+            if (filtered && !filter_match(ix, r, f, excluded))
+                continue;
+            double lo, hi;
+            index_float_bounds(ix, (int)v, r, query, qabs, &lo, &hi);
+            st->evaluated++;
+            if (!(lo <= limit(b)))
+                continue;
+            if (add_candidate(b, r, lo) < 0)
+                return -1;
+            if (hi <= b->max_sum) {
+                offer_hi(b, hi);
+                t = cutoff_at(limit(b), margin);
+            }
+        }
+    }
+    return 0;
+}
+
+/* The second pass: the candidates' exact distances into best. 1 done, 0 a record changed
+ * meanwhile (index_exact_row), -1 error. */
+static int rescore(const skull_index *ix, void *session, swkdd_variant v, const double *query,
+                   const bounds *b, heap *best, index_search_stats *st, swkdd_error *e)
+{
+    double t = limit(b), x[INDEX_MAX_BINS];
+    for (size_t i = 0; i < b->n; i++) {
+        if (!(b->c[i].lo <= t))
+            continue;
+        int rc = index_exact_row(ix, session, (int)v, b->c[i].row, x, e);
+        if (rc <= 0)
+            return rc;
+        st->exact++;
+        double d = l1(x, query, ix->bins);
+        if (d <= b->max_sum)
+            heap_offer(best, (entry){d, b->c[i].row});
+    }
+    return 1;
+}
+
+/* The scan of an index of doubles, with its read lock held: best gets the k nearest. */
+static void scan_exact(const skull_index *ix, swkdd_variant v, const double *query,
+                       const float *qb, double margin, double max_sum, const index_filter *f,
+                       heap *best, index_search_stats *st)
+{
+    float lb[INDEX_TILE];
+    const double *vec = ix->vec[v];
+    int filtered = has_filter(f);
+    size_t excluded = excluded_row(ix, f);
+    double t = cutoff(best, max_sum, margin);
+    for (size_t base = 0; base < ix->rows; base += INDEX_TILE) {
+        float least = tile_bounds(ix->blk[v] + base * (size_t)ix->blocks, ix->blocks, qb, lb);
+        if (!(least <= t)) /* (the unused tail of the last tile only lowers least) */
+            continue;
+        size_t end = ix->rows - base < INDEX_TILE ? ix->rows - base : INDEX_TILE;
+        for (size_t i = 0; i < end; i++) {
+            if (!(lb[i] <= t))
+                continue;
+            size_t r = base + i;
+            if (filtered && !filter_match(ix, r, f, excluded))
+                continue;
+            double d = l1(vec + r * (size_t)ix->bins, query, ix->bins);
+            st->evaluated++;
+            if (d <= max_sum) {
+                heap_offer(best, (entry){d, r});
+                t = cutoff(best, max_sum, margin);
+            }
+        }
+    }
+}
+
+/* best, sorted, into hits (with the lock held): the count, or -1 (hits freed). */
+static int emit_hits(const skull_index *ix, heap *best, index_hit *hits, swkdd_error *e)
+{
+    qsort_r(best->e, (size_t)best->n, sizeof *best->e, cmp_entries, best);
+    for (int n = 0; n < best->n; n++) {
+        size_t r = best->e[n].row;
+        snprintf(hits[n].id, SKULL_ID_SIZE, "%s", ix->ids[r]);
+        hits[n].distance = best->e[n].d / ix->bins;
+        hits[n].similarity = exp(-hits[n].distance);
+        hits[n].vertices = ix->vertices[r];
+        if (meta_copy(&hits[n].meta, &ix->meta[r], e) < 0) {
+            index_hits_free(hits, n);
+            return -1;
+        }
+    }
+    return best->n;
+}
+
+/* One try of a search with the read lock held: the hit count, 0 with *retry set when a
+ * record changed meanwhile (a compact index), -1 error. */
+static int search_locked(skull_index *ix, void *session, swkdd_variant v, const double *query,
+                         const float *qb, double qsum, double max_sum, const index_filter *f,
+                         heap *best, bounds *b, index_hit *hits, index_search_stats *st,
+                         int *retry, swkdd_error *e)
+{
+    double margin = 4.0 * (ix->blocks + 2) * 0x1p-24 * (qsum + ix->blk_abs_max[v]);
+    *st = (index_search_stats){.rows = ix->rows};
+    best->n = 0;
+    *retry = 0;
+    if (!index_is_compact(ix)) {
+        scan_exact(ix, v, query, qb, margin, max_sum, f, best, st);
+        return emit_hits(ix, best, hits, e);
+    }
+    b->nhi = 0;
+    b->n = 0;
+    if (scan_compact(ix, v, query, qb, margin, f, b, st) < 0)
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search candidates)");
+    int rc = rescore(ix, session, v, query, b, best, st, e);
+    if (rc <= 0) {
+        *retry = rc == 0;
+        return rc;
+    }
+    return emit_hits(ix, best, hits, e);
 }
 
 int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, int k,
@@ -161,11 +385,18 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
     if ((int)v < 0 || v >= SWKDD_VARIANT_COUNT || k < 1)
         return app_error_set(e, SWKDD_ERR_USAGE, "search: variant %d, k %d", (int)v, k);
     entry *mem = malloc((size_t)k * sizeof *mem);
-    if (!mem)
-        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search)");
+    double *hi = index_is_compact(ix) ? malloc((size_t)k * sizeof *hi) : NULL;
+    void *session = mem && (hi || !index_is_compact(ix)) ? index_session_open(ix, e) : NULL;
+    if (!session) {
+        free(mem);
+        free(hi);
+        return mem && (hi || !index_is_compact(ix))
+                   ? -1
+                   : app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search)");
+    }
     index_search_stats st = {0};
     double max_sum = isnan(max_distance) ? INFINITY : max_distance * ix->bins;
-    float qb[INDEX_MAX_BINS / INDEX_BLOCK + 1], lb[INDEX_TILE];
+    float qb[INDEX_MAX_BINS / INDEX_BLOCK + 1];
     double qsum = 0.0;
     for (int b = 0; b < ix->blocks; b++) {
         double s = 0.0;
@@ -174,55 +405,100 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
         qb[b] = (float)s;
         qsum += fabs(s);
     }
-    int filtered = has_filter(f);
     heap best = {mem, 0, k, ix};
-
-    pthread_rwlock_rdlock(&ix->lock);
-    const double *vec = ix->vec[v];
-    double margin = 4.0 * (ix->blocks + 2) * 0x1p-24 * (qsum + ix->blk_abs_max[v]);
-    double t = cutoff(&best, max_sum, margin);
-    st.rows = ix->rows;
-    for (size_t base = 0; base < ix->rows; base += INDEX_TILE) {
-        float least = tile_bounds(ix->blk[v] + base * (size_t)ix->blocks, ix->blocks, qb, lb);
-        if (!(least <= t)) /* (the unused tail of the last tile only lowers least) */
-            continue;
-        size_t end = ix->rows - base < INDEX_TILE ? ix->rows - base : INDEX_TILE;
-        for (size_t i = 0; i < end; i++) {
-            if (!(lb[i] <= t))
-                continue;
-            size_t r = base + i;
-            if (filtered && !filter_match(ix, r, f))
-                continue;
-            double d = l1(vec + r * (size_t)ix->bins, query, ix->bins);
-            st.evaluated++;
-            if (d <= max_sum) {
-                heap_offer(&best, (entry){d, r});
-                t = cutoff(&best, max_sum, margin);
-            }
+    bounds b = {hi, 0, k, max_sum, NULL, 0, 0};
+    int n, retry;
+    for (int attempt = 0;; attempt++) {
+        pthread_rwlock_rdlock(&ix->lock);
+        n = search_locked(ix, session, v, query, qb, qsum, max_sum, f, &best, &b, hits, &st,
+                          &retry, e);
+        pthread_rwlock_unlock(&ix->lock);
+        if (!retry)
+            break;
+        if (index_retry_wait(attempt, e) < 0) {
+            n = -1;
+            break;
         }
     }
-    qsort_r(best.e, (size_t)best.n, sizeof *best.e, cmp_entries, &best);
-    int n = 0;
-    for (; n < best.n; n++) {
-        size_t r = best.e[n].row;
-        snprintf(hits[n].id, SKULL_ID_SIZE, "%s", ix->ids[r]);
-        hits[n].distance = best.e[n].d / ix->bins;
-        hits[n].similarity = exp(-hits[n].distance);
-        hits[n].vertices = ix->vertices[r];
-        if (meta_copy(&hits[n].meta, &ix->meta[r], e) < 0)
-            break;
-    }
-    int complete = n == best.n;
-    pthread_rwlock_unlock(&ix->lock);
+    index_session_close(ix, session);
+    free(b.c);
+    free(hi);
     free(mem);
     if (stats)
         *stats = st;
-    if (!complete) {
-        index_hits_free(hits, n);
+    if (n < 0)
         return -1;
-    }
     *count = n;
     return 0;
+}
+
+/* Whether row r is nearer to the query than the row at distance d (ties by id), with
+ * the lock held: 1, 0, or -1 error; *retry when a record changed meanwhile. In a compact
+ * index the float bounds decide all rows but those within their rounding of d. */
+static int nearer_than(const skull_index *ix, void *session, swkdd_variant v,
+                       const double *query, double qabs, size_t r, size_t row, double d,
+                       int *retry, swkdd_error *e)
+{
+    double x;
+    if (!index_is_compact(ix)) {
+        x = l1(ix->vec[v] + r * (size_t)ix->bins, query, ix->bins);
+    } else {
+        double lo, hi, exact[INDEX_MAX_BINS];
+        index_float_bounds(ix, (int)v, r, query, qabs, &lo, &hi);
+        if (hi < d)
+            return 1;
+        if (lo > d)
+            return 0;
+        int rc = index_exact_row(ix, session, (int)v, r, exact, e);
+        if (rc <= 0) {
+            *retry = rc == 0;
+            return -1;
+        }
+        x = l1(exact, query, ix->bins);
+    }
+    return x < d || (x == d && strcmp(ix->ids[r], ix->ids[row]) < 0);
+}
+
+/* skull_index_hit with the read lock held: 1 found, 0 not, -1 error (*retry: try again). */
+static int hit_locked(skull_index *ix, void *session, swkdd_variant v, const double *query,
+                      const char *id, const index_filter *f, index_hit *hit, size_t *rank,
+                      int *retry, swkdd_error *e)
+{
+    size_t row = 0, nearer = 0;
+    *retry = 0;
+    size_t excluded = excluded_row(ix, f);
+    double qabs = 0.0;
+    for (int j = 0; j < ix->bins; j++)
+        qabs += fabs(query[j]);
+    if (!index_find_row(ix, id, &row) || (has_filter(f) && !filter_match(ix, row, f, excluded)))
+        return 0;
+    double d, x[INDEX_MAX_BINS];
+    if (!index_is_compact(ix)) {
+        d = l1(ix->vec[v] + row * (size_t)ix->bins, query, ix->bins);
+    } else {
+        int rc = index_exact_row(ix, session, (int)v, row, x, e);
+        if (rc <= 0) {
+            *retry = rc == 0;
+            return -1;
+        }
+        d = l1(x, query, ix->bins);
+    }
+    for (size_t r = 0; r < ix->rows; r++) {
+        if (r == row || (has_filter(f) && !filter_match(ix, r, f, excluded)))
+            continue;
+        int closer = nearer_than(ix, session, v, query, qabs, r, row, d, retry, e);
+        if (closer < 0)
+            return -1;
+        nearer += (size_t)closer;
+    }
+    snprintf(hit->id, SKULL_ID_SIZE, "%s", ix->ids[row]);
+    hit->distance = d / ix->bins;
+    hit->similarity = exp(-hit->distance);
+    hit->vertices = ix->vertices[row];
+    if (meta_copy(&hit->meta, &ix->meta[row], e) < 0)
+        return -1;
+    *rank = nearer + 1;
+    return 1;
 }
 
 int skull_index_hit(skull_index *ix, swkdd_variant v, const double *query, const char *id,
@@ -230,28 +506,23 @@ int skull_index_hit(skull_index *ix, swkdd_variant v, const double *query, const
 {
     if ((int)v < 0 || v >= SWKDD_VARIANT_COUNT)
         return app_error_set(e, SWKDD_ERR_USAGE, "hit: variant %d", (int)v);
-    pthread_rwlock_rdlock(&ix->lock);
-    const double *vec = ix->vec[v];
-    size_t row = 0, nearer = 0;
-    int found = index_find_row(ix, id, &row) && (!has_filter(f) || filter_match(ix, row, f));
-    double d = found ? l1(vec + row * (size_t)ix->bins, query, ix->bins) : 0.0;
-    for (size_t r = 0; found && r < ix->rows; r++) {
-        if (r == row || (has_filter(f) && !filter_match(ix, r, f)))
-            continue;
-        double x = l1(vec + r * (size_t)ix->bins, query, ix->bins);
-        nearer += x < d || (x == d && strcmp(ix->ids[r], ix->ids[row]) < 0);
+    void *session = index_session_open(ix, e);
+    if (!session)
+        return -1;
+    int rc, retry;
+    for (int attempt = 0;; attempt++) {
+        pthread_rwlock_rdlock(&ix->lock);
+        rc = hit_locked(ix, session, v, query, id, f, hit, rank, &retry, e);
+        pthread_rwlock_unlock(&ix->lock);
+        if (!retry)
+            break;
+        if (index_retry_wait(attempt, e) < 0) {
+            rc = -1;
+            break;
+        }
     }
-    int ok = 1;
-    if (found) {
-        snprintf(hit->id, SKULL_ID_SIZE, "%s", ix->ids[row]);
-        hit->distance = d / ix->bins;
-        hit->similarity = exp(-hit->distance);
-        hit->vertices = ix->vertices[row];
-        ok = meta_copy(&hit->meta, &ix->meta[row], e) == 0;
-        *rank = nearer + 1;
-    }
-    pthread_rwlock_unlock(&ix->lock);
-    return !ok ? -1 : found;
+    index_session_close(ix, session);
+    return rc;
 }
 
 void index_hits_free(index_hit *hits, int count)

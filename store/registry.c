@@ -162,6 +162,16 @@ static int establish_params(registry *g, const swkdd_params *want, int readonly,
     return rc < 0 ? -1 : 0;
 }
 
+/* The compact index's exact rows: the records' stored vectors, on a reader of the
+ * pool for each index call. */
+static void *source_open(void *ctx, swkdd_error *e) { return store_reader(ctx, e); }
+static void source_close(void *ctx, void *session) { store_release(ctx, session); }
+static int source_fetch(void *session, int64_t pk, swkdd_variant v, int bins, double *raw,
+                        swkdd_error *e)
+{
+    return store_skull_vector(session, pk, v, bins, raw, e);
+}
+
 registry *registry_open(const char *path, int flags, const swkdd_params *params,
                         swkdd_error *e)
 {
@@ -172,7 +182,9 @@ registry *registry_open(const char *path, int flags, const swkdd_params *params,
     }
     if (!(g->st = store_open(path, flags, e)) ||
         establish_params(g, params, (flags & STORE_READONLY) != 0, e) < 0 ||
-        !(g->ix = skull_index_new(g->params.bins, e))) {
+        !(g->ix = skull_index_new_compact(
+              g->params.bins, &(index_source){source_open, source_fetch, source_close, g->st},
+              e))) {
         registry_close(g);
         return NULL;
     }

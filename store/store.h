@@ -107,6 +107,10 @@ int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error
 /* The same for the records with lo <= pk < hi (parallel loading). */
 int64_t store_skull_scan_range(store_conn *c, int64_t lo, int64_t hi, store_scan_fn fn,
                                void *ctx, swkdd_error *e);
+/* One record's raw vector of variant v (bins doubles) by pk, for the compact index's
+ * exact rows: 1 read, 0 no such record, -1 error (also when it has another length). */
+int store_skull_vector(store_conn *c, int64_t pk, swkdd_variant v, int bins, double *raw,
+                       swkdd_error *e);
 
 /* The upgrade from descriptor format 1: fills skull_vectors.spectrum, wherever it is
  * NULL, from the record's eigenvalues (swkdd_spectrum_vector). Inside the caller's

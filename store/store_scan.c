@@ -16,7 +16,7 @@
 
 #include "apperr.h"
 
-enum { SLOT_SCAN_VEC = 30, SLOT_SCAN_META = 31 };
+enum { SLOT_VECTOR = 23, /* to 26, one per variant */ SLOT_SCAN_VEC = 30, SLOT_SCAN_META = 31 };
 
 /* Tags are "[]" for most records; only parse the others. *bad when tags were there but
  * could not be had: an index row without them would drop out of tag-filtered searches. */
@@ -59,6 +59,33 @@ static int emit(sqlite3_stmt *meta, sqlite3_stmt *vec, store_scan_fn fn, void *c
                 &m, vertices > 0 ? (size_t)vertices : 0, v, bins, e);
     json_decref(m.tags);
     return rc ? -1 : 0;
+}
+
+int store_skull_vector(store_conn *c, int64_t pk, swkdd_variant v, int bins, double *raw,
+                       swkdd_error *e)
+{
+    /* the columns in the variants' order (swkdd.h) */
+    static const char *const sql[SWKDD_VARIANT_COUNT] = {
+        "SELECT bins, swkdd FROM skull_vectors WHERE skull = ?",
+        "SELECT bins, wkdd_cdf FROM skull_vectors WHERE skull = ?",
+        "SELECT bins, wkdd_svd FROM skull_vectors WHERE skull = ?",
+        "SELECT bins, spectrum FROM skull_vectors WHERE skull = ?"};
+    if ((int)v < 0 || v >= SWKDD_VARIANT_COUNT)
+        return app_error_set(e, SWKDD_ERR_USAGE, "vector: variant %d", (int)v);
+    sqlite3_stmt *st = store_stmt(c, SLOT_VECTOR + (int)v, sql[v], e);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, pk);
+    int rc = sqlite3_step(st), found = rc == SQLITE_ROW;
+    if (found && (sqlite3_column_int(st, 0) != bins || sqlite3_column_bytes(st, 1) != 8 * bins))
+        rc = app_error_set(e, APP_ERR_STORAGE, "record pk %lld: %s vector of %d bins, not %d",
+                           (long long)pk, swkdd_variant_name(v), sqlite3_column_int(st, 0), bins);
+    else if (found)
+        doubles_from_le(sqlite3_column_blob(st, 1), (size_t)bins, raw);
+    else if (rc != SQLITE_DONE)
+        rc = store_sqlite_error(c, "vector", e);
+    sqlite3_reset(st); /* ends the read: the next one sees what was committed since */
+    return rc < 0 ? -1 : found;
 }
 
 int64_t store_skull_scan(store_conn *c, store_scan_fn fn, void *ctx, swkdd_error *e)

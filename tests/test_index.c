@@ -266,7 +266,7 @@ int main(void)
     int findable = 1;
     double tmp[BINS];
     for (int i = 0; i < N; i++)
-        findable &= skull_index_vector(ix, rows[i].id, 0, tmp) == rows[i].alive;
+        findable &= skull_index_vector(ix, rows[i].id, 0, tmp, NULL) == rows[i].alive;
     CHECK(findable, "every live id findable, every removed id gone");
     for (int v = 0; v < 3; v++)
         for (int qi = 1; qi < 200; qi += 37)

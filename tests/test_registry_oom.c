@@ -200,7 +200,7 @@ static int index_has_label(registry *g, const char *id, const char *label)
 {
     skull_index *ix = registry_index(g);
     double q[4096];
-    if (skull_index_vector(ix, id, SWKDD_VARIANT_SWKDD, q) != 1)
+    if (skull_index_vector(ix, id, SWKDD_VARIANT_SWKDD, q, NULL) != 1)
         return 0;
     index_filter f;
     index_filter_init(&f);
