@@ -16,7 +16,10 @@
  * p50/p99 by descriptor (fresh synthetic queries) and by id (the server's took_ms and the
  * client's round trip), requests per second of 8 concurrent keep-alive clients searching
  * by id, and the enrolment rate of descriptors (POST /v1/skulls, one client), whose records
- * are deleted again so the database stays what its key says.
+ * are deleted again so the database stays what its key says. Memory is read after each of
+ * these steps, and every round's answers (ids, ranks, similarities, distances) must be
+ * those of the first binary's first round to the last bit: a build that changes the index
+ * shows here that it answers as the one before.
  *
  * usage: bench_million [--records N] [--rounds R] [--cache DIR] [--data DIR]
  *                      SWKDD_BINARY [OLDER_BINARY ...]
