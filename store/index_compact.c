@@ -4,19 +4,21 @@
  * makes the float rows decide which exact rows are read.
  *
  * Why it is exact. Let x be a row's exact comparable vector, f its floats (f_j = x_j
- * rounded to nearest), q the query, n the bins. Rounding to float errs by at most
- * |x_j| 2^-24, or 2^-150 for a subnormal, so the real sums D = sum |x_j - q_j| and
- * F = sum |f_j - q_j| differ by at most 2^-24 sum |x_j| + n 2^-150, and
- * sum |x_j| <= (1 + 2^-23) (sum |f_j| + n 2^-150) <= (1 + 2^-23) (F + Q + n 2^-150) with
- * Q = sum |q_j| (the triangle inequality: no second sum per row). The sums computed in
- * double, d (the search's l1 of x, whose value every answer carries), df (of f) and qabs
- * (of Q), are within n 2^-52 <= 2^-40 (n <= 4096) of their real values. Together:
- *     |d - df| <= 2^-23 (df + qabs) + 2^-38 df + n 2^-140,
- * which E = 2^-22 (2 df + qabs) + n 2^-139 covers with a factor of two to spare (also for
- * the rounding of df - E and df + E). So lo = df - E <= d <= df + E = hi for every row,
- * and a search needs the exact x only of rows whose lo can reach its k-th best hi
- * (index_search.c): the rows it answers with and any within E of them, about 1e-6 of
- * the distance.
+ * rounded to nearest), q the query and g its floats, n the bins, u = 2^-24. Rounding to
+ * float errs by at most |x_j| u (|q_j| u), or 2^-150 for a subnormal; so, with the real
+ * sums D = sum |x_j - q_j|, F = sum |f_j - g_j|, Q = sum |q_j|:
+ *     |D - F| <= u (sum |x_j| + Q) + n 2^-149,   sum |x_j| <= (1 + 2u) (F + 2 Q) + ...
+ * (the triangle inequality: no second sum per row). In the float sum df of the n terms,
+ * in eight chains and a pairwise finish, each term meets one subtraction and at most
+ * m = n/8 + 4 roundings, so df is within m u F of F (and n m 2^-149 for subnormals); the
+ * double sums d (the search's l1 of x, whose value every answer carries) and qabs (of Q)
+ * are within n 2^-53 <= 2^-41 (n <= 4096) of theirs. Together, to first order,
+ *     |d - df| <= u ((m + 1) df + 2 qabs) + n 2^-139,
+ * which E = 2u ((m + 2) df + 2 qabs) + n 2^-130 covers with a factor of two to spare
+ * (also for the rounding of df - E and df + E): for 64 bins, E = u (28 df + 4 qabs). So
+ * lo = df - E <= d <= df + E = hi for every row, and a search needs the exact x only of
+ * rows whose lo can reach its k-th best hi (index_search.c): the rows it answers with
+ * and any within E of them, a few millionths of the distance.
  *
  * The store may hold a newer record than the index for a moment (a write is committed,
  * then published to the index): an exact row whose floats are not the index's is such a
@@ -44,29 +46,27 @@ void index_store_row(skull_index *ix, size_t r, int v, const double *comparable)
         ix->vecf[v][at + (size_t)j] = (float)comparable[j];
 }
 
-/* df = sum |f_j - q_j| in double, four chains (AVX2 where the CPU has it); the bound
- * above holds for any order of the additions. */
+/* df = sum |f_j - g_j| in float, g the query rounded to float: eight chains (one AVX2
+ * register where the CPU has it), which is what keeps the per-row cost below the double
+ * distance's; the bound above holds for any order of the additions. */
 __attribute__((target_clones("avx2", "default")))
-static double l1_float(const float *restrict f, const double *restrict q, int n)
+static float l1_float(const float *restrict f, const float *restrict g, int n)
 {
-    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    float s[8] = {0};
     int j = 0;
-    for (; j + 4 <= n; j += 4) {
-        s0 += fabs((double)f[j] - q[j]);
-        s1 += fabs((double)f[j + 1] - q[j + 1]);
-        s2 += fabs((double)f[j + 2] - q[j + 2]);
-        s3 += fabs((double)f[j + 3] - q[j + 3]);
-    }
+    for (; j + 8 <= n; j += 8)
+        for (int k = 0; k < 8; k++)
+            s[k] += fabsf(f[j + k] - g[j + k]);
     for (; j < n; j++)
-        s0 += fabs((double)f[j] - q[j]);
-    return (s0 + s1) + (s2 + s3);
+        s[0] += fabsf(f[j] - g[j]);
+    return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
 }
 
-double index_float_bounds(const skull_index *ix, int v, size_t r, const double *query,
+double index_float_bounds(const skull_index *ix, int v, size_t r, const float *gquery,
                           double qabs, double *lo, double *hi)
 {
-    double df = l1_float(ix->vecf[v] + r * (size_t)ix->bins, query, ix->bins);
-    double err = 0x1p-22 * (2.0 * df + qabs) + ix->bins * 0x1p-139;
+    double df = l1_float(ix->vecf[v] + r * (size_t)ix->bins, gquery, ix->bins);
+    double err = 0x1p-23 * ((double)(ix->bins / 8 + 6) * df + 2.0 * qabs) + ix->bins * 0x1p-130;
     *lo = df - err;
     *hi = df + err;
     if (!(*lo <= *hi) || isinf(err)) { /* a NaN, or a value beyond float's range */
@@ -74,6 +74,16 @@ double index_float_bounds(const skull_index *ix, int v, size_t r, const double *
         *hi = INFINITY;
     }
     return df;
+}
+
+double index_float_query(const skull_index *ix, const double *query, float *gquery)
+{
+    double qabs = 0.0;
+    for (int j = 0; j < ix->bins; j++) {
+        gquery[j] = (float)query[j];
+        qabs += fabs(query[j]);
+    }
+    return qabs;
 }
 
 int index_exact_row(const skull_index *ix, void *session, int v, size_t r, double *out,

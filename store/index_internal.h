@@ -64,12 +64,14 @@ static inline int index_is_compact(const skull_index *ix) { return ix->src.fetch
 /* Stores the comparable vector v (bins doubles) as row r holds it: as it is, or in a
  * compact index rounded to float. */
 void index_store_row(skull_index *ix, size_t r, int v, const double *comparable);
-/* Bounds of the exact distance sum (l1 of index_search.c) of compact row r to the query,
- * qabs = sum |query_j| (computed in double): *lo <= l1(exact row, query) <= *hi; lo is
- * -INFINITY and hi INFINITY when the float row cannot bound it (a value beyond float's
- * range, a NaN). Returns the float distance. */
-double index_float_bounds(const skull_index *ix, int v, size_t r, const double *query,
+/* Bounds of the exact distance sum (l1 of index_search.c) of compact row r to the query:
+ * gquery is the query rounded to float, qabs = sum |query_j| (computed in double);
+ * *lo <= l1(exact row, query) <= *hi; lo is -INFINITY and hi INFINITY when the float row
+ * cannot bound it (a value beyond float's range, a NaN). Returns the float distance. */
+double index_float_bounds(const skull_index *ix, int v, size_t r, const float *gquery,
                           double qabs, double *lo, double *hi);
+/* gquery and qabs of index_float_bounds for a query of ix->bins doubles. */
+double index_float_query(const skull_index *ix, const double *query, float *gquery);
 /* Compact row r's exact comparable vector v from the session: 1 read, 0 the store no
  * longer holds what the index does (the record changed since, and the index is about
  * to follow: try again after releasing the lock), -1 error. */

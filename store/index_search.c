@@ -250,9 +250,8 @@ static int scan_compact(const skull_index *ix, swkdd_variant v, const double *qu
     float lb[INDEX_TILE];
     int filtered = has_filter(f);
     size_t excluded = excluded_row(ix, f);
-    double qabs = 0.0;
-    for (int j = 0; j < ix->bins; j++)
-        qabs += fabs(query[j]);
+    float gquery[INDEX_MAX_BINS];
+    double qabs = index_float_query(ix, query, gquery);
     double t = cutoff_at(limit(b), margin);
     for (size_t base = 0; base < ix->rows; base += INDEX_TILE) {
         float least = tile_bounds(ix->blk[v] + base * (size_t)ix->blocks, ix->blocks, qb, lb);
@@ -266,7 +265,7 @@ static int scan_compact(const skull_index *ix, swkdd_variant v, const double *qu
             if (filtered && !filter_match(ix, r, f, excluded))
                 continue;
             double lo, hi;
-            index_float_bounds(ix, (int)v, r, query, qabs, &lo, &hi);
+            index_float_bounds(ix, (int)v, r, gquery, qabs, &lo, &hi);
             st->evaluated++;
             if (!(lo <= limit(b)))
                 continue;
@@ -436,15 +435,15 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
  * the lock held: 1, 0, or -1 error; *retry when a record changed meanwhile. In a compact
  * index the float bounds decide all rows but those within their rounding of d. */
 static int nearer_than(const skull_index *ix, void *session, swkdd_variant v,
-                       const double *query, double qabs, size_t r, size_t row, double d,
-                       int *retry, swkdd_error *e)
+                       const double *query, const float *gquery, double qabs, size_t r,
+                       size_t row, double d, int *retry, swkdd_error *e)
 {
     double x;
     if (!index_is_compact(ix)) {
         x = l1(ix->vec[v] + r * (size_t)ix->bins, query, ix->bins);
     } else {
         double lo, hi, exact[INDEX_MAX_BINS];
-        index_float_bounds(ix, (int)v, r, query, qabs, &lo, &hi);
+        index_float_bounds(ix, (int)v, r, gquery, qabs, &lo, &hi);
         if (hi < d)
             return 1;
         if (lo > d)
@@ -467,9 +466,8 @@ static int hit_locked(skull_index *ix, void *session, swkdd_variant v, const dou
     size_t row = 0, nearer = 0;
     *retry = 0;
     size_t excluded = excluded_row(ix, f);
-    double qabs = 0.0;
-    for (int j = 0; j < ix->bins; j++)
-        qabs += fabs(query[j]);
+    float gquery[INDEX_MAX_BINS];
+    double qabs = index_is_compact(ix) ? index_float_query(ix, query, gquery) : 0.0;
     if (!index_find_row(ix, id, &row) || (has_filter(f) && !filter_match(ix, row, f, excluded)))
         return 0;
     double d, x[INDEX_MAX_BINS];
@@ -486,7 +484,7 @@ static int hit_locked(skull_index *ix, void *session, swkdd_variant v, const dou
     for (size_t r = 0; r < ix->rows; r++) {
         if (r == row || (has_filter(f) && !filter_match(ix, r, f, excluded)))
             continue;
-        int closer = nearer_than(ix, session, v, query, qabs, r, row, d, retry, e);
+        int closer = nearer_than(ix, session, v, query, gquery, qabs, r, row, d, retry, e);
         if (closer < 0)
             return -1;
         nearer += (size_t)closer;
