@@ -436,15 +436,15 @@ int index_find_row(const skull_index *ix, const char *id, size_t *row)
 static int compact_vector(skull_index *ix, const char *id, swkdd_variant v, double *out,
                           swkdd_error *e)
 {
-    void *session = index_session_open(ix, e);
-    if (!session)
+    void *reader = index_reader_open(ix, e);
+    if (!reader)
         return -1;
     int rc;
     for (int attempt = 0;; attempt++) {
         size_t row;
         pthread_rwlock_rdlock(&ix->lock);
         int found = index_find_row(ix, id, &row);
-        rc = found ? index_exact_row(ix, session, (int)v, row, out, e) : 0;
+        rc = found ? index_exact_row(ix, reader, (int)v, row, out, e) : 0;
         pthread_rwlock_unlock(&ix->lock);
         if (!found || rc != 0)
             break;
@@ -453,7 +453,7 @@ static int compact_vector(skull_index *ix, const char *id, swkdd_variant v, doub
             break;
         }
     }
-    index_session_close(ix, session);
+    index_reader_close(ix, reader);
     return rc;
 }
 

@@ -28,13 +28,13 @@ typedef struct skull_index skull_index;
 
 /* Where a compact index reads a row's exact vector: the raw vector of variant v (bins
  * doubles, as put was given them) of the record pk, e.g. from the database. open gives a
- * session for one call of the index (NULL with *e set when it cannot), taken before the
- * index's lock is; fetch: 1 read, 0 no such record, -1 error; close ends the session. */
+ * reader for one call of the index (NULL with *e set when it cannot), taken before the
+ * index's lock is; fetch: 1 read, 0 no such record, -1 error; close ends the reader. */
 typedef struct {
     void *(*open)(void *ctx, swkdd_error *e);
-    int (*fetch)(void *session, int64_t pk, swkdd_variant v, int bins, double *raw,
+    int (*fetch)(void *reader, int64_t pk, swkdd_variant v, int bins, double *raw,
                  swkdd_error *e);
-    void (*close)(void *ctx, void *session);
+    void (*close)(void *ctx, void *reader);
     void *ctx;
 } index_source;
 

@@ -86,10 +86,10 @@ double index_float_query(const skull_index *ix, const double *query, float *gque
     return qabs;
 }
 
-int index_exact_row(const skull_index *ix, void *session, int v, size_t r, double *out,
+int index_exact_row(const skull_index *ix, void *reader, int v, size_t r, double *out,
                     swkdd_error *e)
 {
-    int rc = ix->src.fetch(session, ix->pk[r], (swkdd_variant)v, ix->bins, out, e);
+    int rc = ix->src.fetch(reader, ix->pk[r], (swkdd_variant)v, ix->bins, out, e);
     if (rc <= 0)
         return rc;
     if (!swkdd_variant_is_comparable((swkdd_variant)v)) /* as index_comparable */
@@ -103,17 +103,17 @@ int index_exact_row(const skull_index *ix, void *session, int v, size_t r, doubl
     return 1;
 }
 
-static char no_session; /* what a non-compact index's calls carry */
+static char no_reader; /* what a non-compact index's calls carry */
 
-void *index_session_open(const skull_index *ix, swkdd_error *e)
+void *index_reader_open(const skull_index *ix, swkdd_error *e)
 {
-    return index_is_compact(ix) ? ix->src.open(ix->src.ctx, e) : &no_session;
+    return index_is_compact(ix) ? ix->src.open(ix->src.ctx, e) : &no_reader;
 }
 
-void index_session_close(const skull_index *ix, void *session)
+void index_reader_close(const skull_index *ix, void *reader)
 {
-    if (session && session != &no_session)
-        ix->src.close(ix->src.ctx, session);
+    if (reader && reader != &no_reader)
+        ix->src.close(ix->src.ctx, reader);
 }
 
 int index_retry_wait(int attempt, swkdd_error *e)

@@ -72,15 +72,15 @@ double index_float_bounds(const skull_index *ix, int v, size_t r, const float *g
                           double qabs, double *lo, double *hi);
 /* gquery and qabs of index_float_bounds for a query of ix->bins doubles. */
 double index_float_query(const skull_index *ix, const double *query, float *gquery);
-/* Compact row r's exact comparable vector v from the session: 1 read, 0 the store no
+/* Compact row r's exact comparable vector v from the reader: 1 read, 0 the store no
  * longer holds what the index does (the record changed since, and the index is about
  * to follow: try again after releasing the lock), -1 error. */
-int index_exact_row(const skull_index *ix, void *session, int v, size_t r, double *out,
+int index_exact_row(const skull_index *ix, void *reader, int v, size_t r, double *out,
                     swkdd_error *e);
-/* The session of one call: NULL and *e set when the source cannot give one; a
- * non-compact index gets a dummy that index_session_close ignores. */
-void *index_session_open(const skull_index *ix, swkdd_error *e);
-void index_session_close(const skull_index *ix, void *session);
+/* The reader of one call: NULL and *e set when the source cannot give one; a
+ * non-compact index gets a dummy that index_reader_close ignores. */
+void *index_reader_open(const skull_index *ix, swkdd_error *e);
+void index_reader_close(const skull_index *ix, void *reader);
 /* Waits a little before a call tries again (index_exact_row said 0); 0 while it may,
  * -1 with *e set after too many tries. */
 int index_retry_wait(int attempt, swkdd_error *e);

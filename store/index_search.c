@@ -282,14 +282,14 @@ static int scan_compact(const skull_index *ix, swkdd_variant v, const double *qu
 
 /* The second pass: the candidates' exact distances into best. 1 done, 0 a record changed
  * meanwhile (index_exact_row), -1 error. */
-static int rescore(const skull_index *ix, void *session, swkdd_variant v, const double *query,
+static int rescore(const skull_index *ix, void *reader, swkdd_variant v, const double *query,
                    const bounds *b, heap *best, index_search_stats *st, swkdd_error *e)
 {
     double t = limit(b), x[INDEX_MAX_BINS];
     for (size_t i = 0; i < b->n; i++) {
         if (!(b->c[i].lo <= t))
             continue;
-        int rc = index_exact_row(ix, session, (int)v, b->c[i].row, x, e);
+        int rc = index_exact_row(ix, reader, (int)v, b->c[i].row, x, e);
         if (rc <= 0)
             return rc;
         st->exact++;
@@ -351,7 +351,7 @@ static int emit_hits(const skull_index *ix, heap *best, index_hit *hits, swkdd_e
 
 /* One try of a search with the read lock held: the hit count, 0 with *retry set when a
  * record changed meanwhile (a compact index), -1 error. */
-static int search_locked(skull_index *ix, void *session, swkdd_variant v, const double *query,
+static int search_locked(skull_index *ix, void *reader, swkdd_variant v, const double *query,
                          const float *qb, double qsum, double max_sum, const index_filter *f,
                          heap *best, bounds *b, index_hit *hits, index_search_stats *st,
                          int *retry, swkdd_error *e)
@@ -368,7 +368,7 @@ static int search_locked(skull_index *ix, void *session, swkdd_variant v, const 
     b->n = 0;
     if (scan_compact(ix, v, query, qb, margin, f, b, st) < 0)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (search candidates)");
-    int rc = rescore(ix, session, v, query, b, best, st, e);
+    int rc = rescore(ix, reader, v, query, b, best, st, e);
     if (rc <= 0) {
         *retry = rc == 0;
         return rc;
@@ -385,8 +385,8 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
         return app_error_set(e, SWKDD_ERR_USAGE, "search: variant %d, k %d", (int)v, k);
     entry *mem = malloc((size_t)k * sizeof *mem);
     double *hi = index_is_compact(ix) ? malloc((size_t)k * sizeof *hi) : NULL;
-    void *session = mem && (hi || !index_is_compact(ix)) ? index_session_open(ix, e) : NULL;
-    if (!session) {
+    void *reader = mem && (hi || !index_is_compact(ix)) ? index_reader_open(ix, e) : NULL;
+    if (!reader) {
         free(mem);
         free(hi);
         return mem && (hi || !index_is_compact(ix))
@@ -409,7 +409,7 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
     int n, retry;
     for (int attempt = 0;; attempt++) {
         pthread_rwlock_rdlock(&ix->lock);
-        n = search_locked(ix, session, v, query, qb, qsum, max_sum, f, &best, &b, hits, &st,
+        n = search_locked(ix, reader, v, query, qb, qsum, max_sum, f, &best, &b, hits, &st,
                           &retry, e);
         pthread_rwlock_unlock(&ix->lock);
         if (!retry)
@@ -419,7 +419,7 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
             break;
         }
     }
-    index_session_close(ix, session);
+    index_reader_close(ix, reader);
     free(b.c);
     free(hi);
     free(mem);
@@ -434,7 +434,7 @@ int skull_index_search(skull_index *ix, swkdd_variant v, const double *query, in
 /* Whether row r is nearer to the query than the row at distance d (ties by id), with
  * the lock held: 1, 0, or -1 error; *retry when a record changed meanwhile. In a compact
  * index the float bounds decide all rows but those within their rounding of d. */
-static int nearer_than(const skull_index *ix, void *session, swkdd_variant v,
+static int nearer_than(const skull_index *ix, void *reader, swkdd_variant v,
                        const double *query, const float *gquery, double qabs, size_t r,
                        size_t row, double d, int *retry, swkdd_error *e)
 {
@@ -448,7 +448,7 @@ static int nearer_than(const skull_index *ix, void *session, swkdd_variant v,
             return 1;
         if (lo > d)
             return 0;
-        int rc = index_exact_row(ix, session, (int)v, r, exact, e);
+        int rc = index_exact_row(ix, reader, (int)v, r, exact, e);
         if (rc <= 0) {
             *retry = rc == 0;
             return -1;
@@ -459,7 +459,7 @@ static int nearer_than(const skull_index *ix, void *session, swkdd_variant v,
 }
 
 /* skull_index_hit with the read lock held: 1 found, 0 not, -1 error (*retry: try again). */
-static int hit_locked(skull_index *ix, void *session, swkdd_variant v, const double *query,
+static int hit_locked(skull_index *ix, void *reader, swkdd_variant v, const double *query,
                       const char *id, const index_filter *f, index_hit *hit, size_t *rank,
                       int *retry, swkdd_error *e)
 {
@@ -474,7 +474,7 @@ static int hit_locked(skull_index *ix, void *session, swkdd_variant v, const dou
     if (!index_is_compact(ix)) {
         d = l1(ix->vec[v] + row * (size_t)ix->bins, query, ix->bins);
     } else {
-        int rc = index_exact_row(ix, session, (int)v, row, x, e);
+        int rc = index_exact_row(ix, reader, (int)v, row, x, e);
         if (rc <= 0) {
             *retry = rc == 0;
             return -1;
@@ -484,7 +484,7 @@ static int hit_locked(skull_index *ix, void *session, swkdd_variant v, const dou
     for (size_t r = 0; r < ix->rows; r++) {
         if (r == row || (has_filter(f) && !filter_match(ix, r, f, excluded)))
             continue;
-        int closer = nearer_than(ix, session, v, query, gquery, qabs, r, row, d, retry, e);
+        int closer = nearer_than(ix, reader, v, query, gquery, qabs, r, row, d, retry, e);
         if (closer < 0)
             return -1;
         nearer += (size_t)closer;
@@ -504,13 +504,13 @@ int skull_index_hit(skull_index *ix, swkdd_variant v, const double *query, const
 {
     if ((int)v < 0 || v >= SWKDD_VARIANT_COUNT)
         return app_error_set(e, SWKDD_ERR_USAGE, "hit: variant %d", (int)v);
-    void *session = index_session_open(ix, e);
-    if (!session)
+    void *reader = index_reader_open(ix, e);
+    if (!reader)
         return -1;
     int rc, retry;
     for (int attempt = 0;; attempt++) {
         pthread_rwlock_rdlock(&ix->lock);
-        rc = hit_locked(ix, session, v, query, id, f, hit, rank, &retry, e);
+        rc = hit_locked(ix, reader, v, query, id, f, hit, rank, &retry, e);
         pthread_rwlock_unlock(&ix->lock);
         if (!retry)
             break;
@@ -519,7 +519,7 @@ int skull_index_hit(skull_index *ix, swkdd_variant v, const double *query, const
             break;
         }
     }
-    index_session_close(ix, session);
+    index_reader_close(ix, reader);
     return rc;
 }
 

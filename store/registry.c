@@ -165,11 +165,11 @@ static int establish_params(registry *g, const swkdd_params *want, int readonly,
 /* The compact index's exact rows: the records' stored vectors, on a reader of the
  * pool for each index call. */
 static void *source_open(void *ctx, swkdd_error *e) { return store_reader(ctx, e); }
-static void source_close(void *ctx, void *session) { store_release(ctx, session); }
-static int source_fetch(void *session, int64_t pk, swkdd_variant v, int bins, double *raw,
+static void source_close(void *ctx, void *reader) { store_release(ctx, reader); }
+static int source_fetch(void *reader, int64_t pk, swkdd_variant v, int bins, double *raw,
                         swkdd_error *e)
 {
-    return store_skull_vector(session, pk, v, bins, raw, e);
+    return store_skull_vector(reader, pk, v, bins, raw, e);
 }
 
 registry *registry_open(const char *path, int flags, const swkdd_params *params,

@@ -42,20 +42,20 @@ typedef struct {
 } table;
 
 static table source_table;
-static int session_token;
+static int reader_token;
 
 static void *table_open(void *ctx, swkdd_error *e)
 {
     (void)ctx, (void)e;
-    return &session_token;
+    return &reader_token;
 }
 
-static void table_close(void *ctx, void *session) { (void)ctx, (void)session; }
+static void table_close(void *ctx, void *reader) { (void)ctx, (void)reader; }
 
-static int table_fetch(void *session, int64_t pk, swkdd_variant v, int bins, double *raw,
+static int table_fetch(void *reader, int64_t pk, swkdd_variant v, int bins, double *raw,
                        swkdd_error *e)
 {
-    (void)session, (void)e;
+    (void)reader, (void)e;
     table *t = &source_table;
     t->fetches++;
     if (pk == t->stale_pk && t->stale_left != 0) {
