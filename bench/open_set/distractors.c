@@ -1,0 +1,283 @@
+/*
+ * distractors.c — the padded gallery's synthetic skulls and their descriptor cache (see
+ * distractors.h).
+ */
+#include "distractors.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sys/stat.h>
+
+#include "perturb.h"
+#include "threads.h"
+
+/* Bumped whenever distractor_mesh changes what it makes: old cache files are then unused. */
+enum { DEFORMATION_VERSION = 2, BUMPS = 12 };
+static const char CACHE_MAGIC[8] = "SWKDDST1";
+
+static void centre_and_radius(const double *x, size_t nv, double c[3], double *radius)
+{
+    c[0] = c[1] = c[2] = 0;
+    for (size_t i = 0; i < nv; i++)
+        for (int d = 0; d < 3; d++)
+            c[d] += x[3 * i + d] / (double)nv;
+    double ss = 0;
+    for (size_t i = 0; i < nv; i++)
+        for (int d = 0; d < 3; d++)
+            ss += (x[3 * i + d] - c[d]) * (x[3 * i + d] - c[d]);
+    *radius = sqrt(ss / (double)(nv ? nv : 1));
+}
+
+/* The RMS displacement, as a share of the RMS radius, is drawn from [LO, HI]. */
+static const double DISTRACTOR_RMS_LO = 0.18, DISTRACTOR_RMS_HI = 0.30;
+
+typedef struct {
+    double centre[3], width, amplitude;
+} bump;
+
+/* The displacement of every vertex (dx, 3 per vertex): the bumps along the direction
+ * from c, with their mean push taken out (a uniform push is only a change of size, which
+ * the alignment's scale undoes), plus a stretch by `stretch` along `axis` about c. */
+static void displacement(const double *x, size_t nv, const double c[3], const bump *b, int nb,
+                         const double axis[3], double stretch, double *dx)
+{
+    double mean = 0;
+    for (size_t i = 0; i < nv; i++) {
+        const double *p = x + 3 * i;
+        double push = 0;
+        for (int k = 0; k < nb; k++) {
+            double d2 = 0;
+            for (int d = 0; d < 3; d++)
+                d2 += (p[d] - b[k].centre[d]) * (p[d] - b[k].centre[d]);
+            push += b[k].amplitude * exp(-d2 / (2 * b[k].width * b[k].width));
+        }
+        dx[3 * i] = push;
+        mean += push / (double)nv;
+    }
+    for (size_t i = 0; i < nv; i++) {
+        const double *p = x + 3 * i;
+        double r[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]}, along = 0;
+        double len = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), push = dx[3 * i] - mean;
+        for (int d = 0; d < 3; d++)
+            along += r[d] * axis[d];
+        for (int d = 0; d < 3; d++)
+            dx[3 * i + d] = (len > 0 ? push * r[d] / len : 0) + stretch * along * axis[d];
+    }
+}
+
+swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed)
+{
+    size_t nv = swkdd_mesh_vertex_count(source), nf = swkdd_mesh_face_count(source);
+    const double *x = swkdd_mesh_vertices(source);
+    double *y = malloc(3 * nv * sizeof *y), c[3], radius;
+    if (!y || !nv)
+        return free(y), NULL;
+    memcpy(y, x, 3 * nv * sizeof *y);
+    centre_and_radius(x, nv, c, &radius);
+    perturb_rng r = {seed * 6364136223846793005ULL + 1442695040888963407ULL};
+    /* The size of this skull's difference: the RMS displacement, drawn per distractor so
+     * that the median distance after alignment falls where the shared skulls' between-person
+     * medians do, 2.8 to 6.2 % of the radius (bench/identities_pairs.tsv; the bench prints
+     * the distractors' own). */
+    double size = radius * (DISTRACTOR_RMS_LO + (DISTRACTOR_RMS_HI - DISTRACTOR_RMS_LO) *
+                                                    perturb_uniform(&r));
+    bump b[BUMPS];
+    for (int k = 0; k < BUMPS; k++) {
+        size_t at = (size_t)(perturb_uniform(&r) * (double)nv) % nv;
+        memcpy(b[k].centre, x + 3 * at, sizeof b[k].centre);
+        b[k].width = radius * (0.15 + 0.2 * perturb_uniform(&r));
+        b[k].amplitude = perturb_gauss(&r);
+    }
+    double axis[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
+    double norm = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+    for (int d = 0; d < 3; d++)
+        axis[d] = norm > 0 ? axis[d] / norm : (d == 0);
+    double stretch = (perturb_uniform(&r) < 0.5 ? -1 : 1) * (0.3 + 0.4 * perturb_uniform(&r));
+    double *dx = malloc(3 * nv * sizeof *dx), ss = 0;
+    if (!dx)
+        return free(y), NULL;
+    displacement(x, nv, c, b, BUMPS, axis, stretch, dx);
+    for (size_t i = 0; i < 3 * nv; i++)
+        ss += dx[i] * dx[i];
+    double gain = ss > 0 ? size / sqrt(ss / (double)nv) : 0;
+    for (size_t i = 0; i < 3 * nv; i++)
+        y[i] += gain * dx[i];
+    free(dx);
+    swkdd_mesh *m = swkdd_mesh_new(y, nv, swkdd_mesh_faces(source), nf, NULL);
+    free(y);
+    return m;
+}
+
+/* ---- the descriptor cache ------------------------------------------------------------ */
+
+static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
+{
+    const unsigned char *p = data;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ p[i]) * 1099511628211ULL;
+    return h;
+}
+
+int distractor_cache_path(const char *dir, const swkdd_mesh *source, uint64_t seed,
+                          const swkdd_params *p, char *out, size_t size)
+{
+    uint64_t h = 14695981039346656037ULL;
+    h = fnv1a(h, swkdd_mesh_vertices(source), 3 * swkdd_mesh_vertex_count(source) * sizeof(double));
+    h = fnv1a(h, swkdd_mesh_faces(source), 3 * swkdd_mesh_face_count(source) * sizeof(uint32_t));
+    char params[256];
+    snprintf(params, sizeof params, "%d %d %.17g %d %d %d %d %d %zu %d %d %d",
+             p->k, p->energies, p->wks_variance, p->samples, p->bins, (int)p->laplacian,
+             (int)p->cdf_range, (int)p->components, p->max_vertices, (int)p->spectrum_mass,
+             (int)p->holes, (int)p->fairing);
+    uint64_t hp = fnv1a(14695981039346656037ULL, params, strlen(params));
+    int n = snprintf(out, size, "%s/%016llx-s%llu-d%d-f%d-%016llx.bin", dir,
+                     (unsigned long long)h, (unsigned long long)seed, DEFORMATION_VERSION,
+                     SWKDD_FORMAT_VERSION, (unsigned long long)hp);
+    return n > 0 && (size_t)n < size ? 0 : -1;
+}
+
+swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *params)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    char magic[8];
+    int k = 0, bins = 0;
+    swkdd_mesh_stats st;
+    double *v = NULL;
+    swkdd_descriptor *d = NULL;
+    if (fread(magic, 1, 8, f) == 8 && !memcmp(magic, CACHE_MAGIC, 8) &&
+        fread(&k, sizeof k, 1, f) == 1 && fread(&bins, sizeof bins, 1, f) == 1 &&
+        k > 0 && k < 100000 && bins > 0 && bins < 100000 &&
+        fread(&st, sizeof st, 1, f) == 1 &&
+        (v = malloc((size_t)(k + 4 * bins) * sizeof *v)) &&
+        fread(v, sizeof *v, (size_t)(k + 4 * bins), f) == (size_t)(k + 4 * bins)) {
+        const double *w = v + k;
+        d = swkdd_descriptor_from_parts(params, SWKDD_FORMAT_VERSION, v, k, w, w + bins,
+                                        w + 2 * bins, w + 3 * bins, bins, &st, NULL);
+    }
+    free(v);
+    fclose(f);
+    return d;
+}
+
+int distractor_cache_write(const char *path, const swkdd_descriptor *d)
+{
+    char tmp[4200];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+        return -1;
+    FILE *f = fopen(tmp, "wb");
+    if (!f)
+        return -1;
+    int k = 0, bins = swkdd_descriptor_bins(d);
+    const double *ev = swkdd_descriptor_eigenvalues(d, &k);
+    int ok = fwrite(CACHE_MAGIC, 1, 8, f) == 8 && fwrite(&k, sizeof k, 1, f) == 1 &&
+             fwrite(&bins, sizeof bins, 1, f) == 1 &&
+             fwrite(swkdd_descriptor_stats(d), sizeof(swkdd_mesh_stats), 1, f) == 1 &&
+             fwrite(ev, sizeof *ev, (size_t)k, f) == (size_t)k;
+    for (int v = 0; v < 4 && ok; v++) /* swkdd, wkdd_cdf, wkdd_svd, spectrum */
+        ok = fwrite(swkdd_descriptor_vector(d, (swkdd_variant)v), sizeof(double), (size_t)bins,
+                    f) == (size_t)bins;
+    ok &= fclose(f) == 0;
+    if (ok && rename(tmp, path) == 0)
+        return 0;
+    remove(tmp);
+    return -1;
+}
+
+/* ---- making the padded gallery ------------------------------------------------------- */
+
+swkdd_mesh *distractor_base(const swkdd_mesh *source)
+{
+    swkdd_mesh *m = swkdd_mesh_copy(source);
+    if (m && swkdd_mesh_vertex_count(m) > DISTRACTOR_MAX_VERTICES &&
+        (swkdd_mesh_clean(m, SWKDD_COMPONENTS_ALL, NULL, NULL) < 0 ||
+         swkdd_mesh_simplify_to_vertices(m, DISTRACTOR_MAX_VERTICES, NULL) < 0)) {
+        swkdd_mesh_free(m);
+        return NULL;
+    }
+    return m;
+}
+
+typedef struct {
+    swkdd_mesh **bases;
+    const swkdd_mesh *const *sources;
+    int nsources, n;
+    const swkdd_params *params;
+    const char *dir;
+    distractor *out;
+    atomic_int next, failed;
+} prepare_job;
+
+static void prepare_one(prepare_job *job, int j)
+{
+    distractor *d = &job->out[j];
+    char path[4096];
+    d->source = j % job->nsources;
+    d->seed = (uint64_t)DISTRACTOR_SEED0 + (uint64_t)j;
+    d->mesh = distractor_mesh(job->bases[d->source], d->seed);
+    int keyed = distractor_cache_path(job->dir, job->sources[d->source], d->seed, job->params,
+                                      path, sizeof path) == 0;
+    if (keyed && (d->desc = distractor_cache_read(path, job->params))) {
+        d->cached = 1;
+        return;
+    }
+    swkdd_error err = {0};
+    d->desc = d->mesh ? swkdd_describe(d->mesh, job->params, &err) : NULL;
+    if (!d->desc) {
+        fprintf(stderr, "bench_accuracy: distractor %d: %s\n", j, d->mesh ? err.text : "out of memory");
+        atomic_store(&job->failed, 1);
+    } else if (!keyed || distractor_cache_write(path, d->desc) < 0)
+        fprintf(stderr, "bench_accuracy: %s: cannot write the distractor cache\n", path);
+}
+
+static void *prepare_worker(void *arg)
+{
+    prepare_job *job = arg;
+    compute_thread_init();
+    for (int j; (j = atomic_fetch_add(&job->next, 1)) < job->n;) {
+        prepare_one(job, j);
+        if ((j + 1) % 100 == 0)
+            fprintf(stderr, "bench_accuracy: distractors %d/%d\n", j + 1, job->n);
+    }
+    return NULL;
+}
+
+int distractors_prepare(const swkdd_mesh *const *sources, int nsources, int n,
+                        const swkdd_params *params, const char *cache_dir, int threads,
+                        distractor *out)
+{
+    if (mkdir(cache_dir, 0777) < 0 && errno != EEXIST) {
+        fprintf(stderr, "bench_accuracy: %s: cannot make the distractor cache\n", cache_dir);
+        return -1;
+    }
+    swkdd_mesh **bases = calloc((size_t)nsources, sizeof *bases);
+    int ok = bases != NULL;
+    for (int i = 0; ok && i < nsources; i++)
+        ok = (bases[i] = distractor_base(sources[i])) != NULL;
+    prepare_job job = {bases, sources, nsources, n, params, cache_dir, out, 0, 0};
+    memset(out, 0, (size_t)n * sizeof *out);
+    if (ok) {
+        pthread_t helper;
+        int helped = threads > 1 && pthread_create(&helper, NULL, prepare_worker, &job) == 0;
+        prepare_worker(&job);
+        if (helped)
+            pthread_join(helper, NULL);
+    }
+    for (int i = 0; bases && i < nsources; i++)
+        swkdd_mesh_free(bases[i]);
+    free(bases);
+    return ok && !atomic_load(&job.failed) ? 0 : -1;
+}
+
+void distractors_free(distractor *d, int n)
+{
+    for (int j = 0; d && j < n; j++)
+        swkdd_mesh_free(d[j].mesh), swkdd_descriptor_free(d[j].desc);
+}
