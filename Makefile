@@ -122,9 +122,12 @@ $(B)/tests/%: tests/%.c $(ALL_LIBS)
 OOM_WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=strdup,--wrap=strndup
 $(B)/tests/test_registry_oom $(B)/tests/test_core_oom $(B)/tests/test_mesh_list_oom: LDFLAGS += $(OOM_WRAP)
 
+# bench_accuracy's open-set half (bench/open_set/: the padded gallery, the open-set scores,
+# the DET figure, bench/open_set.tsv) is compiled into it.
+$(B)/bench/bench_accuracy: $(wildcard bench/open_set/*.c)
 $(B)/bench/%: bench/%.c $(ALL_LIBS)
 	@mkdir -p $(dir $@)
-	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $(filter %.c %.a,$^) $(LDLIBS) -o $@
+	$(CC) $(INC_ALL) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $(filter %.c,$^) $(filter %.a,$^) $(LDLIBS) -o $@
 
 run: deps $(B)/swkdd
 	scripts/run.sh $(B)/swkdd
@@ -167,6 +170,14 @@ bench-accuracy: deps all
 calibrate: deps all
 	$(B)/bench/bench_accuracy data/skulls --quick --dump $(B)/bench-pairs.tsv
 	bench/calibrate.sh $(B)/bench-pairs.tsv > bench/calibration.tsv
+	$(MAKE) all
+
+# The open-set calibration the daemon embeds (bench/open_set.tsv: thresholds with the FPIR
+# and FNIR of the verified score, from the quick bench's mated and non-mated searches with
+# the padded gallery) and the DET figure of docs/benchmarks.md; rebuilds the binary with it.
+.PHONY: calibrate-open-set
+calibrate-open-set: deps all
+	$(B)/bench/bench_accuracy data/skulls --quick --open-set bench/open_set.tsv --det docs/det.png
 	$(MAKE) all
 
 # The load test (tests/support/soak.h) for SOAK_SECONDS (default 120), then the kill -9 fault test

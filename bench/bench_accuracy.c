@@ -54,6 +54,8 @@
 #include <time.h>
 
 #include "load.h"
+#include "open_set/distractors.h"
+#include "open_set/open_set.h"
 #include "perturb.h"
 #include "retrieval_metrics.h"
 #include "shortlist.h"
@@ -61,7 +63,7 @@
 #include "threads.h"
 #include "verification_score.h"
 
-enum { MAX_SKULLS = 64, MAX_IDENTITIES = 64, RANKINGS = SWKDD_VARIANT_COUNT + 3,
+enum { MAX_SKULLS = 64 + 4096, MAX_IDENTITIES = 64, MAX_DISTRACTORS = 4096, RANKINGS = SWKDD_VARIANT_COUNT + 3,
        REFERENCE = SWKDD_VARIANT_COUNT, VERIFIED = SWKDD_VARIANT_COUNT + 1,
        VIEWS = SWKDD_VARIANT_COUNT + 2, LOO = -1,
        VERIFY_DEFAULT = 10, VERIFY_MOST = 20 /* the daemon's VERIFY_MAX */ };
@@ -168,6 +170,9 @@ typedef struct {
     unsigned warnings; /* the copy's descriptor's (swkdd_descriptor_warnings) */
     double seconds; /* perturbing and describing */
     double *sim; /* RANKINGS x gallery similarities (LOO: the source's own entry unused) */
+    double area;    /* the query's surface area (its descriptor's stats) */
+    double verify_cpu[2]; /* CPU seconds of the mated and of the non-mated verification */
+    open_set_search open[2]; /* the mated search (mated = -1: no mate) and the non-mated */
 } query;
 
 typedef struct {
@@ -175,11 +180,17 @@ typedef struct {
     swkdd_params params;
     int quick, verbose, threads, views;
     int seed_base; /* --seeds-from: the random copies' seeds start this many sets later */
+    int distractors; /* --distractors N: the padded gallery's synthetic skulls */
+    const char *open_set_tsv, *det_png; /* --open-set FILE, --det FILE */
 } options;
 
 typedef struct {
     skull g[MAX_SKULLS];
-    int n;
+    int n, real; /* gallery entries; the real skulls are the first `real`, then distractors */
+    distractor *dist;
+    query *dq; /* every distractor searched without itself (non-mated searches) */
+    int ndq;
+    pthread_mutex_t target_lock; /* distractors' alignment targets are built when needed */
     char *identity_names[MAX_IDENTITIES];
     int identities;
     query *q;
@@ -196,13 +207,19 @@ static double now_s(void)
 
 /* ---- describing, and the reference reading ---------------------------------------- */
 
+static int described_reading(described *out);
+
 static int describe(const swkdd_mesh *m, const swkdd_params *p, described *out,
                     swkdd_error *err)
 {
     *out = (described){0};
     out->desc = m ? swkdd_describe(m, p, err) : NULL;
-    if (!out->desc)
-        return -1;
+    return out->desc ? described_reading(out) : -1;
+}
+
+/* The reference reading of out->desc. */
+static int described_reading(described *out)
+{
     int k = 0;
     const double *ev = swkdd_descriptor_eigenvalues(out->desc, &k);
     out->nlog = k - 1; /* eigenvalue 0 is the zero mode */
@@ -337,13 +354,14 @@ static void run_parallel(bench *b, int count, void (*fn)(bench *, int), const ch
 }
 
 /* The gallery in descending similarity under ranking r (ties by index), without the
- * query itself for a leave-one-out query; returns the count. */
-static int ranked_by(const bench *b, const query *q, int r, int *order)
+ * query itself for a leave-one-out query and without every file of identity `removed`
+ * (-1: none; a non-mated search); returns the count. */
+static int ranked_by(const bench *b, const query *q, int r, int removed, int *order)
 {
     const double *s = q->sim + r * b->n;
     int n = 0;
     for (int c = 0; c < b->n; c++)
-        if (!(q->pert == LOO && c == q->source))
+        if (!(q->pert == LOO && c == q->source) && b->g[c].identity != removed)
             order[n++] = c;
     for (int a = 1; a < n; a++)
         for (int k = a; k > 0 && s[order[k]] > s[order[k - 1]]; k--) {
@@ -354,38 +372,136 @@ static int ranked_by(const bench *b, const query *q, int r, int *order)
     return n;
 }
 
+/* The shortlist verify=verify_top aligns (store/shortlist.h) as gallery indices, over the
+ * gallery less identity `removed`; *top = the default ranking's first. Returns the count. */
+static int shortlist_of(const bench *b, const query *q, int removed, int *out, int *top)
+{
+    int *by_def = malloc((size_t)b->n * sizeof(int)), *by_partner = malloc((size_t)b->n * sizeof(int));
+    const char **a = malloc((size_t)b->n * sizeof *a), **p = malloc((size_t)b->n * sizeof *p);
+    const char *shortlist[VERIFY_MOST];
+    int listed = 0;
+    *top = -1;
+    if (by_def && by_partner && a && p) {
+        int n = ranked_by(b, q, SWKDD_VARIANT_DEFAULT, removed, by_def);
+        ranked_by(b, q, SHORTLIST_PARTNER, removed, by_partner);
+        for (int k = 0; k < n; k++)
+            a[k] = b->g[by_def[k]].name, p[k] = b->g[by_partner[k]].name;
+        listed = shortlist_interleave(a, n, p, n, verify_top, shortlist);
+        *top = n ? by_def[0] : -1;
+        for (int k = 0; k < listed; k++) /* the list points at the gallery's names */
+            for (int c = 0; c < b->n; c++)
+                if (b->g[c].name == shortlist[k])
+                    out[k] = c;
+    }
+    free(by_def), free(by_partner), free(a), free(p);
+    return listed;
+}
+
+/* Gallery entry c's alignment target; a distractor's is built at its first use. */
+static const swkdd_align_target *target_of(bench *b, int c)
+{
+    if (c < b->real)
+        return b->g[c].target;
+    pthread_mutex_lock(&b->target_lock);
+    if (!b->g[c].target)
+        b->g[c].target = swkdd_align_target_new(b->g[c].mesh, NULL);
+    pthread_mutex_unlock(&b->target_lock);
+    return b->g[c].target;
+}
+
+/* One (query, candidate) alignment, kept so that the non-mated search aligns only the
+ * candidates new to its shortlist. */
+typedef struct {
+    int c;
+    open_set_pair pair;
+} aligned;
+
+static const open_set_pair *align_cached(bench *b, const query *q, const swkdd_mesh *m, int c,
+                                         aligned *cache, int *ncache)
+{
+    for (int i = 0; i < *ncache; i++)
+        if (cache[i].c == c)
+            return &cache[i].pair;
+    swkdd_align_params ap;
+    swkdd_align_params_init(&ap);
+    const swkdd_align_target *t = target_of(b, c);
+    swkdd_alignment *al = t ? swkdd_align(m, t, &ap, NULL) : NULL;
+    aligned *x = &cache[(*ncache)++];
+    *x = (aligned){c, {.score = -1.0, .genuine = b->g[c].identity == b->g[q->source].identity,
+                       .area = swkdd_descriptor_stats(b->g[c].d.desc)->area}};
+    if (al) {
+        x->pair.f = *swkdd_alignment_figures(al);
+        x->pair.score = verification_score(al, m, b->g[c].mesh);
+        x->pair.valid = 1;
+    }
+    swkdd_alignment_free(al);
+    return &x->pair;
+}
+
+static double thread_cpu_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* Search k (0 mated, 1 non-mated: the query's identity removed) of q: its shortlist
+ * aligned (through the cache), its open-set record filled. */
+static void verify_search(bench *b, query *q, const swkdd_mesh *m, int k, aligned *cache,
+                          int *ncache)
+{
+    open_set_search *o = &q->open[k];
+    int list[VERIFY_MOST], top;
+    double t0 = thread_cpu_s();
+    int listed = shortlist_of(b, q, k ? b->g[q->source].identity : -1, list, &top);
+    o->failed = 0;
+    o->top_sim = top >= 0 ? q->sim[SWKDD_VARIANT_DEFAULT * b->n + top] : 0;
+    o->top_genuine = top >= 0 && b->g[top].identity == b->g[q->source].identity;
+    o->roughness = verification_roughness(m);
+    o->area = q->area;
+    o->npairs = 0;
+    for (int i = 0; i < listed; i++) {
+        const open_set_pair *p = align_cached(b, q, m, list[i], cache, ncache);
+        o->pairs[o->npairs++] = *p;
+        if (!k) {
+            q->recall10 |= p->genuine;
+            if (p->score >= 0)
+                q->sim[VERIFIED * b->n + list[i]] = 1.0 + 1.0 / (1.0 + 100.0 * p->score);
+        }
+    }
+    q->verify_cpu[k] = thread_cpu_s() - t0;
+}
+
 /* The verified ranking's scores: the shortlist of verify_top that the daemon's verify=N
  * aligns (store/shortlist.h: the default ranking interleaved with its partner) aligned to
  * the query and scored 1 + 1 / (1 + 100 score), in (1, 2], by store/verification_score.h's
- * score (the daemon's), above every unverified
- * candidate, which keeps its similarity in [0, 1]. An alignment that fails counts as
- * unverified. */
+ * score (the daemon's), above every unverified candidate, which keeps its similarity in
+ * [0, 1]. An alignment that fails counts as unverified. Then the same query's non-mated
+ * search (open_set.h): the shortlist the same rule gives without the query's identity. */
 static void verify_query(bench *b, query *q, const swkdd_mesh *m)
 {
     const double *def = q->sim + SWKDD_VARIANT_DEFAULT * b->n;
     double *ver = q->sim + VERIFIED * b->n;
-    int by_def[MAX_SKULLS], by_partner[MAX_SKULLS];
-    const char *a[MAX_SKULLS], *p[MAX_SKULLS], *shortlist[VERIFY_MOST];
-    int n = ranked_by(b, q, SWKDD_VARIANT_DEFAULT, by_def);
-    ranked_by(b, q, SHORTLIST_PARTNER, by_partner);
-    for (int k = 0; k < n; k++)
-        a[k] = b->g[by_def[k]].name, p[k] = b->g[by_partner[k]].name;
-    int listed = shortlist_interleave(a, n, p, n, verify_top, shortlist);
     for (int c = 0; c < b->n; c++)
         ver[c] = def[c];
-    swkdd_align_params ap;
-    swkdd_align_params_init(&ap);
-    for (int k = 0; k < listed; k++) {
-        int c = 0;
-        while (b->g[c].name != shortlist[k]) /* the list points at the gallery's names */
-            c++;
-        q->recall10 |= b->g[c].identity == b->g[q->source].identity;
-        swkdd_alignment *al = b->g[c].target ? swkdd_align(m, b->g[c].target, &ap, NULL) : NULL;
-        double score = al ? verification_score(al, m, b->g[c].mesh) : -1.0;
-        if (score >= 0)
-            ver[c] = 1.0 + 1.0 / (1.0 + 100.0 * score);
-        swkdd_alignment_free(al);
-    }
+    aligned cache[2 * VERIFY_MOST];
+    int ncache = 0;
+    if (q->open[0].mated > 0)
+        verify_search(b, q, m, 0, cache, &ncache);
+    verify_search(b, q, m, 1, cache, &ncache);
+}
+
+/* The open-set records of q before it runs: which searches it makes, their group and fold;
+ * failed until verified (a copy that cannot be described misses and passes nothing). */
+static void open_set_setup(const bench *b, query *q, int group)
+{
+    int mates = 0;
+    for (int c = 0; c < b->n; c++)
+        mates += b->g[c].identity == b->g[q->source].identity && !(q->pert == LOO && c == q->source);
+    int fold = (q->source < b->real ? q->source : b->dist[q->source - b->real].source) % 2;
+    for (int k = 0; k < 2; k++)
+        q->open[k] = (open_set_search){.mated = k ? 0 : mates ? 1 : -1, .group = group,
+                                       .fold = fold, .failed = 1};
 }
 
 /* ---- the views reference (--views) ------------------------------------------------ */
@@ -520,6 +636,7 @@ static void run_query(bench *b, int i)
     swkdd_error err = {0};
     double t0 = now_s();
     swkdd_mesh *m = NULL;
+    open_set_setup(b, q, q->pert + 1);
     if (q->pert == LOO)
         d = src->d;
     else {
@@ -533,6 +650,7 @@ static void run_query(bench *b, int i)
     if (q->pert != LOO && !q->failed)
         dump_vectors("query", src->name, perturbations[q->pert].name, q->seed, d.desc);
     q->warnings = q->failed ? 0 : swkdd_descriptor_warnings(d.desc);
+    q->area = q->failed ? 0 : swkdd_descriptor_stats(d.desc)->area;
     for (int r = 0; r < VERIFIED && !q->failed; r++)
         for (int c = 0; c < b->n; c++) {
             double s = similarity(&d, &b->g[c].d, r);
@@ -546,6 +664,83 @@ static void run_query(bench *b, int i)
     swkdd_mesh_free(m);
     if (q->pert != LOO)
         described_free(&d);
+}
+
+/* Distractor i searched against the padded gallery without itself: a non-mated search
+ * (its identity has no other file), group DISTRACTOR_GROUP. */
+enum { DISTRACTOR_GROUP = PERTURBATIONS + 1, GROUPS = PERTURBATIONS + 2 };
+
+static void run_distractor_query(bench *b, int i)
+{
+    query *q = &b->dq[i];
+    const skull *src = &b->g[q->source];
+    open_set_setup(b, q, DISTRACTOR_GROUP);
+    q->area = swkdd_descriptor_stats(src->d.desc)->area;
+    for (int r = 0; r < VERIFIED; r++)
+        for (int c = 0; c < b->n; c++)
+            q->sim[r * b->n + c] = c == q->source ? 0 : similarity(&src->d, &b->g[c].d, r);
+    verify_query(b, q, src->mesh);
+}
+
+/* The padded gallery: --distractors N synthetic skulls appended to the real ones, each
+ * its own identity; descriptors from the cache under build/ when it has them. */
+static int add_distractors(bench *b)
+{
+    int n = b->opt->distractors;
+    if (n <= 0)
+        return 0;
+    const swkdd_mesh *sources[MAX_SKULLS];
+    for (int i = 0; i < b->real; i++)
+        sources[i] = b->g[i].mesh;
+    double t0 = now_s();
+    if (!(b->dist = calloc((size_t)n, sizeof *b->dist)) ||
+        distractors_prepare(sources, b->real, n, &b->opt->params, "build/distractors",
+                            b->opt->threads, b->dist) < 0)
+        return -1;
+    int cached = 0;
+    for (int j = 0; j < n; j++) {
+        char name[48];
+        snprintf(name, sizeof name, "distractor_%04d<%s", j, b->g[b->dist[j].source].name);
+        skull *g = &b->g[b->n++];
+        *g = (skull){strdup(name), b->dist[j].mesh, {b->dist[j].desc, NULL, 0},
+                     b->identities + j, NULL, NULL, {{0}}};
+        b->dist[j].mesh = NULL, b->dist[j].desc = NULL; /* the gallery owns them now */
+        cached += b->dist[j].cached;
+        if (described_reading(&g->d) < 0)
+            return -1;
+    }
+    printf("padded gallery: %d distractors (%d descriptors from the cache build/distractors, "
+           "%.1f s)\n", n, cached, now_s() - t0);
+    return 0;
+}
+
+/* The distractors' size: a few aligned onto the skull they deform (one per source), the
+ * median and 90th percentile distances beside the shared skulls' between-person range. */
+static void print_distractor_sizes(bench *b)
+{
+    int shown = b->n - b->real < b->real ? b->n - b->real : b->real;
+    if (shown <= 0)
+        return;
+    printf("distractor sizes, aligned onto their source (between different skulls of "
+           "data/skulls: median >= 2.84 %%, p90 >= 7.5 %% of the radius):\n");
+    for (int j = 0; j < shown; j++) {
+        const skull *d = &b->g[b->real + j], *src = &b->g[b->dist[j].source];
+        swkdd_alignment *al = src->target ? swkdd_align(d->mesh, src->target, NULL, NULL) : NULL;
+        const swkdd_align_figures *f = al ? swkdd_alignment_figures(al) : NULL;
+        if (f)
+            printf("  %-40s median %5.2f %%  p90 %5.2f %%  overlap %.2f\n", d->name,
+                   100 * f->median_rel, 100 * f->p90_rel, f->overlap);
+        swkdd_alignment_free(al);
+    }
+}
+
+static void make_distractor_queries(bench *b)
+{
+    b->ndq = b->n - b->real;
+    b->dq = calloc((size_t)(b->ndq ? b->ndq : 1), sizeof *b->dq);
+    for (int j = 0; j < b->ndq; j++)
+        b->dq[j] = (query){.pert = LOO, .source = b->real + j,
+                           .sim = calloc((size_t)RANKINGS * b->n, sizeof(double))};
 }
 
 /* ---- the gallery and its identities ---------------------------------------------- */
@@ -676,14 +871,14 @@ static void make_queries(bench *b)
 {
     size_t cap = (size_t)b->n * (1 + 2 * PERTURBATIONS); /* b->n is at most MAX_SKULLS */
     b->q = calloc(cap, sizeof *b->q);
-    for (int i = 0; i < b->n; i++)
+    for (int i = 0; i < b->real; i++)
         if (!b->opt->only || strstr(b->g[i].name, b->opt->only))
             add_query(b, LOO, 0, i);
     for (int p = 0; p < PERTURBATIONS; p++) {
         if (!wanted(&perturbations[p], b->opt))
             continue;
         for (int s = 0; s < seeds_of(&perturbations[p], b->opt); s++)
-            for (int i = 0; i < b->n; i++)
+            for (int i = 0; i < b->real; i++)
                 if ((!b->opt->only || strstr(b->g[i].name, b->opt->only)) &&
                     applies(&perturbations[p], &b->g[i]))
                     add_query(b, p, i + 1 + 1000 * (s + b->opt->seed_base), i);
@@ -1074,11 +1269,68 @@ static int write_dump(const bench *b, const char *path)
     return fclose(f) == 0 ? 0 : -1;
 }
 
+/* The shortlist's recall for whole-skull copies (every perturbation but cuts, fragments
+ * and absent pieces, and the leave-one-out queries with a partner) at this gallery's
+ * size, and the CPU time per verified search. */
+static void print_padded_recall(const bench *b)
+{
+    int n = 0, hit = 0, searches[2] = {0, 0};
+    double cpu[2] = {0, 0};
+    for (int i = 0; i < b->nq; i++) {
+        const query *q = &b->q[i];
+        perturbation_kind k = q->pert == LOO ? P_DECIMATE : perturbations[q->pert].kind;
+        for (int s = 0; s < 2; s++)
+            if (!q->open[s].failed && q->open[s].mated >= 0)
+                searches[s]++, cpu[s] += q->verify_cpu[s];
+        if (q->open[0].mated <= 0 || k == P_CUT || k == P_FRAGMENT || k == P_SPLIT_ABSENT)
+            continue;
+        n++;
+        hit += !q->failed && q->recall10;
+    }
+    double lo = 0, hi = 1;
+    if (n) {
+        double z = 1.959964, p = (double)hit / n, d = 1 + z * z / n;
+        double c = (p + z * z / (2.0 * n)) / d, h = z * sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / d;
+        lo = fmax(0, c - h), hi = fmin(1, c + h);
+    }
+    printf("\npadded gallery of %d (%d skulls + %d distractors): recall@%d of the verification "
+           "shortlist for whole-skull copies %d / %d = %.1f %% (Wilson 95 %% %.1f-%.1f)\n",
+           b->n, b->real, b->n - b->real, verify_top, hit, n, n ? 100.0 * hit / n : 0, 100 * lo,
+           100 * hi);
+    printf("  CPU per verified search (aligning the shortlist of %d, one thread): %.2f s mated "
+           "(%d searches); %.2f s for the non-mated search after it (new candidates only)\n",
+           verify_top, searches[0] ? cpu[0] / searches[0] : 0, searches[0],
+           searches[1] ? cpu[1] / searches[1] : 0);
+}
+
+/* Every search of every query and distractor into one list for open_set.h. */
+static int report_open_set(const bench *b)
+{
+    open_set_search *s = malloc((size_t)(2 * (b->nq + b->ndq) + 1) * sizeof *s);
+    const char *names[GROUPS];
+    if (!s)
+        return -1;
+    int n = 0;
+    for (int i = 0; i < b->nq + b->ndq; i++) {
+        const query *q = i < b->nq ? &b->q[i] : &b->dq[i - b->nq];
+        for (int k = 0; k < 2; k++)
+            if (q->open[k].mated >= 0)
+                s[n++] = q->open[k];
+    }
+    for (int g = 0; g < GROUPS; g++)
+        names[g] = g == 0 ? "leave-one-out" : g == DISTRACTOR_GROUP ? "distractors"
+                                                                    : perturbations[g - 1].name;
+    open_set_outputs out = {b->opt->open_set_tsv, b->opt->det_png, verify_top};
+    int rc = open_set_report(s, n, names, GROUPS, &out);
+    free(s);
+    return rc;
+}
+
 /* ---- main ------------------------------------------------------------------------- */
 
 static int parse_options(int argc, char **argv, options *o)
 {
-    *o = (options){.identities = "bench/identities.tsv", .threads = 2};
+    *o = (options){.identities = "bench/identities.tsv", .threads = 2, .distractors = 1000};
     swkdd_params_init(&o->params);
     if (argc < 2 || argv[1][0] == '-')
         return -1;
@@ -1126,6 +1378,12 @@ static int parse_options(int argc, char **argv, options *o)
             o->dump = v;
         else if (!strcmp(a, "--dump-vectors"))
             o->dump_vectors = v;
+        else if (!strcmp(a, "--distractors"))
+            ok = (o->distractors = atoi(v)) >= 0 && o->distractors <= MAX_DISTRACTORS;
+        else if (!strcmp(a, "--open-set"))
+            o->open_set_tsv = v;
+        else if (!strcmp(a, "--det"))
+            o->det_png = v;
         else
             ok = 0;
         if (!ok) {
@@ -1133,6 +1391,11 @@ static int parse_options(int argc, char **argv, options *o)
             return -1;
         }
         i += ok == 1;
+    }
+    if (o->views && o->distractors) {
+        fprintf(stderr, "bench_accuracy: --views describes views of real skulls only: "
+                        "give --distractors 0 with it\n");
+        return -1;
     }
     snprintf(verified_name, sizeof verified_name, "verified top %d", verify_top);
     snprintf(verified_id, sizeof verified_id, "verified%d", verify_top);
@@ -1179,7 +1442,8 @@ static const char usage[] =
     "[--perturbation NAME] [--dump FILE] [--dump-vectors FILE] [--threads 1|2] "
     "[--seeds-from B] [--laplacian L] [--cdf-range R] "
     "[--max-vertices N] [--samples M] [--k K] [--holes capped|open] "
-    "[--fairing implicit|none] [--verify N] [--views] [--verbose]\n";
+    "[--fairing implicit|none] [--verify N] [--views] [--verbose] [--distractors N] "
+    "[--open-set FILE] [--det FILE.png]\n";
 
 int main(int argc, char **argv)
 {
@@ -1197,6 +1461,10 @@ int main(int argc, char **argv)
     if (load_gallery(&b, opt.data_dir) < 0 || read_identities(&b, opt.identities) < 0 ||
         describe_gallery(&b) < 0)
         return 1;
+    b.real = b.n;
+    pthread_mutex_init(&b.target_lock, NULL);
+    if (add_distractors(&b) < 0)
+        return 1;
     double t1 = now_s();
     if (opt.dump_vectors) {
         if (!(vectors_out = fopen(opt.dump_vectors, "w"))) {
@@ -1209,9 +1477,12 @@ int main(int argc, char **argv)
     if (opt.views && describe_views(&b) < 0)
         return 1;
     make_queries(&b);
+    make_distractor_queries(&b);
     print_header(&b, t1 - t0);
+    print_distractor_sizes(&b);
     fflush(stdout);
     run_parallel(&b, b.nq, run_query, "queries");
+    run_parallel(&b, b.ndq, run_distractor_query, "distractor searches");
     score_all(&b, t);
     print_summary(t);
     for (int which = 0; which < 3; which++)
@@ -1221,6 +1492,9 @@ int main(int argc, char **argv)
     print_warnings(&b);
     print_partner_table(&b);
     print_named_checks(&b);
+    print_padded_recall(&b);
+    if (report_open_set(&b) < 0)
+        return 1;
     if (opt.verbose)
         print_misses(&b), print_times(&b);
     int rc = opt.dump ? write_dump(&b, opt.dump) : 0;
@@ -1235,6 +1509,11 @@ int main(int argc, char **argv)
     for (int i = 0; i < b.nq; i++)
         free(b.q[i].sim);
     free(b.q);
+    for (int i = 0; i < b.ndq; i++)
+        free(b.dq[i].sim);
+    free(b.dq);
+    distractors_free(b.dist, b.n - b.real);
+    free(b.dist);
     for (int i = 0; i < b.n; i++)
         described_free(&b.g[i].d), swkdd_mesh_free(b.g[i].mesh), free(b.g[i].name),
             swkdd_align_target_free(b.g[i].target), free(b.g[i].views);

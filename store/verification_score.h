@@ -23,4 +23,10 @@ double verification_score(const swkdd_alignment *alignment, const swkdd_mesh *qu
  * score is refused. */
 const char *verification_score_name(void);
 
+/* The query's own roughness: the median, over the vertices, of the distance from each
+ * vertex to the mean of its neighbours along its normal, in the mesh's units. Noise on a
+ * scan raises it by about its own standard deviation; a clean surface keeps it far below
+ * its mean edge. 0 for a mesh without faces. */
+double verification_roughness(const swkdd_mesh *mesh);
+
 #endif
