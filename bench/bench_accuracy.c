@@ -43,6 +43,16 @@
  * gallery skull also described as 28 partial views (below, "the views reference").
  * --verify N (1 to 20, default 10): how many candidates the verified ranking aligns, as
  * the daemon's verify=N: the shortlist of store/shortlist.h, the same function.
+ *
+ * Open set (bench/open_set/): every query is searched a second time with every gallery
+ * file of its identity removed (a non-mated search; its shortlist is the same rule on the
+ * reduced gallery, and only candidates new to it are aligned). --distractors N (default
+ * 1000, 0 for none) pads the gallery with N synthetic skulls (bench/open_set/distractors.h,
+ * descriptors cached under build/distractors), each also searched without itself. Printed:
+ * FNIR at FPIR 1 % and 0.1 % (NIST 1:N) of the descriptor and of the verified score, the
+ * candidate scores on two folds, per perturbation; the shortlist's recall for whole skulls
+ * at the padded size and the CPU per verified search. --det FILE.png draws the DET curve;
+ * --open-set FILE writes the calibration the daemon embeds (bench/open_set.tsv).
  */
 #include <dirent.h>
 #include <math.h>
