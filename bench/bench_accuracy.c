@@ -468,6 +468,7 @@ static void verify_search(bench *b, query *q, const swkdd_mesh *m, int k, aligne
     o->top_sim = top >= 0 ? q->sim[SWKDD_VARIANT_DEFAULT * b->n + top] : 0;
     o->top_genuine = top >= 0 && b->g[top].identity == b->g[q->source].identity;
     o->roughness = verification_roughness(m);
+    o->mean_edge = perturb_mean_edge(m);
     o->area = q->area;
     o->npairs = 0;
     for (int i = 0; i < listed; i++) {
@@ -707,8 +708,9 @@ static int add_distractors(bench *b)
         distractors_prepare(sources, b->real, n, &b->opt->params, "build/distractors",
                             b->opt->threads, b->dist) < 0)
         return -1;
-    int cached = 0;
+    int cached = 0, levels[8] = {0};
     for (int j = 0; j < n; j++) {
+        levels[b->dist[j].level & 7]++;
         char name[48];
         snprintf(name, sizeof name, "distractor_%04d<%s", j, b->g[b->dist[j].source].name);
         skull *g = &b->g[b->n++];
@@ -720,7 +722,8 @@ static int add_distractors(bench *b)
             return -1;
     }
     printf("padded gallery: %d distractors (%d descriptors from the cache build/distractors, "
-           "%.1f s)\n", n, cached, now_s() - t0);
+           "%.1f s); the field enlarged 0/1/2/3/4 times: %d/%d/%d/%d/%d\n", n, cached,
+           now_s() - t0, levels[0], levels[1], levels[2], levels[3], levels[4]);
     return 0;
 }
 

@@ -18,8 +18,12 @@
 #include "threads.h"
 
 /* Bumped whenever distractor_mesh changes what it makes: old cache files are then unused. */
-enum { DEFORMATION_VERSION = 2, BUMPS = 12 };
-static const char CACHE_MAGIC[8] = "SWKDDST1";
+enum { DEFORMATION_VERSION = 3, MAX_LEVEL = 4, BUMPS = 12 };
+static const char CACHE_MAGIC[8] = "SWKDDST2";
+/* The smallest median distance between two different skulls of data/skulls after
+ * alignment (docs/method.md "Identity by geometry"): every distractor is at least this far
+ * from the skull it deforms. */
+static const double BETWEEN_PERSON_MEDIAN_MIN = 0.0284;
 
 static void centre_and_radius(const double *x, size_t nv, double c[3], double *radius)
 {
@@ -71,7 +75,7 @@ static void displacement(const double *x, size_t nv, const double c[3], const bu
     }
 }
 
-swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed)
+swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed, int level)
 {
     size_t nv = swkdd_mesh_vertex_count(source), nf = swkdd_mesh_face_count(source);
     const double *x = swkdd_mesh_vertices(source);
@@ -105,7 +109,7 @@ swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed)
     displacement(x, nv, c, b, BUMPS, axis, stretch, dx);
     for (size_t i = 0; i < 3 * nv; i++)
         ss += dx[i] * dx[i];
-    double gain = ss > 0 ? size / sqrt(ss / (double)nv) : 0;
+    double gain = ss > 0 ? pow(1.5, level) * size / sqrt(ss / (double)nv) : 0;
     for (size_t i = 0; i < 3 * nv; i++)
         y[i] += gain * dx[i];
     free(dx);
@@ -142,7 +146,7 @@ int distractor_cache_path(const char *dir, const swkdd_mesh *source, uint64_t se
     return n > 0 && (size_t)n < size ? 0 : -1;
 }
 
-swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *params)
+swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *params, int *level)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
@@ -153,6 +157,7 @@ swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *pa
     double *v = NULL;
     swkdd_descriptor *d = NULL;
     if (fread(magic, 1, 8, f) == 8 && !memcmp(magic, CACHE_MAGIC, 8) &&
+        fread(level, sizeof *level, 1, f) == 1 && *level >= 0 && *level <= MAX_LEVEL &&
         fread(&k, sizeof k, 1, f) == 1 && fread(&bins, sizeof bins, 1, f) == 1 &&
         k > 0 && k < 100000 && bins > 0 && bins < 100000 &&
         fread(&st, sizeof st, 1, f) == 1 &&
@@ -167,7 +172,7 @@ swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *pa
     return d;
 }
 
-int distractor_cache_write(const char *path, const swkdd_descriptor *d)
+int distractor_cache_write(const char *path, const swkdd_descriptor *d, int level)
 {
     char tmp[4200];
     if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
@@ -177,7 +182,8 @@ int distractor_cache_write(const char *path, const swkdd_descriptor *d)
         return -1;
     int k = 0, bins = swkdd_descriptor_bins(d);
     const double *ev = swkdd_descriptor_eigenvalues(d, &k);
-    int ok = fwrite(CACHE_MAGIC, 1, 8, f) == 8 && fwrite(&k, sizeof k, 1, f) == 1 &&
+    int ok = fwrite(CACHE_MAGIC, 1, 8, f) == 8 && fwrite(&level, sizeof level, 1, f) == 1 &&
+             fwrite(&k, sizeof k, 1, f) == 1 &&
              fwrite(&bins, sizeof bins, 1, f) == 1 &&
              fwrite(swkdd_descriptor_stats(d), sizeof(swkdd_mesh_stats), 1, f) == 1 &&
              fwrite(ev, sizeof *ev, (size_t)k, f) == (size_t)k;
@@ -207,6 +213,7 @@ swkdd_mesh *distractor_base(const swkdd_mesh *source)
 
 typedef struct {
     swkdd_mesh **bases;
+    swkdd_align_target **targets;
     const swkdd_mesh *const *sources;
     int nsources, n;
     const swkdd_params *params;
@@ -215,25 +222,42 @@ typedef struct {
     atomic_int next, failed;
 } prepare_job;
 
+/* The distractor of seed at the first level (each 1.5 times the last) whose median
+ * distance to its source, aligned, reaches the between-person minimum. */
+static swkdd_mesh *sized_distractor(const swkdd_mesh *base, const swkdd_align_target *t,
+                                    uint64_t seed, int *level)
+{
+    for (*level = 0;; ++*level) {
+        swkdd_mesh *m = distractor_mesh(base, seed, *level);
+        swkdd_alignment *al = m && t ? swkdd_align(m, t, NULL, NULL) : NULL;
+        double median = al ? swkdd_alignment_figures(al)->median_rel : 1;
+        swkdd_alignment_free(al);
+        if (!m || median >= BETWEEN_PERSON_MEDIAN_MIN || *level == MAX_LEVEL)
+            return m;
+        swkdd_mesh_free(m);
+    }
+}
+
 static void prepare_one(prepare_job *job, int j)
 {
     distractor *d = &job->out[j];
     char path[4096];
     d->source = j % job->nsources;
     d->seed = (uint64_t)DISTRACTOR_SEED0 + (uint64_t)j;
-    d->mesh = distractor_mesh(job->bases[d->source], d->seed);
     int keyed = distractor_cache_path(job->dir, job->sources[d->source], d->seed, job->params,
                                       path, sizeof path) == 0;
-    if (keyed && (d->desc = distractor_cache_read(path, job->params))) {
+    if (keyed && (d->desc = distractor_cache_read(path, job->params, &d->level))) {
+        d->mesh = distractor_mesh(job->bases[d->source], d->seed, d->level);
         d->cached = 1;
         return;
     }
+    d->mesh = sized_distractor(job->bases[d->source], job->targets[d->source], d->seed, &d->level);
     swkdd_error err = {0};
     d->desc = d->mesh ? swkdd_describe(d->mesh, job->params, &err) : NULL;
     if (!d->desc) {
         fprintf(stderr, "bench_accuracy: distractor %d: %s\n", j, d->mesh ? err.text : "out of memory");
         atomic_store(&job->failed, 1);
-    } else if (!keyed || distractor_cache_write(path, d->desc) < 0)
+    } else if (!keyed || distractor_cache_write(path, d->desc, d->level) < 0)
         fprintf(stderr, "bench_accuracy: %s: cannot write the distractor cache\n", path);
 }
 
@@ -258,10 +282,11 @@ int distractors_prepare(const swkdd_mesh *const *sources, int nsources, int n,
         return -1;
     }
     swkdd_mesh **bases = calloc((size_t)nsources, sizeof *bases);
-    int ok = bases != NULL;
+    swkdd_align_target **targets = calloc((size_t)nsources, sizeof *targets);
+    int ok = bases && targets;
     for (int i = 0; ok && i < nsources; i++)
-        ok = (bases[i] = distractor_base(sources[i])) != NULL;
-    prepare_job job = {bases, sources, nsources, n, params, cache_dir, out, 0, 0};
+        ok = (bases[i] = distractor_base(sources[i])) && (targets[i] = swkdd_align_target_new(bases[i], NULL));
+    prepare_job job = {bases, targets, sources, nsources, n, params, cache_dir, out, 0, 0};
     memset(out, 0, (size_t)n * sizeof *out);
     if (ok) {
         pthread_t helper;
@@ -270,9 +295,10 @@ int distractors_prepare(const swkdd_mesh *const *sources, int nsources, int n,
         if (helped)
             pthread_join(helper, NULL);
     }
-    for (int i = 0; bases && i < nsources; i++)
-        swkdd_mesh_free(bases[i]);
+    for (int i = 0; bases && targets && i < nsources; i++)
+        swkdd_mesh_free(bases[i]), swkdd_align_target_free(targets[i]);
     free(bases);
+    free(targets);
     return ok && !atomic_load(&job.failed) ? 0 : -1;
 }
 

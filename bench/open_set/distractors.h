@@ -9,7 +9,11 @@
  * a_i exp(-|x - c_i|^2 / (2 s_i^2)) (centres on the surface, widths 0.25-0.6 of the RMS
  * radius, signed amplitudes), then the whole is stretched by a few per cent along a random
  * axis. The field is smooth in space, not per vertex along the normal, so the inner and
- * outer surfaces of a vault move together and never cross. Deterministic.
+ * outer surfaces of a vault move together and never cross. A bump field can leave half
+ * a skull nearly where it was, and the median distance would then call it the same
+ * person: a distractor whose median distance to its source, aligned, is below the
+ * smallest between-person median of data/skulls (2.84 % of the radius) is made again
+ * with the field 1.5 times larger (its "level"), up to 4 times. Deterministic.
  */
 #ifndef SWKDD_BENCH_DISTRACTORS_H
 #define SWKDD_BENCH_DISTRACTORS_H
@@ -27,11 +31,13 @@ typedef struct {
     swkdd_descriptor *desc;
     int source;    /* index into the sources */
     uint64_t seed;
+    int level;     /* how many times the field was enlarged (see above) */
     int cached;    /* the descriptor came from the cache */
 } distractor;
 
-/* The deformed copy of `source` for `seed`, or NULL when out of memory. */
-swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed);
+/* The deformed copy of `source` for `seed` at `level` (the field 1.5^level times its
+ * drawn size), or NULL when out of memory. */
+swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed, int level);
 
 /* The cache file of one distractor's descriptor under dir: the key is the source mesh's
  * content hash, the seed, the deformation's version, the descriptor format and every
@@ -39,12 +45,12 @@ swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed);
 int distractor_cache_path(const char *dir, const swkdd_mesh *source, uint64_t seed,
                           const swkdd_params *params, char *out, size_t size);
 
-/* The descriptor stored at path, or NULL when there is none (or it is unreadable: it is
- * then described again and rewritten). */
-swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *params);
+/* The descriptor stored at path and its level, or NULL when there is none (or it is
+ * unreadable: it is then described again and rewritten). */
+swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *params, int *level);
 
-/* Writes d at path (through a temporary file and a rename); 0 or -1. */
-int distractor_cache_write(const char *path, const swkdd_descriptor *d);
+/* Writes d and its level at path (through a temporary file and a rename); 0 or -1. */
+int distractor_cache_write(const char *path, const swkdd_descriptor *d, int level);
 
 /* Makes n distractors into out (room for n): distractor j deforms sources[j % nsources]
  * with seed DISTRACTOR_SEED0 + j; each descriptor is read from cache_dir (created when

@@ -30,12 +30,13 @@ enum { DESCRIPTOR = -1, PRODUCTION = 0 };
 static const char *const candidate_names[] = {
     "(the daemon's score)", "median_rel", "overlap_gap", "median_per_overlap",
     "median_denoised", "median_denoised_per_overlap", "rms_trimmed_rel", "p90_rel",
-    "median_per_extent"};
+    "median_per_extent", "median_denoised_excess"};
 /* What each candidate is (docs/method.md "Open-set decisions"): overlap_gap = 1 - overlap;
  * median_denoised = sqrt(max(0, median_rel^2 - r^2)), r the query's roughness
  * (verification_roughness) in the candidate's relative units; *_per_overlap divide by
  * max(overlap, 0.01); median_per_extent divides by the share of the candidate's area the
- * scaled query could cover, clamped to [0.05, 1]. */
+ * scaled query could cover, clamped to [0.05, 1]; median_denoised_excess takes off only
+ * the roughness beyond 0.15 mean edge (a clean but coarse mesh's own curvature), as noise. */
 enum { SCORES = sizeof candidate_names / sizeof candidate_names[0] };
 
 /* The query's roughness in the candidate's relative units (the alignment's scale takes it
@@ -51,6 +52,8 @@ static double candidate_score(const open_set_search *s, const open_set_pair *p, 
     double overlap = f->overlap > 0.01 ? f->overlap : 0.01, r = roughness_rel(s, p);
     double less = sqrt(fmax(0, f->median_rel * f->median_rel - r * r));
     double extent = p->area > 0 ? f->scale * f->scale * s->area / p->area : 1;
+    double edge = p->f.fixed_radius > 0 ? s->mean_edge * f->scale / f->fixed_radius : 0;
+    double excess = fmax(0, r - 0.15 * edge);
     switch (k) {
     case 0: return p->score >= 0 ? p->score : NAN;
     case 1: return f->median_rel;
@@ -60,7 +63,8 @@ static double candidate_score(const open_set_search *s, const open_set_pair *p, 
     case 5: return less / overlap;
     case 6: return f->rms_trimmed_rel;
     case 7: return f->p90_rel;
-    default: return f->median_rel / fmin(1, fmax(0.05, extent));
+    case 8: return f->median_rel / fmin(1, fmax(0.05, extent));
+    default: return sqrt(fmax(0, f->median_rel * f->median_rel - excess * excess));
     }
 }
 

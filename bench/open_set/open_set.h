@@ -30,6 +30,7 @@ typedef struct {
     int fold;          /* 0: the fold a score is chosen on; 1: the fold it is reported on */
     int failed;        /* the query could not be described: no candidate at all */
     double roughness;  /* verification_roughness of the query, its units */
+    double mean_edge;  /* the query's mean edge length, its units */
     double area;       /* the query's surface area, its units */
     double top_sim;    /* the default ranking's best similarity */
     int top_genuine;
