@@ -1,7 +1,9 @@
 /*
- * verification_score.c — the verified search's score (see verification_score.h): the
- * median distance of the query's vertices to the candidate's surface, divided by the
- * candidate's RMS radius.
+ * verification_score.c — the verified search's score (see verification_score.h): the 90th
+ * percentile of the query's vertices' distances to the candidate's surface, divided by the
+ * candidate's RMS radius (p90_rel), chosen among ten candidates by FNIR at FPIR 0.1 % and
+ * 1 % on one fold of make bench-accuracy's open-set searches (docs/method.md "Open-set
+ * decisions"); and the query's roughness, one of the candidates' inputs.
  */
 #include "verification_score.h"
 
@@ -64,12 +66,12 @@ double verification_score(const swkdd_alignment *alignment, const swkdd_mesh *qu
     (void)query;
     (void)candidate;
     const swkdd_align_figures *f = alignment ? swkdd_alignment_figures(alignment) : NULL;
-    if (!f || !isfinite(f->median_rel) || f->median_rel < 0)
+    if (!f || !isfinite(f->p90_rel) || f->p90_rel < 0)
         return -1.0;
-    return f->median_rel;
+    return f->p90_rel;
 }
 
 const char *verification_score_name(void)
 {
-    return "median_rel";
+    return "p90_rel";
 }
