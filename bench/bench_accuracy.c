@@ -87,7 +87,7 @@ static char verified_name[32] = "verified top 10", verified_id[32] = "verified10
 
 /* The name in the tables, and in the dump (no spaces). VERIFIED is the daemon's
  * verify=N with rank_by=verified: the shortlist of N (store/shortlist.h) aligned to the query
- * (core/align.c) and reordered by the median surface distance, the rest as they were. */
+ * (core/align.c) and reordered by store/verification_score.h's score (p90_rel), the rest as they were. */
 static const char *ranking_name(int r)
 {
     return r == REFERENCE  ? "logeig_z (ref)"
