@@ -150,7 +150,8 @@ static void check_ply_download(daemon_t *d, const char *c)
     free(bytes);
 }
 
-/* Results 0..n-1 verified, the reordered ones ascending by median, verified first. */
+/* Results 0..n-1 verified, the reordered ones ascending by the verification score
+ * (store/verification_score.c: p90_rel, the answer's relative.p90), verified first. */
 static void check_verified_order(const json_t *results, int n, const char *what)
 {
     double last = -1.0;
@@ -165,8 +166,8 @@ static void check_verified_order(const json_t *results, int n, const char *what)
             seen_unverified = 1;
             continue;
         }
-        double m = relative(v, "median");
-        CHECK(!seen_unverified && m >= last, "%s: verified results first, by median (%g after %g)",
+        double m = relative(v, "p90");
+        CHECK(!seen_unverified && m >= last, "%s: verified results first, by p90 (%g after %g)",
               what, m, last);
         last = m;
     }
