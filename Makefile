@@ -166,9 +166,10 @@ bench-accuracy: deps all
 	$(B)/bench/bench_accuracy data/skulls
 
 # The calibration table the daemon embeds (server/calibration.h), from the benchmark's
-# genuine and impostor pairs; rebuilds the binary with it.
+# genuine and impostor pairs (the real skulls only: --distractors 0); rebuilds the binary
+# with it.
 calibrate: deps all
-	$(B)/bench/bench_accuracy data/skulls --quick --dump $(B)/bench-pairs.tsv
+	$(B)/bench/bench_accuracy data/skulls --quick --distractors 0 --dump $(B)/bench-pairs.tsv
 	bench/calibrate.sh $(B)/bench-pairs.tsv > bench/calibration.tsv
 	$(MAKE) all
 
