@@ -16,15 +16,16 @@
 #include "swkdd.h"
 #include "verification_score.h"
 
-/* T_match = 0.005 (fpir 0.000977 <= 0.1 %), T_possible = 0.015 (fpir 0.009766 <= 1 %).
- * openforge_skull_e onto c, one skull, scores about 0.001; onto d and f, two other skulls,
- * 0.03 and more (the median distance as a share of the RMS radius). */
+/* T_match = 0.03 (fpir 0.000977 <= 0.1 %), T_possible = 0.06 (fpir 0.009766 <= 1 %).
+ * openforge_skull_e onto c, one skull, scores about 0.015; onto d and f, two other skulls,
+ * 0.075 and more (the 90th percentile of the distances as a share of the RMS radius:
+ * docs/method.md "Identity by geometry"). */
 #define CAL_ROWS                                                                           \
-    "0.002000\t0.000000\t0.300000\n"                                                       \
-    "0.005000\t0.000977\t0.050000\n"                                                       \
-    "0.010000\t0.003906\t0.020000\n"                                                       \
-    "0.015000\t0.009766\t0.015625\n"                                                       \
-    "0.040000\t0.200000\t0.000000\n"
+    "0.010000\t0.000000\t0.300000\n"                                                       \
+    "0.030000\t0.000977\t0.050000\n"                                                       \
+    "0.045000\t0.003906\t0.020000\n"                                                       \
+    "0.060000\t0.009766\t0.015625\n"                                                       \
+    "0.200000\t0.200000\t0.000000\n"
 #define CAL_VERIFY 4
 
 typedef struct {
@@ -172,12 +173,12 @@ static void check_open_set_object(const env *t, const json_t *o, int verify)
           "open_set: calibrated_verify %g, verify %g (want %d, %d)", num(o, "calibrated_verify"),
           num(o, "verify"), CAL_VERIFY, verify);
     CHECK(num(s, "mated") == 64 && num(s, "nonmated") == 1024, "open_set.searches as the file's");
-    CHECK(num(m, "threshold") == 0.005 && num(m, "fpir") == 0.000977 && num(m, "fnir") == 0.05 &&
+    CHECK(num(m, "threshold") == 0.03 && num(m, "fpir") == 0.000977 && num(m, "fnir") == 0.05 &&
               num(m, "max_fpir") == 0.001,
-          "open_set.match is the file's row at 0.005");
-    CHECK(num(p, "threshold") == 0.015 && num(p, "fpir") == 0.009766 &&
+          "open_set.match is the file's row at 0.03");
+    CHECK(num(p, "threshold") == 0.06 && num(p, "fpir") == 0.009766 &&
               num(p, "fnir") == 0.015625 && num(p, "max_fpir") == 0.01,
-          "open_set.possible is the file's row at 0.015");
+          "open_set.possible is the file's row at 0.06");
     const json_t *note = json_object_get(o, "note");
     if (verify == CAL_VERIFY)
         CHECK(json_is_null(note), "no note when the search verified as many as the calibration");
@@ -194,9 +195,9 @@ static void check_verified(env *t)
     if (!res)
         return;
     CHECK(num(res, "verified") == 4, "all four records verified: %g", num(res, "verified"));
-    expect_decision(res, t->c, "match", 0.005, 0.000977, 0.05, "e onto c (one skull)");
-    expect_decision(res, t->dd, "no_match", 0.015, 0.009766, 0.015625, "e onto d (another)");
-    expect_decision(res, t->f, "no_match", 0.015, 0.009766, 0.015625, "e onto f (another)");
+    expect_decision(res, t->c, "match", 0.03, 0.000977, 0.05, "e onto c (one skull)");
+    expect_decision(res, t->dd, "no_match", 0.06, 0.009766, 0.015625, "e onto d (another)");
+    expect_decision(res, t->f, "no_match", 0.06, 0.009766, 0.015625, "e onto f (another)");
     const json_t *v = json_object_get(row_of(res, t->desc_only), "verification");
     CHECK(!strcmp(str(v, "error"), "no_mesh") && json_is_null(json_object_get(v, "decision")) &&
               json_is_null(json_object_get(v, "decision_fpir")) &&

@@ -9,15 +9,22 @@
 // against the API's answer to the same request. Run by tests/browser_decision.test.sh.
 import fs from 'node:fs';
 import path from 'node:path';
+import {fileURLToPath} from 'node:url';
 import {DATA, Daemon, SHOTS, assert, closeBrowser, launchBrowser, run, test} from './harness.mjs';
 
 const T = 60000;
-// T_match = 0.005 (FPIR 0.000977), T_possible = 0.015 (FPIR 0.009766); e onto c scores
-// about 0.001, e onto d or f 0.03 and more (median distance / RMS radius).
-const TABLE = ['# written by tests/browser/decision.mjs', '# score\tmedian_rel', '# verify\t3',
+// T_match = 0.03 (FPIR 0.000977), T_possible = 0.06 (FPIR 0.009766); e onto c scores
+// about 0.015, e onto d or f 0.075 and more (90th percentile of the distances / RMS radius).
+// The score this build verifies with: the one the built-in table names (bench/open_set.tsv;
+// the daemon refuses a table made for another score, so the two cannot differ).
+const BUILT_IN = fs.readFileSync(path.join(path.dirname(fileURLToPath(import.meta.url)),
+  '../../bench/open_set.tsv'), 'utf8');
+const SCORE = (BUILT_IN.match(/^# score\t(\S+)$/m) || [])[1];
+if (!SCORE) throw new Error('bench/open_set.tsv names no score');
+const TABLE = ['# written by tests/browser/decision.mjs', `# score\t${SCORE}`, '# verify\t3',
   '# searches\tmated\t64\tnonmated\t1024', '# threshold\tfpir\tfnir',
-  '0.002000\t0.000000\t0.300000', '0.005000\t0.000977\t0.050000', '0.010000\t0.003906\t0.020000',
-  '0.015000\t0.009766\t0.015625', '0.040000\t0.200000\t0.000000', ''].join('\n');
+  '0.010000\t0.000000\t0.300000', '0.030000\t0.000977\t0.050000', '0.045000\t0.003906\t0.020000',
+  '0.060000\t0.009766\t0.015625', '0.200000\t0.200000\t0.000000', ''].join('\n');
 const LABELS = {match: 'match', possible: 'possible', no_match: 'no match'};
 const octet = {'Content-Type': 'application/octet-stream'};
 const skull = (x) => path.join(DATA, `openforge_skull_${x}.stl`);
