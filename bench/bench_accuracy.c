@@ -764,14 +764,19 @@ static int add_distractors(bench *b)
     int n = b->opt->distractors;
     if (n <= 0)
         return 0;
+    /* deformations of the data files only: an extent is a part of one of them */
     const swkdd_mesh *sources[MAX_SKULLS];
+    int of[MAX_SKULLS], nsources = 0;
     for (int i = 0; i < b->real; i++)
-        sources[i] = b->g[i].mesh;
+        if (!b->g[i].derived)
+            of[nsources] = i, sources[nsources++] = b->g[i].mesh;
     double t0 = now_s();
     if (!(b->dist = calloc((size_t)n, sizeof *b->dist)) ||
-        distractors_prepare(sources, b->real, n, &b->opt->params, "build/distractors",
+        distractors_prepare(sources, nsources, n, &b->opt->params, "build/distractors",
                             b->opt->threads, b->dist) < 0)
         return -1;
+    for (int j = 0; j < n; j++) /* from here on, the source's index in the gallery */
+        b->dist[j].source = of[b->dist[j].source];
     int cached = 0, levels[8] = {0};
     for (int j = 0; j < n; j++) {
         levels[b->dist[j].level & 7]++;
