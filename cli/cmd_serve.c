@@ -201,6 +201,41 @@ static int trusted_proxies(int argc, char **argv, const cli_option *opts, server
     return 0;
 }
 
+/* The options that name files or hold strings, copied into the configuration's buffers,
+ * each checked for its length. */
+static int apply_paths(server_config *c, const char *tls_cert, const char *tls_key,
+                       const char *tls_priorities, const char *db, const char *open_set,
+                       const char *port_file)
+{
+    if (!tls_cert != !tls_key) {
+        fprintf(stderr, "swkdd serve: HTTPS needs both --tls-cert and --tls-key\n%s", usage());
+        return EXIT_USAGE;
+    }
+    if (tls_cert) {
+        snprintf(c->tls_cert, sizeof c->tls_cert, "%s", tls_cert);
+        snprintf(c->tls_key, sizeof c->tls_key, "%s", tls_key);
+    }
+    if (tls_priorities && strlen(tls_priorities) >= sizeof c->tls_priorities) {
+        fprintf(stderr, "swkdd serve: --tls-priorities is longer than %zu bytes\n%s",
+                sizeof c->tls_priorities - 1, usage());
+        return EXIT_USAGE;
+    }
+    if (tls_priorities)
+        snprintf(c->tls_priorities, sizeof c->tls_priorities, "%s", tls_priorities);
+    if (db)
+        snprintf(c->db, sizeof c->db, "%s", db);
+    if (open_set && (!*open_set || strlen(open_set) >= sizeof c->open_set_file)) {
+        fprintf(stderr, "swkdd serve: --open-set-calibration needs a file name (under %zu "
+                        "bytes)\n%s", sizeof c->open_set_file, usage());
+        return EXIT_USAGE;
+    }
+    if (open_set)
+        snprintf(c->open_set_file, sizeof c->open_set_file, "%s", open_set);
+    if (port_file)
+        snprintf(c->port_file, sizeof c->port_file, "%s", port_file);
+    return 0;
+}
+
 static int parse_args(int argc, char **argv, server_config *c)
 {
     const char *listen = NULL, *db = NULL, *port_file = NULL, *level = NULL;
@@ -275,32 +310,8 @@ static int parse_args(int argc, char **argv, server_config *c)
         fprintf(stderr, "swkdd serve: --log-level '%s': debug, info, warn or error\n%s", level, usage());
         return EXIT_USAGE;
     }
-    if (!tls_cert != !tls_key) {
-        fprintf(stderr, "swkdd serve: HTTPS needs both --tls-cert and --tls-key\n%s", usage());
-        return EXIT_USAGE;
-    }
-    if (tls_cert) {
-        snprintf(c->tls_cert, sizeof c->tls_cert, "%s", tls_cert);
-        snprintf(c->tls_key, sizeof c->tls_key, "%s", tls_key);
-    }
-    if (tls_priorities && strlen(tls_priorities) >= sizeof c->tls_priorities) {
-        fprintf(stderr, "swkdd serve: --tls-priorities is longer than %zu bytes\n%s",
-                sizeof c->tls_priorities - 1, usage());
-        return EXIT_USAGE;
-    }
-    if (tls_priorities)
-        snprintf(c->tls_priorities, sizeof c->tls_priorities, "%s", tls_priorities);
-    if (db)
-        snprintf(c->db, sizeof c->db, "%s", db);
-    if (open_set && (!*open_set || strlen(open_set) >= sizeof c->open_set_file)) {
-        fprintf(stderr, "swkdd serve: --open-set-calibration needs a file name (under %zu "
-                        "bytes)\n%s", sizeof c->open_set_file, usage());
-        return EXIT_USAGE;
-    }
-    if (open_set)
-        snprintf(c->open_set_file, sizeof c->open_set_file, "%s", open_set);
-    if (port_file)
-        snprintf(c->port_file, sizeof c->port_file, "%s", port_file);
+    if ((rc = apply_paths(c, tls_cert, tls_key, tls_priorities, db, open_set, port_file)))
+        return rc;
     c->queue = queue ? queue : 4 * c->workers;
     if (threads)
         c->http_threads = threads;
