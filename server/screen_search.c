@@ -29,16 +29,6 @@ static double screen_record(server *s, const char *id, const swkdd_mesh *coarse)
     return score;
 }
 
-static int in_results(const json_t *results, const char *id)
-{
-    size_t i;
-    json_t *row;
-    json_array_foreach(results, i, row)
-        if (!strcmp(json_string_value(json_object_get(row, "id")) ?: "", id))
-            return 1;
-    return 0;
-}
-
 static int by_index(const void *a, const void *b)
 {
     return *(const int *)a - *(const int *)b;
@@ -54,7 +44,7 @@ static int set_shortlist(server *s, json_t *res, const search_options *o, const 
         jb_append(list, json_string(hits[best[k]].id), &bad), order[k] = best[k];
     qsort(order, (size_t)kept, sizeof *order, by_index);
     for (int k = 0; k < kept && !bad; k++)
-        if (!in_results(results, hits[order[k]].id))
+        if (!search_results_hold(results, hits[order[k]].id))
             jb_append(results, index_hit_json(&hits[order[k]], order[k] + 1, enrolled, o->variant,
                                               registry_params(s->reg)), &bad);
     jb_set(res, "shortlist", list, &bad);

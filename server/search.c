@@ -78,7 +78,7 @@ typedef struct {
     size_t rank;
 } candidate;
 
-static int in_results(const json_t *results, const char *id)
+int search_results_hold(const json_t *results, const char *id)
 {
     size_t i;
     json_t *row;
@@ -147,7 +147,7 @@ static int append_missing(json_t *results, const char *const *ids, int n, candid
     int na = 0, bad = 0;
     for (int i = 0; i < n; i++)
         for (int j = 0; j < nc; j++)
-            if (ids[i] == c[j].hit.id && !in_results(results, ids[i]))
+            if (ids[i] == c[j].hit.id && !search_results_hold(results, ids[i]))
                 add[na++] = &c[j];
     candidate sorted[2 * VERIFY_MAX];
     for (int i = 0; i < na; i++)

@@ -35,5 +35,7 @@ int search_shortlist(registry *reg, json_t *res, swkdd_variant variant, int n,
                      const double *partner, swkdd_error *e);
 json_t *index_hit_json(const index_hit *h, int rank, size_t enrolled, swkdd_variant v,
                        const swkdd_params *p);
+/* Whether a search answer's rows (its "results" array) hold the record `id`. */
+int search_results_hold(const json_t *results, const char *id);
 
 #endif
