@@ -178,12 +178,19 @@ calibrate: deps all
 	bench/calibrate.sh $(B)/bench-pairs.tsv > bench/calibration.tsv
 	$(MAKE) all
 
+.PHONY: calibrate-open-set
 # The open-set calibration the daemon embeds (bench/open_set.tsv: thresholds with the FPIR
 # and FNIR of the verified score, from the quick bench's mated and non-mated searches with
-# the padded gallery) and the DET figure of docs/benchmarks.md; rebuilds the binary with it.
-.PHONY: calibrate-open-set
+# the padded gallery and the re-scans) and the DET figure of docs/benchmarks.md; rebuilds
+# the binary with it. --no-screen: the wider search
+# of open-border queries over the 1,000-distractor gallery would cost about an hour of CPU
+# more; the thresholds rest on the non-mated searches, which it changes only for queries
+# with an open border (docs/benchmarks.md "Open-set decisions and the padded gallery").
 calibrate-open-set: deps all
-	$(B)/bench/bench_accuracy data/skulls --quick --open-set bench/open_set.tsv --det docs/det.png
+	scripts/deps.sh python3-open3d
+	/usr/bin/python3 bench/rescan.py data/skulls $(B)/rescan
+	$(B)/bench/bench_accuracy data/skulls --quick --no-screen --rescan $(B)/rescan \
+	    --open-set bench/open_set.tsv --det docs/det.png
 	$(MAKE) all
 
 # The load test (tests/support/soak.h) for SOAK_SECONDS (default 120), then the kill -9 fault test

@@ -16,7 +16,7 @@
 
 #define HEAD                                                                               \
     "# an open-set table written for this test\n"                                          \
-    "# score\tmedian_rel\n"                                                                \
+    "# score\ttest_score\n"                                                                \
     "# verify\t10\n"                                                                       \
     "# searches\tmated\t100\tnonmated\t1000\n"                                             \
     "# threshold\tfpir\tfnir\n"
@@ -31,7 +31,7 @@ static const char TABLE[] = HEAD "0.005\t0\t0.30\n"
 static int parse(const char *text, open_set_calibration *c, swkdd_error *e)
 {
     memset(e, 0, sizeof *e);
-    return open_set_parse(text, strlen(text), "t.tsv", verification_score_name(), c, e);
+    return open_set_parse(text, strlen(text), "t.tsv", "test_score", c, e);
 }
 
 static void expect(const open_set_calibration *c, double s, open_set_level level, double t,
@@ -54,7 +54,7 @@ static void check_rule(void)
     swkdd_error e;
     CHECK(parse(TABLE, &c, &e) == 0, "the table parses: %s", e.text);
     CHECK(c.rows == 5 && c.verify == 10 && c.mated == 100 && c.nonmated == 1000 &&
-              !strcmp(c.score, "median_rel") && strlen(c.sha256) == 64,
+              !strcmp(c.score, "test_score") && strlen(c.sha256) == 64,
           "its header: %d rows, verify %d, %ld/%ld searches, score %s", c.rows, c.verify,
           c.mated, c.nonmated, c.score);
     open_set_point m = open_set_operating_point(&c, OPEN_SET_MATCH_FPIR);
@@ -122,15 +122,15 @@ static void check_refusals(void)
         {HEAD "0.01\t0\t0.1x\n", "line 6: expected three tab-separated numbers"},
         {HEAD "0.01\t\t0.1\n", "line 6: expected three tab-separated numbers"},
         {"# verify\t10\n# searches\tmated\t1\tnonmated\t1\n", "missing header line \"# score"},
-        {"# score\tmedian_rel\n# searches\tmated\t1\tnonmated\t1\n", "missing header line \"# verify"},
-        {"# score\tmedian_rel\n# verify\t10\n", "missing header line \"# searches"},
-        {"# score\tmedian_rel\n# verify\tten\n", "line 2: \"# verify\" needs a whole number"},
-        {"# score\tmedian_rel\n# verify\t0\n", "line 2: \"# verify\" needs a whole number"},
-        {"# score\tmedian_rel\n# verify\t10\n# searches\tmated\t-1\tnonmated\t5\n",
+        {"# score\ttest_score\n# searches\tmated\t1\tnonmated\t1\n", "missing header line \"# verify"},
+        {"# score\ttest_score\n# verify\t10\n", "missing header line \"# searches"},
+        {"# score\ttest_score\n# verify\tten\n", "line 2: \"# verify\" needs a whole number"},
+        {"# score\ttest_score\n# verify\t0\n", "line 2: \"# verify\" needs a whole number"},
+        {"# score\ttest_score\n# verify\t10\n# searches\tmated\t-1\tnonmated\t5\n",
          "line 3: \"# searches\" must read"},
-        {"# score\tmedian_rel\n# verify\t10\n# searches\t100\t1000\n", "line 3: \"# searches\" must read"},
+        {"# score\ttest_score\n# verify\t10\n# searches\t100\t1000\n", "line 3: \"# searches\" must read"},
         {"# score\t\n", "line 1: \"# score\" needs one name"},
-        {"# score\tmedian_rel\n# verify\t10\n# searches\tmated\t0\tnonmated\t0\n0.01\t0\t0.1\n",
+        {"# score\ttest_score\n# verify\t10\n# searches\tmated\t0\tnonmated\t0\n0.01\t0\t0.1\n",
          "counts no mated or no non-mated search"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
@@ -163,7 +163,7 @@ static void check_refusals(void)
     open_set_calibration c;
     swkdd_error e = {0};
     static const char nul[] = HEAD "0.01\t0\0\t0.1\n";
-    CHECK(open_set_parse(nul, sizeof nul - 1, "t.tsv", "median_rel", &c, &e) < 0 &&
+    CHECK(open_set_parse(nul, sizeof nul - 1, "t.tsv", "test_score", &c, &e) < 0 &&
               strstr(e.text, "line 6"),
           "a NUL byte: %s", e.text);
     open_set_free(&c);
