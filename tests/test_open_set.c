@@ -172,14 +172,16 @@ static void check_refusals(void)
 static void check_score_name(void)
 {
     open_set_calibration c;
-    swkdd_error e;
+    swkdd_error e = {0};
+    const char *name = verification_score_name();
     char other[256];
     snprintf(other, sizeof other, "# score\tnot_%s\n# verify\t10\n# searches\tmated\t1\tnonmated\t1\n"
-             "0.01\t0\t0.5\n", verification_score_name());
-    CHECK(parse(other, &c, &e) < 0, "a table made for another score is refused");
+             "0.01\t0\t0.5\n", name);
+    CHECK(open_set_parse(other, strlen(other), "t.tsv", name, &c, &e) < 0,
+          "a table made for another score than this build's is refused");
     char a[128], b[128];
-    snprintf(a, sizeof a, "\"not_%s\"", verification_score_name());
-    snprintf(b, sizeof b, "\"%s\"", verification_score_name());
+    snprintf(a, sizeof a, "\"not_%s\"", name);
+    snprintf(b, sizeof b, "\"%s\"", name);
     CHECK(strstr(e.text, a) && strstr(e.text, b), "the error names both scores: %s", e.text);
     open_set_free(&c);
 }
