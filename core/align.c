@@ -52,9 +52,25 @@
 #define PLACED (7 * ROTATIONS) /* each from 7 places: centroid on centroid and 6 offsets */
 #define SPREAD_ROTATIONS 200   /* rotations spread evenly over all of SO(3) (super-Fibonacci) */
 #define STARTS (PLACED + SPREAD_ROTATIONS)
+#ifndef PARTIAL_SPREAD
+#define PARTIAL_SPREAD 200 /* partial: spread rotations at each of PARTIAL_PLACES places */
+#endif
+#ifndef PARTIAL_PLACES
+#define PARTIAL_PLACES 7
+#endif
+#ifndef PARTIAL_SCALE
+#define PARTIAL_SCALE 1.0
+#endif
+#define PARTIAL_STARTS (PLACED + PARTIAL_PLACES * PARTIAL_SPREAD)
 #define OFFSET_SHARE 0.35     /* of the fixed radius, along each fixed axis both ways */
 #define SCREEN_KEEP 10
 #define KEEP_STARTS 2
+#ifndef PARTIAL_SCREEN_KEEP
+#define PARTIAL_SCREEN_KEEP 60 /* partial: more of the screened starts go on */
+#endif
+#ifndef PARTIAL_KEEP_STARTS
+#define PARTIAL_KEEP_STARTS 8
+#endif
 #define POLISH_ITERATIONS 5
 #define SPARSE_TREE 400  /* fixed vertices in the tree of the screening stages */
 #define COARSE_TREE 2000 /* and in the tree of the coarse refinement */
@@ -98,6 +114,7 @@ void swkdd_align_params_init(swkdd_align_params *p)
     p->coarse_points = 600;
     p->fine_points = 1000;
     p->max_iterations = 25;
+    p->partial = 0;
 }
 
 int swkdd_align_params_check(const swkdd_align_params *p, swkdd_error *e)
@@ -117,6 +134,8 @@ int swkdd_align_params_check(const swkdd_align_params *p, swkdd_error *e)
     if (p->max_iterations < 1 || p->max_iterations > 1000)
         return swkdd_error_set(e, SWKDD_ERR_USAGE, "max_iterations %d is not in [1, 1000]",
                                p->max_iterations);
+    if (p->partial != 0 && p->partial != 1)
+        return swkdd_error_set(e, SWKDD_ERR_USAGE, "partial %d is not 0 or 1", p->partial);
     return 0;
 }
 
@@ -503,13 +522,14 @@ static void spread_rotation(int i, int n, double R[9])
 }
 
 static void start_transform(const align_frame *fm, const align_frame *ff, int start,
-                            double s0, align_similarity *T)
+                            double s0, int partial, align_similarity *T)
 {
     int rotation = start % ROTATIONS, offset = start / ROTATIONS;
+    int spread = partial ? PARTIAL_SPREAD : SPREAD_ROTATIONS;
     double C[9], FC[9];
-    if (start >= PLACED) {
-        spread_rotation(start - PLACED, SPREAD_ROTATIONS, T->R);
-        offset = 0;
+    if (start >= PLACED) { /* offset 0 unless partial: then from every place */
+        spread_rotation((start - PLACED) % spread, spread, T->R);
+        offset = (start - PLACED) / spread;
     } else if (rotation < ROTATIONS - 1) {
         align_cube_rotation(rotation, C);
         for (int r = 0; r < 3; r++)
@@ -583,18 +603,22 @@ static int search_transform(const swkdd_align_target *t, const swkdd_mesh *m,
                             const align_frame *fm, const swkdd_align_params *p,
                             icp_state *best, swkdd_error *e)
 {
+    int starts = p->partial ? PARTIAL_STARTS : STARTS;
     const stage_plan plan[] = {
-        {STARTS, 30, 3, PAIR_SPARSE},
-        {SCREEN_KEEP, 150, 8, PAIR_SPARSE},
-        {KEEP_STARTS, p->coarse_points, p->max_iterations, PAIR_COARSE},
+        {starts, 30, 3, PAIR_SPARSE},
+        {p->partial ? PARTIAL_SCREEN_KEEP : SCREEN_KEEP, 150, 8, PAIR_SPARSE},
+        {p->partial ? PARTIAL_KEEP_STARTS : KEEP_STARTS, p->coarse_points, p->max_iterations,
+         PAIR_COARSE},
         {1, p->fine_points, p->max_iterations, PAIR_VERTEX},
         {1, p->fine_points, POLISH_ITERATIONS, PAIR_SURFACE},
     };
     double s0 = p->allow_scale ? t->frame.radius / fm->radius : 1.0;
-    icp_state st[STARTS];
-    memset(st, 0, sizeof st);
-    for (int i = 0; i < STARTS; i++) {
-        start_transform(fm, &t->frame, i, s0, &st[i].T);
+    icp_state *st = swkdd_calloc_array((size_t)starts, sizeof *st);
+    if (!st)
+        return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for %d starts", starts);
+    for (int i = 0; i < starts; i++) {
+        start_transform(fm, &t->frame, i, p->partial ? s0 * PARTIAL_SCALE : s0, p->partial,
+                        &st[i].T);
         st[i].start = i;
     }
     int rc = 0;
@@ -608,6 +632,7 @@ static int search_transform(const swkdd_align_target *t, const swkdd_mesh *m,
         qsort(st, (size_t)plan[k].states, sizeof *st, by_score);
     }
     *best = st[0];
+    free(st);
     return rc;
 }
 

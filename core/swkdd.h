@@ -446,6 +446,10 @@ typedef struct {
     size_t coarse_points; /* moving points the best starts are refined on, default 600 */
     size_t fine_points;   /* moving points of the final refinement, default 1000 */
     int max_iterations;   /* ICP iterations of each refinement, default 25 */
+    int partial;          /* 1: the moving mesh is a part (a fragment, half a skull): the
+                           * spread rotations start from the 6 offset places too and more
+                           * of the best starts are refined (about twice the cost);
+                           * default 0 */
 } swkdd_align_params;
 
 void swkdd_align_params_init(swkdd_align_params *params);
@@ -476,7 +480,8 @@ typedef struct {
     double trim_fraction;   /* share of moving vertices the trimmed RMS is taken over */
     size_t vertices;        /* moving vertices = length of the deviations */
     int start;              /* which start won (core/align.c: below 175, offset * 25 +
-                             * rotation; from 175, one of the spread rotations) */
+                             * rotation; from 175, 175 + offset * 200 + one of the spread
+                             * rotations, offset 0 unless partial) */
     int iterations;         /* ICP iterations run in all */
 } swkdd_align_figures;
 

@@ -134,8 +134,9 @@ static swkdd_mesh *cut_behind_plane(const swkdd_mesh *m, const double dir[3], do
 }
 
 /* The part of odedstein_skull at or beyond the q-quantile plane along dir, under a known
- * rotation by `angle`, scale 0.8 and translation, aligned onto the whole skull. */
-static void check_fragment(double q, const double dir[3], double angle)
+ * rotation by `angle`, scale 0.8 and translation, aligned onto the whole skull (with the
+ * partial search when `partial`). */
+static void check_fragment(double q, const double dir[3], double angle, int partial)
 {
     swkdd_mesh *whole = read_skull("odedstein_skull.obj");
     if (!whole)
@@ -154,7 +155,10 @@ static void check_fragment(double q, const double dir[3], double angle)
     swkdd_error err;
     swkdd_align_target *target = swkdd_align_target_new(whole, &err);
     CHECK(target != NULL, "target: %s", err.text);
-    swkdd_alignment *a = target ? swkdd_align(frag, target, NULL, &err) : NULL;
+    swkdd_align_params p;
+    swkdd_align_params_init(&p);
+    p.partial = partial;
+    swkdd_alignment *a = target ? swkdd_align(frag, target, &p, &err) : NULL;
     CHECK(a != NULL, "fragment: %s", err.text);
     if (a) {
         const swkdd_align_figures *f = swkdd_alignment_figures(a);
@@ -257,6 +261,9 @@ static void check_bad_input(void)
     swkdd_align_params_init(&p);
     p.min_overlap = NAN;
     check_error(swkdd_align_meshes(good, good, &p, &e), &e, SWKDD_ERR_USAGE, "min_overlap");
+    swkdd_align_params_init(&p);
+    p.partial = 2;
+    check_error(swkdd_align_meshes(good, good, &p, &e), &e, SWKDD_ERR_USAGE, "partial 2");
     CHECK(swkdd_align_target_new(empty, &e) == NULL && e.code == SWKDD_ERR_MESH,
           "empty target: %s", e.text);
     swkdd_mesh_free(empty);
@@ -347,8 +354,11 @@ int main(void)
     check_known_transform("openforge_skull_c.stl", axis2, 2.9, 0.45, t2);
     /* half a skull in nearly its own pose; three quarters in an arbitrary one */
     const double dir1[3] = {0.3, 1.0, -0.2}, dir2[3] = {-0.7, 0.1, 0.6};
-    check_fragment(0.5, dir1, 0.1);
-    check_fragment(0.25, dir2, 2.0);
+    check_fragment(0.5, dir1, 0.1, 0);
+    check_fragment(0.25, dir2, 2.0, 0);
+    /* half a skull in an arbitrary pose, by the partial search */
+    const double dir3[3] = {0.6, 0.7, -0.3}; /* the default search misses it */
+    check_fragment(0.5, dir3, 2.2, 1);
     check_mirror();
     check_bad_input();
     check_deterministic_and_threads();
