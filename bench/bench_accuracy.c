@@ -422,12 +422,14 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
     for (int k = 0; k < n; k++)
         a[k] = b->g[by_def[k]].name, p[k] = b->g[by_partner[k]].name;
     int listed = shortlist_interleave(a, n, p, n, verify_top, shortlist);
-    if (screen_on && screen_wanted(q->warnings))
+    int wide = screen_on && screen_wanted(q->warnings);
+    if (wide)
         listed = screened_shortlist(b, q, m, by_def, n, shortlist);
     for (int c = 0; c < b->n; c++)
         ver[c] = def[c];
     swkdd_align_params ap;
     swkdd_align_params_init(&ap);
+    ap.partial = wide; /* as the daemon verifies the wider search's shortlist */
     for (int k = 0; k < listed; k++) {
         int c = 0;
         while (b->g[c].name != shortlist[k]) /* the list points at the gallery's names */

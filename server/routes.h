@@ -84,10 +84,11 @@ json_t *align_failed_json(const swkdd_error *e);
  * made them all rows), "descriptor_rank" (the row's rank before any reordering) to every
  * result, "verified" (how many rows were aligned or tried) and "rank_by" to res; with
  * by_verified reorders the rows (verified ones first, by median distance; then the rest
- * of the shortlist, then the others, in descriptor order) and renumbers "rank". On the
- * compute pool only. */
+ * of the shortlist, then the others, in descriptor order) and renumbers "rank". With
+ * partial (a query with an open border) the alignments search from more starts
+ * (swkdd_align_params.partial). On the compute pool only. */
 int verify_results(server *s, json_t *res, const swkdd_mesh *query, int by_verified,
-                   swkdd_error *e);
+                   int partial, swkdd_error *e);
 
 /* Hands a task to the compute pool; on a full queue answers 503 with Retry-After and
  * returns -1 (the caller frees its task). */

@@ -76,7 +76,8 @@ json_t *align_failed_json(const swkdd_error *e)
 }
 
 /* The verification of one result: the query aligned onto the record's original. */
-static json_t *verify_one(server *s, const char *id, const swkdd_mesh *query, double *score)
+static json_t *verify_one(server *s, const char *id, const swkdd_mesh *query, int partial,
+                          double *score)
 {
     swkdd_error e = {0};
     swkdd_mesh *m = NULL;
@@ -88,7 +89,10 @@ static json_t *verify_one(server *s, const char *id, const swkdd_mesh *query, do
         align_no_mesh_error(&e, id);
     if (found != 1)
         return align_failed_json(&e);
-    swkdd_alignment *a = swkdd_align_meshes(query, m, NULL, &e);
+    swkdd_align_params p;
+    swkdd_align_params_init(&p);
+    p.partial = partial;
+    swkdd_alignment *a = swkdd_align_meshes(query, m, &p, &e);
     if (a)
         *score = verification_score(a, query, m);
     swkdd_mesh_free(m);
@@ -132,7 +136,7 @@ static int shortlisted(const json_t *list, const char *id)
 }
 
 int verify_results(server *s, json_t *res, const swkdd_mesh *query, int by_verified,
-                   swkdd_error *e)
+                   int partial, swkdd_error *e)
 {
     json_t *results = json_object_get(res, "results"), *list = json_object_get(res, "shortlist");
     size_t n = json_array_size(results), filled = 0;
@@ -145,7 +149,7 @@ int verify_results(server *s, json_t *res, const swkdd_mesh *query, int by_verif
         rows[filled] = (verified_row){json_incref(row), -1.0, id && shortlisted(list, id), rank};
         jb_set(row, "descriptor_rank", json_integer(rank), &bad);
         if (rows[filled].listed) {
-            jb_set(row, "verification", verify_one(s, id, query, &rows[filled].score), &bad);
+            jb_set(row, "verification", verify_one(s, id, query, partial, &rows[filled].score), &bad);
             verified++;
         }
     }

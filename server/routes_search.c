@@ -104,14 +104,14 @@ static int check_verify_options(const search_options *o, swkdd_error *e)
  * top_ids are the answer's order, so a verified reordering is what the trail shows). res
  * is released (and the error set) on failure. */
 static json_t *verify_search(server *s, int verify, int by_verified, json_t *res,
-                             const swkdd_mesh *query, swkdd_error *e)
+                             const swkdd_mesh *query, int partial, swkdd_error *e)
 {
     if (!res || verify < 1)
         return res;
     int bad = 0; /* the wider search (screen_search.h) says how many it screened */
     if (!json_object_get(res, "screened"))
         jb_set(res, "screened", json_integer(0), &bad);
-    if (bad || verify_results(s, res, query, by_verified, e) < 0) {
+    if (bad || verify_results(s, res, query, by_verified, partial, e) < 0) {
         if (bad)
             app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (verification)");
         json_decref(res);
@@ -155,7 +155,8 @@ static void search_mesh_run(void *arg)
             json_decref(res);
             res = NULL;
         }
-        finish(t->req, verify_search(s, t->opt.verify, t->opt.rank_verified, res, m, &e), query, &e);
+        finish(t->req, verify_search(s, t->opt.verify, t->opt.rank_verified, res, m, wide, &e), query,
+               &e);
         swkdd_mesh_free(m);
         swkdd_descriptor_free(d);
     }
@@ -182,7 +183,8 @@ static void verify_id_run(void *arg)
     swkdd_mesh *m = NULL;
     int found = enrolled_mesh(t->srv, t->id, &m, &e);
     if (found == 1) {
-        finish(t->req, verify_search(t->srv, t->verify, t->rank_verified, t->res, m, &e), t->query, &e);
+        finish(t->req, verify_search(t->srv, t->verify, t->rank_verified, t->res, m, 0, &e), t->query,
+               &e);
     } else {
         json_decref(t->res);
         json_decref(t->query);

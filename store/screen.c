@@ -30,6 +30,7 @@ double screen_score(const swkdd_mesh *coarse_query, const swkdd_align_target *ta
      * screen's best 3 of 16 for 13 of 16 half skulls, these for 14, at twice the cost */
     swkdd_align_params p;
     swkdd_align_params_init(&p);
+    p.partial = 1; /* a half skull's own skull is found from more starts (docs/method.md) */
     swkdd_alignment *a = swkdd_align(coarse_query, target, &p, NULL);
     double score = a ? verification_score(a, coarse_query, candidate) : -1.0;
     swkdd_alignment_free(a);
