@@ -11,7 +11,9 @@
  *     (centroid onto centroid, and 6 offsets along the fixed axes, for a fragment whose
  *     centroid is not the whole's); and SPREAD_ROTATIONS rotations spread evenly over all
  *     of SO(3), centroid onto centroid, because a fragment's principal axes need not be
- *     its skull's: 375 starts; scale = ratio of the RMS radii.
+ *     its skull's: 375 starts; scale = ratio of the RMS radii. With params->partial (a
+ *     part, whose centroid and principal axes are both off its skull's) the spread
+ *     rotations start from all 7 places too: 1,575 starts.
  *   - Trimmed ICP (Chetverikov's TrICP, Phillips' FICP): each iteration pairs every
  *     moving point with its nearest fixed point, keeps the share f of the closest pairs
  *     that minimises sqrt(RMS(f)^2 + noise^2) / f^lambda, f in [min_overlap, 1], and
@@ -20,7 +22,8 @@
  *     of 4 of the start's.
  *   - Search (search_transform's plan): every start runs 3 iterations on 30 moving
  *     points against SPARSE_TREE fixed vertices; the SCREEN_KEEP best 8 more on 150; the
- *     KEEP_STARTS best run on coarse_points against COARSE_TREE fixed vertices; the best
+ *     KEEP_STARTS best run on coarse_points against COARSE_TREE fixed vertices (partial:
+ *     the PARTIAL_SCREEN_KEEP and PARTIAL_KEEP_STARTS best); the best
  *     of those is refined on fine_points against every fixed vertex, then polished with
  *     the pairs on the fixed surface. Starts are compared by the objective divided by the
  *     scale, i.e. in the moving mesh's units, so that shrinking the moving mesh onto a
@@ -38,7 +41,10 @@
  * FLANN_LOG_NONE, so every such write stores the same value and FLANN never prints.
  * Limits: the basin of ICP is some 10-20 degrees for a fragment, about the spacing of the
  * spread rotations, so a fragment in an arbitrary pose is found most of the time, not
- * always (11 of 12 fragments holding 75 % of odedstein_skull_low in random poses).
+ * always (11 of 12 fragments holding 75 % of odedstein_skull_low in random poses). Half
+ * of odedstein_skull in 12 poses (4 cut planes, 3 rotations): 9 found by the default
+ * search, 12 by the partial one (more spread rotations alone, 1,000 from the centroid:
+ * 11; a start scale of 0.8 the radius ratio: 8).
  */
 #include "align_internal.h"
 
@@ -52,25 +58,14 @@
 #define PLACED (7 * ROTATIONS) /* each from 7 places: centroid on centroid and 6 offsets */
 #define SPREAD_ROTATIONS 200   /* rotations spread evenly over all of SO(3) (super-Fibonacci) */
 #define STARTS (PLACED + SPREAD_ROTATIONS)
-#ifndef PARTIAL_SPREAD
 #define PARTIAL_SPREAD 200 /* partial: spread rotations at each of PARTIAL_PLACES places */
-#endif
-#ifndef PARTIAL_PLACES
 #define PARTIAL_PLACES 7
-#endif
-#ifndef PARTIAL_SCALE
-#define PARTIAL_SCALE 1.0
-#endif
 #define PARTIAL_STARTS (PLACED + PARTIAL_PLACES * PARTIAL_SPREAD)
 #define OFFSET_SHARE 0.35     /* of the fixed radius, along each fixed axis both ways */
 #define SCREEN_KEEP 10
 #define KEEP_STARTS 2
-#ifndef PARTIAL_SCREEN_KEEP
 #define PARTIAL_SCREEN_KEEP 60 /* partial: more of the screened starts go on */
-#endif
-#ifndef PARTIAL_KEEP_STARTS
 #define PARTIAL_KEEP_STARTS 8
-#endif
 #define POLISH_ITERATIONS 5
 #define SPARSE_TREE 400  /* fixed vertices in the tree of the screening stages */
 #define COARSE_TREE 2000 /* and in the tree of the coarse refinement */
@@ -617,8 +612,7 @@ static int search_transform(const swkdd_align_target *t, const swkdd_mesh *m,
     if (!st)
         return swkdd_error_set(e, SWKDD_ERR_NOMEM, "out of memory for %d starts", starts);
     for (int i = 0; i < starts; i++) {
-        start_transform(fm, &t->frame, i, p->partial ? s0 * PARTIAL_SCALE : s0, p->partial,
-                        &st[i].T);
+        start_transform(fm, &t->frame, i, s0, p->partial, &st[i].T);
         st[i].start = i;
     }
     int rc = 0;

@@ -1,7 +1,8 @@
 /*
  * test_align.c — core/align.c on real skulls: a known rotation + scale + translation
  * recovered to 1e-6 from an exact copy; fragments cut behind a plane (half a skull, and
- * three quarters in an arbitrary pose) found inside their whole skull with the overlap
+ * three quarters in an arbitrary pose; half a skull in an arbitrary pose that only the
+ * partial search finds) found inside their whole skull with the overlap
  * and distances right in both units; a mirror image not
  * aligned as identical; clear errors for unusable meshes and parameters; the same answer
  * twice and from two threads at once on one target.
