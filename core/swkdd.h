@@ -448,8 +448,8 @@ typedef struct {
     int max_iterations;   /* ICP iterations of each refinement, default 25 */
     int partial;          /* 1: the moving mesh is a part (a fragment, half a skull): the
                            * spread rotations start from the 6 offset places too and more
-                           * of the best starts are refined (about twice the cost);
-                           * default 0 */
+                           * of the best starts are refined (about 2.5-3 times the
+                           * cost); default 0 */
 } swkdd_align_params;
 
 void swkdd_align_params_init(swkdd_align_params *params);
