@@ -495,6 +495,8 @@ static const open_set_pair *align_cached(bench *b, const query *q, const swkdd_m
             return &cache[i].pair;
     swkdd_align_params ap;
     swkdd_align_params_init(&ap);
+    ap.partial = screen_on && screen_wanted(q->warnings); /* as the daemon verifies the
+                                                            * wider search's shortlist */
     const swkdd_align_target *t = target_of(b, c);
     swkdd_alignment *al = t ? swkdd_align(m, t, &ap, NULL) : NULL;
     aligned *x = &cache[(*ncache)++];
