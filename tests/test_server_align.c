@@ -11,28 +11,9 @@
 
 #include "check.h"
 #include "descriptor_json.h"
+#include "enrol_file.h"
 #include "server_harness.h"
 #include "swkdd.h"
-
-static char *enrol(daemon_t *d, const char *file, const char *label)
-{
-    char path[600], url[300];
-    snprintf(path, sizeof path, "%s/%s", check_data_dir(), file);
-    size_t size = 0;
-    char *bytes = read_file(path, &size);
-    CHECK(bytes != NULL, "read %s", path);
-    snprintf(url, sizeof url, "/v1/skulls?label=%s", label);
-    http_resp r;
-    http_do(d, "POST", url, "application/octet-stream", bytes, bytes ? size : 0, &r);
-    json_t *j = resp_json(&r);
-    const char *id = json_string_value(json_object_get(j, "id"));
-    char *out = id ? strdup(id) : NULL;
-    CHECK(r.status == 201 && out, "enrol %s: %ld %.200s", file, r.status, r.body ? r.body : "");
-    json_decref(j);
-    http_resp_free(&r);
-    free(bytes);
-    return out;
-}
 
 /* A record from its descriptor JSON alone: no original is stored. */
 static char *enrol_descriptor(daemon_t *d, const char *file)
@@ -406,16 +387,16 @@ int main(void)
         daemon_cleanup(&d);
         return check_report("test_server_align");
     }
-    char *c = enrol(&d, "openforge_skull_c.stl", "c"), *e = enrol(&d, "openforge_skull_e.stl", "e");
-    char *dd = enrol(&d, "openforge_skull_d.stl", "d");
-    char *low = enrol(&d, "odedstein_skull_low.obj", "low"), *f = NULL;
+    char *c = enrol_data_file(&d, "openforge_skull_c.stl", "c"), *e = enrol_data_file(&d, "openforge_skull_e.stl", "e");
+    char *dd = enrol_data_file(&d, "openforge_skull_d.stl", "d");
+    char *low = enrol_data_file(&d, "odedstein_skull_low.obj", "low"), *f = NULL;
     char *desc_only = enrol_descriptor(&d, "openforge_skull_b.stl");
     if (c && e && dd && low && desc_only) {
         check_compare(&d, c, e, dd, desc_only);
         check_ply_download(&d, c);
         check_search(&d, c, e, desc_only);
         /* with f too, wkdd_svd's nearest for one of them is outside the spectrum's top 2 */
-        f = enrol(&d, "openforge_skull_f.stl", "f");
+        f = enrol_data_file(&d, "openforge_skull_f.stl", "f");
         char *ids[] = {c, e, dd, low, f};
         check_shortlist(&d, ids, f ? 5 : 4);
         check_bad_values(&d, c);

@@ -11,6 +11,7 @@
  */
 #include "check.h"
 #include "descriptor_json.h"
+#include "enrol_file.h"
 #include "server_harness.h"
 #include "sha256.h"
 #include "swkdd.h"
@@ -45,25 +46,6 @@ static void write_table(env *t, const char *name, const char *score, const char 
     FILE *f = fopen(t->cal, "w");
     CHECK(f && fputs(text, f) >= 0 && fclose(f) == 0, "write %s", t->cal);
     sha256_hex(text, strlen(text), t->sha);
-}
-
-static char *enrol(daemon_t *d, const char *file, const char *label)
-{
-    char path[600], url[300];
-    snprintf(path, sizeof path, "%s/%s", check_data_dir(), file);
-    size_t size = 0;
-    char *bytes = read_file(path, &size);
-    snprintf(url, sizeof url, "/v1/skulls?label=%s", label);
-    http_resp r;
-    http_do(d, "POST", url, "application/octet-stream", bytes, bytes ? size : 0, &r);
-    json_t *j = resp_json(&r);
-    const char *id = json_string_value(json_object_get(j, "id"));
-    char *out = id ? strdup(id) : NULL;
-    CHECK(r.status == 201 && out, "enrol %s: %ld %.200s", file, r.status, r.body ? r.body : "");
-    json_decref(j);
-    http_resp_free(&r);
-    free(bytes);
-    return out;
 }
 
 /* A record from openforge_skull_b's descriptor alone: no original to align. */
@@ -340,9 +322,9 @@ int main(void)
     const char *args[] = {"--queue", "32", "--quiet", "--open-set-calibration", t.cal, NULL};
     CHECK(daemon_start(&t.d, args) == 0, "daemon starts with --open-set-calibration (%s)", t.d.bin);
     if (t.d.pid) {
-        t.c = enrol(&t.d, "openforge_skull_c.stl", "c");
-        t.dd = enrol(&t.d, "openforge_skull_d.stl", "d");
-        t.f = enrol(&t.d, "openforge_skull_f.stl", "f");
+        t.c = enrol_data_file(&t.d, "openforge_skull_c.stl", "c");
+        t.dd = enrol_data_file(&t.d, "openforge_skull_d.stl", "d");
+        t.f = enrol_data_file(&t.d, "openforge_skull_f.stl", "f");
         t.desc_only = enrol_descriptor(&t.d);
     }
     if (t.c && t.dd && t.f && t.desc_only) {

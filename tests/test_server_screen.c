@@ -11,28 +11,9 @@
 
 #include "check.h"
 #include "perturb_partial.h"
+#include "enrol_file.h"
 #include "server_harness.h"
 #include "swkdd.h"
-
-static char *enrol(daemon_t *d, const char *file, const char *label)
-{
-    char path[600], url[300];
-    snprintf(path, sizeof path, "%s/%s", check_data_dir(), file);
-    size_t size = 0;
-    char *bytes = read_file(path, &size);
-    CHECK(bytes != NULL, "read %s", path);
-    snprintf(url, sizeof url, "/v1/skulls?label=%s", label);
-    http_resp r;
-    http_do(d, "POST", url, "application/octet-stream", bytes, bytes ? size : 0, &r);
-    json_t *j = resp_json(&r);
-    const char *id = json_string_value(json_object_get(j, "id"));
-    char *out = id ? strdup(id) : NULL;
-    CHECK(r.status == 201 && out, "enrol %s: %ld %.200s", file, r.status, r.body ? r.body : "");
-    json_decref(j);
-    http_resp_free(&r);
-    free(bytes);
-    return out;
-}
 
 /* Whether list holds the string s, or an object whose "code" is s (a warning). */
 static int has_string(const json_t *list, const char *s)
@@ -130,7 +111,7 @@ int main(void)
     char *ids[5];
     int ok = 1;
     for (int i = 0; i < 5; i++)
-        ok &= (ids[i] = enrol(&d, files[i], files[i] + 10)) != NULL;
+        ok &= (ids[i] = enrol_data_file(&d, files[i], files[i] + 10)) != NULL;
     char path[600];
     snprintf(path, sizeof path, "%s/openforge_skull_c.stl", check_data_dir());
     size_t size = 0;
