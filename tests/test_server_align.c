@@ -15,37 +15,6 @@
 #include "server_harness.h"
 #include "swkdd.h"
 
-/* A record from its descriptor JSON alone: no original is stored. */
-static char *enrol_descriptor(daemon_t *d, const char *file)
-{
-    char path[600];
-    snprintf(path, sizeof path, "%s/%s", check_data_dir(), file);
-    size_t size = 0;
-    char *bytes = read_file(path, &size);
-    swkdd_error e = {0};
-    swkdd_params p;
-    swkdd_params_init(&p);
-    swkdd_descriptor *desc = bytes ? swkdd_describe_bytes(bytes, size, swkdd_format_from_name(file),
-                                                          NULL, &p, &e)
-                                   : NULL;
-    json_t *j = desc ? descriptor_to_json(desc, file, "stl", 0) : NULL;
-    char *text = j ? json_dumps(j, 0) : NULL;
-    http_resp r;
-    http_do(d, "POST", "/v1/skulls?label=descriptor_only", "application/json", text,
-            text ? strlen(text) : 0, &r);
-    json_t *answer = resp_json(&r);
-    const char *id = json_string_value(json_object_get(answer, "id"));
-    char *out = id ? strdup(id) : NULL;
-    CHECK(r.status == 201 && out, "enrol a descriptor: %ld %.200s", r.status, r.body ? r.body : "");
-    json_decref(answer);
-    http_resp_free(&r);
-    free(text);
-    json_decref(j);
-    swkdd_descriptor_free(desc);
-    free(bytes);
-    return out;
-}
-
 static double relative(const json_t *alignment, const char *key)
 {
     return json_number_value(json_object_get(json_object_get(alignment, "relative"), key));
@@ -387,10 +356,11 @@ int main(void)
         daemon_cleanup(&d);
         return check_report("test_server_align");
     }
-    char *c = enrol_data_file(&d, "openforge_skull_c.stl", "c"), *e = enrol_data_file(&d, "openforge_skull_e.stl", "e");
+    char *c = enrol_data_file(&d, "openforge_skull_c.stl", "c");
+    char *e = enrol_data_file(&d, "openforge_skull_e.stl", "e");
     char *dd = enrol_data_file(&d, "openforge_skull_d.stl", "d");
     char *low = enrol_data_file(&d, "odedstein_skull_low.obj", "low"), *f = NULL;
-    char *desc_only = enrol_descriptor(&d, "openforge_skull_b.stl");
+    char *desc_only = enrol_descriptor_only(&d, "openforge_skull_b.stl");
     if (c && e && dd && low && desc_only) {
         check_compare(&d, c, e, dd, desc_only);
         check_ply_download(&d, c);

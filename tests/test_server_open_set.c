@@ -48,36 +48,6 @@ static void write_table(env *t, const char *name, const char *score, const char 
     sha256_hex(text, strlen(text), t->sha);
 }
 
-/* A record from openforge_skull_b's descriptor alone: no original to align. */
-static char *enrol_descriptor(daemon_t *d)
-{
-    char path[600];
-    snprintf(path, sizeof path, "%s/openforge_skull_b.stl", check_data_dir());
-    size_t size = 0;
-    char *bytes = read_file(path, &size);
-    swkdd_error e = {0};
-    swkdd_params p;
-    swkdd_params_init(&p);
-    swkdd_descriptor *desc = bytes ? swkdd_describe_bytes(bytes, size, SWKDD_FORMAT_STL, NULL, &p, &e)
-                                   : NULL;
-    json_t *j = desc ? descriptor_to_json(desc, "b.stl", "stl", 0) : NULL;
-    char *text = j ? json_dumps(j, 0) : NULL;
-    http_resp r;
-    http_do(d, "POST", "/v1/skulls?label=descriptor_only", "application/json", text,
-            text ? strlen(text) : 0, &r);
-    json_t *answer = resp_json(&r);
-    const char *id = json_string_value(json_object_get(answer, "id"));
-    char *out = id ? strdup(id) : NULL;
-    CHECK(r.status == 201 && out, "enrol a descriptor: %ld %.200s", r.status, r.body ? r.body : "");
-    json_decref(answer);
-    http_resp_free(&r);
-    free(text);
-    json_decref(j);
-    swkdd_descriptor_free(desc);
-    free(bytes);
-    return out;
-}
-
 /* POST /v1/search with openforge_skull_e as the query mesh; the answer (or NULL). */
 static json_t *search_e(daemon_t *d, const char *params)
 {
@@ -325,7 +295,8 @@ int main(void)
         t.c = enrol_data_file(&t.d, "openforge_skull_c.stl", "c");
         t.dd = enrol_data_file(&t.d, "openforge_skull_d.stl", "d");
         t.f = enrol_data_file(&t.d, "openforge_skull_f.stl", "f");
-        t.desc_only = enrol_descriptor(&t.d);
+        /* a record with no original to align */
+        t.desc_only = enrol_descriptor_only(&t.d, "openforge_skull_b.stl");
     }
     if (t.c && t.dd && t.f && t.desc_only) {
         check_verified(&t);
