@@ -518,10 +518,15 @@ static double thread_cpu_s(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+/* The query mesh's own figures that the candidate scores read, the same for both searches. */
+typedef struct {
+    double roughness, mean_edge;
+} query_figures;
+
 /* Search k (0 mated, 1 non-mated: the query's identity removed) of q: its shortlist
  * aligned (through the cache), its open-set record filled. */
-static void verify_search(bench *b, query *q, const swkdd_mesh *m, int k, aligned *cache,
-                          int *ncache)
+static void verify_search(bench *b, query *q, const swkdd_mesh *m, query_figures fig, int k,
+                          aligned *cache, int *ncache)
 {
     open_set_search *o = &q->open[k];
     int list[VERIFY_MOST], top;
@@ -530,8 +535,8 @@ static void verify_search(bench *b, query *q, const swkdd_mesh *m, int k, aligne
     o->failed = 0;
     o->top_sim = top >= 0 ? q->sim[SWKDD_VARIANT_DEFAULT * b->n + top] : 0;
     o->top_genuine = top >= 0 && b->g[top].identity == b->g[q->source].identity;
-    o->roughness = verification_roughness(m);
-    o->mean_edge = perturb_mean_edge(m);
+    o->roughness = fig.roughness;
+    o->mean_edge = fig.mean_edge;
     o->area = q->area;
     o->npairs = 0;
     for (int i = 0; i < listed; i++) {
@@ -560,9 +565,10 @@ static void verify_query(bench *b, query *q, const swkdd_mesh *m)
         ver[c] = def[c];
     aligned cache[2 * VERIFY_MOST];
     int ncache = 0;
+    query_figures fig = {verification_roughness(m), perturb_mean_edge(m)};
     if (q->open[0].mated > 0)
-        verify_search(b, q, m, 0, cache, &ncache);
-    verify_search(b, q, m, 1, cache, &ncache);
+        verify_search(b, q, m, fig, 0, cache, &ncache);
+    verify_search(b, q, m, fig, 1, cache, &ncache);
 }
 
 /* The open-set records of q before it runs: which searches it makes, their group and fold;
