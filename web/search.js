@@ -107,7 +107,7 @@ function optionsForm(onSubmit, submitLabel) {
         field('Age to', num('age_max', {min: 0, max: 150, step: 'any'})),
         field('Verify a shortlist of N by alignment', verify),
         h('div.field.check', {}, h('label', {for: 'opt-rank_by'}, 'Rank by verified'),
-          h('span', {}, rankBy, ' median distance, smallest first')))),
+          h('span', {}, rankBy, ' alignment score (p90 distance), smallest first')))),
     // a submit button in the form: Enter in any of its fields searches
     h('div.actions', {}, h('button', {type: 'submit', id: 'search-submit'}, submitLabel)));
   return form;
