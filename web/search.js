@@ -204,22 +204,26 @@ function queryLine(res) {
     h('div', {}, h('strong', {}, 'Query: '), q.kind === 'mesh' ? q.file.name : `record ${q.label}`,
       m.vertices ? ` · ${m.vertices} vertices used` : '',
       ` · ${res.results.length} of ${res.enrolled} enrolled · variant ${res.variant}`,
-      res.verified ? ` · a shortlist of ${res.verified} verified by alignment, ranked by ${res.rank_by === 'verified' ? 'median distance' : 'similarity'}` : '',
+      res.verified ? ` · a shortlist of ${res.verified} verified by alignment, ranked by ${res.rank_by === 'verified' ? 'p90 distance' : 'similarity'}` : '',
       typeof res.took_ms === 'number' ? ` · ${fmtNumber(res.took_ms / 1000, 2)} s` : ''),
     warningBadges(res.query && res.query.warnings));
 }
 
-// A result's verification (POST /v1/search?verify=N): the median distance of the aligned
-// query to the record's surface as % of its RMS radius, and the overlap; or why not, in
-// the API's words (no_mesh: enrolled from a descriptor alone).
+// A result's verification (POST /v1/search?verify=N): the distances of the aligned query
+// to the record's surface as % of its RMS radius, first the 90th percentile (the
+// verification score that rank_by=verified sorts by and the decision reads), then the
+// median, and the overlap; or why not, in the API's words (no_mesh: enrolled from a
+// descriptor alone).
 const rankNote = (r) => (typeof r.descriptor_rank === 'number' && r.descriptor_rank !== r.rank
   ? h('span.hint.ver-rank', {}, ` (descriptor rank ${r.descriptor_rank})`) : null);
 function verificationCell(r) {
   const v = r.verification;
   if (!v) return h('span.hint', {}, 'not verified');
   if (v.error) return h('span.verification-none', {dataset: {error: v.error}}, text(v.message));
-  return h('span.verification', {dataset: {median: 100 * v.relative.median, overlap: 100 * v.overlap}},
+  return h('span.verification', {dataset: {p90: 100 * v.relative.p90, median: 100 * v.relative.median, overlap: 100 * v.overlap}},
     decisionBadge(v),
+    h('span.ver-score', {title: 'The verification score: 90 % of the query lies within this distance of the record (% of its RMS radius)'},
+      `p90 ${fmtPercent(100 * v.relative.p90)}`), ' · ',
     h('span.ver-median', {}, `median ${fmtPercent(100 * v.relative.median)}`), ' · ',
     h('span.ver-overlap', {}, `overlap ${fmtPercent(100 * v.overlap)}`),
     rankNote(r));

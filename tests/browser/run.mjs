@@ -291,7 +291,8 @@ test('verify top 3 in the search form: the verification column and rank by verif
     const check = async (res, what) => {
       const rows = await page.locator('#results-table tbody tr').evaluateAll((trs) => trs.map((tr) => ({
         id: tr.dataset.id, rank: tr.cells[0].textContent, cell: tr.querySelector('.verification-cell')?.textContent,
-        median: tr.querySelector('.ver-median')?.textContent, overlap: tr.querySelector('.ver-overlap')?.textContent})));
+        score: tr.querySelector('.ver-score')?.textContent, median: tr.querySelector('.ver-median')?.textContent,
+        overlap: tr.querySelector('.ver-overlap')?.textContent})));
       assert(JSON.stringify(rows.map((r) => r.id)) === JSON.stringify(res.results.map((r) => r.id)), `${what}: the API's order ${JSON.stringify(res.results.map((r) => [r.id, r.similarity]))}, the page's ${JSON.stringify(rows)}`);
       res.results.forEach((r, i) => {
         assert(rows[i].rank === String(r.rank), `${what}: rank of row ${i}`);
@@ -299,6 +300,7 @@ test('verify top 3 in the search form: the verification column and rank by verif
         if (!v) assert(rows[i].cell === 'not verified', `${what}: row ${i} unverified`);
         else if (v.error) assert(rows[i].cell === v.message, `${what}: row ${i} says ${rows[i].cell}, the API ${v.message}`);
         else {
+          assert(rows[i].score === `p90 ${pct(100 * v.relative.p90)}`, `${what}: row ${i} score ${rows[i].score}`);
           assert(rows[i].median === `median ${pct(100 * v.relative.median)}`, `${what}: row ${i} median ${rows[i].median}`);
           assert(rows[i].overlap === `overlap ${pct(100 * v.overlap)}`, `${what}: row ${i} overlap ${rows[i].overlap}`);
         }
@@ -313,10 +315,12 @@ test('verify top 3 in the search form: the verification column and rank by verif
     await check(plain, 'verify=3');
     await page.check('#opt-rank_by');
     await page.click('text=Search again');
-    await page.waitForFunction(() => /ranked by median distance/.test(document.querySelector('#query-summary')?.textContent || ''), null, {timeout: 3 * T});
+    await page.waitForFunction(() => /ranked by p90 distance/.test(document.querySelector('#query-summary')?.textContent || ''), null, {timeout: 3 * T});
     const ranked = await env.d.call('lab-reader', 'POST', '/v1/search?verify=3&rank_by=verified&' + same, {body, headers: octet});
     assert(JSON.stringify(ranked.results.map((r) => r.id)) !== JSON.stringify(plain.results.map((r) => r.id)), 'the API reorders (no_mesh goes after the verified)');
     await check(ranked, 'rank_by=verified');
+    const scores = await page.locator('#results-table tbody tr .verification').evaluateAll((ss) => ss.map((x) => Number(x.dataset.p90)));
+    assert(scores.length >= 2 && scores.every((x, i) => i === 0 || scores[i - 1] <= x), 'rank_by=verified: the verified rows in p90 order ' + JSON.stringify(scores));
     await shot(page, 'search-verified');
     // the aligned view of a record with no mesh (its row offers no 3D view; its address
     // still opens one) says so as the API does
@@ -614,7 +618,7 @@ test('verify=5, rank by verified: the table fits at 1280 and 1400 px; tiny media
     await page.fill('#opt-verify', '5');
     await page.check('#opt-rank_by');
     await page.setInputFiles('#mesh-file', low);
-    await page.waitForFunction(() => /ranked by median distance/.test(document.querySelector('#query-summary')?.textContent || ''), null, {timeout: 3 * T});
+    await page.waitForFunction(() => /ranked by p90 distance/.test(document.querySelector('#query-summary')?.textContent || ''), null, {timeout: 3 * T});
     await page.waitForFunction(() => !document.querySelector('.thumb-wait'), null, {timeout: 3 * T});
     const same = `verify=5&rank_by=verified&variant=${await page.inputValue('#opt-variant')}&k=${await page.inputValue('#opt-k')}&name=odedstein_skull_low.obj`;
     const res = await env.d.call('lab-reader', 'POST', '/v1/search?' + same, {body: fs.readFileSync(low), headers: {'Content-Type': 'application/octet-stream'}});
