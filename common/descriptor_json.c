@@ -334,14 +334,29 @@ static void parse_stats(const json_t *mesh, swkdd_mesh_stats *s)
     }
 }
 
+/* The stats and parameters that a stored record's warnings are derived from. */
+static void stats_and_params(const json_t *mesh_stats, int samples, swkdd_mesh_stats *stats,
+                             swkdd_params *p)
+{
+    parse_stats(mesh_stats, stats);
+    swkdd_params_init(p);
+    p->samples = samples;
+}
+
 json_t *warnings_of_stats(const json_t *mesh_stats, int samples)
 {
     swkdd_mesh_stats stats;
-    parse_stats(mesh_stats, &stats);
     swkdd_params p;
-    swkdd_params_init(&p);
-    p.samples = samples;
+    stats_and_params(mesh_stats, samples, &stats, &p);
     return warnings_to_json(&stats, &p);
+}
+
+unsigned warning_bits_of_stats(const json_t *mesh_stats, int samples)
+{
+    swkdd_mesh_stats stats;
+    swkdd_params p;
+    stats_and_params(mesh_stats, samples, &stats, &p);
+    return swkdd_warnings(&stats, &p);
 }
 
 swkdd_descriptor *descriptor_from_json(const json_t *obj, swkdd_error *e)

@@ -30,6 +30,8 @@ json_t *descriptor_warnings_json(const swkdd_descriptor *d);
 /* The same for a descriptor known by its stats as mesh_stats_to_json wrote them (a
  * stored record's; fields it lacks are unknown and raise nothing) and its sample count. */
 json_t *warnings_of_stats(const json_t *mesh_stats, int samples);
+/* The same warnings as swkdd_warnings bits (what the wider search is decided on). */
+unsigned warning_bits_of_stats(const json_t *mesh_stats, int samples);
 /* The same for a descriptor known only by the vertices its spectral step used and its
  * sample count (0 = unknown, which raises nothing): what job entries and index rows keep. */
 json_t *warnings_of_counts(size_t vertices, int samples);

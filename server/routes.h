@@ -73,6 +73,10 @@ int align_deviations_text(const char *v, align_deviations *out, swkdd_error *e);
 /* An enrolled record's original as a mesh: 1 (*out set), 0 no such id, 2 the record has
  * no original (enrolled from a descriptor), -1 error (it could not be read or parsed). */
 int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e);
+/* The same with the record itself in rec (its stats, its warnings: record.h) when found;
+ * free rec with record_free whatever the outcome. */
+int enrolled_original(server *s, const char *id, skull_record *rec, swkdd_mesh **out,
+                      swkdd_error *e);
 /* Why a record's alignment cannot be made: it has no mesh (APP_ERR_NO_MESH), it is gone
  * (APP_ERR_NOT_FOUND); -1. */
 int align_no_mesh_error(swkdd_error *e, const char *id);

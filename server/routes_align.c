@@ -42,23 +42,31 @@ int align_deviations_text(const char *v, align_deviations *out, swkdd_error *e)
     return 1;
 }
 
-int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e)
+int enrolled_original(server *s, const char *id, skull_record *rec, swkdd_mesh **out,
+                      swkdd_error *e)
 {
     *out = NULL;
+    memset(rec, 0, sizeof *rec);
     if (!id_valid(id))
         return 0;
-    skull_record rec;
     void *bytes;
     size_t size;
-    int found = registry_get_original(s->reg, id, &rec, &bytes, &size, e);
+    int found = registry_get_original(s->reg, id, rec, &bytes, &size, e);
     if (found <= 0)
         return found;
     if (bytes)
-        *out = swkdd_mesh_read(bytes, size, swkdd_format_from_name(rec.mesh_format),
+        *out = swkdd_mesh_read(bytes, size, swkdd_format_from_name(rec->mesh_format),
                                &s->cfg.limits, e);
     free(bytes);
-    record_free(&rec);
     return !bytes ? 2 : *out ? 1 : -1;
+}
+
+int enrolled_mesh(server *s, const char *id, swkdd_mesh **out, swkdd_error *e)
+{
+    skull_record rec;
+    int found = enrolled_original(s, id, &rec, out, e);
+    record_free(&rec);
+    return found;
 }
 
 int align_no_mesh_error(swkdd_error *e, const char *id)

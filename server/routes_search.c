@@ -3,10 +3,13 @@
  *
  * The query skull is a mesh (raw or the "mesh" form part; its descriptor is computed on
  * the pool, so the request is deferred), an enrolled id, or a descriptor object; the
- * ranking itself is the search service's (search.h: the index's exact scan). Options come from query parameters and, for
- * JSON bodies, from fields of the body (the body wins). With verify=N the shortlist of N
- * (search.h, search_shortlist) is then aligned to the query's mesh on the pool
- * (routes_align.c).
+ * ranking itself is the search service's (search.h: the index's exact scan). Options come
+ * from query parameters and, for JSON bodies, from fields of the body (the body wins). With
+ * verify=N the search runs on the pool with the query's mesh (an id's: its stored original)
+ * and its shortlist of N (search.h, search_shortlist) is aligned to it (routes_align.c); a
+ * query whose warnings include open_border (a mesh's, or an id's stored ones) gets the
+ * wider search's shortlist instead (screen_search.h). A search by id never returns, nor
+ * screens, the record itself.
  */
 #include "routes.h"
 
@@ -123,6 +126,23 @@ static json_t *verify_search(server *s, int verify, int by_verified, json_t *res
     return res;
 }
 
+/* The ranking of a search with verify=N and its shortlist; m is the query's mesh. A query
+ * with an open border (wide) gets the wider search: the default ranking alone, its
+ * shortlist screened from it (screen_search.h); any other the two rankings' (ranked). */
+static json_t *ranked_verified(server *s, const search_options *o, const double *q,
+                               const double *partner, const swkdd_mesh *m, int wide,
+                               swkdd_error *e)
+{
+    if (!wide)
+        return ranked(s, o, q, partner, e);
+    json_t *res = search_ranked(s->reg, o->variant, o->k, o->min_similarity, &o->filter, q, e);
+    if (res && search_screen(s, res, o, q, m, e) < 0) {
+        json_decref(res);
+        return NULL;
+    }
+    return res;
+}
+
 static void search_mesh_run(void *arg)
 {
     search_task *t = arg;
@@ -146,18 +166,13 @@ static void search_mesh_run(void *arg)
                                   query_warnings(t->req, descriptor_warnings_json(d)), "timings_ms",
                                   timings_json(swkdd_descriptor_timings(d)), "queue_ms",
                                   start - t->queued_ms);
-        /* an open border: the wider search's shortlist instead of the two rankings' */
         int wide = t->opt.verify > 0 && screen_wanted(swkdd_descriptor_warnings(d));
-        json_t *res = wide ? search_ranked(s->reg, t->opt.variant, t->opt.k, t->opt.min_similarity,
-                                           &t->opt.filter, q, &e)
-                           : ranked(s, &t->opt, q, partner, &e);
-        swkdd_mesh *m = NULL;
-        if (res && t->opt.verify > 0 &&
-            (!(m = swkdd_mesh_read(t->u.data, t->u.size, t->u.hint, &s->cfg.limits, &e)) ||
-             (wide && search_screen(s, res, &t->opt, q, m, &e) < 0))) {
-            json_decref(res);
-            res = NULL;
-        }
+        swkdd_mesh *m = t->opt.verify > 0
+                            ? swkdd_mesh_read(t->u.data, t->u.size, t->u.hint, &s->cfg.limits, &e)
+                            : NULL;
+        json_t *res = t->opt.verify > 0 && !m
+                          ? NULL
+                          : ranked_verified(s, &t->opt, q, partner, m, wide, &e);
         finish(t->req, verify_search(s, t->opt.verify, t->opt.rank_verified, res, m, wide, &e), query,
                &e);
         swkdd_mesh_free(m);
@@ -169,61 +184,106 @@ static void search_mesh_run(void *arg)
     http_complete(r);
 }
 
-/* A search by id with verify=N: the ranking is done; the alignments run on the pool with
- * the record's original as the query mesh. */
+/* A search by id with verify=N, on the pool: the record's original is the query mesh and
+ * its stored warnings decide the wider search. st (owned) holds the request's options,
+ * whose filter excludes the record itself. */
 typedef struct {
-    server *srv;
-    http_request *req;
-    int verify, rank_verified;
-    json_t *res, *query;
-    char id[SKULL_ID_SIZE];
+    search_task *st;
+    double q[INDEX_MAX_BINS], partner[INDEX_MAX_BINS];
 } verify_task;
+
+/* Why a by-id search with verify cannot be made (enrolled_original's found). */
+static void verify_id_fail(http_request *r, int found, const swkdd_error *e)
+{
+    if (found == 2)
+        http_fail(r, APP_ERR_NO_MESH,
+                  "the query record was enrolled from a descriptor alone: no mesh is "
+                  "stored to align (verify needs one)", NULL);
+    else if (found == 0)
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
+    else
+        http_error(r, e, NULL);
+}
 
 static void verify_id_run(void *arg)
 {
     verify_task *t = arg;
+    search_task *st = t->st;
+    const char *id = st->opt.filter.exclude_id;
     swkdd_error e = {0};
+    skull_record rec;
     swkdd_mesh *m = NULL;
-    int found = enrolled_mesh(t->srv, t->id, &m, &e);
+    int found = enrolled_original(st->srv, id, &rec, &m, &e);
     if (found == 1) {
-        finish(t->req, verify_search(t->srv, t->verify, t->rank_verified, t->res, m, 0, &e), t->query,
-               &e);
+        /* the record is read: its own warnings, the open border too (not the index's) */
+        json_t *query = json_pack("{s:s, s:o}", "id", id, "warnings",
+                                  query_warnings(st->req, record_warnings(&rec)));
+        int wide = screen_wanted(record_warning_bits(&rec));
+        json_t *res = ranked_verified(st->srv, &st->opt, t->q, t->partner, m, wide, &e);
+        finish(st->req, verify_search(st->srv, st->opt.verify, st->opt.rank_verified, res, m, wide, &e),
+               query, &e);
     } else {
-        json_decref(t->res);
-        json_decref(t->query);
-        if (found == 2)
-            http_fail(t->req, APP_ERR_NO_MESH,
-                      "the query record was enrolled from a descriptor alone: no mesh is "
-                      "stored to align (verify needs one)", NULL);
-        else if (found == 0)
-            http_fail(t->req, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
-        else
-            http_error(t->req, &e, NULL);
+        verify_id_fail(st->req, found, &e);
     }
+    record_free(&rec);
     swkdd_mesh_free(m);
-    http_request *r = t->req;
+    http_request *r = st->req;
+    upload_free(&st->u);
+    free(st);
     free(t);
     http_complete(r);
 }
 
-static http_result defer_verify(server *s, http_request *r, const search_task *st, json_t *res,
-                                json_t *query, const char *id)
+/* Hands st to verify_id_run: HTTP_DEFERRED (st is then the pool's), or HTTP_DONE answered. */
+static http_result defer_verify(server *s, http_request *r, search_task *st, const double *q,
+                                const double *partner)
 {
-    swkdd_error e = {0};
     verify_task *t = calloc(1, sizeof *t);
     if (!t) {
+        swkdd_error e = {0};
         app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
-        json_decref(res);
-        json_decref(query);
         return fail(r, &e);
     }
-    *t = (verify_task){s, r, st->opt.verify, st->opt.rank_verified, res, query, ""};
-    snprintf(t->id, sizeof t->id, "%s", id);
+    t->st = st;
+    memcpy(t->q, q, sizeof t->q);
+    memcpy(t->partner, partner, sizeof t->partner);
     if (defer_compute(s, r, verify_id_run, t) == 0)
         return HTTP_DEFERRED;
-    json_decref(res);
-    json_decref(query);
     free(t);
+    return HTTP_DONE;
+}
+
+/* {"id": ...}: q becomes the record's vector and the record is excluded from the results.
+ * Without verify, *query is set for the caller to answer; with it the search goes on on
+ * the pool (HTTP_DEFERRED). HTTP_DONE with *query NULL: answered (an error). */
+static http_result search_by_id(server *s, http_request *r, search_task *t, const json_t *id,
+                                double *q, json_t **query)
+{
+    swkdd_error e = {0};
+    const char *sid = json_string_value(id);
+    *query = NULL;
+    if (!sid) {
+        app_error_set(&e, APP_ERR_BAD_REQUEST, "\"id\" must be a string");
+        return fail(r, &e);
+    }
+    int found = id_valid(sid) ? skull_index_vector(registry_index(s->reg), sid, t->opt.variant,
+                                                   q, &e)
+                              : 0;
+    double partner[INDEX_MAX_BINS];
+    if (found == 1 && t->opt.verify > 0)
+        found = skull_index_vector(registry_index(s->reg), sid, SHORTLIST_PARTNER, partner, &e);
+    if (found < 0)
+        return fail(r, &e);
+    if (!found) {
+        http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
+        return HTTP_DONE;
+    }
+    t->opt.filter.exclude_id = sid; /* the record itself is not a result, nor screened */
+    http_audit_set(r, "targets", json_pack("[s]", sid));
+    if (t->opt.verify > 0)
+        return defer_verify(s, r, t, q, partner);
+    *query = json_pack("{s:s, s:o}", "id", sid, "warnings",
+                       query_warnings(r, index_record_warnings(s, sid)));
     return HTTP_DONE;
 }
 
@@ -264,38 +324,9 @@ static http_result search_json(server *s, http_request *r, search_task *t)
     double q[INDEX_MAX_BINS];
     json_t *query;
     if (id) {
-        const char *sid = json_string_value(id);
-        if (!sid) {
-            app_error_set(&e, APP_ERR_BAD_REQUEST, "\"id\" must be a string");
-            return fail(r, &e);
-        }
-        int found = id_valid(sid) ? skull_index_vector(registry_index(s->reg), sid,
-                                                       t->opt.variant, q, &e)
-                                  : 0;
-        if (found < 0)
-            return fail(r, &e);
-        if (!found) {
-            http_fail(r, APP_ERR_NOT_FOUND, "no skull with this id", NULL);
-            return HTTP_DONE;
-        }
-        t->opt.filter.exclude_id = sid; /* the record itself is not a result */
-        http_audit_set(r, "targets", json_pack("[s]", sid));
-        query = json_pack("{s:s, s:o}", "id", sid, "warnings",
-                          query_warnings(r, index_record_warnings(s, sid)));
-        if (t->opt.verify > 0) {
-            double partner[INDEX_MAX_BINS];
-            json_t *res = skull_index_vector(registry_index(s->reg), sid, SHORTLIST_PARTNER,
-                                             partner, &e) == 1
-                              ? ranked(s, &t->opt, q, partner, &e)
-                              : NULL;
-            if (!res && !e.code)
-                app_error_set(&e, APP_ERR_NOT_FOUND, "no skull with this id");
-            if (!res) {
-                json_decref(query);
-                return fail(r, &e);
-            }
-            return defer_verify(s, r, t, res, query, sid);
-        }
+        http_result done = search_by_id(s, r, t, id, q, &query);
+        if (done != HTTP_DONE || !query)
+            return done;
     } else {
         swkdd_descriptor *d = descriptor_from_json(desc, &e);
         if (!d || registry_check_descriptor(s->reg, d, &e) < 0) {
@@ -338,9 +369,10 @@ http_result route_search(void *ctx, http_request *r)
     if (bad || upload_read(r, ACCEPT_MESH | ACCEPT_MULTIPART | ACCEPT_JSON, "mesh", &t->u, &e) < 0 ||
         (t->u.kind != UPLOAD_JSON && check_verify_options(&t->opt, &e) < 0))
         http_error(r, &e, NULL);
-    else if (t->u.kind == UPLOAD_JSON)
-        res = search_json(s, r, t);
-    else if (t->u.kind == UPLOAD_MULTIPART && t->u.nparts != 1)
+    else if (t->u.kind == UPLOAD_JSON) {
+        if ((res = search_json(s, r, t)) == HTTP_DEFERRED)
+            return res; /* a search by id with verify: t is verify_id_run's now */
+    } else if (t->u.kind == UPLOAD_MULTIPART && t->u.nparts != 1)
         http_fail(r, APP_ERR_BAD_REQUEST, "the search form takes one part, \"mesh\"", NULL);
     else if (defer_compute(s, r, search_mesh_run, t) == 0)
         return HTTP_DEFERRED;

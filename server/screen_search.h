@@ -1,6 +1,7 @@
 /*
  * screen_search.h — the daemon's wider search for a query with an open border
- * (POST /v1/search with verify=N on a mesh whose warnings include open_border): the
+ * (POST /v1/search with verify=N on a mesh whose warnings include open_border, or by the
+ * id of a record whose stored warnings do, its original the query mesh): the
  * default ranking's first SCREEN_MAX enrolled skulls screened by a coarse alignment
  * (store/screen.h), the N best as the shortlist that verification aligns.
  */

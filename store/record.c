@@ -319,15 +319,22 @@ static json_t *descriptor_json(const skull_record *r)
     return jb_done(d, bad);
 }
 
-/* Derived as the command line derives them (swkdd.h "Warnings"): from the stored stats
- * (what the spectral step used, the open border) and the record's own parameters. */
-static json_t *record_warnings(const skull_record *r)
+/* The record's own sample count (0, unknown, when its parameters lack it). */
+static int record_samples(const skull_record *r)
 {
     const json_t *m = json_object_get(r->params, "samples");
-    int samples = json_is_integer(m) && json_integer_value(m) > 0 &&
-                          json_integer_value(m) <= INT32_MAX
-                      ? (int)json_integer_value(m) : 0;
-    return warnings_of_stats(r->stats, samples);
+    return json_is_integer(m) && json_integer_value(m) > 0 && json_integer_value(m) <= INT32_MAX
+               ? (int)json_integer_value(m) : 0;
+}
+
+json_t *record_warnings(const skull_record *r)
+{
+    return warnings_of_stats(r->stats, record_samples(r));
+}
+
+unsigned record_warning_bits(const skull_record *r)
+{
+    return warning_bits_of_stats(r->stats, record_samples(r));
 }
 
 json_t *record_to_json(const skull_record *r, int with_descriptor)

@@ -100,6 +100,12 @@ void record_free(skull_record *r);
 /* The API form of a record; with the full descriptor (the `swkdd describe --json`
  * object) when with_descriptor and r->descriptor is set. New reference. */
 json_t *record_to_json(const skull_record *r, int with_descriptor);
+/* The record's warnings (its "warnings"), derived as the command line derives them
+ * (swkdd.h "Warnings"): from the stored stats (what the spectral step used, the open
+ * border) and the record's own parameters. New reference. */
+json_t *record_warnings(const skull_record *r);
+/* The same as swkdd_warnings bits. */
+unsigned record_warning_bits(const skull_record *r);
 
 /* Parameters as stored in the database: descriptor_json.h's params_to_json, read back. */
 int params_from_json_obj(const json_t *o, swkdd_params *p, int *version, swkdd_error *e);
