@@ -6,12 +6,17 @@
  * a row of the answer, and its own skull (c, or e, the same skull) comes first once
  * verified; the whole skull,
  * without an open border, gets the two rankings' shortlist (`screened` 0, no screen_ms).
+ * The same half enrolled as a record and searched by its id with verify=2 gets the wider
+ * search too, its stored original the query: every other record screened, never itself,
+ * c or e first; a whole skull's id is not screened; an open-border record enrolled from
+ * its descriptor alone has no mesh to screen with (422 no_mesh).
  */
 #include <string.h>
 
 #include "check.h"
-#include "perturb_partial.h"
+#include "descriptor_json.h"
 #include "enrol_file.h"
+#include "perturb_partial.h"
 #include "server_harness.h"
 #include "swkdd.h"
 
@@ -93,6 +98,107 @@ static void check_closed(daemon_t *d, const swkdd_mesh *whole)
     json_decref(j);
 }
 
+/* POST /v1/search with {"id", "k": 2, "verify": 2}; the answer (status in *status). */
+static json_t *search_id(daemon_t *d, const char *id, long *status)
+{
+    char body[200];
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": 2, \"verify\": 2}", id);
+    http_resp r;
+    http_do(d, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    json_t *j = resp_json(&r);
+    *status = r.status;
+    http_resp_free(&r);
+    return j;
+}
+
+/* POST /v1/skulls of body (a PLY mesh, or a descriptor's JSON); the id, or NULL. */
+static char *enrol(daemon_t *d, const char *type, const char *body, size_t size, const char *what)
+{
+    http_resp r;
+    http_do(d, "POST", "/v1/skulls?label=half_c", type, body, size, &r);
+    json_t *j = resp_json(&r);
+    const char *id = json_string_value(json_object_get(j, "id"));
+    char *out = id ? strdup(id) : NULL;
+    CHECK(r.status == 201 && out && has_string(json_object_get(j, "warnings"), "open_border"),
+          "%s enrolled, flagged open_border: %ld %.300s", what, r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    return out;
+}
+
+/* The half of c enrolled as a record, searched by its id. */
+static void check_open_by_id(daemon_t *d, const swkdd_mesh *whole, const char *c, const char *e,
+                             int others)
+{
+    swkdd_mesh *half = perturb_half_fragment(whole, 1);
+    char *buf = NULL;
+    size_t size = 0;
+    CHECK(half && swkdd_mesh_write(half, SWKDD_FORMAT_PLY, SWKDD_ENCODING_BINARY_LE, &buf, &size,
+                                   NULL) == 0, "half of c: written as PLY");
+    char *id = buf ? enrol(d, "application/octet-stream", buf, size, "half of c") : NULL;
+    long status = 0;
+    json_t *j = id ? search_id(d, id, &status) : NULL;
+    const json_t *list = json_object_get(j, "shortlist"), *results = json_object_get(j, "results");
+    CHECK(status == 200 && has_string(json_object_get(json_object_get(j, "query"), "warnings"),
+                                      "open_border"),
+          "by id: the half's record is the query, flagged open_border (%ld)", status);
+    CHECK(json_integer_value(json_object_get(j, "screened")) == others &&
+              json_is_number(json_object_get(j, "screen_ms")),
+          "by id: the %d other records screened, not the query's own (screened %lld)", others,
+          (long long)json_integer_value(json_object_get(j, "screened")));
+    CHECK(json_array_size(list) == 2 && json_integer_value(json_object_get(j, "verified")) == 2,
+          "by id: the screen's best 2 shortlisted and verified");
+    CHECK(id && row_of(results, id) < 0 && !has_string(list, id),
+          "by id: the query's own record is neither a row nor shortlisted");
+    const char *first = json_string_value(json_object_get(json_array_get(results, 0), "id")) ?: "";
+    CHECK(!strcmp(first, c) || !strcmp(first, e), "by id: its skull (c or e) first, verified");
+    printf("  half of c by id: %lld screened in %.0f ms\n",
+           (long long)json_integer_value(json_object_get(j, "screened")),
+           json_number_value(json_object_get(j, "screen_ms")));
+    json_decref(j);
+    free(id);
+    free(buf);
+    swkdd_mesh_free(half);
+}
+
+/* A whole skull by id: no open border, nothing screened. */
+static void check_closed_by_id(daemon_t *d, const char *c)
+{
+    long status = 0;
+    json_t *j = search_id(d, c, &status);
+    CHECK(status == 200 && json_object_get(j, "screened") &&
+              json_integer_value(json_object_get(j, "screened")) == 0 &&
+              !json_object_get(j, "screen_ms") &&
+              json_integer_value(json_object_get(j, "verified")) == 2,
+          "a whole skull by id: nothing screened, 2 verified (%ld)", status);
+    json_decref(j);
+}
+
+/* Another half of c enrolled from its descriptor alone: verify has no mesh to align. */
+static void check_descriptor_only_by_id(daemon_t *d, const swkdd_mesh *whole)
+{
+    swkdd_mesh *half = perturb_half_fragment(whole, 3);
+    swkdd_params p;
+    swkdd_params_init(&p);
+    swkdd_descriptor *desc = half ? swkdd_describe(half, &p, NULL) : NULL;
+    json_t *dj = desc ? descriptor_to_json(desc, "half_c.ply", "ply", 0) : NULL;
+    char *text = dj ? json_dumps(dj, 0) : NULL;
+    char *id = text ? enrol(d, "application/json", text, strlen(text), "a half's descriptor")
+                    : NULL;
+    char body[200], code[64] = "";
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"verify\": 2}", id ? id : "");
+    http_resp r;
+    http_do(d, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    CHECK(id && r.status == 422 && !strcmp(resp_error_code(&r, code, sizeof code), "no_mesh"),
+          "an open-border record without a mesh, by id with verify: %ld %s", r.status, code);
+    http_resp_free(&r);
+    free(id);
+    free(text);
+    json_decref(dj);
+    swkdd_descriptor_free(desc);
+    swkdd_mesh_free(half);
+}
+
 int main(void)
 {
     daemon_t d;
@@ -121,6 +227,9 @@ int main(void)
     if (ok && whole) {
         check_open(&d, whole, ids[0], ids[1], 5);
         check_closed(&d, whole);
+        check_open_by_id(&d, whole, ids[0], ids[1], 5);
+        check_closed_by_id(&d, ids[0]);
+        check_descriptor_only_by_id(&d, whole);
     }
     CHECK(daemon_stop(&d) == 0, "graceful stop");
     if (check_failed)
