@@ -28,7 +28,7 @@ CFLAGS   += -std=c11 $(OPT) -g -Wall -Wextra -Werror -MMD -MP
 # pkg_memo runs pkg-config once, the first time a recipe needs the flags, so that `make run`
 # on a fresh machine asks only after `deps` installed the packages.
 PKGS_CORE  := arpack lapacke lapack openblas
-PKGS_APP   := libmicrohttpd jansson sqlite3 libarchive libpng zlib libcurl
+PKGS_APP   := libmicrohttpd jansson sqlite3 libarchive libpng zlib libcurl nettle
 NOPC_CORE  := -lflann -lcholmod
 NOPC_APP   := -lsvm
 NOPC_SYS   := -lm -lpthread

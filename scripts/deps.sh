@@ -11,9 +11,11 @@
 set -eu
 # libflann-dev: exact nearest neighbours for the alignment (core/align.c) and the pieces.
 # libsvm-dev: the sex estimator's classifier (model/), LIBSVM's C-SVC as the paper used it.
+# nettle-dev: SHA-256 of every mesh (common/sha256.c) with the CPU's SHA extensions, 6x the
+# portable code it replaced; libarchive already links Nettle.
 BUILD_PKGS="gcc make pkg-config libarpack2-dev libsuitesparse-dev libopenblas-dev
 liblapacke-dev libmicrohttpd-dev libjansson-dev libsqlite3-dev libarchive-dev libpng-dev
-zlib1g-dev libcurl4-openssl-dev libsvm-dev libflann-dev"
+zlib1g-dev libcurl4-openssl-dev libsvm-dev libflann-dev nettle-dev"
 # sqlite3, curl: the tests' and the docs' command lines.
 # clang, libclang-rt-14-dev: libFuzzer (`make fuzz`) and the leak checker.
 # openssl: tests/test_auth.c makes a self-signed certificate for its HTTPS round trip.

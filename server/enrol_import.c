@@ -42,10 +42,10 @@ static uint64_t sample_hash(uint64_t seed, const char *key)
     char text[4200];
     unsigned char digest[32];
     int len = snprintf(text, sizeof text, "%llu:%.4096s", (unsigned long long)seed, key);
-    sha256_ctx c;
-    sha256_init(&c);
-    sha256_update(&c, text, (size_t)len);
-    sha256_final(&c, digest);
+    sha256_state c;
+    sha256_begin(&c);
+    sha256_add(&c, text, (size_t)len);
+    sha256_end(&c, digest);
     uint64_t h = 0;
     for (int i = 0; i < 8; i++)
         h = h << 8 | digest[i];

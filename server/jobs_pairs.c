@@ -89,10 +89,10 @@ static int draw(job_pairs *p, const job_entry_row *rows, int nrows, const char *
                 double rate, swkdd_error *e)
 {
     unsigned char digest[32];
-    sha256_ctx c;
-    sha256_init(&c);
-    sha256_update(&c, job_id, strlen(job_id));
-    sha256_final(&c, digest);
+    sha256_state c;
+    sha256_begin(&c);
+    sha256_add(&c, job_id, strlen(job_id));
+    sha256_end(&c, digest);
     uint64_t seed = 0;
     for (int i = 0; i < 8; i++)
         seed = seed << 8 | digest[i];

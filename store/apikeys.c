@@ -116,12 +116,12 @@ static int unhex(const char *in, unsigned char *out, size_t n)
 /* SHA-256(salt || key) as hex. */
 static void key_hash(const unsigned char salt[SALT_BYTES], const char *key, char out[65])
 {
-    sha256_ctx c;
+    sha256_state c;
     unsigned char d[32];
-    sha256_init(&c);
-    sha256_update(&c, salt, SALT_BYTES);
-    sha256_update(&c, key, strlen(key));
-    sha256_final(&c, d);
+    sha256_begin(&c);
+    sha256_add(&c, salt, SALT_BYTES);
+    sha256_add(&c, key, strlen(key));
+    sha256_end(&c, d);
     hex(d, sizeof d, out);
 }
 

@@ -31,20 +31,20 @@ int audit_restore_hash(const char *path, restore_facts *f, swkdd_error *e)
     FILE *in = fopen(path, "rb");
     if (!in)
         return app_error_set(e, APP_ERR_STORAGE, "%s: cannot read it: %s", path, strerror(errno));
-    sha256_ctx c;
-    sha256_init(&c);
+    sha256_state c;
+    sha256_begin(&c);
     unsigned char buf[1 << 16], digest[32];
     size_t n;
     int64_t size = 0;
     while ((n = fread(buf, 1, sizeof buf, in)) > 0) {
-        sha256_update(&c, buf, n);
+        sha256_add(&c, buf, n);
         size += (int64_t)n;
     }
     int bad = ferror(in);
     fclose(in);
     if (bad)
         return app_error_set(e, APP_ERR_STORAGE, "%s: read error", path);
-    sha256_final(&c, digest);
+    sha256_end(&c, digest);
     for (int i = 0; i < 32; i++)
         snprintf(f->backup_sha256 + 2 * i, 3, "%02x", digest[i]);
     f->backup_size = size;

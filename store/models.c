@@ -154,19 +154,19 @@ int models_labelled_signature(store_conn *c, const char *attribute, char out[65]
     sqlite3_stmt *st = NULL;
     if (sqlite3_prepare_v2(store_sqlite_db(c), sql, -1, &st, NULL) != SQLITE_OK)
         return store_sqlite_error(c, "labelled records", e);
-    sha256_ctx h;
-    sha256_init(&h);
+    sha256_state h;
+    sha256_begin(&h);
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW)
         for (int i = 0; i < 3; i++) {
             const unsigned char *t = sqlite3_column_text(st, i);
-            sha256_update(&h, t, strlen((const char *)t) + 1);
+            sha256_add(&h, t, strlen((const char *)t) + 1);
         }
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE)
         return store_sqlite_error(c, "labelled records", e);
     unsigned char digest[32];
-    sha256_final(&h, digest);
+    sha256_end(&h, digest);
     for (int i = 0; i < 32; i++)
         snprintf(out + 2 * i, 3, "%02x", digest[i]);
     return 0;

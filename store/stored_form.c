@@ -113,8 +113,8 @@ void descriptor_sha256(const swkdd_descriptor *d, char hex[65])
     static const char digits[] = "0123456789abcdef";
     int bins = swkdd_descriptor_bins(d);
     unsigned char buf[8 * 64], digest[32];
-    sha256_ctx c;
-    sha256_init(&c);
+    sha256_state c;
+    sha256_begin(&c);
     /* The three stored vectors (SPEC §7), as format 1 hashed them: the spectrum is a
      * function of the eigenvalues, and records enrolled before it keep their hash. */
     for (int v = 0; v < SWKDD_VARIANT_SPECTRUM; v++) {
@@ -122,10 +122,10 @@ void descriptor_sha256(const swkdd_descriptor *d, char hex[65])
         for (int j = 0; j < bins; j += 64) {
             size_t n = (size_t)(bins - j < 64 ? bins - j : 64);
             doubles_to_le(x + j, n, buf);
-            sha256_update(&c, buf, 8 * n);
+            sha256_add(&c, buf, 8 * n);
         }
     }
-    sha256_final(&c, digest);
+    sha256_end(&c, digest);
     for (int i = 0; i < 32; i++) {
         hex[2 * i] = digits[digest[i] >> 4];
         hex[2 * i + 1] = digits[digest[i] & 15];

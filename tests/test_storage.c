@@ -61,12 +61,12 @@ static void test_sha256(void)
     CHECK(!strcmp(hex, "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1"), "%s", hex);
     char *a = malloc(1000000);
     memset(a, 'a', 1000000);
-    sha256_ctx c;
+    sha256_state c;
     unsigned char d[32];
-    sha256_init(&c);
+    sha256_begin(&c);
     for (int i = 0; i < 1000000; i += 999) /* odd chunks exercise the buffer */
-        sha256_update(&c, a + i, i + 999 > 1000000 ? (size_t)(1000000 - i) : 999);
-    sha256_final(&c, d);
+        sha256_add(&c, a + i, i + 999 > 1000000 ? (size_t)(1000000 - i) : 999);
+    sha256_end(&c, d);
     CHECK(d[0] == 0xcd && d[1] == 0xc7 && d[31] == 0xd0, "million a: %02x%02x..%02x", d[0], d[1], d[31]);
     free(a);
 }

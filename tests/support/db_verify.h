@@ -83,13 +83,13 @@ static inline int dbv_bad_hashes(sqlite3 *db, int originals, int *n)
     if (sqlite3_prepare_v2(db, sql, -1, &st, NULL) != SQLITE_OK)
         return -1;
     while (sqlite3_step(st) == SQLITE_ROW) {
-        sha256_ctx c;
+        sha256_state c;
         unsigned char digest[32];
         char hex[65];
-        sha256_init(&c);
+        sha256_begin(&c);
         for (int col = originals ? 2 : 1; col < (originals ? 3 : 4); col++)
-            sha256_update(&c, sqlite3_column_blob(st, col), (size_t)sqlite3_column_bytes(st, col));
-        sha256_final(&c, digest);
+            sha256_add(&c, sqlite3_column_blob(st, col), (size_t)sqlite3_column_bytes(st, col));
+        sha256_end(&c, digest);
         dbv_hex(digest, hex);
         const char *want = (const char *)sqlite3_column_text(st, 0);
         bad += !want || strcmp(hex, want) != 0 ||
