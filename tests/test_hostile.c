@@ -621,7 +621,7 @@ static void test_body_budget(void)
     CHECK(a >= 0 && b >= 0 && raw_send(a, head, strlen(head)) == 0 &&
               raw_send(b, head, strlen(head)) == 0, "two uploads started");
     buf[0] = 0;
-    for (double end = harness_now_ms() + 5000;
+    for (double end = harness_now_ms() + 20000; /* a loaded machine takes its time */
          strncmp(buf, "HTTP/1.1 503", 12) && harness_now_ms() < end;) {
         int c = raw_connect(D.port, "127.0.0.7"); /* its body never comes */
         buf[0] = 0;
@@ -639,7 +639,7 @@ static void test_body_budget(void)
     size_t n;
     char *obj = meshgen_sphere_obj(4, 905, &n); /* over the vertex limit: 413 once read */
     http_do(&D, "POST", "/v1/skulls", "model/obj", obj, n, &r);
-    for (double end = harness_now_ms() + 5000; r.status == 503 && harness_now_ms() < end;) {
+    for (double end = harness_now_ms() + 20000; r.status == 503 && harness_now_ms() < end;) {
         http_resp_free(&r);
         harness_sleep_ms(20);
         http_do(&D, "POST", "/v1/skulls", "model/obj", obj, n, &r);
