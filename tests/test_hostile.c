@@ -611,30 +611,50 @@ static void test_half_open(void)
 /* Defect: the bodies in flight had no budget (--body-budget-mb 2 here): two uploads that
  * announce 900 KB each hold it, the third gets 503 + Retry-After before sending a byte of
  * its body, naming the limit; once they go, uploads are taken again. Each state is polled
- * for until a deadline: the daemon takes the first two bodies in its own time. */
+ * for until a deadline: the daemon takes the bodies in its own time, and it drops the two
+ * that hold the budget after the request timeout (2 s), so every attempt starts its own
+ * pair and gives the daemon a moment to take them before the third. */
+static int over_budget_attempt(const char *head, int settle_ms, char *buf, size_t cap)
+{
+    int a = raw_connect(D.port, "127.0.0.5"), b = raw_connect(D.port, "127.0.0.6");
+    int started = a >= 0 && b >= 0 && raw_send(a, head, strlen(head)) == 0 &&
+                  raw_send(b, head, strlen(head)) == 0;
+    buf[0] = 0;
+    if (started) {
+        harness_sleep_ms(settle_ms);
+        int c = raw_connect(D.port, "127.0.0.7"); /* its body never comes */
+        if (c >= 0 && raw_send(c, head, strlen(head)) == 0)
+            raw_closed(c, 500, buf, cap);
+        if (c >= 0)
+            close(c);
+    }
+    if (a >= 0)
+        close(a);
+    if (b >= 0)
+        close(b);
+    return started;
+}
+
+static int is_budget_refusal(const char *buf)
+{
+    return !strncmp(buf, "HTTP/1.1 503", 12) && strstr(buf, "Retry-After: 2") &&
+           strstr(buf, "\"body-budget-mb\"");
+}
+
 static void test_body_budget(void)
 {
     char head[256], buf[2048];
     snprintf(head, sizeof head, "POST /v1/skulls HTTP/1.1\r\nHost: x\r\nContent-Type: model/obj\r\n"
              "Content-Length: 900000\r\n\r\nv 0 0 0\n");
-    int a = raw_connect(D.port, "127.0.0.5"), b = raw_connect(D.port, "127.0.0.6");
-    CHECK(a >= 0 && b >= 0 && raw_send(a, head, strlen(head)) == 0 &&
-              raw_send(b, head, strlen(head)) == 0, "two uploads started");
+    int started = 1, attempts = 0;
     buf[0] = 0;
     for (double end = harness_now_ms() + 20000; /* a loaded machine takes its time */
-         strncmp(buf, "HTTP/1.1 503", 12) && harness_now_ms() < end;) {
-        int c = raw_connect(D.port, "127.0.0.7"); /* its body never comes */
-        buf[0] = 0;
-        if (c >= 0 && raw_send(c, head, strlen(head)) == 0)
-            raw_closed(c, 500, buf, sizeof buf);
-        if (c >= 0)
-            close(c);
-    }
-    CHECK(!strncmp(buf, "HTTP/1.1 503", 12) && strstr(buf, "Retry-After: 2") &&
-              strstr(buf, "\"body-budget-mb\""),
-          "a third upload over the body budget: 503 with Retry-After: %.300s", buf);
-    close(a);
-    close(b);
+         started && !is_budget_refusal(buf) && harness_now_ms() < end; attempts++)
+        started = over_budget_attempt(head, 50 + 50 * (attempts % 8), buf, sizeof buf);
+    CHECK(started, "two uploads started");
+    CHECK(is_budget_refusal(buf),
+          "a third upload over the body budget: 503 with Retry-After (%d attempts): %.300s",
+          attempts, buf);
     http_resp r;
     size_t n;
     char *obj = meshgen_sphere_obj(4, 905, &n); /* over the vertex limit: 413 once read */
