@@ -49,17 +49,26 @@ static void enrol(daemon_t *d, const swkdd_descriptor *desc, int label, char id[
 }
 
 /* GET /v1/models/sex until its version is at least `version` (or 60 s pass). */
-static json_t *wait_model(daemon_t *d, int version)
+/* The sex model once its version is at least `version` and, with records > 0, once it was
+ * trained on that many records: the trainer wakes on every labelled enrolment, so two
+ * enrolments in a row may give a version on the first alone before the one on both. */
+static json_t *wait_model_on(daemon_t *d, int version, size_t records)
 {
     double until = harness_now_ms() + 120000;
     while (harness_now_ms() < until) {
         json_t *m = http_get_json(d, "/v1/models/sex");
-        if (m && json_integer_value(json_object_get(m, "version")) >= version)
+        if (m && json_integer_value(json_object_get(m, "version")) >= version &&
+            (!records || json_array_size(json_object_get(m, "records")) == records))
             return m;
         json_decref(m);
         harness_sleep_ms(200);
     }
     return NULL;
+}
+
+static json_t *wait_model(daemon_t *d, int version)
+{
+    return wait_model_on(d, version, 0);
 }
 
 static json_t *estimate(daemon_t *d, const char *body, long *status)
@@ -292,16 +301,16 @@ int main(void)
     CHECK(status == 200, "estimate of an enrolled id: %ld", status);
     enrol(&d, c.desc[2 * PER_CLASS], c.label[2 * PER_CLASS], ids[2 * PER_CLASS]);
     enrol(&d, c.desc[2 * PER_CLASS + 1], c.label[2 * PER_CLASS + 1], ids[2 * PER_CLASS + 1]);
-    json_t *m2 = wait_model(&d, 2);
-    CHECK(m2 && json_array_size(json_object_get(m2, "records")) == 2 * PER_CLASS + 2,
-          "retrained on the enrolled records: version 2");
+    json_t *m2 = wait_model_on(&d, 2, 2 * PER_CLASS + 2);
+    int v2 = (int)json_integer_value(json_object_get(m2, "version"));
+    CHECK(m2 != NULL, "retrained on the enrolled records: a version >= 2 on all %d", 2 * PER_CLASS + 2);
     json_decref(m2);
     http_resp r;
     http_do(&d, "POST", "/v1/models/sex/train", NULL, NULL, 0, &r);
     CHECK(r.status == 202, "train on demand: %ld", r.status);
     http_resp_free(&r);
-    json_t *m3 = wait_model(&d, 3);
-    CHECK(m3 != NULL, "version 3 after the request");
+    json_t *m3 = wait_model(&d, v2 + 1);
+    CHECK(m3 != NULL, "version %d after the request", v2 + 1);
     json_decref(m3);
     check_audit(&d);
     json_t *server_answer = NULL;
