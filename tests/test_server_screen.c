@@ -58,28 +58,37 @@ static json_t *search(daemon_t *d, const swkdd_mesh *m, const char *what)
     return j;
 }
 
+/* The checks every screened answer passes: `screened` records screened (with screen_ms),
+ * the screen's best 2 shortlisted, verified and rows of the answer, and the query's skull
+ * (c or e) first once verified. `what` names the search in the messages. */
+static void check_screened(const json_t *j, const char *what, int screened, const char *c,
+                           const char *e)
+{
+    const json_t *list = json_object_get(j, "shortlist"), *results = json_object_get(j, "results");
+    CHECK(json_integer_value(json_object_get(j, "screened")) == screened &&
+              json_is_number(json_object_get(j, "screen_ms")),
+          "%s: %d records screened (screened %lld)", what, screened,
+          (long long)json_integer_value(json_object_get(j, "screened")));
+    CHECK(json_array_size(list) == 2 && json_integer_value(json_object_get(j, "verified")) == 2,
+          "%s: the screen's best 2 shortlisted and verified", what);
+    for (size_t i = 0; i < json_array_size(list); i++)
+        CHECK(row_of(results, json_string_value(json_array_get(list, i))) >= 0,
+              "%s: shortlisted %zu is a row of the answer", what, i);
+    const char *first = json_string_value(json_object_get(json_array_get(results, 0), "id")) ?: "";
+    CHECK(!strcmp(first, c) || !strcmp(first, e), "%s: its skull (c or e) first, verified", what);
+    printf("  %s: %lld screened in %.0f ms\n", what,
+           (long long)json_integer_value(json_object_get(j, "screened")),
+           json_number_value(json_object_get(j, "screen_ms")));
+}
+
 static void check_open(daemon_t *d, const swkdd_mesh *whole, const char *c, const char *e,
                        int enrolled)
 {
     swkdd_mesh *half = perturb_half_fragment(whole, 1);
     json_t *j = half ? search(d, half, "half of c") : NULL;
-    const json_t *list = json_object_get(j, "shortlist"), *results = json_object_get(j, "results");
     CHECK(has_string(json_object_get(json_object_get(j, "query"), "warnings"), "open_border"),
           "half of c is flagged open_border");
-    CHECK(json_integer_value(json_object_get(j, "screened")) == enrolled &&
-              json_is_number(json_object_get(j, "screen_ms")),
-          "half of c: every one of the %d enrolled screened (screened %lld)", enrolled,
-          (long long)json_integer_value(json_object_get(j, "screened")));
-    CHECK(json_array_size(list) == 2 && json_integer_value(json_object_get(j, "verified")) == 2,
-          "half of c: the screen's best 2 shortlisted and verified");
-    for (size_t i = 0; i < json_array_size(list); i++)
-        CHECK(row_of(results, json_string_value(json_array_get(list, i))) >= 0,
-              "half of c: shortlisted %zu is a row of the answer", i);
-    const char *first = json_string_value(json_object_get(json_array_get(results, 0), "id")) ?: "";
-    CHECK(!strcmp(first, c) || !strcmp(first, e), "half of c: its skull (c or e) first, verified");
-    printf("  half of c: %lld screened in %.0f ms\n",
-           (long long)json_integer_value(json_object_get(j, "screened")),
-           json_number_value(json_object_get(j, "screen_ms")));
+    check_screened(j, "half of c (every enrolled record)", enrolled, c, e);
     json_decref(j);
     swkdd_mesh_free(half);
 }
@@ -142,19 +151,9 @@ static void check_open_by_id(daemon_t *d, const swkdd_mesh *whole, const char *c
     CHECK(status == 200 && has_string(json_object_get(json_object_get(j, "query"), "warnings"),
                                       "open_border"),
           "by id: the half's record is the query, flagged open_border (%ld)", status);
-    CHECK(json_integer_value(json_object_get(j, "screened")) == others &&
-              json_is_number(json_object_get(j, "screen_ms")),
-          "by id: the %d other records screened, not the query's own (screened %lld)", others,
-          (long long)json_integer_value(json_object_get(j, "screened")));
-    CHECK(json_array_size(list) == 2 && json_integer_value(json_object_get(j, "verified")) == 2,
-          "by id: the screen's best 2 shortlisted and verified");
+    check_screened(j, "half of c by id (the other records, not its own)", others, c, e);
     CHECK(id && row_of(results, id) < 0 && !has_string(list, id),
           "by id: the query's own record is neither a row nor shortlisted");
-    const char *first = json_string_value(json_object_get(json_array_get(results, 0), "id")) ?: "";
-    CHECK(!strcmp(first, c) || !strcmp(first, e), "by id: its skull (c or e) first, verified");
-    printf("  half of c by id: %lld screened in %.0f ms\n",
-           (long long)json_integer_value(json_object_get(j, "screened")),
-           json_number_value(json_object_get(j, "screen_ms")));
     json_decref(j);
     free(id);
     free(buf);
