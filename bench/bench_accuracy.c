@@ -1602,8 +1602,8 @@ int main(int argc, char **argv)
         fputs(usage, stderr);
         return 2;
     }
-    compute_threads_exec_limited(opt.threads, argv); /* the math libraries single-threaded */
-    compute_threads_configure(opt.threads);
+    compute_threads_exec(0, argv); /* the math libraries single-threaded */
+    compute_threads_configure();
     b.opt = &opt;
     double t0 = now_s();
     if (load_gallery(&b, opt.data_dir) < 0 || read_identities(&b, opt.identities) < 0 ||

@@ -137,11 +137,11 @@ static inline void paper_run_jobs(int count, int threads, void (*fn)(void *, int
 
 /* Before any job, with argv as main had it: the math libraries single-threaded whatever
  * the worker count, so that the numbers do not depend on how many threads they would
- * start on this machine (may re-execute the program once, compute_threads_exec_limited). */
+ * start on this machine (may re-execute the program once, compute_threads_exec). */
 static inline void paper_threads_setup(char **argv)
 {
-    compute_threads_exec_limited(2, argv);
-    compute_threads_configure(2);
+    compute_threads_exec(0, argv);
+    compute_threads_configure();
 }
 
 #endif

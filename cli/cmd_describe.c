@@ -157,10 +157,9 @@ int cmd_describe(int argc, char **argv)
     }
     if (rc == 0)
         rc = cli_param_options_finish(&po);
+    if (rc == 0) /* describing, then exiting: as enroll --db does (threads.h) */
+        compute_threads_exec(1, argv - 1);
     if (rc == 0 && out) {
-        int workers = jobs ? jobs : default_jobs();
-        if (workers > 1) /* as enroll --db does (threads.h) */
-            compute_threads_exec_limited(workers, argv - 1);
         rc = describe_many(&po, out, manifest, shard, db, jobs, pos, npos);
         free(pos);
         return rc;

@@ -362,8 +362,6 @@ static int run(enroll *en, int jobs)
 {
     pthread_t t[64];
     int started = 0;
-    if (!en->server)
-        compute_threads_configure(jobs);
     progress_init(&en->prog, en->n);
     for (; started < jobs && started < 64; started++)
         if (pthread_create(&t[started], NULL, worker, en))
@@ -519,8 +517,8 @@ int cmd_enroll(int argc, char **argv)
     }
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     int threads = jobs ? jobs : server ? 4 : (int)(ncpu > 0 ? ncpu : 2);
-    if (rc == 0 && db) /* computing here: as serve does (threads.h) */
-        compute_threads_exec_limited(threads, argv - 1);
+    if (rc == 0 && db) /* computing here, then exiting (threads.h) */
+        compute_threads_exec(1, argv - 1);
     en.server = server;
     if (rc == 0)
         rc = collect_items(&en, pos, npos);

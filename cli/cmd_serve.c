@@ -540,7 +540,7 @@ int cmd_serve(int argc, char **argv)
     int rc = parse_args(argc, argv, &s.cfg);
     if (rc)
         return rc < 0 ? EXIT_OK : rc;
-    compute_threads_exec_limited(s.cfg.workers, argv - 1); /* argv - 1: main's argv[0] */
+    compute_threads_exec(0, argv - 1); /* argv - 1: main's argv[0] */
     sigset_t sigs;
     sigemptyset(&sigs);
     sigaddset(&sigs, SIGTERM);

@@ -291,7 +291,6 @@ static void run_workers(batch *b)
 {
     pthread_t t[64];
     int started = 0, jobs = b->o->jobs < 1 ? 1 : b->o->jobs > 64 ? 64 : b->o->jobs;
-    compute_threads_configure(jobs);
     for (; jobs > 1 && started < jobs; started++)
         if (pthread_create(&t[started], NULL, worker, b))
             break;

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "commands.h"
+#include "threads.h"
 #include "swkdd.h"
 #include "json_build.h"
 
@@ -41,6 +42,7 @@ static void print_usage(FILE *out)
 int main(int argc, char **argv)
 {
     json_alloc_install(); /* before any thread and any JSON: jb_dumps's check (json_build.h) */
+    compute_threads_configure(); /* the math libraries single-threaded (threads.h) */
     if (argc < 2) {
         print_usage(stderr);
         return EXIT_USAGE;

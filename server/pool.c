@@ -103,7 +103,7 @@ compute_pool *pool_new(int workers, int capacity, swkdd_error *e)
     pthread_cond_init(&p->room, NULL);
     p->workers = workers;
     p->capacity = capacity;
-    compute_threads_configure(workers);
+    compute_threads_configure();
     for (; p->started < workers; p->started++)
         if (pthread_create(&p->threads[p->started], NULL, worker, p)) {
             app_error_set(e, SWKDD_ERR_NOMEM, "pool: cannot start worker thread");

@@ -5,7 +5,8 @@
 # the failure list, --params-from-db; the checks before a descriptor is taken (missing, of
 # another mesh, other parameters naming the parameter, a forgery at 100 %); and the mesh
 # file list enroll and describe share: a symbolic link looping back up a folder is not
-# followed, an empty manifest is an error that says so.
+# followed, an empty manifest is an error that says so; what describe sets for itself
+# before describing (one thread for the maths libraries, huge pages).
 # Runs from the repo root; SWKDD_BIN names the binary (tests/run.sh sets it).
 BIN=${SWKDD_BIN:-build/swkdd}
 DATA=${SWKDD_DATA:-data/skulls}
@@ -123,6 +124,25 @@ printf 'file,label\nsub/openforge_skull_c.stl,c\n' >"$M/manifest.csv"
 expect_exit 0 "describe --out --manifest (paths from the manifest's folder)" \
     "$BIN" describe --out "$T/o3" --manifest "$M/manifest.csv"
 expect_grep "^described $M/sub/openforge_skull_c.stl" "$T/out" "the manifest's row is found"
+
+# ---- what describe sets for itself before describing (server/threads.h) ----
+# It re-executes once with OMP_THREAD_LIMIT=1 and 2 MB pages for malloc's large blocks; a
+# FIFO holds it at the mesh's reading, after that, so that its environment can be read.
+mkfifo "$T/held.obj"
+env_of() { # GLIBC_TUNABLES to start it with ("" for none) -> its environment in $T/env
+    (unset OMP_THREAD_LIMIT GLIBC_TUNABLES; [ -z "$1" ] || export GLIBC_TUNABLES="$1"
+     exec "$BIN" describe --json "$T/held.obj") >/dev/null 2>&1 &
+    hp=$!; i=0; : >"$T/env"
+    until grep -q '^OMP_THREAD_LIMIT=' "$T/env" || [ $i -ge 400 ]; do
+        sleep 0.05; tr '\0' '\n' <"/proc/$hp/environ" >"$T/env" 2>/dev/null; i=$((i + 1))
+    done
+    kill "$hp" 2>/dev/null; wait "$hp" 2>/dev/null
+}
+env_of ""
+expect_grep '^OMP_THREAD_LIMIT=1$' "$T/env" "describe limits OpenMP to one thread"
+expect_grep '^GLIBC_TUNABLES=glibc.malloc.hugetlb=1$' "$T/env" "describe asks for huge pages"
+env_of "glibc.malloc.hugetlb=0"
+expect_grep '^GLIBC_TUNABLES=glibc.malloc.hugetlb=0$' "$T/env" "the user's own choice of pages wins"
 
 echo "describe_out.test.sh: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -37,15 +37,10 @@ manifest=$1
 out=$2
 shift 2
 cpus=${SLURM_CPUS_PER_TASK:-1}
-# The maths libraries' threads within the task's CPUs (OpenBLAS and the OpenMP of CHOLMOD).
+# The maths libraries' threads within the task's CPUs (OpenBLAS and the OpenMP of CHOLMOD);
+# swkdd describe runs them single-threaded itself, and asks glibc for transparent huge pages
+# for malloc's large blocks (server/threads.h; docs/operations.md "Past one machine").
 export OMP_NUM_THREADS="$cpus" OPENBLAS_NUM_THREADS="$cpus"
-# Transparent huge pages for malloc's large blocks (glibc >= 2.35; older ones ignore it): the
-# describing touches ~130 MB of fresh memory a mesh, and with 2 MB pages the 16 repository
-# skulls took 13-21 % less CPU, with descriptors identical to the last bit (docs/operations.md
-# "Past one machine"). The daemon does not set it: over days a fragmented memory can make
-# the kernel compact synchronously for a huge page (core/spectral_alloc.c). A task's own
-# GLIBC_TUNABLES wins.
-export GLIBC_TUNABLES="${GLIBC_TUNABLES:-glibc.malloc.hugetlb=1}"
 mkdir -p "$out"
 echo "swkdd-describe: task ${SLURM_ARRAY_TASK_ID:-?} of ${SLURM_ARRAY_TASK_COUNT:-?}" \
      "on $(hostname), run ${SLURM_RESTART_COUNT:-0}"
