@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "apperr.h"
@@ -33,6 +34,7 @@
 #include "load.h"
 
 #define RETRIES 30
+#define REDESCRIBE_NICENESS 10
 
 static const char USAGE[] =
     "usage: swkdd enroll FILES|DIRS... (--server URL | --db PATH) [options]\n"
@@ -40,7 +42,8 @@ static const char USAGE[] =
     "                    (API key from $SWKDD_API_KEY; $SWKDD_CA_CERT: CA file for https)\n"
     "  --db PATH         enrol straight into a database (no daemon may be using it)\n"
     "  --manifest F      metadata per file: manifest.csv or manifest.json (see docs/api.md)\n"
-    "  --jobs N          files in flight (default: 4 with --server, CPU count with --db)\n"
+    "  --jobs N          files in flight (default: 4 with --server, CPU count with --db;\n"
+    "                    with --descriptors and --db, N more for the sampled ones)\n"
     "  --descriptors DIR take each mesh's descriptor from DIR/<mesh sha256>.json (made by\n"
     "                    swkdd describe --out DIR) instead of describing it; no FILES:\n"
     "                    the meshes those descriptors name; with --server sent as bulk\n"
@@ -55,10 +58,19 @@ typedef struct {
     unsigned char verify; /* --descriptors: in the sample described again */
 } item;
 
+/* The files in the order workers take them: with --descriptors and a sample, the sampled
+ * ones (described again, about a CPU-second each) have their own cursor and workers, so
+ * that the imports (work for the disk and SHA-256) never wait behind them; see run(). */
+typedef struct {
+    int *at; /* indexes into items */
+    int n;
+    atomic_int next;
+} queue;
+
 typedef struct {
     item *items;
     int n;
-    atomic_int next;
+    queue others, redescribes;
     const char *server;
     const char *descriptors; /* --descriptors DIR, or NULL */
     uint64_t verify_seed;
@@ -334,15 +346,24 @@ static void via_db(enroll *en, item *it, const char *bytes, size_t size)
     enrol_result_free(&res);
 }
 
-static void *worker(void *arg)
+/* The next file: a re-describer takes the sampled ones, then helps with the others; the
+ * other workers take only the others, so that no more than jobs describes run at once. */
+static item *next_item(enroll *en, int redescriber)
 {
-    enroll *en = arg;
+    if (redescriber) {
+        int i = atomic_fetch_add(&en->redescribes.next, 1);
+        if (i < en->redescribes.n)
+            return &en->items[en->redescribes.at[i]];
+    }
+    int i = atomic_fetch_add(&en->others.next, 1);
+    return i < en->others.n ? &en->items[en->others.at[i]] : NULL;
+}
+
+static void work(enroll *en, int redescriber)
+{
     compute_thread_init();
-    for (;;) {
-        int i = atomic_fetch_add(&en->next, 1);
-        if (i >= en->n)
-            return NULL;
-        item *it = &en->items[i];
+    item *it;
+    while ((it = next_item(en, redescriber))) {
         size_t size;
         char *bytes = read_all(it->path, &size);
         if (!bytes) {
@@ -358,19 +379,62 @@ static void *worker(void *arg)
     }
 }
 
+static void *enroller(void *arg)
+{
+    work(arg, 0);
+    return NULL;
+}
+
+/* Below the other workers' priority (Linux's nice is per thread): the imports need the CPU
+ * in short bursts between reads and writes and would otherwise queue behind the
+ * re-describes; these take what the imports leave. */
+static void *redescriber(void *arg)
+{
+    setpriority(PRIO_PROCESS, (id_t)gettid(), REDESCRIBE_NICENESS);
+    work(arg, 1);
+    return NULL;
+}
+
+/* Splits the items into the two queues: the sampled ones to be described again, the rest. */
+static int make_queues(enroll *en)
+{
+    int *at = calloc(en->n ? (size_t)en->n : 1, sizeof *at);
+    if (!at)
+        return -1;
+    int sampled = 0;
+    for (int i = 0; i < en->n; i++)
+        sampled += en->items[i].verify;
+    int v = 0, rest = sampled;
+    for (int i = 0; i < en->n; i++)
+        at[en->items[i].verify ? v++ : rest++] = i;
+    en->redescribes = (queue){.at = at, .n = sampled};
+    en->others = (queue){.at = at + sampled, .n = en->n - sampled};
+    return 0;
+}
+
+/* jobs workers take the files; with sampled descriptors, as many more describe the sampled
+ * ones again first, at a lower priority. 10,000 pairs of 2.49 MB with the default 2 %, on
+ * two cores, from a cold page cache: 180 s with one set of workers for both, 161 s so,
+ * against 115 s unsampled; the CPU they need (250 s) is the floor on two cores. */
 static int run(enroll *en, int jobs)
 {
-    pthread_t t[64];
+    pthread_t t[128];
     int started = 0;
+    if (make_queues(en) < 0) {
+        fprintf(stderr, "swkdd: out of memory listing the mesh files\n");
+        return EXIT_FAIL;
+    }
+    int redescribers = en->redescribes.n ? jobs : 0;
     progress_init(&en->prog, en->n);
-    for (; started < jobs && started < 64; started++)
-        if (pthread_create(&t[started], NULL, worker, en))
+    for (; started < jobs + redescribers && started < 128; started++)
+        if (pthread_create(&t[started], NULL, started < jobs ? enroller : redescriber, en))
             break;
     if (!started)
-        worker(en);
+        work(en, 1);
     for (int i = 0; i < started; i++)
         pthread_join(t[i], NULL);
     progress_done(&en->prog);
+    free(en->redescribes.at);
     fprintf(stderr, "swkdd: %d enrolled (%d with warnings), %d duplicates, %d rejected, %d failed\n",
             atomic_load(&en->ok), atomic_load(&en->warned), atomic_load(&en->duplicate),
             atomic_load(&en->rejected), atomic_load(&en->failed));

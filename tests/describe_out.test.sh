@@ -68,6 +68,19 @@ expect_grep "^swkdd: 3 enrolled" "$T/err" "the three pairs are enrolled"
 expect_grep "1 of 4 descriptors will be checked" "$T/err" "at least one is checked"
 [ "$(sqlite3 "$T/a.db" "SELECT count(*) FROM skulls WHERE descriptor_origin LIKE 'imported_%'")" -eq 3 ] &&
     ok || bad "the records say imported"
+# Half of them sampled, one worker (and one more for the sampled ones): every pair
+# enrolled once, as many checked as announced, the rest imported unchecked.
+expect_exit 0 "enroll --descriptors --verify-sample 0.5 --jobs 1" "$BIN" enroll \
+    --descriptors "$T/o" --db "$T/h.db" --verify-sample 0.5 --verify-seed 3 --jobs 1 \
+    "$M/openforge_skull_a.stl" "$M/openforge_skull_b.stl" "$M/sub/openforge_skull_c.stl"
+n=$(sed -n 's/^swkdd: \([0-9]*\) of 3 descriptors will be checked.*/\1/p' "$T/err")
+[ "$n" = 1 ] || [ "$n" = 2 ] && ok || bad "a sample of half of 3 is 1 or 2, not '$n'"
+[ "$(grep -c 'descriptor imported and checked' "$T/out")" = "$n" ] && ok ||
+    bad "the lines say $n checked: $(head -c 400 "$T/out")"
+[ "$(sqlite3 "$T/h.db" "SELECT count(*) FROM skulls WHERE descriptor_origin = 'imported_checked'")" = "$n" ] &&
+    ok || bad "the records say $n checked"
+[ "$(sqlite3 "$T/h.db" "SELECT count(DISTINCT mesh_sha256) || '/' || count(*) FROM skulls")" = 3/3 ] &&
+    ok || bad "each pair enrolled once"
 expect_exit 0 "describe --params-from-db" "$BIN" describe --out "$T/o2" --params-from-db "$T/a.db" "$M/sub"
 expect_exit 2 "--params-from-db with a parameter" "$BIN" describe --out "$T/o2" --params-from-db "$T/a.db" --k 50 "$M/sub"
 # A descriptor of other parameters, named by the parameter.
