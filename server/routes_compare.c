@@ -56,8 +56,11 @@ static int side_from_id(server *s, side *d, swkdd_error *e)
         if (rc <= 0)
             return rc;
     }
-    d->about = json_pack("{s:s, s:o}", "id", d->id, "warnings",
-                         index_record_warnings(s, d->id));
+    json_t *stored = stored_record_warnings(s, d->id, e);
+    if (!stored)
+        return -1;
+    if (!(d->about = json_pack("{s:s, s:o}", "id", d->id, "warnings", stored)))
+        return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory");
     return 1;
 }
 

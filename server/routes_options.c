@@ -1,6 +1,6 @@
 /*
  * routes_options.c — search options (k, variant, min_similarity, metadata filters) from
- * query parameters or JSON fields, and a record's warnings from the index (see routes.h);
+ * query parameters or JSON fields, and a stored record's warnings (see routes.h);
  * the search itself is search.c.
  */
 #include "routes.h"
@@ -127,9 +127,15 @@ int search_option_json(search_options *o, const char *key, const json_t *v, int 
     return search_option_text(o, key, text, max_k, e);
 }
 
-json_t *index_record_warnings(server *s, const char *id)
+json_t *stored_record_warnings(server *s, const char *id, swkdd_error *e)
 {
-    size_t vertices = 0;
-    skull_index_vertices(registry_index(s->reg), id, &vertices);
-    return warnings_of_counts(vertices, registry_params(s->reg)->samples);
+    skull_record rec;
+    int found = registry_get_record(s->reg, id, 0, &rec, e);
+    if (found <= 0)
+        return found < 0 ? NULL : json_array();
+    json_t *w = record_warnings(&rec);
+    record_free(&rec);
+    if (!w)
+        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the record's warnings)");
+    return w;
 }

@@ -282,9 +282,11 @@ static http_result search_by_id(server *s, http_request *r, search_task *t, cons
     http_audit_set(r, "targets", json_pack("[s]", sid));
     if (t->opt.verify > 0)
         return defer_verify(s, r, t, q, partner);
-    *query = json_pack("{s:s, s:o}", "id", sid, "warnings",
-                       query_warnings(r, index_record_warnings(s, sid)));
-    return HTTP_DONE;
+    json_t *stored = stored_record_warnings(s, sid, &e);
+    if (stored && !(*query = json_pack("{s:s, s:o}", "id", sid, "warnings",
+                                       query_warnings(r, stored))))
+        app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory");
+    return *query ? HTTP_DONE : fail(r, &e);
 }
 
 /* {"id": ...} or {"descriptor": {...}} with options as fields. */

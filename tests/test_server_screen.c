@@ -135,6 +135,35 @@ static char *enrol(daemon_t *d, const char *type, const char *body, size_t size,
     return out;
 }
 
+/* The warnings an enrolled fragment's id carries where no mesh is aligned: a search
+ * without verify and a compare name its stored open_border, as its upload did (the index
+ * alone knows only the vertex count). */
+static void check_stored_warnings(daemon_t *d, const char *id, const char *c)
+{
+    char body[200];
+    http_resp r;
+    snprintf(body, sizeof body, "{\"id\": \"%s\", \"k\": 2}", id ? id : "");
+    http_do(d, "POST", "/v1/search", "application/json", body, strlen(body), &r);
+    json_t *j = resp_json(&r);
+    CHECK(id && r.status == 200 &&
+              has_string(json_object_get(json_object_get(j, "query"), "warnings"), "open_border") &&
+              !json_object_get(j, "screened"),
+          "by id without verify: the query flagged open_border, nothing screened: %ld %.300s",
+          r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    snprintf(body, sizeof body, "{\"a\": \"%s\", \"b\": \"%s\"}", id ? id : "", c);
+    http_do(d, "POST", "/v1/compare", "application/json", body, strlen(body), &r);
+    j = resp_json(&r);
+    CHECK(r.status == 200 &&
+              has_string(json_object_get(json_object_get(j, "a"), "warnings"), "open_border") &&
+              !has_string(json_object_get(json_object_get(j, "b"), "warnings"), "open_border"),
+          "compare by id: side a (the half) flagged open_border, side b (c) not: %ld %.300s",
+          r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+}
+
 /* The half of c enrolled as a record, searched by its id. */
 static void check_open_by_id(daemon_t *d, const swkdd_mesh *whole, const char *c, const char *e,
                              int others)
@@ -155,6 +184,7 @@ static void check_open_by_id(daemon_t *d, const swkdd_mesh *whole, const char *c
     CHECK(id && row_of(results, id) < 0 && !has_string(list, id),
           "by id: the query's own record is neither a row nor shortlisted");
     json_decref(j);
+    check_stored_warnings(d, id, c);
     free(id);
     free(buf);
     swkdd_mesh_free(half);
