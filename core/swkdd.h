@@ -14,7 +14,11 @@
  *     negative number on failure, filling the error with a code, a text that names the
  *     problem and, for parse errors, the line and byte offset;
  *   - no I/O: the library reads only the bytes it is handed, keeps no global state and
- *     may be called from several threads at once on different objects.
+ *     may be called from several threads at once on different objects;
+ *   - a descriptor is the same to the last bit on every machine when the BLAS and the
+ *     OpenMP underneath run one thread each (OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1, as
+ *     the swkdd program runs them); with their threads its last bits follow their thread
+ *     count (relative differences of about 1e-12).
  *
  * Ownership and lifetimes:
  *   - a function that returns a new object (swkdd_mesh_read, swkdd_describe, swkdd_align,

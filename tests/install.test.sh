@@ -75,10 +75,11 @@ printf 'libswkdd %s (header %s)\nformat %s\nspectrum %s\n' "$VERSION" "$VERSION"
 cat "$T/cli.spectrum" >>"$T/expected"
 check "the binary gives a spectrum to compare with ($bins values)" test "$bins" -gt 1
 
-# run_program NAME [ENV=VALUE...]: runs $T/NAME on the mesh, compares with the binary's
+# run_program NAME [ENV=VALUE...]: runs $T/NAME on the mesh, compares with the binary's,
+# the maths libraries single-threaded as the binary runs them (core/swkdd.h: the last bits)
 run_program() {
     name=$1; shift
-    if env "$@" "$T/$name" "$MESH" >"$T/$name.out" 2>"$T/$name.err" &&
+    if env OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 "$@" "$T/$name" "$MESH" >"$T/$name.out" 2>"$T/$name.err" &&
         cmp -s "$T/expected" "$T/$name.out"; then
         ok
     else
