@@ -63,8 +63,8 @@ int search_option_json(search_options *o, const char *key, const json_t *value, 
 extern const char *const SEARCH_QUERY_KEYS[];
 
 /* An enrolled record's warnings as stored (what its upload said: open_border and the rest),
- * for a query or a side given by id: one read of its row, since the index keeps only what
- * coarse_mesh needs. [] when the id is gone; NULL and e set when the read fails. */
+ * for a query or a side given by id: a read of its row's statistics, since the index keeps
+ * only what coarse_mesh needs. [] when the id is gone; NULL and e set when the read fails. */
 json_t *stored_record_warnings(server *s, const char *id, swkdd_error *e);
 
 /* ---- verification by alignment (routes_align.c) ---- */

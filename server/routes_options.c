@@ -129,13 +129,7 @@ int search_option_json(search_options *o, const char *key, const json_t *v, int 
 
 json_t *stored_record_warnings(server *s, const char *id, swkdd_error *e)
 {
-    skull_record rec;
-    int found = registry_get_record(s->reg, id, 0, &rec, e);
-    if (found <= 0)
-        return found < 0 ? NULL : json_array();
-    json_t *w = record_warnings(&rec);
-    record_free(&rec);
-    if (!w)
-        app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the record's warnings)");
-    return w;
+    json_t *w = NULL;
+    int found = registry_get_warnings(s->reg, id, &w, e);
+    return found < 0 ? NULL : found ? w : json_array();
 }

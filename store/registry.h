@@ -98,6 +98,8 @@ int registry_read(registry *g, int (*fn)(store_conn *c, void *ctx, swkdd_error *
 /* 1 found (out filled; free with record_free), 0 no such id. */
 int registry_get_record(registry *g, const char *id, unsigned flags, skull_record *out,
                         swkdd_error *e);
+/* A record's stored warnings alone (store_skull_warnings): 1 found, 0 no such id. */
+int registry_get_warnings(registry *g, const char *id, json_t **out, swkdd_error *e);
 /* A record with its original: 1 found (rec filled, *bytes malloc'ed, NULL when it was
  * enrolled from a descriptor), 0 no such id (rec not filled). */
 int registry_get_original(registry *g, const char *id, skull_record *rec, void **bytes,

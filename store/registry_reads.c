@@ -21,6 +21,13 @@ int registry_get_record(registry *g, const char *id, unsigned flags, skull_recor
     return released(g, c, c ? store_skull_get(c, id, flags, out, e) : -1);
 }
 
+int registry_get_warnings(registry *g, const char *id, json_t **out, swkdd_error *e)
+{
+    *out = NULL;
+    store_conn *c = store_reader(registry_store(g), e);
+    return released(g, c, c ? store_skull_warnings(c, id, out, e) : -1);
+}
+
 int registry_get_original(registry *g, const char *id, skull_record *rec, void **bytes,
                           size_t *size, swkdd_error *e)
 {

@@ -64,6 +64,9 @@ int store_skull_by_descriptor_sha(store_conn *c, const char *sha, char id[SKULL_
 
 enum { STORE_WITH_DESCRIPTOR = 1 };
 /* 1 found (out filled; free with record_free), 0 no such id. */
+/* The warnings a record's row says (its mesh statistics and sample count, swkdd.h
+ * "Warnings"), read without the rest of the row: 1 found (*out a new array), 0 no such id. */
+int store_skull_warnings(store_conn *c, const char *id, json_t **out, swkdd_error *e);
 int store_skull_get(store_conn *c, const char *id, unsigned flags, skull_record *out,
                     swkdd_error *e);
 /* The original bytes (malloc'ed): 1 found, 0 no such id; *size = 0 and *bytes NULL when

@@ -21,6 +21,7 @@ enum {
     SLOT_GET_VEC, SLOT_MESH, SLOT_LIST, SLOT_COUNT, SLOT_UPDATE, SLOT_DELETE, SLOT_MAX_PK,
     SLOT_INSERT_SPECTRUM
 };
+enum { SLOT_GET_WARNINGS = 27 }; /* 22-26 are audit.c's and store_scan.c's */
 
 #define RECORD_COLUMNS                                                                  \
     "pk, id, label, case_number, sex, age, population, notes, tags, created_at, "       \
@@ -292,6 +293,33 @@ static int load_descriptor(store_conn *c, skull_record *r, swkdd_error *e)
                                                 NULL, e);
     free(x);
     return r->descriptor ? 0 : -1;
+}
+
+int store_skull_warnings(store_conn *c, const char *id, json_t **out, swkdd_error *e)
+{
+    *out = NULL;
+    sqlite3_stmt *st = store_stmt(c, SLOT_GET_WARNINGS,
+                                  "SELECT mesh_stats, json_extract(params, '$.samples') FROM "
+                                  "skulls WHERE id = ?", e);
+    if (!st)
+        return -1;
+    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st), bad = 0, samples = 0;
+    json_t *stats = rc == SQLITE_ROW ? store_column_json(st, 0, &bad) : NULL;
+    if (rc == SQLITE_ROW && sqlite3_column_type(st, 1) == SQLITE_INTEGER) /* as record.c reads it */
+        samples = sqlite3_column_int64(st, 1) > 0 && sqlite3_column_int64(st, 1) <= INT32_MAX
+                      ? (int)sqlite3_column_int64(st, 1) : 0;
+    sqlite3_reset(st);
+    if (rc == SQLITE_DONE)
+        return 0;
+    if (rc != SQLITE_ROW)
+        return store_sqlite_error(c, "get skull warnings", e);
+    *out = bad ? NULL : warnings_of_stats(stats, samples);
+    json_decref(stats);
+    if (!*out)
+        return app_error_set(e, SWKDD_ERR_NOMEM, "record %s: its warnings could not be read "
+                             "(out of memory, or a damaged row)", id);
+    return 1;
 }
 
 int store_skull_get(store_conn *c, const char *id, unsigned flags, skull_record *out,

@@ -199,6 +199,13 @@ static void test_store(void)
     CHECK(back != NULL, "record's descriptor parses as describe --json: %s", e.text);
     swkdd_descriptor_free(back);
     json_decref(js);
+    json_t *narrow = NULL, *full = record_warnings(&got);
+    CHECK(store_skull_warnings(r, a.id, &narrow, &e) == 1 && full && json_equal(narrow, full),
+          "the row's warnings read alone are the record's: %s", e.text);
+    json_decref(narrow);
+    json_decref(full);
+    CHECK(store_skull_warnings(r, "sk_missing", &narrow, &e) == 0 && !narrow,
+          "no warnings for a missing id");
     record_free(&got);
     void *bytes;
     size_t size;
