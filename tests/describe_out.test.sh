@@ -69,10 +69,13 @@ expect_grep "1 of 4 descriptors will be checked" "$T/err" "at least one is check
 [ "$(sqlite3 "$T/a.db" "SELECT count(*) FROM skulls WHERE descriptor_origin LIKE 'imported_%'")" -eq 3 ] &&
     ok || bad "the records say imported"
 # Half of them sampled, one worker (and one more for the sampled ones): every pair
-# enrolled once, as many checked as announced, the rest imported unchecked.
-expect_exit 0 "enroll --descriptors --verify-sample 0.5 --jobs 1" "$BIN" enroll \
-    --descriptors "$T/o" --db "$T/h.db" --verify-sample 0.5 --verify-seed 3 --jobs 1 \
-    "$M/openforge_skull_a.stl" "$M/openforge_skull_b.stl" "$M/sub/openforge_skull_c.stl"
+# enrolled once, as many checked as announced, the rest imported unchecked. The draw hashes
+# the paths as given, so they are given relative to $T (whose name is random) to make it
+# the same every run.
+abs_bin=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")
+expect_exit 0 "enroll --descriptors --verify-sample 0.5 --jobs 1" sh -c 'cd "$1" && exec "$2" \
+    enroll --descriptors o --db h.db --verify-sample 0.5 --verify-seed 3 --jobs 1 \
+    m/openforge_skull_a.stl m/openforge_skull_b.stl m/sub/openforge_skull_c.stl' sh "$T" "$abs_bin"
 n=$(sed -n 's/^swkdd: \([0-9]*\) of 3 descriptors will be checked.*/\1/p' "$T/err")
 [ "$n" = 1 ] || [ "$n" = 2 ] && ok || bad "a sample of half of 3 is 1 or 2, not '$n'"
 [ "$(grep -c 'descriptor imported and checked' "$T/out")" = "$n" ] && ok ||
