@@ -319,22 +319,27 @@ static json_t *descriptor_json(const skull_record *r)
     return jb_done(d, bad);
 }
 
-/* The record's own sample count (0, unknown, when its parameters lack it). */
-static int record_samples(const skull_record *r)
+/* The sample count of a record's parameters (0, unknown, when they lack it). */
+static int params_samples(const json_t *params)
 {
-    const json_t *m = json_object_get(r->params, "samples");
+    const json_t *m = json_object_get(params, "samples");
     return json_is_integer(m) && json_integer_value(m) > 0 && json_integer_value(m) <= INT32_MAX
                ? (int)json_integer_value(m) : 0;
 }
 
+json_t *warnings_of_row(const json_t *stats, const json_t *params)
+{
+    return warnings_of_stats(stats, params_samples(params));
+}
+
 json_t *record_warnings(const skull_record *r)
 {
-    return warnings_of_stats(r->stats, record_samples(r));
+    return warnings_of_row(r->stats, r->params);
 }
 
 unsigned record_warning_bits(const skull_record *r)
 {
-    return warning_bits_of_stats(r->stats, record_samples(r));
+    return warning_bits_of_stats(r->stats, params_samples(r->params));
 }
 
 json_t *record_to_json(const skull_record *r, int with_descriptor)

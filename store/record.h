@@ -104,6 +104,8 @@ json_t *record_to_json(const skull_record *r, int with_descriptor);
  * (swkdd.h "Warnings"): from the stored stats (what the spectral step used, the open
  * border) and the record's own parameters. New reference. */
 json_t *record_warnings(const skull_record *r);
+/* The same from a row's stored stats and parameters alone (either may be NULL). */
+json_t *warnings_of_row(const json_t *stats, const json_t *params);
 /* The same as swkdd_warnings bits. */
 unsigned record_warning_bits(const skull_record *r);
 

@@ -299,23 +299,22 @@ int store_skull_warnings(store_conn *c, const char *id, json_t **out, swkdd_erro
 {
     *out = NULL;
     sqlite3_stmt *st = store_stmt(c, SLOT_GET_WARNINGS,
-                                  "SELECT mesh_stats, json_extract(params, '$.samples') FROM "
-                                  "skulls WHERE id = ?", e);
+                                  "SELECT mesh_stats, params FROM skulls WHERE id = ?", e);
     if (!st)
         return -1;
     sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st), bad = 0, samples = 0;
+    int rc = sqlite3_step(st), bad = 0;
     json_t *stats = rc == SQLITE_ROW ? store_column_json(st, 0, &bad) : NULL;
-    if (rc == SQLITE_ROW && sqlite3_column_type(st, 1) == SQLITE_INTEGER) /* as record.c reads it */
-        samples = sqlite3_column_int64(st, 1) > 0 && sqlite3_column_int64(st, 1) <= INT32_MAX
-                      ? (int)sqlite3_column_int64(st, 1) : 0;
+    json_t *params = rc == SQLITE_ROW ? store_column_json(st, 1, &bad) : NULL;
     sqlite3_reset(st);
     if (rc == SQLITE_DONE)
         return 0;
+    if (rc == SQLITE_ROW && !bad)
+        *out = warnings_of_row(stats, params);
+    json_decref(stats);
+    json_decref(params);
     if (rc != SQLITE_ROW)
         return store_sqlite_error(c, "get skull warnings", e);
-    *out = bad ? NULL : warnings_of_stats(stats, samples);
-    json_decref(stats);
     if (!*out)
         return app_error_set(e, SWKDD_ERR_NOMEM, "record %s: its warnings could not be read "
                              "(out of memory, or a damaged row)", id);
