@@ -122,7 +122,9 @@ export async function renderRecord(main, ctx) {
         ['Kept area', typeof st.kept_area_fraction === 'number' ? `${fmtNumber(100 * st.kept_area_fraction, 1)} %` : '—'],
         ['Simplified', st.simplified ? 'yes' : 'no']])),
       h('div', {}, h('h2', {}, 'Descriptor'), dl([['Format version', text(rec.descriptor_version)],
-        ...Object.entries(rec.params || {}).map(([k, v]) => [k, typeof v === 'object' ? JSON.stringify(v) : String(v)])]))),
+        // the parameters' own "version" is the format version above
+        ...Object.entries(rec.params || {}).filter(([k]) => k !== 'version')
+          .map(([k, v]) => [k, typeof v === 'object' ? JSON.stringify(v) : String(v)])]))),
     edit, audit);
   if (may.audit) loadAudit(audit, rec.id, ctx);
 }

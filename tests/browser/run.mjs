@@ -487,6 +487,8 @@ test('the XSS label renders as text everywhere and no dialog opens', async (env)
   await page.waitForSelector('#record-title');
   assert(await page.textContent('#record-title') === XSS, 'record title literal');
   assert(await page.textContent('.notes') === XSS, 'notes literal');
+  const terms = await page.locator('dt').allTextContents();
+  assert(terms.filter((t) => /version/i.test(t)).join() === 'Format version', 'the format version is listed once: ' + terms.join(', '));
   await page.click('button.delete');
   assert((await page.textContent('#delete-name')).includes(XSS), 'the delete confirmation names the record, literally');
   await page.click('#delete-dialog button.secondary');
