@@ -501,7 +501,8 @@ static const open_set_pair *align_cached(bench *b, const query *q, const swkdd_m
     swkdd_alignment *al = t ? swkdd_align(m, t, &ap, NULL) : NULL;
     aligned *x = &cache[(*ncache)++];
     *x = (aligned){c, {.score = -1.0, .genuine = b->g[c].identity == b->g[q->source].identity,
-                       .area = swkdd_descriptor_stats(b->g[c].d.desc)->area}};
+                       .area = swkdd_descriptor_stats(b->g[c].d.desc)->area,
+                       .candidate = b->g[c].name}};
     if (al) {
         x->pair.f = *swkdd_alignment_figures(al);
         x->pair.score = verification_score(al, m, b->g[c].mesh);
@@ -580,7 +581,8 @@ static void open_set_setup(const bench *b, query *q, int group)
         mates += b->g[c].identity == b->g[q->source].identity && !(q->pert == LOO && c == q->source);
     int fold = (q->source < b->real ? q->source : b->dist[q->source - b->real].source) % 2;
     for (int k = 0; k < 2; k++)
-        q->open[k] = (open_set_search){.mated = k ? 0 : mates ? 1 : -1, .group = group,
+        q->open[k] = (open_set_search){.query = b->g[q->source].name,
+                                       .mated = k ? 0 : mates ? 1 : -1, .group = group,
                                        .fold = fold, .failed = 1};
 }
 

@@ -68,25 +68,34 @@ static double candidate_score(const open_set_search *s, const open_set_pair *p, 
     }
 }
 
+/* The pair a search is decided on under verification score k: the best-scoring valid
+ * alignment, -1 when there is none. Ties go against the search (an impostor first, as
+ * retrieval_metrics.h breaks them). */
+static int decisive_pair(const open_set_search *s, int k, double *value)
+{
+    int at = -1;
+    *value = INFINITY;
+    for (int i = 0; i < s->npairs; i++) {
+        const open_set_pair *p = &s->pairs[i];
+        double v = p->valid ? candidate_score(s, p, k) : NAN;
+        if (isnan(v) || v > *value || (at >= 0 && v == *value && p->genuine))
+            continue;
+        *value = v, at = i;
+    }
+    return at;
+}
+
 /* The search's value under score k: non-mated, its best score; mated, the first
- * candidate's score when that is a mate, else +inf (a miss at every threshold). Ties
- * go against the search (an impostor first, as retrieval_metrics.h breaks them). */
+ * candidate's score when that is a mate, else +inf (a miss at every threshold). */
 static double search_value(const open_set_search *s, int k)
 {
     if (s->failed)
         return INFINITY;
     if (k == DESCRIPTOR)
         return s->mated && !s->top_genuine ? INFINITY : 1 - s->top_sim;
-    double best = INFINITY;
-    int genuine = 0;
-    for (int i = 0; i < s->npairs; i++) {
-        const open_set_pair *p = &s->pairs[i];
-        double v = p->valid ? candidate_score(s, p, k) : NAN;
-        if (isnan(v) || v > best || (v == best && p->genuine))
-            continue;
-        best = v, genuine = p->genuine;
-    }
-    return s->mated && !genuine ? INFINITY : best;
+    double best;
+    int at = decisive_pair(s, k, &best);
+    return s->mated && (at < 0 || !s->pairs[at].genuine) ? INFINITY : best;
 }
 
 /* ---- rates ------------------------------------------------------------------------- */
@@ -272,6 +281,28 @@ static void print_groups(const open_set_search *s, int n, const char *const *nam
     }
 }
 
+/* The non-mated searches the daemon's score accepts at FPIR 1 %: which file was taken
+ * for whom, and how close they were, so that a false accept can be looked at. */
+static void print_false_accepts(const open_set_search *s, int n)
+{
+    value_sets v;
+    if (collect(s, n, PRODUCTION, -1, -1, &v) < 0)
+        return;
+    double t = threshold_for(&v, 0.01);
+    value_sets_free(&v);
+    printf("\nnon-mated searches passing the verified 1 %% threshold (%.6g): query -> the "
+           "candidate accepted, its score, median and p90 (%% of the radius)\n", t);
+    for (int i = 0; i < n; i++) {
+        double value;
+        int at = s[i].mated || s[i].failed ? -1 : decisive_pair(&s[i], PRODUCTION, &value);
+        if (at < 0 || value > t)
+            continue;
+        const open_set_pair *p = &s[i].pairs[at];
+        printf("  %-40s -> %-40s %.5f  median %5.2f %%  p90 %5.2f %%\n", s[i].query,
+               p->candidate ? p->candidate : "?", value, 100 * p->f.median_rel, 100 * p->f.p90_rel);
+    }
+}
+
 /* ---- the DET figure --------------------------------------------------------------------- */
 
 enum { DET_W = 560, DET_H = 440, DET_LEFT = 80, DET_TOP = 50, DET_LEGEND = 90 };
@@ -440,6 +471,7 @@ int open_set_report(const open_set_search *s, int n, const char *const *group_na
     print_operating_points(s, n, PRODUCTION, -1);
     int chosen = compare_candidates(s, n);
     print_groups(s, n, group_names, ngroups);
+    print_false_accepts(s, n);
     int rc = 0;
     if (out->det && write_det(s, n, chosen, out->det) < 0) {
         fprintf(stderr, "bench_accuracy: %s: cannot write the DET figure\n", out->det);

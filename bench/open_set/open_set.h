@@ -22,9 +22,11 @@ typedef struct {
     double area;       /* the candidate's surface area (its units) */
     int genuine;       /* the candidate is of the query's identity */
     int valid;         /* the alignment succeeded */
+    const char *candidate; /* the gallery file's name */
 } open_set_pair;
 
 typedef struct {
+    const char *query; /* the query's name (the gallery file it was made from) */
     int mated;         /* 1: mates in the gallery; 0: the identity removed */
     int group;         /* row of the per-group table (a perturbation, leave-one-out, ...) */
     int fold;          /* 0: the fold a score is chosen on; 1: the fold it is reported on */
