@@ -787,9 +787,12 @@ static int add_distractors(bench *b)
         return -1;
     for (int j = 0; j < n; j++) /* from here on, the source's index in the gallery */
         b->dist[j].source = of[b->dist[j].source];
-    int cached = 0, levels[8] = {0};
+    int cached = 0, levels[8] = {0}, redrawn = 0, refused = 0, kept_close = 0;
     for (int j = 0; j < n; j++) {
         levels[b->dist[j].level & 7]++;
+        redrawn += b->dist[j].draw > 0;
+        refused += b->dist[j].draw;
+        kept_close += b->dist[j].draw == DISTRACTOR_DRAWS;
         char name[48];
         snprintf(name, sizeof name, "distractor_%04d<%s", j, b->g[b->dist[j].source].name);
         skull *g = &b->g[b->n++];
@@ -801,8 +804,10 @@ static int add_distractors(bench *b)
             return -1;
     }
     printf("padded gallery: %d distractors (%d descriptors from the cache build/distractors, "
-           "%.1f s); the field enlarged 0/1/2/3/4 times: %d/%d/%d/%d/%d\n", n, cached,
-           now_s() - t0, levels[0], levels[1], levels[2], levels[3], levels[4]);
+           "%.1f s); the field enlarged 0/1/2/3/4 times: %d/%d/%d/%d/%d; drawn again, as "
+           "close to their source as one person: %d (%d draws refused; %d kept after %d "
+           "refusals)\n", n, cached, now_s() - t0, levels[0], levels[1], levels[2], levels[3],
+           levels[4], redrawn, refused, kept_close, DISTRACTOR_DRAWS);
     return 0;
 }
 

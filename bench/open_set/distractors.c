@@ -17,13 +17,13 @@
 #include "perturb.h"
 #include "threads.h"
 
-/* Bumped whenever distractor_mesh changes what it makes: old cache files are then unused. */
-enum { DEFORMATION_VERSION = 3, MAX_LEVEL = 4, BUMPS = 12 };
-static const char CACHE_MAGIC[8] = "SWKDDST2";
-/* The smallest median distance between two different skulls of data/skulls after
- * alignment (docs/method.md "Identity by geometry"): every distractor is at least this far
- * from the skull it deforms. */
-static const double BETWEEN_PERSON_MEDIAN_MIN = 0.0284;
+/* Bumped whenever the distractors made for a seed change: old cache files are then unused. */
+enum { DEFORMATION_VERSION = 4, MAX_LEVEL = 4, BUMPS = 24 };
+static const char CACHE_MAGIC[8] = "SWKDDST3";
+/* The smallest distances between two different skulls of data/skulls after alignment
+ * (docs/method.md "Identity by geometry"): every distractor is at least this far from the
+ * skull it deforms, at the median and at the 90th percentile. */
+static const double BETWEEN_PERSON_MEDIAN_MIN = 0.0284, BETWEEN_PERSON_P90_MIN = 0.075;
 
 static void centre_and_radius(const double *x, size_t nv, double c[3], double *radius)
 {
@@ -38,18 +38,24 @@ static void centre_and_radius(const double *x, size_t nv, double c[3], double *r
     *radius = sqrt(ss / (double)(nv ? nv : 1));
 }
 
-/* The RMS displacement, as a share of the RMS radius, is drawn from [LO, HI]. */
-static const double DISTRACTOR_RMS_LO = 0.18, DISTRACTOR_RMS_HI = 0.30;
+/* The bumps' RMS displacement, as a share of the RMS radius, is drawn from [LO, HI]; their
+ * widths from [0.3, 0.6] of the radius. Chosen so that, before any enlargement, the
+ * distractors' median and p90 distances to their source fall where the shared skulls'
+ * between-person ones do (median 2.8-6.2 %, p90 7.5-21 % of the radius; a sample of 48
+ * gave median 2.0 / 3.3 / 6.2 % and p90 7.1 / 10.3 / 18.5 % at the 10th / 50th / 90th
+ * percentiles). */
+static const double DISTRACTOR_RMS_LO = 0.13, DISTRACTOR_RMS_HI = 0.26;
+static const double BUMP_WIDTH_LO = 0.3, BUMP_WIDTH_HI = 0.6;
 
 typedef struct {
     double centre[3], width, amplitude;
 } bump;
 
-/* The displacement of every vertex (dx, 3 per vertex): the bumps along the direction
- * from c, with their mean push taken out (a uniform push is only a change of size, which
- * the alignment's scale undoes), plus a stretch by `stretch` along `axis` about c. */
-static void displacement(const double *x, size_t nv, const double c[3], const bump *b, int nb,
-                         const double axis[3], double stretch, double *dx)
+/* The bumps' displacement of every vertex (dx, 3 per vertex), along the direction from c,
+ * with their mean push taken out (a uniform push is only a change of size, which the
+ * alignment's scale undoes). */
+static void bump_field(const double *x, size_t nv, const double c[3], const bump *b, int nb,
+                       double *dx)
 {
     double mean = 0;
     for (size_t i = 0; i < nv; i++) {
@@ -66,12 +72,10 @@ static void displacement(const double *x, size_t nv, const double c[3], const bu
     }
     for (size_t i = 0; i < nv; i++) {
         const double *p = x + 3 * i;
-        double r[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]}, along = 0;
+        double r[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
         double len = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), push = dx[3 * i] - mean;
         for (int d = 0; d < 3; d++)
-            along += r[d] * axis[d];
-        for (int d = 0; d < 3; d++)
-            dx[3 * i + d] = (len > 0 ? push * r[d] / len : 0) + stretch * along * axis[d];
+            dx[3 * i + d] = len > 0 ? push * r[d] / len : 0;
     }
 }
 
@@ -79,39 +83,43 @@ swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed, int level)
 {
     size_t nv = swkdd_mesh_vertex_count(source), nf = swkdd_mesh_face_count(source);
     const double *x = swkdd_mesh_vertices(source);
-    double *y = malloc(3 * nv * sizeof *y), c[3], radius;
-    if (!y || !nv)
-        return free(y), NULL;
-    memcpy(y, x, 3 * nv * sizeof *y);
+    double *y = malloc(3 * nv * sizeof *y), *dx = malloc(3 * nv * sizeof *dx), c[3], radius;
+    if (!y || !dx || !nv)
+        return free(y), free(dx), NULL;
     centre_and_radius(x, nv, c, &radius);
     perturb_rng r = {seed * 6364136223846793005ULL + 1442695040888963407ULL};
-    /* The size of this skull's difference: the RMS displacement, drawn per distractor so
-     * that the median distance after alignment falls where the shared skulls' between-person
-     * medians do, 2.8 to 6.2 % of the radius (bench/identities_pairs.tsv; the bench prints
-     * the distractors' own). */
+    /* The size of this skull's difference: the bumps' RMS displacement, drawn per
+     * distractor so that the median distance after alignment falls where the shared
+     * skulls' between-person medians do, 2.8 to 6.2 % of the radius
+     * (bench/identities_pairs.tsv; the bench prints the distractors' own). */
     double size = radius * (DISTRACTOR_RMS_LO + (DISTRACTOR_RMS_HI - DISTRACTOR_RMS_LO) *
                                                     perturb_uniform(&r));
     bump b[BUMPS];
     for (int k = 0; k < BUMPS; k++) {
         size_t at = (size_t)(perturb_uniform(&r) * (double)nv) % nv;
         memcpy(b[k].centre, x + 3 * at, sizeof b[k].centre);
-        b[k].width = radius * (0.15 + 0.2 * perturb_uniform(&r));
+        b[k].width = radius * (BUMP_WIDTH_LO + (BUMP_WIDTH_HI - BUMP_WIDTH_LO) * perturb_uniform(&r));
         b[k].amplitude = perturb_gauss(&r);
     }
     double axis[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
     double norm = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
     for (int d = 0; d < 3; d++)
         axis[d] = norm > 0 ? axis[d] / norm : (d == 0);
-    double stretch = (perturb_uniform(&r) < 0.5 ? -1 : 1) * (0.3 + 0.4 * perturb_uniform(&r));
-    double *dx = malloc(3 * nv * sizeof *dx), ss = 0;
-    if (!dx)
-        return free(y), NULL;
-    displacement(x, nv, c, b, BUMPS, axis, stretch, dx);
+    /* A proportion of its own, 2-6 % longer or shorter along the axis, apart from the bumps'
+     * size (the field's units are the mesh's, the stretch's none). */
+    double stretch = (perturb_uniform(&r) < 0.5 ? -1 : 1) * (0.02 + 0.04 * perturb_uniform(&r));
+    bump_field(x, nv, c, b, BUMPS, dx);
+    double ss = 0;
     for (size_t i = 0; i < 3 * nv; i++)
         ss += dx[i] * dx[i];
     double gain = ss > 0 ? pow(1.5, level) * size / sqrt(ss / (double)nv) : 0;
-    for (size_t i = 0; i < 3 * nv; i++)
-        y[i] += gain * dx[i];
+    for (size_t i = 0; i < nv; i++) {
+        double along = 0;
+        for (int d = 0; d < 3; d++)
+            along += (x[3 * i + d] - c[d]) * axis[d];
+        for (int d = 0; d < 3; d++)
+            y[3 * i + d] = x[3 * i + d] + gain * dx[3 * i + d] + stretch * along * axis[d];
+    }
     free(dx);
     swkdd_mesh *m = swkdd_mesh_new(y, nv, swkdd_mesh_faces(source), nf, NULL);
     free(y);
@@ -146,7 +154,8 @@ int distractor_cache_path(const char *dir, const swkdd_mesh *source, uint64_t se
     return n > 0 && (size_t)n < size ? 0 : -1;
 }
 
-swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *params, int *level)
+swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *params, int *level,
+                                        int *draw)
 {
     FILE *f = fopen(path, "rb");
     if (!f)
@@ -158,6 +167,7 @@ swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *pa
     swkdd_descriptor *d = NULL;
     if (fread(magic, 1, 8, f) == 8 && !memcmp(magic, CACHE_MAGIC, 8) &&
         fread(level, sizeof *level, 1, f) == 1 && *level >= 0 && *level <= MAX_LEVEL &&
+        fread(draw, sizeof *draw, 1, f) == 1 && *draw >= 0 && *draw <= DISTRACTOR_DRAWS &&
         fread(&k, sizeof k, 1, f) == 1 && fread(&bins, sizeof bins, 1, f) == 1 &&
         k > 0 && k < 100000 && bins > 0 && bins < 100000 &&
         fread(&st, sizeof st, 1, f) == 1 &&
@@ -172,7 +182,7 @@ swkdd_descriptor *distractor_cache_read(const char *path, const swkdd_params *pa
     return d;
 }
 
-int distractor_cache_write(const char *path, const swkdd_descriptor *d, int level)
+int distractor_cache_write(const char *path, const swkdd_descriptor *d, int level, int draw)
 {
     char tmp[4200];
     if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
@@ -183,6 +193,7 @@ int distractor_cache_write(const char *path, const swkdd_descriptor *d, int leve
     int k = 0, bins = swkdd_descriptor_bins(d);
     const double *ev = swkdd_descriptor_eigenvalues(d, &k);
     int ok = fwrite(CACHE_MAGIC, 1, 8, f) == 8 && fwrite(&level, sizeof level, 1, f) == 1 &&
+             fwrite(&draw, sizeof draw, 1, f) == 1 &&
              fwrite(&k, sizeof k, 1, f) == 1 &&
              fwrite(&bins, sizeof bins, 1, f) == 1 &&
              fwrite(swkdd_descriptor_stats(d), sizeof(swkdd_mesh_stats), 1, f) == 1 &&
@@ -222,20 +233,35 @@ typedef struct {
     atomic_int next, failed;
 } prepare_job;
 
-/* The distractor of seed at the first level (each 1.5 times the last) whose median
- * distance to its source, aligned, reaches the between-person minimum. */
-static swkdd_mesh *sized_distractor(const swkdd_mesh *base, const swkdd_align_target *t,
-                                    uint64_t seed, int *level)
+uint64_t distractor_draw_seed(uint64_t seed, int draw)
 {
-    for (*level = 0;; ++*level) {
-        swkdd_mesh *m = distractor_mesh(base, seed, *level);
-        swkdd_alignment *al = m && t ? swkdd_align(m, t, NULL, NULL) : NULL;
-        double median = al ? swkdd_alignment_figures(al)->median_rel : 1;
-        swkdd_alignment_free(al);
-        if (!m || median >= BETWEEN_PERSON_MEDIAN_MIN || *level == MAX_LEVEL)
-            return m;
-        swkdd_mesh_free(m);
-    }
+    return draw ? seed ^ ((uint64_t)draw * 0x9E3779B97F4A7C15ULL) : seed;
+}
+
+/* Whether m, aligned onto its source, is as far from it as two different people are. */
+static int far_enough(const swkdd_mesh *m, const swkdd_align_target *t)
+{
+    swkdd_alignment *al = swkdd_align(m, t, NULL, NULL);
+    const swkdd_align_figures *f = al ? swkdd_alignment_figures(al) : NULL;
+    int far = !f || (f->median_rel >= BETWEEN_PERSON_MEDIAN_MIN && f->p90_rel >= BETWEEN_PERSON_P90_MIN);
+    swkdd_alignment_free(al);
+    return far;
+}
+
+/* The distractor of seed: per draw, the first level (each 1.5 times the last) at which it is
+ * as far from its source as two different people; a draw that never gets there is refused
+ * and the next seed drawn. After DISTRACTOR_DRAWS refusals the last is kept (*draw ==
+ * DISTRACTOR_DRAWS: the bench counts it). */
+static swkdd_mesh *sized_distractor(const swkdd_mesh *base, const swkdd_align_target *t,
+                                    uint64_t seed, int *level, int *draw)
+{
+    for (*draw = 0;; ++*draw)
+        for (*level = 0; *level <= MAX_LEVEL; ++*level) {
+            swkdd_mesh *m = distractor_mesh(base, distractor_draw_seed(seed, *draw), *level);
+            if (!m || !t || far_enough(m, t) || (*draw == DISTRACTOR_DRAWS && *level == MAX_LEVEL))
+                return m;
+            swkdd_mesh_free(m);
+        }
 }
 
 static void prepare_one(prepare_job *job, int j)
@@ -246,18 +272,20 @@ static void prepare_one(prepare_job *job, int j)
     d->seed = (uint64_t)DISTRACTOR_SEED0 + (uint64_t)j;
     int keyed = distractor_cache_path(job->dir, job->sources[d->source], d->seed, job->params,
                                       path, sizeof path) == 0;
-    if (keyed && (d->desc = distractor_cache_read(path, job->params, &d->level))) {
-        d->mesh = distractor_mesh(job->bases[d->source], d->seed, d->level);
+    if (keyed && (d->desc = distractor_cache_read(path, job->params, &d->level, &d->draw))) {
+        d->mesh = distractor_mesh(job->bases[d->source], distractor_draw_seed(d->seed, d->draw),
+                                  d->level);
         d->cached = 1;
         return;
     }
-    d->mesh = sized_distractor(job->bases[d->source], job->targets[d->source], d->seed, &d->level);
+    d->mesh = sized_distractor(job->bases[d->source], job->targets[d->source], d->seed, &d->level,
+                               &d->draw);
     swkdd_error err = {0};
     d->desc = d->mesh ? swkdd_describe(d->mesh, job->params, &err) : NULL;
     if (!d->desc) {
         fprintf(stderr, "bench_accuracy: distractor %d: %s\n", j, d->mesh ? err.text : "out of memory");
         atomic_store(&job->failed, 1);
-    } else if (!keyed || distractor_cache_write(path, d->desc, d->level) < 0)
+    } else if (!keyed || distractor_cache_write(path, d->desc, d->level, d->draw) < 0)
         fprintf(stderr, "bench_accuracy: %s: cannot write the distractor cache\n", path);
 }
 
