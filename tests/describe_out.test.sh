@@ -65,7 +65,12 @@ expect_exit 3 "enroll --descriptors: one broken mesh without a descriptor" \
     "$BIN" enroll --descriptors "$T/o" --db "$T/a.db" "$M"
 expect_grep "rejected $M/zz_broken.obj: no descriptor $T/o/.*json for it" "$T/out" "a missing descriptor is named"
 expect_grep "^swkdd: 3 enrolled" "$T/err" "the three pairs are enrolled"
-expect_grep "1 of 4 descriptors will be checked" "$T/err" "at least one is checked"
+# 2 % of 4 is none, so one is checked; the draw hashes the paths under the random $T, and a
+# second is drawn in about 1 run of 500, so the count is read, not assumed.
+n=$(sed -n 's/^swkdd: \([0-9]*\) of 4 descriptors will be checked.*/\1/p' "$T/err")
+[ "${n:-0}" -ge 1 ] && ok || bad "at least one of 4 is checked, not '$n': $(head -c 400 "$T/err")"
+[ "$(grep -c 'descriptor imported and checked' "$T/out")" = "$n" ] && ok ||
+    bad "the lines say $n checked: $(head -c 400 "$T/out")"
 [ "$(sqlite3 "$T/a.db" "SELECT count(*) FROM skulls WHERE descriptor_origin LIKE 'imported_%'")" -eq 3 ] &&
     ok || bad "the records say imported"
 # Half of them sampled, one worker (and one more for the sampled ones): every pair
