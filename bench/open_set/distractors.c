@@ -98,7 +98,8 @@ swkdd_mesh *distractor_mesh(const swkdd_mesh *source, uint64_t seed, int level)
     for (int k = 0; k < BUMPS; k++) {
         size_t at = (size_t)(perturb_uniform(&r) * (double)nv) % nv;
         memcpy(b[k].centre, x + 3 * at, sizeof b[k].centre);
-        b[k].width = radius * (BUMP_WIDTH_LO + (BUMP_WIDTH_HI - BUMP_WIDTH_LO) * perturb_uniform(&r));
+        b[k].width =
+            radius * (BUMP_WIDTH_LO + (BUMP_WIDTH_HI - BUMP_WIDTH_LO) * perturb_uniform(&r));
         b[k].amplitude = perturb_gauss(&r);
     }
     double axis[3] = {perturb_gauss(&r), perturb_gauss(&r), perturb_gauss(&r)};
@@ -243,7 +244,8 @@ static int far_enough(const swkdd_mesh *m, const swkdd_align_target *t)
 {
     swkdd_alignment *al = swkdd_align(m, t, NULL, NULL);
     const swkdd_align_figures *f = al ? swkdd_alignment_figures(al) : NULL;
-    int far = !f || (f->median_rel >= BETWEEN_PERSON_MEDIAN_MIN && f->p90_rel >= BETWEEN_PERSON_P90_MIN);
+    int far = !f || (f->median_rel >= BETWEEN_PERSON_MEDIAN_MIN &&
+                     f->p90_rel >= BETWEEN_PERSON_P90_MIN);
     swkdd_alignment_free(al);
     return far;
 }
