@@ -260,7 +260,8 @@ static swkdd_mesh *sized_distractor(const swkdd_mesh *base, const swkdd_align_ta
     for (*draw = 0;; ++*draw)
         for (*level = 0; *level <= MAX_LEVEL; ++*level) {
             swkdd_mesh *m = distractor_mesh(base, distractor_draw_seed(seed, *draw), *level);
-            if (!m || !t || far_enough(m, t) || (*draw == DISTRACTOR_DRAWS && *level == MAX_LEVEL))
+            int last = *draw == DISTRACTOR_DRAWS && *level == MAX_LEVEL;
+            if (!m || !t || far_enough(m, t) || last)
                 return m;
             swkdd_mesh_free(m);
         }

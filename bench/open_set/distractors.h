@@ -10,12 +10,12 @@
  * radius, signed amplitudes, the whole scaled to an RMS displacement drawn per
  * distractor), then it is stretched by 2-6 % along a random axis. The field is smooth in
  * space, not per vertex along the normal, so the inner and outer surfaces of a vault move
- * together and never cross. A bump field can leave half
- * a skull nearly where it was, and the geometry would then call it the same person: a
- * distractor that, aligned onto its source, is closer to it than any two different skulls
- * of data/skulls are (median 2.84 %, p90 7.5 % of the radius) is made again with the field
- * 1.5 times larger (its "level"), up to 4 times; a draw still that close is refused and the
- * field drawn again from the next seed of distractor_draw_seed (its "draw"). Deterministic.
+ * together and never cross. A bump field can leave half a skull nearly where it was, and
+ * the geometry would then call it the same person: a distractor that, aligned onto its
+ * source, is closer to it than any two different skulls of data/skulls are (median 2.84 %,
+ * p90 7.5 % of the radius) is made again with the field 1.5 times larger (its "level"), up
+ * to 4 times; a draw still that close is refused and the field drawn again from the next
+ * seed of distractor_draw_seed (its "draw"). Deterministic.
  */
 #ifndef SWKDD_BENCH_DISTRACTORS_H
 #define SWKDD_BENCH_DISTRACTORS_H
