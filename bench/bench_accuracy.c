@@ -1416,9 +1416,9 @@ static int write_dump(const bench *b, const char *path)
     return fclose(f) == 0 ? 0 : -1;
 }
 
-/* The shortlist's recall for whole-skull copies (every perturbation but cuts, fragments
- * and absent pieces, and the leave-one-out queries with a partner) at this gallery's
- * size, and the CPU time per verified search. */
+/* The shortlist's recall for whole-skull copies (every perturbation but cuts, fragments,
+ * half skulls and absent pieces, and the leave-one-out queries with a partner) at this
+ * gallery's size, and the CPU time per verified search. */
 static void print_padded_recall(const bench *b)
 {
     int n = 0, hit = 0, searches[2] = {0, 0};
@@ -1429,7 +1429,8 @@ static void print_padded_recall(const bench *b)
         for (int s = 0; s < 2; s++)
             if (!q->open[s].failed && q->open[s].mated >= 0)
                 searches[s]++, cpu[s] += q->verify_cpu[s];
-        if (q->open[0].mated <= 0 || k == P_CUT || k == P_FRAGMENT || k == P_SPLIT_ABSENT)
+        if (q->open[0].mated <= 0 || k == P_CUT || k == P_FRAGMENT || k == P_HALF ||
+            k == P_SPLIT_ABSENT)
             continue;
         n++;
         hit += !q->failed && q->recall10;
