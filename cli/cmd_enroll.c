@@ -513,8 +513,31 @@ static int collect_items(enroll *en, char **pos, int npos)
     return rc;
 }
 
-/* --descriptors: which files are described again (enrol_import.h), said on stderr. */
-static int draw_sample(enroll *en, const char *seed_text)
+/* enrol_import_probe over the files: a file has something to check when its bytes'
+ * SHA-256 names a descriptor file in the folder and no record of the database has them
+ * (enrol_mesh would report it a duplicate without taking the descriptor). */
+static int probe_files(void *ctx, const unsigned char *want, unsigned char *has, swkdd_error *e)
+{
+    (void)e;
+    enroll *en = ctx;
+    for (int i = 0; i < en->n; i++) {
+        if (!want[i])
+            continue;
+        size_t size = 0;
+        char *bytes = read_all(en->items[i].path, &size), sha[65], file[4200], id[SKULL_ID_SIZE];
+        has[i] = 0;
+        if (!bytes)
+            continue; /* the file's own error is reported when it is enrolled */
+        sha256_hex(bytes, size, sha);
+        free(bytes);
+        swkdd_error lookup = {0};
+        snprintf(file, sizeof file, "%s/%s.json", en->descriptors, sha);
+        has[i] = access(file, R_OK) == 0 && registry_find_mesh(en->reg, sha, id, &lookup) == 0;
+    }
+    return 0;
+}
+
+static int read_seed(enroll *en, const char *seed_text)
 {
     char *end = NULL;
     en->verify_seed = seed_text ? strtoull(seed_text, &end, 10) : enrol_import_seed();
@@ -522,21 +545,32 @@ static int draw_sample(enroll *en, const char *seed_text)
         fprintf(stderr, "swkdd enroll: --verify-seed %s: not a whole number\n", seed_text);
         return EXIT_USAGE;
     }
+    return 0;
+}
+
+/* --descriptors: which files are described again (enrol_import.h), said on stderr. */
+static int draw_sample(enroll *en)
+{
     const char **keys = calloc((size_t)en->n, sizeof *keys);
     unsigned char *picked = calloc((size_t)en->n, 1);
-    if (!keys || !picked) {
-        free(keys);
-        free(picked);
-        fprintf(stderr, "swkdd: out of memory\n");
-        return EXIT_FAIL;
+    int count = -1;
+    swkdd_error e = {0};
+    if (!keys || !picked)
+        app_error_set(&e, SWKDD_ERR_NOMEM, "out of memory (the sample)");
+    else {
+        for (int i = 0; i < en->n; i++)
+            keys[i] = en->items[i].path;
+        count = enrol_import_sample(en->verify_seed, en->verify_sample, keys, en->n,
+                                    probe_files, en, picked, &e);
     }
-    for (int i = 0; i < en->n; i++)
-        keys[i] = en->items[i].path;
-    int count = enrol_import_sample(en->verify_seed, en->verify_sample, keys, en->n, picked);
-    for (int i = 0; i < en->n; i++)
+    for (int i = 0; count >= 0 && i < en->n; i++)
         en->items[i].verify = picked[i];
     free(keys);
     free(picked);
+    if (count < 0) {
+        fprintf(stderr, "swkdd: %s\n", e.text);
+        return EXIT_FAIL;
+    }
     fprintf(stderr, "swkdd: %d of %d descriptors will be checked by describing their meshes "
             "again (--verify-sample %g --verify-seed %llu)\n", count, en->n, en->verify_sample,
             (unsigned long long)en->verify_seed);
@@ -589,12 +623,14 @@ int cmd_enroll(int argc, char **argv)
     if (rc == 0 && manifest_file)
         rc = apply_manifest(&en, manifest_file);
     if (rc == 0 && en.descriptors && db)
-        rc = draw_sample(&en, seed);
+        rc = read_seed(&en, seed);
     for (int i = 0; i < en.n; i++)
         default_label(&en.items[i]);
     int lock = -1;
     if (rc == 0 && db)
         rc = open_database(&en, db, threads, &lock);
+    if (rc == 0 && en.descriptors && db)
+        rc = draw_sample(&en);
     if (rc == 0) {
         client_global_init();
         rc = server && en.descriptors ? run_jobs(&en) : run(&en, threads);

@@ -6,6 +6,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/random.h>
 #include <time.h>
@@ -52,24 +53,94 @@ static uint64_t sample_hash(uint64_t seed, const char *key)
     return h;
 }
 
-int enrol_import_sample(uint64_t seed, double rate, const char *const *keys, int n,
-                        unsigned char *picked)
+typedef struct {
+    uint64_t hash;
+    int index;
+} keyed;
+
+static int cmp_keyed(const void *a, const void *b)
 {
-    int count = 0, lowest = -1;
-    uint64_t lowest_h = UINT64_MAX;
-    for (int i = 0; i < n; i++) {
-        uint64_t h = sample_hash(seed, keys[i]);
-        picked[i] = rate >= 1.0 || (rate > 0.0 && (double)h < rate * 18446744073709551616.0);
+    const keyed *x = a, *y = b;
+    if (x->hash != y->hash)
+        return x->hash < y->hash ? -1 : 1;
+    return (x->index > y->index) - (x->index < y->index);
+}
+
+static int below_rate(uint64_t hash, double rate)
+{
+    return rate >= 1.0 || (rate > 0.0 && (double)hash < rate * 18446744073709551616.0);
+}
+
+/* None drawn has a descriptor: the first in rising order of hash that has one, asking the
+ * probe about 1, 2, 4, ... entries not yet asked at a time. 1 when found, 0 when none has
+ * one, -1 with the probe's error. */
+static int pick_fallback(const keyed *order, int n, const unsigned char *asked,
+                         enrol_import_probe probe, void *ctx, unsigned char *want,
+                         unsigned char *has, unsigned char *picked, swkdd_error *e)
+{
+    int at = 0;
+    for (int round = 1; at < n; round = round < n ? 2 * round : n) {
+        memset(want, 0, (size_t)n);
+        int start = at, wanted = 0;
+        for (; at < n && wanted < round; at++)
+            if (!asked[order[at].index]) {
+                want[order[at].index] = 1;
+                wanted++;
+            }
+        if (!wanted)
+            return 0;
+        if (probe(ctx, want, has, e) < 0)
+            return -1;
+        for (int k = start; k < at; k++)
+            if (want[order[k].index] && has[order[k].index]) {
+                picked[order[k].index] = 1;
+                return 1;
+            }
+    }
+    return 0;
+}
+
+int enrol_import_sample(uint64_t seed, double rate, const char *const *keys, int n,
+                        enrol_import_probe probe, void *ctx, unsigned char *picked,
+                        swkdd_error *e)
+{
+    if (n <= 0)
+        return 0;
+    memset(picked, 0, (size_t)n);
+    if (!(rate > 0.0))
+        return 0;
+    keyed *order = malloc((size_t)n * sizeof *order);
+    unsigned char *drawn = calloc((size_t)n, 1), *want = calloc((size_t)n, 1),
+                  *has = calloc((size_t)n, 1);
+    int count = 0, ndrawn = 0;
+    if (!order || !drawn || !want || !has)
+        count = app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the batch's sample)");
+    for (int i = 0; count == 0 && i < n; i++) {
+        order[i] = (keyed){sample_hash(seed, keys[i]), i};
+        drawn[i] = (unsigned char)below_rate(order[i].hash, rate);
+        ndrawn += drawn[i];
+    }
+    if (count == 0 && ndrawn && probe && probe(ctx, drawn, has, e) < 0)
+        count = -1;
+    for (int i = 0; count >= 0 && i < n; i++) {
+        picked[i] = drawn[i] && (!probe || has[i]);
         count += picked[i];
-        if (lowest < 0 || h < lowest_h) {
-            lowest = i;
-            lowest_h = h;
+    }
+    if (count == 0) {
+        qsort(order, (size_t)n, sizeof *order, cmp_keyed);
+        if (probe)
+            count = pick_fallback(order, n, drawn, probe, ctx, want, has, picked, e);
+        else {
+            picked[order[0].index] = 1;
+            count = 1;
         }
     }
-    if (!count && lowest >= 0 && rate > 0.0) {
-        picked[lowest] = 1;
-        count = 1;
-    }
+    if (count < 0)
+        memset(picked, 0, (size_t)n);
+    free(order);
+    free(drawn);
+    free(want);
+    free(has);
     return count;
 }
 

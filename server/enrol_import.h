@@ -36,11 +36,23 @@
 swkdd_descriptor *enrol_import_read(const registry *reg, const json_t *obj, const char *sha,
                                     swkdd_error *e);
 
+/* Whether entries have something to check: for each i with want[i] set, has[i] becomes 1
+ * when entry i's mesh has a descriptor in the batch and 0 when it has none (an unreadable
+ * mesh has none). 0, or -1 with the error when the batch cannot be read at all. */
+typedef int (*enrol_import_probe)(void *ctx, const unsigned char *want, unsigned char *has,
+                                  swkdd_error *e);
+
 /* Which of n entries (each known by a key: its file name) are described again: each whose
- * seeded hash falls below rate, and at least one (the smallest hash) when n > 0 and
- * rate > 0. picked[i] is set to 0 or 1; returns how many were picked. rate >= 1 picks all. */
+ * seeded hash falls below rate and that has a descriptor, and at least one when rate > 0
+ * and any entry has a descriptor: the one of the smallest hash among those that have one.
+ * probe says which have one; it is asked about the drawn entries, then, when none of them
+ * has one, about the others in rising order of hash, 1, 2, 4, ... at a time, so a batch
+ * whose meshes all have descriptors costs one more probe of one entry. A NULL probe
+ * counts every entry as having one. picked[i] is set to 0 or 1; returns how many were
+ * picked, or -1 with the probe's error. rate >= 1 picks all that have one. */
 int enrol_import_sample(uint64_t seed, double rate, const char *const *keys, int n,
-                        unsigned char *picked);
+                        enrol_import_probe probe, void *ctx, unsigned char *picked,
+                        swkdd_error *e);
 /* A seed from the system's random source (or the clock when it has none). */
 uint64_t enrol_import_seed(void);
 

@@ -393,7 +393,7 @@ static int run_job(job_runner *j, int64_t pk)
     log_event(s->log, LOG_INFO, "job running", json_pack("{s:s, s:i}", "job", job.id, "total", job.total));
     archive_limits lim = {s->cfg.archive_max_entries, s->cfg.archive_max_bytes, s->cfg.max_upload};
     job_pairs *pairs = NULL;
-    int rc = archive ? job_pairs_load(archive, size, &lim, rows, nrows, job.id,
+    int rc = archive ? job_pairs_load(s->reg, archive, size, &lim, rows, nrows, job.id,
                                       s->cfg.verify_sample, &pairs, &e)
                      : app_error_set(&e, APP_ERR_STORAGE, "the job's archive is missing");
     walk_ctx w = {j, pk, rows, nrows, pairs};

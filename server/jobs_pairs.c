@@ -84,9 +84,63 @@ static int cmp_pairs(const void *a, const void *b)
     return strcmp(((const pair *)a)->sha, ((const pair *)b)->sha);
 }
 
+static const pair *find_pair(const job_pairs *p, const char *sha)
+{
+    pair key;
+    snprintf(key.sha, sizeof key.sha, "%s", sha);
+    return p->n ? bsearch(&key, p->pairs, (size_t)p->n, sizeof *p->pairs, cmp_pairs) : NULL;
+}
+
+/* enrol_import_probe over the archive: which of the wanted entries' meshes have a
+ * descriptor in it and are not enrolled yet (enrol_mesh would take neither mesh nor
+ * descriptor), found by reading and hashing those meshes alone. */
+typedef struct {
+    registry *reg;
+    const void *archive;
+    size_t size;
+    const archive_limits *limits;
+    const job_pairs *p;
+    const unsigned char *want;
+    unsigned char *has;
+    int nrows, left;
+} probe_walk;
+
+static int probe_entry(void *ctx, archive_item *it, swkdd_error *e)
+{
+    (void)e;
+    probe_walk *w = ctx;
+    if (it->kind != ITEM_MESH || it->seq < 0 || it->seq >= w->nrows || !w->want[it->seq])
+        return 0;
+    char *bytes = NULL, sha[65];
+    size_t size = 0;
+    swkdd_error unread = {0}; /* the entry fails with it when it runs */
+    if (archive_item_read(it, &bytes, &size, &unread) == 0) {
+        sha256_hex(bytes, size, sha);
+        char id[SKULL_ID_SIZE];
+        swkdd_error lookup = {0};
+        w->has[it->seq] = find_pair(w->p, sha) && registry_find_mesh(w->reg, sha, id, &lookup) == 0;
+    }
+    free(bytes);
+    return --w->left > 0 ? 0 : 1;
+}
+
+static int probe_rows(void *ctx, const unsigned char *want, unsigned char *has, swkdd_error *e)
+{
+    probe_walk *w = ctx;
+    w->want = want;
+    w->has = has;
+    w->left = 0;
+    for (int i = 0; i < w->nrows; i++) {
+        w->left += want[i];
+        if (want[i])
+            has[i] = 0;
+    }
+    return w->left ? archive_walk(w->archive, w->size, w->limits, probe_entry, w, NULL, e) : 0;
+}
+
 /* The sample over the entries' names, seeded by the job's id. */
-static int draw(job_pairs *p, const job_entry_row *rows, int nrows, const char *job_id,
-                double rate, swkdd_error *e)
+static int draw(job_pairs *p, probe_walk *probe, const job_entry_row *rows, int nrows,
+                const char *job_id, double rate, swkdd_error *e)
 {
     unsigned char digest[32];
     sha256_state c;
@@ -104,13 +158,13 @@ static int draw(job_pairs *p, const job_entry_row *rows, int nrows, const char *
     }
     for (int i = 0; i < nrows; i++)
         keys[i] = rows[i].name;
-    enrol_import_sample(seed, rate, keys, nrows, p->picked);
     p->nrows = nrows;
+    int rc = enrol_import_sample(seed, rate, keys, nrows, probe_rows, probe, p->picked, e);
     free(keys);
-    return 0;
+    return rc < 0 ? -1 : 0;
 }
 
-int job_pairs_load(const void *archive, size_t size, const archive_limits *limits,
+int job_pairs_load(registry *reg, const void *archive, size_t size, const archive_limits *limits,
                    const job_entry_row *rows, int nrows, const char *job_id, double rate,
                    job_pairs **out, swkdd_error *e)
 {
@@ -118,8 +172,7 @@ int job_pairs_load(const void *archive, size_t size, const archive_limits *limit
     job_pairs *p = calloc(1, sizeof *p);
     if (!p)
         return app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (the job's descriptors)");
-    if (archive_walk(archive, size, limits, collect, p, NULL, e) < 0 ||
-        (p->n && draw(p, rows, nrows, job_id, rate, e) < 0)) {
+    if (archive_walk(archive, size, limits, collect, p, NULL, e) < 0) {
         job_pairs_free(p);
         return -1;
     }
@@ -128,6 +181,11 @@ int job_pairs_load(const void *archive, size_t size, const archive_limits *limit
         return 0;
     }
     qsort(p->pairs, (size_t)p->n, sizeof *p->pairs, cmp_pairs);
+    probe_walk probe = {reg, archive, size, limits, p, NULL, NULL, nrows, 0};
+    if (draw(p, &probe, rows, nrows, job_id, rate, e) < 0) {
+        job_pairs_free(p);
+        return -1;
+    }
     *out = p;
     return 0;
 }
@@ -138,10 +196,7 @@ int job_pairs_take(const job_pairs *p, const registry *reg, int seq, const void 
                    swkdd_error *e)
 {
     *d = NULL;
-    pair key;
-    snprintf(key.sha, sizeof key.sha, "%s", sha);
-    const pair *found = p ? bsearch(&key, p->pairs, (size_t)p->n, sizeof *p->pairs, cmp_pairs)
-                          : NULL;
+    const pair *found = p ? find_pair(p, sha) : NULL;
     if (!found)
         return 0;
     swkdd_error why = {0};

@@ -73,11 +73,22 @@ n=$(sed -n 's/^swkdd: \([0-9]*\) of 4 descriptors will be checked.*/\1/p' "$T/er
     bad "the lines say $n checked: $(head -c 400 "$T/out")"
 [ "$(sqlite3 "$T/a.db" "SELECT count(*) FROM skulls WHERE descriptor_origin LIKE 'imported_%'")" -eq 3 ] &&
     ok || bad "the records say imported"
+# Seed 0 hashes the broken mesh lowest of the four as given from $T: the one checked is
+# still a pair, not the mesh without a descriptor. Enrolled again, all are duplicates and
+# none is announced as checked.
+abs_bin=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")
+expect_exit 3 "enroll --descriptors --verify-seed 0 with the broken mesh" sh -c 'cd "$1" &&
+    exec "$2" enroll --descriptors o --db z.db --verify-seed 0 m' sh "$T" "$abs_bin"
+expect_grep "^swkdd: 1 of 4 descriptors will be checked" "$T/err" "one of the four is checked"
+[ "$(grep -c 'descriptor imported and checked' "$T/out")" = 1 ] && ok ||
+    bad "the one checked is a pair: $(head -c 600 "$T/out")"
+expect_exit 3 "the same enrolment again" sh -c 'cd "$1" &&
+    exec "$2" enroll --descriptors o --db z.db --verify-seed 0 m' sh "$T" "$abs_bin"
+expect_grep "^swkdd: 0 of 4 descriptors will be checked" "$T/err" "duplicates are not announced as checked"
 # Half of them sampled, one worker (and one more for the sampled ones): every pair
 # enrolled once, as many checked as announced, the rest imported unchecked. The draw hashes
 # the paths as given, so they are given relative to $T (whose name is random) to make it
 # the same every run.
-abs_bin=$(cd "$(dirname "$BIN")" && pwd)/$(basename "$BIN")
 expect_exit 0 "enroll --descriptors --verify-sample 0.5 --jobs 1" sh -c 'cd "$1" && exec "$2" \
     enroll --descriptors o --db h.db --verify-sample 0.5 --verify-seed 3 --jobs 1 \
     m/openforge_skull_a.stl m/openforge_skull_b.stl m/sub/openforge_skull_c.stl' sh "$T" "$abs_bin"

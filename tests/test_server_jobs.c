@@ -394,6 +394,93 @@ static void test_job_pairs(void)
     }
 }
 
+/* The job finished (or the deadline passed): its status with entries, or NULL. */
+static json_t *wait_done(const char *id)
+{
+    json_t *s = NULL;
+    double t0 = harness_now_ms();
+    while (*id && harness_now_ms() - t0 < 120000) {
+        json_decref(s);
+        s = job_status(id, 1);
+        if (s && !strcmp(json_string_value(json_object_get(s, "status")) ?: "", "done"))
+            break;
+        harness_sleep_ms(100);
+    }
+    return s;
+}
+
+/* The descriptor origin of the record the job made of entry file, into origin. */
+static void entry_origin(json_t *status, const char *file, char origin[32])
+{
+    json_t *entries = json_object_get(status, "entries");
+    snprintf(origin, 32, "no record");
+    for (size_t i = 0; i < json_array_size(entries); i++) {
+        json_t *entry = json_array_get(entries, i);
+        const char *rid = json_string_value(json_object_get(entry, "id"));
+        if (!rid || strcmp(json_string_value(json_object_get(entry, "file")) ?: "", file))
+            continue;
+        char path[128];
+        snprintf(path, sizeof path, "/v1/skulls/%s", rid);
+        json_t *rec = http_get_json(&D, path);
+        snprintf(origin, 32, "%s",
+                 json_string_value(json_object_get(rec, "descriptor_origin")) ?: "?");
+        json_decref(rec);
+    }
+}
+
+/* One new pair among meshes that have no descriptor (those the cluster failed on) and,
+ * when enrolled_seed is set, the pair of a mesh already enrolled: at the default share
+ * the sample, at least one, falls on the new pair whatever the job's id. */
+static void test_lone_pair(uint64_t seed, uint64_t enrolled_seed)
+{
+    enum { BROKEN = 24 };
+    char names[BROKEN + 4][160], sha[2][65], origin[32];
+    size_t msize[2], dsize[2];
+    char *mesh[2] = {sphere(seed, 2, &msize[0]),
+                     enrolled_seed ? sphere(enrolled_seed, 2, &msize[1]) : NULL};
+    char *desc[2] = {pair_json(mesh[0], msize[0], 0, sha[0], &dsize[0]),
+                     mesh[1] ? pair_json(mesh[1], msize[1], 0, sha[1], &dsize[1]) : NULL};
+    arc_entry en[BROKEN + 4];
+    int n = 0;
+    for (int i = 0; i < BROKEN; i++) {
+        snprintf(names[n], sizeof names[n], "failed/f%02d.stl", i);
+        en[n] = (arc_entry){names[n], "not a mesh", 10, 0};
+        n++;
+    }
+    for (int k = 0; k < 2 && mesh[k]; k++) {
+        snprintf(names[n], sizeof names[n], "pair/p%d.stl", k);
+        en[n] = (arc_entry){names[n], mesh[k], msize[k], 0};
+        snprintf(names[n + 1], sizeof names[n + 1], "descriptors/%s.json", sha[k]);
+        en[n + 1] = (arc_entry){names[n + 1], desc[k] ? desc[k] : "", dsize[k], 0};
+        n += 2;
+    }
+    size_t size;
+    char *archive = arc_build(en, n, 0, &size);
+    http_resp r;
+    post_archive(archive, size, "?name=lone.tar.gz", &r);
+    json_t *j = resp_json(&r);
+    char id[64] = "";
+    snprintf(id, sizeof id, "%s", json_string_value(json_object_get(j, "id")) ?: "");
+    CHECK(r.status == 202, "lone pair job accepted: %ld %.300s", r.status, r.body ? r.body : "");
+    json_decref(j);
+    http_resp_free(&r);
+    free(archive);
+    json_t *s = wait_done(id);
+    CHECK(s && jint(s, "done") == 1 && jint(s, "duplicates") == !!enrolled_seed &&
+              jint(s, "failed") == BROKEN,
+          "lone pair: done %d, duplicate %d, failed %d", s ? jint(s, "done") : -1,
+          s ? jint(s, "duplicates") : -1, s ? jint(s, "failed") : -1);
+    entry_origin(s, "pair/p0.stl", origin);
+    CHECK(!strcmp(origin, "imported_checked"),
+          "the one new pair among %d meshes without a descriptor%s is the one checked (%s)",
+          BROKEN, enrolled_seed ? " and one already enrolled" : "", origin);
+    json_decref(s);
+    for (int k = 0; k < 2; k++) {
+        free(mesh[k]);
+        free(desc[k]);
+    }
+}
+
 int main(void)
 {
     if (daemon_init(&D, "jobs") < 0)
@@ -404,6 +491,8 @@ int main(void)
         test_refused();
         test_job_with_restart();
         test_cancel();
+        test_lone_pair(6100, 0);
+        test_lone_pair(6101, 6100);
         CHECK(daemon_stop(&D) == 0, "graceful stop");
         const char *all[] = {"--archive-max-mb", "8", "--archive-max-entries", "30", "--quiet",
                              "--verify-sample", "1", NULL};
