@@ -127,8 +127,8 @@ static json_t *verify_search(server *s, int verify, int by_verified, json_t *res
 }
 
 /* The ranking of a search with verify=N and its shortlist; m is the query's mesh. A query
- * with an open border (wide) gets the wider search: the default ranking alone, its
- * shortlist screened from it (screen_search.h); any other the two rankings' (ranked). */
+ * with an open border (wide) gets the wider search, its shortlist screened from the two
+ * rankings' first candidates (screen_search.h); any other the two rankings' (ranked). */
 static json_t *ranked_verified(server *s, const search_options *o, const double *q,
                                const double *partner, const swkdd_mesh *m, int wide,
                                swkdd_error *e)
@@ -136,7 +136,7 @@ static json_t *ranked_verified(server *s, const search_options *o, const double 
     if (!wide)
         return ranked(s, o, q, partner, e);
     json_t *res = search_ranked(s->reg, o->variant, o->k, o->min_similarity, &o->filter, q, e);
-    if (res && search_screen(s, res, o, q, m, e) < 0) {
+    if (res && search_screen(s, res, o, q, partner, m, e) < 0) {
         json_decref(res);
         return NULL;
     }

@@ -3,11 +3,17 @@
  */
 #include "screen.h"
 
+#include "shortlist.h"
 #include "verification_score.h"
 
 int screen_wanted(unsigned warnings)
 {
     return (warnings & SWKDD_WARNING_OPEN_BORDER) != 0;
+}
+
+int screen_pool(const char *const *a, int na, const char *const *b, int nb, const char **out)
+{
+    return shortlist_interleave(a, na, b, nb, SCREEN_MAX, out);
 }
 
 swkdd_mesh *screen_query(const swkdd_mesh *query, swkdd_error *e)

@@ -22,6 +22,14 @@
 /* The coarse query's vertex count. */
 #define SCREEN_VERTICES 1500
 
+/* The candidates the screen aligns, at most SCREEN_MAX, from the default ranking's first
+ * (a, na) and its partner's (b, nb; store/shortlist.h), taken in turn as the shortlist
+ * takes them: a half skull moves every global reading, but not the same way, and in the
+ * padded gallery wkdd_svd ranks a half skull's own skull among its first 200 for 12 of
+ * 16 where the spectrum does for 5 (docs/method.md "The wider search"). out (room for
+ * SCREEN_MAX) points into a and b; returns the count. */
+int screen_pool(const char *const *a, int na, const char *const *b, int nb, const char **out);
+
 /* Whether a query with these warnings (swkdd_warnings bits) gets the wider search. */
 int screen_wanted(unsigned warnings);
 

@@ -17,7 +17,7 @@ int shortlist_interleave(const char *const *a, int na, const char *const *b, int
                          const char **out)
 {
     int count = 0;
-    /* quadratic in n, which is at most the daemon's VERIFY_MAX (20) */
+    /* quadratic in n: at most the wider search's SCREEN_MAX (200), 40,000 comparisons */
     for (int i = 0; count < n && (i < na || i < nb); i++) {
         if (i < na && !taken(out, count, a[i]))
             out[count++] = a[i];
