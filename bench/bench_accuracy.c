@@ -408,28 +408,28 @@ static int ranked_by(const bench *b, const query *q, int r, int removed, int *or
 }
 
 /* The wider search (store/screen.h) for a query with an open border, as the daemon's:
- * the gallery in the default ranking's order (at most SCREEN_MAX) screened by a coarse
- * alignment, the verify_top best as the shortlist; the time goes to the query's
- * screen_seconds. --no-screen: the two rankings' shortlist for every query. */
+ * the pool of screen_pool (the default ranking and its partner in turn, at most
+ * SCREEN_MAX; gallery indices) screened by a coarse alignment, the verify_top best as the
+ * shortlist; the time goes to the query's screen_seconds. --no-screen: the two rankings'
+ * shortlist for every query. */
 static int screen_on = 1;
 
 static const swkdd_align_target *target_of(bench *b, int c);
 
-static int screened_shortlist(bench *b, query *q, const swkdd_mesh *m, const int *by_def, int n,
+static int screened_shortlist(bench *b, query *q, const swkdd_mesh *m, const int *pool, int n,
                               int record, int *out)
 {
-    double t0 = now_s(), score[MAX_SKULLS];
+    double t0 = now_s(), score[SCREEN_MAX];
     int best[VERIFY_MOST];
     swkdd_mesh *coarse = screen_query(m, NULL);
-    n = n < SCREEN_MAX ? n : SCREEN_MAX;
     for (int k = 0; k < n; k++)
-        score[k] = coarse && target_of(b, by_def[k])
-                       ? screen_score(coarse, target_of(b, by_def[k]), b->g[by_def[k]].mesh)
+        score[k] = coarse && target_of(b, pool[k])
+                       ? screen_score(coarse, target_of(b, pool[k]), b->g[pool[k]].mesh)
                        : -1.0;
     swkdd_mesh_free(coarse);
     int kept = screen_best(score, n, verify_top, best);
     for (int k = 0; k < kept; k++)
-        out[k] = by_def[best[k]];
+        out[k] = pool[best[k]];
     if (record) {
         q->screened = n;
         q->screen_seconds = now_s() - t0;
@@ -445,8 +445,8 @@ static int shortlist_of(bench *b, query *q, const swkdd_mesh *m, int removed, in
 {
     int *by_def = malloc((size_t)b->n * sizeof(int)), *by_partner = malloc((size_t)b->n * sizeof(int));
     const char **a = malloc((size_t)b->n * sizeof *a), **p = malloc((size_t)b->n * sizeof *p);
-    const char *shortlist[VERIFY_MOST];
-    int listed = 0;
+    const char *shortlist[SCREEN_MAX];
+    int listed = 0, pool[SCREEN_MAX];
     *top = -1;
     if (by_def && by_partner && a && p) {
         int n = ranked_by(b, q, SWKDD_VARIANT_DEFAULT, removed, by_def);
@@ -454,15 +454,16 @@ static int shortlist_of(bench *b, query *q, const swkdd_mesh *m, int removed, in
         for (int k = 0; k < n; k++)
             a[k] = b->g[by_def[k]].name, p[k] = b->g[by_partner[k]].name;
         *top = n ? by_def[0] : -1;
-        if (screen_on && screen_wanted(q->warnings)) {
-            listed = screened_shortlist(b, q, m, by_def, n, removed < 0, out);
-        } else {
-            listed = shortlist_interleave(a, n, p, n, verify_top, shortlist);
-            for (int k = 0; k < listed; k++) /* the list points at the gallery's names */
-                for (int c = 0; c < b->n; c++)
-                    if (b->g[c].name == shortlist[k])
-                        out[k] = c;
-        }
+        int wide = screen_on && screen_wanted(q->warnings);
+        listed = wide ? screen_pool(a, n, p, n, shortlist)
+                      : shortlist_interleave(a, n, p, n, verify_top, shortlist);
+        int *at = wide ? pool : out;
+        for (int k = 0; k < listed; k++) /* the list points at the gallery's names */
+            for (int c = 0; c < b->n; c++)
+                if (b->g[c].name == shortlist[k])
+                    at[k] = c;
+        if (wide)
+            listed = screened_shortlist(b, q, m, pool, listed, removed < 0, out);
     }
     free(by_def), free(by_partner), free(a), free(p);
     return listed;
