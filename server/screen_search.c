@@ -47,7 +47,8 @@ static int candidate_of(const screen_candidate *c, int n, const char *id)
 
 /* The partner ranking's first SCREEN_MAX as the list b (*nb ids, its order) for the
  * interleave, less those below min_similarity by the options' own ranking: an id among
- * c[0..*nc) points at it, any other gets its row of the options' ranking appended to c. */
+ * c[0..*nc) points at it, any other gets its row of the options' ranking appended to c,
+ * its rank there 0 (unknown: a scan of the index each, made for the kept few alone). */
 static int partner_list(skull_index *ix, const search_options *o, const double *query,
                         const double *partner, screen_candidate *c, int *nc, const char **b,
                         int *nb, swkdd_error *e)
@@ -67,7 +68,8 @@ static int partner_list(skull_index *ix, const search_options *o, const double *
             continue;
         }
         screen_candidate *x = &c[*nc];
-        rc = skull_index_hit(ix, o->variant, query, hits[i].id, &o->filter, &x->hit, &x->rank, e);
+        x->rank = 0;
+        rc = skull_index_hit(ix, o->variant, query, hits[i].id, &o->filter, &x->hit, NULL, e);
         if (rc == 1 && !(x->hit.similarity >= o->min_similarity)) {
             index_hits_free(&x->hit, 1);
             rc = 0;
@@ -121,6 +123,30 @@ static int by_rank(const void *a, const void *b)
     return x->rank < y->rank ? -1 : x->rank > y->rank;
 }
 
+/* The rank in the options' ranking of each kept candidate that only the partner brought
+ * in; one removed meanwhile is dropped from best. Returns the kept count, or -1. */
+static int resolve_ranks(server *s, const search_options *o, const double *query,
+                         screen_candidate *const *pool, int *best, int kept, swkdd_error *e)
+{
+    int n = 0;
+    for (int k = 0; k < kept; k++) {
+        screen_candidate *x = pool[best[k]];
+        int rc = 1;
+        if (!x->rank) {
+            index_hit again;
+            rc = skull_index_hit(registry_index(s->reg), o->variant, query, x->hit.id,
+                                 &o->filter, &again, &x->rank, e);
+            if (rc < 0)
+                return -1;
+            if (rc == 1)
+                index_hits_free(&again, 1);
+        }
+        if (rc == 1)
+            best[n++] = best[k];
+    }
+    return n;
+}
+
 /* The shortlist of the kept candidates, and their rows appended in the ranking's order. */
 static int set_shortlist(server *s, json_t *res, const search_options *o,
                          screen_candidate *const *pool, const int *best, int kept,
@@ -145,7 +171,8 @@ int search_screen(server *s, json_t *res, const search_options *o, const double 
                   const double *partner, const swkdd_mesh *mesh, swkdd_error *e)
 {
     double t0 = wall_ms();
-    screen_candidate *c = calloc(2 * SCREEN_MAX, sizeof *c), **pool = calloc(SCREEN_MAX, sizeof *pool);
+    screen_candidate *c = calloc(2 * SCREEN_MAX, sizeof *c);
+    screen_candidate **pool = calloc(SCREEN_MAX, sizeof *pool);
     double *score = calloc(SCREEN_MAX, sizeof *score);
     int nc = 0, np = 0, best[VERIFY_MAX], rc = -1;
     index_search_stats st;
@@ -157,11 +184,13 @@ int search_screen(server *s, json_t *res, const search_options *o, const double 
         for (int i = 0; i < np; i++)
             score[i] = screen_record(s, pool[i]->hit.id, coarse);
         int n = o->verify < 1 ? 1 : o->verify > VERIFY_MAX ? VERIFY_MAX : o->verify;
-        int kept = screen_best(score, np, n, best);
-        int bad = set_shortlist(s, res, o, pool, best, kept, st.rows) < 0;
+        int kept = resolve_ranks(s, o, query, pool, best, screen_best(score, np, n, best), e);
+        int bad = kept >= 0 && set_shortlist(s, res, o, pool, best, kept, st.rows) < 0;
         jb_set(res, "screened", json_integer(np), &bad);
         jb_set(res, "screen_ms", json_real(wall_ms() - t0), &bad);
-        rc = bad ? app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (wider search)") : 0;
+        rc = kept < 0 ? -1
+             : bad    ? app_error_set(e, SWKDD_ERR_NOMEM, "out of memory (wider search)")
+                      : 0;
     }
     swkdd_mesh_free(coarse);
     for (int i = 0; c && i < nc; i++)

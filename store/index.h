@@ -136,7 +136,8 @@ void index_hits_free(index_hit *hits, int count);
  * similarity, metadata, vertices) and its place in that search's order among the rows f
  * lets through: *rank = 1 + the rows nearer (ties by id). For the verification shortlist,
  * whose candidates from another ranking may lie below a search's k (store/shortlist.h).
- * Scores every row (a few ms for 100,000): 1 found and passing f, 0 not, -1 error. */
+ * Scores every row (a few ms for 100,000; about 35 ms for 10^6): 1 found and passing f,
+ * 0 not, -1 error. rank NULL: the row alone, its one distance computed, no scan. */
 int skull_index_hit(skull_index *ix, swkdd_variant v, const double *query, const char *id,
                     const index_filter *f, index_hit *hit, size_t *rank, swkdd_error *e);
 

@@ -481,7 +481,7 @@ static int hit_locked(skull_index *ix, void *reader, swkdd_variant v, const doub
         }
         d = l1(x, query, ix->bins);
     }
-    for (size_t r = 0; r < ix->rows; r++) {
+    for (size_t r = 0; rank && r < ix->rows; r++) {
         if (r == row || (has_filter(f) && !filter_match(ix, r, f, excluded)))
             continue;
         int closer = nearer_than(ix, reader, v, query, gquery, qabs, r, row, d, retry, e);
@@ -495,7 +495,8 @@ static int hit_locked(skull_index *ix, void *reader, swkdd_variant v, const doub
     hit->vertices = ix->vertices[row];
     if (meta_copy(&hit->meta, &ix->meta[row], e) < 0)
         return -1;
-    *rank = nearer + 1;
+    if (rank)
+        *rank = nearer + 1;
     return 1;
 }
 

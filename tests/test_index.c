@@ -5,8 +5,8 @@
  * that ties occur; for every variant, several k and filters, the index's answer must be
  * the brute-force ranking (swkdd_vector_distance over comparable vectors, ties by id).
  * Also: replace, remove (the moved last row stays findable), metadata updates; one row
- * as a hit with its rank (skull_index_hit) against the same reference; and the
- * verification shortlist's interleaving rule (store/shortlist.h).
+ * as a hit with its rank (skull_index_hit) against the same reference, and without one;
+ * and the verification shortlist's interleaving rule (store/shortlist.h).
  */
 #include <math.h>
 #include <stdio.h>
@@ -117,6 +117,13 @@ static void check_hit(skull_index *ix, int v, int qi, int target, const char *se
           qi, target, rc, rank, at + 1, rc == 1 ? h.distance : NAN, want[at].d);
     if (rc == 1)
         index_hits_free(&h, 1);
+    index_hit alone; /* without a rank: the same row, its one distance, no scan */
+    rc = skull_index_hit(ix, v, q, rows[target].id, &f, &alone, NULL, &e);
+    CHECK(rc == 1 && !strcmp(alone.id, rows[target].id) &&
+              fabs(alone.distance - want[at].d) < 1e-12 && alone.vertices == VERTICES(target),
+          "hit without a rank: variant %d query %d row %d: rc %d", v, qi, target, rc);
+    if (rc == 1)
+        index_hits_free(&alone, 1);
 }
 
 /* The interleaving rule: a, b, a, b, ..., repeats skipped, n or the lists' end. */

@@ -132,6 +132,15 @@ static void compare_hit(skull_index *dx, skull_index *cx, int v, const double *q
         index_hits_free(&a, 1);
     if (rb == 1)
         index_hits_free(&b, 1);
+    /* without a rank: the same row from both, distances bit for bit, no scan */
+    ra = skull_index_hit(dx, v, q, rows[target].id, &f, &a, NULL, &e);
+    rb = skull_index_hit(cx, v, q, rows[target].id, &f, &b, NULL, &e);
+    CHECK(ra == 1 && rb == 1 && same_hits(&a, &b, 1), "hit without a rank: variant %d row %d: "
+          "rc %d / %d (%s)", v, target, ra, rb, e.text);
+    if (ra == 1)
+        index_hits_free(&a, 1);
+    if (rb == 1)
+        index_hits_free(&b, 1);
 }
 
 /* Every variant, k and filter, for queries that are rows, near-ties and fresh vectors. */

@@ -11,8 +11,8 @@
  * on the descriptors, so the test cannot pass by a setup that tests nothing). Half of c
  * searched with verify=2 screens SCREEN_MAX records, c among them, and comes back with c
  * shortlisted, verified first, its row at its rank in the spectrum's order
- * (descriptor_rank SCREEN_MAX + 1). With min_similarity above c's similarity the partner may not bring it in: c is
- * neither screened nor a row.
+ * (descriptor_rank SCREEN_MAX + 1). With min_similarity above c's similarity the partner
+ * may not bring it in: c is neither screened nor a row.
  */
 #include <math.h>
 #include <string.h>
@@ -39,8 +39,8 @@ static char *decoy_json(const swkdd_descriptor *query, int i, swkdd_descriptor *
     json_array_set_new(spectrum, at,
                        json_real(json_number_value(json_array_get(spectrum, at)) + 1e-6 * (i + 1)));
     for (size_t k = 0; k < json_array_size(cdf); k++)
-        json_array_set_new(cdf, k,
-                           json_real(json_number_value(json_array_get(cdf, k)) * (1 - 1e-9 * (i + 1))));
+        json_array_set_new(cdf, k, json_real(json_number_value(json_array_get(cdf, k)) *
+                                             (1 - 1e-9 * (i + 1))));
     for (size_t k = 0; k < json_array_size(svd); k++)
         json_array_set_new(svd, k, json_real(k ? 1.0 : exp(1.0)));
     char *text = json_dumps(j, 0);
