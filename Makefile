@@ -182,14 +182,14 @@ calibrate: deps all
 # The open-set calibration the daemon embeds (bench/open_set.tsv: thresholds with the FPIR
 # and FNIR of the verified score, from the quick bench's mated and non-mated searches with
 # the padded gallery and the re-scans) and the DET figure of docs/benchmarks.md; rebuilds
-# the binary with it. --no-screen: the wider search
-# of open-border queries over the 1,000-distractor gallery would cost about an hour of CPU
-# more; the thresholds rest on the non-mated searches, which it changes only for queries
-# with an open border (docs/benchmarks.md "Open-set decisions and the padded gallery").
+# the binary with it. With the wider search, as the daemon answers: what it screens decides
+# which partial fits the non-mated searches of open-border queries meet, so thresholds made
+# without it do not hold their rates (docs/benchmarks.md "The wider search from both
+# rankings, calibrated with it"). About 80 minutes on 2 cores.
 calibrate-open-set: deps all
 	scripts/deps.sh python3-open3d
 	/usr/bin/python3 bench/rescan.py data/skulls $(B)/rescan
-	$(B)/bench/bench_accuracy data/skulls --quick --no-screen --rescan $(B)/rescan \
+	$(B)/bench/bench_accuracy data/skulls --quick --rescan $(B)/rescan \
 	    --open-set bench/open_set.tsv --det docs/det.png
 	$(MAKE) all
 
