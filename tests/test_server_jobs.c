@@ -302,6 +302,20 @@ static void test_cancel(void)
         free(bufs[i]);
 }
 
+/* The job finished (or the deadline passed): its status with entries, or NULL. */
+static json_t *wait_done(const char *id)
+{
+    json_t *s = NULL;
+    double t0 = harness_now_ms();
+    while (*id && harness_now_ms() - t0 < 120000) {
+        json_decref(s);
+        s = job_status(id, 1);
+        if (s && !strcmp(json_string_value(json_object_get(s, "status")) ?: "", "done"))
+            break;
+        harness_sleep_ms(100);
+    }
+    return s;
+}
 
 /* describe --out's file for a mesh: the descriptor JSON with mesh_sha256; forged swaps the
  * first and last swkdd entries. */
@@ -357,15 +371,7 @@ static void test_job_pairs(void)
     json_decref(j);
     http_resp_free(&r);
     free(archive);
-    json_t *s = NULL;
-    double t0 = harness_now_ms();
-    while (*id && harness_now_ms() - t0 < 120000) {
-        json_decref(s);
-        s = job_status(id, 1);
-        if (s && !strcmp(json_string_value(json_object_get(s, "status")) ?: "", "done"))
-            break;
-        harness_sleep_ms(100);
-    }
+    json_t *s = wait_done(id);
     CHECK(s && jint(s, "done") == PAIRS - 1 && jint(s, "failed") == 1,
           "pairs: done %d, failed %d", s ? jint(s, "done") : -1, s ? jint(s, "failed") : -1);
     json_t *entries = json_object_get(s, "entries");
@@ -392,21 +398,6 @@ static void test_job_pairs(void)
         free(meshes[i]);
         free(descs[i]);
     }
-}
-
-/* The job finished (or the deadline passed): its status with entries, or NULL. */
-static json_t *wait_done(const char *id)
-{
-    json_t *s = NULL;
-    double t0 = harness_now_ms();
-    while (*id && harness_now_ms() - t0 < 120000) {
-        json_decref(s);
-        s = job_status(id, 1);
-        if (s && !strcmp(json_string_value(json_object_get(s, "status")) ?: "", "done"))
-            break;
-        harness_sleep_ms(100);
-    }
-    return s;
 }
 
 /* The descriptor origin of the record the job made of entry file, into origin. */
