@@ -531,7 +531,7 @@ static int probe_files(void *ctx, const unsigned char *want, unsigned char *has,
         sha256_hex(bytes, size, sha);
         free(bytes);
         swkdd_error lookup = {0};
-        snprintf(file, sizeof file, "%s/%s.json", en->descriptors, sha);
+        enroll_pairs_path(en->descriptors, sha, file, sizeof file);
         has[i] = access(file, R_OK) == 0 && registry_find_mesh(en->reg, sha, id, &lookup) == 0;
     }
     return 0;

@@ -13,6 +13,7 @@
 
 #include "apperr.h"
 #include "client.h"
+#include "enroll_pairs.h"
 #include "json_build.h"
 #include "load.h"
 #include "sha256.h"
@@ -80,7 +81,7 @@ static int add_pair(batch *b, struct archive *a, json_t *manifest, int i, size_t
         return 0;
     }
     sha256_hex(mesh, size, sha);
-    snprintf(path, sizeof path, "%s/%s.json", b->dir, sha);
+    enroll_pairs_path(b->dir, sha, path, sizeof path);
     if (cli_read_file(path, &desc, &dsize, &why) < 0) {
         b->counts->rejected++;
         progress_file(b->prog, "rejected %s: no descriptor %s for it", f->path, path);

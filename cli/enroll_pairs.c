@@ -56,12 +56,17 @@ int enroll_pairs_list(const char *dir, mesh_list *out, swkdd_error *e)
     return rc;
 }
 
+void enroll_pairs_path(const char *dir, const char *sha, char *out, size_t size)
+{
+    snprintf(out, size, "%s/%s.json", dir, sha);
+}
+
 int enroll_pairs_load(const registry *reg, const char *dir, const char *path, const void *bytes,
                       size_t size, const char *sha, int verify, double tolerance,
                       enroll_pair *out, swkdd_error *e)
 {
     char file[4096];
-    snprintf(file, sizeof file, "%s/%s.json", dir, sha);
+    enroll_pairs_path(dir, sha, file, sizeof file);
     json_error_t je;
     json_t *o = json_load_file(file, 0, &je);
     if (!o) {

@@ -12,6 +12,9 @@
 #include "mesh_list.h"
 #include "registry.h"
 
+/* DIR/<sha>.json, the descriptor file of the mesh whose SHA-256 is sha, into out. */
+void enroll_pairs_path(const char *dir, const char *sha, char *out, size_t size);
+
 /* The meshes DIR's descriptors were made from. -1 with the error. */
 int enroll_pairs_list(const char *dir, mesh_list *out, swkdd_error *e);
 
